@@ -1,0 +1,488 @@
+//! The wire: the fixed-size frames every Seeker stage sends, records and replays.
+//!
+//! One definition serves the live services (iceoryx2 shared memory, hence `#[repr(C)]`,
+//! `Copy` and [`ZeroCopySend`]), the recordings (the frame's little-endian bytes, hence
+//! [`Pod`]) and the offline tool. Each frame type has a stable type name and a layout version;
+//! change a layout and bump its version, and old recordings are refused by name.
+//!
+//! A frame's way through the pipeline: [`VisionFrame`] (camera detections) → [`TrackFrame`]
+//! (EKF state of the three robots) → [`FeatureFrame`] (observation functions) →
+//! [`LabelFrame`] (who is seeker). Every frame carries a [`Header`] (sequence number, capture
+//! time, ground-truth label where known) and ends with a [`StageStamps`] trailer that each
+//! stage stamps on receipt and on publication.
+
+use bytemuck::{Pod, Zeroable};
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+
+mod clock;
+mod validate;
+
+pub use clock::monotonic_ns;
+pub use validate::FrameError;
+
+/// Robots in the tag game; also the number of CRF labels (label i = "robot i is seeker").
+pub const NUM_ROBOTS: usize = 3;
+/// CRF labels: one per robot.
+pub const NUM_LABELS: usize = NUM_ROBOTS;
+/// Cameras one [`VisionFrame`] can carry (the simulator uses two, a real log one per frame).
+pub const MAX_CAMERAS: usize = 4;
+/// Robot detections per camera frame: a full 11-a-side match fits in one camera.
+pub const MAX_DETECTIONS: usize = 24;
+/// Observation-function values one [`FeatureFrame`] can carry.
+pub const MAX_OBSERVATIONS: usize = 256;
+/// The ground-truth label where none is known (real logs).
+pub const LABEL_UNKNOWN: u8 = u8::MAX;
+
+/// ssl-vision's team colours, as stored in [`Detection::team`] and [`TrackedRobot::team`].
+pub const TEAM_BLUE: u8 = 0;
+pub const TEAM_YELLOW: u8 = 1;
+
+/// [`TrackedRobot::status`]: no detection of this robot yet.
+pub const TRACK_UNTRACKED: u8 = 0;
+/// [`TrackedRobot::status`]: updated by a detection in this frame.
+pub const TRACK_UPDATED: u8 = 1;
+/// [`TrackedRobot::status`]: predicted only (missed or gated detection).
+pub const TRACK_COASTING: u8 = 2;
+
+/// The pipeline stages, in order; indices into [`StageStamps`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// `vision-sim` or `replay`.
+    Source = 0,
+    Tracker = 1,
+    Features = 2,
+    Classifier = 3,
+}
+
+pub const NUM_STAGES: usize = 4;
+
+impl Stage {
+    pub const ALL: [Stage; NUM_STAGES] = [
+        Stage::Source,
+        Stage::Tracker,
+        Stage::Features,
+        Stage::Classifier,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Source => "source",
+            Stage::Tracker => "tracker",
+            Stage::Features => "features",
+            Stage::Classifier => "classifier",
+        }
+    }
+}
+
+/// What every frame starts with.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.Header.v1")]
+pub struct Header {
+    /// The source's frame counter; kept by every stage, so a gap downstream is a lost frame.
+    pub seq: u64,
+    /// CLOCK_MONOTONIC nanoseconds when the source produced the frame (live), or simulated
+    /// time since the start of the recording (offline).
+    pub t_capture_ns: u64,
+    /// Index of the robot that is seeker, or [`LABEL_UNKNOWN`].
+    pub truth_seeker: u8,
+    pub _reserved: [u8; 7],
+}
+
+impl Header {
+    pub fn new(seq: u64, t_capture_ns: u64, truth_seeker: u8) -> Self {
+        Self {
+            seq,
+            t_capture_ns,
+            truth_seeker,
+            _reserved: [0; 7],
+        }
+    }
+}
+
+/// CLOCK_MONOTONIC nanoseconds at which each stage received and published the frame; 0 where
+/// a stage has not seen it. Per-hop latency is `received[k + 1] − published[k]`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.StageStamps.v1")]
+pub struct StageStamps {
+    pub received_ns: [u64; NUM_STAGES],
+    pub published_ns: [u64; NUM_STAGES],
+}
+
+impl StageStamps {
+    pub fn mark_received(&mut self, stage: Stage) {
+        self.received_ns[stage as usize] = monotonic_ns();
+    }
+    pub fn mark_published(&mut self, stage: Stage) {
+        self.published_ns[stage as usize] = monotonic_ns();
+    }
+}
+
+/// A planar pose in field coordinates: millimetres, radians, origin at the field centre.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.RobotPose.v1")]
+pub struct RobotPose {
+    pub x: f32,
+    pub y: f32,
+    pub theta: f32,
+}
+
+/// The simulator's true poses, carried alongside what the cameras saw so that tracking error
+/// can be measured anywhere downstream. `valid == 0` for real data.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.GroundTruth.v1")]
+pub struct GroundTruth {
+    pub poses: [RobotPose; NUM_ROBOTS],
+    pub valid: u32,
+}
+
+impl GroundTruth {
+    pub const UNKNOWN: GroundTruth = GroundTruth {
+        poses: [RobotPose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        }; NUM_ROBOTS],
+        valid: 0,
+    };
+
+    pub fn known(poses: [RobotPose; NUM_ROBOTS]) -> Self {
+        Self { poses, valid: 1 }
+    }
+
+    pub fn is_valid(&self) -> bool {
+        self.valid != 0
+    }
+}
+
+/// One robot as ssl-vision reports it (`SSL_DetectionRobot`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.Detection.v1")]
+pub struct Detection {
+    pub confidence: f32,
+    /// Millimetres.
+    pub x: f32,
+    /// Millimetres.
+    pub y: f32,
+    /// Radians.
+    pub orientation: f32,
+    pub robot_id: u8,
+    /// [`TEAM_BLUE`] or [`TEAM_YELLOW`].
+    pub team: u8,
+    pub _reserved: [u8; 2],
+}
+
+/// One camera's detection frame (`SSL_DetectionFrame`, robots only).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.CameraDetections.v1")]
+pub struct CameraDetections {
+    /// Vision clock, seconds: when the image was taken.
+    pub t_capture: f64,
+    /// Vision clock, seconds: when ssl-vision sent the detections.
+    pub t_sent: f64,
+    pub camera_id: u32,
+    pub frame_number: u32,
+    pub num_robots: u32,
+    pub _reserved: u32,
+    pub robots: [Detection; MAX_DETECTIONS],
+}
+
+impl CameraDetections {
+    /// The detections present (`num_robots` clamped to capacity; [`Frame::validate`] rejects
+    /// frames whose count is out of range).
+    pub fn robots(&self) -> &[Detection] {
+        &self.robots[..(self.num_robots as usize).min(MAX_DETECTIONS)]
+    }
+
+    /// Appends a detection; returns false (and drops it) when the frame is full.
+    pub fn push(&mut self, detection: Detection) -> bool {
+        let n = self.num_robots as usize;
+        if n >= MAX_DETECTIONS {
+            return false;
+        }
+        self.robots[n] = detection;
+        self.num_robots += 1;
+        true
+    }
+}
+
+/// What the cameras saw at one instant: the source stage's output.
+///
+/// The simulator puts both cameras of one 60 Hz tick into one frame; a real log, whose cameras
+/// run unsynchronised, gives one frame per camera frame.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.VisionFrame.v1")]
+pub struct VisionFrame {
+    pub header: Header,
+    /// Vision clock, seconds: the instant this frame stands for; the tracker reports its
+    /// state at this time.
+    pub t_frame: f64,
+    pub num_cameras: u32,
+    pub _reserved: u32,
+    pub truth: GroundTruth,
+    pub cameras: [CameraDetections; MAX_CAMERAS],
+    pub stamps: StageStamps,
+}
+
+impl VisionFrame {
+    pub fn cameras(&self) -> &[CameraDetections] {
+        &self.cameras[..(self.num_cameras as usize).min(MAX_CAMERAS)]
+    }
+
+    /// Appends an empty camera block and returns it, or `None` when the frame is full.
+    pub fn push_camera(&mut self) -> Option<&mut CameraDetections> {
+        let n = self.num_cameras as usize;
+        if n >= MAX_CAMERAS {
+            return None;
+        }
+        self.num_cameras += 1;
+        self.cameras[n] = CameraDetections::zeroed();
+        Some(&mut self.cameras[n])
+    }
+
+    pub fn detection_count(&self) -> usize {
+        self.cameras().iter().map(|c| c.robots().len()).sum()
+    }
+}
+
+/// The tracker's estimate of one robot.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.TrackedRobot.v1")]
+pub struct TrackedRobot {
+    /// Millimetres.
+    pub x: f32,
+    pub y: f32,
+    /// Radians, in (−π, π].
+    pub theta: f32,
+    /// Millimetres per second.
+    pub vx: f32,
+    pub vy: f32,
+    /// Radians per second.
+    pub omega: f32,
+    /// Covariance summary: √(½ trace) of the position block (mm), σθ (rad), √(½ trace) of the
+    /// velocity block (mm/s).
+    pub sigma_xy: f32,
+    pub sigma_theta: f32,
+    pub sigma_v: f32,
+    /// Consecutive frames without an accepted detection.
+    pub frames_unseen: u32,
+    pub robot_id: u8,
+    pub team: u8,
+    /// [`TRACK_UNTRACKED`], [`TRACK_UPDATED`] or [`TRACK_COASTING`].
+    pub status: u8,
+    pub _reserved: u8,
+}
+
+/// The three robots' tracked state at one instant: the tracker's output and a training
+/// dataset's row.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.TrackFrame.v1")]
+pub struct TrackFrame {
+    pub header: Header,
+    /// Vision clock, seconds (see [`VisionFrame::t_frame`]).
+    pub t_frame: f64,
+    pub robots: [TrackedRobot; NUM_ROBOTS],
+    pub truth: GroundTruth,
+    pub _reserved: u32,
+    pub stamps: StageStamps,
+}
+
+impl TrackFrame {
+    /// Positions as the CRF sees them: x₀, y₀, x₁, y₁, x₂, y₂ (mm).
+    pub fn positions(&self) -> [f64; 2 * NUM_ROBOTS] {
+        let mut out = [0.0; 2 * NUM_ROBOTS];
+        for (i, r) in self.robots.iter().enumerate() {
+            out[2 * i] = r.x as f64;
+            out[2 * i + 1] = r.y as f64;
+        }
+        out
+    }
+}
+
+/// Observation-function values g(x) for one frame: the feature server's output.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.FeatureFrame.v1")]
+pub struct FeatureFrame {
+    pub header: Header,
+    pub t_frame: f64,
+    /// Nanoseconds the feature server spent computing `values`.
+    pub compute_ns: u64,
+    /// Identifies the observation plan (which functions, in which order) of the model.
+    pub plan_id: u64,
+    pub num_values: u32,
+    pub _reserved: u32,
+    pub values: [f64; MAX_OBSERVATIONS],
+    pub stamps: StageStamps,
+}
+
+impl FeatureFrame {
+    pub fn values(&self) -> &[f64] {
+        &self.values[..(self.num_values as usize).min(MAX_OBSERVATIONS)]
+    }
+}
+
+/// The classifier's answer for one frame.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.LabelFrame.v1")]
+pub struct LabelFrame {
+    pub header: Header,
+    pub t_frame: f64,
+    /// P(robot i is seeker | observations so far).
+    pub marginals: [f64; NUM_LABELS],
+    /// Nanoseconds the feature server spent on this frame (copied for the report).
+    pub feature_compute_ns: u64,
+    /// The decided label, 0..NUM_LABELS.
+    pub label: u8,
+    /// Frames of look-ahead of the decoder that produced `label` (0 = causal filter).
+    pub lag: u8,
+    pub _reserved: [u8; 6],
+    pub stamps: StageStamps,
+}
+
+/// What the recording, replay and IPC layers need to know of a frame type.
+pub trait Frame: Pod + ZeroCopySend + std::fmt::Debug + 'static {
+    /// Stable name across processes and files; equals the iceoryx2 type name.
+    const TYPE_NAME: &'static str;
+    /// Bumped on every change of layout or meaning.
+    const LAYOUT_VERSION: u32;
+    /// The channel (recordings) and service (IPC) this frame travels on.
+    const TOPIC: &'static str;
+
+    fn header(&self) -> &Header;
+    fn header_mut(&mut self) -> &mut Header;
+    fn stamps(&self) -> &StageStamps;
+    fn stamps_mut(&mut self) -> &mut StageStamps;
+
+    /// Checks the counts and values a reader must not trust from a file or another process.
+    fn validate(&self) -> Result<(), FrameError>;
+
+    /// The frame's bytes as written to recordings (little-endian on every supported target).
+    fn as_bytes(&self) -> &[u8] {
+        bytemuck::bytes_of(self)
+    }
+}
+
+macro_rules! impl_frame {
+    ($ty:ty, $name:literal, $version:literal, $topic:literal, $validate:path) => {
+        impl Frame for $ty {
+            const TYPE_NAME: &'static str = $name;
+            const LAYOUT_VERSION: u32 = $version;
+            const TOPIC: &'static str = $topic;
+            fn header(&self) -> &Header {
+                &self.header
+            }
+            fn header_mut(&mut self) -> &mut Header {
+                &mut self.header
+            }
+            fn stamps(&self) -> &StageStamps {
+                &self.stamps
+            }
+            fn stamps_mut(&mut self) -> &mut StageStamps {
+                &mut self.stamps
+            }
+            fn validate(&self) -> Result<(), FrameError> {
+                $validate(self)
+            }
+        }
+    };
+}
+
+impl_frame!(
+    VisionFrame,
+    "seeker.VisionFrame.v1",
+    1,
+    "vision",
+    validate::vision_frame
+);
+impl_frame!(
+    TrackFrame,
+    "seeker.TrackFrame.v1",
+    1,
+    "track",
+    validate::track_frame
+);
+impl_frame!(
+    FeatureFrame,
+    "seeker.FeatureFrame.v1",
+    1,
+    "features",
+    validate::feature_frame
+);
+impl_frame!(
+    LabelFrame,
+    "seeker.LabelFrame.v1",
+    1,
+    "labels",
+    validate::label_frame
+);
+
+// Layout is part of the wire contract: a change here must come with a version bump.
+const _: () = assert!(std::mem::size_of::<Header>() == 24);
+const _: () = assert!(std::mem::size_of::<StageStamps>() == 64);
+const _: () = assert!(std::mem::size_of::<CameraDetections>() == 512);
+const _: () = assert!(std::mem::size_of::<VisionFrame>() == 2192);
+const _: () = assert!(std::mem::size_of::<TrackFrame>() == 272);
+const _: () = assert!(std::mem::size_of::<FeatureFrame>() == 2168);
+const _: () = assert!(std::mem::size_of::<LabelFrame>() == 136);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn iceoryx_name<T: ZeroCopySend>() -> &'static str {
+        // SAFETY: type_name only returns the literal given to the derive.
+        unsafe { <T as ZeroCopySend>::type_name() }
+    }
+
+    #[test]
+    fn type_names_agree_between_ipc_and_recordings() {
+        assert_eq!(iceoryx_name::<VisionFrame>(), VisionFrame::TYPE_NAME);
+        assert_eq!(iceoryx_name::<TrackFrame>(), TrackFrame::TYPE_NAME);
+        assert_eq!(iceoryx_name::<FeatureFrame>(), FeatureFrame::TYPE_NAME);
+        assert_eq!(iceoryx_name::<LabelFrame>(), LabelFrame::TYPE_NAME);
+    }
+
+    #[test]
+    fn bytes_round_trip() {
+        let mut f = TrackFrame::zeroed();
+        f.header = Header::new(7, 123, 2);
+        f.robots[1].x = -1234.5;
+        f.robots[2].status = TRACK_COASTING;
+        let bytes = f.as_bytes().to_vec();
+        let back: TrackFrame = bytemuck::pod_read_unaligned(&bytes);
+        assert_eq!(back, f);
+        // Little-endian seq at offset 0.
+        assert_eq!(&bytes[..8], &7u64.to_le_bytes());
+    }
+
+    #[test]
+    fn camera_push_stops_at_capacity() {
+        let mut cam = CameraDetections::zeroed();
+        for _ in 0..MAX_DETECTIONS {
+            assert!(cam.push(Detection::default()));
+        }
+        assert!(!cam.push(Detection::default()));
+        assert_eq!(cam.robots().len(), MAX_DETECTIONS);
+    }
+
+    #[test]
+    fn stamps_record_monotonic_time() {
+        let mut s = StageStamps::default();
+        s.mark_received(Stage::Tracker);
+        s.mark_published(Stage::Tracker);
+        assert!(s.received_ns[1] > 0);
+        assert!(s.published_ns[1] >= s.received_ns[1]);
+        assert_eq!(s.published_ns[0], 0);
+    }
+}
