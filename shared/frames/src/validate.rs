@@ -108,11 +108,5 @@ pub(crate) fn feature_frame(f: &FeatureFrame) -> Result<(), FrameError> {
 pub(crate) fn label_frame(f: &LabelFrame) -> Result<(), FrameError> {
     let seq = f.header.seq;
     check_label("LabelFrame", seq, f.header.truth_seeker)?;
-    check_count(
-        "LabelFrame",
-        seq,
-        "label",
-        f.label as u64,
-        NUM_LABELS - 1,
-    )
+    check_count("LabelFrame", seq, "label", f.label as u64, NUM_LABELS - 1)
 }

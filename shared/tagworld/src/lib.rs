@@ -1,1 +1,19 @@
+//! The tag game of the paper's §II, simulated frame by frame at 60 Hz.
+//!
+//! Three holonomic robots of 100 mm radius play on a 4.0 × 3.5 m field (origin at the centre,
+//! millimetres). The seeker chases its closest neighbour; a centre distance of at most 240 mm
+//! is a tag; the tagged robot becomes seeker and pauses in place for 300 frames; the other two
+//! drive to targets drawn uniformly over the field, rejecting any within 1 m of the seeker, and
+//! draw a new one on arrival. Robots never overlap and never leave the field.
+//!
+//! [`Dynamics::Ideal`] moves robots exactly as commanded (the paper's "Simulation");
+//! [`Dynamics::Real`] adds command latency, weaker and noisier motors (standing in for the
+//! paper's real robots). Everything is drawn from one seeded PRNG: a seed gives a bit-identical
+//! game.
 
+mod config;
+mod physics;
+mod world;
+
+pub use config::{ConfigError, Dynamics, RealDynamics, WorldConfig};
+pub use world::{RobotState, Snapshot, Tag, World};

@@ -1,0 +1,406 @@
+//! The game state and its one-frame step.
+
+use std::collections::VecDeque;
+
+use glam::DVec2;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::config::{ConfigError, Dynamics, WorldConfig};
+use crate::physics;
+
+/// Robots in the game.
+pub const NUM_ROBOTS: usize = 3;
+
+/// One robot's true state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotState {
+    /// mm, field frame.
+    pub pos: DVec2,
+    /// mm/s.
+    pub vel: DVec2,
+    /// rad, in (−π, π].
+    pub theta: f64,
+    /// rad/s.
+    pub omega: f64,
+}
+
+/// A tag that happened in a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tag {
+    /// The seeker that made the tag.
+    pub by: usize,
+    /// The robot tagged: the new seeker.
+    pub tagged: usize,
+}
+
+/// The game after one step: what the cameras would see, and what tests check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// Frames stepped since the start (0 = the initial placement).
+    pub frame: u64,
+    /// Seconds since the start.
+    pub t: f64,
+    pub robots: [RobotState; NUM_ROBOTS],
+    /// The label: which robot is seeker.
+    pub seeker: usize,
+    /// Frames of pause the seeker still has to serve before it may move.
+    pub pause_left: u32,
+    /// Set in the frame a tag happened.
+    pub tag: Option<Tag>,
+    /// Every robot's current target (the seeker's is the one it had when tagged; unused).
+    pub targets: [DVec2; NUM_ROBOTS],
+    /// Which robots drew a new target this frame, with the seeker's position at the draw.
+    pub drew_target: [Option<DVec2>; NUM_ROBOTS],
+}
+
+#[derive(Debug, Clone)]
+struct Robot {
+    state: RobotState,
+    /// The planner's own velocity command (acceleration-limited), mm/s.
+    command: DVec2,
+    /// Commands in flight to the robot ([`Dynamics::Real`] only).
+    in_flight: VecDeque<DVec2>,
+    /// Constant speed gain of this robot's motors ([`Dynamics::Real`] only).
+    gain: f64,
+    target: DVec2,
+    frames_on_target: u32,
+}
+
+/// The tag game. Create with a seed, then call [`World::step`] once per frame.
+#[derive(Debug, Clone)]
+pub struct World {
+    cfg: WorldConfig,
+    rng: ChaCha8Rng,
+    robots: [Robot; NUM_ROBOTS],
+    seeker: usize,
+    pause_left: u32,
+    frame: u64,
+    tags: u64,
+    last: Snapshot,
+}
+
+impl World {
+    pub fn new(cfg: WorldConfig, seed: u64) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let seeker = rng.random_range(0..NUM_ROBOTS);
+        let positions = initial_positions(&cfg, &mut rng, seeker);
+        let gain_noise = match cfg.dynamics {
+            Dynamics::Real(real) => Normal::new(1.0, real.gain_sigma.max(0.0)).ok(),
+            Dynamics::Ideal => None,
+        };
+        let robots = std::array::from_fn(|i| {
+            let theta = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            let gain = gain_noise.map_or(1.0, |n| n.sample(&mut rng).clamp(0.5, 1.5));
+            Robot {
+                state: RobotState {
+                    pos: positions[i],
+                    vel: DVec2::ZERO,
+                    theta,
+                    omega: 0.0,
+                },
+                command: DVec2::ZERO,
+                in_flight: VecDeque::new(),
+                gain,
+                target: positions[i],
+                frames_on_target: 0,
+            }
+        });
+        let mut world = Self {
+            cfg,
+            rng,
+            robots,
+            seeker,
+            pause_left: 0,
+            frame: 0,
+            tags: 0,
+            last: Snapshot {
+                frame: 0,
+                t: 0.0,
+                robots: [RobotState {
+                    pos: DVec2::ZERO,
+                    vel: DVec2::ZERO,
+                    theta: 0.0,
+                    omega: 0.0,
+                }; NUM_ROBOTS],
+                seeker,
+                pause_left: 0,
+                tag: None,
+                targets: [DVec2::ZERO; NUM_ROBOTS],
+                drew_target: [None; NUM_ROBOTS],
+            },
+        };
+        let mut drew = [None; NUM_ROBOTS];
+        for (i, slot) in drew.iter_mut().enumerate() {
+            if i != seeker {
+                *slot = Some(world.draw_target(i));
+            }
+        }
+        world.last = world.snapshot(None, drew);
+        Ok(world)
+    }
+
+    pub fn config(&self) -> &WorldConfig {
+        &self.cfg
+    }
+
+    /// The state after the last step (or the initial placement).
+    pub fn snapshot_ref(&self) -> &Snapshot {
+        &self.last
+    }
+
+    /// Tags so far.
+    pub fn tags(&self) -> u64 {
+        self.tags
+    }
+
+    /// Advances the game by one frame.
+    pub fn step(&mut self) -> &Snapshot {
+        let dt = self.cfg.dt();
+        let paused = self.pause_left > 0;
+        let mut drew = [None; NUM_ROBOTS];
+
+        // Behaviours act on the state at the start of the frame.
+        for i in 0..NUM_ROBOTS {
+            let desired = if i == self.seeker {
+                if paused {
+                    DVec2::ZERO
+                } else {
+                    let prey = self.closest_other(i);
+                    let to_prey = self.robots[prey].state.pos - self.robots[i].state.pos;
+                    // Full speed at the prey: a tag happens before contact, so no braking.
+                    to_prey.normalize_or_zero() * self.cfg.max_speed_mm_s
+                }
+            } else {
+                let robot = &self.robots[i];
+                let arrived =
+                    robot.state.pos.distance(robot.target) <= self.cfg.arrival_tolerance_mm;
+                if arrived || robot.frames_on_target >= self.cfg.give_up_frames {
+                    drew[i] = Some(self.draw_target(i));
+                }
+                let robot = &self.robots[i];
+                let to_target = robot.target - robot.state.pos;
+                let distance = to_target.length();
+                // Brake so as to stop at the target: v = √(2·a·d).
+                let speed = (2.0 * self.cfg.max_accel_mm_s2 * distance)
+                    .sqrt()
+                    .min(self.cfg.max_speed_mm_s);
+                to_target.normalize_or_zero() * speed
+            };
+            let robot = &mut self.robots[i];
+            let max_dv = self.cfg.max_accel_mm_s2 * dt;
+            robot.command += (desired - robot.command).clamp_length_max(max_dv);
+            if i == self.seeker && paused {
+                // Pausing means stopping: the planner does not ramp down.
+                robot.command = DVec2::ZERO;
+            }
+            robot.frames_on_target += 1;
+        }
+
+        for i in 0..NUM_ROBOTS {
+            let hold = i == self.seeker && paused;
+            self.actuate(i, hold);
+        }
+
+        let mut states: [RobotState; NUM_ROBOTS] = std::array::from_fn(|i| self.robots[i].state);
+        let immovable = paused.then_some(self.seeker);
+        physics::integrate(&mut states, dt);
+        physics::resolve_contacts(&mut states, &self.cfg, immovable);
+        for (robot, state) in self.robots.iter_mut().zip(states) {
+            robot.state = state;
+        }
+
+        if paused {
+            self.pause_left -= 1;
+        }
+        let mut tag = None;
+        if !paused {
+            let prey = self.closest_other(self.seeker);
+            let distance = self.robots[prey]
+                .state
+                .pos
+                .distance(self.robots[self.seeker].state.pos);
+            if distance <= self.cfg.tag_distance_mm {
+                let by = self.seeker;
+                tag = Some(Tag { by, tagged: prey });
+                self.tags += 1;
+                self.seeker = prey;
+                self.pause_left = self.cfg.pause_frames;
+                let new_seeker = &mut self.robots[prey];
+                new_seeker.command = DVec2::ZERO;
+                if self.cfg.dynamics == Dynamics::Ideal {
+                    new_seeker.state.vel = DVec2::ZERO;
+                    new_seeker.state.omega = 0.0;
+                }
+                // The old seeker turns passive and picks a target away from the new one.
+                drew[by] = Some(self.draw_target(by));
+            }
+        }
+
+        self.frame += 1;
+        self.last = self.snapshot(tag, drew);
+        &self.last
+    }
+
+    /// Applies this frame's command to robot `i`'s velocity and turning.
+    fn actuate(&mut self, i: usize, hold: bool) {
+        let dt = self.cfg.dt();
+        let max_turn = self.cfg.max_turn_rate_rad_s;
+        let dynamics = self.cfg.dynamics;
+        let noise = match dynamics {
+            Dynamics::Real(real) if real.velocity_noise_mm_s > 0.0 => {
+                Normal::new(0.0, real.velocity_noise_mm_s).ok()
+            }
+            _ => None,
+        };
+        let (nx, ny) = match noise {
+            Some(n) => (n.sample(&mut self.rng), n.sample(&mut self.rng)),
+            None => (0.0, 0.0),
+        };
+        let robot = &mut self.robots[i];
+        match dynamics {
+            Dynamics::Ideal => {
+                robot.state.vel = robot.command;
+            }
+            Dynamics::Real(real) => {
+                robot.in_flight.push_back(robot.command);
+                let applied = if robot.in_flight.len() > real.command_latency_frames as usize {
+                    robot.in_flight.pop_front().unwrap_or(DVec2::ZERO)
+                } else {
+                    DVec2::ZERO
+                };
+                let wanted = applied * robot.gain;
+                let max_dv = real.motor_accel_mm_s2 * dt;
+                robot.state.vel += (wanted - robot.state.vel).clamp_length_max(max_dv);
+                // Motors on a stopped robot do not jitter it.
+                if wanted != DVec2::ZERO || robot.state.vel.length() > 1.0 {
+                    robot.state.vel += DVec2::new(nx, ny);
+                } else if hold {
+                    robot.state.vel = DVec2::ZERO;
+                }
+            }
+        }
+        // Turn to face the direction of travel.
+        robot.state.omega = if hold || robot.state.vel.length() < 50.0 {
+            0.0
+        } else {
+            let heading = robot.state.vel.y.atan2(robot.state.vel.x);
+            (wrap_angle(heading - robot.state.theta) * 10.0).clamp(-max_turn, max_turn)
+        };
+    }
+
+    fn closest_other(&self, i: usize) -> usize {
+        let p = self.robots[i].state.pos;
+        (0..NUM_ROBOTS)
+            .filter(|&j| j != i)
+            .min_by(|&a, &b| {
+                let da = self.robots[a].state.pos.distance_squared(p);
+                let db = self.robots[b].state.pos.distance_squared(p);
+                da.total_cmp(&db)
+            })
+            .unwrap_or(i)
+    }
+
+    /// Draws robot `i` a target uniformly over the field, rejecting candidates within the
+    /// rejection radius of the seeker. Returns the seeker's position at the draw.
+    fn draw_target(&mut self, i: usize) -> DVec2 {
+        let seeker_pos = self.robots[self.seeker].state.pos;
+        let (xl, yl) = (self.cfg.x_limit(), self.cfg.y_limit());
+        let target = loop {
+            let candidate = DVec2::new(
+                self.rng.random_range(-xl..=xl),
+                self.rng.random_range(-yl..=yl),
+            );
+            // The circle of rejection covers at most π m² of the 13 m² field: this ends fast.
+            if candidate.distance(seeker_pos) >= self.cfg.target_rejection_mm {
+                break candidate;
+            }
+        };
+        self.robots[i].target = target;
+        self.robots[i].frames_on_target = 0;
+        seeker_pos
+    }
+
+    fn snapshot(&self, tag: Option<Tag>, drew_target: [Option<DVec2>; NUM_ROBOTS]) -> Snapshot {
+        Snapshot {
+            frame: self.frame,
+            t: self.frame as f64 * self.cfg.dt(),
+            robots: std::array::from_fn(|i| {
+                let mut s = self.robots[i].state;
+                s.theta = wrap_angle(s.theta);
+                s
+            }),
+            seeker: self.seeker,
+            pause_left: self.pause_left,
+            tag,
+            targets: std::array::from_fn(|i| self.robots[i].target),
+            drew_target,
+        }
+    }
+}
+
+/// Initial placement: no overlaps, and the passive robots at least the rejection radius from
+/// the seeker so that the game does not open with a tag.
+fn initial_positions(
+    cfg: &WorldConfig,
+    rng: &mut ChaCha8Rng,
+    seeker: usize,
+) -> [DVec2; NUM_ROBOTS] {
+    let (xl, yl) = (cfg.x_limit(), cfg.y_limit());
+    loop {
+        let p: [DVec2; NUM_ROBOTS] = std::array::from_fn(|_| {
+            DVec2::new(rng.random_range(-xl..=xl), rng.random_range(-yl..=yl))
+        });
+        let separated = (0..NUM_ROBOTS).all(|i| {
+            (0..NUM_ROBOTS).all(|j| {
+                let d = p[i].distance(p[j]);
+                let min = if i == seeker || j == seeker {
+                    cfg.target_rejection_mm
+                } else {
+                    3.0 * cfg.robot_radius_mm
+                };
+                i == j || d >= min
+            })
+        });
+        if separated {
+            return p;
+        }
+    }
+}
+
+/// Angle in (−π, π].
+pub(crate) fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w <= -PI { w + TAU } else { w }
+}
+
+impl World {
+    /// Convenience: advances `n` frames, returning the snapshots.
+    pub fn run(&mut self, n: usize) -> Vec<Snapshot> {
+        (0..n).map(|_| self.step().clone()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_angle_stays_in_half_open_interval() {
+        use std::f64::consts::PI;
+        for k in -20..=20 {
+            let a = k as f64 * 0.7;
+            let w = wrap_angle(a);
+            assert!(w > -PI && w <= PI, "{a} -> {w}");
+            assert!(
+                ((a - w) / (2.0 * PI)).fract().abs() < 1e-9
+                    || ((a - w) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9
+            );
+        }
+        assert_eq!(wrap_angle(PI), PI);
+        assert_eq!(wrap_angle(-PI), PI);
+    }
+}

@@ -1,0 +1,518 @@
+//! The RoboCup Small Size League's `SSL_LOG_FILE` format: a real match's ssl-vision output.
+//!
+//! Layout (all integers big-endian): the ASCII magic `SSL_LOG_FILE`, an int32 version (1), then
+//! records to the end of the file, each an int64 receive time (ns), an int32 message type, an
+//! int32 size and `size` bytes of protobuf. Types 2 (vision 2010) and 4 (vision 2014) both hold
+//! an `SSL_WrapperPacket` and repeat the same camera frames: we keep the first record of each
+//! (camera id, frame number).
+
+use std::collections::{BTreeMap, HashSet};
+
+use seeker_frames::{
+    CameraDetections, Detection, GroundTruth, Header, LABEL_UNKNOWN, MAX_DETECTIONS, StageStamps,
+    TEAM_BLUE, TEAM_YELLOW, VisionFrame,
+};
+
+use crate::protobuf::{Fields, WireError};
+
+pub const MAGIC: &[u8; 12] = b"SSL_LOG_FILE";
+pub const SUPPORTED_VERSION: i32 = 1;
+pub const TYPE_VISION_2010: i32 = 2;
+pub const TYPE_REFEREE_2013: i32 = 3;
+pub const TYPE_VISION_2014: i32 = 4;
+pub const TYPE_TRACKER_2020: i32 = 5;
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SslLogError {
+    #[error("not an SSL_LOG_FILE: expected the magic \"SSL_LOG_FILE\" at byte 0, found {found:?}")]
+    BadMagic { found: String },
+    #[error("SSL_LOG_FILE version {found} is not supported (expected {SUPPORTED_VERSION})")]
+    UnsupportedVersion { found: i32 },
+    #[error("SSL_LOG_FILE header is cut short: {len} bytes, expected at least 16")]
+    ShortHeader { len: usize },
+    #[error(
+        "record {index} at byte {offset}: header needs 16 bytes but only {remaining} remain (file truncated?)"
+    )]
+    RecordHeaderPastEof {
+        index: usize,
+        offset: usize,
+        remaining: usize,
+    },
+    #[error(
+        "record {index} at byte {offset}: size {size} runs past the end of the file ({remaining} bytes remain; file truncated?)"
+    )]
+    RecordPastEof {
+        index: usize,
+        offset: usize,
+        size: i64,
+        remaining: usize,
+    },
+    #[error("record {index} at byte {offset} (type {message_type}): bad protobuf: {source}")]
+    Protobuf {
+        index: usize,
+        offset: usize,
+        message_type: i32,
+        source: WireError,
+    },
+    #[error("record {index} at byte {offset}: detection frame lacks required field {field}")]
+    MissingField {
+        index: usize,
+        offset: usize,
+        field: &'static str,
+    },
+}
+
+/// One detected robot as decoded, before it is fitted into a fixed-size frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotDetection {
+    pub team: u8,
+    pub robot_id: u8,
+    pub confidence: f32,
+    pub x: f32,
+    pub y: f32,
+    /// NaN where the detection carried no orientation.
+    pub orientation: f32,
+}
+
+/// One camera's detection frame from the log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraFrame {
+    pub camera_id: u32,
+    pub frame_number: u32,
+    pub t_capture: f64,
+    pub t_sent: f64,
+    /// The logger's receive time, ns.
+    pub receive_ns: i64,
+    pub robots: Vec<RobotDetection>,
+}
+
+/// A decoded log.
+#[derive(Debug, Clone, Default)]
+pub struct SslLog {
+    /// Camera frames, deduplicated, in the order first received.
+    pub frames: Vec<CameraFrame>,
+    /// Records by message type.
+    pub records_by_type: BTreeMap<i32, usize>,
+    /// Vision records dropped as repeats of a (camera, frame number) already read.
+    pub duplicates: usize,
+    /// Robot detections without a robot id (they cannot be tracked).
+    pub detections_without_id: usize,
+    /// Detection frames with no detection message inside (geometry-only wrappers).
+    pub wrappers_without_detection: usize,
+}
+
+/// Decodes a whole log held in memory.
+pub fn parse(bytes: &[u8]) -> Result<SslLog, SslLogError> {
+    let magic_len = bytes.len().min(MAGIC.len());
+    if bytes[..magic_len] != MAGIC[..magic_len] {
+        return Err(bad_magic(bytes));
+    }
+    if bytes.len() < 16 {
+        return Err(SslLogError::ShortHeader { len: bytes.len() });
+    }
+    let version = i32::from_be_bytes(bytes[12..16].try_into().expect("4 bytes"));
+    if version != SUPPORTED_VERSION {
+        return Err(SslLogError::UnsupportedVersion { found: version });
+    }
+
+    let mut log = SslLog::default();
+    let mut seen = HashSet::new();
+    let mut offset = 16;
+    let mut index = 0;
+    while offset < bytes.len() {
+        let remaining = bytes.len() - offset;
+        if remaining < 16 {
+            return Err(SslLogError::RecordHeaderPastEof {
+                index,
+                offset,
+                remaining,
+            });
+        }
+        let receive_ns = i64::from_be_bytes(bytes[offset..offset + 8].try_into().expect("8"));
+        let message_type =
+            i32::from_be_bytes(bytes[offset + 8..offset + 12].try_into().expect("4"));
+        let size = i32::from_be_bytes(bytes[offset + 12..offset + 16].try_into().expect("4"));
+        let body_start = offset + 16;
+        if size < 0 || size as usize > bytes.len() - body_start {
+            return Err(SslLogError::RecordPastEof {
+                index,
+                offset,
+                size: size as i64,
+                remaining: bytes.len() - body_start,
+            });
+        }
+        let body = &bytes[body_start..body_start + size as usize];
+        *log.records_by_type.entry(message_type).or_default() += 1;
+        if message_type == TYPE_VISION_2010 || message_type == TYPE_VISION_2014 {
+            let ctx = RecordContext {
+                index,
+                offset,
+                message_type,
+            };
+            match decode_wrapper(body, receive_ns, &ctx, &mut log.detections_without_id)? {
+                Some(frame) => {
+                    if seen.insert((frame.camera_id, frame.frame_number)) {
+                        log.frames.push(frame);
+                    } else {
+                        log.duplicates += 1;
+                    }
+                }
+                None => log.wrappers_without_detection += 1,
+            }
+        }
+        offset = body_start + size as usize;
+        index += 1;
+    }
+    Ok(log)
+}
+
+fn bad_magic(bytes: &[u8]) -> SslLogError {
+    let head = &bytes[..bytes.len().min(12)];
+    SslLogError::BadMagic {
+        found: head.escape_ascii().to_string(),
+    }
+}
+
+struct RecordContext {
+    index: usize,
+    offset: usize,
+    message_type: i32,
+}
+
+impl RecordContext {
+    fn wire(&self, source: WireError) -> SslLogError {
+        SslLogError::Protobuf {
+            index: self.index,
+            offset: self.offset,
+            message_type: self.message_type,
+            source,
+        }
+    }
+    fn missing(&self, field: &'static str) -> SslLogError {
+        SslLogError::MissingField {
+            index: self.index,
+            offset: self.offset,
+            field,
+        }
+    }
+}
+
+/// `SSL_WrapperPacket`: detection = 1, geometry = 2.
+fn decode_wrapper(
+    body: &[u8],
+    receive_ns: i64,
+    ctx: &RecordContext,
+    without_id: &mut usize,
+) -> Result<Option<CameraFrame>, SslLogError> {
+    let mut detection = None;
+    for field in Fields::new(body) {
+        let (number, value) = field.map_err(|e| ctx.wire(e))?;
+        if number == 1 {
+            detection = value.as_bytes();
+        }
+    }
+    match detection {
+        Some(d) => decode_detection_frame(d, receive_ns, ctx, without_id).map(Some),
+        None => Ok(None),
+    }
+}
+
+/// `SSL_DetectionFrame`: frame_number = 1, t_capture = 2, t_sent = 3, camera_id = 4,
+/// robots_yellow = 6, robots_blue = 7.
+fn decode_detection_frame(
+    body: &[u8],
+    receive_ns: i64,
+    ctx: &RecordContext,
+    without_id: &mut usize,
+) -> Result<CameraFrame, SslLogError> {
+    let (mut frame_number, mut t_capture, mut t_sent, mut camera_id) = (None, None, None, None);
+    let mut robots = Vec::new();
+    for field in Fields::new(body) {
+        let (number, value) = field.map_err(|e| ctx.wire(e))?;
+        match number {
+            1 => frame_number = value.as_u32(),
+            2 => t_capture = value.as_f64(),
+            3 => t_sent = value.as_f64(),
+            4 => camera_id = value.as_u32(),
+            6 | 7 => {
+                let team = if number == 6 { TEAM_YELLOW } else { TEAM_BLUE };
+                let Some(robot) = value.as_bytes() else {
+                    continue;
+                };
+                match decode_robot(robot, team, ctx)? {
+                    Some(r) => robots.push(r),
+                    None => *without_id += 1,
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(CameraFrame {
+        camera_id: camera_id.ok_or_else(|| ctx.missing("camera_id"))?,
+        frame_number: frame_number.ok_or_else(|| ctx.missing("frame_number"))?,
+        t_capture: t_capture.ok_or_else(|| ctx.missing("t_capture"))?,
+        t_sent: t_sent.ok_or_else(|| ctx.missing("t_sent"))?,
+        receive_ns,
+        robots,
+    })
+}
+
+/// `SSL_DetectionRobot`: confidence = 1, robot_id = 2, x = 3, y = 4, orientation = 5.
+/// Returns `None` for a detection without a robot id.
+fn decode_robot(
+    body: &[u8],
+    team: u8,
+    ctx: &RecordContext,
+) -> Result<Option<RobotDetection>, SslLogError> {
+    let (mut confidence, mut robot_id, mut x, mut y, mut orientation) =
+        (None, None, None, None, None);
+    for field in Fields::new(body) {
+        let (number, value) = field.map_err(|e| ctx.wire(e))?;
+        match number {
+            1 => confidence = value.as_f32(),
+            2 => robot_id = value.as_u32(),
+            3 => x = value.as_f32(),
+            4 => y = value.as_f32(),
+            5 => orientation = value.as_f32(),
+            _ => {}
+        }
+    }
+    let Some(robot_id) = robot_id.and_then(|id| u8::try_from(id).ok()) else {
+        return Ok(None);
+    };
+    Ok(Some(RobotDetection {
+        team,
+        robot_id,
+        confidence: confidence.ok_or_else(|| ctx.missing("robot confidence"))?,
+        x: x.ok_or_else(|| ctx.missing("robot x"))?,
+        y: y.ok_or_else(|| ctx.missing("robot y"))?,
+        orientation: orientation.unwrap_or(f32::NAN),
+    }))
+}
+
+/// How the log's camera frames became [`VisionFrame`]s.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ConversionStats {
+    /// Detections beyond a frame's capacity, dropped lowest confidence first.
+    pub detections_dropped: usize,
+}
+
+impl SslLog {
+    /// One [`VisionFrame`] per camera frame, in capture-time order (the cameras run
+    /// unsynchronised, and the tracker must see time move forward). `seq` counts from 0;
+    /// `t_capture_ns` is the capture time since the first frame; the label is unknown.
+    pub fn vision_frames(&self) -> (Vec<VisionFrame>, ConversionStats) {
+        let mut order: Vec<&CameraFrame> = self.frames.iter().collect();
+        order.sort_by(|a, b| {
+            a.t_capture
+                .total_cmp(&b.t_capture)
+                .then(a.camera_id.cmp(&b.camera_id))
+        });
+        let t0 = order.first().map_or(0.0, |f| f.t_capture);
+        let mut stats = ConversionStats::default();
+        let frames = order
+            .iter()
+            .enumerate()
+            .map(|(seq, cam)| {
+                let mut frame: VisionFrame = bytemuck::Zeroable::zeroed();
+                let t_ns = ((cam.t_capture - t0) * 1e9).round().max(0.0) as u64;
+                frame.header = Header::new(seq as u64, t_ns, LABEL_UNKNOWN);
+                frame.t_frame = cam.t_capture;
+                frame.truth = GroundTruth::UNKNOWN;
+                frame.stamps = StageStamps::default();
+                let block = frame.push_camera().expect("an empty frame has room");
+                fill_camera(block, cam, &mut stats);
+                frame
+            })
+            .collect();
+        (frames, stats)
+    }
+
+    /// Capture-time span of the log, seconds.
+    pub fn duration_s(&self) -> f64 {
+        let (lo, hi) = self
+            .frames
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), f| {
+                (lo.min(f.t_capture), hi.max(f.t_capture))
+            });
+        if hi >= lo { hi - lo } else { 0.0 }
+    }
+}
+
+fn fill_camera(block: &mut CameraDetections, cam: &CameraFrame, stats: &mut ConversionStats) {
+    block.camera_id = cam.camera_id;
+    block.frame_number = cam.frame_number;
+    block.t_capture = cam.t_capture;
+    block.t_sent = cam.t_sent;
+    let mut robots = cam.robots.clone();
+    if robots.len() > MAX_DETECTIONS {
+        robots.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
+        stats.detections_dropped += robots.len() - MAX_DETECTIONS;
+        robots.truncate(MAX_DETECTIONS);
+    }
+    for r in robots {
+        block.push(Detection {
+            confidence: r.confidence,
+            x: r.x,
+            y: r.y,
+            orientation: r.orientation,
+            robot_id: r.robot_id,
+            team: r.team,
+            _reserved: [0; 2],
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::protobuf::encode;
+
+    fn robot(id: u32, x: f32) -> Vec<u8> {
+        let mut r = Vec::new();
+        encode::float(&mut r, 1, 0.9);
+        encode::uint(&mut r, 2, u64::from(id));
+        encode::float(&mut r, 3, x);
+        encode::float(&mut r, 4, -20.0);
+        encode::float(&mut r, 5, 0.5);
+        encode::float(&mut r, 6, 1.0);
+        encode::float(&mut r, 7, 1.0);
+        r
+    }
+
+    fn wrapper(camera: u32, frame: u32, t: f64, blue: &[Vec<u8>]) -> Vec<u8> {
+        let mut d = Vec::new();
+        encode::uint(&mut d, 1, u64::from(frame));
+        encode::double(&mut d, 2, t);
+        encode::double(&mut d, 3, t + 0.01);
+        encode::uint(&mut d, 4, u64::from(camera));
+        for r in blue {
+            encode::bytes(&mut d, 7, r);
+        }
+        let mut w = Vec::new();
+        encode::bytes(&mut w, 1, &d);
+        w
+    }
+
+    pub(crate) fn log_file(records: &[(i32, Vec<u8>)]) -> Vec<u8> {
+        let mut out = MAGIC.to_vec();
+        out.extend_from_slice(&1i32.to_be_bytes());
+        for (i, (ty, body)) in records.iter().enumerate() {
+            out.extend_from_slice(&(i as i64 * 1000).to_be_bytes());
+            out.extend_from_slice(&ty.to_be_bytes());
+            out.extend_from_slice(&(body.len() as i32).to_be_bytes());
+            out.extend_from_slice(body);
+        }
+        out
+    }
+
+    #[test]
+    fn reads_frames_and_drops_the_type_2_repeat_of_a_type_4_frame() {
+        let a = wrapper(0, 10, 100.0, &[robot(1, 5.0), robot(2, 6.0)]);
+        let b = wrapper(1, 20, 100.005, &[robot(1, 7.0)]);
+        let bytes = log_file(&[
+            (TYPE_VISION_2010, a.clone()),
+            (TYPE_VISION_2014, a),
+            (TYPE_REFEREE_2013, vec![1, 2, 3]),
+            (TYPE_VISION_2014, b),
+        ]);
+        let log = parse(&bytes).unwrap();
+        assert_eq!(log.frames.len(), 2);
+        assert_eq!(log.duplicates, 1);
+        assert_eq!(log.records_by_type[&TYPE_VISION_2014], 2);
+        assert_eq!(log.frames[0].robots[1].x, 6.0);
+        assert_eq!(log.frames[0].robots[0].team, TEAM_BLUE);
+        let (vf, stats) = log.vision_frames();
+        assert_eq!(stats.detections_dropped, 0);
+        assert_eq!(vf.len(), 2);
+        assert_eq!(vf[1].header.seq, 1);
+        assert_eq!(vf[1].header.t_capture_ns, 5_000_000);
+        assert_eq!(vf[1].cameras()[0].camera_id, 1);
+        assert_eq!(vf[0].cameras()[0].robots().len(), 2);
+        assert_eq!(vf[0].header.truth_seeker, LABEL_UNKNOWN);
+    }
+
+    #[test]
+    fn bad_magic_is_named() {
+        let err = parse(b"NOT_A_LOG_FILE_AT_ALL").unwrap_err();
+        assert!(matches!(err, SslLogError::BadMagic { .. }));
+        assert!(err.to_string().contains("NOT_A_LOG_FI"), "{err}");
+    }
+
+    #[test]
+    fn wrong_version_is_named() {
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&7i32.to_be_bytes());
+        assert_eq!(
+            parse(&bytes).unwrap_err(),
+            SslLogError::UnsupportedVersion { found: 7 }
+        );
+    }
+
+    #[test]
+    fn a_record_running_past_eof_is_an_error_with_its_offset() {
+        let mut bytes = log_file(&[(TYPE_VISION_2014, wrapper(0, 1, 1.0, &[robot(3, 1.0)]))]);
+        bytes.truncate(bytes.len() - 5);
+        match parse(&bytes).unwrap_err() {
+            SslLogError::RecordPastEof { index, offset, .. } => {
+                assert_eq!(index, 0);
+                assert_eq!(offset, 16);
+            }
+            other => panic!("expected RecordPastEof, got {other}"),
+        }
+        let mut bytes = log_file(&[(TYPE_REFEREE_2013, vec![0; 4])]);
+        bytes.extend_from_slice(&[0; 7]);
+        assert!(matches!(
+            parse(&bytes).unwrap_err(),
+            SslLogError::RecordHeaderPastEof { index: 1, .. }
+        ));
+    }
+
+    #[test]
+    fn a_negative_size_is_an_error() {
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&1i32.to_be_bytes());
+        bytes.extend_from_slice(&0i64.to_be_bytes());
+        bytes.extend_from_slice(&4i32.to_be_bytes());
+        bytes.extend_from_slice(&(-3i32).to_be_bytes());
+        assert!(matches!(
+            parse(&bytes).unwrap_err(),
+            SslLogError::RecordPastEof { size: -3, .. }
+        ));
+    }
+
+    #[test]
+    fn corrupt_protobuf_is_an_error_not_a_panic() {
+        let bytes = log_file(&[(TYPE_VISION_2014, vec![0x0a, 0xff, 0xff, 0x03, 0x01])]);
+        assert!(matches!(
+            parse(&bytes).unwrap_err(),
+            SslLogError::Protobuf { .. }
+        ));
+    }
+
+    #[test]
+    fn a_detection_frame_without_camera_id_is_refused() {
+        let mut d = Vec::new();
+        encode::uint(&mut d, 1, 5);
+        encode::double(&mut d, 2, 1.0);
+        encode::double(&mut d, 3, 1.0);
+        let mut w = Vec::new();
+        encode::bytes(&mut w, 1, &d);
+        let err = parse(&log_file(&[(TYPE_VISION_2014, w)])).unwrap_err();
+        assert!(err.to_string().contains("camera_id"), "{err}");
+    }
+
+    #[test]
+    fn crowded_frames_keep_the_most_confident_detections() {
+        let robots: Vec<_> = (0..30u32).map(|i| robot(i % 16, i as f32)).collect();
+        let log = parse(&log_file(&[(
+            TYPE_VISION_2014,
+            wrapper(0, 1, 1.0, &robots),
+        )]))
+        .unwrap();
+        let (vf, stats) = log.vision_frames();
+        assert_eq!(stats.detections_dropped, 30 - MAX_DETECTIONS);
+        assert_eq!(vf[0].cameras()[0].robots().len(), MAX_DETECTIONS);
+    }
+}

@@ -1,0 +1,91 @@
+//! The reader and the calibration on the real RoboCup 2022 log (skipped where it is absent).
+
+use seeker_frames::TEAM_BLUE;
+use seeker_vision::{VisionConfig, calibrate, real_log_path, ssl_log};
+
+fn real_log() -> Option<ssl_log::SslLog> {
+    let Some(path) = real_log_path() else {
+        eprintln!("SKIPPED: the real SSL log is not beside the repository (set SEEKER_SSL_LOG)");
+        return None;
+    };
+    let bytes = std::fs::read(&path).expect("real log readable");
+    Some(ssl_log::parse(&bytes).expect("real log parses"))
+}
+
+#[test]
+fn the_real_log_decodes_as_its_notes_describe() {
+    let Some(log) = real_log() else { return };
+    assert_eq!(log.records_by_type[&ssl_log::TYPE_VISION_2010], 734);
+    assert_eq!(log.records_by_type[&ssl_log::TYPE_VISION_2014], 734);
+    assert_eq!(log.records_by_type[&ssl_log::TYPE_REFEREE_2013], 396);
+    assert_eq!(log.records_by_type[&ssl_log::TYPE_TRACKER_2020], 400);
+    for cam in [0, 1] {
+        let frames: Vec<_> = log.frames.iter().filter(|f| f.camera_id == cam).collect();
+        assert_eq!(frames.len(), 366, "camera {cam}");
+    }
+    let frame = log
+        .frames
+        .iter()
+        .find(|f| f.camera_id == 1 && f.frame_number == 1_045_697)
+        .expect("the sample frame");
+    let r = frame
+        .robots
+        .iter()
+        .find(|r| r.team == TEAM_BLUE && r.robot_id == 7)
+        .expect("blue 7");
+    assert!((r.x - 3580.82).abs() < 0.01 && (r.y - 1034.09).abs() < 0.01);
+    assert!((r.orientation - 0.01845).abs() < 1e-5 && (r.confidence - 0.9524).abs() < 1e-4);
+    let (frames, stats) = log.vision_frames();
+    assert_eq!(frames.len(), 732);
+    assert_eq!(stats.detections_dropped, 0);
+    assert!(frames.windows(2).all(|w| w[0].t_frame <= w[1].t_frame));
+}
+
+/// The camera model's defaults are the real log's figures: change one and this says by how
+/// much it left the measurement.
+#[test]
+fn the_camera_model_defaults_are_the_real_logs_figures() {
+    let Some(log) = real_log() else { return };
+    let c = calibrate(&log).expect("detections");
+    let d = VisionConfig::default();
+    let close = |name: &str, model: f64, measured: f64, rel: f64| {
+        assert!(
+            (model - measured).abs() <= rel * measured.abs(),
+            "{name}: model {model} against measured {measured} (tolerance {:.0} %)",
+            rel * 100.0
+        );
+    };
+    close("noise at rest", d.noise_at_rest_mm, c.noise_at_rest_mm, 0.2);
+    close("noise per m/s", d.noise_per_m_s_mm, c.noise_per_m_s_mm, 0.3);
+    let stationary = c.position_sigma_mm.expect("stationary windows").median;
+    close("stationary σ", d.noise_at_rest_mm, stationary, 0.25);
+    close(
+        "orientation σ",
+        d.orientation_sigma_rad,
+        c.orientation_sigma_rad.unwrap().median,
+        0.2,
+    );
+    close("confidence", d.confidence_mean, c.confidence_mean, 0.01);
+    close("latency", d.latency_mean_s, c.latency_mean_s, 0.05);
+    close("latency σ", d.latency_sigma_s, c.latency_sigma_s, 0.1);
+    close(
+        "capture jitter",
+        d.capture_jitter_s,
+        c.capture_jitter_s,
+        0.2,
+    );
+    // None seen: the default is the rule-of-three bound on what n detections could hide.
+    assert_eq!(c.dropout_rate, 0.0);
+    let bound = 3.0 / c.detections as f64;
+    assert!(
+        d.dropout_rate > 0.0 && d.dropout_rate <= bound,
+        "dropout {} against bound {bound}",
+        d.dropout_rate
+    );
+    let measured = c.camera_offset_mm.expect("a robot seen by both cameras");
+    let scale = 4000.0 / seeker_vision::camera::REAL_LOG_FIELD_LENGTH_MM;
+    for axis in 0..2 {
+        let model = d.cameras[0].offset_mm[axis] - d.cameras[1].offset_mm[axis];
+        close("camera offset", model, measured[axis] * scale, 0.3);
+    }
+}
