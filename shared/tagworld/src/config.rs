@@ -67,6 +67,8 @@ pub struct WorldConfig {
     pub max_accel_mm_s2: f64,
     /// Top turning rate, rad/s (robots turn to face where they drive).
     pub max_turn_rate_rad_s: f64,
+    /// Angular acceleration limit, rad/s².
+    pub max_angular_accel_rad_s2: f64,
     /// Frame rate, Hz (paper: 60).
     pub rate_hz: f64,
     pub dynamics: Dynamics,
@@ -87,6 +89,7 @@ impl WorldConfig {
             max_speed_mm_s: 1000.0,
             max_accel_mm_s2: 2000.0,
             max_turn_rate_rad_s: 4.0,
+            max_angular_accel_rad_s2: 20.0,
             rate_hz: 60.0,
             dynamics: Dynamics::Ideal,
         }
@@ -125,6 +128,7 @@ impl WorldConfig {
             ("max_speed_mm_s", self.max_speed_mm_s),
             ("max_accel_mm_s2", self.max_accel_mm_s2),
             ("max_turn_rate_rad_s", self.max_turn_rate_rad_s),
+            ("max_angular_accel_rad_s2", self.max_angular_accel_rad_s2),
             ("rate_hz", self.rate_hz),
         ];
         for (name, value) in positive {

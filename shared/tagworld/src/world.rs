@@ -282,13 +282,21 @@ impl World {
                 }
             }
         }
-        // Turn to face the direction of travel.
-        robot.state.omega = if hold || robot.state.vel.length() < 50.0 {
+        // Turn to face the direction of travel, as fast as the turn limits allow and braking
+        // so as to stop on the heading: ω = √(2·α·|error|).
+        let max_alpha = self.cfg.max_angular_accel_rad_s2;
+        let wanted_omega = if hold || robot.state.vel.length() < 50.0 {
             0.0
         } else {
             let heading = robot.state.vel.y.atan2(robot.state.vel.x);
-            (wrap_angle(heading - robot.state.theta) * 10.0).clamp(-max_turn, max_turn)
+            let error = wrap_angle(heading - robot.state.theta);
+            error.signum() * (2.0 * max_alpha * error.abs()).sqrt().min(max_turn)
         };
+        robot.state.omega +=
+            (wanted_omega - robot.state.omega).clamp(-max_alpha * dt, max_alpha * dt);
+        if hold && dynamics == Dynamics::Ideal {
+            robot.state.omega = 0.0;
+        }
     }
 
     fn closest_other(&self, i: usize) -> usize {

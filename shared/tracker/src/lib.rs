@@ -1,1 +1,13 @@
+//! The EKF tracker: turns camera detections into the three robots' smoothed pose and velocity.
+//!
+//! Per robot (team, id) a constant-velocity filter ([`ekf::RobotFilter`]) over (x, y, θ, vx,
+//! vy, ω) with white-acceleration process noise; measurements (x, y, θ) with the angle
+//! unwrapped; cameras applied one after another in capture order, the robot's primary camera
+//! at full weight and any other at the weight of the cameras' calibration disagreement;
+//! Mahalanobis gating of outliers; prediction only when a robot is missed; a restart after
+//! 0.5 s without an accepted detection.
 
+pub mod ekf;
+mod tracker;
+
+pub use tracker::{RobotKey, Tracker, TrackerConfig, TrackerStats};

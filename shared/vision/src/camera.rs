@@ -22,11 +22,6 @@ use seeker_tagworld::Snapshot;
 /// same game whether or not it is watched.
 const CAMERA_STREAM: u64 = 0x5eed_ca4e_7a60_0001;
 
-/// Length of the field the real log was recorded on (RoboCup 2022 division A), mm. The real
-/// log's inter-camera offset is scaled by our field's length over this one: a camera's
-/// calibration error grows with the area it covers.
-pub const REAL_LOG_FIELD_LENGTH_MM: f64 = 12_040.0;
-
 /// One camera: the slice of the field it covers along x and its calibration error.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CameraLayout {
@@ -34,8 +29,9 @@ pub struct CameraLayout {
     /// Robot centres with x in [x_min_mm, x_max_mm] are in view.
     pub x_min_mm: f64,
     pub x_max_mm: f64,
-    /// Constant error this camera adds to every position, mm. The default pair differs by the
-    /// real log's inter-camera offset (−16, −27 mm) scaled to our field (× 4.0 / 12.04 m).
+    /// Constant error this camera adds to every position, mm. The default pair differs by 2 mm
+    /// in the direction of the real log's inter-camera offset (−16, −27 mm, measured on a
+    /// 12 m competition field with cameras 6 m up): small, as on the paper's 4 m lab field.
     pub offset_mm: [f64; 2],
 }
 
@@ -79,13 +75,13 @@ impl Default for VisionConfig {
                     camera_id: 0,
                     x_min_mm: -2100.0,
                     x_max_mm: 250.0,
-                    offset_mm: [-2.7, -4.5],
+                    offset_mm: [-0.5, -0.85],
                 },
                 CameraLayout {
                     camera_id: 1,
                     x_min_mm: -250.0,
                     x_max_mm: 2100.0,
-                    offset_mm: [2.7, 4.5],
+                    offset_mm: [0.5, 0.85],
                 },
             ],
             noise_at_rest_mm: 0.5,

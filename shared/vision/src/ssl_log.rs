@@ -99,6 +99,8 @@ pub struct SslLog {
     pub detections_without_id: usize,
     /// Detection frames with no detection message inside (geometry-only wrappers).
     pub wrappers_without_detection: usize,
+    /// Field length and width from the last geometry message, mm.
+    pub field_size_mm: Option<(f64, f64)>,
 }
 
 /// Decodes a whole log held in memory.
@@ -149,7 +151,11 @@ pub fn parse(bytes: &[u8]) -> Result<SslLog, SslLogError> {
                 offset,
                 message_type,
             };
-            match decode_wrapper(body, receive_ns, &ctx, &mut log.detections_without_id)? {
+            let wrapper = decode_wrapper(body, receive_ns, &ctx, &mut log.detections_without_id)?;
+            if let Some(size) = wrapper.field_size {
+                log.field_size_mm = Some(size);
+            }
+            match wrapper.detection {
                 Some(frame) => {
                     if seen.insert((frame.camera_id, frame.frame_number)) {
                         log.frames.push(frame);
@@ -197,24 +203,66 @@ impl RecordContext {
     }
 }
 
+struct Wrapper {
+    detection: Option<CameraFrame>,
+    field_size: Option<(f64, f64)>,
+}
+
 /// `SSL_WrapperPacket`: detection = 1, geometry = 2.
 fn decode_wrapper(
     body: &[u8],
     receive_ns: i64,
     ctx: &RecordContext,
     without_id: &mut usize,
-) -> Result<Option<CameraFrame>, SslLogError> {
-    let mut detection = None;
+) -> Result<Wrapper, SslLogError> {
+    let (mut detection, mut geometry) = (None, None);
     for field in Fields::new(body) {
         let (number, value) = field.map_err(|e| ctx.wire(e))?;
-        if number == 1 {
-            detection = value.as_bytes();
+        match number {
+            1 => detection = value.as_bytes(),
+            2 => geometry = value.as_bytes(),
+            _ => {}
         }
     }
-    match detection {
-        Some(d) => decode_detection_frame(d, receive_ns, ctx, without_id).map(Some),
-        None => Ok(None),
+    let detection = match detection {
+        Some(d) => Some(decode_detection_frame(d, receive_ns, ctx, without_id)?),
+        None => None,
+    };
+    let field_size = match geometry {
+        Some(g) => decode_field_size(g, ctx)?,
+        None => None,
+    };
+    Ok(Wrapper {
+        detection,
+        field_size,
+    })
+}
+
+/// `SSL_GeometryData.field` (1) → `SSL_GeometryFieldSize`: field_length = 1, field_width = 2.
+fn decode_field_size(body: &[u8], ctx: &RecordContext) -> Result<Option<(f64, f64)>, SslLogError> {
+    let mut field = None;
+    for f in Fields::new(body) {
+        let (number, value) = f.map_err(|e| ctx.wire(e))?;
+        if number == 1 {
+            field = value.as_bytes();
+        }
     }
+    let Some(field) = field else { return Ok(None) };
+    let (mut length, mut width) = (None, None);
+    for f in Fields::new(field) {
+        let (number, value) = f.map_err(|e| ctx.wire(e))?;
+        // int32 on the wire: a varint, negative values sign-extended to 64 bits.
+        let v = match value {
+            crate::protobuf::Value::Varint(v) => Some(v as i64 as f64),
+            _ => None,
+        };
+        match number {
+            1 => length = v,
+            2 => width = v,
+            _ => {}
+        }
+    }
+    Ok(length.zip(width))
 }
 
 /// `SSL_DetectionFrame`: frame_number = 1, t_capture = 2, t_sent = 3, camera_id = 4,

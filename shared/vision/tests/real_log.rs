@@ -82,10 +82,17 @@ fn the_camera_model_defaults_are_the_real_logs_figures() {
         "dropout {} against bound {bound}",
         d.dropout_rate
     );
+    // The model's cameras disagree in the direction the real ones do, by less.
     let measured = c.camera_offset_mm.expect("a robot seen by both cameras");
-    let scale = 4000.0 / seeker_vision::camera::REAL_LOG_FIELD_LENGTH_MM;
-    for axis in 0..2 {
-        let model = d.cameras[0].offset_mm[axis] - d.cameras[1].offset_mm[axis];
-        close("camera offset", model, measured[axis] * scale, 0.3);
-    }
+    let model = [0, 1].map(|a| d.cameras[0].offset_mm[a] - d.cameras[1].offset_mm[a]);
+    let norm = |v: [f64; 2]| v[0].hypot(v[1]);
+    let cosine = (model[0] * measured[0] + model[1] * measured[1]) / (norm(model) * norm(measured));
+    assert!(
+        cosine > 0.99,
+        "camera offset direction: model {model:?}, measured {measured:?}"
+    );
+    assert!(
+        norm(model) < norm(measured),
+        "the model's offset is the small one"
+    );
 }

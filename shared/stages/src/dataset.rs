@@ -1,0 +1,154 @@
+//! Datasets: the source and tracker stages chained in one process, with what they measured.
+
+use serde::Serialize;
+
+use seeker_frames::{NUM_ROBOTS, TRACK_UNTRACKED, TrackFrame, VisionFrame};
+use seeker_tagworld::{ConfigError, Snapshot};
+
+use crate::{SourceConfig, TrackerStage, VisionSource};
+
+/// Detections further than this from the truth are the camera model's outliers (displaced
+/// 100–500 mm); the raw-detection RMSE is quoted without them, as the tracker's gate is.
+pub const OUTLIER_MM: f64 = 50.0;
+
+/// How well the tracker followed the truth.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct TrackingReport {
+    /// Tracked position against the truth at the frame's time, mm.
+    pub position_rmse_mm: f64,
+    /// Raw detections (outliers excluded) against the truth at their capture time, mm.
+    pub raw_rmse_mm: f64,
+    /// `position_rmse_mm / raw_rmse_mm`: below 1 when tracking beats the raw detections.
+    pub rmse_ratio: f64,
+    /// Raw detections including outliers, mm.
+    pub raw_rmse_with_outliers_mm: f64,
+    pub velocity_rmse_mm_s: f64,
+    pub mean_nis: f64,
+    pub gate_accept_rate: f64,
+    pub detections: u64,
+    pub gated: u64,
+    pub invalid: u64,
+    pub resets: u64,
+    /// Robot-frames with no usable track.
+    pub untracked_robot_frames: u64,
+}
+
+/// What a generated dataset holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DatasetSummary {
+    pub source: String,
+    pub seed: u64,
+    pub frames: u64,
+    pub seconds: f64,
+    pub tags: u64,
+    pub tags_per_minute: f64,
+    /// Frames with each robot as seeker.
+    pub label_counts: [u64; NUM_ROBOTS],
+    /// `None` for the `sim` source (no tracker).
+    pub tracking: Option<TrackingReport>,
+}
+
+#[derive(Debug, Default)]
+struct Accumulator {
+    pos_sq: f64,
+    pos_n: u64,
+    vel_sq: f64,
+    raw_sq: f64,
+    raw_n: u64,
+    raw_all_sq: f64,
+    raw_all_n: u64,
+    untracked: u64,
+}
+
+impl Accumulator {
+    fn add_detections(&mut self, vision: &VisionFrame, truth: &Snapshot) {
+        for cam in vision.cameras() {
+            let dt = cam.t_capture - truth.t;
+            for d in cam.robots() {
+                let Some(r) = truth.robots.get(d.robot_id as usize) else {
+                    continue;
+                };
+                let at = r.pos + r.vel * dt;
+                let e2 = (d.x as f64 - at.x).powi(2) + (d.y as f64 - at.y).powi(2);
+                self.raw_all_sq += e2;
+                self.raw_all_n += 1;
+                if e2.sqrt() < OUTLIER_MM {
+                    self.raw_sq += e2;
+                    self.raw_n += 1;
+                }
+            }
+        }
+    }
+
+    fn add_track(&mut self, track: &TrackFrame, truth: &Snapshot) {
+        for (r, t) in track.robots.iter().zip(&truth.robots) {
+            if r.status == TRACK_UNTRACKED {
+                self.untracked += 1;
+                continue;
+            }
+            self.pos_sq += (r.x as f64 - t.pos.x).powi(2) + (r.y as f64 - t.pos.y).powi(2);
+            self.vel_sq += (r.vx as f64 - t.vel.x).powi(2) + (r.vy as f64 - t.vel.y).powi(2);
+            self.pos_n += 1;
+        }
+    }
+}
+
+/// Runs `cfg`'s source and tracker for `frames` ticks from `seed`: the labelled
+/// [`TrackFrame`]s of a training dataset, and what was measured on the way. `progress` is
+/// called with the frames done so far.
+pub fn generate(
+    cfg: &SourceConfig,
+    seed: u64,
+    frames: u64,
+    mut progress: impl FnMut(u64),
+) -> Result<(Vec<TrackFrame>, DatasetSummary), ConfigError> {
+    let mut source = VisionSource::new(cfg, seed)?;
+    let mut tracker = TrackerStage::for_source(cfg.kind, cfg.tracker);
+    let mut out = Vec::with_capacity(frames as usize);
+    let mut acc = Accumulator::default();
+    let mut label_counts = [0u64; NUM_ROBOTS];
+    for i in 0..frames {
+        let (vision, truth) = source.next_frame(None);
+        let track = tracker.process(&vision);
+        acc.add_detections(&vision, truth);
+        acc.add_track(&track, truth);
+        label_counts[truth.seeker] += 1;
+        out.push(track);
+        if i % 1000 == 999 {
+            progress(i + 1);
+        }
+    }
+    progress(frames);
+
+    let seconds = frames as f64 * cfg.world.dt();
+    let tags = source.world().tags();
+    let tracking = tracker.stats().map(|s| {
+        let position_rmse_mm = (acc.pos_sq / acc.pos_n as f64).sqrt();
+        let raw_rmse_mm = (acc.raw_sq / acc.raw_n as f64).sqrt();
+        TrackingReport {
+            position_rmse_mm,
+            raw_rmse_mm,
+            rmse_ratio: position_rmse_mm / raw_rmse_mm,
+            raw_rmse_with_outliers_mm: (acc.raw_all_sq / acc.raw_all_n as f64).sqrt(),
+            velocity_rmse_mm_s: (acc.vel_sq / acc.pos_n as f64).sqrt(),
+            mean_nis: s.mean_nis(),
+            gate_accept_rate: s.gate_accept_rate(),
+            detections: s.detections,
+            gated: s.gated,
+            invalid: s.invalid,
+            resets: s.resets,
+            untracked_robot_frames: acc.untracked,
+        }
+    });
+    let summary = DatasetSummary {
+        source: cfg.kind.name().to_string(),
+        seed,
+        frames,
+        seconds,
+        tags,
+        tags_per_minute: tags as f64 / (seconds / 60.0),
+        label_counts,
+        tracking,
+    };
+    Ok((out, summary))
+}
