@@ -1,1 +1,421 @@
+//! Recordings: MCAP files of Seeker frames.
+//!
+//! One channel per frame type (its [`Frame::TOPIC`]); each message is the frame's raw
+//! little-endian bytes; each channel's schema names the frame type and carries its layout
+//! version and size as JSON; a metadata record named [`METADATA_NAME`] holds the source, seed
+//! and parameters. Readers check type, version and size before they trust a byte, and fail
+//! with an error that names what was expected and what was found.
 
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use seeker_frames::{Frame, FrameError};
+
+/// The metadata record's name.
+pub const METADATA_NAME: &str = "seeker";
+/// Schema and message encoding of every Seeker channel.
+pub const ENCODING: &str = "seeker-frame";
+/// What every MCAP file starts with.
+pub const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// A channel's schema data: what a reader checks before it casts a byte.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FrameSchema {
+    pub type_name: String,
+    pub layout_version: u32,
+    pub size: usize,
+    pub byte_order: String,
+}
+
+impl FrameSchema {
+    pub fn of<F: Frame>() -> Self {
+        Self {
+            type_name: F::TYPE_NAME.to_string(),
+            layout_version: F::LAYOUT_VERSION,
+            size: std::mem::size_of::<F>(),
+            byte_order: "little".to_string(),
+        }
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "{} v{} ({} bytes)",
+            self.type_name, self.layout_version, self.size
+        )
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not an MCAP recording: expected the MCAP magic, found {found:?}")]
+    NotMcap { path: PathBuf, found: String },
+    #[error("{path}: corrupt or truncated MCAP recording: {source}")]
+    Mcap {
+        path: PathBuf,
+        source: mcap::McapError,
+    },
+    #[error("{path}: channel {topic:?} has schema {found:?}, which is not Seeker's: {detail}")]
+    ForeignSchema {
+        path: PathBuf,
+        topic: String,
+        found: String,
+        detail: String,
+    },
+    #[error("{path}: no {expected} channel {topic:?} in the recording (it has: {found})")]
+    MissingChannel {
+        path: PathBuf,
+        topic: &'static str,
+        expected: String,
+        found: String,
+    },
+    #[error("{path}: channel {topic:?} holds {found}, expected {expected}")]
+    SchemaMismatch {
+        path: PathBuf,
+        topic: String,
+        expected: String,
+        found: String,
+    },
+    #[error("{path}: message {index} on {topic:?} is {found} bytes, expected {expected}")]
+    MessageSize {
+        path: PathBuf,
+        topic: String,
+        index: usize,
+        expected: usize,
+        found: usize,
+    },
+    #[error("{path}: message {index} on {topic:?}: {source}")]
+    BadFrame {
+        path: PathBuf,
+        topic: String,
+        index: usize,
+        source: FrameError,
+    },
+    #[error("{path}: no {METADATA_NAME:?} metadata record: not a recording Seeker wrote")]
+    MissingMetadata { path: PathBuf },
+}
+
+/// What a recording says about itself (its metadata record), key by key.
+pub type Metadata = BTreeMap<String, String>;
+
+/// Writes frames to an MCAP file, a channel per frame type, as they come.
+pub struct RecordingWriter<W: Write + Seek = BufWriter<File>> {
+    writer: mcap::Writer<W>,
+    channels: BTreeMap<&'static str, u16>,
+    sequence: BTreeMap<u16, u32>,
+    path: PathBuf,
+}
+
+impl RecordingWriter<BufWriter<File>> {
+    /// Creates `path` (replacing it) and writes the metadata record first.
+    pub fn create(path: &Path, metadata: &Metadata) -> Result<Self, RecordError> {
+        let file = File::create(path).map_err(|source| RecordError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::new(BufWriter::new(file), path, metadata)
+    }
+}
+
+impl<W: Write + Seek> RecordingWriter<W> {
+    pub fn new(sink: W, path: &Path, metadata: &Metadata) -> Result<Self, RecordError> {
+        let mcap_err = |source| RecordError::Mcap {
+            path: path.to_owned(),
+            source,
+        };
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("seeker")
+            .create(sink)
+            .map_err(mcap_err)?;
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: METADATA_NAME.to_string(),
+                metadata: metadata.clone(),
+            })
+            .map_err(mcap_err)?;
+        Ok(Self {
+            writer,
+            channels: BTreeMap::new(),
+            sequence: BTreeMap::new(),
+            path: path.to_owned(),
+        })
+    }
+
+    fn channel<F: Frame>(&mut self) -> Result<u16, RecordError> {
+        if let Some(&id) = self.channels.get(F::TOPIC) {
+            return Ok(id);
+        }
+        let schema = serde_json::to_vec(&FrameSchema::of::<F>()).expect("schema serialises");
+        let mcap_err = |source| RecordError::Mcap {
+            path: self.path.clone(),
+            source,
+        };
+        let schema_id = self
+            .writer
+            .add_schema(F::TYPE_NAME, ENCODING, &schema)
+            .map_err(mcap_err)?;
+        let id = self
+            .writer
+            .add_channel(schema_id, F::TOPIC, ENCODING, &BTreeMap::new())
+            .map_err(mcap_err)?;
+        self.channels.insert(F::TOPIC, id);
+        Ok(id)
+    }
+
+    /// Appends one frame to its type's channel; its log time is the header's capture time.
+    pub fn write<F: Frame>(&mut self, frame: &F) -> Result<(), RecordError> {
+        let channel_id = self.channel::<F>()?;
+        let sequence = self.sequence.entry(channel_id).or_insert(0);
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: *sequence,
+            log_time: frame.header().t_capture_ns,
+            publish_time: frame.header().t_capture_ns,
+        };
+        *sequence = sequence.wrapping_add(1);
+        self.writer
+            .write_to_known_channel(&header, frame.as_bytes())
+            .map_err(|source| RecordError::Mcap {
+                path: self.path.clone(),
+                source,
+            })
+    }
+
+    /// Writes the summary and footer. A recording not finished is truncated and will not open.
+    pub fn finish(mut self) -> Result<(), RecordError> {
+        let path = self.path.clone();
+        self.writer
+            .finish()
+            .map_err(|source| RecordError::Mcap { path: path.clone(), source })?;
+        let mut sink = self.writer.into_inner();
+        sink.flush().map_err(|source| RecordError::Io { path, source })
+    }
+}
+
+/// A channel as found in a recording.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct ChannelInfo {
+    pub topic: String,
+    pub schema: FrameSchema,
+    pub messages: usize,
+    pub first_log_time_ns: Option<u64>,
+    pub last_log_time_ns: Option<u64>,
+}
+
+/// A whole recording in memory, checked on the way in.
+#[derive(Debug, Clone)]
+pub struct Recording {
+    pub path: PathBuf,
+    pub metadata: Metadata,
+    channels: Vec<ChannelInfo>,
+    /// Each channel's messages, back to back (all messages of a channel have its schema's size).
+    payloads: Vec<Vec<u8>>,
+}
+
+impl Recording {
+    /// Reads and checks `path`: MCAP framing and CRCs, Seeker schemas, message sizes.
+    pub fn open(path: &Path) -> Result<Self, RecordError> {
+        let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_bytes(&bytes, path)
+    }
+
+    pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Self, RecordError> {
+        if !bytes.starts_with(MCAP_MAGIC) {
+            let head = &bytes[..bytes.len().min(MCAP_MAGIC.len())];
+            return Err(RecordError::NotMcap {
+                path: path.to_owned(),
+                found: head.escape_ascii().to_string(),
+            });
+        }
+        let mcap_err = |source| RecordError::Mcap {
+            path: path.to_owned(),
+            source,
+        };
+        let records = mcap::read::ChunkFlattener::new_with_options(
+            bytes,
+            mcap::read::Options::ValidateChunkCrcs.into(),
+        )
+        .map_err(mcap_err)?;
+
+        let mut schemas: BTreeMap<u16, FrameSchema> = BTreeMap::new();
+        // MCAP channel id → our index.
+        let mut by_id: BTreeMap<u16, usize> = BTreeMap::new();
+        let mut channels: Vec<ChannelInfo> = Vec::new();
+        let mut payloads: Vec<Vec<u8>> = Vec::new();
+        let mut metadata = None;
+        for record in records {
+            match record.map_err(mcap_err)? {
+                mcap::records::Record::Schema { header, data } => {
+                    let parsed = parse_schema(&header.name, &header.encoding, &data);
+                    match parsed {
+                        Ok(schema) => {
+                            schemas.insert(header.id, schema);
+                        }
+                        Err(detail) => {
+                            return Err(RecordError::ForeignSchema {
+                                path: path.to_owned(),
+                                topic: String::new(),
+                                found: header.name,
+                                detail,
+                            });
+                        }
+                    }
+                }
+                mcap::records::Record::Channel(ch) => {
+                    if by_id.contains_key(&ch.id) {
+                        continue; // the summary repeats channels
+                    }
+                    let Some(schema) = schemas.get(&ch.schema_id).cloned() else {
+                        return Err(RecordError::ForeignSchema {
+                            path: path.to_owned(),
+                            topic: ch.topic,
+                            found: format!("schema id {}", ch.schema_id),
+                            detail: "the channel's schema is missing".to_string(),
+                        });
+                    };
+                    by_id.insert(ch.id, channels.len());
+                    channels.push(ChannelInfo {
+                        topic: ch.topic,
+                        schema,
+                        messages: 0,
+                        first_log_time_ns: None,
+                        last_log_time_ns: None,
+                    });
+                    payloads.push(Vec::new());
+                }
+                mcap::records::Record::Message { header, data } => {
+                    let Some(&index) = by_id.get(&header.channel_id) else {
+                        return Err(mcap_err(mcap::McapError::UnknownChannel(
+                            header.sequence,
+                            header.channel_id,
+                        )));
+                    };
+                    let info = &mut channels[index];
+                    if data.len() != info.schema.size {
+                        return Err(RecordError::MessageSize {
+                            path: path.to_owned(),
+                            topic: info.topic.clone(),
+                            index: info.messages,
+                            expected: info.schema.size,
+                            found: data.len(),
+                        });
+                    }
+                    info.messages += 1;
+                    info.first_log_time_ns.get_or_insert(header.log_time);
+                    info.last_log_time_ns = Some(header.log_time);
+                    payloads[index].extend_from_slice(&data);
+                }
+                mcap::records::Record::Metadata(m) if m.name == METADATA_NAME => {
+                    metadata = Some(m.metadata);
+                }
+                _ => {}
+            }
+        }
+        let metadata = metadata.ok_or_else(|| RecordError::MissingMetadata {
+            path: path.to_owned(),
+        })?;
+        Ok(Self {
+            path: path.to_owned(),
+            metadata,
+            channels,
+            payloads,
+        })
+    }
+
+    pub fn channels(&self) -> &[ChannelInfo] {
+        &self.channels
+    }
+
+    /// Whether the recording has a channel for `F`.
+    pub fn has<F: Frame>(&self) -> bool {
+        self.channels.iter().any(|c| c.topic == F::TOPIC)
+    }
+
+    /// Every frame of type `F`, after checking the channel's type, version and size and each
+    /// frame's counts.
+    pub fn frames<F: Frame>(&self) -> Result<Vec<F>, RecordError> {
+        let Some(index) = self.channels.iter().position(|c| c.topic == F::TOPIC) else {
+            let found = if self.channels.is_empty() {
+                "no channels".to_string()
+            } else {
+                self.channels
+                    .iter()
+                    .map(|c| format!("{:?} ({})", c.topic, c.schema.type_name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            return Err(RecordError::MissingChannel {
+                path: self.path.clone(),
+                topic: F::TOPIC,
+                expected: FrameSchema::of::<F>().describe(),
+                found,
+            });
+        };
+        let info = &self.channels[index];
+        let expected = FrameSchema::of::<F>();
+        if info.schema != expected {
+            return Err(RecordError::SchemaMismatch {
+                path: self.path.clone(),
+                topic: info.topic.clone(),
+                expected: expected.describe(),
+                found: info.schema.describe(),
+            });
+        }
+        let size = std::mem::size_of::<F>();
+        let mut out = Vec::with_capacity(info.messages);
+        for (i, bytes) in self.payloads[index].chunks_exact(size).enumerate() {
+            let frame: F = bytemuck::pod_read_unaligned(bytes);
+            frame.validate().map_err(|source| RecordError::BadFrame {
+                path: self.path.clone(),
+                topic: info.topic.clone(),
+                index: i,
+                source,
+            })?;
+            out.push(frame);
+        }
+        Ok(out)
+    }
+}
+
+fn parse_schema(name: &str, encoding: &str, data: &[u8]) -> Result<FrameSchema, String> {
+    if encoding != ENCODING {
+        return Err(format!("encoding {encoding:?}, expected {ENCODING:?}"));
+    }
+    let schema: FrameSchema =
+        serde_json::from_slice(data).map_err(|e| format!("schema data is not Seeker's: {e}"))?;
+    if schema.type_name != name {
+        return Err(format!(
+            "schema named {name:?} describes {:?}",
+            schema.type_name
+        ));
+    }
+    if schema.byte_order != "little" {
+        return Err(format!("byte order {:?}, expected \"little\"", schema.byte_order));
+    }
+    Ok(schema)
+}
+
+/// Writes a whole recording of one frame type at once.
+pub fn write_frames<F: Frame>(
+    path: &Path,
+    metadata: &Metadata,
+    frames: &[F],
+) -> Result<(), RecordError> {
+    let mut w = RecordingWriter::create(path, metadata)?;
+    for f in frames {
+        w.write(f)?;
+    }
+    w.finish()
+}

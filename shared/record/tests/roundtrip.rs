@@ -1,0 +1,154 @@
+//! Recordings round-trip, and every way a file can be wrong is an error naming both sides.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use bytemuck::Zeroable;
+use seeker_frames::{Frame, Header, LabelFrame, TrackFrame, VisionFrame};
+use seeker_record::{ENCODING, FrameSchema, Metadata, RecordError, Recording, RecordingWriter, write_frames};
+
+fn metadata() -> Metadata {
+    BTreeMap::from([("source".to_string(), "test".to_string()), ("seed".to_string(), "7".to_string())])
+}
+
+fn track_frames(n: u64) -> Vec<TrackFrame> {
+    (0..n)
+        .map(|i| {
+            let mut f = TrackFrame::zeroed();
+            f.header = Header::new(i, i * 16_666_667, (i % 3) as u8);
+            f.robots[0].x = i as f32;
+            f.robots[2].vy = -(i as f32);
+            f
+        })
+        .collect()
+}
+
+#[test]
+fn frames_and_metadata_come_back_as_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("a.mcap");
+    let frames = track_frames(5000);
+    let mut w = RecordingWriter::create(&path, &metadata()).unwrap();
+    for f in &frames {
+        w.write(f).unwrap();
+    }
+    let mut v = VisionFrame::zeroed();
+    v.header.seq = 3;
+    w.write(&v).unwrap();
+    w.finish().unwrap();
+
+    let rec = Recording::open(&path).unwrap();
+    assert_eq!(rec.metadata, metadata());
+    assert_eq!(rec.frames::<TrackFrame>().unwrap(), frames);
+    assert_eq!(rec.frames::<VisionFrame>().unwrap(), vec![v]);
+    let track = rec.channels().iter().find(|c| c.topic == "track").unwrap();
+    assert_eq!(track.messages, 5000);
+    assert_eq!(track.schema, FrameSchema::of::<TrackFrame>());
+    assert_eq!(track.last_log_time_ns, Some(4999 * 16_666_667));
+}
+
+#[test]
+fn the_same_frames_give_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));
+    write_frames(&a, &metadata(), &track_frames(3000)).unwrap();
+    write_frames(&b, &metadata(), &track_frames(3000)).unwrap();
+    assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+}
+
+#[test]
+fn a_missing_channel_names_what_was_wanted_and_what_is_there() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("a.mcap");
+    write_frames(&path, &metadata(), &track_frames(10)).unwrap();
+    let err = Recording::open(&path).unwrap().frames::<LabelFrame>().unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, RecordError::MissingChannel { .. }), "{msg}");
+    assert!(msg.contains("seeker.LabelFrame.v1") && msg.contains("seeker.TrackFrame.v1"), "{msg}");
+}
+
+#[test]
+fn truncation_anywhere_is_an_error_never_a_short_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("a.mcap");
+    write_frames(&path, &metadata(), &track_frames(2000)).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    for cut in [9, 100, bytes.len() / 3, bytes.len() / 2, bytes.len() - 30, bytes.len() - 1] {
+        let err = Recording::from_bytes(&bytes[..cut], Path::new("cut.mcap"))
+            .map(|r| r.frames::<TrackFrame>().map(|f| f.len()))
+            .expect_err(&format!("a file cut at {cut} of {} bytes opened", bytes.len()));
+        assert!(err.to_string().contains("cut.mcap"), "{err}");
+    }
+}
+
+#[test]
+fn a_flipped_byte_inside_the_data_is_caught() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("a.mcap");
+    write_frames(&path, &metadata(), &track_frames(2000)).unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x5a;
+    assert!(Recording::from_bytes(&bytes, &path).is_err());
+}
+
+#[test]
+fn something_that_is_not_mcap_says_what_it_found() {
+    let err = Recording::from_bytes(b"SSL_LOG_FILE\0\0\0\x01", Path::new("x.log")).unwrap_err();
+    assert!(matches!(err, RecordError::NotMcap { .. }));
+    assert!(err.to_string().contains("SSL_LOG_"), "{err}");
+}
+
+/// Writes a channel by hand, as another program (or an older Seeker) might.
+fn hand_written(path: &Path, schema: &FrameSchema, payload: &[u8], with_metadata: bool) {
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(path).unwrap())).unwrap();
+    if with_metadata {
+        w.write_metadata(&mcap::records::Metadata { name: "seeker".into(), metadata: metadata() }).unwrap();
+    }
+    let sid = w.add_schema(&schema.type_name, ENCODING, &serde_json::to_vec(schema).unwrap()).unwrap();
+    let cid = w.add_channel(sid, TrackFrame::TOPIC, ENCODING, &BTreeMap::new()).unwrap();
+    let header = mcap::records::MessageHeader { channel_id: cid, sequence: 0, log_time: 0, publish_time: 0 };
+    w.write_to_known_channel(&header, payload).unwrap();
+    w.finish().unwrap();
+}
+
+#[test]
+fn another_layout_version_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("v2.mcap");
+    let mut schema = FrameSchema::of::<TrackFrame>();
+    schema.layout_version = 2;
+    hand_written(&path, &schema, TrackFrame::zeroed().as_bytes(), true);
+    let err = Recording::open(&path).unwrap().frames::<TrackFrame>().unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, RecordError::SchemaMismatch { .. }), "{msg}");
+    assert!(msg.contains("v2") && msg.contains("v1"), "{msg}");
+}
+
+#[test]
+fn a_message_of_the_wrong_size_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("short.mcap");
+    hand_written(&path, &FrameSchema::of::<TrackFrame>(), &[0u8; 100], true);
+    let err = Recording::open(&path).unwrap_err();
+    assert!(matches!(err, RecordError::MessageSize { expected: 272, found: 100, .. }), "{err}");
+}
+
+#[test]
+fn a_frame_with_impossible_counts_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.mcap");
+    let mut f = TrackFrame::zeroed();
+    f.header.truth_seeker = 9;
+    write_frames(&path, &metadata(), &[f]).unwrap();
+    let err = Recording::open(&path).unwrap().frames::<TrackFrame>().unwrap_err();
+    assert!(matches!(err, RecordError::BadFrame { index: 0, .. }), "{err}");
+}
+
+#[test]
+fn a_file_without_seeker_metadata_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("foreign.mcap");
+    hand_written(&path, &FrameSchema::of::<TrackFrame>(), TrackFrame::zeroed().as_bytes(), false);
+    assert!(matches!(Recording::open(&path).unwrap_err(), RecordError::MissingMetadata { .. }));
+}
