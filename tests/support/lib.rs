@@ -1,1 +1,103 @@
-//! placeholder
+//! Support for the integration tests in `tests/`: they start the real binaries, as a user
+//! would, and check what those print, write and exit with.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+/// The workspace root.
+pub fn workspace() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The directory the test binary was built into (`target/debug`, `target/release`, ...): the
+/// binaries under test are built there too, with the same profile.
+fn profile_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test binary path");
+    // target/<profile>/deps/<test>
+    exe.parent()
+        .and_then(Path::parent)
+        .expect("test binary lives in target/<profile>/deps")
+        .to_owned()
+}
+
+/// Builds every binary of the workspace once per test process, in the tests' profile.
+fn ensure_built() {
+    static BUILT: OnceLock<()> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        let profile = profile_dir()
+            .file_name()
+            .and_then(|n| n.to_str())
+            .map(str::to_owned)
+            .expect("profile directory name");
+        let profile = if profile == "debug" {
+            "dev".to_string()
+        } else {
+            profile
+        };
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+        let status = Command::new(cargo)
+            .current_dir(workspace())
+            .args(["build", "--workspace", "--bins", "--profile", &profile])
+            .status()
+            .expect("cargo runs");
+        assert!(status.success(), "building the binaries failed");
+    });
+}
+
+/// Path of a workspace binary, built if need be.
+pub fn bin(name: &str) -> PathBuf {
+    ensure_built();
+    let path = profile_dir().join(name);
+    assert!(path.exists(), "{} was not built", path.display());
+    path
+}
+
+/// Runs `seeker` with `args` in `dir`.
+pub fn seeker(dir: &Path, args: &[&str]) -> Output {
+    Command::new(bin("seeker"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("seeker starts")
+}
+
+/// The process's stdout, asserting that it succeeded.
+pub fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The process's stderr, asserting that it failed cleanly: a non-zero exit, no panic.
+pub fn failed(out: &Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        !out.status.success(),
+        "expected a failure, got success:\n{stderr}"
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "expected exit code 1:\n{stderr}"
+    );
+    assert!(
+        !stderr.contains("panicked"),
+        "a panic, not an error:\n{stderr}"
+    );
+    stderr
+}
+
+/// The real RoboCup log beside the repository, if it is there.
+pub fn real_log() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("SEEKER_SSL_LOG") {
+        return Some(p.into());
+    }
+    let p = workspace().join("../shared/data/ssl/robocup2022-kiks-vs-erforce-5s.log");
+    p.exists().then_some(p)
+}

@@ -193,11 +193,13 @@ impl<W: Write + Seek> RecordingWriter<W> {
     /// Writes the summary and footer. A recording not finished is truncated and will not open.
     pub fn finish(mut self) -> Result<(), RecordError> {
         let path = self.path.clone();
-        self.writer
-            .finish()
-            .map_err(|source| RecordError::Mcap { path: path.clone(), source })?;
+        self.writer.finish().map_err(|source| RecordError::Mcap {
+            path: path.clone(),
+            source,
+        })?;
         let mut sink = self.writer.into_inner();
-        sink.flush().map_err(|source| RecordError::Io { path, source })
+        sink.flush()
+            .map_err(|source| RecordError::Io { path, source })
     }
 }
 
@@ -402,7 +404,10 @@ fn parse_schema(name: &str, encoding: &str, data: &[u8]) -> Result<FrameSchema, 
         ));
     }
     if schema.byte_order != "little" {
-        return Err(format!("byte order {:?}, expected \"little\"", schema.byte_order));
+        return Err(format!(
+            "byte order {:?}, expected \"little\"",
+            schema.byte_order
+        ));
     }
     Ok(schema)
 }

@@ -5,10 +5,15 @@ use std::path::Path;
 
 use bytemuck::Zeroable;
 use seeker_frames::{Frame, Header, LabelFrame, TrackFrame, VisionFrame};
-use seeker_record::{ENCODING, FrameSchema, Metadata, RecordError, Recording, RecordingWriter, write_frames};
+use seeker_record::{
+    ENCODING, FrameSchema, Metadata, RecordError, Recording, RecordingWriter, write_frames,
+};
 
 fn metadata() -> Metadata {
-    BTreeMap::from([("source".to_string(), "test".to_string()), ("seed".to_string(), "7".to_string())])
+    BTreeMap::from([
+        ("source".to_string(), "test".to_string()),
+        ("seed".to_string(), "7".to_string()),
+    ])
 }
 
 fn track_frames(n: u64) -> Vec<TrackFrame> {
@@ -61,10 +66,16 @@ fn a_missing_channel_names_what_was_wanted_and_what_is_there() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("a.mcap");
     write_frames(&path, &metadata(), &track_frames(10)).unwrap();
-    let err = Recording::open(&path).unwrap().frames::<LabelFrame>().unwrap_err();
+    let err = Recording::open(&path)
+        .unwrap()
+        .frames::<LabelFrame>()
+        .unwrap_err();
     let msg = err.to_string();
     assert!(matches!(err, RecordError::MissingChannel { .. }), "{msg}");
-    assert!(msg.contains("seeker.LabelFrame.v1") && msg.contains("seeker.TrackFrame.v1"), "{msg}");
+    assert!(
+        msg.contains("seeker.LabelFrame.v1") && msg.contains("seeker.TrackFrame.v1"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -73,10 +84,20 @@ fn truncation_anywhere_is_an_error_never_a_short_read() {
     let path = dir.path().join("a.mcap");
     write_frames(&path, &metadata(), &track_frames(2000)).unwrap();
     let bytes = std::fs::read(&path).unwrap();
-    for cut in [9, 100, bytes.len() / 3, bytes.len() / 2, bytes.len() - 30, bytes.len() - 1] {
+    for cut in [
+        9,
+        100,
+        bytes.len() / 3,
+        bytes.len() / 2,
+        bytes.len() - 30,
+        bytes.len() - 1,
+    ] {
         let err = Recording::from_bytes(&bytes[..cut], Path::new("cut.mcap"))
             .map(|r| r.frames::<TrackFrame>().map(|f| f.len()))
-            .expect_err(&format!("a file cut at {cut} of {} bytes opened", bytes.len()));
+            .expect_err(&format!(
+                "a file cut at {cut} of {} bytes opened",
+                bytes.len()
+            ));
         assert!(err.to_string().contains("cut.mcap"), "{err}");
     }
 }
@@ -101,13 +122,33 @@ fn something_that_is_not_mcap_says_what_it_found() {
 
 /// Writes a channel by hand, as another program (or an older Seeker) might.
 fn hand_written(path: &Path, schema: &FrameSchema, payload: &[u8], with_metadata: bool) {
-    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(path).unwrap())).unwrap();
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(path).unwrap(),
+    ))
+    .unwrap();
     if with_metadata {
-        w.write_metadata(&mcap::records::Metadata { name: "seeker".into(), metadata: metadata() }).unwrap();
+        w.write_metadata(&mcap::records::Metadata {
+            name: "seeker".into(),
+            metadata: metadata(),
+        })
+        .unwrap();
     }
-    let sid = w.add_schema(&schema.type_name, ENCODING, &serde_json::to_vec(schema).unwrap()).unwrap();
-    let cid = w.add_channel(sid, TrackFrame::TOPIC, ENCODING, &BTreeMap::new()).unwrap();
-    let header = mcap::records::MessageHeader { channel_id: cid, sequence: 0, log_time: 0, publish_time: 0 };
+    let sid = w
+        .add_schema(
+            &schema.type_name,
+            ENCODING,
+            &serde_json::to_vec(schema).unwrap(),
+        )
+        .unwrap();
+    let cid = w
+        .add_channel(sid, TrackFrame::TOPIC, ENCODING, &BTreeMap::new())
+        .unwrap();
+    let header = mcap::records::MessageHeader {
+        channel_id: cid,
+        sequence: 0,
+        log_time: 0,
+        publish_time: 0,
+    };
     w.write_to_known_channel(&header, payload).unwrap();
     w.finish().unwrap();
 }
@@ -119,7 +160,10 @@ fn another_layout_version_is_refused_by_name() {
     let mut schema = FrameSchema::of::<TrackFrame>();
     schema.layout_version = 2;
     hand_written(&path, &schema, TrackFrame::zeroed().as_bytes(), true);
-    let err = Recording::open(&path).unwrap().frames::<TrackFrame>().unwrap_err();
+    let err = Recording::open(&path)
+        .unwrap()
+        .frames::<TrackFrame>()
+        .unwrap_err();
     let msg = err.to_string();
     assert!(matches!(err, RecordError::SchemaMismatch { .. }), "{msg}");
     assert!(msg.contains("v2") && msg.contains("v1"), "{msg}");
@@ -131,7 +175,17 @@ fn a_message_of_the_wrong_size_is_refused() {
     let path = dir.path().join("short.mcap");
     hand_written(&path, &FrameSchema::of::<TrackFrame>(), &[0u8; 100], true);
     let err = Recording::open(&path).unwrap_err();
-    assert!(matches!(err, RecordError::MessageSize { expected: 272, found: 100, .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            RecordError::MessageSize {
+                expected: 272,
+                found: 100,
+                ..
+            }
+        ),
+        "{err}"
+    );
 }
 
 #[test]
@@ -141,14 +195,28 @@ fn a_frame_with_impossible_counts_is_refused() {
     let mut f = TrackFrame::zeroed();
     f.header.truth_seeker = 9;
     write_frames(&path, &metadata(), &[f]).unwrap();
-    let err = Recording::open(&path).unwrap().frames::<TrackFrame>().unwrap_err();
-    assert!(matches!(err, RecordError::BadFrame { index: 0, .. }), "{err}");
+    let err = Recording::open(&path)
+        .unwrap()
+        .frames::<TrackFrame>()
+        .unwrap_err();
+    assert!(
+        matches!(err, RecordError::BadFrame { index: 0, .. }),
+        "{err}"
+    );
 }
 
 #[test]
 fn a_file_without_seeker_metadata_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("foreign.mcap");
-    hand_written(&path, &FrameSchema::of::<TrackFrame>(), TrackFrame::zeroed().as_bytes(), false);
-    assert!(matches!(Recording::open(&path).unwrap_err(), RecordError::MissingMetadata { .. }));
+    hand_written(
+        &path,
+        &FrameSchema::of::<TrackFrame>(),
+        TrackFrame::zeroed().as_bytes(),
+        false,
+    );
+    assert!(matches!(
+        Recording::open(&path).unwrap_err(),
+        RecordError::MissingMetadata { .. }
+    ));
 }

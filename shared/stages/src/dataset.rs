@@ -94,31 +94,53 @@ impl Accumulator {
 }
 
 /// Runs `cfg`'s source and tracker for `frames` ticks from `seed`: the labelled
-/// [`TrackFrame`]s of a training dataset, and what was measured on the way. `progress` is
-/// called with the frames done so far.
+/// [`TrackFrame`]s of a training dataset, and what was measured on the way.
 pub fn generate(
     cfg: &SourceConfig,
     seed: u64,
     frames: u64,
-    mut progress: impl FnMut(u64),
 ) -> Result<(Vec<TrackFrame>, DatasetSummary), ConfigError> {
+    let mut out = Vec::with_capacity(frames as usize);
+    let summary = generate_into(cfg, seed, frames, |_, track| {
+        out.push(*track);
+        Ok::<(), std::convert::Infallible>(())
+    })
+    .map_err(|e| match e {
+        GenerateError::Config(c) => c,
+        GenerateError::Sink(never) => match never {},
+    })?;
+    Ok((out, summary))
+}
+
+/// Why [`generate_into`] stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum GenerateError<E> {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Sink(E),
+}
+
+/// Like [`generate`], but hands each frame pair to `sink` as it is made (to write a recording
+/// without holding it in memory, or to report progress); a sink error stops the run.
+pub fn generate_into<E>(
+    cfg: &SourceConfig,
+    seed: u64,
+    frames: u64,
+    mut sink: impl FnMut(&VisionFrame, &TrackFrame) -> Result<(), E>,
+) -> Result<DatasetSummary, GenerateError<E>> {
     let mut source = VisionSource::new(cfg, seed)?;
     let mut tracker = TrackerStage::for_source(cfg.kind, cfg.tracker);
-    let mut out = Vec::with_capacity(frames as usize);
     let mut acc = Accumulator::default();
     let mut label_counts = [0u64; NUM_ROBOTS];
-    for i in 0..frames {
+    for _ in 0..frames {
         let (vision, truth) = source.next_frame(None);
         let track = tracker.process(&vision);
         acc.add_detections(&vision, truth);
         acc.add_track(&track, truth);
         label_counts[truth.seeker] += 1;
-        out.push(track);
-        if i % 1000 == 999 {
-            progress(i + 1);
-        }
+        sink(&vision, &track).map_err(GenerateError::Sink)?;
     }
-    progress(frames);
 
     let seconds = frames as f64 * cfg.world.dt();
     let tags = source.world().tags();
@@ -140,7 +162,7 @@ pub fn generate(
             untracked_robot_frames: acc.untracked,
         }
     });
-    let summary = DatasetSummary {
+    Ok(DatasetSummary {
         source: cfg.kind.name().to_string(),
         seed,
         frames,
@@ -149,6 +171,85 @@ pub fn generate(
         tags_per_minute: tags as f64 / (seconds / 60.0),
         label_counts,
         tracking,
+    })
+}
+
+/// What a recording of [`TrackFrame`]s holds: labels, tags, track health and, where the
+/// truth is known, tracking error.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrackSummary {
+    pub frames: u64,
+    /// Span of the frames' vision-clock times, seconds.
+    pub seconds: f64,
+    /// Frames with each robot as seeker, and with no label.
+    pub label_counts: [u64; NUM_ROBOTS],
+    pub unlabelled: u64,
+    /// Changes of label between consecutive labelled frames.
+    pub tags: u64,
+    pub tags_per_minute: f64,
+    /// Robot-frames by track status: updated, coasting, untracked.
+    pub updated: u64,
+    pub coasting: u64,
+    pub untracked: u64,
+    /// Frames whose `seq` does not follow the previous frame's.
+    pub seq_gaps: u64,
+    /// Tracked position against the truth carried in the frames, where it is.
+    pub position_rmse_mm: Option<f64>,
+}
+
+pub fn summarize_tracks(frames: &[TrackFrame]) -> TrackSummary {
+    use seeker_frames::{LABEL_UNKNOWN, TRACK_COASTING, TRACK_UPDATED};
+    let mut s = TrackSummary {
+        frames: frames.len() as u64,
+        seconds: match (frames.first(), frames.last()) {
+            (Some(a), Some(b)) => b.t_frame - a.t_frame,
+            _ => 0.0,
+        },
+        label_counts: [0; NUM_ROBOTS],
+        unlabelled: 0,
+        tags: 0,
+        tags_per_minute: 0.0,
+        updated: 0,
+        coasting: 0,
+        untracked: 0,
+        seq_gaps: 0,
+        position_rmse_mm: None,
     };
-    Ok((out, summary))
+    let (mut sq, mut n) = (0.0, 0u64);
+    let mut previous: Option<&TrackFrame> = None;
+    for f in frames {
+        let label = f.header.truth_seeker;
+        match s.label_counts.get_mut(label as usize) {
+            Some(c) => *c += 1,
+            None => s.unlabelled += 1,
+        }
+        if let Some(p) = previous {
+            let (a, b) = (p.header.truth_seeker, label);
+            if a != LABEL_UNKNOWN && b != LABEL_UNKNOWN && a != b {
+                s.tags += 1;
+            }
+            if f.header.seq != p.header.seq + 1 {
+                s.seq_gaps += 1;
+            }
+        }
+        for (r, t) in f.robots.iter().zip(&f.truth.poses) {
+            match r.status {
+                TRACK_UPDATED => s.updated += 1,
+                TRACK_COASTING => s.coasting += 1,
+                _ => s.untracked += 1,
+            }
+            if f.truth.is_valid() && r.status != TRACK_UNTRACKED {
+                sq += (r.x as f64 - t.x as f64).powi(2) + (r.y as f64 - t.y as f64).powi(2);
+                n += 1;
+            }
+        }
+        previous = Some(f);
+    }
+    if s.seconds > 0.0 {
+        s.tags_per_minute = s.tags as f64 / (s.seconds / 60.0);
+    }
+    if n > 0 {
+        s.position_rmse_mm = Some((sq / n as f64).sqrt());
+    }
+    s
 }

@@ -9,7 +9,7 @@ const FRAMES: u64 = 36_000;
 #[test]
 fn on_vision_data_the_ekf_beats_the_raw_detections_and_is_consistent() {
     let cfg = SourceConfig::new(SourceKind::Vision);
-    let (frames, summary) = dataset::generate(&cfg, 1, FRAMES, |_| {}).unwrap();
+    let (frames, summary) = dataset::generate(&cfg, 1, FRAMES).unwrap();
     let t = summary.tracking.expect("the vision source runs the EKF");
     println!("{}", serde_json::to_string_pretty(&t).unwrap());
     assert_eq!(frames.len() as u64, FRAMES);
@@ -41,7 +41,7 @@ fn on_vision_data_the_ekf_beats_the_raw_detections_and_is_consistent() {
 fn the_ekf_is_not_fooled_by_outliers() {
     let mut cfg = SourceConfig::new(SourceKind::Vision);
     cfg.vision.outlier_rate = 0.02;
-    let (_, summary) = dataset::generate(&cfg, 2, 12_000, |_| {}).unwrap();
+    let (_, summary) = dataset::generate(&cfg, 2, 12_000).unwrap();
     let t = summary.tracking.unwrap();
     // 2 % of detections displaced 100–500 mm: they inflate the raw error tenfold, not the track's.
     assert!(t.raw_rmse_with_outliers_mm > 10.0 * t.raw_rmse_mm, "{t:?}");
@@ -52,7 +52,7 @@ fn the_ekf_is_not_fooled_by_outliers() {
 #[test]
 fn the_sim_source_reports_the_true_positions() {
     let cfg = SourceConfig::new(SourceKind::Sim);
-    let (frames, summary) = dataset::generate(&cfg, 3, 6_000, |_| {}).unwrap();
+    let (frames, summary) = dataset::generate(&cfg, 3, 6_000).unwrap();
     assert!(summary.tracking.is_none());
     for f in &frames {
         assert!(f.truth.is_valid());
@@ -72,7 +72,7 @@ fn a_seed_gives_bit_identical_frames() {
     for kind in [SourceKind::Sim, SourceKind::Vision] {
         let cfg = SourceConfig::new(kind);
         let bytes = |seed| {
-            let (frames, _) = dataset::generate(&cfg, seed, 3_000, |_| {}).unwrap();
+            let (frames, _) = dataset::generate(&cfg, seed, 3_000).unwrap();
             frames
                 .iter()
                 .flat_map(|f: &TrackFrame| bytemuck::bytes_of(f).to_vec())

@@ -163,7 +163,7 @@ impl World {
         let mut drew = [None; NUM_ROBOTS];
 
         // Behaviours act on the state at the start of the frame.
-        for i in 0..NUM_ROBOTS {
+        for (i, drew_i) in drew.iter_mut().enumerate() {
             let desired = if i == self.seeker {
                 if paused {
                     DVec2::ZERO
@@ -178,7 +178,7 @@ impl World {
                 let arrived =
                     robot.state.pos.distance(robot.target) <= self.cfg.arrival_tolerance_mm;
                 if arrived || robot.frames_on_target >= self.cfg.give_up_frames {
-                    drew[i] = Some(self.draw_target(i));
+                    *drew_i = Some(self.draw_target(i));
                 }
                 let robot = &self.robots[i];
                 let to_target = robot.target - robot.state.pos;

@@ -131,9 +131,13 @@ fn the_old_seeker_turns_passive_with_a_target_away_from_the_new_seeker() {
         let g = game(cfg, 3, FRAMES);
         for s in &g {
             if let Some(tag) = s.tag {
-                let at =
-                    s.drew_target[tag.by].expect("old seeker draws a target when it hands over");
-                assert_eq!(at, s.robots[tag.tagged].pos);
+                let at = s.drew_target[tag.by].unwrap_or_else(|| {
+                    panic!("{name}: the old seeker drew no target at the hand-over")
+                });
+                assert_eq!(
+                    at, s.robots[tag.tagged].pos,
+                    "{name}: drawn away from the wrong seeker"
+                );
             }
         }
     }

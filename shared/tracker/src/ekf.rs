@@ -133,7 +133,8 @@ impl RobotFilter {
             return UpdateOutcome::Gated { nis: f64::INFINITY };
         };
         let nis = (nu.transpose() * s_inv * nu)[(0, 0)];
-        if !(nis <= gate) {
+        // A NaN innovation (never from a validated detection) is gated too.
+        if nis.is_nan() || nis > gate {
             return UpdateOutcome::Gated { nis };
         }
         // K = P Hᵀ S⁻¹ with H = [I₃ 0]: the first three columns of P.
@@ -203,7 +204,7 @@ mod tests {
         // An update across ±π moves θ a little, not by 2π.
         f.update(&Measurement::new(0.0, 0.0, -3.1), &rm, 1e9);
         assert!(
-            (wrap_angle(f.x[THETA]) - 3.14).abs() < 0.05,
+            (wrap_angle(f.x[THETA]).abs() - std::f64::consts::PI).abs() < 0.05,
             "θ = {}",
             f.x[THETA]
         );

@@ -105,9 +105,7 @@ pub struct Calibration {
 
 /// Measures `log`. Returns `None` when it holds no detections at all.
 pub fn calibrate(log: &SslLog) -> Option<Calibration> {
-    // Series of (frame number, x, y, θ) per (camera, team, robot), and the capture times.
-    let mut series: BTreeMap<(u32, u8, u8), Vec<(u32, f64, f64, f64)>> = BTreeMap::new();
-    let mut timed: BTreeMap<(u32, u8, u8), Vec<Timed>> = BTreeMap::new();
+    let mut series: Series = BTreeMap::new();
     let mut confidences = Vec::new();
     let mut latencies = Vec::new();
     let mut captures: BTreeMap<u32, Vec<(u32, f64)>> = BTreeMap::new();
@@ -122,15 +120,12 @@ pub fn calibrate(log: &SslLog) -> Option<Calibration> {
             series
                 .entry((f.camera_id, r.team, r.robot_id))
                 .or_default()
-                .push((f.frame_number, r.x as f64, r.y as f64, r.orientation as f64));
-            timed
-                .entry((f.camera_id, r.team, r.robot_id))
-                .or_default()
-                .push(Timed {
+                .push(Sample {
                     frame: f.frame_number,
                     t: f.t_capture,
                     x: r.x as f64,
                     y: r.y as f64,
+                    theta: r.orientation as f64,
                 });
         }
     }
@@ -141,21 +136,23 @@ pub fn calibrate(log: &SslLog) -> Option<Calibration> {
     let (mut pos_sigmas, mut rot_sigmas) = (Vec::new(), Vec::new());
     let mut windows = 0;
     for samples in series.values_mut() {
-        samples.sort_by_key(|s| s.0);
+        samples.sort_by_key(|s| s.frame);
+    }
+    for samples in series.values() {
         for w in samples.chunks_exact(WINDOW) {
             // Consecutive frames only: a gap means the robot left the camera's view.
-            if w[WINDOW - 1].0 - w[0].0 > (WINDOW as u32) * 3 / 2 {
+            if w[WINDOW - 1].frame - w[0].frame > (WINDOW as u32) * 3 / 2 {
                 continue;
             }
             if !is_stationary(w) {
                 continue;
             }
             windows += 1;
-            let xs: Vec<f64> = w.iter().map(|s| s.1).collect();
-            let ys: Vec<f64> = w.iter().map(|s| s.2).collect();
+            let xs: Vec<f64> = w.iter().map(|s| s.x).collect();
+            let ys: Vec<f64> = w.iter().map(|s| s.y).collect();
             pos_sigmas.push(std_dev(&xs));
             pos_sigmas.push(std_dev(&ys));
-            let thetas: Vec<f64> = w.iter().map(|s| s.3).collect();
+            let thetas: Vec<f64> = w.iter().map(|s| s.theta).collect();
             rot_sigmas.push(angular_std_dev(&thetas));
         }
     }
@@ -177,12 +174,9 @@ pub fn calibrate(log: &SslLog) -> Option<Calibration> {
     };
     let period_sigma = robust_sigma(&spacings, period);
 
-    for v in timed.values_mut() {
-        v.sort_by_key(|s| s.frame);
-    }
-    let noise_by_speed = noise_by_speed(&timed);
+    let noise_by_speed = noise_by_speed(&series);
     let (noise_at_rest_mm, noise_per_m_s_mm) = fit_noise_line(&noise_by_speed);
-    let (camera_offset_mm, camera_time_offset_s, camera_offset_pairs) = camera_offset(&timed);
+    let (camera_offset_mm, camera_time_offset_s, camera_offset_pairs) = camera_offset(&series);
     let detections = confidences.len();
 
     Some(Calibration {
@@ -192,7 +186,7 @@ pub fn calibrate(log: &SslLog) -> Option<Calibration> {
         noise_by_speed,
         noise_at_rest_mm,
         noise_per_m_s_mm,
-        dropout_rate: dropout_rate(&timed),
+        dropout_rate: dropout_rate(&series),
         camera_offset_mm,
         camera_time_offset_s,
         camera_offset_pairs,
@@ -207,17 +201,22 @@ pub fn calibrate(log: &SslLog) -> Option<Calibration> {
     })
 }
 
+/// One detection of one robot by one camera.
 #[derive(Debug, Clone, Copy)]
-struct Timed {
+struct Sample {
     frame: u32,
     t: f64,
     x: f64,
     y: f64,
+    theta: f64,
 }
 
-fn noise_by_speed(timed: &BTreeMap<(u32, u8, u8), Vec<Timed>>) -> Vec<SpeedBin> {
+/// Each (camera, team, robot id)'s detections, in frame order.
+type Series = BTreeMap<(u32, u8, u8), Vec<Sample>>;
+
+fn noise_by_speed(series: &Series) -> Vec<SpeedBin> {
     let mut bins: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-    for samples in timed.values() {
+    for samples in series.values() {
         for w in samples.windows(FIT_WINDOW).step_by(FIT_WINDOW / 3) {
             if w[FIT_WINDOW - 1].frame - w[0].frame != FIT_WINDOW as u32 - 1 {
                 continue;
@@ -252,13 +251,7 @@ fn quadratic_fit(t: &[f64], z: &[f64]) -> Option<(f64, f64)> {
     let mut a = [[0.0f64; 3]; 3];
     let mut rhs = [0.0f64; 3];
     for (&ti, &zi) in t.iter().zip(z) {
-        let p = [1.0, ti, ti * ti];
-        for i in 0..3 {
-            rhs[i] += p[i] * zi;
-            for j in 0..3 {
-                a[i][j] += p[i] * p[j];
-            }
-        }
+        accumulate_normal_equations(&mut a, &mut rhs, [1.0, ti, ti * ti], zi);
     }
     let rhs = solve3(a, rhs)?;
     let ss: f64 = t
@@ -269,28 +262,21 @@ fn quadratic_fit(t: &[f64], z: &[f64]) -> Option<(f64, f64)> {
     Some(((ss / (t.len() as f64 - 3.0)).sqrt(), rhs[1]))
 }
 
-/// Solves the 3×3 system `a·x = b` by Gauss–Jordan elimination; `None` if singular.
-fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
-    for i in 0..3 {
-        let pivot = a[i][i];
-        if pivot.abs() < 1e-12 {
-            return None;
-        }
-        for j in 0..3 {
-            a[i][j] /= pivot;
-        }
-        b[i] /= pivot;
-        for k in 0..3 {
-            if k != i {
-                let f = a[k][i];
-                for j in 0..3 {
-                    a[k][j] -= f * a[i][j];
-                }
-                b[k] -= f * b[i];
-            }
+/// Adds one least-squares row `row · x ≈ z` to the normal equations `a·x = b`.
+fn accumulate_normal_equations(a: &mut [[f64; 3]; 3], b: &mut [f64; 3], row: [f64; 3], z: f64) {
+    for (i, ai) in a.iter_mut().enumerate() {
+        b[i] += row[i] * z;
+        for (j, aij) in ai.iter_mut().enumerate() {
+            *aij += row[i] * row[j];
         }
     }
-    Some(b)
+}
+
+/// Solves the 3×3 system `a·x = b`; `None` if singular.
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let m = nalgebra::Matrix3::from_fn(|i, j| a[i][j]);
+    let x = m.lu().solve(&nalgebra::Vector3::from(b))?;
+    Some([x[0], x[1], x[2]])
 }
 
 /// Weighted least-squares line through the bins up to 1.5 m/s: (σ₀ mm, k mm per m/s).
@@ -320,9 +306,9 @@ fn fit_noise_line(bins: &[SpeedBin]) -> (f64, f64) {
     (my - k * mx, k)
 }
 
-fn dropout_rate(timed: &BTreeMap<(u32, u8, u8), Vec<Timed>>) -> f64 {
+fn dropout_rate(series: &Series) -> f64 {
     let (mut seen, mut missing) = (0u64, 0u64);
-    for samples in timed.values() {
+    for samples in series.values() {
         seen += samples.len() as u64;
         for pair in samples.windows(2) {
             let gap = pair[1].frame - pair[0].frame - 1;
@@ -341,12 +327,12 @@ fn dropout_rate(timed: &BTreeMap<(u32, u8, u8), Vec<Timed>>) -> f64 {
 /// it, interpolated linearly to the same capture time (bracketing detections ≤ 40 ms apart), and
 /// fits difference = offset + velocity · τ: a constant spatial offset between the cameras and a
 /// time offset τ between their clocks. Returns (offset, τ, pairs).
-fn camera_offset(timed: &BTreeMap<(u32, u8, u8), Vec<Timed>>) -> (Option<[f64; 2]>, f64, usize) {
+fn camera_offset(series: &Series) -> (Option<[f64; 2]>, f64, usize) {
     let mut ata = [[0.0f64; 3]; 3];
     let mut atb = [0.0f64; 3];
     let mut n = 0usize;
-    for (&(cam_a, team, id), a) in timed {
-        for (&(_, team_b, id_b), b) in timed.range((cam_a + 1, team, id)..) {
+    for (&(cam_a, team, id), a) in series {
+        for (&(_, team_b, id_b), b) in series.range((cam_a + 1, team, id)..) {
             if team_b != team || id_b != id {
                 continue;
             }
@@ -364,14 +350,8 @@ fn camera_offset(timed: &BTreeMap<(u32, u8, u8), Vec<Timed>>) -> (Option<[f64; 2
                 let (vx, vy) = ((q.x - p.x) / span, (q.y - p.y) / span);
                 let dx = s.x - (p.x + f * (q.x - p.x));
                 let dy = s.y - (p.y + f * (q.y - p.y));
-                for (row, z) in [([1.0, 0.0, vx], dx), ([0.0, 1.0, vy], dy)] {
-                    for i in 0..3 {
-                        atb[i] += row[i] * z;
-                        for j in 0..3 {
-                            ata[i][j] += row[i] * row[j];
-                        }
-                    }
-                }
+                accumulate_normal_equations(&mut ata, &mut atb, [1.0, 0.0, vx], dx);
+                accumulate_normal_equations(&mut ata, &mut atb, [0.0, 1.0, vy], dy);
                 n += 1;
             }
         }
@@ -382,24 +362,15 @@ fn camera_offset(timed: &BTreeMap<(u32, u8, u8), Vec<Timed>>) -> (Option<[f64; 2
     }
 }
 
-fn is_stationary(w: &[(u32, f64, f64, f64)]) -> bool {
+fn is_stationary(w: &[Sample]) -> bool {
     let part = 20;
-    let head = &w[..part];
-    let tail = &w[w.len() - part..];
-    let m = |s: &[(u32, f64, f64, f64)], k: usize| {
-        s.iter()
-            .map(|v| match k {
-                1 => v.1,
-                2 => v.2,
-                _ => v.3,
-            })
-            .sum::<f64>()
-            / s.len() as f64
-    };
-    let drift_x = (m(head, 1) - m(tail, 1)).abs();
-    let drift_y = (m(head, 2) - m(tail, 2)).abs();
-    let heads: Vec<f64> = head.iter().map(|v| v.3).collect();
-    let tails: Vec<f64> = tail.iter().map(|v| v.3).collect();
+    let (head, tail) = (&w[..part], &w[w.len() - part..]);
+    let mean_of =
+        |s: &[Sample], f: fn(&Sample) -> f64| s.iter().map(f).sum::<f64>() / s.len() as f64;
+    let drift_x = (mean_of(head, |v| v.x) - mean_of(tail, |v| v.x)).abs();
+    let drift_y = (mean_of(head, |v| v.y) - mean_of(tail, |v| v.y)).abs();
+    let heads: Vec<f64> = head.iter().map(|v| v.theta).collect();
+    let tails: Vec<f64> = tail.iter().map(|v| v.theta).collect();
     let drift_theta = wrap(circular_mean(&heads) - circular_mean(&tails)).abs();
     drift_x < STATIONARY_DRIFT_MM
         && drift_y < STATIONARY_DRIFT_MM

@@ -305,7 +305,7 @@ mod tests {
                 assert!(prev == u32::MAX || cam.frame_number > prev);
                 last_numbers[cam.camera_id as usize] = cam.frame_number;
                 let latency = cam.t_sent - cam.t_capture;
-                assert!(latency >= 0.0 && latency < 0.03);
+                assert!((0.0..0.03).contains(&latency));
                 for d in cam.robots() {
                     let r = &snap.robots[d.robot_id as usize];
                     let sigma = cfg.position_sigma_mm(r.vel.length());

@@ -412,6 +412,117 @@ fn fill_camera(block: &mut CameraDetections, cam: &CameraFrame, stats: &mut Conv
     }
 }
 
+/// One camera as seen in a log.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CameraSummary {
+    pub camera_id: u32,
+    pub frames: usize,
+    pub first_frame_number: u32,
+    pub last_frame_number: u32,
+    /// Frame numbers between the first and last that never arrived.
+    pub missing_frame_numbers: u64,
+    /// Median t_capture spacing, seconds, and the rate it implies.
+    pub median_period_s: f64,
+    pub rate_hz: f64,
+}
+
+/// One robot id as seen in a log.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RobotSummary {
+    pub team: &'static str,
+    pub robot_id: u8,
+    pub detections: usize,
+    pub cameras: Vec<u32>,
+}
+
+/// What `seeker info` prints about a real log.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LogSummary {
+    pub records_by_type: BTreeMap<i32, usize>,
+    pub camera_frames: usize,
+    pub duplicates_dropped: usize,
+    pub duration_s: f64,
+    pub cameras: Vec<CameraSummary>,
+    pub robots: Vec<RobotSummary>,
+    pub mean_robots_per_camera_frame: f64,
+    pub mean_latency_s: f64,
+    pub field_size_mm: Option<(f64, f64)>,
+}
+
+pub fn team_name(team: u8) -> &'static str {
+    if team == TEAM_YELLOW {
+        "yellow"
+    } else {
+        "blue"
+    }
+}
+
+impl SslLog {
+    pub fn summary(&self) -> LogSummary {
+        let mut by_camera: BTreeMap<u32, Vec<(u32, f64)>> = BTreeMap::new();
+        let mut robots: BTreeMap<(u8, u8), (usize, std::collections::BTreeSet<u32>)> =
+            BTreeMap::new();
+        let mut latency = 0.0;
+        for f in &self.frames {
+            by_camera
+                .entry(f.camera_id)
+                .or_default()
+                .push((f.frame_number, f.t_capture));
+            latency += f.t_sent - f.t_capture;
+            for r in &f.robots {
+                let entry = robots.entry((r.team, r.robot_id)).or_default();
+                entry.0 += 1;
+                entry.1.insert(f.camera_id);
+            }
+        }
+        let cameras = by_camera
+            .into_iter()
+            .map(|(camera_id, mut frames)| {
+                frames.sort_by_key(|f| f.0);
+                let first = frames.first().map_or(0, |f| f.0);
+                let last = frames.last().map_or(0, |f| f.0);
+                let mut spacing: Vec<f64> = frames
+                    .windows(2)
+                    .filter(|w| w[1].0 == w[0].0 + 1)
+                    .map(|w| w[1].1 - w[0].1)
+                    .collect();
+                spacing.sort_by(f64::total_cmp);
+                let median = spacing.get(spacing.len() / 2).copied().unwrap_or(f64::NAN);
+                let span = u64::from(last - first) + 1;
+                CameraSummary {
+                    camera_id,
+                    frames: frames.len(),
+                    first_frame_number: first,
+                    last_frame_number: last,
+                    missing_frame_numbers: span.saturating_sub(frames.len() as u64),
+                    median_period_s: median,
+                    rate_hz: 1.0 / median,
+                }
+            })
+            .collect();
+        let detections: usize = self.frames.iter().map(|f| f.robots.len()).sum();
+        LogSummary {
+            records_by_type: self.records_by_type.clone(),
+            camera_frames: self.frames.len(),
+            duplicates_dropped: self.duplicates,
+            duration_s: self.duration_s(),
+            cameras,
+            robots: robots
+                .into_iter()
+                .map(|((team, robot_id), (detections, cams))| RobotSummary {
+                    team: team_name(team),
+                    robot_id,
+                    detections,
+                    cameras: cams.into_iter().collect(),
+                })
+                .collect(),
+            mean_robots_per_camera_frame: detections as f64 / self.frames.len().max(1) as f64,
+            mean_latency_s: latency / self.frames.len().max(1) as f64,
+            field_size_mm: self.field_size_mm,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,133 @@
+//! `seeker dataset`: the tag world through the cameras and tracker into a recording.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+
+use seeker_record::RecordingWriter;
+use seeker_stages::dataset::{self, GenerateError};
+use seeker_stages::{SourceConfig, SourceKind};
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum Source {
+    /// The paper's "Simulation": ideal kinematics, observations are the true positions.
+    Sim,
+    /// Standing in for "Real Robots": real dynamics, two calibrated cameras, the EKF.
+    Vision,
+}
+
+impl From<Source> for SourceKind {
+    fn from(s: Source) -> Self {
+        match s {
+            Source::Sim => SourceKind::Sim,
+            Source::Vision => SourceKind::Vision,
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Where the observations come from.
+    #[arg(long, value_enum)]
+    source: Source,
+    /// Seed of the game and of the cameras: the same seed gives a bit-identical recording.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Length in seconds at 60 Hz (600 s = the paper's 36,000 steps).
+    #[arg(long, default_value_t = 600.0)]
+    seconds: f64,
+    /// The MCAP file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Also record the cameras' VisionFrames (for replay into the tracker).
+    #[arg(long)]
+    with_vision: bool,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    if !(args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0) {
+        bail!(
+            "--seconds must be a number of seconds in (0, 86400], found {}",
+            args.seconds
+        );
+    }
+    let cfg = SourceConfig::new(args.source.into());
+    let frames = (args.seconds * cfg.world.rate_hz).round() as u64;
+    let metadata = BTreeMap::from([
+        ("kind".to_string(), "dataset".to_string()),
+        ("source".to_string(), cfg.kind.name().to_string()),
+        ("seed".to_string(), args.seed.to_string()),
+        ("frames".to_string(), frames.to_string()),
+        ("rate_hz".to_string(), cfg.world.rate_hz.to_string()),
+        ("config".to_string(), serde_json::to_string(&cfg)?),
+        (
+            "seeker_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+    ]);
+    // Write beside the target and rename at the end: a failed run leaves no half file behind.
+    let partial = args.out.with_extension("mcap.partial");
+    let mut writer = RecordingWriter::create(&partial, &metadata)?;
+    let bar = crate::progress::bar(frames, "generating");
+    let mut done = 0u64;
+    let summary = dataset::generate_into(&cfg, args.seed, frames, |vision, track| {
+        if args.with_vision {
+            writer.write(vision)?;
+        }
+        writer.write(track)?;
+        done += 1;
+        if done.is_multiple_of(600) {
+            bar.set_position(done);
+        }
+        Ok::<(), seeker_record::RecordError>(())
+    });
+    bar.finish_and_clear();
+    let summary = match summary {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = std::fs::remove_file(&partial);
+            return Err(match e {
+                GenerateError::Config(c) => {
+                    anyhow::Error::new(c).context("invalid source configuration")
+                }
+                GenerateError::Sink(w) => anyhow::Error::new(w),
+            });
+        }
+    };
+    writer.finish()?;
+    std::fs::rename(&partial, &args.out)
+        .with_context(|| format!("cannot move the recording to {}", args.out.display()))?;
+
+    if args.json {
+        return super::print_json(&summary);
+    }
+    println!(
+        "wrote {} ({} frames, {:.0} s, source {}, seed {})",
+        args.out.display(),
+        summary.frames,
+        summary.seconds,
+        summary.source,
+        summary.seed
+    );
+    println!(
+        "tags: {} ({:.2} per minute); frames as seeker: {:?}",
+        summary.tags, summary.tags_per_minute, summary.label_counts
+    );
+    if let Some(t) = summary.tracking {
+        println!(
+            "EKF: position RMSE {:.3} mm against raw detections {:.3} mm (ratio {:.3}); velocity RMSE {:.1} mm/s; mean NIS {:.2}; gate accepted {:.2} % of {} detections",
+            t.position_rmse_mm,
+            t.raw_rmse_mm,
+            t.rmse_ratio,
+            t.velocity_rmse_mm_s,
+            t.mean_nis,
+            100.0 * t.gate_accept_rate,
+            t.detections
+        );
+    }
+    Ok(())
+}

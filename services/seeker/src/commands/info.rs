@@ -1,0 +1,185 @@
+//! `seeker info`: what a recording or a real log holds.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+use seeker_frames::TrackFrame;
+use seeker_record::{ChannelInfo, Metadata, Recording};
+use seeker_stages::dataset::{TrackSummary, summarize_tracks};
+use seeker_tracker::{Tracker, TrackerConfig, TrackerStats};
+use seeker_vision::ssl_log::{self, LogSummary};
+
+use super::FileKind;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// An MCAP recording or an SSL_LOG_FILE.
+    file: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct RecordingInfo<'a> {
+    kind: &'static str,
+    metadata: &'a Metadata,
+    channels: &'a [ChannelInfo],
+    tracks: Option<TrackSummary>,
+}
+
+#[derive(Serialize)]
+struct LogInfo {
+    kind: &'static str,
+    log: LogSummary,
+    tracker: TrackerStats,
+    tracker_mean_nis: f64,
+    tracker_gate_accept_rate: f64,
+    robots_tracked: usize,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    match super::sniff(&args.file)? {
+        FileKind::Mcap => recording(&args),
+        FileKind::SslLog => real_log(&args),
+    }
+}
+
+fn recording(args: &Args) -> Result<()> {
+    let rec = Recording::open(&args.file)?;
+    let tracks = if rec.has::<TrackFrame>() {
+        Some(summarize_tracks(&rec.frames::<TrackFrame>()?))
+    } else {
+        None
+    };
+    let info = RecordingInfo {
+        kind: "mcap",
+        metadata: &rec.metadata,
+        channels: rec.channels(),
+        tracks,
+    };
+    if args.json {
+        return super::print_json(&info);
+    }
+    println!("{}: MCAP recording", args.file.display());
+    for key in [
+        "kind",
+        "source",
+        "seed",
+        "frames",
+        "rate_hz",
+        "seeker_version",
+    ] {
+        if let Some(v) = rec.metadata.get(key) {
+            println!("  {key:<15} {v}");
+        }
+    }
+    println!("  channels:");
+    for c in rec.channels() {
+        let span = match (c.first_log_time_ns, c.last_log_time_ns) {
+            (Some(a), Some(b)) => (b.saturating_sub(a)) as f64 * 1e-9,
+            _ => 0.0,
+        };
+        println!(
+            "    {:<10} {:<24} {:>8} messages  {:>8.1} s",
+            c.topic,
+            format!("{} v{}", c.schema.type_name, c.schema.layout_version),
+            c.messages,
+            span
+        );
+    }
+    if let Some(t) = &info.tracks {
+        println!(
+            "  track frames: {} over {:.1} s, {} seq gaps",
+            t.frames, t.seconds, t.seq_gaps
+        );
+        println!(
+            "  frames as seeker: {:?} (unlabelled {})",
+            t.label_counts, t.unlabelled
+        );
+        println!("  tags: {} ({:.2} per minute)", t.tags, t.tags_per_minute);
+        println!(
+            "  robot-frames updated / coasting / untracked: {} / {} / {}",
+            t.updated, t.coasting, t.untracked
+        );
+        if let Some(rmse) = t.position_rmse_mm {
+            println!("  tracked position RMSE against the truth: {rmse:.3} mm");
+        }
+    }
+    Ok(())
+}
+
+fn real_log(args: &Args) -> Result<()> {
+    let bytes = std::fs::read(&args.file)
+        .with_context(|| format!("cannot read {}", args.file.display()))?;
+    let log = ssl_log::parse(&bytes).with_context(|| format!("{}", args.file.display()))?;
+    let summary = log.summary();
+    let (length, width) = log.field_size_mm.unwrap_or((12_040.0, 9_020.0));
+    let mut tracker = Tracker::new(TrackerConfig::for_ssl_log(length, width));
+    let (frames, _) = log.vision_frames();
+    for f in &frames {
+        tracker.process(f);
+    }
+    let stats = *tracker.stats();
+    let info = LogInfo {
+        kind: "ssl_log",
+        robots_tracked: tracker.robots().count(),
+        tracker_mean_nis: stats.mean_nis(),
+        tracker_gate_accept_rate: stats.gate_accept_rate(),
+        tracker: stats,
+        log: summary,
+    };
+    if args.json {
+        return super::print_json(&info);
+    }
+    let s = &info.log;
+    println!("{}: SSL_LOG_FILE", args.file.display());
+    println!(
+        "  records by type: {:?} (2 = vision 2010, 3 = referee, 4 = vision 2014, 5 = tracker)",
+        s.records_by_type
+    );
+    println!(
+        "  camera frames: {} after dropping {} repeats; {:.2} s",
+        s.camera_frames, s.duplicates_dropped, s.duration_s
+    );
+    if let Some((l, w)) = s.field_size_mm {
+        println!("  field: {l:.0} × {w:.0} mm");
+    }
+    for c in &s.cameras {
+        println!(
+            "  camera {}: {} frames (numbers {}–{}, {} missing), {:.1} Hz",
+            c.camera_id,
+            c.frames,
+            c.first_frame_number,
+            c.last_frame_number,
+            c.missing_frame_numbers,
+            c.rate_hz
+        );
+    }
+    let blue = s.robots.iter().filter(|r| r.team == "blue").count();
+    println!(
+        "  robots: {} ({} blue, {} yellow), {:.1} per camera frame; t_sent − t_capture {:.1} ms",
+        s.robots.len(),
+        blue,
+        s.robots.len() - blue,
+        s.mean_robots_per_camera_frame,
+        1e3 * s.mean_latency_s
+    );
+    for r in &s.robots {
+        println!(
+            "    {:<6} {:>2}: {:>4} detections, cameras {:?}",
+            r.team, r.robot_id, r.detections, r.cameras
+        );
+    }
+    println!(
+        "  EKF: {} robots tracked; gate accepted {:.2} % ({} gated, {} manoeuvres); mean NIS {:.2}",
+        info.robots_tracked,
+        100.0 * info.tracker_gate_accept_rate,
+        stats.gated,
+        stats.manoeuvres,
+        info.tracker_mean_nis
+    );
+    Ok(())
+}
