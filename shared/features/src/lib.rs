@@ -1,0 +1,17 @@
+//! The observation functions g(x) of the paper's §IV-A, and the features f = I(labels)·g(x)
+//! a CRF weighs.
+//!
+//! - [`catalog`]: the seven families, their choices where the paper is open, stable names.
+//! - [`compute`]: the one implementation of every function, from a frame's geometry.
+//! - [`plan`]: the functions a model needs, computed alone (the feature server's job).
+//! - [`table`]: a whole recording's observations for training, and their standardization.
+
+pub mod catalog;
+pub mod compute;
+pub mod plan;
+pub mod table;
+
+pub use catalog::{Conditioning, FeatureSpace, Family, Layout, ObsKind, Observation};
+pub use compute::{Geometry, Needs};
+pub use plan::{FeatureExtractor, ObservationPlan, PlanError};
+pub use table::{ObservationTable, Standardization, TableError, ThresholdGroup};
