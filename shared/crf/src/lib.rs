@@ -1,0 +1,14 @@
+//! The linear-chain CRF of the paper's §III over the three seeker labels.
+//!
+//! - [`inference`]: forward–backward (log Z, marginals), Viterbi, the causal filter and the
+//!   fixed-lag smoother, on potentials.
+//! - [`model`]: a trained model and the per-frame [`model::Scorer`] (plan values → potentials)
+//!   that the live classifier and the offline decoders share.
+//! - [`objective`]: −log-likelihood and gradient over a training table.
+
+pub mod inference;
+pub mod model;
+pub mod objective;
+
+pub use model::{CrfModel, ModelError, Scorer, TrainingInfo};
+pub use objective::{Objective, split_sequences};

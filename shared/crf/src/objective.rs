@@ -1,0 +1,409 @@
+//! The training objective: the negative conditional log-likelihood −Σ log P(Y | X; w) (the
+//! negation of equation 3, summed over sequences) and its gradient (equation 4), evaluated in
+//! batch over an [`ObservationTable`].
+//!
+//! Per evaluation the weights become raw-value tables (w/σ per column, and for each threshold
+//! family the sum of the weights that fire in each bucket), so one frame's potentials cost a
+//! small dense product plus one lookup per family; the gradient of a threshold family is a
+//! histogram of the marginal residuals by bucket, summed over the buckets where each
+//! threshold fires. Sequences are evaluated in parallel.
+
+use std::ops::Range;
+
+use rayon::prelude::*;
+
+use seeker_features::{Conditioning, FeatureSpace, ObservationTable, Standardization, ThresholdGroup};
+
+use crate::inference::{ForwardBackward, L, Pair, Unary, score};
+
+/// Cuts `frames` into consecutive sequences of `length` (the last may be shorter).
+pub fn split_sequences(frames: usize, length: usize) -> Vec<Range<usize>> {
+    let length = length.max(1);
+    (0..frames.div_ceil(length))
+        .map(|k| k * length..((k + 1) * length).min(frames))
+        .collect()
+}
+
+/// A column or family's place in the weight vector.
+#[derive(Debug, Clone)]
+struct DenseColumn {
+    first_feature: usize,
+    mean: f64,
+    /// 1/σ, or 0 for a dead function.
+    inv_sigma: f64,
+}
+
+#[derive(Debug, Clone)]
+struct Threshold {
+    first_feature: usize,
+    mean: f64,
+    inv_sigma: f64,
+    above: bool,
+    index: usize,
+}
+
+#[derive(Debug, Clone)]
+struct Group {
+    pair: bool,
+    buckets: usize,
+    thresholds: Vec<Threshold>,
+}
+
+/// The objective over a training set.
+pub struct Objective<'a> {
+    table: &'a ObservationTable,
+    sequences: Vec<Range<usize>>,
+    features: usize,
+    dense: Vec<DenseColumn>,
+    groups: Vec<Group>,
+    intercept: Option<usize>,
+    transition: Option<usize>,
+}
+
+/// What one evaluation's weights become (see the module doc).
+struct Effective {
+    dense: Vec<Unary>,
+    unary_offset: Unary,
+    pair_offset: [f64; L * L],
+    /// Per group, per bucket: the score added (3 values for state, 9 for pair groups).
+    groups: Vec<Vec<[f64; L * L]>>,
+}
+
+/// Per-thread sums of one evaluation.
+#[derive(Clone)]
+struct Sums {
+    nll: f64,
+    dense: Vec<Unary>,
+    residual: Unary,
+    pair_residual: [f64; L * L],
+    groups: Vec<Vec<[f64; L * L]>>,
+}
+
+impl Sums {
+    fn new(o: &Objective) -> Self {
+        Self {
+            nll: 0.0,
+            dense: vec![[0.0; L]; o.dense.len()],
+            residual: [0.0; L],
+            pair_residual: [0.0; L * L],
+            groups: o.groups.iter().map(|g| vec![[0.0; L * L]; g.buckets]).collect(),
+        }
+    }
+
+    fn add(mut self, other: Sums) -> Sums {
+        self.nll += other.nll;
+        for (a, b) in self.dense.iter_mut().zip(&other.dense) {
+            for j in 0..L {
+                a[j] += b[j];
+            }
+        }
+        for j in 0..L {
+            self.residual[j] += other.residual[j];
+        }
+        for k in 0..L * L {
+            self.pair_residual[k] += other.pair_residual[k];
+        }
+        for (ga, gb) in self.groups.iter_mut().zip(&other.groups) {
+            for (a, b) in ga.iter_mut().zip(gb) {
+                for k in 0..L * L {
+                    a[k] += b[k];
+                }
+            }
+        }
+        self
+    }
+}
+
+#[derive(Default)]
+struct Scratch {
+    unary: Vec<Unary>,
+    pair: Vec<Pair>,
+    fb: ForwardBackward,
+}
+
+impl<'a> Objective<'a> {
+    /// The objective of `table`'s frames cut into sequences of `sequence_length`, with weights
+    /// on functions standardized by `std`.
+    pub fn new(
+        space: &FeatureSpace,
+        table: &'a ObservationTable,
+        std: &Standardization,
+        sequence_length: usize,
+    ) -> Self {
+        let obs = space.observations();
+        let inv = |o: usize| {
+            if std.sigma[o] == 0.0 {
+                0.0
+            } else {
+                1.0 / std.sigma[o]
+            }
+        };
+        let dense = table
+            .dense_obs
+            .iter()
+            .map(|&o| DenseColumn {
+                first_feature: obs[o].first_feature,
+                mean: std.mean[o],
+                inv_sigma: inv(o),
+            })
+            .collect();
+        let groups = table
+            .groups
+            .iter()
+            .map(|g: &ThresholdGroup| {
+                let mut thresholds = Vec::new();
+                for (above, list) in [(false, &g.at_most), (true, &g.above)] {
+                    for (index, &o) in list.iter().enumerate() {
+                        thresholds.push(Threshold {
+                            first_feature: obs[o].first_feature,
+                            mean: std.mean[o],
+                            inv_sigma: inv(o),
+                            above,
+                            index,
+                        });
+                    }
+                }
+                Group {
+                    pair: g.conditioning == Conditioning::Pair,
+                    buckets: g.thresholds + 1,
+                    thresholds,
+                }
+            })
+            .collect();
+        Self {
+            table,
+            sequences: split_sequences(table.frames, sequence_length),
+            features: space.num_features(),
+            dense,
+            groups,
+            intercept: table.intercept.map(|o| obs[o].first_feature),
+            transition: table.transition.map(|o| obs[o].first_feature),
+        }
+    }
+
+    pub fn num_features(&self) -> usize {
+        self.features
+    }
+
+    pub fn frames(&self) -> usize {
+        self.table.frames
+    }
+
+    pub fn sequences(&self) -> &[Range<usize>] {
+        &self.sequences
+    }
+
+    fn effective(&self, w: &[f64]) -> Effective {
+        let mut unary_offset = [0.0; L];
+        let mut pair_offset = [0.0; L * L];
+        if let Some(f) = self.intercept {
+            unary_offset.copy_from_slice(&w[f..f + L]);
+        }
+        if let Some(f) = self.transition {
+            pair_offset.copy_from_slice(&w[f..f + L * L]);
+        }
+        let dense = self
+            .dense
+            .iter()
+            .map(|c| {
+                let mut e = [0.0; L];
+                for j in 0..L {
+                    let wj = w[c.first_feature + j];
+                    e[j] = wj * c.inv_sigma;
+                    unary_offset[j] -= wj * c.mean * c.inv_sigma;
+                }
+                e
+            })
+            .collect();
+        let groups = self
+            .groups
+            .iter()
+            .map(|g| {
+                let n = if g.pair { L * L } else { L };
+                let mut table = vec![[0.0; L * L]; g.buckets];
+                for th in &g.thresholds {
+                    for k in 0..n {
+                        let wk = w[th.first_feature + k];
+                        if wk == 0.0 {
+                            continue;
+                        }
+                        let raw = wk * th.inv_sigma;
+                        let offset = -raw * th.mean;
+                        if g.pair {
+                            pair_offset[k] += offset;
+                        } else {
+                            unary_offset[k] += offset;
+                        }
+                        for (b, row) in table.iter_mut().enumerate() {
+                            if ThresholdGroup::fires(th.above, th.index, b) {
+                                row[k] += raw;
+                            }
+                        }
+                    }
+                }
+                table
+            })
+            .collect();
+        Effective {
+            dense,
+            unary_offset,
+            pair_offset,
+            groups,
+        }
+    }
+
+    /// Fills the potentials of frames `range` (a sequence: no pair potentials at its start).
+    fn fill_potentials(&self, e: &Effective, range: Range<usize>, unary: &mut Vec<Unary>, pair: &mut Vec<Pair>) {
+        let cols = self.dense.len();
+        unary.clear();
+        pair.clear();
+        for t in range.clone() {
+            let mut u = e.unary_offset;
+            let row = &self.table.dense[t * cols..(t + 1) * cols];
+            for (c, &v) in row.iter().enumerate() {
+                let w = &e.dense[c];
+                u[0] += w[0] * v;
+                u[1] += w[1] * v;
+                u[2] += w[2] * v;
+            }
+            let mut p = e.pair_offset;
+            for (g, (group, table)) in self.groups.iter().zip(&e.groups).enumerate() {
+                let b = self.table.groups[g].buckets[t] as usize;
+                let add = &table[b];
+                if group.pair {
+                    for k in 0..L * L {
+                        p[k] += add[k];
+                    }
+                } else {
+                    for j in 0..L {
+                        u[j] += add[j];
+                    }
+                }
+            }
+            unary.push(u);
+            pair.push(if t == range.start {
+                [[0.0; L]; L]
+            } else {
+                [[p[0], p[1], p[2]], [p[3], p[4], p[5]], [p[6], p[7], p[8]]]
+            });
+        }
+    }
+
+    /// Potentials of one sequence under weights `w` (for tests and table-based decoding).
+    pub fn potentials(&self, w: &[f64], range: Range<usize>) -> (Vec<Unary>, Vec<Pair>) {
+        let e = self.effective(w);
+        let (mut u, mut p) = (Vec::new(), Vec::new());
+        self.fill_potentials(&e, range, &mut u, &mut p);
+        (u, p)
+    }
+
+    fn sequence_sums(&self, e: &Effective, range: Range<usize>, scratch: &mut Scratch, sums: &mut Sums) {
+        self.fill_potentials(e, range.clone(), &mut scratch.unary, &mut scratch.pair);
+        let labels = &self.table.labels[range.clone()];
+        scratch.fb.run(&scratch.unary, &scratch.pair);
+        sums.nll += scratch.fb.log_z - score(&scratch.unary, &scratch.pair, labels);
+        let cols = self.dense.len();
+        for (k, t) in range.clone().enumerate() {
+            // Expected minus observed: the gradient of the negative log-likelihood.
+            let mut d = scratch.fb.marginal(k);
+            d[labels[k] as usize] -= 1.0;
+            let row = &self.table.dense[t * cols..(t + 1) * cols];
+            for (acc, &v) in sums.dense.iter_mut().zip(row) {
+                acc[0] += v * d[0];
+                acc[1] += v * d[1];
+                acc[2] += v * d[2];
+            }
+            for j in 0..L {
+                sums.residual[j] += d[j];
+            }
+            let pair_residual = (k > 0).then(|| {
+                let m = scratch.fb.pair_marginal(k);
+                let mut r = [0.0; L * L];
+                for i in 0..L {
+                    for j in 0..L {
+                        r[i * L + j] = m[i][j];
+                    }
+                }
+                r[labels[k - 1] as usize * L + labels[k] as usize] -= 1.0;
+                r
+            });
+            if let Some(r) = &pair_residual {
+                for q in 0..L * L {
+                    sums.pair_residual[q] += r[q];
+                }
+            }
+            for (g, group) in self.groups.iter().enumerate() {
+                let b = self.table.groups[g].buckets[t] as usize;
+                let h = &mut sums.groups[g][b];
+                if group.pair {
+                    if let Some(r) = &pair_residual {
+                        for q in 0..L * L {
+                            h[q] += r[q];
+                        }
+                    }
+                } else {
+                    for j in 0..L {
+                        h[j] += d[j];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The negative log-likelihood at `w`, its gradient written to `grad`.
+    pub fn value_and_gradient(&self, w: &[f64], grad: &mut [f64]) -> f64 {
+        assert_eq!(w.len(), self.features, "weight vector of the wrong length");
+        assert_eq!(grad.len(), self.features, "gradient vector of the wrong length");
+        let e = self.effective(w);
+        // Chunks of sequences, so each thread reuses its buffers.
+        let chunk = self.sequences.len().div_ceil(rayon::current_num_threads() * 2).max(1);
+        let sums = self
+            .sequences
+            .par_chunks(chunk)
+            .map(|seqs| {
+                let mut scratch = Scratch::default();
+                let mut sums = Sums::new(self);
+                for r in seqs {
+                    self.sequence_sums(&e, r.clone(), &mut scratch, &mut sums);
+                }
+                sums
+            })
+            .reduce(|| Sums::new(self), Sums::add);
+
+        grad.fill(0.0);
+        if let Some(f) = self.intercept {
+            grad[f..f + L].copy_from_slice(&sums.residual);
+        }
+        if let Some(f) = self.transition {
+            grad[f..f + L * L].copy_from_slice(&sums.pair_residual);
+        }
+        for (c, col) in self.dense.iter().enumerate() {
+            for j in 0..L {
+                grad[col.first_feature + j] =
+                    (sums.dense[c][j] - col.mean * sums.residual[j]) * col.inv_sigma;
+            }
+        }
+        for (g, group) in self.groups.iter().enumerate() {
+            let n = if group.pair { L * L } else { L };
+            let total: &[f64] = if group.pair { &sums.pair_residual } else { &sums.residual };
+            for th in &group.thresholds {
+                for k in 0..n {
+                    let raw: f64 = sums.groups[g]
+                        .iter()
+                        .enumerate()
+                        .filter(|&(b, _)| ThresholdGroup::fires(th.above, th.index, b))
+                        .map(|(_, h)| h[k])
+                        .sum();
+                    grad[th.first_feature + k] = (raw - th.mean * total[k]) * th.inv_sigma;
+                }
+            }
+        }
+        sums.nll
+    }
+
+    /// The negative log-likelihood alone.
+    pub fn value(&self, w: &[f64]) -> f64 {
+        let mut g = vec![0.0; self.features];
+        self.value_and_gradient(w, &mut g)
+    }
+}
