@@ -312,9 +312,13 @@ mod tests {
 
     fn random(n: usize, seed: u64, scale: f64) -> (Vec<Unary>, Vec<Pair>) {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let unary = (0..n).map(|_| std::array::from_fn(|_| rng.random_range(-scale..scale))).collect();
+        let unary = (0..n)
+            .map(|_| std::array::from_fn(|_| rng.random_range(-scale..scale)))
+            .collect();
         let pair = (0..n)
-            .map(|_| std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-scale..scale))))
+            .map(|_| {
+                std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-scale..scale)))
+            })
             .collect();
         (unary, pair)
     }
@@ -344,7 +348,11 @@ mod tests {
                 let paths = all_labellings(n);
                 let scores: Vec<f64> = paths.iter().map(|y| score(&u, &p, y)).collect();
                 let log_z = log_sum_exp(&scores);
-                assert!((fb.log_z - log_z).abs() < 1e-10, "n {n}: {} vs {log_z}", fb.log_z);
+                assert!(
+                    (fb.log_z - log_z).abs() < 1e-10,
+                    "n {n}: {} vs {log_z}",
+                    fb.log_z
+                );
                 for t in 0..n {
                     let m = fb.marginal(t);
                     for j in 0..L {

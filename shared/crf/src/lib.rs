@@ -12,3 +12,11 @@ pub mod objective;
 
 pub use model::{CrfModel, ModelError, Scorer, TrainingInfo};
 pub use objective::{Objective, split_sequences};
+pub mod decode;
+pub mod file;
+pub mod optim;
+pub mod train;
+
+pub use decode::{Decoder, decode, decode_potentials, error_rate};
+pub use train::{Fit, L1Optimizer, Regularizer, fit, lambda_max};
+pub mod path;

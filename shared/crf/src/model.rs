@@ -4,8 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use seeker_features::{
-    Conditioning, FeatureExtractor, FeatureSpace, Layout, ObsKind, ObservationPlan,
-    Standardization,
+    Conditioning, FeatureExtractor, FeatureSpace, Layout, ObsKind, ObservationPlan, Standardization,
 };
 use seeker_frames::{FeatureFrame, NUM_LABELS, TrackFrame};
 
@@ -94,7 +93,11 @@ impl CrfModel {
         let n = space.observations().len();
         if self.standardization.mean.len() != n || self.standardization.sigma.len() != n {
             return Err(ModelError::StandardizationCount {
-                found: self.standardization.mean.len().min(self.standardization.sigma.len()),
+                found: self
+                    .standardization
+                    .mean
+                    .len()
+                    .min(self.standardization.sigma.len()),
                 expected: n,
             });
         }

@@ -12,7 +12,9 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
-use seeker_features::{Conditioning, FeatureSpace, ObservationTable, Standardization, ThresholdGroup};
+use seeker_features::{
+    Conditioning, FeatureSpace, ObservationTable, Standardization, ThresholdGroup,
+};
 
 use crate::inference::{ForwardBackward, L, Pair, Unary, score};
 
@@ -86,7 +88,11 @@ impl Sums {
             dense: vec![[0.0; L]; o.dense.len()],
             residual: [0.0; L],
             pair_residual: [0.0; L * L],
-            groups: o.groups.iter().map(|g| vec![[0.0; L * L]; g.buckets]).collect(),
+            groups: o
+                .groups
+                .iter()
+                .map(|g| vec![[0.0; L * L]; g.buckets])
+                .collect(),
         }
     }
 
@@ -253,7 +259,13 @@ impl<'a> Objective<'a> {
     }
 
     /// Fills the potentials of frames `range` (a sequence: no pair potentials at its start).
-    fn fill_potentials(&self, e: &Effective, range: Range<usize>, unary: &mut Vec<Unary>, pair: &mut Vec<Pair>) {
+    fn fill_potentials(
+        &self,
+        e: &Effective,
+        range: Range<usize>,
+        unary: &mut Vec<Unary>,
+        pair: &mut Vec<Pair>,
+    ) {
         let cols = self.dense.len();
         unary.clear();
         pair.clear();
@@ -297,7 +309,13 @@ impl<'a> Objective<'a> {
         (u, p)
     }
 
-    fn sequence_sums(&self, e: &Effective, range: Range<usize>, scratch: &mut Scratch, sums: &mut Sums) {
+    fn sequence_sums(
+        &self,
+        e: &Effective,
+        range: Range<usize>,
+        scratch: &mut Scratch,
+        sums: &mut Sums,
+    ) {
         self.fill_potentials(e, range.clone(), &mut scratch.unary, &mut scratch.pair);
         let labels = &self.table.labels[range.clone()];
         scratch.fb.run(&scratch.unary, &scratch.pair);
@@ -353,10 +371,18 @@ impl<'a> Objective<'a> {
     /// The negative log-likelihood at `w`, its gradient written to `grad`.
     pub fn value_and_gradient(&self, w: &[f64], grad: &mut [f64]) -> f64 {
         assert_eq!(w.len(), self.features, "weight vector of the wrong length");
-        assert_eq!(grad.len(), self.features, "gradient vector of the wrong length");
+        assert_eq!(
+            grad.len(),
+            self.features,
+            "gradient vector of the wrong length"
+        );
         let e = self.effective(w);
         // Chunks of sequences, so each thread reuses its buffers.
-        let chunk = self.sequences.len().div_ceil(rayon::current_num_threads() * 2).max(1);
+        let chunk = self
+            .sequences
+            .len()
+            .div_ceil(rayon::current_num_threads() * 2)
+            .max(1);
         let sums = self
             .sequences
             .par_chunks(chunk)
@@ -385,7 +411,11 @@ impl<'a> Objective<'a> {
         }
         for (g, group) in self.groups.iter().enumerate() {
             let n = if group.pair { L * L } else { L };
-            let total: &[f64] = if group.pair { &sums.pair_residual } else { &sums.residual };
+            let total: &[f64] = if group.pair {
+                &sums.pair_residual
+            } else {
+                &sums.residual
+            };
             for th in &group.thresholds {
                 for k in 0..n {
                     let raw: f64 = sums.groups[g]

@@ -6,7 +6,16 @@ use seeker_crf::{CrfModel, Objective, TrainingInfo};
 use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
 use seeker_stages::{SourceConfig, SourceKind, dataset};
 
-fn table(layout: Layout, kind: SourceKind, frames: u64) -> (FeatureSpace, ObservationTable, Standardization, Vec<seeker_frames::TrackFrame>) {
+fn table(
+    layout: Layout,
+    kind: SourceKind,
+    frames: u64,
+) -> (
+    FeatureSpace,
+    ObservationTable,
+    Standardization,
+    Vec<seeker_frames::TrackFrame>,
+) {
     let space = FeatureSpace::new(layout);
     let (f, _) = dataset::generate(&SourceConfig::new(kind), 11, frames).unwrap();
     let t = ObservationTable::new(&space, &f).unwrap();
@@ -43,8 +52,14 @@ fn the_gradient_matches_central_finite_differences() {
             worst = worst.max(rel);
             checked += 1;
         }
-        assert!(checked > space.num_features() / 2, "{layout:?}: checked only {checked}");
-        assert!(worst < 1e-5, "{layout:?}: worst relative gradient error {worst:e}");
+        assert!(
+            checked > space.num_features() / 2,
+            "{layout:?}: checked only {checked}"
+        );
+        assert!(
+            worst < 1e-5,
+            "{layout:?}: worst relative gradient error {worst:e}"
+        );
     }
 }
 
@@ -71,10 +86,16 @@ fn the_training_potentials_equal_the_live_scorers() {
         let (u_train, p_train) = objective.potentials(&w, 0..frames.len());
         for t in 0..frames.len() {
             for j in 0..3 {
-                assert!((u_live[t][j] - u_train[t][j]).abs() < 1e-9 * u_live[t][j].abs().max(1.0), "{layout:?} t {t}");
+                assert!(
+                    (u_live[t][j] - u_train[t][j]).abs() < 1e-9 * u_live[t][j].abs().max(1.0),
+                    "{layout:?} t {t}"
+                );
                 if t > 0 {
                     for i in 0..3 {
-                        assert!((p_live[t][i][j] - p_train[t][i][j]).abs() < 1e-9 * p_live[t][i][j].abs().max(1.0));
+                        assert!(
+                            (p_live[t][i][j] - p_train[t][i][j]).abs()
+                                < 1e-9 * p_live[t][i][j].abs().max(1.0)
+                        );
                     }
                 }
             }

@@ -149,7 +149,9 @@ impl ObsKind {
     pub fn is_indicator(self) -> bool {
         matches!(
             self,
-            ObsKind::SpeedAtMost { .. } | ObsKind::DistanceAtMost { .. } | ObsKind::DistanceAbove { .. }
+            ObsKind::SpeedAtMost { .. }
+                | ObsKind::DistanceAtMost { .. }
+                | ObsKind::DistanceAbove { .. }
         )
     }
 }
@@ -374,7 +376,10 @@ mod tests {
     fn the_state_only_layout_conditions_distances_on_the_current_label() {
         let space = FeatureSpace::new(Layout::StateOnly);
         assert_eq!(space.num_features(), 184 * 3 + 9);
-        assert_ne!(space.fingerprint(), FeatureSpace::new(Layout::Full).fingerprint());
+        assert_ne!(
+            space.fingerprint(),
+            FeatureSpace::new(Layout::Full).fingerprint()
+        );
     }
 
     #[test]
@@ -383,13 +388,21 @@ mod tests {
         assert_eq!(space.feature_name(0), "intercept[y=0]");
         assert_eq!(space.feature_name(2), "intercept[y=2]");
         assert_eq!(space.feature_name(3), "x0[y=0]");
-        let names: std::collections::HashSet<String> =
-            (0..space.num_features()).map(|i| space.feature_name(i)).collect();
+        let names: std::collections::HashSet<String> = (0..space.num_features())
+            .map(|i| space.feature_name(i))
+            .collect();
         assert_eq!(names.len(), space.num_features(), "names are unique");
-        let transition = space.observations().iter().position(|o| o.conditioning == Conditioning::Pair).unwrap();
+        let transition = space
+            .observations()
+            .iter()
+            .position(|o| o.conditioning == Conditioning::Pair)
+            .unwrap();
         let first = space.observations()[transition].first_feature;
         assert_eq!(space.feature_name(first + 5), "transition[y'=1,y=2]");
-        assert_eq!(space.feature_name(space.num_features() - 1), "dist12>1000[y'=2,y=2]");
+        assert_eq!(
+            space.feature_name(space.num_features() - 1),
+            "dist12>1000[y'=2,y=2]"
+        );
         assert_eq!(space.feature(space.num_features()), None);
     }
 }

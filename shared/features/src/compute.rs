@@ -75,7 +75,11 @@ impl Geometry {
             && let Some(p) = prev
         {
             let dt = frame.t_frame - p.t_frame;
-            let dt = if dt.is_finite() && dt > 0.0 { dt } else { DEFAULT_DT_S };
+            let dt = if dt.is_finite() && dt > 0.0 {
+                dt
+            } else {
+                DEFAULT_DT_S
+            };
             for (i, r) in p.robots.iter().enumerate() {
                 let v = [
                     (g.pos[i][0] - r.x as f64) / dt,
@@ -119,7 +123,9 @@ impl Geometry {
         match kind {
             ObsKind::Constant => 1.0,
             ObsKind::Coord { robot, axis } => self.pos[robot as usize][axis as usize],
-            ObsKind::CoordSquared { robot, axis } => self.pos[robot as usize][axis as usize].powi(2),
+            ObsKind::CoordSquared { robot, axis } => {
+                self.pos[robot as usize][axis as usize].powi(2)
+            }
             ObsKind::Speed { robot } => self.speed[robot as usize],
             ObsKind::Chase { robot } => {
                 let k = robot as usize;
@@ -135,9 +141,9 @@ impl Geometry {
             ObsKind::SpeedAtMost { robot, index } => {
                 indicator(self.speed[robot as usize] <= speed_threshold_mm_s(index as usize))
             }
-            ObsKind::DistanceAtMost { pair, index } => {
-                indicator(self.dist2[pair as usize] <= distance_threshold_mm(index as usize).powi(2))
-            }
+            ObsKind::DistanceAtMost { pair, index } => indicator(
+                self.dist2[pair as usize] <= distance_threshold_mm(index as usize).powi(2),
+            ),
             ObsKind::DistanceAbove { pair, index } => {
                 indicator(self.dist2[pair as usize] > distance_threshold_mm(index as usize).powi(2))
             }

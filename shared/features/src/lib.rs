@@ -11,7 +11,7 @@ pub mod compute;
 pub mod plan;
 pub mod table;
 
-pub use catalog::{Conditioning, FeatureSpace, Family, Layout, ObsKind, Observation};
+pub use catalog::{Conditioning, Family, FeatureSpace, Layout, ObsKind, Observation};
 pub use compute::{Geometry, Needs};
 pub use plan::{FeatureExtractor, ObservationPlan, PlanError};
 pub use table::{ObservationTable, Standardization, TableError, ThresholdGroup};

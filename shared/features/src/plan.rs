@@ -130,8 +130,11 @@ impl FeatureExtractor {
     /// nanoseconds spent computing the values.
     pub fn process(&mut self, frame: &TrackFrame, out: &mut FeatureFrame) -> u64 {
         let start = std::time::Instant::now();
-        self.plan
-            .evaluate(frame, self.prev.as_ref(), &mut out.values[..self.plan.len()]);
+        self.plan.evaluate(
+            frame,
+            self.prev.as_ref(),
+            &mut out.values[..self.plan.len()],
+        );
         let ns = start.elapsed().as_nanos() as u64;
         self.prev = Some(*frame);
         out.header = frame.header;

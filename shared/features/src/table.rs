@@ -53,10 +53,16 @@ pub struct ObservationTable {
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TableError {
-    #[error("frame {index} (seq {seq}) has no seeker label: training and evaluation need labelled data")]
+    #[error(
+        "frame {index} (seq {seq}) has no seeker label: training and evaluation need labelled data"
+    )]
     Unlabelled { index: usize, seq: u64 },
     #[error("frame {index} (seq {seq}) has a non-finite position for robot {robot}")]
-    NotFinite { index: usize, seq: u64, robot: usize },
+    NotFinite {
+        index: usize,
+        seq: u64,
+        robot: usize,
+    },
     #[error("no frames")]
     Empty,
 }
@@ -119,7 +125,10 @@ impl ObservationTable {
             g.thresholds = g.at_most.len().max(g.above.len());
         }
 
-        let kinds: Vec<ObsKind> = dense_obs.iter().map(|&i| space.observations()[i].kind).collect();
+        let kinds: Vec<ObsKind> = dense_obs
+            .iter()
+            .map(|&i| space.observations()[i].kind)
+            .collect();
         let mut dense = Vec::with_capacity(frames.len() * kinds.len());
         let mut labels = Vec::with_capacity(frames.len());
         for (index, frame) in frames.iter().enumerate() {

@@ -1,6 +1,8 @@
 //! The training table, the live plan and the standardization agree on real datasets.
 
-use seeker_features::{FeatureExtractor, FeatureSpace, Layout, ObservationPlan, ObservationTable, Standardization};
+use seeker_features::{
+    FeatureExtractor, FeatureSpace, Layout, ObservationPlan, ObservationTable, Standardization,
+};
 use seeker_frames::FeatureFrame;
 use seeker_stages::{SourceConfig, SourceKind, dataset};
 
@@ -8,7 +10,8 @@ use seeker_stages::{SourceConfig, SourceKind, dataset};
 fn the_table_and_the_live_extractor_compute_the_same_values() {
     for layout in [Layout::Full, Layout::StateOnly] {
         let space = FeatureSpace::new(layout);
-        let (frames, _) = dataset::generate(&SourceConfig::new(SourceKind::Vision), 5, 3000).unwrap();
+        let (frames, _) =
+            dataset::generate(&SourceConfig::new(SourceKind::Vision), 5, 3000).unwrap();
         let table = ObservationTable::new(&space, &frames).unwrap();
         let mut extractor = FeatureExtractor::new(ObservationPlan::full(&space));
         let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
@@ -19,7 +22,14 @@ fn the_table_and_the_live_extractor_compute_the_same_values() {
             for obs in 0..space.observations().len() {
                 let live = out.values[obs];
                 let offline = table.value(&space, obs, t);
-                assert_eq!(live.to_bits(), offline.to_bits(), "{layout:?} frame {t} {}", space.observations()[obs].kind.name(space.observations()[obs].conditioning));
+                assert_eq!(
+                    live.to_bits(),
+                    offline.to_bits(),
+                    "{layout:?} frame {t} {}",
+                    space.observations()[obs]
+                        .kind
+                        .name(space.observations()[obs].conditioning)
+                );
             }
         }
     }
@@ -55,7 +65,9 @@ fn standardized_columns_have_zero_mean_and_unit_sigma() {
             dead += 1;
             continue;
         }
-        let values: Vec<f64> = (0..table.frames).map(|t| std.apply(obs, table.value(&space, obs, t))).collect();
+        let values: Vec<f64> = (0..table.frames)
+            .map(|t| std.apply(obs, table.value(&space, obs, t)))
+            .collect();
         let mean = values.iter().sum::<f64>() / values.len() as f64;
         let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / values.len() as f64;
         let constant = std.sigma[obs] == 1.0 && std.mean[obs] == 0.0;

@@ -1,0 +1,98 @@
+//! Labelling a recording: offline (Viterbi), online (the causal filter), or with a fixed lag.
+
+use seeker_frames::TrackFrame;
+
+use crate::inference::{Filter, FixedLag, Pair, Unary, viterbi};
+use crate::model::{CrfModel, ModelError};
+
+/// How labels are decided.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decoder {
+    /// The most likely labelling of the whole recording (offline).
+    Viterbi,
+    /// argmax P(yₜ | x₁..ₜ): what the live classifier can say at frame t.
+    Filter,
+    /// argmax P(yₜ | x₁..ₜ₊ₙ): the live answer n frames late.
+    Lag(usize),
+}
+
+impl Decoder {
+    pub fn name(self) -> String {
+        match self {
+            Decoder::Viterbi => "viterbi".to_string(),
+            Decoder::Filter => "filter".to_string(),
+            Decoder::Lag(n) => format!("lag:{n}"),
+        }
+    }
+}
+
+impl std::str::FromStr for Decoder {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "viterbi" => Ok(Decoder::Viterbi),
+            "filter" => Ok(Decoder::Filter),
+            _ => match s.strip_prefix("lag:").map(str::parse::<usize>) {
+                Some(Ok(n)) if n <= 600 => Ok(Decoder::Lag(n)),
+                _ => Err(format!(
+                    "unknown decoder {s:?}: expected \"viterbi\", \"filter\" or \"lag:N\" with N in 0..=600 frames"
+                )),
+            },
+        }
+    }
+}
+
+fn argmax(m: &Unary) -> u8 {
+    let mut best = 0;
+    for j in 1..m.len() {
+        if m[j] > m[best] {
+            best = j;
+        }
+    }
+    best as u8
+}
+
+/// Labels from a sequence's potentials.
+pub fn decode_potentials(unary: &[Unary], pair: &[Pair], decoder: Decoder) -> Vec<u8> {
+    match decoder {
+        Decoder::Viterbi => viterbi(unary, pair).0,
+        Decoder::Filter => {
+            let mut filter = Filter::new();
+            unary
+                .iter()
+                .zip(pair)
+                .map(|(u, p)| argmax(&filter.step(u, p)))
+                .collect()
+        }
+        Decoder::Lag(n) => {
+            let mut smoother = FixedLag::new(n);
+            let mut out: Vec<u8> = unary
+                .iter()
+                .zip(pair)
+                .filter_map(|(u, p)| smoother.step(u, p).map(|m| argmax(&m)))
+                .collect();
+            out.extend(smoother.flush().iter().map(argmax));
+            out
+        }
+    }
+}
+
+/// Labels a recording with `model` through the live path (plan, scorer, decoder).
+pub fn decode(
+    model: &CrfModel,
+    frames: &[TrackFrame],
+    decoder: Decoder,
+) -> Result<Vec<u8>, ModelError> {
+    let (unary, pair) = model.potentials(frames)?;
+    Ok(decode_potentials(&unary, &pair, decoder))
+}
+
+/// Share of frames whose label differs from the truth.
+pub fn error_rate(predicted: &[u8], truth: &[u8]) -> f64 {
+    assert_eq!(predicted.len(), truth.len());
+    if truth.is_empty() {
+        return 0.0;
+    }
+    let wrong = predicted.iter().zip(truth).filter(|(a, b)| a != b).count();
+    wrong as f64 / truth.len() as f64
+}

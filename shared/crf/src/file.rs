@@ -1,0 +1,103 @@
+//! Model files: a magic number, a format version, then the model in bincode.
+
+use std::path::Path;
+
+use crate::model::{CrfModel, ModelError};
+
+pub const MAGIC: &[u8; 8] = b"SEEKRCRF";
+/// Bumped on every change to [`CrfModel`]'s serialized form.
+pub const FORMAT_VERSION: u32 = 1;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ModelFileError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a Seeker model: expected the magic \"SEEKRCRF\", found {found:?}")]
+    BadMagic { path: String, found: String },
+    #[error("{path}: model format version {found}, this build reads version {FORMAT_VERSION}")]
+    Version { path: String, found: u32 },
+    #[error("{path}: truncated or corrupt model: {detail}")]
+    Corrupt { path: String, detail: String },
+    #[error("{path}: {source}")]
+    Model { path: String, source: ModelError },
+}
+
+pub fn to_bytes(model: &CrfModel) -> Vec<u8> {
+    let mut out = MAGIC.to_vec();
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    let body = bincode::serde::encode_to_vec(model, bincode::config::standard())
+        .expect("a model always serializes");
+    out.extend_from_slice(&body);
+    out
+}
+
+pub fn from_bytes(bytes: &[u8], path: &str) -> Result<CrfModel, ModelFileError> {
+    let head = &bytes[..bytes.len().min(MAGIC.len())];
+    if head != MAGIC {
+        return Err(ModelFileError::BadMagic {
+            path: path.to_string(),
+            found: head.escape_ascii().to_string(),
+        });
+    }
+    let Some(version) = bytes.get(8..12) else {
+        return Err(ModelFileError::Corrupt {
+            path: path.to_string(),
+            detail: format!("{} bytes, the header alone is 12", bytes.len()),
+        });
+    };
+    let version = u32::from_le_bytes(version.try_into().expect("4 bytes"));
+    if version != FORMAT_VERSION {
+        return Err(ModelFileError::Version {
+            path: path.to_string(),
+            found: version,
+        });
+    }
+    let (model, used): (CrfModel, usize) =
+        bincode::serde::decode_from_slice(&bytes[12..], bincode::config::standard()).map_err(
+            |e| ModelFileError::Corrupt {
+                path: path.to_string(),
+                detail: e.to_string(),
+            },
+        )?;
+    if used != bytes.len() - 12 {
+        return Err(ModelFileError::Corrupt {
+            path: path.to_string(),
+            detail: format!("{} bytes after the model", bytes.len() - 12 - used),
+        });
+    }
+    model.check().map_err(|source| ModelFileError::Model {
+        path: path.to_string(),
+        source,
+    })?;
+    Ok(model)
+}
+
+pub fn save(model: &CrfModel, path: &Path) -> Result<(), ModelFileError> {
+    // Write beside and rename: a crash never leaves half a model under the real name.
+    let partial = path.with_extension("model.partial");
+    let io = |source| ModelFileError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    std::fs::write(&partial, to_bytes(model)).map_err(io)?;
+    std::fs::rename(&partial, path).map_err(io)
+}
+
+pub fn load(path: &Path) -> Result<CrfModel, ModelFileError> {
+    let bytes = std::fs::read(path).map_err(|source| ModelFileError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    from_bytes(&bytes, &path.display().to_string())
+}
+
+/// SHA-256 of a file, hex: how a model names the data it was trained on.
+pub fn sha256_file(path: &Path) -> std::io::Result<String> {
+    use sha2::Digest;
+    let bytes = std::fs::read(path)?;
+    let digest = sha2::Sha256::digest(&bytes);
+    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+}

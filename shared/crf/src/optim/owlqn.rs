@@ -1,0 +1,145 @@
+//! OWL-QN (Andrew & Gao, 2007): L-BFGS on the orthant the iterate is in, for f + λ‖x‖₁. The
+//! ℓ1 method of CRFsuite and Wapiti.
+
+use super::{History, Outcome, Smooth, StopReason, Termination, dot, inf_norm, pseudo_gradient};
+
+const C1: f64 = 1e-4;
+const MAX_BACKTRACKS: usize = 40;
+
+/// Minimizes f(x) + λ‖x‖₁ from `x0`, moving only the `free` coordinates.
+pub fn owlqn(
+    f: &mut dyn Smooth,
+    x0: &[f64],
+    lambda: f64,
+    free: &[bool],
+    memory: usize,
+    stop: &Termination,
+) -> Outcome {
+    let n = x0.len();
+    let l1 = |x: &[f64]| lambda * x.iter().map(|v| v.abs()).sum::<f64>();
+    let mut x = x0.to_vec();
+    let mut g = vec![0.0; n];
+    let mut fx = f.eval(&x, &mut g) + l1(&x);
+    let mut evaluations = 1;
+    let mut pg = vec![0.0; n];
+    pseudo_gradient(&x, &g, lambda, free, &mut pg);
+    let mut history = History::new(memory);
+    let mut values = vec![fx];
+    let mut iterations = 0;
+    loop {
+        let optimality = inf_norm(&pg);
+        if let Some(reason) = stop.check(&values, optimality, iterations) {
+            return Outcome {
+                x,
+                objective: fx,
+                iterations,
+                evaluations,
+                stop: reason,
+                optimality,
+            };
+        }
+        let mut d = history.direction(&pg);
+        // Keep only the components that agree with steepest descent on the pseudo-gradient.
+        for i in 0..n {
+            if !free[i] || d[i] * pg[i] >= 0.0 {
+                d[i] = 0.0;
+            }
+        }
+        if dot(&d, &pg) >= 0.0 || d.iter().all(|v| *v == 0.0) {
+            history.clear();
+            d = pg.iter().map(|v| -v).collect();
+        }
+        // The orthant to stay in: the current signs, or for zeros the sign of the descent.
+        let orthant: Vec<f64> = (0..n)
+            .map(|i| {
+                if x[i] != 0.0 {
+                    x[i].signum()
+                } else {
+                    -pg[i].signum()
+                }
+            })
+            .collect();
+        let mut alpha = if history.is_empty() {
+            1.0 / inf_norm(&d).max(1e-300)
+        } else {
+            1.0
+        };
+        let mut accepted = None;
+        for _ in 0..MAX_BACKTRACKS {
+            let xn: Vec<f64> = (0..n)
+                .map(|i| {
+                    let v = x[i] + alpha * d[i];
+                    // Project: a coordinate that would cross zero stops at zero.
+                    if v * orthant[i] > 0.0 { v } else { 0.0 }
+                })
+                .collect();
+            let mut gn = vec![0.0; n];
+            let fn_ = f.eval(&xn, &mut gn) + l1(&xn);
+            evaluations += 1;
+            let moved: f64 = (0..n).map(|i| pg[i] * (xn[i] - x[i])).sum();
+            if fn_.is_finite() && fn_ <= fx + C1 * moved {
+                accepted = Some((xn, gn, fn_));
+                break;
+            }
+            alpha *= 0.5;
+        }
+        let Some((xn, gn, fn_)) = accepted else {
+            return Outcome {
+                x,
+                objective: fx,
+                iterations,
+                evaluations,
+                stop: StopReason::LineSearch,
+                optimality,
+            };
+        };
+        let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
+        let y: Vec<f64> = gn.iter().zip(&g).map(|(a, b)| a - b).collect();
+        history.push(s, y);
+        x = xn;
+        g = gn;
+        fx = fn_;
+        pseudo_gradient(&x, &g, lambda, free, &mut pg);
+        iterations += 1;
+        values.push(fx);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optim::test_problems::Quadratic;
+
+    /// ½ Σ cᵢ(xᵢ − aᵢ)² + λ|x|₁ without coupling has the closed form: soft thresholding.
+    #[test]
+    fn recovers_soft_thresholding() {
+        let n = 30;
+        let c: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        let a: Vec<f64> = (0..n).map(|i| ((i as f64) * 1.7).sin() * 3.0).collect();
+        let lambda = 4.0;
+        let mut q = Quadratic {
+            c: c.clone(),
+            a: a.clone(),
+            evals: 0,
+        };
+        // Uncouple by zeroing the first two coordinates' roles: compare from index 2.
+        let stop = Termination {
+            gradient_tolerance: 1e-9,
+            relative_decrease: 0.0,
+            ..Termination::for_frames(1)
+        };
+        let out = owlqn(&mut q, &vec![0.0; n], lambda, &vec![true; n], 6, &stop);
+        for i in 2..n {
+            let want = (a[i].abs() - lambda / c[i]).max(0.0) * a[i].signum();
+            assert!(
+                (out.x[i] - want).abs() < 1e-7,
+                "x[{i}] = {} want {want}",
+                out.x[i]
+            );
+        }
+        assert!(
+            out.x.iter().filter(|v| **v == 0.0).count() > 2,
+            "some exact zeros"
+        );
+    }
+}

@@ -1,0 +1,249 @@
+//! The ℓ1 regularization path (§III-D, §IV): λ₀ the smallest λ with the empty model optimal,
+//! λₖ₊₁ = 0.9 λₖ, each fit warm-started from the last, a hold-out error at every step, and
+//! λ* the step with the lowest. Along the way the sequential strong rule screens out features
+//! that will almost surely stay at zero (|∂ℓ/∂wⱼ| < 2λₖ − λₖ₋₁ at the previous solution); the
+//! optimality conditions are checked after each fit and any screened feature that violates
+//! them is re-admitted and the fit repeated.
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::objective::Objective;
+use crate::optim::Termination;
+use crate::train::{self, L1Optimizer, Regularizer};
+
+/// How to walk the path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PathOptions {
+    /// Upper bound on the number of λ values.
+    pub max_steps: usize,
+    /// λₖ₊₁ = ratio · λₖ (the paper: 0.9).
+    pub ratio: f64,
+    /// Stop once this share of the live features is active.
+    pub target_active: f64,
+    pub optimizer: L1Optimizer,
+    pub strong_rule: bool,
+    pub termination: Termination,
+}
+
+impl PathOptions {
+    pub fn new(frames: usize) -> Self {
+        Self {
+            max_steps: 150,
+            ratio: 0.9,
+            target_active: 0.95,
+            optimizer: L1Optimizer::Pcg,
+            strong_rule: true,
+            termination: Termination::for_frames(frames),
+        }
+    }
+}
+
+/// One λ of the path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PathStep {
+    pub step: usize,
+    pub lambda: f64,
+    /// Non-zero weights.
+    pub active: usize,
+    pub l1_norm: f64,
+    /// Penalized training objective: −log-likelihood + λ‖w‖₁.
+    pub objective: f64,
+    pub nll: f64,
+    /// Viterbi error on the hold-out data.
+    pub holdout_error: f64,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub seconds: f64,
+    /// Features the strong rule screened out of the fit.
+    pub screened: usize,
+    /// Screened features that violated the optimality conditions and were re-admitted.
+    pub readmitted: usize,
+    /// The non-zero weights: (feature id, weight).
+    pub weights: Vec<(usize, f64)>,
+}
+
+impl PathStep {
+    pub fn dense_weights(&self, features: usize) -> Vec<f64> {
+        let mut w = vec![0.0; features];
+        for &(i, v) in &self.weights {
+            w[i] = v;
+        }
+        w
+    }
+}
+
+/// A whole path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Path {
+    pub lambda_max: f64,
+    pub live_features: usize,
+    pub steps: Vec<PathStep>,
+    /// Index of λ*: the lowest hold-out error, ties to fewer features.
+    pub best: usize,
+    pub seconds: f64,
+}
+
+/// The index with the lowest error; ties go to fewer features, then to the larger λ.
+pub fn select_best(errors: &[(f64, usize)]) -> usize {
+    let mut best = 0;
+    for (i, &(e, active)) in errors.iter().enumerate() {
+        let (be, ba) = errors[best];
+        if e < be || (e == be && active < ba) {
+            best = i;
+        }
+    }
+    best
+}
+
+/// Walks the ℓ1 path on `objective`. `holdout` gives the hold-out error of a weight vector;
+/// `free` marks the live features (dead ones never move); `progress` sees every step.
+pub fn l1_path(
+    objective: &Objective,
+    holdout: &dyn Fn(&[f64]) -> f64,
+    free: &[bool],
+    opts: &PathOptions,
+    progress: &mut dyn FnMut(&PathStep),
+) -> Path {
+    let began = Instant::now();
+    let n = objective.num_features();
+    let live = free.iter().filter(|f| **f).count();
+    let lambda_max = train::lambda_max(objective, free);
+    let mut w = vec![0.0; n];
+    let mut grad = vec![0.0; n];
+    objective.value_and_gradient(&w, &mut grad);
+    let mut steps: Vec<PathStep> = Vec::new();
+    let mut previous_lambda = lambda_max;
+    for k in 0..opts.max_steps {
+        let step_began = Instant::now();
+        let lambda = lambda_max * opts.ratio.powi(k as i32);
+        // Sequential strong rule: the features it expects to stay at zero sit this fit out.
+        let threshold = 2.0 * lambda - previous_lambda;
+        let mut screened: Vec<bool> = (0..n)
+            .map(|j| {
+                opts.strong_rule && k > 0 && free[j] && w[j] == 0.0 && grad[j].abs() < threshold
+            })
+            .collect();
+        let (mut iterations, mut evaluations, mut readmitted) = (0, 0, 0);
+        let fit = loop {
+            let fit_free: Vec<bool> = (0..n).map(|j| free[j] && !screened[j]).collect();
+            let fit = train::fit(
+                objective,
+                Regularizer::L1 { lambda },
+                opts.optimizer,
+                &w,
+                &fit_free,
+                &opts.termination,
+            );
+            iterations += fit.iterations;
+            evaluations += fit.evaluations + 1;
+            w = fit.weights.clone();
+            objective.value_and_gradient(&w, &mut grad);
+            // Optimality for a feature at zero: |∂ℓ/∂wⱼ| ≤ λ.
+            let violators: Vec<usize> = (0..n)
+                .filter(|&j| screened[j] && grad[j].abs() > lambda * (1.0 + 1e-9))
+                .collect();
+            if violators.is_empty() {
+                break fit;
+            }
+            readmitted += violators.len();
+            for j in violators {
+                screened[j] = false;
+            }
+        };
+        let active = w.iter().filter(|v| **v != 0.0).count();
+        let step = PathStep {
+            step: k,
+            lambda,
+            active,
+            l1_norm: w.iter().map(|v| v.abs()).sum(),
+            objective: fit.objective,
+            nll: fit.nll,
+            holdout_error: holdout(&w),
+            iterations,
+            evaluations,
+            seconds: step_began.elapsed().as_secs_f64(),
+            screened: screened.iter().filter(|s| **s).count(),
+            readmitted,
+            weights: w
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| **v != 0.0)
+                .map(|(i, v)| (i, *v))
+                .collect(),
+        };
+        progress(&step);
+        steps.push(step);
+        previous_lambda = lambda;
+        if active as f64 >= opts.target_active * live as f64 {
+            break;
+        }
+    }
+    let errors: Vec<(f64, usize)> = steps.iter().map(|s| (s.holdout_error, s.active)).collect();
+    Path {
+        lambda_max,
+        live_features: live,
+        best: select_best(&errors),
+        steps,
+        seconds: began.elapsed().as_secs_f64(),
+    }
+}
+
+/// One ℓ2 fit of the grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct L2Step {
+    pub lambda: f64,
+    pub objective: f64,
+    pub nll: f64,
+    pub holdout_error: f64,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub seconds: f64,
+    pub active: usize,
+}
+
+/// ℓ2 fits over the same λ values, largest first, each warm-started from the last: the
+/// paper's comparison. Returns the steps and the weights of the best.
+pub fn l2_grid(
+    objective: &Objective,
+    holdout: &dyn Fn(&[f64]) -> f64,
+    free: &[bool],
+    lambdas: &[f64],
+    termination: &Termination,
+    progress: &mut dyn FnMut(&L2Step),
+) -> (Vec<L2Step>, usize, Vec<f64>) {
+    let n = objective.num_features();
+    let mut w = vec![0.0; n];
+    let mut steps = Vec::new();
+    let mut best: Option<(usize, f64, Vec<f64>)> = None;
+    for &lambda in lambdas {
+        let fit = train::fit(
+            objective,
+            Regularizer::L2 { lambda },
+            L1Optimizer::Pcg,
+            &w,
+            free,
+            termination,
+        );
+        w = fit.weights;
+        let step = L2Step {
+            lambda,
+            objective: fit.objective,
+            nll: fit.nll,
+            holdout_error: holdout(&w),
+            iterations: fit.iterations,
+            evaluations: fit.evaluations,
+            seconds: fit.seconds,
+            active: w.iter().filter(|v| **v != 0.0).count(),
+        };
+        progress(&step);
+        // Ties go to the larger λ (the smoother model): strictly better only.
+        if best.as_ref().is_none_or(|b| step.holdout_error < b.1) {
+            best = Some((steps.len(), step.holdout_error, w.clone()));
+        }
+        steps.push(step);
+    }
+    let (index, _, weights) = best.unwrap_or((0, f64::NAN, w));
+    (steps, index, weights)
+}
