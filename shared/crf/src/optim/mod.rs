@@ -33,12 +33,24 @@ pub struct Termination {
 
 impl Termination {
     /// Defaults for an objective summed over `frames` frames: the gradient tolerance scales
-    /// with the data (1e-6 per frame), the relative decrease is 1e-10 over 10 iterations.
+    /// with the data (1e-6 per frame); the relative decrease is CRFsuite's, 1e-5 over 10
+    /// iterations. Near-separable data (small λ, no regularization) has its optimum at
+    /// infinity, and only the second rule ends those fits.
     pub fn for_frames(frames: usize) -> Self {
         Self {
             max_iterations: 5000,
             gradient_tolerance: 1e-6 * frames.max(1) as f64,
-            relative_decrease: 1e-10,
+            relative_decrease: 1e-5,
+            window: 10,
+        }
+    }
+
+    /// Tight rules, for comparing optimizers at one λ.
+    pub fn tight(frames: usize) -> Self {
+        Self {
+            max_iterations: 20_000,
+            gradient_tolerance: 1e-8 * frames.max(1) as f64,
+            relative_decrease: 1e-13,
             window: 10,
         }
     }

@@ -81,6 +81,11 @@ pub fn owlqn(
                 accepted = Some((xn, gn, fn_));
                 break;
             }
+            // The predicted decrease is below what f's rounding can show: optimal to working
+            // precision.
+            if moved.abs() <= f64::EPSILON * fx.abs() {
+                break;
+            }
             alpha *= 0.5;
         }
         let Some((xn, gn, fn_)) = accepted else {

@@ -7,7 +7,6 @@ use super::{Outcome, Smooth, StopReason, Termination, dot, inf_norm, pseudo_grad
 
 const C1: f64 = 1e-4;
 const MAX_BACKTRACKS: usize = 40;
-const MAX_EXPANSIONS: usize = 6;
 /// Restart the conjugate directions this often (iterations).
 const RESTART_EVERY: usize = 50;
 
@@ -97,6 +96,7 @@ pub fn projected_cg(
             fz,
             &grad_z,
             &d,
+            slope,
             alpha0,
             &mut w,
             &mut g,
@@ -144,8 +144,10 @@ pub fn projected_cg(
     }
 }
 
-/// Backtracking (and, when the first trial succeeds, expanding) search along the projected
-/// path max(0, z + α·d) with an Armijo condition on the projected step.
+/// Search along the projected path max(0, z + α·d) with an Armijo condition on the projected
+/// step. Each trial fits a parabola to f(0), the slope and f(α): a failed trial backtracks to
+/// its minimizer (within [0.1α, 0.5α]); a first trial that succeeds while the parabola says the
+/// minimum lies well beyond tries that point once.
 #[allow(clippy::too_many_arguments)]
 fn projected_search(
     eval: &mut dyn FnMut(&[f64], &mut Vec<f64>, &mut Vec<f64>, &mut usize) -> f64,
@@ -153,6 +155,7 @@ fn projected_search(
     fz: f64,
     grad_z: &[f64],
     d: &[f64],
+    slope: f64,
     alpha0: f64,
     w: &mut Vec<f64>,
     g: &mut Vec<f64>,
@@ -164,37 +167,51 @@ fn projected_search(
             .map(|(zi, di)| (zi + alpha * di).max(0.0))
             .collect()
     };
-    let armijo = |zn: &[f64], fzn: f64| {
-        let moved: f64 = zn
-            .iter()
+    let moved = |zn: &[f64]| -> f64 {
+        zn.iter()
             .zip(z)
             .zip(grad_z)
             .map(|((a, b), gk)| gk * (a - b))
-            .sum();
-        fzn.is_finite() && fzn <= fz + C1 * moved && moved < 0.0
+            .sum()
+    };
+    let armijo = |m: f64, fzn: f64| fzn.is_finite() && m < 0.0 && fzn <= fz + C1 * m;
+    // The parabola's minimizer given f(α).
+    let parabola = |alpha: f64, fa: f64| {
+        let curvature = fa - fz - slope * alpha;
+        (curvature > 0.0).then(|| -slope * alpha * alpha / (2.0 * curvature))
     };
     let mut alpha = alpha0;
     for k in 0..MAX_BACKTRACKS {
         let zn = at(alpha);
         let fzn = eval(&zn, w, g, evaluations);
-        if armijo(&zn, fzn) {
+        let m = moved(&zn);
+        if armijo(m, fzn) {
             let mut best = (alpha, zn, fzn, g.clone());
             if k == 0 {
-                // The first guess was short: look further while it keeps paying.
-                for _ in 0..MAX_EXPANSIONS {
-                    let a = best.0 * 2.0;
+                let further = match parabola(alpha, fzn) {
+                    Some(aq) if aq > 1.5 * alpha => Some(aq.min(4.0 * alpha)),
+                    Some(_) => None,
+                    // Still going down as steeply as it started: double.
+                    None => Some(2.0 * alpha),
+                };
+                if let Some(a) = further {
                     let zn = at(a);
                     let fzn = eval(&zn, w, g, evaluations);
-                    if fzn < best.2 && armijo(&zn, fzn) {
+                    if fzn < best.2 && armijo(moved(&zn), fzn) {
                         best = (a, zn, fzn, g.clone());
-                    } else {
-                        break;
                     }
                 }
             }
             return Some(best);
         }
-        alpha *= 0.5;
+        if m.abs() <= f64::EPSILON * fz.abs() {
+            // The predicted decrease is below f's rounding: optimal to working precision.
+            return None;
+        }
+        alpha = match parabola(alpha, fzn) {
+            Some(aq) if aq.is_finite() => aq.clamp(0.1 * alpha, 0.5 * alpha),
+            _ => 0.5 * alpha,
+        };
     }
     None
 }
