@@ -35,8 +35,10 @@ fn main() {
     };
     let mut opts = path::PathOptions::new(36_000);
     opts.optimizer = optimizer;
+    if let Ok(d) = std::env::var("DELTA") { opts.termination.relative_decrease = d.parse().unwrap(); }
+    opts.max_steps = 100;
     let p = path::l1_path(&o, &holdout, &free, &opts, &mut |s| {
-        if s.step % 5 == 0 {
+        if s.step % 10 == 0 {
             println!(
                 "step {:3} λ {:10.2} active {:4} err {:.4} iters {:4} evals {:4} {:.2}s screened {} readmitted {}",
                 s.step,

@@ -110,10 +110,12 @@ impl ForwardBackward {
     /// P(yₜ₋₁ = i, yₜ = j | X), for t ≥ 1.
     pub fn pair_marginal(&self, t: usize) -> Pair {
         let mut m = [[0.0; L]; L];
-        let s = self.scale[t];
+        let inv = 1.0 / self.scale[t];
+        let (a, k, b) = (&self.alpha[t - 1], &self.kernel[t], &self.beta[t]);
         for i in 0..L {
+            let ai = a[i] * inv;
             for j in 0..L {
-                m[i][j] = self.alpha[t - 1][i] * self.kernel[t][i][j] * self.beta[t][j] / s;
+                m[i][j] = ai * k[i][j] * b[j];
             }
         }
         m

@@ -54,6 +54,11 @@ struct Group {
 /// The objective over a training set.
 pub struct Objective<'a> {
     table: &'a ObservationTable,
+    /// The table's real-valued columns, column-major (one contiguous run per column), so the
+    /// per-sequence products vectorize.
+    columns: Vec<Vec<f64>>,
+    /// Bucket of every group at every frame, frame-major.
+    buckets: Vec<u8>,
     sequences: Vec<Range<usize>>,
     features: usize,
     dense: Vec<DenseColumn>,
@@ -125,6 +130,8 @@ struct Scratch {
     unary: Vec<Unary>,
     pair: Vec<Pair>,
     fb: ForwardBackward,
+    /// One label's values along the sequence (unary scores, then residuals).
+    lanes: [Vec<f64>; L],
 }
 
 impl<'a> Objective<'a> {
@@ -176,8 +183,18 @@ impl<'a> Objective<'a> {
                 }
             })
             .collect();
+        let cols = table.dense_obs.len();
+        let columns = (0..cols)
+            .map(|c| table.dense.iter().skip(c).step_by(cols).copied().collect())
+            .collect();
+        let mut buckets = Vec::with_capacity(table.frames * table.groups.len());
+        for t in 0..table.frames {
+            buckets.extend(table.groups.iter().map(|g| g.buckets[t]));
+        }
         Self {
             table,
+            columns,
+            buckets,
             sequences: split_sequences(table.frames, sequence_length),
             features: space.num_features(),
             dense,
@@ -259,32 +276,37 @@ impl<'a> Objective<'a> {
     }
 
     /// Fills the potentials of frames `range` (a sequence: no pair potentials at its start).
-    fn fill_potentials(
-        &self,
-        e: &Effective,
-        range: Range<usize>,
-        unary: &mut Vec<Unary>,
-        pair: &mut Vec<Pair>,
-    ) {
-        let cols = self.dense.len();
-        unary.clear();
-        pair.clear();
-        for t in range.clone() {
-            let mut u = e.unary_offset;
-            let row = &self.table.dense[t * cols..(t + 1) * cols];
-            for (c, &v) in row.iter().enumerate() {
-                let w = &e.dense[c];
-                u[0] += w[0] * v;
-                u[1] += w[1] * v;
-                u[2] += w[2] * v;
+    fn fill_potentials(&self, e: &Effective, range: Range<usize>, scratch: &mut Scratch) {
+        let n = range.len();
+        for (j, lane) in scratch.lanes.iter_mut().enumerate() {
+            lane.clear();
+            lane.resize(n, e.unary_offset[j]);
+        }
+        // Column by column: u_j += w_cj · v_c over the sequence.
+        for (column, w) in self.columns.iter().zip(&e.dense) {
+            let values = &column[range.clone()];
+            for (j, lane) in scratch.lanes.iter_mut().enumerate() {
+                let wj = w[j];
+                if wj == 0.0 {
+                    continue;
+                }
+                for (u, v) in lane.iter_mut().zip(values) {
+                    *u += wj * v;
+                }
             }
+        }
+        let groups = self.groups.len();
+        scratch.unary.clear();
+        scratch.pair.clear();
+        for (k, t) in range.clone().enumerate() {
+            let mut u = [scratch.lanes[0][k], scratch.lanes[1][k], scratch.lanes[2][k]];
             let mut p = e.pair_offset;
-            for (g, (group, table)) in self.groups.iter().zip(&e.groups).enumerate() {
-                let b = self.table.groups[g].buckets[t] as usize;
-                let add = &table[b];
+            let buckets = &self.buckets[t * groups..(t + 1) * groups];
+            for ((group, table), &b) in self.groups.iter().zip(&e.groups).zip(buckets) {
+                let add = &table[b as usize];
                 if group.pair {
-                    for k in 0..L * L {
-                        p[k] += add[k];
+                    for q in 0..L * L {
+                        p[q] += add[q];
                     }
                 } else {
                     for j in 0..L {
@@ -292,8 +314,8 @@ impl<'a> Objective<'a> {
                     }
                 }
             }
-            unary.push(u);
-            pair.push(if t == range.start {
+            scratch.unary.push(u);
+            scratch.pair.push(if k == 0 {
                 [[0.0; L]; L]
             } else {
                 [[p[0], p[1], p[2]], [p[3], p[4], p[5]], [p[6], p[7], p[8]]]
@@ -304,9 +326,9 @@ impl<'a> Objective<'a> {
     /// Potentials of one sequence under weights `w` (for tests and table-based decoding).
     pub fn potentials(&self, w: &[f64], range: Range<usize>) -> (Vec<Unary>, Vec<Pair>) {
         let e = self.effective(w);
-        let (mut u, mut p) = (Vec::new(), Vec::new());
-        self.fill_potentials(&e, range, &mut u, &mut p);
-        (u, p)
+        let mut scratch = Scratch::default();
+        self.fill_potentials(&e, range, &mut scratch);
+        (scratch.unary, scratch.pair)
     }
 
     fn sequence_sums(
@@ -316,32 +338,23 @@ impl<'a> Objective<'a> {
         scratch: &mut Scratch,
         sums: &mut Sums,
     ) {
-        self.fill_potentials(e, range.clone(), &mut scratch.unary, &mut scratch.pair);
+        self.fill_potentials(e, range.clone(), scratch);
         let labels = &self.table.labels[range.clone()];
         scratch.fb.run(&scratch.unary, &scratch.pair);
         sums.nll += scratch.fb.log_z - score(&scratch.unary, &scratch.pair, labels);
-        let cols = self.dense.len();
+        // Residuals, expected minus observed (the gradient of the negative log-likelihood),
+        // into the lanes; the threshold families' histograms on the way.
+        let groups = self.groups.len();
         for (k, t) in range.clone().enumerate() {
-            // Expected minus observed: the gradient of the negative log-likelihood.
             let mut d = scratch.fb.marginal(k);
             d[labels[k] as usize] -= 1.0;
-            let row = &self.table.dense[t * cols..(t + 1) * cols];
-            for (acc, &v) in sums.dense.iter_mut().zip(row) {
-                acc[0] += v * d[0];
-                acc[1] += v * d[1];
-                acc[2] += v * d[2];
-            }
             for j in 0..L {
+                scratch.lanes[j][k] = d[j];
                 sums.residual[j] += d[j];
             }
             let pair_residual = (k > 0).then(|| {
                 let m = scratch.fb.pair_marginal(k);
-                let mut r = [0.0; L * L];
-                for i in 0..L {
-                    for j in 0..L {
-                        r[i * L + j] = m[i][j];
-                    }
-                }
+                let mut r = [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]];
                 r[labels[k - 1] as usize * L + labels[k] as usize] -= 1.0;
                 r
             });
@@ -350,9 +363,9 @@ impl<'a> Objective<'a> {
                     sums.pair_residual[q] += r[q];
                 }
             }
-            for (g, group) in self.groups.iter().enumerate() {
-                let b = self.table.groups[g].buckets[t] as usize;
-                let h = &mut sums.groups[g][b];
+            let buckets = &self.buckets[t * groups..(t + 1) * groups];
+            for ((group, h), &b) in self.groups.iter().zip(sums.groups.iter_mut()).zip(buckets) {
+                let h = &mut h[b as usize];
                 if group.pair {
                     if let Some(r) = &pair_residual {
                         for q in 0..L * L {
@@ -364,6 +377,13 @@ impl<'a> Objective<'a> {
                         h[j] += d[j];
                     }
                 }
+            }
+        }
+        // Σₜ vₜ·dₜ per column and label.
+        for (column, acc) in self.columns.iter().zip(sums.dense.iter_mut()) {
+            let values = &column[range.clone()];
+            for j in 0..L {
+                acc[j] += values.iter().zip(&scratch.lanes[j]).map(|(v, d)| v * d).sum::<f64>();
             }
         }
     }
