@@ -23,13 +23,30 @@ enum Command {
     Dataset(commands::dataset::Args),
     /// Summarize an MCAP recording or a real SSL_LOG_FILE.
     Info(commands::info::Args),
-    /// Export a recording's positions and labels (CSV).
+    /// Export a recording's observations: CSV (positions, or every observation function) or
+    /// CRFsuite's attribute format.
     Export(commands::export::Args),
     /// Measure a real SSL log's vision noise and timing, beside the camera model's defaults.
     CalibrateVision(commands::calibrate::Args),
+    /// List the CRF's features (the paper's seven families) with counts per family.
+    Features(commands::features::Args),
+    /// Train a CRF at one λ: no regularization, ℓ2, or ℓ1 (projected CG or OWL-QN).
+    Train(commands::train::Args),
+    /// Walk the ℓ1 regularization path, pick λ* on hold-out data (and ℓ2 over the grid).
+    Path(commands::path::Args),
+    /// A model's error on a labelled recording (viterbi, filter or lag:N).
+    Eval(commands::eval::Args),
+    /// Inspect a model file.
+    #[command(subcommand)]
+    Model(commands::model::Command),
 }
 
 fn main() -> std::process::ExitCode {
+    // Like any Unix tool, stop quietly when the reader of our output goes away (`| head`).
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
@@ -43,6 +60,11 @@ fn main() -> std::process::ExitCode {
         Command::Info(a) => commands::info::run(a),
         Command::Export(a) => commands::export::run(a),
         Command::CalibrateVision(a) => commands::calibrate::run(a),
+        Command::Features(a) => commands::features::run(a),
+        Command::Train(a) => commands::train::run(a),
+        Command::Path(a) => commands::path::run(a),
+        Command::Eval(a) => commands::eval::run(a),
+        Command::Model(c) => commands::model::run(c),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -35,7 +35,9 @@ fn main() {
     };
     let mut opts = path::PathOptions::new(36_000);
     opts.optimizer = optimizer;
-    if let Ok(d) = std::env::var("DELTA") { opts.termination.relative_decrease = d.parse().unwrap(); }
+    if let Ok(d) = std::env::var("DELTA") {
+        opts.termination.relative_decrease = d.parse().unwrap();
+    }
     opts.max_steps = 100;
     let p = path::l1_path(&o, &holdout, &free, &opts, &mut |s| {
         if s.step % 10 == 0 {

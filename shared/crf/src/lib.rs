@@ -6,6 +6,9 @@
 //!   that the live classifier and the offline decoders share.
 //! - [`objective`]: −log-likelihood and gradient over a training table.
 
+// Label maths over 3 × 3 arrays reads clearest with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 pub mod inference;
 pub mod model;
 pub mod objective;

@@ -299,7 +299,11 @@ impl<'a> Objective<'a> {
         scratch.unary.clear();
         scratch.pair.clear();
         for (k, t) in range.clone().enumerate() {
-            let mut u = [scratch.lanes[0][k], scratch.lanes[1][k], scratch.lanes[2][k]];
+            let mut u = [
+                scratch.lanes[0][k],
+                scratch.lanes[1][k],
+                scratch.lanes[2][k],
+            ];
             let mut p = e.pair_offset;
             let buckets = &self.buckets[t * groups..(t + 1) * groups];
             for ((group, table), &b) in self.groups.iter().zip(&e.groups).zip(buckets) {
@@ -354,7 +358,9 @@ impl<'a> Objective<'a> {
             }
             let pair_residual = (k > 0).then(|| {
                 let m = scratch.fb.pair_marginal(k);
-                let mut r = [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]];
+                let mut r = [
+                    m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
+                ];
                 r[labels[k - 1] as usize * L + labels[k] as usize] -= 1.0;
                 r
             });
@@ -383,7 +389,11 @@ impl<'a> Objective<'a> {
         for (column, acc) in self.columns.iter().zip(sums.dense.iter_mut()) {
             let values = &column[range.clone()];
             for j in 0..L {
-                acc[j] += values.iter().zip(&scratch.lanes[j]).map(|(v, d)| v * d).sum::<f64>();
+                acc[j] += values
+                    .iter()
+                    .zip(&scratch.lanes[j])
+                    .map(|(v, d)| v * d)
+                    .sum::<f64>();
             }
         }
     }

@@ -3,7 +3,10 @@
 
 use seeker_crf::optim::Termination;
 use seeker_crf::path::{PathOptions, l1_path, select_best};
-use seeker_crf::{CrfModel, Decoder, L1Optimizer, Objective, Regularizer, TrainingInfo, decode, error_rate, file, fit, lambda_max};
+use seeker_crf::{
+    CrfModel, Decoder, L1Optimizer, Objective, Regularizer, TrainingInfo, decode, error_rate, file,
+    fit, lambda_max,
+};
 use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
 use seeker_frames::TrackFrame;
 use seeker_stages::{SourceConfig, SourceKind, dataset};
@@ -20,11 +23,18 @@ fn data(kind: SourceKind, seed: u64, frames: u64) -> Data {
     let (frames, _) = dataset::generate(&SourceConfig::new(kind), seed, frames).unwrap();
     let table = ObservationTable::new(&space, &frames).unwrap();
     let std = Standardization::from_table(&space, &table);
-    Data { space, table, std, frames }
+    Data {
+        space,
+        table,
+        std,
+        frames,
+    }
 }
 
 fn live(d: &Data) -> Vec<bool> {
-    (0..d.space.num_features()).map(|i| !d.std.is_dead(d.space.feature(i).unwrap().0)).collect()
+    (0..d.space.num_features())
+        .map(|i| !d.std.is_dead(d.space.feature(i).unwrap().0))
+        .collect()
 }
 
 #[test]
@@ -35,7 +45,14 @@ fn the_l1_solution_satisfies_the_optimality_conditions() {
     let lambda = 0.02 * lambda_max(&objective, &free);
     let zero = vec![0.0; d.space.num_features()];
     for optimizer in [L1Optimizer::Pcg, L1Optimizer::Owlqn] {
-        let f = fit(&objective, Regularizer::L1 { lambda }, optimizer, &zero, &free, &Termination::tight(6000));
+        let f = fit(
+            &objective,
+            Regularizer::L1 { lambda },
+            optimizer,
+            &zero,
+            &free,
+            &Termination::tight(6000),
+        );
         let mut grad = vec![0.0; zero.len()];
         objective.value_and_gradient(&f.weights, &mut grad);
         let (mut zeros, mut actives) = (0, 0);
@@ -45,14 +62,25 @@ fn the_l1_solution_satisfies_the_optimality_conditions() {
             }
             if w == 0.0 {
                 zeros += 1;
-                assert!(g.abs() <= lambda * (1.0 + 1e-3), "{optimizer:?}: feature {i} at zero with |∂ℓ/∂w| = {} > λ = {lambda}", g.abs());
+                assert!(
+                    g.abs() <= lambda * (1.0 + 1e-3),
+                    "{optimizer:?}: feature {i} at zero with |∂ℓ/∂w| = {} > λ = {lambda}",
+                    g.abs()
+                );
             } else {
                 actives += 1;
                 // Minimizing −ℓ + λ|w|: ∂(−ℓ)/∂w = −λ·sign(w), i.e. ∂ℓ/∂w = λ·sign(w).
-                assert!((g + lambda * w.signum()).abs() <= 1e-3 * lambda, "{optimizer:?}: feature {i} = {w}: ∂(−ℓ)/∂w = {g}, want {}", -lambda * w.signum());
+                assert!(
+                    (g + lambda * w.signum()).abs() <= 1e-3 * lambda,
+                    "{optimizer:?}: feature {i} = {w}: ∂(−ℓ)/∂w = {g}, want {}",
+                    -lambda * w.signum()
+                );
             }
         }
-        assert!(zeros > 100 && actives > 5, "{optimizer:?}: {actives} active, {zeros} at zero");
+        assert!(
+            zeros > 100 && actives > 5,
+            "{optimizer:?}: {actives} active, {zeros} at zero"
+        );
     }
 }
 
@@ -65,14 +93,40 @@ fn the_two_l1_optimizers_reach_the_same_optimum() {
     let zero = vec![0.0; d.space.num_features()];
     for share in [0.1, 0.02] {
         let lambda = share * top;
-        let pcg = fit(&objective, Regularizer::L1 { lambda }, L1Optimizer::Pcg, &zero, &free, &Termination::tight(6000));
-        let owl = fit(&objective, Regularizer::L1 { lambda }, L1Optimizer::Owlqn, &zero, &free, &Termination::tight(6000));
+        let pcg = fit(
+            &objective,
+            Regularizer::L1 { lambda },
+            L1Optimizer::Pcg,
+            &zero,
+            &free,
+            &Termination::tight(6000),
+        );
+        let owl = fit(
+            &objective,
+            Regularizer::L1 { lambda },
+            L1Optimizer::Owlqn,
+            &zero,
+            &free,
+            &Termination::tight(6000),
+        );
         let rel = (pcg.objective - owl.objective).abs() / pcg.objective.abs();
         println!(
             "λ = {share} λmax: pcg {:.9} in {} iterations ({} evaluations, {:.2} s); owlqn {:.9} in {} iterations ({} evaluations, {:.2} s); relative difference {rel:.2e}",
-            pcg.objective, pcg.iterations, pcg.evaluations, pcg.seconds, owl.objective, owl.iterations, owl.evaluations, owl.seconds
+            pcg.objective,
+            pcg.iterations,
+            pcg.evaluations,
+            pcg.seconds,
+            owl.objective,
+            owl.iterations,
+            owl.evaluations,
+            owl.seconds
         );
-        assert!(rel < 1e-6, "λ = {lambda}: pcg {} against owlqn {}", pcg.objective, owl.objective);
+        assert!(
+            rel < 1e-6,
+            "λ = {lambda}: pcg {} against owlqn {}",
+            pcg.objective,
+            owl.objective
+        );
     }
 }
 
@@ -84,14 +138,37 @@ fn unregularized_and_l2_fits_are_stationary() {
     let zero = vec![0.0; d.space.num_features()];
     let start = objective.value(&zero);
     let lambda = 5.0;
-    let l2 = fit(&objective, Regularizer::L2 { lambda }, L1Optimizer::Pcg, &zero, &free, &Termination::tight(3000));
+    let l2 = fit(
+        &objective,
+        Regularizer::L2 { lambda },
+        L1Optimizer::Pcg,
+        &zero,
+        &free,
+        &Termination::tight(3000),
+    );
     assert!(l2.nll < start);
     let mut grad = vec![0.0; zero.len()];
     objective.value_and_gradient(&l2.weights, &mut grad);
-    let worst = grad.iter().zip(&l2.weights).zip(&free).filter(|(_, f)| **f).map(|((g, w), _)| (g + 2.0 * lambda * w).abs()).fold(0.0, f64::max);
+    let worst = grad
+        .iter()
+        .zip(&l2.weights)
+        .zip(&free)
+        .filter(|(_, f)| **f)
+        .map(|((g, w), _)| (g + 2.0 * lambda * w).abs())
+        .fold(0.0, f64::max);
     assert!(worst < 1e-3, "‖∇(−ℓ + λ‖w‖²)‖∞ = {worst}");
-    let none = fit(&objective, Regularizer::None, L1Optimizer::Pcg, &zero, &free, &Termination::for_frames(3000));
-    assert!(none.nll < l2.nll, "no penalty fits the training data at least as well as ℓ2");
+    let none = fit(
+        &objective,
+        Regularizer::None,
+        L1Optimizer::Pcg,
+        &zero,
+        &free,
+        &Termination::for_frames(3000),
+    );
+    assert!(
+        none.nll < l2.nll,
+        "no penalty fits the training data at least as well as ℓ2"
+    );
 }
 
 #[test]
@@ -103,7 +180,10 @@ fn the_path_starts_empty_and_selects_by_hold_out_error() {
     let h_objective = Objective::new(&train.space, &h_table, &train.std, 6000);
     let err = |w: &[f64]| {
         let (u, p) = h_objective.potentials(w, 0..6000);
-        error_rate(&seeker_crf::decode_potentials(&u, &p, Decoder::Viterbi), &h_table.labels)
+        error_rate(
+            &seeker_crf::decode_potentials(&u, &p, Decoder::Viterbi),
+            &h_table.labels,
+        )
     };
     let mut opts = PathOptions::new(6000);
     opts.max_steps = 40;
@@ -116,7 +196,11 @@ fn the_path_starts_empty_and_selects_by_hold_out_error() {
     assert!(last.active > 20, "{} active at the end", last.active);
     let best = &path.steps[path.best];
     assert!(best.holdout_error < path.steps[0].holdout_error / 3.0);
-    assert!(path.steps.iter().all(|s| s.holdout_error >= best.holdout_error));
+    assert!(
+        path.steps
+            .iter()
+            .all(|s| s.holdout_error >= best.holdout_error)
+    );
     // Screening never changes the answer: every screened feature passed the optimality check.
     assert!(path.steps.iter().skip(1).any(|s| s.screened > 0));
 }
@@ -133,7 +217,12 @@ fn model(d: &Data, weights: Vec<f64>) -> CrfModel {
         catalog_fingerprint: d.space.fingerprint(),
         standardization: d.std.clone(),
         weights,
-        training: TrainingInfo { regularizer: "l1".into(), lambda: 3.0, optimizer: "pcg".into(), ..Default::default() },
+        training: TrainingInfo {
+            regularizer: "l1".into(),
+            lambda: 3.0,
+            optimizer: "pcg".into(),
+            ..Default::default()
+        },
     }
 }
 
@@ -155,7 +244,10 @@ fn model_files_round_trip_and_refuse_what_they_cannot_be() {
     let mut v2 = bytes.clone();
     v2[8] = 2;
     let err = file::from_bytes(&v2, "v2.model").unwrap_err();
-    assert!(err.to_string().contains("version 2") && err.to_string().contains("version 1"), "{err}");
+    assert!(
+        err.to_string().contains("version 2") && err.to_string().contains("version 1"),
+        "{err}"
+    );
     let err = file::from_bytes(b"\x89MCAP0\r\n....", "x.mcap").unwrap_err();
     assert!(err.to_string().contains("not a Seeker model"), "{err}");
     let mut other = m.clone();
@@ -165,7 +257,10 @@ fn model_files_round_trip_and_refuse_what_they_cannot_be() {
     let mut short = m.clone();
     short.weights.pop();
     let err = file::from_bytes(&file::to_bytes(&short), "short.model").unwrap_err();
-    assert!(err.to_string().contains("1172 weights") && err.to_string().contains("1173"), "{err}");
+    assert!(
+        err.to_string().contains("1172 weights") && err.to_string().contains("1173"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -174,7 +269,14 @@ fn a_trained_model_decodes_far_better_than_chance_with_every_decoder() {
     let objective = Objective::new(&d.space, &d.table, &d.std, 1000);
     let free = live(&d);
     let lambda = 0.01 * lambda_max(&objective, &free);
-    let f = fit(&objective, Regularizer::L1 { lambda }, L1Optimizer::Pcg, &vec![0.0; d.space.num_features()], &free, &Termination::for_frames(6000));
+    let f = fit(
+        &objective,
+        Regularizer::L1 { lambda },
+        L1Optimizer::Pcg,
+        &vec![0.0; d.space.num_features()],
+        &free,
+        &Termination::for_frames(6000),
+    );
     let m = model(&d, f.weights);
     let truth: Vec<u8> = d.frames.iter().map(|f| f.header.truth_seeker).collect();
     for decoder in [Decoder::Viterbi, Decoder::Filter, Decoder::Lag(30)] {

@@ -5,13 +5,18 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
+use seeker_features::{FeatureSpace, Layout, ObsKind, ObservationTable, Standardization};
 use seeker_frames::{LABEL_UNKNOWN, TrackFrame};
 use seeker_record::Recording;
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Format {
-    /// t, label, x0, y0, x1, y1, x2, y2 (seconds, robot index or empty, millimetres).
+    /// t, label, x0, y0, x1, y1, x2, y2 (seconds, robot index or empty, millimetres); with
+    /// --features, one column per observation function instead of the positions.
     Csv,
+    /// CRFsuite's attribute format: `label TAB attr:value …` per frame, a blank line between
+    /// sequences; every observation function standardized, as Seeker trains on them.
+    Crfsuite,
 }
 
 #[derive(clap::Args)]
@@ -24,6 +29,17 @@ pub struct Args {
     /// The file to write.
     #[arg(long)]
     out: PathBuf,
+    /// CSV: one column per observation function (raw values) after t and label.
+    #[arg(long)]
+    features: bool,
+    /// CRFsuite: standardize with this recording's mean and σ (the training data; default:
+    /// the exported data itself). Export train and test with the same one.
+    #[arg(long)]
+    standardize_with: Option<PathBuf>,
+    /// CRFsuite: frames per sequence (a blank line between sequences), as `seeker train`
+    /// cuts its chains.
+    #[arg(long, default_value_t = 1000)]
+    sequence_length: usize,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -33,7 +49,15 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| format!("cannot create {}", partial.display()))?;
     let mut out = std::io::BufWriter::new(file);
     match args.format {
+        Format::Csv if args.features => write_feature_csv(&mut out, &frames)?,
         Format::Csv => write_csv(&mut out, &frames)?,
+        Format::Crfsuite => {
+            let reference = match &args.standardize_with {
+                Some(p) => Recording::open(p)?.frames::<TrackFrame>()?,
+                None => frames.clone(),
+            };
+            write_crfsuite(&mut out, &frames, &reference, args.sequence_length.max(1))?;
+        }
     }
     out.flush()?;
     drop(out);
@@ -43,13 +67,95 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// Observation functions of the state-only layout, the constants left out.
+fn exported_observations(space: &FeatureSpace) -> Vec<usize> {
+    (0..space.observations().len())
+        .filter(|&o| space.observations()[o].kind != ObsKind::Constant)
+        .collect()
+}
+
+fn write_feature_csv(out: &mut impl Write, frames: &[TrackFrame]) -> Result<()> {
+    let space = FeatureSpace::new(Layout::Full);
+    let obs = exported_observations(&space);
+    let mut plan = seeker_features::FeatureExtractor::new(seeker_features::ObservationPlan::new(
+        &space,
+        obs.clone(),
+    )?);
+    write!(out, "t,label")?;
+    for &o in &obs {
+        let ob = &space.observations()[o];
+        write!(out, ",{}", ob.kind.name(ob.conditioning))?;
+    }
+    writeln!(out)?;
+    let mut values: seeker_frames::FeatureFrame = bytemuck::Zeroable::zeroed();
+    for f in frames {
+        plan.process(f, &mut values);
+        write!(out, "{:.6},{}", f.t_frame, label_text(f))?;
+        for v in values.values() {
+            write!(out, ",{v}")?;
+        }
+        writeln!(out)?;
+    }
+    Ok(())
+}
+
+/// CRFsuite has no observation features on a label pair: the distance thresholds go out as
+/// ordinary attributes of the current label (the state-only layout), the intercept as a
+/// constant `bias` attribute; CRFsuite adds the transitions itself.
+fn write_crfsuite(
+    out: &mut impl Write,
+    frames: &[TrackFrame],
+    reference: &[TrackFrame],
+    sequence_length: usize,
+) -> Result<()> {
+    let space = FeatureSpace::new(Layout::StateOnly);
+    let reference_table = ObservationTable::new(&space, reference)?;
+    let std = Standardization::from_table(&space, &reference_table);
+    let table = ObservationTable::new(&space, frames)?;
+    let obs: Vec<usize> = exported_observations(&space)
+        .into_iter()
+        .filter(|&o| !std.is_dead(o))
+        .collect();
+    let names: Vec<String> = obs
+        .iter()
+        .map(|&o| {
+            let ob = &space.observations()[o];
+            escape(&ob.kind.name(ob.conditioning))
+        })
+        .collect();
+    for t in 0..table.frames {
+        if t > 0 && t % sequence_length == 0 {
+            writeln!(out)?;
+        }
+        write!(out, "{}\tbias:1", table.labels[t])?;
+        for (name, &o) in names.iter().zip(&obs) {
+            let v = std.apply(o, table.value(&space, o, t));
+            if v != 0.0 {
+                write!(out, "\t{name}:{v}")?;
+            }
+        }
+        writeln!(out)?;
+    }
+    writeln!(out)?;
+    Ok(())
+}
+
+/// CRFsuite escapes ':' and '\\' in attribute names with a backslash.
+fn escape(name: &str) -> String {
+    name.replace('\\', "\\\\").replace(':', "\\:")
+}
+
+fn label_text(f: &TrackFrame) -> String {
+    match f.header.truth_seeker {
+        LABEL_UNKNOWN => String::new(),
+        l => l.to_string(),
+    }
+}
+
 fn write_csv(out: &mut impl Write, frames: &[TrackFrame]) -> Result<()> {
     writeln!(out, "t,label,x0,y0,x1,y1,x2,y2")?;
     for f in frames {
-        let label = match f.header.truth_seeker {
-            LABEL_UNKNOWN => String::new(),
-            l => l.to_string(),
-        };
+        let label = label_text(f);
         let p = f.positions();
         writeln!(
             out,

@@ -1,7 +1,13 @@
 pub mod calibrate;
 pub mod dataset;
+pub mod eval;
 pub mod export;
+pub mod features;
 pub mod info;
+pub mod model;
+pub mod path;
+pub mod train;
+pub mod training;
 
 use std::path::Path;
 

@@ -10,6 +10,66 @@ const MAX_BACKTRACKS: usize = 40;
 /// Restart the conjugate directions this often (iterations).
 const RESTART_EVERY: usize = 50;
 
+/// The split problem F(z) = f(w⁺ − w⁻) + λ Σ z over z = [w⁺; w⁻] ≥ 0.
+struct Split<'a> {
+    f: &'a mut dyn Smooth,
+    lambda: f64,
+    n: usize,
+    evaluations: usize,
+}
+
+/// A point of the split problem with what was computed there.
+#[derive(Clone)]
+struct Point {
+    z: Vec<f64>,
+    w: Vec<f64>,
+    /// F(z).
+    value: f64,
+    /// ∇f(w) (the smooth part, in w).
+    grad_w: Vec<f64>,
+}
+
+impl Split<'_> {
+    fn eval(&mut self, z: Vec<f64>) -> Point {
+        let n = self.n;
+        let w: Vec<f64> = (0..n).map(|i| z[i] - z[n + i]).collect();
+        let mut grad_w = vec![0.0; n];
+        let value = self.f.eval(&w, &mut grad_w) + self.lambda * z.iter().sum::<f64>();
+        self.evaluations += 1;
+        Point {
+            z,
+            w,
+            value,
+            grad_w,
+        }
+    }
+
+    /// ∇F(z) = [∇f + λ; −∇f + λ].
+    fn gradient(&self, p: &Point) -> Vec<f64> {
+        let g = &p.grad_w;
+        g.iter()
+            .map(|gi| gi + self.lambda)
+            .chain(g.iter().map(|gi| -gi + self.lambda))
+            .collect()
+    }
+
+    /// The projected gradient: zero where a coordinate sits on its bound and the gradient
+    /// pushes it outward, and on fixed features.
+    fn projected(&self, p: &Point, grad_z: &[f64], free: &[bool]) -> Vec<f64> {
+        (0..2 * self.n)
+            .map(|k| {
+                if !free[k % self.n] {
+                    0.0
+                } else if p.z[k] > 0.0 {
+                    grad_z[k]
+                } else {
+                    grad_z[k].min(0.0)
+                }
+            })
+            .collect()
+    }
+}
+
 /// Minimizes f(x) + λ‖x‖₁ from `x0`, moving only the `free` coordinates.
 pub fn projected_cg(
     f: &mut dyn Smooth,
@@ -19,65 +79,45 @@ pub fn projected_cg(
     stop: &Termination,
 ) -> Outcome {
     let n = x0.len();
-    // z = [w⁺; w⁻].
-    let mut z: Vec<f64> = x0
+    let mut problem = Split {
+        f,
+        lambda,
+        n,
+        evaluations: 0,
+    };
+    let start: Vec<f64> = x0
         .iter()
         .map(|v| v.max(0.0))
         .chain(x0.iter().map(|v| (-v).max(0.0)))
         .collect();
-    let mut w = vec![0.0; n];
-    let mut g = vec![0.0; n];
-    let mut evaluations = 0;
-    let mut eval = |z: &[f64], w: &mut Vec<f64>, g: &mut Vec<f64>, evaluations: &mut usize| {
-        for i in 0..n {
-            w[i] = z[i] - z[n + i];
-        }
-        *evaluations += 1;
-        f.eval(w, g) + lambda * z.iter().sum::<f64>()
-    };
-    let mut fz = eval(&z, &mut w, &mut g, &mut evaluations);
-    let mut grad_z = vec![0.0; 2 * n];
-    let mut proj = vec![0.0; 2 * n];
-    let mut pg_w = vec![0.0; n];
-    let fill = |g: &[f64], z: &[f64], grad_z: &mut [f64], proj: &mut [f64]| {
-        for i in 0..n {
-            grad_z[i] = g[i] + lambda;
-            grad_z[n + i] = -g[i] + lambda;
-        }
-        for k in 0..2 * n {
-            let free_k = free[k % n];
-            proj[k] = if !free_k {
-                0.0
-            } else if z[k] > 0.0 {
-                grad_z[k]
-            } else {
-                grad_z[k].min(0.0)
-            };
-        }
-    };
-    fill(&g, &z, &mut grad_z, &mut proj);
+    let mut point = problem.eval(start);
+    let mut grad_z = problem.gradient(&point);
+    let mut proj = problem.projected(&point, &grad_z, free);
     let mut d: Vec<f64> = proj.iter().map(|v| -v).collect();
-    let mut previous: Option<(Vec<f64>, f64, f64)> = None; // (proj, α, proj·d)
-    let mut values = vec![fz];
+    // The previous step's length and slope, for the next step's first guess.
+    let mut previous: Option<(f64, f64)> = None;
+    let mut values = vec![point.value];
+    let mut pg_w = vec![0.0; n];
     let mut iterations = 0;
     loop {
-        pseudo_gradient(&w, &g, lambda, free, &mut pg_w);
+        pseudo_gradient(&point.w, &point.grad_w, lambda, free, &mut pg_w);
         let optimality = inf_norm(&pg_w);
+        let done = |stop: StopReason, point: Point, evaluations| Outcome {
+            x: point.w,
+            objective: point.value,
+            iterations,
+            evaluations,
+            stop,
+            optimality,
+        };
         if let Some(reason) = stop.check(&values, optimality, iterations) {
-            return Outcome {
-                x: w,
-                objective: fz,
-                iterations,
-                evaluations,
-                stop: reason,
-                optimality,
-            };
+            return done(reason, point, problem.evaluations);
         }
         // The active set, a coordinate on its bound that the gradient holds there or the
         // direction would push out of the orthant, stays put; elsewhere the projected and the
         // true gradient agree, so d·proj is the true slope.
         for k in 0..2 * n {
-            if z[k] <= 0.0 && (d[k] < 0.0 || grad_z[k] >= 0.0) {
+            if point.z[k] <= 0.0 && (d[k] < 0.0 || grad_z[k] >= 0.0) {
                 d[k] = 0.0;
             }
         }
@@ -86,47 +126,28 @@ pub fn projected_cg(
             d = proj.iter().map(|v| -v).collect();
             slope = dot(&d, &proj);
         }
-        let alpha0 = match &previous {
-            Some((_, alpha, prev_slope)) if *prev_slope < 0.0 => alpha * prev_slope / slope,
+        let alpha0 = match previous {
+            Some((alpha, prev_slope)) if prev_slope < 0.0 => alpha * prev_slope / slope,
             _ => 1.0 / inf_norm(&d).max(1e-300),
         };
-        let Some((alpha, zn, fzn, gn)) = projected_search(
-            &mut eval,
-            &z,
-            fz,
-            &grad_z,
-            &d,
-            slope,
-            alpha0,
-            &mut w,
-            &mut g,
-            &mut evaluations,
-        ) else {
-            return Outcome {
-                x: w,
-                objective: fz,
-                iterations,
-                evaluations,
-                stop: StopReason::LineSearch,
-                optimality,
-            };
+        let Some((alpha, mut next)) =
+            projected_search(&mut problem, &point, &grad_z, &d, slope, alpha0)
+        else {
+            return done(StopReason::LineSearch, point, problem.evaluations);
         };
-        z = zn;
-        g = gn;
-        fz = fzn;
         // w⁺ and w⁻ both positive is never optimal: moving both down by the smaller keeps w
         // (so f and its gradient) and lowers the penalty.
         for i in 0..n {
-            let both = z[i].min(z[n + i]);
+            let both = next.z[i].min(next.z[n + i]);
             if both > 0.0 {
-                z[i] -= both;
-                z[n + i] -= both;
-                fz -= 2.0 * lambda * both;
+                next.z[i] -= both;
+                next.z[n + i] -= both;
+                next.value -= 2.0 * lambda * both;
             }
-            w[i] = z[i] - z[n + i];
         }
-        let old_proj = proj.clone();
-        fill(&g, &z, &mut grad_z, &mut proj);
+        point = next;
+        grad_z = problem.gradient(&point);
+        let old_proj = std::mem::replace(&mut proj, problem.projected(&point, &grad_z, free));
         iterations += 1;
         // Polak–Ribière+, restarted periodically.
         let denom = dot(&old_proj, &old_proj);
@@ -136,79 +157,76 @@ pub fn projected_cg(
             (dot(&proj, &proj) - dot(&proj, &old_proj)) / denom
         }
         .max(0.0);
-        previous = Some((old_proj, alpha, slope));
+        previous = Some((alpha, slope));
         for k in 0..2 * n {
             d[k] = -proj[k] + beta * d[k];
         }
-        values.push(fz);
+        values.push(point.value);
     }
 }
 
 /// Search along the projected path max(0, z + α·d) with an Armijo condition on the projected
-/// step. Each trial fits a parabola to f(0), the slope and f(α): a failed trial backtracks to
+/// step. Each trial fits a parabola to F(0), the slope and F(α): a failed trial backtracks to
 /// its minimizer (within [0.1α, 0.5α]); a first trial that succeeds while the parabola says the
 /// minimum lies well beyond tries that point once.
-#[allow(clippy::too_many_arguments)]
 fn projected_search(
-    eval: &mut dyn FnMut(&[f64], &mut Vec<f64>, &mut Vec<f64>, &mut usize) -> f64,
-    z: &[f64],
-    fz: f64,
+    problem: &mut Split,
+    from: &Point,
     grad_z: &[f64],
     d: &[f64],
     slope: f64,
     alpha0: f64,
-    w: &mut Vec<f64>,
-    g: &mut Vec<f64>,
-    evaluations: &mut usize,
-) -> Option<(f64, Vec<f64>, f64, Vec<f64>)> {
+) -> Option<(f64, Point)> {
     let at = |alpha: f64| -> Vec<f64> {
-        z.iter()
+        from.z
+            .iter()
             .zip(d)
             .map(|(zi, di)| (zi + alpha * di).max(0.0))
             .collect()
     };
-    let moved = |zn: &[f64]| -> f64 {
-        zn.iter()
-            .zip(z)
+    // ∇F·(z(α) − z): the first-order change along the projected step.
+    let moved = |p: &Point| -> f64 {
+        p.z.iter()
+            .zip(&from.z)
             .zip(grad_z)
             .map(|((a, b), gk)| gk * (a - b))
             .sum()
     };
-    let armijo = |m: f64, fzn: f64| fzn.is_finite() && m < 0.0 && fzn <= fz + C1 * m;
-    // The parabola's minimizer given f(α).
+    let f0 = from.value;
+    let armijo = |p: &Point| {
+        let m = moved(p);
+        p.value.is_finite() && m < 0.0 && p.value <= f0 + C1 * m
+    };
     let parabola = |alpha: f64, fa: f64| {
-        let curvature = fa - fz - slope * alpha;
+        let curvature = fa - f0 - slope * alpha;
         (curvature > 0.0).then(|| -slope * alpha * alpha / (2.0 * curvature))
     };
     let mut alpha = alpha0;
     for k in 0..MAX_BACKTRACKS {
-        let zn = at(alpha);
-        let fzn = eval(&zn, w, g, evaluations);
-        let m = moved(&zn);
-        if armijo(m, fzn) {
-            let mut best = (alpha, zn, fzn, g.clone());
+        let trial = problem.eval(at(alpha));
+        if armijo(&trial) {
+            let mut best = (alpha, trial);
             if k == 0 {
-                let further = match parabola(alpha, fzn) {
+                let further = match parabola(alpha, best.1.value) {
                     Some(aq) if aq > 1.5 * alpha => Some(aq.min(4.0 * alpha)),
                     Some(_) => None,
                     // Still going down as steeply as it started: double.
                     None => Some(2.0 * alpha),
                 };
                 if let Some(a) = further {
-                    let zn = at(a);
-                    let fzn = eval(&zn, w, g, evaluations);
-                    if fzn < best.2 && armijo(moved(&zn), fzn) {
-                        best = (a, zn, fzn, g.clone());
+                    let trial = problem.eval(at(a));
+                    if trial.value < best.1.value && armijo(&trial) {
+                        best = (a, trial);
                     }
                 }
             }
             return Some(best);
         }
-        if m.abs() <= f64::EPSILON * fz.abs() {
-            // The predicted decrease is below f's rounding: optimal to working precision.
+        if moved(&trial).abs() <= f64::EPSILON * f0.abs() {
+            // The predicted decrease is below F's rounding: optimal to working precision.
             return None;
         }
-        alpha = match parabola(alpha, fzn) {
+        alpha = match parabola(alpha, trial.value) {
             Some(aq) if aq.is_finite() => aq.clamp(0.1 * alpha, 0.5 * alpha),
             _ => 0.5 * alpha,
         };

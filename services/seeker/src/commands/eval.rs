@@ -1,0 +1,89 @@
+//! `seeker eval`: a model's error on a labelled recording, through the live inference path.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use serde::Serialize;
+
+use seeker_crf::{Decoder, decode, error_rate};
+use seeker_frames::{LABEL_UNKNOWN, NUM_LABELS};
+
+use super::training::{load_frames, load_model};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[arg(long)]
+    model: PathBuf,
+    /// A labelled recording.
+    #[arg(long)]
+    data: PathBuf,
+    /// viterbi (offline), filter (causal, what the live classifier says) or lag:N (N frames late).
+    #[arg(long, default_value = "viterbi", value_parser = parse_decoder)]
+    decoder: Decoder,
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_decoder(s: &str) -> Result<Decoder, String> {
+    s.parse()
+}
+
+#[derive(Serialize)]
+struct Report {
+    error_rate: f64,
+    frames: usize,
+    active_features: usize,
+    total_features: usize,
+    observation_functions: usize,
+    decoder: String,
+    /// confusion[truth][predicted].
+    confusion: [[u64; NUM_LABELS]; NUM_LABELS],
+    model: String,
+    data: String,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let model = load_model(&args.model)?;
+    let frames = load_frames(&args.data)?;
+    let truth: Vec<u8> = frames.iter().map(|f| f.header.truth_seeker).collect();
+    if let Some(i) = truth.iter().position(|&l| l == LABEL_UNKNOWN) {
+        bail!(
+            "{}: frame {i} has no seeker label; eval needs labelled data",
+            args.data.display()
+        );
+    }
+    let predicted = decode(&model, &frames, args.decoder)?;
+    let mut confusion = [[0u64; NUM_LABELS]; NUM_LABELS];
+    for (&t, &p) in truth.iter().zip(&predicted) {
+        confusion[t as usize][p as usize] += 1;
+    }
+    let report = Report {
+        error_rate: error_rate(&predicted, &truth),
+        frames: frames.len(),
+        active_features: model.active_features(),
+        total_features: model.weights.len(),
+        observation_functions: model.plan().len(),
+        decoder: args.decoder.name(),
+        confusion,
+        model: args.model.display().to_string(),
+        data: args.data.display().to_string(),
+    };
+    if args.json {
+        return super::print_json(&report);
+    }
+    println!(
+        "{}: error {:.2} % on {} frames ({}); {} of {} features, {} observation functions",
+        args.model.display(),
+        100.0 * report.error_rate,
+        report.frames,
+        report.decoder,
+        report.active_features,
+        report.total_features,
+        report.observation_functions
+    );
+    println!(
+        "confusion (rows: true seeker, columns: predicted): {:?}",
+        report.confusion
+    );
+    Ok(())
+}

@@ -1,0 +1,102 @@
+//! `seeker model show`: what a model holds.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use serde::Serialize;
+
+use seeker_crf::TrainingInfo;
+
+use super::training::load_model;
+
+#[derive(clap::Subcommand)]
+pub enum Command {
+    /// The non-zero weights with their feature names, and how the model was trained.
+    Show {
+        model: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Serialize)]
+struct Weight {
+    id: usize,
+    name: String,
+    family: String,
+    weight: f64,
+}
+
+#[derive(Serialize)]
+struct Shown<'a> {
+    feature_set: &'static str,
+    active_features: usize,
+    total_features: usize,
+    l1_norm: f64,
+    observation_functions: Vec<String>,
+    training: &'a TrainingInfo,
+    weights: Vec<Weight>,
+}
+
+pub fn run(command: Command) -> Result<()> {
+    let Command::Show { model: path, json } = command;
+    let model = load_model(&path)?;
+    let space = model.space();
+    let mut weights: Vec<Weight> = model
+        .weights
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| **w != 0.0)
+        .map(|(id, &weight)| Weight {
+            id,
+            name: space.feature_name(id),
+            family: space
+                .feature_family(id)
+                .map_or("?", |f| f.name())
+                .to_string(),
+            weight,
+        })
+        .collect();
+    weights.sort_by(|a, b| b.weight.abs().total_cmp(&a.weight.abs()));
+    let shown = Shown {
+        feature_set: model.layout.name(),
+        active_features: model.active_features(),
+        total_features: model.weights.len(),
+        l1_norm: model.l1_norm(),
+        observation_functions: model
+            .used_observations()
+            .iter()
+            .map(|&o| {
+                let obs = &space.observations()[o];
+                obs.kind.name(obs.conditioning)
+            })
+            .collect(),
+        training: &model.training,
+        weights,
+    };
+    if json {
+        return super::print_json(&shown);
+    }
+    let t = &model.training;
+    println!(
+        "{}: {} of {} features ({}), ‖w‖₁ = {:.3}",
+        path.display(),
+        shown.active_features,
+        shown.total_features,
+        shown.feature_set,
+        shown.l1_norm
+    );
+    println!(
+        "trained: {} λ = {} by {} in {} iterations, {} frames; {}",
+        t.regularizer, t.lambda, t.optimizer, t.iterations, t.frames, t.note
+    );
+    println!(
+        "observation functions computed ({}): {}",
+        shown.observation_functions.len(),
+        shown.observation_functions.join(" ")
+    );
+    for w in &shown.weights {
+        println!("{:>12.6}  {:<22} {}", w.weight, w.family, w.name);
+    }
+    Ok(())
+}

@@ -1,0 +1,174 @@
+//! `seeker train`: one fit at one λ.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use serde::Serialize;
+
+use seeker_crf::optim::Termination;
+use seeker_crf::{
+    Decoder, Regularizer, TrainingInfo, decode_potentials, error_rate, file, fit, lambda_max,
+};
+
+use super::training::{FeatureSet, Optimizer, TrainingData};
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum Reg {
+    None,
+    L2,
+    L1,
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A labelled recording (from `seeker dataset`).
+    #[arg(long)]
+    data: PathBuf,
+    /// The penalty: none, ℓ2 (λ‖w‖²) or ℓ1 (λ‖w‖₁), on standardized features.
+    #[arg(long, value_enum)]
+    reg: Reg,
+    /// λ (required for l1 and l2). `seeker train` prints λ_max, above which ℓ1 keeps no feature.
+    #[arg(long)]
+    lambda: Option<f64>,
+    /// The ℓ1 optimizer (none and ℓ2 use L-BFGS).
+    #[arg(long, value_enum, default_value = "pcg")]
+    optimizer: Optimizer,
+    #[arg(long, value_enum, default_value = "full")]
+    feature_set: FeatureSet,
+    /// Frames per training sequence (the recording is cut into chains this long).
+    #[arg(long, default_value_t = 1000)]
+    sequence_length: usize,
+    /// Stop when the objective falls by less than this fraction over 10 iterations.
+    #[arg(long, default_value_t = 1e-5)]
+    relative_decrease: f64,
+    #[arg(long, default_value_t = 5000)]
+    max_iterations: usize,
+    /// The model file to write.
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Report {
+    regularizer: &'static str,
+    lambda: f64,
+    lambda_max: f64,
+    optimizer: &'static str,
+    iterations: usize,
+    evaluations: usize,
+    objective: f64,
+    nll: f64,
+    seconds: f64,
+    stop: seeker_crf::optim::StopReason,
+    active_features: usize,
+    total_features: usize,
+    observation_functions: usize,
+    training_error_rate: f64,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let regularizer = match (args.reg, args.lambda) {
+        (Reg::None, None) => Regularizer::None,
+        (Reg::None, Some(_)) => bail!("--lambda has no meaning with --reg none"),
+        (_, None) => bail!("--reg l1 and --reg l2 need --lambda"),
+        (_, Some(l)) if !(l.is_finite() && l >= 0.0) => {
+            bail!("--lambda must be a finite number ≥ 0, found {l}")
+        }
+        (Reg::L2, Some(lambda)) => Regularizer::L2 { lambda },
+        (Reg::L1, Some(lambda)) => Regularizer::L1 { lambda },
+    };
+    if args.sequence_length == 0 {
+        bail!("--sequence-length must be at least 1 frame");
+    }
+    let data = TrainingData::load(&args.data, args.feature_set.into())?;
+    let objective = data.objective(args.sequence_length);
+    let free = data.live();
+    let top = lambda_max(&objective, &free);
+    let termination = Termination {
+        relative_decrease: args.relative_decrease,
+        max_iterations: args.max_iterations,
+        ..Termination::for_frames(data.table.frames)
+    };
+    eprintln!(
+        "training on {} frames ({} sequences), λ_max = {top:.4}",
+        data.table.frames,
+        objective.sequences().len()
+    );
+    let zero = vec![0.0; data.space.num_features()];
+    let f = fit(
+        &objective,
+        regularizer,
+        args.optimizer.into(),
+        &zero,
+        &free,
+        &termination,
+    );
+    let (u, p) = objective.potentials(&f.weights, 0..data.table.frames);
+    let training_error_rate = error_rate(
+        &decode_potentials(&u, &p, Decoder::Viterbi),
+        &data.table.labels,
+    );
+    let model = data.model(
+        f.weights.clone(),
+        TrainingInfo {
+            regularizer: regularizer.name().to_string(),
+            lambda: regularizer.lambda(),
+            optimizer: f.optimizer.to_string(),
+            iterations: f.iterations,
+            evaluations: f.evaluations,
+            objective: f.objective,
+            seconds: f.seconds,
+            data_sha256: vec![data.sha256.clone()],
+            frames: data.table.frames,
+            sequence_length: args.sequence_length,
+            note: format!(
+                "seeker train --reg {} --feature-set {}",
+                regularizer.name(),
+                data.space.layout.name()
+            ),
+        },
+    );
+    file::save(&model, &args.out)?;
+    let report = Report {
+        regularizer: regularizer.name(),
+        lambda: regularizer.lambda(),
+        lambda_max: top,
+        optimizer: f.optimizer,
+        iterations: f.iterations,
+        evaluations: f.evaluations,
+        objective: f.objective,
+        nll: f.nll,
+        seconds: f.seconds,
+        stop: f.stop,
+        active_features: model.active_features(),
+        total_features: data.space.num_features(),
+        observation_functions: model.plan().len(),
+        training_error_rate,
+    };
+    if args.json {
+        return super::print_json(&report);
+    }
+    println!(
+        "wrote {}: {} λ = {} by {} in {} iterations ({} evaluations, {:.2} s, stopped by {:?})",
+        args.out.display(),
+        report.regularizer,
+        report.lambda,
+        report.optimizer,
+        report.iterations,
+        report.evaluations,
+        report.seconds,
+        report.stop
+    );
+    println!(
+        "objective {:.4} (−log-likelihood {:.4}); {} of {} features active, {} observation functions to compute; training error {:.2} %",
+        report.objective,
+        report.nll,
+        report.active_features,
+        report.total_features,
+        report.observation_functions,
+        100.0 * report.training_error_rate
+    );
+    Ok(())
+}

@@ -1,0 +1,341 @@
+//! The CRF commands as a user runs them: features, train, path, eval, model show, exports.
+
+use seeker_system::{failed, ok, seeker};
+
+fn json(out: &str) -> serde_json::Value {
+    serde_json::from_str(out).unwrap_or_else(|e| panic!("not JSON ({e}):\n{out}"))
+}
+
+/// Two short labelled recordings in a fresh directory.
+fn datasets() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, seed) in [("train.mcap", "31"), ("holdout.mcap", "32")] {
+        ok(&seeker(
+            dir.path(),
+            &[
+                "dataset",
+                "--source",
+                "sim",
+                "--seed",
+                seed,
+                "--seconds",
+                "90",
+                "--out",
+                name,
+            ],
+        ));
+    }
+    dir
+}
+
+#[test]
+fn the_feature_catalog_lists_1173_features_by_family() {
+    let dir = tempfile::tempdir().unwrap();
+    let cat = json(&ok(&seeker(dir.path(), &["features", "--json"])));
+    assert_eq!(cat["total"], 1173);
+    assert_eq!(cat["features"].as_array().unwrap().len(), 1173);
+    let families: Vec<(String, u64)> = cat["families"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| (f[0].as_str().unwrap().to_string(), f[1].as_u64().unwrap()))
+        .collect();
+    assert_eq!(families[0], ("intercept".to_string(), 3));
+    assert_eq!(families[7], ("distance_threshold".to_string(), 918));
+    assert_eq!(cat["features"][5]["name"], "x0[y=2]");
+    let state_only = json(&ok(&seeker(
+        dir.path(),
+        &["features", "--feature-set", "state-only", "--json"],
+    )));
+    assert_eq!(state_only["total"], 561);
+    let text = ok(&seeker(dir.path(), &["features"]));
+    assert!(
+        text.contains("1173 features from 185 observation functions"),
+        "{text}"
+    );
+}
+
+#[test]
+fn train_eval_and_show_a_model_with_each_regularizer() {
+    let dir = datasets();
+    let d = dir.path();
+    for (reg, extra) in [
+        ("l1", vec!["--lambda", "30", "--optimizer", "owlqn"]),
+        ("l1", vec!["--lambda", "30"]),
+        ("l2", vec!["--lambda", "1"]),
+        ("none", vec![]),
+    ] {
+        let mut args = vec![
+            "train",
+            "--data",
+            "train.mcap",
+            "--reg",
+            reg,
+            "--out",
+            "m.model",
+            "--json",
+        ];
+        args.extend(extra.iter().copied());
+        let report = json(&ok(&seeker(d, &args)));
+        assert_eq!(report["regularizer"], reg);
+        assert!(report["iterations"].as_u64().unwrap() > 0);
+        assert!(report["lambda_max"].as_f64().unwrap() > 30.0);
+        let eval = json(&ok(&seeker(
+            d,
+            &[
+                "eval",
+                "--model",
+                "m.model",
+                "--data",
+                "holdout.mcap",
+                "--json",
+            ],
+        )));
+        for key in [
+            "error_rate",
+            "frames",
+            "active_features",
+            "total_features",
+            "decoder",
+        ] {
+            assert!(eval.get(key).is_some(), "eval --json lacks {key}: {eval}");
+        }
+        assert_eq!(eval["frames"], 5400);
+        assert_eq!(eval["total_features"], 1173);
+        assert!(eval["error_rate"].as_f64().unwrap() < 0.5, "{reg}: {eval}");
+        if reg == "l1" {
+            assert!(eval["active_features"].as_u64().unwrap() < 1173);
+            assert!(eval["observation_functions"].as_u64().unwrap() < 185);
+        }
+    }
+    for decoder in ["filter", "lag:20"] {
+        let eval = json(&ok(&seeker(
+            d,
+            &[
+                "eval",
+                "--model",
+                "m.model",
+                "--data",
+                "holdout.mcap",
+                "--decoder",
+                decoder,
+                "--json",
+            ],
+        )));
+        assert_eq!(eval["decoder"], decoder);
+    }
+    let shown = json(&ok(&seeker(d, &["model", "show", "m.model", "--json"])));
+    assert_eq!(shown["training"]["regularizer"], "none");
+    assert_eq!(
+        shown["training"]["data_sha256"].as_array().unwrap().len(),
+        1
+    );
+    assert!(shown["weights"][0]["name"].as_str().unwrap().contains("[y"));
+}
+
+#[test]
+fn the_path_writes_every_step_and_the_best_model() {
+    let dir = datasets();
+    let d = dir.path();
+    let summary = json(&ok(&seeker(
+        d,
+        &[
+            "path",
+            "--train",
+            "train.mcap",
+            "--holdout",
+            "holdout.mcap",
+            "--out",
+            "p",
+            "--steps",
+            "30",
+            "--l2",
+            "--json",
+        ],
+    )));
+    assert_eq!(summary["steps"], 30);
+    let file = json(&std::fs::read_to_string(d.join("p/path.json")).unwrap());
+    let steps = file["path"]["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 30);
+    assert_eq!(steps[0]["active"], 0);
+    for key in [
+        "lambda",
+        "active",
+        "l1_norm",
+        "objective",
+        "holdout_error",
+        "iterations",
+        "seconds",
+    ] {
+        assert!(steps[5].get(key).is_some(), "a step lacks {key}");
+    }
+    assert_eq!(file["grid"].as_array().unwrap().len(), 30);
+    assert_eq!(file["l2"]["steps"].as_array().unwrap().len(), 30);
+    let best = file["path"]["best"].as_u64().unwrap() as usize;
+    let eval = json(&ok(&seeker(
+        d,
+        &[
+            "eval",
+            "--model",
+            "p/best.model",
+            "--data",
+            "holdout.mcap",
+            "--json",
+        ],
+    )));
+    // The model file is λ*'s: its hold-out error is the path's best.
+    let on_path = steps[best]["holdout_error"].as_f64().unwrap();
+    assert!(
+        (eval["error_rate"].as_f64().unwrap() - on_path).abs() < 1e-12,
+        "{eval} against {on_path}"
+    );
+    assert_eq!(eval["active_features"], steps[best]["active"]);
+    assert!(d.join("p/best-l2.model").exists());
+}
+
+#[test]
+fn crfsuite_export_has_one_item_per_frame_and_blank_lines_between_sequences() {
+    let dir = datasets();
+    let d = dir.path();
+    ok(&seeker(
+        d,
+        &[
+            "export",
+            "--data",
+            "holdout.mcap",
+            "--format",
+            "crfsuite",
+            "--standardize-with",
+            "train.mcap",
+            "--sequence-length",
+            "1000",
+            "--out",
+            "h.crfsuite",
+        ],
+    ));
+    let text = std::fs::read_to_string(d.join("h.crfsuite")).unwrap();
+    let items: Vec<&str> = text.lines().filter(|l| !l.is_empty()).collect();
+    assert_eq!(items.len(), 5400);
+    assert_eq!(
+        text.lines().filter(|l| l.is_empty()).count(),
+        6,
+        "5,400 frames in sequences of 1,000"
+    );
+    for item in items.iter().take(50) {
+        let mut fields = item.split('\t');
+        assert!(["0", "1", "2"].contains(&fields.next().unwrap()));
+        assert_eq!(fields.next(), Some("bias:1"));
+        for f in fields {
+            let (name, value) = f.rsplit_once(':').unwrap();
+            assert!(!name.is_empty());
+            value.parse::<f64>().unwrap();
+        }
+    }
+    ok(&seeker(
+        d,
+        &[
+            "export",
+            "--data",
+            "holdout.mcap",
+            "--format",
+            "csv",
+            "--features",
+            "--out",
+            "h.csv",
+        ],
+    ));
+    let csv = std::fs::read_to_string(d.join("h.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        header.len(),
+        2 + 183,
+        "t, label and the 183 non-constant observation functions"
+    );
+    assert_eq!(csv.lines().count(), 5401);
+}
+
+#[test]
+fn bad_models_and_arguments_are_clear_errors() {
+    let dir = datasets();
+    let d = dir.path();
+    let err = failed(&seeker(
+        d,
+        &[
+            "train",
+            "--data",
+            "train.mcap",
+            "--reg",
+            "l1",
+            "--out",
+            "m.model",
+        ],
+    ));
+    assert!(err.contains("need --lambda"), "{err}");
+    let err = failed(&seeker(
+        d,
+        &[
+            "train",
+            "--data",
+            "train.mcap",
+            "--reg",
+            "l2",
+            "--lambda=-1",
+            "--out",
+            "m.model",
+        ],
+    ));
+    assert!(err.contains("--lambda must be"), "{err}");
+    ok(&seeker(
+        d,
+        &[
+            "train",
+            "--data",
+            "train.mcap",
+            "--reg",
+            "l1",
+            "--lambda",
+            "50",
+            "--out",
+            "m.model",
+        ],
+    ));
+    let bytes = std::fs::read(d.join("m.model")).unwrap();
+    std::fs::write(d.join("cut.model"), &bytes[..bytes.len() / 2]).unwrap();
+    let err = failed(&seeker(
+        d,
+        &["eval", "--model", "cut.model", "--data", "holdout.mcap"],
+    ));
+    assert!(
+        err.contains("cut.model") && err.contains("truncated or corrupt"),
+        "{err}"
+    );
+    let err = failed(&seeker(d, &["model", "show", "train.mcap"]));
+    assert!(err.contains("not a Seeker model"), "{err}");
+    let out = seeker(
+        d,
+        &[
+            "eval",
+            "--model",
+            "m.model",
+            "--data",
+            "holdout.mcap",
+            "--decoder",
+            "lag:x",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("lag:N"));
+    let err = failed(&seeker(
+        d,
+        &[
+            "path",
+            "--train",
+            "train.mcap",
+            "--holdout",
+            "missing.mcap",
+            "--out",
+            "p",
+        ],
+    ));
+    assert!(err.contains("missing.mcap"), "{err}");
+}
