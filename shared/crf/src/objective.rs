@@ -65,6 +65,7 @@ pub struct Objective<'a> {
     groups: Vec<Group>,
     intercept: Option<usize>,
     transition: Option<usize>,
+    negated_pairs: Vec<(usize, usize)>,
 }
 
 /// What one evaluation's weights become (see the module doc).
@@ -201,7 +202,14 @@ impl<'a> Objective<'a> {
             groups,
             intercept: table.intercept.map(|o| obs[o].first_feature),
             transition: table.transition.map(|o| obs[o].first_feature),
+            negated_pairs: space.negated_pairs(),
         }
+    }
+
+    /// Moves weights off the (d > k) features onto their exact negatives (d ≤ k): see
+    /// [`crate::train::merge_negated_twins`]. The likelihood and its gradient are unchanged.
+    pub fn merge_negated_twins(&self, w: &mut [f64]) {
+        crate::train::merge_negated_twins(&self.negated_pairs, w);
     }
 
     pub fn num_features(&self) -> usize {
@@ -408,23 +416,18 @@ impl<'a> Objective<'a> {
         );
         let e = self.effective(w);
         // Chunks of sequences, so each thread reuses its buffers.
-        let chunk = self
+        // One sum per sequence, added in sequence order: the result does not depend on how
+        // many threads ran it, so a seed gives the same model on any machine.
+        let per_sequence: Vec<Sums> = self
             .sequences
-            .len()
-            .div_ceil(rayon::current_num_threads() * 2)
-            .max(1);
-        let sums = self
-            .sequences
-            .par_chunks(chunk)
-            .map(|seqs| {
-                let mut scratch = Scratch::default();
+            .par_iter()
+            .map_init(Scratch::default, |scratch, r| {
                 let mut sums = Sums::new(self);
-                for r in seqs {
-                    self.sequence_sums(&e, r.clone(), &mut scratch, &mut sums);
-                }
+                self.sequence_sums(&e, r.clone(), scratch, &mut sums);
                 sums
             })
-            .reduce(|| Sums::new(self), Sums::add);
+            .collect();
+        let sums = per_sequence.into_iter().fold(Sums::new(self), Sums::add);
 
         grad.fill(0.0);
         if let Some(f) = self.intercept {

@@ -152,13 +152,16 @@ pub fn l1_path(
                 screened[j] = false;
             }
         };
+        // Same predictions (and gradient), a penalty no larger, half the distance functions.
+        objective.merge_negated_twins(&mut w);
+        let objective_value = fit.nll + lambda * w.iter().map(|v| v.abs()).sum::<f64>();
         let active = w.iter().filter(|v| **v != 0.0).count();
         let step = PathStep {
             step: k,
             lambda,
             active,
             l1_norm: w.iter().map(|v| v.abs()).sum(),
-            objective: fit.objective,
+            objective: objective_value,
             nll: fit.nll,
             holdout_error: holdout(&w),
             iterations,

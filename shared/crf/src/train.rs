@@ -157,6 +157,19 @@ pub fn fit(
     }
 }
 
+/// Moves every weight of a (d > k) feature onto its (d ≤ k) twin, negated (see
+/// [`FeatureSpace::negated_pairs`](seeker_features::FeatureSpace::negated_pairs)): the same
+/// predictions and an ℓ1 penalty no larger, with half the distance functions to compute. An ℓ1
+/// fit splits the weight between the two, as the pair is exactly collinear.
+pub fn merge_negated_twins(pairs: &[(usize, usize)], w: &mut [f64]) {
+    for &(above, at_most) in pairs {
+        if w[above] != 0.0 {
+            w[at_most] -= w[above];
+            w[above] = 0.0;
+        }
+    }
+}
+
 /// The largest |∂ℓ/∂wⱼ| at w = 0 over the free features: the smallest λ at which the empty
 /// model is the ℓ1 optimum.
 pub fn lambda_max(objective: &Objective, free: &[bool]) -> f64 {

@@ -112,3 +112,26 @@ fn at_zero_weights_the_likelihood_is_uniform() {
     let nll = objective.value(&w);
     assert!((nll - 1000.0 * 3f64.ln()).abs() < 1e-9, "{nll}");
 }
+
+#[test]
+fn the_objective_does_not_depend_on_the_number_of_threads() {
+    let (space, table, std, _) = table(Layout::Full, SourceKind::Vision, 3000);
+    let objective = Objective::new(&space, &table, &std, 250);
+    let w = random_weights(space.num_features(), 9, 0.1);
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut g = vec![0.0; w.len()];
+            let f = objective.value_and_gradient(&w, &mut g);
+            (
+                f.to_bits(),
+                g.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            )
+        })
+    };
+    assert_eq!(run(1), run(2));
+    assert_eq!(run(1), run(3));
+}

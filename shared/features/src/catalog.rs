@@ -337,6 +337,29 @@ impl FeatureSpace {
             .collect()
     }
 
+    /// Pairs of features (d > k, d ≤ k) of the same robot pair, threshold and labels. Once
+    /// standardized the two are exact negatives of each other (I(d > k) = 1 − I(d ≤ k)), so a
+    /// weight on the first can move to the second, negated, without changing any prediction,
+    /// and |a| + |b| ≥ |a − b| says the ℓ1 penalty never grows by it.
+    pub fn negated_pairs(&self) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        for above in &self.observations {
+            let ObsKind::DistanceAbove { pair, index } = above.kind else {
+                continue;
+            };
+            let twin = self.observations.iter().find(|o| {
+                o.kind == ObsKind::DistanceAtMost { pair, index }
+                    && o.conditioning == above.conditioning
+            });
+            if let Some(at_most) = twin {
+                for k in 0..above.conditioning.features() {
+                    out.push((above.first_feature + k, at_most.first_feature + k));
+                }
+            }
+        }
+        out
+    }
+
     /// A fingerprint of the whole catalog (names and conditioning, in order): what a model
     /// file checks against the build that loads it.
     pub fn fingerprint(&self) -> u64 {
@@ -379,6 +402,18 @@ mod tests {
         assert_ne!(
             space.fingerprint(),
             FeatureSpace::new(Layout::Full).fingerprint()
+        );
+    }
+
+    #[test]
+    fn every_above_feature_has_its_at_most_twin() {
+        let space = FeatureSpace::new(Layout::Full);
+        let pairs = space.negated_pairs();
+        assert_eq!(pairs.len(), 3 * 17 * 9);
+        let (a, b) = pairs[10];
+        assert_eq!(
+            space.feature_name(a).replace('>', "<="),
+            space.feature_name(b)
         );
     }
 

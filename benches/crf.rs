@@ -1,0 +1,106 @@
+//! The CRF's costs, per the issues' aims: one objective-and-gradient evaluation on 36,000
+//! frames with the full feature set; the observation functions of one frame and one filter
+//! step, with the full feature set and with the committed λ* model's.
+//!
+//! `cargo bench --bench crf`; results in benches/RESULTS.md.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+
+use seeker_crf::inference::Filter;
+use seeker_crf::{CrfModel, Objective, file};
+use seeker_features::{
+    FeatureExtractor, FeatureSpace, Layout, ObservationPlan, ObservationTable, Standardization,
+};
+use seeker_frames::{FeatureFrame, TrackFrame};
+use seeker_stages::{SourceConfig, SourceKind, dataset};
+
+fn frames(n: u64) -> Vec<TrackFrame> {
+    dataset::generate(&SourceConfig::new(SourceKind::Vision), 201, n)
+        .expect("valid config")
+        .0
+}
+
+fn default_model() -> CrfModel {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/default.model");
+    file::load(&path).expect("models/default.model (run models/make-default.sh)")
+}
+
+/// A dense model over every feature, for the full-set comparisons.
+fn full_model(reference: &CrfModel) -> CrfModel {
+    let mut m = reference.clone();
+    for (i, w) in m.weights.iter_mut().enumerate() {
+        if *w == 0.0 {
+            *w = 1e-3 * ((i % 7) as f64 - 3.0);
+        }
+    }
+    m
+}
+
+fn objective(c: &mut Criterion) {
+    let space = FeatureSpace::new(Layout::Full);
+    let data = frames(36_000);
+    let table = ObservationTable::new(&space, &data).unwrap();
+    let std = Standardization::from_table(&space, &table);
+    let objective = Objective::new(&space, &table, &std, 1000);
+    let w: Vec<f64> = full_model(&default_model()).weights;
+    let mut grad = vec![0.0; w.len()];
+    c.bench_function("objective+gradient/36000 frames/full set", |b| {
+        b.iter(|| black_box(objective.value_and_gradient(black_box(&w), &mut grad)))
+    });
+}
+
+fn per_frame(c: &mut Criterion) {
+    let data = frames(2_000);
+    let selected = default_model();
+    let full = full_model(&selected);
+    let space = FeatureSpace::new(Layout::Full);
+    for (name, model) in [("full set", &full), ("λ* set", &selected)] {
+        let plan = if std::ptr::eq(model, &full) {
+            ObservationPlan::full(&space)
+        } else {
+            model.plan()
+        };
+        let scorer = model.scorer(&plan).unwrap();
+        let mut extractor = FeatureExtractor::new(plan.clone());
+        let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
+        let mut k = 0;
+        c.bench_function(
+            &format!(
+                "observation functions/one frame/{name} ({} functions)",
+                plan.len()
+            ),
+            |b| {
+                b.iter(|| {
+                    k = (k + 1) % data.len();
+                    let prev = if k == 0 { None } else { Some(&data[k - 1]) };
+                    plan.evaluate(black_box(&data[k]), prev, &mut out.values[..plan.len()]);
+                })
+            },
+        );
+        // Precomputed values: the classifier's share alone.
+        let values: Vec<FeatureFrame> = data
+            .iter()
+            .map(|f| {
+                extractor.process(f, &mut out);
+                out
+            })
+            .collect();
+        let mut filter = Filter::new();
+        c.bench_function(&format!("classifier/one filter step/{name}"), |b| {
+            b.iter(|| {
+                k = (k + 1) % values.len();
+                let (u, p) = scorer.potentials(values[k].values()).unwrap();
+                black_box(filter.step(&u, &p))
+            })
+        });
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30);
+    targets = objective, per_frame
+}
+criterion_main!(benches);
