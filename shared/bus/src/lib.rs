@@ -1,0 +1,419 @@
+//! The only crate that knows iceoryx2: frames between processes over shared memory.
+//!
+//! - [`service_settings`] is the one place every service's settings are declared; every
+//!   process opens services through it, so their requirements always agree.
+//! - A [`Bus`] is one process's node in one run: the run's prefix and root directory isolate it
+//!   from any other pipeline on the machine, and [`cleanup_run`] removes what it leaves.
+//! - [`FramePublisher`] sends a frame and rings the service's doorbell (an event);
+//!   [`FrameSubscriber::run`] blocks on the doorbell in a WaitSet (no spinning), hands over
+//!   every frame in order, and reports a silent or dead upstream instead of waiting forever.
+//!
+//! Delivery is either [`Delivery::Realtime`] (a full subscriber buffer drops its oldest frame:
+//! never hold up the camera) or [`Delivery::Lossless`] (the publisher waits: replay at maximum
+//! rate without losing a frame).
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use iceoryx2::node::NodeWaitFailure;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event as event_factory, publish_subscribe};
+use iceoryx2::waitset::WaitSetRunResult;
+
+use seeker_frames::Frame;
+
+/// How many frames a subscriber buffers: at 60 Hz, 16 covers a quarter-second stall.
+pub const REALTIME_BUFFER: usize = 16;
+/// Larger buffers at maximum rate amortize the wake-ups.
+pub const LOSSLESS_BUFFER: usize = 256;
+/// A restarted publisher may overlap its dead predecessor until that one is cleaned up.
+pub const MAX_PUBLISHERS: usize = 2;
+/// The next stage, a recorder, and room for restarts.
+pub const MAX_SUBSCRIBERS: usize = 4;
+/// The doorbell's event ids.
+const FRAME_EVENT: EventId = EventId::new(0);
+const NOTIFIER_CREATED: EventId = EventId::new(5);
+const NOTIFIER_DROPPED: EventId = EventId::new(6);
+const NOTIFIER_DEAD: EventId = EventId::new(7);
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Delivery {
+    /// A full buffer drops its oldest frame (live 60 Hz runs).
+    Realtime,
+    /// The publisher waits for room (replay at maximum rate).
+    Lossless,
+}
+
+/// Where a run's processes meet. Every service takes these (the supervisor sets them).
+#[derive(Debug, Clone, clap::Args)]
+pub struct BusArgs {
+    /// The run's prefix for iceoryx2's shared-memory files: two runs with different prefixes
+    /// never see each other.
+    #[arg(long, env = "SEEKER_BUS_PREFIX", default_value = "seeker_")]
+    pub bus_prefix: String,
+    /// The run's directory for iceoryx2's bookkeeping files.
+    #[arg(long, env = "SEEKER_BUS_ROOT", default_value = "/tmp/iceoryx2/")]
+    pub bus_root: PathBuf,
+    #[arg(long, env = "SEEKER_DELIVERY", value_enum, default_value = "realtime")]
+    pub delivery: Delivery,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum BusError {
+    #[error("iceoryx2 {what}: {detail}")]
+    Ipc { what: &'static str, detail: String },
+    #[error("bus prefix {0:?} is not a valid file name prefix")]
+    BadPrefix(String),
+    #[error("bus root {0:?} is not a valid absolute path")]
+    BadRoot(PathBuf),
+}
+
+fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> BusError {
+    move |e| BusError::Ipc {
+        what,
+        detail: format!("{e:?}"),
+    }
+}
+
+/// The iceoryx2 configuration of a run: its prefix and root directory, nothing read from disk.
+pub fn config(args: &BusArgs) -> Result<Config, BusError> {
+    let mut cfg = Config::default();
+    cfg.global.prefix = FileName::new(args.bus_prefix.as_bytes()).map_err(|_| BusError::BadPrefix(args.bus_prefix.clone()))?;
+    let root = args.bus_root.to_string_lossy();
+    let root = if root.ends_with('/') { root.to_string() } else { format!("{root}/") };
+    let path = iceoryx2::prelude::Path::new(root.as_bytes()).map_err(|_| BusError::BadRoot(args.bus_root.clone()))?;
+    cfg.global.set_root_path(&path);
+    Ok(cfg)
+}
+
+type PubSub<F> = publish_subscribe::PortFactory<ipc::Service, F, ()>;
+type Doorbell = event_factory::PortFactory<ipc::Service>;
+
+/// The one declaration of every frame service's settings.
+pub fn service_settings<F: Frame>(node: &Node<ipc::Service>, delivery: Delivery) -> Result<(PubSub<F>, Doorbell), BusError> {
+    let name: ServiceName = format!("seeker/{}", F::TOPIC)
+        .as_str()
+        .try_into()
+        .map_err(ipc("service name"))?;
+    let buffer = match delivery {
+        Delivery::Realtime => REALTIME_BUFFER,
+        Delivery::Lossless => LOSSLESS_BUFFER,
+    };
+    let pubsub = node
+        .service_builder(&name)
+        .publish_subscribe::<F>()
+        .subscriber_max_buffer_size(buffer)
+        .history_size(0)
+        .enable_safe_overflow(delivery == Delivery::Realtime)
+        .max_publishers(MAX_PUBLISHERS)
+        .max_subscribers(MAX_SUBSCRIBERS)
+        .open_or_create()
+        .map_err(ipc("publish-subscribe service"))?;
+    let doorbell = node
+        .service_builder(&name)
+        .event()
+        .max_notifiers(MAX_PUBLISHERS)
+        .max_listeners(MAX_SUBSCRIBERS)
+        .event_id_max_value(8)
+        .notifier_created_event(NOTIFIER_CREATED)
+        .notifier_dropped_event(NOTIFIER_DROPPED)
+        .notifier_dead_event(NOTIFIER_DEAD)
+        .open_or_create()
+        .map_err(ipc("event service"))?;
+    Ok((pubsub, doorbell))
+}
+
+/// One process's place on a run's bus.
+pub struct Bus {
+    node: Node<ipc::Service>,
+    delivery: Delivery,
+}
+
+impl Bus {
+    /// Joins the run. `name` identifies the process in iceoryx2's node list. Termination
+    /// signals are left to [`FrameSubscriber::run`] and [`Bus::terminated`].
+    pub fn open(args: &BusArgs, name: &str) -> Result<Self, BusError> {
+        set_log_level_from_env_or(LogLevel::Error);
+        let cfg = config(args)?;
+        let node_name: NodeName = name.try_into().map_err(ipc("node name"))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .config(&cfg)
+            .create::<ipc::Service>()
+            .map_err(ipc("node"))?;
+        Ok(Self {
+            node,
+            delivery: args.delivery,
+        })
+    }
+
+    pub fn delivery(&self) -> Delivery {
+        self.delivery
+    }
+
+    pub fn publisher<F: Frame>(&self) -> Result<FramePublisher<F>, BusError> {
+        let (service, doorbell) = service_settings::<F>(&self.node, self.delivery)?;
+        let strategy = match self.delivery {
+            Delivery::Realtime => BackpressureStrategy::DiscardData,
+            Delivery::Lossless => BackpressureStrategy::RetryUntilDelivered,
+        };
+        let publisher = service
+            .publisher_builder()
+            .max_loaned_samples(2)
+            .backpressure_strategy(strategy)
+            .create()
+            .map_err(ipc("publisher"))?;
+        let notifier = doorbell
+            .notifier_builder()
+            .default_event_id(FRAME_EVENT)
+            .create()
+            .map_err(ipc("notifier"))?;
+        Ok(FramePublisher {
+            service,
+            publisher,
+            notifier,
+        })
+    }
+
+    pub fn subscriber<F: Frame>(&self) -> Result<FrameSubscriber<F>, BusError> {
+        let (service, doorbell) = service_settings::<F>(&self.node, self.delivery)?;
+        let buffer = match self.delivery {
+            Delivery::Realtime => REALTIME_BUFFER,
+            Delivery::Lossless => LOSSLESS_BUFFER,
+        };
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(buffer)
+            .create()
+            .map_err(ipc("subscriber"))?;
+        let listener = doorbell.listener_builder().create().map_err(ipc("listener"))?;
+        Ok(FrameSubscriber {
+            service,
+            subscriber,
+            listener,
+        })
+    }
+
+    /// Whether SIGINT or SIGTERM has arrived (for loops that do not wait on a subscriber).
+    pub fn terminated(&self) -> bool {
+        matches!(
+            self.node.wait(Duration::ZERO),
+            Err(NodeWaitFailure::Interrupt | NodeWaitFailure::TerminationRequest)
+        )
+    }
+}
+
+/// Sends frames of one type.
+pub struct FramePublisher<F: Frame> {
+    service: PubSub<F>,
+    publisher: Publisher<ipc::Service, F, ()>,
+    notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
+}
+
+impl<F: Frame> FramePublisher<F> {
+    /// Copies `frame` into shared memory, sends it and rings the doorbell. Returns how many
+    /// subscribers received it.
+    pub fn send(&self, frame: &F) -> Result<usize, BusError> {
+        let sample = self.publisher.loan_uninit().map_err(ipc("loan"))?;
+        let receivers = sample.write_payload(*frame).send().map_err(ipc("send"))?;
+        self.notifier.notify().map_err(ipc("notify"))?;
+        Ok(receivers)
+    }
+
+    pub fn subscribers(&self) -> usize {
+        self.service.dynamic_config().number_of_subscribers()
+    }
+
+    /// Waits (sleeping, not spinning) until at least `n` subscribers are connected, so that a
+    /// source loses nothing at start-up. False on timeout.
+    pub fn wait_for_subscribers(&self, n: usize, timeout: Duration) -> bool {
+        let start = Instant::now();
+        while self.subscribers() < n {
+            if start.elapsed() > timeout {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        true
+    }
+}
+
+/// What the subscriber's callback wants next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    Continue,
+    Stop,
+}
+
+/// Why [`FrameSubscriber::run`] returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunEnd {
+    /// The callback asked to stop (end of stream).
+    Stopped,
+    /// SIGINT or SIGTERM.
+    Terminated,
+    /// No frame for longer than the give-up time.
+    UpstreamSilent(Duration),
+}
+
+/// How patient a subscriber is with its upstream.
+#[derive(Debug, Clone, Copy)]
+pub struct Patience {
+    /// After this long without a frame, say so (once per silence).
+    pub warn_after: Duration,
+    /// After this long without a frame, give up (`None`: never).
+    pub give_up_after: Option<Duration>,
+}
+
+impl Default for Patience {
+    fn default() -> Self {
+        Self {
+            warn_after: Duration::from_millis(500),
+            give_up_after: Some(Duration::from_secs(30)),
+        }
+    }
+}
+
+/// Receives frames of one type.
+pub struct FrameSubscriber<F: Frame> {
+    service: PubSub<F>,
+    subscriber: Subscriber<ipc::Service, F, ()>,
+    listener: iceoryx2::port::listener::Listener<ipc::Service>,
+}
+
+impl<F: Frame> FrameSubscriber<F> {
+    pub fn publishers(&self) -> usize {
+        self.service.dynamic_config().number_of_publishers()
+    }
+
+    /// Blocks until frames arrive and hands each to `on_frame` (with its arrival time on the
+    /// monotonic clock), in order, until it says stop, a termination signal arrives, or the
+    /// upstream stays silent past `patience`. Frames that fail [`Frame::validate`] are dropped
+    /// with a warning: shared memory is input too.
+    pub fn run(&self, patience: Patience, mut on_frame: impl FnMut(&F, u64) -> Flow) -> Result<RunEnd, BusError> {
+        let waitset = WaitSetBuilder::new()
+            .create::<ipc::Service>()
+            .map_err(ipc("waitset"))?;
+        let guard = waitset
+            .attach_deadline(&self.listener, patience.warn_after)
+            .map_err(ipc("waitset attachment"))?;
+        let mut last_frame = Instant::now();
+        let mut warned = false;
+        let mut stop = false;
+        let mut failure: Option<BusError> = None;
+        // Frames may already wait in the buffer from before the first doorbell.
+        let mut drain = |stop: &mut bool, failure: &mut Option<BusError>, last_frame: &mut Instant| {
+            loop {
+                match self.subscriber.receive() {
+                    Ok(Some(sample)) => {
+                        let now = seeker_frames::monotonic_ns();
+                        *last_frame = Instant::now();
+                        let frame: &F = &sample;
+                        if let Err(e) = frame.validate() {
+                            tracing::warn!("dropped a malformed {}: {e}", F::TYPE_NAME);
+                            continue;
+                        }
+                        if on_frame(frame, now) == Flow::Stop {
+                            *stop = true;
+                            return;
+                        }
+                    }
+                    Ok(None) => return,
+                    Err(e) => {
+                        *failure = Some(ipc("receive")(e));
+                        return;
+                    }
+                }
+            }
+        };
+        drain(&mut stop, &mut failure, &mut last_frame);
+        while !stop && failure.is_none() {
+            let result = waitset
+                .wait_and_process_once(|id| {
+                    if id.has_event_from(&guard) {
+                        let _ = self.listener.try_wait(|activation| {
+                            if activation.id == NOTIFIER_DEAD {
+                                tracing::warn!("the {} publisher died", F::TOPIC);
+                            }
+                        });
+                        drain(&mut stop, &mut failure, &mut last_frame);
+                        warned = false;
+                    } else if id.has_missed_deadline(&guard) && !warned {
+                        warned = true;
+                        tracing::warn!("no {} frame for {:?}; {} publisher(s) connected", F::TOPIC, last_frame.elapsed(), self.publishers());
+                    }
+                    if stop { CallbackProgression::Stop } else { CallbackProgression::Continue }
+                })
+                .map_err(ipc("wait"))?;
+            match result {
+                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => return Ok(RunEnd::Terminated),
+                _ => {}
+            }
+            if let Some(limit) = patience.give_up_after
+                && last_frame.elapsed() > limit
+            {
+                return Ok(RunEnd::UpstreamSilent(last_frame.elapsed()));
+            }
+        }
+        match failure {
+            Some(e) => Err(e),
+            None => Ok(RunEnd::Stopped),
+        }
+    }
+}
+
+/// Removes what a run left behind: its root directory and its shared-memory files (which all
+/// start with the run's prefix). Call only after every process of the run has exited.
+pub fn cleanup_run(args: &BusArgs) -> std::io::Result<usize> {
+    let mut removed = 0;
+    if args.bus_root.exists() {
+        removed += count_files(&args.bus_root);
+        std::fs::remove_dir_all(&args.bus_root)?;
+    }
+    removed += remove_prefixed(Path::new("/dev/shm"), &args.bus_prefix)?;
+    Ok(removed)
+}
+
+/// The run's files still present (shared memory and bookkeeping): what a clean shutdown leaves
+/// is none.
+pub fn leftover_files(args: &BusArgs) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&args.bus_prefix) {
+                out.push(e.path());
+            }
+        }
+    }
+    if args.bus_root.exists() {
+        out.push(args.bus_root.clone());
+    }
+    out
+}
+
+fn count_files(dir: &Path) -> usize {
+    std::fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .flatten()
+                .map(|e| if e.path().is_dir() { count_files(&e.path()) } else { 1 })
+                .sum()
+        })
+        .unwrap_or(0)
+}
+
+fn remove_prefixed(dir: &Path, prefix: &str) -> std::io::Result<usize> {
+    let mut removed = 0;
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(0);
+    };
+    for e in entries.flatten() {
+        if e.file_name().to_string_lossy().starts_with(prefix) {
+            std::fs::remove_file(e.path())?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}

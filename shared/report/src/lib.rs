@@ -1,0 +1,354 @@
+//! What a run measured: latency histograms per hop and end to end, the 16.67 ms deadline,
+//! frames lost, the online error, feature cost — and the JSON report whose field names tools
+//! may rely on.
+
+use std::collections::BTreeMap;
+
+use hdrhistogram::Histogram;
+use serde::{Deserialize, Serialize};
+
+use seeker_frames::{LABEL_UNKNOWN, LabelFrame, NUM_STAGES, Stage, StageStamps};
+
+/// The 60 Hz frame period: a frame not labelled within it of its capture missed its deadline.
+pub const DEADLINE_NS: u64 = 16_666_667;
+
+/// The pipeline's hops, in order: transport between stages and each stage's own work.
+pub const HOPS: [&str; 6] = [
+    "source_to_tracker",
+    "tracker",
+    "tracker_to_features",
+    "features",
+    "features_to_classifier",
+    "classifier",
+];
+
+/// p50 / p99 / p99.9 / max of a histogram.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Quantiles {
+    pub p50: f64,
+    pub p99: f64,
+    pub p999: f64,
+    pub max: f64,
+}
+
+/// p50 / p99 / max (the feature cost's fixed fields).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Quantiles3 {
+    pub p50: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+/// Nanosecond samples from 1 ns to 100 s, 3 significant digits.
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    histogram: Histogram<u64>,
+}
+
+impl Default for Recorder {
+    fn default() -> Self {
+        Self {
+            histogram: Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid bounds"),
+        }
+    }
+}
+
+impl Recorder {
+    pub fn record_ns(&mut self, ns: u64) {
+        self.histogram.saturating_record(ns.max(1));
+    }
+
+    pub fn len(&self) -> u64 {
+        self.histogram.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.histogram.is_empty()
+    }
+
+    /// Quantiles in microseconds.
+    pub fn quantiles_us(&self) -> Quantiles {
+        let q = |p: f64| self.histogram.value_at_quantile(p) as f64 / 1e3;
+        if self.is_empty() {
+            return Quantiles::default();
+        }
+        Quantiles {
+            p50: q(0.5),
+            p99: q(0.99),
+            p999: q(0.999),
+            max: self.histogram.max() as f64 / 1e3,
+        }
+    }
+
+    /// Quantiles in nanoseconds.
+    pub fn quantiles3_ns(&self) -> Quantiles3 {
+        if self.is_empty() {
+            return Quantiles3::default();
+        }
+        let q = |p: f64| self.histogram.value_at_quantile(p) as f64;
+        Quantiles3 {
+            p50: q(0.5),
+            p99: q(0.99),
+            max: self.histogram.max() as f64,
+        }
+    }
+
+    pub fn add(&mut self, other: &Recorder) {
+        self.histogram.add(&other.histogram).expect("same bounds");
+    }
+}
+
+/// The time each hop took for one frame, from its stage stamps (None where a stamp is missing).
+pub fn hop_ns(stamps: &StageStamps) -> [Option<u64>; HOPS.len()] {
+    let r = |s: Stage| stamps.received_ns[s as usize];
+    let p = |s: Stage| stamps.published_ns[s as usize];
+    let span = |a: u64, b: u64| (a > 0 && b >= a).then(|| b - a);
+    [
+        span(p(Stage::Source), r(Stage::Tracker)),
+        span(r(Stage::Tracker), p(Stage::Tracker)),
+        span(p(Stage::Tracker), r(Stage::Features)),
+        span(r(Stage::Features), p(Stage::Features)),
+        span(p(Stage::Features), r(Stage::Classifier)),
+        span(r(Stage::Classifier), p(Stage::Classifier)),
+    ]
+}
+
+const _: () = assert!(NUM_STAGES == 4);
+
+/// What the classifier accumulates as labels leave it.
+#[derive(Debug, Clone, Default)]
+pub struct ClassifierStats {
+    pub classified: u64,
+    /// Frames missing from the sequence numbers seen (before the first, between, and after the
+    /// last up to the end-of-stream frame).
+    pub lost: u64,
+    pub deadline_misses: u64,
+    pub labelled: u64,
+    pub correct: u64,
+    pub end_to_end: Recorder,
+    pub hops: [Recorder; HOPS.len()],
+    pub feature_compute: Recorder,
+    pub observation_functions: u32,
+    next_seq: Option<u64>,
+}
+
+impl ClassifierStats {
+    /// Counts the sequence number of an arriving frame: gaps are lost frames.
+    pub fn saw_seq(&mut self, seq: u64) {
+        let expected = self.next_seq.unwrap_or(0);
+        if seq > expected {
+            self.lost += seq - expected;
+        }
+        self.next_seq = Some(seq.max(expected.saturating_sub(1)) + 1);
+    }
+
+    /// Records a label as it is published: `now_ns` is its publication time.
+    pub fn record(&mut self, label: &LabelFrame, now_ns: u64) {
+        self.classified += 1;
+        let capture = label.header.t_capture_ns;
+        if capture > 0 && now_ns >= capture {
+            let e2e = now_ns - capture;
+            self.end_to_end.record_ns(e2e);
+            if e2e > DEADLINE_NS {
+                self.deadline_misses += 1;
+            }
+        }
+        for (rec, ns) in self.hops.iter_mut().zip(hop_ns(&label.stamps)) {
+            if let Some(ns) = ns {
+                rec.record_ns(ns);
+            }
+        }
+        if label.header.truth_seeker != LABEL_UNKNOWN {
+            self.labelled += 1;
+            self.correct += u64::from(label.header.truth_seeker == label.label);
+        }
+    }
+
+    pub fn online_error_rate(&self) -> Option<f64> {
+        (self.labelled > 0).then(|| 1.0 - self.correct as f64 / self.labelled as f64)
+    }
+
+    pub fn summary(&self) -> ClassifierSummary {
+        ClassifierSummary {
+            frames_classified: self.classified,
+            frames_lost_in_gaps: self.lost,
+            deadline_misses: self.deadline_misses,
+            online_error_rate: self.online_error_rate(),
+            labelled: self.labelled,
+            end_to_end: self.end_to_end.quantiles_us(),
+            per_hop: HOPS
+                .iter()
+                .zip(&self.hops)
+                .map(|(name, r)| (name.to_string(), r.quantiles_us()))
+                .collect(),
+            feature_compute_ns: self.feature_compute.quantiles3_ns(),
+            observation_functions_computed: self.observation_functions,
+        }
+    }
+}
+
+/// The classifier's part of the report, as it writes it on exit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClassifierSummary {
+    pub frames_classified: u64,
+    pub frames_lost_in_gaps: u64,
+    pub deadline_misses: u64,
+    pub online_error_rate: Option<f64>,
+    pub labelled: u64,
+    pub end_to_end: Quantiles,
+    pub per_hop: BTreeMap<String, Quantiles>,
+    pub feature_compute_ns: Quantiles3,
+    pub observation_functions_computed: u32,
+}
+
+/// Latencies, microseconds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Latencies {
+    pub end_to_end: Quantiles,
+    pub per_hop: BTreeMap<String, Quantiles>,
+}
+
+/// The run's report. Field names are fixed: tools read them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PipelineReport {
+    pub frames_published: u64,
+    pub frames_classified: u64,
+    pub frames_lost: u64,
+    pub deadline_misses: u64,
+    pub online_error_rate: Option<f64>,
+    pub restarts: u64,
+    pub latency_us: Latencies,
+    pub feature_compute_ns: Quantiles3,
+    pub observation_functions_computed: u32,
+    pub cpu_seconds: BTreeMap<String, f64>,
+    /// Context: what ran.
+    pub source: String,
+    pub model: String,
+    pub decoder: String,
+    pub rate: String,
+    pub wall_seconds: f64,
+    /// Frames classified per wall-clock second.
+    pub frames_per_second: f64,
+    /// Restarts per service.
+    pub restarts_by_service: BTreeMap<String, u64>,
+}
+
+impl PipelineReport {
+    pub fn new(
+        classifier: &ClassifierSummary,
+        frames_published: u64,
+        restarts_by_service: BTreeMap<String, u64>,
+        cpu_seconds: BTreeMap<String, f64>,
+        context: ReportContext,
+    ) -> Self {
+        Self {
+            frames_published,
+            frames_classified: classifier.frames_classified,
+            frames_lost: frames_published.saturating_sub(classifier.frames_classified),
+            deadline_misses: classifier.deadline_misses,
+            online_error_rate: classifier.online_error_rate,
+            restarts: restarts_by_service.values().sum(),
+            latency_us: Latencies {
+                end_to_end: classifier.end_to_end,
+                per_hop: classifier.per_hop.clone(),
+            },
+            feature_compute_ns: classifier.feature_compute_ns,
+            observation_functions_computed: classifier.observation_functions_computed,
+            cpu_seconds,
+            source: context.source,
+            model: context.model,
+            decoder: context.decoder,
+            rate: context.rate,
+            wall_seconds: context.wall_seconds,
+            frames_per_second: classifier.frames_classified as f64 / context.wall_seconds.max(1e-9),
+            restarts_by_service,
+        }
+    }
+
+    /// The short human-readable table the supervisor prints.
+    pub fn table(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(s, "source {} · model {} · decoder {} · rate {} · {:.1} s", self.source, self.model, self.decoder, self.rate, self.wall_seconds);
+        let _ = writeln!(
+            s,
+            "frames: {} published, {} classified, {} lost, {} deadline misses (> 16.67 ms), {} restarts; {:.0} frames/s",
+            self.frames_published, self.frames_classified, self.frames_lost, self.deadline_misses, self.restarts, self.frames_per_second
+        );
+        match self.online_error_rate {
+            Some(e) => {
+                let _ = writeln!(s, "online error rate: {:.2} %", 100.0 * e);
+            }
+            None => {
+                let _ = writeln!(s, "online error rate: no ground truth");
+            }
+        }
+        let _ = writeln!(s, "{:<24} {:>10} {:>10} {:>10} {:>10}", "latency (µs)", "p50", "p99", "p99.9", "max");
+        let row = |s: &mut String, name: &str, q: &Quantiles| {
+            let _ = writeln!(s, "{name:<24} {:>10.1} {:>10.1} {:>10.1} {:>10.1}", q.p50, q.p99, q.p999, q.max);
+        };
+        row(&mut s, "end to end", &self.latency_us.end_to_end);
+        for hop in HOPS {
+            if let Some(q) = self.latency_us.per_hop.get(hop) {
+                row(&mut s, hop, q);
+            }
+        }
+        let f = &self.feature_compute_ns;
+        let _ = writeln!(s, "feature compute: p50 {:.0} ns, p99 {:.0} ns, max {:.0} ns; {} observation functions", f.p50, f.p99, f.max, self.observation_functions_computed);
+        let cpu: Vec<String> = self.cpu_seconds.iter().map(|(k, v)| format!("{k} {v:.2}")).collect();
+        let _ = writeln!(s, "cpu seconds: {}", cpu.join(", "));
+        s
+    }
+}
+
+/// What the report says about the run besides the classifier's numbers.
+#[derive(Debug, Clone, Default)]
+pub struct ReportContext {
+    pub source: String,
+    pub model: String,
+    pub decoder: String,
+    pub rate: String,
+    pub wall_seconds: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use seeker_frames::Header;
+
+    #[test]
+    fn gaps_in_sequence_numbers_are_lost_frames() {
+        let mut s = ClassifierStats::default();
+        for seq in [0, 1, 2, 5, 6, 10] {
+            s.saw_seq(seq);
+        }
+        assert_eq!(s.lost, 2 + 3);
+        let mut late = ClassifierStats::default();
+        late.saw_seq(3);
+        assert_eq!(late.lost, 3, "frames before the first seen count too");
+    }
+
+    #[test]
+    fn a_label_past_the_frame_period_is_a_deadline_miss() {
+        let mut s = ClassifierStats::default();
+        let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
+        label.header = Header::new(0, 1_000, 1);
+        label.label = 1;
+        s.record(&label, 1_000 + 50_000);
+        label.label = 2;
+        s.record(&label, 1_000 + DEADLINE_NS + 1);
+        assert_eq!(s.deadline_misses, 1);
+        assert_eq!(s.online_error_rate(), Some(0.5));
+        assert!((s.end_to_end.quantiles_us().p50 - 50.0).abs() < 0.1);
+    }
+
+    #[test]
+    fn hops_are_differences_of_consecutive_stamps() {
+        let mut st = StageStamps::default();
+        st.published_ns = [100, 300, 700, 1_500];
+        st.received_ns = [0, 150, 400, 900];
+        let hops = hop_ns(&st);
+        assert_eq!(hops, [Some(50), Some(150), Some(100), Some(300), Some(200), Some(600)]);
+        assert_eq!(hop_ns(&StageStamps::default())[0], None);
+    }
+}
