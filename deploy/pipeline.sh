@@ -1,18 +1,26 @@
 #!/usr/bin/env bash
-# Seeker's main job. Until the live services land, this runs the offline stages end to end:
-# the tag world through the cameras and the EKF into a recording, then its summary.
+# Seeker's main job: the live pipeline (vision-sim → ekf-tracker → feature-server →
+# crf-classifier over iceoryx2 shared memory at 60 Hz) on the committed default model, then
+# its report. Builds what is missing first. Options (all optional; defaults in
+# deploy/pipeline.toml):
+#   --seconds N          run N seconds (0: until Ctrl-C)
+#   --model FILE         a model from `seeker train` or `seeker path`
+#   --source live|replay:FILE   replay an MCAP recording or a real SSL_LOG_FILE instead
+#   --world sim|vision   the live world
+#   --rate 60|max        60 Hz, or as fast as the pipeline goes (lossless)
+#   --decoder filter|lag:N
+#   --report FILE        also write the JSON report there
+#   --record FILE [--record-topics labels,track,...]   record to MCAP
+#   --json               print the report as JSON instead of a table
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds=60
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --seconds) seconds="$2"; shift 2 ;;
-    -h|--help) echo "usage: deploy/pipeline.sh [--seconds N]"; exit 0 ;;
-    *) echo "deploy/pipeline.sh: unknown option $1 (try --help)" >&2; exit 2 ;;
-  esac
-done
-cargo build --release -q -p seeker
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
-target/release/seeker dataset --source vision --seed 1 --seconds "$seconds" --out "$out/run.mcap"
-target/release/seeker info "$out/run.mcap"
+if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then
+  sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
+  exit 0
+fi
+profile=${SEEKER_PROFILE:-release}
+# Cargo rebuilds only what changed; on a fresh clone this is the first build (a few minutes).
+cargo build --profile "$profile" -q --bins --workspace
+dir=target/$profile
+[ "$profile" = dev ] && dir=target/debug
+exec "$dir/supervisor" --config deploy/pipeline.toml "$@"

@@ -80,10 +80,16 @@ fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> BusError {
 /// The iceoryx2 configuration of a run: its prefix and root directory, nothing read from disk.
 pub fn config(args: &BusArgs) -> Result<Config, BusError> {
     let mut cfg = Config::default();
-    cfg.global.prefix = FileName::new(args.bus_prefix.as_bytes()).map_err(|_| BusError::BadPrefix(args.bus_prefix.clone()))?;
+    cfg.global.prefix = FileName::new(args.bus_prefix.as_bytes())
+        .map_err(|_| BusError::BadPrefix(args.bus_prefix.clone()))?;
     let root = args.bus_root.to_string_lossy();
-    let root = if root.ends_with('/') { root.to_string() } else { format!("{root}/") };
-    let path = iceoryx2::prelude::Path::new(root.as_bytes()).map_err(|_| BusError::BadRoot(args.bus_root.clone()))?;
+    let root = if root.ends_with('/') {
+        root.to_string()
+    } else {
+        format!("{root}/")
+    };
+    let path = iceoryx2::prelude::Path::new(root.as_bytes())
+        .map_err(|_| BusError::BadRoot(args.bus_root.clone()))?;
     cfg.global.set_root_path(&path);
     Ok(cfg)
 }
@@ -92,7 +98,10 @@ type PubSub<F> = publish_subscribe::PortFactory<ipc::Service, F, ()>;
 type Doorbell = event_factory::PortFactory<ipc::Service>;
 
 /// The one declaration of every frame service's settings.
-pub fn service_settings<F: Frame>(node: &Node<ipc::Service>, delivery: Delivery) -> Result<(PubSub<F>, Doorbell), BusError> {
+pub fn service_settings<F: Frame>(
+    node: &Node<ipc::Service>,
+    delivery: Delivery,
+) -> Result<(PubSub<F>, Doorbell), BusError> {
     let name: ServiceName = format!("seeker/{}", F::TOPIC)
         .as_str()
         .try_into()
@@ -188,7 +197,10 @@ impl Bus {
             .buffer_size(buffer)
             .create()
             .map_err(ipc("subscriber"))?;
-        let listener = doorbell.listener_builder().create().map_err(ipc("listener"))?;
+        let listener = doorbell
+            .listener_builder()
+            .create()
+            .map_err(ipc("listener"))?;
         Ok(FrameSubscriber {
             service,
             subscriber,
@@ -292,7 +304,11 @@ impl<F: Frame> FrameSubscriber<F> {
     /// monotonic clock), in order, until it says stop, a termination signal arrives, or the
     /// upstream stays silent past `patience`. Frames that fail [`Frame::validate`] are dropped
     /// with a warning: shared memory is input too.
-    pub fn run(&self, patience: Patience, mut on_frame: impl FnMut(&F, u64) -> Flow) -> Result<RunEnd, BusError> {
+    pub fn run(
+        &self,
+        patience: Patience,
+        mut on_frame: impl FnMut(&F, u64) -> Flow,
+    ) -> Result<RunEnd, BusError> {
         let waitset = WaitSetBuilder::new()
             .create::<ipc::Service>()
             .map_err(ipc("waitset"))?;
@@ -300,34 +316,36 @@ impl<F: Frame> FrameSubscriber<F> {
             .attach_deadline(&self.listener, patience.warn_after)
             .map_err(ipc("waitset attachment"))?;
         let mut last_frame = Instant::now();
+        let mut seen_any = false;
         let mut warned = false;
         let mut stop = false;
         let mut failure: Option<BusError> = None;
         // Frames may already wait in the buffer from before the first doorbell.
-        let mut drain = |stop: &mut bool, failure: &mut Option<BusError>, last_frame: &mut Instant| {
-            loop {
-                match self.subscriber.receive() {
-                    Ok(Some(sample)) => {
-                        let now = seeker_frames::monotonic_ns();
-                        *last_frame = Instant::now();
-                        let frame: &F = &sample;
-                        if let Err(e) = frame.validate() {
-                            tracing::warn!("dropped a malformed {}: {e}", F::TYPE_NAME);
-                            continue;
+        let mut drain =
+            |stop: &mut bool, failure: &mut Option<BusError>, last_frame: &mut Instant| {
+                loop {
+                    match self.subscriber.receive() {
+                        Ok(Some(sample)) => {
+                            let now = seeker_frames::monotonic_ns();
+                            *last_frame = Instant::now();
+                            let frame: &F = &sample;
+                            if let Err(e) = frame.validate() {
+                                tracing::warn!("dropped a malformed {}: {e}", F::TYPE_NAME);
+                                continue;
+                            }
+                            if on_frame(frame, now) == Flow::Stop {
+                                *stop = true;
+                                return;
+                            }
                         }
-                        if on_frame(frame, now) == Flow::Stop {
-                            *stop = true;
+                        Ok(None) => return,
+                        Err(e) => {
+                            *failure = Some(ipc("receive")(e));
                             return;
                         }
                     }
-                    Ok(None) => return,
-                    Err(e) => {
-                        *failure = Some(ipc("receive")(e));
-                        return;
-                    }
                 }
-            }
-        };
+            };
         drain(&mut stop, &mut failure, &mut last_frame);
         while !stop && failure.is_none() {
             let result = waitset
@@ -339,16 +357,33 @@ impl<F: Frame> FrameSubscriber<F> {
                             }
                         });
                         drain(&mut stop, &mut failure, &mut last_frame);
+                        seen_any = true;
                         warned = false;
                     } else if id.has_missed_deadline(&guard) && !warned {
                         warned = true;
-                        tracing::warn!("no {} frame for {:?}; {} publisher(s) connected", F::TOPIC, last_frame.elapsed(), self.publishers());
+                        // Before the first frame, silence is the pipeline starting up.
+                        if seen_any {
+                            tracing::warn!(
+                                "no {} frame for {:?}; {} publisher(s) connected",
+                                F::TOPIC,
+                                last_frame.elapsed(),
+                                self.publishers()
+                            );
+                        } else {
+                            tracing::debug!("waiting for the first {} frame", F::TOPIC);
+                        }
                     }
-                    if stop { CallbackProgression::Stop } else { CallbackProgression::Continue }
+                    if stop {
+                        CallbackProgression::Stop
+                    } else {
+                        CallbackProgression::Continue
+                    }
                 })
                 .map_err(ipc("wait"))?;
             match result {
-                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => return Ok(RunEnd::Terminated),
+                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => {
+                    return Ok(RunEnd::Terminated);
+                }
                 _ => {}
             }
             if let Some(limit) = patience.give_up_after
@@ -382,7 +417,10 @@ pub fn leftover_files(args: &BusArgs) -> Vec<PathBuf> {
     let mut out = Vec::new();
     if let Ok(entries) = std::fs::read_dir("/dev/shm") {
         for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&args.bus_prefix) {
+            if e.file_name()
+                .to_string_lossy()
+                .starts_with(&args.bus_prefix)
+            {
                 out.push(e.path());
             }
         }
@@ -398,7 +436,13 @@ fn count_files(dir: &Path) -> usize {
         .map(|entries| {
             entries
                 .flatten()
-                .map(|e| if e.path().is_dir() { count_files(&e.path()) } else { 1 })
+                .map(|e| {
+                    if e.path().is_dir() {
+                        count_files(&e.path())
+                    } else {
+                        1
+                    }
+                })
                 .sum()
         })
         .unwrap_or(0)

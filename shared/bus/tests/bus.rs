@@ -39,13 +39,20 @@ fn frames_arrive_in_order_and_the_run_cleans_up_after_itself() {
                 .run(Patience::default(), |f, arrived| {
                     assert!(arrived > 0);
                     seen.push(f.header.seq);
-                    if seen.len() == 10 { Flow::Stop } else { Flow::Continue }
+                    if seen.len() == 10 {
+                        Flow::Stop
+                    } else {
+                        Flow::Continue
+                    }
                 })
                 .unwrap();
             assert_eq!(end, RunEnd::Stopped);
             assert_eq!(seen, (0..10).collect::<Vec<_>>());
         }
-        assert!(!leftover_files(&a).is_empty(), "a run leaves files until cleaned");
+        assert!(
+            !leftover_files(&a).is_empty(),
+            "a run leaves files until cleaned"
+        );
         cleanup_run(&a).unwrap();
         assert_eq!(leftover_files(&a), Vec::<std::path::PathBuf>::new());
     }
@@ -53,7 +60,10 @@ fn frames_arrive_in_order_and_the_run_cleans_up_after_itself() {
 
 #[test]
 fn two_runs_never_see_each_others_frames() {
-    let (a, b) = (args("iso_a", Delivery::Realtime), args("iso_b", Delivery::Realtime));
+    let (a, b) = (
+        args("iso_a", Delivery::Realtime),
+        args("iso_b", Delivery::Realtime),
+    );
     {
         let tx_a = Bus::open(&a, "tx").unwrap();
         let rx_b = Bus::open(&b, "rx").unwrap();
@@ -65,7 +75,9 @@ fn two_runs_never_see_each_others_frames() {
             warn_after: Duration::from_millis(50),
             give_up_after: Some(Duration::from_millis(300)),
         };
-        let end = sub_b.run(patience, |_, _| panic!("run B received run A's frame")).unwrap();
+        let end = sub_b
+            .run(patience, |_, _| panic!("run B received run A's frame"))
+            .unwrap();
         assert!(matches!(end, RunEnd::UpstreamSilent(_)), "{end:?}");
     }
     cleanup_run(&a).unwrap();
@@ -84,10 +96,16 @@ fn a_realtime_subscriber_that_falls_behind_loses_the_oldest_frames() {
             publisher.send(&frame(seq)).unwrap();
         }
         let mut seen = Vec::new();
-        sub.run(Patience { warn_after: Duration::from_millis(50), give_up_after: Some(Duration::from_millis(200)) }, |f, _| {
-            seen.push(f.header.seq);
-            Flow::Continue
-        })
+        sub.run(
+            Patience {
+                warn_after: Duration::from_millis(50),
+                give_up_after: Some(Duration::from_millis(200)),
+            },
+            |f, _| {
+                seen.push(f.header.seq);
+                Flow::Continue
+            },
+        )
         .unwrap();
         assert_eq!(seen.len(), seeker_bus::REALTIME_BUFFER);
         assert_eq!(*seen.last().unwrap(), 99, "the newest survive");

@@ -78,7 +78,7 @@ impl Stage {
 /// What every frame starts with.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.Header.v1")]
+#[type_name("seeker.Header.v2")]
 pub struct Header {
     /// The source's frame counter; kept by every stage, so a gap downstream is a lost frame.
     pub seq: u64,
@@ -87,8 +87,14 @@ pub struct Header {
     pub t_capture_ns: u64,
     /// Index of the robot that is seeker, or [`LABEL_UNKNOWN`].
     pub truth_seeker: u8,
-    pub _reserved: [u8; 7],
+    /// [`FLAG_END_OF_STREAM`] and future bits.
+    pub flags: u8,
+    pub _reserved: [u8; 6],
 }
+
+/// [`Header::flags`]: the source's last frame. Every stage passes it on and then ends, so a
+/// finite run drains through the pipeline and stops with nothing lost.
+pub const FLAG_END_OF_STREAM: u8 = 1;
 
 impl Header {
     pub fn new(seq: u64, t_capture_ns: u64, truth_seeker: u8) -> Self {
@@ -96,8 +102,13 @@ impl Header {
             seq,
             t_capture_ns,
             truth_seeker,
-            _reserved: [0; 7],
+            flags: 0,
+            _reserved: [0; 6],
         }
+    }
+
+    pub fn end_of_stream(&self) -> bool {
+        self.flags & FLAG_END_OF_STREAM != 0
     }
 }
 
@@ -218,7 +229,7 @@ impl CameraDetections {
 /// run unsynchronised, gives one frame per camera frame.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.VisionFrame.v1")]
+#[type_name("seeker.VisionFrame.v2")]
 pub struct VisionFrame {
     pub header: Header,
     /// Vision clock, seconds: the instant this frame stands for; the tracker reports its
@@ -285,7 +296,7 @@ pub struct TrackedRobot {
 /// dataset's row.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.TrackFrame.v1")]
+#[type_name("seeker.TrackFrame.v2")]
 pub struct TrackFrame {
     pub header: Header,
     /// Vision clock, seconds (see [`VisionFrame::t_frame`]).
@@ -311,7 +322,7 @@ impl TrackFrame {
 /// Observation-function values g(x) for one frame: the feature server's output.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.FeatureFrame.v1")]
+#[type_name("seeker.FeatureFrame.v2")]
 pub struct FeatureFrame {
     pub header: Header,
     pub t_frame: f64,
@@ -334,7 +345,7 @@ impl FeatureFrame {
 /// The classifier's answer for one frame.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.LabelFrame.v1")]
+#[type_name("seeker.LabelFrame.v2")]
 pub struct LabelFrame {
     pub header: Header,
     pub t_frame: f64,
@@ -400,29 +411,29 @@ macro_rules! impl_frame {
 
 impl_frame!(
     VisionFrame,
-    "seeker.VisionFrame.v1",
-    1,
+    "seeker.VisionFrame.v2",
+    2,
     "vision",
     validate::vision_frame
 );
 impl_frame!(
     TrackFrame,
-    "seeker.TrackFrame.v1",
-    1,
+    "seeker.TrackFrame.v2",
+    2,
     "track",
     validate::track_frame
 );
 impl_frame!(
     FeatureFrame,
-    "seeker.FeatureFrame.v1",
-    1,
+    "seeker.FeatureFrame.v2",
+    2,
     "features",
     validate::feature_frame
 );
 impl_frame!(
     LabelFrame,
-    "seeker.LabelFrame.v1",
-    1,
+    "seeker.LabelFrame.v2",
+    2,
     "labels",
     validate::label_frame
 );

@@ -73,7 +73,7 @@ fn a_missing_channel_names_what_was_wanted_and_what_is_there() {
     let msg = err.to_string();
     assert!(matches!(err, RecordError::MissingChannel { .. }), "{msg}");
     assert!(
-        msg.contains("seeker.LabelFrame.v1") && msg.contains("seeker.TrackFrame.v1"),
+        msg.contains("seeker.LabelFrame.v2") && msg.contains("seeker.TrackFrame.v2"),
         "{msg}"
     );
 }
@@ -156,9 +156,9 @@ fn hand_written(path: &Path, schema: &FrameSchema, payload: &[u8], with_metadata
 #[test]
 fn another_layout_version_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("v2.mcap");
+    let path = dir.path().join("v3.mcap");
     let mut schema = FrameSchema::of::<TrackFrame>();
-    schema.layout_version = 2;
+    schema.layout_version = 3;
     hand_written(&path, &schema, TrackFrame::zeroed().as_bytes(), true);
     let err = Recording::open(&path)
         .unwrap()
@@ -166,7 +166,7 @@ fn another_layout_version_is_refused_by_name() {
         .unwrap_err();
     let msg = err.to_string();
     assert!(matches!(err, RecordError::SchemaMismatch { .. }), "{msg}");
-    assert!(msg.contains("v2") && msg.contains("v1"), "{msg}");
+    assert!(msg.contains("v3") && msg.contains("v2"), "{msg}");
 }
 
 #[test]

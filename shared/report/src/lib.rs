@@ -269,11 +269,20 @@ impl PipelineReport {
     pub fn table(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
-        let _ = writeln!(s, "source {} · model {} · decoder {} · rate {} · {:.1} s", self.source, self.model, self.decoder, self.rate, self.wall_seconds);
+        let _ = writeln!(
+            s,
+            "source {} · model {} · decoder {} · rate {} · {:.1} s",
+            self.source, self.model, self.decoder, self.rate, self.wall_seconds
+        );
         let _ = writeln!(
             s,
             "frames: {} published, {} classified, {} lost, {} deadline misses (> 16.67 ms), {} restarts; {:.0} frames/s",
-            self.frames_published, self.frames_classified, self.frames_lost, self.deadline_misses, self.restarts, self.frames_per_second
+            self.frames_published,
+            self.frames_classified,
+            self.frames_lost,
+            self.deadline_misses,
+            self.restarts,
+            self.frames_per_second
         );
         match self.online_error_rate {
             Some(e) => {
@@ -283,9 +292,17 @@ impl PipelineReport {
                 let _ = writeln!(s, "online error rate: no ground truth");
             }
         }
-        let _ = writeln!(s, "{:<24} {:>10} {:>10} {:>10} {:>10}", "latency (µs)", "p50", "p99", "p99.9", "max");
+        let _ = writeln!(
+            s,
+            "{:<24} {:>10} {:>10} {:>10} {:>10}",
+            "latency (µs)", "p50", "p99", "p99.9", "max"
+        );
         let row = |s: &mut String, name: &str, q: &Quantiles| {
-            let _ = writeln!(s, "{name:<24} {:>10.1} {:>10.1} {:>10.1} {:>10.1}", q.p50, q.p99, q.p999, q.max);
+            let _ = writeln!(
+                s,
+                "{name:<24} {:>10.1} {:>10.1} {:>10.1} {:>10.1}",
+                q.p50, q.p99, q.p999, q.max
+            );
         };
         row(&mut s, "end to end", &self.latency_us.end_to_end);
         for hop in HOPS {
@@ -294,8 +311,16 @@ impl PipelineReport {
             }
         }
         let f = &self.feature_compute_ns;
-        let _ = writeln!(s, "feature compute: p50 {:.0} ns, p99 {:.0} ns, max {:.0} ns; {} observation functions", f.p50, f.p99, f.max, self.observation_functions_computed);
-        let cpu: Vec<String> = self.cpu_seconds.iter().map(|(k, v)| format!("{k} {v:.2}")).collect();
+        let _ = writeln!(
+            s,
+            "feature compute: p50 {:.0} ns, p99 {:.0} ns, max {:.0} ns; {} observation functions",
+            f.p50, f.p99, f.max, self.observation_functions_computed
+        );
+        let cpu: Vec<String> = self
+            .cpu_seconds
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.2}"))
+            .collect();
         let _ = writeln!(s, "cpu seconds: {}", cpu.join(", "));
         s
     }
@@ -348,7 +373,17 @@ mod tests {
         st.published_ns = [100, 300, 700, 1_500];
         st.received_ns = [0, 150, 400, 900];
         let hops = hop_ns(&st);
-        assert_eq!(hops, [Some(50), Some(150), Some(100), Some(300), Some(200), Some(600)]);
+        assert_eq!(
+            hops,
+            [
+                Some(50),
+                Some(150),
+                Some(100),
+                Some(300),
+                Some(200),
+                Some(600)
+            ]
+        );
         assert_eq!(hop_ns(&StageStamps::default())[0], None);
     }
 }

@@ -1,0 +1,113 @@
+//! `crf-classifier`: FeatureFrames in, LabelFrames out, by the causal filter (or a fixed
+//! lag). Keeps the run's latency histograms, deadline misses, lost frames and online error,
+//! and writes them as JSON when it ends.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+
+use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
+use seeker_crf::file;
+use seeker_frames::{FeatureFrame, LabelFrame};
+use seeker_stages::ClassifierStage;
+
+#[derive(Parser)]
+#[command(
+    name = "crf-classifier",
+    version,
+    about = "Label every frame with the seeker, live"
+)]
+struct Args {
+    #[command(flatten)]
+    bus: BusArgs,
+    #[arg(long)]
+    model: PathBuf,
+    /// filter (causal) or lag:N (each frame labelled N frames later, from N frames more).
+    #[arg(long, default_value = "filter")]
+    decoder: String,
+    /// Where to write the JSON report when the run ends.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    #[arg(long, default_value_t = 30.0)]
+    give_up_s: f64,
+}
+
+fn main() -> ExitCode {
+    seeker_service::init_logging("crf-classifier");
+    match run(Args::parse()) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("crf-classifier: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn parse_lag(decoder: &str) -> Result<usize> {
+    match decoder {
+        "filter" => Ok(0),
+        _ => match decoder.strip_prefix("lag:").map(str::parse::<usize>) {
+            Some(Ok(n)) if n <= 600 => Ok(n),
+            _ => bail!("--decoder expects \"filter\" or \"lag:N\" (N ≤ 600), found {decoder:?}"),
+        },
+    }
+}
+
+fn run(args: Args) -> Result<ExitCode> {
+    let lag = parse_lag(&args.decoder)?;
+    let model = file::load(&args.model)?;
+    let mut stage = ClassifierStage::new(&model, lag)?;
+    let bus = Bus::open(&args.bus, "crf-classifier")?;
+    let input = bus.subscriber::<FeatureFrame>()?;
+    let output = bus.publisher::<LabelFrame>()?;
+    seeker_service::ready(&());
+    let mut failure: Option<anyhow::Error> = None;
+    let mut eos = None;
+    let patience = Patience {
+        give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
+        ..Patience::default()
+    };
+    let end = input.run(patience, |frame, arrived| {
+        let mut send_failure = None;
+        let processed = stage.process(frame, arrived, &mut |label| {
+            if let Err(e) = output.send(label) {
+                send_failure = Some(e);
+            }
+        });
+        if let Err(e) = processed {
+            failure = Some(e.into());
+            return Flow::Stop;
+        }
+        if let Some(e) = send_failure {
+            failure = Some(e.into());
+            return Flow::Stop;
+        }
+        if frame.header.end_of_stream() {
+            eos = Some(frame.header.seq);
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    })?;
+    let mut summary = serde_json::to_value(stage.stats.summary())?;
+    summary["end_of_stream_seq"] = serde_json::json!(eos);
+    summary["decoder"] = serde_json::json!(args.decoder);
+    if let Some(path) = &args.report {
+        std::fs::write(path, serde_json::to_string_pretty(&summary)?)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    seeker_service::summary(&summary);
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    Ok(match end {
+        RunEnd::UpstreamSilent(d) => {
+            eprintln!("crf-classifier: no feature frame for {d:?}: upstream gone");
+            ExitCode::FAILURE
+        }
+        RunEnd::Stopped | RunEnd::Terminated => ExitCode::SUCCESS,
+    })
+}

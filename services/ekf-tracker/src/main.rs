@@ -1,0 +1,100 @@
+//! `ekf-tracker`: VisionFrames in, TrackFrames out — the EKF (or, for the sim world's perfect
+//! cameras, the truth they report).
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Result, bail};
+use clap::Parser;
+
+use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
+use seeker_frames::{Stage, TrackFrame, VisionFrame};
+use seeker_stages::{DEFAULT_SLOTS, TrackerStage};
+use seeker_tracker::TrackerConfig;
+
+#[derive(Parser)]
+#[command(
+    name = "ekf-tracker",
+    version,
+    about = "Track the robots the cameras see"
+)]
+struct Args {
+    #[command(flatten)]
+    bus: BusArgs,
+    /// ekf: the tracker; truth: take the perfect cameras' detections as the state (sim world).
+    #[arg(long, default_value = "ekf", value_parser = ["ekf", "truth"])]
+    tracker: String,
+    /// Tune for a real SSL log on a field LENGTHxWIDTH mm (e.g. 12040x9020).
+    #[arg(long)]
+    ssl_field: Option<String>,
+    /// Give up after this many seconds without a frame.
+    #[arg(long, default_value_t = 30.0)]
+    give_up_s: f64,
+}
+
+fn main() -> ExitCode {
+    seeker_service::init_logging("ekf-tracker");
+    match run(Args::parse()) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("ekf-tracker: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: Args) -> Result<ExitCode> {
+    let config = match &args.ssl_field {
+        Some(size) => {
+            let Some((l, w)) = size
+                .split_once('x')
+                .and_then(|(l, w)| Some((l.parse().ok()?, w.parse().ok()?)))
+            else {
+                bail!("--ssl-field expects LENGTHxWIDTH in mm, found {size:?}");
+            };
+            TrackerConfig::for_ssl_log(l, w)
+        }
+        None => TrackerConfig::default(),
+    };
+    let mut stage = match args.tracker.as_str() {
+        "truth" => TrackerStage::truth(DEFAULT_SLOTS),
+        _ => TrackerStage::ekf(config, DEFAULT_SLOTS),
+    };
+    let bus = Bus::open(&args.bus, "ekf-tracker")?;
+    let input = bus.subscriber::<VisionFrame>()?;
+    let output = bus.publisher::<TrackFrame>()?;
+    seeker_service::ready(&());
+    let mut frames = 0u64;
+    let mut failure = None;
+    let patience = Patience {
+        give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
+        ..Patience::default()
+    };
+    let end = input.run(patience, |frame, arrived| {
+        let mut vision = *frame;
+        vision.stamps.received_ns[Stage::Tracker as usize] = arrived;
+        let mut track = stage.process(&vision);
+        track.stamps.mark_published(Stage::Tracker);
+        if let Err(e) = output.send(&track) {
+            failure = Some(e);
+            return Flow::Stop;
+        }
+        frames += 1;
+        if frame.header.end_of_stream() {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    })?;
+    seeker_service::summary(&std::collections::BTreeMap::from([("frames", frames)]));
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    Ok(match end {
+        RunEnd::UpstreamSilent(d) => {
+            eprintln!("ekf-tracker: no vision frame for {d:?}: upstream gone");
+            ExitCode::FAILURE
+        }
+        RunEnd::Stopped | RunEnd::Terminated => ExitCode::SUCCESS,
+    })
+}

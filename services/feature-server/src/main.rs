@@ -1,0 +1,87 @@
+//! `feature-server`: TrackFrames in, FeatureFrames out. Computes only the observation
+//! functions its model uses, and stamps the nanoseconds they took.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Result;
+use clap::Parser;
+
+use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
+use seeker_crf::file;
+use seeker_frames::{FeatureFrame, Stage, TrackFrame};
+use seeker_stages::FeatureStage;
+
+#[derive(Parser)]
+#[command(
+    name = "feature-server",
+    version,
+    about = "Compute a model's observation functions for every tracked frame"
+)]
+struct Args {
+    #[command(flatten)]
+    bus: BusArgs,
+    /// The model whose observation functions to compute.
+    #[arg(long)]
+    model: PathBuf,
+    #[arg(long, default_value_t = 30.0)]
+    give_up_s: f64,
+}
+
+fn main() -> ExitCode {
+    seeker_service::init_logging("feature-server");
+    match run(Args::parse()) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("feature-server: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: Args) -> Result<ExitCode> {
+    let model = file::load(&args.model)?;
+    let mut stage = FeatureStage::for_model(&model);
+    let bus = Bus::open(&args.bus, "feature-server")?;
+    let input = bus.subscriber::<TrackFrame>()?;
+    let output = bus.publisher::<FeatureFrame>()?;
+    seeker_service::ready(&std::collections::BTreeMap::from([(
+        "observation_functions",
+        stage.plan().len(),
+    )]));
+    let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
+    let mut frames = 0u64;
+    let mut failure = None;
+    let patience = Patience {
+        give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
+        ..Patience::default()
+    };
+    let end = input.run(patience, |frame, arrived| {
+        let mut track = *frame;
+        track.stamps.received_ns[Stage::Features as usize] = arrived;
+        stage.process(&track, &mut out);
+        out.stamps.mark_published(Stage::Features);
+        if let Err(e) = output.send(&out) {
+            failure = Some(e);
+            return Flow::Stop;
+        }
+        frames += 1;
+        if frame.header.end_of_stream() {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    })?;
+    seeker_service::summary(&std::collections::BTreeMap::from([("frames", frames)]));
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    Ok(match end {
+        RunEnd::UpstreamSilent(d) => {
+            eprintln!("feature-server: no track frame for {d:?}: upstream gone");
+            ExitCode::FAILURE
+        }
+        RunEnd::Stopped | RunEnd::Terminated => ExitCode::SUCCESS,
+    })
+}

@@ -1,0 +1,159 @@
+//! `recorder`: subscribes to any of the four frame services and writes them to an MCAP
+//! recording, one channel per frame type, until each stream ends (or SIGTERM).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Result, bail};
+use clap::Parser;
+use crossbeam_channel::Sender;
+
+use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
+use seeker_frames::{FeatureFrame, Frame, LabelFrame, TrackFrame, VisionFrame};
+use seeker_record::{Metadata, RecordingWriter};
+
+#[derive(Parser)]
+#[command(name = "recorder", version, about = "Record frame services to MCAP")]
+struct Args {
+    #[command(flatten)]
+    bus: BusArgs,
+    /// Comma-separated: vision, track, features, labels.
+    #[arg(long, default_value = "labels")]
+    topics: String,
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 30.0)]
+    give_up_s: f64,
+}
+
+enum Item {
+    Vision(Box<VisionFrame>),
+    Track(TrackFrame),
+    Features(Box<FeatureFrame>),
+    Labels(LabelFrame),
+    /// A topic's stream ended.
+    Done,
+}
+
+fn main() -> ExitCode {
+    seeker_service::init_logging("recorder");
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("recorder: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Follows one topic on its own node and thread (iceoryx2 ports stay on their thread).
+fn follow<F: Frame + Send>(
+    bus_args: BusArgs,
+    wrap: fn(&F) -> Item,
+    tx: Sender<Item>,
+    ready: Sender<Result<(), String>>,
+    give_up: Duration,
+) {
+    let subscription = Bus::open(&bus_args, &format!("recorder-{}", F::TOPIC))
+        .and_then(|bus| Ok((bus.subscriber::<F>()?, bus)));
+    let (input, _bus) = match subscription {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = ready.send(Err(e.to_string()));
+            return;
+        }
+    };
+    let _ = ready.send(Ok(()));
+    let patience = Patience {
+        give_up_after: Some(give_up),
+        ..Patience::default()
+    };
+    let end = input.run(patience, |frame, _| {
+        if tx.send(wrap(frame)).is_err() {
+            return Flow::Stop;
+        }
+        if frame.header().end_of_stream() {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    });
+    if let Ok(RunEnd::UpstreamSilent(d)) = end {
+        tracing::warn!("{}: no frame for {d:?}", F::TOPIC);
+    }
+    let _ = tx.send(Item::Done);
+}
+
+fn run(args: Args) -> Result<()> {
+    let topics: Vec<&str> = args
+        .topics
+        .split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .collect();
+    if topics.is_empty() {
+        bail!("--topics names none of vision, track, features, labels");
+    }
+    let metadata: Metadata = [
+        ("kind", "recording".to_string()),
+        ("topics", args.topics.clone()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
+    let mut writer = RecordingWriter::create(&args.out, &metadata)?;
+    let (tx, rx) = crossbeam_channel::bounded::<Item>(4096);
+    let (ready_tx, ready_rx) = crossbeam_channel::unbounded();
+    let give_up = Duration::from_secs_f64(args.give_up_s);
+    let mut threads = Vec::new();
+    for topic in &topics {
+        let (b, tx, r) = (args.bus.clone(), tx.clone(), ready_tx.clone());
+        threads.push(match *topic {
+            "vision" => std::thread::spawn(move || {
+                follow::<VisionFrame>(b, |f| Item::Vision(Box::new(*f)), tx, r, give_up)
+            }),
+            "track" => std::thread::spawn(move || {
+                follow::<TrackFrame>(b, |f| Item::Track(*f), tx, r, give_up)
+            }),
+            "features" => std::thread::spawn(move || {
+                follow::<FeatureFrame>(b, |f| Item::Features(Box::new(*f)), tx, r, give_up)
+            }),
+            "labels" => std::thread::spawn(move || {
+                follow::<LabelFrame>(b, |f| Item::Labels(*f), tx, r, give_up)
+            }),
+            other => bail!("unknown topic {other:?}: expected vision, track, features or labels"),
+        });
+    }
+    drop(tx);
+    for _ in &topics {
+        if let Ok(Err(e)) = ready_rx.recv() {
+            bail!("cannot subscribe: {e}");
+        }
+    }
+    seeker_service::ready(&());
+    let (mut done, mut written) = (0, 0u64);
+    while done < topics.len() {
+        let Ok(item) = rx.recv() else { break };
+        match item {
+            Item::Vision(f) => writer.write(&*f)?,
+            Item::Track(f) => writer.write(&f)?,
+            Item::Features(f) => writer.write(&*f)?,
+            Item::Labels(f) => writer.write(&f)?,
+            Item::Done => {
+                done += 1;
+                continue;
+            }
+        }
+        written += 1;
+    }
+    writer.finish()?;
+    for t in threads {
+        let _ = t.join();
+    }
+    seeker_service::summary(&std::collections::BTreeMap::from([(
+        "frames_written",
+        written,
+    )]));
+    Ok(())
+}

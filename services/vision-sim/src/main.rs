@@ -1,0 +1,110 @@
+//! `vision-sim`: the tag world seen by the two cameras, one VisionFrame per tick, paced on
+//! absolute deadlines of the monotonic clock (frame k at epoch + k·period: no drift), or as
+//! fast as the pipeline takes them. A restarted vision-sim given the same epoch resumes on the
+//! same clock: the frames of its outage are the ones lost.
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+
+use seeker_bus::{Bus, BusArgs};
+use seeker_frames::{FLAG_END_OF_STREAM, Stage, VisionFrame, monotonic_ns};
+use seeker_service::{Rate, sleep_until};
+use seeker_stages::{SourceConfig, SourceKind, VisionSource};
+
+#[derive(Parser)]
+#[command(
+    name = "vision-sim",
+    version,
+    about = "Publish the simulated tag world's camera frames"
+)]
+struct Args {
+    #[command(flatten)]
+    bus: BusArgs,
+    /// sim: ideal robots, perfect cameras; vision: real dynamics, calibrated cameras.
+    #[arg(long, default_value = "vision", value_parser = ["sim", "vision"])]
+    world: String,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Frames to publish, the last marked end-of-stream; 0 publishes until SIGTERM.
+    #[arg(long, default_value_t = 0)]
+    frames: u64,
+    /// Frames per second, or "max".
+    #[arg(long, default_value = "60")]
+    rate: Rate,
+    /// CLOCK_MONOTONIC nanoseconds of frame 0 (the supervisor passes it to a restart).
+    #[arg(long)]
+    epoch_ns: Option<u64>,
+    /// Subscribers to wait for before the first frame.
+    #[arg(long, default_value_t = 1)]
+    wait_subscribers: usize,
+}
+
+fn main() -> ExitCode {
+    seeker_service::init_logging("vision-sim");
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("vision-sim: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: Args) -> Result<()> {
+    let kind: SourceKind = args.world.parse().map_err(anyhow::Error::msg)?;
+    let bus = Bus::open(&args.bus, "vision-sim")?;
+    let out = bus.publisher::<VisionFrame>()?;
+    let mut source =
+        VisionSource::new(&SourceConfig::new(kind), args.seed).context("world configuration")?;
+    if !out.wait_for_subscribers(args.wait_subscribers, Duration::from_secs(30)) {
+        bail!("no subscriber on the vision service after 30 s");
+    }
+    let period = args.rate.period().map(|p| p.as_nanos() as u64);
+    let epoch = args
+        .epoch_ns
+        .unwrap_or_else(|| monotonic_ns() + period.unwrap_or(0));
+    // Resume on the clock: the frames whose time has passed are skipped (simulated, not sent).
+    let first = match (args.epoch_ns, period) {
+        (Some(e), Some(p)) => (monotonic_ns().saturating_sub(e)).div_ceil(p),
+        _ => 0,
+    };
+    for _ in 0..first {
+        source.next_frame(None);
+    }
+    seeker_service::ready(&serde_json_lite(&[
+        ("epoch_ns", epoch),
+        ("first_seq", first),
+    ]));
+    let mut published = 0u64;
+    let mut k = first;
+    loop {
+        if let Some(p) = period {
+            sleep_until(epoch + k * p);
+        }
+        let last = (args.frames > 0 && k + 1 >= args.frames) || bus.terminated();
+        let (mut frame, _) = source.next_frame(Some(monotonic_ns()));
+        if last {
+            frame.header.flags |= FLAG_END_OF_STREAM;
+        }
+        frame.stamps.mark_published(Stage::Source);
+        out.send(&frame)?;
+        published += 1;
+        if last {
+            break;
+        }
+        k += 1;
+    }
+    seeker_service::summary(&serde_json_lite(&[
+        ("frames_published", published),
+        ("last_seq", k),
+    ]));
+    Ok(())
+}
+
+/// A flat JSON object of counters.
+fn serde_json_lite(fields: &[(&str, u64)]) -> std::collections::BTreeMap<String, u64> {
+    fields.iter().map(|(k, v)| (k.to_string(), *v)).collect()
+}

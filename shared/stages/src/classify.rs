@@ -1,0 +1,187 @@
+//! The feature server's and the classifier's per-frame functions.
+
+use seeker_crf::inference::{Filter, FixedLag, L, Unary};
+use seeker_crf::{CrfModel, ModelError, Scorer};
+use seeker_features::{FeatureExtractor, ObservationPlan};
+use seeker_frames::{
+    FLAG_END_OF_STREAM, FeatureFrame, Header, LabelFrame, Stage, StageStamps, TrackFrame,
+    monotonic_ns,
+};
+use seeker_report::ClassifierStats;
+
+/// Computes a model's observation functions, and only those.
+#[derive(Debug, Clone)]
+pub struct FeatureStage {
+    extractor: FeatureExtractor,
+}
+
+impl FeatureStage {
+    pub fn new(plan: ObservationPlan) -> Self {
+        Self {
+            extractor: FeatureExtractor::new(plan),
+        }
+    }
+
+    pub fn for_model(model: &CrfModel) -> Self {
+        Self::new(model.plan())
+    }
+
+    pub fn plan(&self) -> &ObservationPlan {
+        self.extractor.plan()
+    }
+
+    /// The feature server's per-frame function: `out` gets the values, the frame's header and
+    /// stamps, and the nanoseconds the values took. A gap in the frames needs no care: the
+    /// velocities divide by the frames' time difference.
+    pub fn process(&mut self, frame: &TrackFrame, out: &mut FeatureFrame) {
+        self.extractor.process(frame, out);
+    }
+}
+
+/// How the classifier decides.
+#[derive(Debug, Clone)]
+enum Decider {
+    Filter(Filter),
+    /// The smoother, and the headers and stamps of the frames still waiting for their label.
+    Lag {
+        smoother: FixedLag,
+        pending: Vec<(Header, StageStamps, f64, u64)>,
+        seen: usize,
+    },
+}
+
+/// Turns feature frames into labels: the scorer, then the causal filter or the fixed-lag
+/// smoother; and the run's accounting as labels leave.
+#[derive(Debug, Clone)]
+pub struct ClassifierStage {
+    scorer: Scorer,
+    decider: Decider,
+    lag: usize,
+    pub stats: ClassifierStats,
+}
+
+impl ClassifierStage {
+    /// `lag` 0 is the causal filter; n > 0 labels each frame n frames later.
+    pub fn new(model: &CrfModel, lag: usize) -> Result<Self, ModelError> {
+        let scorer = model.scorer(&model.plan())?;
+        let decider = if lag == 0 {
+            Decider::Filter(Filter::new())
+        } else {
+            Decider::Lag {
+                smoother: FixedLag::new(lag),
+                pending: vec![(Header::new(0, 0, 0), StageStamps::default(), 0.0, 0); lag + 1],
+                seen: 0,
+            }
+        };
+        Ok(Self {
+            scorer,
+            decider,
+            lag,
+            stats: ClassifierStats::default(),
+        })
+    }
+
+    pub fn lag(&self) -> usize {
+        self.lag
+    }
+
+    /// The classifier's per-frame function. `frame` arrived at `arrived_ns`; `emit` is called
+    /// with every label decided now (none while a lag fills), stamped and counted just before
+    /// it leaves. At the end of stream the lag's window is flushed.
+    pub fn process(
+        &mut self,
+        frame: &FeatureFrame,
+        arrived_ns: u64,
+        emit: &mut dyn FnMut(&LabelFrame),
+    ) -> Result<(), ModelError> {
+        self.scorer.check_frame(frame)?;
+        self.stats.saw_seq(frame.header.seq);
+        self.stats.feature_compute.record_ns(frame.compute_ns);
+        self.stats.observation_functions = frame.num_values;
+        let mut stamps = frame.stamps;
+        stamps.received_ns[Stage::Classifier as usize] = arrived_ns;
+        let (unary, pair) = self.scorer.potentials(frame.values())?;
+        let end = frame.header.end_of_stream();
+        let lag = self.lag as u8;
+        match &mut self.decider {
+            Decider::Filter(filter) => {
+                let belief = filter.step(&unary, &pair);
+                let label = make_label(
+                    frame.header,
+                    stamps,
+                    frame.t_frame,
+                    frame.compute_ns,
+                    belief,
+                    0,
+                );
+                publish(&mut self.stats, label, emit);
+            }
+            Decider::Lag {
+                smoother,
+                pending,
+                seen,
+            } => {
+                let ring = pending.len();
+                pending[*seen % ring] = (frame.header, stamps, frame.t_frame, frame.compute_ns);
+                *seen += 1;
+                let mut out: Vec<(usize, Unary)> = Vec::new();
+                if let Some(m) = smoother.step(&unary, &pair) {
+                    out.push((*seen - 1 - smoother.lag(), m));
+                }
+                if end {
+                    let owed = smoother.flush();
+                    let first = *seen - owed.len();
+                    out.extend(owed.into_iter().enumerate().map(|(k, m)| (first + k, m)));
+                }
+                let last = out.len();
+                for (k, (index, m)) in out.into_iter().enumerate() {
+                    let (mut header, stamps, t, ns) = pending[index % ring];
+                    // Only the last label out carries the end of the stream.
+                    header.flags &= !FLAG_END_OF_STREAM;
+                    if end && k + 1 == last {
+                        header.flags |= FLAG_END_OF_STREAM;
+                    }
+                    let label = make_label(header, stamps, t, ns, m, lag);
+                    publish(&mut self.stats, label, emit);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn make_label(
+    header: Header,
+    stamps: StageStamps,
+    t_frame: f64,
+    compute_ns: u64,
+    marginals: Unary,
+    lag: u8,
+) -> LabelFrame {
+    let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
+    label.header = header;
+    label.t_frame = t_frame;
+    label.marginals = marginals;
+    label.feature_compute_ns = compute_ns;
+    label.label = argmax(&marginals);
+    label.lag = lag;
+    label.stamps = stamps;
+    label
+}
+
+fn publish(stats: &mut ClassifierStats, mut label: LabelFrame, emit: &mut dyn FnMut(&LabelFrame)) {
+    let now = monotonic_ns();
+    label.stamps.published_ns[Stage::Classifier as usize] = now;
+    stats.record(&label, now);
+    emit(&label);
+}
+
+fn argmax(m: &Unary) -> u8 {
+    let mut best = 0;
+    for j in 1..L {
+        if m[j] > m[best] {
+            best = j;
+        }
+    }
+    best as u8
+}
