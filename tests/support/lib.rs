@@ -101,3 +101,50 @@ pub fn real_log() -> Option<PathBuf> {
     let p = workspace().join("../shared/data/ssl/robocup2022-kiks-vs-erforce-5s.log");
     p.exists().then_some(p)
 }
+
+/// Starts the pipeline's supervisor from the workspace root (where its default config and
+/// model live) with `args`; the caller waits.
+pub fn supervisor(args: &[&str]) -> std::process::Child {
+    Command::new(bin("supervisor"))
+        .current_dir(workspace())
+        .arg("--config")
+        .arg(workspace().join("deploy/pipeline.toml"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("supervisor starts")
+}
+
+/// The JSON report a `--json` supervisor printed, asserting it succeeded.
+pub fn report(child: std::process::Child) -> serde_json::Value {
+    let out = child.wait_with_output().expect("supervisor ends");
+    let stdout = ok(&out);
+    serde_json::from_str(&stdout).unwrap_or_else(|e| {
+        panic!(
+            "no JSON report ({e}):\n{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    })
+}
+
+/// Pids of a process's children (Linux).
+pub fn children(pid: u32) -> Vec<(u32, String)> {
+    let mut out = Vec::new();
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return out;
+    };
+    for task in tasks.flatten() {
+        let Ok(list) = std::fs::read_to_string(task.path().join("children")) else {
+            continue;
+        };
+        for child in list
+            .split_whitespace()
+            .filter_map(|c| c.parse::<u32>().ok())
+        {
+            let name = std::fs::read_to_string(format!("/proc/{child}/comm")).unwrap_or_default();
+            out.push((child, name.trim().to_string()));
+        }
+    }
+    out
+}

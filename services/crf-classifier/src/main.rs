@@ -103,6 +103,9 @@ fn run(args: Args) -> Result<ExitCode> {
     if let Some(e) = failure {
         return Err(e);
     }
+    if end == RunEnd::Stopped && !output.linger(Duration::from_secs(10)) {
+        tracing::warn!("downstream did not finish within 10 s of the end of stream");
+    }
     Ok(match end {
         RunEnd::UpstreamSilent(d) => {
             eprintln!("crf-classifier: no feature frame for {d:?}: upstream gone");

@@ -90,6 +90,9 @@ fn run(args: Args) -> Result<ExitCode> {
     if let Some(e) = failure {
         return Err(e.into());
     }
+    if end == RunEnd::Stopped && !output.linger(Duration::from_secs(10)) {
+        tracing::warn!("downstream did not finish within 10 s of the end of stream");
+    }
     Ok(match end {
         RunEnd::UpstreamSilent(d) => {
             eprintln!("ekf-tracker: no vision frame for {d:?}: upstream gone");

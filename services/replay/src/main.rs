@@ -125,6 +125,13 @@ fn publish<F: Frame>(
             break;
         }
     }
+    // Frames still in the readers' buffers vanish with this publisher: wait until they are done.
+    if !out.linger(Duration::from_secs(10)) {
+        tracing::warn!(
+            "the {} readers did not finish within 10 s of the end of stream",
+            F::TOPIC
+        );
+    }
     Ok(sent)
 }
 

@@ -39,6 +39,9 @@ enum Command {
     /// Inspect a model file.
     #[command(subcommand)]
     Model(commands::model::Command),
+    /// Run the live pipeline's twin in this process (--in-process): threads instead of
+    /// services, channels instead of shared memory.
+    Run(commands::run::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -65,6 +68,7 @@ fn main() -> std::process::ExitCode {
         Command::Path(a) => commands::path::run(a),
         Command::Eval(a) => commands::eval::run(a),
         Command::Model(c) => commands::model::run(c),
+        Command::Run(a) => commands::run::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -222,7 +222,7 @@ fn plan(args: &Args) -> Result<(Plan, config::SuperviseConfig, PathBuf)> {
         Source::ReplayVision { file, .. } | Source::ReplayTracks { file } => {
             let pace = match rate {
                 Rate::Max => "max".to_string(),
-                Rate::Hz(hz) if hz == 60.0 => "recorded".to_string(),
+                Rate::Hz(60.0) => "recorded".to_string(),
                 Rate::Hz(hz) => format!("{hz}"),
             };
             let mut a = vec![

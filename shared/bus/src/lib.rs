@@ -32,6 +32,8 @@ pub const LOSSLESS_BUFFER: usize = 256;
 pub const MAX_PUBLISHERS: usize = 2;
 /// The next stage, a recorder, and room for restarts.
 pub const MAX_SUBSCRIBERS: usize = 4;
+/// A subscriber looks at its buffer at least this often, doorbell or not.
+const SAFETY_NET: Duration = Duration::from_millis(100);
 /// The doorbell's event ids.
 const FRAME_EVENT: EventId = EventId::new(0);
 const NOTIFIER_CREATED: EventId = EventId::new(5);
@@ -238,6 +240,20 @@ impl<F: Frame> FramePublisher<F> {
         self.service.dynamic_config().number_of_subscribers()
     }
 
+    /// After the end of stream: waits until every subscriber has gone (each leaves once it has
+    /// taken the end-of-stream frame), because frames still in their buffers vanish with the
+    /// publisher. False if some are still there after `timeout`.
+    pub fn linger(&self, timeout: Duration) -> bool {
+        let start = Instant::now();
+        while self.subscribers() > 0 {
+            if start.elapsed() > timeout {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        true
+    }
+
     /// Waits (sleeping, not spinning) until at least `n` subscribers are connected, so that a
     /// source loses nothing at start-up. False on timeout.
     pub fn wait_for_subscribers(&self, n: usize, timeout: Duration) -> bool {
@@ -312,17 +328,22 @@ impl<F: Frame> FrameSubscriber<F> {
         let waitset = WaitSetBuilder::new()
             .create::<ipc::Service>()
             .map_err(ipc("waitset"))?;
+        // The deadline doubles as a safety net: whatever happened to a doorbell, the buffer is
+        // looked at again within it.
         let guard = waitset
-            .attach_deadline(&self.listener, patience.warn_after)
+            .attach_deadline(&self.listener, SAFETY_NET.min(patience.warn_after))
             .map_err(ipc("waitset attachment"))?;
         let mut last_frame = Instant::now();
         let mut seen_any = false;
         let mut warned = false;
         let mut stop = false;
         let mut failure: Option<BusError> = None;
-        // Frames may already wait in the buffer from before the first doorbell.
-        let mut drain =
-            |stop: &mut bool, failure: &mut Option<BusError>, last_frame: &mut Instant| {
+        // Takes every waiting frame, re-arms the doorbell, and looks again: iceoryx2 0.10 can
+        // lose a wake-up when a notification lands while the listener resets (its state stays
+        // "notified" with nothing to read, and later notifications are swallowed). Re-arming
+        // after the frames and checking for more before sleeping closes that window.
+        let mut pump =
+            |stop: &mut bool, failure: &mut Option<BusError>, last_frame: &mut Instant| loop {
                 loop {
                     match self.subscriber.receive() {
                         Ok(Some(sample)) => {
@@ -338,28 +359,41 @@ impl<F: Frame> FrameSubscriber<F> {
                                 return;
                             }
                         }
-                        Ok(None) => return,
+                        Ok(None) => break,
                         Err(e) => {
                             *failure = Some(ipc("receive")(e));
                             return;
                         }
                     }
                 }
+                let _ = self.listener.try_wait(|activation| {
+                    if activation.id == NOTIFIER_DEAD {
+                        tracing::warn!("the {} publisher died", F::TOPIC);
+                    }
+                });
+                match self.subscriber.has_samples() {
+                    Ok(true) => continue,
+                    Ok(false) => return,
+                    Err(e) => {
+                        *failure = Some(ipc("has_samples")(e));
+                        return;
+                    }
+                }
             };
-        drain(&mut stop, &mut failure, &mut last_frame);
+        // Frames may already wait in the buffer from before the first doorbell.
+        pump(&mut stop, &mut failure, &mut last_frame);
         while !stop && failure.is_none() {
             let result = waitset
                 .wait_and_process_once(|id| {
-                    if id.has_event_from(&guard) {
-                        let _ = self.listener.try_wait(|activation| {
-                            if activation.id == NOTIFIER_DEAD {
-                                tracing::warn!("the {} publisher died", F::TOPIC);
-                            }
-                        });
-                        drain(&mut stop, &mut failure, &mut last_frame);
-                        seen_any = true;
-                        warned = false;
-                    } else if id.has_missed_deadline(&guard) && !warned {
+                    if id.has_event_from(&guard) || id.has_missed_deadline(&guard) {
+                        let before = last_frame;
+                        pump(&mut stop, &mut failure, &mut last_frame);
+                        if last_frame != before {
+                            seen_any = true;
+                            warned = false;
+                        }
+                    }
+                    if !warned && last_frame.elapsed() >= patience.warn_after {
                         warned = true;
                         // Before the first frame, silence is the pipeline starting up.
                         if seen_any {

@@ -112,3 +112,184 @@ fn a_realtime_subscriber_that_falls_behind_loses_the_oldest_frames() {
     }
     cleanup_run(&a).unwrap();
 }
+
+#[test]
+fn frames_still_buffered_vanish_with_their_publisher_unless_it_lingers() {
+    let a = args("linger", Delivery::Lossless);
+    {
+        // Without lingering: the reader finds nothing once the publisher has gone.
+        let rx = Bus::open(&a, "rx").unwrap();
+        let sub = rx.subscriber::<TrackFrame>().unwrap();
+        {
+            let tx = Bus::open(&a, "tx").unwrap();
+            let publisher = tx.publisher::<TrackFrame>().unwrap();
+            for seq in 0..100 {
+                publisher.send(&frame(seq)).unwrap();
+            }
+        }
+        let quick = Patience {
+            warn_after: Duration::from_millis(50),
+            give_up_after: Some(Duration::from_millis(200)),
+        };
+        let mut n = 0;
+        sub.run(quick, |_, _| {
+            n += 1;
+            Flow::Continue
+        })
+        .unwrap();
+        assert_eq!(n, 0);
+    }
+    {
+        // Lingering: the publisher stays until its reader took the end of stream and left.
+        let tx = Bus::open(&a, "tx2").unwrap();
+        let publisher = tx.publisher::<TrackFrame>().unwrap();
+        let reader_args = a.clone();
+        let reader = std::thread::spawn(move || {
+            let rx = Bus::open(&reader_args, "rx2").unwrap();
+            let sub = rx.subscriber::<TrackFrame>().unwrap();
+            let mut n = 0;
+            sub.run(Patience::default(), |f, _| {
+                n += 1;
+                if f.header.end_of_stream() {
+                    Flow::Stop
+                } else {
+                    Flow::Continue
+                }
+            })
+            .unwrap();
+            n
+        });
+        assert!(publisher.wait_for_subscribers(1, Duration::from_secs(5)));
+        for seq in 0..100 {
+            let mut f = frame(seq);
+            if seq == 99 {
+                f.header.flags |= seeker_frames::FLAG_END_OF_STREAM;
+            }
+            publisher.send(&f).unwrap();
+        }
+        assert!(publisher.linger(Duration::from_secs(5)));
+        drop(publisher);
+        assert_eq!(reader.join().unwrap(), 100);
+    }
+    cleanup_run(&a).unwrap();
+}
+
+#[test]
+fn lossless_delivery_never_drops_a_frame_at_full_speed() {
+    let a = args("lossless", Delivery::Lossless);
+    {
+        let tx = Bus::open(&a, "tx").unwrap();
+        let publisher = tx.publisher::<TrackFrame>().unwrap();
+        let reader_args = a.clone();
+        let reader = std::thread::spawn(move || {
+            let rx = Bus::open(&reader_args, "rx").unwrap();
+            let sub = rx.subscriber::<TrackFrame>().unwrap();
+            let mut next = 0;
+            sub.run(
+                Patience {
+                    warn_after: Duration::from_millis(500),
+                    give_up_after: Some(Duration::from_secs(5)),
+                },
+                |f, _| {
+                    assert_eq!(f.header.seq, next, "a frame went missing");
+                    next += 1;
+                    if f.header.end_of_stream() {
+                        Flow::Stop
+                    } else {
+                        Flow::Continue
+                    }
+                },
+            )
+            .unwrap();
+            next
+        });
+        assert!(publisher.wait_for_subscribers(1, Duration::from_secs(5)));
+        let n = 20_000;
+        for seq in 0..n {
+            let mut f = frame(seq);
+            if seq == n - 1 {
+                f.header.flags |= seeker_frames::FLAG_END_OF_STREAM;
+            }
+            publisher.send(&f).unwrap();
+        }
+        assert!(publisher.linger(Duration::from_secs(10)));
+        assert_eq!(reader.join().unwrap(), n);
+    }
+    cleanup_run(&a).unwrap();
+}
+
+#[test]
+fn a_lossless_chain_of_stages_carries_every_frame() {
+    use seeker_frames::VisionFrame;
+    let a = args("chain", Delivery::Lossless);
+    {
+        let n = 3000u64;
+        let mid_args = a.clone();
+        let middle = std::thread::spawn(move || {
+            let bus = Bus::open(&mid_args, "middle").unwrap();
+            let input = bus.subscriber::<VisionFrame>().unwrap();
+            let output = bus.publisher::<TrackFrame>().unwrap();
+            let mut k = 0u64;
+            input
+                .run(
+                    Patience {
+                        warn_after: Duration::from_millis(500),
+                        give_up_after: Some(Duration::from_secs(5)),
+                    },
+                    |f, _| {
+                        let mut t = frame(f.header.seq);
+                        t.header.flags = f.header.flags;
+                        output.send(&t).unwrap();
+                        k += 1;
+                        if f.header.end_of_stream() {
+                            Flow::Stop
+                        } else {
+                            Flow::Continue
+                        }
+                    },
+                )
+                .unwrap();
+            output.linger(Duration::from_secs(5));
+            k
+        });
+        let end_args = a.clone();
+        let end = std::thread::spawn(move || {
+            let bus = Bus::open(&end_args, "end").unwrap();
+            let input = bus.subscriber::<TrackFrame>().unwrap();
+            let mut k = 0u64;
+            let r = input.run(
+                Patience {
+                    warn_after: Duration::from_millis(500),
+                    give_up_after: Some(Duration::from_secs(5)),
+                },
+                |f, _| {
+                    assert_eq!(f.header.seq, k);
+                    k += 1;
+                    if f.header.end_of_stream() {
+                        Flow::Stop
+                    } else {
+                        Flow::Continue
+                    }
+                },
+            );
+            (k, r)
+        });
+        let bus = Bus::open(&a, "source").unwrap();
+        let out = bus.publisher::<VisionFrame>().unwrap();
+        assert!(out.wait_for_subscribers(1, Duration::from_secs(5)));
+        std::thread::sleep(Duration::from_millis(200));
+        for seq in 0..n {
+            let mut f: VisionFrame = bytemuck::Zeroable::zeroed();
+            f.header = Header::new(seq, 0, 0);
+            if seq + 1 == n {
+                f.header.flags |= seeker_frames::FLAG_END_OF_STREAM;
+            }
+            out.send(&f).unwrap();
+        }
+        out.linger(Duration::from_secs(10));
+        assert_eq!(middle.join().unwrap(), n);
+        let (k, r) = end.join().unwrap();
+        assert_eq!((k, r.unwrap()), (n, RunEnd::Stopped));
+    }
+    cleanup_run(&a).unwrap();
+}

@@ -369,9 +369,10 @@ mod tests {
 
     #[test]
     fn hops_are_differences_of_consecutive_stamps() {
-        let mut st = StageStamps::default();
-        st.published_ns = [100, 300, 700, 1_500];
-        st.received_ns = [0, 150, 400, 900];
+        let st = StageStamps {
+            published_ns: [100, 300, 700, 1_500],
+            received_ns: [0, 150, 400, 900],
+        };
         let hops = hop_ns(&st);
         assert_eq!(
             hops,

@@ -11,6 +11,7 @@ mod classify;
 pub mod dataset;
 mod source;
 mod track;
+pub mod twin;
 
 pub use classify::{ClassifierStage, FeatureStage};
 pub use source::{SourceConfig, SourceKind, VisionSource};

@@ -1,0 +1,151 @@
+//! `seeker run --in-process`: the live pipeline's twin in one process (threads and channels
+//! instead of processes and shared memory): the baseline of what the process boundary costs,
+//! and the determinism check against the four processes.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+
+use seeker_frames::{TrackFrame, VisionFrame};
+use seeker_record::Recording;
+use seeker_report::{PipelineReport, ReportContext};
+use seeker_service::Rate;
+use seeker_stages::twin::{self, TwinSource};
+use seeker_stages::{DEFAULT_SLOTS, SourceKind, TrackerStage};
+use seeker_tracker::TrackerConfig;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Run the pipeline's stages as threads of this process (the only mode of this command;
+    /// deploy/pipeline.sh runs the processes).
+    #[arg(long)]
+    in_process: bool,
+    /// "live" or "replay:FILE" (an MCAP recording or an SSL_LOG_FILE).
+    #[arg(long, default_value = "live")]
+    source: String,
+    #[arg(long, default_value = "vision", value_parser = ["sim", "vision"])]
+    world: String,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Seconds of the live world (60 frames each).
+    #[arg(long, default_value_t = 60.0)]
+    seconds: f64,
+    /// "60" (Hz) or "max".
+    #[arg(long, default_value = "60")]
+    rate: Rate,
+    #[arg(long, default_value = "models/default.model")]
+    model: PathBuf,
+    /// "filter" or "lag:N".
+    #[arg(long, default_value = "filter")]
+    decoder: String,
+    /// Record the labels to this MCAP file.
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// Also write the JSON report here.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    if !args.in_process {
+        bail!(
+            "`seeker run` runs the in-process twin: pass --in-process (deploy/pipeline.sh runs the four processes)"
+        );
+    }
+    let lag = match args.decoder.as_str() {
+        "filter" => 0,
+        d => match d.strip_prefix("lag:").map(str::parse::<usize>) {
+            Some(Ok(n)) if n <= 600 => n,
+            _ => bail!("--decoder expects \"filter\" or \"lag:N\", found {d:?}"),
+        },
+    };
+    let model = seeker_crf::file::load(&args.model)?;
+    let kind: SourceKind = args.world.parse().map_err(anyhow::Error::msg)?;
+    let (source, tracker) = if args.source == "live" {
+        if !(args.seconds.is_finite() && args.seconds > 0.0) {
+            bail!("--seconds must be positive, found {}", args.seconds);
+        }
+        let frames = (args.seconds * 60.0).round() as u64;
+        (
+            TwinSource::Live {
+                kind,
+                seed: args.seed,
+                frames,
+            },
+            twin::tracker_for(kind),
+        )
+    } else if let Some(file) = args.source.strip_prefix("replay:") {
+        let path = PathBuf::from(file);
+        if super::sniff(&path)
+            .map(|k| matches!(k, super::FileKind::SslLog))
+            .unwrap_or(false)
+        {
+            let log = seeker_vision::ssl_log::parse(&std::fs::read(&path)?)?;
+            let (l, w) = log.field_size_mm.unwrap_or((12_040.0, 9_020.0));
+            (
+                TwinSource::Vision(log.vision_frames().0),
+                TrackerStage::ekf(TrackerConfig::for_ssl_log(l, w), DEFAULT_SLOTS),
+            )
+        } else {
+            let rec = Recording::open(&path)?;
+            if rec.has::<VisionFrame>() {
+                (
+                    TwinSource::Vision(rec.frames()?),
+                    twin::tracker_for(SourceKind::Vision),
+                )
+            } else {
+                (
+                    TwinSource::Tracks(rec.frames::<TrackFrame>()?),
+                    twin::tracker_for(SourceKind::Vision),
+                )
+            }
+        }
+    } else {
+        bail!(
+            "--source must be \"live\" or \"replay:FILE\", found {:?}",
+            args.source
+        );
+    };
+    let out = twin::run(source, tracker, &model, lag, args.rate)?;
+    if let Some(path) = &args.record {
+        let meta = BTreeMap::from([
+            ("kind".to_string(), "recording".to_string()),
+            ("topics".to_string(), "labels".to_string()),
+        ]);
+        seeker_record::write_frames(path, &meta, &out.labels)?;
+    }
+    let report = PipelineReport::new(
+        &out.summary,
+        out.frames_published,
+        BTreeMap::new(),
+        BTreeMap::from([("in-process".to_string(), process_cpu_seconds())]),
+        ReportContext {
+            source: format!("{} (in process)", args.source),
+            model: args.model.display().to_string(),
+            decoder: args.decoder.clone(),
+            rate: args.rate.name(),
+            wall_seconds: out.wall_seconds,
+        },
+    );
+    let json = serde_json::to_string_pretty(&report)?;
+    if let Some(path) = &args.report {
+        std::fs::write(path, &json)?;
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        print!("{}", report.table());
+    }
+    Ok(())
+}
+
+fn process_cpu_seconds() -> f64 {
+    // SAFETY: getrusage writes only to the zeroed struct we pass.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) };
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    s(usage.ru_utime) + s(usage.ru_stime)
+}

@@ -1,0 +1,245 @@
+//! The live pipeline as users run it: the supervisor and its services, real processes over
+//! iceoryx2 shared memory.
+
+use std::time::{Duration, Instant};
+
+use seeker_frames::LabelFrame;
+use seeker_record::Recording;
+use seeker_system::{children, failed, ok, report, seeker, supervisor};
+
+fn u(v: &serde_json::Value, key: &str) -> u64 {
+    v[key]
+        .as_u64()
+        .unwrap_or_else(|| panic!("report lacks {key}: {v}"))
+}
+
+#[test]
+fn frames_flow_end_to_end_at_60_hz_and_the_report_is_well_formed() {
+    let started = Instant::now();
+    let r = report(supervisor(&["--seconds", "5", "--json"]));
+    let took = started.elapsed();
+    assert_eq!(u(&r, "frames_published"), 300);
+    assert_eq!(u(&r, "frames_classified"), 300);
+    assert_eq!(u(&r, "frames_lost"), 0);
+    assert_eq!(u(&r, "restarts"), 0);
+    assert!(
+        took >= Duration::from_secs(5),
+        "300 frames at 60 Hz take 5 s, took {took:?}"
+    );
+    let e = r["online_error_rate"].as_f64().unwrap();
+    assert!((0.0..0.5).contains(&e), "{e}");
+    for q in ["p50", "p99", "p999", "max"] {
+        let v = r["latency_us"]["end_to_end"][q].as_f64().unwrap();
+        assert!(v > 0.0 && v < 1e6, "end to end {q} = {v} µs");
+    }
+    for hop in [
+        "source_to_tracker",
+        "tracker",
+        "tracker_to_features",
+        "features",
+        "features_to_classifier",
+        "classifier",
+    ] {
+        assert!(
+            r["latency_us"]["per_hop"][hop]["p50"].as_f64().unwrap() > 0.0,
+            "hop {hop}"
+        );
+    }
+    for q in ["p50", "p99", "max"] {
+        assert!(r["feature_compute_ns"][q].as_f64().unwrap() > 0.0);
+    }
+    assert!(u(&r, "observation_functions_computed") > 0);
+    assert!(u(&r, "deadline_misses") <= 3, "{r}");
+    for service in [
+        "vision-sim",
+        "ekf-tracker",
+        "feature-server",
+        "crf-classifier",
+    ] {
+        assert!(
+            r["cpu_seconds"][service].as_f64().unwrap() >= 0.0,
+            "cpu of {service}"
+        );
+    }
+}
+
+#[test]
+fn a_replayed_recording_gives_the_same_labels_as_the_in_process_twin() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(&seeker(
+        d,
+        &[
+            "dataset",
+            "--source",
+            "vision",
+            "--seed",
+            "61",
+            "--seconds",
+            "20",
+            "--with-vision",
+            "--out",
+            "rec.mcap",
+        ],
+    ));
+    let rec = d.join("rec.mcap").display().to_string();
+    let processes = d.join("processes.mcap").display().to_string();
+    let source = format!("replay:{rec}");
+    let r = report(supervisor(&[
+        "--source",
+        &source,
+        "--rate",
+        "max",
+        "--record",
+        &processes,
+        "--record-topics",
+        "labels",
+        "--json",
+    ]));
+    assert_eq!(u(&r, "frames_published"), 1200);
+    assert_eq!(u(&r, "frames_lost"), 0, "lossless at max rate");
+    let model = seeker_system::workspace()
+        .join("models/default.model")
+        .display()
+        .to_string();
+    ok(&seeker(
+        d,
+        &[
+            "run",
+            "--in-process",
+            "--source",
+            &source,
+            "--rate",
+            "max",
+            "--model",
+            &model,
+            "--record",
+            "twin.mcap",
+        ],
+    ));
+    let a = Recording::open(std::path::Path::new(&processes))
+        .unwrap()
+        .frames::<LabelFrame>()
+        .unwrap();
+    let b = Recording::open(&d.join("twin.mcap"))
+        .unwrap()
+        .frames::<LabelFrame>()
+        .unwrap();
+    assert_eq!(a.len(), 1200);
+    assert_eq!(b.len(), 1200);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.header.seq, y.header.seq);
+        assert_eq!(x.label, y.label, "frame {}", x.header.seq);
+        assert_eq!(
+            x.marginals.map(f64::to_bits),
+            y.marginals.map(f64::to_bits),
+            "frame {}",
+            x.header.seq
+        );
+    }
+}
+
+#[test]
+fn a_killed_tracker_is_restarted_and_exactly_its_outage_is_counted_lost() {
+    let child = supervisor(&["--seconds", "8", "--json"]);
+    let pid = child.id();
+    // Wait for the pipeline to run, then kill -9 the tracker.
+    let until = Instant::now() + Duration::from_secs(30);
+    let tracker = loop {
+        let kids = children(pid);
+        if kids.iter().any(|(_, n)| n == "vision-sim")
+            && let Some((p, _)) = kids.iter().find(|(_, n)| n == "ekf-tracker")
+        {
+            break *p;
+        }
+        assert!(Instant::now() < until, "the pipeline never started");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    std::thread::sleep(Duration::from_secs(2));
+    // SAFETY: kill(2) of a process this test's supervisor started.
+    unsafe { libc::kill(tracker as i32, libc::SIGKILL) };
+    let r = report(child);
+    assert_eq!(u(&r, "restarts"), 1, "{r}");
+    assert_eq!(r["restarts_by_service"]["ekf-tracker"], 1);
+    let (published, classified, lost) = (
+        u(&r, "frames_published"),
+        u(&r, "frames_classified"),
+        u(&r, "frames_lost"),
+    );
+    assert_eq!(published, 480);
+    assert!(
+        lost > 0 && lost < 120,
+        "an outage of a few frames, lost {lost}"
+    );
+    assert_eq!(
+        classified + lost,
+        published,
+        "every frame is classified or counted lost"
+    );
+}
+
+#[test]
+fn two_pipelines_side_by_side_never_see_each_other() {
+    let a = supervisor(&["--seconds", "4", "--seed", "71", "--json"]);
+    let b = supervisor(&["--seconds", "4", "--seed", "72", "--world", "sim", "--json"]);
+    for r in [report(a), report(b)] {
+        assert_eq!(u(&r, "frames_published"), 240, "{r}");
+        assert_eq!(u(&r, "frames_classified"), 240, "{r}");
+        assert_eq!(u(&r, "frames_lost"), 0, "{r}");
+    }
+}
+
+#[test]
+fn a_corrupt_recording_ends_the_run_with_a_clear_error_and_nothing_left_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(&seeker(
+        d,
+        &[
+            "dataset",
+            "--source",
+            "sim",
+            "--seconds",
+            "10",
+            "--out",
+            "good.mcap",
+        ],
+    ));
+    let bytes = std::fs::read(d.join("good.mcap")).unwrap();
+    std::fs::write(d.join("cut.mcap"), &bytes[..bytes.len() / 2]).unwrap();
+    let source = format!("replay:{}", d.join("cut.mcap").display());
+    let started = Instant::now();
+    let out = supervisor(&["--source", &source, "--json"])
+        .wait_with_output()
+        .unwrap();
+    let err = failed(&out);
+    assert!(
+        err.contains("replay: error") && err.contains("corrupt or truncated"),
+        "{err}"
+    );
+    assert!(
+        err.contains("pipeline: error: replay ended before it was ready"),
+        "{err}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(20),
+        "shut down promptly"
+    );
+}
+
+#[test]
+fn ctrl_c_stops_the_pipeline_cleanly_with_its_report() {
+    let child = supervisor(&["--seconds", "0", "--json"]);
+    std::thread::sleep(Duration::from_secs(4));
+    // SAFETY: kill(2) of the supervisor this test started.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let r = report(child);
+    let published = u(&r, "frames_published");
+    assert!(published > 30, "{r}");
+    assert_eq!(
+        u(&r, "frames_classified"),
+        published,
+        "the rest drained after the source stopped"
+    );
+    assert_eq!(u(&r, "frames_lost"), 0);
+}
