@@ -91,6 +91,7 @@ fn publish<F: Frame>(
     if !out.wait_for_subscribers(wait, Duration::from_secs(30)) {
         bail!("no subscriber on the {} service after 30 s", F::TOPIC);
     }
+    out.settle();
     seeker_service::ready(&std::collections::BTreeMap::from([
         ("topic", F::TOPIC),
         ("frames", &frames.len().to_string()),

@@ -62,6 +62,7 @@ fn run(args: Args) -> Result<()> {
     if !out.wait_for_subscribers(args.wait_subscribers, Duration::from_secs(30)) {
         bail!("no subscriber on the vision service after 30 s");
     }
+    out.settle();
     let period = args.rate.period().map(|p| p.as_nanos() as u64);
     let epoch = args
         .epoch_ns

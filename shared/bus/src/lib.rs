@@ -32,6 +32,8 @@ pub const LOSSLESS_BUFFER: usize = 256;
 pub const MAX_PUBLISHERS: usize = 2;
 /// The next stage, a recorder, and room for restarts.
 pub const MAX_SUBSCRIBERS: usize = 4;
+/// How long a lossless publisher keeps resending a frame no subscriber took.
+const LOSSLESS_PATIENCE: Duration = Duration::from_secs(5);
 /// A subscriber looks at its buffer at least this often, doorbell or not.
 const SAFETY_NET: Duration = Duration::from_millis(100);
 /// The doorbell's event ids.
@@ -182,6 +184,7 @@ impl Bus {
             .create()
             .map_err(ipc("notifier"))?;
         Ok(FramePublisher {
+            delivery: self.delivery,
             service,
             publisher,
             notifier,
@@ -221,6 +224,7 @@ impl Bus {
 
 /// Sends frames of one type.
 pub struct FramePublisher<F: Frame> {
+    delivery: Delivery,
     service: PubSub<F>,
     publisher: Publisher<ipc::Service, F, ()>,
     notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
@@ -229,11 +233,47 @@ pub struct FramePublisher<F: Frame> {
 impl<F: Frame> FramePublisher<F> {
     /// Copies `frame` into shared memory, sends it and rings the doorbell. Returns how many
     /// subscribers received it.
+    ///
+    /// Lossless delivery waits while a subscriber's buffer is full — but iceoryx2 drops the
+    /// frame instead if that subscriber has not yet connected its end (it does on its next
+    /// look at the buffer), to spare the publisher a deadlock. A frame that reached no
+    /// subscriber at all is therefore sent again until one takes it.
     pub fn send(&self, frame: &F) -> Result<usize, BusError> {
-        let sample = self.publisher.loan_uninit().map_err(ipc("loan"))?;
-        let receivers = sample.write_payload(*frame).send().map_err(ipc("send"))?;
-        self.notifier.notify().map_err(ipc("notify"))?;
-        Ok(receivers)
+        let mut waited = Duration::ZERO;
+        loop {
+            let sample = self.publisher.loan_uninit().map_err(ipc("loan"))?;
+            let receivers = sample.write_payload(*frame).send().map_err(ipc("send"))?;
+            self.notifier.notify().map_err(ipc("notify"))?;
+            let subscribers = self.subscribers();
+            if receivers >= subscribers || receivers > 0 || self.delivery == Delivery::Realtime {
+                if receivers < subscribers {
+                    tracing::debug!(
+                        "{} frame {} reached {receivers} of {subscribers} subscribers",
+                        F::TOPIC,
+                        frame.header().seq
+                    );
+                }
+                return Ok(receivers);
+            }
+            if waited > LOSSLESS_PATIENCE {
+                tracing::warn!(
+                    "{} frame {} reached none of {subscribers} subscribers for {waited:?}",
+                    F::TOPIC,
+                    frame.header().seq
+                );
+                return Ok(receivers);
+            }
+            std::thread::sleep(Duration::from_millis(1));
+            waited += Duration::from_millis(1);
+        }
+    }
+
+    /// Lossless runs: after the readers are there, give them a look at their buffers (which
+    /// connects their end) before the first frame, so that none is dropped at the start.
+    pub fn settle(&self) {
+        if self.delivery == Delivery::Lossless {
+            std::thread::sleep(2 * SAFETY_NET);
+        }
     }
 
     pub fn subscribers(&self) -> usize {
