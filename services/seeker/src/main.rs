@@ -39,6 +39,9 @@ enum Command {
     /// Inspect a model file.
     #[command(subcommand)]
     Model(commands::model::Command),
+    /// Reproduce the paper: six datasets, the ℓ1 path, ℓ2 and no regularization, Tables I–III,
+    /// Figures 2–3 (--quick for the smoke test).
+    Reproduce(commands::reproduce::Args),
     /// Run the live pipeline's twin in this process (--in-process): threads instead of
     /// services, channels instead of shared memory.
     Run(commands::run::Args),
@@ -69,6 +72,7 @@ fn main() -> std::process::ExitCode {
         Command::Eval(a) => commands::eval::run(a),
         Command::Model(c) => commands::model::run(c),
         Command::Run(a) => commands::run::run(a),
+        Command::Reproduce(a) => commands::reproduce::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -6,6 +6,7 @@ pub mod features;
 pub mod info;
 pub mod model;
 pub mod path;
+pub mod reproduce;
 pub mod run;
 pub mod train;
 pub mod training;

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Training benchmarks: the ℓ1 path with each optimizer, and Seeker against python-crfsuite on
+# the same exported observations (the state-only feature set CRFsuite can express).
+#   benches/training.sh [OUT_DIR]        (needs python3; installs python-crfsuite with pip)
+# Writes OUT_DIR/training.json and prints a table. Each CRFsuite fit takes a few minutes.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-target/bench-training}
+mkdir -p "$out"
+cargo build --profile timing -q -p seeker
+S=target/timing/seeker
+python3 -c "import pycrfsuite" 2>/dev/null || python3 -m pip install -q python-crfsuite
+
+for source in sim vision; do
+  seed=$([ $source = sim ] && echo 101 || echo 201)
+  [ -f "$out/$source-train.mcap" ] || $S dataset --source $source --seed $seed --seconds 600 --out "$out/$source-train.mcap" >/dev/null
+  [ -f "$out/$source-holdout.mcap" ] || $S dataset --source $source --seed $((seed + 1)) --seconds 600 --out "$out/$source-holdout.mcap" >/dev/null
+  [ -f "$out/$source-test.mcap" ] || $S dataset --source $source --seed $((seed + 2)) --seconds 600 --out "$out/$source-test.mcap" >/dev/null
+  for optimizer in pcg owlqn; do
+    echo "training: $source ℓ1 path by $optimizer" >&2
+    $S path --train "$out/$source-train.mcap" --holdout "$out/$source-holdout.mcap" --out "$out/path-$source-$optimizer" --optimizer $optimizer --steps 100 --json > "$out/path-$source-$optimizer.json"
+  done
+done
+
+# The peer: python-crfsuite on the vision data, state-only observations standardized alike.
+$S export --data "$out/vision-train.mcap" --format crfsuite --out "$out/train.crfsuite" --standardize-with "$out/vision-train.mcap" 2>/dev/null
+$S export --data "$out/vision-test.mcap" --format crfsuite --out "$out/test.crfsuite" --standardize-with "$out/vision-train.mcap" 2>/dev/null
+for run in "l2 1" "l1 100" "l1 10"; do
+  set -- $run
+  reg=$1; lambda=$2
+  echo "training: ours, state-only $reg λ=$lambda" >&2
+  $S train --data "$out/vision-train.mcap" --feature-set state-only --reg $reg --lambda $lambda --out "$out/ours-$reg-$lambda.model" --json > "$out/ours-$reg-$lambda.json"
+  $S eval --model "$out/ours-$reg-$lambda.model" --data "$out/vision-test.mcap" --json > "$out/ours-$reg-$lambda-eval.json"
+  echo "training: python-crfsuite $reg c=$lambda" >&2
+  if [ $reg = l2 ]; then c="--c2 $lambda"; else c="--c1 $lambda"; fi
+  python3 benches/crfsuite_compare.py "$out/train.crfsuite" "$out/test.crfsuite" $c > "$out/crfsuite-$reg-$lambda.json"
+done
+
+python3 - "$out" <<'PY'
+import json, sys, os
+out = sys.argv[1]
+rows = []
+print("| source | optimizer | λ values | seconds | iterations | evaluations | λ* | active at λ* | hold-out error % |")
+print("|---|---|---|---|---|---|---|---|---|")
+for source in ["sim", "vision"]:
+    for opt in ["pcg", "owlqn"]:
+        p = json.load(open(f"{out}/path-{source}-{opt}.json"))
+        print(f"| {source} | {opt} | {p['steps']} | {p['seconds']:.1f} | {p['iterations']} | {p['evaluations']} | {p['best_lambda']:.3f} | {p['best_active']} | {100*p['best_holdout_error']:.2f} |")
+print()
+print("| fit (vision, state-only, 36,000 frames) | tool | seconds | iterations | s / iteration | objective | non-zero weights | test error % |")
+print("|---|---|---|---|---|---|---|---|")
+for reg, lam in [("l2", "1"), ("l1", "100"), ("l1", "10")]:
+    o = json.load(open(f"{out}/ours-{reg}-{lam}.json")); e = json.load(open(f"{out}/ours-{reg}-{lam}-eval.json"))
+    c = json.load(open(f"{out}/crfsuite-{reg}-{lam}.json"))
+    print(f"| {reg} λ = {lam} | Seeker | {o['seconds']:.2f} | {o['iterations']} | {o['seconds']/max(1,o['iterations']):.4f} | {o['objective']:.3f} | {o['active_features']} | {100*e['error_rate']:.2f} |")
+    print(f"| {reg} c = {lam} | python-crfsuite | {c['seconds']:.2f} | {c['iterations']} | {c['seconds_per_iteration']:.4f} | {c['objective']:.3f} | {c['nonzero_weights']} | {100*c['test_error_rate']:.2f} |")
+PY
