@@ -15,7 +15,6 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use iceoryx2::node::NodeWaitFailure;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -142,6 +141,7 @@ pub fn service_settings<F: Frame>(
 pub struct Bus {
     node: Node<ipc::Service>,
     delivery: Delivery,
+    terminated: std::cell::Cell<bool>,
 }
 
 impl Bus {
@@ -159,6 +159,7 @@ impl Bus {
         Ok(Self {
             node,
             delivery: args.delivery,
+            terminated: std::cell::Cell::new(false),
         })
     }
 
@@ -214,11 +215,14 @@ impl Bus {
     }
 
     /// Whether SIGINT or SIGTERM has arrived (for loops that do not wait on a subscriber).
+    /// Reads the flag iceoryx2's handler sets, without a system call (`Node::wait` sleeps).
     pub fn terminated(&self) -> bool {
-        matches!(
-            self.node.wait(Duration::ZERO),
-            Err(NodeWaitFailure::Interrupt | NodeWaitFailure::TerminationRequest)
-        )
+        if !self.terminated.get()
+            && iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+        {
+            self.terminated.set(true);
+        }
+        self.terminated.get()
     }
 }
 

@@ -19,7 +19,11 @@ fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // DejaVu Sans, bundled with its licence in fonts/.
-        let _ = plotters::style::register_font(FONT, FontStyle::Normal, include_bytes!("../fonts/DejaVuSans.ttf"));
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Normal,
+            include_bytes!("../fonts/DejaVuSans.ttf"),
+        );
     });
 }
 
@@ -84,16 +88,28 @@ impl Figure for PathWeights<'_> {
             .map_err(err)?;
         for &j in &self.ever {
             let color = self.space.feature_family(j).map_or(BLACK, family_color);
-            let points: Vec<(f64, f64)> = self.xs.iter().zip(&self.dense).map(|(&x, w)| (x, w[j])).collect();
-            chart.draw_series(LineSeries::new(points, color.stroke_width(1))).map_err(err)?;
+            let points: Vec<(f64, f64)> = self
+                .xs
+                .iter()
+                .zip(&self.dense)
+                .map(|(&x, w)| (x, w[j]))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points, color.stroke_width(1)))
+                .map_err(err)?;
         }
         for f in Family::ALL {
             let color = family_color(f);
             chart
-                .draw_series(std::iter::once(PathElement::new(vec![(0.0, 0.0), (0.0, 0.0)], color.stroke_width(3))))
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(0.0, 0.0), (0.0, 0.0)],
+                    color.stroke_width(3),
+                )))
                 .map_err(err)?
                 .label(f.name())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+                });
         }
         chart
             .configure_series_labels()
@@ -113,17 +129,31 @@ const PAST_BEST: usize = 10;
 
 /// Figure 2: the weights along the ℓ1 path against ‖w_λ‖₁ / ‖w_unregularized‖₁ — as the
 /// paper, a portion: from the empty model to a little past λ*.
-pub fn path_weights(stem: &Path, path: &L1Path, unregularized_l1: f64, space: &FeatureSpace, source: &str) -> Result<()> {
+pub fn path_weights(
+    stem: &Path,
+    path: &L1Path,
+    unregularized_l1: f64,
+    space: &FeatureSpace,
+    source: &str,
+) -> Result<()> {
     let n = space.num_features();
     let scale = unregularized_l1.max(1e-12);
     let shown = &path.steps[..(path.best + PAST_BEST + 1).min(path.steps.len())];
     let xs: Vec<f64> = shown.iter().map(|s| s.l1_norm / scale).collect();
     let dense: Vec<Vec<f64>> = shown.iter().map(|s| s.dense_weights(n)).collect();
-    let ever: Vec<usize> = (0..n).filter(|&j| dense.iter().any(|w| w[j] != 0.0)).collect();
-    let (lo, hi) = dense.iter().flatten().fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    let ever: Vec<usize> = (0..n)
+        .filter(|&j| dense.iter().any(|w| w[j] != 0.0))
+        .collect();
+    let (lo, hi) = dense
+        .iter()
+        .flatten()
+        .fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
     let pad = 0.05 * (hi - lo).max(1e-9);
     let figure = PathWeights {
-        title: format!("Figure 2 ({source}): the ℓ1 path from λ₀ to {PAST_BEST} steps past λ*, {} features", ever.len()),
+        title: format!(
+            "Figure 2 ({source}): the ℓ1 path from λ₀ to {PAST_BEST} steps past λ*, {} features",
+            ever.len()
+        ),
         x_max: xs.iter().copied().fold(0.0, f64::max).max(1e-9) * 1.02,
         xs,
         dense,
@@ -153,7 +183,10 @@ impl Figure for HoldoutError<'_> {
             .x_label_area_size(45)
             .y_label_area_size(65)
             .right_y_label_area_size(65)
-            .build_cartesian_2d((lo..hi).log_scale(), 0..(self.max_active + self.max_active / 10))
+            .build_cartesian_2d(
+                (lo..hi).log_scale(),
+                0..(self.max_active + self.max_active / 10),
+            )
             .map_err(err)?
             .set_secondary_coord((lo..hi).log_scale(), 0.0..self.max_error);
         chart
@@ -171,18 +204,29 @@ impl Figure for HoldoutError<'_> {
             .draw()
             .map_err(err)?;
         chart
-            .draw_series(LineSeries::new(self.path.steps.iter().map(|s| (s.lambda, s.active)), BLUE.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                self.path.steps.iter().map(|s| (s.lambda, s.active)),
+                BLUE.stroke_width(2),
+            ))
             .map_err(err)?;
         chart
             .draw_secondary_series(DashedLineSeries::new(
-                self.path.steps.iter().map(|s| (s.lambda, 100.0 * s.holdout_error)),
+                self.path
+                    .steps
+                    .iter()
+                    .map(|s| (s.lambda, 100.0 * s.holdout_error)),
                 8,
                 5,
                 RED.stroke_width(2),
             ))
             .map_err(err)?;
         chart
-            .draw_secondary_series(DashedLineSeries::new(vec![(best.lambda, 0.0), (best.lambda, self.max_error)], 2, 4, BLACK.stroke_width(1)))
+            .draw_secondary_series(DashedLineSeries::new(
+                vec![(best.lambda, 0.0), (best.lambda, self.max_error)],
+                2,
+                4,
+                BLACK.stroke_width(1),
+            ))
             .map_err(err)?;
         root.present().map_err(err)?;
         Ok(())
@@ -190,7 +234,12 @@ impl Figure for HoldoutError<'_> {
 }
 
 /// Figure 3: hold-out error and active features against λ, λ* marked.
-pub fn holdout_error(stem: &Path, path: &L1Path, total_features: usize, source: &str) -> Result<()> {
+pub fn holdout_error(
+    stem: &Path,
+    path: &L1Path,
+    total_features: usize,
+    source: &str,
+) -> Result<()> {
     let lambdas: Vec<f64> = path.steps.iter().map(|s| s.lambda).collect();
     let best = &path.steps[path.best];
     let figure = HoldoutError {
@@ -205,8 +254,21 @@ pub fn holdout_error(stem: &Path, path: &L1Path, total_features: usize, source: 
             lambdas.iter().copied().fold(f64::INFINITY, f64::min) * 0.8,
             lambdas.iter().copied().fold(0.0, f64::max) * 1.25,
         ),
-        max_active: path.steps.iter().map(|s| s.active).max().unwrap_or(0).max(10),
-        max_error: path.steps.iter().map(|s| s.holdout_error).fold(0.0, f64::max).max(0.01) * 100.0 * 1.1,
+        max_active: path
+            .steps
+            .iter()
+            .map(|s| s.active)
+            .max()
+            .unwrap_or(0)
+            .max(10),
+        max_error: path
+            .steps
+            .iter()
+            .map(|s| s.holdout_error)
+            .fold(0.0, f64::max)
+            .max(0.01)
+            * 100.0
+            * 1.1,
     };
     both(stem, &figure)
 }

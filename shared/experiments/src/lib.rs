@@ -15,7 +15,10 @@ use serde::Serialize;
 
 use seeker_crf::optim::Termination;
 use seeker_crf::path::{L2Step, PathOptions, l1_path, l2_grid};
-use seeker_crf::{CrfModel, Decoder, L1Optimizer, Objective, Regularizer, TrainingInfo, decode, decode_potentials, error_rate, file, fit};
+use seeker_crf::{
+    CrfModel, Decoder, L1Optimizer, Objective, Regularizer, TrainingInfo, decode,
+    decode_potentials, error_rate, file, fit,
+};
 use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
 use seeker_frames::TrackFrame;
 use seeker_stages::dataset::{self, DatasetSummary};
@@ -24,7 +27,10 @@ use seeker_stages::{SourceConfig, SourceKind};
 pub use tables::{PAPER_TABLE_I, PAPER_TABLE_II, PAPER_TABLE_III};
 
 /// The seeds of the six datasets: (train, hold-out, test).
-pub const SEEDS: [(SourceKind, [u64; 3]); 2] = [(SourceKind::Sim, [101, 102, 103]), (SourceKind::Vision, [201, 202, 203])];
+pub const SEEDS: [(SourceKind, [u64; 3]); 2] = [
+    (SourceKind::Sim, [101, 102, 103]),
+    (SourceKind::Vision, [201, 202, 203]),
+];
 
 /// Fixed lags whose error is reported (frames; 60 = one second).
 pub const LAGS: [usize; 9] = [0, 1, 2, 5, 10, 20, 30, 60, 120];
@@ -85,17 +91,38 @@ impl Source {
 
     fn live(&self) -> Vec<bool> {
         (0..self.space.num_features())
-            .map(|i| !self.standardization.is_dead(self.space.feature(i).expect("exists").0))
+            .map(|i| {
+                !self
+                    .standardization
+                    .is_dead(self.space.feature(i).expect("exists").0)
+            })
             .collect()
     }
 
     fn holdout_error(&self, w: &[f64]) -> f64 {
-        let o = Objective::new(&self.space, &self.holdout, &self.standardization, self.holdout.frames);
+        let o = Objective::new(
+            &self.space,
+            &self.holdout,
+            &self.standardization,
+            self.holdout.frames,
+        );
         let (u, p) = o.potentials(w, 0..self.holdout.frames);
-        error_rate(&decode_potentials(&u, &p, Decoder::Viterbi), &self.holdout.labels)
+        error_rate(
+            &decode_potentials(&u, &p, Decoder::Viterbi),
+            &self.holdout.labels,
+        )
     }
 
-    fn model(&self, weights: Vec<f64>, regularizer: Regularizer, optimizer: &str, iterations: usize, objective: f64, seconds: f64, note: &str) -> CrfModel {
+    fn model(
+        &self,
+        weights: Vec<f64>,
+        regularizer: Regularizer,
+        optimizer: &str,
+        iterations: usize,
+        objective: f64,
+        seconds: f64,
+        note: &str,
+    ) -> CrfModel {
         CrfModel {
             layout: Layout::Full,
             catalog_fingerprint: self.space.fingerprint(),
@@ -197,11 +224,18 @@ fn name(kind: SourceKind) -> &'static str {
     kind.name()
 }
 
-fn load_source(kind: SourceKind, seeds: [u64; 3], opts: &Options, datasets: &mut BTreeMap<String, DatasetSummary>, progress: &mut dyn Progress) -> Result<Source> {
+fn load_source(
+    kind: SourceKind,
+    seeds: [u64; 3],
+    opts: &Options,
+    datasets: &mut BTreeMap<String, DatasetSummary>,
+    progress: &mut dyn Progress,
+) -> Result<Source> {
     let space = FeatureSpace::new(Layout::Full);
     let cfg = SourceConfig::new(kind);
     let data_dir = opts.out.join("data");
-    std::fs::create_dir_all(&data_dir).with_context(|| format!("cannot create {}", data_dir.display()))?;
+    std::fs::create_dir_all(&data_dir)
+        .with_context(|| format!("cannot create {}", data_dir.display()))?;
     let mut frames: Vec<Vec<TrackFrame>> = Vec::new();
     let mut train_sha = String::new();
     for (split, seed) in ["train", "holdout", "test"].iter().zip(seeds) {
@@ -257,28 +291,83 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
     let mut path_opts = PathOptions::new(s.train.frames);
     path_opts.max_steps = opts.path_steps;
     path_opts.optimizer = opts.optimizer;
-    progress.phase(&format!("{}: ℓ1 path", name(s.kind)), opts.path_steps as u64);
+    progress.phase(
+        &format!("{}: ℓ1 path", name(s.kind)),
+        opts.path_steps as u64,
+    );
     let holdout = |w: &[f64]| s.holdout_error(w);
     let path = l1_path(&objective, &holdout, &live, &path_opts, &mut |step| {
-        progress.step(&format!("λ {:.4} · {} active · hold-out {:.2} %", step.lambda, step.active, 100.0 * step.holdout_error));
+        progress.step(&format!(
+            "λ {:.4} · {} active · hold-out {:.2} %",
+            step.lambda,
+            step.active,
+            100.0 * step.holdout_error
+        ));
     });
     let best = &path.steps[path.best];
     let n = s.space.num_features();
-    let l1 = s.model(best.dense_weights(n), Regularizer::L1 { lambda: best.lambda }, opts.optimizer.name(), best.iterations, best.objective, best.seconds, "reproduce: ℓ1 path λ*");
+    let l1 = s.model(
+        best.dense_weights(n),
+        Regularizer::L1 {
+            lambda: best.lambda,
+        },
+        opts.optimizer.name(),
+        best.iterations,
+        best.objective,
+        best.seconds,
+        "reproduce: ℓ1 path λ*",
+    );
     let grid: Vec<f64> = path.steps.iter().map(|s| s.lambda).collect();
-    progress.phase(&format!("{}: ℓ2 over the grid", name(s.kind)), grid.len() as u64);
+    progress.phase(
+        &format!("{}: ℓ2 over the grid", name(s.kind)),
+        grid.len() as u64,
+    );
     let began = Instant::now();
-    let (l2_steps, l2_best, l2_weights) = l2_grid(&objective, &holdout, &live, &grid, &path_opts.termination, &mut |step| {
-        progress.step(&format!("λ {:.4} · hold-out {:.2} %", step.lambda, 100.0 * step.holdout_error));
-    });
+    let (l2_steps, l2_best, l2_weights) = l2_grid(
+        &objective,
+        &holdout,
+        &live,
+        &grid,
+        &path_opts.termination,
+        &mut |step| {
+            progress.step(&format!(
+                "λ {:.4} · hold-out {:.2} %",
+                step.lambda,
+                100.0 * step.holdout_error
+            ));
+        },
+    );
     let l2_seconds = began.elapsed().as_secs_f64();
     let b = &l2_steps[l2_best];
-    let l2 = s.model(l2_weights, Regularizer::L2 { lambda: b.lambda }, "lbfgs", b.iterations, b.objective, b.seconds, "reproduce: ℓ2 best on hold-out");
+    let l2 = s.model(
+        l2_weights,
+        Regularizer::L2 { lambda: b.lambda },
+        "lbfgs",
+        b.iterations,
+        b.objective,
+        b.seconds,
+        "reproduce: ℓ2 best on hold-out",
+    );
     progress.phase(&format!("{}: no regularization", name(s.kind)), 1);
     let zero = vec![0.0; n];
-    let f = fit(&objective, Regularizer::None, L1Optimizer::Pcg, &zero, &live, &Termination::for_frames(s.train.frames));
+    let f = fit(
+        &objective,
+        Regularizer::None,
+        L1Optimizer::Pcg,
+        &zero,
+        &live,
+        &Termination::for_frames(s.train.frames),
+    );
     progress.step(&format!("{} iterations", f.iterations));
-    let none = s.model(f.weights, Regularizer::None, "lbfgs", f.iterations, f.objective, f.seconds, "reproduce: no regularization");
+    let none = s.model(
+        f.weights,
+        Regularizer::None,
+        "lbfgs",
+        f.iterations,
+        f.objective,
+        f.seconds,
+        "reproduce: no regularization",
+    );
     Ok(SourceFits {
         l1,
         l2,
@@ -296,15 +385,43 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
 fn retrain(selected: &CrfModel, target: &Source, grid: &[f64]) -> Result<(CrfModel, CrfModel)> {
     let objective = target.objective();
     let live = target.live();
-    let free: Vec<bool> = selected.weights.iter().zip(&live).map(|(w, l)| *w != 0.0 && *l).collect();
+    let free: Vec<bool> = selected
+        .weights
+        .iter()
+        .zip(&live)
+        .map(|(w, l)| *w != 0.0 && *l)
+        .collect();
     let zero = vec![0.0; free.len()];
     let term = Termination::for_frames(target.train.frames);
-    let f = fit(&objective, Regularizer::None, L1Optimizer::Pcg, &zero, &free, &term);
-    let none = target.model(f.weights, Regularizer::None, "lbfgs", f.iterations, f.objective, f.seconds, "reproduce: retrained on the ℓ1-selected features");
+    let f = fit(
+        &objective,
+        Regularizer::None,
+        L1Optimizer::Pcg,
+        &zero,
+        &free,
+        &term,
+    );
+    let none = target.model(
+        f.weights,
+        Regularizer::None,
+        "lbfgs",
+        f.iterations,
+        f.objective,
+        f.seconds,
+        "reproduce: retrained on the ℓ1-selected features",
+    );
     let holdout = |w: &[f64]| target.holdout_error(w);
     let (steps, best, weights) = l2_grid(&objective, &holdout, &free, grid, &term, &mut |_| {});
     let b = &steps[best];
-    let l2 = target.model(weights, Regularizer::L2 { lambda: b.lambda }, "lbfgs", b.iterations, b.objective, b.seconds, "reproduce: ℓ2 retrained on the ℓ1-selected features");
+    let l2 = target.model(
+        weights,
+        Regularizer::L2 { lambda: b.lambda },
+        "lbfgs",
+        b.iterations,
+        b.objective,
+        b.seconds,
+        "reproduce: ℓ2 retrained on the ℓ1-selected features",
+    );
     Ok((none, l2))
 }
 
@@ -312,7 +429,8 @@ fn retrain(selected: &CrfModel, target: &Source, grid: &[f64]) -> Result<(CrfMod
 /// into `opts.out`.
 pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results> {
     let began = Instant::now();
-    std::fs::create_dir_all(&opts.out).with_context(|| format!("cannot create {}", opts.out.display()))?;
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("cannot create {}", opts.out.display()))?;
     let mut datasets = BTreeMap::new();
     progress.phase("datasets", 6);
     let mut sources = Vec::new();
@@ -332,7 +450,10 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
     for (s, f) in sources.iter().zip(&fits) {
         let mut row = BTreeMap::new();
         for (reg, model) in [("none", &f.none), ("l1", &f.l1), ("l2", &f.l2)] {
-            file::save(model, &models_dir.join(format!("{}-{reg}.model", name(s.kind))))?;
+            file::save(
+                model,
+                &models_dir.join(format!("{}-{reg}.model", name(s.kind))),
+            )?;
             row.insert(
                 reg.to_string(),
                 Fitted {
@@ -346,12 +467,23 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
             progress.step(&format!("{} {reg}", name(s.kind)));
         }
         table_i.insert(name(s.kind).to_string(), row);
-        let truth: Vec<u8> = s.test_frames.iter().map(|f| f.header.truth_seeker).collect();
+        let truth: Vec<u8> = s
+            .test_frames
+            .iter()
+            .map(|f| f.header.truth_seeker)
+            .collect();
         let lags = LAGS
             .iter()
             .map(|&lag| {
-                let decoder = if lag == 0 { Decoder::Filter } else { Decoder::Lag(lag) };
-                Ok((lag, error_rate(&decode(&f.l1, &s.test_frames, decoder)?, &truth)))
+                let decoder = if lag == 0 {
+                    Decoder::Filter
+                } else {
+                    Decoder::Lag(lag)
+                };
+                Ok((
+                    lag,
+                    error_rate(&decode(&f.l1, &s.test_frames, decoder)?, &truth),
+                ))
             })
             .collect::<Result<Vec<_>>>()?;
         lag_errors.insert(name(s.kind).to_string(), lags);
@@ -380,7 +512,11 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
     let mut table_ii = Vec::new();
     for (a, fa) in sources.iter().zip(&fits) {
         for b in &sources {
-            table_ii.push((name(a.kind).to_string(), name(b.kind).to_string(), errors(&fa.l1, &b.test_frames)?));
+            table_ii.push((
+                name(a.kind).to_string(),
+                name(b.kind).to_string(),
+                errors(&fa.l1, &b.test_frames)?,
+            ));
         }
     }
     // Table III: retrain on only the features the ℓ1 path selected on one source.
@@ -399,22 +535,43 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
                     test: errors(model, &b.test_frames)?,
                 });
             }
-            progress.step(&format!("selected on {}, retrained on {}", name(a.kind), name(b.kind)));
+            progress.step(&format!(
+                "selected on {}, retrained on {}",
+                name(a.kind),
+                name(b.kind)
+            ));
         }
     }
     progress.phase("figures", 4);
     for (s, f) in sources.iter().zip(&fits) {
         let unregularized_l1: f64 = f.none.l1_norm();
-        figures::path_weights(&opts.out.join(format!("figure2-{}", name(s.kind))), &f.path, unregularized_l1, &s.space, name(s.kind))?;
+        figures::path_weights(
+            &opts.out.join(format!("figure2-{}", name(s.kind))),
+            &f.path,
+            unregularized_l1,
+            &s.space,
+            name(s.kind),
+        )?;
         progress.step(&format!("Figure 2 ({})", name(s.kind)));
-        figures::holdout_error(&opts.out.join(format!("figure3-{}", name(s.kind))), &f.path, s.space.num_features(), name(s.kind))?;
+        figures::holdout_error(
+            &opts.out.join(format!("figure3-{}", name(s.kind))),
+            &f.path,
+            s.space.num_features(),
+            name(s.kind),
+        )?;
         progress.step(&format!("Figure 3 ({})", name(s.kind)));
         // The paths themselves, for anyone who wants to plot them again.
-        std::fs::write(opts.out.join(format!("path-{}.json", name(s.kind))), serde_json::to_string(&f.path)?)?;
+        std::fs::write(
+            opts.out.join(format!("path-{}.json", name(s.kind))),
+            serde_json::to_string(&f.path)?,
+        )?;
     }
     let results = Results {
         frames_per_dataset: opts.frames,
-        seeds: SEEDS.iter().map(|(k, s)| (name(*k).to_string(), *s)).collect(),
+        seeds: SEEDS
+            .iter()
+            .map(|(k, s)| (name(*k).to_string(), *s))
+            .collect(),
         datasets,
         total_features: sources[0].space.num_features(),
         table_i,
@@ -425,7 +582,10 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
         seconds: began.elapsed().as_secs_f64(),
         paper: tables::paper_json(),
     };
-    std::fs::write(opts.out.join("tables.json"), serde_json::to_string_pretty(&results)?)?;
+    std::fs::write(
+        opts.out.join("tables.json"),
+        serde_json::to_string_pretty(&results)?,
+    )?;
     std::fs::write(opts.out.join("tables.md"), tables::markdown(&results))?;
     Ok(results)
 }

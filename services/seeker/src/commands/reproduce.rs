@@ -44,7 +44,11 @@ impl Progress for Bars {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let mut opts = if args.quick { Options::quick(args.out.clone()) } else { Options::full(args.out.clone()) };
+    let mut opts = if args.quick {
+        Options::quick(args.out.clone())
+    } else {
+        Options::full(args.out.clone())
+    };
     opts.optimizer = args.optimizer.into();
     let mut bars = Bars { bar: None };
     let results = reproduce(&opts, &mut bars)?;
@@ -52,6 +56,10 @@ pub fn run(args: Args) -> Result<()> {
         b.finish_and_clear();
     }
     print!("{}", std::fs::read_to_string(args.out.join("tables.md"))?);
-    eprintln!("reproduce: done in {:.0} s; wrote {}", results.seconds, args.out.display());
+    eprintln!(
+        "reproduce: done in {:.0} s; wrote {}",
+        results.seconds,
+        args.out.display()
+    );
     Ok(())
 }
