@@ -113,16 +113,15 @@ impl Source {
         )
     }
 
-    fn model(
-        &self,
-        weights: Vec<f64>,
-        regularizer: Regularizer,
-        optimizer: &str,
-        iterations: usize,
-        objective: f64,
-        seconds: f64,
-        note: &str,
-    ) -> CrfModel {
+    fn model(&self, weights: Vec<f64>, how: How) -> CrfModel {
+        let How {
+            regularizer,
+            optimizer,
+            iterations,
+            objective,
+            seconds,
+            note,
+        } = how;
         CrfModel {
             layout: Layout::Full,
             catalog_fingerprint: self.space.fingerprint(),
@@ -143,6 +142,16 @@ impl Source {
             },
         }
     }
+}
+
+/// How a model of the experiments was made.
+struct How<'a> {
+    regularizer: Regularizer,
+    optimizer: &'a str,
+    iterations: usize,
+    objective: f64,
+    seconds: f64,
+    note: &'a str,
 }
 
 /// A model's test errors.
@@ -308,14 +317,16 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
     let n = s.space.num_features();
     let l1 = s.model(
         best.dense_weights(n),
-        Regularizer::L1 {
-            lambda: best.lambda,
+        How {
+            regularizer: Regularizer::L1 {
+                lambda: best.lambda,
+            },
+            optimizer: opts.optimizer.name(),
+            iterations: best.iterations,
+            objective: best.objective,
+            seconds: best.seconds,
+            note: "reproduce: ℓ1 path λ*",
         },
-        opts.optimizer.name(),
-        best.iterations,
-        best.objective,
-        best.seconds,
-        "reproduce: ℓ1 path λ*",
     );
     let grid: Vec<f64> = path.steps.iter().map(|s| s.lambda).collect();
     progress.phase(
@@ -341,12 +352,14 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
     let b = &l2_steps[l2_best];
     let l2 = s.model(
         l2_weights,
-        Regularizer::L2 { lambda: b.lambda },
-        "lbfgs",
-        b.iterations,
-        b.objective,
-        b.seconds,
-        "reproduce: ℓ2 best on hold-out",
+        How {
+            regularizer: Regularizer::L2 { lambda: b.lambda },
+            optimizer: "lbfgs",
+            iterations: b.iterations,
+            objective: b.objective,
+            seconds: b.seconds,
+            note: "reproduce: ℓ2 best on hold-out",
+        },
     );
     progress.phase(&format!("{}: no regularization", name(s.kind)), 1);
     let zero = vec![0.0; n];
@@ -361,12 +374,14 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
     progress.step(&format!("{} iterations", f.iterations));
     let none = s.model(
         f.weights,
-        Regularizer::None,
-        "lbfgs",
-        f.iterations,
-        f.objective,
-        f.seconds,
-        "reproduce: no regularization",
+        How {
+            regularizer: Regularizer::None,
+            optimizer: "lbfgs",
+            iterations: f.iterations,
+            objective: f.objective,
+            seconds: f.seconds,
+            note: "reproduce: no regularization",
+        },
     );
     Ok(SourceFits {
         l1,
@@ -403,24 +418,28 @@ fn retrain(selected: &CrfModel, target: &Source, grid: &[f64]) -> Result<(CrfMod
     );
     let none = target.model(
         f.weights,
-        Regularizer::None,
-        "lbfgs",
-        f.iterations,
-        f.objective,
-        f.seconds,
-        "reproduce: retrained on the ℓ1-selected features",
+        How {
+            regularizer: Regularizer::None,
+            optimizer: "lbfgs",
+            iterations: f.iterations,
+            objective: f.objective,
+            seconds: f.seconds,
+            note: "reproduce: retrained on the ℓ1-selected features",
+        },
     );
     let holdout = |w: &[f64]| target.holdout_error(w);
     let (steps, best, weights) = l2_grid(&objective, &holdout, &free, grid, &term, &mut |_| {});
     let b = &steps[best];
     let l2 = target.model(
         weights,
-        Regularizer::L2 { lambda: b.lambda },
-        "lbfgs",
-        b.iterations,
-        b.objective,
-        b.seconds,
-        "reproduce: ℓ2 retrained on the ℓ1-selected features",
+        How {
+            regularizer: Regularizer::L2 { lambda: b.lambda },
+            optimizer: "lbfgs",
+            iterations: b.iterations,
+            objective: b.objective,
+            seconds: b.seconds,
+            note: "reproduce: ℓ2 retrained on the ℓ1-selected features",
+        },
     );
     Ok((none, l2))
 }
