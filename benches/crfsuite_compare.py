@@ -55,7 +55,11 @@ def main():
     for items, labels in train:
         trainer.append(pycrfsuite.ItemSequence(items), labels)
     # Every attribute with every label, every transition: the same feature set as Seeker's.
+    # CRFsuite keeps a feature only if the sum of its attribute's values over the frames with
+    # that label reaches feature.minfreq (default 0): on centred (standardized) values that
+    # drops about half of them, so the floor goes to -inf.
     trainer.set_params({
+        "feature.minfreq": -1e300,
         "c1": args.c1,
         "c2": args.c2,
         "max_iterations": args.max_iterations,
@@ -74,8 +78,6 @@ def main():
             predicted = tagger.tag(pycrfsuite.ItemSequence(items))
             wrong += sum(a != b for a, b in zip(predicted, labels))
             total += len(labels)
-        info = tagger.info()
-        nonzero = sum(1 for w in info.state_features.values() if w != 0.0) + sum(1 for w in info.transitions.values() if w != 0.0)
     json.dump({
         "tool": "python-crfsuite " + getattr(pycrfsuite, "__version__", "0.9"),
         "c1": args.c1,
@@ -84,7 +86,8 @@ def main():
         "iterations": len(trainer.logparser.iterations),
         "objective": last.get("loss") if last else None,
         "seconds_per_iteration": seconds / max(1, len(trainer.logparser.iterations)),
-        "nonzero_weights": nonzero,
+        # CRFsuite's own count: the model dump rounds weights to six decimals.
+        "nonzero_weights": last.get("active_features") if last else None,
         "test_error_rate": wrong / max(1, total),
         "train_sequences": len(train),
     }, sys.stdout, indent=2)

@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Training benchmarks: the ℓ1 path with each optimizer, and Seeker against python-crfsuite on
 # the same exported observations (the state-only feature set CRFsuite can express).
-#   benches/training.sh [OUT_DIR]        (needs python3; installs python-crfsuite with pip)
-# Writes OUT_DIR/training.json and prints a table. Each CRFsuite fit takes a few minutes.
+#   benches/training.sh [OUT_DIR] [PARTS]   (needs python3; installs python-crfsuite with pip)
+# PARTS is "paths peer" (the default), "paths" or "peer"; a part left out keeps the results
+# already in OUT_DIR. Writes OUT_DIR/*.json and prints the tables. Each CRFsuite fit takes
+# minutes (the ℓ1 one at c1 = 10 about a quarter of an hour).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-target/bench-training}
+parts=${2:-paths peer}
 mkdir -p "$out"
 cargo build --profile timing -q -p seeker
 S=target/timing/seeker
@@ -16,6 +19,7 @@ for source in sim vision; do
   [ -f "$out/$source-train.mcap" ] || $S dataset --source $source --seed $seed --seconds 600 --out "$out/$source-train.mcap" >/dev/null
   [ -f "$out/$source-holdout.mcap" ] || $S dataset --source $source --seed $((seed + 1)) --seconds 600 --out "$out/$source-holdout.mcap" >/dev/null
   [ -f "$out/$source-test.mcap" ] || $S dataset --source $source --seed $((seed + 2)) --seconds 600 --out "$out/$source-test.mcap" >/dev/null
+  [[ $parts == *paths* ]] || continue
   for optimizer in pcg owlqn; do
     echo "training: $source ℓ1 path by $optimizer" >&2
     $S path --train "$out/$source-train.mcap" --holdout "$out/$source-holdout.mcap" --out "$out/path-$source-$optimizer" --optimizer $optimizer --steps 100 --json > "$out/path-$source-$optimizer.json"
@@ -23,6 +27,7 @@ for source in sim vision; do
 done
 
 # The peer: python-crfsuite on the vision data, state-only observations standardized alike.
+if [[ $parts == *peer* ]]; then
 $S export --data "$out/vision-train.mcap" --format crfsuite --out "$out/train.crfsuite" --standardize-with "$out/vision-train.mcap" 2>/dev/null
 $S export --data "$out/vision-test.mcap" --format crfsuite --out "$out/test.crfsuite" --standardize-with "$out/vision-train.mcap" 2>/dev/null
 for run in "l2 1" "l1 100" "l1 10"; do
@@ -35,6 +40,7 @@ for run in "l2 1" "l1 100" "l1 10"; do
   if [ $reg = l2 ]; then c="--c2 $lambda"; else c="--c1 $lambda"; fi
   python3 benches/crfsuite_compare.py "$out/train.crfsuite" "$out/test.crfsuite" $c > "$out/crfsuite-$reg-$lambda.json"
 done
+fi
 
 python3 - "$out" <<'PY'
 import json, sys, os

@@ -7,6 +7,8 @@ use super::{Outcome, Smooth, StopReason, Termination, dot, inf_norm, pseudo_grad
 
 const C1: f64 = 1e-4;
 const MAX_BACKTRACKS: usize = 40;
+/// Extrapolations of a first trial that succeeded (each up to 10× further).
+const MAX_EXPANSIONS: usize = 12;
 /// Restart the conjugate directions this often (iterations).
 const RESTART_EVERY: usize = 50;
 
@@ -145,6 +147,14 @@ pub fn projected_cg(
                 next.value -= 2.0 * lambda * both;
             }
         }
+        tracing::trace!(
+            iterations,
+            value = next.value,
+            alpha,
+            slope,
+            optimality,
+            "pcg step"
+        );
         point = next;
         grad_z = problem.gradient(&point);
         let old_proj = std::mem::replace(&mut proj, problem.projected(&point, &grad_z, free));
@@ -168,7 +178,7 @@ pub fn projected_cg(
 /// Search along the projected path max(0, z + α·d) with an Armijo condition on the projected
 /// step. Each trial fits a parabola to F(0), the slope and F(α): a failed trial backtracks to
 /// its minimizer (within [0.1α, 0.5α]); a first trial that succeeds while the parabola says the
-/// minimum lies well beyond tries that point once.
+/// minimum lies well beyond moves on towards it, for as long as the value keeps falling.
 fn projected_search(
     problem: &mut Split,
     from: &Point,
@@ -206,17 +216,24 @@ fn projected_search(
         let trial = problem.eval(at(alpha));
         if armijo(&trial) {
             let mut best = (alpha, trial);
+            // The first guess comes from the previous step, and one nearly orthogonal step
+            // makes it tiny; a search that could only grow it a little per iteration then
+            // crawls until the decrease rule ends the fit far from the optimum. So extrapolate
+            // while the value keeps falling.
             if k == 0 {
-                let further = match parabola(alpha, best.1.value) {
-                    Some(aq) if aq > 1.5 * alpha => Some(aq.min(4.0 * alpha)),
-                    Some(_) => None,
-                    // Still going down as steeply as it started: double.
-                    None => Some(2.0 * alpha),
-                };
-                if let Some(a) = further {
-                    let trial = problem.eval(at(a));
-                    if trial.value < best.1.value && armijo(&trial) {
-                        best = (a, trial);
+                for _ in 0..MAX_EXPANSIONS {
+                    let (a, fa) = (best.0, best.1.value);
+                    let further = match parabola(a, fa) {
+                        Some(aq) if aq > 1.5 * a => aq.min(10.0 * a),
+                        Some(_) => break,
+                        // Still going down as steeply as it started.
+                        None => 4.0 * a,
+                    };
+                    let trial = problem.eval(at(further));
+                    if trial.value < fa && armijo(&trial) {
+                        best = (further, trial);
+                    } else {
+                        break;
                     }
                 }
             }
