@@ -36,6 +36,12 @@ for run in "l2 1" "l1 100" "l1 10"; do
   echo "training: ours, state-only $reg λ=$lambda" >&2
   $S train --data "$out/vision-train.mcap" --feature-set state-only --reg $reg --lambda $lambda --out "$out/ours-$reg-$lambda.model" --json > "$out/ours-$reg-$lambda.json"
   $S eval --model "$out/ours-$reg-$lambda.model" --data "$out/vision-test.mcap" --json > "$out/ours-$reg-$lambda-eval.json"
+  if [ $reg = l1 ]; then
+    # CRFsuite's own method, for the same algorithm on both sides.
+    echo "training: ours, state-only l1 λ=$lambda by OWL-QN" >&2
+    $S train --data "$out/vision-train.mcap" --feature-set state-only --reg l1 --lambda $lambda --optimizer owlqn --out "$out/ours-owlqn-$lambda.model" --json > "$out/ours-owlqn-$lambda.json"
+    $S eval --model "$out/ours-owlqn-$lambda.model" --data "$out/vision-test.mcap" --json > "$out/ours-owlqn-$lambda-eval.json"
+  fi
   echo "training: python-crfsuite $reg c=$lambda" >&2
   if [ $reg = l2 ]; then c="--c2 $lambda"; else c="--c1 $lambda"; fi
   python3 benches/crfsuite_compare.py "$out/train.crfsuite" "$out/test.crfsuite" $c > "$out/crfsuite-$reg-$lambda.json"
@@ -58,6 +64,9 @@ print("|---|---|---|---|---|---|---|---|")
 for reg, lam in [("l2", "1"), ("l1", "100"), ("l1", "10")]:
     o = json.load(open(f"{out}/ours-{reg}-{lam}.json")); e = json.load(open(f"{out}/ours-{reg}-{lam}-eval.json"))
     c = json.load(open(f"{out}/crfsuite-{reg}-{lam}.json"))
-    print(f"| {reg} λ = {lam} | Seeker | {o['seconds']:.2f} | {o['iterations']} | {o['seconds']/max(1,o['iterations']):.4f} | {o['objective']:.3f} | {o['active_features']} | {100*e['error_rate']:.2f} |")
+    print(f"| {reg} λ = {lam} | Seeker ({o['optimizer']}) | {o['seconds']:.2f} | {o['iterations']} | {o['seconds']/max(1,o['iterations']):.4f} | {o['objective']:.3f} | {o['active_features']} | {100*e['error_rate']:.2f} |")
+    if reg == "l1" and os.path.exists(f"{out}/ours-owlqn-{lam}.json"):
+        o = json.load(open(f"{out}/ours-owlqn-{lam}.json")); e = json.load(open(f"{out}/ours-owlqn-{lam}-eval.json"))
+        print(f"| {reg} λ = {lam} | Seeker (owlqn) | {o['seconds']:.2f} | {o['iterations']} | {o['seconds']/max(1,o['iterations']):.4f} | {o['objective']:.3f} | {o['active_features']} | {100*e['error_rate']:.2f} |")
     print(f"| {reg} c = {lam} | python-crfsuite | {c['seconds']:.2f} | {c['iterations']} | {c['seconds_per_iteration']:.4f} | {c['objective']:.3f} | {c['nonzero_weights']} | {100*c['test_error_rate']:.2f} |")
 PY

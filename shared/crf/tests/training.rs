@@ -130,6 +130,45 @@ fn the_two_l1_optimizers_reach_the_same_optimum() {
     }
 }
 
+/// At a λ as small as the paths' λ*, under the default (CRFsuite's) stopping rule: one nearly
+/// orthogonal step once made pcg's next step guess tiny, the search grew it only 4× per
+/// iteration, and the decrease rule ended the fit well above the optimum.
+#[test]
+fn pcg_at_a_small_lambda_stops_near_the_optimum_under_the_default_rules() {
+    let d = data(SourceKind::Vision, 24, 6000);
+    let objective = Objective::new(&d.space, &d.table, &d.std, 1000);
+    let free = live(&d);
+    let lambda = 0.002 * lambda_max(&objective, &free);
+    let zero = vec![0.0; d.space.num_features()];
+    let pcg = fit(
+        &objective,
+        Regularizer::L1 { lambda },
+        L1Optimizer::Pcg,
+        &zero,
+        &free,
+        &Termination::for_frames(6000),
+    );
+    let optimum = fit(
+        &objective,
+        Regularizer::L1 { lambda },
+        L1Optimizer::Owlqn,
+        &zero,
+        &free,
+        &Termination::tight(6000),
+    );
+    let gap = (pcg.objective - optimum.objective) / optimum.objective;
+    println!(
+        "λ = {lambda:.3}: pcg {:.6} in {} iterations, optimum {:.6}; gap {gap:.2e}",
+        pcg.objective, pcg.iterations, optimum.objective
+    );
+    assert!(
+        gap < 1e-3,
+        "pcg stopped at {} against the optimum {} (relative gap {gap:.2e})",
+        pcg.objective,
+        optimum.objective
+    );
+}
+
 #[test]
 fn unregularized_and_l2_fits_are_stationary() {
     let d = data(SourceKind::Vision, 23, 3000);
