@@ -4,8 +4,8 @@
 use seeker_crf::optim::Termination;
 use seeker_crf::path::{PathOptions, l1_path, select_best};
 use seeker_crf::{
-    CrfModel, Decoder, L1Optimizer, Objective, Regularizer, TrainingInfo, decode, error_rate, file,
-    fit, lambda_max,
+    CrfModel, Decoder, Fit, L1Optimizer, Objective, Regularizer, TrainingInfo, decode, error_rate,
+    file, fit, lambda_max,
 };
 use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
 use seeker_frames::TrackFrame;
@@ -37,23 +37,34 @@ fn live(d: &Data) -> Vec<bool> {
         .collect()
 }
 
+/// An ℓ1 fit from zero.
+fn l1_fit(
+    d: &Data,
+    objective: &Objective,
+    lambda: f64,
+    by: L1Optimizer,
+    stop: &Termination,
+) -> Fit {
+    let zero = vec![0.0; d.space.num_features()];
+    fit(
+        objective,
+        Regularizer::L1 { lambda },
+        by,
+        &zero,
+        &live(d),
+        stop,
+    )
+}
+
 #[test]
 fn the_l1_solution_satisfies_the_optimality_conditions() {
     let d = data(SourceKind::Vision, 21, 6000);
     let objective = Objective::new(&d.space, &d.table, &d.std, 1000);
     let free = live(&d);
     let lambda = 0.02 * lambda_max(&objective, &free);
-    let zero = vec![0.0; d.space.num_features()];
     for optimizer in [L1Optimizer::Pcg, L1Optimizer::Owlqn] {
-        let f = fit(
-            &objective,
-            Regularizer::L1 { lambda },
-            optimizer,
-            &zero,
-            &free,
-            &Termination::tight(6000),
-        );
-        let mut grad = vec![0.0; zero.len()];
+        let f = l1_fit(&d, &objective, lambda, optimizer, &Termination::tight(6000));
+        let mut grad = vec![0.0; f.weights.len()];
         objective.value_and_gradient(&f.weights, &mut grad);
         let (mut zeros, mut actives) = (0, 0);
         for (i, (&w, &g)) in f.weights.iter().zip(&grad).enumerate() {
@@ -88,25 +99,21 @@ fn the_l1_solution_satisfies_the_optimality_conditions() {
 fn the_two_l1_optimizers_reach_the_same_optimum() {
     let d = data(SourceKind::Sim, 22, 6000);
     let objective = Objective::new(&d.space, &d.table, &d.std, 1000);
-    let free = live(&d);
-    let top = lambda_max(&objective, &free);
-    let zero = vec![0.0; d.space.num_features()];
+    let top = lambda_max(&objective, &live(&d));
     for share in [0.1, 0.02] {
         let lambda = share * top;
-        let pcg = fit(
+        let pcg = l1_fit(
+            &d,
             &objective,
-            Regularizer::L1 { lambda },
+            lambda,
             L1Optimizer::Pcg,
-            &zero,
-            &free,
             &Termination::tight(6000),
         );
-        let owl = fit(
+        let owl = l1_fit(
+            &d,
             &objective,
-            Regularizer::L1 { lambda },
+            lambda,
             L1Optimizer::Owlqn,
-            &zero,
-            &free,
             &Termination::tight(6000),
         );
         let rel = (pcg.objective - owl.objective).abs() / pcg.objective.abs();
@@ -137,23 +144,19 @@ fn the_two_l1_optimizers_reach_the_same_optimum() {
 fn pcg_at_a_small_lambda_stops_near_the_optimum_under_the_default_rules() {
     let d = data(SourceKind::Vision, 24, 6000);
     let objective = Objective::new(&d.space, &d.table, &d.std, 1000);
-    let free = live(&d);
-    let lambda = 0.002 * lambda_max(&objective, &free);
-    let zero = vec![0.0; d.space.num_features()];
-    let pcg = fit(
+    let lambda = 0.002 * lambda_max(&objective, &live(&d));
+    let pcg = l1_fit(
+        &d,
         &objective,
-        Regularizer::L1 { lambda },
+        lambda,
         L1Optimizer::Pcg,
-        &zero,
-        &free,
         &Termination::for_frames(6000),
     );
-    let optimum = fit(
+    let optimum = l1_fit(
+        &d,
         &objective,
-        Regularizer::L1 { lambda },
+        lambda,
         L1Optimizer::Owlqn,
-        &zero,
-        &free,
         &Termination::tight(6000),
     );
     let gap = (pcg.objective - optimum.objective) / optimum.objective;
