@@ -7,7 +7,7 @@ use std::time::Duration;
 use anyhow::{Result, bail};
 use clap::Parser;
 
-use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
+use seeker_bus::{Bus, BusArgs, Patience, Relayed, RunEnd};
 use seeker_frames::{Stage, TrackFrame, VisionFrame};
 use seeker_stages::{DEFAULT_SLOTS, TrackerStage};
 use seeker_tracker::TrackerConfig;
@@ -64,30 +64,19 @@ fn run(args: Args) -> Result<ExitCode> {
     let input = bus.subscriber::<VisionFrame>()?;
     let output = bus.publisher::<TrackFrame>()?;
     seeker_service::ready(&());
-    let mut frames = 0u64;
-    let mut failure = None;
     let patience = Patience {
         give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
         ..Patience::default()
     };
-    let end = input.run(patience, |frame, arrived| {
-        let mut vision = *frame;
-        vision.stamps.received_ns[Stage::Tracker as usize] = arrived;
-        let mut track = stage.process(&vision);
-        track.stamps.mark_published(Stage::Tracker);
-        if let Err(e) = output.send(&track) {
-            failure = Some(e);
-            return Flow::Stop;
-        }
-        frames += 1;
-        if frame.header.end_of_stream() {
-            Flow::Stop
-        } else {
-            Flow::Continue
-        }
+    let Relayed {
+        end,
+        frames,
+        send_failure,
+    } = input.relay(patience, Stage::Tracker, &output, |vision, track| {
+        *track = stage.process(vision)
     })?;
     seeker_service::summary(&std::collections::BTreeMap::from([("frames", frames)]));
-    if let Some(e) = failure {
+    if let Some(e) = send_failure {
         return Err(e.into());
     }
     if end == RunEnd::Stopped && !output.linger(Duration::from_secs(10)) {

@@ -8,7 +8,7 @@ use std::time::Duration;
 use anyhow::Result;
 use clap::Parser;
 
-use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
+use seeker_bus::{Bus, BusArgs, Patience, Relayed, RunEnd};
 use seeker_crf::file;
 use seeker_frames::{FeatureFrame, Stage, TrackFrame};
 use seeker_stages::FeatureStage;
@@ -50,31 +50,19 @@ fn run(args: Args) -> Result<ExitCode> {
         "observation_functions",
         stage.plan().len(),
     )]));
-    let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
-    let mut frames = 0u64;
-    let mut failure = None;
     let patience = Patience {
         give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
         ..Patience::default()
     };
-    let end = input.run(patience, |frame, arrived| {
-        let mut track = *frame;
-        track.stamps.received_ns[Stage::Features as usize] = arrived;
-        stage.process(&track, &mut out);
-        out.stamps.mark_published(Stage::Features);
-        if let Err(e) = output.send(&out) {
-            failure = Some(e);
-            return Flow::Stop;
-        }
-        frames += 1;
-        if frame.header.end_of_stream() {
-            Flow::Stop
-        } else {
-            Flow::Continue
-        }
+    let Relayed {
+        end,
+        frames,
+        send_failure,
+    } = input.relay(patience, Stage::Features, &output, |track, out| {
+        stage.process(track, out)
     })?;
     seeker_service::summary(&std::collections::BTreeMap::from([("frames", frames)]));
-    if let Some(e) = failure {
+    if let Some(e) = send_failure {
         return Err(e.into());
     }
     if end == RunEnd::Stopped && !output.linger(Duration::from_secs(10)) {

@@ -21,7 +21,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event as event_factory, publish_subscribe};
 use iceoryx2::waitset::WaitSetRunResult;
 
-use seeker_frames::Frame;
+use seeker_frames::{Frame, Stage};
 
 /// How many frames a subscriber buffers: at 60 Hz, 16 covers a quarter-second stall.
 pub const REALTIME_BUFFER: usize = 16;
@@ -330,6 +330,15 @@ pub enum RunEnd {
     UpstreamSilent(Duration),
 }
 
+/// What [`FrameSubscriber::relay`] did: how it ended, how many frames went through, and the
+/// send that failed, if one did (the caller reports its frames before the error).
+#[derive(Debug)]
+pub struct Relayed {
+    pub end: RunEnd,
+    pub frames: u64,
+    pub send_failure: Option<BusError>,
+}
+
 /// How patient a subscriber is with its upstream.
 #[derive(Debug, Clone, Copy)]
 pub struct Patience {
@@ -474,6 +483,42 @@ impl<F: Frame> FrameSubscriber<F> {
             Some(e) => Err(e),
             None => Ok(RunEnd::Stopped),
         }
+    }
+
+    /// The loop of a stage with one frame out for every frame in (tracker, feature server):
+    /// stamps each frame's arrival at `stage`, lets `process` fill the outgoing frame, stamps
+    /// that published and sends it, until end of stream or what ends [`Self::run`].
+    pub fn relay<O: Frame>(
+        &self,
+        patience: Patience,
+        stage: Stage,
+        output: &FramePublisher<O>,
+        mut process: impl FnMut(&F, &mut O),
+    ) -> Result<Relayed, BusError> {
+        let mut out: O = bytemuck::Zeroable::zeroed();
+        let mut frames = 0;
+        let mut send_failure = None;
+        let end = self.run(patience, |frame, arrived| {
+            let mut input = *frame;
+            input.stamps_mut().received_ns[stage as usize] = arrived;
+            process(&input, &mut out);
+            out.stamps_mut().mark_published(stage);
+            if let Err(e) = output.send(&out) {
+                send_failure = Some(e);
+                return Flow::Stop;
+            }
+            frames += 1;
+            if frame.header().end_of_stream() {
+                Flow::Stop
+            } else {
+                Flow::Continue
+            }
+        })?;
+        Ok(Relayed {
+            end,
+            frames,
+            send_failure,
+        })
     }
 }
 
