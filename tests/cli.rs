@@ -230,10 +230,7 @@ fn impossible_arguments_are_refused() {
 
 #[test]
 fn the_real_log_is_summarised_tracked_and_calibrated() {
-    let Some(log) = real_log() else {
-        eprintln!("SKIPPED: the real SSL log is not beside the repository (set SEEKER_SSL_LOG)");
-        return;
-    };
+    let log = real_log();
     let dir = tempfile::tempdir().unwrap();
     let log = log.to_str().unwrap();
     let info: serde_json::Value =

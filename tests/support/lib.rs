@@ -93,13 +93,16 @@ pub fn failed(out: &Output) -> String {
     stderr
 }
 
-/// The real RoboCup log beside the repository, if it is there.
-pub fn real_log() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("SEEKER_SSL_LOG") {
-        return Some(p.into());
-    }
-    let p = workspace().join("../shared/data/ssl/robocup2022-kiks-vs-erforce-5s.log");
-    p.exists().then_some(p)
+/// The real RoboCup log the repository carries (`tests/data/ssl/README.md` says where it comes
+/// from). Panics, naming the path, when it is missing: a test never skips for want of it.
+pub fn real_log() -> PathBuf {
+    let p = workspace().join("tests/data/ssl/robocup2022-kiks-vs-erforce-5s.log");
+    assert!(
+        p.is_file(),
+        "the real SSL log {} is missing: it is part of the repository",
+        p.display()
+    );
+    p
 }
 
 /// Starts the pipeline's supervisor from the workspace root (where its default config and

@@ -1,20 +1,18 @@
-//! The reader and the calibration on the real RoboCup 2022 log (skipped where it is absent).
+//! The SSL log reader, the camera model's calibration and the tracker on the real RoboCup 2022
+//! log in `tests/data/ssl/` (a missing log fails these tests).
 
 use seeker_frames::TEAM_BLUE;
-use seeker_vision::{VisionConfig, calibrate, real_log_path, ssl_log};
+use seeker_tracker::{Tracker, TrackerConfig};
+use seeker_vision::{VisionConfig, calibrate, ssl_log};
 
-fn real_log() -> Option<ssl_log::SslLog> {
-    let Some(path) = real_log_path() else {
-        eprintln!("SKIPPED: the real SSL log is not beside the repository (set SEEKER_SSL_LOG)");
-        return None;
-    };
-    let bytes = std::fs::read(&path).expect("real log readable");
-    Some(ssl_log::parse(&bytes).expect("real log parses"))
+fn parsed_real_log() -> ssl_log::SslLog {
+    let bytes = std::fs::read(seeker_system::real_log()).expect("real log readable");
+    ssl_log::parse(&bytes).expect("real log parses")
 }
 
 #[test]
 fn the_real_log_decodes_as_its_notes_describe() {
-    let Some(log) = real_log() else { return };
+    let log = parsed_real_log();
     assert_eq!(log.records_by_type[&ssl_log::TYPE_VISION_2010], 734);
     assert_eq!(log.records_by_type[&ssl_log::TYPE_VISION_2014], 734);
     assert_eq!(log.records_by_type[&ssl_log::TYPE_REFEREE_2013], 396);
@@ -45,7 +43,7 @@ fn the_real_log_decodes_as_its_notes_describe() {
 /// much it left the measurement.
 #[test]
 fn the_camera_model_defaults_are_the_real_logs_figures() {
-    let Some(log) = real_log() else { return };
+    let log = parsed_real_log();
     let c = calibrate(&log).expect("detections");
     let d = VisionConfig::default();
     let close = |name: &str, model: f64, measured: f64, rel: f64| {
@@ -95,4 +93,50 @@ fn the_camera_model_defaults_are_the_real_logs_figures() {
         norm(model) < norm(measured),
         "the model's offset is the small one"
     );
+}
+
+#[test]
+fn every_real_robot_is_tracked_and_the_gate_keeps_99_percent() {
+    let log = parsed_real_log();
+    let (length, width) = log
+        .field_size_mm
+        .expect("the log carries its field geometry");
+    assert_eq!((length, width), (12_040.0, 9_020.0));
+    let (frames, _) = log.vision_frames();
+    let mut tracker = Tracker::new(TrackerConfig::for_ssl_log(length, width));
+    for f in &frames {
+        tracker.process(f);
+    }
+    let stats = tracker.stats();
+    println!(
+        "real log: {} detections, {} accepted, {} gated, {} manoeuvres, {} restarts after gating, mean NIS {:.2}",
+        stats.detections,
+        stats.accepted,
+        stats.gated,
+        stats.manoeuvres,
+        stats.restarts_after_gating,
+        stats.mean_nis()
+    );
+    assert_eq!(stats.invalid, 0);
+    assert!(
+        stats.gate_accept_rate() >= 0.99,
+        "gate accepted {:.4}",
+        stats.gate_accept_rate()
+    );
+    // 9 blue and 7 yellow ids (an independent decode agrees), each followed for nearly all of
+    // its detections.
+    let robots = tracker.robot_stats();
+    assert_eq!(robots.len(), 16);
+    for (key, s) in robots {
+        assert!(
+            s.accepted as f64 >= 0.98 * s.detections as f64,
+            "{key:?}: {s:?}"
+        );
+        let estimate = tracker.estimate(*key);
+        assert!(
+            estimate.x.is_finite() && estimate.sigma_xy < 50.0,
+            "{key:?}: {estimate:?}"
+        );
+    }
+    assert!(stats.mean_nis().is_finite());
 }
