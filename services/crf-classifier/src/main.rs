@@ -1,17 +1,21 @@
 //! `crf-classifier`: FeatureFrames in, LabelFrames out, by the causal filter (or a fixed
 //! lag). Keeps the run's latency histograms, deadline misses, lost frames and online error,
-//! and writes them as JSON when it ends.
+//! and writes them as JSON when it ends. With `--ledger` every label is also appended to a
+//! file as it leaves: a restarted classifier resumes its statistics from it, and the
+//! supervisor reports from it however the run ended.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Parser;
 
 use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
 use seeker_crf::file;
 use seeker_frames::{FeatureFrame, LabelFrame};
+use seeker_report::ClassifierStats;
+use seeker_report::ledger::LedgerWriter;
 use seeker_stages::ClassifierStage;
 
 #[derive(Parser)]
@@ -31,7 +35,11 @@ struct Args {
     /// Where to write the JSON report when the run ends.
     #[arg(long)]
     report: Option<PathBuf>,
-    #[arg(long, default_value_t = 30.0)]
+    /// Append every label to this ledger, and resume the statistics of the labels already in
+    /// it (a restart).
+    #[arg(long)]
+    ledger: Option<PathBuf>,
+    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
     give_up_s: f64,
 }
 
@@ -46,20 +54,21 @@ fn main() -> ExitCode {
     }
 }
 
-fn parse_lag(decoder: &str) -> Result<usize> {
-    match decoder {
-        "filter" => Ok(0),
-        _ => match decoder.strip_prefix("lag:").map(str::parse::<usize>) {
-            Some(Ok(n)) if n <= 600 => Ok(n),
-            _ => bail!("--decoder expects \"filter\" or \"lag:N\" (N ≤ 600), found {decoder:?}"),
-        },
-    }
-}
-
 fn run(args: Args) -> Result<ExitCode> {
-    let lag = parse_lag(&args.decoder)?;
+    let lag = seeker_crf::decode::live_lag(&args.decoder).map_err(anyhow::Error::msg)?;
     let model = file::load(&args.model)?;
     let mut stage = ClassifierStage::new(&model, lag)?;
+    let mut ledger = match &args.ledger {
+        Some(path) => {
+            let (writer, earlier) = LedgerWriter::resume(path)?;
+            stage.stats = ClassifierStats::from_labels(&earlier);
+            if !earlier.is_empty() {
+                tracing::info!("resuming after {} labels", earlier.len());
+            }
+            Some(writer)
+        }
+        None => None,
+    };
     let bus = Bus::open(&args.bus, "crf-classifier")?;
     let input = bus.subscriber::<FeatureFrame>()?;
     let output = bus.publisher::<LabelFrame>()?;
@@ -71,10 +80,15 @@ fn run(args: Args) -> Result<ExitCode> {
         ..Patience::default()
     };
     let end = input.run(patience, |frame, arrived| {
-        let mut send_failure = None;
+        let mut send_failure: Option<anyhow::Error> = None;
         let processed = stage.process(frame, arrived, &mut |label| {
             if let Err(e) = output.send(label) {
-                send_failure = Some(e);
+                send_failure = Some(e.into());
+            }
+            if let Some(l) = &mut ledger
+                && let Err(e) = l.append(label)
+            {
+                send_failure = Some(e.into());
             }
         });
         if let Err(e) = processed {
@@ -82,7 +96,7 @@ fn run(args: Args) -> Result<ExitCode> {
             return Flow::Stop;
         }
         if let Some(e) = send_failure {
-            failure = Some(e.into());
+            failure = Some(e);
             return Flow::Stop;
         }
         if frame.header.end_of_stream() {
@@ -94,6 +108,7 @@ fn run(args: Args) -> Result<ExitCode> {
     })?;
     let mut summary = serde_json::to_value(stage.stats.summary())?;
     summary["end_of_stream_seq"] = serde_json::json!(eos);
+    summary["malformed"] = serde_json::json!(input.malformed());
     summary["decoder"] = serde_json::json!(args.decoder);
     if let Some(path) = &args.report {
         std::fs::write(path, serde_json::to_string_pretty(&summary)?)

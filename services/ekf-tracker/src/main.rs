@@ -28,7 +28,7 @@ struct Args {
     #[arg(long)]
     ssl_field: Option<String>,
     /// Give up after this many seconds without a frame.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
     give_up_s: f64,
 }
 
@@ -71,11 +71,15 @@ fn run(args: Args) -> Result<ExitCode> {
     let Relayed {
         end,
         frames,
+        malformed,
         send_failure,
     } = input.relay(patience, Stage::Tracker, &output, |vision, track| {
         *track = stage.process(vision)
     })?;
-    seeker_service::summary(&std::collections::BTreeMap::from([("frames", frames)]));
+    seeker_service::summary(&std::collections::BTreeMap::from([
+        ("frames", frames),
+        ("malformed", malformed),
+    ]));
     if let Some(e) = send_failure {
         return Err(e.into());
     }

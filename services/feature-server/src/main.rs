@@ -25,7 +25,7 @@ struct Args {
     /// The model whose observation functions to compute.
     #[arg(long)]
     model: PathBuf,
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
     give_up_s: f64,
 }
 
@@ -57,11 +57,15 @@ fn run(args: Args) -> Result<ExitCode> {
     let Relayed {
         end,
         frames,
+        malformed,
         send_failure,
     } = input.relay(patience, Stage::Features, &output, |track, out| {
         stage.process(track, out)
     })?;
-    seeker_service::summary(&std::collections::BTreeMap::from([("frames", frames)]));
+    seeker_service::summary(&std::collections::BTreeMap::from([
+        ("frames", frames),
+        ("malformed", malformed),
+    ]));
     if let Some(e) = send_failure {
         return Err(e.into());
     }

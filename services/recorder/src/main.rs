@@ -23,7 +23,7 @@ struct Args {
     topics: String,
     #[arg(long)]
     out: PathBuf,
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
     give_up_s: f64,
 }
 

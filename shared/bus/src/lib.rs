@@ -211,6 +211,7 @@ impl Bus {
             service,
             subscriber,
             listener,
+            malformed: std::cell::Cell::new(0),
         })
     }
 
@@ -330,12 +331,14 @@ pub enum RunEnd {
     UpstreamSilent(Duration),
 }
 
-/// What [`FrameSubscriber::relay`] did: how it ended, how many frames went through, and the
-/// send that failed, if one did (the caller reports its frames before the error).
+/// What [`FrameSubscriber::relay`] did: how it ended, how many frames went through (and how
+/// many were dropped as malformed), and the send that failed, if one did (the caller reports
+/// its frames before the error).
 #[derive(Debug)]
 pub struct Relayed {
     pub end: RunEnd,
     pub frames: u64,
+    pub malformed: u64,
     pub send_failure: Option<BusError>,
 }
 
@@ -362,11 +365,17 @@ pub struct FrameSubscriber<F: Frame> {
     service: PubSub<F>,
     subscriber: Subscriber<ipc::Service, F, ()>,
     listener: iceoryx2::port::listener::Listener<ipc::Service>,
+    malformed: std::cell::Cell<u64>,
 }
 
 impl<F: Frame> FrameSubscriber<F> {
     pub fn publishers(&self) -> usize {
         self.service.dynamic_config().number_of_publishers()
+    }
+
+    /// Frames dropped so far because they failed [`Frame::validate`].
+    pub fn malformed(&self) -> u64 {
+        self.malformed.get()
     }
 
     /// Blocks until frames arrive and hands each to `on_frame` (with its arrival time on the
@@ -405,6 +414,7 @@ impl<F: Frame> FrameSubscriber<F> {
                             let frame: &F = &sample;
                             if let Err(e) = frame.validate() {
                                 tracing::warn!("dropped a malformed {}: {e}", F::TYPE_NAME);
+                                self.malformed.set(self.malformed.get() + 1);
                                 continue;
                             }
                             if on_frame(frame, now) == Flow::Stop {
@@ -517,6 +527,7 @@ impl<F: Frame> FrameSubscriber<F> {
         Ok(Relayed {
             end,
             frames,
+            malformed: self.malformed(),
             send_failure,
         })
     }

@@ -1,6 +1,6 @@
 //! Labelling a recording: offline (Viterbi), online (the causal filter), or with a fixed lag.
 
-use seeker_frames::TrackFrame;
+use seeker_frames::{MAX_LAG, TrackFrame};
 
 use crate::inference::{Filter, FixedLag, Pair, Unary, viterbi};
 use crate::model::{CrfModel, ModelError};
@@ -33,12 +33,24 @@ impl std::str::FromStr for Decoder {
             "viterbi" => Ok(Decoder::Viterbi),
             "filter" => Ok(Decoder::Filter),
             _ => match s.strip_prefix("lag:").map(str::parse::<usize>) {
-                Some(Ok(n)) if n <= 600 => Ok(Decoder::Lag(n)),
+                Some(Ok(n)) if n <= MAX_LAG => Ok(Decoder::Lag(n)),
                 _ => Err(format!(
-                    "unknown decoder {s:?}: expected \"viterbi\", \"filter\" or \"lag:N\" with N in 0..=600 frames"
+                    "unknown decoder {s:?}: expected \"viterbi\", \"filter\" or \"lag:N\" with N in 0..={MAX_LAG} frames"
                 )),
             },
         }
+    }
+}
+
+/// The look-ahead of a live decoder ("filter" is 0, "lag:N" is N): the live classifier runs
+/// these two; Viterbi needs the whole recording.
+pub fn live_lag(s: &str) -> Result<usize, String> {
+    match s.parse()? {
+        Decoder::Filter => Ok(0),
+        Decoder::Lag(n) => Ok(n),
+        Decoder::Viterbi => Err(format!(
+            "decoder {s:?} is offline only: a live decoder is \"filter\" or \"lag:N\" with N in 0..={MAX_LAG}"
+        )),
     }
 }
 

@@ -31,6 +31,8 @@ pub const MAX_CAMERAS: usize = 4;
 pub const MAX_DETECTIONS: usize = 24;
 /// Observation-function values one [`FeatureFrame`] can carry.
 pub const MAX_OBSERVATIONS: usize = 256;
+/// The longest look-ahead of the classifier's fixed-lag decoder: 10 s at 60 Hz.
+pub const MAX_LAG: usize = 600;
 /// The ground-truth label where none is known (real logs).
 pub const LABEL_UNKNOWN: u8 = u8::MAX;
 
@@ -345,7 +347,7 @@ impl FeatureFrame {
 /// The classifier's answer for one frame.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.LabelFrame.v2")]
+#[type_name("seeker.LabelFrame.v3")]
 pub struct LabelFrame {
     pub header: Header,
     pub t_frame: f64,
@@ -355,9 +357,12 @@ pub struct LabelFrame {
     pub feature_compute_ns: u64,
     /// The decided label, 0..NUM_LABELS.
     pub label: u8,
-    /// Frames of look-ahead of the decoder that produced `label` (0 = causal filter).
-    pub lag: u8,
-    pub _reserved: [u8; 6],
+    pub _reserved: u8,
+    /// Frames of look-ahead of the decoder that produced `label` (0 = causal filter); wide
+    /// enough for every lag the classifier accepts ([`MAX_LAG`]).
+    pub lag: u16,
+    /// Observation functions the feature server computed for this frame (for the report).
+    pub observation_functions: u32,
     pub stamps: StageStamps,
 }
 
@@ -432,8 +437,8 @@ impl_frame!(
 );
 impl_frame!(
     LabelFrame,
-    "seeker.LabelFrame.v2",
-    2,
+    "seeker.LabelFrame.v3",
+    3,
     "labels",
     validate::label_frame
 );

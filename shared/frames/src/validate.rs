@@ -2,7 +2,7 @@
 
 use crate::{
     FeatureFrame, LABEL_UNKNOWN, LabelFrame, MAX_CAMERAS, MAX_DETECTIONS, MAX_OBSERVATIONS,
-    NUM_LABELS, TRACK_COASTING, TrackFrame, VisionFrame,
+    MAX_LAG, NUM_LABELS, TRACK_COASTING, TrackFrame, VisionFrame,
 };
 
 /// A frame whose contents cannot be what a stage wrote.
@@ -15,6 +15,13 @@ pub enum FrameError {
         field: &'static str,
         found: u64,
         max: u64,
+    },
+    #[error("{frame} seq {seq}: {field} is {found}, expected a finite number")]
+    NotFinite {
+        frame: &'static str,
+        seq: u64,
+        field: &'static str,
+        found: f64,
     },
     #[error("{frame} seq {seq}: truth label is {found}, expected 0..{labels} or {unknown} (unknown)", labels = NUM_LABELS, unknown = LABEL_UNKNOWN)]
     BadLabel {
@@ -33,6 +40,23 @@ fn check_label(frame: &'static str, seq: u64, label: u8) -> Result<(), FrameErro
             seq,
             found: label,
         })
+    }
+}
+
+fn check_finite(
+    frame: &'static str,
+    seq: u64,
+    field: &'static str,
+    values: impl IntoIterator<Item = f64>,
+) -> Result<(), FrameError> {
+    match values.into_iter().find(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(found) => Err(FrameError::NotFinite {
+            frame,
+            seq,
+            field,
+            found,
+        }),
     }
 }
 
@@ -75,7 +99,8 @@ pub(crate) fn vision_frame(f: &VisionFrame) -> Result<(), FrameError> {
             MAX_DETECTIONS,
         )?;
     }
-    Ok(())
+    // A detection's own values are the tracker's to judge (it counts the invalid ones).
+    check_finite("VisionFrame", seq, "t_frame", [f.t_frame])
 }
 
 pub(crate) fn track_frame(f: &TrackFrame) -> Result<(), FrameError> {
@@ -90,7 +115,15 @@ pub(crate) fn track_frame(f: &TrackFrame) -> Result<(), FrameError> {
             TRACK_COASTING as usize,
         )?;
     }
-    Ok(())
+    check_finite(
+        "TrackFrame",
+        seq,
+        "a robot's state",
+        f.robots
+            .iter()
+            .flat_map(|r| [r.x, r.y, r.theta, r.vx, r.vy, r.omega].map(f64::from)),
+    )?;
+    check_finite("TrackFrame", seq, "t_frame", [f.t_frame])
 }
 
 pub(crate) fn feature_frame(f: &FeatureFrame) -> Result<(), FrameError> {
@@ -102,11 +135,14 @@ pub(crate) fn feature_frame(f: &FeatureFrame) -> Result<(), FrameError> {
         "num_values",
         f.num_values as u64,
         MAX_OBSERVATIONS,
-    )
+    )?;
+    check_finite("FeatureFrame", seq, "a value", f.values().iter().copied())
 }
 
 pub(crate) fn label_frame(f: &LabelFrame) -> Result<(), FrameError> {
     let seq = f.header.seq;
     check_label("LabelFrame", seq, f.header.truth_seeker)?;
-    check_count("LabelFrame", seq, "label", f.label as u64, NUM_LABELS - 1)
+    check_count("LabelFrame", seq, "label", f.label as u64, NUM_LABELS - 1)?;
+    check_count("LabelFrame", seq, "lag", f.lag as u64, MAX_LAG)?;
+    check_finite("LabelFrame", seq, "a marginal", f.marginals)
 }

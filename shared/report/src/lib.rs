@@ -4,6 +4,8 @@
 
 use std::collections::BTreeMap;
 
+pub mod ledger;
+
 use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
 
@@ -115,7 +117,9 @@ pub fn hop_ns(stamps: &StageStamps) -> [Option<u64>; HOPS.len()] {
 
 const _: () = assert!(NUM_STAGES == 4);
 
-/// What the classifier accumulates as labels leave it.
+/// What the classifier accumulates as labels leave it. Everything it counts is read off the
+/// labels themselves, so the same statistics can be rebuilt from the labels a run published
+/// (its [`ledger`]), across restarts of the classifier.
 #[derive(Debug, Clone, Default)]
 pub struct ClassifierStats {
     pub classified: u64,
@@ -129,11 +133,22 @@ pub struct ClassifierStats {
     pub hops: [Recorder; HOPS.len()],
     pub feature_compute: Recorder,
     pub observation_functions: u32,
+    /// The end-of-stream frame's sequence number, once it has been labelled.
+    pub end_of_stream_seq: Option<u64>,
     next_seq: Option<u64>,
 }
 
 impl ClassifierStats {
-    /// Counts the sequence number of an arriving frame: gaps are lost frames.
+    /// The statistics of labels already published (a restarted classifier resumes from them).
+    pub fn from_labels<'a>(labels: impl IntoIterator<Item = &'a LabelFrame>) -> Self {
+        let mut stats = Self::default();
+        for label in labels {
+            stats.record(label);
+        }
+        stats
+    }
+
+    /// Counts the sequence number of a labelled frame: gaps are lost frames.
     pub fn saw_seq(&mut self, seq: u64) {
         let expected = self.next_seq.unwrap_or(0);
         if seq > expected {
@@ -142,9 +157,16 @@ impl ClassifierStats {
         self.next_seq = Some(seq.max(expected.saturating_sub(1)) + 1);
     }
 
-    /// Records a label as it is published: `now_ns` is its publication time.
-    pub fn record(&mut self, label: &LabelFrame, now_ns: u64) {
+    /// Records a label as it is published (its classifier stamp is its publication time).
+    pub fn record(&mut self, label: &LabelFrame) {
+        self.saw_seq(label.header.seq);
         self.classified += 1;
+        self.feature_compute.record_ns(label.feature_compute_ns);
+        self.observation_functions = label.observation_functions;
+        if label.header.end_of_stream() {
+            self.end_of_stream_seq = Some(label.header.seq);
+        }
+        let now_ns = label.stamps.published_ns[Stage::Classifier as usize];
         let capture = label.header.t_capture_ns;
         if capture > 0 && now_ns >= capture {
             let e2e = now_ns - capture;
@@ -208,9 +230,34 @@ pub struct Latencies {
     pub per_hop: BTreeMap<String, Quantiles>,
 }
 
+/// One restart of a crashed service, as the report lists it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RestartRecord {
+    pub service: String,
+    /// How the incarnation ended: "signal 9", "exit code 101".
+    pub cause: String,
+    /// From the supervisor seeing the crash to the first frame out of the new incarnation
+    /// (`None`: no frame came out again before the run ended).
+    pub downtime_ms: Option<f64>,
+    /// Frames missing at the classifier between the last frame it labelled before the crash and
+    /// the first after it (the recorder: frames missing from the recording over its outage).
+    pub frames_lost: u64,
+}
+
+/// How the run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    Ok,
+    Failed,
+}
+
 /// The run's report. Field names are fixed: tools read them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PipelineReport {
+    /// `ok`, or `failed` with the reason in `error`: the report is written either way.
+    pub status: RunStatus,
+    pub error: Option<String>,
     pub frames_published: u64,
     pub frames_classified: u64,
     pub frames_lost: u64,
@@ -231,6 +278,10 @@ pub struct PipelineReport {
     pub frames_per_second: f64,
     /// Restarts per service.
     pub restarts_by_service: BTreeMap<String, u64>,
+    /// One entry per restart, in order.
+    pub restart_log: Vec<RestartRecord>,
+    /// Frames a stage dropped as malformed (bad counts, non-finite values), per service.
+    pub malformed_frames: BTreeMap<String, u64>,
 }
 
 impl PipelineReport {
@@ -242,6 +293,8 @@ impl PipelineReport {
         context: ReportContext,
     ) -> Self {
         Self {
+            status: RunStatus::Ok,
+            error: None,
             frames_published,
             frames_classified: classifier.frames_classified,
             frames_lost: frames_published.saturating_sub(classifier.frames_classified),
@@ -262,13 +315,25 @@ impl PipelineReport {
             wall_seconds: context.wall_seconds,
             frames_per_second: classifier.frames_classified as f64 / context.wall_seconds.max(1e-9),
             restarts_by_service,
+            restart_log: Vec::new(),
+            malformed_frames: BTreeMap::new(),
         }
+    }
+
+    /// Marks the run failed, with its reason.
+    pub fn failed(mut self, error: String) -> Self {
+        self.status = RunStatus::Failed;
+        self.error = Some(error);
+        self
     }
 
     /// The short human-readable table the supervisor prints.
     pub fn table(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
+        if let Some(e) = &self.error {
+            let _ = writeln!(s, "RUN FAILED: {e}");
+        }
         let _ = writeln!(
             s,
             "source {} · model {} · decoder {} · rate {} · {:.1} s",
@@ -322,6 +387,19 @@ impl PipelineReport {
             .map(|(k, v)| format!("{k} {v:.2}"))
             .collect();
         let _ = writeln!(s, "cpu seconds: {}", cpu.join(", "));
+        for r in &self.restart_log {
+            let downtime = r
+                .downtime_ms
+                .map_or("no frame out again".to_string(), |d| format!("down {d:.0} ms"));
+            let _ = writeln!(
+                s,
+                "restart: {} ({}), {downtime}, {} frames lost",
+                r.service, r.cause, r.frames_lost
+            );
+        }
+        for (service, n) in &self.malformed_frames {
+            let _ = writeln!(s, "malformed frames dropped by {service}: {n}");
+        }
         s
     }
 }
@@ -359,9 +437,12 @@ mod tests {
         let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
         label.header = Header::new(0, 1_000, 1);
         label.label = 1;
-        s.record(&label, 1_000 + 50_000);
+        label.stamps.published_ns[Stage::Classifier as usize] = 1_000 + 50_000;
+        s.record(&label);
         label.label = 2;
-        s.record(&label, 1_000 + DEADLINE_NS + 1);
+        label.header.seq = 1;
+        label.stamps.published_ns[Stage::Classifier as usize] = 1_000 + DEADLINE_NS + 1;
+        s.record(&label);
         assert_eq!(s.deadline_misses, 1);
         assert_eq!(s.online_error_rate(), Some(0.5));
         assert!((s.end_to_end.quantiles_us().p50 - 50.0).abs() < 0.1);

@@ -4,6 +4,7 @@
 
 use std::io::Write;
 
+pub mod bounds;
 mod rate;
 pub use rate::{Rate, sleep_until};
 

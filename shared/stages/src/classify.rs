@@ -95,14 +95,12 @@ impl ClassifierStage {
         emit: &mut dyn FnMut(&LabelFrame),
     ) -> Result<(), ModelError> {
         self.scorer.check_frame(frame)?;
-        self.stats.saw_seq(frame.header.seq);
-        self.stats.feature_compute.record_ns(frame.compute_ns);
-        self.stats.observation_functions = frame.num_values;
         let mut stamps = frame.stamps;
         stamps.received_ns[Stage::Classifier as usize] = arrived_ns;
         let (unary, pair) = self.scorer.potentials(frame.values())?;
         let end = frame.header.end_of_stream();
-        let lag = self.lag as u8;
+        let lag = self.lag as u16;
+        let functions = frame.num_values;
         match &mut self.decider {
             Decider::Filter(filter) => {
                 let belief = filter.step(&unary, &pair);
@@ -113,6 +111,7 @@ impl ClassifierStage {
                     frame.compute_ns,
                     belief,
                     0,
+                    functions,
                 );
                 publish(&mut self.stats, label, emit);
             }
@@ -141,7 +140,7 @@ impl ClassifierStage {
                     if end && k + 1 == last {
                         header.flags |= FLAG_END_OF_STREAM;
                     }
-                    let label = make_label(header, stamps, t, ns, m, lag);
+                    let label = make_label(header, stamps, t, ns, m, lag, functions);
                     publish(&mut self.stats, label, emit);
                 }
             }
@@ -156,7 +155,8 @@ fn make_label(
     t_frame: f64,
     compute_ns: u64,
     marginals: Unary,
-    lag: u8,
+    lag: u16,
+    observation_functions: u32,
 ) -> LabelFrame {
     let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
     label.header = header;
@@ -165,14 +165,14 @@ fn make_label(
     label.feature_compute_ns = compute_ns;
     label.label = argmax(&marginals);
     label.lag = lag;
+    label.observation_functions = observation_functions;
     label.stamps = stamps;
     label
 }
 
 fn publish(stats: &mut ClassifierStats, mut label: LabelFrame, emit: &mut dyn FnMut(&LabelFrame)) {
-    let now = monotonic_ns();
-    label.stamps.published_ns[Stage::Classifier as usize] = now;
-    stats.record(&label, now);
+    label.stamps.published_ns[Stage::Classifier as usize] = monotonic_ns();
+    stats.record(&label);
     emit(&label);
 }
 

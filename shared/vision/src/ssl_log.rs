@@ -47,6 +47,16 @@ pub enum SslLogError {
         size: i64,
         remaining: usize,
     },
+    #[error(
+        "record {index} at byte {offset}: size {size} is not a record size (expected 0 to {MAX_RECORD_BYTES} bytes)"
+    )]
+    BadRecordSize { index: usize, offset: usize, size: i32 },
+    #[error("record {index} at byte {offset}: cannot read: {detail}")]
+    Io {
+        index: usize,
+        offset: usize,
+        detail: String,
+    },
     #[error("record {index} at byte {offset} (type {message_type}): bad protobuf: {source}")]
     Protobuf {
         index: usize,
@@ -103,73 +113,221 @@ pub struct SslLog {
     pub field_size_mm: Option<(f64, f64)>,
 }
 
-/// Decodes a whole log held in memory.
-pub fn parse(bytes: &[u8]) -> Result<SslLog, SslLogError> {
-    let magic_len = bytes.len().min(MAGIC.len());
-    if bytes[..magic_len] != MAGIC[..magic_len] {
-        return Err(bad_magic(bytes));
-    }
-    if bytes.len() < 16 {
-        return Err(SslLogError::ShortHeader { len: bytes.len() });
-    }
-    let version = i32::from_be_bytes(bytes[12..16].try_into().expect("4 bytes"));
-    if version != SUPPORTED_VERSION {
-        return Err(SslLogError::UnsupportedVersion { found: version });
+/// One record of a log: where it starts, its type, receive time and protobuf body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    pub index: usize,
+    pub offset: usize,
+    pub message_type: i32,
+    pub receive_ns: i64,
+    pub body: Vec<u8>,
+}
+
+/// Reads a log's records one at a time from any byte stream (a file, a gzip decoder), holding
+/// only the current record: a 1 GB match log needs no more memory than its largest record.
+pub struct Records<R: std::io::Read> {
+    reader: R,
+    offset: usize,
+    index: usize,
+    done: bool,
+}
+
+/// No record of a real log comes near this; a larger size is a corrupt header.
+pub const MAX_RECORD_BYTES: i32 = 16 << 20;
+
+impl<R: std::io::Read> Records<R> {
+    /// Checks the file header (magic and version) and positions at the first record.
+    pub fn new(mut reader: R) -> Result<Self, SslLogError> {
+        let mut head = [0u8; 16];
+        let n = read_up_to(&mut reader, &mut head).map_err(io_error(0, 0))?;
+        let magic_len = n.min(MAGIC.len());
+        if head[..magic_len] != MAGIC[..magic_len] {
+            return Err(bad_magic(&head[..n]));
+        }
+        if n < 16 {
+            return Err(SslLogError::ShortHeader { len: n });
+        }
+        let version = i32::from_be_bytes(head[12..16].try_into().expect("4 bytes"));
+        if version != SUPPORTED_VERSION {
+            return Err(SslLogError::UnsupportedVersion { found: version });
+        }
+        Ok(Self {
+            reader,
+            offset: 16,
+            index: 0,
+            done: false,
+        })
     }
 
-    let mut log = SslLog::default();
-    let mut seen = HashSet::new();
-    let mut offset = 16;
-    let mut index = 0;
-    while offset < bytes.len() {
-        let remaining = bytes.len() - offset;
-        if remaining < 16 {
+    fn read_record(&mut self) -> Result<Option<Record>, SslLogError> {
+        let (index, offset) = (self.index, self.offset);
+        let mut head = [0u8; 16];
+        let n = read_up_to(&mut self.reader, &mut head).map_err(io_error(index, offset))?;
+        if n == 0 {
+            return Ok(None);
+        }
+        if n < 16 {
             return Err(SslLogError::RecordHeaderPastEof {
                 index,
                 offset,
-                remaining,
+                remaining: n,
             });
         }
-        let receive_ns = i64::from_be_bytes(bytes[offset..offset + 8].try_into().expect("8"));
-        let message_type =
-            i32::from_be_bytes(bytes[offset + 8..offset + 12].try_into().expect("4"));
-        let size = i32::from_be_bytes(bytes[offset + 12..offset + 16].try_into().expect("4"));
-        let body_start = offset + 16;
-        if size < 0 || size as usize > bytes.len() - body_start {
+        let receive_ns = i64::from_be_bytes(head[0..8].try_into().expect("8"));
+        let message_type = i32::from_be_bytes(head[8..12].try_into().expect("4"));
+        let size = i32::from_be_bytes(head[12..16].try_into().expect("4"));
+        if !(0..=MAX_RECORD_BYTES).contains(&size) {
+            return Err(SslLogError::BadRecordSize {
+                index,
+                offset,
+                size,
+            });
+        }
+        let mut body = vec![0u8; size as usize];
+        let got = read_up_to(&mut self.reader, &mut body).map_err(io_error(index, offset))?;
+        if got < body.len() {
             return Err(SslLogError::RecordPastEof {
                 index,
                 offset,
                 size: size as i64,
-                remaining: bytes.len() - body_start,
+                remaining: got,
             });
         }
-        let body = &bytes[body_start..body_start + size as usize];
-        *log.records_by_type.entry(message_type).or_default() += 1;
-        if message_type == TYPE_VISION_2010 || message_type == TYPE_VISION_2014 {
-            let ctx = RecordContext {
-                index,
-                offset,
-                message_type,
-            };
-            let wrapper = decode_wrapper(body, receive_ns, &ctx, &mut log.detections_without_id)?;
-            if let Some(size) = wrapper.field_size {
-                log.field_size_mm = Some(size);
-            }
-            match wrapper.detection {
-                Some(frame) => {
-                    if seen.insert((frame.camera_id, frame.frame_number)) {
-                        log.frames.push(frame);
-                    } else {
-                        log.duplicates += 1;
-                    }
-                }
-                None => log.wrappers_without_detection += 1,
-            }
+        self.offset += 16 + body.len();
+        self.index += 1;
+        Ok(Some(Record {
+            index,
+            offset,
+            message_type,
+            receive_ns,
+            body,
+        }))
+    }
+}
+
+impl<R: std::io::Read> Iterator for Records<R> {
+    type Item = Result<Record, SslLogError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
         }
-        offset = body_start + size as usize;
-        index += 1;
+        let next = self.read_record().transpose();
+        if !matches!(next, Some(Ok(_))) {
+            self.done = true;
+        }
+        next
+    }
+}
+
+/// Fills `buf` as far as the stream goes; fewer bytes only at its end.
+fn read_up_to(reader: &mut impl std::io::Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match reader.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}
+
+fn io_error(index: usize, offset: usize) -> impl FnOnce(std::io::Error) -> SslLogError {
+    move |e| SslLogError::Io {
+        index,
+        offset,
+        detail: e.to_string(),
+    }
+}
+
+/// What starts every gzip stream.
+const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
+
+/// Opens a log file, `.log` or gzipped (`.log.gz`, told by its first bytes, not its name), as a
+/// buffered stream of the log's bytes.
+pub fn open(path: &std::path::Path) -> std::io::Result<Box<dyn std::io::Read + Send>> {
+    use std::io::BufRead;
+    let mut file = std::io::BufReader::with_capacity(1 << 16, std::fs::File::open(path)?);
+    let gzipped = file.fill_buf()?.starts_with(&GZIP_MAGIC);
+    Ok(if gzipped {
+        Box::new(std::io::BufReader::with_capacity(
+            1 << 16,
+            flate2::bufread::MultiGzDecoder::new(file),
+        ))
+    } else {
+        Box::new(file)
+    })
+}
+
+/// Whether a file is an SSL log (plain or gzipped): its bytes start with the log's magic.
+pub fn is_ssl_log(path: &std::path::Path) -> std::io::Result<bool> {
+    let mut head = [0u8; 12];
+    let n = read_up_to(&mut open(path)?, &mut head)?;
+    Ok(head[..n] == MAGIC[..])
+}
+
+/// Decodes a whole log held in memory.
+pub fn parse(bytes: &[u8]) -> Result<SslLog, SslLogError> {
+    read(bytes)
+}
+
+/// Decodes a whole log from a stream (the records are read one at a time; the camera frames
+/// are kept).
+pub fn read(reader: impl std::io::Read) -> Result<SslLog, SslLogError> {
+    let mut log = SslLog::default();
+    let mut seen = HashSet::new();
+    for record in Records::new(reader)? {
+        let record = record?;
+        *log.records_by_type.entry(record.message_type).or_default() += 1;
+        let Some(wrapper) = decode_vision_record(&record, &mut log.detections_without_id)? else {
+            continue;
+        };
+        if let Some(size) = wrapper.field_size {
+            log.field_size_mm = Some(size);
+        }
+        match wrapper.detection {
+            Some(frame) => {
+                if seen.insert((frame.camera_id, frame.frame_number)) {
+                    log.frames.push(frame);
+                } else {
+                    log.duplicates += 1;
+                }
+            }
+            None => log.wrappers_without_detection += 1,
+        }
     }
     Ok(log)
+}
+
+/// The field size of the first geometry message, reading no further than it (the supervisor
+/// tunes the tracker with it before the replay reads the whole log).
+pub fn field_size(reader: impl std::io::Read) -> Result<Option<(f64, f64)>, SslLogError> {
+    let mut without_id = 0;
+    for record in Records::new(reader)? {
+        if let Some(size) = decode_vision_record(&record?, &mut without_id)?
+            .and_then(|w| w.field_size)
+        {
+            return Ok(Some(size));
+        }
+    }
+    Ok(None)
+}
+
+/// A vision record's wrapper packet; `None` for the other message types.
+fn decode_vision_record(
+    record: &Record,
+    without_id: &mut usize,
+) -> Result<Option<Wrapper>, SslLogError> {
+    if record.message_type != TYPE_VISION_2010 && record.message_type != TYPE_VISION_2014 {
+        return Ok(None);
+    }
+    let ctx = RecordContext {
+        index: record.index,
+        offset: record.offset,
+        message_type: record.message_type,
+    };
+    decode_wrapper(&record.body, record.receive_ns, &ctx, without_id).map(Some)
 }
 
 fn bad_magic(bytes: &[u8]) -> SslLogError {
@@ -637,8 +795,53 @@ mod tests {
         bytes.extend_from_slice(&(-3i32).to_be_bytes());
         assert!(matches!(
             parse(&bytes).unwrap_err(),
-            SslLogError::RecordPastEof { size: -3, .. }
+            SslLogError::BadRecordSize { size: -3, .. }
         ));
+        // A size no record has is refused before anything is allocated for it.
+        let n = bytes.len();
+        bytes[n - 4..].copy_from_slice(&i32::MAX.to_be_bytes());
+        assert!(matches!(
+            parse(&bytes).unwrap_err(),
+            SslLogError::BadRecordSize { .. }
+        ));
+    }
+
+    #[test]
+    fn a_gzipped_log_reads_as_the_plain_one() {
+        use std::io::Write;
+        let bytes = log_file(&[(TYPE_VISION_2014, wrapper(0, 1, 1.0, &[robot(3, 1.0)]))]);
+        let dir = tempfile::tempdir().unwrap();
+        let (plain, gz) = (dir.path().join("a.log"), dir.path().join("a.log.gz"));
+        std::fs::write(&plain, &bytes).unwrap();
+        let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        enc.write_all(&bytes).unwrap();
+        std::fs::write(&gz, enc.finish().unwrap()).unwrap();
+        for p in [&plain, &gz] {
+            assert!(is_ssl_log(p).unwrap());
+            let log = read(open(p).unwrap()).unwrap();
+            assert_eq!(log.frames.len(), 1, "{}", p.display());
+        }
+        let mut cut = std::fs::read(&gz).unwrap();
+        cut.truncate(cut.len() / 2);
+        std::fs::write(&gz, cut).unwrap();
+        let e = read(open(&gz).unwrap()).unwrap_err().to_string();
+        assert!(e.contains("record 0"), "{e}");
+    }
+
+    #[test]
+    fn the_field_size_is_read_without_reading_past_its_record() {
+        let mut geometry = Vec::new();
+        let mut field = Vec::new();
+        encode::uint(&mut field, 1, 4000);
+        encode::uint(&mut field, 2, 3500);
+        let mut data = Vec::new();
+        encode::bytes(&mut data, 1, &field);
+        encode::bytes(&mut geometry, 2, &data);
+        let mut bytes = log_file(&[(TYPE_REFEREE_2013, vec![0; 4]), (TYPE_VISION_2014, geometry)]);
+        // Garbage after the geometry: never read.
+        bytes.extend_from_slice(&[0xff; 9]);
+        assert_eq!(field_size(&bytes[..]).unwrap(), Some((4000.0, 3500.0)));
+        assert!(parse(&bytes).is_err());
     }
 
     #[test]

@@ -55,13 +55,8 @@ pub fn run(args: Args) -> Result<()> {
             "`seeker run` runs the in-process twin: pass --in-process (deploy/pipeline.sh runs the four processes)"
         );
     }
-    let lag = match args.decoder.as_str() {
-        "filter" => 0,
-        d => match d.strip_prefix("lag:").map(str::parse::<usize>) {
-            Some(Ok(n)) if n <= 600 => n,
-            _ => bail!("--decoder expects \"filter\" or \"lag:N\", found {d:?}"),
-        },
-    };
+    let lag = seeker_crf::decode::live_lag(&args.decoder)
+        .map_err(|e| anyhow::anyhow!("--decoder: {e}"))?;
     let model = seeker_crf::file::load(&args.model)?;
     let kind: SourceKind = args.world.parse().map_err(anyhow::Error::msg)?;
     let (source, tracker) = if args.source == "live" {
