@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use seeker_frames::LabelFrame;
 use seeker_record::Recording;
-use seeker_system::{children, failed, ok, report, seeker, supervisor};
+use seeker_system::{children, failed, ok, report, run_files, seeker, supervisor};
 
 fn u(v: &serde_json::Value, key: &str) -> u64 {
     v[key]
@@ -209,18 +209,19 @@ fn a_corrupt_recording_ends_the_run_with_a_clear_error_and_nothing_left_behind()
     std::fs::write(d.join("cut.mcap"), &bytes[..bytes.len() / 2]).unwrap();
     let source = format!("replay:{}", d.join("cut.mcap").display());
     let started = Instant::now();
-    let out = supervisor(&["--source", &source, "--json"])
-        .wait_with_output()
-        .unwrap();
+    let child = supervisor(&["--source", &source, "--json"]);
+    let pid = child.id();
+    let out = child.wait_with_output().unwrap();
     let err = failed(&out);
+    // Found while the run is planned, before any service starts.
     assert!(
-        err.contains("replay: error") && err.contains("corrupt or truncated"),
+        err.contains("pipeline: error:")
+            && err.contains("cut.mcap")
+            && err.contains("corrupt or truncated"),
         "{err}"
     );
-    assert!(
-        err.contains("pipeline: error: replay ended before it was ready"),
-        "{err}"
-    );
+    assert!(!err.contains("ready"), "nothing was started: {err}");
+    assert_eq!(run_files(pid), Vec::<std::path::PathBuf>::new());
     assert!(
         started.elapsed() < Duration::from_secs(20),
         "shut down promptly"

@@ -151,3 +151,23 @@ pub fn children(pid: u32) -> Vec<(u32, String)> {
     }
     out
 }
+
+/// Files of the runs of supervisor `pid` still on the machine: its iceoryx2 shared memory and
+/// its run directory (with iceoryx2's bookkeeping inside).
+pub fn run_files(pid: u32) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let scan = |dir: &Path, prefix: &str, found: &mut Vec<PathBuf>| {
+        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+            if e.file_name().to_string_lossy().starts_with(prefix) {
+                found.push(e.path());
+            }
+        }
+    };
+    scan(Path::new("/dev/shm"), &format!("sk{pid}x"), &mut found);
+    scan(
+        &std::env::temp_dir(),
+        &format!("seeker-run-{pid}x"),
+        &mut found,
+    );
+    found
+}

@@ -1,5 +1,8 @@
 //! `recorder`: subscribes to any of the four frame services and writes them to an MCAP
-//! recording, one channel per frame type, until each stream ends (or SIGTERM).
+//! recording, one channel per frame type, until each stream ends (or SIGTERM). Frames go to
+//! the file unchunked and reach the kernel as soon as no other frame is waiting, so a killed
+//! recorder loses nothing it wrote; a restarted one (`--segment N`) continues in the next
+//! segment file and never truncates the earlier ones.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -11,7 +14,7 @@ use crossbeam_channel::Sender;
 
 use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
 use seeker_frames::{FeatureFrame, Frame, LabelFrame, TrackFrame, VisionFrame};
-use seeker_record::{Metadata, RecordingWriter};
+use seeker_record::{Metadata, RecordingWriter, segment_path};
 
 #[derive(Parser)]
 #[command(name = "recorder", version, about = "Record frame services to MCAP")]
@@ -23,6 +26,10 @@ struct Args {
     topics: String,
     #[arg(long)]
     out: PathBuf,
+    /// Write segment N of the recording: `OUT` is segment 0, `OUT` with `.N` before its
+    /// extension is segment N (the supervisor passes it to a restarted recorder).
+    #[arg(long, default_value_t = 0)]
+    segment: u32,
     #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
     give_up_s: f64,
 }
@@ -98,11 +105,16 @@ fn run(args: Args) -> Result<()> {
     let metadata: Metadata = [
         ("kind", "recording".to_string()),
         ("topics", args.topics.clone()),
+        ("segment", args.segment.to_string()),
     ]
     .into_iter()
     .map(|(k, v)| (k.to_string(), v))
     .collect();
-    let mut writer = RecordingWriter::create(&args.out, &metadata)?;
+    let out = segment_path(&args.out, args.segment);
+    if args.segment > 0 && out.exists() {
+        bail!("segment {} exists already: {}", args.segment, out.display());
+    }
+    let mut writer = RecordingWriter::create_live(&out, &metadata)?;
     let (tx, rx) = crossbeam_channel::bounded::<Item>(4096);
     let (ready_tx, ready_rx) = crossbeam_channel::unbounded();
     let give_up = Duration::from_secs_f64(args.give_up_s);
@@ -146,6 +158,10 @@ fn run(args: Args) -> Result<()> {
             }
         }
         written += 1;
+        // Batches only what is already waiting: at 60 Hz every frame is flushed as it comes.
+        if rx.is_empty() {
+            writer.flush()?;
+        }
     }
     writer.finish()?;
     for t in threads {

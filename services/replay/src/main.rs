@@ -4,7 +4,7 @@
 //! pace, a fixed rate, or as fast as the pipeline takes them. Frames are restamped on the
 //! monotonic clock as they leave; the last is marked end-of-stream.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -17,6 +17,8 @@ use seeker_frames::{
 };
 use seeker_record::Recording;
 use seeker_service::{Rate, sleep_until};
+use seeker_supervise::source::{self, Source, VisionFile};
+use seeker_vision::ssl_log;
 
 #[derive(Parser)]
 #[command(
@@ -56,25 +58,20 @@ enum Frames {
     Track(Vec<TrackFrame>),
 }
 
-/// Reads and checks the whole recording before anything is published.
-fn load(path: &PathBuf, tracks: bool) -> Result<Frames> {
-    use std::io::Read;
-    let mut head = [0u8; 12];
-    let n = std::fs::File::open(path)
-        .and_then(|mut f| f.read(&mut head))
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    if head[..n].starts_with(b"SSL_LOG_FILE") {
-        let bytes = std::fs::read(path)?;
-        let log =
-            seeker_vision::ssl_log::parse(&bytes).with_context(|| format!("{}", path.display()))?;
-        return Ok(Frames::Vision(log.vision_frames().0));
-    }
-    let rec = Recording::open(path)?;
-    if rec.has::<VisionFrame>() && !tracks {
-        Ok(Frames::Vision(rec.frames()?))
-    } else {
-        Ok(Frames::Track(rec.frames()?))
-    }
+/// Reads and checks the whole recording before anything is published. What the file is, is
+/// decided where the supervisor and `seeker run` decide it.
+fn load(path: &Path, tracks: bool) -> Result<Frames> {
+    Ok(match source::replay_file(path, tracks)? {
+        Source::ReplayVision {
+            kind: VisionFile::SslLog { .. },
+            ..
+        } => {
+            let log = ssl_log::read_path(path).with_context(|| format!("{}", path.display()))?;
+            Frames::Vision(log.vision_frames().0)
+        }
+        Source::ReplayVision { .. } => Frames::Vision(Recording::open(path)?.frames()?),
+        _ => Frames::Track(Recording::open(path)?.frames()?),
+    })
 }
 
 fn publish<F: Frame>(

@@ -9,54 +9,18 @@ use anyhow::{Context, Result};
 use crossbeam_channel::Sender;
 
 use seeker_service::{Line, parse_line};
+use seeker_supervise::{Ending, ServiceSpec};
 
-/// How a service is started.
-#[derive(Debug, Clone)]
-pub struct Spec {
-    pub name: &'static str,
-    pub args: Vec<String>,
-    /// The source: started last, stopped first.
-    pub is_source: bool,
-}
-
-/// Something a service printed, or its end.
+/// Something a service printed.
 #[derive(Debug)]
 pub struct Message {
     pub service: &'static str,
     pub line: Line,
 }
 
-/// How a process ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Ending {
-    Exited(i32),
-    Signalled(i32),
-}
-
-impl Ending {
-    /// Killed, or a panic: worth a restart. An error exit (1) is the service's considered
-    /// answer (bad input, say) and a restart would only repeat it.
-    pub fn is_crash(self) -> bool {
-        matches!(self, Ending::Signalled(_) | Ending::Exited(101))
-    }
-
-    pub fn is_clean(self) -> bool {
-        self == Ending::Exited(0)
-    }
-}
-
-impl std::fmt::Display for Ending {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Ending::Exited(c) => write!(f, "exit code {c}"),
-            Ending::Signalled(s) => write!(f, "signal {s}"),
-        }
-    }
-}
-
 /// A running (or ended) incarnation of a service.
 pub struct Running {
-    pub spec: Spec,
+    pub spec: ServiceSpec,
     pub pid: i32,
     pub incarnation: u32,
     pub ended: Option<Ending>,
@@ -66,18 +30,31 @@ pub struct Running {
 }
 
 impl Running {
+    /// Starts incarnation `incarnation` of `spec` with `args` (the spec's command for it).
     pub fn spawn(
-        spec: Spec,
+        spec: ServiceSpec,
+        args: &[String],
         bin_dir: &Path,
         env: &[(String, String)],
         incarnation: u32,
         lines: Sender<Message>,
         cpu_so_far: f64,
     ) -> Result<Running> {
+        use std::os::unix::process::CommandExt;
         let program = bin_dir.join(spec.name);
-        let mut child = Command::new(&program)
-            .args(&spec.args)
-            .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
+        let mut command = Command::new(&program);
+        command
+            .args(args)
+            .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())));
+        // SAFETY: prctl in the forked child before exec, async-signal-safe. A supervisor that
+        // dies (even by SIGKILL) takes its services with it: they get SIGTERM and end.
+        unsafe {
+            command.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                Ok(())
+            });
+        }
+        let mut child = command
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())

@@ -3,27 +3,32 @@
 //! reader exists, waits for each to say it is ready, restarts a crashed one with backoff,
 //! ends the run by the source's end-of-stream (or Ctrl-C: the source is stopped first and the
 //! rest drain), stops stragglers with SIGTERM then SIGKILL, removes the run's iceoryx2 files,
-//! and prints the report.
+//! and writes the report — whether the run succeeded or not. The decisions (plan, restart
+//! policy, validation, the restart log) are `seeker_supervise`'s; this is the shell that
+//! spawns, watches and stops processes.
 
 mod child;
-mod config;
+mod recording;
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow};
 use clap::Parser;
 
 use seeker_bus::{BusArgs, Delivery, cleanup_run, leftover_files};
-use seeker_report::{ClassifierSummary, PipelineReport, ReportContext};
+use seeker_frames::monotonic_ns;
+use seeker_report::{ClassifierStats, PipelineReport, ReportContext, ledger};
 use seeker_service::{Line, Rate, field};
+use seeker_supervise::plan::CLASSIFIER;
+use seeker_supervise::restarts::{Crash, restart_log};
+use seeker_supervise::{Overrides, Resume, Role, RunId, RunPlan, Verdict, config, run_id};
 
-use child::{Message, Running, Spec};
-use config::Source;
+use child::{Message, Running};
 
 #[derive(Parser)]
 #[command(
@@ -38,7 +43,7 @@ struct Args {
     /// Seconds to run (0: until Ctrl-C).
     #[arg(long)]
     seconds: Option<f64>,
-    /// "live" or "replay:FILE" (an MCAP recording or an SSL_LOG_FILE).
+    /// "live" or "replay:FILE" (an MCAP recording or an SSL_LOG_FILE, plain or gzipped).
     #[arg(long)]
     source: Option<String>,
     /// The live world: "sim" or "vision".
@@ -71,7 +76,22 @@ struct Args {
     json: bool,
 }
 
-const CLASSIFIER: &str = "crf-classifier";
+impl Args {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            seconds: self.seconds,
+            source: self.source.clone(),
+            world: self.world.clone(),
+            seed: self.seed,
+            rate: self.rate.clone(),
+            model: self.model.clone(),
+            decoder: self.decoder.clone(),
+            report: self.report.clone(),
+            record: self.record.clone(),
+            record_topics: self.record_topics.clone(),
+        }
+    }
+}
 
 fn main() -> ExitCode {
     seeker_service::init_logging("supervisor");
@@ -82,178 +102,6 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-struct Plan {
-    specs: Vec<Spec>,
-    source: Source,
-    rate: Rate,
-    seconds: f64,
-    model: PathBuf,
-    decoder: String,
-    report: Option<PathBuf>,
-}
-
-fn plan(args: &Args) -> Result<(Plan, config::SuperviseConfig, PathBuf)> {
-    let file = config::load(&args.config)?;
-    let run = file.run;
-    let seconds = args.seconds.unwrap_or(run.seconds);
-    if !(seconds.is_finite() && seconds >= 0.0) {
-        bail!("--seconds must be ≥ 0, found {seconds}");
-    }
-    let world = args.world.clone().unwrap_or(run.world);
-    let source = config::source(args.source.as_deref().unwrap_or(&run.source), &world)?;
-    let rate_text = args.rate.clone().unwrap_or(run.rate);
-    let rate: Rate = rate_text
-        .parse()
-        .map_err(|e: String| anyhow::anyhow!("--rate: {e}"))?;
-    let model = args.model.clone().unwrap_or(run.model);
-    if !model.exists() {
-        bail!(
-            "model {} not found (models/make-default.sh makes the default)",
-            model.display()
-        );
-    }
-    let decoder = args.decoder.clone().unwrap_or(run.decoder);
-    let report = args
-        .report
-        .clone()
-        .or((!run.report.is_empty()).then(|| PathBuf::from(&run.report)));
-    let record = args
-        .record
-        .clone()
-        .or((!run.record.is_empty()).then(|| PathBuf::from(&run.record)));
-    let topics = args.record_topics.clone().unwrap_or(run.record_topics);
-    let seed = args.seed.unwrap_or(run.seed);
-    let sup = file.supervise;
-    let give_up = format!("{}", sup.upstream_give_up_s);
-    let run_dir = std::env::temp_dir().join(format!(
-        "seeker-run-{}-{}",
-        std::process::id(),
-        seeker_frames::monotonic_ns() % 1_000_000_000
-    ));
-    let model_arg = model.display().to_string();
-
-    let mut specs = vec![
-        Spec {
-            name: CLASSIFIER,
-            args: vec![
-                "--model".into(),
-                model_arg.clone(),
-                "--decoder".into(),
-                decoder.clone(),
-                "--report".into(),
-                run_dir.join("classifier.json").display().to_string(),
-                "--give-up-s".into(),
-                give_up.clone(),
-            ],
-            is_source: false,
-        },
-        Spec {
-            name: "feature-server",
-            args: vec![
-                "--model".into(),
-                model_arg,
-                "--give-up-s".into(),
-                give_up.clone(),
-            ],
-            is_source: false,
-        },
-    ];
-    match &source {
-        Source::Live { world } => specs.push(Spec {
-            name: "ekf-tracker",
-            args: vec![
-                "--tracker".into(),
-                if world == "sim" { "truth" } else { "ekf" }.into(),
-                "--give-up-s".into(),
-                give_up.clone(),
-            ],
-            is_source: false,
-        }),
-        Source::ReplayVision { ssl_field, .. } => {
-            let mut a = vec!["--give-up-s".to_string(), give_up.clone()];
-            if let Some((l, w)) = ssl_field {
-                a.extend(["--ssl-field".to_string(), format!("{l}x{w}")]);
-            }
-            specs.push(Spec {
-                name: "ekf-tracker",
-                args: a,
-                is_source: false,
-            });
-        }
-        Source::ReplayTracks { .. } => {}
-    }
-    if let Some(out) = &record {
-        specs.push(Spec {
-            name: "recorder",
-            args: vec![
-                "--topics".into(),
-                topics,
-                "--out".into(),
-                out.display().to_string(),
-                "--give-up-s".into(),
-                give_up.clone(),
-            ],
-            is_source: false,
-        });
-    }
-    specs.push(match &source {
-        Source::Live { world } => {
-            let frames = match rate {
-                Rate::Hz(hz) => (seconds * hz).round() as u64,
-                Rate::Max => (seconds * 60.0).round() as u64,
-            };
-            Spec {
-                name: "vision-sim",
-                args: vec![
-                    "--world".into(),
-                    world.clone(),
-                    "--seed".into(),
-                    seed.to_string(),
-                    "--frames".into(),
-                    frames.to_string(),
-                    "--rate".into(),
-                    rate.name(),
-                ],
-                is_source: true,
-            }
-        }
-        Source::ReplayVision { file, .. } | Source::ReplayTracks { file } => {
-            let pace = match rate {
-                Rate::Max => "max".to_string(),
-                Rate::Hz(60.0) => "recorded".to_string(),
-                Rate::Hz(hz) => format!("{hz}"),
-            };
-            let mut a = vec![
-                "--file".into(),
-                file.display().to_string(),
-                "--rate".into(),
-                pace,
-            ];
-            if matches!(source, Source::ReplayTracks { .. }) {
-                a.push("--tracks".into());
-            }
-            Spec {
-                name: "replay",
-                args: a,
-                is_source: true,
-            }
-        }
-    });
-    Ok((
-        Plan {
-            specs,
-            source,
-            rate,
-            seconds,
-            model,
-            decoder,
-            report,
-        },
-        sup,
-        run_dir,
-    ))
 }
 
 fn bin_dir(args: &Args) -> Result<PathBuf> {
@@ -269,28 +117,48 @@ fn bin_dir(args: &Args) -> Result<PathBuf> {
     }
 }
 
+/// Removes what runs whose supervisor died (a `kill -9`, a power cut) left behind.
+fn clean_dead_runs(scratch: &Path) {
+    for (id, dir) in run_id::dead_runs(scratch) {
+        let bus = BusArgs {
+            bus_prefix: id.bus_prefix(),
+            bus_root: dir.join("iox2"),
+            delivery: Delivery::Realtime,
+        };
+        let removed = cleanup_run(&bus).unwrap_or(0);
+        let _ = std::fs::remove_dir_all(&dir);
+        eprintln!(
+            "pipeline: removed {removed} iceoryx2 files of a dead run (supervisor pid {})",
+            id.pid
+        );
+    }
+}
+
 /// The run's processes and what they have said.
 struct Pipeline {
     running: Vec<Running>,
-    restarts: BTreeMap<&'static str, u64>,
+    restarts: BTreeMap<&'static str, u32>,
+    crashes: Vec<Crash>,
     pending: Vec<(usize, Instant)>,
-    summaries: BTreeMap<&'static str, serde_json::Value>,
+    /// Frames each service dropped as malformed, over its incarnations that said so.
+    malformed: BTreeMap<&'static str, u64>,
     frames_published: u64,
-    epoch_ns: Option<u64>,
+    resume: Resume,
     source_ready_at: Option<Instant>,
 }
 
 fn run(args: Args) -> Result<()> {
-    let (plan, sup, run_dir) = plan(&args)?;
+    let scratch = std::env::temp_dir();
+    clean_dead_runs(&scratch);
+    let id = RunId::new();
+    let run_dir = scratch.join(id.dir_name());
+    let config = config::load(&args.config)?;
+    let plan = RunPlan::new(config, args.overrides(), run_dir.clone())?;
     let bins = bin_dir(&args)?;
     std::fs::create_dir_all(&run_dir)
         .with_context(|| format!("cannot create {}", run_dir.display()))?;
     let bus = BusArgs {
-        bus_prefix: format!(
-            "sk{}x{}_",
-            std::process::id(),
-            seeker_frames::monotonic_ns() % 1_000_000
-        ),
+        bus_prefix: id.bus_prefix(),
         bus_root: run_dir.join("iox2"),
         delivery: if plan.rate == Rate::Max {
             Delivery::Lossless
@@ -327,44 +195,68 @@ fn run(args: Args) -> Result<()> {
         plan.rate.name(),
         plan.seconds
     );
-    let outcome = supervise(&plan, &sup, &bins, &env, &interrupted);
-    // Whatever happened, leave nothing behind.
+    let mut p = Pipeline {
+        running: Vec::new(),
+        restarts: BTreeMap::new(),
+        crashes: Vec::new(),
+        pending: Vec::new(),
+        malformed: BTreeMap::new(),
+        frames_published: 0,
+        resume: Resume::default(),
+        source_ready_at: None,
+    };
+    let outcome = supervise(&mut p, &plan, &bins, &env, &interrupted);
+    // Whatever happened, leave nothing behind and write the report.
     let cleaned = cleanup_run(&bus);
     let leftovers = leftover_files(&bus);
-    let report_file = run_dir.join("classifier.json");
-    let classifier = std::fs::read_to_string(&report_file).ok();
+    let labels = ledger::read(&plan.ledger());
     let _ = std::fs::remove_dir_all(&run_dir);
     if let Err(e) = cleaned {
         tracing::warn!("cleaning the run's files: {e}");
     }
-    if !leftovers.is_empty() {
-        bail!("the run left files behind: {leftovers:?}");
+    let mut failure = outcome.err().map(|e| format!("{e:#}"));
+    if !leftovers.is_empty() && failure.is_none() {
+        failure = Some(format!("the run left files behind: {leftovers:?}"));
     }
-    let pipeline = outcome?;
-    let Some(classifier) = classifier else {
-        bail!("the classifier wrote no report: the run did not finish");
+    let labels = labels.unwrap_or_else(|e| {
+        failure.get_or_insert(format!("{e}"));
+        Vec::new()
+    });
+    let segments = match &plan.record {
+        Some(out) => {
+            let incarnations = p.restarts.get(seeker_supervise::plan::RECORDER).copied();
+            match recording::gather(out, incarnations.unwrap_or(0)) {
+                Ok(s) => s,
+                Err(e) => {
+                    failure.get_or_insert(format!("{e:#}"));
+                    Vec::new()
+                }
+            }
+        }
+        None => Vec::new(),
     };
-    let value: serde_json::Value =
-        serde_json::from_str(&classifier).context("the classifier's report")?;
-    let summary: ClassifierSummary =
-        serde_json::from_value(value.clone()).context("the classifier's report")?;
-    let eos: Option<u64> = field(&value, "end_of_stream_seq");
-    let published = pipeline.frames_published.max(eos.map_or(0, |s| s + 1));
-    let cpu: BTreeMap<String, f64> = pipeline
+    let stats = ClassifierStats::from_labels(&labels);
+    let published = p
+        .frames_published
+        .max(stats.end_of_stream_seq.map_or(0, |s| s + 1))
+        .max(labels.iter().map(|l| l.header.seq + 1).max().unwrap_or(0))
+        .max(if failure.is_none() {
+            plan.planned_frames().unwrap_or(0)
+        } else {
+            0
+        });
+    let cpu: BTreeMap<String, f64> = p
         .running
         .iter()
         .map(|r| (r.spec.name.to_string(), r.cpu_seconds))
         .collect();
-    let wall = pipeline
-        .source_ready_at
-        .map_or(0.0, |t| t.elapsed().as_secs_f64());
-    let report = PipelineReport::new(
-        &summary,
+    let wall = p.source_ready_at.map_or(0.0, |t| t.elapsed().as_secs_f64());
+    let mut report = PipelineReport::new(
+        &stats.summary(),
         published,
-        pipeline
-            .restarts
+        p.restarts
             .iter()
-            .map(|(k, v)| (k.to_string(), *v))
+            .map(|(k, v)| (k.to_string(), u64::from(*v)))
             .collect(),
         cpu,
         ReportContext {
@@ -375,6 +267,15 @@ fn run(args: Args) -> Result<()> {
             wall_seconds: wall,
         },
     );
+    report.restart_log = restart_log(&p.crashes, &labels, published, &segments);
+    report.malformed_frames = p
+        .malformed
+        .iter()
+        .map(|(k, v)| (k.to_string(), *v))
+        .collect();
+    if let Some(f) = &failure {
+        report = report.failed(f.clone());
+    }
     let json = serde_json::to_string_pretty(&report)?;
     if let Some(path) = &plan.report {
         std::fs::write(path, &json)
@@ -385,7 +286,10 @@ fn run(args: Args) -> Result<()> {
     } else {
         print!("{}", report.table());
     }
-    Ok(())
+    match failure {
+        Some(f) => Err(anyhow!(f)),
+        None => Ok(()),
+    }
 }
 
 fn wait_ready(
@@ -398,7 +302,7 @@ fn wait_ready(
     let until = Instant::now() + timeout;
     loop {
         if let Some(ending) = p.running[index].poll() {
-            bail!("{name} ended before it was ready ({ending})");
+            return Err(anyhow!("{name} ended before it was ready ({ending})"));
         }
         match rx.recv_timeout(Duration::from_millis(20)) {
             Ok(m) => {
@@ -408,7 +312,9 @@ fn wait_ready(
                     return Ok(());
                 }
             }
-            Err(_) if Instant::now() > until => bail!("{name} was not ready within {timeout:?}"),
+            Err(_) if Instant::now() > until => {
+                return Err(anyhow!("{name} was not ready within {timeout:?}"));
+            }
             Err(_) => {}
         }
     }
@@ -419,7 +325,7 @@ fn absorb(p: &mut Pipeline, m: Message) {
     match m.line {
         Line::Ready(v) => {
             if let Some(epoch) = field::<u64>(&v, "epoch_ns") {
-                p.epoch_ns = Some(epoch);
+                p.resume.epoch_ns = Some(epoch);
             }
             if matches!(m.service, "vision-sim" | "replay") && p.source_ready_at.is_none() {
                 p.source_ready_at = Some(Instant::now());
@@ -429,43 +335,50 @@ fn absorb(p: &mut Pipeline, m: Message) {
             if let Some(last) = field::<u64>(&v, "last_seq") {
                 p.frames_published = p.frames_published.max(last + 1);
             }
-            p.summaries.insert(m.service, v);
+            if let Some(n) = field::<u64>(&v, "malformed").filter(|&n| n > 0) {
+                *p.malformed.entry(m.service).or_insert(0) += n;
+            }
         }
         Line::Other(_) => {}
     }
 }
 
+fn spawn(
+    p: &Pipeline,
+    plan: &RunPlan,
+    index: usize,
+    incarnation: u32,
+    bins: &Path,
+    env: &[(String, String)],
+    tx: &crossbeam_channel::Sender<Message>,
+    cpu: f64,
+) -> Result<Running> {
+    let spec = plan.services[index].clone();
+    let args = spec.command(incarnation, p.resume);
+    Running::spawn(spec, &args, bins, env, incarnation, tx.clone(), cpu)
+}
+
 fn supervise(
-    plan: &Plan,
-    sup: &config::SuperviseConfig,
-    bins: &std::path::Path,
+    p: &mut Pipeline,
+    plan: &RunPlan,
+    bins: &Path,
     env: &[(String, String)],
     interrupted: &AtomicBool,
-) -> Result<Pipeline> {
+) -> Result<()> {
     let (tx, rx) = crossbeam_channel::unbounded::<Message>();
-    let mut p = Pipeline {
-        running: Vec::new(),
-        restarts: BTreeMap::new(),
-        pending: Vec::new(),
-        summaries: BTreeMap::new(),
-        frames_published: 0,
-        epoch_ns: None,
-        source_ready_at: None,
-    };
-    let ready_timeout = Duration::from_secs_f64(sup.ready_timeout_s);
-    let grace = Duration::from_secs_f64(sup.stop_timeout_s);
+    let sup = &plan.supervision;
+    let grace = sup.stop_timeout;
     let started = (|| -> Result<()> {
-        for spec in &plan.specs {
-            p.running
-                .push(Running::spawn(spec.clone(), bins, env, 0, tx.clone(), 0.0)?);
-            let index = p.running.len() - 1;
-            wait_ready(&mut p, index, &rx, ready_timeout)?;
-            eprintln!("pipeline: {} ready", spec.name);
+        for index in 0..plan.services.len() {
+            let r = spawn(p, plan, index, 0, bins, env, &tx, 0.0)?;
+            p.running.push(r);
+            wait_ready(p, index, &rx, sup.ready_timeout)?;
+            eprintln!("pipeline: {} ready", plan.services[index].name);
         }
         Ok(())
     })();
     if let Err(e) = started {
-        stop_all(&mut p, grace);
+        stop_all(p, grace);
         return Err(e);
     }
     let safety = (plan.seconds > 0.0 && !plan.source.is_replay())
@@ -475,32 +388,34 @@ fn supervise(
     let mut stopping_source = false;
     while !finished && failure.is_none() {
         while let Ok(m) = rx.try_recv() {
-            absorb(&mut p, m);
+            absorb(p, m);
         }
         for i in 0..p.running.len() {
             let was_running = p.running[i].ended.is_none();
             let Some(ending) = p.running[i].poll() else {
                 continue;
             };
-            if !was_running || p.pending.iter().any(|(j, _)| *j == i) {
+            if !was_running || p.pending.iter().any(|(j, _)| *j == i) || stopping_source {
                 continue;
             }
-            let name = p.running[i].spec.name;
-            if ending.is_clean() {
-                if name == CLASSIFIER {
-                    finished = true;
+            let spec = &plan.services[i];
+            let restarts = p.restarts.get(spec.name).copied().unwrap_or(0);
+            match sup.restart.verdict(spec.name, ending, restarts) {
+                Verdict::Finished => finished |= spec.name == CLASSIFIER,
+                Verdict::Fail(why) => failure = Some(why),
+                Verdict::Restart { after } => {
+                    eprintln!(
+                        "pipeline: {} crashed ({ending}); restarting in {after:?}",
+                        spec.name
+                    );
+                    p.crashes.push(Crash {
+                        service: spec.name,
+                        role: spec.role,
+                        cause: ending,
+                        at_ns: monotonic_ns(),
+                    });
+                    p.pending.push((i, Instant::now() + after));
                 }
-            } else if ending.is_crash() && !stopping_source {
-                let n = p.restarts.entry(name).or_insert(0);
-                if *n >= u64::from(sup.max_restarts) {
-                    failure = Some(format!("{name} crashed ({ending}) {n} times; giving up"));
-                } else {
-                    let backoff = Duration::from_millis(sup.backoff_ms << (*n).min(10));
-                    eprintln!("pipeline: {name} crashed ({ending}); restarting in {backoff:?}");
-                    p.pending.push((i, Instant::now() + backoff));
-                }
-            } else if !stopping_source {
-                failure = Some(format!("{name} failed ({ending})"));
             }
         }
         let now = Instant::now();
@@ -512,17 +427,9 @@ fn supervise(
             .collect();
         p.pending.retain(|(_, at)| *at > now);
         for i in due {
-            let old = &p.running[i];
-            let mut spec = old.spec.clone();
-            if spec.name == "vision-sim"
-                && let Some(epoch) = p.epoch_ns
-            {
-                spec.args
-                    .extend(["--epoch-ns".to_string(), epoch.to_string()]);
-            }
-            let name = spec.name;
-            let (incarnation, cpu) = (old.incarnation + 1, old.cpu_seconds);
-            match Running::spawn(spec, bins, env, incarnation, tx.clone(), cpu) {
+            let name = plan.services[i].name;
+            let (incarnation, cpu) = (p.running[i].incarnation + 1, p.running[i].cpu_seconds);
+            match spawn(p, plan, i, incarnation, bins, env, &tx, cpu) {
                 Ok(r) => {
                     p.running[i] = r;
                     *p.restarts.entry(name).or_insert(0) += 1;
@@ -538,7 +445,7 @@ fn supervise(
                 if out_of_time { " (out of time)" } else { "" }
             );
             stopping_source = true;
-            if let Some(source) = p.running.iter().find(|r| r.spec.is_source) {
+            if let Some(source) = p.running.iter().find(|r| r.spec.role == Role::Source) {
                 source.signal(libc::SIGTERM);
             }
             let until = Instant::now() + grace * 2;
@@ -552,7 +459,7 @@ fn supervise(
                     r.poll();
                 }
                 while let Ok(m) = rx.try_recv() {
-                    absorb(&mut p, m);
+                    absorb(p, m);
                 }
                 std::thread::sleep(Duration::from_millis(10));
             }
@@ -565,13 +472,13 @@ fn supervise(
     while Instant::now() < until && p.running.iter_mut().any(|r| r.poll().is_none()) {
         std::thread::sleep(Duration::from_millis(10));
     }
-    stop_all(&mut p, grace);
+    stop_all(p, grace);
     while let Ok(m) = rx.try_recv() {
-        absorb(&mut p, m);
+        absorb(p, m);
     }
     match failure {
-        Some(f) => Err(anyhow::anyhow!(f)),
-        None => Ok(p),
+        Some(f) => Err(anyhow!(f)),
+        None => Ok(()),
     }
 }
 
@@ -581,8 +488,8 @@ fn stop_all(p: &mut Pipeline, grace: Duration) {
     order.sort_by_key(|&i| {
         let r = &p.running[i];
         (
-            !r.spec.is_source,
-            r.spec.name == CLASSIFIER || r.spec.name == "recorder",
+            r.spec.role != Role::Source,
+            r.spec.name == CLASSIFIER || r.spec.role == Role::Recorder,
         )
     });
     for i in order {

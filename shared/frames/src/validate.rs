@@ -1,8 +1,8 @@
 //! Checks of frames that come from outside the process (files, shared memory).
 
 use crate::{
-    FeatureFrame, LABEL_UNKNOWN, LabelFrame, MAX_CAMERAS, MAX_DETECTIONS, MAX_OBSERVATIONS,
-    MAX_LAG, NUM_LABELS, TRACK_COASTING, TrackFrame, VisionFrame,
+    FeatureFrame, LABEL_UNKNOWN, LabelFrame, MAX_CAMERAS, MAX_DETECTIONS, MAX_LAG,
+    MAX_OBSERVATIONS, NUM_LABELS, TRACK_COASTING, TrackFrame, VisionFrame,
 };
 
 /// A frame whose contents cannot be what a stage wrote.

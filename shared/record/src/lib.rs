@@ -123,19 +123,45 @@ impl RecordingWriter<BufWriter<File>> {
         })?;
         Self::new(BufWriter::new(file), path, metadata)
     }
+
+    /// Creates `path` for a live recording that a crash must not take with it: messages go
+    /// unchunked and uncompressed, so each is on its way to the file as soon as
+    /// [`flush`](Self::flush) hands it to the kernel; a killed recorder loses none it flushed,
+    /// and [`Recording::recover`] reads them all back.
+    pub fn create_live(path: &Path, metadata: &Metadata) -> Result<Self, RecordError> {
+        let file = File::create(path).map_err(|source| RecordError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let options = mcap::WriteOptions::new()
+            .use_chunks(false)
+            .compression(None)
+            .profile("seeker");
+        let mut w = Self::with_options(BufWriter::new(file), path, metadata, options)?;
+        w.flush()?;
+        Ok(w)
+    }
 }
 
 impl<W: Write + Seek> RecordingWriter<W> {
     pub fn new(sink: W, path: &Path, metadata: &Metadata) -> Result<Self, RecordError> {
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("seeker");
+        Self::with_options(sink, path, metadata, options)
+    }
+
+    fn with_options(
+        sink: W,
+        path: &Path,
+        metadata: &Metadata,
+        options: mcap::WriteOptions,
+    ) -> Result<Self, RecordError> {
         let mcap_err = |source| RecordError::Mcap {
             path: path.to_owned(),
             source,
         };
-        let mut writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .profile("seeker")
-            .create(sink)
-            .map_err(mcap_err)?;
+        let mut writer = options.create(sink).map_err(mcap_err)?;
         writer
             .write_metadata(&mcap::records::Metadata {
                 name: METADATA_NAME.to_string(),
@@ -147,6 +173,14 @@ impl<W: Write + Seek> RecordingWriter<W> {
             channels: BTreeMap::new(),
             sequence: BTreeMap::new(),
             path: path.to_owned(),
+        })
+    }
+
+    /// Hands everything written so far to the kernel (a chunked recording closes its chunk).
+    pub fn flush(&mut self) -> Result<(), RecordError> {
+        self.writer.flush().map_err(|source| RecordError::Mcap {
+            path: self.path.clone(),
+            source,
         })
     }
 
@@ -213,6 +247,33 @@ pub struct ChannelInfo {
     pub last_log_time_ns: Option<u64>,
 }
 
+/// What [`Recording::recover`] found.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Recovery {
+    /// The file ended as a finished recording does.
+    pub complete: bool,
+    /// Messages read back.
+    pub messages: usize,
+    /// Why reading stopped early, when it did.
+    pub stopped_by: Option<String>,
+}
+
+/// The file the `n`th segment of a recording goes to: `rec.mcap`, then `rec.1.mcap`,
+/// `rec.2.mcap`, … (a restarted recorder continues in the next one and never truncates).
+pub fn segment_path(path: &Path, n: u32) -> PathBuf {
+    if n == 0 {
+        return path.to_owned();
+    }
+    let stem = path
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}.{n}.{}", ext.to_string_lossy()),
+        None => format!("{stem}.{n}"),
+    };
+    path.with_file_name(name)
+}
+
 /// A whole recording in memory, checked on the way in.
 #[derive(Debug, Clone)]
 pub struct Recording {
@@ -234,6 +295,25 @@ impl Recording {
     }
 
     pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Self, RecordError> {
+        Self::read_bytes(bytes, path, false).map(|(rec, _)| rec)
+    }
+
+    /// Reads what a recording cut short by a crash still holds, as `mcap recover` does: every
+    /// record up to the first one that is incomplete or fails its check. What it found beyond
+    /// the framing (a foreign schema, a frame of the wrong size) is still an error.
+    pub fn recover(path: &Path) -> Result<(Self, Recovery), RecordError> {
+        let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::read_bytes(&bytes, path, true)
+    }
+
+    fn read_bytes(
+        bytes: &[u8],
+        path: &Path,
+        recovering: bool,
+    ) -> Result<(Self, Recovery), RecordError> {
         if !bytes.starts_with(MCAP_MAGIC) {
             let head = &bytes[..bytes.len().min(MCAP_MAGIC.len())];
             return Err(RecordError::NotMcap {
@@ -245,11 +325,18 @@ impl Recording {
             path: path.to_owned(),
             source,
         };
-        let records = mcap::read::ChunkFlattener::new_with_options(
-            bytes,
-            mcap::read::Options::ValidateChunkCrcs.into(),
-        )
-        .map_err(mcap_err)?;
+        let options = if recovering {
+            mcap::read::Options::ValidateChunkCrcs | mcap::read::Options::IgnoreEndMagic
+        } else {
+            mcap::read::Options::ValidateChunkCrcs.into()
+        };
+        let records =
+            mcap::read::ChunkFlattener::new_with_options(bytes, options).map_err(mcap_err)?;
+        let mut recovery = Recovery {
+            complete: true,
+            messages: 0,
+            stopped_by: None,
+        };
 
         let mut schemas: BTreeMap<u16, FrameSchema> = BTreeMap::new();
         // MCAP channel id → our index.
@@ -258,7 +345,16 @@ impl Recording {
         let mut payloads: Vec<Vec<u8>> = Vec::new();
         let mut metadata = None;
         for record in records {
-            match record.map_err(mcap_err)? {
+            let record = match record {
+                Ok(r) => r,
+                Err(e) if recovering => {
+                    recovery.complete = false;
+                    recovery.stopped_by = Some(e.to_string());
+                    break;
+                }
+                Err(e) => return Err(mcap_err(e)),
+            };
+            match record {
                 mcap::records::Record::Schema { header, data } => {
                     let parsed = parse_schema(&header.name, &header.encoding, &data);
                     match parsed {
@@ -322,18 +418,28 @@ impl Recording {
                 mcap::records::Record::Metadata(m) if m.name == METADATA_NAME => {
                     metadata = Some(m.metadata);
                 }
+                // A cut-short file has no footer: nothing after the data section is needed.
+                mcap::records::Record::Footer(_) if recovering => break,
                 _ => {}
             }
         }
+        if recovering && recovery.complete && !bytes.ends_with(MCAP_MAGIC) {
+            recovery.complete = false;
+            recovery.stopped_by = Some("the file ends without the MCAP footer".to_string());
+        }
+        recovery.messages = channels.iter().map(|c| c.messages).sum();
         let metadata = metadata.ok_or_else(|| RecordError::MissingMetadata {
             path: path.to_owned(),
         })?;
-        Ok(Self {
-            path: path.to_owned(),
-            metadata,
-            channels,
-            payloads,
-        })
+        Ok((
+            Self {
+                path: path.to_owned(),
+                metadata,
+                channels,
+                payloads,
+            },
+            recovery,
+        ))
     }
 
     pub fn channels(&self) -> &[ChannelInfo] {

@@ -73,7 +73,7 @@ fn a_missing_channel_names_what_was_wanted_and_what_is_there() {
     let msg = err.to_string();
     assert!(matches!(err, RecordError::MissingChannel { .. }), "{msg}");
     assert!(
-        msg.contains("seeker.LabelFrame.v2") && msg.contains("seeker.TrackFrame.v2"),
+        msg.contains("seeker.LabelFrame.v3") && msg.contains("seeker.TrackFrame.v2"),
         "{msg}"
     );
 }
@@ -219,4 +219,51 @@ fn a_file_without_seeker_metadata_is_refused() {
         Recording::open(&path).unwrap_err(),
         RecordError::MissingMetadata { .. }
     ));
+}
+
+/// A live recording killed at any byte gives back every message written whole before that byte,
+/// and says it was cut short; a finished one reads as complete.
+#[test]
+fn a_live_recording_cut_at_any_byte_recovers_every_whole_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("live.mcap");
+    let frames = track_frames(40);
+    let mut w = RecordingWriter::create_live(&path, &metadata()).unwrap();
+    // The file's length after each message: what a kill at that moment leaves.
+    let mut ends = vec![std::fs::metadata(&path).unwrap().len() as usize];
+    for f in &frames {
+        w.write(f).unwrap();
+        w.flush().unwrap();
+        ends.push(std::fs::metadata(&path).unwrap().len() as usize);
+    }
+    w.finish().unwrap();
+    let (rec, recovery) = Recording::recover(&path).unwrap();
+    assert!(recovery.complete && recovery.stopped_by.is_none());
+    assert_eq!(rec.frames::<TrackFrame>().unwrap(), frames);
+    assert!(Recording::open(&path).is_ok());
+
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    for len in (ends[0]..=*ends.last().unwrap()).step_by(37) {
+        std::fs::write(&cut, &bytes[..len]).unwrap();
+        let whole = ends.iter().skip(1).filter(|&&e| e <= len).count();
+        let (rec, recovery) = Recording::recover(&cut).unwrap();
+        assert!(!recovery.complete, "cut at {len}");
+        assert_eq!(recovery.messages, whole, "cut at {len}");
+        let got = if whole == 0 {
+            Vec::new()
+        } else {
+            rec.frames::<TrackFrame>().unwrap()
+        };
+        assert_eq!(got, frames[..whole], "cut at {len}");
+        assert!(Recording::open(&cut).is_err(), "a strict open refuses it");
+    }
+}
+
+#[test]
+fn segments_are_numbered_beside_the_first() {
+    use seeker_record::segment_path;
+    let p = Path::new("out/run.mcap");
+    assert_eq!(segment_path(p, 0), Path::new("out/run.mcap"));
+    assert_eq!(segment_path(p, 2), Path::new("out/run.2.mcap"));
 }

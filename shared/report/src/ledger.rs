@@ -124,7 +124,10 @@ mod tests {
         f.write_all(&label(5).as_bytes()[..40]).unwrap();
         drop(f);
         let (mut w, old) = LedgerWriter::resume(&path).unwrap();
-        assert_eq!(old.iter().map(|l| l.header.seq).collect::<Vec<_>>(), [0, 1, 2, 3, 4]);
+        assert_eq!(
+            old.iter().map(|l| l.header.seq).collect::<Vec<_>>(),
+            [0, 1, 2, 3, 4]
+        );
         w.append(&label(9)).unwrap();
         let all = read(&path).unwrap();
         assert_eq!(all.len(), 6);

@@ -388,9 +388,9 @@ impl PipelineReport {
             .collect();
         let _ = writeln!(s, "cpu seconds: {}", cpu.join(", "));
         for r in &self.restart_log {
-            let downtime = r
-                .downtime_ms
-                .map_or("no frame out again".to_string(), |d| format!("down {d:.0} ms"));
+            let downtime = r.downtime_ms.map_or("no frame out again".to_string(), |d| {
+                format!("down {d:.0} ms")
+            });
             let _ = writeln!(
                 s,
                 "restart: {} ({}), {downtime}, {} frames lost",

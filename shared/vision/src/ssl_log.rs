@@ -50,7 +50,13 @@ pub enum SslLogError {
     #[error(
         "record {index} at byte {offset}: size {size} is not a record size (expected 0 to {MAX_RECORD_BYTES} bytes)"
     )]
-    BadRecordSize { index: usize, offset: usize, size: i32 },
+    BadRecordSize {
+        index: usize,
+        offset: usize,
+        size: i32,
+    },
+    #[error("cannot open {path}: {detail}")]
+    Open { path: String, detail: String },
     #[error("record {index} at byte {offset}: cannot read: {detail}")]
     Io {
         index: usize,
@@ -267,6 +273,15 @@ pub fn is_ssl_log(path: &std::path::Path) -> std::io::Result<bool> {
     Ok(head[..n] == MAGIC[..])
 }
 
+/// Decodes a whole log file, plain or gzipped, reading it as a stream.
+pub fn read_path(path: &std::path::Path) -> Result<SslLog, SslLogError> {
+    let stream = open(path).map_err(|e| SslLogError::Open {
+        path: path.display().to_string(),
+        detail: e.to_string(),
+    })?;
+    read(stream)
+}
+
 /// Decodes a whole log held in memory.
 pub fn parse(bytes: &[u8]) -> Result<SslLog, SslLogError> {
     read(bytes)
@@ -305,8 +320,8 @@ pub fn read(reader: impl std::io::Read) -> Result<SslLog, SslLogError> {
 pub fn field_size(reader: impl std::io::Read) -> Result<Option<(f64, f64)>, SslLogError> {
     let mut without_id = 0;
     for record in Records::new(reader)? {
-        if let Some(size) = decode_vision_record(&record?, &mut without_id)?
-            .and_then(|w| w.field_size)
+        if let Some(size) =
+            decode_vision_record(&record?, &mut without_id)?.and_then(|w| w.field_size)
         {
             return Ok(Some(size));
         }
@@ -837,7 +852,10 @@ mod tests {
         let mut data = Vec::new();
         encode::bytes(&mut data, 1, &field);
         encode::bytes(&mut geometry, 2, &data);
-        let mut bytes = log_file(&[(TYPE_REFEREE_2013, vec![0; 4]), (TYPE_VISION_2014, geometry)]);
+        let mut bytes = log_file(&[
+            (TYPE_REFEREE_2013, vec![0; 4]),
+            (TYPE_VISION_2014, geometry),
+        ]);
         // Garbage after the geometry: never read.
         bytes.extend_from_slice(&[0xff; 9]);
         assert_eq!(field_size(&bytes[..]).unwrap(), Some((4000.0, 3500.0)));

@@ -23,9 +23,7 @@ struct Report {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let bytes =
-        std::fs::read(&args.log).with_context(|| format!("cannot read {}", args.log.display()))?;
-    let log = ssl_log::parse(&bytes).with_context(|| format!("{}", args.log.display()))?;
+    let log = ssl_log::read_path(&args.log).with_context(|| format!("{}", args.log.display()))?;
     let Some(measured) = calibrate(&log) else {
         bail!(
             "{}: the log holds no robot detections to calibrate on",

@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 use seeker_frames::TrackFrame;
-use seeker_record::{ChannelInfo, Metadata, Recording};
+use seeker_record::{ChannelInfo, Metadata, Recording, Recovery};
 use seeker_stages::dataset::{TrackSummary, summarize_tracks};
 use seeker_tracker::{Tracker, TrackerConfig, TrackerStats};
 use seeker_vision::ssl_log::{self, LogSummary};
@@ -25,6 +25,8 @@ pub struct Args {
 #[derive(Serialize)]
 struct RecordingInfo<'a> {
     kind: &'static str,
+    /// Whether the file ended as a finished recording does, and what was read back if not.
+    recovery: &'a Recovery,
     metadata: &'a Metadata,
     channels: &'a [ChannelInfo],
     tracks: Option<TrackSummary>,
@@ -48,7 +50,8 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 fn recording(args: &Args) -> Result<()> {
-    let rec = Recording::open(&args.file)?;
+    // A recording cut short by a crash is read up to its last whole record, as `mcap recover`.
+    let (rec, recovery) = Recording::recover(&args.file)?;
     let tracks = if rec.has::<TrackFrame>() {
         Some(summarize_tracks(&rec.frames::<TrackFrame>()?))
     } else {
@@ -56,6 +59,7 @@ fn recording(args: &Args) -> Result<()> {
     };
     let info = RecordingInfo {
         kind: "mcap",
+        recovery: &recovery,
         metadata: &rec.metadata,
         channels: rec.channels(),
         tracks,
@@ -64,6 +68,13 @@ fn recording(args: &Args) -> Result<()> {
         return super::print_json(&info);
     }
     println!("{}: MCAP recording", args.file.display());
+    if !recovery.complete {
+        println!(
+            "  cut short ({}): {} messages recovered",
+            recovery.stopped_by.as_deref().unwrap_or("no footer"),
+            recovery.messages
+        );
+    }
     for key in [
         "kind",
         "source",
@@ -112,9 +123,9 @@ fn recording(args: &Args) -> Result<()> {
 }
 
 fn real_log(args: &Args) -> Result<()> {
-    let bytes = std::fs::read(&args.file)
+    let stream = ssl_log::open(&args.file)
         .with_context(|| format!("cannot read {}", args.file.display()))?;
-    let log = ssl_log::parse(&bytes).with_context(|| format!("{}", args.file.display()))?;
+    let log = ssl_log::read(stream).with_context(|| format!("{}", args.file.display()))?;
     let summary = log.summary();
     let (length, width) = log.field_size_mm.unwrap_or((12_040.0, 9_020.0));
     let mut tracker = Tracker::new(TrackerConfig::for_ssl_log(length, width));

@@ -32,11 +32,13 @@ pub fn sniff(path: &Path) -> Result<FileKind> {
     let head = &head[..n];
     if head.starts_with(&seeker_record::MCAP_MAGIC[..n.min(8)]) && n >= 8 {
         Ok(FileKind::Mcap)
-    } else if head.starts_with(b"SSL_LOG_FILE") {
+    } else if seeker_vision::ssl_log::is_ssl_log(path)
+        .with_context(|| format!("cannot read {}", path.display()))?
+    {
         Ok(FileKind::SslLog)
     } else {
         anyhow::bail!(
-            "{}: expected an MCAP recording (starts with \\x89MCAP0) or an SSL_LOG_FILE, found {:?}",
+            "{}: expected an MCAP recording (starts with \\x89MCAP0) or an SSL_LOG_FILE (plain or gzipped), found {:?}",
             path.display(),
             head.escape_ascii().to_string()
         )

@@ -7,13 +7,16 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 
-use seeker_frames::{TrackFrame, VisionFrame};
+use seeker_frames::TrackFrame;
 use seeker_record::Recording;
 use seeker_report::{PipelineReport, ReportContext};
 use seeker_service::Rate;
 use seeker_stages::twin::{self, TwinSource};
 use seeker_stages::{DEFAULT_SLOTS, SourceKind, TrackerStage};
+use seeker_supervise::plan::RUN_SECONDS;
+use seeker_supervise::source::{self, Source, VisionFile};
 use seeker_tracker::TrackerConfig;
+use seeker_vision::ssl_log;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -59,50 +62,37 @@ pub fn run(args: Args) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("--decoder: {e}"))?;
     let model = seeker_crf::file::load(&args.model)?;
     let kind: SourceKind = args.world.parse().map_err(anyhow::Error::msg)?;
-    let (source, tracker) = if args.source == "live" {
-        if !(args.seconds.is_finite() && args.seconds > 0.0) {
-            bail!("--seconds must be positive, found {}", args.seconds);
-        }
-        let frames = (args.seconds * 60.0).round() as u64;
-        (
-            TwinSource::Live {
-                kind,
-                seed: args.seed,
-                frames,
-            },
-            twin::tracker_for(kind),
-        )
-    } else if let Some(file) = args.source.strip_prefix("replay:") {
-        let path = PathBuf::from(file);
-        if super::sniff(&path)
-            .map(|k| matches!(k, super::FileKind::SslLog))
-            .unwrap_or(false)
-        {
-            let log = seeker_vision::ssl_log::parse(&std::fs::read(&path)?)?;
-            let (l, w) = log.field_size_mm.unwrap_or((12_040.0, 9_020.0));
-            (
-                TwinSource::Vision(log.vision_frames().0),
-                TrackerStage::ekf(TrackerConfig::for_ssl_log(l, w), DEFAULT_SLOTS),
-            )
-        } else {
-            let rec = Recording::open(&path)?;
-            if rec.has::<VisionFrame>() {
-                (
-                    TwinSource::Vision(rec.frames()?),
-                    twin::tracker_for(SourceKind::Vision),
-                )
-            } else {
-                (
-                    TwinSource::Tracks(rec.frames::<TrackFrame>()?),
-                    twin::tracker_for(SourceKind::Vision),
-                )
+    let (source, tracker) = match source::resolve(&args.source, &args.world)? {
+        Source::Live { .. } => {
+            let seconds = RUN_SECONDS.check("--seconds", args.seconds)?;
+            if seconds == 0.0 {
+                bail!("--seconds must be positive: the in-process twin runs a fixed length");
             }
+            let frames = (seconds * 60.0).round() as u64;
+            (
+                TwinSource::Live {
+                    kind,
+                    seed: args.seed,
+                    frames,
+                },
+                twin::tracker_for(kind),
+            )
         }
-    } else {
-        bail!(
-            "--source must be \"live\" or \"replay:FILE\", found {:?}",
-            args.source
-        );
+        Source::ReplayVision {
+            file,
+            kind: VisionFile::SslLog { field_mm: (l, w) },
+        } => (
+            TwinSource::Vision(ssl_log::read_path(&file)?.vision_frames().0),
+            TrackerStage::ekf(TrackerConfig::for_ssl_log(l, w), DEFAULT_SLOTS),
+        ),
+        Source::ReplayVision { file, .. } => (
+            TwinSource::Vision(Recording::open(&file)?.frames()?),
+            twin::tracker_for(SourceKind::Vision),
+        ),
+        Source::ReplayTracks { file } => (
+            TwinSource::Tracks(Recording::open(&file)?.frames::<TrackFrame>()?),
+            twin::tracker_for(SourceKind::Vision),
+        ),
     };
     let out = twin::run(source, tracker, &model, lag, args.rate)?;
     if let Some(path) = &args.record {

@@ -1,0 +1,408 @@
+//! The run plan: which services run, with which arguments, in which order — from the config
+//! file and the command line, every value checked. A restart's command is built from the
+//! service's spec and what the run knows by then ([`Resume`]); nothing is ever appended to a
+//! spec.
+
+use std::path::{Path, PathBuf};
+
+use seeker_frames::Stage;
+use seeker_service::Rate;
+use seeker_service::bounds::{OutOfRange, Range, YEAR_S};
+
+use crate::config::{FileConfig, Supervision};
+use crate::source::{Source, SourceError, VisionFile, resolve};
+
+pub const CLASSIFIER: &str = "crf-classifier";
+pub const RECORDER: &str = "recorder";
+
+/// What a service is in the pipeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// Publishes the frames (`vision-sim` or `replay`): started last, stopped first.
+    Source,
+    /// A stage that stamps the frames it passes on.
+    Stage(Stage),
+    /// Writes frames to a recording.
+    Recorder,
+}
+
+/// How one service is started.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ServiceSpec {
+    pub name: &'static str,
+    pub args: Vec<String>,
+    pub role: Role,
+}
+
+/// What the run knows that a restarted service needs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Resume {
+    /// CLOCK_MONOTONIC ns of the live source's frame 0 (its ready line says it).
+    pub epoch_ns: Option<u64>,
+}
+
+impl ServiceSpec {
+    /// The arguments of incarnation `incarnation` (0 is the first start): the spec's own, and
+    /// for a restart what lets it carry on — the live source resumes on the run's clock, the
+    /// recorder continues in a new segment.
+    pub fn command(&self, incarnation: u32, resume: Resume) -> Vec<String> {
+        let mut args = self.args.clone();
+        if incarnation == 0 {
+            return args;
+        }
+        match (self.name, resume.epoch_ns) {
+            ("vision-sim", Some(epoch)) => {
+                args.extend(["--epoch-ns".to_string(), epoch.to_string()]);
+            }
+            (RECORDER, _) => args.extend(["--segment".to_string(), incarnation.to_string()]),
+            _ => {}
+        }
+        args
+    }
+}
+
+/// The command line's overrides of the config file (`None`: the file's value).
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub seconds: Option<f64>,
+    pub source: Option<String>,
+    pub world: Option<String>,
+    pub seed: Option<u64>,
+    pub rate: Option<String>,
+    pub model: Option<PathBuf>,
+    pub decoder: Option<String>,
+    pub report: Option<PathBuf>,
+    pub record: Option<PathBuf>,
+    pub record_topics: Option<String>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error(transparent)]
+    Value(#[from] OutOfRange),
+    #[error(transparent)]
+    Source(#[from] SourceError),
+    #[error("{name}: {message}")]
+    Invalid { name: String, message: String },
+    #[error("model {0} not found (models/make-default.sh makes the default)")]
+    NoModel(PathBuf),
+}
+
+/// `--seconds`: 0 runs until Ctrl-C; nothing runs longer than a year.
+pub const RUN_SECONDS: Range = Range::non_negative(YEAR_S, "s");
+
+/// The whole run, decided before anything starts.
+#[derive(Debug, Clone)]
+pub struct RunPlan {
+    /// In start order: downstream first, the source last.
+    pub services: Vec<ServiceSpec>,
+    pub source: Source,
+    pub rate: Rate,
+    pub seconds: f64,
+    pub model: PathBuf,
+    pub decoder: String,
+    pub report: Option<PathBuf>,
+    pub record: Option<PathBuf>,
+    pub supervision: Supervision,
+    /// The run's scratch directory (the ledger, iceoryx2's files).
+    pub run_dir: PathBuf,
+}
+
+/// The flag's value if given, else the file's, with the name to blame if it is wrong.
+fn pick<T>(flag: Option<T>, file: T, flag_name: &str, key: &str) -> (T, String) {
+    match flag {
+        Some(v) => (v, flag_name.to_string()),
+        None => (file, key.to_string()),
+    }
+}
+
+impl RunPlan {
+    pub fn new(file: FileConfig, over: Overrides, run_dir: PathBuf) -> Result<Self, PlanError> {
+        let run = file.run;
+        let supervision = file.supervise.check()?;
+        let (seconds, name) = pick(over.seconds, run.seconds, "--seconds", "run.seconds");
+        let seconds = RUN_SECONDS.check(&name, seconds)?;
+        let (world, _) = pick(over.world, run.world, "--world", "run.world");
+        let (spec, _) = pick(over.source, run.source, "--source", "run.source");
+        let source = resolve(&spec, &world)?;
+        let (rate_text, name) = pick(over.rate, run.rate, "--rate", "run.rate");
+        let rate: Rate = rate_text
+            .parse()
+            .map_err(|message| PlanError::Invalid { name, message })?;
+        let (model, _) = pick(over.model, run.model, "--model", "run.model");
+        if !model.is_file() {
+            return Err(PlanError::NoModel(model));
+        }
+        let (decoder, name) = pick(over.decoder, run.decoder, "--decoder", "run.decoder");
+        seeker_crf::decode::live_lag(&decoder)
+            .map_err(|message| PlanError::Invalid { name, message })?;
+        let non_empty = |s: String| (!s.is_empty()).then(|| PathBuf::from(s));
+        let report = over.report.or_else(|| non_empty(run.report));
+        let record = over.record.or_else(|| non_empty(run.record));
+        let topics = over.record_topics.unwrap_or(run.record_topics);
+        let seed = over.seed.unwrap_or(run.seed);
+
+        let give_up = supervision.upstream_give_up_s.to_string();
+        let stage = |name: &'static str, stage: Stage, mut args: Vec<String>| {
+            args.extend(["--give-up-s".to_string(), give_up.clone()]);
+            ServiceSpec {
+                name,
+                args,
+                role: Role::Stage(stage),
+            }
+        };
+        let model_arg = model.display().to_string();
+        let mut services = vec![
+            stage(
+                CLASSIFIER,
+                Stage::Classifier,
+                vec![
+                    "--model".into(),
+                    model_arg.clone(),
+                    "--decoder".into(),
+                    decoder.clone(),
+                    "--ledger".into(),
+                    ledger_path(&run_dir).display().to_string(),
+                ],
+            ),
+            stage(
+                "feature-server",
+                Stage::Features,
+                vec!["--model".into(), model_arg],
+            ),
+        ];
+        match &source {
+            Source::Live { world } => services.push(stage(
+                "ekf-tracker",
+                Stage::Tracker,
+                vec![
+                    "--tracker".into(),
+                    if world == "sim" { "truth" } else { "ekf" }.into(),
+                ],
+            )),
+            Source::ReplayVision { kind, .. } => {
+                let mut args = Vec::new();
+                if let VisionFile::SslLog { field_mm: (l, w) } = kind {
+                    args.extend(["--ssl-field".to_string(), format!("{l}x{w}")]);
+                }
+                services.push(stage("ekf-tracker", Stage::Tracker, args));
+            }
+            Source::ReplayTracks { .. } => {}
+        }
+        if let Some(out) = &record {
+            services.push(ServiceSpec {
+                name: RECORDER,
+                args: vec![
+                    "--topics".into(),
+                    topics,
+                    "--out".into(),
+                    out.display().to_string(),
+                    "--give-up-s".into(),
+                    give_up.clone(),
+                ],
+                role: Role::Recorder,
+            });
+        }
+        services.push(match &source {
+            Source::Live { world } => {
+                let hz = match rate {
+                    Rate::Hz(hz) => hz,
+                    Rate::Max => 60.0,
+                };
+                ServiceSpec {
+                    name: "vision-sim",
+                    args: vec![
+                        "--world".into(),
+                        world.clone(),
+                        "--seed".into(),
+                        seed.to_string(),
+                        "--frames".into(),
+                        ((seconds * hz).round() as u64).to_string(),
+                        "--rate".into(),
+                        rate.name(),
+                    ],
+                    role: Role::Source,
+                }
+            }
+            Source::ReplayVision { file, .. } | Source::ReplayTracks { file } => {
+                let pace = match rate {
+                    Rate::Max => "max".to_string(),
+                    Rate::Hz(60.0) => "recorded".to_string(),
+                    Rate::Hz(hz) => format!("{hz}"),
+                };
+                let mut args = vec![
+                    "--file".into(),
+                    file.display().to_string(),
+                    "--rate".into(),
+                    pace,
+                ];
+                if matches!(source, Source::ReplayTracks { .. }) {
+                    args.push("--tracks".into());
+                }
+                ServiceSpec {
+                    name: "replay",
+                    args,
+                    role: Role::Source,
+                }
+            }
+        });
+        Ok(Self {
+            services,
+            source,
+            rate,
+            seconds,
+            model,
+            decoder,
+            report,
+            record,
+            supervision,
+            run_dir,
+        })
+    }
+
+    pub fn ledger(&self) -> PathBuf {
+        ledger_path(&self.run_dir)
+    }
+
+    /// Frames the live source will produce, when the run has a length.
+    pub fn planned_frames(&self) -> Option<u64> {
+        self.services
+            .iter()
+            .find(|s| s.name == "vision-sim")
+            .and_then(|s| {
+                let i = s.args.iter().position(|a| a == "--frames")?;
+                s.args.get(i + 1)?.parse().ok()
+            })
+            .filter(|&n| n > 0)
+    }
+}
+
+fn ledger_path(run_dir: &Path) -> PathBuf {
+    run_dir.join("labels.ledger")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config;
+
+    fn file() -> FileConfig {
+        config::parse(
+            include_str!("../../../deploy/pipeline.toml"),
+            Path::new("pipeline.toml"),
+        )
+        .unwrap()
+    }
+
+    fn with_model(mut o: Overrides) -> Overrides {
+        let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default.model");
+        o.model = Some(model);
+        o
+    }
+
+    fn plan(o: Overrides) -> Result<RunPlan, PlanError> {
+        RunPlan::new(file(), with_model(o), PathBuf::from("/tmp/run"))
+    }
+
+    #[test]
+    fn the_default_plan_starts_downstream_first_and_the_source_last() {
+        let p = plan(Overrides::default()).unwrap();
+        let names: Vec<_> = p.services.iter().map(|s| s.name).collect();
+        assert_eq!(
+            names,
+            [
+                "crf-classifier",
+                "feature-server",
+                "ekf-tracker",
+                "vision-sim"
+            ]
+        );
+        assert_eq!(p.planned_frames(), Some(3600));
+        assert_eq!(p.services[3].role, Role::Source);
+    }
+
+    /// Every restart's command is the spec's own plus what the restart needs, however many
+    /// restarts came before (it used to grow by an --epoch-ns per restart).
+    #[test]
+    fn restart_commands_are_built_from_the_spec_not_appended() {
+        let p = plan(Overrides {
+            record: Some("/tmp/r.mcap".into()),
+            ..Overrides::default()
+        })
+        .unwrap();
+        let source = p.services.iter().find(|s| s.name == "vision-sim").unwrap();
+        let resume = Resume { epoch_ns: Some(42) };
+        assert_eq!(source.command(0, resume), source.args);
+        for n in 1..5 {
+            let cmd = source.command(n, resume);
+            assert_eq!(cmd.iter().filter(|a| *a == "--epoch-ns").count(), 1);
+            assert_eq!(cmd[..source.args.len()], source.args[..]);
+            assert_eq!(cmd.last().unwrap(), "42");
+        }
+        let recorder = p.services.iter().find(|s| s.name == RECORDER).unwrap();
+        assert_eq!(
+            recorder.command(3, resume)[recorder.args.len()..],
+            ["--segment", "3"]
+        );
+        let classifier = &p.services[0];
+        assert_eq!(classifier.command(2, resume), classifier.args);
+    }
+
+    /// One row per class of bad value of each checked flag; the error names the flag.
+    #[test]
+    fn bad_flags_are_refused_by_name() {
+        let seconds = |v: f64| Overrides {
+            seconds: Some(v),
+            ..Overrides::default()
+        };
+        for v in [f64::NAN, f64::INFINITY, -1.0, 1e300] {
+            let e = plan(seconds(v)).unwrap_err().to_string();
+            assert!(e.contains("--seconds") && e.contains("[0, "), "{v}: {e}");
+        }
+        assert!(plan(seconds(0.0)).is_ok(), "0 runs until Ctrl-C");
+        for rate in ["0", "-60", "nan", "inf", "1e9", "fast"] {
+            let e = plan(Overrides {
+                rate: Some(rate.into()),
+                ..Overrides::default()
+            })
+            .unwrap_err()
+            .to_string();
+            assert!(e.contains("--rate"), "{rate}: {e}");
+        }
+        for decoder in ["lag:601", "lag:-1", "viterbi", "lag:x"] {
+            let e = plan(Overrides {
+                decoder: Some(decoder.into()),
+                ..Overrides::default()
+            })
+            .unwrap_err()
+            .to_string();
+            assert!(e.contains("--decoder"), "{decoder}: {e}");
+        }
+        let e = plan(Overrides {
+            world: Some("lab".into()),
+            ..Overrides::default()
+        })
+        .unwrap_err();
+        assert!(matches!(e, PlanError::Source(SourceError::BadWorld(_))));
+    }
+
+    #[test]
+    fn a_real_log_replay_tunes_the_tracker_to_its_field() {
+        let log = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tests/data/ssl/robocup2022-kiks-vs-erforce-5s.log");
+        let p = plan(Overrides {
+            source: Some(format!("replay:{}", log.display())),
+            ..Overrides::default()
+        })
+        .unwrap();
+        let tracker = p.services.iter().find(|s| s.name == "ekf-tracker").unwrap();
+        assert!(
+            tracker
+                .args
+                .windows(2)
+                .any(|w| w == ["--ssl-field", "12040x9020"])
+        );
+        assert_eq!(p.services.last().unwrap().name, "replay");
+        assert_eq!(p.planned_frames(), None);
+    }
+}

@@ -1,0 +1,217 @@
+//! The restart log of a run, read off what it produced: every label carries the time each
+//! stage published it (CLOCK_MONOTONIC, the clock the supervisor notes crashes on), so the
+//! frames a crash cost and the time until the restarted stage's first frame are in the labels.
+
+use seeker_frames::{LabelFrame, Stage};
+use seeker_report::RestartRecord;
+
+use crate::plan::Role;
+use crate::policy::Ending;
+
+/// A crash the supervisor saw: when it reaped the process (within its 10 ms poll of the death).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crash {
+    pub service: &'static str,
+    pub role: Role,
+    pub cause: Ending,
+    pub at_ns: u64,
+}
+
+/// One frame as a recording segment holds it: its sequence number and capture time.
+pub type Recorded = (u64, u64);
+
+/// One entry per crash, in order. For a stage (or the source), the frames lost are those
+/// missing at the classifier between the last label that stage published before the crash and
+/// the first it published after; the downtime runs to that first one. A crash followed by
+/// another of the same service before any frame came out gets no downtime and no frames: the
+/// later crash accounts for the gap. A crash with no frame after it (the run ended) counts
+/// the frames up to `frames_published`. The recorder's entries come from its segments instead
+/// (`segments[k]` is what incarnation k recorded of one topic).
+pub fn restart_log(
+    crashes: &[Crash],
+    labels: &[LabelFrame],
+    frames_published: u64,
+    segments: &[Vec<Recorded>],
+) -> Vec<RestartRecord> {
+    let mut recorder_crashes = 0;
+    crashes
+        .iter()
+        .enumerate()
+        .map(|(i, crash)| {
+            let next_crash = crashes[i + 1..]
+                .iter()
+                .find(|c| c.service == crash.service)
+                .map(|c| c.at_ns);
+            let (downtime_ns, frames_lost) = match crash.role {
+                Role::Source => stage_gap(
+                    Stage::Source,
+                    crash.at_ns,
+                    next_crash,
+                    labels,
+                    frames_published,
+                ),
+                Role::Stage(stage) => {
+                    stage_gap(stage, crash.at_ns, next_crash, labels, frames_published)
+                }
+                Role::Recorder => {
+                    recorder_crashes += 1;
+                    recorder_gap(crash.at_ns, segments, recorder_crashes)
+                }
+            };
+            RestartRecord {
+                service: crash.service.to_string(),
+                cause: crash.cause.to_string(),
+                downtime_ms: downtime_ns.map(|ns| ns as f64 / 1e6),
+                frames_lost,
+            }
+        })
+        .collect()
+}
+
+fn stage_gap(
+    stage: Stage,
+    at_ns: u64,
+    next_crash: Option<u64>,
+    labels: &[LabelFrame],
+    frames_published: u64,
+) -> (Option<u64>, u64) {
+    let t = |l: &LabelFrame| l.stamps.published_ns[stage as usize];
+    let before = labels
+        .iter()
+        .filter(|l| t(l) > 0 && t(l) < at_ns)
+        .map(|l| l.header.seq)
+        .max();
+    let after = labels
+        .iter()
+        .filter(|l| t(l) > at_ns && next_crash.is_none_or(|n| t(l) < n))
+        .min_by_key(|l| t(l));
+    match (before, after) {
+        (b, Some(a)) => (
+            Some(t(a) - at_ns),
+            a.header.seq.saturating_sub(b.map_or(0, |b| b + 1)),
+        ),
+        (_, None) if next_crash.is_some() => (None, 0),
+        (b, None) => (
+            None,
+            frames_published.saturating_sub(b.map_or(0, |b| b + 1)),
+        ),
+    }
+}
+
+/// The recorder's `k`th crash ended segment `k − 1`; segment `k` is its restart's.
+fn recorder_gap(at_ns: u64, segments: &[Vec<Recorded>], k: usize) -> (Option<u64>, u64) {
+    let last_before = segments[..k.min(segments.len())]
+        .iter()
+        .rev()
+        .find_map(|s| s.last())
+        .map(|&(seq, _)| seq);
+    match segments.get(k).and_then(|s| s.first()) {
+        Some(&(seq, t)) => (
+            Some(t.saturating_sub(at_ns)),
+            seq.saturating_sub(last_before.map_or(0, |b| b + 1)),
+        ),
+        None => (None, 0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use seeker_frames::Header;
+
+    const MS: u64 = 1_000_000;
+
+    /// Frame k is captured at k·16 ms; every stage publishes it 1 ms after the one before.
+    fn label(seq: u64) -> LabelFrame {
+        let mut l: LabelFrame = bytemuck::Zeroable::zeroed();
+        let t = 1_000 * MS + seq * 16 * MS;
+        l.header = Header::new(seq, t, 0);
+        for s in 0..4 {
+            l.stamps.published_ns[s] = t + s as u64 * MS;
+        }
+        l
+    }
+
+    fn crash(service: &'static str, role: Role, at_ms: u64) -> Crash {
+        Crash {
+            service,
+            role,
+            cause: Ending::Signalled(9),
+            at_ns: 1_000 * MS + at_ms * MS,
+        }
+    }
+
+    /// A pipeline of 100 frames whose `missing` frames never reached the classifier.
+    fn labels_without(missing: std::ops::Range<u64>) -> Vec<LabelFrame> {
+        (0..100)
+            .filter(|s| !missing.contains(s))
+            .map(label)
+            .collect()
+    }
+
+    #[test]
+    fn a_stage_crash_costs_the_gap_around_it_and_is_down_until_its_next_frame() {
+        // The tracker died at 330 ms: frames 21..=30 are lost; frame 31 leaves the tracker
+        // (stage 1) at 31·16 + 1 ms.
+        let labels = labels_without(21..31);
+        let log = restart_log(
+            &[crash("ekf-tracker", Role::Stage(Stage::Tracker), 330)],
+            &labels,
+            100,
+            &[],
+        );
+        assert_eq!(log.len(), 1);
+        assert_eq!(log[0].frames_lost, 10);
+        assert_eq!(log[0].downtime_ms, Some((31 * 16 + 1 - 330) as f64));
+        assert_eq!(log[0].cause, "signal 9");
+    }
+
+    #[test]
+    fn a_double_crash_counts_the_gap_once() {
+        let labels = labels_without(21..41);
+        let log = restart_log(
+            &[
+                crash("vision-sim", Role::Source, 330),
+                crash("vision-sim", Role::Source, 450),
+            ],
+            &labels,
+            100,
+            &[],
+        );
+        assert_eq!((log[0].downtime_ms, log[0].frames_lost), (None, 0));
+        assert_eq!(log[1].frames_lost, 20);
+        assert_eq!(log[1].downtime_ms, Some((41 * 16 - 450) as f64));
+        let total: u64 = log.iter().map(|r| r.frames_lost).sum();
+        assert_eq!(total, 20);
+    }
+
+    #[test]
+    fn a_crash_the_run_never_recovered_from_counts_up_to_the_end() {
+        let labels = labels_without(90..100);
+        let log = restart_log(
+            &[crash(
+                "crf-classifier",
+                Role::Stage(Stage::Classifier),
+                1_430,
+            )],
+            &labels,
+            100,
+            &[],
+        );
+        assert_eq!((log[0].downtime_ms, log[0].frames_lost), (None, 10));
+    }
+
+    #[test]
+    fn the_recorder_is_judged_by_its_segments() {
+        let seg = |r: std::ops::Range<u64>| r.map(|s| (s, 1_000 * MS + s * 16 * MS)).collect();
+        let segments: Vec<Vec<Recorded>> = vec![seg(0..20), seg(25..100)];
+        let log = restart_log(
+            &[crash("recorder", Role::Recorder, 330)],
+            &labels_without(0..0),
+            100,
+            &segments,
+        );
+        assert_eq!(log[0].frames_lost, 5);
+        assert_eq!(log[0].downtime_ms, Some((25 * 16 - 330) as f64));
+    }
+}
