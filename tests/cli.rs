@@ -126,16 +126,30 @@ fn a_truncated_recording_is_an_error_naming_the_file() {
     ));
     let bytes = std::fs::read(dir.path().join("a.mcap")).unwrap();
     std::fs::write(dir.path().join("cut.mcap"), &bytes[..bytes.len() / 2]).unwrap();
-    for cmd in [
-        vec!["info", "cut.mcap"],
-        vec!["export", "--data", "cut.mcap", "--out", "x.csv"],
-    ] {
-        let err = failed(&seeker(dir.path(), &cmd));
-        assert!(
-            err.contains("cut.mcap") && err.contains("corrupt or truncated"),
-            "{err}"
-        );
-    }
+    let err = failed(&seeker(
+        dir.path(),
+        &["export", "--data", "cut.mcap", "--out", "x.csv"],
+    ));
+    assert!(
+        err.contains("cut.mcap") && err.contains("corrupt or truncated"),
+        "{err}"
+    );
+    // `info` reads back what the cut file still holds, as `mcap recover` does, and says so.
+    let whole: serde_json::Value =
+        serde_json::from_str(&ok(&seeker(dir.path(), &["info", "a.mcap", "--json"]))).unwrap();
+    assert_eq!(whole["recovery"]["complete"], true);
+    assert_eq!(whole["recovery"]["messages"], 1800);
+    let cut: serde_json::Value =
+        serde_json::from_str(&ok(&seeker(dir.path(), &["info", "cut.mcap", "--json"]))).unwrap();
+    assert_eq!(cut["recovery"]["complete"], false);
+    let recovered = cut["recovery"]["messages"].as_u64().unwrap();
+    assert!(recovered < 1800, "{cut}");
+    assert_eq!(cut["channels"][0]["messages"].as_u64(), Some(recovered));
+    let text = ok(&seeker(dir.path(), &["info", "cut.mcap"]));
+    assert!(
+        text.contains("cut short") && text.contains(&format!("{recovered} messages recovered")),
+        "{text}"
+    );
     assert!(
         !dir.path().join("x.csv").exists(),
         "a failed export left a file behind"

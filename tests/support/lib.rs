@@ -171,3 +171,101 @@ pub fn run_files(pid: u32) -> Vec<PathBuf> {
     );
     found
 }
+
+/// A supervisor run under test: its services can be found, signalled and watched being
+/// restarted, and its report read at the end.
+pub struct Run {
+    child: std::process::Child,
+    pub pid: u32,
+}
+
+impl Run {
+    /// Starts `supervisor --json ARGS` and waits until every service in `wait_for` runs.
+    pub fn start(args: &[&str], wait_for: &[&str]) -> Run {
+        let mut all = args.to_vec();
+        all.push("--json");
+        let child = supervisor(&all);
+        let run = Run {
+            pid: child.id(),
+            child,
+        };
+        let until = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        while !wait_for.iter().all(|n| run.pid_of(n).is_some()) {
+            assert!(
+                std::time::Instant::now() < until,
+                "the pipeline never started {wait_for:?}"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        run
+    }
+
+    pub fn pid_of(&self, service: &str) -> Option<u32> {
+        // /proc's comm holds at most 15 characters.
+        let comm: String = service.chars().take(15).collect();
+        children(self.pid)
+            .into_iter()
+            .find(|(_, n)| *n == comm)
+            .map(|(p, _)| p)
+    }
+
+    /// Sends `signal` to the service and returns its pid.
+    pub fn signal(&self, service: &str, signal: i32) -> u32 {
+        let pid = self
+            .pid_of(service)
+            .unwrap_or_else(|| panic!("{service} is not running"));
+        // SAFETY: kill(2) of a process this run's supervisor started.
+        unsafe { libc::kill(pid as i32, signal) };
+        pid
+    }
+
+    /// Kills the service with SIGKILL and waits until its restart is running.
+    pub fn kill_and_await_restart(&self, service: &str) {
+        let old = self.signal(service, libc::SIGKILL);
+        let until = std::time::Instant::now() + std::time::Duration::from_secs(20);
+        while self.pid_of(service).is_none_or(|p| p == old) {
+            assert!(
+                std::time::Instant::now() < until,
+                "{service} was not restarted"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    }
+
+    /// The bus of the run, as a service would be given it (prefix and root).
+    pub fn bus(&self) -> (String, PathBuf) {
+        let dir = std::fs::read_dir(std::env::temp_dir())
+            .expect("temp dir")
+            .flatten()
+            .map(|e| e.path())
+            .find(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with(&format!("seeker-run-{}x", self.pid)))
+            })
+            .expect("the run's directory");
+        let id = dir
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| n.strip_prefix("seeker-run-"))
+            .expect("run id")
+            .to_string();
+        (format!("sk{id}_"), dir.join("iox2"))
+    }
+
+    /// Waits for the supervisor; its JSON report (asserting it exited 0) and its stderr.
+    pub fn finish(self) -> (serde_json::Value, String) {
+        let out = self.child.wait_with_output().expect("supervisor ends");
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        let stdout = ok(&out);
+        let report = serde_json::from_str(&stdout)
+            .unwrap_or_else(|e| panic!("no JSON report ({e}):\n{stdout}\n{stderr}"));
+        (report, stderr)
+    }
+
+    pub fn kill_supervisor(mut self) -> u32 {
+        self.child.kill().expect("kill the supervisor");
+        let _ = self.child.wait();
+        self.pid
+    }
+}

@@ -14,7 +14,6 @@ use clap::Parser;
 use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
 use seeker_crf::file;
 use seeker_frames::{FeatureFrame, LabelFrame};
-use seeker_report::ClassifierStats;
 use seeker_report::ledger::LedgerWriter;
 use seeker_stages::ClassifierStage;
 
@@ -61,7 +60,7 @@ fn run(args: Args) -> Result<ExitCode> {
     let mut ledger = match &args.ledger {
         Some(path) => {
             let (writer, earlier) = LedgerWriter::resume(path)?;
-            stage.stats = ClassifierStats::from_labels(&earlier);
+            stage.resume(&earlier);
             if !earlier.is_empty() {
                 tracing::info!("resuming after {} labels", earlier.len());
             }
@@ -109,6 +108,7 @@ fn run(args: Args) -> Result<ExitCode> {
     let mut summary = serde_json::to_value(stage.stats.summary())?;
     summary["end_of_stream_seq"] = serde_json::json!(eos);
     summary["malformed"] = serde_json::json!(input.malformed());
+    summary["repeated"] = serde_json::json!(stage.repeated);
     summary["decoder"] = serde_json::json!(args.decoder);
     if let Some(path) = &args.report {
         std::fs::write(path, serde_json::to_string_pretty(&summary)?)

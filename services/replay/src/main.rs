@@ -40,6 +40,14 @@ struct Args {
     tracks: bool,
     #[arg(long, default_value_t = 1)]
     wait_subscribers: usize,
+    /// CLOCK_MONOTONIC nanoseconds of the first frame's time (the supervisor passes it to a
+    /// restart, which resumes on that clock).
+    #[arg(long)]
+    epoch_ns: Option<u64>,
+    /// At maximum rate (no clock to resume on), start at this frame: a restart passes the
+    /// frame after the last one labelled (the classifier drops any it has labelled already).
+    #[arg(long, default_value_t = 0)]
+    from_seq: u64,
 }
 
 fn main() -> ExitCode {
@@ -74,40 +82,67 @@ fn load(path: &Path, tracks: bool) -> Result<Frames> {
     })
 }
 
+/// What a replay published: frames sent, and the last sequence number.
+struct Published {
+    sent: u64,
+    last_seq: u64,
+}
+
 fn publish<F: Frame>(
     bus: &Bus,
     mut frames: Vec<F>,
-    rate: &str,
-    wait: usize,
+    args: &Args,
     t_frame: fn(&F) -> f64,
-) -> Result<u64> {
+) -> Result<Published> {
     if frames.is_empty() {
         bail!("the recording holds no {} frames", F::TOPIC);
     }
-    let out = bus.publisher::<F>()?;
-    if !out.wait_for_subscribers(wait, Duration::from_secs(30)) {
-        bail!("no subscriber on the {} service after 30 s", F::TOPIC);
-    }
-    out.settle();
-    seeker_service::ready(&std::collections::BTreeMap::from([
-        ("topic", F::TOPIC),
-        ("frames", &frames.len().to_string()),
-    ]));
-    let pace: Option<Rate> = match rate {
+    let pace: Option<Rate> = match args.rate.as_str() {
         "recorded" => None,
         r => Some(r.parse().map_err(anyhow::Error::msg)?),
     };
-    let start = monotonic_ns() + 1_000_000;
+    let out = bus.publisher::<F>()?;
+    if !out.wait_for_subscribers(args.wait_subscribers, Duration::from_secs(30)) {
+        bail!("no subscriber on the {} service after 30 s", F::TOPIC);
+    }
+    out.settle();
+    let epoch = args.epoch_ns.unwrap_or_else(|| monotonic_ns() + 1_000_000);
     let t0 = t_frame(&frames[0]);
+    let due = |k: usize, f: &F| match pace {
+        None => epoch + ((t_frame(f) - t0).max(0.0) * 1e9) as u64,
+        Some(Rate::Hz(hz)) => epoch + (k as f64 * 1e9 / hz) as u64,
+        Some(Rate::Max) => 0,
+    };
+    // A restart resumes on the run's clock: the frames whose time passed while it was down
+    // are the ones lost. At maximum rate there is no clock: it starts after the last frame
+    // labelled, and nothing is lost.
+    let first = match (args.epoch_ns, pace) {
+        (_, Some(Rate::Max)) => args.from_seq as usize,
+        (Some(_), _) => {
+            let now = monotonic_ns();
+            frames
+                .iter()
+                .enumerate()
+                .position(|(k, f)| due(k, f) >= now)
+                .unwrap_or(frames.len() - 1)
+        }
+        (None, _) => 0,
+    }
+    .min(frames.len() - 1);
+    seeker_service::ready(&serde_json::json!({
+        "topic": F::TOPIC,
+        "frames": frames.len(),
+        "epoch_ns": epoch,
+        "first_seq": first,
+    }));
     let last = frames.len() - 1;
-    let mut sent = 0u64;
-    for (k, f) in frames.iter_mut().enumerate() {
-        let due = match pace {
-            None => start + ((t_frame(f) - t0).max(0.0) * 1e9) as u64,
-            Some(Rate::Hz(hz)) => start + (k as f64 * 1e9 / hz) as u64,
-            Some(Rate::Max) => 0,
-        };
-        sleep_until(due);
+    let mut published = Published {
+        sent: 0,
+        last_seq: 0,
+    };
+    for k in first..frames.len() {
+        sleep_until(due(k, &frames[k]));
+        let f = &mut frames[k];
         let terminated = bus.terminated();
         let header = f.header_mut();
         header.seq = k as u64;
@@ -118,7 +153,8 @@ fn publish<F: Frame>(
         *f.stamps_mut() = StageStamps::default();
         f.stamps_mut().mark_published(Stage::Source);
         out.send(f)?;
-        sent += 1;
+        published.sent += 1;
+        published.last_seq = k as u64;
         if terminated {
             break;
         }
@@ -130,19 +166,19 @@ fn publish<F: Frame>(
             F::TOPIC
         );
     }
-    Ok(sent)
+    Ok(published)
 }
 
 fn run(args: Args) -> Result<()> {
     let frames = load(&args.file, args.tracks)?;
     let bus = Bus::open(&args.bus, "replay")?;
-    let sent = match frames {
-        Frames::Vision(v) => publish(&bus, v, &args.rate, args.wait_subscribers, |f| f.t_frame)?,
-        Frames::Track(t) => publish(&bus, t, &args.rate, args.wait_subscribers, |f| f.t_frame)?,
+    let published = match frames {
+        Frames::Vision(v) => publish(&bus, v, &args, |f| f.t_frame)?,
+        Frames::Track(t) => publish(&bus, t, &args, |f| f.t_frame)?,
     };
-    seeker_service::summary(&std::collections::BTreeMap::from([
-        ("frames_published", sent),
-        ("last_seq", sent.saturating_sub(1)),
-    ]));
+    seeker_service::summary(&serde_json::json!({
+        "frames_published": published.sent,
+        "last_seq": published.last_seq,
+    }));
     Ok(())
 }

@@ -354,7 +354,11 @@ fn spawn(
     cpu: f64,
 ) -> Result<Running> {
     let spec = plan.services[index].clone();
-    let args = spec.command(incarnation, p.resume);
+    let mut resume = p.resume;
+    if incarnation > 0 && spec.role == Role::Source {
+        resume.labelled_through = ledger::read(&plan.ledger())?.last().map(|l| l.header.seq);
+    }
+    let args = spec.command(incarnation, resume);
     Running::spawn(spec, &args, bins, env, incarnation, tx.clone(), cpu)
 }
 

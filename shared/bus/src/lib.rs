@@ -478,7 +478,12 @@ impl<F: Frame> FrameSubscriber<F> {
                 })
                 .map_err(ipc("wait"))?;
             match result {
-                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => {
+                WaitSetRunResult::TerminationRequest => return Ok(RunEnd::Terminated),
+                // Any signal interrupts the wait: SIGSTOP/SIGCONT of a stalled stage, say. Only
+                // a termination request ends the run.
+                WaitSetRunResult::Interrupt
+                    if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() =>
+                {
                     return Ok(RunEnd::Terminated);
                 }
                 _ => {}

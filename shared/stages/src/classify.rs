@@ -57,6 +57,10 @@ pub struct ClassifierStage {
     scorer: Scorer,
     decider: Decider,
     lag: usize,
+    /// The newest frame taken in: a frame at or before it (a restarted source sending again
+    /// what was already labelled) is dropped and counted in `repeated`.
+    newest_seq: Option<u64>,
+    pub repeated: u64,
     pub stats: ClassifierStats,
 }
 
@@ -77,8 +81,17 @@ impl ClassifierStage {
             scorer,
             decider,
             lag,
+            newest_seq: None,
+            repeated: 0,
             stats: ClassifierStats::default(),
         })
+    }
+
+    /// Continues a run after a restart: the statistics of the labels published before, and
+    /// no frame at or before the last of them is labelled again.
+    pub fn resume(&mut self, earlier: &[LabelFrame]) {
+        self.stats = ClassifierStats::from_labels(earlier);
+        self.newest_seq = earlier.iter().map(|l| l.header.seq).max();
     }
 
     pub fn lag(&self) -> usize {
@@ -95,6 +108,11 @@ impl ClassifierStage {
         emit: &mut dyn FnMut(&LabelFrame),
     ) -> Result<(), ModelError> {
         self.scorer.check_frame(frame)?;
+        if self.newest_seq.is_some_and(|n| frame.header.seq <= n) {
+            self.repeated += 1;
+            return Ok(());
+        }
+        self.newest_seq = Some(frame.header.seq);
         let mut stamps = frame.stamps;
         stamps.received_ns[Stage::Classifier as usize] = arrived_ns;
         let (unary, pair) = self.scorer.potentials(frame.values())?;

@@ -37,25 +37,33 @@ pub struct ServiceSpec {
 /// What the run knows that a restarted service needs.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Resume {
-    /// CLOCK_MONOTONIC ns of the live source's frame 0 (its ready line says it).
+    /// CLOCK_MONOTONIC ns of the source's frame 0 (its ready line says it).
     pub epoch_ns: Option<u64>,
+    /// The last frame the classifier labelled, when the source is restarted: a replay at
+    /// maximum rate (no clock) resumes after it.
+    pub labelled_through: Option<u64>,
 }
 
 impl ServiceSpec {
     /// The arguments of incarnation `incarnation` (0 is the first start): the spec's own, and
-    /// for a restart what lets it carry on — the live source resumes on the run's clock, the
+    /// for a restart what lets it carry on — the source resumes on the run's clock, the
     /// recorder continues in a new segment.
     pub fn command(&self, incarnation: u32, resume: Resume) -> Vec<String> {
         let mut args = self.args.clone();
         if incarnation == 0 {
             return args;
         }
-        match (self.name, resume.epoch_ns) {
-            ("vision-sim", Some(epoch)) => {
-                args.extend(["--epoch-ns".to_string(), epoch.to_string()]);
-            }
-            (RECORDER, _) => args.extend(["--segment".to_string(), incarnation.to_string()]),
-            _ => {}
+        if self.role == Role::Source
+            && let Some(epoch) = resume.epoch_ns
+        {
+            args.extend(["--epoch-ns".to_string(), epoch.to_string()]);
+        }
+        if self.name == "replay" {
+            let next = resume.labelled_through.map_or(0, |s| s + 1);
+            args.extend(["--from-seq".to_string(), next.to_string()]);
+        }
+        if self.role == Role::Recorder {
+            args.extend(["--segment".to_string(), incarnation.to_string()]);
         }
         args
     }
@@ -331,7 +339,10 @@ mod tests {
         })
         .unwrap();
         let source = p.services.iter().find(|s| s.name == "vision-sim").unwrap();
-        let resume = Resume { epoch_ns: Some(42) };
+        let resume = Resume {
+            epoch_ns: Some(42),
+            labelled_through: Some(7),
+        };
         assert_eq!(source.command(0, resume), source.args);
         for n in 1..5 {
             let cmd = source.command(n, resume);
