@@ -253,7 +253,7 @@ fn a_killed_supervisors_files_are_removed_by_the_next_run() {
     let until = Instant::now() + Duration::from_secs(20);
     let alive = |p: &u32| {
         std::fs::read_to_string(format!("/proc/{p}/stat"))
-            .is_ok_and(|s| !s.split_whitespace().nth(2).is_some_and(|st| st == "Z"))
+            .is_ok_and(|s| s.split_whitespace().nth(2).is_none_or(|st| st != "Z"))
     };
     while services.iter().any(alive) {
         assert!(

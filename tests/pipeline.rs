@@ -244,3 +244,15 @@ fn ctrl_c_stops_the_pipeline_cleanly_with_its_report() {
     );
     assert_eq!(u(&r, "frames_lost"), 0);
 }
+
+#[test]
+fn a_real_ssl_log_replays_through_the_tracker_and_classifier() {
+    let source = format!("replay:{}", seeker_system::real_log().display());
+    let r = report(supervisor(&[
+        "--source", &source, "--rate", "max", "--json",
+    ]));
+    assert_eq!(r["status"], "ok", "{r:#}");
+    assert_eq!(u(&r, "frames_published"), 732, "one frame per camera frame");
+    assert_eq!(u(&r, "frames_classified"), 732);
+    assert!(r["online_error_rate"].is_null(), "a real log has no truth");
+}

@@ -140,3 +140,33 @@ fn every_real_robot_is_tracked_and_the_gate_keeps_99_percent() {
     }
     assert!(stats.mean_nis().is_finite());
 }
+
+/// The streaming reader (bounded memory, what `replay` and `seeker info` use) gives exactly
+/// the frames and the summary of the whole-log reader, from the plain and the gzipped log.
+#[test]
+fn the_stream_gives_the_whole_logs_frames_plain_or_gzipped() {
+    use seeker_vision::ssl_stream::{SummaryBuilder, VisionFrames};
+    use std::io::Write;
+    let log = parsed_real_log();
+    let (whole, _) = log.vision_frames();
+    let dir = tempfile::tempdir().unwrap();
+    let gz = dir.path().join("real.log.gz");
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    enc.write_all(&std::fs::read(seeker_system::real_log()).unwrap())
+        .unwrap();
+    std::fs::write(&gz, enc.finish().unwrap()).unwrap();
+    for path in [seeker_system::real_log(), gz] {
+        let mut stream = VisionFrames::new(ssl_log::open(&path).unwrap()).unwrap();
+        let streamed: Vec<_> = stream.by_ref().map(Result::unwrap).collect();
+        assert_eq!(streamed.len(), whole.len(), "{}", path.display());
+        assert!(streamed == whole, "{}: frames differ", path.display());
+        assert_eq!(stream.frames.counts.duplicates, log.duplicates);
+        let mut frames =
+            seeker_vision::ssl_stream::CameraFrames::new(ssl_log::open(&path).unwrap()).unwrap();
+        let mut builder = SummaryBuilder::new();
+        for f in frames.by_ref() {
+            builder.add(&f.unwrap());
+        }
+        assert_eq!(builder.finish(&frames.counts), log.summary());
+    }
+}

@@ -19,6 +19,7 @@ use seeker_record::Recording;
 use seeker_service::{Rate, sleep_until};
 use seeker_supervise::source::{self, Source, VisionFile};
 use seeker_vision::ssl_log;
+use seeker_vision::ssl_stream::VisionFrames;
 
 #[derive(Parser)]
 #[command(
@@ -61,24 +62,36 @@ fn main() -> ExitCode {
     }
 }
 
+/// A stream of frames: a recording's, checked whole on the way in, or a real log's, read
+/// record by record as it is published (a 1 GB match log never sits in memory).
+type Stream<F> = Box<dyn Iterator<Item = Result<F>>>;
+
 enum Frames {
-    Vision(Vec<VisionFrame>),
-    Track(Vec<TrackFrame>),
+    Vision(Stream<VisionFrame>),
+    Track(Stream<TrackFrame>),
 }
 
-/// Reads and checks the whole recording before anything is published. What the file is, is
-/// decided where the supervisor and `seeker run` decide it.
+/// Opens the file's frames. What the file is, is decided where the supervisor and `seeker run`
+/// decide it.
 fn load(path: &Path, tracks: bool) -> Result<Frames> {
     Ok(match source::replay_file(path, tracks)? {
         Source::ReplayVision {
             kind: VisionFile::SslLog { .. },
             ..
         } => {
-            let log = ssl_log::read_path(path).with_context(|| format!("{}", path.display()))?;
-            Frames::Vision(log.vision_frames().0)
+            let name = path.display().to_string();
+            let stream = ssl_log::open(path).with_context(|| format!("cannot read {name}"))?;
+            let frames = VisionFrames::new(stream).with_context(|| name.clone())?;
+            Frames::Vision(Box::new(
+                frames.map(move |f| f.with_context(|| name.clone())),
+            ))
         }
-        Source::ReplayVision { .. } => Frames::Vision(Recording::open(path)?.frames()?),
-        _ => Frames::Track(Recording::open(path)?.frames()?),
+        Source::ReplayVision { .. } => Frames::Vision(Box::new(
+            Recording::open(path)?.frames()?.into_iter().map(Ok),
+        )),
+        _ => Frames::Track(Box::new(
+            Recording::open(path)?.frames()?.into_iter().map(Ok),
+        )),
     })
 }
 
@@ -90,13 +103,18 @@ struct Published {
 
 fn publish<F: Frame>(
     bus: &Bus,
-    mut frames: Vec<F>,
+    frames: Stream<F>,
     args: &Args,
     t_frame: fn(&F) -> f64,
 ) -> Result<Published> {
-    if frames.is_empty() {
-        bail!("the recording holds no {} frames", F::TOPIC);
-    }
+    let mut frames = frames.enumerate().peekable();
+    let Some((_, Ok(first))) = frames.peek() else {
+        return match frames.next() {
+            Some((_, Err(e))) => Err(e),
+            _ => bail!("the recording holds no {} frames", F::TOPIC),
+        };
+    };
+    let t0 = t_frame(first);
     let pace: Option<Rate> = match args.rate.as_str() {
         "recorded" => None,
         r => Some(r.parse().map_err(anyhow::Error::msg)?),
@@ -107,7 +125,6 @@ fn publish<F: Frame>(
     }
     out.settle();
     let epoch = args.epoch_ns.unwrap_or_else(|| monotonic_ns() + 1_000_000);
-    let t0 = t_frame(&frames[0]);
     let due = |k: usize, f: &F| match pace {
         None => epoch + ((t_frame(f) - t0).max(0.0) * 1e9) as u64,
         Some(Rate::Hz(hz)) => epoch + (k as f64 * 1e9 / hz) as u64,
@@ -115,44 +132,49 @@ fn publish<F: Frame>(
     };
     // A restart resumes on the run's clock: the frames whose time passed while it was down
     // are the ones lost. At maximum rate there is no clock: it starts after the last frame
-    // labelled, and nothing is lost.
-    let first = match (args.epoch_ns, pace) {
-        (_, Some(Rate::Max)) => args.from_seq as usize,
-        (Some(_), _) => {
-            let now = monotonic_ns();
-            frames
-                .iter()
-                .enumerate()
-                .position(|(k, f)| due(k, f) >= now)
-                .unwrap_or(frames.len() - 1)
+    // labelled, and nothing is lost. (The last frame is always sent: it ends the stream.)
+    let now = monotonic_ns();
+    let passed = |k: usize, f: &F| match (args.epoch_ns, pace) {
+        (_, Some(Rate::Max)) => (k as u64) < args.from_seq,
+        (Some(_), _) => due(k, f) < now,
+        (None, _) => false,
+    };
+    let mut skipped = None;
+    while let Some((k, Ok(f))) = frames.peek() {
+        if !passed(*k, f) {
+            break;
         }
-        (None, _) => 0,
+        skipped = frames.next();
     }
-    .min(frames.len() - 1);
+    // Resumed past the end: the last frame is still sent, for it ends the stream.
+    let mut frames = match frames.peek() {
+        None => skipped.into_iter().chain(frames).peekable(),
+        Some(_) => None.into_iter().chain(frames).peekable(),
+    };
+    let first_seq = frames.peek().map_or(0, |(k, _)| *k);
     seeker_service::ready(&serde_json::json!({
         "topic": F::TOPIC,
-        "frames": frames.len(),
         "epoch_ns": epoch,
-        "first_seq": first,
+        "first_seq": first_seq,
     }));
-    let last = frames.len() - 1;
     let mut published = Published {
         sent: 0,
         last_seq: 0,
     };
-    for k in first..frames.len() {
-        sleep_until(due(k, &frames[k]));
-        let f = &mut frames[k];
+    while let Some((k, f)) = frames.next() {
+        let mut f = f?;
+        sleep_until(due(k, &f));
         let terminated = bus.terminated();
+        let last = frames.peek().is_none();
         let header = f.header_mut();
         header.seq = k as u64;
         header.t_capture_ns = monotonic_ns();
-        if k == last || terminated {
+        if last || terminated {
             header.flags |= FLAG_END_OF_STREAM;
         }
         *f.stamps_mut() = StageStamps::default();
         f.stamps_mut().mark_published(Stage::Source);
-        out.send(f)?;
+        out.send(&f)?;
         published.sent += 1;
         published.last_seq = k as u64;
         if terminated {

@@ -343,23 +343,39 @@ fn absorb(p: &mut Pipeline, m: Message) {
     }
 }
 
-fn spawn(
-    p: &Pipeline,
-    plan: &RunPlan,
-    index: usize,
-    incarnation: u32,
-    bins: &Path,
-    env: &[(String, String)],
-    tx: &crossbeam_channel::Sender<Message>,
-    cpu: f64,
-) -> Result<Running> {
-    let spec = plan.services[index].clone();
-    let mut resume = p.resume;
-    if incarnation > 0 && spec.role == Role::Source {
-        resume.labelled_through = ledger::read(&plan.ledger())?.last().map(|l| l.header.seq);
+/// How services are started: where their binaries are, their environment, where their lines go.
+struct Launcher<'a> {
+    bins: &'a Path,
+    env: &'a [(String, String)],
+    lines: crossbeam_channel::Sender<Message>,
+}
+
+impl Launcher<'_> {
+    /// Starts incarnation `incarnation` of service `index`, with the command its spec gives.
+    fn spawn(
+        &self,
+        p: &Pipeline,
+        plan: &RunPlan,
+        index: usize,
+        incarnation: u32,
+        cpu: f64,
+    ) -> Result<Running> {
+        let spec = plan.services[index].clone();
+        let mut resume = p.resume;
+        if incarnation > 0 && spec.role == Role::Source {
+            resume.labelled_through = ledger::read(&plan.ledger())?.last().map(|l| l.header.seq);
+        }
+        let args = spec.command(incarnation, resume);
+        Running::spawn(
+            spec,
+            &args,
+            self.bins,
+            self.env,
+            incarnation,
+            self.lines.clone(),
+            cpu,
+        )
     }
-    let args = spec.command(incarnation, resume);
-    Running::spawn(spec, &args, bins, env, incarnation, tx.clone(), cpu)
 }
 
 fn supervise(
@@ -370,11 +386,16 @@ fn supervise(
     interrupted: &AtomicBool,
 ) -> Result<()> {
     let (tx, rx) = crossbeam_channel::unbounded::<Message>();
+    let launcher = Launcher {
+        bins,
+        env,
+        lines: tx,
+    };
     let sup = &plan.supervision;
     let grace = sup.stop_timeout;
     let started = (|| -> Result<()> {
         for index in 0..plan.services.len() {
-            let r = spawn(p, plan, index, 0, bins, env, &tx, 0.0)?;
+            let r = launcher.spawn(p, plan, index, 0, 0.0)?;
             p.running.push(r);
             wait_ready(p, index, &rx, sup.ready_timeout)?;
             eprintln!("pipeline: {} ready", plan.services[index].name);
@@ -433,7 +454,7 @@ fn supervise(
         for i in due {
             let name = plan.services[i].name;
             let (incarnation, cpu) = (p.running[i].incarnation + 1, p.running[i].cpu_seconds);
-            match spawn(p, plan, i, incarnation, bins, env, &tx, cpu) {
+            match launcher.spawn(p, plan, i, incarnation, cpu) {
                 Ok(r) => {
                     p.running[i] = r;
                     *p.restarts.entry(name).or_insert(0) += 1;

@@ -5,6 +5,7 @@ pub mod calibrate;
 pub mod camera;
 mod protobuf;
 pub mod ssl_log;
+pub mod ssl_stream;
 
 pub use calibrate::{Calibration, calibrate};
 pub use camera::{CameraLayout, CameraModel, ObservationStats, VisionConfig};

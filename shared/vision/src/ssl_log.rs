@@ -9,8 +9,7 @@
 use std::collections::{BTreeMap, HashSet};
 
 use seeker_frames::{
-    CameraDetections, Detection, GroundTruth, Header, LABEL_UNKNOWN, MAX_DETECTIONS, StageStamps,
-    TEAM_BLUE, TEAM_YELLOW, VisionFrame,
+    CameraDetections, Detection, MAX_DETECTIONS, TEAM_BLUE, TEAM_YELLOW, VisionFrame,
 };
 
 use crate::protobuf::{Fields, WireError};
@@ -330,7 +329,7 @@ pub fn field_size(reader: impl std::io::Read) -> Result<Option<(f64, f64)>, SslL
 }
 
 /// A vision record's wrapper packet; `None` for the other message types.
-fn decode_vision_record(
+pub(crate) fn decode_vision_record(
     record: &Record,
     without_id: &mut usize,
 ) -> Result<Option<Wrapper>, SslLogError> {
@@ -376,9 +375,9 @@ impl RecordContext {
     }
 }
 
-struct Wrapper {
-    detection: Option<CameraFrame>,
-    field_size: Option<(f64, f64)>,
+pub(crate) struct Wrapper {
+    pub(crate) detection: Option<CameraFrame>,
+    pub(crate) field_size: Option<(f64, f64)>,
 }
 
 /// `SSL_WrapperPacket`: detection = 1, geometry = 2.
@@ -534,17 +533,7 @@ impl SslLog {
         let frames = order
             .iter()
             .enumerate()
-            .map(|(seq, cam)| {
-                let mut frame: VisionFrame = bytemuck::Zeroable::zeroed();
-                let t_ns = ((cam.t_capture - t0) * 1e9).round().max(0.0) as u64;
-                frame.header = Header::new(seq as u64, t_ns, LABEL_UNKNOWN);
-                frame.t_frame = cam.t_capture;
-                frame.truth = GroundTruth::UNKNOWN;
-                frame.stamps = StageStamps::default();
-                let block = frame.push_camera().expect("an empty frame has room");
-                fill_camera(block, cam, &mut stats);
-                frame
-            })
+            .map(|(seq, cam)| crate::ssl_stream::to_vision_frame(cam, seq as u64, t0, &mut stats))
             .collect();
         (frames, stats)
     }
@@ -561,7 +550,11 @@ impl SslLog {
     }
 }
 
-fn fill_camera(block: &mut CameraDetections, cam: &CameraFrame, stats: &mut ConversionStats) {
+pub(crate) fn fill_camera(
+    block: &mut CameraDetections,
+    cam: &CameraFrame,
+    stats: &mut ConversionStats,
+) {
     block.camera_id = cam.camera_id;
     block.frame_number = cam.frame_number;
     block.t_capture = cam.t_capture;
@@ -632,67 +625,17 @@ pub fn team_name(team: u8) -> &'static str {
 
 impl SslLog {
     pub fn summary(&self) -> LogSummary {
-        let mut by_camera: BTreeMap<u32, Vec<(u32, f64)>> = BTreeMap::new();
-        let mut robots: BTreeMap<(u8, u8), (usize, std::collections::BTreeSet<u32>)> =
-            BTreeMap::new();
-        let mut latency = 0.0;
+        let mut builder = crate::ssl_stream::SummaryBuilder::new();
         for f in &self.frames {
-            by_camera
-                .entry(f.camera_id)
-                .or_default()
-                .push((f.frame_number, f.t_capture));
-            latency += f.t_sent - f.t_capture;
-            for r in &f.robots {
-                let entry = robots.entry((r.team, r.robot_id)).or_default();
-                entry.0 += 1;
-                entry.1.insert(f.camera_id);
-            }
+            builder.add(f);
         }
-        let cameras = by_camera
-            .into_iter()
-            .map(|(camera_id, mut frames)| {
-                frames.sort_by_key(|f| f.0);
-                let first = frames.first().map_or(0, |f| f.0);
-                let last = frames.last().map_or(0, |f| f.0);
-                let mut spacing: Vec<f64> = frames
-                    .windows(2)
-                    .filter(|w| w[1].0 == w[0].0 + 1)
-                    .map(|w| w[1].1 - w[0].1)
-                    .collect();
-                spacing.sort_by(f64::total_cmp);
-                let median = spacing.get(spacing.len() / 2).copied().unwrap_or(f64::NAN);
-                let span = u64::from(last - first) + 1;
-                CameraSummary {
-                    camera_id,
-                    frames: frames.len(),
-                    first_frame_number: first,
-                    last_frame_number: last,
-                    missing_frame_numbers: span.saturating_sub(frames.len() as u64),
-                    median_period_s: median,
-                    rate_hz: 1.0 / median,
-                }
-            })
-            .collect();
-        let detections: usize = self.frames.iter().map(|f| f.robots.len()).sum();
-        LogSummary {
+        builder.finish(&crate::ssl_stream::StreamCounts {
             records_by_type: self.records_by_type.clone(),
-            camera_frames: self.frames.len(),
-            duplicates_dropped: self.duplicates,
-            duration_s: self.duration_s(),
-            cameras,
-            robots: robots
-                .into_iter()
-                .map(|((team, robot_id), (detections, cams))| RobotSummary {
-                    team: team_name(team),
-                    robot_id,
-                    detections,
-                    cameras: cams.into_iter().collect(),
-                })
-                .collect(),
-            mean_robots_per_camera_frame: detections as f64 / self.frames.len().max(1) as f64,
-            mean_latency_s: latency / self.frames.len().max(1) as f64,
+            duplicates: self.duplicates,
+            detections_without_id: self.detections_without_id,
+            wrappers_without_detection: self.wrappers_without_detection,
             field_size_mm: self.field_size_mm,
-        }
+        })
     }
 }
 
@@ -762,7 +705,7 @@ mod tests {
         assert_eq!(vf[1].header.t_capture_ns, 5_000_000);
         assert_eq!(vf[1].cameras()[0].camera_id, 1);
         assert_eq!(vf[0].cameras()[0].robots().len(), 2);
-        assert_eq!(vf[0].header.truth_seeker, LABEL_UNKNOWN);
+        assert_eq!(vf[0].header.truth_seeker, seeker_frames::LABEL_UNKNOWN);
     }
 
     #[test]

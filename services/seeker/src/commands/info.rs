@@ -8,8 +8,10 @@ use serde::Serialize;
 use seeker_frames::TrackFrame;
 use seeker_record::{ChannelInfo, Metadata, Recording, Recovery};
 use seeker_stages::dataset::{TrackSummary, summarize_tracks};
+use seeker_supervise::source::DEFAULT_SSL_FIELD_MM;
 use seeker_tracker::{Tracker, TrackerConfig, TrackerStats};
 use seeker_vision::ssl_log::{self, LogSummary};
+use seeker_vision::ssl_stream::{CameraFrames, SummaryBuilder, to_vision_frame};
 
 use super::FileKind;
 
@@ -123,16 +125,26 @@ fn recording(args: &Args) -> Result<()> {
 }
 
 fn real_log(args: &Args) -> Result<()> {
+    // One pass over the log as a stream: a whole match log never sits in memory.
     let stream = ssl_log::open(&args.file)
         .with_context(|| format!("cannot read {}", args.file.display()))?;
-    let log = ssl_log::read(stream).with_context(|| format!("{}", args.file.display()))?;
-    let summary = log.summary();
-    let (length, width) = log.field_size_mm.unwrap_or((12_040.0, 9_020.0));
+    let context = || format!("{}", args.file.display());
+    let mut frames = CameraFrames::new(stream).with_context(context)?;
+    let mut summary = SummaryBuilder::new();
+    // The tracker is tuned to the field the log's geometry gives; it comes before the frames.
+    let (length, width) = ssl_log::field_size(ssl_log::open(&args.file)?)
+        .with_context(context)?
+        .unwrap_or(DEFAULT_SSL_FIELD_MM);
     let mut tracker = Tracker::new(TrackerConfig::for_ssl_log(length, width));
-    let (frames, _) = log.vision_frames();
-    for f in &frames {
-        tracker.process(f);
+    let (mut t0, mut seq, mut conversion) = (None, 0, Default::default());
+    for frame in frames.by_ref() {
+        let frame = frame.with_context(context)?;
+        summary.add(&frame);
+        let t0 = *t0.get_or_insert(frame.t_capture);
+        tracker.process(&to_vision_frame(&frame, seq, t0, &mut conversion));
+        seq += 1;
     }
+    let summary = summary.finish(&frames.counts);
     let stats = *tracker.stats();
     let info = LogInfo {
         kind: "ssl_log",

@@ -1,0 +1,306 @@
+//! A real log as a stream of camera frames, in capture-time order, in bounded memory: what
+//! `replay` publishes and `seeker info` summarises from a 1 GB match log without holding it.
+//!
+//! Two things make a log's records unlike the frames the tracker wants, and both are local:
+//! types 2 and 4 repeat each camera frame within milliseconds (a short window of recent frame
+//! numbers per camera finds the repeat), and the cameras run unsynchronised, so their frames
+//! interleave slightly out of capture order (a heap of the next [`REORDER`] frames puts them
+//! back). `tests` check the stream gives exactly the frames the whole-log reader does.
+
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap, HashMap, VecDeque};
+
+use seeker_frames::{GroundTruth, Header, LABEL_UNKNOWN, StageStamps, VisionFrame};
+
+use crate::ssl_log::{
+    CameraFrame, CameraSummary, ConversionStats, LogSummary, Records, RobotSummary, SslLogError,
+    decode_vision_record, fill_camera, team_name,
+};
+
+/// Frames held back to put the cameras' frames in capture order.
+pub const REORDER: usize = 64;
+/// Recent frame numbers remembered per camera to drop the type-2/type-4 repeats.
+const RECENT: usize = 32;
+
+/// A frame waiting in the reorder heap, ordered by capture time, then camera.
+struct Waiting(CameraFrame);
+
+impl PartialEq for Waiting {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other).is_eq()
+    }
+}
+impl Eq for Waiting {}
+impl PartialOrd for Waiting {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Waiting {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0
+            .t_capture
+            .total_cmp(&other.0.t_capture)
+            .then(self.0.camera_id.cmp(&other.0.camera_id))
+            .then(self.0.frame_number.cmp(&other.0.frame_number))
+    }
+}
+
+/// What the stream has counted so far.
+#[derive(Debug, Clone, Default)]
+pub struct StreamCounts {
+    pub records_by_type: BTreeMap<i32, usize>,
+    pub duplicates: usize,
+    pub detections_without_id: usize,
+    pub wrappers_without_detection: usize,
+    /// From the last geometry message read.
+    pub field_size_mm: Option<(f64, f64)>,
+}
+
+/// The camera frames of a log, deduplicated, in capture-time order.
+pub struct CameraFrames<R: std::io::Read> {
+    records: Records<R>,
+    recent: HashMap<u32, VecDeque<u32>>,
+    heap: BinaryHeap<Reverse<Waiting>>,
+    pub counts: StreamCounts,
+    ended: bool,
+}
+
+impl<R: std::io::Read> CameraFrames<R> {
+    pub fn new(reader: R) -> Result<Self, SslLogError> {
+        Ok(Self {
+            records: Records::new(reader)?,
+            recent: HashMap::new(),
+            heap: BinaryHeap::new(),
+            counts: StreamCounts::default(),
+            ended: false,
+        })
+    }
+
+    /// Reads records until the heap is full or the log ends.
+    fn fill(&mut self) -> Result<(), SslLogError> {
+        while !self.ended && self.heap.len() <= REORDER {
+            let Some(record) = self.records.next() else {
+                self.ended = true;
+                break;
+            };
+            let record = record?;
+            *self
+                .counts
+                .records_by_type
+                .entry(record.message_type)
+                .or_default() += 1;
+            let Some(wrapper) =
+                decode_vision_record(&record, &mut self.counts.detections_without_id)?
+            else {
+                continue;
+            };
+            if let Some(size) = wrapper.field_size {
+                self.counts.field_size_mm = Some(size);
+            }
+            let Some(frame) = wrapper.detection else {
+                self.counts.wrappers_without_detection += 1;
+                continue;
+            };
+            let recent = self.recent.entry(frame.camera_id).or_default();
+            if recent.contains(&frame.frame_number) {
+                self.counts.duplicates += 1;
+                continue;
+            }
+            if recent.len() == RECENT {
+                recent.pop_front();
+            }
+            recent.push_back(frame.frame_number);
+            self.heap.push(Reverse(Waiting(frame)));
+        }
+        Ok(())
+    }
+}
+
+impl<R: std::io::Read> Iterator for CameraFrames<R> {
+    type Item = Result<CameraFrame, SslLogError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        if let Err(e) = self.fill() {
+            self.ended = true;
+            self.heap.clear();
+            return Some(Err(e));
+        }
+        self.heap.pop().map(|Reverse(Waiting(f))| Ok(f))
+    }
+}
+
+/// Camera frames turned into [`VisionFrame`]s as [`SslLog::vision_frames`](crate::SslLog)
+/// numbers them: `seq` from 0, capture time since the first frame, no label.
+pub struct VisionFrames<R: std::io::Read> {
+    pub frames: CameraFrames<R>,
+    pub conversion: ConversionStats,
+    next_seq: u64,
+    t0: Option<f64>,
+}
+
+impl<R: std::io::Read> VisionFrames<R> {
+    pub fn new(reader: R) -> Result<Self, SslLogError> {
+        Ok(Self {
+            frames: CameraFrames::new(reader)?,
+            conversion: ConversionStats::default(),
+            next_seq: 0,
+            t0: None,
+        })
+    }
+}
+
+/// One camera frame as a [`VisionFrame`] numbered `seq`, its time taken from `t0`.
+pub fn to_vision_frame(
+    cam: &CameraFrame,
+    seq: u64,
+    t0: f64,
+    stats: &mut ConversionStats,
+) -> VisionFrame {
+    let mut frame: VisionFrame = bytemuck::Zeroable::zeroed();
+    let t_ns = ((cam.t_capture - t0) * 1e9).round().max(0.0) as u64;
+    frame.header = Header::new(seq, t_ns, LABEL_UNKNOWN);
+    frame.t_frame = cam.t_capture;
+    frame.truth = GroundTruth::UNKNOWN;
+    frame.stamps = StageStamps::default();
+    let block = frame.push_camera().expect("an empty frame has room");
+    fill_camera(block, cam, stats);
+    frame
+}
+
+impl<R: std::io::Read> Iterator for VisionFrames<R> {
+    type Item = Result<VisionFrame, SslLogError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        let cam = match self.frames.next()? {
+            Ok(c) => c,
+            Err(e) => return Some(Err(e)),
+        };
+        let t0 = *self.t0.get_or_insert(cam.t_capture);
+        let frame = to_vision_frame(&cam, self.next_seq, t0, &mut self.conversion);
+        self.next_seq += 1;
+        Some(Ok(frame))
+    }
+}
+
+/// Capture spacings are binned at 1 µs up to 100 ms for their median: constant memory per
+/// camera whatever the log's length.
+const SPACING_BINS: usize = 100_000;
+
+/// One camera's running figures.
+struct CameraAcc {
+    frames: usize,
+    first: u32,
+    last: u32,
+    previous: Option<(u32, f64)>,
+    spacing: Vec<u32>,
+    spacings: u64,
+}
+
+/// Builds a [`LogSummary`] frame by frame (each camera's frames in their order).
+#[derive(Default)]
+pub struct SummaryBuilder {
+    cameras: BTreeMap<u32, CameraAcc>,
+    robots: BTreeMap<(u8, u8), (usize, std::collections::BTreeSet<u32>)>,
+    frames: usize,
+    detections: usize,
+    latency: f64,
+    t_min: f64,
+    t_max: f64,
+}
+
+impl SummaryBuilder {
+    pub fn new() -> Self {
+        Self {
+            t_min: f64::INFINITY,
+            t_max: f64::NEG_INFINITY,
+            ..Self::default()
+        }
+    }
+
+    pub fn add(&mut self, f: &CameraFrame) {
+        self.frames += 1;
+        self.detections += f.robots.len();
+        self.latency += f.t_sent - f.t_capture;
+        self.t_min = self.t_min.min(f.t_capture);
+        self.t_max = self.t_max.max(f.t_capture);
+        let cam = self.cameras.entry(f.camera_id).or_insert(CameraAcc {
+            frames: 0,
+            first: f.frame_number,
+            last: f.frame_number,
+            previous: None,
+            spacing: vec![0; SPACING_BINS],
+            spacings: 0,
+        });
+        cam.frames += 1;
+        cam.first = cam.first.min(f.frame_number);
+        cam.last = cam.last.max(f.frame_number);
+        if let Some((n, t)) = cam.previous
+            && f.frame_number == n.wrapping_add(1)
+        {
+            let bin = ((f.t_capture - t) * 1e6).round();
+            if (0.0..SPACING_BINS as f64).contains(&bin) {
+                cam.spacing[bin as usize] += 1;
+                cam.spacings += 1;
+            }
+        }
+        cam.previous = Some((f.frame_number, f.t_capture));
+        for r in &f.robots {
+            let entry = self.robots.entry((r.team, r.robot_id)).or_default();
+            entry.0 += 1;
+            entry.1.insert(f.camera_id);
+        }
+    }
+
+    pub fn finish(self, counts: &StreamCounts) -> LogSummary {
+        let cameras = self
+            .cameras
+            .into_iter()
+            .map(|(camera_id, c)| {
+                // The upper median, as a sort and index at len / 2 gives.
+                let mut seen = 0u64;
+                let median = c
+                    .spacing
+                    .iter()
+                    .position(|&n| {
+                        seen += u64::from(n);
+                        seen > c.spacings / 2
+                    })
+                    .map_or(f64::NAN, |bin| bin as f64 * 1e-6);
+                let span = u64::from(c.last - c.first) + 1;
+                CameraSummary {
+                    camera_id,
+                    frames: c.frames,
+                    first_frame_number: c.first,
+                    last_frame_number: c.last,
+                    missing_frame_numbers: span.saturating_sub(c.frames as u64),
+                    median_period_s: median,
+                    rate_hz: 1.0 / median,
+                }
+            })
+            .collect();
+        let n = self.frames.max(1) as f64;
+        LogSummary {
+            records_by_type: counts.records_by_type.clone(),
+            camera_frames: self.frames,
+            duplicates_dropped: counts.duplicates,
+            duration_s: if self.t_max >= self.t_min {
+                self.t_max - self.t_min
+            } else {
+                0.0
+            },
+            cameras,
+            robots: self
+                .robots
+                .into_iter()
+                .map(|((team, robot_id), (detections, cams))| RobotSummary {
+                    team: team_name(team),
+                    robot_id,
+                    detections,
+                    cameras: cams.into_iter().collect(),
+                })
+                .collect(),
+            mean_robots_per_camera_frame: self.detections as f64 / n,
+            mean_latency_s: self.latency / n,
+            field_size_mm: counts.field_size_mm,
+        }
+    }
+}
