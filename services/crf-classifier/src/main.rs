@@ -59,10 +59,9 @@ fn run(args: Args) -> Result<ExitCode> {
     let mut stage = ClassifierStage::new(&model, lag)?;
     let mut ledger = match &args.ledger {
         Some(path) => {
-            let (writer, earlier) = LedgerWriter::resume(path)?;
-            stage.resume(&earlier);
-            if !earlier.is_empty() {
-                tracing::info!("resuming after {} labels", earlier.len());
+            let (writer, earlier) = LedgerWriter::resume(path, |l| stage.resume_after(l))?;
+            if earlier > 0 {
+                tracing::info!("resuming after {earlier} labels");
             }
             Some(writer)
         }

@@ -26,6 +26,8 @@ pub struct Running {
     pub ended: Option<Ending>,
     /// User + system seconds of every incarnation that ended.
     pub cpu_seconds: f64,
+    /// The largest resident set of any incarnation that ended, MiB.
+    pub peak_rss_mib: f64,
     _child: Child,
 }
 
@@ -80,6 +82,7 @@ impl Running {
             incarnation,
             ended: None,
             cpu_seconds: cpu_so_far,
+            peak_rss_mib: 0.0,
             _child: child,
         })
     }
@@ -98,6 +101,8 @@ impl Running {
         }
         let seconds = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
         self.cpu_seconds += seconds(usage.ru_utime) + seconds(usage.ru_stime);
+        // Linux reports ru_maxrss in KiB.
+        self.peak_rss_mib = self.peak_rss_mib.max(usage.ru_maxrss as f64 / 1024.0);
         let ending = if libc::WIFEXITED(status) {
             Ending::Exited(libc::WEXITSTATUS(status))
         } else {

@@ -25,7 +25,7 @@ use seeker_frames::monotonic_ns;
 use seeker_report::{ClassifierStats, PipelineReport, ReportContext, ledger};
 use seeker_service::{Line, Rate, field};
 use seeker_supervise::plan::CLASSIFIER;
-use seeker_supervise::restarts::{Crash, restart_log};
+use seeker_supervise::restarts::{Crash, RestartLog};
 use seeker_supervise::{Overrides, Resume, Role, RunId, RunPlan, Verdict, config, run_id};
 
 use child::{Message, Running};
@@ -209,7 +209,13 @@ fn run(args: Args) -> Result<()> {
     // Whatever happened, leave nothing behind and write the report.
     let cleaned = cleanup_run(&bus);
     let leftovers = leftover_files(&bus);
-    let labels = ledger::read(&plan.ledger());
+    // One pass over the ledger (a long run's labels never sit in memory at once).
+    let mut stats = ClassifierStats::default();
+    let mut restarts = RestartLog::new(&p.crashes);
+    let read = ledger::for_each(&plan.ledger(), |l| {
+        stats.record(l);
+        restarts.add(l);
+    });
     let _ = std::fs::remove_dir_all(&run_dir);
     if let Err(e) = cleaned {
         tracing::warn!("cleaning the run's files: {e}");
@@ -218,10 +224,9 @@ fn run(args: Args) -> Result<()> {
     if !leftovers.is_empty() && failure.is_none() {
         failure = Some(format!("the run left files behind: {leftovers:?}"));
     }
-    let labels = labels.unwrap_or_else(|e| {
+    if let Err(e) = read {
         failure.get_or_insert(format!("{e}"));
-        Vec::new()
-    });
+    }
     let segments = match &plan.record {
         Some(out) => {
             let incarnations = p.restarts.get(seeker_supervise::plan::RECORDER).copied();
@@ -235,11 +240,10 @@ fn run(args: Args) -> Result<()> {
         }
         None => Vec::new(),
     };
-    let stats = ClassifierStats::from_labels(&labels);
     let published = p
         .frames_published
         .max(stats.end_of_stream_seq.map_or(0, |s| s + 1))
-        .max(labels.iter().map(|l| l.header.seq + 1).max().unwrap_or(0))
+        .max(stats.seqs_seen())
         .max(if failure.is_none() {
             plan.planned_frames().unwrap_or(0)
         } else {
@@ -267,7 +271,12 @@ fn run(args: Args) -> Result<()> {
             wall_seconds: wall,
         },
     );
-    report.restart_log = restart_log(&p.crashes, &labels, published, &segments);
+    report.restart_log = restarts.finish(published, &segments);
+    report.peak_rss_mib = p
+        .running
+        .iter()
+        .map(|r| (r.spec.name.to_string(), r.peak_rss_mib))
+        .collect();
     report.malformed_frames = p
         .malformed
         .iter()
@@ -363,7 +372,9 @@ impl Launcher<'_> {
         let spec = plan.services[index].clone();
         let mut resume = p.resume;
         if incarnation > 0 && spec.role == Role::Source {
-            resume.labelled_through = ledger::read(&plan.ledger())?.last().map(|l| l.header.seq);
+            ledger::for_each(&plan.ledger(), |l| {
+                resume.labelled_through = Some(l.header.seq)
+            })?;
         }
         let args = spec.command(incarnation, resume);
         Running::spawn(
@@ -454,8 +465,10 @@ fn supervise(
         for i in due {
             let name = plan.services[i].name;
             let (incarnation, cpu) = (p.running[i].incarnation + 1, p.running[i].cpu_seconds);
+            let rss = p.running[i].peak_rss_mib;
             match launcher.spawn(p, plan, i, incarnation, cpu) {
-                Ok(r) => {
+                Ok(mut r) => {
+                    r.peak_rss_mib = rss;
                     p.running[i] = r;
                     *p.restarts.entry(name).or_insert(0) += 1;
                 }

@@ -6,6 +6,7 @@
 
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Write};
+
 use std::path::{Path, PathBuf};
 
 use seeker_frames::{Frame, LabelFrame};
@@ -27,33 +28,45 @@ pub enum LedgerError {
 
 const RECORD: usize = std::mem::size_of::<LabelFrame>();
 
-/// Reads every whole label in the ledger (none if it does not exist yet).
-pub fn read(path: &Path) -> Result<Vec<LabelFrame>, LedgerError> {
+/// Calls `f` with every whole label in the ledger, in order, reading it as a stream (a long
+/// run's ledger never sits in memory). Returns how many there were; none if the ledger does
+/// not exist yet.
+pub fn for_each(path: &Path, mut f: impl FnMut(&LabelFrame)) -> Result<usize, LedgerError> {
     let io = |source| LedgerError::Io {
         path: path.to_owned(),
         source,
     };
-    let mut bytes = Vec::new();
-    match File::open(path) {
-        Ok(mut f) => {
-            f.read_to_end(&mut bytes).map_err(io)?;
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+    let file = match File::open(path) {
+        Ok(file) => file,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
         Err(e) => return Err(io(e)),
+    };
+    let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
+    let mut record = [0u8; RECORD];
+    let mut index = 0;
+    loop {
+        match reader.read_exact(&mut record) {
+            Ok(()) => {}
+            // The end, or a record a crash left partial.
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(index),
+            Err(e) => return Err(io(e)),
+        }
+        let label: LabelFrame = bytemuck::pod_read_unaligned(&record);
+        label.validate().map_err(|source| LedgerError::BadLabel {
+            path: path.to_owned(),
+            index,
+            source,
+        })?;
+        f(&label);
+        index += 1;
     }
-    bytes
-        .chunks_exact(RECORD)
-        .enumerate()
-        .map(|(index, chunk)| {
-            let label: LabelFrame = bytemuck::pod_read_unaligned(chunk);
-            label.validate().map_err(|source| LedgerError::BadLabel {
-                path: path.to_owned(),
-                index,
-                source,
-            })?;
-            Ok(label)
-        })
-        .collect()
+}
+
+/// Reads every whole label in the ledger (none if it does not exist yet).
+pub fn read(path: &Path) -> Result<Vec<LabelFrame>, LedgerError> {
+    let mut labels = Vec::new();
+    for_each(path, |l| labels.push(*l))?;
+    Ok(labels)
 }
 
 /// Appends labels to a ledger.
@@ -63,26 +76,30 @@ pub struct LedgerWriter {
 }
 
 impl LedgerWriter {
-    /// Opens `path` for appending and returns the labels already in it. A partial record a
-    /// crash left at the end is cut off first, so the next record starts on a boundary.
-    pub fn resume(path: &Path) -> Result<(Self, Vec<LabelFrame>), LedgerError> {
+    /// Opens `path` for appending, after handing every label already in it to `earlier`. A
+    /// partial record a crash left at the end is cut off first, so the next record starts on
+    /// a boundary. Returns the writer and how many labels were there.
+    pub fn resume(
+        path: &Path,
+        earlier: impl FnMut(&LabelFrame),
+    ) -> Result<(Self, usize), LedgerError> {
         let io = |source| LedgerError::Io {
             path: path.to_owned(),
             source,
         };
-        let labels = read(path)?;
+        let count = for_each(path, earlier)?;
         let file = OpenOptions::new()
             .create(true)
             .append(true)
             .open(path)
             .map_err(io)?;
-        file.set_len((labels.len() * RECORD) as u64).map_err(io)?;
+        file.set_len((count * RECORD) as u64).map_err(io)?;
         Ok((
             Self {
                 file,
                 path: path.to_owned(),
             },
-            labels,
+            count,
         ))
     }
 
@@ -113,8 +130,8 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("labels.ledger");
         assert!(read(&path).unwrap().is_empty());
-        let (mut w, old) = LedgerWriter::resume(&path).unwrap();
-        assert!(old.is_empty());
+        let (mut w, old) = LedgerWriter::resume(&path, |_| {}).unwrap();
+        assert_eq!(old, 0);
         for seq in 0..5 {
             w.append(&label(seq)).unwrap();
         }
@@ -123,11 +140,9 @@ mod tests {
         let mut f = OpenOptions::new().append(true).open(&path).unwrap();
         f.write_all(&label(5).as_bytes()[..40]).unwrap();
         drop(f);
-        let (mut w, old) = LedgerWriter::resume(&path).unwrap();
-        assert_eq!(
-            old.iter().map(|l| l.header.seq).collect::<Vec<_>>(),
-            [0, 1, 2, 3, 4]
-        );
+        let mut old = Vec::new();
+        let (mut w, n) = LedgerWriter::resume(&path, |l| old.push(l.header.seq)).unwrap();
+        assert_eq!((n, old), (5, vec![0, 1, 2, 3, 4]));
         w.append(&label(9)).unwrap();
         let all = read(&path).unwrap();
         assert_eq!(all.len(), 6);

@@ -148,6 +148,11 @@ impl ClassifierStats {
         stats
     }
 
+    /// One past the highest sequence number seen: the frames the labels account for.
+    pub fn seqs_seen(&self) -> u64 {
+        self.next_seq.unwrap_or(0)
+    }
+
     /// Counts the sequence number of a labelled frame: gaps are lost frames.
     pub fn saw_seq(&mut self, seq: u64) {
         let expected = self.next_seq.unwrap_or(0);
@@ -282,6 +287,8 @@ pub struct PipelineReport {
     pub restart_log: Vec<RestartRecord>,
     /// Frames a stage dropped as malformed (bad counts, non-finite values), per service.
     pub malformed_frames: BTreeMap<String, u64>,
+    /// The largest resident set of each service over its incarnations, MiB.
+    pub peak_rss_mib: BTreeMap<String, f64>,
 }
 
 impl PipelineReport {
@@ -317,6 +324,7 @@ impl PipelineReport {
             restarts_by_service,
             restart_log: Vec::new(),
             malformed_frames: BTreeMap::new(),
+            peak_rss_mib: BTreeMap::new(),
         }
     }
 

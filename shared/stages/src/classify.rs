@@ -87,11 +87,14 @@ impl ClassifierStage {
         })
     }
 
-    /// Continues a run after a restart: the statistics of the labels published before, and
-    /// no frame at or before the last of them is labelled again.
-    pub fn resume(&mut self, earlier: &[LabelFrame]) {
-        self.stats = ClassifierStats::from_labels(earlier);
-        self.newest_seq = earlier.iter().map(|l| l.header.seq).max();
+    /// Continues a run after a restart, one label published before at a time: its
+    /// statistics count, and no frame at or before it is labelled again.
+    pub fn resume_after(&mut self, earlier: &LabelFrame) {
+        self.stats.record(earlier);
+        self.newest_seq = Some(
+            self.newest_seq
+                .map_or(earlier.header.seq, |n| n.max(earlier.header.seq)),
+        );
     }
 
     pub fn lag(&self) -> usize {

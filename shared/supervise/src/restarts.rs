@@ -33,68 +33,94 @@ pub fn restart_log(
     frames_published: u64,
     segments: &[Vec<Recorded>],
 ) -> Vec<RestartRecord> {
-    let mut recorder_crashes = 0;
-    crashes
-        .iter()
-        .enumerate()
-        .map(|(i, crash)| {
-            let next_crash = crashes[i + 1..]
-                .iter()
-                .find(|c| c.service == crash.service)
-                .map(|c| c.at_ns);
-            let (downtime_ns, frames_lost) = match crash.role {
-                Role::Source => stage_gap(
-                    Stage::Source,
-                    crash.at_ns,
-                    next_crash,
-                    labels,
-                    frames_published,
-                ),
-                Role::Stage(stage) => {
-                    stage_gap(stage, crash.at_ns, next_crash, labels, frames_published)
-                }
-                Role::Recorder => {
-                    recorder_crashes += 1;
-                    recorder_gap(crash.at_ns, segments, recorder_crashes)
-                }
-            };
-            RestartRecord {
-                service: crash.service.to_string(),
-                cause: crash.cause.to_string(),
-                downtime_ms: downtime_ns.map(|ns| ns as f64 / 1e6),
-                frames_lost,
-            }
-        })
-        .collect()
+    let mut log = RestartLog::new(crashes);
+    for label in labels {
+        log.add(label);
+    }
+    log.finish(frames_published, segments)
 }
 
-fn stage_gap(
-    stage: Stage,
-    at_ns: u64,
-    next_crash: Option<u64>,
-    labels: &[LabelFrame],
-    frames_published: u64,
-) -> (Option<u64>, u64) {
-    let t = |l: &LabelFrame| l.stamps.published_ns[stage as usize];
-    let before = labels
-        .iter()
-        .filter(|l| t(l) > 0 && t(l) < at_ns)
-        .map(|l| l.header.seq)
-        .max();
-    let after = labels
-        .iter()
-        .filter(|l| t(l) > at_ns && next_crash.is_none_or(|n| t(l) < n))
-        .min_by_key(|l| t(l));
-    match (before, after) {
-        (b, Some(a)) => (
-            Some(t(a) - at_ns),
-            a.header.seq.saturating_sub(b.map_or(0, |b| b + 1)),
-        ),
-        (_, None) if next_crash.is_some() => (None, 0),
-        (b, None) => (
-            None,
-            frames_published.saturating_sub(b.map_or(0, |b| b + 1)),
-        ),
+/// [`restart_log`] one label at a time, so a run's labels need not be in memory at once.
+pub struct RestartLog<'a> {
+    crashes: &'a [Crash],
+    /// Per crash: when the next crash of the same service came.
+    next_crash: Vec<Option<u64>>,
+    /// Per crash: the last sequence number its stage published before it.
+    before: Vec<Option<u64>>,
+    /// Per crash: the first label its stage published after it (stamp, sequence number).
+    after: Vec<Option<(u64, u64)>>,
+}
+
+impl<'a> RestartLog<'a> {
+    pub fn new(crashes: &'a [Crash]) -> Self {
+        let next_crash = crashes
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                crashes[i + 1..]
+                    .iter()
+                    .find(|n| n.service == c.service)
+                    .map(|n| n.at_ns)
+            })
+            .collect();
+        Self {
+            crashes,
+            next_crash,
+            before: vec![None; crashes.len()],
+            after: vec![None; crashes.len()],
+        }
+    }
+
+    pub fn add(&mut self, label: &LabelFrame) {
+        for (i, crash) in self.crashes.iter().enumerate() {
+            let stage = match crash.role {
+                Role::Source => Stage::Source,
+                Role::Stage(stage) => stage,
+                Role::Recorder => continue,
+            };
+            let t = label.stamps.published_ns[stage as usize];
+            let seq = label.header.seq;
+            if t > 0 && t < crash.at_ns {
+                self.before[i] = Some(self.before[i].map_or(seq, |b: u64| b.max(seq)));
+            } else if t > crash.at_ns
+                && self.next_crash[i].is_none_or(|n| t < n)
+                && self.after[i].is_none_or(|(ta, _)| t < ta)
+            {
+                self.after[i] = Some((t, seq));
+            }
+        }
+    }
+
+    pub fn finish(self, frames_published: u64, segments: &[Vec<Recorded>]) -> Vec<RestartRecord> {
+        let mut recorder_crashes = 0;
+        self.crashes
+            .iter()
+            .enumerate()
+            .map(|(i, crash)| {
+                let next_seq = |b: Option<u64>| b.map_or(0, |b| b + 1);
+                let (downtime_ns, frames_lost) = match (crash.role, self.after[i]) {
+                    (Role::Recorder, _) => {
+                        recorder_crashes += 1;
+                        recorder_gap(crash.at_ns, segments, recorder_crashes)
+                    }
+                    (_, Some((t, seq))) => (
+                        Some(t - crash.at_ns),
+                        seq.saturating_sub(next_seq(self.before[i])),
+                    ),
+                    (_, None) if self.next_crash[i].is_some() => (None, 0),
+                    (_, None) => (
+                        None,
+                        frames_published.saturating_sub(next_seq(self.before[i])),
+                    ),
+                };
+                RestartRecord {
+                    service: crash.service.to_string(),
+                    cause: crash.cause.to_string(),
+                    downtime_ms: downtime_ns.map(|ns| ns as f64 / 1e6),
+                    frames_lost,
+                }
+            })
+            .collect()
     }
 }
 
