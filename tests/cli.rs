@@ -264,3 +264,76 @@ fn the_real_log_is_summarised_tracked_and_calibrated() {
     let model = cal["model"]["noise_at_rest_mm"].as_f64().unwrap();
     assert!((measured - model).abs() < 0.1, "{measured} against {model}");
 }
+
+/// A lab's own detections: the real log written as the import CSV, imported, then tracked by
+/// `seeker info` as the log itself is, and replayed through the live pipeline.
+#[test]
+fn imported_detections_are_tracked_like_the_real_log_they_came_from() {
+    use std::fmt::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let log = seeker_vision::ssl_log::read_path(&real_log()).unwrap();
+    let mut csv = String::from("t_capture_s,camera,team,robot_id,x_mm,y_mm,theta_rad,confidence\n");
+    for f in &log.frames {
+        for r in &f.robots {
+            let team = if r.team == seeker_frames::TEAM_BLUE {
+                "blue"
+            } else {
+                "yellow"
+            };
+            let theta = if r.orientation.is_nan() {
+                String::new()
+            } else {
+                r.orientation.to_string()
+            };
+            writeln!(
+                csv,
+                "{},{},{team},{},{},{},{theta},{}",
+                f.t_capture, f.camera_id, r.robot_id, r.x, r.y, r.confidence
+            )
+            .unwrap();
+        }
+    }
+    std::fs::write(d.join("lab.csv"), &csv).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&ok(&seeker(
+        d,
+        &[
+            "import", "--format", "csv", "--out", "lab.mcap", "lab.csv", "--json",
+        ],
+    )))
+    .unwrap();
+    assert_eq!(summary["frames"], 732, "{summary}");
+    assert_eq!(summary["cameras"], 2);
+    let info: serde_json::Value =
+        serde_json::from_str(&ok(&seeker(d, &["info", "lab.mcap", "--json"]))).unwrap();
+    let tracked = &info["tracked"];
+    assert_eq!(tracked["robots_tracked"], 16, "{info:#}");
+    assert!(tracked["tracker_gate_accept_rate"].as_f64().unwrap() >= 0.99);
+    let nis = tracked["tracker_mean_nis"].as_f64().unwrap();
+    assert!(nis.is_finite() && nis > 0.5 && nis < 10.0, "{nis}");
+    let text = ok(&seeker(d, &["info", "lab.mcap"]));
+    assert!(
+        text.contains("EKF on the camera frames: 16 robots tracked"),
+        "{text}"
+    );
+
+    let source = format!("replay:{}", d.join("lab.mcap").display());
+    let r = seeker_system::report(seeker_system::supervisor(&[
+        "--source", &source, "--rate", "max", "--json",
+    ]));
+    assert_eq!(r["frames_classified"], 732, "{r:#}");
+
+    // A bad row: the line, the column and the value, and no file written.
+    let bad = csv.replacen("blue", "green", 1);
+    std::fs::write(d.join("bad.csv"), bad).unwrap();
+    let err = failed(&seeker(
+        d,
+        &["import", "--format", "csv", "--out", "bad.mcap", "bad.csv"],
+    ));
+    let line = csv.lines().position(|l| l.contains("blue")).unwrap() + 1;
+    assert!(
+        err.contains(&format!("line {line}, column team")) && err.contains("\"green\""),
+        "{err}"
+    );
+    assert!(!d.join("bad.mcap").exists());
+}

@@ -10,7 +10,7 @@ use clap::Parser;
 use seeker_bus::{Bus, BusArgs, Patience, Relayed, RunEnd};
 use seeker_frames::{Stage, TrackFrame, VisionFrame};
 use seeker_stages::{DEFAULT_SLOTS, TrackerStage};
-use seeker_tracker::TrackerConfig;
+use seeker_tracker::{TrackerConfig, parse_field_mm};
 
 #[derive(Parser)]
 #[command(
@@ -46,11 +46,8 @@ fn main() -> ExitCode {
 fn run(args: Args) -> Result<ExitCode> {
     let config = match &args.ssl_field {
         Some(size) => {
-            let Some((l, w)) = size
-                .split_once('x')
-                .and_then(|(l, w)| Some((l.parse().ok()?, w.parse().ok()?)))
-            else {
-                bail!("--ssl-field expects LENGTHxWIDTH in mm, found {size:?}");
+            let Some((l, w)) = parse_field_mm(size) else {
+                bail!("--ssl-field expects LENGTHxWIDTH in mm (both in (0, 1e6]), found {size:?}");
             };
             TrackerConfig::for_ssl_log(l, w)
         }

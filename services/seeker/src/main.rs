@@ -26,6 +26,8 @@ enum Command {
     /// Export a recording's observations: CSV (positions, or every observation function) or
     /// CRFsuite's attribute format.
     Export(commands::export::Args),
+    /// Import another tracking system's detections (CSV) as a VisionFrame recording.
+    Import(commands::import::Args),
     /// Measure a real SSL log's vision noise and timing, beside the camera model's defaults.
     CalibrateVision(commands::calibrate::Args),
     /// List the CRF's features (the paper's seven families) with counts per family.
@@ -65,6 +67,7 @@ fn main() -> std::process::ExitCode {
         Command::Dataset(a) => commands::dataset::run(a),
         Command::Info(a) => commands::info::run(a),
         Command::Export(a) => commands::export::run(a),
+        Command::Import(a) => commands::import::run(a),
         Command::CalibrateVision(a) => commands::calibrate::run(a),
         Command::Features(a) => commands::features::run(a),
         Command::Train(a) => commands::train::run(a),

@@ -190,7 +190,11 @@ impl RunPlan {
             )),
             Source::ReplayVision { kind, .. } => {
                 let mut args = Vec::new();
-                if let VisionFile::SslLog { field_mm: (l, w) } = kind {
+                let field = match kind {
+                    VisionFile::SslLog { field_mm } => Some(*field_mm),
+                    VisionFile::Recording { field_mm } => *field_mm,
+                };
+                if let Some((l, w)) = field {
                     args.extend(["--ssl-field".to_string(), format!("{l}x{w}")]);
                 }
                 services.push(stage("ekf-tracker", Stage::Tracker, args));

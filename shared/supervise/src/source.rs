@@ -24,8 +24,8 @@ pub enum Source {
 /// Where a replay's VisionFrames come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum VisionFile {
-    /// An MCAP recording with a `vision` channel.
-    Recording,
+    /// An MCAP recording with a `vision` channel; an import says its field (`field_mm`).
+    Recording { field_mm: Option<(f64, f64)> },
     /// A real `SSL_LOG_FILE` (plain or gzipped) on a field of this size, mm.
     SslLog { field_mm: (f64, f64) },
 }
@@ -108,7 +108,12 @@ pub fn replay_file(file: &Path, tracks: bool) -> Result<Source, SourceError> {
     Ok(if recording.has::<VisionFrame>() && !tracks {
         Source::ReplayVision {
             file: file.to_owned(),
-            kind: VisionFile::Recording,
+            kind: VisionFile::Recording {
+                field_mm: recording
+                    .metadata
+                    .get("field_mm")
+                    .and_then(|f| seeker_tracker::parse_field_mm(f)),
+            },
         }
     } else {
         Source::ReplayTracks {

@@ -10,4 +10,4 @@
 pub mod ekf;
 mod tracker;
 
-pub use tracker::{RobotKey, Tracker, TrackerConfig, TrackerStats};
+pub use tracker::{RobotKey, Tracker, TrackerConfig, TrackerStats, parse_field_mm};

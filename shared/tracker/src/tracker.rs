@@ -104,6 +104,13 @@ impl TrackerConfig {
     }
 }
 
+/// A field size written `LENGTHxWIDTH` in mm (`12040x9020`): both finite and positive.
+pub fn parse_field_mm(text: &str) -> Option<(f64, f64)> {
+    let (l, w) = text.split_once('x')?;
+    let (l, w): (f64, f64) = (l.trim().parse().ok()?, w.trim().parse().ok()?);
+    (l.is_finite() && w.is_finite() && l > 0.0 && w > 0.0 && l <= 1e6 && w <= 1e6).then_some((l, w))
+}
+
 /// A robot's identity as ssl-vision reports it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct RobotKey {

@@ -3,6 +3,7 @@
 
 pub mod calibrate;
 pub mod camera;
+pub mod import;
 mod protobuf;
 pub mod ssl_log;
 pub mod ssl_stream;

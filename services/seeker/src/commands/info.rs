@@ -5,11 +5,11 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use serde::Serialize;
 
-use seeker_frames::TrackFrame;
+use seeker_frames::{TrackFrame, VisionFrame};
 use seeker_record::{ChannelInfo, Metadata, Recording, Recovery};
 use seeker_stages::dataset::{TrackSummary, summarize_tracks};
 use seeker_supervise::source::DEFAULT_SSL_FIELD_MM;
-use seeker_tracker::{Tracker, TrackerConfig, TrackerStats};
+use seeker_tracker::{Tracker, TrackerConfig, TrackerStats, parse_field_mm};
 use seeker_vision::ssl_log::{self, LogSummary};
 use seeker_vision::ssl_stream::{CameraFrames, SummaryBuilder, to_vision_frame};
 
@@ -32,6 +32,16 @@ struct RecordingInfo<'a> {
     metadata: &'a Metadata,
     channels: &'a [ChannelInfo],
     tracks: Option<TrackSummary>,
+    /// For a recording of camera frames only (an import, say): the EKF's figures on them.
+    tracked: Option<TrackedInfo>,
+}
+
+#[derive(Serialize)]
+struct TrackedInfo {
+    robots_tracked: usize,
+    tracker_gate_accept_rate: f64,
+    tracker_mean_nis: f64,
+    tracker: TrackerStats,
 }
 
 #[derive(Serialize)]
@@ -59,8 +69,28 @@ fn recording(args: &Args) -> Result<()> {
     } else {
         None
     };
+    let tracked = if rec.has::<VisionFrame>() && !rec.has::<TrackFrame>() {
+        let config = match rec.metadata.get("field_mm").and_then(|f| parse_field_mm(f)) {
+            Some((l, w)) => TrackerConfig::for_ssl_log(l, w),
+            None => TrackerConfig::default(),
+        };
+        let mut tracker = Tracker::new(config);
+        for f in rec.frames::<VisionFrame>()? {
+            tracker.process(&f);
+        }
+        let stats = *tracker.stats();
+        Some(TrackedInfo {
+            robots_tracked: tracker.robots().count(),
+            tracker_gate_accept_rate: stats.gate_accept_rate(),
+            tracker_mean_nis: stats.mean_nis(),
+            tracker: stats,
+        })
+    } else {
+        None
+    };
     let info = RecordingInfo {
         kind: "mcap",
+        tracked,
         recovery: &recovery,
         metadata: &rec.metadata,
         channels: rec.channels(),
@@ -101,6 +131,14 @@ fn recording(args: &Args) -> Result<()> {
             format!("{} v{}", c.schema.type_name, c.schema.layout_version),
             c.messages,
             span
+        );
+    }
+    if let Some(t) = &info.tracked {
+        println!(
+            "  EKF on the camera frames: {} robots tracked; gate accepted {:.2} %; mean NIS {:.2}",
+            t.robots_tracked,
+            100.0 * t.tracker_gate_accept_rate,
+            t.tracker_mean_nis
         );
     }
     if let Some(t) = &info.tracks {

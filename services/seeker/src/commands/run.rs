@@ -85,9 +85,15 @@ pub fn run(args: Args) -> Result<()> {
             TwinSource::Vision(ssl_log::read_path(&file)?.vision_frames().0),
             TrackerStage::ekf(TrackerConfig::for_ssl_log(l, w), DEFAULT_SLOTS),
         ),
-        Source::ReplayVision { file, .. } => (
+        Source::ReplayVision {
+            file,
+            kind: VisionFile::Recording { field_mm },
+        } => (
             TwinSource::Vision(Recording::open(&file)?.frames()?),
-            twin::tracker_for(SourceKind::Vision),
+            match field_mm {
+                Some((l, w)) => TrackerStage::ekf(TrackerConfig::for_ssl_log(l, w), DEFAULT_SLOTS),
+                None => twin::tracker_for(SourceKind::Vision),
+            },
         ),
         Source::ReplayTracks { file } => (
             TwinSource::Tracks(Recording::open(&file)?.frames::<TrackFrame>()?),
