@@ -1,6 +1,8 @@
 //! Support for the integration tests in `tests/`: they start the real binaries, as a user
 //! would, and check what those print, write and exit with.
 
+pub mod fuzz;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;

@@ -309,6 +309,11 @@ impl Recording {
         Self::read_bytes(&bytes, path, true)
     }
 
+    /// [`Recording::recover`] of bytes in memory.
+    pub fn recover_bytes(bytes: &[u8], path: &Path) -> Result<(Self, Recovery), RecordError> {
+        Self::read_bytes(bytes, path, true)
+    }
+
     fn read_bytes(
         bytes: &[u8],
         path: &Path,

@@ -246,6 +246,18 @@ fn io_error(index: usize, offset: usize) -> impl FnOnce(std::io::Error) -> SslLo
     }
 }
 
+/// Decodes one `SSL_WrapperPacket` (what ssl-vision sends in one UDP datagram, and what a
+/// log's vision record holds): its detection frame, if it has one.
+pub fn decode_packet(body: &[u8]) -> Result<Option<CameraFrame>, SslLogError> {
+    let ctx = RecordContext {
+        index: 0,
+        offset: 0,
+        message_type: TYPE_VISION_2014,
+    };
+    let mut without_id = 0;
+    Ok(decode_wrapper(body, 0, &ctx, &mut without_id)?.detection)
+}
+
 /// What starts every gzip stream.
 const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
 

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Fuzzes every parser of outside input for a fixed budget each: 1,000,000 executions or
+# 10 minutes, whichever comes first (SECONDS_PER_TARGET and RUNS override), two targets at a
+# time. New inputs go to fuzz/work/<target> (not committed); the seeds in fuzz/corpus/<target>
+# are read, never written. A crash is saved under fuzz/artifacts/<target>/: copy it to
+# fuzz/regressions/<target>/ (tests/fuzz_corpus.rs then replays it on stable) and fix it.
+# Prints one line per target: executions, crashes, and what the run took.
+# Needs the nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`).
+set -uo pipefail
+cd "$(dirname "$0")"
+seconds=${SECONDS_PER_TARGET:-600}
+runs=${RUNS:-1000000}
+targets=(${TARGETS:-ssl_log ssl_log_gz protobuf mcap model csv_import toml_config})
+cargo +nightly fuzz build -O >/dev/null 2>&1 || { echo "cargo fuzz build failed" >&2; exit 1; }
+mkdir -p work logs
+run_one() {
+  local t=$1
+  mkdir -p "work/$t" "artifacts/$t"
+  cargo +nightly fuzz run -O "$t" "work/$t" "corpus/$t" -- \
+    -runs="$runs" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=1024 \
+    -artifact_prefix="artifacts/$t/" -print_final_stats=1 >"logs/$t.log" 2>&1
+  local code=$?
+  local execs crashes
+  execs=$(grep -E '^stat::number_of_executed_units' "logs/$t.log" | awk '{print $2}')
+  crashes=$(find "artifacts/$t" -type f | wc -l)
+  printf '%-12s executions %-10s crashes %-3s exit %s  (%s)\n' "$t" "${execs:-?}" "$crashes" "$code" \
+    "$(grep -E '^#[0-9]+ *DONE' "logs/$t.log" | tail -1 | sed 's/  */ /g')"
+}
+export -f run_one
+export seconds runs
+printf '%s\n' "${targets[@]}" | xargs -P 2 -I{} bash -c 'run_one {}'

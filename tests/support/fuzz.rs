@@ -1,0 +1,115 @@
+//! The fuzz targets' bodies, one per parser of outside input. `fuzz/` runs them under
+//! libFuzzer (nightly, `fuzz/run.sh`); `tests/fuzz_corpus.rs` replays every corpus and
+//! regression input through the same functions on stable, so a crash once found stays fixed.
+//! Each returns normally on any input: an error is an answer, a panic is the bug.
+
+use std::io::Read;
+use std::path::Path;
+
+use seeker_vision::{import, ssl_log, ssl_stream};
+
+/// The targets, by name (the corpus folders are named so).
+pub const TARGETS: [(&str, fn(&[u8])); 7] = [
+    ("ssl_log", ssl_log_plain),
+    ("ssl_log_gz", ssl_log_gz),
+    ("protobuf", protobuf),
+    ("mcap", mcap),
+    ("model", model),
+    ("csv_import", csv_import),
+    ("toml_config", toml_config),
+];
+
+/// The whole-log reader and the stream must agree on what a log holds.
+pub fn ssl_log_plain(data: &[u8]) {
+    let whole = ssl_log::parse(data);
+    let Ok(stream) = ssl_stream::CameraFrames::new(data) else {
+        assert!(whole.is_err(), "the stream refused a header the reader took");
+        return;
+    };
+    let streamed: Result<Vec<_>, _> = stream.collect();
+    match (&whole, &streamed) {
+        (Ok(log), Ok(frames)) => {
+            // The stream drops repeats within a window, the whole reader across the log.
+            assert!(frames.len() >= log.frames.len());
+        }
+        (Err(_), Err(_)) => {}
+        (a, b) => panic!(
+            "the reader and the stream disagree: {:?} against {:?}",
+            a.as_ref().map(|l| l.frames.len()),
+            b.as_ref().map(Vec::len)
+        ),
+    }
+}
+
+/// A gzipped log: whatever the decoder makes of the bytes goes to the reader.
+pub fn ssl_log_gz(data: &[u8]) {
+    let mut decoder = flate2::read::MultiGzDecoder::new(data);
+    let mut plain = Vec::new();
+    // Cap what a tiny input may inflate to.
+    let _ = decoder.by_ref().take(1 << 22).read_to_end(&mut plain);
+    let _ = ssl_log::read(flate2::read::MultiGzDecoder::new(data).take(1 << 22));
+    ssl_log_plain(&plain);
+}
+
+/// One `SSL_WrapperPacket`, as a UDP datagram would bring it: decoded alone, and as the one
+/// record of a log, it must say the same.
+pub fn protobuf(data: &[u8]) {
+    let alone = ssl_log::decode_packet(data);
+    let mut log = ssl_log::MAGIC.to_vec();
+    log.extend_from_slice(&1i32.to_be_bytes());
+    log.extend_from_slice(&0i64.to_be_bytes());
+    log.extend_from_slice(&ssl_log::TYPE_VISION_2014.to_be_bytes());
+    log.extend_from_slice(&(data.len() as i32).to_be_bytes());
+    log.extend_from_slice(data);
+    match (alone, ssl_log::parse(&log)) {
+        // Compared as printed: a detection without orientation holds NaN.
+        (Ok(Some(frame)), Ok(parsed)) => {
+            assert_eq!(format!("{:?}", parsed.frames), format!("{:?}", [frame]))
+        }
+        (Ok(None), Ok(parsed)) => assert!(parsed.frames.is_empty()),
+        (Err(_), Err(_)) => {}
+        (a, b) => panic!("alone {a:?}, in a log {:?}", b.map(|l| l.frames.len())),
+    }
+}
+
+/// A recording: strict and recovering reads, and every frame type on what they take.
+pub fn mcap(data: &[u8]) {
+    let path = Path::new("fuzz.mcap");
+    let strict = seeker_record::Recording::from_bytes(data, path);
+    if let Ok((rec, recovery)) = seeker_record::Recording::recover_bytes(data, path) {
+        if strict.is_ok() {
+            assert!(recovery.complete, "a file the strict reader takes is complete");
+        }
+        let _ = rec.frames::<seeker_frames::VisionFrame>();
+        let _ = rec.frames::<seeker_frames::TrackFrame>();
+        let _ = rec.frames::<seeker_frames::FeatureFrame>();
+        let _ = rec.frames::<seeker_frames::LabelFrame>();
+    }
+}
+
+/// A model file.
+pub fn model(data: &[u8]) {
+    if let Ok(model) = seeker_crf::file::from_bytes(data, "fuzz.model") {
+        let _ = model.scorer(&model.plan());
+    }
+}
+
+pub fn csv_import(data: &[u8]) {
+    if let Ok(imported) = import::read_csv(data) {
+        assert!(!imported.frames.is_empty());
+        assert!(imported.frames.windows(2).all(|w| w[0].t_frame <= w[1].t_frame));
+    }
+}
+
+/// The pipeline's TOML config, checked as the supervisor checks it.
+pub fn toml_config(data: &[u8]) {
+    if let Ok(text) = std::str::from_utf8(data)
+        && let Ok(config) = seeker_supervise::config::parse(text, Path::new("fuzz.toml"))
+    {
+        let _ = seeker_supervise::RunPlan::new(
+            config,
+            seeker_supervise::Overrides::default(),
+            std::path::PathBuf::from("/nonexistent/run"),
+        );
+    }
+}
