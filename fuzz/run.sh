@@ -24,7 +24,7 @@ run_one() {
   execs=$(grep -E '^stat::number_of_executed_units' "logs/$t.log" | awk '{print $2}')
   crashes=$(find "artifacts/$t" -type f | wc -l)
   printf '%-12s executions %-10s crashes %-3s exit %s  (%s)\n' "$t" "${execs:-?}" "$crashes" "$code" \
-    "$(grep -E '^#[0-9]+ *DONE' "logs/$t.log" | tail -1 | sed 's/  */ /g')"
+    "$(grep -E '^Done [0-9]+ runs' "logs/$t.log" | tail -1)"
 }
 export -f run_one
 export seconds runs

@@ -23,7 +23,10 @@ pub const TARGETS: [(&str, fn(&[u8])); 7] = [
 pub fn ssl_log_plain(data: &[u8]) {
     let whole = ssl_log::parse(data);
     let Ok(stream) = ssl_stream::CameraFrames::new(data) else {
-        assert!(whole.is_err(), "the stream refused a header the reader took");
+        assert!(
+            whole.is_err(),
+            "the stream refused a header the reader took"
+        );
         return;
     };
     let streamed: Result<Vec<_>, _> = stream.collect();
@@ -78,7 +81,10 @@ pub fn mcap(data: &[u8]) {
     let strict = seeker_record::Recording::from_bytes(data, path);
     if let Ok((rec, recovery)) = seeker_record::Recording::recover_bytes(data, path) {
         if strict.is_ok() {
-            assert!(recovery.complete, "a file the strict reader takes is complete");
+            assert!(
+                recovery.complete,
+                "a file the strict reader takes is complete"
+            );
         }
         let _ = rec.frames::<seeker_frames::VisionFrame>();
         let _ = rec.frames::<seeker_frames::TrackFrame>();
@@ -97,7 +103,12 @@ pub fn model(data: &[u8]) {
 pub fn csv_import(data: &[u8]) {
     if let Ok(imported) = import::read_csv(data) {
         assert!(!imported.frames.is_empty());
-        assert!(imported.frames.windows(2).all(|w| w[0].t_frame <= w[1].t_frame));
+        assert!(
+            imported
+                .frames
+                .windows(2)
+                .all(|w| w[0].t_frame <= w[1].t_frame)
+        );
     }
 }
 

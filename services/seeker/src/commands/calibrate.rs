@@ -5,15 +5,24 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 
-use seeker_vision::{Calibration, VisionConfig, calibrate, ssl_log};
+use seeker_vision::ssl_stream::CameraFrames;
+use seeker_vision::{Calibration, SslLog, VisionConfig, calibrate, ssl_log};
 
 #[derive(clap::Args)]
 pub struct Args {
     /// An SSL_LOG_FILE (a real match's ssl-vision output).
     log: PathBuf,
+    /// Calibrate on the first this many seconds of capture time (a whole match is more than
+    /// the figures need, and would sit in memory): 0 reads the whole log.
+    #[arg(long, default_value_t = 120.0, value_parser = calibration_seconds)]
+    seconds: f64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+fn calibration_seconds(text: &str) -> Result<f64, String> {
+    seeker_service::bounds::Range::non_negative(seeker_service::bounds::YEAR_S, "s").parse(text)
 }
 
 #[derive(Serialize)]
@@ -23,7 +32,20 @@ struct Report {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let log = ssl_log::read_path(&args.log).with_context(|| format!("{}", args.log.display()))?;
+    let context = || format!("{}", args.log.display());
+    let stream = ssl_log::open(&args.log).with_context(|| format!("cannot read {}", context()))?;
+    let mut frames = CameraFrames::new(stream).with_context(context)?;
+    let mut log = SslLog::default();
+    let mut t0 = None;
+    for frame in frames.by_ref() {
+        let frame = frame.with_context(context)?;
+        let start = *t0.get_or_insert(frame.t_capture);
+        if args.seconds > 0.0 && frame.t_capture - start > args.seconds {
+            break;
+        }
+        log.frames.push(frame);
+    }
+    log.duplicates = frames.counts.duplicates;
     let Some(measured) = calibrate(&log) else {
         bail!(
             "{}: the log holds no robot detections to calibrate on",

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The pipeline under load: 60 s at 60 Hz on the default model, (1) on a quiet machine,
+# (2) with both cores saturated by CPU hogs (stress-ng --cpu 2), and (3) the same load with
+# the pipeline under SCHED_FIFO 50 (`chrt`; the hogs stay in the normal class). Prints, per
+# case, deadline misses (count and ratio), frames lost, and end-to-end p50 / p99 / max.
+#   benches/load.sh [OUT_DIR] [SECONDS]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-target/bench-load}
+seconds=${2:-60}
+mkdir -p "$out"
+command -v stress-ng >/dev/null || { apt-get update -qq && apt-get install -y -qq stress-ng >/dev/null; }
+cargo build --profile timing -q --bins --workspace
+sup=target/timing/supervisor
+run() { # name, prefix command...
+  local name=$1; shift
+  echo "load: $name" >&2
+  "$@" "$sup" --config deploy/pipeline.toml --seconds "$seconds" --json > "$out/$name.json"
+}
+hogs() { stress-ng --cpu 2 --timeout $((seconds + 30))s --quiet & echo $!; }
+run quiet env
+pid=$(hogs); sleep 2
+run loaded env
+kill "$pid"; wait "$pid" 2>/dev/null || true
+pid=$(hogs); sleep 2
+run loaded-fifo chrt --fifo 50
+kill "$pid"; wait "$pid" 2>/dev/null || true
+python3 - "$out" <<'PY'
+import json, sys
+out = sys.argv[1]
+print(f"{'case':<12} {'published':>9} {'lost':>5} {'misses':>6} {'miss %':>7} {'e2e p50 µs':>10} {'p99 µs':>8} {'max µs':>9}")
+for name in ["quiet", "loaded", "loaded-fifo"]:
+    r = json.load(open(f"{out}/{name}.json"))
+    e = r["latency_us"]["end_to_end"]
+    ratio = 100 * r["deadline_misses"] / max(r["frames_classified"], 1)
+    print(f"{name:<12} {r['frames_published']:>9} {r['frames_lost']:>5} {r['deadline_misses']:>6} {ratio:>7.3f}"
+          f" {e['p50']:>10.1f} {e['p99']:>8.1f} {e['max']:>9.1f}")
+PY
