@@ -5,6 +5,9 @@
 # are read, never written. A crash is saved under fuzz/artifacts/<target>/: copy it to
 # fuzz/regressions/<target>/ (tests/fuzz_corpus.rs then replays it on stable) and fix it.
 # Prints one line per target: executions, crashes, and what the run took.
+# A single malloc up to 8 GiB is let through: the mcap crate reserves what a corrupt length
+# field claims before it reads (a 3 KB file asks for 1.6 GB, never touched; the read then
+# fails cleanly). fuzz/regressions/mcap keeps that input.
 # Needs the nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`).
 set -uo pipefail
 cd "$(dirname "$0")"
@@ -17,7 +20,8 @@ run_one() {
   local t=$1
   mkdir -p "work/$t" "artifacts/$t"
   cargo +nightly fuzz run -O "$t" "work/$t" "corpus/$t" -- \
-    -runs="$runs" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=1024 \
+    -runs="$runs" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 \
+    -malloc_limit_mb=8192 \
     -artifact_prefix="artifacts/$t/" -print_final_stats=1 >"logs/$t.log" 2>&1
   local code=$?
   local execs crashes

@@ -34,6 +34,9 @@ pub fn to_bytes(model: &CrfModel) -> Vec<u8> {
     out
 }
 
+/// The largest model body the loader decodes.
+pub const MAX_MODEL_BYTES: usize = 64 << 20;
+
 pub fn from_bytes(bytes: &[u8], path: &str) -> Result<CrfModel, ModelFileError> {
     let head = &bytes[..bytes.len().min(MAGIC.len())];
     if head != MAGIC {
@@ -55,8 +58,11 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<CrfModel, ModelFileError> 
             found: version,
         });
     }
+    // The limit bounds what a corrupt length prefix can make the decoder allocate (a fuzzer
+    // found a 6 KB file that asked for exabytes): no model comes near it.
+    let config = bincode::config::standard().with_limit::<MAX_MODEL_BYTES>();
     let (model, used): (CrfModel, usize) =
-        bincode::serde::decode_from_slice(&bytes[12..], bincode::config::standard()).map_err(
+        bincode::serde::decode_from_slice(&bytes[12..], config).map_err(
             |e| ModelFileError::Corrupt {
                 path: path.to_string(),
                 detail: e.to_string(),
