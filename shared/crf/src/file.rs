@@ -61,13 +61,11 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<CrfModel, ModelFileError> 
     // The limit bounds what a corrupt length prefix can make the decoder allocate (a fuzzer
     // found a 6 KB file that asked for exabytes): no model comes near it.
     let config = bincode::config::standard().with_limit::<MAX_MODEL_BYTES>();
-    let (model, used): (CrfModel, usize) =
-        bincode::serde::decode_from_slice(&bytes[12..], config).map_err(
-            |e| ModelFileError::Corrupt {
-                path: path.to_string(),
-                detail: e.to_string(),
-            },
-        )?;
+    let (model, used): (CrfModel, usize) = bincode::serde::decode_from_slice(&bytes[12..], config)
+        .map_err(|e| ModelFileError::Corrupt {
+            path: path.to_string(),
+            detail: e.to_string(),
+        })?;
     if used != bytes.len() - 12 {
         return Err(ModelFileError::Corrupt {
             path: path.to_string(),

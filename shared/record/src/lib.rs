@@ -247,6 +247,44 @@ pub struct ChannelInfo {
     pub last_log_time_ns: Option<u64>,
 }
 
+/// The longest record a reader takes: a message, or a whole chunk. mcap's chunk flattener
+/// sets no limit, and reserves what a corrupt length inside a chunk claims before it reads (a
+/// fuzzer found a 3 KB file claiming 2⁵⁶ bytes: the allocation aborts the process), so the
+/// records are read here through its sans-io reader, which checks every length against this.
+/// Seeker's own chunks are about 1 MiB.
+pub const MAX_RECORD_BYTES: usize = 64 << 20;
+
+/// Every record of an MCAP file, chunks decompressed (their CRCs checked), lengths limited.
+fn records(
+    bytes: &[u8],
+    recovering: bool,
+) -> impl Iterator<Item = Result<mcap::records::Record<'static>, mcap::McapError>> + '_ {
+    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_skip_end_magic(recovering)
+            .with_validate_chunk_crcs(true)
+            .with_record_length_limit(MAX_RECORD_BYTES),
+    );
+    let mut rest = bytes;
+    std::iter::from_fn(move || {
+        loop {
+            match reader.next_event()? {
+                Ok(LinearReadEvent::ReadRequest(n)) => {
+                    let n = n.min(rest.len());
+                    reader.insert(n).copy_from_slice(&rest[..n]);
+                    reader.notify_read(n);
+                    rest = &rest[n..];
+                }
+                Ok(LinearReadEvent::Record { opcode, data }) => {
+                    return Some(mcap::parse_record(opcode, data).map(|r| r.into_owned()));
+                }
+                Err(e) => return Some(Err(e)),
+            }
+        }
+    })
+}
+
 /// What [`Recording::recover`] found.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct Recovery {
@@ -330,13 +368,7 @@ impl Recording {
             path: path.to_owned(),
             source,
         };
-        let options = if recovering {
-            mcap::read::Options::ValidateChunkCrcs | mcap::read::Options::IgnoreEndMagic
-        } else {
-            mcap::read::Options::ValidateChunkCrcs.into()
-        };
-        let records =
-            mcap::read::ChunkFlattener::new_with_options(bytes, options).map_err(mcap_err)?;
+        let records = records(bytes, recovering);
         let mut recovery = Recovery {
             complete: true,
             messages: 0,
