@@ -17,14 +17,17 @@ run() { # name, prefix command...
   echo "load: $name" >&2
   "$@" "$sup" --config deploy/pipeline.toml --seconds "$seconds" --json > "$out/$name.json"
 }
-hogs() { stress-ng --cpu 2 --timeout $((seconds + 30))s --quiet & echo $!; }
+hogs_pid=
+hogs() { stress-ng --cpu 2 --timeout $((seconds + 30))s --quiet >/dev/null 2>&1 & hogs_pid=$!; sleep 2; }
+stop_hogs() { kill "$hogs_pid" 2>/dev/null || true; wait "$hogs_pid" 2>/dev/null || true; }
+trap stop_hogs EXIT
 run quiet env
-pid=$(hogs); sleep 2
+hogs
 run loaded env
-kill "$pid"; wait "$pid" 2>/dev/null || true
-pid=$(hogs); sleep 2
+stop_hogs
+hogs
 run loaded-fifo chrt --fifo 50
-kill "$pid"; wait "$pid" 2>/dev/null || true
+stop_hogs
 python3 - "$out" <<'PY'
 import json, sys
 out = sys.argv[1]
