@@ -40,6 +40,26 @@ fn check_accounting(r: &serde_json::Value, run_pid: u32) {
     assert_eq!(run_files(run_pid), Vec::<std::path::PathBuf>::new());
 }
 
+/// One line of the fault table (`cargo test --test faults -- --nocapture` prints them all).
+fn table_row(case: &str, expected_lost: u64, r: &serde_json::Value, run_pid: u32) {
+    let downtimes: Vec<String> = r["restart_log"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|e| {
+            e["downtime_ms"]
+                .as_f64()
+                .map_or("-".to_string(), |d| format!("{d:.0}"))
+        })
+        .collect();
+    println!(
+        "fault | {case} | expected lost {expected_lost} | reported lost {} | downtime ms [{}] | files left {}",
+        u(r, "frames_lost"),
+        downtimes.join(", "),
+        run_files(run_pid).len()
+    );
+}
+
 fn restarts_of<'a>(r: &'a serde_json::Value, service: &str) -> Vec<&'a serde_json::Value> {
     r["restart_log"]
         .as_array()
@@ -93,6 +113,7 @@ fn check_stage_kill(service: &str, times: usize) {
     );
     assert!(lost > 0 && lost < 60 * times as u64, "{r:#}");
     let missing = 600 - recorded.len() as u64;
+    table_row(&format!("kill -9 {service} ×{times}"), missing, &r, pid);
     if service == "crf-classifier" {
         // A label still waiting in the recorder's buffer vanishes with the killed classifier
         // that published it: the recording may miss one label per kill that was classified.
@@ -137,6 +158,16 @@ fn a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote() {
     let log = restarts_of(&r, "recorder");
     assert_eq!(log.len(), 1, "{r:#}");
     let missing = 600 - recorded.len() as u64;
+    table_row(
+        "kill -9 recorder (lost from the recording)",
+        missing,
+        &r,
+        pid,
+    );
+    println!(
+        "fault | recorder restart_log frames_lost {}",
+        log[0]["frames_lost"]
+    );
     assert_eq!(log[0]["frames_lost"].as_u64(), Some(missing), "{r:#}");
     assert!(missing > 0 && missing < 60, "{r:#}");
     // Before the crash and after the restart, everything is there: one gap, no truncation.
@@ -182,6 +213,7 @@ fn a_killed_replay_resumes_on_its_clock() {
     assert_eq!(log.len(), 1);
     assert_eq!(log[0]["frames_lost"].as_u64(), Some(lost));
     let recorded = recorded_seqs(&d.join("labels.mcap"));
+    table_row("kill -9 replay", 600 - recorded.len() as u64, &r, pid);
     assert_eq!(600 - recorded.len() as u64, lost);
 }
 
@@ -207,6 +239,12 @@ fn a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact() {
     // 120 frames came during the stall; the feature server's buffer kept the newest 16.
     assert!((80..=120).contains(&lost), "{r:#}");
     let recorded = recorded_seqs(&rec);
+    table_row(
+        "SIGSTOP feature-server 2 s",
+        480 - recorded.len() as u64,
+        &r,
+        run_pid,
+    );
     assert_eq!(480 - recorded.len() as u64, lost, "{r:#}");
     assert!(
         u(&r, "deadline_misses") > 0,
@@ -235,6 +273,7 @@ fn malformed_frames_on_the_bus_are_dropped_and_counted() {
     let pid = run.pid;
     let (r, _) = run.finish();
     check_accounting(&r, pid);
+    table_row("5 NaN track frames + an old-layout publisher", 0, &r, pid);
     assert_eq!(r["malformed_frames"]["feature-server"], 5, "{r:#}");
     assert_eq!(u(&r, "frames_published"), 360);
     assert_eq!(u(&r, "frames_lost"), 0, "{r:#}");
@@ -281,6 +320,7 @@ fn a_killed_supervisors_files_are_removed_by_the_next_run() {
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("{line}"));
     assert!(removed > 0, "{line}");
+    println!("fault | kill -9 supervisor | next run: {line}");
     assert_eq!(run_files(dead), Vec::<std::path::PathBuf>::new());
     assert_eq!(run_files(next_pid), Vec::<std::path::PathBuf>::new());
 }
