@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use seeker_frames::LabelFrame;
 use seeker_record::Recording;
-use seeker_system::{Run, bin, ok, run_files, seeker};
+use seeker_system::{Run, bin, ok, run_files, vision_recording};
 
 fn u(v: &serde_json::Value, key: &str) -> u64 {
     v[key]
@@ -183,21 +183,7 @@ fn a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote() {
 fn a_killed_replay_resumes_on_its_clock() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(&seeker(
-        d,
-        &[
-            "dataset",
-            "--source",
-            "vision",
-            "--seed",
-            "91",
-            "--seconds",
-            "10",
-            "--with-vision",
-            "--out",
-            "rec.mcap",
-        ],
-    ));
+    vision_recording(d, "rec.mcap", 91, 10);
     let source = format!("replay:{}", d.join("rec.mcap").display());
     let labels = d.join("labels.mcap").display().to_string();
     let run = Run::start(&["--source", &source, "--record", &labels], &["replay"]);

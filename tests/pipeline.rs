@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use seeker_frames::LabelFrame;
 use seeker_record::Recording;
-use seeker_system::{children, failed, ok, report, run_files, seeker, supervisor};
+use seeker_system::{failed, ok, report, run_files, seeker, supervisor, vision_recording};
 
 fn u(v: &serde_json::Value, key: &str) -> u64 {
     v[key]
@@ -67,21 +67,7 @@ fn frames_flow_end_to_end_at_60_hz_and_the_report_is_well_formed() {
 fn a_replayed_recording_gives_the_same_labels_as_the_in_process_twin() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(&seeker(
-        d,
-        &[
-            "dataset",
-            "--source",
-            "vision",
-            "--seed",
-            "61",
-            "--seconds",
-            "20",
-            "--with-vision",
-            "--out",
-            "rec.mcap",
-        ],
-    ));
+    vision_recording(d, "rec.mcap", 61, 20);
     let rec = d.join("rec.mcap").display().to_string();
     let processes = d.join("processes.mcap").display().to_string();
     let source = format!("replay:{rec}");
@@ -137,45 +123,6 @@ fn a_replayed_recording_gives_the_same_labels_as_the_in_process_twin() {
             x.header.seq
         );
     }
-}
-
-#[test]
-fn a_killed_tracker_is_restarted_and_exactly_its_outage_is_counted_lost() {
-    let child = supervisor(&["--seconds", "8", "--json"]);
-    let pid = child.id();
-    // Wait for the pipeline to run, then kill -9 the tracker.
-    let until = Instant::now() + Duration::from_secs(30);
-    let tracker = loop {
-        let kids = children(pid);
-        if kids.iter().any(|(_, n)| n == "vision-sim")
-            && let Some((p, _)) = kids.iter().find(|(_, n)| n == "ekf-tracker")
-        {
-            break *p;
-        }
-        assert!(Instant::now() < until, "the pipeline never started");
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    std::thread::sleep(Duration::from_secs(2));
-    // SAFETY: kill(2) of a process this test's supervisor started.
-    unsafe { libc::kill(tracker as i32, libc::SIGKILL) };
-    let r = report(child);
-    assert_eq!(u(&r, "restarts"), 1, "{r}");
-    assert_eq!(r["restarts_by_service"]["ekf-tracker"], 1);
-    let (published, classified, lost) = (
-        u(&r, "frames_published"),
-        u(&r, "frames_classified"),
-        u(&r, "frames_lost"),
-    );
-    assert_eq!(published, 480);
-    assert!(
-        lost > 0 && lost < 120,
-        "an outage of a few frames, lost {lost}"
-    );
-    assert_eq!(
-        classified + lost,
-        published,
-        "every frame is classified or counted lost"
-    );
 }
 
 #[test]

@@ -64,6 +64,28 @@ pub fn seeker(dir: &Path, args: &[&str]) -> Output {
         .expect("seeker starts")
 }
 
+/// Makes `NAME` in `dir`: `seconds` of the `vision` world with its camera frames (what a replay
+/// into the tracker needs), from `seed`; returns its path.
+pub fn vision_recording(dir: &Path, name: &str, seed: u64, seconds: u32) -> PathBuf {
+    let (seed, seconds) = (seed.to_string(), seconds.to_string());
+    ok(&seeker(
+        dir,
+        &[
+            "dataset",
+            "--source",
+            "vision",
+            "--seed",
+            &seed,
+            "--seconds",
+            &seconds,
+            "--with-vision",
+            "--out",
+            name,
+        ],
+    ));
+    dir.join(name)
+}
+
 /// The process's stdout, asserting that it succeeded.
 pub fn ok(out: &Output) -> String {
     assert!(
