@@ -8,8 +8,11 @@ use std::path::Path;
 
 use seeker_vision::{import, ssl_log, ssl_stream};
 
+/// A target's body: any bytes in, an answer or an error out, never a panic.
+pub type Target = fn(&[u8]);
+
 /// The targets, by name (the corpus folders are named so).
-pub const TARGETS: [(&str, fn(&[u8])); 7] = [
+pub const TARGETS: [(&str, Target); 7] = [
     ("ssl_log", ssl_log_plain),
     ("ssl_log_gz", ssl_log_gz),
     ("protobuf", protobuf),
