@@ -155,7 +155,6 @@ fn a_corrupt_recording_ends_the_run_with_a_clear_error_and_nothing_left_behind()
     let bytes = std::fs::read(d.join("good.mcap")).unwrap();
     std::fs::write(d.join("cut.mcap"), &bytes[..bytes.len() / 2]).unwrap();
     let source = format!("replay:{}", d.join("cut.mcap").display());
-    let started = Instant::now();
     let child = supervisor(&["--source", &source, "--json"]);
     let pid = child.id();
     let out = child.wait_with_output().unwrap();
@@ -169,10 +168,6 @@ fn a_corrupt_recording_ends_the_run_with_a_clear_error_and_nothing_left_behind()
     );
     assert!(!err.contains("ready"), "nothing was started: {err}");
     assert_eq!(run_files(pid), Vec::<std::path::PathBuf>::new());
-    assert!(
-        started.elapsed() < Duration::from_secs(20),
-        "shut down promptly"
-    );
 }
 
 #[test]

@@ -113,6 +113,26 @@ pub fn give_up_seconds(text: &str) -> Result<f64, String> {
     Range::SECONDS_UP_TO_A_DAY.parse(text)
 }
 
+/// A fraction strictly between 0 and 1 (a relative decrease, a ratio).
+pub fn fraction(text: &str) -> Result<f64, String> {
+    let value = Range::positive(1.0, "").parse(text)?;
+    if value < 1.0 {
+        Ok(value)
+    } else {
+        Err(format!("expected a number in (0, 1), found {value}"))
+    }
+}
+
+/// A count of at least 1 (frames, iterations, steps) no larger than 10⁹.
+pub fn count(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (1..=1_000_000_000).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "expected a whole number in [1, 1000000000], found {text:?}"
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,5 +169,13 @@ mod tests {
         assert!(give_up_seconds("nan").is_err());
         assert!(give_up_seconds("ten").unwrap_err().contains("\"ten\""));
         assert_eq!(give_up_seconds("2.5"), Ok(2.5));
+        for bad in ["0", "1", "-0.5", "nan", "inf", "x"] {
+            assert!(fraction(bad).is_err(), "{bad}");
+        }
+        assert_eq!(fraction("1e-5"), Ok(1e-5));
+        for bad in ["0", "-1", "1.5", "x", "10000000000"] {
+            assert!(count(bad).is_err(), "{bad}");
+        }
+        assert_eq!(count("1000"), Ok(1000));
     }
 }

@@ -38,7 +38,7 @@ pub struct Args {
     standardize_with: Option<PathBuf>,
     /// CRFsuite: frames per sequence (a blank line between sequences), as `seeker train`
     /// cuts its chains.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = seeker_service::bounds::count)]
     sequence_length: usize,
 }
 

@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// Most λ values to try (stops earlier once 95 % of the live features are active).
-    #[arg(long, default_value_t = 150)]
+    #[arg(long, default_value_t = 150, value_parser = seeker_service::bounds::count)]
     steps: usize,
     /// λₖ₊₁ = ratio · λₖ.
     #[arg(long, default_value_t = 0.9)]
@@ -33,7 +33,7 @@ pub struct Args {
     optimizer: Optimizer,
     #[arg(long, value_enum, default_value = "full")]
     feature_set: FeatureSet,
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = seeker_service::bounds::count)]
     sequence_length: usize,
     /// Fit every feature at every λ (no sequential strong rule).
     #[arg(long)]
@@ -42,7 +42,7 @@ pub struct Args {
     #[arg(long)]
     l2: bool,
     /// Stop a fit when the objective falls by less than this fraction over 10 iterations.
-    #[arg(long, default_value_t = 1e-5)]
+    #[arg(long, default_value_t = 1e-5, value_parser = seeker_service::bounds::fraction)]
     relative_decrease: f64,
     /// Print path.json's summary as JSON on stdout.
     #[arg(long)]
