@@ -172,7 +172,8 @@ fn a_corrupt_recording_ends_the_run_with_a_clear_error_and_nothing_left_behind()
 
 #[test]
 fn ctrl_c_stops_the_pipeline_cleanly_with_its_report() {
-    let child = supervisor(&["--seconds", "0", "--json"]);
+    // A run with a length, cut short: only what the source produced counts as published.
+    let child = supervisor(&["--seconds", "60", "--json"]);
     std::thread::sleep(Duration::from_secs(4));
     // SAFETY: kill(2) of the supervisor this test started.
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };

@@ -243,12 +243,7 @@ fn run(args: Args) -> Result<()> {
     let published = p
         .frames_published
         .max(stats.end_of_stream_seq.map_or(0, |s| s + 1))
-        .max(stats.seqs_seen())
-        .max(if failure.is_none() {
-            plan.planned_frames().unwrap_or(0)
-        } else {
-            0
-        });
+        .max(stats.seqs_seen());
     let cpu: BTreeMap<String, f64> = p
         .running
         .iter()

@@ -68,10 +68,14 @@ fn run(args: Args) -> Result<()> {
         .epoch_ns
         .unwrap_or_else(|| monotonic_ns() + period.unwrap_or(0));
     // Resume on the clock: the frames whose time has passed are skipped (simulated, not sent).
-    let first = match (args.epoch_ns, period) {
+    let mut first = match (args.epoch_ns, period) {
         (Some(e), Some(p)) => (monotonic_ns().saturating_sub(e)).div_ceil(p),
         _ => 0,
     };
+    // Restarted after its clock ran out: the last frame is still sent, for it ends the stream.
+    if args.frames > 0 {
+        first = first.min(args.frames - 1);
+    }
     for _ in 0..first {
         source.next_frame(None);
     }

@@ -275,18 +275,6 @@ impl RunPlan {
     pub fn ledger(&self) -> PathBuf {
         ledger_path(&self.run_dir)
     }
-
-    /// Frames the live source will produce, when the run has a length.
-    pub fn planned_frames(&self) -> Option<u64> {
-        self.services
-            .iter()
-            .find(|s| s.name == "vision-sim")
-            .and_then(|s| {
-                let i = s.args.iter().position(|a| a == "--frames")?;
-                s.args.get(i + 1)?.parse().ok()
-            })
-            .filter(|&n| n > 0)
-    }
 }
 
 fn ledger_path(run_dir: &Path) -> PathBuf {
@@ -329,7 +317,11 @@ mod tests {
                 "vision-sim"
             ]
         );
-        assert_eq!(p.planned_frames(), Some(3600));
+        let source = &p.services[3].args;
+        assert!(
+            source.windows(2).any(|w| w == ["--frames", "3600"]),
+            "{source:?}"
+        );
         assert_eq!(p.services[3].role, Role::Source);
     }
 
@@ -418,6 +410,5 @@ mod tests {
                 .any(|w| w == ["--ssl-field", "12040x9020"])
         );
         assert_eq!(p.services.last().unwrap().name, "replay");
-        assert_eq!(p.planned_frames(), None);
     }
 }
