@@ -25,8 +25,9 @@ use seeker_frames::monotonic_ns;
 use seeker_report::{ClassifierStats, PipelineReport, ReportContext, ledger};
 use seeker_service::{Line, Rate, field};
 use seeker_supervise::plan::CLASSIFIER;
-use seeker_supervise::restarts::{Crash, RestartLog};
-use seeker_supervise::{Overrides, Resume, Role, RunId, RunPlan, Verdict, config, run_id};
+use seeker_supervise::restarts::RestartLog;
+use seeker_supervise::state::{Outcome, Services};
+use seeker_supervise::{Overrides, Resume, Role, RunId, RunPlan, config, run_id};
 
 use child::{Message, Running};
 
@@ -137,9 +138,7 @@ fn clean_dead_runs(scratch: &Path) {
 /// The run's processes and what they have said.
 struct Pipeline {
     running: Vec<Running>,
-    restarts: BTreeMap<&'static str, u32>,
-    crashes: Vec<Crash>,
-    pending: Vec<(usize, Instant)>,
+    services: Services,
     /// Frames each service dropped as malformed, over its incarnations that said so.
     malformed: BTreeMap<&'static str, u64>,
     frames_published: u64,
@@ -197,9 +196,7 @@ fn run(args: Args) -> Result<()> {
     );
     let mut p = Pipeline {
         running: Vec::new(),
-        restarts: BTreeMap::new(),
-        crashes: Vec::new(),
-        pending: Vec::new(),
+        services: Services::default(),
         malformed: BTreeMap::new(),
         frames_published: 0,
         resume: Resume::default(),
@@ -211,7 +208,7 @@ fn run(args: Args) -> Result<()> {
     let leftovers = leftover_files(&bus);
     // One pass over the ledger (a long run's labels never sit in memory at once).
     let mut stats = ClassifierStats::default();
-    let mut restarts = RestartLog::new(&p.crashes);
+    let mut restarts = RestartLog::new(&p.services.crashes);
     let read = ledger::for_each(&plan.ledger(), |l| {
         stats.record(l);
         restarts.add(l);
@@ -229,8 +226,8 @@ fn run(args: Args) -> Result<()> {
     }
     let segments = match &plan.record {
         Some(out) => {
-            let incarnations = p.restarts.get(seeker_supervise::plan::RECORDER).copied();
-            match recording::gather(out, incarnations.unwrap_or(0)) {
+            let restarts = p.services.restarts(seeker_supervise::plan::RECORDER);
+            match recording::gather(out, restarts) {
                 Ok(s) => s,
                 Err(e) => {
                     failure.get_or_insert(format!("{e:#}"));
@@ -253,10 +250,7 @@ fn run(args: Args) -> Result<()> {
     let mut report = PipelineReport::new(
         &stats.summary(),
         published,
-        p.restarts
-            .iter()
-            .map(|(k, v)| (k.to_string(), u64::from(*v)))
-            .collect(),
+        p.services.restarts_by_service(),
         cpu,
         ReportContext {
             source: plan.source.describe(),
@@ -426,38 +420,24 @@ fn supervise(
             let Some(ending) = p.running[i].poll() else {
                 continue;
             };
-            if !was_running || p.pending.iter().any(|(j, _)| *j == i) || stopping_source {
+            if !was_running || p.services.is_pending(i) || stopping_source {
                 continue;
             }
             let spec = &plan.services[i];
-            let restarts = p.restarts.get(spec.name).copied().unwrap_or(0);
-            match sup.restart.verdict(spec.name, ending, restarts) {
-                Verdict::Finished => finished |= spec.name == CLASSIFIER,
-                Verdict::Fail(why) => failure = Some(why),
-                Verdict::Restart { after } => {
-                    eprintln!(
-                        "pipeline: {} crashed ({ending}); restarting in {after:?}",
-                        spec.name
-                    );
-                    p.crashes.push(Crash {
-                        service: spec.name,
-                        role: spec.role,
-                        cause: ending,
-                        at_ns: monotonic_ns(),
-                    });
-                    p.pending.push((i, Instant::now() + after));
-                }
+            let now = Instant::now();
+            match p
+                .services
+                .ended(i, spec, ending, &sup.restart, now, monotonic_ns())
+            {
+                Outcome::Finished { run_done } => finished |= run_done,
+                Outcome::Failed(why) => failure = Some(why),
+                Outcome::Restarting { after } => eprintln!(
+                    "pipeline: {} crashed ({ending}); restarting in {after:?}",
+                    spec.name
+                ),
             }
         }
-        let now = Instant::now();
-        let due: Vec<usize> = p
-            .pending
-            .iter()
-            .filter(|(_, at)| *at <= now)
-            .map(|(i, _)| *i)
-            .collect();
-        p.pending.retain(|(_, at)| *at > now);
-        for i in due {
+        for i in p.services.due(Instant::now()) {
             let name = plan.services[i].name;
             let (incarnation, cpu) = (p.running[i].incarnation + 1, p.running[i].cpu_seconds);
             let rss = p.running[i].peak_rss_mib;
@@ -465,7 +445,7 @@ fn supervise(
                 Ok(mut r) => {
                     r.peak_rss_mib = rss;
                     p.running[i] = r;
-                    *p.restarts.entry(name).or_insert(0) += 1;
+                    p.services.restarted(name);
                 }
                 Err(e) => failure = Some(format!("cannot restart {name}: {e:#}")),
             }

@@ -4,7 +4,9 @@
 //! - [`source`]: what `live` or `replay:FILE` means — decided here and nowhere else;
 //! - [`plan`]: the services of a run, their arguments and order, and each restart's command;
 //! - [`policy`]: which endings are crashes, the backoff, the restart limit;
-//! - [`restarts`]: the restart log of a run, read off the labels it published.
+//! - [`restarts`]: the restart log of a run, read off the labels it published;
+//! - [`state`]: per-service state: restart counts, restarts waiting out their backoff, crashes;
+//! - [`run_id`]: the names a run's files carry, so a dead run's can be found.
 //!
 //! `services/supervisor` is the thin shell that spawns, watches and stops the processes.
 
@@ -13,6 +15,7 @@ pub mod plan;
 pub mod policy;
 pub mod restarts;
 pub mod source;
+pub mod state;
 
 pub use config::{FileConfig, Supervision};
 pub use plan::{Overrides, Resume, Role, RunPlan, ServiceSpec};
