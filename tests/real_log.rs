@@ -141,8 +141,9 @@ fn every_real_robot_is_tracked_and_the_gate_keeps_99_percent() {
     assert!(stats.mean_nis().is_finite());
 }
 
-/// The streaming reader (bounded memory, what `replay` and `seeker info` use) gives exactly
-/// the frames and the summary of the whole-log reader, from the plain and the gzipped log.
+/// The streaming reader (bounded memory, what `replay` and `seeker info` use) gives the frames
+/// in capture-time order, as a sort of the whole log gives them, and the same summary, from the
+/// plain and the gzipped log.
 #[test]
 fn the_stream_gives_the_whole_logs_frames_plain_or_gzipped() {
     use seeker_vision::ssl_stream::{SummaryBuilder, VisionFrames};

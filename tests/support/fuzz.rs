@@ -6,7 +6,7 @@
 use std::io::Read;
 use std::path::Path;
 
-use seeker_vision::{import, ssl_log, ssl_stream};
+use seeker_vision::{import, ssl_log};
 
 /// A target's body: any bytes in, an answer or an error out, never a panic.
 pub type Target = fn(&[u8]);
@@ -22,28 +22,18 @@ pub const TARGETS: [(&str, Target); 7] = [
     ("toml_config", toml_config),
 ];
 
-/// The whole-log reader and the stream must agree on what a log holds.
+/// A log: every camera frame read becomes one VisionFrame, numbered in order.
 pub fn ssl_log_plain(data: &[u8]) {
-    let whole = ssl_log::parse(data);
-    let Ok(stream) = ssl_stream::CameraFrames::new(data) else {
+    if let Ok(log) = ssl_log::parse(data) {
+        let (frames, _) = log.vision_frames();
+        assert_eq!(frames.len(), log.frames.len());
         assert!(
-            whole.is_err(),
-            "the stream refused a header the reader took"
+            frames
+                .iter()
+                .enumerate()
+                .all(|(k, f)| f.header.seq == k as u64)
         );
-        return;
-    };
-    let streamed: Result<Vec<_>, _> = stream.collect();
-    match (&whole, &streamed) {
-        (Ok(log), Ok(frames)) => {
-            // The stream drops repeats within a window, the whole reader across the log.
-            assert!(frames.len() >= log.frames.len());
-        }
-        (Err(_), Err(_)) => {}
-        (a, b) => panic!(
-            "the reader and the stream disagree: {:?} against {:?}",
-            a.as_ref().map(|l| l.frames.len()),
-            b.as_ref().map(Vec::len)
-        ),
+        let _ = log.summary();
     }
 }
 

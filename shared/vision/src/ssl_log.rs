@@ -6,7 +6,7 @@
 //! an `SSL_WrapperPacket` and repeat the same camera frames: we keep the first record of each
 //! (camera id, frame number).
 
-use std::collections::{BTreeMap, HashSet};
+use std::collections::BTreeMap;
 
 use seeker_frames::{
     CameraDetections, Detection, MAX_DETECTIONS, TEAM_BLUE, TEAM_YELLOW, VisionFrame,
@@ -104,7 +104,7 @@ pub struct CameraFrame {
 /// A decoded log.
 #[derive(Debug, Clone, Default)]
 pub struct SslLog {
-    /// Camera frames, deduplicated, in the order first received.
+    /// Camera frames, deduplicated, in capture-time order (as [`crate::ssl_stream`] reads them).
     pub frames: Vec<CameraFrame>,
     /// Records by message type.
     pub records_by_type: BTreeMap<i32, usize>,
@@ -301,29 +301,17 @@ pub fn parse(bytes: &[u8]) -> Result<SslLog, SslLogError> {
 /// Decodes a whole log from a stream (the records are read one at a time; the camera frames
 /// are kept).
 pub fn read(reader: impl std::io::Read) -> Result<SslLog, SslLogError> {
-    let mut log = SslLog::default();
-    let mut seen = HashSet::new();
-    for record in Records::new(reader)? {
-        let record = record?;
-        *log.records_by_type.entry(record.message_type).or_default() += 1;
-        let Some(wrapper) = decode_vision_record(&record, &mut log.detections_without_id)? else {
-            continue;
-        };
-        if let Some(size) = wrapper.field_size {
-            log.field_size_mm = Some(size);
-        }
-        match wrapper.detection {
-            Some(frame) => {
-                if seen.insert((frame.camera_id, frame.frame_number)) {
-                    log.frames.push(frame);
-                } else {
-                    log.duplicates += 1;
-                }
-            }
-            None => log.wrappers_without_detection += 1,
-        }
-    }
-    Ok(log)
+    let mut stream = crate::ssl_stream::CameraFrames::new(reader)?;
+    let frames = stream.by_ref().collect::<Result<Vec<_>, _>>()?;
+    let counts = stream.counts;
+    Ok(SslLog {
+        frames,
+        records_by_type: counts.records_by_type,
+        duplicates: counts.duplicates,
+        detections_without_id: counts.detections_without_id,
+        wrappers_without_detection: counts.wrappers_without_detection,
+        field_size_mm: counts.field_size_mm,
+    })
 }
 
 /// The field size of the first geometry message, reading no further than it (the supervisor
