@@ -1,15 +1,20 @@
 #!/usr/bin/env bash
-# Pipeline benchmarks: the four processes at 60 Hz for 60 s with the full-set model and with
-# the committed λ* model; at --rate max over a 36,000-frame recording; and the in-process twin
-# over the same; then the floor under one hop (an iceoryx2 publisher and subscriber alone, and a
-# bare pipe) at 60 Hz, 1 kHz and 10 kHz. Binaries built with the `timing` profile (lto, one
-# codegen unit).
-#   benches/pipeline.sh [OUT_DIR]
-# Writes one JSON report per run into OUT_DIR and prints the table.
+# Pipeline benchmarks. (1) Latency at the floor: the four processes at 60 Hz for 60 s, for each
+# wake strategy (block, predictive) with and without --realtime, with the full-set model and the
+# committed λ* model, on a quiet machine and with both cores loaded (stress-ng --cpu 2, normal
+# priority); and the in-process twin with the same strategies. Each row: end to end and per hop
+# p50 / p99 / p99.9 / max, deadline misses, CPU per service (% of a core) and spin time per
+# frame. (2) Throughput: --rate max over a 36,000-frame recording, processes and twin. (3) The
+# floor under one hop (an iceoryx2 publisher and subscriber alone, and a bare pipe) at 60 Hz,
+# 1 kHz and 10 kHz. Binaries built with the `timing` profile (lto, one codegen unit).
+#   benches/pipeline.sh [OUT_DIR] [SECONDS]
+# Writes one JSON report per run into OUT_DIR and prints the tables.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-target/bench-pipeline}
+seconds=${2:-60}
 mkdir -p "$out"
+command -v stress-ng >/dev/null || { apt-get update -qq && apt-get install -y -qq stress-ng >/dev/null; }
 cargo build --profile timing -q --bins --workspace
 cargo build --profile timing -q -p seeker-bus --example wakeup
 bin=target/timing
@@ -19,17 +24,38 @@ S=$bin/seeker
 [ -f "$out/full.model" ] || $S train --data "$out/train.mcap" --reg l2 --lambda 1 --out "$out/full.model" >/dev/null
 # 36,000 frames of camera data to replay at maximum rate.
 [ -f "$out/replay.mcap" ] || $S dataset --source vision --seed 203 --seconds 600 --with-vision --out "$out/replay.mcap" >/dev/null
+hogs_pid=
+hogs() { stress-ng --cpu 2 --timeout $((seconds + 30))s --quiet >/dev/null 2>&1 & hogs_pid=$!; sleep 2; }
+stop_hogs() { [ -n "$hogs_pid" ] && { kill "$hogs_pid" 2>/dev/null || true; wait "$hogs_pid" 2>/dev/null || true; }; hogs_pid=; }
+trap stop_hogs EXIT
 run() { # name, supervisor arguments...
   local name=$1; shift
   echo "pipeline: $name" >&2
   $bin/supervisor --config deploy/pipeline.toml --json "$@" > "$out/$name.json"
 }
-run live-full --seconds 60 --model "$out/full.model"
-run live-selected --seconds 60 --model models/default.model
+declare -A mode=(
+  [block]="--wake block --no-realtime"
+  [block-rt]="--wake block --realtime"
+  [predictive]="--wake predictive --no-realtime"
+  [predictive-rt]="--wake predictive --realtime"
+)
+declare -A model=([full]="$out/full.model" [selected]=models/default.model)
+for load in quiet loaded; do
+  [ $load = loaded ] && hogs
+  for m in full selected; do
+    for w in block block-rt predictive predictive-rt; do
+      # shellcheck disable=SC2086
+      run "live-$load-$m-$w" --seconds "$seconds" --model "${model[$m]}" ${mode[$w]}
+    done
+    echo "pipeline: in-process twin ($load, $m)" >&2
+    $S run --in-process --seconds "$seconds" --model "${model[$m]}" --wake block --json > "$out/twin-$load-$m-block.json"
+    $S run --in-process --seconds "$seconds" --model "${model[$m]}" --wake predictive --realtime --json > "$out/twin-$load-$m-predictive-rt.json"
+  done
+  stop_hogs
+done
 run max-full --source "replay:$out/replay.mcap" --rate max --model "$out/full.model"
 run max-selected --source "replay:$out/replay.mcap" --rate max --model models/default.model
-echo "pipeline: in-process twin" >&2
-$S run --in-process --seconds 60 --model models/default.model --json > "$out/twin-live-selected.json"
+echo "pipeline: in-process twin at max rate" >&2
 $S run --in-process --source "replay:$out/replay.mcap" --rate max --model models/default.model --json > "$out/twin-max-selected.json"
 $S run --in-process --source "replay:$out/replay.mcap" --rate max --model "$out/full.model" --json > "$out/twin-max-full.json"
 echo "pipeline: the floor under one hop" >&2
@@ -41,27 +67,58 @@ for period_us in 16667 1000 100; do
 done
 
 python3 - "$out" <<'PY'
-import json, sys
+import json, os, sys
 out = sys.argv[1]
-runs = ["live-full", "live-selected", "twin-live-selected", "max-full", "max-selected", "twin-max-full", "twin-max-selected"]
 hops = ["source_to_tracker", "tracker", "tracker_to_features", "features", "features_to_classifier", "classifier"]
-print("| run | frames | lost | deadline misses | frames/s | end to end µs p50 / p99 / p99.9 / max | " + " | ".join(f"{h} µs p50 / p99" for h in hops) + " | feature compute ns p50 / p99 / max | functions | CPU s |")
-print("|---|---|---|---|---|---|" + "---|" * len(hops) + "---|---|---|")
+q4 = lambda d: f"{d['p50']:.1f} / {d['p99']:.1f} / {d['p999']:.1f} / {d['max']:.0f}"
+def load(name):
+    return json.load(open(f"{out}/{name}.json"))
+def cpu(r):
+    wall = max(r["wall_seconds"], 1e-9)
+    return ", ".join(f"{k} {100 * v / wall:.1f}" for k, v in r["cpu_seconds"].items())
+def spin(r):
+    return ", ".join(f"{k} {w['spin_us_per_frame']:.0f}" for k, w in r.get("wake", {}).items()) or "-"
+live = []
+for load_ in ["quiet", "loaded"]:
+    for m in ["full", "selected"]:
+        for w in ["block", "block-rt", "predictive", "predictive-rt"]:
+            live.append(f"live-{load_}-{m}-{w}")
+        live += [f"twin-{load_}-{m}-block", f"twin-{load_}-{m}-predictive-rt"]
+print("| run | frames | lost | deadline misses | end to end µs p50 / p99 / p99.9 / max | feature compute ns p50 | CPU % of a core | spin µs/frame |")
+print("|---|---|---|---|---|---|---|---|")
+for name in live:
+    r = load(name)
+    print(f"| {name} | {r['frames_classified']}/{r['frames_published']} | {r['frames_lost']} | {r['deadline_misses']} | {q4(r['latency_us']['end_to_end'])} | {r['feature_compute_ns']['p50']:.0f} | {cpu(r)} | {spin(r)} |")
+print()
+print("| run | " + " | ".join(f"{h} µs p50 / p99 / p99.9 / max" for h in hops) + " |")
+print("|---|" + "---|" * len(hops))
+for name in live:
+    r = load(name)
+    print(f"| {name} | " + " | ".join(q4(r["latency_us"]["per_hop"][h]) for h in hops) + " |")
+print()
+print("Full against λ*, end to end p50 difference beside the feature-compute p50 difference (µs):")
+for load_ in ["quiet", "loaded"]:
+    for w in ["block", "block-rt", "predictive", "predictive-rt"]:
+        f, s_ = load(f"live-{load_}-full-{w}"), load(f"live-{load_}-selected-{w}")
+        de = f["latency_us"]["end_to_end"]["p50"] - s_["latency_us"]["end_to_end"]["p50"]
+        dc = (f["feature_compute_ns"]["p50"] - s_["feature_compute_ns"]["p50"]) / 1e3
+        dh = f["latency_us"]["per_hop"]["features"]["p50"] - s_["latency_us"]["per_hop"]["features"]["p50"]
+        print(f"- {load_} {w}: end to end {de:+.1f}, features hop {dh:+.1f}, feature compute {dc:+.2f}")
+print()
+runs = ["max-full", "max-selected", "twin-max-full", "twin-max-selected"]
+print("| run | frames | lost | frames/s | end to end µs p50 / p99 / p99.9 / max | feature compute ns p50 / p99 / max | functions |")
+print("|---|---|---|---|---|---|---|")
 for name in runs:
-    r = json.load(open(f"{out}/{name}.json"))
-    e = r["latency_us"]["end_to_end"]
-    hop = " | ".join(f"{r['latency_us']['per_hop'][h]['p50']:.1f} / {r['latency_us']['per_hop'][h]['p99']:.1f}" for h in hops)
+    r = load(name)
     f = r["feature_compute_ns"]
-    cpu = ", ".join(f"{k} {v:.2f}" for k, v in r["cpu_seconds"].items())
-    print(f"| {name} | {r['frames_classified']}/{r['frames_published']} | {r['frames_lost']} | {r['deadline_misses']} | {r['frames_per_second']:.0f} | {e['p50']:.1f} / {e['p99']:.1f} / {e['p999']:.1f} / {e['max']:.1f} | {hop} | {f['p50']:.0f} / {f['p99']:.0f} / {f['max']:.0f} | {r['observation_functions_computed']} | {cpu} |")
+    print(f"| {name} | {r['frames_classified']}/{r['frames_published']} | {r['frames_lost']} | {r['frames_per_second']:.0f} | {q4(r['latency_us']['end_to_end'])} | {f['p50']:.0f} / {f['p99']:.0f} / {f['max']:.0f} | {r['observation_functions_computed']} |")
 print()
 print("| period | iceoryx2 hop µs p50 / p99 / p99.9 / max | bare pipe wake-up µs p50 / p99 / p99.9 / max |")
 print("|---|---|---|")
-fmt = lambda d: f"{d['p50']:.1f} / {d['p99']:.1f} / {d['p999']:.1f} / {d['max']:.1f}"
 floor = {}
 for line in open(f"{out}/hop-floor.jsonl"):
     r = json.loads(line)
     floor.setdefault(r["period_us"], {}).update(r)
 for period, r in floor.items():
-    print(f"| {period} µs | {fmt(r['hop_us'])} | {fmt(r['pipe_wake_us'])} |")
+    print(f"| {period} µs | {q4(r['hop_us'])} | {q4(r['pipe_wake_us'])} |")
 PY

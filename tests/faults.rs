@@ -1,7 +1,9 @@
 //! The fault suite: the real binaries, killed, stalled and fed bad frames mid-run. In every
 //! case the report is written, `frames_lost` is exactly the frames missing at the classifier
 //! (checked against a recording of the labels the run published), the restart log accounts for
-//! them, and no iceoryx2 file of the run remains.
+//! them, and no iceoryx2 file of the run remains. Every case runs under each wake strategy:
+//! block, predictive (both with the default real-time scheduling, where granted), and spin
+//! (under the normal scheduler: spinning under SCHED_FIFO is refused).
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -41,7 +43,15 @@ fn check_accounting(r: &serde_json::Value, run_pid: u32) {
 }
 
 /// One line of the fault table (`cargo test --test faults -- --nocapture` prints them all).
-fn table_row(case: &str, expected_lost: u64, r: &serde_json::Value, run_pid: u32) {
+fn table_row(wake: &[&str], case: &str, expected_lost: u64, r: &serde_json::Value, run_pid: u32) {
+    // Every stage waited as it was told.
+    let asked = wake[1];
+    let stages = r["wake"].as_object().expect("the report's wake");
+    for stage in ["ekf-tracker", "feature-server", "crf-classifier"] {
+        if let Some(w) = stages.get(stage) {
+            assert_eq!(w["strategy"], asked, "{stage}: {r:#}");
+        }
+    }
     let downtimes: Vec<String> = r["restart_log"]
         .as_array()
         .into_iter()
@@ -53,7 +63,7 @@ fn table_row(case: &str, expected_lost: u64, r: &serde_json::Value, run_pid: u32
         })
         .collect();
     println!(
-        "fault | {case} | expected lost {expected_lost} | reported lost {} | downtime ms [{}] | files left {}",
+        "fault | {case} | wake {asked} | expected lost {expected_lost} | reported lost {} | downtime ms [{}] | files left {}",
         u(r, "frames_lost"),
         downtimes.join(", "),
         run_files(run_pid).len()
@@ -71,11 +81,16 @@ fn restarts_of<'a>(r: &'a serde_json::Value, service: &str) -> Vec<&'a serde_jso
 
 /// Kills `service` with SIGKILL `times` times, `gap` apart, in a 10 s live run recording its
 /// labels; returns the report, the labels recorded and the run's pid.
-fn kill_mid_run(service: &str, times: usize) -> (serde_json::Value, BTreeSet<u64>, u32) {
+fn kill_mid_run(
+    service: &str,
+    times: usize,
+    wake: &[&str],
+) -> (serde_json::Value, BTreeSet<u64>, u32) {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("labels.mcap");
     let rec_arg = rec.display().to_string();
-    let run = Run::start(
+    let run = Run::start_with(
+        wake,
         &["--seconds", "10", "--record", &rec_arg],
         &["vision-sim", service],
     );
@@ -91,8 +106,8 @@ fn kill_mid_run(service: &str, times: usize) -> (serde_json::Value, BTreeSet<u64
 
 /// The stage kills: each stage once, the source and the classifier twice. The frames the
 /// recording misses are the frames the report counts lost, and the restart log sums to them.
-fn check_stage_kill(service: &str, times: usize) {
-    let (r, recorded, pid) = kill_mid_run(service, times);
+fn check_stage_kill(service: &str, times: usize, wake: &[&str]) {
+    let (r, recorded, pid) = kill_mid_run(service, times, wake);
     check_accounting(&r, pid);
     assert_eq!(u(&r, "frames_published"), 600, "{r:#}");
     assert_eq!(r["restarts_by_service"][service], times as u64, "{r:#}");
@@ -113,7 +128,13 @@ fn check_stage_kill(service: &str, times: usize) {
     );
     assert!(lost > 0 && lost < 60 * times as u64, "{r:#}");
     let missing = 600 - recorded.len() as u64;
-    table_row(&format!("kill -9 {service} ×{times}"), missing, &r, pid);
+    table_row(
+        wake,
+        &format!("kill -9 {service} ×{times}"),
+        missing,
+        &r,
+        pid,
+    );
     if service == "crf-classifier" {
         // A label still waiting in the recorder's buffer vanishes with the killed classifier
         // that published it: the recording may miss one label per kill that was classified.
@@ -126,29 +147,24 @@ fn check_stage_kill(service: &str, times: usize) {
     }
 }
 
-#[test]
-fn the_source_killed_twice_resumes_on_its_clock() {
-    check_stage_kill("vision-sim", 2);
+fn the_source_killed_twice_resumes_on_its_clock(wake: &[&str]) {
+    check_stage_kill("vision-sim", 2, wake);
 }
 
-#[test]
-fn a_killed_tracker_loses_only_its_outage() {
-    check_stage_kill("ekf-tracker", 1);
+fn a_killed_tracker_loses_only_its_outage(wake: &[&str]) {
+    check_stage_kill("ekf-tracker", 1, wake);
 }
 
-#[test]
-fn a_killed_feature_server_loses_only_its_outage() {
-    check_stage_kill("feature-server", 1);
+fn a_killed_feature_server_loses_only_its_outage(wake: &[&str]) {
+    check_stage_kill("feature-server", 1, wake);
 }
 
-#[test]
-fn the_classifier_killed_twice_resumes_its_statistics() {
-    check_stage_kill("crf-classifier", 2);
+fn the_classifier_killed_twice_resumes_its_statistics(wake: &[&str]) {
+    check_stage_kill("crf-classifier", 2, wake);
 }
 
-#[test]
-fn a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote() {
-    let (r, recorded, pid) = kill_mid_run("recorder", 1);
+fn a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote(wake: &[&str]) {
+    let (r, recorded, pid) = kill_mid_run("recorder", 1, wake);
     check_accounting(&r, pid);
     assert_eq!(
         u(&r, "frames_lost"),
@@ -159,6 +175,7 @@ fn a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote() {
     assert_eq!(log.len(), 1, "{r:#}");
     let missing = 600 - recorded.len() as u64;
     table_row(
+        wake,
         "kill -9 recorder (lost from the recording)",
         missing,
         &r,
@@ -179,14 +196,17 @@ fn a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote() {
     assert!((first_gap + missing..600).all(|s| recorded.contains(&s)));
 }
 
-#[test]
-fn a_killed_replay_resumes_on_its_clock() {
+fn a_killed_replay_resumes_on_its_clock(wake: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     vision_recording(d, "rec.mcap", 91, 10);
     let source = format!("replay:{}", d.join("rec.mcap").display());
     let labels = d.join("labels.mcap").display().to_string();
-    let run = Run::start(&["--source", &source, "--record", &labels], &["replay"]);
+    let run = Run::start_with(
+        wake,
+        &["--source", &source, "--record", &labels],
+        &["replay"],
+    );
     std::thread::sleep(Duration::from_millis(3_000));
     run.kill_and_await_restart("replay");
     let pid = run.pid;
@@ -199,16 +219,16 @@ fn a_killed_replay_resumes_on_its_clock() {
     assert_eq!(log.len(), 1);
     assert_eq!(log[0]["frames_lost"].as_u64(), Some(lost));
     let recorded = recorded_seqs(&d.join("labels.mcap"));
-    table_row("kill -9 replay", 600 - recorded.len() as u64, &r, pid);
+    table_row(wake, "kill -9 replay", 600 - recorded.len() as u64, &r, pid);
     assert_eq!(600 - recorded.len() as u64, lost);
 }
 
-#[test]
-fn a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact() {
+fn a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact(wake: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("labels.mcap");
     let rec_arg = rec.display().to_string();
-    let run = Run::start(
+    let run = Run::start_with(
+        wake,
         &["--seconds", "8", "--record", &rec_arg],
         &["vision-sim", "feature-server"],
     );
@@ -226,6 +246,7 @@ fn a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact() {
     assert!((80..=120).contains(&lost), "{r:#}");
     let recorded = recorded_seqs(&rec);
     table_row(
+        wake,
         "SIGSTOP feature-server 2 s",
         480 - recorded.len() as u64,
         &r,
@@ -238,9 +259,8 @@ fn a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact() {
     );
 }
 
-#[test]
-fn malformed_frames_on_the_bus_are_dropped_and_counted() {
-    let run = Run::start(&["--seconds", "6"], &["vision-sim", "feature-server"]);
+fn malformed_frames_on_the_bus_are_dropped_and_counted(wake: &[&str]) {
+    let run = Run::start_with(wake, &["--seconds", "6"], &["vision-sim", "feature-server"]);
     std::thread::sleep(Duration::from_millis(1_500));
     let (prefix, root) = run.bus();
     let misbehave = |kind: &str| {
@@ -259,15 +279,20 @@ fn malformed_frames_on_the_bus_are_dropped_and_counted() {
     let pid = run.pid;
     let (r, _) = run.finish();
     check_accounting(&r, pid);
-    table_row("5 NaN track frames + an old-layout publisher", 0, &r, pid);
+    table_row(
+        wake,
+        "5 NaN track frames + an old-layout publisher",
+        0,
+        &r,
+        pid,
+    );
     assert_eq!(r["malformed_frames"]["feature-server"], 5, "{r:#}");
     assert_eq!(u(&r, "frames_published"), 360);
     assert_eq!(u(&r, "frames_lost"), 0, "{r:#}");
 }
 
-#[test]
-fn a_killed_supervisors_files_are_removed_by_the_next_run() {
-    let run = Run::start(&["--seconds", "0"], &["vision-sim", "crf-classifier"]);
+fn a_killed_supervisors_files_are_removed_by_the_next_run(wake: &[&str]) {
+    let run = Run::start_with(wake, &["--seconds", "0"], &["vision-sim", "crf-classifier"]);
     std::thread::sleep(Duration::from_millis(1_000));
     let services: Vec<u32> = seeker_system::children(run.pid)
         .into_iter()
@@ -291,7 +316,7 @@ fn a_killed_supervisors_files_are_removed_by_the_next_run() {
         !run_files(dead).is_empty(),
         "a killed supervisor cleans nothing"
     );
-    let next = Run::start(&["--seconds", "1"], &[]);
+    let next = Run::start_with(wake, &["--seconds", "1"], &[]);
     let next_pid = next.pid;
     let (r, stderr) = next.finish();
     assert_eq!(r["status"], "ok");
@@ -310,3 +335,30 @@ fn a_killed_supervisors_files_are_removed_by_the_next_run() {
     assert_eq!(run_files(dead), Vec::<std::path::PathBuf>::new());
     assert_eq!(run_files(next_pid), Vec::<std::path::PathBuf>::new());
 }
+
+/// Every case, once per wake strategy.
+macro_rules! under_each_wake {
+    ($($case:ident),* $(,)?) => {
+        mod block {
+            $(#[test] fn $case() { super::$case(&["--wake", "block"]) })*
+        }
+        mod predictive {
+            $(#[test] fn $case() { super::$case(&["--wake", "predictive"]) })*
+        }
+        mod spin {
+            $(#[test] fn $case() { super::$case(&["--wake", "spin", "--no-realtime"]) })*
+        }
+    };
+}
+
+under_each_wake!(
+    the_source_killed_twice_resumes_on_its_clock,
+    a_killed_tracker_loses_only_its_outage,
+    a_killed_feature_server_loses_only_its_outage,
+    the_classifier_killed_twice_resumes_its_statistics,
+    a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote,
+    a_killed_replay_resumes_on_its_clock,
+    a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact,
+    malformed_frames_on_the_bus_are_dropped_and_counted,
+    a_killed_supervisors_files_are_removed_by_the_next_run,
+);

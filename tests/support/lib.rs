@@ -204,6 +204,12 @@ pub struct Run {
 }
 
 impl Run {
+    /// [`Run::start`] with the wake flags `wake` before `args`.
+    pub fn start_with(wake: &[&str], args: &[&str], wait_for: &[&str]) -> Run {
+        let all: Vec<&str> = wake.iter().chain(args).copied().collect();
+        Run::start(&all, wait_for)
+    }
+
     /// Starts `supervisor --json ARGS` and waits until every service in `wait_for` runs.
     pub fn start(args: &[&str], wait_for: &[&str]) -> Run {
         let mut all = args.to_vec();

@@ -70,44 +70,49 @@ fn run(args: Args) -> Result<ExitCode> {
     let bus = Bus::open(&args.bus, "crf-classifier")?;
     let input = bus.subscriber::<FeatureFrame>()?;
     let output = bus.publisher::<LabelFrame>()?;
-    seeker_service::ready(&());
+    bus.ready(serde_json::json!({}));
     let mut failure: Option<anyhow::Error> = None;
     let mut eos = None;
     let patience = Patience {
         give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
         ..Patience::default()
     };
-    let end = input.run(patience, |frame, arrived| {
-        let mut send_failure: Option<anyhow::Error> = None;
-        let processed = stage.process(frame, arrived, &mut |label| {
-            if let Err(e) = output.send(label) {
-                send_failure = Some(e.into());
+    let end = input.run_prepared(
+        patience,
+        || output.prepare(),
+        |frame, arrived| {
+            let mut send_failure: Option<anyhow::Error> = None;
+            let processed = stage.process(frame, arrived, &mut |label| {
+                if let Err(e) = output.send(label) {
+                    send_failure = Some(e.into());
+                }
+                if let Some(l) = &mut ledger
+                    && let Err(e) = l.append(label)
+                {
+                    send_failure = Some(e.into());
+                }
+            });
+            if let Err(e) = processed {
+                failure = Some(e.into());
+                return Flow::Stop;
             }
-            if let Some(l) = &mut ledger
-                && let Err(e) = l.append(label)
-            {
-                send_failure = Some(e.into());
+            if let Some(e) = send_failure {
+                failure = Some(e);
+                return Flow::Stop;
             }
-        });
-        if let Err(e) = processed {
-            failure = Some(e.into());
-            return Flow::Stop;
-        }
-        if let Some(e) = send_failure {
-            failure = Some(e);
-            return Flow::Stop;
-        }
-        if frame.header.end_of_stream() {
-            eos = Some(frame.header.seq);
-            Flow::Stop
-        } else {
-            Flow::Continue
-        }
-    })?;
+            if frame.header.end_of_stream() {
+                eos = Some(frame.header.seq);
+                Flow::Stop
+            } else {
+                Flow::Continue
+            }
+        },
+    )?;
     let mut summary = serde_json::to_value(stage.stats.summary())?;
     summary["end_of_stream_seq"] = serde_json::json!(eos);
     summary["malformed"] = serde_json::json!(input.malformed());
     summary["repeated"] = serde_json::json!(stage.repeated);
+    summary["wake"] = serde_json::json!(input.wake_stats());
     summary["decoder"] = serde_json::json!(args.decoder);
     if let Some(path) = &args.report {
         std::fs::write(path, serde_json::to_string_pretty(&summary)?)

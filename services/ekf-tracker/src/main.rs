@@ -60,7 +60,7 @@ fn run(args: Args) -> Result<ExitCode> {
     let bus = Bus::open(&args.bus, "ekf-tracker")?;
     let input = bus.subscriber::<VisionFrame>()?;
     let output = bus.publisher::<TrackFrame>()?;
-    seeker_service::ready(&());
+    bus.ready(serde_json::json!({}));
     let patience = Patience {
         give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
         ..Patience::default()
@@ -69,14 +69,16 @@ fn run(args: Args) -> Result<ExitCode> {
         end,
         frames,
         malformed,
+        wake,
         send_failure,
     } = input.relay(patience, Stage::Tracker, &output, |vision, track| {
         *track = stage.process(vision)
     })?;
-    seeker_service::summary(&std::collections::BTreeMap::from([
-        ("frames", frames),
-        ("malformed", malformed),
-    ]));
+    seeker_service::summary(&serde_json::json!({
+        "frames": frames,
+        "malformed": malformed,
+        "wake": wake,
+    }));
     if let Some(e) = send_failure {
         return Err(e.into());
     }

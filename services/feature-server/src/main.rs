@@ -46,10 +46,7 @@ fn run(args: Args) -> Result<ExitCode> {
     let bus = Bus::open(&args.bus, "feature-server")?;
     let input = bus.subscriber::<TrackFrame>()?;
     let output = bus.publisher::<FeatureFrame>()?;
-    seeker_service::ready(&std::collections::BTreeMap::from([(
-        "observation_functions",
-        stage.plan().len(),
-    )]));
+    bus.ready(serde_json::json!({ "observation_functions": stage.plan().len() }));
     let patience = Patience {
         give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
         ..Patience::default()
@@ -58,14 +55,16 @@ fn run(args: Args) -> Result<ExitCode> {
         end,
         frames,
         malformed,
+        wake,
         send_failure,
     } = input.relay(patience, Stage::Features, &output, |track, out| {
         stage.process(track, out)
     })?;
-    seeker_service::summary(&std::collections::BTreeMap::from([
-        ("frames", frames),
-        ("malformed", malformed),
-    ]));
+    seeker_service::summary(&serde_json::json!({
+        "frames": frames,
+        "malformed": malformed,
+        "wake": wake,
+    }));
     if let Some(e) = send_failure {
         return Err(e.into());
     }

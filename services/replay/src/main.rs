@@ -16,7 +16,7 @@ use seeker_frames::{
     FLAG_END_OF_STREAM, Frame, Stage, StageStamps, TrackFrame, VisionFrame, monotonic_ns,
 };
 use seeker_record::Recording;
-use seeker_service::{Rate, sleep_until};
+use seeker_service::Rate;
 use seeker_supervise::source::{self, Source, VisionFile};
 use seeker_vision::ssl_log;
 use seeker_vision::ssl_stream::VisionFrames;
@@ -99,6 +99,7 @@ fn load(path: &Path, tracks: bool) -> Result<Frames> {
 struct Published {
     sent: u64,
     last_seq: u64,
+    wake: seeker_service::wake::WakeStats,
 }
 
 fn publish<F: Frame>(
@@ -152,7 +153,8 @@ fn publish<F: Frame>(
         Some(_) => None.into_iter().chain(frames).peekable(),
     };
     let first_seq = frames.peek().map_or(0, |(k, _)| *k);
-    seeker_service::ready(&serde_json::json!({
+    let mut pacer = bus.pacer();
+    bus.ready(serde_json::json!({
         "topic": F::TOPIC,
         "epoch_ns": epoch,
         "first_seq": first_seq,
@@ -160,10 +162,15 @@ fn publish<F: Frame>(
     let mut published = Published {
         sent: 0,
         last_seq: 0,
+        wake: Default::default(),
     };
     while let Some((k, f)) = frames.next() {
         let mut f = f?;
-        sleep_until(due(k, &f));
+        if pace != Some(Rate::Max) {
+            pacer.wait_until(due(k, &f), || bus.terminated());
+        }
+        // The slot first, then the frame: its capture time starts the latency.
+        out.prepare();
         let terminated = bus.terminated();
         let last = frames.peek().is_none();
         let header = f.header_mut();
@@ -188,6 +195,7 @@ fn publish<F: Frame>(
             F::TOPIC
         );
     }
+    published.wake = pacer.stats();
     Ok(published)
 }
 
@@ -201,6 +209,7 @@ fn run(args: Args) -> Result<()> {
     seeker_service::summary(&serde_json::json!({
         "frames_published": published.sent,
         "last_seq": published.last_seq,
+        "wake": published.wake,
     }));
     Ok(())
 }

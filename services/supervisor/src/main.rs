@@ -22,7 +22,9 @@ use clap::Parser;
 
 use seeker_bus::{BusArgs, Delivery, cleanup_run, leftover_files};
 use seeker_frames::monotonic_ns;
-use seeker_report::{ClassifierStats, PipelineReport, ReportContext, ledger};
+use seeker_report::{ClassifierStats, PipelineReport, ReportContext, ServiceWake, ledger};
+use seeker_service::realtime::RealtimeStatus;
+use seeker_service::wake::{Wake, WakeArgs, WakeStats};
 use seeker_service::{Line, Rate, field};
 use seeker_supervise::plan::CLASSIFIER;
 use seeker_supervise::restarts::RestartLog;
@@ -72,6 +74,20 @@ struct Args {
     /// Where the service binaries are (default: beside the supervisor).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
+    /// Every service's wake strategy: auto (predictive where SCHED_FIFO was granted, else
+    /// block), block, predictive, or spin (benchmarks only).
+    #[arg(long, value_enum)]
+    wake: Option<Wake>,
+    /// Predictive: wake this many µs before the next frame is due.
+    #[arg(long)]
+    wake_lead_us: Option<u64>,
+    /// Run the source and stages under SCHED_FIFO, upstream above downstream, with locked
+    /// memory (where the system refuses, the run goes on and the report says why).
+    #[arg(long, overrides_with = "no_realtime")]
+    realtime: bool,
+    /// The normal scheduler for every service.
+    #[arg(long)]
+    no_realtime: bool,
     /// Print the report as JSON on stdout instead of the table.
     #[arg(long)]
     json: bool,
@@ -90,6 +106,13 @@ impl Args {
             report: self.report.clone(),
             record: self.record.clone(),
             record_topics: self.record_topics.clone(),
+            wake: self.wake,
+            wake_lead_us: self.wake_lead_us,
+            realtime: match (self.realtime, self.no_realtime) {
+                (true, _) => Some(true),
+                (_, true) => Some(false),
+                _ => None,
+            },
         }
     }
 }
@@ -125,6 +148,7 @@ fn clean_dead_runs(scratch: &Path) {
             bus_prefix: id.bus_prefix(),
             bus_root: dir.join("iox2"),
             delivery: Delivery::Realtime,
+            wake: WakeArgs::default(),
         };
         let removed = cleanup_run(&bus).unwrap_or(0);
         let _ = std::fs::remove_dir_all(&dir);
@@ -144,6 +168,10 @@ struct Pipeline {
     frames_published: u64,
     resume: Resume,
     source_ready_at: Option<Instant>,
+    /// Each service's wake strategy in effect and its scheduling, as its last incarnation said.
+    latency: BTreeMap<&'static str, (Wake, RealtimeStatus)>,
+    /// Each service's waiting, summed over the incarnations that said.
+    wake: BTreeMap<&'static str, WakeStats>,
 }
 
 fn run(args: Args) -> Result<()> {
@@ -164,6 +192,7 @@ fn run(args: Args) -> Result<()> {
         } else {
             Delivery::Realtime
         },
+        wake: WakeArgs::default(),
     };
     let env = vec![
         ("SEEKER_BUS_PREFIX".to_string(), bus.bus_prefix.clone()),
@@ -188,11 +217,12 @@ fn run(args: Args) -> Result<()> {
             .context("cannot handle Ctrl-C")?;
     }
     eprintln!(
-        "pipeline: {} · model {} · rate {} · {} s",
+        "pipeline: {} · model {} · rate {} · {} s{}",
         plan.source.describe(),
         plan.model.display(),
         plan.rate.name(),
-        plan.seconds
+        plan.seconds,
+        if plan.realtime { " · realtime" } else { "" }
     );
     let mut p = Pipeline {
         running: Vec::new(),
@@ -201,6 +231,8 @@ fn run(args: Args) -> Result<()> {
         frames_published: 0,
         resume: Resume::default(),
         source_ready_at: None,
+        latency: BTreeMap::new(),
+        wake: BTreeMap::new(),
     };
     let outcome = supervise(&mut p, &plan, &bins, &env, &interrupted);
     // Whatever happened, leave nothing behind and write the report.
@@ -271,6 +303,19 @@ fn run(args: Args) -> Result<()> {
         .iter()
         .map(|(k, v)| (k.to_string(), *v))
         .collect();
+    report.wake = p
+        .latency
+        .iter()
+        .map(|(name, (strategy, _))| {
+            let stats = p.wake.get(name).copied().unwrap_or_default();
+            (name.to_string(), ServiceWake::new(*strategy, stats))
+        })
+        .collect();
+    report.realtime = p
+        .latency
+        .iter()
+        .map(|(name, (_, rt))| (name.to_string(), rt.describe()))
+        .collect();
     if let Some(f) = &failure {
         report = report.failed(f.clone());
     }
@@ -328,6 +373,9 @@ fn absorb(p: &mut Pipeline, m: Message) {
             if matches!(m.service, "vision-sim" | "replay") && p.source_ready_at.is_none() {
                 p.source_ready_at = Some(Instant::now());
             }
+            if let (Some(wake), Some(rt)) = (field::<Wake>(&v, "wake"), field(&v, "realtime")) {
+                p.latency.insert(m.service, (wake, rt));
+            }
         }
         Line::Summary(v) => {
             if let Some(last) = field::<u64>(&v, "last_seq") {
@@ -335,6 +383,9 @@ fn absorb(p: &mut Pipeline, m: Message) {
             }
             if let Some(n) = field::<u64>(&v, "malformed").filter(|&n| n > 0) {
                 *p.malformed.entry(m.service).or_insert(0) += n;
+            }
+            if let Some(stats) = field::<WakeStats>(&v, "wake") {
+                p.wake.entry(m.service).or_default().add(&stats);
             }
         }
         Line::Other(_) => {}

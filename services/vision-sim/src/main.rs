@@ -11,7 +11,7 @@ use clap::Parser;
 
 use seeker_bus::{Bus, BusArgs};
 use seeker_frames::{FLAG_END_OF_STREAM, Stage, VisionFrame, monotonic_ns};
-use seeker_service::{Rate, sleep_until};
+use seeker_service::Rate;
 use seeker_stages::{SourceConfig, SourceKind, VisionSource};
 
 #[derive(Parser)]
@@ -79,16 +79,16 @@ fn run(args: Args) -> Result<()> {
     for _ in 0..first {
         source.next_frame(None);
     }
-    seeker_service::ready(&serde_json_lite(&[
-        ("epoch_ns", epoch),
-        ("first_seq", first),
-    ]));
+    let mut pacer = bus.pacer();
+    bus.ready(serde_json::json!({ "epoch_ns": epoch, "first_seq": first }));
     let mut published = 0u64;
     let mut k = first;
     loop {
         if let Some(p) = period {
-            sleep_until(epoch + k * p);
+            pacer.wait_until(epoch + k * p, || bus.terminated());
         }
+        // The slot first, then the frame: its capture time starts the latency.
+        out.prepare();
         let last = (args.frames > 0 && k + 1 >= args.frames) || bus.terminated();
         let (mut frame, _) = source.next_frame(Some(monotonic_ns()));
         if last {
@@ -102,14 +102,10 @@ fn run(args: Args) -> Result<()> {
         }
         k += 1;
     }
-    seeker_service::summary(&serde_json_lite(&[
-        ("frames_published", published),
-        ("last_seq", k),
-    ]));
+    seeker_service::summary(&serde_json::json!({
+        "frames_published": published,
+        "last_seq": k,
+        "wake": pacer.stats(),
+    }));
     Ok(())
-}
-
-/// A flat JSON object of counters.
-fn serde_json_lite(fields: &[(&str, u64)]) -> std::collections::BTreeMap<String, u64> {
-    fields.iter().map(|(k, v)| (k.to_string(), *v)).collect()
 }

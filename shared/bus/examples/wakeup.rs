@@ -35,6 +35,7 @@ fn bus_args(prefix: &str) -> BusArgs {
         bus_prefix: prefix.to_string(),
         bus_root: std::env::temp_dir().join(format!("{prefix}root")),
         delivery: Delivery::Lossless,
+        wake: Default::default(),
     }
 }
 

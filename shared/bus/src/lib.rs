@@ -5,8 +5,10 @@
 //! - A [`Bus`] is one process's node in one run: the run's prefix and root directory isolate it
 //!   from any other pipeline on the machine, and [`cleanup_run`] removes what it leaves.
 //! - [`FramePublisher`] sends a frame and rings the service's doorbell (an event);
-//!   [`FrameSubscriber::run`] blocks on the doorbell in a WaitSet (no spinning), hands over
-//!   every frame in order, and reports a silent or dead upstream instead of waiting forever.
+//!   [`FrameSubscriber::run`] hands over every frame in order, and reports a silent or dead
+//!   upstream instead of waiting forever. How it waits is the process's wake strategy
+//!   ([`seeker_service::wake`]): block on the doorbell in a WaitSet, or sleep until just before
+//!   the next frame is due and spin, falling back to the WaitSet.
 //!
 //! Delivery is either [`Delivery::Realtime`] (a full subscriber buffer drops its oldest frame:
 //! never hold up the camera) or [`Delivery::Lossless`] (the publisher waits: replay at maximum
@@ -22,6 +24,8 @@ use iceoryx2::service::port_factory::{event as event_factory, publish_subscribe}
 use iceoryx2::waitset::WaitSetRunResult;
 
 use seeker_frames::{Frame, Stage};
+use seeker_service::realtime;
+use seeker_service::wake::{Latency, Pacer, Waiter, Wake, WakeArgs, WakeStats};
 
 /// How many frames a subscriber buffers: at 60 Hz, 16 covers a quarter-second stall.
 pub const REALTIME_BUFFER: usize = 16;
@@ -61,6 +65,8 @@ pub struct BusArgs {
     pub bus_root: PathBuf,
     #[arg(long, env = "SEEKER_DELIVERY", value_enum, default_value = "realtime")]
     pub delivery: Delivery,
+    #[command(flatten)]
+    pub wake: WakeArgs,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -141,14 +147,18 @@ pub fn service_settings<F: Frame>(
 pub struct Bus {
     node: Node<ipc::Service>,
     delivery: Delivery,
+    latency: std::cell::RefCell<Latency>,
     terminated: std::cell::Cell<bool>,
 }
 
 impl Bus {
     /// Joins the run. `name` identifies the process in iceoryx2's node list. Termination
-    /// signals are left to [`FrameSubscriber::run`] and [`Bus::terminated`].
+    /// signals are left to [`FrameSubscriber::run`] and [`Bus::terminated`]. The process's
+    /// real-time priority, if it has one, is asked for here, before its ports exist, so that
+    /// the wake strategy can depend on what was granted ([`WakeArgs::enter`]).
     pub fn open(args: &BusArgs, name: &str) -> Result<Self, BusError> {
         set_log_level_from_env_or(LogLevel::Error);
+        let latency = args.wake.enter(name);
         let cfg = config(args)?;
         let node_name: NodeName = name.try_into().map_err(ipc("node name"))?;
         let node = NodeBuilder::new()
@@ -159,12 +169,41 @@ impl Bus {
         Ok(Self {
             node,
             delivery: args.delivery,
+            latency: std::cell::RefCell::new(latency),
             terminated: std::cell::Cell::new(false),
         })
     }
 
     pub fn delivery(&self) -> Delivery {
         self.delivery
+    }
+
+    /// The wake strategy in effect and what the scheduler granted.
+    pub fn latency(&self) -> Latency {
+        self.latency.borrow().clone()
+    }
+
+    /// A source's wait for its deadlines, by the process's wake strategy.
+    pub fn pacer(&self) -> Pacer {
+        Pacer::new(&self.latency.borrow())
+    }
+
+    /// Tells the supervisor the process is ready, once its ports are open and its setup done:
+    /// locks its memory if it runs under SCHED_FIFO, and adds to `details` (a JSON object) the
+    /// wake strategy in effect (`wake`) and the scheduling it got (`realtime`).
+    pub fn ready(&self, details: serde_json::Value) {
+        let mut latency = self.latency.borrow_mut();
+        realtime::lock_memory(&mut latency.realtime);
+        let mut details = match details {
+            serde_json::Value::Object(map) => map,
+            _ => serde_json::Map::new(),
+        };
+        details.insert("wake".into(), latency.wake.name().into());
+        details.insert(
+            "realtime".into(),
+            serde_json::to_value(&latency.realtime).unwrap_or_default(),
+        );
+        seeker_service::ready(&details);
     }
 
     pub fn publisher<F: Frame>(&self) -> Result<FramePublisher<F>, BusError> {
@@ -185,6 +224,7 @@ impl Bus {
             .create()
             .map_err(ipc("notifier"))?;
         Ok(FramePublisher {
+            spare: std::cell::Cell::new(None),
             delivery: self.delivery,
             service,
             publisher,
@@ -207,11 +247,17 @@ impl Bus {
             .listener_builder()
             .create()
             .map_err(ipc("listener"))?;
+        let mut latency = self.latency.borrow().clone();
+        // At maximum rate there is no phase to learn: frames come as fast as they are taken.
+        if self.delivery == Delivery::Lossless && latency.wake == Wake::Predictive {
+            latency.wake = Wake::Block;
+        }
         Ok(FrameSubscriber {
             service,
             subscriber,
             listener,
             malformed: std::cell::Cell::new(0),
+            waiter: std::cell::RefCell::new(Waiter::new(&latency)),
         })
     }
 
@@ -227,8 +273,13 @@ impl Bus {
     }
 }
 
+type Spare<F> =
+    iceoryx2::sample_mut_uninit::SampleMutUninit<ipc::Service, std::mem::MaybeUninit<F>, ()>;
+
 /// Sends frames of one type.
 pub struct FramePublisher<F: Frame> {
+    /// Dropped before the publisher it was loaned from.
+    spare: std::cell::Cell<Option<Spare<F>>>,
     delivery: Delivery,
     service: PubSub<F>,
     publisher: Publisher<ipc::Service, F, ()>,
@@ -246,7 +297,10 @@ impl<F: Frame> FramePublisher<F> {
     pub fn send(&self, frame: &F) -> Result<usize, BusError> {
         let mut waited = Duration::ZERO;
         loop {
-            let sample = self.publisher.loan_uninit().map_err(ipc("loan"))?;
+            let sample = match self.spare.take() {
+                Some(sample) => sample,
+                None => self.publisher.loan_uninit().map_err(ipc("loan"))?,
+            };
             let receivers = sample.write_payload(*frame).send().map_err(ipc("send"))?;
             self.notifier.notify().map_err(ipc("notify"))?;
             let subscribers = self.subscribers();
@@ -271,6 +325,23 @@ impl<F: Frame> FramePublisher<F> {
             std::thread::sleep(Duration::from_millis(1));
             waited += Duration::from_millis(1);
         }
+    }
+
+    /// Gets the next frame's slot ready while the process waits for that frame: loans it and
+    /// writes it once, so that the send after the frame finds its shared memory in this core's
+    /// cache. At 60 Hz a cold loan and write cost 7–17 µs, every hop.
+    pub fn prepare(&self) {
+        let mut spare = self.spare.take();
+        if spare.is_none() {
+            spare = self.publisher.loan_uninit().ok();
+        }
+        if let Some(sample) = &mut spare {
+            let slot: *mut std::mem::MaybeUninit<F> = sample.payload_mut();
+            // SAFETY: the slot is this process's loaned, writable shared memory of exactly one F;
+            // zero bytes are a valid F (Pod), and the send overwrites them.
+            unsafe { std::ptr::write_bytes(slot, 0, 1) };
+        }
+        self.spare.set(spare);
     }
 
     /// Lossless runs: after the readers are there, give them a look at their buffers (which
@@ -339,6 +410,7 @@ pub struct Relayed {
     pub end: RunEnd,
     pub frames: u64,
     pub malformed: u64,
+    pub wake: WakeStats,
     pub send_failure: Option<BusError>,
 }
 
@@ -366,6 +438,7 @@ pub struct FrameSubscriber<F: Frame> {
     subscriber: Subscriber<ipc::Service, F, ()>,
     listener: iceoryx2::port::listener::Listener<ipc::Service>,
     malformed: std::cell::Cell<u64>,
+    waiter: std::cell::RefCell<Waiter>,
 }
 
 impl<F: Frame> FrameSubscriber<F> {
@@ -378,13 +451,36 @@ impl<F: Frame> FrameSubscriber<F> {
         self.malformed.get()
     }
 
-    /// Blocks until frames arrive and hands each to `on_frame` (with its arrival time on the
-    /// monotonic clock), in order, until it says stop, a termination signal arrives, or the
-    /// upstream stays silent past `patience`. Frames that fail [`Frame::validate`] are dropped
-    /// with a warning: shared memory is input too.
+    /// What waiting has cost so far, and how the predictions did.
+    pub fn wake_stats(&self) -> WakeStats {
+        self.waiter.borrow().stats()
+    }
+
+    /// The wake strategy this subscriber waits with.
+    pub fn wake(&self) -> Wake {
+        self.waiter.borrow().wake()
+    }
+
+    /// Waits for frames and hands each to `on_frame` (with its arrival time on the monotonic
+    /// clock), in order, until it says stop, a termination signal arrives, or the upstream
+    /// stays silent past `patience`. Frames that fail [`Frame::validate`] are dropped with a
+    /// warning: shared memory is input too. Before each blocking wait the wake strategy may
+    /// sleep and spin for the frame it expects; the frames are taken the same way either way.
     pub fn run(
         &self,
         patience: Patience,
+        on_frame: impl FnMut(&F, u64) -> Flow,
+    ) -> Result<RunEnd, BusError> {
+        self.run_prepared(patience, || {}, on_frame)
+    }
+
+    /// [`Self::run`], with `prepare` called in each predictive wait's window, between waking
+    /// and spinning: the work the frame will need that can be done before it comes (a
+    /// publisher's [`FramePublisher::prepare`]).
+    pub fn run_prepared(
+        &self,
+        patience: Patience,
+        mut prepare: impl FnMut(),
         mut on_frame: impl FnMut(&F, u64) -> Flow,
     ) -> Result<RunEnd, BusError> {
         let waitset = WaitSetBuilder::new()
@@ -395,6 +491,8 @@ impl<F: Frame> FrameSubscriber<F> {
         let guard = waitset
             .attach_deadline(&self.listener, SAFETY_NET.min(patience.warn_after))
             .map_err(ipc("waitset attachment"))?;
+        let mut waiter = self.waiter.borrow_mut();
+        let terminated = iceoryx2_bb_posix::signal::SignalHandler::termination_requested;
         let mut last_frame = Instant::now();
         let mut seen_any = false;
         let mut warned = false;
@@ -403,90 +501,110 @@ impl<F: Frame> FrameSubscriber<F> {
         // Takes every waiting frame, re-arms the doorbell, and looks again: iceoryx2 0.10 can
         // lose a wake-up when a notification lands while the listener resets (its state stays
         // "notified" with nothing to read, and later notifications are swallowed). Re-arming
-        // after the frames and checking for more before sleeping closes that window.
-        let mut pump =
-            |stop: &mut bool, failure: &mut Option<BusError>, last_frame: &mut Instant| loop {
-                loop {
-                    match self.subscriber.receive() {
-                        Ok(Some(sample)) => {
-                            let now = seeker_frames::monotonic_ns();
-                            *last_frame = Instant::now();
-                            let frame: &F = &sample;
-                            if let Err(e) = frame.validate() {
-                                tracing::warn!("dropped a malformed {}: {e}", F::TYPE_NAME);
-                                self.malformed.set(self.malformed.get() + 1);
-                                continue;
-                            }
-                            if on_frame(frame, now) == Flow::Stop {
-                                *stop = true;
-                                return;
-                            }
+        // after the frames and checking for more before sleeping closes that window. Frames
+        // taken by spinning leave the doorbell rung and are not re-armed: a rung doorbell makes
+        // the upstream's next ring a memory write instead of a system call (about 20 µs at
+        // 60 Hz). The first blocking wait after a spin returns at once and re-arms it.
+        let mut pump = |stop: &mut bool,
+                        failure: &mut Option<BusError>,
+                        last_frame: &mut Instant,
+                        waiter: &mut Waiter,
+                        rearm: bool| loop {
+            loop {
+                match self.subscriber.receive() {
+                    Ok(Some(sample)) => {
+                        let now = seeker_frames::monotonic_ns();
+                        *last_frame = Instant::now();
+                        let frame: &F = &sample;
+                        if let Err(e) = frame.validate() {
+                            tracing::warn!("dropped a malformed {}: {e}", F::TYPE_NAME);
+                            self.malformed.set(self.malformed.get() + 1);
+                            continue;
                         }
-                        Ok(None) => break,
-                        Err(e) => {
-                            *failure = Some(ipc("receive")(e));
+                        let flow = on_frame(frame, now);
+                        // The upstream's publication (the latest stamp) is what the source's
+                        // clock sets; this process's own arrival includes its own lateness.
+                        let published = frame.stamps().published_ns.iter().max().copied();
+                        waiter.observe(frame.header().seq, published.unwrap_or(0));
+                        if flow == Flow::Stop {
+                            *stop = true;
                             return;
                         }
                     }
-                }
-                let _ = self.listener.try_wait(|activation| {
-                    if activation.id == NOTIFIER_DEAD {
-                        tracing::warn!("the {} publisher died", F::TOPIC);
-                    }
-                });
-                match self.subscriber.has_samples() {
-                    Ok(true) => continue,
-                    Ok(false) => return,
+                    Ok(None) => break,
                     Err(e) => {
-                        *failure = Some(ipc("has_samples")(e));
+                        *failure = Some(ipc("receive")(e));
                         return;
                     }
                 }
-            };
-        // Frames may already wait in the buffer from before the first doorbell.
-        pump(&mut stop, &mut failure, &mut last_frame);
-        while !stop && failure.is_none() {
-            let result = waitset
-                .wait_and_process_once(|id| {
-                    if id.has_event_from(&guard) || id.has_missed_deadline(&guard) {
-                        let before = last_frame;
-                        pump(&mut stop, &mut failure, &mut last_frame);
-                        if last_frame != before {
-                            seen_any = true;
-                            warned = false;
-                        }
-                    }
-                    if !warned && last_frame.elapsed() >= patience.warn_after {
-                        warned = true;
-                        // Before the first frame, silence is the pipeline starting up.
-                        if seen_any {
-                            tracing::warn!(
-                                "no {} frame for {:?}; {} publisher(s) connected",
-                                F::TOPIC,
-                                last_frame.elapsed(),
-                                self.publishers()
-                            );
-                        } else {
-                            tracing::debug!("waiting for the first {} frame", F::TOPIC);
-                        }
-                    }
-                    if stop {
-                        CallbackProgression::Stop
-                    } else {
-                        CallbackProgression::Continue
-                    }
-                })
-                .map_err(ipc("wait"))?;
-            match result {
-                WaitSetRunResult::TerminationRequest => return Ok(RunEnd::Terminated),
-                // Any signal interrupts the wait: SIGSTOP/SIGCONT of a stalled stage, say. Only
-                // a termination request ends the run.
-                WaitSetRunResult::Interrupt
-                    if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() =>
-                {
-                    return Ok(RunEnd::Terminated);
+            }
+            if !rearm {
+                return;
+            }
+            let _ = self.listener.try_wait(|activation| {
+                if activation.id == NOTIFIER_DEAD {
+                    tracing::warn!("the {} publisher died", F::TOPIC);
                 }
-                _ => {}
+            });
+            match self.subscriber.has_samples() {
+                Ok(true) => continue,
+                Ok(false) => return,
+                Err(e) => {
+                    *failure = Some(ipc("has_samples")(e));
+                    return;
+                }
+            }
+        };
+        // Frames may already wait in the buffer from before the first doorbell.
+        pump(&mut stop, &mut failure, &mut last_frame, &mut waiter, true);
+        while !stop && failure.is_none() {
+            if terminated() {
+                return Ok(RunEnd::Terminated);
+            }
+            let before = last_frame;
+            let ready = || self.subscriber.has_samples().unwrap_or(true);
+            if waiter.anticipate(&mut prepare, ready, terminated) {
+                pump(&mut stop, &mut failure, &mut last_frame, &mut waiter, false);
+            } else if waiter.wake() != Wake::Spin {
+                let result = waitset
+                    .wait_and_process_once(|id| {
+                        if id.has_event_from(&guard) || id.has_missed_deadline(&guard) {
+                            pump(&mut stop, &mut failure, &mut last_frame, &mut waiter, true);
+                        }
+                        if stop {
+                            CallbackProgression::Stop
+                        } else {
+                            CallbackProgression::Continue
+                        }
+                    })
+                    .map_err(ipc("wait"))?;
+                match result {
+                    WaitSetRunResult::TerminationRequest => return Ok(RunEnd::Terminated),
+                    // Any signal interrupts the wait: SIGSTOP/SIGCONT of a stalled stage, say.
+                    // Only a termination request ends the run.
+                    WaitSetRunResult::Interrupt if terminated() => {
+                        return Ok(RunEnd::Terminated);
+                    }
+                    _ => {}
+                }
+            }
+            if last_frame != before {
+                seen_any = true;
+                warned = false;
+            }
+            if !warned && last_frame.elapsed() >= patience.warn_after {
+                warned = true;
+                // Before the first frame, silence is the pipeline starting up.
+                if seen_any {
+                    tracing::warn!(
+                        "no {} frame for {:?}; {} publisher(s) connected",
+                        F::TOPIC,
+                        last_frame.elapsed(),
+                        self.publishers()
+                    );
+                } else {
+                    tracing::debug!("waiting for the first {} frame", F::TOPIC);
+                }
             }
             if let Some(limit) = patience.give_up_after
                 && last_frame.elapsed() > limit
@@ -513,26 +631,31 @@ impl<F: Frame> FrameSubscriber<F> {
         let mut out: O = bytemuck::Zeroable::zeroed();
         let mut frames = 0;
         let mut send_failure = None;
-        let end = self.run(patience, |frame, arrived| {
-            let mut input = *frame;
-            input.stamps_mut().received_ns[stage as usize] = arrived;
-            process(&input, &mut out);
-            out.stamps_mut().mark_published(stage);
-            if let Err(e) = output.send(&out) {
-                send_failure = Some(e);
-                return Flow::Stop;
-            }
-            frames += 1;
-            if frame.header().end_of_stream() {
-                Flow::Stop
-            } else {
-                Flow::Continue
-            }
-        })?;
+        let end = self.run_prepared(
+            patience,
+            || output.prepare(),
+            |frame, arrived| {
+                let mut input = *frame;
+                input.stamps_mut().received_ns[stage as usize] = arrived;
+                process(&input, &mut out);
+                out.stamps_mut().mark_published(stage);
+                if let Err(e) = output.send(&out) {
+                    send_failure = Some(e);
+                    return Flow::Stop;
+                }
+                frames += 1;
+                if frame.header().end_of_stream() {
+                    Flow::Stop
+                } else {
+                    Flow::Continue
+                }
+            },
+        )?;
         Ok(Relayed {
             end,
             frames,
             malformed: self.malformed(),
+            wake: self.wake_stats(),
             send_failure,
         })
     }

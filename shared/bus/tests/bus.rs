@@ -12,6 +12,7 @@ fn args(tag: &str, delivery: Delivery) -> BusArgs {
         bus_prefix: unique.clone(),
         bus_root: std::env::temp_dir().join(format!("{unique}root")),
         delivery,
+        wake: Default::default(),
     }
 }
 

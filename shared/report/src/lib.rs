@@ -10,6 +10,7 @@ use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
 
 use seeker_frames::{LABEL_UNKNOWN, LabelFrame, NUM_STAGES, Stage, StageStamps};
+use seeker_service::wake::{Wake, WakeStats};
 
 /// The 60 Hz frame period: a frame not labelled within it of its capture missed its deadline.
 pub const DEADLINE_NS: u64 = 16_666_667;
@@ -289,6 +290,34 @@ pub struct PipelineReport {
     pub malformed_frames: BTreeMap<String, u64>,
     /// The largest resident set of each service over its incarnations, MiB.
     pub peak_rss_mib: BTreeMap<String, f64>,
+    /// How each service waited for its frames, what the spinning cost, how the predictions did.
+    #[serde(default)]
+    pub wake: BTreeMap<String, ServiceWake>,
+    /// What each service got from the scheduler: `SCHED_FIFO 52, memory locked`, `off`, or
+    /// `refused …` with the reason.
+    #[serde(default)]
+    pub realtime: BTreeMap<String, String>,
+}
+
+/// One service's waiting, over its incarnations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ServiceWake {
+    /// The strategy in effect (`auto` resolved).
+    pub strategy: Wake,
+    /// Spin time per frame, µs.
+    pub spin_us_per_frame: f64,
+    #[serde(flatten)]
+    pub stats: WakeStats,
+}
+
+impl ServiceWake {
+    pub fn new(strategy: Wake, stats: WakeStats) -> Self {
+        Self {
+            strategy,
+            spin_us_per_frame: stats.spin_us_per_frame(),
+            stats,
+        }
+    }
 }
 
 impl PipelineReport {
@@ -325,6 +354,8 @@ impl PipelineReport {
             restart_log: Vec::new(),
             malformed_frames: BTreeMap::new(),
             peak_rss_mib: BTreeMap::new(),
+            wake: BTreeMap::new(),
+            realtime: BTreeMap::new(),
         }
     }
 
@@ -395,6 +426,27 @@ impl PipelineReport {
             .map(|(k, v)| format!("{k} {v:.2}"))
             .collect();
         let _ = writeln!(s, "cpu seconds: {}", cpu.join(", "));
+        if !self.wake.is_empty() {
+            let wake: Vec<String> = self
+                .wake
+                .iter()
+                .map(|(k, w)| {
+                    format!(
+                        "{k} {} ({:.0} µs spin/frame)",
+                        w.strategy, w.spin_us_per_frame
+                    )
+                })
+                .collect();
+            let _ = writeln!(s, "wake: {}", wake.join(", "));
+        }
+        if !self.realtime.is_empty() {
+            let rt: Vec<String> = self
+                .realtime
+                .iter()
+                .map(|(k, r)| format!("{k} {r}"))
+                .collect();
+            let _ = writeln!(s, "realtime: {}", rt.join("; "));
+        }
         for r in &self.restart_log {
             let downtime = r.downtime_ms.map_or("no frame out again".to_string(), |d| {
                 format!("down {d:.0} ms")

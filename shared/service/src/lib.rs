@@ -6,7 +6,9 @@ use std::io::Write;
 
 pub mod bounds;
 mod rate;
-pub use rate::{Rate, sleep_until};
+pub mod realtime;
+pub mod wake;
+pub use rate::Rate;
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;

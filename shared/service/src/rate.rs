@@ -39,11 +39,3 @@ impl std::str::FromStr for Rate {
         }
     }
 }
-
-/// Sleeps until the monotonic clock reads `deadline_ns` (absolute deadlines do not drift).
-pub fn sleep_until(deadline_ns: u64) {
-    let now = seeker_frames::monotonic_ns();
-    if deadline_ns > now {
-        std::thread::sleep(Duration::from_nanos(deadline_ns - now));
-    }
-}

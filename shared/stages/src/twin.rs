@@ -1,8 +1,10 @@
 //! The in-process twin of the live pipeline: the same four per-frame stages on four threads,
 //! joined by crossbeam channels instead of shared memory. The baseline that isolates what the
 //! process boundary costs, and a determinism check: fed the same frames, it labels them as the
-//! four processes do, frame for frame.
+//! four processes do, frame for frame. Its threads wait by the same wake strategies as the
+//! processes ([`seeker_service::wake`]), and under `--realtime` take the same priorities.
 
+use std::collections::BTreeMap;
 use std::time::Instant;
 
 use crossbeam_channel::{Receiver, Sender, bounded};
@@ -13,7 +15,9 @@ use seeker_frames::{
     VisionFrame, monotonic_ns,
 };
 use seeker_report::ClassifierSummary;
-use seeker_service::{Rate, sleep_until};
+use seeker_service::Rate;
+use seeker_service::realtime::RealtimeStatus;
+use seeker_service::wake::{Latency, Pacer, Waiter, Wake, WakeArgs, WakeStats};
 
 use crate::{ClassifierStage, FeatureStage, SourceConfig, SourceKind, TrackerStage, VisionSource};
 
@@ -38,6 +42,36 @@ pub struct TwinRun {
     /// Every label, in order.
     pub labels: Vec<LabelFrame>,
     pub wall_seconds: f64,
+    /// Each thread's wake strategy in effect, its waiting, and its scheduling.
+    pub wake: BTreeMap<String, (Wake, WakeStats, RealtimeStatus)>,
+}
+
+/// How the twin's threads wait: one strategy for all, and a real-time base priority (the
+/// classifier's; each thread upstream one higher, as in the processes' plan).
+#[derive(Debug, Clone, Default)]
+pub struct TwinLatency {
+    pub wake: WakeArgs,
+    pub realtime_priority: Option<u8>,
+}
+
+impl TwinLatency {
+    /// What the thread `rank` places upstream of the classifier asks for (call on that thread).
+    fn enter(&self, thread: &str, rank: u8) -> Latency {
+        let args = WakeArgs {
+            realtime_priority: self.realtime_priority.map(|p| p + rank),
+            ..self.wake.clone()
+        };
+        args.enter(thread)
+    }
+}
+
+type ThreadWake = (String, (Wake, WakeStats, RealtimeStatus));
+
+fn report(thread: &str, latency: &Latency, stats: WakeStats) -> ThreadWake {
+    (
+        thread.to_string(),
+        (latency.wake, stats, latency.realtime.clone()),
+    )
 }
 
 /// Channel depth between stages. A full channel makes its sender wait: nothing is dropped.
@@ -60,12 +94,13 @@ fn feed<F: Frame + Send>(
     frames: u64,
     rate: Rate,
     tx: Sender<F>,
+    pacer: &mut Pacer,
     mut next: impl FnMut(u64) -> F,
 ) -> u64 {
     let start = monotonic_ns() + 1_000_000;
     for k in 0..frames {
         if let Some(p) = rate.period() {
-            sleep_until(start + k * p.as_nanos() as u64);
+            pacer.wait_until(start + k * p.as_nanos() as u64, || false);
         }
         let mut frame = next(k);
         stamp_source(&mut frame, k, k + 1 == frames);
@@ -76,32 +111,56 @@ fn feed<F: Frame + Send>(
     frames
 }
 
+/// Takes the next frame, waiting by `waiter`'s strategy; `None` once the sender is gone.
+fn receive<I>(rx: &Receiver<I>, waiter: &mut Waiter) -> Option<I> {
+    if waiter.anticipate(|| {}, || !rx.is_empty(), || false)
+        && let Ok(frame) = rx.try_recv()
+    {
+        return Some(frame);
+    }
+    rx.recv().ok()
+}
+
+fn observe<I: Frame>(waiter: &mut Waiter, frame: &I) {
+    let published = frame.stamps().published_ns.iter().max().copied();
+    waiter.observe(frame.header().seq, published.unwrap_or(0));
+}
+
 /// One stage's thread: receive, mark, process, mark, send, until the end of stream.
 fn stage<I: Frame + Send, O: Frame + Send>(
     rx: Receiver<I>,
     tx: Sender<O>,
     stage: Stage,
+    mut waiter: Waiter,
     mut process: impl FnMut(&I) -> O,
-) {
-    while let Ok(mut frame) = rx.recv() {
+) -> WakeStats {
+    while let Some(mut frame) = receive(&rx, &mut waiter) {
         frame.stamps_mut().received_ns[stage as usize] = monotonic_ns();
         let mut out = process(&frame);
         out.stamps_mut().mark_published(stage);
         if tx.send(out).is_err() || frame.header().end_of_stream() {
             break;
         }
+        observe(&mut waiter, &frame);
     }
+    waiter.stats()
 }
 
 /// Runs the twin to the end of its source. `tracker` turns vision frames into tracks (unused
-/// for a track source); `rate` paces the source (or not, at max).
+/// for a track source); `rate` paces the source (or not, at max: then every thread blocks).
 pub fn run(
     source: TwinSource,
     mut tracker: TrackerStage,
     model: &CrfModel,
     lag: usize,
     rate: Rate,
+    latency: &TwinLatency,
 ) -> Result<TwinRun, ModelError> {
+    let mut latency = latency.clone();
+    if rate == Rate::Max && latency.wake.wake == Wake::Predictive {
+        latency.wake.wake = Wake::Block;
+    }
+    let latency = &latency;
     let mut classifier = ClassifierStage::new(model, lag)?;
     let mut features = FeatureStage::for_model(model);
     let began = Instant::now();
@@ -109,53 +168,97 @@ pub fn run(
     let (feature_tx, feature_rx) = bounded::<FeatureFrame>(DEPTH);
     let mut labels = Vec::new();
     let mut failure = None;
+    let mut wake = BTreeMap::new();
     let published = std::thread::scope(|s| {
-        let source = s.spawn(move || match source {
-            TwinSource::Tracks(frames) => {
-                feed(frames.len() as u64, rate, track_tx, |k| frames[k as usize])
-            }
-            vision_source => {
-                let (vision_tx, vision_rx) = bounded::<VisionFrame>(DEPTH);
-                let tracker = &mut tracker;
-                std::thread::scope(|inner| {
-                    inner.spawn(move || {
-                        stage(vision_rx, track_tx, Stage::Tracker, |f| tracker.process(f))
-                    });
-                    match vision_source {
-                        TwinSource::Live { kind, seed, frames } => {
-                            let mut world = VisionSource::new(&SourceConfig::new(kind), seed)
-                                .expect("default configurations are valid");
-                            feed(frames, rate, vision_tx, |_| {
-                                world.next_frame(Some(monotonic_ns())).0
-                            })
-                        }
-                        TwinSource::Vision(frames) => {
-                            feed(frames.len() as u64, rate, vision_tx, |k| frames[k as usize])
-                        }
-                        TwinSource::Tracks(_) => unreachable!("handled above"),
-                    }
-                })
-            }
+        let source = s.spawn(move || {
+            let has_tracker = !matches!(source, TwinSource::Tracks(_));
+            let me = latency.enter("source", if has_tracker { 3 } else { 2 });
+            let mut pacer = Pacer::new(&me);
+            let (sent, tracker_wake) = match source {
+                TwinSource::Tracks(frames) => (
+                    feed(frames.len() as u64, rate, track_tx, &mut pacer, |k| {
+                        frames[k as usize]
+                    }),
+                    None,
+                ),
+                vision_source => {
+                    let (vision_tx, vision_rx) = bounded::<VisionFrame>(DEPTH);
+                    let tracker = &mut tracker;
+                    std::thread::scope(|inner| {
+                        let tracking = inner.spawn(move || {
+                            let me = latency.enter("tracker", 2);
+                            let stats =
+                                stage(vision_rx, track_tx, Stage::Tracker, Waiter::new(&me), |f| {
+                                    tracker.process(f)
+                                });
+                            report("tracker", &me, stats)
+                        });
+                        let sent = match vision_source {
+                            TwinSource::Live { kind, seed, frames } => {
+                                let mut world = VisionSource::new(&SourceConfig::new(kind), seed)
+                                    .expect("default configurations are valid");
+                                feed(frames, rate, vision_tx, &mut pacer, |_| {
+                                    world.next_frame(Some(monotonic_ns())).0
+                                })
+                            }
+                            TwinSource::Vision(frames) => {
+                                feed(frames.len() as u64, rate, vision_tx, &mut pacer, |k| {
+                                    frames[k as usize]
+                                })
+                            }
+                            TwinSource::Tracks(_) => unreachable!("handled above"),
+                        };
+                        let tracked = tracking.join().expect("the tracker thread does not panic");
+                        (sent, Some(tracked))
+                    })
+                }
+            };
+            let source = report("source", &me, pacer.stats());
+            (sent, source, tracker_wake)
         });
-        s.spawn(move || {
+        let featuring = s.spawn(move || {
+            let me = latency.enter("features", 1);
             let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
-            stage(track_rx, feature_tx, Stage::Features, |f| {
-                features.process(f, &mut out);
-                out
-            })
+            let stats = stage(
+                track_rx,
+                feature_tx,
+                Stage::Features,
+                Waiter::new(&me),
+                |f| {
+                    features.process(f, &mut out);
+                    out
+                },
+            );
+            report("features", &me, stats)
         });
-        while let Ok(frame) = feature_rx.recv() {
-            let arrived = monotonic_ns();
-            if let Err(e) = classifier.process(&frame, arrived, &mut |label| labels.push(*label)) {
-                failure = Some(e);
-                break;
+        let classifying = s.spawn(|| {
+            let me = latency.enter("classifier", 0);
+            let mut waiter = Waiter::new(&me);
+            while let Some(frame) = receive(&feature_rx, &mut waiter) {
+                let arrived = monotonic_ns();
+                if let Err(e) =
+                    classifier.process(&frame, arrived, &mut |label| labels.push(*label))
+                {
+                    failure = Some(e);
+                    break;
+                }
+                if frame.header.end_of_stream() {
+                    break;
+                }
+                observe(&mut waiter, &frame);
             }
-            if frame.header.end_of_stream() {
-                break;
-            }
-        }
-        drop(feature_rx);
-        source.join().expect("the source thread does not panic")
+            drop(feature_rx);
+            report("classifier", &me, waiter.stats())
+        });
+        let classified = classifying
+            .join()
+            .expect("the classifier thread does not panic");
+        let featured = featuring
+            .join()
+            .expect("the features thread does not panic");
+        let (sent, source, tracked) = source.join().expect("the source thread does not panic");
+        wake.extend([classified, featured, source].into_iter().chain(tracked));
+        sent
     });
     if let Some(e) = failure {
         return Err(e);
@@ -165,6 +268,7 @@ pub fn run(
         frames_published: published,
         labels,
         wall_seconds: began.elapsed().as_secs_f64(),
+        wake,
     })
 }
 

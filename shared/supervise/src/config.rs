@@ -1,12 +1,14 @@
 //! `deploy/pipeline.toml`: the run and the supervision settings. Every number is checked
 //! against the range where it means something before anything uses it.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use serde::Deserialize;
 
 use seeker_service::bounds::{DAY_S, OutOfRange, Range};
+use seeker_service::wake::{MAX_LEAD_US, Wake};
 
 use crate::policy::RestartPolicy;
 
@@ -15,6 +17,7 @@ use crate::policy::RestartPolicy;
 pub struct FileConfig {
     pub run: RunConfig,
     pub supervise: SuperviseConfig,
+    pub latency: LatencyConfig,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -40,6 +43,37 @@ pub struct SuperviseConfig {
     pub max_restarts: u32,
     pub backoff_ms: u64,
     pub upstream_give_up_s: f64,
+}
+
+/// `[latency]`: how the stages wait for their frames, and real-time scheduling.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LatencyConfig {
+    /// Every stage's and the source's wake strategy.
+    pub wake: Wake,
+    /// Exceptions by service name.
+    #[serde(default)]
+    pub wake_by_service: BTreeMap<String, Wake>,
+    pub lead_us: u64,
+    pub spin_budget_us: u64,
+    pub realtime: bool,
+    /// The classifier's SCHED_FIFO priority; each service upstream of it one higher.
+    pub priority: u8,
+}
+
+/// The accepted ranges of `[latency]`.
+pub const LEAD_US: Range = Range::non_negative(MAX_LEAD_US as f64, "µs");
+pub const SPIN_BUDGET_US: Range = Range::positive(MAX_LEAD_US as f64, "µs");
+/// Room above for the three services upstream of the classifier, under the kernel's 99.
+pub const PRIORITY: Range = Range::positive(96.0, "");
+
+impl LatencyConfig {
+    pub fn check(&self) -> Result<(), OutOfRange> {
+        LEAD_US.check("latency.lead_us", self.lead_us as f64)?;
+        SPIN_BUDGET_US.check("latency.spin_budget_us", self.spin_budget_us as f64)?;
+        PRIORITY.check("latency.priority", f64::from(self.priority))?;
+        Ok(())
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -71,13 +105,12 @@ pub fn parse(text: &str, path: &Path) -> Result<FileConfig, ConfigError> {
         path: path.to_owned(),
         message: e.to_string(),
     })?;
-    config
-        .supervise
-        .check()
-        .map_err(|source| ConfigError::Value {
-            path: path.to_owned(),
-            source,
-        })?;
+    let value = |source| ConfigError::Value {
+        path: path.to_owned(),
+        source,
+    };
+    config.supervise.check().map_err(value)?;
+    config.latency.check().map_err(value)?;
     Ok(config)
 }
 
@@ -165,16 +198,29 @@ mod tests {
             ("backoff_ms", "3600000"),
             ("max_restarts", "100000"),
         ];
-        for (key, value) in rows {
+        let rows = rows.map(|(k, v)| (format!("supervise.{k}"), k, v));
+        let latency = [
+            ("lead_us", "20000"),
+            ("spin_budget_us", "0"),
+            ("spin_budget_us", "17000"),
+            ("priority", "0"),
+            ("priority", "97"),
+        ]
+        .map(|(k, v)| (format!("latency.{k}"), k, v));
+        for (name, key, value) in rows.into_iter().chain(latency) {
             let text = with(key, value);
             let err = parse(&text, Path::new("p.toml"))
                 .expect_err(&format!("{key} = {value} was accepted"))
                 .to_string();
             assert!(
-                err.contains(&format!("supervise.{key}")) && err.contains(" in "),
+                err.contains(&name) && err.contains(" in "),
                 "{key} = {value}: {err}"
             );
         }
+        let err = parse(&with("wake", "\"fast\""), Path::new("p.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("wake") && err.contains("predictive"), "{err}");
         // Numbers TOML itself cannot hold in the key's type are a syntax error naming the key.
         for (key, value) in [("max_restarts", "-1"), ("backoff_ms", "1.5")] {
             let err = parse(&with(key, value), Path::new("p.toml"))

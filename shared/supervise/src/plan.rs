@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 use seeker_frames::Stage;
 use seeker_service::Rate;
 use seeker_service::bounds::{OutOfRange, Range, YEAR_S};
+use seeker_service::wake::Wake;
 
-use crate::config::{FileConfig, Supervision};
+use crate::config::{FileConfig, LEAD_US, LatencyConfig, Supervision};
 use crate::source::{Source, SourceError, VisionFile, resolve};
 
 pub const CLASSIFIER: &str = "crf-classifier";
@@ -82,6 +83,10 @@ pub struct Overrides {
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,
     pub record_topics: Option<String>,
+    /// Every service's wake strategy (the file's exceptions then do not apply).
+    pub wake: Option<Wake>,
+    pub wake_lead_us: Option<u64>,
+    pub realtime: Option<bool>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -114,6 +119,8 @@ pub struct RunPlan {
     pub supervision: Supervision,
     /// The run's scratch directory (the ledger, iceoryx2's files).
     pub run_dir: PathBuf,
+    /// Whether the services were asked to run under SCHED_FIFO.
+    pub realtime: bool,
 }
 
 /// The flag's value if given, else the file's, with the name to blame if it is wrong.
@@ -258,6 +265,21 @@ impl RunPlan {
                 }
             }
         });
+        let (lead, name) = pick(
+            over.wake_lead_us,
+            file.latency.lead_us,
+            "--wake-lead-us",
+            "latency.lead_us",
+        );
+        LEAD_US.check(&name, lead as f64)?;
+        let latency = LatencyConfig {
+            lead_us: lead,
+            // At maximum rate every service is busy all the time: under SCHED_FIFO they would
+            // starve the machine, and there is no deadline to meet.
+            realtime: over.realtime.unwrap_or(file.latency.realtime) && rate != Rate::Max,
+            ..file.latency
+        };
+        apply_latency(&mut services, &latency, over.wake)?;
         Ok(Self {
             services,
             source,
@@ -269,12 +291,76 @@ impl RunPlan {
             record,
             supervision,
             run_dir,
+            realtime: latency.realtime,
         })
     }
 
     pub fn ledger(&self) -> PathBuf {
         ledger_path(&self.run_dir)
     }
+}
+
+/// Gives every service its wake settings and, for a real-time run, its SCHED_FIFO priority:
+/// the classifier `latency.priority`, each service upstream of it one higher, the source
+/// highest. A predictive stage spins while it waits; with its upstream at a higher priority,
+/// the stage holding the frame always preempts the stages spinning for it, and never the other
+/// way round (`seeker_service::realtime`). The recorder blocks at the normal priority: it is a
+/// sink, and nothing waits for it.
+fn apply_latency(
+    services: &mut [ServiceSpec],
+    latency: &LatencyConfig,
+    wake_for_all: Option<Wake>,
+) -> Result<(), PlanError> {
+    for name in latency.wake_by_service.keys() {
+        if !services.iter().any(|s| s.name == name) {
+            let known: Vec<_> = services.iter().map(|s| s.name).collect();
+            return Err(PlanError::Invalid {
+                name: "latency.wake_by_service".into(),
+                message: format!("no service {name:?} in this run; its services are {known:?}"),
+            });
+        }
+    }
+    if latency.realtime
+        && services.iter().any(|s| {
+            s.role != Role::Recorder
+                && wake_for_all
+                    .or_else(|| latency.wake_by_service.get(s.name).copied())
+                    .unwrap_or(latency.wake)
+                    == Wake::Spin
+        })
+    {
+        return Err(PlanError::Invalid {
+            name: "--wake spin".into(),
+            message: "spinning under SCHED_FIFO starves every process of normal priority, the \
+                      supervisor's too: add --no-realtime (or latency.realtime = false)"
+                .into(),
+        });
+    }
+    // Start order is downstream first: the classifier, then each stage's upstream in turn.
+    let mut rank = 0;
+    for spec in services.iter_mut() {
+        let wake = match spec.role {
+            Role::Recorder => Wake::Block,
+            _ => wake_for_all
+                .or_else(|| latency.wake_by_service.get(spec.name).copied())
+                .unwrap_or(latency.wake),
+        };
+        spec.args.extend([
+            "--wake".to_string(),
+            wake.name().to_string(),
+            "--wake-lead-us".to_string(),
+            latency.lead_us.to_string(),
+            "--spin-budget-us".to_string(),
+            latency.spin_budget_us.to_string(),
+        ]);
+        if latency.realtime && spec.role != Role::Recorder {
+            let priority = u32::from(latency.priority) + rank;
+            spec.args
+                .extend(["--realtime-priority".to_string(), priority.to_string()]);
+            rank += 1;
+        }
+    }
+    Ok(())
 }
 
 fn ledger_path(run_dir: &Path) -> PathBuf {
@@ -391,6 +477,91 @@ mod tests {
         })
         .unwrap_err();
         assert!(matches!(e, PlanError::Source(SourceError::BadWorld(_))));
+    }
+
+    fn arg<'a>(spec: &'a ServiceSpec, flag: &str) -> Option<&'a str> {
+        spec.args
+            .windows(2)
+            .find(|w| w[0] == flag)
+            .map(|w| w[1].as_str())
+    }
+
+    /// Upstream above downstream: the source highest, the classifier lowest, each stage one
+    /// below the stage it waits for; the recorder blocks without a priority.
+    #[test]
+    fn realtime_priorities_fall_along_the_chain() {
+        let p = plan(Overrides {
+            record: Some("/tmp/r.mcap".into()),
+            realtime: Some(true),
+            ..Overrides::default()
+        })
+        .unwrap();
+        let priority = |name: &str| {
+            let spec = p.services.iter().find(|s| s.name == name).unwrap();
+            arg(spec, "--realtime-priority").map(|v| v.parse::<u8>().unwrap())
+        };
+        let chain = [
+            "vision-sim",
+            "ekf-tracker",
+            "feature-server",
+            "crf-classifier",
+        ];
+        let priorities: Vec<_> = chain.iter().map(|n| priority(n).unwrap()).collect();
+        assert_eq!(priorities, [53, 52, 51, 50]);
+        assert_eq!(priority(RECORDER), None);
+        let recorder = p.services.iter().find(|s| s.name == RECORDER).unwrap();
+        assert_eq!(arg(recorder, "--wake"), Some("block"));
+        let p = plan(Overrides {
+            realtime: Some(false),
+            ..Overrides::default()
+        })
+        .unwrap();
+        assert!(!p.realtime);
+        assert!(
+            p.services
+                .iter()
+                .all(|s| arg(s, "--realtime-priority").is_none())
+        );
+    }
+
+    #[test]
+    fn the_wake_flag_overrides_every_service_and_the_file_names_only_real_ones() {
+        let spin = Overrides {
+            wake: Some(Wake::Spin),
+            wake_lead_us: Some(150),
+            ..Overrides::default()
+        };
+        let e = plan(spin.clone()).unwrap_err().to_string();
+        assert!(e.contains("--no-realtime"), "spin under SCHED_FIFO: {e}");
+        let p = plan(Overrides {
+            realtime: Some(false),
+            ..spin
+        })
+        .unwrap();
+        for s in &p.services {
+            assert_eq!(arg(s, "--wake"), Some("spin"), "{}", s.name);
+            assert_eq!(arg(s, "--wake-lead-us"), Some("150"));
+        }
+        let mut f = file();
+        f.latency.wake_by_service = [("crf-classifier".to_string(), Wake::Block)].into();
+        let p = RunPlan::new(f.clone(), with_model(Overrides::default()), "/tmp/r".into()).unwrap();
+        assert_eq!(arg(&p.services[0], "--wake"), Some("block"));
+        assert_eq!(arg(&p.services[1], "--wake"), Some("auto"));
+        f.latency.wake_by_service = [("classifier".to_string(), Wake::Block)].into();
+        let e = RunPlan::new(f, with_model(Overrides::default()), "/tmp/r".into())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("wake_by_service") && e.contains("crf-classifier"),
+            "{e}"
+        );
+        let e = plan(Overrides {
+            wake_lead_us: Some(20_000),
+            ..Overrides::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--wake-lead-us"), "{e}");
     }
 
     #[test]

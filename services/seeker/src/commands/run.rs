@@ -9,9 +9,10 @@ use anyhow::{Result, bail};
 
 use seeker_frames::TrackFrame;
 use seeker_record::Recording;
-use seeker_report::{PipelineReport, ReportContext};
+use seeker_report::{PipelineReport, ReportContext, ServiceWake};
 use seeker_service::Rate;
-use seeker_stages::twin::{self, TwinSource};
+use seeker_service::wake::WakeArgs;
+use seeker_stages::twin::{self, TwinLatency, TwinSource};
 use seeker_stages::{DEFAULT_SLOTS, SourceKind, TrackerStage};
 use seeker_supervise::plan::RUN_SECONDS;
 use seeker_supervise::source::{self, Source, VisionFile};
@@ -50,6 +51,13 @@ pub struct Args {
     report: Option<PathBuf>,
     #[arg(long)]
     json: bool,
+    /// How the threads wait (as the processes do; `deploy/pipeline.sh --help`).
+    #[command(flatten)]
+    wake: WakeArgs,
+    /// SCHED_FIFO for the threads, the classifier at 50 (or --realtime-priority) and each
+    /// thread upstream one higher.
+    #[arg(long)]
+    realtime: bool,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -100,7 +108,18 @@ pub fn run(args: Args) -> Result<()> {
             twin::tracker_for(SourceKind::Vision),
         ),
     };
-    let out = twin::run(source, tracker, &model, lag, args.rate)?;
+    let latency = TwinLatency {
+        // At maximum rate the threads are busy all the time: no SCHED_FIFO (it would starve
+        // the machine), as in the processes' plan.
+        realtime_priority: match (args.realtime, args.wake.realtime_priority) {
+            _ if args.rate == Rate::Max => None,
+            (_, Some(p)) => Some(p.min(96)),
+            (true, None) => Some(50),
+            (false, None) => None,
+        },
+        wake: args.wake.clone(),
+    };
+    let out = twin::run(source, tracker, &model, lag, args.rate, &latency)?;
     if let Some(path) = &args.record {
         let meta = BTreeMap::from([
             ("kind".to_string(), "recording".to_string()),
@@ -121,6 +140,13 @@ pub fn run(args: Args) -> Result<()> {
             wall_seconds: out.wall_seconds,
         },
     );
+    let mut report = report;
+    for (thread, (strategy, stats, realtime)) in &out.wake {
+        report
+            .wake
+            .insert(thread.clone(), ServiceWake::new(*strategy, *stats));
+        report.realtime.insert(thread.clone(), realtime.describe());
+    }
     let json = serde_json::to_string_pretty(&report)?;
     if let Some(path) = &args.report {
         std::fs::write(path, &json)?;
