@@ -4,7 +4,8 @@
 # committed λ* model, on a quiet machine and with both cores loaded (stress-ng --cpu 2, normal
 # priority); and the in-process twin with the same strategies. Each row: end to end and per hop
 # p50 / p99 / p99.9 / max, deadline misses, CPU per service (% of a core) and spin time per
-# frame. (2) Throughput: --rate max over a 36,000-frame recording, processes and twin. (3) The
+# frame; beside them the same chain's floor without Seeker or iceoryx2 (benches/chain_probe.c:
+# four processes spinning on shared counters under SCHED_FIFO). (2) Throughput: --rate max over a 36,000-frame recording, processes and twin. (3) The
 # floor under one hop (an iceoryx2 publisher and subscriber alone, and a bare pipe) at 60 Hz,
 # 1 kHz and 10 kHz. Binaries built with the `timing` profile (lto, one codegen unit).
 #   benches/pipeline.sh [OUT_DIR] [SECONDS]
@@ -40,8 +41,11 @@ declare -A mode=(
   [predictive-rt]="--wake predictive --realtime"
 )
 declare -A model=([full]="$out/full.model" [selected]=models/default.model)
+cc -O2 -o "$out/chain_probe" benches/chain_probe.c
 for load in quiet loaded; do
   [ $load = loaded ] && hogs
+  echo "pipeline: the chain's floor without iceoryx2 ($load)" >&2
+  "$out/chain_probe" 1 300 1 > "$out/floor-$load.txt"
   for m in full selected; do
     for w in block block-rt predictive predictive-rt; do
       # shellcheck disable=SC2086
@@ -104,6 +108,9 @@ for load_ in ["quiet", "loaded"]:
         dc = (f["feature_compute_ns"]["p50"] - s_["feature_compute_ns"]["p50"]) / 1e3
         dh = f["latency_us"]["per_hop"]["features"]["p50"] - s_["latency_us"]["per_hop"]["features"]["p50"]
         print(f"- {load_} {w}: end to end {de:+.1f}, features hop {dh:+.1f}, feature compute {dc:+.2f}")
+print()
+for load_ in ["quiet", "loaded"]:
+    print(f"- chain floor ({load_}): " + open(f"{out}/floor-{load_}.txt").read().strip())
 print()
 runs = ["max-full", "max-selected", "twin-max-full", "twin-max-selected"]
 print("| run | frames | lost | frames/s | end to end µs p50 / p99 / p99.9 / max | feature compute ns p50 / p99 / max | functions |")

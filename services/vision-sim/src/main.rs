@@ -83,6 +83,10 @@ fn run(args: Args) -> Result<()> {
     bus.ready(serde_json::json!({ "epoch_ns": epoch, "first_seq": first }));
     let mut published = 0u64;
     let mut k = first;
+    // Each frame is simulated ahead, while the source waits for its deadline: the camera's
+    // frame exists at the deadline, and the latency (from its capture stamp) measures the
+    // pipeline, not the simulator.
+    let mut next = source.next_frame(None).0;
     loop {
         if let Some(p) = period {
             pacer.wait_until(epoch + k * p, || bus.terminated());
@@ -90,7 +94,8 @@ fn run(args: Args) -> Result<()> {
         // The slot first, then the frame: its capture time starts the latency.
         out.prepare();
         let last = (args.frames > 0 && k + 1 >= args.frames) || bus.terminated();
-        let (mut frame, _) = source.next_frame(Some(monotonic_ns()));
+        let mut frame = next;
+        frame.header.t_capture_ns = monotonic_ns();
         if last {
             frame.header.flags |= FLAG_END_OF_STREAM;
         }
@@ -101,6 +106,7 @@ fn run(args: Args) -> Result<()> {
             break;
         }
         k += 1;
+        next = source.next_frame(None).0;
     }
     seeker_service::summary(&serde_json::json!({
         "frames_published": published,
