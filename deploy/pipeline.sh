@@ -11,11 +11,16 @@
 #   --decoder filter|lag:N
 #   --report FILE        also write the JSON report there
 #   --record FILE [--record-topics labels,track,...]   record to MCAP
+#   --wake auto|block|predictive|spin   how the services wait for frames (default auto:
+#                        predictive where SCHED_FIFO was granted, block where not)
+#   --wake-lead-us N     predictive: wake N µs before the next frame is due
+#   --realtime | --no-realtime   SCHED_FIFO, upstream above downstream (default: on where
+#                        the system permits; the report's `realtime` says what was applied)
 #   --json               print the report as JSON instead of a table
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then
-  sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
   exit 0
 fi
 profile=${SEEKER_PROFILE:-release}
