@@ -511,17 +511,26 @@ mod tests {
         assert_eq!(priority(RECORDER), None);
         let recorder = p.services.iter().find(|s| s.name == RECORDER).unwrap();
         assert_eq!(arg(recorder, "--wake"), Some("block"));
-        let p = plan(Overrides {
-            realtime: Some(false),
-            ..Overrides::default()
-        })
-        .unwrap();
-        assert!(!p.realtime);
-        assert!(
-            p.services
-                .iter()
-                .all(|s| arg(s, "--realtime-priority").is_none())
-        );
+        // At maximum rate every service is busy all the time: never SCHED_FIFO.
+        for over in [
+            Overrides {
+                realtime: Some(false),
+                ..Overrides::default()
+            },
+            Overrides {
+                realtime: Some(true),
+                rate: Some("max".into()),
+                ..Overrides::default()
+            },
+        ] {
+            let p = plan(over).unwrap();
+            assert!(!p.realtime);
+            assert!(
+                p.services
+                    .iter()
+                    .all(|s| arg(s, "--realtime-priority").is_none())
+            );
+        }
     }
 
     #[test]
