@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use bytemuck::Zeroable;
-use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd, cleanup_run};
+use seeker_bus::{Bus, BusArgs, Delivery, Flow, FrameSubscriber, Patience, RunEnd, cleanup_run};
 use seeker_frames::{FLAG_END_OF_STREAM, Header, Stage, TrackFrame, monotonic_ns};
 use seeker_service::wake::{Wake, WakeArgs, sleep_until_ns};
 
@@ -90,6 +90,22 @@ fn source(bus_args: BusArgs, steps: Vec<Step>) -> Vec<u64> {
     sent
 }
 
+/// Every sequence number the subscriber is handed, up to the end of stream.
+fn take_to_the_end(sub: &FrameSubscriber<TrackFrame>) -> (RunEnd, Vec<u64>) {
+    let mut seen = Vec::new();
+    let end = sub
+        .run(Patience::default(), |f, _| {
+            seen.push(f.header.seq);
+            if f.header.end_of_stream() {
+                Flow::Stop
+            } else {
+                Flow::Continue
+            }
+        })
+        .unwrap();
+    (end, seen)
+}
+
 #[test]
 fn predictive_delivers_every_frame_in_order_across_stall_rate_change_and_restart() {
     let a = args("all", Wake::Predictive);
@@ -120,17 +136,7 @@ fn predictive_delivers_every_frame_in_order_across_stall_rate_change_and_restart
     assert_eq!(sub.wake(), Wake::Predictive);
     let publisher_args = a.clone();
     let source = std::thread::spawn(move || source(publisher_args, steps));
-    let mut seen = Vec::new();
-    let end = sub
-        .run(Patience::default(), |f, _| {
-            seen.push(f.header.seq);
-            if f.header.end_of_stream() {
-                Flow::Stop
-            } else {
-                Flow::Continue
-            }
-        })
-        .unwrap();
+    let (end, seen) = take_to_the_end(&sub);
     let sent = source.join().unwrap();
     assert_eq!(end, RunEnd::Stopped);
     assert_eq!(seen, sent, "every frame, in order");
@@ -171,16 +177,8 @@ fn every_strategy_delivers_the_same_frames() {
             Step::Burst { frames: 5 },
         ];
         let source = std::thread::spawn(move || source(publisher_args, steps));
-        let mut seen = Vec::new();
-        sub.run(Patience::default(), |f, _| {
-            seen.push(f.header.seq);
-            if f.header.end_of_stream() {
-                Flow::Stop
-            } else {
-                Flow::Continue
-            }
-        })
-        .unwrap();
+        let (end, seen) = take_to_the_end(&sub);
+        assert_eq!(end, RunEnd::Stopped);
         assert_eq!(seen, source.join().unwrap(), "{wake}");
         let spun = sub.wake_stats().spin_ns > 0;
         assert_eq!(spun, wake == Wake::Spin, "{wake}");

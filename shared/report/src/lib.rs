@@ -420,15 +420,23 @@ impl PipelineReport {
             "feature compute: p50 {:.0} ns, p99 {:.0} ns, max {:.0} ns; {} observation functions",
             f.p50, f.p99, f.max, self.observation_functions_computed
         );
-        let cpu: Vec<String> = self
-            .cpu_seconds
-            .iter()
-            .map(|(k, v)| format!("{k} {v:.2}"))
-            .collect();
-        let _ = writeln!(s, "cpu seconds: {}", cpu.join(", "));
-        if !self.wake.is_empty() {
-            let wake: Vec<String> = self
-                .wake
+        // One line per per-service map, its entries in name order.
+        let mut line = |label: &str, entries: Vec<String>, separator: &str| {
+            if !entries.is_empty() {
+                let _ = writeln!(s, "{label}: {}", entries.join(separator));
+            }
+        };
+        line(
+            "cpu seconds",
+            self.cpu_seconds
+                .iter()
+                .map(|(k, v)| format!("{k} {v:.2}"))
+                .collect(),
+            ", ",
+        );
+        line(
+            "wake",
+            self.wake
                 .iter()
                 .map(|(k, w)| {
                     format!(
@@ -436,17 +444,17 @@ impl PipelineReport {
                         w.strategy, w.spin_us_per_frame
                     )
                 })
-                .collect();
-            let _ = writeln!(s, "wake: {}", wake.join(", "));
-        }
-        if !self.realtime.is_empty() {
-            let rt: Vec<String> = self
-                .realtime
+                .collect(),
+            ", ",
+        );
+        line(
+            "realtime",
+            self.realtime
                 .iter()
                 .map(|(k, r)| format!("{k} {r}"))
-                .collect();
-            let _ = writeln!(s, "realtime: {}", rt.join("; "));
-        }
+                .collect(),
+            "; ",
+        );
         for r in &self.restart_log {
             let downtime = r.downtime_ms.map_or("no frame out again".to_string(), |d| {
                 format!("down {d:.0} ms")
