@@ -339,3 +339,76 @@ fn bad_models_and_arguments_are_clear_errors() {
     ));
     assert!(err.contains("missing.mcap"), "{err}");
 }
+
+/// `eval --breakdown`: for viterbi, filter and the asked decoder, the phases and true labels
+/// partition the frames and the errors, the asked decoder's total is eval's own, and every tag
+/// of the game is timed.
+#[test]
+fn eval_breaks_the_errors_down_by_phase_label_and_detection_delay() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(&seeker(
+        d,
+        &[
+            "dataset",
+            "--source",
+            "vision",
+            "--seed",
+            "41",
+            "--seconds",
+            "120",
+            "--out",
+            "test.mcap",
+        ],
+    ));
+    let model = seeker_system::workspace().join("models/default.model");
+    let model = model.display().to_string();
+    let args = [
+        "eval",
+        "--model",
+        &model,
+        "--data",
+        "test.mcap",
+        "--decoder",
+        "lag:30",
+        "--breakdown",
+    ];
+    let eval = json(&ok(&seeker(d, &[&args[..], &["--json"]].concat())));
+    let breakdowns = eval["breakdown"].as_array().expect("breakdown");
+    let names: Vec<&str> = breakdowns
+        .iter()
+        .map(|b| b["decoder"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["viterbi", "filter", "lag:30"]);
+    for b in breakdowns {
+        let sum = |list: &str, key: &str| -> u64 {
+            b[list]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|row| row[key].as_u64().unwrap())
+                .sum()
+        };
+        assert_eq!(b["frames"], 7200, "{b}");
+        assert_eq!(sum("phases", "frames"), 7200, "{b}");
+        assert_eq!(sum("by_true_label", "frames"), 7200, "{b}");
+        let wrong = b["wrong"].as_u64().unwrap();
+        assert_eq!(sum("phases", "wrong"), wrong, "{b}");
+        assert_eq!(sum("by_true_label", "wrong"), wrong, "{b}");
+        let delay = &b["detection_delay"];
+        assert!(
+            delay["tags"].as_u64().unwrap() > 0,
+            "a 2-minute game has tags: {b}"
+        );
+        assert!(delay["detected"].as_u64() <= delay["tags"].as_u64());
+        assert!(
+            delay["p50_frames"].as_u64() <= delay["p90_frames"].as_u64(),
+            "{b}"
+        );
+    }
+    let asked = &breakdowns[2];
+    assert_eq!(asked["error_rate"], eval["error_rate"]);
+    let text = ok(&seeker(d, &args));
+    assert!(text.contains("the first 2 s after the pause"), "{text}");
+    assert!(text.contains("new seeker named"), "{text}");
+}

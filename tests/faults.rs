@@ -137,7 +137,9 @@ fn check_stage_kill(service: &str, times: usize, wake: &[&str]) {
     );
     if service == "crf-classifier" {
         // A label still waiting in the recorder's buffer vanishes with the killed classifier
-        // that published it: the recording may miss one label per kill that was classified.
+        // that published it, and a kill between the ledger's append and the send leaves a
+        // label counted and never sent: the recording may miss one label per kill that was
+        // classified, never hold one the report counts lost.
         assert!(
             (lost..=lost + times as u64).contains(&missing),
             "missing {missing}, lost {lost}: {r:#}"

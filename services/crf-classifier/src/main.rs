@@ -83,12 +83,15 @@ fn run(args: Args) -> Result<ExitCode> {
         |frame, arrived| {
             let mut send_failure: Option<anyhow::Error> = None;
             let processed = stage.process(frame, arrived, &mut |label| {
-                if let Err(e) = output.send(label) {
-                    send_failure = Some(e.into());
-                }
+                // The ledger first: a kill between the two then leaves a label the ledger
+                // counts and no reader got (as a label still in a reader's buffer does), never
+                // a label a reader got and the report counts lost.
                 if let Some(l) = &mut ledger
                     && let Err(e) = l.append(label)
                 {
+                    send_failure = Some(e.into());
+                }
+                if let Err(e) = output.send(label) {
                     send_failure = Some(e.into());
                 }
             });

@@ -6,6 +6,7 @@ use anyhow::{Result, bail};
 use serde::Serialize;
 
 use seeker_crf::{Decoder, decode, error_rate};
+use seeker_experiments::breakdown::{Breakdown, Phases, breakdown};
 use seeker_frames::{LABEL_UNKNOWN, NUM_LABELS};
 
 use super::training::{load_frames, load_model};
@@ -20,6 +21,10 @@ pub struct Args {
     /// viterbi (offline), filter (causal, what the live classifier says) or lag:N (N frames late).
     #[arg(long, default_value = "viterbi", value_parser = parse_decoder)]
     decoder: Decoder,
+    /// Also split the errors by game phase and true label, and time each tag's detection,
+    /// for viterbi, filter and --decoder.
+    #[arg(long)]
+    breakdown: bool,
     #[arg(long)]
     json: bool,
 }
@@ -40,6 +45,9 @@ struct Report {
     confusion: [[u64; NUM_LABELS]; NUM_LABELS],
     model: String,
     data: String,
+    /// With --breakdown: one per decoder (viterbi, filter, and --decoder if another).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    breakdown: Vec<Breakdown>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -57,6 +65,26 @@ pub fn run(args: Args) -> Result<()> {
     for (&t, &p) in truth.iter().zip(&predicted) {
         confusion[t as usize][p as usize] += 1;
     }
+    let mut breakdowns = Vec::new();
+    if args.breakdown {
+        let mut decoders = vec![Decoder::Viterbi, Decoder::Filter];
+        if !decoders.contains(&args.decoder) {
+            decoders.push(args.decoder);
+        }
+        for d in decoders {
+            let labels = if d == args.decoder {
+                predicted.clone()
+            } else {
+                decode(&model, &frames, d)?
+            };
+            breakdowns.push(breakdown(
+                &d.name(),
+                &truth,
+                &labels,
+                Phases::of_the_tag_world(),
+            ));
+        }
+    }
     let report = Report {
         error_rate: error_rate(&predicted, &truth),
         frames: frames.len(),
@@ -67,6 +95,7 @@ pub fn run(args: Args) -> Result<()> {
         confusion,
         model: args.model.display().to_string(),
         data: args.data.display().to_string(),
+        breakdown: breakdowns,
     };
     if args.json {
         return super::print_json(&report);
@@ -85,5 +114,8 @@ pub fn run(args: Args) -> Result<()> {
         "confusion (rows: true seeker, columns: predicted): {:?}",
         report.confusion
     );
+    for b in &report.breakdown {
+        print!("{}", b.table());
+    }
     Ok(())
 }
