@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 out=${1:-target/bench-load}
 seconds=${2:-60}
 mkdir -p "$out"
-command -v stress-ng >/dev/null || { apt-get update -qq && apt-get install -y -qq stress-ng >/dev/null; }
+source benches/hogs.sh
 cargo build --profile timing -q --bins --workspace
 sup=target/timing/supervisor
 run() { # name, supervisor flags...
@@ -19,10 +19,6 @@ run() { # name, supervisor flags...
   echo "load: $name" >&2
   "$sup" --config deploy/pipeline.toml --seconds "$seconds" --json "$@" > "$out/$name.json"
 }
-hogs_pid=
-hogs() { stress-ng --cpu 2 --timeout $((seconds + 30))s --quiet >/dev/null 2>&1 & hogs_pid=$!; sleep 2; }
-stop_hogs() { kill "$hogs_pid" 2>/dev/null || true; wait "$hogs_pid" 2>/dev/null || true; }
-trap stop_hogs EXIT
 run quiet --wake block --no-realtime
 hogs
 run loaded --wake block --no-realtime

@@ -15,7 +15,7 @@ cd "$(dirname "$0")/.."
 out=${1:-target/bench-pipeline}
 seconds=${2:-60}
 mkdir -p "$out"
-command -v stress-ng >/dev/null || { apt-get update -qq && apt-get install -y -qq stress-ng >/dev/null; }
+source benches/hogs.sh
 cargo build --profile timing -q --bins --workspace
 cargo build --profile timing -q -p seeker-bus --example wakeup
 bin=target/timing
@@ -25,10 +25,6 @@ S=$bin/seeker
 [ -f "$out/full.model" ] || $S train --data "$out/train.mcap" --reg l2 --lambda 1 --out "$out/full.model" >/dev/null
 # 36,000 frames of camera data to replay at maximum rate.
 [ -f "$out/replay.mcap" ] || $S dataset --source vision --seed 203 --seconds 600 --with-vision --out "$out/replay.mcap" >/dev/null
-hogs_pid=
-hogs() { stress-ng --cpu 2 --timeout $((seconds + 30))s --quiet >/dev/null 2>&1 & hogs_pid=$!; sleep 2; }
-stop_hogs() { [ -n "$hogs_pid" ] && { kill "$hogs_pid" 2>/dev/null || true; wait "$hogs_pid" 2>/dev/null || true; }; hogs_pid=; }
-trap stop_hogs EXIT
 run() { # name, supervisor arguments...
   local name=$1; shift
   echo "pipeline: $name" >&2

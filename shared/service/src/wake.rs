@@ -339,15 +339,6 @@ impl Waiter {
         }
     }
 
-    pub fn blocking() -> Self {
-        Self::new(&Latency {
-            wake: Wake::Block,
-            lead_ns: 0,
-            spin_budget_ns: 0,
-            realtime: RealtimeStatus::Off,
-        })
-    }
-
     pub fn wake(&self) -> Wake {
         self.wake
     }
