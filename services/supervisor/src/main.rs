@@ -83,7 +83,7 @@ struct Args {
     wake_lead_us: Option<u64>,
     /// Run the source and stages under SCHED_FIFO, upstream above downstream, with locked
     /// memory (where the system refuses, the run goes on and the report says why).
-    #[arg(long, overrides_with = "no_realtime")]
+    #[arg(long, conflicts_with = "no_realtime")]
     realtime: bool,
     /// The normal scheduler for every service.
     #[arg(long)]
