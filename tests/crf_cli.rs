@@ -412,3 +412,193 @@ fn eval_breaks_the_errors_down_by_phase_label_and_detection_delay() {
     assert!(text.contains("the first 2 s after the pause"), "{text}");
     assert!(text.contains("new seeker named"), "{text}");
 }
+
+#[test]
+fn the_filter_objective_trains_on_several_recordings_and_is_recorded_in_the_model() {
+    let dir = datasets();
+    let d = dir.path();
+    ok(&seeker(
+        d,
+        &[
+            "dataset",
+            "--source",
+            "sim",
+            "--seed",
+            "33",
+            "--seconds",
+            "60",
+            "--out",
+            "more.mcap",
+        ],
+    ));
+    let mut trained = Vec::new();
+    for objective in ["joint", "filter"] {
+        let out = format!("{objective}.model");
+        let report = json(&ok(&seeker(
+            d,
+            &[
+                "train",
+                "--train",
+                "train.mcap",
+                "more.mcap",
+                "--objective",
+                objective,
+                "--reg",
+                "l2",
+                "--lambda",
+                "1",
+                "--out",
+                &out,
+                "--json",
+            ],
+        )));
+        assert_eq!(report["objective_kind"], objective);
+        assert_eq!(report["recordings"], 2);
+        assert_eq!(report["frames"], 5400 + 3600);
+        let shown = json(&ok(&seeker(d, &["model", "show", &out, "--json"])));
+        assert_eq!(shown["training"]["likelihood"], objective);
+        assert_eq!(shown["training"]["frames"], 9000);
+        assert_eq!(
+            shown["training"]["data_sha256"].as_array().unwrap().len(),
+            2
+        );
+        trained.push(report["nll"].as_f64().unwrap());
+    }
+    // Different objectives: different optima, not the same fit under two names.
+    assert!((trained[0] - trained[1]).abs() > 1.0, "{trained:?}");
+
+    // The path picks λ* by the filter's hold-out error unless told otherwise.
+    let summary = json(&ok(&seeker(
+        d,
+        &[
+            "path",
+            "--train",
+            "train.mcap",
+            "more.mcap",
+            "--holdout",
+            "holdout.mcap",
+            "--objective",
+            "filter",
+            "--steps",
+            "40",
+            "--patience",
+            "3",
+            "--out",
+            "pf",
+            "--json",
+        ],
+    )));
+    assert_eq!(summary["objective"], "filter");
+    assert_eq!(summary["select_by"], "filter");
+    let steps = summary["steps"].as_u64().unwrap();
+    let best = summary["best_step"].as_u64().unwrap();
+    assert!(
+        steps < 40 && steps == best + 4,
+        "patience 3 stops 3 steps after the best: {summary}"
+    );
+    let eval = json(&ok(&seeker(
+        d,
+        &[
+            "eval",
+            "--model",
+            "pf/best.model",
+            "--data",
+            "holdout.mcap",
+            "--decoder",
+            "filter",
+            "--json",
+        ],
+    )));
+    let on_path = summary["best_holdout_error"].as_f64().unwrap();
+    assert!(
+        (eval["error_rate"].as_f64().unwrap() - on_path).abs() < 1e-12,
+        "{eval} against {on_path}"
+    );
+    let shown = json(&ok(&seeker(
+        d,
+        &["model", "show", "pf/best.model", "--json"],
+    )));
+    assert_eq!(shown["training"]["likelihood"], "filter");
+    assert_eq!(
+        shown["training"]["data_sha256"].as_array().unwrap().len(),
+        3,
+        "two training recordings and one hold-out"
+    );
+
+    // Usage errors: clap's exit code 2, naming what was expected.
+    let usage = |args: &[&str]| {
+        let out = seeker(d, args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let err = usage(&[
+        "train",
+        "--data",
+        "train.mcap",
+        "--objective",
+        "viterbi",
+        "--reg",
+        "none",
+        "--out",
+        "x.model",
+    ]);
+    assert!(err.contains("joint") && err.contains("filter"), "{err}");
+    let err = usage(&[
+        "path",
+        "--train",
+        "train.mcap",
+        "--holdout",
+        "holdout.mcap",
+        "--select-by",
+        "lag:x",
+        "--out",
+        "q",
+    ]);
+    assert!(err.contains("lag:N"), "{err}");
+    let err = failed(&seeker(
+        d,
+        &[
+            "train",
+            "--data",
+            "train.mcap",
+            "missing.mcap",
+            "--reg",
+            "none",
+            "--out",
+            "x.model",
+        ],
+    ));
+    assert!(err.contains("missing.mcap"), "{err}");
+}
+
+#[test]
+fn the_learning_curve_smoke_test_writes_its_table_figure_and_models() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let table = ok(&seeker(d, &["learning-curve", "--quick", "--out", "lc"]));
+    let curve = json(&std::fs::read_to_string(d.join("lc/learning-curve.json")).unwrap());
+    let points = curve["points"].as_array().unwrap();
+    // 2 sources × 2 likelihoods × 2 sizes.
+    assert_eq!(points.len(), 8, "{curve}");
+    for p in points {
+        for key in ["live", "lagged", "offline"] {
+            let e = p[key].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&e), "{key} {e}");
+        }
+        assert_eq!(
+            p["frames"].as_u64().unwrap(),
+            3600 * p["games"].as_u64().unwrap()
+        );
+        let name = format!(
+            "lc/learning-curve-models/{}-{}min-{}.model",
+            p["source"].as_str().unwrap(),
+            p["minutes"].as_f64().unwrap(),
+            p["likelihood"].as_str().unwrap()
+        );
+        assert!(d.join(&name).exists(), "{name}");
+    }
+    for ext in ["md", "png", "svg"] {
+        assert!(d.join(format!("lc/learning-curve.{ext}")).exists());
+    }
+    assert!(table.contains("| vision | filter | 2 |"), "{table}");
+}

@@ -199,3 +199,74 @@ fn a_real_ssl_log_replays_through_the_tracker_and_classifier() {
     assert_eq!(u(&r, "frames_classified"), 732);
     assert!(r["online_error_rate"].is_null(), "a real log has no truth");
 }
+
+#[test]
+fn a_filter_trained_model_runs_in_the_live_classifier_and_says_what_the_filter_says() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(&seeker(
+        d,
+        &[
+            "dataset",
+            "--source",
+            "vision",
+            "--seed",
+            "81",
+            "--seconds",
+            "120",
+            "--out",
+            "train.mcap",
+        ],
+    ));
+    ok(&seeker(
+        d,
+        &[
+            "train",
+            "--data",
+            "train.mcap",
+            "--objective",
+            "filter",
+            "--reg",
+            "l1",
+            "--lambda",
+            "20",
+            "--out",
+            "filter.model",
+        ],
+    ));
+    let rec = vision_recording(d, "rec.mcap", 82, 20);
+    let source = format!("replay:{}", rec.display());
+    let out = d.join("live.mcap").display().to_string();
+    let model = d.join("filter.model").display().to_string();
+    let r = report(supervisor(&[
+        "--source",
+        &source,
+        "--rate",
+        "max",
+        "--model",
+        &model,
+        "--record",
+        &out,
+        "--record-topics",
+        "track,labels",
+        "--json",
+    ]));
+    assert_eq!(u(&r, "frames_classified"), 1200, "{r}");
+    assert_eq!(u(&r, "frames_lost"), 0, "{r}");
+    let recording = Recording::open(std::path::Path::new(&out)).unwrap();
+    let tracks = recording.frames::<seeker_frames::TrackFrame>().unwrap();
+    let labels = recording.frames::<LabelFrame>().unwrap();
+    assert_eq!((tracks.len(), labels.len()), (1200, 1200));
+    // The same tracks through the offline causal filter: the same label at every frame.
+    let m = seeker_crf::file::load(std::path::Path::new(&model)).unwrap();
+    assert_eq!(m.training.likelihood, "filter");
+    let offline = seeker_crf::decode(&m, &tracks, seeker_crf::Decoder::Filter).unwrap();
+    for (live, want) in labels.iter().zip(&offline) {
+        assert_eq!(live.label, *want, "frame {}", live.header.seq);
+    }
+    let truth: Vec<u8> = tracks.iter().map(|t| t.header.truth_seeker).collect();
+    let e = seeker_crf::error_rate(&offline, &truth);
+    let online = r["online_error_rate"].as_f64().unwrap();
+    assert!((online - e).abs() < 1e-12, "report {online}, filter {e}");
+    assert!(e < 0.5, "better than chance: {e}");
+}

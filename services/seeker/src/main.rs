@@ -44,6 +44,9 @@ enum Command {
     /// Reproduce the paper: six datasets, the ℓ1 path, ℓ2 and no regularization, Tables I–III,
     /// Figures 2–3 (--quick for the smoke test).
     Reproduce(commands::reproduce::Args),
+    /// The learning curve: live and offline test error against minutes of training game, both
+    /// likelihoods, both sources (--quick for the smoke test).
+    LearningCurve(commands::learning::Args),
     /// Run the live pipeline's twin in this process (--in-process): threads instead of
     /// services, channels instead of shared memory.
     Run(commands::run::Args),
@@ -76,6 +79,7 @@ fn main() -> std::process::ExitCode {
         Command::Model(c) => commands::model::run(c),
         Command::Run(a) => commands::run::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
+        Command::LearningCurve(a) => commands::learning::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

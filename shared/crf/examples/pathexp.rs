@@ -23,12 +23,7 @@ fn main() {
     let ht = ObservationTable::new(&space, &h).unwrap();
     let o = Objective::new(&space, &t, &s, 1000);
     let ho = Objective::new(&space, &ht, &s, 36_000);
-    let free: Vec<bool> = (0..space.num_features())
-        .map(|i| {
-            let (obs, _) = space.feature(i).unwrap();
-            !s.is_dead(obs)
-        })
-        .collect();
+    let free = s.live_features(&space);
     let holdout = |w: &[f64]| {
         let (u, p) = ho.potentials(w, 0..36_000);
         error_rate(&decode_potentials(&u, &p, Decoder::Viterbi), &ht.labels)

@@ -6,7 +6,9 @@ use crate::model::{CrfModel, ModelError};
 
 pub const MAGIC: &[u8; 8] = b"SEEKRCRF";
 /// Bumped on every change to [`CrfModel`]'s serialized form.
-pub const FORMAT_VERSION: u32 = 1;
+/// Version 1 lacked `TrainingInfo::likelihood` (every such model was trained on the joint
+/// likelihood) and is still read.
+pub const FORMAT_VERSION: u32 = 2;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ModelFileError {
@@ -17,7 +19,9 @@ pub enum ModelFileError {
     },
     #[error("{path}: not a Seeker model: expected the magic \"SEEKRCRF\", found {found:?}")]
     BadMagic { path: String, found: String },
-    #[error("{path}: model format version {found}, this build reads version {FORMAT_VERSION}")]
+    #[error(
+        "{path}: model format version {found}, this build reads versions 1 to {FORMAT_VERSION}"
+    )]
     Version { path: String, found: u32 },
     #[error("{path}: truncated or corrupt model: {detail}")]
     Corrupt { path: String, detail: String },
@@ -52,20 +56,29 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<CrfModel, ModelFileError> 
         });
     };
     let version = u32::from_le_bytes(version.try_into().expect("4 bytes"));
-    if version != FORMAT_VERSION {
-        return Err(ModelFileError::Version {
-            path: path.to_string(),
-            found: version,
-        });
-    }
     // The limit bounds what a corrupt length prefix can make the decoder allocate (a fuzzer
     // found a 6 KB file that asked for exabytes): no model comes near it.
     let config = bincode::config::standard().with_limit::<MAX_MODEL_BYTES>();
-    let (model, used): (CrfModel, usize) = bincode::serde::decode_from_slice(&bytes[12..], config)
-        .map_err(|e| ModelFileError::Corrupt {
-            path: path.to_string(),
-            detail: e.to_string(),
-        })?;
+    let corrupt = |e: bincode::error::DecodeError| ModelFileError::Corrupt {
+        path: path.to_string(),
+        detail: e.to_string(),
+    };
+    let (model, used): (CrfModel, usize) = match version {
+        1 => {
+            let (v1, used): (v1::CrfModel, usize) =
+                bincode::serde::decode_from_slice(&bytes[12..], config).map_err(corrupt)?;
+            (v1.into(), used)
+        }
+        FORMAT_VERSION => {
+            bincode::serde::decode_from_slice(&bytes[12..], config).map_err(corrupt)?
+        }
+        found => {
+            return Err(ModelFileError::Version {
+                path: path.to_string(),
+                found,
+            });
+        }
+    };
     if used != bytes.len() - 12 {
         return Err(ModelFileError::Corrupt {
             path: path.to_string(),
@@ -104,4 +117,61 @@ pub fn sha256_file(path: &Path) -> std::io::Result<String> {
     let bytes = std::fs::read(path)?;
     let digest = sha2::Sha256::digest(&bytes);
     Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// The version 1 layout, read and converted.
+mod v1 {
+    use serde::Deserialize;
+
+    use seeker_features::{Layout, Standardization};
+
+    #[derive(Deserialize)]
+    pub struct TrainingInfo {
+        regularizer: String,
+        lambda: f64,
+        optimizer: String,
+        iterations: usize,
+        evaluations: usize,
+        objective: f64,
+        seconds: f64,
+        data_sha256: Vec<String>,
+        frames: usize,
+        sequence_length: usize,
+        note: String,
+    }
+
+    #[derive(Deserialize)]
+    pub struct CrfModel {
+        layout: Layout,
+        catalog_fingerprint: u64,
+        standardization: Standardization,
+        weights: Vec<f64>,
+        training: TrainingInfo,
+    }
+
+    impl From<CrfModel> for crate::CrfModel {
+        fn from(m: CrfModel) -> Self {
+            let t = m.training;
+            crate::CrfModel {
+                layout: m.layout,
+                catalog_fingerprint: m.catalog_fingerprint,
+                standardization: m.standardization,
+                weights: m.weights,
+                training: crate::TrainingInfo {
+                    regularizer: t.regularizer,
+                    lambda: t.lambda,
+                    optimizer: t.optimizer,
+                    iterations: t.iterations,
+                    evaluations: t.evaluations,
+                    objective: t.objective,
+                    seconds: t.seconds,
+                    data_sha256: t.data_sha256,
+                    frames: t.frames,
+                    sequence_length: t.sequence_length,
+                    note: t.note,
+                    likelihood: "joint".to_string(),
+                },
+            }
+        }
+    }
 }

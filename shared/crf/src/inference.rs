@@ -122,6 +122,97 @@ impl ForwardBackward {
     }
 }
 
+/// The causal filter's conditional likelihood −Σₜ log P(yₜ | x₁..ₜ) of one labelled sequence,
+/// and its gradient with respect to the potentials: the objective that trains for the
+/// decoder the live classifier runs.
+///
+/// Forward, aₜ(j) = unary[t][j] + log Σᵢ exp(aₜ₋₁(i) + pair[t][i][j]) (kept normalised, which
+/// changes no conditional), and the loss is Σₜ log Σⱼ exp aₜ(j) − aₜ(yₜ). Backward, with
+/// rₜ(i, j) = ∂aₜ(j)/∂aₜ₋₁(i) (a softmax over i) and qₜ = softmax aₜ:
+/// gₜ = qₜ − e(yₜ) + Σⱼ gₜ₊₁(j) rₜ₊₁(·, j), ∂/∂unary[t] = gₜ and ∂/∂pair[t][i][j] =
+/// gₜ(j) rₜ(i, j). Unlike the joint likelihood, the pair gradient has no observed term of
+/// its own: a transition is scored only through the filtered beliefs it produces.
+#[derive(Debug, Default, Clone)]
+pub struct FilterLikelihood {
+    /// log qₜ, the filtered log-marginals.
+    log_belief: Vec<Unary>,
+    /// rₜ(i, j); `weights[0]` is unused.
+    weights: Vec<Pair>,
+    /// ∂loss/∂unary[t].
+    pub unary_gradient: Vec<Unary>,
+    /// ∂loss/∂pair[t] (zero at t = 0).
+    pub pair_gradient: Vec<Pair>,
+    /// −Σₜ log P(yₜ | x₁..ₜ) of the last run.
+    pub nll: f64,
+}
+
+impl FilterLikelihood {
+    /// Runs the forward pass and the reverse-mode backward pass.
+    pub fn run(&mut self, unary: &[Unary], pair: &[Pair], labels: &[u8]) {
+        let n = unary.len();
+        assert_eq!(labels.len(), n, "one label per frame");
+        self.log_belief.resize(n, [0.0; L]);
+        self.weights.resize(n, [[0.0; L]; L]);
+        self.unary_gradient.resize(n, [0.0; L]);
+        self.pair_gradient.resize(n, [[0.0; L]; L]);
+        self.nll = 0.0;
+        if n == 0 {
+            return;
+        }
+        let mut nll = 0.0;
+        for t in 0..n {
+            let mut a = unary[t];
+            if t > 0 {
+                let previous = self.log_belief[t - 1];
+                for j in 0..L {
+                    let terms: [f64; L] = std::array::from_fn(|i| previous[i] + pair[t][i][j]);
+                    let m = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    let e = terms.map(|v| (v - m).exp());
+                    let s: f64 = e.iter().sum();
+                    for i in 0..L {
+                        self.weights[t][i][j] = e[i] / s;
+                    }
+                    a[j] += m + s.ln();
+                }
+            }
+            let z = log_sum_exp(&a);
+            self.log_belief[t] = a.map(|v| v - z);
+            nll -= self.log_belief[t][labels[t] as usize];
+        }
+        self.nll = nll;
+        // Backward: g carries ∂loss/∂aₜ from the frames after t.
+        let mut carried = [0.0; L];
+        for t in (0..n).rev() {
+            let mut g = self.log_belief[t].map(f64::exp);
+            g[labels[t] as usize] -= 1.0;
+            for i in 0..L {
+                g[i] += carried[i];
+            }
+            self.unary_gradient[t] = g;
+            if t == 0 {
+                self.pair_gradient[0] = [[0.0; L]; L];
+                break;
+            }
+            let r = &self.weights[t];
+            let mut pg = [[0.0; L]; L];
+            let mut next = [0.0; L];
+            for i in 0..L {
+                for j in 0..L {
+                    pg[i][j] = g[j] * r[i][j];
+                    next[i] += pg[i][j];
+                }
+            }
+            self.pair_gradient[t] = pg;
+            carried = next;
+        }
+    }
+
+    /// P(yₜ = j | x₁..ₜ).
+    pub fn belief(&self, t: usize) -> Unary {
+        self.log_belief[t].map(f64::exp)
+    }
+}
+
 /// The score of one labelling.
 pub fn score(unary: &[Unary], pair: &[Pair], labels: &[u8]) -> f64 {
     let mut s = 0.0;
@@ -379,6 +470,91 @@ mod tests {
                                 assert!((pm[i][j] - brute).abs() < 1e-12);
                             }
                         }
+                    }
+                }
+            }
+        }
+    }
+
+    /// −Σₜ log P(yₜ | x₁..ₜ) by enumerating every labelling of every prefix.
+    fn brute_force_filter_nll(u: &[Unary], p: &[Pair], labels: &[u8]) -> f64 {
+        (0..u.len())
+            .map(|t| {
+                let paths = all_labellings(t + 1);
+                let scores: Vec<f64> = paths.iter().map(|y| score(&u[..=t], &p[..=t], y)).collect();
+                let all = log_sum_exp(&scores);
+                let with: Vec<f64> = paths
+                    .iter()
+                    .zip(&scores)
+                    .filter(|(y, _)| y[t] == labels[t])
+                    .map(|(_, s)| *s)
+                    .collect();
+                all - log_sum_exp(&with)
+            })
+            .sum()
+    }
+
+    #[test]
+    fn the_filter_likelihood_matches_brute_force_enumeration() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for n in 1..=6 {
+            for seed in 0..5 {
+                let (u, p) = random(n, 200 + seed * 10 + n as u64, 3.0);
+                let labels: Vec<u8> = (0..n).map(|_| rng.random_range(0..L as u8)).collect();
+                let mut f = FilterLikelihood::default();
+                f.run(&u, &p, &labels);
+                let brute = brute_force_filter_nll(&u, &p, &labels);
+                assert!((f.nll - brute).abs() < 1e-10, "n {n}: {} vs {brute}", f.nll);
+                // Its beliefs are the live filter's.
+                let mut filter = Filter::new();
+                for t in 0..n {
+                    let b = filter.step(&u[t], &p[t]);
+                    let mine = f.belief(t);
+                    for j in 0..L {
+                        assert!((b[j] - mine[j]).abs() < 1e-12, "n {n} t {t}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_filter_likelihoods_gradient_matches_finite_differences() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        for (n, seed) in [(1, 0), (2, 1), (5, 2), (40, 3)] {
+            let (mut u, mut p) = random(n, 300 + seed, 2.0);
+            let labels: Vec<u8> = (0..n).map(|_| rng.random_range(0..L as u8)).collect();
+            let mut f = FilterLikelihood::default();
+            f.run(&u, &p, &labels);
+            let (gu, gp) = (f.unary_gradient.clone(), f.pair_gradient.clone());
+            let h = 1e-6;
+            let mut probe = FilterLikelihood::default();
+            let mut nll_at = |u: &[Unary], p: &[Pair]| {
+                probe.run(u, p, &labels);
+                probe.nll
+            };
+            for t in 0..n {
+                for j in 0..L {
+                    let keep = u[t][j];
+                    u[t][j] = keep + h;
+                    let plus = nll_at(&u, &p);
+                    u[t][j] = keep - h;
+                    let minus = nll_at(&u, &p);
+                    u[t][j] = keep;
+                    let fd = (plus - minus) / (2.0 * h);
+                    assert!((fd - gu[t][j]).abs() < 1e-6, "unary n {n} t {t} j {j}");
+                }
+                for i in 0..L {
+                    for j in 0..L {
+                        let keep = p[t][i][j];
+                        p[t][i][j] = keep + h;
+                        let plus = nll_at(&u, &p);
+                        p[t][i][j] = keep - h;
+                        let minus = nll_at(&u, &p);
+                        p[t][i][j] = keep;
+                        let fd = (plus - minus) / (2.0 * h);
+                        // pair[0] is unused: its gradient is exactly zero.
+                        assert!((fd - gp[t][i][j]).abs() < 1e-6, "pair n {n} t {t} {i}{j}");
                     }
                 }
             }

@@ -14,7 +14,7 @@ pub mod model;
 pub mod objective;
 
 pub use model::{CrfModel, ModelError, Scorer, TrainingInfo};
-pub use objective::{Objective, split_sequences};
+pub use objective::{Likelihood, Objective, split_sequences};
 pub mod decode;
 pub mod file;
 pub mod optim;

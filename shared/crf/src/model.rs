@@ -28,6 +28,8 @@ pub struct TrainingInfo {
     pub sequence_length: usize,
     /// Free-form: the command or path step that made it.
     pub note: String,
+    /// The likelihood maximized: "joint" (the CRF's) or "filter" (the causal filter's).
+    pub likelihood: String,
 }
 
 /// A linear-chain CRF over the three seeker labels.

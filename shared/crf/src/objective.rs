@@ -11,12 +11,13 @@
 use std::ops::Range;
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use seeker_features::{
     Conditioning, FeatureSpace, ObservationTable, Standardization, ThresholdGroup,
 };
 
-use crate::inference::{ForwardBackward, L, Pair, Unary, score};
+use crate::inference::{FilterLikelihood, ForwardBackward, L, Pair, Unary, score};
 
 /// Cuts `frames` into consecutive sequences of `length` (the last may be shorter).
 pub fn split_sequences(frames: usize, length: usize) -> Vec<Range<usize>> {
@@ -66,6 +67,47 @@ pub struct Objective<'a> {
     intercept: Option<usize>,
     transition: Option<usize>,
     negated_pairs: Vec<(usize, usize)>,
+    likelihood: Likelihood,
+}
+
+/// Which likelihood training maximizes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Likelihood {
+    /// The CRF's joint conditional likelihood Σ log P(Y | X) (the paper's eq. 3): right for
+    /// Viterbi and forward–backward, which see the whole sequence.
+    #[default]
+    Joint,
+    /// The causal filter's Σₜ log P(yₜ | x₁..ₜ): right for the live classifier, which labels
+    /// each frame from the past alone.
+    Filter,
+}
+
+impl Likelihood {
+    pub const ALL: [Likelihood; 2] = [Likelihood::Joint, Likelihood::Filter];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Likelihood::Joint => "joint",
+            Likelihood::Filter => "filter",
+        }
+    }
+}
+
+impl std::fmt::Display for Likelihood {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Likelihood {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Likelihood::ALL
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or_else(|| format!("expected joint or filter, found {s:?}"))
+    }
 }
 
 /// What one evaluation's weights become (see the module doc).
@@ -131,13 +173,16 @@ struct Scratch {
     unary: Vec<Unary>,
     pair: Vec<Pair>,
     fb: ForwardBackward,
+    filter: FilterLikelihood,
+    /// ∂/∂pair per frame, row-major.
+    pair_residual: Vec<[f64; L * L]>,
     /// One label's values along the sequence (unary scores, then residuals).
     lanes: [Vec<f64>; L],
 }
 
 impl<'a> Objective<'a> {
-    /// The objective of `table`'s frames cut into sequences of `sequence_length`, with weights
-    /// on functions standardized by `std`.
+    /// The objective of `table`'s recordings, each cut into sequences of `sequence_length`,
+    /// with weights on functions standardized by `std`.
     pub fn new(
         space: &FeatureSpace,
         table: &'a ObservationTable,
@@ -196,14 +241,33 @@ impl<'a> Objective<'a> {
             table,
             columns,
             buckets,
-            sequences: split_sequences(table.frames, sequence_length),
+            sequences: table
+                .recordings
+                .iter()
+                .flat_map(|r| {
+                    split_sequences(r.len(), sequence_length)
+                        .into_iter()
+                        .map(move |s| s.start + r.start..s.end + r.start)
+                })
+                .collect(),
             features: space.num_features(),
             dense,
             groups,
             intercept: table.intercept.map(|o| obs[o].first_feature),
             transition: table.transition.map(|o| obs[o].first_feature),
             negated_pairs: space.negated_pairs(),
+            likelihood: Likelihood::Joint,
         }
+    }
+
+    /// The same data under another likelihood.
+    pub fn with_likelihood(mut self, likelihood: Likelihood) -> Self {
+        self.likelihood = likelihood;
+        self
+    }
+
+    pub fn likelihood(&self) -> Likelihood {
+        self.likelihood
     }
 
     /// Moves weights off the (d > k) features onto their exact negatives (d ≤ k): see
@@ -352,27 +416,55 @@ impl<'a> Objective<'a> {
     ) {
         self.fill_potentials(e, range.clone(), scratch);
         let labels = &self.table.labels[range.clone()];
-        scratch.fb.run(&scratch.unary, &scratch.pair);
-        sums.nll += scratch.fb.log_z - score(&scratch.unary, &scratch.pair, labels);
-        // Residuals, expected minus observed (the gradient of the negative log-likelihood),
-        // into the lanes; the threshold families' histograms on the way.
+        // The gradient with respect to the potentials: unary into the lanes, pair per frame
+        // (none at a sequence's first frame).
+        scratch.pair_residual.clear();
+        match self.likelihood {
+            Likelihood::Joint => {
+                scratch.fb.run(&scratch.unary, &scratch.pair);
+                sums.nll += scratch.fb.log_z - score(&scratch.unary, &scratch.pair, labels);
+                // Expected minus observed.
+                for k in 0..range.len() {
+                    let mut d = scratch.fb.marginal(k);
+                    d[labels[k] as usize] -= 1.0;
+                    for j in 0..L {
+                        scratch.lanes[j][k] = d[j];
+                    }
+                    let mut r = [0.0; L * L];
+                    if k > 0 {
+                        let m = scratch.fb.pair_marginal(k);
+                        for q in 0..L * L {
+                            r[q] = m[q / L][q % L];
+                        }
+                        r[labels[k - 1] as usize * L + labels[k] as usize] -= 1.0;
+                    }
+                    scratch.pair_residual.push(r);
+                }
+            }
+            Likelihood::Filter => {
+                scratch.filter.run(&scratch.unary, &scratch.pair, labels);
+                sums.nll += scratch.filter.nll;
+                for k in 0..range.len() {
+                    let d = scratch.filter.unary_gradient[k];
+                    for j in 0..L {
+                        scratch.lanes[j][k] = d[j];
+                    }
+                    let m = &scratch.filter.pair_gradient[k];
+                    scratch
+                        .pair_residual
+                        .push(std::array::from_fn(|q| m[q / L][q % L]));
+                }
+            }
+        }
+        // The threshold families' histograms of the residuals by bucket.
         let groups = self.groups.len();
         for (k, t) in range.clone().enumerate() {
-            let mut d = scratch.fb.marginal(k);
-            d[labels[k] as usize] -= 1.0;
+            let d: Unary = std::array::from_fn(|j| scratch.lanes[j][k]);
             for j in 0..L {
-                scratch.lanes[j][k] = d[j];
                 sums.residual[j] += d[j];
             }
-            let pair_residual = (k > 0).then(|| {
-                let m = scratch.fb.pair_marginal(k);
-                let mut r = [
-                    m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
-                ];
-                r[labels[k - 1] as usize * L + labels[k] as usize] -= 1.0;
-                r
-            });
-            if let Some(r) = &pair_residual {
+            let r = &scratch.pair_residual[k];
+            if k > 0 {
                 for q in 0..L * L {
                     sums.pair_residual[q] += r[q];
                 }
@@ -381,7 +473,7 @@ impl<'a> Objective<'a> {
             for ((group, h), &b) in self.groups.iter().zip(sums.groups.iter_mut()).zip(buckets) {
                 let h = &mut h[b as usize];
                 if group.pair {
-                    if let Some(r) = &pair_residual {
+                    if k > 0 {
                         for q in 0..L * L {
                             h[q] += r[q];
                         }

@@ -24,6 +24,9 @@ pub struct PathOptions {
     pub target_active: f64,
     pub optimizer: L1Optimizer,
     pub strong_rule: bool,
+    /// Stop once this many steps in a row have not improved on the best hold-out error
+    /// (`None`: walk to the end). The hold-out error rises once λ is below λ*.
+    pub patience: Option<usize>,
     pub termination: Termination,
 }
 
@@ -35,6 +38,7 @@ impl PathOptions {
             target_active: 0.95,
             optimizer: L1Optimizer::Pcg,
             strong_rule: true,
+            patience: None,
             termination: Termination::for_frames(frames),
         }
     }
@@ -51,7 +55,7 @@ pub struct PathStep {
     /// Penalized training objective: −log-likelihood + λ‖w‖₁.
     pub objective: f64,
     pub nll: f64,
-    /// Viterbi error on the hold-out data.
+    /// The hold-out error by the path's selection decoder (the paper: Viterbi).
     pub holdout_error: f64,
     pub iterations: usize,
     pub evaluations: usize,
@@ -181,6 +185,13 @@ pub fn l1_path(
         previous_lambda = lambda;
         if active as f64 >= opts.target_active * live as f64 {
             break;
+        }
+        if let Some(patience) = opts.patience {
+            let errors: Vec<(f64, usize)> =
+                steps.iter().map(|s| (s.holdout_error, s.active)).collect();
+            if steps.len() - 1 - select_best(&errors) >= patience {
+                break;
+            }
         }
     }
     let errors: Vec<(f64, usize)> = steps.iter().map(|s| (s.holdout_error, s.active)).collect();

@@ -2,7 +2,8 @@
 //! live path's.
 
 use rand::{Rng, SeedableRng};
-use seeker_crf::{CrfModel, Objective, TrainingInfo};
+use seeker_crf::inference::Filter;
+use seeker_crf::{CrfModel, Likelihood, Objective, TrainingInfo};
 use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
 use seeker_stages::{SourceConfig, SourceKind, dataset};
 
@@ -30,9 +31,12 @@ fn random_weights(n: usize, seed: u64, scale: f64) -> Vec<f64> {
 
 #[test]
 fn the_gradient_matches_central_finite_differences() {
-    for layout in [Layout::Full, Layout::StateOnly] {
+    for (layout, likelihood) in [Layout::Full, Layout::StateOnly]
+        .into_iter()
+        .flat_map(|l| Likelihood::ALL.map(|k| (l, k)))
+    {
         let (space, table, std, _) = table(layout, SourceKind::Vision, 900);
-        let objective = Objective::new(&space, &table, &std, 300);
+        let objective = Objective::new(&space, &table, &std, 300).with_likelihood(likelihood);
         let w = random_weights(space.num_features(), 3, 0.05);
         let mut grad = vec![0.0; w.len()];
         objective.value_and_gradient(&w, &mut grad);
@@ -54,11 +58,11 @@ fn the_gradient_matches_central_finite_differences() {
         }
         assert!(
             checked > space.num_features() / 2,
-            "{layout:?}: checked only {checked}"
+            "{layout:?} {likelihood}: checked only {checked}"
         );
         assert!(
             worst < 1e-5,
-            "{layout:?}: worst relative gradient error {worst:e}"
+            "{layout:?} {likelihood}: worst relative gradient error {worst:e}"
         );
     }
 }
@@ -134,4 +138,71 @@ fn the_objective_does_not_depend_on_the_number_of_threads() {
     };
     assert_eq!(run(1), run(2));
     assert_eq!(run(1), run(3));
+}
+
+#[test]
+fn the_filter_objective_is_the_live_filters_log_loss() {
+    let (space, table, std, _) = table(Layout::Full, SourceKind::Vision, 1500);
+    let objective = Objective::new(&space, &table, &std, 400).with_likelihood(Likelihood::Filter);
+    let w = random_weights(space.num_features(), 5, 0.05);
+    let mut want = 0.0;
+    for r in objective.sequences() {
+        let (u, p) = objective.potentials(&w, r.clone());
+        let mut filter = Filter::new();
+        for (k, t) in r.clone().enumerate() {
+            let belief = filter.step(&u[k], &p[k]);
+            want -= belief[table.labels[t] as usize].ln();
+        }
+    }
+    let got = objective.value(&w);
+    assert!(
+        (got - want).abs() < 1e-8 * want.abs(),
+        "objective {got}, filter log loss {want}"
+    );
+    // And it is not the joint likelihood.
+    let joint = Objective::new(&space, &table, &std, 400).value(&w);
+    assert!(
+        (joint - got).abs() > 1e-3 * got.abs(),
+        "joint {joint} filter {got}"
+    );
+}
+
+#[test]
+fn two_recordings_are_two_games_no_sequence_crosses_between_them() {
+    let space = FeatureSpace::new(Layout::Full);
+    let cfg = SourceConfig::new(SourceKind::Vision);
+    let (a, _) = dataset::generate(&cfg, 21, 700).unwrap();
+    let (b, _) = dataset::generate(&cfg, 22, 500).unwrap();
+    let ta = ObservationTable::new(&space, &a).unwrap();
+    let tb = ObservationTable::new(&space, &b).unwrap();
+    let mut both = ta.clone();
+    both.append(tb.clone());
+    assert_eq!(both.recordings, vec![0..700, 700..1200]);
+    let std = Standardization::from_table(&space, &both);
+    let w = random_weights(space.num_features(), 9, 0.05);
+    for likelihood in Likelihood::ALL {
+        let whole = Objective::new(&space, &both, &std, 300).with_likelihood(likelihood);
+        // 700 = 300 + 300 + 100, then 500 = 300 + 200: cut at the boundary, not across it.
+        let lengths: Vec<usize> = whole.sequences().iter().map(|r| r.len()).collect();
+        assert_eq!(lengths, [300, 300, 100, 300, 200], "{likelihood}");
+        let n = space.num_features();
+        let (mut g, mut ga, mut gb) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let v = whole.value_and_gradient(&w, &mut g);
+        let va = Objective::new(&space, &ta, &std, 300)
+            .with_likelihood(likelihood)
+            .value_and_gradient(&w, &mut ga);
+        let vb = Objective::new(&space, &tb, &std, 300)
+            .with_likelihood(likelihood)
+            .value_and_gradient(&w, &mut gb);
+        assert!(
+            (v - (va + vb)).abs() < 1e-9 * v.abs(),
+            "{likelihood}: {v} vs {va} + {vb}"
+        );
+        for i in 0..n {
+            assert!(
+                (g[i] - (ga[i] + gb[i])).abs() < 1e-9 * g[i].abs().max(1.0),
+                "{likelihood}: feature {i}"
+            );
+        }
+    }
 }

@@ -32,9 +32,7 @@ fn data(kind: SourceKind, seed: u64, frames: u64) -> Data {
 }
 
 fn live(d: &Data) -> Vec<bool> {
-    (0..d.space.num_features())
-        .map(|i| !d.std.is_dead(d.space.feature(i).unwrap().0))
-        .collect()
+    d.std.live_features(&d.space)
 }
 
 /// An ℓ1 fit from zero.
@@ -283,13 +281,23 @@ fn model_files_round_trip_and_refuse_what_they_cannot_be() {
     let bytes = std::fs::read(&path).unwrap();
     let cut = file::from_bytes(&bytes[..bytes.len() - 9], "cut.model").unwrap_err();
     assert!(cut.to_string().contains("truncated or corrupt"), "{cut}");
-    let mut v2 = bytes.clone();
-    v2[8] = 2;
-    let err = file::from_bytes(&v2, "v2.model").unwrap_err();
+    let mut v3 = bytes.clone();
+    v3[8] = 3;
+    let err = file::from_bytes(&v3, "v3.model").unwrap_err();
     assert!(
-        err.to_string().contains("version 2") && err.to_string().contains("version 1"),
+        err.to_string().contains("version 3") && err.to_string().contains("versions 1 to 2"),
         "{err}"
     );
+    // A version 1 file (before the likelihood was recorded) reads as a joint model.
+    let v1 = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/version1.model"
+    ))
+    .expect("the committed version 1 model");
+    assert_eq!(&v1[8..12], &1u32.to_le_bytes());
+    let old = file::from_bytes(&v1, "version1.model").unwrap();
+    assert_eq!(old.training.likelihood, "joint");
+    assert!(old.active_features() > 0);
     let err = file::from_bytes(b"\x89MCAP0\r\n....", "x.mcap").unwrap_err();
     assert!(err.to_string().contains("not a Seeker model"), "{err}");
     let mut other = m.clone();

@@ -5,7 +5,9 @@
 
 pub mod breakdown;
 mod figures;
+pub mod learning;
 mod tables;
+pub mod training;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -15,15 +17,17 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 use seeker_crf::optim::Termination;
-use seeker_crf::path::{L2Step, PathOptions, l1_path, l2_grid};
+use seeker_crf::path::{L2Step, PathOptions};
 use seeker_crf::{
-    CrfModel, Decoder, L1Optimizer, Objective, Regularizer, TrainingInfo, decode,
-    decode_potentials, error_rate, file, fit,
+    CrfModel, Decoder, L1Optimizer, Likelihood, Objective, Regularizer, TrainingInfo, decode,
+    error_rate, file, fit,
 };
-use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
+use seeker_features::Layout;
 use seeker_frames::TrackFrame;
 use seeker_stages::dataset::{self, DatasetSummary};
 use seeker_stages::{SourceConfig, SourceKind};
+
+use training::{Holdout, Setup, TrainingSet, l2_on_grid, select_on_path};
 
 pub use tables::{PAPER_TABLE_I, PAPER_TABLE_II, PAPER_TABLE_III};
 
@@ -77,41 +81,27 @@ pub trait Progress {
 /// One source's three recordings and what is computed on them.
 struct Source {
     kind: SourceKind,
-    space: FeatureSpace,
-    train: ObservationTable,
-    standardization: Standardization,
-    holdout: ObservationTable,
+    train: TrainingSet,
+    holdout: Holdout,
     test_frames: Vec<TrackFrame>,
-    train_sha: String,
 }
 
 impl Source {
+    /// The paper's setting: the joint likelihood, 1000-frame sequences, λ* by Viterbi.
+    fn setup(&self, opts: &Options) -> Setup {
+        let mut path = PathOptions::new(self.train.table.frames);
+        path.max_steps = opts.path_steps;
+        path.optimizer = opts.optimizer;
+        Setup {
+            likelihood: Likelihood::Joint,
+            select_by: Decoder::Viterbi,
+            sequence_length: SEQUENCE_LENGTH,
+            path,
+        }
+    }
+
     fn objective(&self) -> Objective<'_> {
-        Objective::new(&self.space, &self.train, &self.standardization, 1000)
-    }
-
-    fn live(&self) -> Vec<bool> {
-        (0..self.space.num_features())
-            .map(|i| {
-                !self
-                    .standardization
-                    .is_dead(self.space.feature(i).expect("exists").0)
-            })
-            .collect()
-    }
-
-    fn holdout_error(&self, w: &[f64]) -> f64 {
-        let o = Objective::new(
-            &self.space,
-            &self.holdout,
-            &self.standardization,
-            self.holdout.frames,
-        );
-        let (u, p) = o.potentials(w, 0..self.holdout.frames);
-        error_rate(
-            &decode_potentials(&u, &p, Decoder::Viterbi),
-            &self.holdout.labels,
-        )
+        self.train.objective(SEQUENCE_LENGTH, Likelihood::Joint)
     }
 
     fn model(&self, weights: Vec<f64>, how: How) -> CrfModel {
@@ -123,12 +113,9 @@ impl Source {
             seconds,
             note,
         } = how;
-        CrfModel {
-            layout: Layout::Full,
-            catalog_fingerprint: self.space.fingerprint(),
-            standardization: self.standardization.clone(),
+        self.train.model(
             weights,
-            training: TrainingInfo {
+            TrainingInfo {
                 regularizer: regularizer.name().to_string(),
                 lambda: regularizer.lambda(),
                 optimizer: optimizer.to_string(),
@@ -136,14 +123,18 @@ impl Source {
                 evaluations: 0,
                 objective,
                 seconds,
-                data_sha256: vec![self.train_sha.clone()],
-                frames: self.train.frames,
-                sequence_length: 1000,
+                data_sha256: self.train.sha256.clone(),
+                frames: self.train.table.frames,
+                sequence_length: SEQUENCE_LENGTH,
                 note: note.to_string(),
+                likelihood: Likelihood::Joint.name().to_string(),
             },
-        }
+        )
     }
 }
+
+/// Frames per training sequence in the paper's setting.
+const SEQUENCE_LENGTH: usize = 1000;
 
 /// How a model of the experiments was made.
 struct How<'a> {
@@ -241,13 +232,12 @@ fn load_source(
     datasets: &mut BTreeMap<String, DatasetSummary>,
     progress: &mut dyn Progress,
 ) -> Result<Source> {
-    let space = FeatureSpace::new(Layout::Full);
     let cfg = SourceConfig::new(kind);
     let data_dir = opts.out.join("data");
     std::fs::create_dir_all(&data_dir)
         .with_context(|| format!("cannot create {}", data_dir.display()))?;
     let mut frames: Vec<Vec<TrackFrame>> = Vec::new();
-    let mut train_sha = String::new();
+    let mut sha = Vec::new();
     for (split, seed) in ["train", "holdout", "test"].iter().zip(seeds) {
         let (f, summary) = dataset::generate(&cfg, seed, opts.frames).context("dataset")?;
         let path = data_dir.join(format!("{}-{split}.mcap", name(kind)));
@@ -259,9 +249,7 @@ fn load_source(
             ("config".to_string(), serde_json::to_string(&cfg)?),
         ]);
         seeker_record::write_frames(&path, &meta, &f)?;
-        if *split == "train" {
-            train_sha = file::sha256_file(&path)?;
-        }
+        sha.push(file::sha256_file(&path)?);
         datasets.insert(format!("{}-{split}", name(kind)), summary);
         progress.step(&format!("{} {split} (seed {seed})", name(kind)));
         frames.push(f);
@@ -269,17 +257,24 @@ fn load_source(
     let test_frames = frames.pop().expect("three splits");
     let holdout_frames = frames.pop().expect("three splits");
     let train_frames = frames.pop().expect("three splits");
-    let train = ObservationTable::new(&space, &train_frames)?;
-    let standardization = Standardization::from_table(&space, &train);
-    let holdout = ObservationTable::new(&space, &holdout_frames)?;
+    let label = |split: &str| format!("{} {split}", name(kind));
+    let train = TrainingSet::new(
+        Layout::Full,
+        &[train_frames],
+        &[label("train")],
+        vec![sha[0].clone()],
+    )?;
+    let holdout = Holdout::new(
+        &train,
+        &[holdout_frames],
+        &[label("holdout")],
+        vec![sha[1].clone()],
+    )?;
     Ok(Source {
         kind,
-        space,
         train,
-        standardization,
         holdout,
         test_frames,
-        train_sha,
     })
 }
 
@@ -297,16 +292,13 @@ struct SourceFits {
 
 fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result<SourceFits> {
     let objective = s.objective();
-    let live = s.live();
-    let mut path_opts = PathOptions::new(s.train.frames);
-    path_opts.max_steps = opts.path_steps;
-    path_opts.optimizer = opts.optimizer;
+    let live = s.train.live();
+    let setup = s.setup(opts);
     progress.phase(
         &format!("{}: ℓ1 path", name(s.kind)),
         opts.path_steps as u64,
     );
-    let holdout = |w: &[f64]| s.holdout_error(w);
-    let path = l1_path(&objective, &holdout, &live, &path_opts, &mut |step| {
+    let selected = select_on_path(&s.train, &s.holdout, &setup, "reproduce", &mut |step| {
         progress.step(&format!(
             "λ {:.4} · {} active · hold-out {:.2} %",
             step.lambda,
@@ -314,33 +306,20 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
             100.0 * step.holdout_error
         ));
     });
-    let best = &path.steps[path.best];
-    let n = s.space.num_features();
-    let l1 = s.model(
-        best.dense_weights(n),
-        How {
-            regularizer: Regularizer::L1 {
-                lambda: best.lambda,
-            },
-            optimizer: opts.optimizer.name(),
-            iterations: best.iterations,
-            objective: best.objective,
-            seconds: best.seconds,
-            note: "reproduce: ℓ1 path λ*",
-        },
-    );
-    let grid: Vec<f64> = path.steps.iter().map(|s| s.lambda).collect();
+    let n = s.train.space.num_features();
+    let grid: Vec<f64> = selected.path.steps.iter().map(|s| s.lambda).collect();
     progress.phase(
         &format!("{}: ℓ2 over the grid", name(s.kind)),
         grid.len() as u64,
     );
     let began = Instant::now();
-    let (l2_steps, l2_best, l2_weights) = l2_grid(
-        &objective,
-        &holdout,
-        &live,
+    let (l2_steps, l2_best, l2) = l2_on_grid(
+        &s.train,
+        &s.holdout,
+        &setup,
         &grid,
-        &path_opts.termination,
+        &live,
+        "reproduce: ℓ2 best on hold-out",
         &mut |step| {
             progress.step(&format!(
                 "λ {:.4} · hold-out {:.2} %",
@@ -350,18 +329,6 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
         },
     );
     let l2_seconds = began.elapsed().as_secs_f64();
-    let b = &l2_steps[l2_best];
-    let l2 = s.model(
-        l2_weights,
-        How {
-            regularizer: Regularizer::L2 { lambda: b.lambda },
-            optimizer: "lbfgs",
-            iterations: b.iterations,
-            objective: b.objective,
-            seconds: b.seconds,
-            note: "reproduce: ℓ2 best on hold-out",
-        },
-    );
     progress.phase(&format!("{}: no regularization", name(s.kind)), 1);
     let zero = vec![0.0; n];
     let f = fit(
@@ -370,7 +337,7 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
         L1Optimizer::Pcg,
         &zero,
         &live,
-        &Termination::for_frames(s.train.frames),
+        &Termination::for_frames(s.train.table.frames),
     );
     progress.step(&format!("{} iterations", f.iterations));
     let none = s.model(
@@ -385,11 +352,11 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
         },
     );
     Ok(SourceFits {
-        l1,
+        l1: selected.model,
         l2,
         none,
         grid,
-        path,
+        path: selected.path,
         l2_steps,
         l2_best,
         l2_seconds,
@@ -398,24 +365,28 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
 
 /// Retrains on `target`'s data with only the features `selected` keeps: none, and ℓ2 with λ
 /// from `grid` chosen on `target`'s hold-out data.
-fn retrain(selected: &CrfModel, target: &Source, grid: &[f64]) -> Result<(CrfModel, CrfModel)> {
+fn retrain(
+    selected: &CrfModel,
+    target: &Source,
+    grid: &[f64],
+    opts: &Options,
+) -> Result<(CrfModel, CrfModel)> {
     let objective = target.objective();
-    let live = target.live();
     let free: Vec<bool> = selected
         .weights
         .iter()
-        .zip(&live)
+        .zip(&target.train.live())
         .map(|(w, l)| *w != 0.0 && *l)
         .collect();
     let zero = vec![0.0; free.len()];
-    let term = Termination::for_frames(target.train.frames);
+    let setup = target.setup(opts);
     let f = fit(
         &objective,
         Regularizer::None,
         L1Optimizer::Pcg,
         &zero,
         &free,
-        &term,
+        &setup.path.termination,
     );
     let none = target.model(
         f.weights,
@@ -428,19 +399,14 @@ fn retrain(selected: &CrfModel, target: &Source, grid: &[f64]) -> Result<(CrfMod
             note: "reproduce: retrained on the ℓ1-selected features",
         },
     );
-    let holdout = |w: &[f64]| target.holdout_error(w);
-    let (steps, best, weights) = l2_grid(&objective, &holdout, &free, grid, &term, &mut |_| {});
-    let b = &steps[best];
-    let l2 = target.model(
-        weights,
-        How {
-            regularizer: Regularizer::L2 { lambda: b.lambda },
-            optimizer: "lbfgs",
-            iterations: b.iterations,
-            objective: b.objective,
-            seconds: b.seconds,
-            note: "reproduce: ℓ2 retrained on the ℓ1-selected features",
-        },
+    let (_, _, l2) = l2_on_grid(
+        &target.train,
+        &target.holdout,
+        &setup,
+        grid,
+        &free,
+        "reproduce: ℓ2 retrained on the ℓ1-selected features",
+        &mut |_| {},
     );
     Ok((none, l2))
 }
@@ -544,7 +510,7 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
     let mut table_iii = Vec::new();
     for (a, fa) in sources.iter().zip(&fits) {
         for (b, fb) in sources.iter().zip(&fits) {
-            let (none, l2) = retrain(&fa.l1, b, &fb.grid)?;
+            let (none, l2) = retrain(&fa.l1, b, &fb.grid, opts)?;
             for (reg, model) in [("none", &none), ("l2", &l2)] {
                 table_iii.push(TableIiiRow {
                     selection: name(a.kind).to_string(),
@@ -569,14 +535,14 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
             &opts.out.join(format!("figure2-{}", name(s.kind))),
             &f.path,
             unregularized_l1,
-            &s.space,
+            &s.train.space,
             name(s.kind),
         )?;
         progress.step(&format!("Figure 2 ({})", name(s.kind)));
         figures::holdout_error(
             &opts.out.join(format!("figure3-{}", name(s.kind))),
             &f.path,
-            s.space.num_features(),
+            s.train.space.num_features(),
             name(s.kind),
         )?;
         progress.step(&format!("Figure 3 ({})", name(s.kind)));
@@ -593,7 +559,7 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
             .map(|(k, s)| (name(*k).to_string(), *s))
             .collect(),
         datasets,
-        total_features: sources[0].space.num_features(),
+        total_features: sources[0].train.space.num_features(),
         table_i,
         table_ii,
         table_iii,

@@ -39,6 +39,9 @@ impl ThresholdGroup {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObservationTable {
     pub frames: usize,
+    /// The recordings the frames come from, in order: no sequence crosses a boundary, as no
+    /// track history does.
+    pub recordings: Vec<std::ops::Range<usize>>,
     /// The seeker label of each frame.
     pub labels: Vec<u8>,
     /// Observation indices of the constant functions: intercept (state), transition (pair).
@@ -163,6 +166,7 @@ impl ObservationTable {
         }
         Ok(Self {
             frames: frames.len(),
+            recordings: vec![0..frames.len()],
             labels,
             intercept,
             transition,
@@ -170,6 +174,28 @@ impl ObservationTable {
             dense,
             groups,
         })
+    }
+
+    /// Appends another recording's table (of the same feature space) after this one's frames.
+    pub fn append(&mut self, other: ObservationTable) {
+        assert_eq!(
+            (&self.dense_obs, self.groups.len()),
+            (&other.dense_obs, other.groups.len()),
+            "tables of different feature spaces"
+        );
+        let offset = self.frames;
+        self.recordings.extend(
+            other
+                .recordings
+                .iter()
+                .map(|r| r.start + offset..r.end + offset),
+        );
+        self.frames += other.frames;
+        self.labels.extend(other.labels);
+        self.dense.extend(other.dense);
+        for (g, o) in self.groups.iter_mut().zip(other.groups) {
+            g.buckets.extend(o.buckets);
+        }
     }
 
     /// The raw value of observation `obs` at frame `t`, from the table: for tests and exports.
@@ -251,6 +277,19 @@ impl Standardization {
             }
         }
         s
+    }
+
+    /// Per feature of `space`: whether its observation function varies on the training data
+    /// (the features training may move; a dead one stays at zero).
+    pub fn live_features(&self, space: &FeatureSpace) -> Vec<bool> {
+        (0..space.num_features())
+            .map(|i| {
+                let (obs, _) = space
+                    .feature(i)
+                    .expect("every feature id has an observation");
+                !self.is_dead(obs)
+            })
+            .collect()
     }
 
     /// Whether observation `obs` is constant on the training data.

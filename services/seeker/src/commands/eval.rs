@@ -19,7 +19,7 @@ pub struct Args {
     #[arg(long)]
     data: PathBuf,
     /// viterbi (offline), filter (causal, what the live classifier says) or lag:N (N frames late).
-    #[arg(long, default_value = "viterbi", value_parser = parse_decoder)]
+    #[arg(long, default_value = "viterbi")]
     decoder: Decoder,
     /// Also split the errors by game phase and true label, and time each tag's detection,
     /// for viterbi, filter and --decoder.
@@ -27,10 +27,6 @@ pub struct Args {
     breakdown: bool,
     #[arg(long)]
     json: bool,
-}
-
-fn parse_decoder(s: &str) -> Result<Decoder, String> {
-    s.parse()
 }
 
 #[derive(Serialize)]

@@ -5,6 +5,7 @@ pub mod export;
 pub mod features;
 pub mod import;
 pub mod info;
+pub mod learning;
 pub mod model;
 pub mod path;
 pub mod reproduce;

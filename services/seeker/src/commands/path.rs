@@ -6,29 +6,41 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 
-use seeker_crf::path::{L2Step, Path, PathOptions, l1_path, l2_grid};
-use seeker_crf::{Decoder, Objective, TrainingInfo, decode_potentials, error_rate, file};
-use seeker_features::ObservationTable;
+use seeker_crf::path::{L2Step, Path, PathOptions};
+use seeker_crf::{Decoder, Likelihood, file};
+use seeker_experiments::training::{
+    Holdout, Setup, TrainingSet, default_selection, l2_on_grid, select_on_path,
+};
 
-use super::training::{FeatureSet, Optimizer, TrainingData, load_frames, table};
+use super::training::{FeatureSet, ObjectiveArg, Optimizer};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The labelled training recording.
-    #[arg(long)]
-    train: PathBuf,
-    /// The labelled hold-out recording (picks λ*).
-    #[arg(long)]
-    holdout: PathBuf,
+    /// The labelled training recordings, one or more.
+    #[arg(long, num_args = 1.., required = true)]
+    train: Vec<PathBuf>,
+    /// The labelled hold-out recordings (pick λ*), one or more.
+    #[arg(long, num_args = 1.., required = true)]
+    holdout: Vec<PathBuf>,
     /// Directory for path.json and best.model (created if missing).
     #[arg(long)]
     out: PathBuf,
+    /// What training maximizes: the CRF's joint likelihood or the causal filter's.
+    #[arg(long, value_enum, default_value = "joint")]
+    objective: ObjectiveArg,
+    /// The decoder whose hold-out error picks λ*: viterbi, filter or lag:N. By default the one
+    /// the objective trains for (viterbi for joint, filter for filter).
+    #[arg(long)]
+    select_by: Option<Decoder>,
     /// Most λ values to try (stops earlier once 95 % of the live features are active).
     #[arg(long, default_value_t = 150, value_parser = seeker_service::bounds::count)]
     steps: usize,
     /// λₖ₊₁ = ratio · λₖ.
     #[arg(long, default_value_t = 0.9)]
     ratio: f64,
+    /// Stop once this many λ values in a row have not bettered the best hold-out error.
+    #[arg(long, value_parser = seeker_service::bounds::count)]
+    patience: Option<usize>,
     #[arg(long, value_enum, default_value = "pcg")]
     optimizer: Optimizer,
     #[arg(long, value_enum, default_value = "full")]
@@ -51,8 +63,8 @@ pub struct Args {
 
 #[derive(Serialize)]
 struct DataRef {
-    path: String,
-    sha256: String,
+    paths: Vec<String>,
+    sha256: Vec<String>,
     frames: usize,
 }
 
@@ -68,6 +80,8 @@ struct PathFile<'a> {
     holdout: DataRef,
     feature_set: &'static str,
     total_features: usize,
+    objective: Likelihood,
+    select_by: String,
     options: PathOptions,
     /// The λ grid, reused for ℓ2.
     grid: Vec<f64>,
@@ -87,35 +101,25 @@ pub fn run(args: Args) -> Result<()> {
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let train = TrainingData::load(&args.train, args.feature_set.into())?;
-    let holdout_frames = load_frames(&args.holdout)?;
-    let holdout_table: ObservationTable = table(&train.space, &holdout_frames, &args.holdout)?;
-    let holdout_sha = file::sha256_file(&args.holdout)?;
-    let objective = train.objective(args.sequence_length);
-    // The hold-out set is decoded as one sequence, standardized as the training data.
-    let holdout = Objective::new(
-        &train.space,
-        &holdout_table,
-        &train.standardization,
-        holdout_table.frames,
-    );
-    let holdout_error = |w: &[f64]| {
-        let (u, p) = holdout.potentials(w, 0..holdout_table.frames);
-        error_rate(
-            &decode_potentials(&u, &p, Decoder::Viterbi),
-            &holdout_table.labels,
-        )
-    };
-    let free = train.live();
+    let train = TrainingSet::load(&args.train, args.feature_set.into())?;
+    let holdout = Holdout::load(&train, &args.holdout)?;
+    let likelihood: Likelihood = args.objective.into();
     let mut opts = PathOptions::new(train.table.frames);
     opts.max_steps = args.steps;
     opts.ratio = args.ratio;
     opts.optimizer = args.optimizer.into();
     opts.strong_rule = !args.no_strong_rule;
+    opts.patience = args.patience;
     opts.termination.relative_decrease = args.relative_decrease;
+    let setup = Setup {
+        likelihood,
+        select_by: args.select_by.unwrap_or(default_selection(likelihood)),
+        sequence_length: args.sequence_length,
+        path: opts,
+    };
 
     let bar = crate::progress::bar(args.steps as u64, "ℓ1 path");
-    let path = l1_path(&objective, &holdout_error, &free, &opts, &mut |s| {
+    let selected = select_on_path(&train, &holdout, &setup, "seeker path", &mut |s| {
         bar.set_position(s.step as u64 + 1);
         bar.set_message(format!(
             "ℓ1 λ {:.4} active {} hold-out {:.2} %",
@@ -125,59 +129,22 @@ pub fn run(args: Args) -> Result<()> {
         ));
     });
     bar.finish_and_clear();
+    file::save(&selected.model, &args.out.join("best.model"))?;
+    let path = &selected.path;
+    let best = selected.best();
     let grid: Vec<f64> = path.steps.iter().map(|s| s.lambda).collect();
-    let best = &path.steps[path.best];
     let n = train.space.num_features();
-    let info = |reg: &str,
-                lambda: f64,
-                iterations: usize,
-                evaluations: usize,
-                objective: f64,
-                seconds: f64,
-                note: String| TrainingInfo {
-        regularizer: reg.to_string(),
-        lambda,
-        optimizer: if reg == "l1" {
-            opts.optimizer.name().to_string()
-        } else {
-            "lbfgs".to_string()
-        },
-        iterations,
-        evaluations,
-        objective,
-        seconds,
-        data_sha256: vec![train.sha256.clone(), holdout_sha.clone()],
-        frames: train.table.frames,
-        sequence_length: args.sequence_length,
-        note,
-    };
-    let model = train.model(
-        best.dense_weights(n),
-        info(
-            "l1",
-            best.lambda,
-            best.iterations,
-            best.evaluations,
-            best.objective,
-            best.seconds,
-            format!(
-                "seeker path: step {} of {} (λ*)",
-                best.step,
-                path.steps.len()
-            ),
-        ),
-    );
-    file::save(&model, &args.out.join("best.model"))?;
 
     let l2 = if args.l2 {
         let bar = crate::progress::bar(grid.len() as u64, "ℓ2 grid");
         let mut done = 0;
-        let (steps, best_l2, weights) = l2_grid(
-            &objective,
-            &holdout_error,
-            &free,
+        let (steps, best_l2, model) = l2_on_grid(
+            &train,
+            &holdout,
+            &setup,
             &grid,
-            &opts.termination,
+            &train.live(),
+            "seeker path --l2",
             &mut |s| {
                 done += 1;
                 bar.set_position(done);
@@ -189,19 +156,6 @@ pub fn run(args: Args) -> Result<()> {
             },
         );
         bar.finish_and_clear();
-        let b = &steps[best_l2];
-        let model = train.model(
-            weights,
-            info(
-                "l2",
-                b.lambda,
-                b.iterations,
-                b.evaluations,
-                b.objective,
-                b.seconds,
-                format!("seeker path --l2: grid point {best_l2}"),
-            ),
-        );
         file::save(&model, &args.out.join("best-l2.model"))?;
         Some(L2Result {
             steps,
@@ -213,23 +167,29 @@ pub fn run(args: Args) -> Result<()> {
 
     let out = PathFile {
         train: DataRef {
-            path: args.train.display().to_string(),
+            paths: args.train.iter().map(|p| p.display().to_string()).collect(),
             sha256: train.sha256.clone(),
             frames: train.table.frames,
         },
         holdout: DataRef {
-            path: args.holdout.display().to_string(),
-            sha256: holdout_sha,
-            frames: holdout_table.frames,
+            paths: args
+                .holdout
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect(),
+            sha256: holdout.sha256.clone(),
+            frames: holdout.frames(),
         },
         feature_set: train.space.layout.name(),
         total_features: n,
-        options: opts,
+        objective: likelihood,
+        select_by: setup.select_by.name(),
+        options: setup.path,
         grid,
         best_lambda: best.lambda,
         best_active: best.active,
         best_holdout_error: best.holdout_error,
-        path: &path,
+        path,
         l2,
     };
     let json_path = args.out.join("path.json");
@@ -239,6 +199,8 @@ pub fn run(args: Args) -> Result<()> {
     let iterations: usize = path.steps.iter().map(|s| s.iterations).sum();
     if args.json {
         return super::print_json(&serde_json::json!({
+            "objective": likelihood.name(),
+            "select_by": setup.select_by.name(),
             "steps": path.steps.len(),
             "lambda_max": path.lambda_max,
             "best_step": best.step,
@@ -254,7 +216,7 @@ pub fn run(args: Args) -> Result<()> {
         }));
     }
     println!(
-        "{} λ values from λ₀ = {:.4} in {:.1} s ({} iterations, {} evaluations); λ* = {:.4} (step {}): {} of {} features, hold-out error {:.2} %",
+        "{} λ values from λ₀ = {:.4} in {:.1} s ({} iterations, {} evaluations); λ* = {:.4} (step {}): {} of {} features, hold-out error {:.2} % ({}, {} likelihood)",
         path.steps.len(),
         path.lambda_max,
         path.seconds,
@@ -264,7 +226,9 @@ pub fn run(args: Args) -> Result<()> {
         best.step,
         best.active,
         n,
-        100.0 * best.holdout_error
+        100.0 * best.holdout_error,
+        setup.select_by.name(),
+        likelihood
     );
     if let Some(l2) = &out.l2 {
         let b = &l2.steps[l2.best];

@@ -22,8 +22,18 @@ pub struct Args {
     optimizer: Optimizer,
 }
 
-struct Bars {
+/// One progress bar per phase.
+#[derive(Default)]
+pub struct Bars {
     bar: Option<ProgressBar>,
+}
+
+impl Bars {
+    pub fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
 }
 
 impl Progress for Bars {
@@ -31,7 +41,7 @@ impl Progress for Bars {
         if let Some(b) = self.bar.take() {
             b.finish_and_clear();
         }
-        eprintln!("reproduce: {name}");
+        eprintln!("{name}");
         self.bar = Some(crate::progress::bar(steps, name));
     }
 
@@ -50,11 +60,9 @@ pub fn run(args: Args) -> Result<()> {
         Options::full(args.out.clone())
     };
     opts.optimizer = args.optimizer.into();
-    let mut bars = Bars { bar: None };
+    let mut bars = Bars::default();
     let results = reproduce(&opts, &mut bars)?;
-    if let Some(b) = bars.bar.take() {
-        b.finish_and_clear();
-    }
+    bars.finish();
     print!("{}", std::fs::read_to_string(args.out.join("tables.md"))?);
     eprintln!(
         "reproduce: done in {:.0} s; wrote {}",

@@ -10,7 +10,10 @@ use seeker_crf::{
     Decoder, Regularizer, TrainingInfo, decode_potentials, error_rate, file, fit, lambda_max,
 };
 
-use super::training::{FeatureSet, Optimizer, TrainingData};
+use seeker_crf::Likelihood;
+use seeker_experiments::training::TrainingSet;
+
+use super::training::{FeatureSet, ObjectiveArg, Optimizer};
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Reg {
@@ -21,9 +24,14 @@ pub enum Reg {
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A labelled recording (from `seeker dataset`).
-    #[arg(long)]
-    data: PathBuf,
+    /// Labelled recordings (from `seeker dataset`), one or more: each is its own game, and no
+    /// training sequence crosses from one into the next.
+    #[arg(long, alias = "train", num_args = 1.., required = true)]
+    data: Vec<PathBuf>,
+    /// What training maximizes: the CRF's joint likelihood (right for Viterbi) or the causal
+    /// filter's (right for the live classifier).
+    #[arg(long, value_enum, default_value = "joint")]
+    objective: ObjectiveArg,
     /// The penalty: none, ℓ2 (λ‖w‖²) or ℓ1 (λ‖w‖₁), on standardized features.
     #[arg(long, value_enum)]
     reg: Reg,
@@ -52,6 +60,9 @@ pub struct Args {
 
 #[derive(Serialize)]
 struct Report {
+    objective_kind: &'static str,
+    recordings: usize,
+    frames: usize,
     regularizer: &'static str,
     lambda: f64,
     lambda_max: f64,
@@ -65,7 +76,10 @@ struct Report {
     active_features: usize,
     total_features: usize,
     observation_functions: usize,
+    /// Viterbi's error on the training data.
     training_error_rate: f64,
+    /// The causal filter's.
+    training_filter_error_rate: f64,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -82,8 +96,9 @@ pub fn run(args: Args) -> Result<()> {
     if args.sequence_length == 0 {
         bail!("--sequence-length must be at least 1 frame");
     }
-    let data = TrainingData::load(&args.data, args.feature_set.into())?;
-    let objective = data.objective(args.sequence_length);
+    let data = TrainingSet::load(&args.data, args.feature_set.into())?;
+    let likelihood: Likelihood = args.objective.into();
+    let objective = data.objective(args.sequence_length, likelihood);
     let free = data.live();
     let top = lambda_max(&objective, &free);
     let termination = Termination {
@@ -92,8 +107,9 @@ pub fn run(args: Args) -> Result<()> {
         ..Termination::for_frames(data.table.frames)
     };
     eprintln!(
-        "training on {} frames ({} sequences), λ_max = {top:.4}",
+        "training the {likelihood} likelihood on {} frames ({} recording(s), {} sequences), λ_max = {top:.4}",
         data.table.frames,
+        data.table.recordings.len(),
         objective.sequences().len()
     );
     let zero = vec![0.0; data.space.num_features()];
@@ -105,11 +121,16 @@ pub fn run(args: Args) -> Result<()> {
         &free,
         &termination,
     );
-    let (u, p) = objective.potentials(&f.weights, 0..data.table.frames);
-    let training_error_rate = error_rate(
-        &decode_potentials(&u, &p, Decoder::Viterbi),
-        &data.table.labels,
-    );
+    let training_error = |decoder| {
+        let mut predicted = Vec::with_capacity(data.table.frames);
+        for r in &data.table.recordings {
+            let (u, p) = objective.potentials(&f.weights, r.clone());
+            predicted.extend(decode_potentials(&u, &p, decoder));
+        }
+        error_rate(&predicted, &data.table.labels)
+    };
+    let training_error_rate = training_error(Decoder::Viterbi);
+    let training_filter_error_rate = training_error(Decoder::Filter);
     let model = data.model(
         f.weights.clone(),
         TrainingInfo {
@@ -120,18 +141,23 @@ pub fn run(args: Args) -> Result<()> {
             evaluations: f.evaluations,
             objective: f.objective,
             seconds: f.seconds,
-            data_sha256: vec![data.sha256.clone()],
+            data_sha256: data.sha256.clone(),
             frames: data.table.frames,
             sequence_length: args.sequence_length,
             note: format!(
-                "seeker train --reg {} --feature-set {}",
+                "seeker train --objective {likelihood} --reg {} --feature-set {} on {} recording(s)",
                 regularizer.name(),
-                data.space.layout.name()
+                data.space.layout.name(),
+                data.table.recordings.len()
             ),
+            likelihood: likelihood.name().to_string(),
         },
     );
     file::save(&model, &args.out)?;
     let report = Report {
+        objective_kind: likelihood.name(),
+        recordings: data.table.recordings.len(),
+        frames: data.table.frames,
         regularizer: regularizer.name(),
         lambda: regularizer.lambda(),
         lambda_max: top,
@@ -146,13 +172,15 @@ pub fn run(args: Args) -> Result<()> {
         total_features: data.space.num_features(),
         observation_functions: model.plan().len(),
         training_error_rate,
+        training_filter_error_rate,
     };
     if args.json {
         return super::print_json(&report);
     }
     println!(
-        "wrote {}: {} λ = {} by {} in {} iterations ({} evaluations, {:.2} s, stopped by {:?})",
+        "wrote {}: {} likelihood, {} λ = {} by {} in {} iterations ({} evaluations, {:.2} s, stopped by {:?})",
         args.out.display(),
+        report.objective_kind,
         report.regularizer,
         report.lambda,
         report.optimizer,
@@ -162,13 +190,14 @@ pub fn run(args: Args) -> Result<()> {
         report.stop
     );
     println!(
-        "objective {:.4} (−log-likelihood {:.4}); {} of {} features active, {} observation functions to compute; training error {:.2} %",
+        "objective {:.4} (−log-likelihood {:.4}); {} of {} features active, {} observation functions to compute; training error {:.2} % (Viterbi), {:.2} % (filter)",
         report.objective,
         report.nll,
         report.active_features,
         report.total_features,
         report.observation_functions,
-        100.0 * report.training_error_rate
+        100.0 * report.training_error_rate,
+        100.0 * report.training_filter_error_rate
     );
     Ok(())
 }

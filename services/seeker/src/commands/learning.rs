@@ -1,0 +1,42 @@
+//! `seeker learning-curve`: live and offline test error against minutes of training game, for
+//! both likelihoods on both sources.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use seeker_experiments::learning::{CurveOptions, learning_curve, markdown};
+
+use super::reproduce::Bars;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Directory for learning-curve.{json,md,png,svg} and the points' models.
+    #[arg(long)]
+    out: PathBuf,
+    /// The smoke test: one-minute games at 1 and 2 minutes, short paths.
+    #[arg(long)]
+    quick: bool,
+    /// Minutes of training game at each point, e.g. `--minutes 10,30` (default 10,30,60,180).
+    #[arg(long, value_delimiter = ',')]
+    minutes: Option<Vec<u64>>,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let mut opts = if args.quick {
+        CurveOptions::quick()
+    } else {
+        CurveOptions::full()
+    };
+    if let Some(m) = args.minutes {
+        if m.is_empty() || m.contains(&0) {
+            anyhow::bail!("--minutes takes whole minutes ≥ 1, found {m:?}");
+        }
+        opts.minutes = m;
+    }
+    let mut bars = Bars::default();
+    let curve = learning_curve(&opts, &args.out, &mut bars)?;
+    bars.finish();
+    print!("{}", markdown(&curve));
+    Ok(())
+}

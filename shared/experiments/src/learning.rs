@@ -1,0 +1,324 @@
+//! The learning curve: live and offline test error against the minutes of training game, for
+//! both likelihoods (joint, filter) on both sources (sim, vision). Every point is an ℓ1 path
+//! with λ* chosen on hold-out data by the decoder its likelihood trains for, and tested on
+//! games no training saw.
+//!
+//! The training games are nested: the 30-minute set is the 10-minute set and two more games,
+//! so the curve measures data and not a reshuffle of it.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+
+use seeker_crf::path::PathOptions;
+use seeker_crf::{CrfModel, Decoder, Likelihood, decode, error_rate, file};
+use seeker_features::Layout;
+use seeker_frames::TrackFrame;
+use seeker_stages::{SourceConfig, SourceKind, dataset};
+
+use crate::training::{Holdout, Setup, TrainingSet, default_selection, select_on_path};
+use crate::{Progress, with_ext};
+
+/// Seconds per game.
+pub const GAME_SECONDS: u64 = 600;
+const FPS: u64 = 60;
+
+/// The curve's settings.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CurveOptions {
+    /// Minutes of training game at each point (multiples of the game length).
+    pub minutes: Vec<u64>,
+    pub sources: Vec<SourceKind>,
+    pub likelihoods: Vec<Likelihood>,
+    /// Seconds per game (the paper's datasets are 600).
+    pub game_seconds: u64,
+    /// Games of hold-out data and of test data.
+    pub holdout_games: usize,
+    pub test_games: usize,
+    /// The path: λₖ₊₁ = ratio · λₖ, at most `steps`, stopping `patience` steps after the best.
+    pub ratio: f64,
+    pub steps: usize,
+    pub patience: usize,
+    /// A fit along the path stops when the objective falls by less than this fraction over
+    /// 10 iterations (looser than a single fit's 1e-5: 18 games per fit are the cost).
+    pub relative_decrease: f64,
+    pub sequence_length: usize,
+    /// The fixed lag reported beside the filter (frames).
+    pub lag: usize,
+}
+
+impl CurveOptions {
+    /// The committed curve: 10, 30, 60 and 180 minutes.
+    pub fn full() -> Self {
+        Self {
+            minutes: vec![10, 30, 60, 180],
+            sources: vec![SourceKind::Sim, SourceKind::Vision],
+            likelihoods: Likelihood::ALL.to_vec(),
+            game_seconds: GAME_SECONDS,
+            holdout_games: 1,
+            test_games: 3,
+            ratio: 0.7,
+            steps: 40,
+            patience: 4,
+            relative_decrease: 1e-4,
+            sequence_length: 1000,
+            lag: 30,
+        }
+    }
+
+    /// The smoke test: one-minute games, a short path.
+    pub fn quick() -> Self {
+        Self {
+            minutes: vec![1, 2],
+            game_seconds: 60,
+            test_games: 1,
+            steps: 12,
+            patience: 3,
+            ..Self::full()
+        }
+    }
+}
+
+/// The seeds: training games count up from these, hold-out and test games are their own.
+fn seeds(kind: SourceKind) -> (u64, u64, u64) {
+    match kind {
+        SourceKind::Sim => (110_000, 120_000, 900_103),
+        SourceKind::Vision => (210_000, 220_000, 900_203),
+    }
+}
+
+/// One point of the curve.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Point {
+    pub source: String,
+    pub likelihood: Likelihood,
+    pub minutes: f64,
+    pub games: usize,
+    pub frames: usize,
+    pub select_by: String,
+    pub lambda: f64,
+    pub path_steps: usize,
+    pub active_features: usize,
+    pub observation_functions: usize,
+    pub holdout_error: f64,
+    /// Test error of the causal filter: what the live classifier says.
+    pub live: f64,
+    /// At the fixed lag.
+    pub lagged: f64,
+    /// Viterbi over each test game.
+    pub offline: f64,
+    /// Wall time of the path, and its objective evaluations.
+    pub seconds: f64,
+    pub evaluations: usize,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Curve {
+    pub options: CurveOptions,
+    pub points: Vec<Point>,
+    pub seconds: f64,
+}
+
+fn games(
+    kind: SourceKind,
+    first_seed: u64,
+    count: usize,
+    opts: &CurveOptions,
+) -> Result<Vec<Vec<TrackFrame>>> {
+    let cfg = SourceConfig::new(kind);
+    (0..count as u64)
+        .map(|k| {
+            let (frames, _) = dataset::generate(&cfg, first_seed + k, opts.game_seconds * FPS)
+                .context("dataset")?;
+            Ok(frames)
+        })
+        .collect()
+}
+
+/// A stand-in for a file's hash: the games are made in memory from their seeds.
+fn game_ids(kind: SourceKind, first_seed: u64, count: usize, seconds: u64) -> Vec<String> {
+    (0..count as u64)
+        .map(|k| format!("{} seed {} {} s", kind.name(), first_seed + k, seconds))
+        .collect()
+}
+
+fn test_errors(model: &CrfModel, tests: &[Vec<TrackFrame>], lag: usize) -> Result<[f64; 3]> {
+    let mut out = [0.0; 3];
+    let frames: usize = tests.iter().map(Vec::len).sum();
+    for (k, decoder) in [Decoder::Filter, Decoder::Lag(lag), Decoder::Viterbi]
+        .into_iter()
+        .enumerate()
+    {
+        let mut wrong = 0.0;
+        for game in tests {
+            let truth: Vec<u8> = game.iter().map(|f| f.header.truth_seeker).collect();
+            wrong += error_rate(&decode(model, game, decoder)?, &truth) * game.len() as f64;
+        }
+        out[k] = wrong / frames as f64;
+    }
+    Ok(out)
+}
+
+/// Runs the curve, writing `<out>/learning-curve.{json,md,png,svg}` and each point's model
+/// under `<out>/learning-curve-models/`.
+pub fn learning_curve(
+    opts: &CurveOptions,
+    out: &Path,
+    progress: &mut dyn Progress,
+) -> Result<Curve> {
+    let began = Instant::now();
+    let models = out.join("learning-curve-models");
+    std::fs::create_dir_all(&models)
+        .with_context(|| format!("cannot create {}", models.display()))?;
+    let game_minutes = opts.game_seconds as f64 / 60.0;
+    let mut points = Vec::new();
+    for &kind in &opts.sources {
+        let (train_seed, holdout_seed, test_seed) = seeds(kind);
+        let most = opts
+            .minutes
+            .iter()
+            .map(|&m| (m as f64 / game_minutes).round().max(1.0) as usize)
+            .max()
+            .unwrap_or(1);
+        progress.phase(&format!("{}: games", kind.name()), 3);
+        let train_games = games(kind, train_seed, most, opts)?;
+        progress.step("training games");
+        let holdout_games = games(kind, holdout_seed, opts.holdout_games, opts)?;
+        progress.step("hold-out games");
+        let test_games = games(kind, test_seed, opts.test_games, opts)?;
+        progress.step("test games");
+        for &minutes in &opts.minutes {
+            let count = (minutes as f64 / game_minutes).round().max(1.0) as usize;
+            let ids = game_ids(kind, train_seed, count, opts.game_seconds);
+            let train = TrainingSet::new(Layout::Full, &train_games[..count], &ids, ids.clone())?;
+            let holdout_ids = game_ids(kind, holdout_seed, opts.holdout_games, opts.game_seconds);
+            let holdout = Holdout::new(&train, &holdout_games, &holdout_ids, holdout_ids.clone())?;
+            for &likelihood in &opts.likelihoods {
+                let mut path = PathOptions::new(train.table.frames);
+                path.max_steps = opts.steps;
+                path.ratio = opts.ratio;
+                path.patience = Some(opts.patience);
+                path.termination.relative_decrease = opts.relative_decrease;
+                let setup = Setup {
+                    likelihood,
+                    select_by: default_selection(likelihood),
+                    sequence_length: opts.sequence_length,
+                    path,
+                };
+                progress.phase(
+                    &format!("{} · {minutes} min · {likelihood}", kind.name()),
+                    opts.steps as u64,
+                );
+                let selected =
+                    select_on_path(&train, &holdout, &setup, "learning curve", &mut |s| {
+                        progress.step(&format!(
+                            "λ {:.3} · {} active · hold-out {:.2} %",
+                            s.lambda,
+                            s.active,
+                            100.0 * s.holdout_error
+                        ));
+                    });
+                let [live, lagged, offline] = test_errors(&selected.model, &test_games, opts.lag)?;
+                let best = selected.best();
+                file::save(
+                    &selected.model,
+                    &models.join(format!("{}-{minutes}min-{likelihood}.model", kind.name())),
+                )?;
+                points.push(Point {
+                    source: kind.name().to_string(),
+                    likelihood,
+                    minutes: minutes as f64,
+                    games: count,
+                    frames: train.table.frames,
+                    select_by: setup.select_by.name(),
+                    lambda: best.lambda,
+                    path_steps: selected.path.steps.len(),
+                    active_features: best.active,
+                    observation_functions: selected.model.used_observations().len(),
+                    holdout_error: best.holdout_error,
+                    live,
+                    lagged,
+                    offline,
+                    seconds: selected.path.seconds,
+                    evaluations: selected.path.steps.iter().map(|s| s.evaluations).sum(),
+                });
+            }
+        }
+    }
+    let curve = Curve {
+        options: opts.clone(),
+        points,
+        seconds: began.elapsed().as_secs_f64(),
+    };
+    write(&curve, out)?;
+    Ok(curve)
+}
+
+fn write(curve: &Curve, out: &Path) -> Result<()> {
+    let stem: PathBuf = out.join("learning-curve");
+    std::fs::write(
+        with_ext(&stem, "json"),
+        serde_json::to_string_pretty(curve)?,
+    )?;
+    std::fs::write(with_ext(&stem, "md"), markdown(curve))?;
+    crate::figures::learning_curve(&stem, curve)?;
+    Ok(())
+}
+
+/// The curve as a markdown table, one row per point.
+pub fn markdown(curve: &Curve) -> String {
+    let o = &curve.options;
+    let mut s = format!(
+        "# Learning curve\n\nTest error (% of frames) against minutes of training game. Each row is an ℓ1 path \
+         (λₖ₊₁ = {} λₖ, stopped {} steps after the best, each fit to a relative decrease of {:e}) with λ* chosen on {} hold-out game(s) by the decoder \
+         the likelihood trains for; the test set is {} game(s) of {} s no training saw. \
+         *Live* is the causal filter, what the live classifier says; *lag {}* answers {} frames late; \
+         *offline* is Viterbi over each whole game. Made by `seeker learning-curve --out results` in {:.0} s.\n\n",
+        o.ratio,
+        o.patience,
+        o.relative_decrease,
+        o.holdout_games,
+        o.test_games,
+        o.game_seconds,
+        o.lag,
+        o.lag,
+        curve.seconds
+    );
+    s.push_str(&format!(
+        "| source | likelihood | minutes | frames | λ* | features | functions | live | lag {} | offline | path s |\n",
+        o.lag
+    ));
+    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    let mut by_source: BTreeMap<&str, Vec<&Point>> = BTreeMap::new();
+    for p in &curve.points {
+        by_source.entry(&p.source).or_default().push(p);
+    }
+    for points in by_source.values() {
+        let mut points = points.clone();
+        points.sort_by(|a, b| {
+            (a.likelihood.name(), a.minutes)
+                .partial_cmp(&(b.likelihood.name(), b.minutes))
+                .expect("finite minutes")
+        });
+        for p in points {
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {:.2} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0} |\n",
+                p.source,
+                p.likelihood,
+                p.minutes,
+                p.frames,
+                p.lambda,
+                p.active_features,
+                p.observation_functions,
+                100.0 * p.live,
+                100.0 * p.lagged,
+                100.0 * p.offline,
+                p.seconds
+            ));
+        }
+    }
+    s
+}

@@ -1,0 +1,310 @@
+//! Training on labelled recordings: the training set (one or many recordings), the hold-out
+//! check, and the ℓ1 path with hold-out selection. `seeker train`, `seeker path`, `seeker
+//! reproduce` and the learning curve all go through here.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+
+use seeker_crf::path::{L2Step, PathOptions, PathStep, l1_path, l2_grid};
+use seeker_crf::{
+    CrfModel, Decoder, Likelihood, Objective, Regularizer, TrainingInfo, decode_potentials,
+    error_rate, file,
+};
+use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
+use seeker_frames::TrackFrame;
+use seeker_record::Recording;
+
+/// The TrackFrames of a recording; an error if it holds none.
+pub fn load_frames(path: &Path) -> Result<Vec<TrackFrame>> {
+    let frames = Recording::open(path)?.frames::<TrackFrame>()?;
+    if frames.is_empty() {
+        bail!("{}: the recording holds no TrackFrames", path.display());
+    }
+    Ok(frames)
+}
+
+/// The observation table of several recordings, in order: a sequence never crosses from one
+/// recording into the next.
+fn table_of(
+    space: &FeatureSpace,
+    recordings: &[Vec<TrackFrame>],
+    names: &[String],
+) -> Result<ObservationTable> {
+    let mut table: Option<ObservationTable> = None;
+    for (frames, name) in recordings.iter().zip(names) {
+        let t = ObservationTable::new(space, frames).with_context(|| name.clone())?;
+        match &mut table {
+            None => table = Some(t),
+            Some(all) => all.append(t),
+        }
+    }
+    table.context("no recordings given")
+}
+
+/// Labelled recordings ready for the objective: the standardization is the training data's.
+pub struct TrainingSet {
+    pub space: FeatureSpace,
+    pub table: ObservationTable,
+    pub standardization: Standardization,
+    /// SHA-256 of each recording's file (or of its frames, for recordings made in memory).
+    pub sha256: Vec<String>,
+}
+
+impl TrainingSet {
+    /// From recordings in memory, each named for errors and identified by `sha256`.
+    pub fn new(
+        layout: Layout,
+        recordings: &[Vec<TrackFrame>],
+        names: &[String],
+        sha256: Vec<String>,
+    ) -> Result<Self> {
+        let space = FeatureSpace::new(layout);
+        let table = table_of(&space, recordings, names)?;
+        let standardization = Standardization::from_table(&space, &table);
+        Ok(Self {
+            space,
+            table,
+            standardization,
+            sha256,
+        })
+    }
+
+    /// From recording files.
+    pub fn load(paths: &[PathBuf], layout: Layout) -> Result<Self> {
+        let (recordings, names, sha256) = read_all(paths)?;
+        Self::new(layout, &recordings, &names, sha256)
+    }
+
+    pub fn objective(&self, sequence_length: usize, likelihood: Likelihood) -> Objective<'_> {
+        Objective::new(
+            &self.space,
+            &self.table,
+            &self.standardization,
+            sequence_length,
+        )
+        .with_likelihood(likelihood)
+    }
+
+    /// Features whose observation function varies on the training data.
+    pub fn live(&self) -> Vec<bool> {
+        self.standardization.live_features(&self.space)
+    }
+
+    pub fn model(&self, weights: Vec<f64>, training: TrainingInfo) -> CrfModel {
+        CrfModel {
+            layout: self.space.layout,
+            catalog_fingerprint: self.space.fingerprint(),
+            standardization: self.standardization.clone(),
+            weights,
+            training,
+        }
+    }
+}
+
+fn read_all(paths: &[PathBuf]) -> Result<(Vec<Vec<TrackFrame>>, Vec<String>, Vec<String>)> {
+    if paths.is_empty() {
+        bail!("no recordings given");
+    }
+    let mut recordings = Vec::new();
+    let mut names = Vec::new();
+    let mut sha256 = Vec::new();
+    for p in paths {
+        recordings.push(load_frames(p)?);
+        names.push(p.display().to_string());
+        sha256.push(file::sha256_file(p).with_context(|| format!("cannot read {}", p.display()))?);
+    }
+    Ok((recordings, names, sha256))
+}
+
+/// Held-out recordings, standardized as the training data and decoded one whole recording at
+/// a time, as the live classifier sees them.
+pub struct Holdout {
+    table: ObservationTable,
+    pub sha256: Vec<String>,
+}
+
+impl Holdout {
+    pub fn new(
+        train: &TrainingSet,
+        recordings: &[Vec<TrackFrame>],
+        names: &[String],
+        sha256: Vec<String>,
+    ) -> Result<Self> {
+        Ok(Self {
+            table: table_of(&train.space, recordings, names)?,
+            sha256,
+        })
+    }
+
+    pub fn load(train: &TrainingSet, paths: &[PathBuf]) -> Result<Self> {
+        let (recordings, names, sha256) = read_all(paths)?;
+        Self::new(train, &recordings, &names, sha256)
+    }
+
+    pub fn frames(&self) -> usize {
+        self.table.frames
+    }
+
+    /// The share of frames `decoder` labels wrong under weights `w`.
+    pub fn error(&self, train: &TrainingSet, w: &[f64], decoder: Decoder) -> f64 {
+        let whole = Objective::new(
+            &train.space,
+            &self.table,
+            &train.standardization,
+            self.table.frames,
+        );
+        let mut predicted = Vec::with_capacity(self.table.frames);
+        for r in &self.table.recordings {
+            let (u, p) = whole.potentials(w, r.clone());
+            predicted.extend(decode_potentials(&u, &p, decoder));
+        }
+        error_rate(&predicted, &self.table.labels)
+    }
+}
+
+/// The decoder λ* is chosen by when none is named: the one the likelihood trains for.
+pub fn default_selection(likelihood: Likelihood) -> Decoder {
+    match likelihood {
+        Likelihood::Joint => Decoder::Viterbi,
+        Likelihood::Filter => Decoder::Filter,
+    }
+}
+
+/// How to train along the path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Setup {
+    pub likelihood: Likelihood,
+    /// The decoder whose hold-out error picks λ*.
+    #[serde(with = "decoder_name")]
+    pub select_by: Decoder,
+    pub sequence_length: usize,
+    pub path: PathOptions,
+}
+
+mod decoder_name {
+    use seeker_crf::Decoder;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(d: &Decoder, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&d.name())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Decoder, D::Error> {
+        String::deserialize(d)?
+            .parse()
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+/// A walked path and its λ* model.
+pub struct Selected {
+    pub path: seeker_crf::path::Path,
+    pub model: CrfModel,
+}
+
+impl Selected {
+    pub fn best(&self) -> &PathStep {
+        &self.path.steps[self.path.best]
+    }
+}
+
+/// Walks the ℓ1 path on `train`, scores every step on `holdout` by `setup.select_by`, and
+/// returns the path and the λ* model. `note` goes into the model's training record.
+pub fn select_on_path(
+    train: &TrainingSet,
+    holdout: &Holdout,
+    setup: &Setup,
+    note: &str,
+    progress: &mut dyn FnMut(&PathStep),
+) -> Selected {
+    let objective = train.objective(setup.sequence_length, setup.likelihood);
+    let holdout_error = |w: &[f64]| holdout.error(train, w, setup.select_by);
+    let path = l1_path(
+        &objective,
+        &holdout_error,
+        &train.live(),
+        &setup.path,
+        progress,
+    );
+    let best = &path.steps[path.best];
+    let model = train.model(
+        best.dense_weights(train.space.num_features()),
+        TrainingInfo {
+            regularizer: "l1".to_string(),
+            lambda: best.lambda,
+            optimizer: setup.path.optimizer.name().to_string(),
+            iterations: best.iterations,
+            evaluations: best.evaluations,
+            objective: best.objective,
+            seconds: best.seconds,
+            data_sha256: train
+                .sha256
+                .iter()
+                .chain(&holdout.sha256)
+                .cloned()
+                .collect(),
+            frames: train.table.frames,
+            sequence_length: setup.sequence_length,
+            note: format!(
+                "{note}: ℓ1 path step {} of {} (λ*, by {} hold-out error)",
+                best.step,
+                path.steps.len(),
+                setup.select_by.name()
+            ),
+            likelihood: setup.likelihood.name().to_string(),
+        },
+    );
+    Selected { path, model }
+}
+
+/// ℓ2 over `grid`, warm-started, moving the `free` features, the best on `holdout` by
+/// `setup.select_by`: the steps, the best's index and its model.
+pub fn l2_on_grid(
+    train: &TrainingSet,
+    holdout: &Holdout,
+    setup: &Setup,
+    grid: &[f64],
+    free: &[bool],
+    note: &str,
+    progress: &mut dyn FnMut(&L2Step),
+) -> (Vec<L2Step>, usize, CrfModel) {
+    let objective = train.objective(setup.sequence_length, setup.likelihood);
+    let holdout_error = |w: &[f64]| holdout.error(train, w, setup.select_by);
+    let (steps, best, weights) = l2_grid(
+        &objective,
+        &holdout_error,
+        free,
+        grid,
+        &setup.path.termination,
+        progress,
+    );
+    let b = &steps[best];
+    let model = train.model(
+        weights,
+        TrainingInfo {
+            regularizer: Regularizer::L2 { lambda: b.lambda }.name().to_string(),
+            lambda: b.lambda,
+            optimizer: "lbfgs".to_string(),
+            iterations: b.iterations,
+            evaluations: b.evaluations,
+            objective: b.objective,
+            seconds: b.seconds,
+            data_sha256: train
+                .sha256
+                .iter()
+                .chain(&holdout.sha256)
+                .cloned()
+                .collect(),
+            frames: train.table.frames,
+            sequence_length: setup.sequence_length,
+            note: format!(
+                "{note}: ℓ2 grid point {best} (by {} hold-out error)",
+                setup.select_by.name()
+            ),
+            likelihood: setup.likelihood.name().to_string(),
+        },
+    );
+    (steps, best, model)
+}
