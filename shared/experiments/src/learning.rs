@@ -19,7 +19,7 @@ use seeker_features::Layout;
 use seeker_frames::TrackFrame;
 use seeker_stages::{SourceConfig, SourceKind, dataset};
 
-use crate::training::{Holdout, Setup, TrainingSet, default_selection, select_on_path};
+use crate::training::{Holdout, Recordings, Setup, TrainingSet, default_selection, select_on_path};
 use crate::{Progress, with_ext};
 
 /// Seconds per game.
@@ -122,27 +122,37 @@ pub struct Curve {
     pub seconds: f64,
 }
 
+/// `count` games from `first_seed` on, made in memory; each is identified by its seed.
 fn games(
     kind: SourceKind,
     first_seed: u64,
     count: usize,
     opts: &CurveOptions,
-) -> Result<Vec<Vec<TrackFrame>>> {
+) -> Result<Recordings> {
     let cfg = SourceConfig::new(kind);
-    (0..count as u64)
-        .map(|k| {
-            let (frames, _) = dataset::generate(&cfg, first_seed + k, opts.game_seconds * FPS)
-                .context("dataset")?;
-            Ok(frames)
-        })
-        .collect()
+    let mut out = Recordings {
+        frames: Vec::new(),
+        names: Vec::new(),
+        ids: Vec::new(),
+    };
+    for seed in first_seed..first_seed + count as u64 {
+        let (frames, _) =
+            dataset::generate(&cfg, seed, opts.game_seconds * FPS).context("dataset")?;
+        let id = format!("{} seed {seed} {} s", kind.name(), opts.game_seconds);
+        out.frames.push(frames);
+        out.names.push(id.clone());
+        out.ids.push(id);
+    }
+    Ok(out)
 }
 
-/// A stand-in for a file's hash: the games are made in memory from their seeds.
-fn game_ids(kind: SourceKind, first_seed: u64, count: usize, seconds: u64) -> Vec<String> {
-    (0..count as u64)
-        .map(|k| format!("{} seed {} {} s", kind.name(), first_seed + k, seconds))
-        .collect()
+/// The first `count` of `games`.
+fn first(games: &Recordings, count: usize) -> Recordings {
+    Recordings {
+        frames: games.frames[..count].to_vec(),
+        names: games.names[..count].to_vec(),
+        ids: games.ids[..count].to_vec(),
+    }
 }
 
 fn test_errors(model: &CrfModel, tests: &[Vec<TrackFrame>], lag: usize) -> Result<[f64; 3]> {
@@ -192,10 +202,8 @@ pub fn learning_curve(
         progress.step("test games");
         for &minutes in &opts.minutes {
             let count = (minutes as f64 / game_minutes).round().max(1.0) as usize;
-            let ids = game_ids(kind, train_seed, count, opts.game_seconds);
-            let train = TrainingSet::new(Layout::Full, &train_games[..count], &ids, ids.clone())?;
-            let holdout_ids = game_ids(kind, holdout_seed, opts.holdout_games, opts.game_seconds);
-            let holdout = Holdout::new(&train, &holdout_games, &holdout_ids, holdout_ids.clone())?;
+            let train = TrainingSet::new(Layout::Full, &first(&train_games, count))?;
+            let holdout = Holdout::new(&train, &holdout_games)?;
             for &likelihood in &opts.likelihoods {
                 let mut path = PathOptions::new(train.table.frames);
                 path.max_steps = opts.steps;
@@ -221,7 +229,8 @@ pub fn learning_curve(
                             100.0 * s.holdout_error
                         ));
                     });
-                let [live, lagged, offline] = test_errors(&selected.model, &test_games, opts.lag)?;
+                let [live, lagged, offline] =
+                    test_errors(&selected.model, &test_games.frames, opts.lag)?;
                 let best = selected.best();
                 file::save(
                     &selected.model,

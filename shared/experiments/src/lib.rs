@@ -27,7 +27,7 @@ use seeker_frames::TrackFrame;
 use seeker_stages::dataset::{self, DatasetSummary};
 use seeker_stages::{SourceConfig, SourceKind};
 
-use training::{Holdout, Setup, TrainingSet, l2_on_grid, select_on_path};
+use training::{Holdout, Recordings, Setup, TrainingSet, l2_on_grid, select_on_path};
 
 pub use tables::{PAPER_TABLE_I, PAPER_TABLE_II, PAPER_TABLE_III};
 
@@ -257,19 +257,13 @@ fn load_source(
     let test_frames = frames.pop().expect("three splits");
     let holdout_frames = frames.pop().expect("three splits");
     let train_frames = frames.pop().expect("three splits");
-    let label = |split: &str| format!("{} {split}", name(kind));
-    let train = TrainingSet::new(
-        Layout::Full,
-        &[train_frames],
-        &[label("train")],
-        vec![sha[0].clone()],
-    )?;
-    let holdout = Holdout::new(
-        &train,
-        &[holdout_frames],
-        &[label("holdout")],
-        vec![sha[1].clone()],
-    )?;
+    let one = |frames: Vec<TrackFrame>, split: &str, sha: &String| Recordings {
+        frames: vec![frames],
+        names: vec![format!("{} {split}", name(kind))],
+        ids: vec![sha.clone()],
+    };
+    let train = TrainingSet::new(Layout::Full, &one(train_frames, "train", &sha[0]))?;
+    let holdout = Holdout::new(&train, &one(holdout_frames, "holdout", &sha[1]))?;
     Ok(Source {
         kind,
         train,

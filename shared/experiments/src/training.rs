@@ -25,15 +25,41 @@ pub fn load_frames(path: &Path) -> Result<Vec<TrackFrame>> {
     Ok(frames)
 }
 
+/// Labelled recordings: their frames, names for errors, and identities for a model's record
+/// (a file's SHA-256, or the seed of a game made in memory).
+pub struct Recordings {
+    pub frames: Vec<Vec<TrackFrame>>,
+    pub names: Vec<String>,
+    pub ids: Vec<String>,
+}
+
+impl Recordings {
+    /// Reads recording files; the identity of each is its SHA-256.
+    pub fn read(paths: &[PathBuf]) -> Result<Self> {
+        if paths.is_empty() {
+            bail!("no recordings given");
+        }
+        let mut out = Self {
+            frames: Vec::new(),
+            names: Vec::new(),
+            ids: Vec::new(),
+        };
+        for p in paths {
+            out.frames.push(load_frames(p)?);
+            out.names.push(p.display().to_string());
+            out.ids.push(
+                file::sha256_file(p).with_context(|| format!("cannot read {}", p.display()))?,
+            );
+        }
+        Ok(out)
+    }
+}
+
 /// The observation table of several recordings, in order: a sequence never crosses from one
 /// recording into the next.
-fn table_of(
-    space: &FeatureSpace,
-    recordings: &[Vec<TrackFrame>],
-    names: &[String],
-) -> Result<ObservationTable> {
+fn table_of(space: &FeatureSpace, recordings: &Recordings) -> Result<ObservationTable> {
     let mut table: Option<ObservationTable> = None;
-    for (frames, name) in recordings.iter().zip(names) {
+    for (frames, name) in recordings.frames.iter().zip(&recordings.names) {
         let t = ObservationTable::new(space, frames).with_context(|| name.clone())?;
         match &mut table {
             None => table = Some(t),
@@ -53,28 +79,21 @@ pub struct TrainingSet {
 }
 
 impl TrainingSet {
-    /// From recordings in memory, each named for errors and identified by `sha256`.
-    pub fn new(
-        layout: Layout,
-        recordings: &[Vec<TrackFrame>],
-        names: &[String],
-        sha256: Vec<String>,
-    ) -> Result<Self> {
+    pub fn new(layout: Layout, recordings: &Recordings) -> Result<Self> {
         let space = FeatureSpace::new(layout);
-        let table = table_of(&space, recordings, names)?;
+        let table = table_of(&space, recordings)?;
         let standardization = Standardization::from_table(&space, &table);
         Ok(Self {
             space,
             table,
             standardization,
-            sha256,
+            sha256: recordings.ids.clone(),
         })
     }
 
     /// From recording files.
     pub fn load(paths: &[PathBuf], layout: Layout) -> Result<Self> {
-        let (recordings, names, sha256) = read_all(paths)?;
-        Self::new(layout, &recordings, &names, sha256)
+        Self::new(layout, &Recordings::read(paths)?)
     }
 
     pub fn objective(&self, sequence_length: usize, likelihood: Likelihood) -> Objective<'_> {
@@ -103,21 +122,6 @@ impl TrainingSet {
     }
 }
 
-fn read_all(paths: &[PathBuf]) -> Result<(Vec<Vec<TrackFrame>>, Vec<String>, Vec<String>)> {
-    if paths.is_empty() {
-        bail!("no recordings given");
-    }
-    let mut recordings = Vec::new();
-    let mut names = Vec::new();
-    let mut sha256 = Vec::new();
-    for p in paths {
-        recordings.push(load_frames(p)?);
-        names.push(p.display().to_string());
-        sha256.push(file::sha256_file(p).with_context(|| format!("cannot read {}", p.display()))?);
-    }
-    Ok((recordings, names, sha256))
-}
-
 /// Held-out recordings, standardized as the training data and decoded one whole recording at
 /// a time, as the live classifier sees them.
 pub struct Holdout {
@@ -126,21 +130,15 @@ pub struct Holdout {
 }
 
 impl Holdout {
-    pub fn new(
-        train: &TrainingSet,
-        recordings: &[Vec<TrackFrame>],
-        names: &[String],
-        sha256: Vec<String>,
-    ) -> Result<Self> {
+    pub fn new(train: &TrainingSet, recordings: &Recordings) -> Result<Self> {
         Ok(Self {
-            table: table_of(&train.space, recordings, names)?,
-            sha256,
+            table: table_of(&train.space, recordings)?,
+            sha256: recordings.ids.clone(),
         })
     }
 
     pub fn load(train: &TrainingSet, paths: &[PathBuf]) -> Result<Self> {
-        let (recordings, names, sha256) = read_all(paths)?;
-        Self::new(train, &recordings, &names, sha256)
+        Self::new(train, &Recordings::read(paths)?)
     }
 
     pub fn frames(&self) -> usize {

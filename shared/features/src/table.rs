@@ -166,7 +166,7 @@ impl ObservationTable {
         }
         Ok(Self {
             frames: frames.len(),
-            recordings: vec![0..frames.len()],
+            recordings: std::iter::once(0..frames.len()).collect(),
             labels,
             intercept,
             transition,

@@ -87,8 +87,8 @@ pub fn run(command: Command) -> Result<()> {
         shown.l1_norm
     );
     println!(
-        "trained: {} λ = {} by {} in {} iterations, {} frames; {}",
-        t.regularizer, t.lambda, t.optimizer, t.iterations, t.frames, t.note
+        "trained: {} likelihood, {} λ = {} by {} in {} iterations, {} frames; {}",
+        t.likelihood, t.regularizer, t.lambda, t.optimizer, t.iterations, t.frames, t.note
     );
     println!(
         "observation functions computed ({}): {}",
