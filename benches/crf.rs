@@ -1,6 +1,7 @@
-//! The CRF's costs, per the issues' aims: one objective-and-gradient evaluation on 36,000
-//! frames with the full feature set; the observation functions of one frame and one filter
-//! step, with the full feature set and with the committed λ* model's.
+//! The CRF's costs, per the issues' aims: one objective-and-gradient evaluation with the full
+//! feature set, for each likelihood, on one 600 s game (36,000 frames) and on six (216,000: the
+//! cost must stay linear in frames); the observation functions of one frame and one filter
+//! step, with the full feature set and with the committed default model's.
 //!
 //! `cargo bench --bench crf`; results in benches/RESULTS.md.
 
@@ -9,7 +10,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 
 use seeker_crf::inference::Filter;
-use seeker_crf::{CrfModel, Objective, file};
+use seeker_crf::{CrfModel, Likelihood, Objective, file};
 use seeker_features::{
     FeatureExtractor, FeatureSpace, Layout, ObservationPlan, ObservationTable, Standardization,
 };
@@ -17,7 +18,11 @@ use seeker_frames::{FeatureFrame, TrackFrame};
 use seeker_stages::{SourceConfig, SourceKind, dataset};
 
 fn frames(n: u64) -> Vec<TrackFrame> {
-    dataset::generate(&SourceConfig::new(SourceKind::Vision), 201, n)
+    game(201, n)
+}
+
+fn game(seed: u64, n: u64) -> Vec<TrackFrame> {
+    dataset::generate(&SourceConfig::new(SourceKind::Vision), seed, n)
         .expect("valid config")
         .0
 }
@@ -40,15 +45,31 @@ fn full_model(reference: &CrfModel) -> CrfModel {
 
 fn objective(c: &mut Criterion) {
     let space = FeatureSpace::new(Layout::Full);
-    let data = frames(36_000);
-    let table = ObservationTable::new(&space, &data).unwrap();
-    let std = Standardization::from_table(&space, &table);
-    let objective = Objective::new(&space, &table, &std, 1000);
     let w: Vec<f64> = full_model(&default_model()).weights;
     let mut grad = vec![0.0; w.len()];
-    c.bench_function("objective+gradient/36000 frames/full set", |b| {
-        b.iter(|| black_box(objective.value_and_gradient(black_box(&w), &mut grad)))
-    });
+    let mut table: Option<ObservationTable> = None;
+    for games in 1..=6u64 {
+        let t = ObservationTable::new(&space, &game(200 + games, 36_000)).unwrap();
+        match &mut table {
+            None => table = Some(t),
+            Some(all) => all.append(t),
+        }
+        if games != 1 && games != 6 {
+            continue;
+        }
+        let table = table.as_ref().expect("one game at least");
+        let std = Standardization::from_table(&space, table);
+        for likelihood in Likelihood::ALL {
+            let objective = Objective::new(&space, table, &std, 1000).with_likelihood(likelihood);
+            c.bench_function(
+                &format!(
+                    "objective+gradient/{} frames/{likelihood} likelihood/full set",
+                    table.frames
+                ),
+                |b| b.iter(|| black_box(objective.value_and_gradient(black_box(&w), &mut grad))),
+            );
+        }
+    }
 }
 
 fn per_frame(c: &mut Criterion) {

@@ -1,15 +1,24 @@
 #!/usr/bin/env bash
-# Makes models/default.model, the model the live pipeline runs when given none: the ℓ1 path's
-# λ* on the `vision` source (cameras and EKF), 600 s of training and 600 s of hold-out data.
-# Deterministic: the same seeds give the same model on any machine.
+# Makes models/default.model, the model the live pipeline runs when given none: the learning
+# curve's best live point (results/learning-curve.md). The `vision` source (cameras and EKF),
+# trained for the causal filter the live classifier runs (--objective filter) on 180 minutes
+# of game (18 games of 600 s), λ* on the ℓ1 path by the filter's error on a hold-out game.
+# The seeds and path settings are the learning curve's, so this is that point's model.
+# Deterministic: the same seeds give the same model on any machine. About 30 minutes on two
+# cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p seeker
 seeker=target/release/seeker
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-$seeker dataset --source vision --seed 201 --seconds 600 --out "$work/train.mcap"
-$seeker dataset --source vision --seed 202 --seconds 600 --out "$work/holdout.mcap"
-$seeker path --train "$work/train.mcap" --holdout "$work/holdout.mcap" --out "$work/path" --steps 100
+train=()
+for seed in $(seq 210000 210017); do
+  $seeker dataset --source vision --seed "$seed" --seconds 600 --out "$work/train-$seed.mcap" >/dev/null
+  train+=("$work/train-$seed.mcap")
+done
+$seeker dataset --source vision --seed 220000 --seconds 600 --out "$work/holdout.mcap" >/dev/null
+$seeker path --train "${train[@]}" --holdout "$work/holdout.mcap" --objective filter \
+  --ratio 0.7 --steps 40 --patience 4 --relative-decrease 1e-4 --out "$work/path"
 cp "$work/path/best.model" models/default.model
-$seeker model show models/default.model | head -3
+$seeker model show models/default.model | head -2

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use seeker_crf::path::PathOptions;
@@ -180,17 +180,27 @@ pub fn learning_curve(
     progress: &mut dyn Progress,
 ) -> Result<Curve> {
     let began = Instant::now();
+    if let Some(m) = opts
+        .minutes
+        .iter()
+        .find(|&&m| m == 0 || (m * 60) % opts.game_seconds != 0)
+    {
+        bail!(
+            "the learning curve trains on whole {} s games: expected minutes that are a multiple of {}, found {m}",
+            opts.game_seconds,
+            opts.game_seconds as f64 / 60.0
+        );
+    }
     let models = out.join("learning-curve-models");
     std::fs::create_dir_all(&models)
         .with_context(|| format!("cannot create {}", models.display()))?;
-    let game_minutes = opts.game_seconds as f64 / 60.0;
     let mut points = Vec::new();
     for &kind in &opts.sources {
         let (train_seed, holdout_seed, test_seed) = seeds(kind);
         let most = opts
             .minutes
             .iter()
-            .map(|&m| (m as f64 / game_minutes).round().max(1.0) as usize)
+            .map(|&m| (m * 60 / opts.game_seconds) as usize)
             .max()
             .unwrap_or(1);
         progress.phase(&format!("{}: games", kind.name()), 3);
@@ -201,7 +211,7 @@ pub fn learning_curve(
         let test_games = games(kind, test_seed, opts.test_games, opts)?;
         progress.step("test games");
         for &minutes in &opts.minutes {
-            let count = (minutes as f64 / game_minutes).round().max(1.0) as usize;
+            let count = (minutes * 60 / opts.game_seconds) as usize;
             let train = TrainingSet::new(Layout::Full, &first(&train_games, count))?;
             let holdout = Holdout::new(&train, &holdout_games)?;
             for &likelihood in &opts.likelihoods {

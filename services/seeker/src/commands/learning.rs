@@ -17,7 +17,8 @@ pub struct Args {
     /// The smoke test: one-minute games at 1 and 2 minutes, short paths.
     #[arg(long)]
     quick: bool,
-    /// Minutes of training game at each point, e.g. `--minutes 10,30` (default 10,30,60,180).
+    /// Minutes of training game at each point, whole games of 10 minutes (1 with --quick),
+    /// e.g. `--minutes 10,30` (default 10,30,60,180).
     #[arg(long, value_delimiter = ',')]
     minutes: Option<Vec<u64>>,
 }
@@ -29,9 +30,6 @@ pub fn run(args: Args) -> Result<()> {
         CurveOptions::full()
     };
     if let Some(m) = args.minutes {
-        if m.is_empty() || m.contains(&0) {
-            anyhow::bail!("--minutes takes whole minutes ≥ 1, found {m:?}");
-        }
         opts.minutes = m;
     }
     let mut bars = Bars::default();
