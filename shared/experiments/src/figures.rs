@@ -314,6 +314,8 @@ impl Figure for LearningCurve<'_> {
                 .map_err(err)?;
             chart
                 .configure_mesh()
+                .x_labels(5)
+                .x_label_formatter(&|m| format!("{m:.0}"))
                 .x_desc("minutes of training game (log scale)")
                 .y_desc("% of frames wrong")
                 .label_style((FONT, 14))
@@ -350,7 +352,7 @@ impl Figure for LearningCurve<'_> {
                         color.stroke_width(2),
                     ))
                     .map_err(err)?
-                    .label(format!("{likelihood} likelihood: offline (Viterbi)"))
+                    .label(format!("{likelihood} likelihood: offline (Viterbi), dashed"))
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(1))
                     });

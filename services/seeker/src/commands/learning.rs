@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use seeker_experiments::learning::{CurveOptions, learning_curve, markdown};
+use seeker_experiments::learning::{CurveOptions, learning_curve, markdown, redraw};
 
 use super::reproduce::Bars;
 
@@ -17,6 +17,9 @@ pub struct Args {
     /// The smoke test: one-minute games at 1 and 2 minutes, short paths.
     #[arg(long)]
     quick: bool,
+    /// Train nothing: draw the table and figure again from `<out>/learning-curve.json`.
+    #[arg(long, conflicts_with_all = ["quick", "minutes"])]
+    redraw: bool,
     /// Minutes of training game at each point, whole games of 10 minutes (1 with --quick),
     /// e.g. `--minutes 10,30` (default 10,30,60,180).
     #[arg(long, value_delimiter = ',')]
@@ -24,6 +27,10 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
+    if args.redraw {
+        print!("{}", markdown(&redraw(&args.out)?));
+        return Ok(());
+    }
     let mut opts = if args.quick {
         CurveOptions::quick()
     } else {
