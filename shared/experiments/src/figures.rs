@@ -352,7 +352,9 @@ impl Figure for LearningCurve<'_> {
                         color.stroke_width(2),
                     ))
                     .map_err(err)?
-                    .label(format!("{likelihood} likelihood: offline (Viterbi), dashed"))
+                    .label(format!(
+                        "{likelihood} likelihood: offline (Viterbi), dashed"
+                    ))
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(1))
                     });
