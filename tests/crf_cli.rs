@@ -1,6 +1,6 @@
 //! The CRF commands as a user runs them: features, train, path, eval, model show, exports.
 
-use seeker_system::{failed, ok, seeker};
+use seeker_system::{dataset, failed, ok, seeker};
 
 fn json(out: &str) -> serde_json::Value {
     serde_json::from_str(out).unwrap_or_else(|e| panic!("not JSON ({e}):\n{out}"))
@@ -417,20 +417,7 @@ fn eval_breaks_the_errors_down_by_phase_label_and_detection_delay() {
 fn the_filter_objective_trains_on_several_recordings_and_is_recorded_in_the_model() {
     let dir = datasets();
     let d = dir.path();
-    ok(&seeker(
-        d,
-        &[
-            "dataset",
-            "--source",
-            "sim",
-            "--seed",
-            "33",
-            "--seconds",
-            "60",
-            "--out",
-            "more.mcap",
-        ],
-    ));
+    dataset(d, "sim", 33, 60, "more.mcap");
     let mut trained = Vec::new();
     for objective in ["joint", "filter"] {
         let out = format!("{objective}.model");

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use seeker_frames::LabelFrame;
 use seeker_record::Recording;
-use seeker_system::{failed, ok, report, run_files, seeker, supervisor, vision_recording};
+use seeker_system::{dataset, failed, ok, report, run_files, seeker, supervisor, vision_recording};
 
 fn u(v: &serde_json::Value, key: &str) -> u64 {
     v[key]
@@ -204,20 +204,7 @@ fn a_real_ssl_log_replays_through_the_tracker_and_classifier() {
 fn a_filter_trained_model_runs_in_the_live_classifier_and_says_what_the_filter_says() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(&seeker(
-        d,
-        &[
-            "dataset",
-            "--source",
-            "vision",
-            "--seed",
-            "81",
-            "--seconds",
-            "120",
-            "--out",
-            "train.mcap",
-        ],
-    ));
+    dataset(d, "vision", 81, 120, "train.mcap");
     ok(&seeker(
         d,
         &[

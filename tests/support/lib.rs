@@ -86,6 +86,27 @@ pub fn vision_recording(dir: &Path, name: &str, seed: u64, seconds: u32) -> Path
     dir.join(name)
 }
 
+/// A labelled recording of `seconds` of game from `source` ("sim" or "vision"), as
+/// `seeker dataset` writes it, at `dir/name`.
+pub fn dataset(dir: &Path, source: &str, seed: u64, seconds: u32, name: &str) -> PathBuf {
+    let (seed, seconds) = (seed.to_string(), seconds.to_string());
+    ok(&seeker(
+        dir,
+        &[
+            "dataset",
+            "--source",
+            source,
+            "--seed",
+            &seed,
+            "--seconds",
+            &seconds,
+            "--out",
+            name,
+        ],
+    ));
+    dir.join(name)
+}
+
 /// The process's stdout, asserting that it succeeded.
 pub fn ok(out: &Output) -> String {
     assert!(

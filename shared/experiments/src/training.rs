@@ -208,6 +208,23 @@ impl Selected {
     }
 }
 
+/// What a model trained on `train`, selected on `holdout`, records of where it came from.
+fn provenance(train: &TrainingSet, holdout: &Holdout, setup: &Setup, note: String) -> TrainingInfo {
+    TrainingInfo {
+        data_sha256: train
+            .sha256
+            .iter()
+            .chain(&holdout.sha256)
+            .cloned()
+            .collect(),
+        frames: train.table.frames,
+        sequence_length: setup.sequence_length,
+        note,
+        likelihood: setup.likelihood.name().to_string(),
+        ..TrainingInfo::default()
+    }
+}
+
 /// Walks the ℓ1 path on `train`, scores every step on `holdout` by `setup.select_by`, and
 /// returns the path and the λ* model. `note` goes into the model's training record.
 pub fn select_on_path(
@@ -237,21 +254,17 @@ pub fn select_on_path(
             evaluations: best.evaluations,
             objective: best.objective,
             seconds: best.seconds,
-            data_sha256: train
-                .sha256
-                .iter()
-                .chain(&holdout.sha256)
-                .cloned()
-                .collect(),
-            frames: train.table.frames,
-            sequence_length: setup.sequence_length,
-            note: format!(
-                "{note}: ℓ1 path step {} of {} (λ*, by {} hold-out error)",
-                best.step,
-                path.steps.len(),
-                setup.select_by.name()
-            ),
-            likelihood: setup.likelihood.name().to_string(),
+            ..provenance(
+                train,
+                holdout,
+                setup,
+                format!(
+                    "{note}: ℓ1 path step {} of {} (λ*, by {} hold-out error)",
+                    best.step,
+                    path.steps.len(),
+                    setup.select_by.name()
+                ),
+            )
         },
     );
     Selected { path, model }
@@ -289,19 +302,15 @@ pub fn l2_on_grid(
             evaluations: b.evaluations,
             objective: b.objective,
             seconds: b.seconds,
-            data_sha256: train
-                .sha256
-                .iter()
-                .chain(&holdout.sha256)
-                .cloned()
-                .collect(),
-            frames: train.table.frames,
-            sequence_length: setup.sequence_length,
-            note: format!(
-                "{note}: ℓ2 grid point {best} (by {} hold-out error)",
-                setup.select_by.name()
-            ),
-            likelihood: setup.likelihood.name().to_string(),
+            ..provenance(
+                train,
+                holdout,
+                setup,
+                format!(
+                    "{note}: ℓ2 grid point {best} (by {} hold-out error)",
+                    setup.select_by.name()
+                ),
+            )
         },
     );
     (steps, best, model)
