@@ -145,20 +145,23 @@ impl Holdout {
         self.table.frames
     }
 
-    /// The share of frames `decoder` labels wrong under weights `w`.
-    pub fn error(&self, train: &TrainingSet, w: &[f64], decoder: Decoder) -> f64 {
+    /// The share of frames a decoder labels wrong under weights w, as a function of both:
+    /// the table's columns are laid out once, for every step of a path.
+    pub fn errors<'a>(&'a self, train: &'a TrainingSet) -> impl Fn(&[f64], Decoder) -> f64 + 'a {
         let whole = Objective::new(
             &train.space,
             &self.table,
             &train.standardization,
             self.table.frames,
         );
-        let mut predicted = Vec::with_capacity(self.table.frames);
-        for r in &self.table.recordings {
-            let (u, p) = whole.potentials(w, r.clone());
-            predicted.extend(decode_potentials(&u, &p, decoder));
+        move |w, decoder| {
+            let mut predicted = Vec::with_capacity(self.table.frames);
+            for r in &self.table.recordings {
+                let (u, p) = whole.potentials(w, r.clone());
+                predicted.extend(decode_potentials(&u, &p, decoder));
+            }
+            error_rate(&predicted, &self.table.labels)
         }
-        error_rate(&predicted, &self.table.labels)
     }
 }
 
@@ -235,7 +238,8 @@ pub fn select_on_path(
     progress: &mut dyn FnMut(&PathStep),
 ) -> Selected {
     let objective = train.objective(setup.sequence_length, setup.likelihood);
-    let holdout_error = |w: &[f64]| holdout.error(train, w, setup.select_by);
+    let error = holdout.errors(train);
+    let holdout_error = |w: &[f64]| error(w, setup.select_by);
     let path = l1_path(
         &objective,
         &holdout_error,
@@ -282,7 +286,8 @@ pub fn l2_on_grid(
     progress: &mut dyn FnMut(&L2Step),
 ) -> (Vec<L2Step>, usize, CrfModel) {
     let objective = train.objective(setup.sequence_length, setup.likelihood);
-    let holdout_error = |w: &[f64]| holdout.error(train, w, setup.select_by);
+    let error = holdout.errors(train);
+    let holdout_error = |w: &[f64]| error(w, setup.select_by);
     let (steps, best, weights) = l2_grid(
         &objective,
         &holdout_error,
