@@ -4,7 +4,7 @@
 //!   fixed-lag smoother, on potentials.
 //! - [`model`]: a trained model and the per-frame [`model::Scorer`] (plan values → potentials)
 //!   that the live classifier and the offline decoders share.
-//! - [`objective`]: −log-likelihood and gradient over a training table.
+//! - [`objective`]: −log-likelihood (joint or the filter's) and gradient over a training table.
 
 // Label maths over 3 × 3 arrays reads clearest with explicit indices.
 #![allow(clippy::needless_range_loop)]

@@ -1,11 +1,13 @@
 //! The training objective: the negative conditional log-likelihood −Σ log P(Y | X; w) (the
 //! negation of equation 3, summed over sequences) and its gradient (equation 4), evaluated in
-//! batch over an [`ObservationTable`].
+//! batch over an [`ObservationTable`]; or, with [`Likelihood::Filter`], the causal filter's
+//! −Σₜ log P(yₜ | x₁..ₜ; w) (see [`crate::inference::FilterLikelihood`]). Either way the
+//! likelihood yields a gradient per potential, and the rest below is shared.
 //!
 //! Per evaluation the weights become raw-value tables (w/σ per column, and for each threshold
 //! family the sum of the weights that fire in each bucket), so one frame's potentials cost a
 //! small dense product plus one lookup per family; the gradient of a threshold family is a
-//! histogram of the marginal residuals by bucket, summed over the buckets where each
+//! histogram of those per-potential gradients (residuals) by bucket, summed over the buckets where each
 //! threshold fires. Sequences are evaluated in parallel.
 
 use std::ops::Range;
