@@ -93,10 +93,11 @@ fn per_frame(c: &mut Criterion) {
                 plan.len()
             ),
             |b| {
+                let mut timed = FeatureExtractor::new(plan.clone());
                 b.iter(|| {
                     k = (k + 1) % data.len();
-                    let prev = if k == 0 { None } else { Some(&data[k - 1]) };
-                    plan.evaluate(black_box(&data[k]), prev, &mut out.values[..plan.len()]);
+                    // A lap restarts the history (time goes back), as a new recording would.
+                    timed.compute(black_box(&data[k]), &mut out.values);
                 })
             },
         );

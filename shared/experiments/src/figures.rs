@@ -56,6 +56,10 @@ fn family_color(f: Family) -> RGBColor {
         Family::VelocityCorrelation => RGBColor(214, 39, 40),
         Family::VelocityThreshold => RGBColor(148, 103, 189),
         Family::DistanceThreshold => RGBColor(140, 86, 75),
+        Family::EkfVelocity => RGBColor(227, 119, 194),
+        Family::Smoothed => RGBColor(188, 189, 34),
+        Family::SmoothedThreshold => RGBColor(23, 190, 207),
+        Family::Events => RGBColor(255, 187, 120),
     }
 }
 

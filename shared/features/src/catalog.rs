@@ -32,6 +32,17 @@ pub fn distance_threshold_mm(index: usize) -> f64 {
     200.0 + 50.0 * index as f64
 }
 
+/// Windows of the extended catalog's smoothed quantities, frames (at 60 Hz: 1/12 s to 1 s).
+pub const WINDOWS: [usize; 4] = [5, 15, 30, 60];
+/// The window whose mean speed gets the paper's speed thresholds (index into [`WINDOWS`]).
+pub const SMOOTHED_WINDOW: u8 = 2;
+/// Two robots this close have met (a tag happens at 240 mm; tracking noise is tens of mm).
+pub const CLOSE_APPROACH_MM: f64 = 300.0;
+/// A robot whose EKF speed is below this is still, mm/s.
+pub const STILL_MM_S: f64 = 50.0;
+/// Frame counters (since a close approach, still for) stop here: 10 s at 60 Hz.
+pub const MAX_COUNT_FRAMES: u32 = 600;
+
 /// The unordered robot pairs, in the order distances and correlations use.
 pub const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
 
@@ -47,6 +58,14 @@ pub enum Family {
     VelocityCorrelation,
     VelocityThreshold,
     DistanceThreshold,
+    /// Extended catalog: the EKF's velocity in place of differencing.
+    EkfVelocity,
+    /// Extended catalog: speeds and displacements over windows.
+    Smoothed,
+    /// Extended catalog: the speed thresholds on the EKF's and the windowed speed.
+    SmoothedThreshold,
+    /// Extended catalog: frames since a pair met, who walked away, frames still.
+    Events,
 }
 
 impl Family {
@@ -61,8 +80,28 @@ impl Family {
         Family::DistanceThreshold,
     ];
 
+    /// The paper's families, then the extended catalog's.
+    pub const EVERY: [Family; 12] = [
+        Family::Intercept,
+        Family::Transition,
+        Family::Raw,
+        Family::Velocity,
+        Family::Chasing,
+        Family::VelocityCorrelation,
+        Family::VelocityThreshold,
+        Family::DistanceThreshold,
+        Family::EkfVelocity,
+        Family::Smoothed,
+        Family::SmoothedThreshold,
+        Family::Events,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
+            Family::EkfVelocity => "ekf_velocity",
+            Family::Smoothed => "smoothed",
+            Family::SmoothedThreshold => "smoothed_threshold",
+            Family::Events => "events",
             Family::Intercept => "intercept",
             Family::Transition => "transition",
             Family::Raw => "raw",
@@ -96,6 +135,28 @@ pub enum ObsKind {
     DistanceAtMost { pair: u8, index: u8 },
     /// I(|pos(a) − pos(b)|² > k²).
     DistanceAbove { pair: u8, index: u8 },
+    // The extended catalog: causal functions of the track history.
+    /// |EKF velocity(robot)|, mm/s.
+    EkfSpeed { robot: u8 },
+    /// I(|EKF velocity(robot)| ≤ [`speed_threshold_mm_s`]\(index)).
+    EkfSpeedAtMost { robot: u8, index: u8 },
+    /// EKF vel(a)ᵀ vel(b) for pair index p, mm²/s².
+    EkfVelCorr { pair: u8 },
+    /// (pos(j) − pos(k))ᵀ EKF vel(k), j the robot closest to k, mm²/s.
+    EkfChase { robot: u8 },
+    /// Mean differenced speed over the last [`WINDOWS`]\[window\] frames, mm/s.
+    MeanSpeed { robot: u8, window: u8 },
+    /// I(mean speed over [`WINDOWS`]\[[`SMOOTHED_WINDOW`]\] ≤ [`speed_threshold_mm_s`]\(index)).
+    MeanSpeedAtMost { robot: u8, index: u8 },
+    /// Net displacement over the last [`WINDOWS`]\[window\] frames, mm.
+    Displacement { robot: u8, window: u8 },
+    /// Frames since pair p was last within [`CLOSE_APPROACH_MM`] (at most [`MAX_COUNT_FRAMES`]).
+    FramesSinceClose { pair: u8 },
+    /// For pair (a, b): |pos(a) − m| − |pos(b) − m|, m their midpoint when last close, mm:
+    /// which of the two walked away.
+    MovedAway { pair: u8 },
+    /// Frames the robot's EKF speed has stayed below [`STILL_MM_S`] (at most [`MAX_COUNT_FRAMES`]).
+    FramesStill { robot: u8 },
 }
 
 impl ObsKind {
@@ -113,6 +174,16 @@ impl ObsKind {
             ObsKind::DistanceAtMost { .. } | ObsKind::DistanceAbove { .. } => {
                 Family::DistanceThreshold
             }
+            ObsKind::EkfSpeed { .. } | ObsKind::EkfVelCorr { .. } | ObsKind::EkfChase { .. } => {
+                Family::EkfVelocity
+            }
+            ObsKind::MeanSpeed { .. } | ObsKind::Displacement { .. } => Family::Smoothed,
+            ObsKind::EkfSpeedAtMost { .. } | ObsKind::MeanSpeedAtMost { .. } => {
+                Family::SmoothedThreshold
+            }
+            ObsKind::FramesSinceClose { .. }
+            | ObsKind::MovedAway { .. }
+            | ObsKind::FramesStill { .. } => Family::Events,
         }
     }
 
@@ -142,6 +213,26 @@ impl ObsKind {
             ObsKind::DistanceAbove { pair: p, index } => {
                 format!("dist{}>{}", pair(p), distance_threshold_mm(index as usize))
             }
+            ObsKind::EkfSpeed { robot } => format!("ekf_speed{robot}"),
+            ObsKind::EkfSpeedAtMost { robot, index } => {
+                format!("ekf_speed{robot}<={}", speed_threshold_mm_s(index as usize))
+            }
+            ObsKind::EkfVelCorr { pair: p } => format!("ekf_velcorr{}", pair(p)),
+            ObsKind::EkfChase { robot } => format!("ekf_chase{robot}"),
+            ObsKind::MeanSpeed { robot, window } => {
+                format!("mean_speed{robot}_w{}", WINDOWS[window as usize])
+            }
+            ObsKind::MeanSpeedAtMost { robot, index } => format!(
+                "mean_speed{robot}_w{}<={}",
+                WINDOWS[SMOOTHED_WINDOW as usize],
+                speed_threshold_mm_s(index as usize)
+            ),
+            ObsKind::Displacement { robot, window } => {
+                format!("displacement{robot}_w{}", WINDOWS[window as usize])
+            }
+            ObsKind::FramesSinceClose { pair: p } => format!("since_close{}", pair(p)),
+            ObsKind::MovedAway { pair: p } => format!("moved_away{}", pair(p)),
+            ObsKind::FramesStill { robot } => format!("still{robot}"),
         }
     }
 
@@ -152,6 +243,8 @@ impl ObsKind {
             ObsKind::SpeedAtMost { .. }
                 | ObsKind::DistanceAtMost { .. }
                 | ObsKind::DistanceAbove { .. }
+                | ObsKind::EkfSpeedAtMost { .. }
+                | ObsKind::MeanSpeedAtMost { .. }
         )
     }
 }
@@ -184,6 +277,10 @@ pub enum Layout {
     /// Every observation function conditioned on the current label only, plus transitions:
     /// what CRFsuite and sklearn-crfsuite can train (their attributes × labels).
     StateOnly,
+    /// The paper's 1,173, then the extended catalog's causal functions of the track history
+    /// (EKF velocity, window means and displacements, thresholds on the smoothed speeds, close
+    /// approaches, stillness), each conditioned on the current label.
+    Extended,
 }
 
 impl Layout {
@@ -191,6 +288,7 @@ impl Layout {
         match self {
             Layout::Full => "full",
             Layout::StateOnly => "state_only",
+            Layout::Extended => "extended",
         }
     }
 }
@@ -221,7 +319,7 @@ impl FeatureSpace {
     pub fn new(layout: Layout) -> Self {
         let mut kinds: Vec<(ObsKind, Conditioning)> = Vec::new();
         let pair_conditioned = match layout {
-            Layout::Full => Conditioning::Pair,
+            Layout::Full | Layout::Extended => Conditioning::Pair,
             Layout::StateOnly => Conditioning::State,
         };
         kinds.push((ObsKind::Constant, Conditioning::State));
@@ -257,6 +355,13 @@ impl FeatureSpace {
             for index in 0..DISTANCE_THRESHOLDS as u8 {
                 kinds.push((ObsKind::DistanceAbove { pair, index }, pair_conditioned));
             }
+        }
+        if layout == Layout::Extended {
+            kinds.extend(
+                extended_kinds()
+                    .into_iter()
+                    .map(|k| (k, Conditioning::State)),
+            );
         }
         let mut first_feature = 0;
         let observations = kinds
@@ -321,9 +426,14 @@ impl FeatureSpace {
         Some(o.kind.family(o.conditioning))
     }
 
-    /// Features per family, in [`Family::ALL`] order.
+    /// Features per family, in [`Family::EVERY`] order; the extended families only for a
+    /// space that has them.
     pub fn family_counts(&self) -> Vec<(Family, usize)> {
-        Family::ALL
+        let families: &[Family] = match self.layout {
+            Layout::Extended => &Family::EVERY,
+            _ => &Family::ALL,
+        };
+        families
             .iter()
             .map(|&f| {
                 let n = self
@@ -381,6 +491,40 @@ impl FeatureSpace {
     }
 }
 
+/// The extended catalog's functions, in their fixed order.
+fn extended_kinds() -> Vec<ObsKind> {
+    let robots = 0..NUM_ROBOTS as u8;
+    let pairs = 0..PAIRS.len() as u8;
+    let mut kinds = Vec::new();
+    kinds.extend(robots.clone().map(|robot| ObsKind::EkfSpeed { robot }));
+    kinds.extend(pairs.clone().map(|pair| ObsKind::EkfVelCorr { pair }));
+    kinds.extend(robots.clone().map(|robot| ObsKind::EkfChase { robot }));
+    for robot in robots.clone() {
+        for window in 0..WINDOWS.len() as u8 {
+            kinds.push(ObsKind::MeanSpeed { robot, window });
+        }
+    }
+    for robot in robots.clone() {
+        for window in 0..WINDOWS.len() as u8 {
+            kinds.push(ObsKind::Displacement { robot, window });
+        }
+    }
+    for robot in robots.clone() {
+        for index in 0..SPEED_THRESHOLDS as u8 {
+            kinds.push(ObsKind::EkfSpeedAtMost { robot, index });
+        }
+    }
+    for robot in robots.clone() {
+        for index in 0..SPEED_THRESHOLDS as u8 {
+            kinds.push(ObsKind::MeanSpeedAtMost { robot, index });
+        }
+    }
+    kinds.extend(pairs.clone().map(|pair| ObsKind::FramesSinceClose { pair }));
+    kinds.extend(pairs.map(|pair| ObsKind::MovedAway { pair }));
+    kinds.extend(robots.map(|robot| ObsKind::FramesStill { robot }));
+    kinds
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -403,6 +547,25 @@ mod tests {
             space.fingerprint(),
             FeatureSpace::new(Layout::Full).fingerprint()
         );
+    }
+
+    #[test]
+    fn the_extended_layout_adds_the_history_functions_after_the_papers() {
+        let paper = FeatureSpace::new(Layout::Full);
+        let extended = FeatureSpace::new(Layout::Extended);
+        assert_eq!(extended.observations().len(), 185 + 162);
+        assert_eq!(extended.num_features(), 1173 + 162 * 3);
+        // The paper's functions keep their ids, so a paper feature names the same thing.
+        for (a, b) in paper.observations().iter().zip(extended.observations()) {
+            assert_eq!(a, b);
+        }
+        let names: std::collections::HashSet<String> = (0..extended.num_features())
+            .map(|i| extended.feature_name(i))
+            .collect();
+        assert_eq!(names.len(), extended.num_features(), "names are unique");
+        let counts: Vec<usize> = extended.family_counts().iter().map(|c| c.1).collect();
+        assert_eq!(counts, [3, 9, 36, 9, 9, 9, 180, 918, 27, 72, 360, 27]);
+        assert_ne!(extended.fingerprint(), paper.fingerprint());
     }
 
     #[test]

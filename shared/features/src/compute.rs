@@ -1,54 +1,270 @@
 //! The one implementation of the observation functions: geometry of a frame (positions,
-//! velocities, distances) and each function's value from it.
+//! velocities, distances), the track history the extended catalog reads (window sums, close
+//! approaches, stillness), and each function's value from them.
 
 use seeker_frames::{NUM_ROBOTS, TrackFrame};
 
-use crate::catalog::{ObsKind, PAIRS, distance_threshold_mm, speed_threshold_mm_s};
+use crate::catalog::{
+    CLOSE_APPROACH_MM, MAX_COUNT_FRAMES, ObsKind, PAIRS, SMOOTHED_WINDOW, STILL_MM_S, WINDOWS,
+    distance_threshold_mm, speed_threshold_mm_s,
+};
 
 /// The frame interval assumed when two frames' times do not give one (the first frame, or a
 /// clock that stood still), seconds.
 pub const DEFAULT_DT_S: f64 = 1.0 / 60.0;
 
-/// Which intermediate quantities a set of observation functions needs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Needs {
-    /// Velocities (and speeds) of all robots: needs the previous frame.
-    pub velocity: bool,
+/// A step between frames longer than this (or backwards) restarts the track history: windows
+/// count frames, and across a longer gap they would mix two stretches of play. One or two lost
+/// frames are bridged.
+pub const HISTORY_GAP_S: f64 = 0.25;
+
+/// Frames the history ring holds: at least the longest window plus one.
+const RING: usize = 64;
+
+/// A computation that observation functions share: twenty speed thresholds need one speed, and
+/// a window mean needs its running sum. The cost model charges a set of functions for each
+/// part once (see `cost`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Part {
+    /// Differenced velocities and speeds of all robots (the paper's).
+    Velocity,
     /// Squared distances of the three pairs.
-    pub distance: bool,
+    Distance,
+    /// Speeds of the EKF's velocity estimates.
+    EkfSpeed,
+    /// The ring of past differenced speeds that window means read.
+    SpeedHistory,
+    /// The running sum of speed over window [`WINDOWS`]\[i\].
+    SpeedWindow(u8),
+    /// The ring of past positions that displacements read.
+    PositionHistory,
+    /// Per pair: frames since the last close approach, and where it was.
+    Approach,
+    /// Per robot: frames it has been still.
+    Stillness,
 }
 
-impl Needs {
-    pub const ALL: Needs = Needs {
-        velocity: true,
-        distance: true,
-    };
+impl Part {
+    pub const ALL: [Part; 11] = [
+        Part::Velocity,
+        Part::Distance,
+        Part::EkfSpeed,
+        Part::SpeedHistory,
+        Part::SpeedWindow(0),
+        Part::SpeedWindow(1),
+        Part::SpeedWindow(2),
+        Part::SpeedWindow(3),
+        Part::PositionHistory,
+        Part::Approach,
+        Part::Stillness,
+    ];
 
+    fn bit(self) -> u16 {
+        1 << Part::ALL
+            .iter()
+            .position(|&p| p == self)
+            .expect("every part is in ALL")
+    }
+
+    pub fn name(self) -> String {
+        match self {
+            Part::Velocity => "velocity".into(),
+            Part::Distance => "distance".into(),
+            Part::EkfSpeed => "ekf_speed".into(),
+            Part::SpeedHistory => "speed_history".into(),
+            Part::SpeedWindow(w) => format!("speed_window{}", WINDOWS[w as usize]),
+            Part::PositionHistory => "position_history".into(),
+            Part::Approach => "approach".into(),
+            Part::Stillness => "stillness".into(),
+        }
+    }
+
+    /// The parts this one is computed from.
+    pub fn requires(self) -> Needs {
+        match self {
+            Part::Velocity | Part::Distance | Part::EkfSpeed | Part::PositionHistory => Needs::NONE,
+            Part::SpeedHistory => Needs::of_part(Part::Velocity),
+            Part::SpeedWindow(_) => Needs::of_part(Part::SpeedHistory),
+            Part::Approach => Needs::of_part(Part::Distance),
+            Part::Stillness => Needs::of_part(Part::EkfSpeed),
+        }
+    }
+
+    /// Whether the part keeps state from frame to frame (beyond the previous frame).
+    pub fn is_history(self) -> bool {
+        !matches!(self, Part::Velocity | Part::Distance | Part::EkfSpeed)
+    }
+}
+
+/// A set of [`Part`]s, closed under [`Part::requires`] when built by [`Needs::of`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub struct Needs(u16);
+
+impl Needs {
+    pub const NONE: Needs = Needs(0);
+    pub const ALL: Needs = Needs((1 << Part::ALL.len()) - 1);
+
+    /// A part and everything it is computed from.
+    pub fn of_part(part: Part) -> Needs {
+        Needs(part.bit()).union(part.requires())
+    }
+
+    pub fn has(self, part: Part) -> bool {
+        self.0 & part.bit() != 0
+    }
+
+    pub fn without(self, part: Part) -> Needs {
+        Needs(self.0 & !part.bit())
+    }
+
+    pub fn parts(self) -> impl Iterator<Item = Part> {
+        Part::ALL.into_iter().filter(move |&p| self.has(p))
+    }
+
+    fn any_history(self) -> bool {
+        self.parts().any(Part::is_history)
+    }
+
+    /// What one observation function needs, dependencies included.
     pub fn of(kind: ObsKind) -> Needs {
+        let part = |p| Needs::of_part(p);
         match kind {
-            ObsKind::Constant | ObsKind::Coord { .. } | ObsKind::CoordSquared { .. } => {
-                Needs::default()
-            }
+            ObsKind::Constant | ObsKind::Coord { .. } | ObsKind::CoordSquared { .. } => Needs::NONE,
             ObsKind::Speed { .. } | ObsKind::VelCorr { .. } | ObsKind::SpeedAtMost { .. } => {
-                Needs {
-                    velocity: true,
-                    distance: false,
-                }
+                part(Part::Velocity)
             }
             // The closest other robot is found by distance.
-            ObsKind::Chase { .. } => Needs::ALL,
-            ObsKind::DistanceAtMost { .. } | ObsKind::DistanceAbove { .. } => Needs {
-                velocity: false,
-                distance: true,
-            },
+            ObsKind::Chase { .. } => part(Part::Velocity).union(part(Part::Distance)),
+            ObsKind::DistanceAtMost { .. } | ObsKind::DistanceAbove { .. } => part(Part::Distance),
+            ObsKind::EkfSpeed { .. } | ObsKind::EkfSpeedAtMost { .. } => part(Part::EkfSpeed),
+            // The EKF's velocity is read from the frame: no part of its own.
+            ObsKind::EkfVelCorr { .. } => Needs::NONE,
+            ObsKind::EkfChase { .. } => part(Part::Distance),
+            ObsKind::MeanSpeed { window, .. } => part(Part::SpeedWindow(window)),
+            ObsKind::MeanSpeedAtMost { .. } => part(Part::SpeedWindow(SMOOTHED_WINDOW)),
+            ObsKind::Displacement { .. } => part(Part::PositionHistory),
+            ObsKind::FramesSinceClose { .. } | ObsKind::MovedAway { .. } => part(Part::Approach),
+            ObsKind::FramesStill { .. } => part(Part::Stillness),
         }
     }
 
     pub fn union(self, other: Needs) -> Needs {
-        Needs {
-            velocity: self.velocity || other.velocity,
-            distance: self.distance || other.distance,
+        Needs(self.0 | other.0)
+    }
+}
+
+/// The track history the extended catalog reads: what the last frames were, kept only for
+/// the parts a plan needs. [`History::reset`] empties it (a new recording, a restart, a gap
+/// longer than [`HISTORY_GAP_S`]); windows then cover the frames seen since.
+#[derive(Debug, Clone)]
+pub struct History {
+    last_t: Option<f64>,
+    /// Frames pushed since the reset.
+    frames: usize,
+    speeds: [[f64; NUM_ROBOTS]; RING],
+    positions: [[[f64; 2]; NUM_ROBOTS]; RING],
+    speed_sums: [[f64; NUM_ROBOTS]; WINDOWS.len()],
+    since_close: [u32; 3],
+    approach_mid: [Option<[f64; 2]>; 3],
+    still: [u32; NUM_ROBOTS],
+}
+
+impl Default for History {
+    fn default() -> Self {
+        Self {
+            last_t: None,
+            frames: 0,
+            speeds: [[0.0; NUM_ROBOTS]; RING],
+            positions: [[[0.0; 2]; NUM_ROBOTS]; RING],
+            speed_sums: [[0.0; NUM_ROBOTS]; WINDOWS.len()],
+            since_close: [MAX_COUNT_FRAMES; 3],
+            approach_mid: [None; 3],
+            still: [0; NUM_ROBOTS],
         }
+    }
+}
+
+impl History {
+    pub fn reset(&mut self) {
+        *self = History::default();
+    }
+
+    /// Frames seen since the last reset.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Takes this frame's instantaneous geometry into the history and fills in the history's
+    /// quantities that `needs` asks for.
+    // One robot index reads several parallel arrays: indexing says it plainest.
+    #[allow(clippy::needless_range_loop)]
+    fn push(&mut self, t: f64, g: &mut Geometry, needs: Needs) {
+        if let Some(last) = self.last_t {
+            let dt = t - last;
+            if !(0.0..=HISTORY_GAP_S).contains(&dt) {
+                self.reset();
+            }
+        }
+        let n = self.frames;
+        let slot = n % RING;
+        if needs.has(Part::SpeedHistory) {
+            self.speeds[slot] = g.speed;
+        }
+        for (w, &len) in WINDOWS.iter().enumerate() {
+            if !needs.has(Part::SpeedWindow(w as u8)) {
+                continue;
+            }
+            let sums = &mut self.speed_sums[w];
+            for r in 0..NUM_ROBOTS {
+                sums[r] += g.speed[r];
+                if n >= len {
+                    sums[r] -= self.speeds[(n - len) % RING][r];
+                }
+                g.mean_speed[w][r] = sums[r] / (n + 1).min(len) as f64;
+            }
+        }
+        if needs.has(Part::PositionHistory) {
+            self.positions[slot] = g.pos;
+            for (w, &len) in WINDOWS.iter().enumerate() {
+                let then = &self.positions[n.saturating_sub(len) % RING];
+                for r in 0..NUM_ROBOTS {
+                    g.displacement[w][r] = norm(g.pos[r][0] - then[r][0], g.pos[r][1] - then[r][1]);
+                }
+            }
+        }
+        if needs.has(Part::Approach) {
+            for (k, &(a, b)) in PAIRS.iter().enumerate() {
+                if g.dist2[k] <= CLOSE_APPROACH_MM * CLOSE_APPROACH_MM {
+                    self.since_close[k] = 0;
+                    self.approach_mid[k] = Some([
+                        0.5 * (g.pos[a][0] + g.pos[b][0]),
+                        0.5 * (g.pos[a][1] + g.pos[b][1]),
+                    ]);
+                } else {
+                    self.since_close[k] = (self.since_close[k] + 1).min(MAX_COUNT_FRAMES);
+                }
+                g.since_close[k] = f64::from(self.since_close[k]);
+                g.moved_away[k] = match self.approach_mid[k] {
+                    Some(m) => {
+                        norm(g.pos[a][0] - m[0], g.pos[a][1] - m[1])
+                            - norm(g.pos[b][0] - m[0], g.pos[b][1] - m[1])
+                    }
+                    None => 0.0,
+                };
+            }
+        }
+        if needs.has(Part::Stillness) {
+            for r in 0..NUM_ROBOTS {
+                self.still[r] = if g.ekf_speed[r] < STILL_MM_S {
+                    (self.still[r] + 1).min(MAX_COUNT_FRAMES)
+                } else {
+                    0
+                };
+                g.still[r] = f64::from(self.still[r]);
+            }
+        }
+        self.frames += 1;
+        self.last_t = Some(t);
     }
 }
 
@@ -62,16 +278,31 @@ pub struct Geometry {
     pub speed: [f64; NUM_ROBOTS],
     /// Squared distance of each pair of [`PAIRS`], mm².
     pub dist2: [f64; 3],
+    /// The EKF's velocity estimate (mm/s), always read, and its speed when needed.
+    pub ekf_vel: [[f64; 2]; NUM_ROBOTS],
+    pub ekf_speed: [f64; NUM_ROBOTS],
+    /// Mean differenced speed over window [`WINDOWS`]\[w\], per robot, mm/s.
+    pub mean_speed: [[f64; NUM_ROBOTS]; WINDOWS.len()],
+    /// |pos now − pos [`WINDOWS`]\[w\] frames ago| per robot, mm.
+    pub displacement: [[f64; NUM_ROBOTS]; WINDOWS.len()],
+    /// Per pair: frames since it was last within [`CLOSE_APPROACH_MM`].
+    pub since_close: [f64; 3],
+    /// Per pair (a, b): how much farther a is than b from where they last met, mm.
+    pub moved_away: [f64; 3],
+    /// Per robot: frames its EKF speed has stayed below [`STILL_MM_S`].
+    pub still: [f64; NUM_ROBOTS],
 }
 
 impl Geometry {
-    /// Computes what `needs` asks for from `frame` and the frame before it.
+    /// Computes what `needs` asks for from `frame` and the frame before it. History parts
+    /// stay zero: see [`Geometry::observe`].
     pub fn compute(frame: &TrackFrame, prev: Option<&TrackFrame>, needs: Needs) -> Geometry {
         let mut g = Geometry::default();
         for (i, r) in frame.robots.iter().enumerate() {
             g.pos[i] = [r.x as f64, r.y as f64];
+            g.ekf_vel[i] = [r.vx as f64, r.vy as f64];
         }
-        if needs.velocity
+        if needs.has(Part::Velocity)
             && let Some(p) = prev
         {
             let dt = frame.t_frame - p.t_frame;
@@ -89,12 +320,33 @@ impl Geometry {
                 g.speed[i] = v[0].hypot(v[1]);
             }
         }
-        if needs.distance {
+        if needs.has(Part::Distance) {
             for (k, &(a, b)) in PAIRS.iter().enumerate() {
                 let dx = g.pos[a][0] - g.pos[b][0];
                 let dy = g.pos[a][1] - g.pos[b][1];
                 g.dist2[k] = dx * dx + dy * dy;
             }
+        }
+        if needs.has(Part::EkfSpeed) {
+            for (s, v) in g.ekf_speed.iter_mut().zip(&g.ekf_vel) {
+                *s = norm(v[0], v[1]);
+            }
+        }
+        g
+    }
+
+    /// [`Geometry::compute`], then the frame goes into `history` and the history's quantities
+    /// are filled in: the per-frame step of the feature server and of the training table.
+    pub fn observe(
+        frame: &TrackFrame,
+        prev: Option<&TrackFrame>,
+        history: &mut History,
+        needs: Needs,
+    ) -> Geometry {
+        let mut g = Geometry::compute(frame, prev, needs);
+        // A paper-catalog plan keeps no history and pays nothing for it.
+        if needs.any_history() {
+            history.push(frame.t_frame, &mut g, needs);
         }
         g
     }
@@ -147,15 +399,40 @@ impl Geometry {
             ObsKind::DistanceAbove { pair, index } => {
                 indicator(self.dist2[pair as usize] > distance_threshold_mm(index as usize).powi(2))
             }
+            ObsKind::EkfSpeed { robot } => self.ekf_speed[robot as usize],
+            ObsKind::EkfSpeedAtMost { robot, index } => {
+                indicator(self.ekf_speed[robot as usize] <= speed_threshold_mm_s(index as usize))
+            }
+            ObsKind::EkfVelCorr { pair } => {
+                let (a, b) = PAIRS[pair as usize];
+                self.ekf_vel[a][0] * self.ekf_vel[b][0] + self.ekf_vel[a][1] * self.ekf_vel[b][1]
+            }
+            ObsKind::EkfChase { robot } => {
+                let k = robot as usize;
+                let j = self.closest_to(k);
+                let dx = self.pos[j][0] - self.pos[k][0];
+                let dy = self.pos[j][1] - self.pos[k][1];
+                dx * self.ekf_vel[k][0] + dy * self.ekf_vel[k][1]
+            }
+            ObsKind::MeanSpeed { robot, window } => {
+                self.mean_speed[window as usize][robot as usize]
+            }
+            ObsKind::MeanSpeedAtMost { robot, index } => indicator(
+                self.mean_speed[SMOOTHED_WINDOW as usize][robot as usize]
+                    <= speed_threshold_mm_s(index as usize),
+            ),
+            ObsKind::Displacement { robot, window } => {
+                self.displacement[window as usize][robot as usize]
+            }
+            ObsKind::FramesSinceClose { pair } => self.since_close[pair as usize],
+            ObsKind::MovedAway { pair } => self.moved_away[pair as usize],
+            ObsKind::FramesStill { robot } => self.still[robot as usize],
         }
     }
 
     /// How many speed thresholds lie below robot `r`'s speed: I(speed ≤ kₘ) = (m ≥ bucket).
     pub fn speed_bucket(&self, robot: usize) -> u8 {
-        let s = self.speed[robot];
-        (0..crate::catalog::SPEED_THRESHOLDS)
-            .take_while(|&m| speed_threshold_mm_s(m) < s)
-            .count() as u8
+        speed_bucket(self.speed[robot])
     }
 
     /// How many distance thresholds lie below pair `p`'s distance: I(d ≤ kₘ) = (m ≥ bucket),
@@ -166,6 +443,19 @@ impl Geometry {
             .take_while(|&m| distance_threshold_mm(m).powi(2) < d2)
             .count() as u8
     }
+}
+
+/// How many speed thresholds lie below `speed`, mm/s: the bucket of any speed family.
+pub fn speed_bucket(speed: f64) -> u8 {
+    (0..crate::catalog::SPEED_THRESHOLDS)
+        .take_while(|&m| speed_threshold_mm_s(m) < speed)
+        .count() as u8
+}
+
+/// √(x² + y²) without `hypot`'s care for overflow, which mm and mm/s never need: a fifth of
+/// its instructions. (The paper's speeds keep `hypot`, so its tables do not move.)
+fn norm(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
 }
 
 fn indicator(b: bool) -> f64 {

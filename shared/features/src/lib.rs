@@ -3,15 +3,18 @@
 //!
 //! - [`catalog`]: the seven families, their choices where the paper is open, stable names.
 //! - [`compute`]: the one implementation of every function, from a frame's geometry.
+//! - [`cost`]: measured costs per function and shared part, and what a set costs.
 //! - [`plan`]: the functions a model needs, computed alone (the feature server's job).
 //! - [`table`]: a whole recording's observations for training, and their standardization.
 
 pub mod catalog;
 pub mod compute;
+pub mod cost;
 pub mod plan;
 pub mod table;
 
 pub use catalog::{Conditioning, Family, FeatureSpace, Layout, ObsKind, Observation};
-pub use compute::{Geometry, Needs};
+pub use compute::{Geometry, History, Needs, Part};
+pub use cost::{Cost, CostTable, SetCost};
 pub use plan::{FeatureExtractor, ObservationPlan, PlanError};
 pub use table::{ObservationTable, Standardization, TableError, ThresholdGroup};

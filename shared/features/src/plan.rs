@@ -7,7 +7,7 @@
 use seeker_frames::{FeatureFrame, MAX_OBSERVATIONS, TrackFrame};
 
 use crate::catalog::{FeatureSpace, ObsKind};
-use crate::compute::{Geometry, Needs};
+use crate::compute::{Geometry, History, Needs};
 
 /// An ordered list of observation functions of a feature space.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,7 +34,17 @@ impl ObservationPlan {
     }
 
     /// The given observation functions (any order, duplicates ignored).
-    pub fn new(space: &FeatureSpace, mut obs: Vec<usize>) -> Result<Self, PlanError> {
+    pub fn new(space: &FeatureSpace, obs: Vec<usize>) -> Result<Self, PlanError> {
+        Self::with_needs(space, obs, Needs::NONE)
+    }
+
+    /// The given functions, computing `extra` parts besides theirs: how the cost bench
+    /// measures a part alone.
+    pub fn with_needs(
+        space: &FeatureSpace,
+        mut obs: Vec<usize>,
+        extra: Needs,
+    ) -> Result<Self, PlanError> {
         obs.sort_unstable();
         obs.dedup();
         let all = space.observations();
@@ -51,9 +61,7 @@ impl ObservationPlan {
             });
         }
         let kinds: Vec<ObsKind> = obs.iter().map(|&i| all[i].kind).collect();
-        let needs = kinds
-            .iter()
-            .fold(Needs::default(), |n, &k| n.union(Needs::of(k)));
+        let needs = kinds.iter().fold(extra, |n, &k| n.union(Needs::of(k)));
         // FNV-1a of the space's fingerprint and the indices.
         let mut id = 0xcbf2_9ce4_8422_2325u64 ^ space.fingerprint();
         for &i in &obs {
@@ -96,9 +104,16 @@ impl ObservationPlan {
         self.obs.binary_search(&obs).ok()
     }
 
-    /// The plan's values for `frame` (given the frame before it) into `out[..self.len()]`.
-    pub fn evaluate(&self, frame: &TrackFrame, prev: Option<&TrackFrame>, out: &mut [f64]) {
-        let g = Geometry::compute(frame, prev, self.needs);
+    /// The plan's values for `frame` (given the frame before it, and the history before
+    /// that, which takes the frame in) into `out[..self.len()]`.
+    pub fn evaluate(
+        &self,
+        frame: &TrackFrame,
+        prev: Option<&TrackFrame>,
+        history: &mut History,
+        out: &mut [f64],
+    ) {
+        let g = Geometry::observe(frame, prev, history, self.needs);
         for (slot, &kind) in out.iter_mut().zip(&self.kinds) {
             *slot = g.value(kind);
         }
@@ -110,33 +125,48 @@ impl ObservationPlan {
 pub struct FeatureExtractor {
     plan: ObservationPlan,
     prev: Option<TrackFrame>,
+    history: History,
 }
 
 impl FeatureExtractor {
     pub fn new(plan: ObservationPlan) -> Self {
-        Self { plan, prev: None }
+        Self {
+            plan,
+            prev: None,
+            history: History::default(),
+        }
     }
 
     pub fn plan(&self) -> &ObservationPlan {
         &self.plan
     }
 
-    /// Forgets the previous frame (a new recording, or a gap: velocities restart at 0).
+    /// Forgets the previous frame and the history (a new recording: velocities restart at 0,
+    /// windows start empty). A gap longer than
+    /// [`HISTORY_GAP_S`](crate::compute::HISTORY_GAP_S) resets the history by itself.
     pub fn reset(&mut self) {
         self.prev = None;
+        self.history.reset();
+    }
+
+    /// This frame's values into `values[..plan.len()]`, and the frame kept as the previous
+    /// one: the work the feature server times and the cost table counts.
+    pub fn compute(&mut self, frame: &TrackFrame, values: &mut [f64]) {
+        self.plan.evaluate(
+            frame,
+            self.prev.as_ref(),
+            &mut self.history,
+            &mut values[..self.plan.len()],
+        );
+        self.prev = Some(*frame);
     }
 
     /// Fills `out` with this frame's values, header, time and stage stamps; returns the
     /// nanoseconds spent computing the values.
     pub fn process(&mut self, frame: &TrackFrame, out: &mut FeatureFrame) -> u64 {
         let start = std::time::Instant::now();
-        self.plan.evaluate(
-            frame,
-            self.prev.as_ref(),
-            &mut out.values[..self.plan.len()],
-        );
+        self.compute(frame, &mut out.values);
         let ns = start.elapsed().as_nanos() as u64;
-        self.prev = Some(*frame);
         out.header = frame.header;
         out.t_frame = frame.t_frame;
         out.compute_ns = ns;
@@ -165,7 +195,11 @@ mod tests {
         let plan = ObservationPlan::new(&space, coords).unwrap();
         assert_eq!(plan.len(), 6);
         assert_eq!(plan.needs(), Needs::default());
-        assert_eq!(ObservationPlan::full(&space).needs(), Needs::ALL);
+        let paper =
+            Needs::of_part(crate::Part::Velocity).union(Needs::of_part(crate::Part::Distance));
+        assert_eq!(ObservationPlan::full(&space).needs(), paper);
+        let extended = FeatureSpace::new(Layout::Extended);
+        assert_eq!(ObservationPlan::full(&extended).needs(), Needs::ALL);
         assert_ne!(plan.id(), ObservationPlan::full(&space).id());
     }
 

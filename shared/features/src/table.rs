@@ -11,8 +11,8 @@ use serde::{Deserialize, Serialize};
 
 use seeker_frames::{LABEL_UNKNOWN, NUM_LABELS, TrackFrame};
 
-use crate::catalog::{Conditioning, FeatureSpace, ObsKind};
-use crate::compute::{Geometry, Needs};
+use crate::catalog::{Conditioning, FeatureSpace, ObsKind, SMOOTHED_WINDOW};
+use crate::compute::{Geometry, History, Needs, speed_bucket};
 
 /// One threshold family over one robot (speed) or pair (distance).
 #[derive(Debug, Clone, PartialEq)]
@@ -74,6 +74,8 @@ pub enum TableError {
 enum GroupKey {
     Speed(u8),
     Distance(u8),
+    EkfSpeed(u8),
+    MeanSpeed(u8),
 }
 
 impl ObservationTable {
@@ -97,6 +99,8 @@ impl ObservationTable {
                     continue;
                 }
                 ObsKind::SpeedAtMost { robot, .. } => GroupKey::Speed(robot),
+                ObsKind::EkfSpeedAtMost { robot, .. } => GroupKey::EkfSpeed(robot),
+                ObsKind::MeanSpeedAtMost { robot, .. } => GroupKey::MeanSpeed(robot),
                 ObsKind::DistanceAtMost { pair, .. } | ObsKind::DistanceAbove { pair, .. } => {
                     GroupKey::Distance(pair)
                 }
@@ -134,6 +138,8 @@ impl ObservationTable {
             .collect();
         let mut dense = Vec::with_capacity(frames.len() * kinds.len());
         let mut labels = Vec::with_capacity(frames.len());
+        // The same history the feature server keeps, so training sees what the live run sees.
+        let mut history = History::default();
         for (index, frame) in frames.iter().enumerate() {
             let label = frame.header.truth_seeker;
             if label == LABEL_UNKNOWN || label as usize >= NUM_LABELS {
@@ -155,12 +161,16 @@ impl ObservationTable {
             }
             labels.push(label);
             let prev = index.checked_sub(1).map(|p| &frames[p]);
-            let geometry = Geometry::compute(frame, prev, Needs::ALL);
+            let geometry = Geometry::observe(frame, prev, &mut history, Needs::ALL);
             dense.extend(kinds.iter().map(|&k| geometry.value(k)));
             for (g, key) in groups.iter_mut().zip(&keys) {
                 g.buckets.push(match *key {
                     GroupKey::Speed(r) => geometry.speed_bucket(r as usize),
                     GroupKey::Distance(p) => geometry.distance_bucket(p as usize),
+                    GroupKey::EkfSpeed(r) => speed_bucket(geometry.ekf_speed[r as usize]),
+                    GroupKey::MeanSpeed(r) => {
+                        speed_bucket(geometry.mean_speed[SMOOTHED_WINDOW as usize][r as usize])
+                    }
                 });
             }
         }

@@ -30,7 +30,7 @@ pub const MAX_CAMERAS: usize = 4;
 /// Robot detections per camera frame: a full 11-a-side match fits in one camera.
 pub const MAX_DETECTIONS: usize = 24;
 /// Observation-function values one [`FeatureFrame`] can carry.
-pub const MAX_OBSERVATIONS: usize = 256;
+pub const MAX_OBSERVATIONS: usize = 384;
 /// The longest look-ahead of the classifier's fixed-lag decoder: 10 s at 60 Hz.
 pub const MAX_LAG: usize = 600;
 /// The ground-truth label where none is known (real logs).
@@ -324,7 +324,7 @@ impl TrackFrame {
 /// Observation-function values g(x) for one frame: the feature server's output.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.FeatureFrame.v2")]
+#[type_name("seeker.FeatureFrame.v3")]
 pub struct FeatureFrame {
     pub header: Header,
     pub t_frame: f64,
@@ -430,8 +430,8 @@ impl_frame!(
 );
 impl_frame!(
     FeatureFrame,
-    "seeker.FeatureFrame.v2",
-    2,
+    "seeker.FeatureFrame.v3",
+    3,
     "features",
     validate::feature_frame
 );
@@ -449,7 +449,7 @@ const _: () = assert!(std::mem::size_of::<StageStamps>() == 64);
 const _: () = assert!(std::mem::size_of::<CameraDetections>() == 512);
 const _: () = assert!(std::mem::size_of::<VisionFrame>() == 2192);
 const _: () = assert!(std::mem::size_of::<TrackFrame>() == 272);
-const _: () = assert!(std::mem::size_of::<FeatureFrame>() == 2168);
+const _: () = assert!(std::mem::size_of::<FeatureFrame>() == 3192);
 const _: () = assert!(std::mem::size_of::<LabelFrame>() == 136);
 
 #[cfg(test)]

@@ -11,6 +11,9 @@ use super::training::FeatureSet;
 pub struct Args {
     #[arg(long, value_enum, default_value = "full")]
     feature_set: FeatureSet,
+    /// The catalog of observation functions.
+    #[arg(long, value_enum, default_value = "paper")]
+    catalog: super::training::CatalogArg,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -33,7 +36,7 @@ struct Feature {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let space = FeatureSpace::new(args.feature_set.into());
+    let space = FeatureSpace::new(super::training::layout(args.feature_set, args.catalog)?);
     let catalog = Catalog {
         feature_set: space.layout.name(),
         total: space.num_features(),

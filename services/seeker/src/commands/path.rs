@@ -45,6 +45,9 @@ pub struct Args {
     optimizer: Optimizer,
     #[arg(long, value_enum, default_value = "full")]
     feature_set: FeatureSet,
+    /// The catalog of observation functions.
+    #[arg(long, value_enum, default_value = "paper")]
+    catalog: super::training::CatalogArg,
     #[arg(long, default_value_t = 1000, value_parser = seeker_service::bounds::count)]
     sequence_length: usize,
     /// Fit every feature at every λ (no sequential strong rule).
@@ -101,7 +104,10 @@ pub fn run(args: Args) -> Result<()> {
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let train = TrainingSet::load(&args.train, args.feature_set.into())?;
+    let train = TrainingSet::load(
+        &args.train,
+        super::training::layout(args.feature_set, args.catalog)?,
+    )?;
     let holdout = Holdout::load(&train, &args.holdout)?;
     let likelihood: Likelihood = args.objective.into();
     let mut opts = PathOptions::new(train.table.frames);

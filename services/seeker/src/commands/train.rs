@@ -43,6 +43,9 @@ pub struct Args {
     optimizer: Optimizer,
     #[arg(long, value_enum, default_value = "full")]
     feature_set: FeatureSet,
+    /// The catalog of observation functions.
+    #[arg(long, value_enum, default_value = "paper")]
+    catalog: super::training::CatalogArg,
     /// Frames per training sequence (the recording is cut into chains this long).
     #[arg(long, default_value_t = 1000, value_parser = seeker_service::bounds::count)]
     sequence_length: usize,
@@ -96,7 +99,10 @@ pub fn run(args: Args) -> Result<()> {
     if args.sequence_length == 0 {
         bail!("--sequence-length must be at least 1 frame");
     }
-    let data = TrainingSet::load(&args.data, args.feature_set.into())?;
+    let data = TrainingSet::load(
+        &args.data,
+        super::training::layout(args.feature_set, args.catalog)?,
+    )?;
     let likelihood: Likelihood = args.objective.into();
     let objective = data.objective(args.sequence_length, likelihood);
     let free = data.live();

@@ -17,12 +17,25 @@ pub enum FeatureSet {
     StateOnly,
 }
 
-impl From<FeatureSet> for Layout {
-    fn from(f: FeatureSet) -> Self {
-        match f {
-            FeatureSet::Full => Layout::Full,
-            FeatureSet::StateOnly => Layout::StateOnly,
-        }
+/// Which observation functions there are to select from.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum CatalogArg {
+    /// The paper's seven families (185 functions).
+    Paper,
+    /// The paper's, then causal functions of the track history: the EKF's velocity, window
+    /// means and displacements, thresholds on smoothed speeds, close approaches, stillness.
+    Extended,
+}
+
+/// The feature space of a feature set and a catalog.
+pub fn layout(feature_set: FeatureSet, catalog: CatalogArg) -> Result<Layout> {
+    match (feature_set, catalog) {
+        (FeatureSet::Full, CatalogArg::Paper) => Ok(Layout::Full),
+        (FeatureSet::StateOnly, CatalogArg::Paper) => Ok(Layout::StateOnly),
+        (FeatureSet::Full, CatalogArg::Extended) => Ok(Layout::Extended),
+        (FeatureSet::StateOnly, CatalogArg::Extended) => Err(anyhow::anyhow!(
+            "--catalog extended has the full feature set only, not --feature-set state-only"
+        )),
     }
 }
 
