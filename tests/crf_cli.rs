@@ -589,3 +589,132 @@ fn the_learning_curve_smoke_test_writes_its_table_figure_and_models() {
     }
     assert!(table.contains("| vision | filter | 2 |"), "{table}");
 }
+
+#[test]
+fn the_frontier_smoke_test_covers_every_method_and_costs_every_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let table = ok(&seeker(d, &["frontier", "--quick", "--out", "f"]));
+    let front = json(&std::fs::read_to_string(d.join("f/front.json")).unwrap());
+    let runs = front["runs"].as_array().unwrap();
+    // 1 source × 2 catalogs × 2 likelihoods × 3 penalties.
+    assert_eq!(runs.len(), 12, "{front}");
+    let full = front["paper_full"]["instructions"].as_f64().unwrap();
+    assert_eq!(front["paper_full"]["functions"], 185);
+    let mut penalties = std::collections::HashSet::new();
+    for r in runs {
+        penalties.insert(r["penalty"].as_str().unwrap().to_string());
+        let points = r["points"].as_array().unwrap();
+        assert!(!points.is_empty());
+        // The first step is the smallest model; costs never run below the empty plan.
+        let empty = points[0]["instructions"].as_f64().unwrap();
+        for p in points {
+            let cost = p["instructions"].as_f64().unwrap();
+            assert!(cost >= empty && cost > 0.0, "{p}");
+            if r["catalog"] == "paper" {
+                assert!(
+                    cost <= full + 1e-6,
+                    "a paper model costs at most the full set: {p}"
+                );
+            }
+            for key in ["live", "lagged", "offline", "holdout_error"] {
+                assert!(
+                    (0.0..=1.0).contains(&p[key].as_f64().unwrap()),
+                    "{key}: {p}"
+                );
+            }
+        }
+        let name = format!(
+            "f/front-models/{}-{}-{}-{}.model",
+            r["source"].as_str().unwrap(),
+            r["catalog"].as_str().unwrap(),
+            r["likelihood"].as_str().unwrap(),
+            r["penalty"].as_str().unwrap()
+        );
+        assert!(d.join(&name).exists(), "{name}");
+    }
+    assert_eq!(penalties.len(), 3);
+    for ext in ["md", "png", "svg"] {
+        assert!(d.join(format!("f/front.{ext}")).exists());
+    }
+    assert!(
+        table.contains("| vision | extended | filter | cost_group_l1 |"),
+        "{table}"
+    );
+    // Redrawn from the JSON alone, the table is the same.
+    let again = ok(&seeker(d, &["frontier", "--redraw", "--out", "f"]));
+    assert_eq!(
+        again.lines().skip(3).collect::<Vec<_>>(),
+        table.lines().skip(3).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn a_cost_weighted_group_path_on_the_extended_catalog_makes_a_model_the_classifier_runs() {
+    let dir = datasets();
+    let d = dir.path();
+    let summary = json(&ok(&seeker(
+        d,
+        &[
+            "path",
+            "--train",
+            "train.mcap",
+            "--holdout",
+            "holdout.mcap",
+            "--catalog",
+            "extended",
+            "--penalty",
+            "cost-group-l1",
+            "--objective",
+            "filter",
+            "--steps",
+            "12",
+            "--ratio",
+            "0.6",
+            "--out",
+            "cg",
+            "--json",
+        ],
+    )));
+    let shown = json(&ok(&seeker(
+        d,
+        &["model", "show", "cg/best.model", "--json"],
+    )));
+    assert_eq!(shown["training"]["regularizer"], "cost_group_l1");
+    assert_eq!(shown["feature_set"], "extended");
+    let eval = json(&ok(&seeker(
+        d,
+        &[
+            "eval",
+            "--model",
+            "cg/best.model",
+            "--data",
+            "holdout.mcap",
+            "--decoder",
+            "filter",
+            "--json",
+        ],
+    )));
+    let on_path = summary["best_holdout_error"].as_f64().unwrap();
+    assert!(
+        (eval["error_rate"].as_f64().unwrap() - on_path).abs() < 1e-12,
+        "the classifier says what the path measured: {eval} against {on_path}"
+    );
+    let err = failed(&seeker(
+        d,
+        &[
+            "train",
+            "--data",
+            "train.mcap",
+            "--catalog",
+            "extended",
+            "--feature-set",
+            "state-only",
+            "--reg",
+            "none",
+            "--out",
+            "x.model",
+        ],
+    ));
+    assert!(err.contains("--catalog extended"), "{err}");
+}

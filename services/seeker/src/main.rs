@@ -47,6 +47,9 @@ enum Command {
     /// The learning curve: live and offline test error against minutes of training game, both
     /// likelihoods, both sources (--quick for the smoke test).
     LearningCurve(commands::learning::Args),
+    /// The cost–error front: test error against measured cost per frame for ℓ1, group-ℓ1 and
+    /// cost-weighted group-ℓ1, both catalogs, both likelihoods, both sources (--quick).
+    Frontier(commands::frontier::Args),
     /// Run the live pipeline's twin in this process (--in-process): threads instead of
     /// services, channels instead of shared memory.
     Run(commands::run::Args),
@@ -80,6 +83,7 @@ fn main() -> std::process::ExitCode {
         Command::Run(a) => commands::run::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::LearningCurve(a) => commands::learning::run(a),
+        Command::Frontier(a) => commands::frontier::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -21,5 +21,5 @@ pub mod optim;
 pub mod train;
 
 pub use decode::{Decoder, decode, decode_potentials, error_rate};
-pub use train::{Fit, L1Optimizer, Regularizer, fit, lambda_max};
+pub use train::{Fit, L1Optimizer, Regularizer, fit, fit_group, lambda_max};
 pub mod path;

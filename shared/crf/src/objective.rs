@@ -278,6 +278,11 @@ impl<'a> Objective<'a> {
         crate::train::merge_negated_twins(&self.negated_pairs, w);
     }
 
+    /// The (d > k, d ≤ k) feature pairs that are exact negatives once standardized.
+    pub fn negated_pairs(&self) -> &[(usize, usize)] {
+        &self.negated_pairs
+    }
+
     pub fn num_features(&self) -> usize {
         self.features
     }

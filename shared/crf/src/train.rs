@@ -157,6 +157,32 @@ pub fn fit(
     }
 }
 
+/// Fits `objective` + λ Σ_g w_g ‖w_g‖₂ (group-ℓ1) from `start` by proximal gradient, moving
+/// only `free` features.
+pub fn fit_group(
+    objective: &Objective,
+    lambda: f64,
+    groups: &optim::Groups,
+    start: &[f64],
+    free: &[bool],
+    termination: &Termination,
+) -> Fit {
+    let began = Instant::now();
+    let mut smooth = Penalized { objective, l2: 0.0 };
+    let outcome = optim::group_lasso(&mut smooth, start, lambda, groups, free, termination);
+    Fit {
+        nll: outcome.objective - lambda * groups.norm(&outcome.x),
+        objective: outcome.objective,
+        iterations: outcome.iterations,
+        evaluations: outcome.evaluations,
+        stop: outcome.stop,
+        optimality: outcome.optimality,
+        seconds: began.elapsed().as_secs_f64(),
+        optimizer: "proximal_bb",
+        weights: outcome.x,
+    }
+}
+
 /// Moves every weight of a (d > k) feature onto its (d ≤ k) twin, negated (see
 /// [`FeatureSpace::negated_pairs`](seeker_features::FeatureSpace::negated_pairs)): the same
 /// predictions and an ℓ1 penalty no larger, with half the distance functions to compute. An ℓ1

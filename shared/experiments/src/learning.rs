@@ -19,7 +19,9 @@ use seeker_features::Layout;
 use seeker_frames::TrackFrame;
 use seeker_stages::{SourceConfig, SourceKind, dataset};
 
-use crate::training::{Holdout, Recordings, Setup, TrainingSet, default_selection, select_on_path};
+use crate::training::{
+    Holdout, Penalty, Recordings, Setup, TrainingSet, default_selection, select_on_path,
+};
 use crate::{Progress, with_ext};
 
 /// Seconds per game.
@@ -83,7 +85,7 @@ impl CurveOptions {
 }
 
 /// The seeds: training games count up from these, hold-out and test games are their own.
-fn seeds(kind: SourceKind) -> (u64, u64, u64) {
+pub(crate) fn seeds(kind: SourceKind) -> (u64, u64, u64) {
     match kind {
         SourceKind::Sim => (110_000, 120_000, 900_103),
         SourceKind::Vision => (210_000, 220_000, 900_203),
@@ -123,11 +125,11 @@ pub struct Curve {
 }
 
 /// `count` games from `first_seed` on, made in memory; each is identified by its seed.
-fn games(
+pub(crate) fn games(
     kind: SourceKind,
     first_seed: u64,
     count: usize,
-    opts: &CurveOptions,
+    game_seconds: u64,
 ) -> Result<Recordings> {
     let cfg = SourceConfig::new(kind);
     let mut out = Recordings {
@@ -136,9 +138,8 @@ fn games(
         ids: Vec::new(),
     };
     for seed in first_seed..first_seed + count as u64 {
-        let (frames, _) =
-            dataset::generate(&cfg, seed, opts.game_seconds * FPS).context("dataset")?;
-        let id = format!("{} seed {seed} {} s", kind.name(), opts.game_seconds);
+        let (frames, _) = dataset::generate(&cfg, seed, game_seconds * FPS).context("dataset")?;
+        let id = format!("{} seed {seed} {game_seconds} s", kind.name());
         out.frames.push(frames);
         out.names.push(id.clone());
         out.ids.push(id);
@@ -204,11 +205,11 @@ pub fn learning_curve(
             .max()
             .unwrap_or(1);
         progress.phase(&format!("{}: games", kind.name()), 3);
-        let train_games = games(kind, train_seed, most, opts)?;
+        let train_games = games(kind, train_seed, most, opts.game_seconds)?;
         progress.step("training games");
-        let holdout_games = games(kind, holdout_seed, opts.holdout_games, opts)?;
+        let holdout_games = games(kind, holdout_seed, opts.holdout_games, opts.game_seconds)?;
         progress.step("hold-out games");
-        let test_games = games(kind, test_seed, opts.test_games, opts)?;
+        let test_games = games(kind, test_seed, opts.test_games, opts.game_seconds)?;
         progress.step("test games");
         for &minutes in &opts.minutes {
             let count = (minutes * 60 / opts.game_seconds) as usize;
@@ -221,6 +222,7 @@ pub fn learning_curve(
                 path.patience = Some(opts.patience);
                 path.termination.relative_decrease = opts.relative_decrease;
                 let setup = Setup {
+                    penalty: Penalty::L1,
                     likelihood,
                     select_by: default_selection(likelihood),
                     sequence_length: opts.sequence_length,
@@ -238,7 +240,7 @@ pub fn learning_curve(
                             s.active,
                             100.0 * s.holdout_error
                         ));
-                    });
+                    })?;
                 let [live, lagged, offline] =
                     test_errors(&selected.model, &test_games.frames, opts.lag)?;
                 let best = selected.best();

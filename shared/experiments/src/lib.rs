@@ -5,6 +5,7 @@
 
 pub mod breakdown;
 mod figures;
+pub mod frontier;
 pub mod learning;
 mod tables;
 pub mod training;
@@ -27,7 +28,7 @@ use seeker_frames::TrackFrame;
 use seeker_stages::dataset::{self, DatasetSummary};
 use seeker_stages::{SourceConfig, SourceKind};
 
-use training::{Holdout, Recordings, Setup, TrainingSet, l2_on_grid, select_on_path};
+use training::{Holdout, Penalty, Recordings, Setup, TrainingSet, l2_on_grid, select_on_path};
 
 pub use tables::{PAPER_TABLE_I, PAPER_TABLE_II, PAPER_TABLE_III};
 
@@ -93,6 +94,7 @@ impl Source {
         path.max_steps = opts.path_steps;
         path.optimizer = opts.optimizer;
         Setup {
+            penalty: Penalty::L1,
             likelihood: Likelihood::Joint,
             select_by: Decoder::Viterbi,
             sequence_length: SEQUENCE_LENGTH,
@@ -299,7 +301,7 @@ fn fit_source(s: &Source, opts: &Options, progress: &mut dyn Progress) -> Result
             step.active,
             100.0 * step.holdout_error
         ));
-    });
+    })?;
     let n = s.train.space.num_features();
     let grid: Vec<f64> = selected.path.steps.iter().map(|s| s.lambda).collect();
     progress.phase(

@@ -7,12 +7,14 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use seeker_crf::path::{L2Step, PathOptions, PathStep, l1_path, l2_grid};
+use seeker_crf::path::{
+    FunctionGroups, L2Step, PathOptions, PathStep, group_path, l1_path, l2_grid,
+};
 use seeker_crf::{
     CrfModel, Decoder, Likelihood, Objective, Regularizer, TrainingInfo, decode_potentials,
     error_rate, file,
 };
-use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
+use seeker_features::{CostTable, FeatureSpace, Layout, ObservationTable, Standardization};
 use seeker_frames::TrackFrame;
 use seeker_record::Recording;
 
@@ -173,9 +175,38 @@ pub fn default_selection(likelihood: Likelihood) -> Decoder {
     }
 }
 
+/// What the path penalizes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Penalty {
+    /// λ‖w‖₁: every weight alike (the paper's).
+    #[default]
+    L1,
+    /// λ Σ_f √|f| ‖w_f‖₂ over observation functions f: a function is in or out whole.
+    GroupL1,
+    /// λ Σ_f c_f ‖w_f‖₂, c_f the function's measured cost in instructions with its shared
+    /// parts charged among the active functions that use them
+    /// ([`CostTable::group_weights`](seeker_features::CostTable::group_weights)).
+    CostGroupL1,
+}
+
+impl Penalty {
+    pub const ALL: [Penalty; 3] = [Penalty::L1, Penalty::GroupL1, Penalty::CostGroupL1];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Penalty::L1 => "l1",
+            Penalty::GroupL1 => "group_l1",
+            Penalty::CostGroupL1 => "cost_group_l1",
+        }
+    }
+}
+
 /// How to train along the path.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Setup {
+    #[serde(default)]
+    pub penalty: Penalty,
     pub likelihood: Likelihood,
     /// The decoder whose hold-out error picks λ*.
     #[serde(with = "decoder_name")]
@@ -228,32 +259,70 @@ fn provenance(train: &TrainingSet, holdout: &Holdout, setup: &Setup, note: Strin
     }
 }
 
-/// Walks the ℓ1 path on `train`, scores every step on `holdout` by `setup.select_by`, and
-/// returns the path and the λ* model. `note` goes into the model's training record.
+/// Walks the path of `setup.penalty` on `train`, scores every step on `holdout` by
+/// `setup.select_by`, and returns the path and the λ* model. `note` goes into the model's
+/// training record.
 pub fn select_on_path(
     train: &TrainingSet,
     holdout: &Holdout,
     setup: &Setup,
     note: &str,
     progress: &mut dyn FnMut(&PathStep),
-) -> Selected {
+) -> Result<Selected> {
     let objective = train.objective(setup.sequence_length, setup.likelihood);
     let error = holdout.errors(train);
     let holdout_error = |w: &[f64]| error(w, setup.select_by);
-    let path = l1_path(
-        &objective,
-        &holdout_error,
-        &train.live(),
-        &setup.path,
-        progress,
-    );
+    let free = train.live();
+    let groups = FunctionGroups::new(&train.space, &free);
+    let path = match setup.penalty {
+        Penalty::L1 => l1_path(&objective, &holdout_error, &free, &setup.path, progress),
+        Penalty::GroupL1 => {
+            let sizes: Vec<f64> = groups
+                .members
+                .iter()
+                .map(|m| (m.len() as f64).sqrt())
+                .collect();
+            group_path(
+                &objective,
+                &holdout_error,
+                &free,
+                &groups,
+                &|_| sizes.clone(),
+                &setup.path,
+                progress,
+            )
+        }
+        Penalty::CostGroupL1 => {
+            let costs = CostTable::committed()?;
+            // Every function has a cost (checked once here, so the weights cannot fail).
+            costs.group_weights(&train.space, &groups.obs, &vec![false; groups.obs.len()])?;
+            let weights = |active: &[bool]| {
+                costs
+                    .group_weights(&train.space, &groups.obs, active)
+                    .expect("every function's cost was found above")
+            };
+            group_path(
+                &objective,
+                &holdout_error,
+                &free,
+                &groups,
+                &weights,
+                &setup.path,
+                progress,
+            )
+        }
+    };
     let best = &path.steps[path.best];
+    let optimizer = match setup.penalty {
+        Penalty::L1 => setup.path.optimizer.name(),
+        Penalty::GroupL1 | Penalty::CostGroupL1 => "proximal_bb",
+    };
     let model = train.model(
         best.dense_weights(train.space.num_features()),
         TrainingInfo {
-            regularizer: "l1".to_string(),
+            regularizer: setup.penalty.name().to_string(),
             lambda: best.lambda,
-            optimizer: setup.path.optimizer.name().to_string(),
+            optimizer: optimizer.to_string(),
             iterations: best.iterations,
             evaluations: best.evaluations,
             objective: best.objective,
@@ -263,7 +332,8 @@ pub fn select_on_path(
                 holdout,
                 setup,
                 format!(
-                    "{note}: ℓ1 path step {} of {} (λ*, by {} hold-out error)",
+                    "{note}: {} path step {} of {} (λ*, by {} hold-out error)",
+                    setup.penalty.name(),
                     best.step,
                     path.steps.len(),
                     setup.select_by.name()
@@ -271,7 +341,7 @@ pub fn select_on_path(
             )
         },
     );
-    Selected { path, model }
+    Ok(Selected { path, model })
 }
 
 /// ℓ2 over `grid`, warm-started, moving the `free` features, the best on `holdout` by

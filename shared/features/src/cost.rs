@@ -182,6 +182,42 @@ impl CostTable {
     }
 }
 
+impl CostTable {
+    /// The cost-weighted group-ℓ1 penalty weight of each function `obs[k]` of `space`, given
+    /// which of them are active: its own cost, plus each part it needs shared among the
+    /// functions that would use it. A part no other active function uses is charged to this
+    /// one whole; with n others it pays 1/(n + 1). So a function that brings a part in pays for
+    /// it, and one that joins a part already computed pays little more than its own work.
+    pub fn group_weights(
+        &self,
+        space: &FeatureSpace,
+        obs: &[usize],
+        active: &[bool],
+    ) -> Result<Vec<f64>, CostError> {
+        let all = space.observations();
+        let needs: Vec<Needs> = obs.iter().map(|&i| Needs::of(all[i].kind)).collect();
+        let mut users = std::collections::HashMap::new();
+        for (n, _) in needs.iter().zip(active).filter(|(_, a)| **a) {
+            for p in n.parts() {
+                *users.entry(p).or_insert(0usize) += 1;
+            }
+        }
+        obs.iter()
+            .zip(&needs)
+            .zip(active)
+            .map(|((&i, n), &on)| {
+                let own = self.function(&all[i].kind.name(all[i].conditioning))?;
+                let mut w = own.instructions;
+                for p in n.parts() {
+                    let others = users.get(&p).copied().unwrap_or(0) - usize::from(on);
+                    w += self.part(p)?.instructions / (others + 1) as f64;
+                }
+                Ok(w)
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -241,6 +277,54 @@ mod tests {
         let want = table.base.instructions + velocity.instructions + own;
         assert!((all.total.instructions - want).abs() < 1e-9);
         assert!(all.total.instructions < 20.0 * one.total.instructions);
+    }
+
+    #[test]
+    fn a_function_pays_for_a_part_alone_and_shares_it_with_others() {
+        let table = CostTable::committed().unwrap();
+        let space = FeatureSpace::new(Layout::Extended);
+        let named = |n: &str| {
+            space
+                .observations()
+                .iter()
+                .position(|o| o.kind.name(o.conditioning) == n)
+                .unwrap()
+        };
+        let obs = [
+            named("intercept"),
+            named("speed0"),
+            named("speed1<=20"),
+            named("x0"),
+        ];
+        let own = |k: usize| {
+            let o = &space.observations()[obs[k]];
+            table
+                .function(&o.kind.name(o.conditioning))
+                .unwrap()
+                .instructions
+        };
+        let velocity = table.part(Part::Velocity).unwrap().instructions;
+        let none = table.group_weights(&space, &obs, &[false; 4]).unwrap();
+        assert_eq!(none[0], 0.0, "the intercept's cost is in base");
+        assert!(
+            (none[1] - own(1) - velocity).abs() < 1e-9,
+            "alone: the whole part"
+        );
+        assert_eq!(none[3], own(3), "a coordinate needs no part");
+        // speed0 active: speed1<=20 would share the velocity with it, half each.
+        let one = table
+            .group_weights(&space, &obs, &[true, true, false, false])
+            .unwrap();
+        assert!(
+            (one[1] - own(1) - velocity).abs() < 1e-9,
+            "still its own alone"
+        );
+        assert!((one[2] - own(2) - velocity / 2.0).abs() < 1e-9);
+        let both = table
+            .group_weights(&space, &obs, &[true, true, true, false])
+            .unwrap();
+        assert!((both[1] - own(1) - velocity / 2.0).abs() < 1e-9);
+        assert!((both[2] - own(2) - velocity / 2.0).abs() < 1e-9);
     }
 
     #[test]

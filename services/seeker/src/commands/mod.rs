@@ -3,6 +3,7 @@ pub mod dataset;
 pub mod eval;
 pub mod export;
 pub mod features;
+pub mod frontier;
 pub mod import;
 pub mod info;
 pub mod learning;

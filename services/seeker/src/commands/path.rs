@@ -28,6 +28,10 @@ pub struct Args {
     /// What training maximizes: the CRF's joint likelihood or the causal filter's.
     #[arg(long, value_enum, default_value = "joint")]
     objective: ObjectiveArg,
+    /// The penalty: l1 (every weight alike, the paper's), group-l1 (one group per observation
+    /// function) or cost-group-l1 (each function's group weighed by its measured cost).
+    #[arg(long, value_enum, default_value = "l1")]
+    penalty: super::training::PenaltyArg,
     /// The decoder whose hold-out error picks λ*: viterbi, filter or lag:N. By default the one
     /// the objective trains for (viterbi for joint, filter for filter).
     #[arg(long)]
@@ -84,6 +88,7 @@ struct PathFile<'a> {
     feature_set: &'static str,
     total_features: usize,
     objective: Likelihood,
+    penalty: &'static str,
     select_by: String,
     options: PathOptions,
     /// The λ grid, reused for ℓ2.
@@ -118,22 +123,24 @@ pub fn run(args: Args) -> Result<()> {
     opts.patience = args.patience;
     opts.termination.relative_decrease = args.relative_decrease;
     let setup = Setup {
+        penalty: args.penalty.into(),
         likelihood,
         select_by: args.select_by.unwrap_or(default_selection(likelihood)),
         sequence_length: args.sequence_length,
         path: opts,
     };
 
-    let bar = crate::progress::bar(args.steps as u64, "ℓ1 path");
+    let bar = crate::progress::bar(args.steps as u64, "path");
     let selected = select_on_path(&train, &holdout, &setup, "seeker path", &mut |s| {
         bar.set_position(s.step as u64 + 1);
         bar.set_message(format!(
-            "ℓ1 λ {:.4} active {} hold-out {:.2} %",
+            "{} λ {:.4} active {} hold-out {:.2} %",
+            setup.penalty.name(),
             s.lambda,
             s.active,
             100.0 * s.holdout_error
         ));
-    });
+    })?;
     bar.finish_and_clear();
     file::save(&selected.model, &args.out.join("best.model"))?;
     let path = &selected.path;
@@ -189,6 +196,7 @@ pub fn run(args: Args) -> Result<()> {
         feature_set: train.space.layout.name(),
         total_features: n,
         objective: likelihood,
+        penalty: setup.penalty.name(),
         select_by: setup.select_by.name(),
         options: setup.path,
         grid,

@@ -17,6 +17,24 @@ pub enum FeatureSet {
     StateOnly,
 }
 
+/// What the path penalizes (clap's face of [`Penalty`]).
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum PenaltyArg {
+    L1,
+    GroupL1,
+    CostGroupL1,
+}
+
+impl From<PenaltyArg> for Penalty {
+    fn from(p: PenaltyArg) -> Self {
+        match p {
+            PenaltyArg::L1 => Penalty::L1,
+            PenaltyArg::GroupL1 => Penalty::GroupL1,
+            PenaltyArg::CostGroupL1 => Penalty::CostGroupL1,
+        }
+    }
+}
+
 /// Which observation functions there are to select from.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum CatalogArg {
@@ -56,6 +74,7 @@ impl From<Optimizer> for seeker_crf::L1Optimizer {
     }
 }
 
+use seeker_experiments::training::Penalty;
 pub use seeker_experiments::training::load_frames;
 
 /// What training maximizes (clap's face of [`Likelihood`]).

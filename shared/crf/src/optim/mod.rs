@@ -1,13 +1,16 @@
 //! The trainers' optimizers, written for this problem: L-BFGS (no regularization and ℓ2),
-//! the paper's projected conjugate gradient on the split w = w⁺ − w⁻ (ℓ1), and OWL-QN (ℓ1,
-//! the method of CRFsuite and Wapiti). All three stop by the same [`Termination`] rules.
+//! the paper's projected conjugate gradient on the split w = w⁺ − w⁻ (ℓ1), OWL-QN (ℓ1,
+//! the method of CRFsuite and Wapiti), and proximal gradient for group-ℓ1. All stop by the
+//! same [`Termination`] rules.
 
+mod group;
 mod lbfgs;
 mod owlqn;
 mod pcg;
 
 use serde::{Deserialize, Serialize};
 
+pub use group::{Groups, group_lasso, group_norm, group_optimality, shrink_group};
 pub use lbfgs::lbfgs;
 pub use owlqn::owlqn;
 pub use pcg::projected_cg;
