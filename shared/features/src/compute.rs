@@ -32,6 +32,8 @@ pub enum Part {
     Distance,
     /// Speeds of the EKF's velocity estimates.
     EkfSpeed,
+    /// The EKF's velocity estimates, read from the frame.
+    EkfVelocity,
     /// The ring of past differenced speeds that window means read.
     SpeedHistory,
     /// The running sum of speed over window [`WINDOWS`]\[i\].
@@ -45,10 +47,11 @@ pub enum Part {
 }
 
 impl Part {
-    pub const ALL: [Part; 11] = [
+    pub const ALL: [Part; 12] = [
         Part::Velocity,
         Part::Distance,
         Part::EkfSpeed,
+        Part::EkfVelocity,
         Part::SpeedHistory,
         Part::SpeedWindow(0),
         Part::SpeedWindow(1),
@@ -60,10 +63,18 @@ impl Part {
     ];
 
     fn bit(self) -> u16 {
-        1 << Part::ALL
-            .iter()
-            .position(|&p| p == self)
-            .expect("every part is in ALL")
+        // Its position in ALL (a test checks): a match, as this runs on every frame.
+        1 << match self {
+            Part::Velocity => 0,
+            Part::Distance => 1,
+            Part::EkfSpeed => 2,
+            Part::EkfVelocity => 3,
+            Part::SpeedHistory => 4,
+            Part::SpeedWindow(w) => 5 + w.min(3),
+            Part::PositionHistory => 9,
+            Part::Approach => 10,
+            Part::Stillness => 11,
+        }
     }
 
     pub fn name(self) -> String {
@@ -71,6 +82,7 @@ impl Part {
             Part::Velocity => "velocity".into(),
             Part::Distance => "distance".into(),
             Part::EkfSpeed => "ekf_speed".into(),
+            Part::EkfVelocity => "ekf_velocity".into(),
             Part::SpeedHistory => "speed_history".into(),
             Part::SpeedWindow(w) => format!("speed_window{}", WINDOWS[w as usize]),
             Part::PositionHistory => "position_history".into(),
@@ -82,7 +94,10 @@ impl Part {
     /// The parts this one is computed from.
     pub fn requires(self) -> Needs {
         match self {
-            Part::Velocity | Part::Distance | Part::EkfSpeed | Part::PositionHistory => Needs::NONE,
+            Part::Velocity | Part::Distance | Part::EkfVelocity | Part::PositionHistory => {
+                Needs::NONE
+            }
+            Part::EkfSpeed => Needs::of_part(Part::EkfVelocity),
             Part::SpeedHistory => Needs::of_part(Part::Velocity),
             Part::SpeedWindow(_) => Needs::of_part(Part::SpeedHistory),
             Part::Approach => Needs::of_part(Part::Distance),
@@ -92,7 +107,10 @@ impl Part {
 
     /// Whether the part keeps state from frame to frame (beyond the previous frame).
     pub fn is_history(self) -> bool {
-        !matches!(self, Part::Velocity | Part::Distance | Part::EkfSpeed)
+        !matches!(
+            self,
+            Part::Velocity | Part::Distance | Part::EkfSpeed | Part::EkfVelocity
+        )
     }
 }
 
@@ -122,7 +140,8 @@ impl Needs {
     }
 
     fn any_history(self) -> bool {
-        self.parts().any(Part::is_history)
+        const INSTANT: u16 = 0b1111;
+        self.0 & !INSTANT != 0
     }
 
     /// What one observation function needs, dependencies included.
@@ -137,9 +156,8 @@ impl Needs {
             ObsKind::Chase { .. } => part(Part::Velocity).union(part(Part::Distance)),
             ObsKind::DistanceAtMost { .. } | ObsKind::DistanceAbove { .. } => part(Part::Distance),
             ObsKind::EkfSpeed { .. } | ObsKind::EkfSpeedAtMost { .. } => part(Part::EkfSpeed),
-            // The EKF's velocity is read from the frame: no part of its own.
-            ObsKind::EkfVelCorr { .. } => Needs::NONE,
-            ObsKind::EkfChase { .. } => part(Part::Distance),
+            ObsKind::EkfVelCorr { .. } => part(Part::EkfVelocity),
+            ObsKind::EkfChase { .. } => part(Part::EkfVelocity).union(part(Part::Distance)),
             ObsKind::MeanSpeed { window, .. } => part(Part::SpeedWindow(window)),
             ObsKind::MeanSpeedAtMost { .. } => part(Part::SpeedWindow(SMOOTHED_WINDOW)),
             ObsKind::Displacement { .. } => part(Part::PositionHistory),
@@ -278,7 +296,7 @@ pub struct Geometry {
     pub speed: [f64; NUM_ROBOTS],
     /// Squared distance of each pair of [`PAIRS`], mm².
     pub dist2: [f64; 3],
-    /// The EKF's velocity estimate (mm/s), always read, and its speed when needed.
+    /// The EKF's velocity estimate (mm/s) and its speed.
     pub ekf_vel: [[f64; 2]; NUM_ROBOTS],
     pub ekf_speed: [f64; NUM_ROBOTS],
     /// Mean differenced speed over window [`WINDOWS`]\[w\], per robot, mm/s.
@@ -293,31 +311,66 @@ pub struct Geometry {
     pub still: [f64; NUM_ROBOTS],
 }
 
+/// What the velocity of the next frame needs of this one: its time and positions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Previous {
+    pub t_frame: f64,
+    pub pos: [[f32; 2]; NUM_ROBOTS],
+}
+
+impl Previous {
+    pub fn of(frame: &TrackFrame) -> Previous {
+        Previous {
+            t_frame: frame.t_frame,
+            pos: frame.robots.map(|r| [r.x, r.y]),
+        }
+    }
+}
+
 impl Geometry {
     /// Computes what `needs` asks for from `frame` and the frame before it. History parts
     /// stay zero: see [`Geometry::observe`].
     pub fn compute(frame: &TrackFrame, prev: Option<&TrackFrame>, needs: Needs) -> Geometry {
         let mut g = Geometry::default();
+        g.update(frame, prev.map(Previous::of).as_ref(), needs);
+        g
+    }
+
+    /// Overwrites the instantaneous quantities `needs` asks for (and the positions); the
+    /// others keep whatever they held. The feature server reuses one geometry, frame after
+    /// frame, and copies nothing it does not read.
+    fn update(&mut self, frame: &TrackFrame, prev: Option<&Previous>, needs: Needs) {
+        let g = self;
         for (i, r) in frame.robots.iter().enumerate() {
             g.pos[i] = [r.x as f64, r.y as f64];
-            g.ekf_vel[i] = [r.vx as f64, r.vy as f64];
         }
-        if needs.has(Part::Velocity)
-            && let Some(p) = prev
-        {
-            let dt = frame.t_frame - p.t_frame;
-            let dt = if dt.is_finite() && dt > 0.0 {
-                dt
-            } else {
-                DEFAULT_DT_S
-            };
-            for (i, r) in p.robots.iter().enumerate() {
-                let v = [
-                    (g.pos[i][0] - r.x as f64) / dt,
-                    (g.pos[i][1] - r.y as f64) / dt,
-                ];
-                g.vel[i] = v;
-                g.speed[i] = v[0].hypot(v[1]);
+        if needs.has(Part::EkfVelocity) {
+            for (i, r) in frame.robots.iter().enumerate() {
+                g.ekf_vel[i] = [r.vx as f64, r.vy as f64];
+            }
+        }
+        if needs.has(Part::Velocity) {
+            match prev {
+                Some(p) => {
+                    let dt = frame.t_frame - p.t_frame;
+                    let dt = if dt.is_finite() && dt > 0.0 {
+                        dt
+                    } else {
+                        DEFAULT_DT_S
+                    };
+                    for (i, r) in p.pos.iter().enumerate() {
+                        let v = [
+                            (g.pos[i][0] - r[0] as f64) / dt,
+                            (g.pos[i][1] - r[1] as f64) / dt,
+                        ];
+                        g.vel[i] = v;
+                        g.speed[i] = v[0].hypot(v[1]);
+                    }
+                }
+                None => {
+                    g.vel = [[0.0; 2]; NUM_ROBOTS];
+                    g.speed = [0.0; NUM_ROBOTS];
+                }
             }
         }
         if needs.has(Part::Distance) {
@@ -332,23 +385,35 @@ impl Geometry {
                 *s = norm(v[0], v[1]);
             }
         }
-        g
     }
 
     /// [`Geometry::compute`], then the frame goes into `history` and the history's quantities
-    /// are filled in: the per-frame step of the feature server and of the training table.
+    /// are filled in: the per-frame step of the training table.
     pub fn observe(
         frame: &TrackFrame,
         prev: Option<&TrackFrame>,
         history: &mut History,
         needs: Needs,
     ) -> Geometry {
-        let mut g = Geometry::compute(frame, prev, needs);
+        let mut g = Geometry::default();
+        g.observe_into(frame, prev.map(Previous::of).as_ref(), history, needs);
+        g
+    }
+
+    /// [`Geometry::observe`] into this geometry, overwriting what `needs` asks for: the
+    /// feature server's per-frame step.
+    pub fn observe_into(
+        &mut self,
+        frame: &TrackFrame,
+        prev: Option<&Previous>,
+        history: &mut History,
+        needs: Needs,
+    ) {
+        self.update(frame, prev, needs);
         // A paper-catalog plan keeps no history and pays nothing for it.
         if needs.any_history() {
-            history.push(frame.t_frame, &mut g, needs);
+            history.push(frame.t_frame, self, needs);
         }
-        g
     }
 
     /// Squared distance between robots a and b (a ≠ b).
@@ -476,6 +541,19 @@ pub fn pair_index(a: usize, b: usize) -> usize {
 mod tests {
     use super::*;
     use bytemuck::Zeroable;
+
+    #[test]
+    fn each_part_has_its_own_bit_and_history_parts_are_told_apart() {
+        for (i, p) in Part::ALL.iter().enumerate() {
+            assert_eq!(p.bit(), 1 << i, "{}", p.name());
+            assert_eq!(
+                Needs::of_part(*p).any_history(),
+                p.is_history() || Needs::of_part(*p).parts().any(Part::is_history)
+            );
+            assert_eq!(Needs(p.bit()).any_history(), p.is_history(), "{}", p.name());
+        }
+        assert_eq!(Needs::ALL.parts().count(), Part::ALL.len());
+    }
 
     fn frame(t: f64, pos: [[f32; 2]; 3]) -> TrackFrame {
         let mut f = TrackFrame::zeroed();

@@ -14,7 +14,7 @@ pub mod plan;
 pub mod table;
 
 pub use catalog::{Conditioning, Family, FeatureSpace, Layout, ObsKind, Observation};
-pub use compute::{Geometry, History, Needs, Part};
+pub use compute::{Geometry, History, Needs, Part, Previous};
 pub use cost::{Cost, CostTable, SetCost};
 pub use plan::{FeatureExtractor, ObservationPlan, PlanError};
 pub use table::{ObservationTable, Standardization, TableError, ThresholdGroup};

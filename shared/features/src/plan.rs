@@ -7,7 +7,7 @@
 use seeker_frames::{FeatureFrame, MAX_OBSERVATIONS, TrackFrame};
 
 use crate::catalog::{FeatureSpace, ObsKind};
-use crate::compute::{Geometry, History, Needs};
+use crate::compute::{Geometry, History, Needs, Previous};
 
 /// An ordered list of observation functions of a feature space.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,15 +105,16 @@ impl ObservationPlan {
     }
 
     /// The plan's values for `frame` (given the frame before it, and the history before
-    /// that, which takes the frame in) into `out[..self.len()]`.
+    /// that, which takes the frame in) into `out[..self.len()]`; `g` is the geometry buffer.
     pub fn evaluate(
         &self,
         frame: &TrackFrame,
-        prev: Option<&TrackFrame>,
+        prev: Option<&Previous>,
         history: &mut History,
+        g: &mut Geometry,
         out: &mut [f64],
     ) {
-        let g = Geometry::observe(frame, prev, history, self.needs);
+        g.observe_into(frame, prev, history, self.needs);
         for (slot, &kind) in out.iter_mut().zip(&self.kinds) {
             *slot = g.value(kind);
         }
@@ -124,8 +125,9 @@ impl ObservationPlan {
 #[derive(Debug, Clone)]
 pub struct FeatureExtractor {
     plan: ObservationPlan,
-    prev: Option<TrackFrame>,
+    prev: Option<Previous>,
     history: History,
+    geometry: Geometry,
 }
 
 impl FeatureExtractor {
@@ -134,6 +136,7 @@ impl FeatureExtractor {
             plan,
             prev: None,
             history: History::default(),
+            geometry: Geometry::default(),
         }
     }
 
@@ -156,9 +159,10 @@ impl FeatureExtractor {
             frame,
             self.prev.as_ref(),
             &mut self.history,
+            &mut self.geometry,
             &mut values[..self.plan.len()],
         );
-        self.prev = Some(*frame);
+        self.prev = Some(Previous::of(frame));
     }
 
     /// Fills `out` with this frame's values, header, time and stage stamps; returns the
