@@ -2,6 +2,7 @@
 //!
 //! - `feature_cost full|selected FRAMES`: the full set or the default model's plan for FRAMES
 //!   frames (`benches/feature_instructions.sh` counts it under callgrind at two frame counts).
+//! - `feature_cost model FILE FRAMES`: a model file's plan likewise (`benches/front.sh`).
 //! - `feature_cost probe N1 N2`: every measurement the cost table needs, each at N1 and then N2
 //!   frames, each inside one call of `measured` (`benches/feature_costs.sh` runs it under
 //!   callgrind with a dump after each call; the difference of a pair is N2 − N1 frames' work,
@@ -31,6 +32,13 @@ fn main() {
                 "full" => ObservationPlan::full(&FeatureSpace::new(Layout::Full)),
                 _ => default_plan(),
             };
+            let sum = measured(&plan, &data, parse(n));
+            println!("{} functions, checksum {sum:.6}", plan.len());
+        }
+        [_, "model", path, n] => {
+            let plan = seeker_crf::file::load(std::path::Path::new(path))
+                .unwrap_or_else(|e| panic!("{e}"))
+                .plan();
             let sum = measured(&plan, &data, parse(n));
             println!("{} functions, checksum {sum:.6}", plan.len());
         }

@@ -6,8 +6,14 @@
 # The seeds and path settings are the learning curve's, so this is that point's model.
 # Deterministic: the same seeds give the same model on any machine. About 30 minutes on two
 # cores.
+#   models/make-default.sh [OUT]    (default OUT: models/default.model)
+# CATALOG (paper | extended) and PENALTY (l1 | group-l1 | cost-group-l1) choose the catalog and
+# the penalty (default: paper, l1); the committed default's are in models/README.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+out=$(realpath -m "${1:-models/default.model}")
+catalog=${CATALOG:-paper}
+penalty=${PENALTY:-l1}
 cargo build --release -q -p seeker
 seeker=target/release/seeker
 work=$(mktemp -d)
@@ -19,6 +25,7 @@ for seed in $(seq 210000 210017); do
 done
 $seeker dataset --source vision --seed 220000 --seconds 600 --out "$work/holdout.mcap" >/dev/null
 $seeker path --train "${train[@]}" --holdout "$work/holdout.mcap" --objective filter \
+  --catalog "$catalog" --penalty "$penalty" \
   --ratio 0.7 --steps 40 --patience 4 --relative-decrease 1e-4 --out "$work/path"
-cp "$work/path/best.model" models/default.model
-$seeker model show models/default.model | head -2
+cp "$work/path/best.model" "$out"
+$seeker model show "$out" | head -2

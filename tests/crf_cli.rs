@@ -53,6 +53,14 @@ fn the_feature_catalog_lists_1173_features_by_family() {
         text.contains("1173 features from 185 observation functions"),
         "{text}"
     );
+    let extended = json(&ok(&seeker(
+        dir.path(),
+        &["features", "--catalog", "extended", "--json"],
+    )));
+    assert_eq!(extended["total"], 1173 + 162 * 3);
+    assert_eq!(extended["observation_functions"], 347);
+    assert_eq!(extended["features"][1173]["name"], "ekf_speed0[y=0]");
+    assert_eq!(extended["features"][1173]["family"], "ekf_velocity");
 }
 
 #[test]

@@ -36,6 +36,8 @@ pub struct FrontOptions {
     pub steps: usize,
     pub patience: usize,
     pub relative_decrease: f64,
+    /// Iterations of one fit at most: 24 paths are the cost.
+    pub max_iterations: usize,
     pub sequence_length: usize,
     pub lag: usize,
 }
@@ -56,6 +58,7 @@ impl FrontOptions {
             steps: 40,
             patience: 5,
             relative_decrease: 1e-4,
+            max_iterations: 1000,
             sequence_length: 1000,
             lag: 30,
         }
@@ -189,6 +192,7 @@ pub fn frontier(opts: &FrontOptions, out: &Path, progress: &mut dyn Progress) ->
                     path.ratio = opts.ratio;
                     path.patience = Some(opts.patience);
                     path.termination.relative_decrease = opts.relative_decrease;
+                    path.termination.max_iterations = opts.max_iterations;
                     let setup = Setup {
                         penalty,
                         likelihood,

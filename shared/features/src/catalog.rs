@@ -15,6 +15,14 @@
 //!
 //! That gives 3 + 9 + 36 + 9 + 9 + 9 + 180 + 918 = 1,173 features, one short of the paper's
 //! 1,174.
+//!
+//! [`Layout::Extended`] adds 162 causal functions of the track history after the paper's 185
+//! (whose ids do not change), each conditioned on the current label: the EKF's velocity in
+//! place of differencing (speeds, correlations, chasing), mean speeds and net displacements
+//! over 5, 15, 30 and 60 frames, the paper's 20 speed thresholds on the EKF speed and on the
+//! 30-frame mean speed, and per pair the frames since the two were last within 300 mm and which
+//! of them has walked farther from that spot, and per robot the frames it has been still
+//! (EKF speed below 50 mm/s). 1,659 features in all.
 
 use serde::{Deserialize, Serialize};
 

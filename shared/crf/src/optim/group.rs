@@ -3,8 +3,13 @@
 //! 2009). The proximal step of one group is its soft-thresholding in norm: a whole group goes
 //! to zero at once, which is what lets a model drop an observation function and the work of
 //! computing it.
+//!
+//! Proximal gradient finds which groups are active in a few steps and then crawls. So once the
+//! active set has held for a few steps, L-BFGS minimizes over the active groups alone, where
+//! the penalty is smooth (as OWL-QN does within an orthant); proximal steps then check the
+//! groups at zero and change the set if they must.
 
-use super::{Outcome, Smooth, StopReason, Termination, dot};
+use super::{Outcome, Smooth, StopReason, Termination, dot, lbfgs};
 
 /// Disjoint groups of coordinates and their penalty weights. Coordinates in no group, and
 /// groups of weight 0, are not penalized.
@@ -90,6 +95,40 @@ pub fn group_optimality(
     worst
 }
 
+/// f + λ Σ w_g ‖x_g‖ where every group of the free coordinates is off zero: smooth there.
+struct ActiveGroups<'a> {
+    f: &'a mut dyn Smooth,
+    lambda: f64,
+    members: &'a [Vec<usize>],
+    weights: &'a [f64],
+    evaluations: usize,
+}
+
+impl Smooth for ActiveGroups<'_> {
+    fn dim(&self) -> usize {
+        self.f.dim()
+    }
+    fn eval(&mut self, x: &[f64], grad: &mut [f64]) -> f64 {
+        self.evaluations += 1;
+        let mut v = self.f.eval(x, grad);
+        for (m, &w) in self.members.iter().zip(self.weights) {
+            let norm = group_norm(x, m);
+            if w > 0.0 && norm > 0.0 {
+                v += self.lambda * w * norm;
+                for &i in m {
+                    grad[i] += self.lambda * w * x[i] / norm;
+                }
+            }
+        }
+        v
+    }
+}
+
+/// Proximal steps between L-BFGS phases. (Waiting for the active set to hold still does not
+/// work: BB steps make a group on the edge flicker in and out.)
+const PROXIMAL_STEPS: usize = 10;
+/// Iterations of one L-BFGS phase at most (the proximal steps after it check the zeros).
+const LBFGS_ITERATIONS: usize = 200;
 const SIGMA: f64 = 1e-4;
 /// The non-monotone line search compares with the worst of the last this many objectives.
 const MEMORY: usize = 5;
@@ -134,6 +173,14 @@ pub fn group_lasso(
     // A first step of unit length along the gradient.
     let gnorm = dot(&g, &g).sqrt();
     let mut alpha = gnorm.clamp(ALPHA_MIN, ALPHA_MAX);
+    let active_of = |x: &[f64]| -> Vec<bool> {
+        free_members
+            .iter()
+            .map(|m| m.iter().any(|&i| x[i] != 0.0))
+            .collect()
+    };
+    let mut active = active_of(&x);
+    let mut since_phase = 0;
     loop {
         let optimality = group_optimality(&x, &g, lambda, groups, free);
         if let Some(reason) = stop.check(&values, optimality, iterations) {
@@ -145,6 +192,40 @@ pub fn group_lasso(
                 stop: reason,
                 optimality,
             };
+        }
+        if since_phase >= PROXIMAL_STEPS && active.iter().any(|a| *a) {
+            since_phase = 0;
+            // The groups at zero stay there; the rest (and unpenalized coordinates) move.
+            let mut moving = free.to_vec();
+            for (m, &on) in free_members.iter().zip(&active) {
+                if !on {
+                    for &i in m {
+                        moving[i] = false;
+                    }
+                }
+            }
+            let mut smooth = ActiveGroups {
+                f: &mut *f,
+                lambda,
+                members: &free_members,
+                weights: &groups.weights,
+                evaluations: 0,
+            };
+            let phase = Termination {
+                max_iterations: LBFGS_ITERATIONS,
+                ..*stop
+            };
+            let out = lbfgs(&mut smooth, &x, &moving, 10, &phase);
+            evaluations += smooth.evaluations;
+            if out.objective < total && out.x.iter().all(|v| v.is_finite()) {
+                x = out.x;
+                total = f.eval(&x, &mut g) + penalty(&x);
+                evaluations += 1;
+                iterations += out.iterations;
+                values.push(total);
+                active = active_of(&x);
+                continue;
+            }
         }
         let reference = values[values.len().saturating_sub(MEMORY)..]
             .iter()
@@ -191,6 +272,8 @@ pub fn group_lasso(
         total = totaln;
         iterations += 1;
         values.push(total);
+        active = active_of(&x);
+        since_phase += 1;
     }
 }
 
