@@ -103,6 +103,39 @@ pub fn select_best(errors: &[(f64, usize)]) -> usize {
     best
 }
 
+/// Whether a path stops after its last step: enough features active, or (with patience) that
+/// many steps past the best hold-out error.
+fn walked_far_enough(steps: &[PathStep], live: usize, opts: &PathOptions) -> bool {
+    let active = steps.last().map_or(0, |s| s.active);
+    if active as f64 >= opts.target_active * live as f64 {
+        return true;
+    }
+    opts.patience.is_some_and(|patience| {
+        let errors: Vec<(f64, usize)> = steps.iter().map(|s| (s.holdout_error, s.active)).collect();
+        steps.len() - 1 - select_best(&errors) >= patience
+    })
+}
+
+fn finish(lambda_max: f64, live: usize, steps: Vec<PathStep>, began: Instant) -> Path {
+    let errors: Vec<(f64, usize)> = steps.iter().map(|s| (s.holdout_error, s.active)).collect();
+    Path {
+        lambda_max,
+        live_features: live,
+        best: select_best(&errors),
+        steps,
+        seconds: began.elapsed().as_secs_f64(),
+    }
+}
+
+/// The non-zero weights as (feature id, weight).
+fn nonzero(w: &[f64]) -> Vec<(usize, f64)> {
+    w.iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(i, v)| (i, *v))
+        .collect()
+}
+
 /// Walks the ℓ1 path on `objective`. `holdout` gives the hold-out error of a weight vector;
 /// `free` marks the live features (dead ones never move); `progress` sees every step.
 pub fn l1_path(
@@ -175,35 +208,16 @@ pub fn l1_path(
             seconds: step_began.elapsed().as_secs_f64(),
             screened: screened.iter().filter(|s| **s).count(),
             readmitted,
-            weights: w
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| **v != 0.0)
-                .map(|(i, v)| (i, *v))
-                .collect(),
+            weights: nonzero(&w),
         };
         progress(&step);
         steps.push(step);
         previous_lambda = lambda;
-        if active as f64 >= opts.target_active * live as f64 {
+        if walked_far_enough(&steps, live, opts) {
             break;
         }
-        if let Some(patience) = opts.patience {
-            let errors: Vec<(f64, usize)> =
-                steps.iter().map(|s| (s.holdout_error, s.active)).collect();
-            if steps.len() - 1 - select_best(&errors) >= patience {
-                break;
-            }
-        }
     }
-    let errors: Vec<(f64, usize)> = steps.iter().map(|s| (s.holdout_error, s.active)).collect();
-    Path {
-        lambda_max,
-        live_features: live,
-        best: select_best(&errors),
-        steps,
-        seconds: began.elapsed().as_secs_f64(),
-    }
+    finish(lambda_max, live, steps, began)
 }
 
 /// One ℓ2 fit of the grid.
@@ -403,32 +417,13 @@ pub fn group_path(
             seconds: step_began.elapsed().as_secs_f64(),
             screened: 0,
             readmitted: 0,
-            weights: w
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| **v != 0.0)
-                .map(|(i, v)| (i, *v))
-                .collect(),
+            weights: nonzero(&w),
         };
         progress(&step);
         steps.push(step);
-        if active as f64 >= opts.target_active * live as f64 {
+        if walked_far_enough(&steps, live, opts) {
             break;
         }
-        if let Some(patience) = opts.patience {
-            let errors: Vec<(f64, usize)> =
-                steps.iter().map(|s| (s.holdout_error, s.active)).collect();
-            if steps.len() - 1 - select_best(&errors) >= patience {
-                break;
-            }
-        }
     }
-    let errors: Vec<(f64, usize)> = steps.iter().map(|s| (s.holdout_error, s.active)).collect();
-    Path {
-        lambda_max,
-        live_features: live,
-        best: select_best(&errors),
-        steps,
-        seconds: began.elapsed().as_secs_f64(),
-    }
+    finish(lambda_max, live, steps, began)
 }

@@ -265,13 +265,9 @@ pub fn frontier(opts: &FrontOptions, out: &Path, progress: &mut dyn Progress) ->
 
 /// Writes the table and figure again from `<out>/front.json`.
 pub fn redraw(out: &Path) -> Result<Front> {
-    let json = with_ext(&out.join("front"), "json");
-    let text = std::fs::read_to_string(&json)
-        .with_context(|| format!("cannot read {}", json.display()))?;
-    let front: Front = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a cost–error front", json.display()))?;
-    write(&front, out)?;
-    Ok(front)
+    let loaded: Front = crate::read_json(out, "front", "a cost–error front")?;
+    write(&loaded, out)?;
+    Ok(loaded)
 }
 
 fn write(front: &Front, out: &Path) -> Result<()> {

@@ -280,13 +280,9 @@ pub fn learning_curve(
 
 /// Writes the table and figure again from a curve's JSON (`<out>/learning-curve.json`).
 pub fn redraw(out: &Path) -> Result<Curve> {
-    let json = with_ext(&out.join("learning-curve"), "json");
-    let text = std::fs::read_to_string(&json)
-        .with_context(|| format!("cannot read {}", json.display()))?;
-    let curve: Curve = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a learning curve", json.display()))?;
-    write(&curve, out)?;
-    Ok(curve)
+    let loaded: Curve = crate::read_json(out, "learning-curve", "a learning curve")?;
+    write(&loaded, out)?;
+    Ok(loaded)
 }
 
 fn write(curve: &Curve, out: &Path) -> Result<()> {

@@ -573,6 +573,18 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
 }
 
 /// Where the figures go for a stem: `<stem>.png` and `<stem>.svg`.
+/// Reads `<out>/<stem>.json`, written by this crate, as a `what`.
+pub(crate) fn read_json<T: serde::de::DeserializeOwned>(
+    out: &Path,
+    stem: &str,
+    what: &str,
+) -> Result<T> {
+    let json = with_ext(&out.join(stem), "json");
+    let text = std::fs::read_to_string(&json)
+        .with_context(|| format!("cannot read {}", json.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not {what}", json.display()))
+}
+
 pub(crate) fn with_ext(stem: &Path, ext: &str) -> PathBuf {
     let mut p = stem.as_os_str().to_owned();
     p.push(".");
