@@ -655,6 +655,33 @@ fn the_frontier_smoke_test_covers_every_method_and_costs_every_point() {
         again.lines().skip(3).collect::<Vec<_>>(),
         table.lines().skip(3).collect::<Vec<_>>()
     );
+    // One penalty run again: the others are kept as they were, in their places.
+    ok(&seeker(
+        d,
+        &["frontier", "--quick", "--out", "f", "--replace", "group-l1"],
+    ));
+    let replaced = json(&std::fs::read_to_string(d.join("f/front.json")).unwrap());
+    let names = |f: &serde_json::Value| -> Vec<String> {
+        f["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} {} {} {}",
+                    r["source"], r["catalog"], r["likelihood"], r["penalty"]
+                )
+            })
+            .collect()
+    };
+    assert_eq!(names(&replaced), names(&front));
+    for (a, b) in replaced["runs"].as_array().unwrap().iter().zip(runs) {
+        if a["penalty"] != "group_l1" {
+            assert_eq!(a, b, "a kept run is unchanged");
+        }
+    }
+    let err = failed(&seeker(d, &["frontier", "--out", "f", "--replace", "l1"]));
+    assert!(err.contains("other settings"), "{err}");
 }
 
 #[test]

@@ -104,7 +104,9 @@ pub fn select_best(errors: &[(f64, usize)]) -> usize {
 }
 
 /// Whether a path stops after its last step: enough features active, or (with patience) that
-/// many steps past the best hold-out error.
+/// many steps past the best hold-out error. Patience counts from the first step that betters
+/// the first model: a path whose first features do not help yet (a costly part's functions
+/// come in late under cost weights) has not begun to overfit.
 fn walked_far_enough(steps: &[PathStep], live: usize, opts: &PathOptions) -> bool {
     let active = steps.last().map_or(0, |s| s.active);
     if active as f64 >= opts.target_active * live as f64 {
@@ -112,7 +114,8 @@ fn walked_far_enough(steps: &[PathStep], live: usize, opts: &PathOptions) -> boo
     }
     opts.patience.is_some_and(|patience| {
         let errors: Vec<(f64, usize)> = steps.iter().map(|s| (s.holdout_error, s.active)).collect();
-        steps.len() - 1 - select_best(&errors) >= patience
+        let best = select_best(&errors);
+        best > 0 && steps.len() - 1 - best >= patience
     })
 }
 
@@ -426,4 +429,57 @@ pub fn group_path(
         }
     }
     finish(lambda_max, live, steps, began)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn steps(errors: &[f64]) -> Vec<PathStep> {
+        errors
+            .iter()
+            .enumerate()
+            .map(|(k, &e)| PathStep {
+                step: k,
+                lambda: 1.0,
+                active: k,
+                l1_norm: 0.0,
+                objective: 0.0,
+                nll: 0.0,
+                holdout_error: e,
+                iterations: 0,
+                evaluations: 0,
+                seconds: 0.0,
+                screened: 0,
+                readmitted: 0,
+                weights: Vec::new(),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn patience_counts_from_the_first_step_that_betters_the_first_model() {
+        let mut opts = PathOptions::new(100);
+        opts.patience = Some(2);
+        // The first model stays best for four steps: not yet overfitting, walk on.
+        assert!(!walked_far_enough(
+            &steps(&[0.6, 0.6, 0.7, 0.6, 0.6]),
+            100,
+            &opts
+        ));
+        // Two steps past a best at step 2: stop.
+        assert!(walked_far_enough(
+            &steps(&[0.6, 0.5, 0.3, 0.4, 0.35]),
+            100,
+            &opts
+        ));
+        assert!(!walked_far_enough(
+            &steps(&[0.6, 0.5, 0.3, 0.4]),
+            100,
+            &opts
+        ));
+        // Enough features active stops whatever the errors.
+        opts.patience = None;
+        assert!(walked_far_enough(&steps(&[0.6; 97]), 100, &opts));
+    }
 }

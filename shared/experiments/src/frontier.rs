@@ -153,8 +153,31 @@ pub fn catalog_name(layout: Layout) -> &'static str {
 }
 
 /// Runs every path, writing `<out>/front.{json,md,png,svg}` and each λ* model under
-/// `<out>/front-models/`.
-pub fn frontier(opts: &FrontOptions, out: &Path, progress: &mut dyn Progress) -> Result<Front> {
+/// `<out>/front-models/`. With `replace`, `<out>/front.json` is kept and only the runs of
+/// `opts`' penalties are run again and replaced (its other settings must be the same).
+pub fn frontier(
+    opts: &FrontOptions,
+    out: &Path,
+    replace: bool,
+    progress: &mut dyn Progress,
+) -> Result<Front> {
+    let kept: Option<Front> = if replace {
+        let old: Front = crate::read_json(out, "front", "a cost–error front")?;
+        let same = |o: &FrontOptions| {
+            let mut o = o.clone();
+            o.penalties = opts.penalties.clone();
+            serde_json::to_value(o).ok()
+        };
+        if same(&old.options) != same(opts) {
+            anyhow::bail!(
+                "{}: made with other settings than these; run the whole front again",
+                out.join("front.json").display()
+            );
+        }
+        Some(old)
+    } else {
+        None
+    };
     let began = Instant::now();
     let costs = CostTable::committed()?;
     let paper = FeatureSpace::new(Layout::Full);
@@ -252,12 +275,43 @@ pub fn frontier(opts: &FrontOptions, out: &Path, progress: &mut dyn Progress) ->
             }
         }
     }
+    let seconds = began.elapsed().as_secs_f64();
+    let (options, runs, seconds) = match kept {
+        None => (opts.clone(), runs, seconds),
+        Some(old) => {
+            let mut all: Vec<Run> = old
+                .runs
+                .into_iter()
+                .filter(|r| !opts.penalties.contains(&r.penalty))
+                .chain(runs)
+                .collect();
+            let order = |r: &Run| {
+                (
+                    old.options
+                        .sources
+                        .iter()
+                        .position(|s| s.name() == r.source),
+                    old.options
+                        .layouts
+                        .iter()
+                        .position(|l| catalog_name(*l) == r.catalog),
+                    old.options
+                        .likelihoods
+                        .iter()
+                        .position(|l| *l == r.likelihood),
+                    Penalty::ALL.iter().position(|p| *p == r.penalty),
+                )
+            };
+            all.sort_by_key(order);
+            (old.options, all, old.seconds + seconds)
+        }
+    };
     let front = Front {
-        options: opts.clone(),
+        options,
         cost_method: costs.method.clone(),
         paper_full,
         runs,
-        seconds: began.elapsed().as_secs_f64(),
+        seconds,
     };
     write(&front, out)?;
     Ok(front)

@@ -23,6 +23,10 @@ pub struct Args {
     /// Training games of 10 minutes each (1 minute with --quick); default 3.
     #[arg(long, value_parser = seeker_service::bounds::count)]
     games: Option<usize>,
+    /// Run only these penalties again and replace their runs in `<out>/front.json`, e.g.
+    /// `--replace cost-group-l1`.
+    #[arg(long, value_enum, value_delimiter = ',', conflicts_with = "redraw")]
+    replace: Option<Vec<super::training::PenaltyArg>>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -38,8 +42,12 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(g) = args.games {
         opts.train_games = g;
     }
+    let replace = args.replace.is_some();
+    if let Some(penalties) = args.replace {
+        opts.penalties = penalties.into_iter().map(Into::into).collect();
+    }
     let mut bars = Bars::default();
-    let front = frontier(&opts, &args.out, &mut bars)?;
+    let front = frontier(&opts, &args.out, replace, &mut bars)?;
     bars.finish();
     print!("{}", markdown(&front));
     Ok(())
