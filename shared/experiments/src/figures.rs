@@ -425,32 +425,33 @@ impl Figure for CostFront<'_> {
             for (col, source) in sources.iter().enumerate() {
                 let panel = &panels[row * sources.len() + col];
                 let mine: Vec<_> = runs.iter().filter(|r| r.source == *source).collect();
-                // The scale of the models worth looking at: the empty model's 60 % would
-                // squash the rest.
+                // Errors from a fraction of a percent to the empty model's two thirds: a log
+                // scale shows both ends.
                 let best = mine
                     .iter()
                     .flat_map(|r| r.points.iter().map(value))
                     .fold(f64::INFINITY, f64::min);
-                let top = (best * 100.0 * 4.0).max(2.0);
+                let (bottom, top) = ((best * 100.0 * 0.8).max(0.01), 100.0);
                 let mut chart = ChartBuilder::on(panel)
                     .caption(format!("{source}: {decoder} test error"), (FONT, 18))
                     .margin(10)
                     .x_label_area_size(40)
                     .y_label_area_size(50)
-                    .build_cartesian_2d((lo..hi).log_scale(), 0.0..top)
+                    .build_cartesian_2d((lo..hi).log_scale(), (bottom..top).log_scale())
                     .map_err(err)?;
                 chart
                     .configure_mesh()
                     .x_labels(6)
                     .x_label_formatter(&|x| format!("{x:.0}"))
                     .x_desc("instructions per frame (log scale)")
-                    .y_desc("% of frames wrong")
+                    .y_desc("% of frames wrong (log scale)")
+                    .y_label_formatter(&|y| format!("{y:.1}"))
                     .label_style((FONT, 12))
                     .draw()
                     .map_err(err)?;
                 chart
                     .draw_series(LineSeries::new(
-                        vec![(full.instructions, 0.0), (full.instructions, top)],
+                        vec![(full.instructions, bottom), (full.instructions, top)],
                         BLACK.mix(0.4).stroke_width(2),
                     ))
                     .map_err(err)?
@@ -464,7 +465,7 @@ impl Figure for CostFront<'_> {
                     let mut pts: Vec<(f64, f64)> = r
                         .points
                         .iter()
-                        .map(|p| (p.instructions, (100.0 * value(p)).min(top)))
+                        .map(|p| (p.instructions, (100.0 * value(p)).clamp(bottom, top)))
                         .collect();
                     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                     let label = format!(
@@ -495,7 +496,7 @@ impl Figure for CostFront<'_> {
                     let p = r.chosen();
                     chart
                         .draw_series(std::iter::once(Circle::new(
-                            (p.instructions, (100.0 * value(p)).min(top)),
+                            (p.instructions, (100.0 * value(p)).clamp(bottom, top)),
                             4,
                             color.filled(),
                         )))
@@ -507,7 +508,7 @@ impl Figure for CostFront<'_> {
                     {
                         chart
                             .draw_series(std::iter::once(Cross::new(
-                                (p.instructions, (100.0 * value(p)).min(top)),
+                                (p.instructions, (100.0 * value(p)).clamp(bottom, top)),
                                 9,
                                 BLACK.stroke_width(3),
                             )))
@@ -517,7 +518,7 @@ impl Figure for CostFront<'_> {
                 if row == 0 {
                     let pareto: Vec<(f64, f64)> = crate::frontier::pareto(self.front, source)
                         .iter()
-                        .map(|(_, p)| (p.instructions, (100.0 * p.live).min(top)))
+                        .map(|(_, p)| (p.instructions, (100.0 * p.live).clamp(bottom, top)))
                         .collect();
                     chart
                         .draw_series(LineSeries::new(pareto, BLACK.stroke_width(1)))
