@@ -63,7 +63,7 @@ fn follow<F: Frame + Send>(
     give_up: Duration,
 ) {
     let subscription = Bus::open(&bus_args, &format!("recorder-{}", F::TOPIC))
-        .and_then(|bus| Ok((bus.subscriber::<F>()?, bus)));
+        .and_then(|bus| Ok((bus.recording_subscriber::<F>()?, bus)));
     let (input, _bus) = match subscription {
         Ok(s) => s,
         Err(e) => {

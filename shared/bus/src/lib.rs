@@ -31,6 +31,10 @@ use seeker_service::wake::{Latency, Pacer, Waiter, Wake, WakeArgs, WakeStats};
 pub const REALTIME_BUFFER: usize = 16;
 /// Larger buffers at maximum rate amortize the wake-ups.
 pub const LOSSLESS_BUFFER: usize = 256;
+/// A recorder's buffer in live runs: a stage that comes back from a stall sends its backlog
+/// (its own 16 and the frame that arrived meanwhile) in one burst, and a recording must keep
+/// every frame the pipeline produced.
+pub const RECORDER_BUFFER: usize = 4 * REALTIME_BUFFER;
 /// A restarted publisher may overlap its dead predecessor until that one is cleaned up.
 pub const MAX_PUBLISHERS: usize = 2;
 /// The next stage, a recorder, and room for restarts.
@@ -116,7 +120,7 @@ pub fn service_settings<F: Frame>(
         .try_into()
         .map_err(ipc("service name"))?;
     let buffer = match delivery {
-        Delivery::Realtime => REALTIME_BUFFER,
+        Delivery::Realtime => RECORDER_BUFFER,
         Delivery::Lossless => LOSSLESS_BUFFER,
     };
     let pubsub = node
@@ -233,9 +237,22 @@ impl Bus {
     }
 
     pub fn subscriber<F: Frame>(&self) -> Result<FrameSubscriber<F>, BusError> {
+        self.subscriber_buffered(REALTIME_BUFFER)
+    }
+
+    /// A recorder's subscriber: a deeper buffer in live runs ([`RECORDER_BUFFER`]).
+    pub fn recording_subscriber<F: Frame>(&self) -> Result<FrameSubscriber<F>, BusError> {
+        self.subscriber_buffered(RECORDER_BUFFER)
+    }
+
+    /// A subscriber buffering `realtime` frames in live runs ([`LOSSLESS_BUFFER`] in lossless).
+    fn subscriber_buffered<F: Frame>(
+        &self,
+        realtime: usize,
+    ) -> Result<FrameSubscriber<F>, BusError> {
         let (service, doorbell) = service_settings::<F>(&self.node, self.delivery)?;
         let buffer = match self.delivery {
-            Delivery::Realtime => REALTIME_BUFFER,
+            Delivery::Realtime => realtime,
             Delivery::Lossless => LOSSLESS_BUFFER,
         };
         let subscriber = service
