@@ -5,7 +5,7 @@
 //! a fixed lag and Viterbi, on games no training saw.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -16,9 +16,9 @@ use seeker_crf::{Decoder, Likelihood, TrainingInfo, file};
 use seeker_features::{CostTable, FeatureSpace, Layout};
 use seeker_stages::SourceKind;
 
+use crate::Progress;
 use crate::learning::{games, seeds};
 use crate::training::{Holdout, Penalty, Setup, TrainingSet, default_selection, select_on_path};
-use crate::{Progress, with_ext};
 
 /// The front's settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -325,14 +325,7 @@ pub fn redraw(out: &Path) -> Result<Front> {
 }
 
 fn write(front: &Front, out: &Path) -> Result<()> {
-    let stem: PathBuf = out.join("front");
-    std::fs::write(
-        with_ext(&stem, "json"),
-        serde_json::to_string_pretty(front)?,
-    )?;
-    std::fs::write(with_ext(&stem, "md"), markdown(front))?;
-    crate::figures::front(&stem, front)?;
-    Ok(())
+    crate::write_result(out, "front", front, markdown(front), crate::figures::front)
 }
 
 /// The points of `source` no other point beats on both cost and live error, by cost.

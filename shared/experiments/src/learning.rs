@@ -7,7 +7,7 @@
 //! so the curve measures data and not a reshuffle of it.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -19,10 +19,10 @@ use seeker_features::Layout;
 use seeker_frames::TrackFrame;
 use seeker_stages::{SourceConfig, SourceKind, dataset};
 
+use crate::Progress;
 use crate::training::{
     Holdout, Penalty, Recordings, Setup, TrainingSet, default_selection, select_on_path,
 };
-use crate::{Progress, with_ext};
 
 /// Seconds per game.
 pub const GAME_SECONDS: u64 = 600;
@@ -286,14 +286,13 @@ pub fn redraw(out: &Path) -> Result<Curve> {
 }
 
 fn write(curve: &Curve, out: &Path) -> Result<()> {
-    let stem: PathBuf = out.join("learning-curve");
-    std::fs::write(
-        with_ext(&stem, "json"),
-        serde_json::to_string_pretty(curve)?,
-    )?;
-    std::fs::write(with_ext(&stem, "md"), markdown(curve))?;
-    crate::figures::learning_curve(&stem, curve)?;
-    Ok(())
+    crate::write_result(
+        out,
+        "learning-curve",
+        curve,
+        markdown(curve),
+        crate::figures::learning_curve,
+    )
 }
 
 /// The curve as a markdown table, one row per point.

@@ -573,6 +573,23 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
 }
 
 /// Where the figures go for a stem: `<stem>.png` and `<stem>.svg`.
+/// Writes `<out>/<stem>.{json,md}` and, by `draw`, the figure `<out>/<stem>.{png,svg}`.
+pub(crate) fn write_result<T: serde::Serialize>(
+    out: &Path,
+    stem: &str,
+    value: &T,
+    markdown: String,
+    draw: impl FnOnce(&Path, &T) -> Result<()>,
+) -> Result<()> {
+    let stem: PathBuf = out.join(stem);
+    std::fs::write(
+        with_ext(&stem, "json"),
+        serde_json::to_string_pretty(value)?,
+    )?;
+    std::fs::write(with_ext(&stem, "md"), markdown)?;
+    draw(&stem, value)
+}
+
 /// Reads `<out>/<stem>.json`, written by this crate, as a `what`.
 pub(crate) fn read_json<T: serde::de::DeserializeOwned>(
     out: &Path,

@@ -138,8 +138,13 @@ impl ObservationTable {
             .collect();
         let mut dense = Vec::with_capacity(frames.len() * kinds.len());
         let mut labels = Vec::with_capacity(frames.len());
-        // The same history the feature server keeps, so training sees what the live run sees.
+        // The same history the feature server keeps, so training sees what the live run sees;
+        // only the parts this space's functions read (a paper table keeps none).
         let mut history = History::default();
+        let needs = space
+            .observations()
+            .iter()
+            .fold(Needs::NONE, |n, o| n.union(Needs::of(o.kind)));
         for (index, frame) in frames.iter().enumerate() {
             let label = frame.header.truth_seeker;
             if label == LABEL_UNKNOWN || label as usize >= NUM_LABELS {
@@ -161,7 +166,7 @@ impl ObservationTable {
             }
             labels.push(label);
             let prev = index.checked_sub(1).map(|p| &frames[p]);
-            let geometry = Geometry::observe(frame, prev, &mut history, Needs::ALL);
+            let geometry = Geometry::observe(frame, prev, &mut history, needs);
             dense.extend(kinds.iter().map(|&k| geometry.value(k)));
             for (g, key) in groups.iter_mut().zip(&keys) {
                 g.buckets.push(match *key {
