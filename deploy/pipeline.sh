@@ -17,10 +17,12 @@
 #   --realtime | --no-realtime   SCHED_FIFO, upstream above downstream (default: on where
 #                        the system permits; the report's `realtime` says what was applied)
 #   --json               print the report as JSON instead of a table
+#   --view [--view-http ADDR] [--view-ws ADDR]   watch it: the page at http://127.0.0.1:8080/,
+#                        the Foxglove WebSocket at ws://127.0.0.1:8765 (deploy/foxglove-layout.json)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then
-  sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'
   exit 0
 fi
 profile=${SEEKER_PROFILE:-release}

@@ -53,6 +53,9 @@ enum Command {
     /// Run the live pipeline's twin in this process (--in-process): threads instead of
     /// services, channels instead of shared memory.
     Run(commands::run::Args),
+    /// Play a recording in the live view's page (http://127.0.0.1:8080/) and to Foxglove,
+    /// with play, pause and seek.
+    View(commands::view::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -81,6 +84,7 @@ fn main() -> std::process::ExitCode {
         Command::Eval(a) => commands::eval::run(a),
         Command::Model(c) => commands::model::run(c),
         Command::Run(a) => commands::run::run(a),
+        Command::View(a) => commands::view::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::LearningCurve(a) => commands::learning::run(a),
         Command::Frontier(a) => commands::frontier::run(a),

@@ -91,6 +91,15 @@ struct Args {
     /// Print the report as JSON on stdout instead of the table.
     #[arg(long)]
     json: bool,
+    /// Start the viewer: the Foxglove WebSocket and the page (http://127.0.0.1:8080/).
+    #[arg(long)]
+    view: bool,
+    /// The viewer's Foxglove WebSocket address (default from the config: 127.0.0.1:8765).
+    #[arg(long)]
+    view_ws: Option<String>,
+    /// The viewer's page address (default from the config: 127.0.0.1:8080).
+    #[arg(long)]
+    view_http: Option<String>,
 }
 
 impl Args {
@@ -113,6 +122,9 @@ impl Args {
                 (_, true) => Some(false),
                 _ => None,
             },
+            view: self.view.then_some(true),
+            view_ws: self.view_ws.clone(),
+            view_http: self.view_http.clone(),
         }
     }
 }

@@ -37,8 +37,9 @@ pub const LOSSLESS_BUFFER: usize = 256;
 pub const RECORDER_BUFFER: usize = 4 * REALTIME_BUFFER;
 /// A restarted publisher may overlap its dead predecessor until that one is cleaned up.
 pub const MAX_PUBLISHERS: usize = 2;
-/// The next stage, a recorder, and room for restarts.
-pub const MAX_SUBSCRIBERS: usize = 4;
+/// The next stage, a recorder, a viewer, and room for the restart of each (a dead
+/// subscriber keeps its place until it is cleaned up).
+pub const MAX_SUBSCRIBERS: usize = 6;
 /// How long a lossless publisher keeps resending a frame no subscriber took.
 const LOSSLESS_PATIENCE: Duration = Duration::from_secs(5);
 /// A subscriber looks at its buffer at least this often, doorbell or not.

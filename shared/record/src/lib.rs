@@ -19,6 +19,9 @@ use seeker_frames::{Frame, FrameError};
 pub const METADATA_NAME: &str = "seeker";
 /// Schema and message encoding of every Seeker channel.
 pub const ENCODING: &str = "seeker-frame";
+/// The schema encoding of the derived channels a Foxglove export adds beside the frames (JSON
+/// messages for viewers): a reader of frames steps over them.
+pub const VIEW_SCHEMA_ENCODING: &str = "jsonschema";
 /// What every MCAP file starts with.
 pub const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
@@ -224,6 +227,50 @@ impl<W: Write + Seek> RecordingWriter<W> {
             })
     }
 
+    /// Adds a channel of JSON messages with a JSON schema (a view's, beside the frames), and
+    /// returns its id for [`Self::write_json`].
+    pub fn json_channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+    ) -> Result<u16, RecordError> {
+        let mcap_err = |source| RecordError::Mcap {
+            path: self.path.clone(),
+            source,
+        };
+        let schema_id = self
+            .writer
+            .add_schema(schema_name, VIEW_SCHEMA_ENCODING, schema.as_bytes())
+            .map_err(mcap_err)?;
+        self.writer
+            .add_channel(schema_id, topic, "json", &BTreeMap::new())
+            .map_err(mcap_err)
+    }
+
+    /// Appends one JSON message to a channel from [`Self::json_channel`].
+    pub fn write_json(
+        &mut self,
+        channel_id: u16,
+        log_time_ns: u64,
+        payload: &[u8],
+    ) -> Result<(), RecordError> {
+        let sequence = self.sequence.entry(channel_id).or_insert(0);
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: *sequence,
+            log_time: log_time_ns,
+            publish_time: log_time_ns,
+        };
+        *sequence = sequence.wrapping_add(1);
+        self.writer
+            .write_to_known_channel(&header, payload)
+            .map_err(|source| RecordError::Mcap {
+                path: self.path.clone(),
+                source,
+            })
+    }
+
     /// Writes the summary and footer. A recording not finished is truncated and will not open.
     pub fn finish(mut self) -> Result<(), RecordError> {
         let path = self.path.clone();
@@ -376,6 +423,9 @@ impl Recording {
         };
 
         let mut schemas: BTreeMap<u16, FrameSchema> = BTreeMap::new();
+        // A Foxglove export's JSON channels: not frames, stepped over.
+        let mut view_schemas = std::collections::BTreeSet::new();
+        let mut view_channels = std::collections::BTreeSet::new();
         // MCAP channel id → our index.
         let mut by_id: BTreeMap<u16, usize> = BTreeMap::new();
         let mut channels: Vec<ChannelInfo> = Vec::new();
@@ -392,6 +442,16 @@ impl Recording {
                 Err(e) => return Err(mcap_err(e)),
             };
             match record {
+                mcap::records::Record::Schema { header, .. }
+                    if header.encoding == VIEW_SCHEMA_ENCODING =>
+                {
+                    view_schemas.insert(header.id);
+                }
+                mcap::records::Record::Channel(ch) if view_schemas.contains(&ch.schema_id) => {
+                    view_channels.insert(ch.id);
+                }
+                mcap::records::Record::Message { header, .. }
+                    if view_channels.contains(&header.channel_id) => {}
                 mcap::records::Record::Schema { header, data } => {
                     let parsed = parse_schema(&header.name, &header.encoding, &data);
                     match parsed {

@@ -53,6 +53,27 @@ fn frames_and_metadata_come_back_as_written() {
 }
 
 #[test]
+fn a_views_json_channels_beside_the_frames_are_stepped_over() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("a.mcap");
+    let frames = track_frames(50);
+    let mut w = RecordingWriter::create(&path, &metadata()).unwrap();
+    let scene = w
+        .json_channel("/scene", "foxglove.SceneUpdate", "{}")
+        .unwrap();
+    for f in &frames {
+        w.write(f).unwrap();
+        w.write_json(scene, f.header.t_capture_ns, br#"{"entities":[]}"#)
+            .unwrap();
+    }
+    w.finish().unwrap();
+    let rec = Recording::open(&path).unwrap();
+    assert_eq!(rec.frames::<TrackFrame>().unwrap(), frames);
+    let topics: Vec<_> = rec.channels().iter().map(|c| c.topic.as_str()).collect();
+    assert_eq!(topics, ["track"]);
+}
+
+#[test]
 fn the_same_frames_give_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));

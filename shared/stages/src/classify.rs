@@ -170,6 +170,35 @@ impl ClassifierStage {
     }
 }
 
+/// Labels recorded tracks offline, frame by frame through the feature server's and the
+/// classifier's own functions (what the live pipeline would have published, without its
+/// stamps); the last track is taken as the end of the stream, so a lag's window is flushed.
+pub fn label_tracks(
+    model: &CrfModel,
+    lag: usize,
+    tracks: &[TrackFrame],
+) -> Result<Vec<LabelFrame>, ModelError> {
+    let mut features = FeatureStage::for_model(model);
+    let mut classifier = ClassifierStage::new(model, lag)?;
+    let mut out = <FeatureFrame as bytemuck::Zeroable>::zeroed();
+    let mut labels = Vec::with_capacity(tracks.len());
+    for (i, track) in tracks.iter().enumerate() {
+        let mut track = *track;
+        if i + 1 == tracks.len() {
+            track.header.flags |= FLAG_END_OF_STREAM;
+        }
+        features.process(&track, &mut out);
+        // Offline there is no run to time: the stamps would mix this clock with the recording's.
+        classifier.process(&out, 0, &mut |label| {
+            labels.push(LabelFrame {
+                stamps: StageStamps::default(),
+                ..*label
+            })
+        })?;
+    }
+    Ok(labels)
+}
+
 fn make_label(
     header: Header,
     stamps: StageStamps,

@@ -13,6 +13,6 @@ mod source;
 mod track;
 pub mod twin;
 
-pub use classify::{ClassifierStage, FeatureStage};
+pub use classify::{ClassifierStage, FeatureStage, label_tracks};
 pub use source::{SourceConfig, SourceKind, VisionSource};
 pub use track::{DEFAULT_SLOTS, TrackerStage};

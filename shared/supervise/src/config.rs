@@ -18,6 +18,31 @@ pub struct FileConfig {
     pub run: RunConfig,
     pub supervise: SuperviseConfig,
     pub latency: LatencyConfig,
+    /// `[view]`; a config without it runs no viewer.
+    #[serde(default)]
+    pub view: ViewConfig,
+}
+
+/// `[view]`: the live view (the `viewer` service) beside the pipeline.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ViewConfig {
+    /// Start the viewer with the pipeline (`--view`).
+    pub enabled: bool,
+    /// The Foxglove WebSocket's address.
+    pub ws: String,
+    /// The page's address.
+    pub http: String,
+}
+
+impl Default for ViewConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            ws: "127.0.0.1:8765".into(),
+            http: "127.0.0.1:8080".into(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -15,6 +15,7 @@ use crate::source::{Source, SourceError, VisionFile, resolve};
 
 pub const CLASSIFIER: &str = "crf-classifier";
 pub const RECORDER: &str = "recorder";
+pub const VIEWER: &str = "viewer";
 
 /// What a service is in the pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,6 +26,16 @@ pub enum Role {
     Stage(Stage),
     /// Writes frames to a recording.
     Recorder,
+    /// Shows the run (the `viewer`): watches, never holds up; its restart loses no frame of
+    /// the pipeline's.
+    Viewer,
+}
+
+impl Role {
+    /// A sink beside the pipeline: nothing waits for it, so it blocks at normal priority.
+    pub fn is_sink(self) -> bool {
+        matches!(self, Role::Recorder | Role::Viewer)
+    }
 }
 
 /// How one service is started.
@@ -87,6 +98,10 @@ pub struct Overrides {
     pub wake: Option<Wake>,
     pub wake_lead_us: Option<u64>,
     pub realtime: Option<bool>,
+    /// Start the viewer (`--view`), and where it listens.
+    pub view: Option<bool>,
+    pub view_ws: Option<String>,
+    pub view_http: Option<String>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -195,18 +210,52 @@ impl RunPlan {
                     if world == "sim" { "truth" } else { "ekf" }.into(),
                 ],
             )),
-            Source::ReplayVision { kind, .. } => {
+            Source::ReplayVision { .. } => {
                 let mut args = Vec::new();
-                let field = match kind {
-                    VisionFile::SslLog { field_mm } => Some(*field_mm),
-                    VisionFile::Recording { field_mm } => *field_mm,
-                };
-                if let Some((l, w)) = field {
+                if let Some((l, w)) = replay_field(&source) {
                     args.extend(["--ssl-field".to_string(), format!("{l}x{w}")]);
                 }
                 services.push(stage("ekf-tracker", Stage::Tracker, args));
             }
             Source::ReplayTracks { .. } => {}
+        }
+        let view = file.view;
+        if over.view.unwrap_or(view.enabled) {
+            if rate == Rate::Max {
+                return Err(PlanError::Invalid {
+                    name: "--view".into(),
+                    message: "the viewer watches runs at 60 Hz; at --rate max every subscriber \
+                              holds up the publishers (drop --view, or --rate 60)"
+                        .into(),
+                });
+            }
+            let address = |flag: Option<String>, file: String, flag_name: &str, key: &str| {
+                let (text, name) = pick(flag, file, flag_name, key);
+                text.parse::<std::net::SocketAddr>()
+                    .map(|_| text.clone())
+                    .map_err(|_| PlanError::Invalid {
+                        name,
+                        message: format!(
+                            "expected an address HOST:PORT (e.g. 127.0.0.1:8080), found {text:?}"
+                        ),
+                    })
+            };
+            let mut args = vec![
+                "--ws".to_string(),
+                address(over.view_ws, view.ws, "--view-ws", "view.ws")?,
+                "--http".to_string(),
+                address(over.view_http, view.http, "--view-http", "view.http")?,
+                "--give-up-s".into(),
+                give_up.clone(),
+            ];
+            if let Some((l, w)) = replay_field(&source) {
+                args.extend(["--field-mm".to_string(), format!("{l}x{w}")]);
+            }
+            services.push(ServiceSpec {
+                name: VIEWER,
+                args,
+                role: Role::Viewer,
+            });
         }
         if let Some(out) = &record {
             services.push(ServiceSpec {
@@ -322,7 +371,7 @@ fn apply_latency(
     }
     if latency.realtime
         && services.iter().any(|s| {
-            s.role != Role::Recorder
+            !s.role.is_sink()
                 && wake_for_all
                     .or_else(|| latency.wake_by_service.get(s.name).copied())
                     .unwrap_or(latency.wake)
@@ -340,7 +389,7 @@ fn apply_latency(
     let mut rank = 0;
     for spec in services.iter_mut() {
         let wake = match spec.role {
-            Role::Recorder => Wake::Block,
+            Role::Recorder | Role::Viewer => Wake::Block,
             _ => wake_for_all
                 .or_else(|| latency.wake_by_service.get(spec.name).copied())
                 .unwrap_or(latency.wake),
@@ -353,7 +402,7 @@ fn apply_latency(
             "--spin-budget-us".to_string(),
             latency.spin_budget_us.to_string(),
         ]);
-        if latency.realtime && spec.role != Role::Recorder {
+        if latency.realtime && !spec.role.is_sink() {
             let priority = u32::from(latency.priority) + rank;
             spec.args
                 .extend(["--realtime-priority".to_string(), priority.to_string()]);
@@ -361,6 +410,21 @@ fn apply_latency(
         }
     }
     Ok(())
+}
+
+/// The field a replayed vision file says it was recorded on (mm), where it says.
+fn replay_field(source: &Source) -> Option<(f64, f64)> {
+    match source {
+        Source::ReplayVision {
+            kind: VisionFile::SslLog { field_mm },
+            ..
+        } => Some(*field_mm),
+        Source::ReplayVision {
+            kind: VisionFile::Recording { field_mm },
+            ..
+        } => *field_mm,
+        _ => None,
+    }
 }
 
 fn ledger_path(run_dir: &Path) -> PathBuf {

@@ -76,7 +76,7 @@ impl<'a> RestartLog<'a> {
             let stage = match crash.role {
                 Role::Source => Stage::Source,
                 Role::Stage(stage) => stage,
-                Role::Recorder => continue,
+                Role::Recorder | Role::Viewer => continue,
             };
             let t = label.stamps.published_ns[stage as usize];
             let seq = label.header.seq;
@@ -99,6 +99,8 @@ impl<'a> RestartLog<'a> {
             .map(|(i, crash)| {
                 let next_seq = |b: Option<u64>| b.map_or(0, |b| b + 1);
                 let (downtime_ns, frames_lost) = match (crash.role, self.after[i]) {
+                    // The viewer is beside the pipeline: its restart loses the pipeline nothing.
+                    (Role::Viewer, _) => (None, 0),
                     (Role::Recorder, _) => {
                         recorder_crashes += 1;
                         recorder_gap(crash.at_ns, segments, recorder_crashes)

@@ -17,11 +17,16 @@ pub enum Format {
     /// CRFsuite's attribute format: `label TAB attr:value …` per frame, a blank line between
     /// sequences; every observation function standardized, as Seeker trains on them.
     Crfsuite,
+    /// MCAP for Foxglove or Lichtblick (deploy/foxglove-layout.json): the recording's frames,
+    /// and beside them the live view's channels (foxglove.SceneUpdate, marginals, labels,
+    /// latency, counters) as JSON with JSON schemas.
+    Foxglove,
 }
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A recording with TrackFrames (from `seeker dataset`).
+    /// A recording with TrackFrames (from `seeker dataset`); for foxglove, any recording with
+    /// tracks or labels.
     #[arg(long)]
     data: PathBuf,
     #[arg(long, value_enum, default_value = "csv")]
@@ -40,9 +45,18 @@ pub struct Args {
     /// cuts its chains.
     #[arg(long, default_value_t = 1000, value_parser = seeker_service::bounds::count)]
     sequence_length: usize,
+    /// Foxglove: labels a recording without LabelFrames (the causal filter).
+    #[arg(long, default_value = "models/default.model")]
+    model: PathBuf,
+    /// Foxglove: the field's size, LENGTHxWIDTH in millimetres (default: the live world's).
+    #[arg(long, value_parser = seeker_view::Field::parse)]
+    field_mm: Option<seeker_view::Field>,
 }
 
 pub fn run(args: Args) -> Result<()> {
+    if let Format::Foxglove = args.format {
+        return export_foxglove(&args);
+    }
     let frames = Recording::open(&args.data)?.frames::<TrackFrame>()?;
     let partial = args.out.with_extension("partial");
     let file = std::fs::File::create(&partial)
@@ -58,12 +72,32 @@ pub fn run(args: Args) -> Result<()> {
             };
             write_crfsuite(&mut out, &frames, &reference, args.sequence_length.max(1))?;
         }
+        Format::Foxglove => unreachable!("exported above"),
     }
     out.flush()?;
     drop(out);
     std::fs::rename(&partial, &args.out)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     eprintln!("wrote {} rows to {}", frames.len(), args.out.display());
+    Ok(())
+}
+
+fn export_foxglove(args: &Args) -> Result<()> {
+    let recording = Recording::open(&args.data)?;
+    let (labels, made_by) = super::view::labels_of(&recording, &args.data, &args.model)?;
+    let mut metadata = recording.metadata.clone();
+    metadata.insert("foxglove_export_labels".into(), made_by);
+    let field = args.field_mm.unwrap_or_else(seeker_view::default_field);
+    let partial = args.out.with_extension("partial");
+    let exported = seeker_view::export::foxglove(&recording, &labels, field, &partial, &metadata)?;
+    std::fs::rename(&partial, &args.out)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    eprintln!(
+        "wrote {} frames and {} view messages to {}",
+        exported.raw_frames,
+        exported.view_messages,
+        args.out.display()
+    );
     Ok(())
 }
 

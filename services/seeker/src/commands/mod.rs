@@ -13,6 +13,7 @@ pub mod reproduce;
 pub mod run;
 pub mod train;
 pub mod training;
+pub mod view;
 
 use std::path::Path;
 

@@ -1,0 +1,190 @@
+//! `viewer`: watches a run. It subscribes to the TrackFrames and LabelFrames on the bus with
+//! buffers of its own, turns each labelled frame into the view's messages (`seeker_view`),
+//! and serves them over the Foxglove WebSocket and on its page. It never holds up the
+//! pipeline: the bus drops the oldest frames of a viewer that falls behind (counted as gaps
+//! in what it saw), and a browser that falls behind loses messages in its own queue (counted
+//! too). A dead viewer costs the pipeline nothing; the supervisor restarts it.
+
+use std::net::SocketAddr;
+use std::process::ExitCode;
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
+
+use anyhow::{Result, bail};
+use clap::Parser;
+use serde_json::json;
+
+use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd};
+use seeker_frames::{Frame, LabelFrame, TrackFrame};
+use seeker_view::{Field, ServerConfig, View};
+
+#[derive(Parser)]
+#[command(
+    name = "viewer",
+    version,
+    about = "Watch the live pipeline: Foxglove WebSocket and a page"
+)]
+struct Args {
+    #[command(flatten)]
+    bus: BusArgs,
+    /// The Foxglove WebSocket's address (Foxglove, Lichtblick and the page connect here).
+    #[arg(long, default_value = "127.0.0.1:8765")]
+    ws: SocketAddr,
+    /// The page's address (http://ADDR/).
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    http: SocketAddr,
+    /// The field's size, LENGTHxWIDTH in millimetres (default: the live world's).
+    #[arg(long, value_parser = Field::parse)]
+    field_mm: Option<Field>,
+    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
+    give_up_s: f64,
+}
+
+/// Tracks waiting for their labels: a lagged decoder labels a frame up to 600 frames later.
+const TRACK_SLOTS: usize = 1024;
+/// A label's track was published before it, but the track thread may not have taken it yet:
+/// the label waits this long for it (the viewer's time, never the pipeline's).
+const TRACK_WAIT: Duration = Duration::from_millis(5);
+
+fn main() -> ExitCode {
+    seeker_service::init_logging("viewer");
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("viewer: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The newest tracks by sequence number, and a signal when one comes.
+#[derive(Default)]
+struct Tracks {
+    slots: Mutex<Vec<Option<TrackFrame>>>,
+    arrived: Condvar,
+}
+
+impl Tracks {
+    fn new() -> Self {
+        Self {
+            slots: Mutex::new(vec![None; TRACK_SLOTS]),
+            arrived: Condvar::new(),
+        }
+    }
+
+    fn put(&self, frame: &TrackFrame) {
+        let mut slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
+        slots[frame.header.seq as usize % TRACK_SLOTS] = Some(*frame);
+        self.arrived.notify_all();
+    }
+
+    /// Frame `seq`'s track, waiting a little for it.
+    fn take(&self, seq: u64) -> Option<TrackFrame> {
+        let slot = |slots: &Vec<Option<TrackFrame>>| {
+            slots[seq as usize % TRACK_SLOTS].filter(|t| t.header.seq == seq)
+        };
+        let slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
+        let (slots, _) = self
+            .arrived
+            .wait_timeout_while(slots, TRACK_WAIT, |s| slot(s).is_none())
+            .unwrap_or_else(|p| p.into_inner());
+        slot(&slots)
+    }
+}
+
+/// Keeps the newest tracks by sequence number, on the thread that owns the track subscriber.
+fn follow_tracks(
+    bus_args: BusArgs,
+    tracks: Arc<Tracks>,
+    patience: Patience,
+    ready: crossbeam_channel::Sender<Result<(), String>>,
+) {
+    let subscription = Bus::open(&bus_args, "viewer-track")
+        .and_then(|bus| Ok((bus.subscriber::<TrackFrame>()?, bus)));
+    let (input, _bus) = match subscription {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = ready.send(Err(e.to_string()));
+            return;
+        }
+    };
+    let _ = ready.send(Ok(()));
+    let _ = input.run(patience, |frame, _| {
+        tracks.put(frame);
+        if frame.header().end_of_stream() {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    });
+}
+
+fn run(args: Args) -> Result<()> {
+    if args.bus.delivery == Delivery::Lossless {
+        bail!(
+            "the viewer watches runs at 60 Hz: at --rate max every subscriber holds up the \
+             publishers, and a viewer must not"
+        );
+    }
+    let patience = Patience {
+        give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
+        ..Patience::default()
+    };
+    let tracks = Arc::new(Tracks::new());
+    let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
+    let track_thread = {
+        let (b, t) = (args.bus.clone(), tracks.clone());
+        std::thread::spawn(move || follow_tracks(b, t, patience, ready_tx))
+    };
+    if let Ok(Err(e)) = ready_rx.recv() {
+        bail!("cannot subscribe to the tracks: {e}");
+    }
+    let bus = Bus::open(&args.bus, "viewer")?;
+    let labels = bus.subscriber::<LabelFrame>()?;
+    let server = seeker_view::server::start(ServerConfig {
+        ws: args.ws,
+        http: Some(args.http),
+        name: "seeker viewer".into(),
+        info: Arc::new(|| json!({ "mode": "live" })),
+        control: None,
+    })?;
+    let field = args.field_mm.unwrap_or_else(seeker_view::default_field);
+    let mut view = View::new(field);
+    bus.ready(json!({
+        "ws": format!("ws://{}", server.ws_addr),
+        "page": server.http_addr.map(|a| format!("http://{a}/")),
+    }));
+    eprintln!(
+        "viewer: Foxglove WebSocket ws://{}, page http://{}/",
+        server.ws_addr,
+        server.http_addr.unwrap_or(args.http)
+    );
+    let (mut shown, mut without_track, mut client_drops) = (0u64, 0u64, 0u64);
+    let end = labels.run(patience, |label, _| {
+        let track = tracks.take(label.header.seq);
+        without_track += u64::from(track.is_none());
+        let dropped = server.hub.dropped();
+        view.dropped(dropped - client_drops);
+        client_drops = dropped;
+        server.hub.publish(view.frame(track.as_ref(), label));
+        shown += 1;
+        if label.header.end_of_stream() {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    })?;
+    if let RunEnd::UpstreamSilent(d) = end {
+        tracing::warn!("no label for {d:?}");
+    }
+    let _ = track_thread.join();
+    let stats = view.stats();
+    seeker_service::summary(&json!({
+        "frames_shown": shown,
+        "frames_missed": stats.lost,
+        "frames_without_track": without_track,
+        "messages_dropped_for_clients": server.hub.dropped(),
+        "malformed": labels.malformed(),
+    }));
+    Ok(())
+}

@@ -1,0 +1,32 @@
+//! Seeing the game: what the classifier thinks, the truth beside it, and the pipeline's
+//! latency, as Foxglove messages and on a page of its own.
+//!
+//! A frame's way to the screen: [`scene::View::frame`] turns a [`LabelFrame`] (and the
+//! [`TrackFrame`] of the same frame) into JSON messages on the view's channels
+//! ([`scene::CHANNELS`]: the field and robots as `foxglove.SceneUpdate`, the marginals, the
+//! label timeline, per-hop latency, the run's counters); [`server::Hub::publish`] queues them
+//! for every client of the Foxglove WebSocket ([`server::start`]), which also serves the page
+//! (`page/`). The live `viewer` service feeds it from the bus, `seeker view` from a recording
+//! ([`playback`]), and `seeker export --format foxglove` writes the same messages to MCAP
+//! ([`export`]).
+//!
+//! [`LabelFrame`]: seeker_frames::LabelFrame
+//! [`TrackFrame`]: seeker_frames::TrackFrame
+
+pub mod export;
+pub mod foxglove;
+pub mod playback;
+pub mod scene;
+pub mod server;
+
+pub use scene::{CHANNELS, Field, Message, View};
+pub use server::{Control, Hub, Server, ServerConfig};
+
+/// The field the live world plays on (`--field-mm` where it is another).
+pub fn default_field() -> Field {
+    let world = seeker_tagworld::WorldConfig::ideal();
+    Field {
+        length_mm: world.field_length_mm,
+        width_mm: world.field_width_mm,
+    }
+}

@@ -1,0 +1,219 @@
+//! `seeker view FILE.mcap`: a recording played into the same servers and page as a live run,
+//! at its recorded pace, with play, pause and seek from the page.
+
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::{Receiver, RecvTimeoutError};
+use serde::Serialize;
+
+use seeker_frames::{LabelFrame, TrackFrame};
+
+use crate::scene::{Field, View};
+use crate::server::{Control, Hub};
+
+/// A recording's frames, ready to play: its labels in order, and its tracks by sequence number.
+pub struct Tape {
+    labels: Vec<LabelFrame>,
+    tracks: Vec<TrackFrame>,
+    /// Seconds from the first label, per label.
+    times: Vec<f64>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum TapeError {
+    #[error("the recording has no labelled frames to play")]
+    NoLabels,
+}
+
+impl Tape {
+    /// `tracks` may be empty (a labels-only recording: the page shows the marginals, no robots).
+    pub fn new(labels: Vec<LabelFrame>, mut tracks: Vec<TrackFrame>) -> Result<Self, TapeError> {
+        if labels.is_empty() {
+            return Err(TapeError::NoLabels);
+        }
+        tracks.sort_by_key(|t| t.header.seq);
+        let t0 = labels[0].header.t_capture_ns;
+        let last = labels[labels.len() - 1].header.t_capture_ns;
+        // Capture times where they increase; 60 Hz by sequence number where they do not.
+        let timed = last > t0;
+        let s0 = labels[0].header.seq;
+        let times = labels
+            .iter()
+            .map(|l| {
+                if timed {
+                    l.header.t_capture_ns.saturating_sub(t0) as f64 / 1e9
+                } else {
+                    l.header.seq.saturating_sub(s0) as f64 / 60.0
+                }
+            })
+            .collect();
+        Ok(Self {
+            labels,
+            tracks,
+            times,
+        })
+    }
+
+    pub fn duration_s(&self) -> f64 {
+        *self.times.last().unwrap_or(&0.0)
+    }
+
+    pub fn len(&self) -> usize {
+        self.labels.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.labels.is_empty()
+    }
+
+    fn track(&self, seq: u64) -> Option<&TrackFrame> {
+        self.tracks
+            .binary_search_by_key(&seq, |t| t.header.seq)
+            .ok()
+            .map(|i| &self.tracks[i])
+    }
+
+    /// The first label at or after `seconds`.
+    fn index_at(&self, seconds: f64) -> usize {
+        self.times
+            .partition_point(|&t| t < seconds)
+            .min(self.len() - 1)
+    }
+}
+
+/// Where the player is, for the page (`GET /info`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct PlayState {
+    pub playing: bool,
+    pub position_s: f64,
+    pub duration_s: f64,
+    pub frame: usize,
+    pub frames: usize,
+}
+
+/// Plays `tape` into `hub` until `control` is closed; starts playing at once.
+pub fn play(
+    tape: &Tape,
+    field: Field,
+    hub: &Hub,
+    control: &Receiver<Control>,
+    state: &Arc<Mutex<PlayState>>,
+) {
+    let mut view = View::new(field);
+    let mut index = 0;
+    let mut playing = true;
+    // The wall-clock instant at which the tape's time `anchor_s` is shown.
+    let mut anchor = (Instant::now(), 0.0);
+    let show = |view: &mut View, index: usize| {
+        let label = &tape.labels[index];
+        hub.publish(view.frame(tape.track(label.header.seq), label));
+    };
+    loop {
+        {
+            let mut s = state.lock().unwrap_or_else(|p| p.into_inner());
+            *s = PlayState {
+                playing,
+                position_s: tape.times[index.min(tape.len() - 1)],
+                duration_s: tape.duration_s(),
+                frame: index,
+                frames: tape.len(),
+            };
+        }
+        let wait = if playing && index < tape.len() {
+            let due = anchor.0 + Duration::from_secs_f64((tape.times[index] - anchor.1).max(0.0));
+            due.saturating_duration_since(Instant::now())
+        } else {
+            Duration::from_millis(200)
+        };
+        match control.recv_timeout(wait) {
+            Ok(Control::Play) => {
+                if index >= tape.len() {
+                    index = 0;
+                    view.reset();
+                }
+                playing = true;
+                anchor = (Instant::now(), tape.times[index]);
+            }
+            Ok(Control::Pause) => playing = false,
+            Ok(Control::Seek(seconds)) => {
+                let target = tape.index_at(seconds);
+                // The counters are the run's up to the frame shown.
+                view.reset();
+                for label in &tape.labels[..target] {
+                    view.skip(label);
+                }
+                show(&mut view, target);
+                index = target + 1;
+                anchor = (Instant::now(), tape.times[target]);
+            }
+            Err(RecvTimeoutError::Timeout) => {
+                if playing && index < tape.len() {
+                    show(&mut view, index);
+                    index += 1;
+                    if index == tape.len() {
+                        playing = false;
+                    }
+                }
+            }
+            Err(RecvTimeoutError::Disconnected) => return,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bytemuck::Zeroable;
+    use seeker_frames::Header;
+
+    fn label(seq: u64, t_ns: u64) -> LabelFrame {
+        let mut l = LabelFrame::zeroed();
+        l.header = Header::new(seq, t_ns, 0);
+        l
+    }
+
+    #[test]
+    fn a_tape_is_timed_by_capture_or_else_by_sequence() {
+        let timed = Tape::new(
+            (0..5).map(|i| label(i, 1_000 + i * 500_000_000)).collect(),
+            vec![],
+        )
+        .unwrap();
+        assert_eq!(timed.duration_s(), 2.0);
+        assert_eq!(timed.index_at(1.2), 3);
+        assert_eq!(timed.index_at(99.0), 4);
+        let untimed = Tape::new((0..61).map(|i| label(i, 0)).collect(), vec![]).unwrap();
+        assert!((untimed.duration_s() - 1.0).abs() < 1e-12);
+        assert!(matches!(
+            Tape::new(vec![], vec![]),
+            Err(TapeError::NoLabels)
+        ));
+    }
+
+    #[test]
+    fn seek_shows_the_frame_sought_and_pause_holds_it() {
+        let labels: Vec<_> = (0..600).map(|i| label(i, i * 16_666_667)).collect();
+        let tape = Tape::new(labels, vec![]).unwrap();
+        let hub = Arc::new(Hub::default());
+        let (tx, rx) = crossbeam_channel::unbounded();
+        let state = Arc::new(Mutex::new(PlayState::default()));
+        let (h, s) = (hub.clone(), state.clone());
+        let field = Field::parse("4000x3500").unwrap();
+        let player = std::thread::spawn(move || play(&tape, field, &h, &rx, &s));
+        tx.send(Control::Pause).unwrap();
+        tx.send(Control::Seek(5.0)).unwrap();
+        std::thread::sleep(Duration::from_millis(400));
+        let at = state.lock().unwrap().clone();
+        assert!(!at.playing);
+        assert_eq!(at.frame, 301, "frame 300 (5 s) shown, 301 next");
+        std::thread::sleep(Duration::from_millis(300));
+        assert_eq!(state.lock().unwrap().frame, 301, "paused: no frame moves");
+        tx.send(Control::Play).unwrap();
+        std::thread::sleep(Duration::from_millis(500));
+        let later = state.lock().unwrap().clone();
+        assert!(later.playing && later.frame > 301, "{later:?}");
+        drop(tx);
+        player.join().unwrap();
+    }
+}

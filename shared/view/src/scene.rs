@@ -1,0 +1,589 @@
+//! What the view shows, made from the frames: one [`View`] turns each labelled frame (and the
+//! track of the same frame) into the messages of the view's channels. The live viewer, the
+//! recording player (`seeker view`) and the Foxglove export all make their messages here.
+
+use serde_json::json;
+
+use seeker_frames::{LABEL_UNKNOWN, LabelFrame, NUM_ROBOTS, Stage, TRACK_UNTRACKED, TrackFrame};
+use seeker_report::{ClassifierStats, DEADLINE_NS, HOPS, hop_ns};
+
+use crate::foxglove::{
+    ArrowPrimitive, Color, CylinderPrimitive, KeyValuePair, LINE_LIST, LINE_LOOP, LinePrimitive,
+    Pose, Quaternion, SCENE_UPDATE_SCHEMA, SceneEntity, SceneUpdate, TextPrimitive, Time, Vector3,
+};
+
+/// One channel of the view: its topic and the JSON schema its messages follow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Channel {
+    pub topic: &'static str,
+    pub schema_name: &'static str,
+    pub schema: &'static str,
+}
+
+/// Every message is JSON, with a JSON schema (Foxglove's own for the scene).
+pub const MESSAGE_ENCODING: &str = "json";
+pub const SCHEMA_ENCODING: &str = "jsonschema";
+
+/// The channels, in the order of their ids (a message's `channel` indexes this).
+pub const CHANNELS: [Channel; 6] = [
+    Channel {
+        topic: "/field",
+        schema_name: "foxglove.SceneUpdate",
+        schema: SCENE_UPDATE_SCHEMA,
+    },
+    Channel {
+        topic: "/scene",
+        schema_name: "foxglove.SceneUpdate",
+        schema: SCENE_UPDATE_SCHEMA,
+    },
+    Channel {
+        topic: "/marginals",
+        schema_name: "seeker.view.Marginals",
+        schema: include_str!("../schemas/seeker.view.Marginals.json"),
+    },
+    Channel {
+        topic: "/labels",
+        schema_name: "seeker.view.Labels",
+        schema: include_str!("../schemas/seeker.view.Labels.json"),
+    },
+    Channel {
+        topic: "/latency",
+        schema_name: "seeker.view.Latency",
+        schema: include_str!("../schemas/seeker.view.Latency.json"),
+    },
+    Channel {
+        topic: "/stats",
+        schema_name: "seeker.view.Stats",
+        schema: include_str!("../schemas/seeker.view.Stats.json"),
+    },
+];
+pub const FIELD: usize = 0;
+pub const SCENE: usize = 1;
+pub const MARGINALS: usize = 2;
+pub const LABELS: usize = 3;
+pub const LATENCY: usize = 4;
+pub const STATS: usize = 5;
+
+/// The scene's one coordinate frame: the field, metres, origin at its centre.
+pub const FRAME_ID: &str = "field";
+/// The field is sent again this often (frames), for clients that join late.
+const FIELD_EVERY: u64 = 60;
+/// The run's counters, four times a second at 60 Hz.
+const STATS_EVERY: u64 = 15;
+/// The latency histogram's bin edges, µs: fine where the pipeline lives, up to the deadline.
+pub const HISTOGRAM_EDGES_US: [f64; 16] = [
+    0.0, 100.0, 150.0, 200.0, 250.0, 300.0, 400.0, 500.0, 750.0, 1000.0, 1500.0, 2000.0, 5000.0,
+    10000.0, 16667.0, 33333.0,
+];
+
+const ROBOT_DIAMETER_M: f64 = 0.18;
+const ROBOT_HEIGHT_M: f64 = 0.15;
+/// A velocity arrow is as long as the distance covered in this time.
+const ARROW_SECONDS: f64 = 0.5;
+
+const SEEKER: Color = Color {
+    r: 0.93,
+    g: 0.33,
+    b: 0.12,
+    a: 1.0,
+};
+const OTHER: Color = Color {
+    r: 0.25,
+    g: 0.5,
+    b: 0.85,
+    a: 1.0,
+};
+const TRUTH: Color = Color {
+    r: 0.2,
+    g: 0.85,
+    b: 0.3,
+    a: 1.0,
+};
+const LINE: Color = Color {
+    r: 0.9,
+    g: 0.9,
+    b: 0.9,
+    a: 1.0,
+};
+const ARROW: Color = Color {
+    r: 1.0,
+    g: 0.85,
+    b: 0.2,
+    a: 1.0,
+};
+
+/// One message on one channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Message {
+    /// Index into [`CHANNELS`].
+    pub channel: usize,
+    /// The frame's capture time (ns): the message's log time in a recording.
+    pub log_time_ns: u64,
+    pub payload: Vec<u8>,
+}
+
+/// The field's size, millimetres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Field {
+    pub length_mm: f64,
+    pub width_mm: f64,
+}
+
+impl Field {
+    /// Parses "LENGTHxWIDTH" in millimetres, as `--field-mm` takes it.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let bad =
+            || format!("expected LENGTHxWIDTH in millimetres (e.g. 4000x3500), found {text:?}");
+        let (l, w) = text.split_once('x').ok_or_else(bad)?;
+        let (length_mm, width_mm): (f64, f64) = (
+            l.trim().parse().map_err(|_| bad())?,
+            w.trim().parse().map_err(|_| bad())?,
+        );
+        if !(length_mm.is_finite() && width_mm.is_finite() && length_mm > 0.0 && width_mm > 0.0) {
+            return Err(bad());
+        }
+        Ok(Self {
+            length_mm,
+            width_mm,
+        })
+    }
+}
+
+/// Turns frames into the view's messages and keeps the run's counters.
+pub struct View {
+    field: Field,
+    stats: ClassifierStats,
+    histogram: [u64; HISTOGRAM_EDGES_US.len()],
+    frames: u64,
+    dropped: u64,
+    /// The next frame sends the field and the counters whatever the frame count (the first
+    /// frame, and the first after a seek).
+    refresh: bool,
+}
+
+impl View {
+    pub fn new(field: Field) -> Self {
+        Self {
+            field,
+            stats: ClassifierStats::default(),
+            histogram: [0; HISTOGRAM_EDGES_US.len()],
+            frames: 0,
+            dropped: 0,
+            refresh: true,
+        }
+    }
+
+    /// Counts frames or messages the viewer dropped for itself (shown in `/stats`).
+    pub fn dropped(&mut self, n: u64) {
+        self.dropped += n;
+    }
+
+    /// Starts the counters again (a player seeking back).
+    pub fn reset(&mut self) {
+        *self = Self::new(self.field);
+    }
+
+    pub fn stats(&self) -> &ClassifierStats {
+        &self.stats
+    }
+
+    /// The messages of one labelled frame; `track` is the same frame's track, where the view
+    /// has it (the robots are drawn from it).
+    pub fn frame(&mut self, track: Option<&TrackFrame>, label: &LabelFrame) -> Vec<Message> {
+        let t = label.header.t_capture_ns;
+        let mut out = Vec::with_capacity(6);
+        let mut push = |channel: usize, value: &dyn erased::Json| {
+            out.push(Message {
+                channel,
+                log_time_ns: t,
+                payload: value.to_vec(),
+            })
+        };
+        let refresh = std::mem::take(&mut self.refresh);
+        if refresh || self.frames.is_multiple_of(FIELD_EVERY) {
+            push(FIELD, &self.field_update(t));
+        }
+        self.skip(label);
+        if let Some(track) = track {
+            push(SCENE, &scene(track, label));
+        }
+        let truth =
+            (label.header.truth_seeker != LABEL_UNKNOWN).then_some(label.header.truth_seeker);
+        push(
+            MARGINALS,
+            &json!({
+                "seq": label.header.seq,
+                "p": label.marginals,
+                "predicted": label.label,
+                "truth": truth,
+                "lag": label.lag,
+            }),
+        );
+        let name = |r: Option<u8>| r.map_or("unknown".to_string(), |r| format!("robot {r}"));
+        push(
+            LABELS,
+            &json!({
+                "seq": label.header.seq,
+                "predicted": name(Some(label.label)),
+                "truth": name(truth),
+                "correct": truth.map(|t| t == label.label),
+            }),
+        );
+        let e2e = end_to_end_ns(label);
+        let hops: serde_json::Map<String, serde_json::Value> = HOPS
+            .iter()
+            .zip(hop_ns(&label.stamps))
+            .map(|(name, ns)| (name.to_string(), json!(ns.map(|ns| ns as f64 / 1e3))))
+            .collect();
+        push(
+            LATENCY,
+            &json!({
+                "seq": label.header.seq,
+                "end_to_end_us": e2e.map(|ns| ns as f64 / 1e3),
+                "hops_us": hops,
+                "feature_compute_us": label.feature_compute_ns as f64 / 1e3,
+                "deadline_missed": e2e.is_some_and(|ns| ns > DEADLINE_NS),
+            }),
+        );
+        if refresh || self.frames.is_multiple_of(STATS_EVERY) || label.header.end_of_stream() {
+            push(STATS, &self.stats_message());
+        }
+        out
+    }
+
+    /// Counts a frame without showing it (a player seeking forward).
+    pub fn skip(&mut self, label: &LabelFrame) {
+        self.frames += 1;
+        self.stats.record(label);
+        if let Some(ns) = end_to_end_ns(label) {
+            let us = ns as f64 / 1e3;
+            let bin = HISTOGRAM_EDGES_US.partition_point(|&edge| edge <= us) - 1;
+            self.histogram[bin] += 1;
+        }
+    }
+
+    /// The `/stats` message of the run so far.
+    pub fn stats_message(&self) -> serde_json::Value {
+        let summary = self.stats.summary();
+        let hop_p99: serde_json::Map<String, serde_json::Value> = summary
+            .per_hop
+            .iter()
+            .map(|(name, q)| (name.clone(), json!(q.p99)))
+            .collect();
+        json!({
+            "frames": self.stats.classified,
+            "frames_missed": self.stats.lost,
+            "view_dropped": self.dropped,
+            "deadline_misses": self.stats.deadline_misses,
+            "online_error": self.stats.online_error_rate(),
+            "end_to_end_us": summary.end_to_end,
+            "histogram": { "edges_us": HISTOGRAM_EDGES_US, "counts": self.histogram },
+            "hop_p99_us": hop_p99,
+        })
+    }
+
+    /// The field's outline, centre line and centre circle.
+    fn field_update(&self, t: u64) -> SceneUpdate {
+        let (hl, hw) = (self.field.length_mm / 2000.0, self.field.width_mm / 2000.0);
+        let p = |x: f64, y: f64| Vector3 { x, y, z: 0.0 };
+        let mut entity = SceneEntity::new(Time::from_ns(t), FRAME_ID, "field".into());
+        entity.lines.push(line(
+            LINE_LOOP,
+            vec![p(-hl, -hw), p(hl, -hw), p(hl, hw), p(-hl, hw)],
+            LINE,
+        ));
+        entity
+            .lines
+            .push(line(LINE_LIST, vec![p(0.0, -hw), p(0.0, hw)], LINE));
+        let r = hw.min(hl) / 4.0;
+        entity.lines.push(line(
+            LINE_LOOP,
+            (0..32)
+                .map(|i| {
+                    let a = i as f64 / 32.0 * std::f64::consts::TAU;
+                    p(r * a.cos(), r * a.sin())
+                })
+                .collect(),
+            LINE,
+        ));
+        entity.metadata.push(KeyValuePair {
+            key: "size_mm".into(),
+            value: format!("{}x{}", self.field.length_mm, self.field.width_mm),
+        });
+        SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![entity],
+        }
+    }
+}
+
+/// Capture to the classifier's publication, where both are known.
+pub fn end_to_end_ns(label: &LabelFrame) -> Option<u64> {
+    let published = label.stamps.published_ns[Stage::Classifier as usize];
+    let capture = label.header.t_capture_ns;
+    (capture > 0 && published >= capture).then(|| published - capture)
+}
+
+fn line(kind: u8, points: Vec<Vector3>, color: Color) -> LinePrimitive {
+    LinePrimitive {
+        kind,
+        pose: Pose::at(0.0, 0.0, 0.0),
+        thickness: 2.0,
+        scale_invariant: true,
+        points,
+        color,
+        colors: Vec::new(),
+        indices: Vec::new(),
+    }
+}
+
+/// The robots of one frame: a cylinder each (the predicted seeker in orange), a green ring
+/// round the true seeker, a velocity arrow, and a label with P(seeker). Untracked robots are
+/// left out. Each entity's metadata carries the frame's sequence number and its role, for
+/// clients that read rather than draw (the page's tests).
+fn scene(track: &TrackFrame, label: &LabelFrame) -> SceneUpdate {
+    let t = Time::from_ns(label.header.t_capture_ns);
+    let mut entities = Vec::with_capacity(NUM_ROBOTS);
+    for (i, robot) in track.robots.iter().enumerate() {
+        if robot.status == TRACK_UNTRACKED {
+            continue;
+        }
+        let (x, y) = (robot.x as f64 / 1e3, robot.y as f64 / 1e3);
+        let predicted = usize::from(label.label) == i;
+        let truth = usize::from(label.header.truth_seeker) == i;
+        let mut entity = SceneEntity::new(t, FRAME_ID, format!("robot/{i}"));
+        entity.cylinders.push(CylinderPrimitive {
+            pose: Pose::at(x, y, ROBOT_HEIGHT_M / 2.0),
+            size: Vector3 {
+                x: ROBOT_DIAMETER_M,
+                y: ROBOT_DIAMETER_M,
+                z: ROBOT_HEIGHT_M,
+            },
+            bottom_scale: 1.0,
+            top_scale: 1.0,
+            color: if predicted { SEEKER } else { OTHER },
+        });
+        if truth {
+            let r = ROBOT_DIAMETER_M * 0.85;
+            entity.lines.push(line(
+                LINE_LOOP,
+                (0..24)
+                    .map(|k| {
+                        let a = k as f64 / 24.0 * std::f64::consts::TAU;
+                        Vector3 {
+                            x: x + r * a.cos(),
+                            y: y + r * a.sin(),
+                            z: 0.01,
+                        }
+                    })
+                    .collect(),
+                TRUTH,
+            ));
+        }
+        let (vx, vy) = (robot.vx as f64 / 1e3, robot.vy as f64 / 1e3);
+        let speed = vx.hypot(vy);
+        if speed > 0.01 {
+            entity.arrows.push(ArrowPrimitive {
+                pose: Pose {
+                    position: Vector3 {
+                        x,
+                        y,
+                        z: ROBOT_HEIGHT_M,
+                    },
+                    orientation: Quaternion::yaw(vy.atan2(vx)),
+                },
+                shaft_length: speed * ARROW_SECONDS,
+                shaft_diameter: 0.02,
+                head_length: 0.06,
+                head_diameter: 0.05,
+                color: ARROW,
+            });
+        }
+        let p = label.marginals[i];
+        entity.texts.push(TextPrimitive {
+            pose: Pose::at(x, y, ROBOT_HEIGHT_M + 0.12),
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color: LINE,
+            text: format!("robot {i}  P(seeker) {p:.2}"),
+        });
+        for (key, value) in [
+            ("seq", label.header.seq.to_string()),
+            ("robot", i.to_string()),
+            ("predicted_seeker", predicted.to_string()),
+            ("true_seeker", truth.to_string()),
+            ("vx_m_s", format!("{vx:.3}")),
+            ("vy_m_s", format!("{vy:.3}")),
+        ] {
+            entity.metadata.push(KeyValuePair {
+                key: key.into(),
+                value,
+            });
+        }
+        entities.push(entity);
+    }
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
+}
+
+/// Serialising either a typed message or a `json!` value through one closure.
+mod erased {
+    pub trait Json {
+        fn to_vec(&self) -> Vec<u8>;
+    }
+
+    impl<T: serde::Serialize> Json for T {
+        fn to_vec(&self) -> Vec<u8> {
+            // Serialising plain structs and maps of numbers and strings cannot fail.
+            serde_json::to_vec(self).unwrap_or_default()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bytemuck::Zeroable;
+    use seeker_frames::{Header, TRACK_UPDATED};
+
+    fn frames(seq: u64, predicted: u8, truth: u8) -> (TrackFrame, LabelFrame) {
+        let mut track = TrackFrame::zeroed();
+        track.header = Header::new(seq, 1_000_000 + seq * 16_666_667, truth);
+        for (i, r) in track.robots.iter_mut().enumerate() {
+            r.x = 500.0 * i as f32;
+            r.y = -250.0;
+            r.vx = 300.0;
+            r.status = TRACK_UPDATED;
+        }
+        let mut label = LabelFrame::zeroed();
+        label.header = track.header;
+        label.label = predicted;
+        label.marginals = [0.1, 0.2, 0.7];
+        label.stamps.published_ns[Stage::Classifier as usize] = label.header.t_capture_ns + 400_000;
+        (track, label)
+    }
+
+    fn decode(m: &Message) -> serde_json::Value {
+        serde_json::from_slice(&m.payload).unwrap()
+    }
+
+    #[test]
+    fn the_scene_marks_the_predicted_and_the_true_seeker() {
+        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let (track, label) = frames(7, 2, 1);
+        let messages = view.frame(Some(&track), &label);
+        let scene = decode(messages.iter().find(|m| m.channel == SCENE).unwrap());
+        let entities = scene["entities"].as_array().unwrap();
+        assert_eq!(entities.len(), 3);
+        let meta = |e: &serde_json::Value, key: &str| {
+            e["metadata"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|kv| kv["key"] == key)
+                .unwrap()["value"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        };
+        for (i, e) in entities.iter().enumerate() {
+            assert_eq!(meta(e, "seq"), "7");
+            assert_eq!(meta(e, "predicted_seeker"), (i == 2).to_string());
+            assert_eq!(meta(e, "true_seeker"), (i == 1).to_string());
+            // Millimetres on the wire, metres in the scene.
+            let x = e["cylinders"][0]["pose"]["position"]["x"].as_f64().unwrap();
+            assert!((x - 0.5 * i as f64).abs() < 1e-9);
+            // Only the true seeker has the ring.
+            assert_eq!(e["lines"].as_array().unwrap().len(), usize::from(i == 1));
+            assert_eq!(e["arrows"].as_array().unwrap().len(), 1);
+        }
+        let marginals = decode(messages.iter().find(|m| m.channel == MARGINALS).unwrap());
+        assert_eq!(marginals["predicted"], 2);
+        assert_eq!(marginals["truth"], 1);
+        let latency = decode(messages.iter().find(|m| m.channel == LATENCY).unwrap());
+        assert_eq!(latency["end_to_end_us"], 400.0);
+        assert_eq!(latency["deadline_missed"], false);
+    }
+
+    #[test]
+    fn the_field_comes_first_and_again_every_second() {
+        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let mut fields = Vec::new();
+        for seq in 0..130 {
+            let (track, label) = frames(seq, 0, 0);
+            if view
+                .frame(Some(&track), &label)
+                .iter()
+                .any(|m| m.channel == FIELD)
+            {
+                fields.push(seq);
+            }
+        }
+        assert_eq!(fields, [0, 60, 120]);
+    }
+
+    #[test]
+    fn after_a_seek_the_next_frame_brings_the_field_and_the_counters_so_far() {
+        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        view.reset();
+        for seq in 0..100 {
+            view.skip(&frames(seq, 0, 0).1);
+        }
+        let (track, label) = frames(100, 0, 0);
+        let messages = view.frame(Some(&track), &label);
+        assert!(messages.iter().any(|m| m.channel == FIELD));
+        let stats = decode(messages.iter().find(|m| m.channel == STATS).unwrap());
+        assert_eq!(stats["frames"], 101);
+    }
+
+    #[test]
+    fn stats_count_what_the_view_saw() {
+        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let mut last = None;
+        // Frame 3 never arrives; frame 5's label is late.
+        for seq in [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15] {
+            let (track, mut label) = frames(seq, (seq % 3) as u8, 0);
+            if seq == 5 {
+                label.stamps.published_ns[Stage::Classifier as usize] += DEADLINE_NS;
+            }
+            for m in view.frame(Some(&track), &label) {
+                if m.channel == STATS {
+                    last = Some(decode(&m));
+                }
+            }
+        }
+        let stats = last.expect("stats after 15 frames");
+        assert_eq!(stats["frames"], 15);
+        assert_eq!(stats["frames_missed"], 1);
+        assert_eq!(stats["deadline_misses"], 1);
+        let counts: u64 = stats["histogram"]["counts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_u64().unwrap())
+            .sum();
+        assert_eq!(counts, 15);
+        // Predicted seq % 3 against truth 0: wrong on 10 of the 15 frames received.
+        let error = stats["online_error"].as_f64().unwrap();
+        assert!((error - 10.0 / 15.0).abs() < 1e-12, "{error}");
+    }
+
+    #[test]
+    fn a_frame_without_its_track_still_shows_its_label() {
+        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let (_, label) = frames(0, 1, 1);
+        let channels: Vec<usize> = view.frame(None, &label).iter().map(|m| m.channel).collect();
+        assert_eq!(channels, [FIELD, MARGINALS, LABELS, LATENCY, STATS]);
+    }
+
+    #[test]
+    fn bad_field_sizes_are_refused_by_name() {
+        for bad in ["4000", "4000x", "x3", "-1x3", "4000xnan", "0x0"] {
+            let e = Field::parse(bad).unwrap_err();
+            assert!(e.contains("LENGTHxWIDTH") && e.contains(bad), "{e}");
+        }
+    }
+}

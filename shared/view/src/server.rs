@@ -1,0 +1,475 @@
+//! The view's servers: the Foxglove WebSocket protocol (`foxglove.websocket.v1`: the server's
+//! info, its channels advertised, clients' subscriptions, message data) for Foxglove,
+//! Lichtblick and the page; and the page itself over HTTP.
+//!
+//! Publishing never waits for a client: each client has its own queue, and a client too slow
+//! to take its messages loses the newest ones it cannot hold, counted in [`Hub::dropped`]. The
+//! frames' source (the bus, a recording) is never held up by a browser.
+
+use std::collections::BTreeMap;
+use std::io::ErrorKind;
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use crossbeam_channel::{Receiver, Sender, TrySendError};
+use serde_json::json;
+use tungstenite::Message as WsMessage;
+use tungstenite::handshake::server::{ErrorResponse, Request, Response};
+
+use crate::scene::{CHANNELS, MESSAGE_ENCODING, Message, SCHEMA_ENCODING};
+
+/// The protocol's subprotocol name, as clients ask for it.
+pub const SUBPROTOCOL: &str = "foxglove.websocket.v1";
+/// The protocol's opcode of a message-data frame.
+const MESSAGE_DATA: u8 = 1;
+/// Messages a client may have waiting: about 40 frames' worth.
+const CLIENT_QUEUE: usize = 256;
+/// How long a client's thread waits for messages before it looks at what the client sent.
+const POLL: Duration = Duration::from_millis(20);
+/// A client that takes no bytes for this long is dropped.
+const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
+
+const PAGE_HTML: &str = include_str!("../page/index.html");
+const PAGE_JS: &str = include_str!("../page/viewer.js");
+
+/// A channel's id in the protocol: its index in [`CHANNELS`] plus one.
+fn channel_id(index: usize) -> u32 {
+    index as u32 + 1
+}
+
+/// Fans messages out to the connected clients.
+#[derive(Default)]
+pub struct Hub {
+    clients: Mutex<Vec<Sender<Arc<Message>>>>,
+    dropped: AtomicU64,
+}
+
+impl Hub {
+    /// Queues `messages` for every client, without waiting.
+    pub fn publish(&self, messages: Vec<Message>) {
+        let mut clients = self.clients.lock().unwrap_or_else(|p| p.into_inner());
+        if clients.is_empty() {
+            return;
+        }
+        for message in messages.into_iter().map(Arc::new) {
+            clients.retain(|tx| match tx.try_send(message.clone()) {
+                Ok(()) => true,
+                Err(TrySendError::Full(_)) => {
+                    self.dropped.fetch_add(1, Ordering::Relaxed);
+                    true
+                }
+                Err(TrySendError::Disconnected(_)) => false,
+            });
+        }
+    }
+
+    /// Messages dropped because a client's queue was full.
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Clients connected now.
+    pub fn clients(&self) -> usize {
+        self.clients.lock().unwrap_or_else(|p| p.into_inner()).len()
+    }
+
+    fn join(&self) -> Receiver<Arc<Message>> {
+        let (tx, rx) = crossbeam_channel::bounded(CLIENT_QUEUE);
+        self.clients
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push(tx);
+        rx
+    }
+}
+
+/// What a page's controls ask of a player (`POST /control`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Control {
+    Play,
+    Pause,
+    /// Seconds from the recording's start.
+    Seek(f64),
+}
+
+impl Control {
+    /// `{"action": "play" | "pause" | "seek", "seconds": S}`.
+    pub fn parse(body: &str) -> Result<Self, String> {
+        let v: serde_json::Value =
+            serde_json::from_str(body).map_err(|e| format!("expected a JSON object: {e}"))?;
+        match v["action"].as_str() {
+            Some("play") => Ok(Control::Play),
+            Some("pause") => Ok(Control::Pause),
+            Some("seek") => match v["seconds"].as_f64() {
+                Some(s) if s.is_finite() && s >= 0.0 => Ok(Control::Seek(s)),
+                _ => Err(format!(
+                    "seek needs \"seconds\" ≥ 0, found {}",
+                    v["seconds"]
+                )),
+            },
+            _ => Err(format!(
+                "expected \"action\": \"play\", \"pause\" or \"seek\", found {}",
+                v["action"]
+            )),
+        }
+    }
+}
+
+/// What `GET /info` answers: the page asks it where the WebSocket is and what it is watching.
+pub type Info = Arc<dyn Fn() -> serde_json::Value + Send + Sync>;
+
+/// Where the servers listen and what they say about themselves.
+pub struct ServerConfig {
+    pub ws: SocketAddr,
+    /// The page's HTTP server (`None`: the WebSocket only).
+    pub http: Option<SocketAddr>,
+    /// The server's name in its `serverInfo`.
+    pub name: String,
+    pub info: Info,
+    /// Where the page's controls go (a player); `None` refuses them.
+    pub control: Option<Sender<Control>>,
+}
+
+/// The running servers.
+pub struct Server {
+    pub hub: Arc<Hub>,
+    pub ws_addr: SocketAddr,
+    pub http_addr: Option<SocketAddr>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error("cannot listen on {addr} ({what}): {source}")]
+    Listen {
+        what: &'static str,
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error("cannot serve the page on {addr}: {detail}")]
+    Http { addr: SocketAddr, detail: String },
+}
+
+/// Binds both servers and serves them on their own threads.
+pub fn start(config: ServerConfig) -> Result<Server, ServeError> {
+    let listener = TcpListener::bind(config.ws).map_err(|source| ServeError::Listen {
+        what: "Foxglove WebSocket",
+        addr: config.ws,
+        source,
+    })?;
+    let ws_addr = listener.local_addr().map_err(|source| ServeError::Listen {
+        what: "Foxglove WebSocket",
+        addr: config.ws,
+        source,
+    })?;
+    let hub = Arc::new(Hub::default());
+    let http_addr = match config.http {
+        Some(addr) => Some(serve_page(
+            addr,
+            ws_addr,
+            config.info.clone(),
+            config.control,
+        )?),
+        None => None,
+    };
+    let (name, accepting) = (config.name, hub.clone());
+    std::thread::Builder::new()
+        .name("view-ws".into())
+        .spawn(move || {
+            for stream in listener.incoming().flatten() {
+                let (hub, name) = (accepting.clone(), name.clone());
+                let _ = std::thread::Builder::new()
+                    .name("view-client".into())
+                    .spawn(move || {
+                        let peer = stream.peer_addr().ok();
+                        if let Err(e) = serve_client(stream, &hub, &name) {
+                            tracing::debug!("client {peer:?}: {e}");
+                        }
+                    });
+            }
+        })
+        .map_err(|source| ServeError::Listen {
+            what: "Foxglove WebSocket thread",
+            addr: ws_addr,
+            source,
+        })?;
+    Ok(Server {
+        hub,
+        ws_addr,
+        http_addr,
+    })
+}
+
+/// Answers the handshake with the protocol's subprotocol where the client asks for it.
+#[allow(clippy::result_large_err)] // tungstenite's callback type
+fn negotiate(request: &Request, mut response: Response) -> Result<Response, ErrorResponse> {
+    let asked = request
+        .headers()
+        .get_all("Sec-WebSocket-Protocol")
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .any(|p| p.trim() == SUBPROTOCOL);
+    if asked {
+        response.headers_mut().insert(
+            "Sec-WebSocket-Protocol",
+            SUBPROTOCOL.parse().expect("a valid header value"),
+        );
+    }
+    Ok(response)
+}
+
+fn serve_client(stream: TcpStream, hub: &Hub, name: &str) -> Result<(), String> {
+    stream.set_nodelay(true).map_err(|e| e.to_string())?;
+    stream
+        .set_write_timeout(Some(WRITE_TIMEOUT))
+        .map_err(|e| e.to_string())?;
+    let mut socket = tungstenite::accept_hdr(stream, negotiate).map_err(|e| e.to_string())?;
+    // Reads only look: the thread's wait is on its queue.
+    socket
+        .get_ref()
+        .set_read_timeout(Some(Duration::from_millis(1)))
+        .map_err(|e| e.to_string())?;
+    let info = json!({
+        "op": "serverInfo",
+        "name": name,
+        "capabilities": [],
+        "supportedEncodings": [],
+        "metadata": {},
+        "sessionId": format!("{}", seeker_frames::monotonic_ns()),
+    });
+    let channels: Vec<_> = CHANNELS
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            json!({
+                "id": channel_id(i),
+                "topic": c.topic,
+                "encoding": MESSAGE_ENCODING,
+                "schemaName": c.schema_name,
+                "schema": c.schema,
+                "schemaEncoding": SCHEMA_ENCODING,
+            })
+        })
+        .collect();
+    let advertise = json!({ "op": "advertise", "channels": channels });
+    for m in [info, advertise] {
+        socket
+            .send(WsMessage::text(m.to_string()))
+            .map_err(|e| e.to_string())?;
+    }
+    let queue = hub.join();
+    // Channel index → the client's subscription id.
+    let mut subscriptions: BTreeMap<usize, u32> = BTreeMap::new();
+    loop {
+        if let Ok(first) = queue.recv_timeout(POLL) {
+            let mut next = Some(first);
+            while let Some(message) = next {
+                if let Some(&sub) = subscriptions.get(&message.channel) {
+                    socket
+                        .write(WsMessage::binary(message_data(sub, &message)))
+                        .map_err(|e| e.to_string())?;
+                }
+                next = queue.try_recv().ok();
+            }
+            socket.flush().map_err(|e| e.to_string())?;
+        }
+        loop {
+            match socket.read() {
+                Ok(WsMessage::Text(text)) => client_op(&text, &mut subscriptions),
+                Ok(WsMessage::Close(_)) => return Ok(()),
+                Ok(_) => {}
+                Err(tungstenite::Error::Io(e))
+                    if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) =>
+                {
+                    break;
+                }
+                Err(e) => return Err(e.to_string()),
+            }
+        }
+    }
+}
+
+/// A message-data frame: opcode, subscription id, log time, payload (little-endian).
+pub fn message_data(subscription: u32, message: &Message) -> Vec<u8> {
+    let mut out = Vec::with_capacity(13 + message.payload.len());
+    out.push(MESSAGE_DATA);
+    out.extend_from_slice(&subscription.to_le_bytes());
+    out.extend_from_slice(&message.log_time_ns.to_le_bytes());
+    out.extend_from_slice(&message.payload);
+    out
+}
+
+/// Takes in a client's `subscribe` or `unsubscribe`; anything else is ignored, as the
+/// protocol allows a server that offers no other capability.
+fn client_op(text: &str, subscriptions: &mut BTreeMap<usize, u32>) {
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(text) else {
+        tracing::debug!("a client sent text that is not JSON");
+        return;
+    };
+    match v["op"].as_str() {
+        Some("subscribe") => {
+            for s in v["subscriptions"].as_array().into_iter().flatten() {
+                let (Some(id), Some(channel)) = (s["id"].as_u64(), s["channelId"].as_u64()) else {
+                    continue;
+                };
+                let index = (channel as usize).wrapping_sub(1);
+                if index < CHANNELS.len() {
+                    subscriptions.insert(index, id as u32);
+                }
+            }
+        }
+        Some("unsubscribe") => {
+            let ids: Vec<u64> = v["subscriptionIds"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|id| id.as_u64())
+                .collect();
+            subscriptions.retain(|_, sub| !ids.contains(&u64::from(*sub)));
+        }
+        _ => {}
+    }
+}
+
+fn serve_page(
+    addr: SocketAddr,
+    ws: SocketAddr,
+    info: Info,
+    control: Option<Sender<Control>>,
+) -> Result<SocketAddr, ServeError> {
+    let server = tiny_http::Server::http(addr).map_err(|e| ServeError::Http {
+        addr,
+        detail: e.to_string(),
+    })?;
+    let bound = server
+        .server_addr()
+        .to_ip()
+        .ok_or_else(|| ServeError::Http {
+            addr,
+            detail: "not an IP address".into(),
+        })?;
+    std::thread::Builder::new()
+        .name("view-http".into())
+        .spawn(move || {
+            for mut request in server.incoming_requests() {
+                let response = route(&mut request, ws, &info, control.as_ref());
+                let _ = request.respond(response);
+            }
+        })
+        .map_err(|e| ServeError::Http {
+            addr,
+            detail: e.to_string(),
+        })?;
+    Ok(bound)
+}
+
+type Reply = tiny_http::Response<std::io::Cursor<Vec<u8>>>;
+
+fn reply(status: u16, content_type: &str, body: impl Into<Vec<u8>>) -> Reply {
+    let header =
+        tiny_http::Header::from_bytes("Content-Type", content_type).expect("a valid header");
+    tiny_http::Response::from_data(body.into())
+        .with_status_code(status)
+        .with_header(header)
+}
+
+fn route(
+    request: &mut tiny_http::Request,
+    ws: SocketAddr,
+    info: &Info,
+    control: Option<&Sender<Control>>,
+) -> Reply {
+    use tiny_http::Method;
+    let path = request.url().split('?').next().unwrap_or("").to_string();
+    match (request.method(), path.as_str()) {
+        (Method::Get, "/" | "/index.html") => reply(200, "text/html; charset=utf-8", PAGE_HTML),
+        (Method::Get, "/viewer.js") => reply(200, "text/javascript; charset=utf-8", PAGE_JS),
+        (Method::Get, "/info") => {
+            let mut v = info();
+            v["ws_port"] = json!(ws.port());
+            reply(200, "application/json", v.to_string())
+        }
+        (Method::Post, "/control") => {
+            let Some(control) = control else {
+                return reply(404, "text/plain", "this view is live: it has no playback");
+            };
+            let mut body = String::new();
+            if let Err(e) = std::io::Read::read_to_string(request.as_reader(), &mut body) {
+                return reply(400, "text/plain", e.to_string());
+            }
+            match Control::parse(&body) {
+                Ok(c) => {
+                    let _ = control.send(c);
+                    reply(200, "application/json", "{}")
+                }
+                Err(e) => reply(400, "text/plain", e),
+            }
+        }
+        _ => reply(404, "text/plain", format!("no such page: {path}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn controls_parse_and_bad_ones_say_what_was_expected() {
+        assert_eq!(Control::parse(r#"{"action":"play"}"#), Ok(Control::Play));
+        assert_eq!(
+            Control::parse(r#"{"action":"seek","seconds":2.5}"#),
+            Ok(Control::Seek(2.5))
+        );
+        let e = Control::parse(r#"{"action":"seek","seconds":-1}"#).unwrap_err();
+        assert!(e.contains("≥ 0") && e.contains("-1"), "{e}");
+        let e = Control::parse(r#"{"action":"rewind"}"#).unwrap_err();
+        assert!(e.contains("\"rewind\""), "{e}");
+        assert!(Control::parse("play").unwrap_err().contains("JSON"));
+    }
+
+    #[test]
+    fn a_full_client_queue_drops_and_counts_without_waiting() {
+        let hub = Hub::default();
+        let rx = hub.join();
+        let message = || Message {
+            channel: 0,
+            log_time_ns: 1,
+            payload: b"{}".to_vec(),
+        };
+        hub.publish((0..CLIENT_QUEUE + 10).map(|_| message()).collect());
+        assert_eq!(hub.dropped(), 10);
+        assert_eq!(rx.len(), CLIENT_QUEUE);
+        drop(rx);
+        hub.publish(vec![message()]);
+        assert_eq!(hub.clients(), 0, "a gone client is forgotten");
+    }
+
+    #[test]
+    fn message_data_is_opcode_subscription_time_payload() {
+        let m = Message {
+            channel: 2,
+            log_time_ns: 0x0102_0304_0506_0708,
+            payload: b"{}".to_vec(),
+        };
+        let bytes = message_data(9, &m);
+        assert_eq!(bytes[0], 1);
+        assert_eq!(&bytes[1..5], &9u32.to_le_bytes());
+        assert_eq!(&bytes[5..13], &0x0102_0304_0506_0708u64.to_le_bytes());
+        assert_eq!(&bytes[13..], b"{}");
+    }
+
+    #[test]
+    fn subscriptions_follow_the_clients_ops() {
+        let mut subs = BTreeMap::new();
+        client_op(
+            r#"{"op":"subscribe","subscriptions":[{"id":4,"channelId":2},{"id":5,"channelId":99}]}"#,
+            &mut subs,
+        );
+        assert_eq!(subs, BTreeMap::from([(1, 4)]));
+        client_op(r#"{"op":"unsubscribe","subscriptionIds":[4]}"#, &mut subs);
+        assert!(subs.is_empty());
+        client_op("not json", &mut subs);
+    }
+}

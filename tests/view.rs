@@ -1,0 +1,475 @@
+//! The live view, as a user meets it: the real pipeline with `--view`, Debian's Chromium
+//! driving the page (through playwright-core), the Foxglove WebSocket protocol's own client,
+//! `seeker view` playing a recording, and `seeker export --format foxglove` validated against
+//! the Foxglove SDK's JSON schemas. The browser side lives in `tests/browser/` (`npm ci` there
+//! installs it; `.ci/run` does, and installs Chromium). A missing browser or package fails the
+//! test, naming what to install.
+
+use std::collections::BTreeMap;
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use seeker_frames::{LabelFrame, TrackFrame};
+use seeker_record::Recording;
+use seeker_system::{Run, bin, dataset, ok, run_files, seeker, workspace};
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+
+/// A port nothing listens on now.
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+fn browser_dir() -> PathBuf {
+    workspace().join("tests/browser")
+}
+
+/// Runs one of `tests/browser/`'s scripts and parses the JSON it prints.
+fn node(script: &str, args: &[&str]) -> serde_json::Value {
+    assert!(
+        browser_dir().join("node_modules/playwright-core").is_dir(),
+        "tests/browser's packages are not installed: run `npm ci --prefix tests/browser`"
+    );
+    assert!(
+        Path::new(CHROMIUM).exists(),
+        "{CHROMIUM} is missing: install Debian's chromium (apt-get install chromium)"
+    );
+    let out = Command::new("node")
+        .current_dir(browser_dir())
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("node runs (install Node.js)");
+    let stdout = ok(&out);
+    serde_json::from_str(&stdout).unwrap_or_else(|e| {
+        panic!(
+            "{script} printed no JSON ({e}):\n{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    })
+}
+
+/// Where the tests leave their screenshots: `target/view/<test>/`.
+fn shots(test: &str) -> PathBuf {
+    let dir = workspace().join("target/view").join(test);
+    std::fs::create_dir_all(&dir).expect("screenshot directory");
+    dir
+}
+
+/// Waits until something answers HTTP on `port` (the page is served).
+fn await_listening(port: u16, what: &str) {
+    let until = Instant::now() + Duration::from_secs(30);
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(Instant::now() < until, "{what} never listened on {port}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// A plain HTTP GET of `path`: the whole response, headers and body.
+fn http_get(port: u16, path: &str) -> String {
+    use std::io::{Read, Write};
+    let mut stream = TcpStream::connect(("127.0.0.1", port)).expect("connect");
+    write!(stream, "GET {path} HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n").unwrap();
+    let mut response = String::new();
+    stream.read_to_string(&mut response).unwrap();
+    response
+}
+
+fn labels_by_seq(path: &Path) -> BTreeMap<u64, LabelFrame> {
+    let (rec, _) = Recording::recover(path).expect("the recording reads back");
+    rec.frames::<LabelFrame>()
+        .expect("labels")
+        .into_iter()
+        .map(|l| (l.header.seq, l))
+        .collect()
+}
+
+fn u(v: &serde_json::Value, key: &str) -> u64 {
+    v[key]
+        .as_u64()
+        .unwrap_or_else(|| panic!("lacks {key}: {v:#}"))
+}
+
+/// A live run with the viewer on its own ports, recording the labels (and tracks) it published.
+struct Viewed {
+    run: Run,
+    http: u16,
+    ws: u16,
+    record: PathBuf,
+    _dir: tempfile::TempDir,
+}
+
+fn viewed(seconds: u32, source: Option<&str>) -> Viewed {
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("run.mcap");
+    let (http, ws) = (free_port(), free_port());
+    let (http_addr, ws_addr) = (format!("127.0.0.1:{http}"), format!("127.0.0.1:{ws}"));
+    let seconds = seconds.to_string();
+    let mut args = vec![
+        "--seconds",
+        &seconds,
+        "--view",
+        "--view-http",
+        &http_addr,
+        "--view-ws",
+        &ws_addr,
+        "--record",
+        record.to_str().unwrap(),
+        "--record-topics",
+        "track,labels",
+    ];
+    if let Some(s) = source {
+        args.extend(["--source", s]);
+    }
+    let run = Run::start(&args, &["viewer", "crf-classifier"]);
+    await_listening(http, "the page");
+    await_listening(ws, "the Foxglove WebSocket");
+    Viewed {
+        run,
+        http,
+        ws,
+        record,
+        _dir: dir,
+    }
+}
+
+#[test]
+fn the_page_shows_the_robots_moving_and_the_seeker_of_that_moment() {
+    let v = viewed(14, None);
+    let out = shots("live");
+    let url = format!("http://127.0.0.1:{}/", v.http);
+    let page = node("page.mjs", &["live", &url, out.to_str().unwrap(), "3"]);
+    let (report, stderr) = v.run.finish();
+    assert_eq!(page["errors"], serde_json::json!([]), "{page:#}");
+    for shot in ["view-1.png", "view-2.png"] {
+        let bytes = std::fs::read(out.join(shot)).expect("screenshot saved");
+        assert!(bytes.starts_with(b"\x89PNG"), "{shot} is not a PNG");
+    }
+    // The robots moved between the two screenshots.
+    let (first, second) = (&page["first"], &page["second"]);
+    let seq = |v: &serde_json::Value| v["seq"].as_str().unwrap().parse::<u64>().unwrap();
+    assert!(seq(second) > seq(first), "{page:#}");
+    assert_ne!(first["robots"], second["robots"], "{page:#}");
+    // What the page showed is what the classifier published for that frame.
+    let labels = labels_by_seq(&v.record);
+    let samples = page["samples"].as_array().unwrap();
+    assert!(samples.len() >= 20, "{page:#}");
+    let mut distinct = std::collections::BTreeSet::new();
+    for s in samples {
+        let seq = s["seq"].as_u64().unwrap();
+        let label = labels
+            .get(&seq)
+            .unwrap_or_else(|| panic!("the page showed frame {seq}, which was never labelled"));
+        assert_eq!(
+            s["predicted"].as_u64().unwrap(),
+            u64::from(label.label),
+            "frame {seq}"
+        );
+        distinct.insert(seq);
+    }
+    assert!(distinct.len() >= 10, "the page kept up: {distinct:?}");
+    // It redrew at 30 fps or more.
+    let fps: f64 = second["fps"].as_str().unwrap().parse().unwrap();
+    assert!(fps >= 30.0, "{fps} fps");
+    // Watching cost the pipeline nothing.
+    assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
+    assert_eq!(u(&report, "frames_lost"), 0, "{report:#}");
+    assert_eq!(
+        u(&report, "frames_classified"),
+        labels.len() as u64,
+        "{report:#}"
+    );
+}
+
+#[test]
+fn a_foxglove_client_sees_the_channels_and_every_message_fits_its_schema() {
+    // A replay: --view works with --source replay:FILE too.
+    let dir = tempfile::tempdir().unwrap();
+    let recording = seeker_system::vision_recording(dir.path(), "replayed.mcap", 5, 12);
+    let source = format!("replay:{}", recording.display());
+    let v = viewed(0, Some(&source));
+    let url = format!("ws://127.0.0.1:{}", v.ws);
+    let seen = node("protocol.mjs", &[&url, "3"]);
+    let (report, stderr) = v.run.finish();
+    assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
+    assert_eq!(seen["errors"], serde_json::json!([]), "{seen:#}");
+    assert_eq!(seen["serverInfo"]["name"], "seeker viewer", "{seen:#}");
+    let channels = seen["channels"].as_array().unwrap();
+    let topics: Vec<&str> = channels
+        .iter()
+        .map(|c| c["topic"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        topics,
+        [
+            "/field",
+            "/scene",
+            "/marginals",
+            "/labels",
+            "/latency",
+            "/stats"
+        ]
+    );
+    for c in channels {
+        assert_eq!(c["encoding"], "json", "{c:#}");
+        assert_eq!(c["schemaEncoding"], "jsonschema", "{c:#}");
+        assert!(u(c, "received") >= 1, "nothing on {c:#}");
+        assert_eq!(u(c, "invalid"), 0, "{c:#}");
+        assert_eq!(u(c, "invalidSdk"), 0, "{c:#}");
+    }
+    let scene = &channels[1];
+    assert_eq!(scene["schemaName"], "foxglove.SceneUpdate");
+    assert_eq!(scene["checkedAgainstSdk"], true);
+    assert!(u(scene, "received") >= 60, "3 s at 60 Hz: {scene:#}");
+    assert_eq!(
+        scene["sample"]["entities"].as_array().unwrap().len(),
+        3,
+        "three robots: {scene:#}"
+    );
+}
+
+#[test]
+fn killing_the_viewer_loses_no_pipeline_frame_and_it_comes_back() {
+    let v = viewed(10, None);
+    std::thread::sleep(Duration::from_secs(3));
+    v.run.kill_and_await_restart("viewer");
+    // The restarted viewer serves again on the same ports.
+    await_listening(v.http, "the restarted viewer's page");
+    let info = http_get(v.http, "/info");
+    assert!(info.contains("\"mode\":\"live\""), "{info}");
+    let pid = v.run.pid;
+    let (report, stderr) = v.run.finish();
+    assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
+    assert_eq!(u(&report, "frames_lost"), 0, "{report:#}");
+    assert_eq!(
+        u(&report, "frames_classified"),
+        u(&report, "frames_published"),
+        "{report:#}"
+    );
+    assert_eq!(report["restarts_by_service"]["viewer"], 1, "{report:#}");
+    let log = report["restart_log"].as_array().unwrap();
+    let viewer: Vec<_> = log.iter().filter(|e| e["service"] == "viewer").collect();
+    assert_eq!(viewer.len(), 1, "{report:#}");
+    assert_eq!(viewer[0]["frames_lost"], 0, "{report:#}");
+    // Every frame the pipeline published was labelled and recorded, in order.
+    let labels = labels_by_seq(&v.record);
+    let published = u(&report, "frames_published");
+    assert_eq!(labels.len() as u64, published, "{report:#}");
+    assert_eq!(
+        labels.keys().copied().collect::<Vec<_>>(),
+        (0..published).collect::<Vec<_>>()
+    );
+    assert_eq!(run_files(pid), Vec::<PathBuf>::new());
+}
+
+/// `seeker view FILE` on its own ports, killed when dropped.
+struct Player(Child);
+
+impl Drop for Player {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn seeker_view_plays_pauses_and_seeks_a_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    // A dataset has tracks only: the view labels them with the default model.
+    let data = dataset(dir.path(), "vision", 4, 30, "game.mcap");
+    let (http, ws) = (free_port(), free_port());
+    let _player = Player(
+        Command::new(bin("seeker"))
+            .current_dir(workspace())
+            .args(["view", data.to_str().unwrap()])
+            .args(["--http", &format!("127.0.0.1:{http}")])
+            .args(["--ws", &format!("127.0.0.1:{ws}")])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("seeker view starts"),
+    );
+    await_listening(http, "seeker view's page");
+    let out = shots("playback");
+    let url = format!("http://127.0.0.1:{http}/");
+    let page = node("page.mjs", &["playback", &url, out.to_str().unwrap()]);
+    assert_eq!(page["errors"], serde_json::json!([]), "{page:#}");
+    let seq = |v: &serde_json::Value| v["seq"].as_str().unwrap().parse::<u64>().unwrap();
+    let paused = page["paused"].as_array().unwrap();
+    assert_eq!(paused[0]["playing"], "false", "{page:#}");
+    assert_eq!(
+        seq(&paused[0]),
+        seq(&paused[1]),
+        "paused, yet it moved: {page:#}"
+    );
+    // The dataset starts at frame 0, 60 frames a second.
+    let target = page["seek_to_s"].as_f64().unwrap() * 60.0;
+    let sought = seq(&page["sought"]) as f64;
+    assert!(
+        (sought - target).abs() <= 2.0,
+        "sought {sought}, wanted {target}: {page:#}"
+    );
+    assert_eq!(
+        page["sought"]["playing"], "false",
+        "a seek keeps the pause: {page:#}"
+    );
+    assert!(seq(&page["playing"]) > seq(&page["sought"]), "{page:#}");
+    assert_eq!(page["playing"]["playing"], "true", "{page:#}");
+    // What the page shows is the model's label of that frame, as the live classifier gives it.
+    let tracks = Recording::open(&data)
+        .unwrap()
+        .frames::<TrackFrame>()
+        .unwrap();
+    let model = seeker_crf::file::load(&workspace().join("models/default.model")).unwrap();
+    let labels = seeker_stages::label_tracks(&model, 0, &tracks).unwrap();
+    let at = seq(&page["sought"]) as usize;
+    assert_eq!(
+        page["sought"]["predictedSeeker"].as_str().unwrap(),
+        labels[at].label.to_string()
+    );
+}
+
+#[test]
+fn a_bad_recording_or_address_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.mcap");
+    std::fs::write(&junk, b"not an mcap").unwrap();
+    let out = seeker(dir.path(), &["view", junk.to_str().unwrap()]);
+    let e = seeker_system::failed(&out);
+    assert!(e.contains("junk.mcap"), "{e}");
+    let out = seeker(
+        dir.path(),
+        &["view", junk.to_str().unwrap(), "--field-mm", "4000"],
+    );
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("LENGTHxWIDTH"),
+        "{out:?}"
+    );
+}
+
+/// Reads an MCAP's JSON channels: topic → (schema name, schema encoding, message encoding,
+/// schema text, messages).
+type JsonChannels = BTreeMap<String, (String, String, String, String, Vec<serde_json::Value>)>;
+
+fn json_channels(path: &Path) -> JsonChannels {
+    let bytes = std::fs::read(path).unwrap();
+    let mut out = JsonChannels::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = message.unwrap();
+        let Some(schema) = &m.channel.schema else {
+            continue;
+        };
+        if m.channel.message_encoding != "json" {
+            continue;
+        }
+        let entry = out.entry(m.channel.topic.clone()).or_insert_with(|| {
+            (
+                schema.name.clone(),
+                schema.encoding.clone(),
+                m.channel.message_encoding.clone(),
+                String::from_utf8(schema.data.to_vec()).unwrap(),
+                Vec::new(),
+            )
+        });
+        entry.4.push(serde_json::from_slice(&m.data).unwrap());
+    }
+    out
+}
+
+#[test]
+fn the_foxglove_export_reads_back_with_foxglove_schemas_and_valid_messages() {
+    // The committed schemas are the SDK's.
+    let out = Command::new("node")
+        .current_dir(browser_dir())
+        .args(["schemas.mjs", "check"])
+        .output()
+        .expect("node runs");
+    ok(&out);
+
+    let dir = tempfile::tempdir().unwrap();
+    let data = dataset(dir.path(), "vision", 6, 20, "game.mcap");
+    let exported = dir.path().join("game.foxglove.mcap");
+    ok(&seeker(
+        dir.path(),
+        &[
+            "export",
+            "--format",
+            "foxglove",
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            exported.to_str().unwrap(),
+            "--model",
+            workspace().join("models/default.model").to_str().unwrap(),
+        ],
+    ));
+    // The raw frames are there, as they were, and it still reads as a recording.
+    let original = Recording::open(&data)
+        .unwrap()
+        .frames::<TrackFrame>()
+        .unwrap();
+    let back = Recording::open(&exported).unwrap();
+    assert_eq!(back.frames::<TrackFrame>().unwrap(), original);
+    assert_eq!(back.frames::<LabelFrame>().unwrap().len(), original.len());
+
+    let channels = json_channels(&exported);
+    let names: BTreeMap<&str, &str> = channels
+        .iter()
+        .map(|(t, c)| (t.as_str(), c.0.as_str()))
+        .collect();
+    assert_eq!(
+        names,
+        BTreeMap::from([
+            ("/field", "foxglove.SceneUpdate"),
+            ("/scene", "foxglove.SceneUpdate"),
+            ("/marginals", "seeker.view.Marginals"),
+            ("/labels", "seeker.view.Labels"),
+            ("/latency", "seeker.view.Latency"),
+            ("/stats", "seeker.view.Stats"),
+        ])
+    );
+    for (topic, (_, schema_encoding, message_encoding, _, messages)) in &channels {
+        assert_eq!(schema_encoding, "jsonschema", "{topic}");
+        assert_eq!(message_encoding, "json", "{topic}");
+        assert!(!messages.is_empty(), "{topic}");
+    }
+    assert_eq!(channels["/scene"].4.len(), original.len());
+    assert_eq!(channels["/marginals"].4.len(), original.len());
+
+    // Every message against its schema, and the scene's against the SDK's own; one broken
+    // scene shows that the check can fail.
+    let mut input: Vec<serde_json::Value> = channels
+        .iter()
+        .map(|(topic, (name, _, _, schema, messages))| {
+            serde_json::json!({ "topic": topic, "schemaName": name, "schema": schema, "messages": messages })
+        })
+        .collect();
+    let mut broken = channels["/scene"].4[0].clone();
+    broken["entities"][0]["cylinders"][0]["color"]["r"] = serde_json::json!("red");
+    input.push(serde_json::json!({
+        "topic": "broken", "schemaName": "foxglove.SceneUpdate",
+        "schema": channels["/scene"].3, "messages": [broken],
+    }));
+    let file = dir.path().join("messages.json");
+    std::fs::write(&file, serde_json::to_vec(&input).unwrap()).unwrap();
+    let checked = node("validate.mjs", &[file.to_str().unwrap()]);
+    for c in checked.as_array().unwrap() {
+        if c["topic"] == "broken" {
+            assert_eq!(c["invalid"], 1, "{c:#}");
+            assert_eq!(c["invalidSdk"], 1, "{c:#}");
+            continue;
+        }
+        assert_eq!(c["invalid"], 0, "{c:#}");
+        assert_eq!(c["invalidSdk"], 0, "{c:#}");
+        assert!(u(c, "checked") >= 1, "{c:#}");
+        if c["schemaName"] == "foxglove.SceneUpdate" {
+            assert_eq!(c["checkedAgainstSdk"], true, "{c:#}");
+        }
+    }
+}
