@@ -267,6 +267,32 @@ fn killing_the_viewer_loses_no_pipeline_frame_and_it_comes_back() {
     assert_eq!(run_files(pid), Vec::<PathBuf>::new());
 }
 
+#[test]
+fn a_stalled_viewer_drops_frames_for_itself_and_counts_each_one() {
+    let v = viewed(8, None);
+    std::thread::sleep(Duration::from_secs(2));
+    v.run.signal("viewer", libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(1500));
+    v.run.signal("viewer", libc::SIGCONT);
+    let (report, stderr) = v.run.finish();
+    assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
+    // The pipeline did not wait for it.
+    assert_eq!(u(&report, "frames_lost"), 0, "{report:#}");
+    assert_eq!(
+        labels_by_seq(&v.record).len() as u64,
+        u(&report, "frames_published")
+    );
+    // The viewer started before the source: every frame was shown or counted missed.
+    let view = &report["view"];
+    assert_eq!(
+        u(view, "frames_shown") + u(view, "frames_missed"),
+        u(&report, "frames_published"),
+        "{report:#}"
+    );
+    // 1.5 s is 90 frames; its buffer holds 16.
+    assert!(u(view, "frames_missed") >= 60, "{report:#}");
+}
+
 /// `seeker view FILE` on its own ports, killed when dropped.
 struct Player(Child);
 

@@ -5,11 +5,14 @@
 //     and its redraw rate
 //   node page.mjs playback URL OUT_DIR
 //     pause, seek, play through the page's own controls, with what the page showed after each
+//   node page.mjs watch URL OUT_DIR SECONDS
+//     keeps the page open SECONDS (a user watching; benches/viewer.sh), then its redraw rate
+import { execSync } from "node:child_process";
 import { chromium } from "playwright-core";
 
 const [mode, url, outDir, secondsText] = process.argv.slice(2);
-if (!["live", "playback"].includes(mode) || !url || !outDir) {
-  console.error("usage: node page.mjs live|playback URL OUT_DIR [SECONDS]");
+if (!["live", "playback", "watch"].includes(mode) || !url || !outDir) {
+  console.error("usage: node page.mjs live|playback|watch URL OUT_DIR [SECONDS]");
   process.exit(2);
 }
 const executablePath = process.env.CHROMIUM || "/usr/bin/chromium";
@@ -48,6 +51,12 @@ try {
     }
     result.second = await shown();
     await page.screenshot({ path: `${outDir}/view-2.png` });
+  } else if (mode === "watch") {
+    await page.waitForTimeout(Number(secondsText || "10") * 1000);
+    result.last = await shown();
+    // What rendering the page cost: the CPU time of every Chromium process so far.
+    const times = execSync("ps -C chromium -o times=").toString().trim().split(/\s+/);
+    result.chromium_cpu_s = times.reduce((sum, t) => sum + Number(t), 0);
   } else {
     const click = (name) => page.locator(name).click();
     const settle = () => page.waitForTimeout(700);

@@ -22,11 +22,13 @@ use clap::Parser;
 
 use seeker_bus::{BusArgs, Delivery, cleanup_run, leftover_files};
 use seeker_frames::monotonic_ns;
-use seeker_report::{ClassifierStats, PipelineReport, ReportContext, ServiceWake, ledger};
+use seeker_report::{
+    ClassifierStats, PipelineReport, ReportContext, ServiceWake, ViewSummary, ledger,
+};
 use seeker_service::realtime::RealtimeStatus;
 use seeker_service::wake::{Wake, WakeArgs, WakeStats};
 use seeker_service::{Line, Rate, field};
-use seeker_supervise::plan::CLASSIFIER;
+use seeker_supervise::plan::{CLASSIFIER, VIEWER};
 use seeker_supervise::restarts::RestartLog;
 use seeker_supervise::state::{Outcome, Services};
 use seeker_supervise::{Overrides, Resume, Role, RunId, RunPlan, config, run_id};
@@ -184,6 +186,8 @@ struct Pipeline {
     latency: BTreeMap<&'static str, (Wake, RealtimeStatus)>,
     /// Each service's waiting, summed over the incarnations that said.
     wake: BTreeMap<&'static str, WakeStats>,
+    /// The viewer's account, summed over its incarnations that said.
+    view: Option<ViewSummary>,
 }
 
 fn run(args: Args) -> Result<()> {
@@ -245,6 +249,7 @@ fn run(args: Args) -> Result<()> {
         source_ready_at: None,
         latency: BTreeMap::new(),
         wake: BTreeMap::new(),
+        view: None,
     };
     let outcome = supervise(&mut p, &plan, &bins, &env, &interrupted);
     // Whatever happened, leave nothing behind and write the report.
@@ -323,6 +328,7 @@ fn run(args: Args) -> Result<()> {
             (name.to_string(), ServiceWake::new(*strategy, stats))
         })
         .collect();
+    report.view = p.view;
     report.realtime = p
         .latency
         .iter()
@@ -398,6 +404,11 @@ fn absorb(p: &mut Pipeline, m: Message) {
             }
             if let Some(stats) = field::<WakeStats>(&v, "wake") {
                 p.wake.entry(m.service).or_default().add(&stats);
+            }
+            if m.service == VIEWER
+                && let Ok(view) = serde_json::from_value::<ViewSummary>(v.clone())
+            {
+                p.view.get_or_insert_default().add(&view);
             }
         }
         Line::Other(_) => {}

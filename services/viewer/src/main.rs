@@ -178,10 +178,9 @@ fn run(args: Args) -> Result<()> {
         tracing::warn!("no label for {d:?}");
     }
     let _ = track_thread.join();
-    let stats = view.stats();
     seeker_service::summary(&json!({
         "frames_shown": shown,
-        "frames_missed": stats.lost,
+        "frames_missed": view.frames_missed(),
         "frames_without_track": without_track,
         "messages_dropped_for_clients": server.hub.dropped(),
         "malformed": labels.malformed(),

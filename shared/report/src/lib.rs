@@ -297,6 +297,31 @@ pub struct PipelineReport {
     /// `refused …` with the reason.
     #[serde(default)]
     pub realtime: BTreeMap<String, String>,
+    /// What the viewer showed, where one ran (summed over its incarnations).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub view: Option<ViewSummary>,
+}
+
+/// The viewer's account of a run: every labelled frame while it ran was shown or missed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ViewSummary {
+    pub frames_shown: u64,
+    /// Gaps after each incarnation's first frame: lost by the pipeline or dropped by the
+    /// viewer's own buffer when it fell behind.
+    pub frames_missed: u64,
+    /// Frames shown without their track (it was dropped, or came too late): no robots drawn.
+    pub frames_without_track: u64,
+    /// Messages dropped for clients too slow to take them.
+    pub messages_dropped_for_clients: u64,
+}
+
+impl ViewSummary {
+    pub fn add(&mut self, other: &ViewSummary) {
+        self.frames_shown += other.frames_shown;
+        self.frames_missed += other.frames_missed;
+        self.frames_without_track += other.frames_without_track;
+        self.messages_dropped_for_clients += other.messages_dropped_for_clients;
+    }
 }
 
 /// One service's waiting, over its incarnations.
@@ -356,6 +381,7 @@ impl PipelineReport {
             peak_rss_mib: BTreeMap::new(),
             wake: BTreeMap::new(),
             realtime: BTreeMap::new(),
+            view: None,
         }
     }
 

@@ -543,6 +543,65 @@ mod tests {
         assert!(matches!(e, PlanError::Source(SourceError::BadWorld(_))));
     }
 
+    fn view(over: Overrides) -> Result<RunPlan, PlanError> {
+        plan(Overrides {
+            view: Some(true),
+            ..over
+        })
+    }
+
+    /// The viewer starts before the source, on the addresses given, blocking without a
+    /// priority like the recorder; it is refused where it would hold up a lossless run.
+    #[test]
+    fn the_viewer_watches_at_normal_priority_and_never_at_max_rate() {
+        let p = view(Overrides {
+            realtime: Some(true),
+            view_http: Some("127.0.0.1:9090".into()),
+            ..Overrides::default()
+        })
+        .unwrap();
+        let names: Vec<_> = p.services.iter().map(|s| s.name).collect();
+        let at = |n: &str| names.iter().position(|x| *x == n).unwrap();
+        assert!(at(VIEWER) < at("vision-sim"), "{names:?}");
+        let viewer = &p.services[at(VIEWER)];
+        assert_eq!(viewer.role, Role::Viewer);
+        assert_eq!(arg(viewer, "--http"), Some("127.0.0.1:9090"));
+        assert_eq!(
+            arg(viewer, "--ws"),
+            Some("127.0.0.1:8765"),
+            "the file's default"
+        );
+        assert_eq!(arg(viewer, "--wake"), Some("block"));
+        assert_eq!(arg(viewer, "--realtime-priority"), None);
+        assert!(
+            plan(Overrides::default())
+                .unwrap()
+                .services
+                .iter()
+                .all(|s| s.name != VIEWER)
+        );
+
+        let e = view(Overrides {
+            rate: Some("max".into()),
+            ..Overrides::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--view") && e.contains("--rate max"), "{e}");
+        for bad in ["8080", "localhost", "127.0.0.1:99999", ""] {
+            let e = view(Overrides {
+                view_ws: Some(bad.into()),
+                ..Overrides::default()
+            })
+            .unwrap_err()
+            .to_string();
+            assert!(
+                e.contains("--view-ws") && e.contains("HOST:PORT"),
+                "{bad}: {e}"
+            );
+        }
+    }
+
     fn arg<'a>(spec: &'a ServiceSpec, flag: &str) -> Option<&'a str> {
         spec.args
             .windows(2)

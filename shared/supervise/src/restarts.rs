@@ -242,4 +242,20 @@ mod tests {
         assert_eq!(log[0].frames_lost, 5);
         assert_eq!(log[0].downtime_ms, Some((25 * 16 - 330) as f64));
     }
+
+    #[test]
+    fn a_viewer_crash_costs_the_pipeline_nothing_and_does_not_shift_a_stage_crash() {
+        // The viewer died at 200 ms, the tracker at 330 ms (frames 21..31 lost).
+        let log = restart_log(
+            &[
+                crash("viewer", Role::Viewer, 200),
+                crash("ekf-tracker", Role::Stage(Stage::Tracker), 330),
+            ],
+            &labels_without(21..31),
+            100,
+            &[],
+        );
+        assert_eq!((log[0].downtime_ms, log[0].frames_lost), (None, 0));
+        assert_eq!(log[1].frames_lost, 10);
+    }
 }

@@ -25,6 +25,7 @@ const state = {
   sceneSeq: null,
   marginals: null,     // the latest /marginals message
   stats: null,         // the latest /stats message
+  statsChanged: false,
   timeline: [],        // [predicted, truth] of the newest frames
   frames: 0,           // messages drawn from, for the status line
   info: null,
@@ -102,6 +103,7 @@ function receive(topic, msg) {
       break;
     case "/stats":
       state.stats = msg;
+      state.statsChanged = true;
       break;
   }
 }
@@ -258,7 +260,11 @@ function frame(now) {
   drawField();
   drawBars();
   drawTimeline();
-  drawHistogram();
+  // The histogram changes four times a second: drawn when it does.
+  if (state.statsChanged) {
+    drawHistogram();
+    state.statsChanged = false;
+  }
   drawn += 1;
   if (now - since >= 1000) {
     fps = (drawn * 1000) / (now - since);

@@ -156,6 +156,9 @@ pub struct View {
     histogram: [u64; HISTOGRAM_EDGES_US.len()],
     frames: u64,
     dropped: u64,
+    /// The first frame this view saw: frames before it were not missed, only not watched (a
+    /// viewer started, or restarted, mid-run).
+    first_seq: Option<u64>,
     /// The next frame sends the field and the counters whatever the frame count (the first
     /// frame, and the first after a seek).
     refresh: bool,
@@ -169,6 +172,7 @@ impl View {
             histogram: [0; HISTOGRAM_EDGES_US.len()],
             frames: 0,
             dropped: 0,
+            first_seq: None,
             refresh: true,
         }
     }
@@ -185,6 +189,12 @@ impl View {
 
     pub fn stats(&self) -> &ClassifierStats {
         &self.stats
+    }
+
+    /// Frames missing between the first this view saw and the newest: lost by the pipeline, or
+    /// dropped by the view's own buffer.
+    pub fn frames_missed(&self) -> u64 {
+        self.stats.lost - self.first_seq.unwrap_or(0).min(self.stats.lost)
     }
 
     /// The messages of one labelled frame; `track` is the same frame's track, where the view
@@ -253,6 +263,7 @@ impl View {
 
     /// Counts a frame without showing it (a player seeking forward).
     pub fn skip(&mut self, label: &LabelFrame) {
+        self.first_seq.get_or_insert(label.header.seq);
         self.frames += 1;
         self.stats.record(label);
         if let Some(ns) = end_to_end_ns(label) {
@@ -272,7 +283,7 @@ impl View {
             .collect();
         json!({
             "frames": self.stats.classified,
-            "frames_missed": self.stats.lost,
+            "frames_missed": self.frames_missed(),
             "view_dropped": self.dropped,
             "deadline_misses": self.stats.deadline_misses,
             "online_error": self.stats.online_error_rate(),
@@ -572,6 +583,15 @@ mod tests {
     }
 
     #[test]
+    fn a_view_started_mid_run_has_missed_only_the_gaps_after_its_first_frame() {
+        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        for seq in [500, 501, 503, 504] {
+            view.skip(&frames(seq, 0, 0).1);
+        }
+        assert_eq!(view.frames_missed(), 1);
+    }
+
+    #[test]
     fn a_frame_without_its_track_still_shows_its_label() {
         let mut view = View::new(Field::parse("4000x3500").unwrap());
         let (_, label) = frames(0, 1, 1);
@@ -585,5 +605,69 @@ mod tests {
             let e = Field::parse(bad).unwrap_err();
             assert!(e.contains("LENGTHxWIDTH") && e.contains(bad), "{e}");
         }
+    }
+}
+
+/// The committed Foxglove layout names only what the view sends.
+#[cfg(test)]
+mod layout {
+    use super::CHANNELS;
+
+    const LAYOUT: &str = include_str!("../../../deploy/foxglove-layout.json");
+
+    /// Every message path the layout's panels read (`/topic.field[i].sub`) and topic it shows.
+    fn paths(v: &serde_json::Value, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Object(map) => {
+                for (key, value) in map {
+                    match (key.as_str(), value) {
+                        ("value" | "topicPath", serde_json::Value::String(s)) => {
+                            out.push(s.clone())
+                        }
+                        ("topics", serde_json::Value::Object(topics)) => {
+                            out.extend(topics.keys().cloned())
+                        }
+                        _ => paths(value, out),
+                    }
+                }
+            }
+            serde_json::Value::Array(items) => items.iter().for_each(|i| paths(i, out)),
+            _ => {}
+        }
+    }
+
+    #[test]
+    fn every_path_in_the_layout_is_a_field_of_a_channel_the_view_sends() {
+        let layout: serde_json::Value = serde_json::from_str(LAYOUT).unwrap();
+        let mut found = Vec::new();
+        paths(&layout["configById"], &mut found);
+        assert!(found.len() >= 10, "{found:?}");
+        let mut topics_used = std::collections::BTreeSet::new();
+        for path in &found {
+            let (topic, rest) = path.split_once('.').unwrap_or((path, ""));
+            let channel = CHANNELS
+                .iter()
+                .find(|c| c.topic == topic)
+                .unwrap_or_else(|| panic!("{path}: no channel {topic}"));
+            topics_used.insert(topic);
+            // Walk the schema along the path's field names.
+            let mut schema: serde_json::Value = serde_json::from_str(channel.schema).unwrap();
+            for field in rest.split('.').filter(|f| !f.is_empty()) {
+                let name = field.split('[').next().unwrap();
+                let next = schema["properties"][name].clone();
+                assert!(
+                    !next.is_null(),
+                    "{path}: {name} is not in {}",
+                    channel.schema_name
+                );
+                schema = if field.contains('[') {
+                    next["items"].clone()
+                } else {
+                    next
+                };
+            }
+        }
+        let all: std::collections::BTreeSet<_> = CHANNELS.iter().map(|c| c.topic).collect();
+        assert_eq!(topics_used, all, "the layout shows every channel");
     }
 }
