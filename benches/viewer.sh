@@ -60,7 +60,7 @@ for sched in ["default", "normal"]:
         if case == "watched":
             pages = [json.load(open(f"{out}/{sched}-{case}-{r}.page.json")) for r in range(1, rounds + 1)]
             fps = f'{med(float(p["last"]["fps"]) for p in pages):.0f}'
-            chromium = f'{100 * med(p["chromium_cpu_s"] for p in pages) / r["wall_seconds"]:.0f} %'
+            chromium = f'{100 * med(p["chromium_cpu_s"] / q["wall_seconds"] for p, q in zip(pages, rs)):.0f} %'
         cpu_text = f"{100 * cpu:.2f} %" if case != "none" else "–"
         print(f"{sched:<10} {label:<26} {p50:>11.1f} {p99:>11.1f} {p99 / base:>7.3f} {misses:>7} {cpu_text:>11} {lost:>5} {fps:>9} {chromium:>13}")
 PY

@@ -140,7 +140,9 @@ fn viewed(seconds: u32, source: Option<&str>) -> Viewed {
 
 #[test]
 fn the_page_shows_the_robots_moving_and_the_seeker_of_that_moment() {
-    let v = viewed(14, None);
+    let v = viewed(16, None);
+    // The robots start close together; by 5 s the game has spread them.
+    std::thread::sleep(Duration::from_secs(5));
     let out = shots("live");
     let url = format!("http://127.0.0.1:{}/", v.http);
     let page = node("page.mjs", &["live", &url, out.to_str().unwrap(), "3"]);

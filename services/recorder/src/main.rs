@@ -12,7 +12,7 @@ use anyhow::{Result, bail};
 use clap::Parser;
 use crossbeam_channel::Sender;
 
-use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
+use seeker_bus::{BusArgs, Flow, Patience, RunEnd};
 use seeker_frames::{FeatureFrame, Frame, LabelFrame, TrackFrame, VisionFrame};
 use seeker_record::{Metadata, RecordingWriter, segment_path};
 
@@ -54,7 +54,7 @@ fn main() -> ExitCode {
     }
 }
 
-/// Follows one topic on its own node and thread (iceoryx2 ports stay on their thread).
+/// Follows one topic on its own node and thread.
 fn follow<F: Frame + Send>(
     bus_args: BusArgs,
     wrap: fn(&F) -> Item,
@@ -62,21 +62,15 @@ fn follow<F: Frame + Send>(
     ready: Sender<Result<(), String>>,
     give_up: Duration,
 ) {
-    let subscription = Bus::open(&bus_args, &format!("recorder-{}", F::TOPIC))
-        .and_then(|bus| Ok((bus.recording_subscriber::<F>()?, bus)));
-    let (input, _bus) = match subscription {
-        Ok(s) => s,
-        Err(e) => {
-            let _ = ready.send(Err(e.to_string()));
-            return;
-        }
-    };
-    let _ = ready.send(Ok(()));
     let patience = Patience {
         give_up_after: Some(give_up),
         ..Patience::default()
     };
-    let end = input.run(patience, |frame, _| {
+    let name = format!("recorder-{}", F::TOPIC);
+    let ready = move |r| {
+        let _ = ready.send(r);
+    };
+    let end = seeker_bus::follow::<F>(&bus_args, &name, true, patience, ready, |frame, _| {
         if tx.send(wrap(frame)).is_err() {
             return Flow::Stop;
         }
@@ -86,7 +80,7 @@ fn follow<F: Frame + Send>(
             Flow::Continue
         }
     });
-    if let Ok(RunEnd::UpstreamSilent(d)) = end {
+    if let Some(Ok(RunEnd::UpstreamSilent(d))) = end {
         tracing::warn!("{}: no frame for {d:?}", F::TOPIC);
     }
     let _ = tx.send(Item::Done);

@@ -99,24 +99,24 @@ fn follow_tracks(
     patience: Patience,
     ready: crossbeam_channel::Sender<Result<(), String>>,
 ) {
-    let subscription = Bus::open(&bus_args, "viewer-track")
-        .and_then(|bus| Ok((bus.subscriber::<TrackFrame>()?, bus)));
-    let (input, _bus) = match subscription {
-        Ok(s) => s,
-        Err(e) => {
-            let _ = ready.send(Err(e.to_string()));
-            return;
-        }
+    let ready = move |r| {
+        let _ = ready.send(r);
     };
-    let _ = ready.send(Ok(()));
-    let _ = input.run(patience, |frame, _| {
-        tracks.put(frame);
-        if frame.header().end_of_stream() {
-            Flow::Stop
-        } else {
-            Flow::Continue
-        }
-    });
+    seeker_bus::follow::<TrackFrame>(
+        &bus_args,
+        "viewer-track",
+        false,
+        patience,
+        ready,
+        |frame, _| {
+            tracks.put(frame);
+            if frame.header().end_of_stream() {
+                Flow::Stop
+            } else {
+                Flow::Continue
+            }
+        },
+    );
 }
 
 fn run(args: Args) -> Result<()> {

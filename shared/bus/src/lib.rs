@@ -679,6 +679,37 @@ impl<F: Frame> FrameSubscriber<F> {
     }
 }
 
+/// Follows one frame service on the calling thread, on a node of its own named `name` (iceoryx2
+/// ports stay on the thread that made them): subscribes (with a recorder's deeper buffer if
+/// `recording`), tells `ready` whether it could, then hands every frame to `on_frame` as
+/// [`FrameSubscriber::run`] does. `None` when it could not subscribe.
+pub fn follow<F: Frame>(
+    args: &BusArgs,
+    name: &str,
+    recording: bool,
+    patience: Patience,
+    ready: impl FnOnce(Result<(), String>),
+    on_frame: impl FnMut(&F, u64) -> Flow,
+) -> Option<Result<RunEnd, BusError>> {
+    let subscription = Bus::open(args, name).and_then(|bus| {
+        let subscriber = if recording {
+            bus.recording_subscriber::<F>()?
+        } else {
+            bus.subscriber::<F>()?
+        };
+        Ok((subscriber, bus))
+    });
+    let (input, _bus) = match subscription {
+        Ok(s) => s,
+        Err(e) => {
+            ready(Err(e.to_string()));
+            return None;
+        }
+    };
+    ready(Ok(()));
+    Some(input.run(patience, on_frame))
+}
+
 /// Removes what a run left behind: its root directory and its shared-memory files (which all
 /// start with the run's prefix). Call only after every process of the run has exited.
 pub fn cleanup_run(args: &BusArgs) -> std::io::Result<usize> {

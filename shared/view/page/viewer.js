@@ -165,9 +165,9 @@ function drawField() {
     }
     g.fillStyle = COLORS.line;
     g.font = "bold 15px system-ui, sans-serif";
-    g.textAlign = "center";
+    g.textAlign = "left";
     const p = m ? ` ${m.p[robot.id].toFixed(2)}` : "";
-    g.fillText(`${robot.id}${p}`, x, y - r * 1.9);
+    g.fillText(`${robot.id}${p}`, x + r * 1.8, y - r * 0.9);
   }
 }
 

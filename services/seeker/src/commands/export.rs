@@ -54,25 +54,29 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    if let Format::Foxglove = args.format {
-        return export_foxglove(&args);
+    match args.format {
+        Format::Foxglove => export_foxglove(&args),
+        Format::Csv | Format::Crfsuite => export_rows(&args),
     }
+}
+
+/// CSV or CRFsuite: one row per frame of the recording's tracks.
+fn export_rows(args: &Args) -> Result<()> {
     let frames = Recording::open(&args.data)?.frames::<TrackFrame>()?;
     let partial = args.out.with_extension("partial");
     let file = std::fs::File::create(&partial)
         .with_context(|| format!("cannot create {}", partial.display()))?;
     let mut out = std::io::BufWriter::new(file);
-    match args.format {
-        Format::Csv if args.features => write_feature_csv(&mut out, &frames)?,
-        Format::Csv => write_csv(&mut out, &frames)?,
-        Format::Crfsuite => {
-            let reference = match &args.standardize_with {
-                Some(p) => Recording::open(p)?.frames::<TrackFrame>()?,
-                None => frames.clone(),
-            };
-            write_crfsuite(&mut out, &frames, &reference, args.sequence_length.max(1))?;
-        }
-        Format::Foxglove => unreachable!("exported above"),
+    if let Format::Crfsuite = args.format {
+        let reference = match &args.standardize_with {
+            Some(p) => Recording::open(p)?.frames::<TrackFrame>()?,
+            None => frames.clone(),
+        };
+        write_crfsuite(&mut out, &frames, &reference, args.sequence_length.max(1))?;
+    } else if args.features {
+        write_feature_csv(&mut out, &frames)?;
+    } else {
+        write_csv(&mut out, &frames)?;
     }
     out.flush()?;
     drop(out);
