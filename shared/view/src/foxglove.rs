@@ -87,6 +87,13 @@ pub struct Color {
     pub a: f64,
 }
 
+impl Color {
+    /// An opaque colour.
+    pub const fn rgb(r: f64, g: f64, b: f64) -> Self {
+        Self { r, g, b, a: 1.0 }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct KeyValuePair {
     pub key: String,

@@ -81,36 +81,11 @@ const ROBOT_HEIGHT_M: f64 = 0.15;
 /// A velocity arrow is as long as the distance covered in this time.
 const ARROW_SECONDS: f64 = 0.5;
 
-const SEEKER: Color = Color {
-    r: 0.93,
-    g: 0.33,
-    b: 0.12,
-    a: 1.0,
-};
-const OTHER: Color = Color {
-    r: 0.25,
-    g: 0.5,
-    b: 0.85,
-    a: 1.0,
-};
-const TRUTH: Color = Color {
-    r: 0.2,
-    g: 0.85,
-    b: 0.3,
-    a: 1.0,
-};
-const LINE: Color = Color {
-    r: 0.9,
-    g: 0.9,
-    b: 0.9,
-    a: 1.0,
-};
-const ARROW: Color = Color {
-    r: 1.0,
-    g: 0.85,
-    b: 0.2,
-    a: 1.0,
-};
+const SEEKER: Color = Color::rgb(0.93, 0.33, 0.12);
+const OTHER: Color = Color::rgb(0.25, 0.5, 0.85);
+const TRUTH: Color = Color::rgb(0.2, 0.85, 0.3);
+const LINE: Color = Color::rgb(0.9, 0.9, 0.9);
+const ARROW: Color = Color::rgb(1.0, 0.85, 0.2);
 
 /// One message on one channel.
 #[derive(Debug, Clone, PartialEq)]
