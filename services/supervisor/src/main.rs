@@ -23,12 +23,12 @@ use clap::Parser;
 use seeker_bus::{BusArgs, Delivery, cleanup_run, leftover_files};
 use seeker_frames::monotonic_ns;
 use seeker_report::{
-    ClassifierStats, PipelineReport, ReportContext, ServiceWake, ViewSummary, ledger,
+    ClassifierStats, NetworkHop, PipelineReport, ReportContext, ServiceWake, ViewSummary, ledger,
 };
 use seeker_service::realtime::RealtimeStatus;
 use seeker_service::wake::{Wake, WakeArgs, WakeStats};
 use seeker_service::{Line, Rate, field};
-use seeker_supervise::plan::{CLASSIFIER, VIEWER};
+use seeker_supervise::plan::{BRIDGE, VIEWER};
 use seeker_supervise::restarts::RestartLog;
 use seeker_supervise::state::{Outcome, Services};
 use seeker_supervise::{Overrides, Resume, Role, RunId, RunPlan, config, run_id};
@@ -102,6 +102,19 @@ struct Args {
     /// The viewer's page address (default from the config: 127.0.0.1:8080).
     #[arg(long)]
     view_http: Option<String>,
+    /// Run the pipeline's first half here and send its tracks to another host ("track"),
+    /// whose supervisor runs `--source bridge:track`.
+    #[arg(long)]
+    forward: Option<String>,
+    /// The bridge's zenoh endpoints to listen on, e.g. tcp/10.0.0.2:7447 (comma-separated).
+    #[arg(long)]
+    net_listen: Option<String>,
+    /// The other host's zenoh endpoints, e.g. tcp/10.0.0.2:7447 (comma-separated).
+    #[arg(long)]
+    net_connect: Option<String>,
+    /// The run's name on the network: the same on both hosts.
+    #[arg(long)]
+    net_run: Option<String>,
 }
 
 impl Args {
@@ -127,6 +140,16 @@ impl Args {
             view: self.view.then_some(true),
             view_ws: self.view_ws.clone(),
             view_http: self.view_http.clone(),
+            forward: self.forward.clone(),
+            net_args: [
+                ("--net-listen", &self.net_listen),
+                ("--net-connect", &self.net_connect),
+                ("--net-run", &self.net_run),
+            ]
+            .into_iter()
+            .filter_map(|(flag, v)| v.as_ref().map(|v| [flag.to_string(), v.clone()]))
+            .flatten()
+            .collect(),
         }
     }
 }
@@ -188,6 +211,10 @@ struct Pipeline {
     wake: BTreeMap<&'static str, WakeStats>,
     /// The viewer's account, summed over its incarnations that said.
     view: Option<ViewSummary>,
+    /// Frames a forwarding bridge sent to the other host, over its incarnations.
+    forwarded: Option<u64>,
+    /// The network hop, as the receiving bridge's last incarnation timed it.
+    network: Option<NetworkHop>,
 }
 
 fn run(args: Args) -> Result<()> {
@@ -250,6 +277,8 @@ fn run(args: Args) -> Result<()> {
         latency: BTreeMap::new(),
         wake: BTreeMap::new(),
         view: None,
+        forwarded: None,
+        network: None,
     };
     let outcome = supervise(&mut p, &plan, &bins, &env, &interrupted);
     // Whatever happened, leave nothing behind and write the report.
@@ -329,6 +358,12 @@ fn run(args: Args) -> Result<()> {
         })
         .collect();
     report.view = p.view;
+    report.network_hop = p.network.clone();
+    if let Some(n) = p.forwarded {
+        // This host labels nothing: what it did not forward is what it lost.
+        report.frames_forwarded = Some(n);
+        report.frames_lost = published.saturating_sub(n);
+    }
     report.realtime = p
         .latency
         .iter()
@@ -388,7 +423,11 @@ fn absorb(p: &mut Pipeline, m: Message) {
             if let Some(epoch) = field::<u64>(&v, "epoch_ns") {
                 p.resume.epoch_ns = Some(epoch);
             }
-            if matches!(m.service, "vision-sim" | "replay") && p.source_ready_at.is_none() {
+            if p.running
+                .iter()
+                .any(|r| r.spec.name == m.service && r.spec.role == Role::Source)
+                && p.source_ready_at.is_none()
+            {
                 p.source_ready_at = Some(Instant::now());
             }
             if let (Some(wake), Some(rt)) = (field::<Wake>(&v, "wake"), field(&v, "realtime")) {
@@ -409,6 +448,16 @@ fn absorb(p: &mut Pipeline, m: Message) {
                 && let Ok(view) = serde_json::from_value::<ViewSummary>(v.clone())
             {
                 p.view.get_or_insert_default().add(&view);
+            }
+            if m.service == BRIDGE {
+                if let Some(n) = field::<u64>(&v, "frames_sent") {
+                    *p.forwarded.get_or_insert(0) += n;
+                }
+                if let Ok(hop) = serde_json::from_value::<NetworkHop>(v.clone())
+                    && v.get("network_us").is_some()
+                {
+                    p.network = Some(hop);
+                }
             }
         }
         Line::Other(_) => {}
@@ -540,7 +589,7 @@ fn supervise(
                 && !p
                     .running
                     .iter()
-                    .any(|r| r.spec.name == CLASSIFIER && r.ended.is_some())
+                    .any(|r| r.spec.ends_run() && r.ended.is_some())
             {
                 for r in &mut p.running {
                     r.poll();
@@ -576,7 +625,7 @@ fn stop_all(p: &mut Pipeline, grace: Duration) {
         let r = &p.running[i];
         (
             r.spec.role != Role::Source,
-            r.spec.name == CLASSIFIER || r.spec.role == Role::Recorder,
+            r.spec.ends_run() || r.spec.role == Role::Recorder,
         )
     });
     for i in order {

@@ -300,6 +300,28 @@ pub struct PipelineReport {
     /// What the viewer showed, where one ran (summed over its incarnations).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub view: Option<ViewSummary>,
+    /// On a host that sends its tracks on to another (`--forward`): the frames it sent. It
+    /// labels none; `frames_lost` is then what it published and did not send.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames_forwarded: Option<u64>,
+    /// On a host that takes its tracks from another (`--source bridge:track`): the network
+    /// hop, timed by the receiving bridge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network_hop: Option<NetworkHop>,
+}
+
+/// The hop between hosts. The two hosts' clocks differ, so it is timed on the receiving host:
+/// `method` says how.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NetworkHop {
+    #[serde(rename = "network_us")]
+    pub one_way_us: Quantiles,
+    #[serde(rename = "network_method")]
+    pub method: String,
+    /// The shortest recent ping round trip, µs.
+    pub round_trip_us: Option<f64>,
+    /// The sending host's clock minus this one's, µs.
+    pub clock_offset_us: Option<f64>,
 }
 
 /// The viewer's account of a run: every labelled frame while it ran was shown or missed.
@@ -382,6 +404,8 @@ impl PipelineReport {
             wake: BTreeMap::new(),
             realtime: BTreeMap::new(),
             view: None,
+            frames_forwarded: None,
+            network_hop: None,
         }
     }
 

@@ -16,6 +16,7 @@ use crate::source::{Source, SourceError, VisionFile, resolve};
 pub const CLASSIFIER: &str = "crf-classifier";
 pub const RECORDER: &str = "recorder";
 pub const VIEWER: &str = "viewer";
+pub const BRIDGE: &str = "bridge";
 
 /// What a service is in the pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,6 +30,17 @@ pub enum Role {
     /// Shows the run (the `viewer`): watches, never holds up; its restart loses no frame of
     /// the pipeline's.
     Viewer,
+    /// Sends the frames on to another host (`bridge send`): the last stage of a host that runs
+    /// the pipeline's first half, and the end of its run.
+    Forward,
+}
+
+impl ServiceSpec {
+    /// Whether this service's end is the run's: the classifier's, or on a host that forwards
+    /// its frames, the bridge's.
+    pub fn ends_run(&self) -> bool {
+        self.name == CLASSIFIER || self.role == Role::Forward
+    }
 }
 
 impl Role {
@@ -102,6 +114,10 @@ pub struct Overrides {
     pub view: Option<bool>,
     pub view_ws: Option<String>,
     pub view_http: Option<String>,
+    /// Run the pipeline's first half and send the tracks to another host (`--forward track`).
+    pub forward: Option<String>,
+    /// The bridge's zenoh arguments (`--net-listen`, `--net-connect`, `--net-run`), as given.
+    pub net_args: Vec<String>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -182,25 +198,55 @@ impl RunPlan {
             }
         };
         let model_arg = model.display().to_string();
-        let mut services = vec![
-            stage(
-                CLASSIFIER,
-                Stage::Classifier,
-                vec![
-                    "--model".into(),
-                    model_arg.clone(),
-                    "--decoder".into(),
-                    decoder.clone(),
-                    "--ledger".into(),
-                    ledger_path(&run_dir).display().to_string(),
-                ],
-            ),
-            stage(
-                "feature-server",
-                Stage::Features,
-                vec!["--model".into(), model_arg],
-            ),
-        ];
+        let forward = match over.forward.as_deref() {
+            None => false,
+            Some("track") => true,
+            Some(other) => {
+                return Err(PlanError::Invalid {
+                    name: "--forward".into(),
+                    message: format!("the pipeline crosses hosts at \"track\", found {other:?}"),
+                });
+            }
+        };
+        if forward && source == Source::Bridge {
+            return Err(PlanError::Invalid {
+                name: "--forward".into(),
+                message: "a host that takes its tracks from a bridge has none to forward".into(),
+            });
+        }
+        let bridge = |direction: &str| {
+            let mut args = vec![direction.to_string()];
+            args.extend(over.net_args.iter().cloned());
+            args.extend(["--give-up-s".to_string(), give_up.clone()]);
+            args
+        };
+        let mut services = if forward {
+            vec![ServiceSpec {
+                name: BRIDGE,
+                args: bridge("send"),
+                role: Role::Forward,
+            }]
+        } else {
+            vec![
+                stage(
+                    CLASSIFIER,
+                    Stage::Classifier,
+                    vec![
+                        "--model".into(),
+                        model_arg.clone(),
+                        "--decoder".into(),
+                        decoder.clone(),
+                        "--ledger".into(),
+                        ledger_path(&run_dir).display().to_string(),
+                    ],
+                ),
+                stage(
+                    "feature-server",
+                    Stage::Features,
+                    vec!["--model".into(), model_arg],
+                ),
+            ]
+        };
         match &source {
             Source::Live { world } => services.push(stage(
                 "ekf-tracker",
@@ -217,10 +263,18 @@ impl RunPlan {
                 }
                 services.push(stage("ekf-tracker", Stage::Tracker, args));
             }
-            Source::ReplayTracks { .. } => {}
+            Source::ReplayTracks { .. } | Source::Bridge => {}
         }
         let view = file.view;
         if over.view.unwrap_or(view.enabled) {
+            if forward {
+                return Err(PlanError::Invalid {
+                    name: "--view".into(),
+                    message: "a host that forwards its tracks labels none: start the viewer on \
+                              the host that runs the classifier"
+                        .into(),
+                });
+            }
             if rate == Rate::Max {
                 return Err(PlanError::Invalid {
                     name: "--view".into(),
@@ -292,6 +346,11 @@ impl RunPlan {
                     role: Role::Source,
                 }
             }
+            Source::Bridge => ServiceSpec {
+                name: BRIDGE,
+                args: bridge("receive"),
+                role: Role::Source,
+            },
             Source::ReplayVision { file, .. } | Source::ReplayTracks { file } => {
                 let pace = match rate {
                     Rate::Max => "max".to_string(),
@@ -599,6 +658,67 @@ mod tests {
                 e.contains("--view-ws") && e.contains("HOST:PORT"),
                 "{bad}: {e}"
             );
+        }
+    }
+
+    /// A split run: host A forwards its tracks through a bridge that ends its run; host B's
+    /// source is a bridge, and it runs no tracker. Both bridges get the zenoh arguments.
+    #[test]
+    fn a_split_run_puts_a_bridge_at_each_end() {
+        let net = vec!["--net-run".to_string(), "lab".to_string()];
+        let a = plan(Overrides {
+            forward: Some("track".into()),
+            net_args: net.clone(),
+            ..Overrides::default()
+        })
+        .unwrap();
+        let names: Vec<_> = a.services.iter().map(|s| s.name).collect();
+        assert_eq!(names, [BRIDGE, "ekf-tracker", "vision-sim"]);
+        assert!(a.services[0].ends_run());
+        assert_eq!(a.services[0].args[0], "send");
+        assert_eq!(arg(&a.services[0], "--net-run"), Some("lab"));
+        let b = plan(Overrides {
+            source: Some("bridge:track".into()),
+            net_args: net,
+            ..Overrides::default()
+        })
+        .unwrap();
+        let names: Vec<_> = b.services.iter().map(|s| s.name).collect();
+        assert_eq!(names, ["crf-classifier", "feature-server", BRIDGE]);
+        let source = &b.services[2];
+        assert_eq!(
+            (source.role, source.args[0].as_str()),
+            (Role::Source, "receive")
+        );
+        assert!(!source.ends_run());
+
+        for (over, flag) in [
+            (
+                Overrides {
+                    forward: Some("labels".into()),
+                    ..Overrides::default()
+                },
+                "--forward",
+            ),
+            (
+                Overrides {
+                    forward: Some("track".into()),
+                    view: Some(true),
+                    ..Overrides::default()
+                },
+                "--view",
+            ),
+            (
+                Overrides {
+                    forward: Some("track".into()),
+                    source: Some("bridge:track".into()),
+                    ..Overrides::default()
+                },
+                "--forward",
+            ),
+        ] {
+            let e = plan(over).unwrap_err().to_string();
+            assert!(e.starts_with(flag), "{flag}: {e}");
         }
     }
 

@@ -76,7 +76,7 @@ impl<'a> RestartLog<'a> {
             let stage = match crash.role {
                 Role::Source => Stage::Source,
                 Role::Stage(stage) => stage,
-                Role::Recorder | Role::Viewer => continue,
+                Role::Recorder | Role::Viewer | Role::Forward => continue,
             };
             let t = label.stamps.published_ns[stage as usize];
             let seq = label.header.seq;
@@ -101,6 +101,9 @@ impl<'a> RestartLog<'a> {
                 let (downtime_ns, frames_lost) = match (crash.role, self.after[i]) {
                     // The viewer is beside the pipeline: its restart loses the pipeline nothing.
                     (Role::Viewer, _) => (None, 0),
+                    // What a forwarding bridge's crash costs is counted where the frames are
+                    // labelled: as gaps on the receiving host.
+                    (Role::Forward, _) => (None, 0),
                     (Role::Recorder, _) => {
                         recorder_crashes += 1;
                         recorder_gap(crash.at_ns, segments, recorder_crashes)

@@ -19,6 +19,9 @@ pub enum Source {
     ReplayVision { file: PathBuf, kind: VisionFile },
     /// TrackFrames (a dataset) in place of `vision-sim` and `ekf-tracker`.
     ReplayTracks { file: PathBuf },
+    /// TrackFrames from another host (`bridge receive`): this host runs the pipeline's
+    /// second half.
+    Bridge,
 }
 
 /// Where a replay's VisionFrames come from.
@@ -32,7 +35,7 @@ pub enum VisionFile {
 
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
-    #[error("--source must be \"live\" or \"replay:FILE\", found {0:?}")]
+    #[error("--source must be \"live\", \"replay:FILE\" or \"bridge:track\", found {0:?}")]
     BadSpec(String),
     #[error("world must be \"sim\" or \"vision\", found {0:?}")]
     BadWorld(String),
@@ -58,6 +61,7 @@ impl Source {
                 format!("replay of {} (vision frames)", file.display())
             }
             Source::ReplayTracks { file } => format!("replay of {} (track frames)", file.display()),
+            Source::Bridge => "bridge (track frames from another host)".to_string(),
         }
     }
 
@@ -76,6 +80,9 @@ pub fn resolve(spec: &str, world: &str) -> Result<Source, SourceError> {
         return Ok(Source::Live {
             world: world.to_string(),
         });
+    }
+    if spec == "bridge:track" {
+        return Ok(Source::Bridge);
     }
     let Some(file) = spec.strip_prefix("replay:") else {
         return Err(SourceError::BadSpec(spec.to_string()));

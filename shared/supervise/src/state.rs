@@ -5,14 +5,15 @@
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-use crate::plan::{CLASSIFIER, ServiceSpec};
+use crate::plan::ServiceSpec;
 use crate::policy::{Ending, RestartPolicy, Verdict};
 use crate::restarts::Crash;
 
 /// What an ending means for the run.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Outcome {
-    /// The service finished its work; `run_done` when it was the classifier (the run's end).
+    /// The service finished its work; `run_done` when its end is the run's
+    /// ([`ServiceSpec::ends_run`]).
     Finished { run_done: bool },
     /// A restart is scheduled after this backoff.
     Restarting { after: Duration },
@@ -43,7 +44,7 @@ impl Services {
     ) -> Outcome {
         match policy.verdict(spec.name, ending, self.restarts(spec.name)) {
             Verdict::Finished => Outcome::Finished {
-                run_done: spec.name == CLASSIFIER,
+                run_done: spec.ends_run(),
             },
             Verdict::Fail(why) => Outcome::Failed(why),
             Verdict::Restart { after } => {
@@ -97,6 +98,7 @@ impl Services {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan::CLASSIFIER;
     use crate::plan::Role;
     use seeker_frames::Stage;
 

@@ -107,6 +107,10 @@ pub fn run(args: Args) -> Result<()> {
             TwinSource::Tracks(Recording::open(&file)?.frames::<TrackFrame>()?),
             twin::tracker_for(SourceKind::Vision),
         ),
+        Source::Bridge => bail!(
+            "--source bridge:track takes frames from another host: run it with \
+             deploy/pipeline.sh, not in one process"
+        ),
     };
     let latency = TwinLatency {
         // At maximum rate the threads are busy all the time: no SCHED_FIFO (it would starve

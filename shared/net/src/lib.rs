@@ -1,0 +1,392 @@
+//! The only crate that knows zenoh: frames between hosts.
+//!
+//! A frame crosses as its own fixed-size bytes under the key
+//! `seeker/<run>/<topic>/<type name>` (the type name carries the layout version), with the
+//! sending bridge's publication time (its CLOCK_MONOTONIC, 8 bytes) as the attachment. A
+//! receiver takes every type name of its topic, so a frame of another layout version is an
+//! error naming both, not silence. Live runs drop frames zenoh cannot send (and a receiver
+//! keeps only the newest it has not taken); lossless runs block the sender instead. The clocks
+//! of the two hosts are related by pings ([`clock`]): the receiving side asks, the sending side
+//! answers.
+
+pub mod clock;
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use zenoh::Wait;
+use zenoh::handlers::{FifoChannel, FifoChannelHandler, RingChannel, RingChannelHandler};
+use zenoh::qos::CongestionControl;
+use zenoh::sample::Sample;
+
+use seeker_frames::{Frame, FrameError, monotonic_ns};
+
+pub use clock::{ClockEstimate, Exchange};
+
+/// How many frames a live receiver keeps that it has not taken (as a bus subscriber does).
+pub const LIVE_BUFFER: usize = 16;
+/// A lossless receiver's queue; when it is full zenoh holds the sender back.
+pub const LOSSLESS_BUFFER: usize = 256;
+/// Exchanges the clock estimate keeps (a ping a second: the last half minute).
+const CLOCK_EXCHANGES: usize = 32;
+
+/// Where this host meets the others. Both sides of a bridge take these.
+#[derive(Debug, Clone, clap::Args)]
+pub struct NetArgs {
+    /// Zenoh endpoints to listen on, e.g. tcp/10.0.0.1:7447 (comma-separated).
+    #[arg(long, env = "SEEKER_NET_LISTEN", value_delimiter = ',')]
+    pub net_listen: Vec<String>,
+    /// Zenoh endpoints of the other hosts, e.g. tcp/10.0.0.1:7447 (comma-separated).
+    #[arg(long, env = "SEEKER_NET_CONNECT", value_delimiter = ',')]
+    pub net_connect: Vec<String>,
+    /// The run's name on the network: both hosts of a run use the same one.
+    #[arg(long, env = "SEEKER_NET_RUN", default_value = "run")]
+    pub net_run: String,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum NetError {
+    #[error("zenoh {what}: {detail}")]
+    Zenoh { what: &'static str, detail: String },
+    #[error("a {found} arrived on {topic:?}; this side reads {expected}")]
+    Foreign {
+        topic: &'static str,
+        expected: &'static str,
+        found: String,
+    },
+    #[error("a {expected} of {found} bytes arrived; it has {size}")]
+    Size {
+        expected: &'static str,
+        size: usize,
+        found: usize,
+    },
+    #[error("a malformed {expected} arrived: {source}")]
+    Malformed {
+        expected: &'static str,
+        source: FrameError,
+    },
+    #[error("run name {0:?}: expected letters, digits, '-' or '_'")]
+    BadRun(String),
+}
+
+fn zenoh_err<E: std::fmt::Display>(what: &'static str) -> impl FnOnce(E) -> NetError {
+    move |e| NetError::Zenoh {
+        what,
+        detail: e.to_string(),
+    }
+}
+
+/// This host's session with the others.
+pub struct Link {
+    session: zenoh::Session,
+    run: String,
+}
+
+impl Link {
+    /// Opens a peer session listening and connecting where `args` say; multicast scouting is
+    /// off, so a run reaches only the hosts it names.
+    pub fn open(args: &NetArgs) -> Result<Self, NetError> {
+        if args.net_run.is_empty()
+            || !args
+                .net_run
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Err(NetError::BadRun(args.net_run.clone()));
+        }
+        let mut config = zenoh::Config::default();
+        let list = |v: &[String]| {
+            let quoted: Vec<String> = v.iter().map(|e| format!("{e:?}")).collect();
+            format!("[{}]", quoted.join(","))
+        };
+        let settings = [
+            ("mode", "\"peer\"".to_string()),
+            ("scouting/multicast/enabled", "false".to_string()),
+            ("listen/endpoints", list(&args.net_listen)),
+            ("connect/endpoints", list(&args.net_connect)),
+            // Keep trying a host that is not up yet, or whose link went down.
+            ("connect/timeout_ms", "-1".to_string()),
+            ("connect/exit_on_failure", "false".to_string()),
+        ];
+        for (key, value) in settings {
+            config
+                .insert_json5(key, &value)
+                .map_err(zenoh_err("configuration"))?;
+        }
+        let session = zenoh::open(config).wait().map_err(zenoh_err("session"))?;
+        Ok(Self {
+            session,
+            run: args.net_run.clone(),
+        })
+    }
+
+    fn key(&self, topic: &str, leaf: &str) -> String {
+        format!("seeker/{}/{topic}/{leaf}", self.run)
+    }
+
+    /// Sends frames of type `F`; `lossless` blocks when zenoh cannot send at once.
+    pub fn sender<F: Frame>(&self, lossless: bool) -> Result<FrameSender<F>, NetError> {
+        let key = self.key(F::TOPIC, F::TYPE_NAME);
+        let declare = |congestion| {
+            self.session
+                .declare_publisher(key.clone())
+                .congestion_control(congestion)
+                .express(true)
+                .wait()
+                .map_err(zenoh_err("publisher"))
+        };
+        let congestion = if lossless {
+            CongestionControl::Block
+        } else {
+            CongestionControl::Drop
+        };
+        Ok(FrameSender {
+            publisher: declare(congestion)?,
+            // The end of the stream must arrive even in a live run.
+            last: declare(CongestionControl::Block)?,
+            _frame: std::marker::PhantomData,
+        })
+    }
+
+    /// Receives frames of `F`'s topic, keeping [`LIVE_BUFFER`] (or, `lossless`,
+    /// [`LOSSLESS_BUFFER`] and holding the sender back).
+    pub fn receiver<F: Frame>(&self, lossless: bool) -> Result<FrameReceiver<F>, NetError> {
+        let key = self.key(F::TOPIC, "*");
+        let builder = self.session.declare_subscriber(key);
+        let queue = if lossless {
+            Queue::Fifo(
+                builder
+                    .with(FifoChannel::new(LOSSLESS_BUFFER))
+                    .wait()
+                    .map_err(zenoh_err("subscriber"))?,
+            )
+        } else {
+            Queue::Ring(
+                builder
+                    .with(RingChannel::new(LIVE_BUFFER))
+                    .wait()
+                    .map_err(zenoh_err("subscriber"))?,
+            )
+        };
+        Ok(FrameReceiver {
+            queue,
+            _frame: std::marker::PhantomData,
+        })
+    }
+
+    /// Answers the clock pings about `F`'s topic (the sending side of a bridge).
+    pub fn answer_pings<F: Frame>(&self) -> Result<Pinged, NetError> {
+        let pong = self
+            .session
+            .declare_publisher(self.key(F::TOPIC, "clock/pong"))
+            .express(true)
+            .wait()
+            .map_err(zenoh_err("pong publisher"))?;
+        let subscriber = self
+            .session
+            .declare_subscriber(self.key(F::TOPIC, "clock/ping"))
+            .callback(move |sample| {
+                let received = monotonic_ns();
+                let Some(sent) = u64_at(&sample.payload().to_bytes(), 0) else {
+                    return;
+                };
+                let mut reply = Vec::with_capacity(24);
+                reply.extend_from_slice(&sent.to_le_bytes());
+                reply.extend_from_slice(&received.to_le_bytes());
+                reply.extend_from_slice(&monotonic_ns().to_le_bytes());
+                let _ = pong.put(reply).wait();
+            })
+            .wait()
+            .map_err(zenoh_err("ping subscriber"))?;
+        Ok(Pinged {
+            _subscriber: subscriber,
+        })
+    }
+
+    /// Asks the sending side of `F`'s topic for its clock (the receiving side of a bridge):
+    /// call [`Pinger::ping`] now and then, read [`Pinger::estimate`].
+    pub fn pinger<F: Frame>(&self) -> Result<Pinger, NetError> {
+        let estimate = Arc::new(Mutex::new(ClockEstimate::new(CLOCK_EXCHANGES)));
+        let filled = estimate.clone();
+        let subscriber = self
+            .session
+            .declare_subscriber(self.key(F::TOPIC, "clock/pong"))
+            .callback(move |sample| {
+                let back = monotonic_ns();
+                let bytes = sample.payload().to_bytes();
+                if let (Some(sent), Some(received), Some(replied)) =
+                    (u64_at(&bytes, 0), u64_at(&bytes, 8), u64_at(&bytes, 16))
+                {
+                    filled
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .add(Exchange {
+                            sent,
+                            received,
+                            replied,
+                            back,
+                        });
+                }
+            })
+            .wait()
+            .map_err(zenoh_err("pong subscriber"))?;
+        let ping = self
+            .session
+            .declare_publisher(self.key(F::TOPIC, "clock/ping"))
+            .express(true)
+            .wait()
+            .map_err(zenoh_err("ping publisher"))?;
+        Ok(Pinger {
+            ping,
+            estimate,
+            _subscriber: subscriber,
+        })
+    }
+}
+
+fn u64_at(bytes: &[u8], at: usize) -> Option<u64> {
+    bytes
+        .get(at..at + 8)
+        .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+}
+
+/// Sends one frame type to the other hosts.
+pub struct FrameSender<F: Frame> {
+    publisher: zenoh::pubsub::Publisher<'static>,
+    last: zenoh::pubsub::Publisher<'static>,
+    _frame: std::marker::PhantomData<F>,
+}
+
+impl<F: Frame> FrameSender<F> {
+    /// Waits until a receiver on another host is subscribed (frames sent before would be
+    /// lost); false after `timeout`.
+    pub fn wait_for_receiver(&self, timeout: Duration) -> Result<bool, NetError> {
+        let until = std::time::Instant::now() + timeout;
+        loop {
+            let status = self
+                .publisher
+                .matching_status()
+                .wait()
+                .map_err(zenoh_err("matching status"))?;
+            if status.matching() {
+                return Ok(true);
+            }
+            if std::time::Instant::now() > until {
+                return Ok(false);
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Sends `frame` with this host's time of sending; the end of the stream always waits
+    /// until it is sent.
+    pub fn send(&self, frame: &F) -> Result<(), NetError> {
+        let publisher = if frame.header().end_of_stream() {
+            &self.last
+        } else {
+            &self.publisher
+        };
+        publisher
+            .put(frame.as_bytes().to_vec())
+            .attachment(monotonic_ns().to_le_bytes().to_vec())
+            .wait()
+            .map_err(zenoh_err("put"))
+    }
+}
+
+enum Queue {
+    Ring(zenoh::pubsub::Subscriber<RingChannelHandler<Sample>>),
+    Fifo(zenoh::pubsub::Subscriber<FifoChannelHandler<Sample>>),
+}
+
+/// A frame from another host.
+#[derive(Debug, Clone, Copy)]
+pub struct Arrival<F> {
+    pub frame: F,
+    /// The sending bridge's clock when it sent the frame (0 if it did not say).
+    pub sent_ns: u64,
+    /// This host's clock when the frame was taken from the queue.
+    pub arrived_ns: u64,
+}
+
+/// Receives one frame type from the other hosts.
+pub struct FrameReceiver<F: Frame> {
+    queue: Queue,
+    _frame: std::marker::PhantomData<F>,
+}
+
+impl<F: Frame> FrameReceiver<F> {
+    /// The next frame, waiting up to `timeout`; `Ok(None)` when none came. A frame of another
+    /// type or version, of the wrong size, or that fails [`Frame::validate`] is an error (the
+    /// caller counts it and goes on).
+    pub fn recv_timeout(&self, timeout: Duration) -> Result<Option<Arrival<F>>, NetError> {
+        let sample = match &self.queue {
+            Queue::Ring(q) => q.recv_timeout(timeout),
+            Queue::Fifo(q) => q.recv_timeout(timeout),
+        }
+        .map_err(zenoh_err("receive"))?;
+        let Some(sample) = sample else {
+            return Ok(None);
+        };
+        let arrived_ns = monotonic_ns();
+        let found = sample.key_expr().as_str().rsplit('/').next().unwrap_or("");
+        if found != F::TYPE_NAME {
+            return Err(NetError::Foreign {
+                topic: F::TOPIC,
+                expected: F::TYPE_NAME,
+                found: found.to_string(),
+            });
+        }
+        let bytes = sample.payload().to_bytes();
+        if bytes.len() != std::mem::size_of::<F>() {
+            return Err(NetError::Size {
+                expected: F::TYPE_NAME,
+                size: std::mem::size_of::<F>(),
+                found: bytes.len(),
+            });
+        }
+        let frame: F = bytemuck::pod_read_unaligned(&bytes);
+        frame.validate().map_err(|source| NetError::Malformed {
+            expected: F::TYPE_NAME,
+            source,
+        })?;
+        let sent_ns = sample
+            .attachment()
+            .and_then(|a| u64_at(&a.to_bytes(), 0))
+            .unwrap_or(0);
+        Ok(Some(Arrival {
+            frame,
+            sent_ns,
+            arrived_ns,
+        }))
+    }
+}
+
+/// Answers pings while it lives.
+pub struct Pinged {
+    _subscriber: zenoh::pubsub::Subscriber<()>,
+}
+
+/// Asks the other host's clock.
+pub struct Pinger {
+    ping: zenoh::pubsub::Publisher<'static>,
+    estimate: Arc<Mutex<ClockEstimate>>,
+    _subscriber: zenoh::pubsub::Subscriber<()>,
+}
+
+impl Pinger {
+    pub fn ping(&self) -> Result<(), NetError> {
+        self.ping
+            .put(monotonic_ns().to_le_bytes().to_vec())
+            .wait()
+            .map_err(zenoh_err("ping"))
+    }
+
+    /// The other host's clock as estimated so far.
+    pub fn estimate(&self) -> ClockEstimate {
+        self.estimate
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+    }
+}

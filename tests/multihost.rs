@@ -1,0 +1,300 @@
+//! The pipeline split across two hosts: the tests make their own, two network namespaces
+//! joined by a veth pair (iproute2's `ip netns`, `ip link … type veth`), and remove them after
+//! themselves, after a failure too. Host A runs the source and the tracker and forwards the
+//! tracks (`--forward track`); host B takes them from its bridge (`--source bridge:track`) and
+//! runs the feature server and the classifier. Traffic goes only between the two namespaces.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use seeker_frames::LabelFrame;
+use seeker_record::Recording;
+use seeker_system::{bin, ok, run_files, workspace};
+
+fn ip(args: &[&str]) {
+    let out = Command::new("ip")
+        .args(args)
+        .output()
+        .expect("iproute2's ip runs (apt-get install iproute2)");
+    ok(&out);
+}
+
+/// Two hosts joined by a link, removed when dropped.
+struct Hosts {
+    a: String,
+    b: String,
+    /// Host A's end of the link (in namespace `a`).
+    link_a: String,
+    addr_b: String,
+}
+
+impl Hosts {
+    /// `tag` keeps the tests' hosts apart (they run in parallel) and from any other run's.
+    fn new(tag: u8) -> Hosts {
+        let id = format!("{}{tag}", std::process::id() % 100_000);
+        let hosts = Hosts {
+            a: format!("skA{id}"),
+            b: format!("skB{id}"),
+            link_a: format!("skva{id}"),
+            addr_b: format!("10.77.{tag}.2"),
+        };
+        let link_b = format!("skvb{id}");
+        ip(&["netns", "add", &hosts.a]);
+        ip(&["netns", "add", &hosts.b]);
+        ip(&[
+            "link",
+            "add",
+            &hosts.link_a,
+            "type",
+            "veth",
+            "peer",
+            "name",
+            &link_b,
+        ]);
+        ip(&["link", "set", &hosts.link_a, "netns", &hosts.a]);
+        ip(&["link", "set", &link_b, "netns", &hosts.b]);
+        let addr_a = format!("10.77.{tag}.1/24");
+        let addr_b = format!("{}/24", hosts.addr_b);
+        ip(&["-n", &hosts.a, "addr", "add", &addr_a, "dev", &hosts.link_a]);
+        ip(&["-n", &hosts.b, "addr", "add", &addr_b, "dev", &link_b]);
+        for (ns, dev) in [(&hosts.a, &hosts.link_a), (&hosts.b, &link_b)] {
+            ip(&["-n", ns, "link", "set", dev, "up"]);
+            ip(&["-n", ns, "link", "set", "lo", "up"]);
+        }
+        hosts
+    }
+
+    /// Starts `supervisor ARGS --json` on host `ns`.
+    fn supervisor(&self, ns: &str, args: &[&str]) -> Child {
+        Command::new("ip")
+            .args(["netns", "exec", ns])
+            .arg(bin("supervisor"))
+            .current_dir(workspace())
+            .arg("--config")
+            .arg(workspace().join("deploy/pipeline.toml"))
+            .args(args)
+            .arg("--json")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("ip netns exec runs")
+    }
+
+    fn endpoint(&self) -> String {
+        format!("tcp/{}:7447", self.addr_b)
+    }
+
+    fn link(&self, state: &str) {
+        ip(&["-n", &self.a, "link", "set", &self.link_a, state]);
+    }
+}
+
+impl Drop for Hosts {
+    fn drop(&mut self) {
+        // Deleting a namespace deletes its end of the link, and with it the pair.
+        for ns in [&self.a, &self.b] {
+            let _ = Command::new("ip").args(["netns", "del", ns]).status();
+        }
+    }
+}
+
+/// A supervisor's JSON report and stderr, asserting it exited 0.
+fn finish(child: Child, host: &str) -> (serde_json::Value, String) {
+    let pid = child.id();
+    let out = child.wait_with_output().expect("supervisor ends");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let stdout = ok(&out);
+    let report = serde_json::from_str(&stdout)
+        .unwrap_or_else(|e| panic!("host {host}: no JSON report ({e}):\n{stdout}\n{stderr}"));
+    assert_eq!(
+        run_files(pid),
+        Vec::<PathBuf>::new(),
+        "host {host} left files"
+    );
+    (report, stderr)
+}
+
+fn u(v: &serde_json::Value, key: &str) -> u64 {
+    v[key]
+        .as_u64()
+        .unwrap_or_else(|| panic!("lacks {key}: {v:#}"))
+}
+
+fn labelled_seqs(path: &Path) -> Vec<u64> {
+    let (rec, _) = Recording::recover(path).expect("the recording reads back");
+    rec.frames::<LabelFrame>()
+        .expect("labels")
+        .iter()
+        .map(|l| l.header.seq)
+        .collect()
+}
+
+/// Frames labelled so far by a run still recording (0 before its first label is written).
+fn labelled_so_far(path: &Path) -> usize {
+    Recording::recover(path)
+        .ok()
+        .and_then(|(rec, _)| rec.frames::<LabelFrame>().ok())
+        .map_or(0, |labels| labels.len())
+}
+
+/// Waits until host B has labelled `n` frames.
+fn await_labels(path: &Path, n: usize) {
+    let until = Instant::now() + Duration::from_secs(30);
+    while labelled_so_far(path) < n {
+        assert!(Instant::now() < until, "fewer than {n} frames crossed");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Host B (the receiving half, recording its labels), then host A (sending `seconds` of
+/// live game); both reports.
+struct Split {
+    hosts: Hosts,
+    a: Child,
+    b: Child,
+    labels: PathBuf,
+    _dir: tempfile::TempDir,
+}
+
+fn split(tag: u8, seconds: u32) -> Split {
+    let hosts = Hosts::new(tag);
+    let dir = tempfile::tempdir().unwrap();
+    let labels = dir.path().join("labels.mcap");
+    let run = format!("t{tag}");
+    let endpoint = hosts.endpoint();
+    let b = hosts.supervisor(
+        &hosts.b.clone(),
+        &[
+            "--source",
+            "bridge:track",
+            "--net-listen",
+            &endpoint,
+            "--net-run",
+            &run,
+            "--record",
+            labels.to_str().unwrap(),
+        ],
+    );
+    let seconds = seconds.to_string();
+    let a = hosts.supervisor(
+        &hosts.a.clone(),
+        &[
+            "--seconds",
+            &seconds,
+            "--forward",
+            "track",
+            "--net-connect",
+            &endpoint,
+            "--net-run",
+            &run,
+        ],
+    );
+    Split {
+        hosts,
+        a,
+        b,
+        labels,
+        _dir: dir,
+    }
+}
+
+#[test]
+fn the_split_pipeline_runs_ten_seconds_at_60_hz_with_no_frame_lost() {
+    let s = split(1, 10);
+    let (a, a_err) = finish(s.a, "A");
+    let (b, b_err) = finish(s.b, "B");
+    assert_eq!(a["status"], "ok", "{a:#}\n{a_err}");
+    assert_eq!(b["status"], "ok", "{b:#}\n{b_err}");
+    assert_eq!(u(&a, "frames_published"), 600, "{a:#}");
+    assert_eq!(u(&a, "frames_forwarded"), 600, "{a:#}");
+    assert_eq!(u(&a, "frames_lost"), 0, "{a:#}");
+    assert_eq!(u(&b, "frames_published"), 600, "{b:#}");
+    assert_eq!(u(&b, "frames_classified"), 600, "{b:#}");
+    assert_eq!(u(&b, "frames_lost"), 0, "{b:#}");
+    assert_eq!(labelled_seqs(&s.labels), (0..600).collect::<Vec<_>>());
+    // The network hop is timed, and says how.
+    let hop = &b["network_hop"];
+    assert!(hop["network_us"]["p50"].as_f64().unwrap() > 0.0, "{b:#}");
+    assert!(
+        hop["network_method"].as_str().unwrap().contains("offset"),
+        "{b:#}"
+    );
+    assert!(hop["round_trip_us"].as_f64().unwrap() > 0.0, "{b:#}");
+    eprintln!("network hop over veth: {hop}");
+    drop(s.hosts);
+}
+
+#[test]
+fn a_cut_link_loses_frames_counted_exactly_and_frames_flow_again() {
+    let s = split(2, 12);
+    // Let the frames flow, then cut the link for a second.
+    await_labels(&s.labels, 180);
+    s.hosts.link("down");
+    std::thread::sleep(Duration::from_secs(1));
+    s.hosts.link("up");
+    let (a, a_err) = finish(s.a, "A");
+    let (b, b_err) = finish(s.b, "B");
+    assert_eq!(a["status"], "ok", "{a:#}\n{a_err}");
+    assert_eq!(b["status"], "ok", "{b:#}\n{b_err}");
+    let labelled = labelled_seqs(&s.labels);
+    // Every frame host A published is on host B or counted lost there, exactly.
+    assert_eq!(
+        u(&b, "frames_published"),
+        u(&a, "frames_published"),
+        "{b:#}"
+    );
+    assert_eq!(
+        u(&b, "frames_classified") + u(&b, "frames_lost"),
+        u(&b, "frames_published"),
+        "{b:#}"
+    );
+    assert_eq!(labelled.len() as u64, u(&b, "frames_classified"), "{b:#}");
+    eprintln!(
+        "link cut for 1 s: {} of {} frames lost; network hop {}",
+        u(&b, "frames_lost"),
+        u(&b, "frames_published"),
+        b["network_hop"]["network_us"]
+    );
+    // Frames flowed again after the link came back: the last ones arrived.
+    assert_eq!(*labelled.last().unwrap(), u(&a, "frames_published") - 1);
+    drop(s.hosts);
+}
+
+#[test]
+fn a_killed_bridge_is_restarted_and_its_loss_counted() {
+    let s = split(3, 12);
+    await_labels(&s.labels, 180);
+    // Host A's bridge: the supervisor is the child of `ip netns exec`'s exec, so its pid.
+    let children = seeker_system::children(s.a.id());
+    let (bridge, _) = children
+        .iter()
+        .find(|(_, name)| name == "bridge")
+        .expect("host A runs its bridge");
+    // SAFETY: kill(2) of a process this test's supervisor started.
+    unsafe { libc::kill(*bridge as i32, libc::SIGKILL) };
+    let (a, a_err) = finish(s.a, "A");
+    let (b, b_err) = finish(s.b, "B");
+    assert_eq!(a["status"], "ok", "{a:#}\n{a_err}");
+    assert_eq!(b["status"], "ok", "{b:#}\n{b_err}");
+    assert_eq!(a["restarts_by_service"]["bridge"], 1, "{a:#}");
+    let labelled = labelled_seqs(&s.labels);
+    assert_eq!(
+        u(&b, "frames_published"),
+        u(&a, "frames_published"),
+        "{b:#}"
+    );
+    assert_eq!(
+        u(&b, "frames_lost"),
+        u(&b, "frames_published") - labelled.len() as u64,
+        "{b:#}"
+    );
+    assert_eq!(*labelled.last().unwrap(), u(&a, "frames_published") - 1);
+    eprintln!(
+        "bridge killed: {} of {} frames lost; restart log {}",
+        u(&b, "frames_lost"),
+        u(&b, "frames_published"),
+        a["restart_log"]
+    );
+    drop(s.hosts);
+}
