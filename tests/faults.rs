@@ -9,24 +9,11 @@ use std::collections::BTreeSet;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use seeker_frames::LabelFrame;
-use seeker_record::Recording;
-use seeker_system::{Run, bin, ok, run_files, vision_recording};
-
-fn u(v: &serde_json::Value, key: &str) -> u64 {
-    v[key]
-        .as_u64()
-        .unwrap_or_else(|| panic!("report lacks {key}: {v:#}"))
-}
+use seeker_system::{Run, bin, count as u, ok, recorded_labels, run_files, vision_recording};
 
 /// The sequence numbers a recording of labels holds (a cut-short one read as far as it goes).
 fn recorded_seqs(path: &Path) -> BTreeSet<u64> {
-    let (rec, _) = Recording::recover(path).expect("the recording reads back");
-    rec.frames::<LabelFrame>()
-        .expect("labels")
-        .iter()
-        .map(|l| l.header.seq)
-        .collect()
+    recorded_labels(path).iter().map(|l| l.header.seq).collect()
 }
 
 /// What every faulty run must show: a report with status ok, every published frame classified

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use seeker_frames::LabelFrame;
 use seeker_record::Recording;
-use seeker_system::{bin, ok, run_files, workspace};
+use seeker_system::{bin, count as u, ok, recorded_labels, run_files, workspace};
 
 fn ip(args: &[&str]) {
     let out = Command::new("ip")
@@ -115,23 +115,26 @@ fn finish(child: Child, host: &str) -> (serde_json::Value, String) {
     (report, stderr)
 }
 
-fn u(v: &serde_json::Value, key: &str) -> u64 {
-    v[key]
-        .as_u64()
-        .unwrap_or_else(|| panic!("lacks {key}: {v:#}"))
+fn labelled_seqs(path: &Path) -> Vec<u64> {
+    recorded_labels(path).iter().map(|l| l.header.seq).collect()
 }
 
-fn labelled_seqs(path: &Path) -> Vec<u64> {
-    let (rec, _) = Recording::recover(path).expect("the recording reads back");
-    rec.frames::<LabelFrame>()
-        .expect("labels")
-        .iter()
-        .map(|l| l.header.seq)
-        .collect()
+/// Every frame host A published is on host B or counted lost there, exactly, and the frames
+/// flowed to the end: the last one arrived.
+fn assert_counted_end_to_end(a: &serde_json::Value, b: &serde_json::Value, labelled: &[u64]) {
+    assert_eq!(u(b, "frames_published"), u(a, "frames_published"), "{b:#}");
+    assert_eq!(labelled.len() as u64, u(b, "frames_classified"), "{b:#}");
+    assert_eq!(
+        u(b, "frames_lost"),
+        u(b, "frames_published") - labelled.len() as u64,
+        "{b:#}"
+    );
+    assert_eq!(*labelled.last().unwrap(), u(a, "frames_published") - 1);
 }
 
 /// Frames labelled so far by a run still recording (0 before its first label is written).
 fn labelled_so_far(path: &Path) -> usize {
+    // Not `recorded_labels`: before the first label the recording has no channel yet.
     Recording::recover(path)
         .ok()
         .and_then(|(rec, _)| rec.frames::<LabelFrame>().ok())
@@ -238,26 +241,13 @@ fn a_cut_link_loses_frames_counted_exactly_and_frames_flow_again() {
     assert_eq!(a["status"], "ok", "{a:#}\n{a_err}");
     assert_eq!(b["status"], "ok", "{b:#}\n{b_err}");
     let labelled = labelled_seqs(&s.labels);
-    // Every frame host A published is on host B or counted lost there, exactly.
-    assert_eq!(
-        u(&b, "frames_published"),
-        u(&a, "frames_published"),
-        "{b:#}"
-    );
-    assert_eq!(
-        u(&b, "frames_classified") + u(&b, "frames_lost"),
-        u(&b, "frames_published"),
-        "{b:#}"
-    );
-    assert_eq!(labelled.len() as u64, u(&b, "frames_classified"), "{b:#}");
+    assert_counted_end_to_end(&a, &b, &labelled);
     eprintln!(
         "link cut for 1 s: {} of {} frames lost; network hop {}",
         u(&b, "frames_lost"),
         u(&b, "frames_published"),
         b["network_hop"]["network_us"]
     );
-    // Frames flowed again after the link came back: the last ones arrived.
-    assert_eq!(*labelled.last().unwrap(), u(&a, "frames_published") - 1);
     drop(s.hosts);
 }
 
@@ -279,17 +269,7 @@ fn a_killed_bridge_is_restarted_and_its_loss_counted() {
     assert_eq!(b["status"], "ok", "{b:#}\n{b_err}");
     assert_eq!(a["restarts_by_service"]["bridge"], 1, "{a:#}");
     let labelled = labelled_seqs(&s.labels);
-    assert_eq!(
-        u(&b, "frames_published"),
-        u(&a, "frames_published"),
-        "{b:#}"
-    );
-    assert_eq!(
-        u(&b, "frames_lost"),
-        u(&b, "frames_published") - labelled.len() as u64,
-        "{b:#}"
-    );
-    assert_eq!(*labelled.last().unwrap(), u(&a, "frames_published") - 1);
+    assert_counted_end_to_end(&a, &b, &labelled);
     eprintln!(
         "bridge killed: {} of {} frames lost; restart log {}",
         u(&b, "frames_lost"),

@@ -13,7 +13,9 @@ use std::time::{Duration, Instant};
 
 use seeker_frames::{LabelFrame, TrackFrame};
 use seeker_record::Recording;
-use seeker_system::{Run, bin, dataset, ok, run_files, seeker, workspace};
+use seeker_system::{
+    Run, bin, count as u, dataset, ok, recorded_labels, run_files, seeker, workspace,
+};
 
 const CHROMIUM: &str = "/usr/bin/chromium";
 
@@ -81,18 +83,10 @@ fn http_get(port: u16, path: &str) -> String {
 }
 
 fn labels_by_seq(path: &Path) -> BTreeMap<u64, LabelFrame> {
-    let (rec, _) = Recording::recover(path).expect("the recording reads back");
-    rec.frames::<LabelFrame>()
-        .expect("labels")
+    recorded_labels(path)
         .into_iter()
         .map(|l| (l.header.seq, l))
         .collect()
-}
-
-fn u(v: &serde_json::Value, key: &str) -> u64 {
-    v[key]
-        .as_u64()
-        .unwrap_or_else(|| panic!("lacks {key}: {v:#}"))
 }
 
 /// A live run with the viewer on its own ports, recording the labels (and tracks) it published.

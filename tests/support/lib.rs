@@ -55,6 +55,19 @@ pub fn bin(name: &str) -> PathBuf {
     path
 }
 
+/// The labels a run's recording holds, in order (a cut-short one read as far as it goes).
+pub fn recorded_labels(path: &Path) -> Vec<seeker_frames::LabelFrame> {
+    let (rec, _) = seeker_record::Recording::recover(path).expect("the recording reads back");
+    rec.frames().expect("labels")
+}
+
+/// A count in a JSON report, which must be there.
+pub fn count(v: &serde_json::Value, key: &str) -> u64 {
+    v[key]
+        .as_u64()
+        .unwrap_or_else(|| panic!("lacks {key}: {v:#}"))
+}
+
 /// Runs `seeker` with `args` in `dir`.
 pub fn seeker(dir: &Path, args: &[&str]) -> Output {
     Command::new(bin("seeker"))
