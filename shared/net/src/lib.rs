@@ -27,6 +27,9 @@ pub use clock::{ClockEstimate, Exchange};
 pub const LIVE_BUFFER: usize = 16;
 /// A lossless receiver's queue; when it is full zenoh holds the sender back.
 pub const LOSSLESS_BUFFER: usize = 256;
+/// How long a live frame may wait for room in zenoh's queue before it is dropped, µs: one
+/// 60 Hz period.
+const DROP_AFTER_US: u64 = 16_667;
 /// Exchanges the clock estimate keeps (a ping a second: the last half minute).
 const CLOCK_EXCHANGES: usize = 32;
 
@@ -107,6 +110,12 @@ impl Link {
             // Keep trying a host that is not up yet, or whose link went down.
             ("connect/timeout_ms", "-1".to_string()),
             ("connect/exit_on_failure", "false".to_string()),
+            // A live frame may wait up to one frame period for room before it is dropped
+            // (zenoh's default, 1 ms, dropped frames whenever this 2-core machine stalled).
+            (
+                "transport/link/tx/queue/congestion_control/drop/wait_before_drop",
+                DROP_AFTER_US.to_string(),
+            ),
         ];
         for (key, value) in settings {
             config
