@@ -14,7 +14,8 @@ use serde_json::json;
 
 use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd};
 use seeker_frames::{Frame, NUM_STAGES, TrackFrame};
-use seeker_net::{ClockEstimate, Link, NetArgs};
+use seeker_net::clock::shift;
+use seeker_net::{Link, NetArgs};
 use seeker_report::Recorder;
 
 #[derive(Parser)]
@@ -125,13 +126,11 @@ fn send<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) -> Re
     Ok(())
 }
 
-/// Moves every stamp the other host made onto this host's clock.
-fn to_local<F: Frame>(frame: &mut F, clock: &ClockEstimate) {
+/// Moves every stamp the other host made onto this host's clock (it runs `offset_ns` ahead).
+fn to_local<F: Frame>(frame: &mut F, offset_ns: i64) {
     let move_ns = |t: &mut u64| {
-        if *t > 0
-            && let Some(local) = clock.to_local(*t)
-        {
-            *t = local;
+        if *t > 0 {
+            *t = shift(*t, offset_ns);
         }
     };
     move_ns(&mut frame.header_mut().t_capture_ns);
@@ -153,20 +152,16 @@ fn receive<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) ->
     let mut last_seq = None;
     let mut last_frame = Instant::now();
     let mut next_ping = Instant::now();
-    let mut clock = pinger.estimate();
+    // The estimate changes only with a ping's answer: read once a ping, not once a frame.
+    let mut offset = pinger.estimate().offset_ns();
     loop {
         if bus.terminated() {
             break;
         }
         if Instant::now() >= next_ping {
             pinger.ping()?;
-            clock = pinger.estimate();
-            next_ping = Instant::now()
-                + if clock.offset_ns().is_some() {
-                    PINGS
-                } else {
-                    FIRST_PINGS
-                };
+            offset = pinger.estimate().offset_ns();
+            next_ping = Instant::now() + if offset.is_some() { PINGS } else { FIRST_PINGS };
         }
         let arrival = match input.recv_timeout(Duration::from_millis(50)) {
             Ok(Some(a)) => a,
@@ -192,10 +187,11 @@ fn receive<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) ->
         last_frame = Instant::now();
         received += 1;
         let mut frame = arrival.frame;
-        match clock.to_local(arrival.sent_ns) {
-            Some(sent) if arrival.sent_ns > 0 => {
+        match offset {
+            Some(offset) if arrival.sent_ns > 0 => {
+                let sent = shift(arrival.sent_ns, offset);
                 network.record_ns(arrival.arrived_ns.saturating_sub(sent));
-                to_local(&mut frame, &clock);
+                to_local(&mut frame, offset);
             }
             _ => unclocked += 1,
         }

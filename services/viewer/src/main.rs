@@ -58,7 +58,6 @@ fn main() -> ExitCode {
 }
 
 /// The newest tracks by sequence number, and a signal when one comes.
-#[derive(Default)]
 struct Tracks {
     slots: Mutex<Vec<Option<TrackFrame>>>,
     arrived: Condvar,

@@ -72,9 +72,13 @@ impl ClockEstimate {
 
     /// A time on the other host's clock, on this one's.
     pub fn to_local(&self, there_ns: u64) -> Option<u64> {
-        let offset = self.offset_ns()?;
-        Some((there_ns as i128 - offset as i128).max(0) as u64)
+        Some(shift(there_ns, self.offset_ns()?))
     }
+}
+
+/// A time on a clock `offset_ns` ahead of this one, on this one.
+pub fn shift(there_ns: u64, offset_ns: i64) -> u64 {
+    (there_ns as i128 - offset_ns as i128).max(0) as u64
 }
 
 #[cfg(test)]
