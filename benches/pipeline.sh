@@ -7,13 +7,19 @@
 # frame; beside them the same chain's floor without Seeker or iceoryx2 (benches/chain_probe.c:
 # four processes spinning on shared counters under SCHED_FIFO). (2) Throughput: --rate max over a 36,000-frame recording, processes and twin. (3) The
 # floor under one hop (an iceoryx2 publisher and subscriber alone, and a bare pipe) at 60 Hz,
-# 1 kHz and 10 kHz. Binaries built with the `timing` profile (lto, one codegen unit).
-#   benches/pipeline.sh [OUT_DIR] [SECONDS]
+# 1 kHz and 10 kHz. (4) Split across two hosts (two network namespaces joined by veth, placed
+# by deploy/pipeline.toml's [hosts]; needs root): the network hop at 60 Hz beside the same run's
+# shared-memory hop on one host, and the bridge's throughput at --rate max. Binaries built with
+# the `timing` profile (lto, one codegen unit).
+#   benches/pipeline.sh [OUT_DIR] [SECONDS] [PARTS]
+# PARTS: comma-separated, of latency, max, floor, split (default: all four).
 # Writes one JSON report per run into OUT_DIR and prints the tables.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-target/bench-pipeline}
 seconds=${2:-60}
+parts=${3:-latency,max,floor,split}
+want() { [[ ",$parts," == *",$1,"* ]]; }
 mkdir -p "$out"
 source benches/hogs.sh
 cargo build --profile timing -q --bins --workspace
@@ -38,7 +44,7 @@ declare -A mode=(
 )
 declare -A model=([full]="$out/full.model" [selected]=models/default.model)
 cc -O2 -o "$out/chain_probe" benches/chain_probe.c
-for load in quiet loaded; do
+want latency && for load in quiet loaded; do
   [ $load = loaded ] && hogs
   echo "pipeline: the chain's floor without iceoryx2 ($load)" >&2
   "$out/chain_probe" 1 300 1 > "$out/floor-$load.txt"
@@ -53,22 +59,51 @@ for load in quiet loaded; do
   done
   stop_hogs
 done
-run max-full --source "replay:$out/replay.mcap" --rate max --model "$out/full.model"
-run max-selected --source "replay:$out/replay.mcap" --rate max --model models/default.model
-echo "pipeline: in-process twin at max rate" >&2
-$S run --in-process --source "replay:$out/replay.mcap" --rate max --model models/default.model --json > "$out/twin-max-selected.json"
-$S run --in-process --source "replay:$out/replay.mcap" --rate max --model "$out/full.model" --json > "$out/twin-max-full.json"
-echo "pipeline: the floor under one hop" >&2
-: > "$out/hop-floor.jsonl"
-for period_us in 16667 1000 100; do
-  frames=$(( period_us > 1000 ? 1200 : 20000 ))
-  $bin/examples/wakeup --period-us $period_us --frames $frames >> "$out/hop-floor.jsonl"
-  python3 benches/pipe_wakeup.py $period_us $frames >> "$out/hop-floor.jsonl"
-done
+if want max; then
+  run max-full --source "replay:$out/replay.mcap" --rate max --model "$out/full.model"
+  run max-selected --source "replay:$out/replay.mcap" --rate max --model models/default.model
+  echo "pipeline: in-process twin at max rate" >&2
+  $S run --in-process --source "replay:$out/replay.mcap" --rate max --model models/default.model --json > "$out/twin-max-selected.json"
+  $S run --in-process --source "replay:$out/replay.mcap" --rate max --model "$out/full.model" --json > "$out/twin-max-full.json"
+fi
+if want floor; then
+  echo "pipeline: the floor under one hop" >&2
+  : > "$out/hop-floor.jsonl"
+  for period_us in 16667 1000 100; do
+    frames=$(( period_us > 1000 ? 1200 : 20000 ))
+    $bin/examples/wakeup --period-us $period_us --frames $frames >> "$out/hop-floor.jsonl"
+    python3 benches/pipe_wakeup.py $period_us $frames >> "$out/hop-floor.jsonl"
+  done
+fi
+if want split; then
+  source benches/netns.sh
+  hosts_up
+  # NAME, host A's own arguments (one word list), then both hosts' arguments. Host B (the
+  # recognizer) first: host A's bridge waits for it.
+  split_run() {
+    local name=$1 a_args=$2; shift 2
+    echo "pipeline: split across hosts, $name" >&2
+    on_b $bin/supervisor --config deploy/pipeline.toml --json --host recognizer \
+      --net-listen "tcp/$addr_b:7447" --net-run bench "$@" > "$out/$name-B.json" &
+    local b=$!
+    # shellcheck disable=SC2086
+    on_a $bin/supervisor --config deploy/pipeline.toml --json --host vision-pc \
+      --net-connect "tcp/$addr_b:7447" --net-run bench $a_args "$@" > "$out/$name-A.json"
+    wait $b
+  }
+  for w in auto block; do
+    sched=(); [ $w = block ] && sched=(--wake block --no-realtime)
+    run "onehost-$w" --seconds "$seconds" "${sched[@]}"
+    split_run "split-$w" "--seconds $seconds" "${sched[@]}"
+  done
+  split_run split-max "--source replay:$out/replay.mcap" --rate max
+  hosts_down
+fi
 
-python3 - "$out" <<'PY'
+python3 - "$out" "$parts" <<'PY'
 import json, os, sys
 out = sys.argv[1]
+parts = sys.argv[2].split(",")
 hops = ["source_to_tracker", "tracker", "tracker_to_features", "features", "features_to_classifier", "classifier"]
 q4 = lambda d: f"{d['p50']:.1f} / {d['p99']:.1f} / {d['p999']:.1f} / {d['max']:.0f}"
 def load(name):
@@ -78,50 +113,65 @@ def cpu(r):
     return ", ".join(f"{k} {100 * v / wall:.1f}" for k, v in r["cpu_seconds"].items())
 def spin(r):
     return ", ".join(f"{k} {w['spin_us_per_frame']:.0f}" for k, w in r.get("wake", {}).items()) or "-"
-live = []
-for load_ in ["quiet", "loaded"]:
-    for m in ["full", "selected"]:
+if "latency" in parts:
+    live = []
+    for load_ in ["quiet", "loaded"]:
+        for m in ["full", "selected"]:
+            for w in ["block", "block-rt", "predictive", "predictive-rt"]:
+                live.append(f"live-{load_}-{m}-{w}")
+            live += [f"twin-{load_}-{m}-block", f"twin-{load_}-{m}-predictive-rt"]
+    print("| run | frames | lost | deadline misses | end to end µs p50 / p99 / p99.9 / max | feature compute ns p50 | CPU % of a core | spin µs/frame |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name in live:
+        r = load(name)
+        print(f"| {name} | {r['frames_classified']}/{r['frames_published']} | {r['frames_lost']} | {r['deadline_misses']} | {q4(r['latency_us']['end_to_end'])} | {r['feature_compute_ns']['p50']:.0f} | {cpu(r)} | {spin(r)} |")
+    print()
+    print("| run | " + " | ".join(f"{h} µs p50 / p99 / p99.9 / max" for h in hops) + " |")
+    print("|---|" + "---|" * len(hops))
+    for name in live:
+        r = load(name)
+        print(f"| {name} | " + " | ".join(q4(r["latency_us"]["per_hop"][h]) for h in hops) + " |")
+    print()
+    print("Full against λ*, end to end p50 difference beside the feature-compute p50 difference (µs):")
+    for load_ in ["quiet", "loaded"]:
         for w in ["block", "block-rt", "predictive", "predictive-rt"]:
-            live.append(f"live-{load_}-{m}-{w}")
-        live += [f"twin-{load_}-{m}-block", f"twin-{load_}-{m}-predictive-rt"]
-print("| run | frames | lost | deadline misses | end to end µs p50 / p99 / p99.9 / max | feature compute ns p50 | CPU % of a core | spin µs/frame |")
-print("|---|---|---|---|---|---|---|---|")
-for name in live:
-    r = load(name)
-    print(f"| {name} | {r['frames_classified']}/{r['frames_published']} | {r['frames_lost']} | {r['deadline_misses']} | {q4(r['latency_us']['end_to_end'])} | {r['feature_compute_ns']['p50']:.0f} | {cpu(r)} | {spin(r)} |")
-print()
-print("| run | " + " | ".join(f"{h} µs p50 / p99 / p99.9 / max" for h in hops) + " |")
-print("|---|" + "---|" * len(hops))
-for name in live:
-    r = load(name)
-    print(f"| {name} | " + " | ".join(q4(r["latency_us"]["per_hop"][h]) for h in hops) + " |")
-print()
-print("Full against λ*, end to end p50 difference beside the feature-compute p50 difference (µs):")
-for load_ in ["quiet", "loaded"]:
-    for w in ["block", "block-rt", "predictive", "predictive-rt"]:
-        f, s_ = load(f"live-{load_}-full-{w}"), load(f"live-{load_}-selected-{w}")
-        de = f["latency_us"]["end_to_end"]["p50"] - s_["latency_us"]["end_to_end"]["p50"]
-        dc = (f["feature_compute_ns"]["p50"] - s_["feature_compute_ns"]["p50"]) / 1e3
-        dh = f["latency_us"]["per_hop"]["features"]["p50"] - s_["latency_us"]["per_hop"]["features"]["p50"]
-        print(f"- {load_} {w}: end to end {de:+.1f}, features hop {dh:+.1f}, feature compute {dc:+.2f}")
-print()
-for load_ in ["quiet", "loaded"]:
-    print(f"- chain floor ({load_}): " + open(f"{out}/floor-{load_}.txt").read().strip())
-print()
-runs = ["max-full", "max-selected", "twin-max-full", "twin-max-selected"]
-print("| run | frames | lost | frames/s | end to end µs p50 / p99 / p99.9 / max | feature compute ns p50 / p99 / max | functions |")
-print("|---|---|---|---|---|---|---|")
-for name in runs:
-    r = load(name)
-    f = r["feature_compute_ns"]
-    print(f"| {name} | {r['frames_classified']}/{r['frames_published']} | {r['frames_lost']} | {r['frames_per_second']:.0f} | {q4(r['latency_us']['end_to_end'])} | {f['p50']:.0f} / {f['p99']:.0f} / {f['max']:.0f} | {r['observation_functions_computed']} |")
-print()
-print("| period | iceoryx2 hop µs p50 / p99 / p99.9 / max | bare pipe wake-up µs p50 / p99 / p99.9 / max |")
-print("|---|---|---|")
-floor = {}
-for line in open(f"{out}/hop-floor.jsonl"):
-    r = json.loads(line)
-    floor.setdefault(r["period_us"], {}).update(r)
-for period, r in floor.items():
-    print(f"| {period} µs | {q4(r['hop_us'])} | {q4(r['pipe_wake_us'])} |")
+            f, s_ = load(f"live-{load_}-full-{w}"), load(f"live-{load_}-selected-{w}")
+            de = f["latency_us"]["end_to_end"]["p50"] - s_["latency_us"]["end_to_end"]["p50"]
+            dc = (f["feature_compute_ns"]["p50"] - s_["feature_compute_ns"]["p50"]) / 1e3
+            dh = f["latency_us"]["per_hop"]["features"]["p50"] - s_["latency_us"]["per_hop"]["features"]["p50"]
+            print(f"- {load_} {w}: end to end {de:+.1f}, features hop {dh:+.1f}, feature compute {dc:+.2f}")
+    print()
+    for load_ in ["quiet", "loaded"]:
+        print(f"- chain floor ({load_}): " + open(f"{out}/floor-{load_}.txt").read().strip())
+    print()
+if "max" in parts:
+    runs = ["max-full", "max-selected", "twin-max-full", "twin-max-selected"]
+    print("| run | frames | lost | frames/s | end to end µs p50 / p99 / p99.9 / max | feature compute ns p50 / p99 / max | functions |")
+    print("|---|---|---|---|---|---|---|")
+    for name in runs:
+        r = load(name)
+        f = r["feature_compute_ns"]
+        print(f"| {name} | {r['frames_classified']}/{r['frames_published']} | {r['frames_lost']} | {r['frames_per_second']:.0f} | {q4(r['latency_us']['end_to_end'])} | {f['p50']:.0f} / {f['p99']:.0f} / {f['max']:.0f} | {r['observation_functions_computed']} |")
+    print()
+if "floor" in parts:
+    print("| period | iceoryx2 hop µs p50 / p99 / p99.9 / max | bare pipe wake-up µs p50 / p99 / p99.9 / max |")
+    print("|---|---|---|")
+    floor = {}
+    for line in open(f"{out}/hop-floor.jsonl"):
+        r = json.loads(line)
+        floor.setdefault(r["period_us"], {}).update(r)
+    for period, r in floor.items():
+        print(f"| {period} µs | {q4(r['hop_us'])} | {q4(r['pipe_wake_us'])} |")
+if "split" in parts:
+    q3 = lambda d: f"{d['p50']:.1f} / {d['p99']:.1f} / {d['max']:.0f}" if d else "-"
+    print("| run | A published / forwarded | B classified | lost | network hop µs p50 / p99 / max | tracker → features µs p50 / p99 / max | end to end µs p50 / p99 / max | round trip µs | clock offset µs | frames/s |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    names = ["onehost-auto", "split-auto", "onehost-block", "split-block", "split-max"]
+    for name in names:
+        split_ = name.startswith("split")
+        b_ = load(f"{name}-B" if split_ else name)
+        a_ = load(f"{name}-A") if split_ else b_
+        hop = b_.get("network_hop") or {}
+        fwd = a_.get("frames_forwarded", "-")
+        print(f"| {name} | {a_['frames_published']} / {fwd} | {b_['frames_classified']} | {b_['frames_lost']} | {q3(hop.get('network_us'))} | {q3(b_['latency_us']['per_hop']['tracker_to_features'])} | {q3(b_['latency_us']['end_to_end'])} | {hop.get('round_trip_us') or '-'} | {hop.get('clock_offset_us') or '-'} | {b_['frames_per_second']:.0f} |")
 PY

@@ -19,12 +19,15 @@
 #   --json               print the report as JSON instead of a table
 #   --view [--view-http ADDR] [--view-ws ADDR]   watch it: the page at http://127.0.0.1:8080/,
 #                        the Foxglove WebSocket at ws://127.0.0.1:8765 (deploy/foxglove-layout.json)
-#   --forward track | --source bridge:track   split across two hosts (README, "Across two
-#                        hosts"), with --net-listen / --net-connect tcp/ADDR:PORT and --net-run NAME
+#   --host NAME          across hosts: this host's share as placed in [hosts.NAME] of
+#                        deploy/pipeline.toml, plus the bridge (README, "Across two hosts");
+#                        --net-listen / --net-connect tcp/ADDR:PORT replace its endpoints
+#   --forward track | --source bridge:track   the same split by hand, with --net-* and
+#                        --net-run NAME
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then
-  sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'
   exit 0
 fi
 profile=${SEEKER_PROFILE:-release}

@@ -65,14 +65,14 @@ impl Hosts {
         hosts
     }
 
-    /// Starts `supervisor ARGS --json` on host `ns`.
-    fn supervisor(&self, ns: &str, args: &[&str]) -> Child {
+    /// Starts `supervisor --config CONFIG ARGS --json` on host `ns`.
+    fn supervisor(&self, ns: &str, config: &Path, args: &[&str]) -> Child {
         Command::new("ip")
             .args(["netns", "exec", ns])
             .arg(bin("supervisor"))
             .current_dir(workspace())
             .arg("--config")
-            .arg(workspace().join("deploy/pipeline.toml"))
+            .arg(config)
             .args(args)
             .arg("--json")
             .stdout(Stdio::piped())
@@ -150,8 +150,23 @@ fn await_labels(path: &Path, n: usize) {
     }
 }
 
-/// Host B (the receiving half, recording its labels), then host A (sending `seconds` of
-/// live game); both reports.
+/// The committed config, its `[hosts]` placement (vision-pc: source and tracker; recognizer:
+/// feature server and classifier) given this test's endpoint and run name.
+fn placed_config(dir: &Path, hosts: &Hosts, run: &str) -> PathBuf {
+    let committed = std::fs::read_to_string(workspace().join("deploy/pipeline.toml")).unwrap();
+    let endpoint = "tcp/192.168.10.2:7447";
+    assert!(committed.contains(endpoint), "the committed [hosts] moved");
+    let text = committed
+        .replace(endpoint, &hosts.endpoint())
+        .replace("run = \"seeker\"", &format!("run = {run:?}"));
+    let path = dir.join("pipeline.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Host B (the recognizer, recording its labels), then host A (the vision PC, sending
+/// `seconds` of live game, or with `a_args` a replay), each started with `--host` and the
+/// same config; `both` go to both.
 struct Split {
     hosts: Hosts,
     a: Child,
@@ -160,39 +175,17 @@ struct Split {
     _dir: tempfile::TempDir,
 }
 
-fn split(tag: u8, seconds: u32) -> Split {
+fn split(tag: u8, a_args: &[&str], both: &[&str]) -> Split {
     let hosts = Hosts::new(tag);
     let dir = tempfile::tempdir().unwrap();
     let labels = dir.path().join("labels.mcap");
-    let run = format!("t{tag}");
-    let endpoint = hosts.endpoint();
-    let b = hosts.supervisor(
-        &hosts.b.clone(),
-        &[
-            "--source",
-            "bridge:track",
-            "--net-listen",
-            &endpoint,
-            "--net-run",
-            &run,
-            "--record",
-            labels.to_str().unwrap(),
-        ],
-    );
-    let seconds = seconds.to_string();
-    let a = hosts.supervisor(
-        &hosts.a.clone(),
-        &[
-            "--seconds",
-            &seconds,
-            "--forward",
-            "track",
-            "--net-connect",
-            &endpoint,
-            "--net-run",
-            &run,
-        ],
-    );
+    let config = placed_config(dir.path(), &hosts, &format!("t{tag}"));
+    let mut b_args = vec!["--host", "recognizer", "--record", labels.to_str().unwrap()];
+    b_args.extend(both);
+    let b = hosts.supervisor(&hosts.b.clone(), &config, &b_args);
+    let mut a_args = [&["--host", "vision-pc"], a_args].concat();
+    a_args.extend(both);
+    let a = hosts.supervisor(&hosts.a.clone(), &config, &a_args);
     Split {
         hosts,
         a,
@@ -202,9 +195,13 @@ fn split(tag: u8, seconds: u32) -> Split {
     }
 }
 
+fn live_split(tag: u8, seconds: u32) -> Split {
+    split(tag, &["--seconds", &seconds.to_string()], &[])
+}
+
 #[test]
 fn the_split_pipeline_runs_ten_seconds_at_60_hz_with_no_frame_lost() {
-    let s = split(1, 10);
+    let s = live_split(1, 10);
     let (a, a_err) = finish(s.a, "A");
     let (b, b_err) = finish(s.b, "B");
     assert_eq!(a["status"], "ok", "{a:#}\n{a_err}");
@@ -230,7 +227,7 @@ fn the_split_pipeline_runs_ten_seconds_at_60_hz_with_no_frame_lost() {
 
 #[test]
 fn a_cut_link_loses_frames_counted_exactly_and_frames_flow_again() {
-    let s = split(2, 12);
+    let s = live_split(2, 12);
     // Let the frames flow, then cut the link for a second.
     await_labels(&s.labels, 180);
     s.hosts.link("down");
@@ -253,7 +250,7 @@ fn a_cut_link_loses_frames_counted_exactly_and_frames_flow_again() {
 
 #[test]
 fn a_killed_bridge_is_restarted_and_its_loss_counted() {
-    let s = split(3, 12);
+    let s = live_split(3, 12);
     await_labels(&s.labels, 180);
     // Host A's bridge: the supervisor is the child of `ip netns exec`'s exec, so its pid.
     let children = seeker_system::children(s.a.id());
@@ -270,11 +267,45 @@ fn a_killed_bridge_is_restarted_and_its_loss_counted() {
     assert_eq!(a["restarts_by_service"]["bridge"], 1, "{a:#}");
     let labelled = labelled_seqs(&s.labels);
     assert_counted_end_to_end(&a, &b, &labelled);
+    // Host A counts what its bridges handed to the network, the killed one's frames too, from
+    // their ledger: at least every frame B took, and what the kill cost at most B's loss.
+    let forwarded = u(&a, "frames_forwarded");
+    assert!(forwarded >= labelled.len() as u64, "{a:#}");
+    assert_eq!(
+        u(&a, "frames_lost"),
+        u(&a, "frames_published") - forwarded,
+        "{a:#}"
+    );
+    assert!(u(&a, "frames_lost") <= u(&b, "frames_lost"), "{a:#}\n{b:#}");
     eprintln!(
         "bridge killed: {} of {} frames lost; restart log {}",
         u(&b, "frames_lost"),
         u(&b, "frames_published"),
         a["restart_log"]
+    );
+    drop(s.hosts);
+}
+
+/// At `--rate max` both hosts deliver losslessly: the bridge holds host A back rather than drop,
+/// and every frame of a replayed recording is labelled on host B, in order.
+#[test]
+fn a_lossless_split_run_carries_every_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let recording = seeker_system::vision_recording(dir.path(), "game.mcap", 7, 30);
+    let source = format!("replay:{}", recording.display());
+    let s = split(4, &["--source", &source], &["--rate", "max"]);
+    let (a, a_err) = finish(s.a, "A");
+    let (b, b_err) = finish(s.b, "B");
+    assert_eq!(a["status"], "ok", "{a:#}\n{a_err}");
+    assert_eq!(b["status"], "ok", "{b:#}\n{b_err}");
+    assert_eq!(u(&a, "frames_published"), 1800, "{a:#}");
+    assert_eq!(u(&a, "frames_forwarded"), 1800, "{a:#}");
+    assert_eq!(u(&b, "frames_classified"), 1800, "{b:#}");
+    assert_eq!(u(&b, "frames_lost"), 0, "{b:#}");
+    assert_eq!(labelled_seqs(&s.labels), (0..1800).collect::<Vec<_>>());
+    eprintln!(
+        "lossless across hosts: {} frames/s on B",
+        b["frames_per_second"]
     );
     drop(s.hosts);
 }

@@ -5,6 +5,7 @@
 //! the sending host's stamps onto its own clock by the offset its pings measure, so every hop
 //! in that host's report is on one clock, and it times the network hop itself.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -17,6 +18,7 @@ use seeker_frames::{Frame, NUM_STAGES, TrackFrame};
 use seeker_net::clock::shift;
 use seeker_net::{Link, NetArgs};
 use seeker_report::Recorder;
+use seeker_report::ledger::SeqLedger;
 
 #[derive(Parser)]
 #[command(
@@ -38,6 +40,10 @@ struct Args {
     topic: String,
     #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
     give_up_s: f64,
+    /// Sending: append the seq of every frame handed to the network to this ledger (the
+    /// supervisor counts what its host forwarded from it, a killed bridge's frames too).
+    #[arg(long)]
+    ledger: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -97,12 +103,19 @@ fn send<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) -> Re
             args.net.net_run
         );
     }
+    let mut ledger = args.ledger.as_deref().map(SeqLedger::resume).transpose()?;
     let input = bus.subscriber::<F>()?;
     bus.ready(json!({ "direction": "send", "topic": F::TOPIC }));
     let (mut sent, mut failed) = (0u64, None);
     let end = input.run(patience, |frame, _| {
         if let Err(e) = sender.send(frame) {
-            failed = Some(e);
+            failed = Some(anyhow::Error::from(e));
+            return Flow::Stop;
+        }
+        if let Some(ledger) = &mut ledger
+            && let Err(e) = ledger.append(frame.header().seq)
+        {
+            failed = Some(e.into());
             return Flow::Stop;
         }
         sent += 1;
@@ -113,7 +126,7 @@ fn send<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) -> Re
         }
     })?;
     if let Some(e) = failed {
-        bail!("sending a {}: {e}", F::TYPE_NAME);
+        bail!("sending a {}: {e:#}", F::TYPE_NAME);
     }
     if let RunEnd::UpstreamSilent(d) = end {
         tracing::warn!("no {} for {d:?}", F::TOPIC);

@@ -31,7 +31,7 @@ use seeker_service::{Line, Rate, field};
 use seeker_supervise::plan::{BRIDGE, VIEWER};
 use seeker_supervise::restarts::RestartLog;
 use seeker_supervise::state::{Outcome, Services};
-use seeker_supervise::{Overrides, Resume, Role, RunId, RunPlan, config, run_id};
+use seeker_supervise::{Overrides, Resume, Role, RunId, RunPlan, Source, config, run_id};
 
 use child::{Message, Running};
 
@@ -102,8 +102,13 @@ struct Args {
     /// The viewer's page address (default from the config: 127.0.0.1:8080).
     #[arg(long)]
     view_http: Option<String>,
+    /// Run this host's share of a run across hosts, as placed in the config's
+    /// `[hosts.NAME]` (the source and tracker on one host, the feature server and classifier on
+    /// the other); each host's supervisor gets its own name.
+    #[arg(long, conflicts_with = "forward")]
+    host: Option<String>,
     /// Run the pipeline's first half here and send its tracks to another host ("track"),
-    /// whose supervisor runs `--source bridge:track`.
+    /// whose supervisor runs `--source bridge:track` (what `--host` decides from the config).
     #[arg(long)]
     forward: Option<String>,
     /// The bridge's zenoh endpoints to listen on, e.g. tcp/10.0.0.2:7447 (comma-separated).
@@ -141,6 +146,7 @@ impl Args {
             view_ws: self.view_ws.clone(),
             view_http: self.view_http.clone(),
             forward: self.forward.clone(),
+            host: self.host.clone(),
             net_args: [
                 ("--net-listen", &self.net_listen),
                 ("--net-connect", &self.net_connect),
@@ -211,8 +217,6 @@ struct Pipeline {
     wake: BTreeMap<&'static str, WakeStats>,
     /// The viewer's account, summed over its incarnations that said.
     view: Option<ViewSummary>,
-    /// Frames a forwarding bridge sent to the other host, over its incarnations.
-    forwarded: Option<u64>,
     /// The network hop, as the receiving bridge's last incarnation timed it.
     network: Option<NetworkHop>,
 }
@@ -277,7 +281,6 @@ fn run(args: Args) -> Result<()> {
         latency: BTreeMap::new(),
         wake: BTreeMap::new(),
         view: None,
-        forwarded: None,
         network: None,
     };
     let outcome = supervise(&mut p, &plan, &bins, &env, &interrupted);
@@ -291,6 +294,8 @@ fn run(args: Args) -> Result<()> {
         stats.record(l);
         restarts.add(l);
     });
+    // What a forwarding host sent, from its bridges' ledger: a killed bridge's count too.
+    let forwarded = plan.forward_ledger().map(|path| ledger::count_seqs(&path));
     let _ = std::fs::remove_dir_all(&run_dir);
     if let Err(e) = cleaned {
         tracing::warn!("cleaning the run's files: {e}");
@@ -302,6 +307,13 @@ fn run(args: Args) -> Result<()> {
     if let Err(e) = read {
         failure.get_or_insert(format!("{e}"));
     }
+    let forwarded = match forwarded.transpose() {
+        Ok(n) => n,
+        Err(e) => {
+            failure.get_or_insert(format!("{e}"));
+            None
+        }
+    };
     let segments = match &plan.record {
         Some(out) => {
             let restarts = p.services.restarts(seeker_supervise::plan::RECORDER);
@@ -324,7 +336,11 @@ fn run(args: Args) -> Result<()> {
         .iter()
         .map(|r| (r.spec.name.to_string(), r.cpu_seconds))
         .collect();
-    let wall = p.source_ready_at.map_or(0.0, |t| t.elapsed().as_secs_f64());
+    let wall = match plan.source {
+        // A bridge is ready long before the other host sends: this host's run is its labels'.
+        Source::Bridge => stats.labelling_seconds().unwrap_or(0.0),
+        _ => p.source_ready_at.map_or(0.0, |t| t.elapsed().as_secs_f64()),
+    };
     let mut report = PipelineReport::new(
         &stats.summary(),
         published,
@@ -359,9 +375,10 @@ fn run(args: Args) -> Result<()> {
         .collect();
     report.view = p.view;
     report.network_hop = p.network.clone();
-    if let Some(n) = p.forwarded {
+    if let Some(n) = forwarded {
         // This host labels nothing: what it did not forward is what it lost.
         report.frames_forwarded = Some(n);
+        report.frames_per_second = n as f64 / wall.max(1e-9);
         report.frames_lost = published.saturating_sub(n);
     }
     report.realtime = p
@@ -450,9 +467,6 @@ fn absorb(p: &mut Pipeline, m: Message) {
                 p.view.get_or_insert_default().add(&view);
             }
             if m.service == BRIDGE {
-                if let Some(n) = field::<u64>(&v, "frames_sent") {
-                    *p.forwarded.get_or_insert(0) += n;
-                }
                 if let Ok(hop) = serde_json::from_value::<NetworkHop>(v.clone())
                     && v.get("network_us").is_some()
                 {

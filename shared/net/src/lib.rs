@@ -136,11 +136,13 @@ impl Link {
     /// Sends frames of type `F`; `lossless` blocks when zenoh cannot send at once.
     pub fn sender<F: Frame>(&self, lossless: bool) -> Result<FrameSender<F>, NetError> {
         let key = self.key(F::TOPIC, F::TYPE_NAME);
+        // Live frames go out at once; lossless ones may share a batch with the next (a frame
+        // is 272 bytes, and a write per frame would cap the rate the bridge can carry).
         let declare = |congestion| {
             self.session
                 .declare_publisher(key.clone())
                 .congestion_control(congestion)
-                .express(true)
+                .express(!lossless)
                 .wait()
                 .map_err(zenoh_err("publisher"))
         };
@@ -397,5 +399,90 @@ impl Pinger {
             .lock()
             .unwrap_or_else(|p| p.into_inner())
             .clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use seeker_frames::{Header, TrackFrame};
+
+    fn pair(port: u16) -> (Link, Link) {
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let args = |listen: bool| NetArgs {
+            net_listen: if listen {
+                vec![endpoint.clone()]
+            } else {
+                vec![]
+            },
+            net_connect: if listen {
+                vec![]
+            } else {
+                vec![endpoint.clone()]
+            },
+            net_run: "unit".into(),
+        };
+        let b = Link::open(&args(true)).unwrap();
+        let a = Link::open(&args(false)).unwrap();
+        (a, b)
+    }
+
+    fn track(seq: u64) -> TrackFrame {
+        let mut f: TrackFrame = bytemuck::Zeroable::zeroed();
+        f.header = Header::new(seq, 1_000 + seq, 0);
+        f
+    }
+
+    /// Whatever arrives from the other host is checked: another layout version, the wrong
+    /// size and a malformed frame are each refused by name, and a good frame after them still
+    /// arrives whole, with the sender's time.
+    #[test]
+    fn bad_frames_from_the_wire_are_refused_by_name_and_good_ones_arrive() {
+        let (a, b) = pair(17_447);
+        let receiver = b.receiver::<TrackFrame>(true).unwrap();
+        let sender = a.sender::<TrackFrame>(true).unwrap();
+        assert!(sender.wait_for_receiver(Duration::from_secs(10)).unwrap());
+        let raw = |leaf: &str, bytes: Vec<u8>| {
+            a.session.put(a.key("track", leaf), bytes).wait().unwrap();
+        };
+        raw("seeker.TrackFrame.v1", track(0).as_bytes().to_vec());
+        raw(TrackFrame::TYPE_NAME, vec![0u8; 100]);
+        let mut bad = track(1);
+        bad.robots[0].x = f32::NAN;
+        raw(TrackFrame::TYPE_NAME, bad.as_bytes().to_vec());
+        let before = monotonic_ns();
+        sender.send(&track(2)).unwrap();
+        let next = || {
+            receiver
+                .recv_timeout(Duration::from_secs(10))
+                .map(|a| a.expect("a frame within 10 s"))
+        };
+        let e = next().unwrap_err().to_string();
+        assert!(
+            e.contains("seeker.TrackFrame.v1") && e.contains(TrackFrame::TYPE_NAME),
+            "{e}"
+        );
+        let e = next().unwrap_err().to_string();
+        assert!(e.contains("100 bytes") && e.contains("272"), "{e}");
+        let e = next().unwrap_err().to_string();
+        assert!(e.contains("malformed"), "{e}");
+        let good = next().unwrap();
+        assert_eq!(good.frame.as_bytes(), track(2).as_bytes());
+        assert!(good.sent_ns >= before && good.arrived_ns >= good.sent_ns);
+    }
+
+    #[test]
+    fn a_run_name_outside_the_key_alphabet_is_refused() {
+        for bad in ["", "a/b", "lab 1", "*"] {
+            let e = Link::open(&NetArgs {
+                net_listen: vec![],
+                net_connect: vec![],
+                net_run: bad.into(),
+            })
+            .err()
+            .expect("refused")
+            .to_string();
+            assert!(e.contains(&format!("{bad:?}")), "{e}");
+        }
     }
 }

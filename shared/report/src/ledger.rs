@@ -114,6 +114,60 @@ impl LedgerWriter {
     }
 }
 
+/// A forwarding bridge's ledger: the seq of every frame it handed to the network, 8 bytes
+/// each, appended the moment it is handed over. As with the labels, the kernel keeps what a
+/// killed bridge wrote, so the frames a host forwarded are counted exactly across restarts.
+pub struct SeqLedger {
+    file: File,
+    path: PathBuf,
+}
+
+const SEQ_RECORD: u64 = 8;
+
+impl SeqLedger {
+    /// Opens `path` for appending (a restarted bridge continues its predecessor's), cutting off
+    /// a partial record a crash left at the end.
+    pub fn resume(path: &Path) -> Result<Self, LedgerError> {
+        let io = |source| LedgerError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .map_err(io)?;
+        let whole = file.metadata().map_err(io)?.len() / SEQ_RECORD * SEQ_RECORD;
+        file.set_len(whole).map_err(io)?;
+        Ok(Self {
+            file,
+            path: path.to_owned(),
+        })
+    }
+
+    /// One write(2) per frame.
+    pub fn append(&mut self, seq: u64) -> Result<(), LedgerError> {
+        self.file
+            .write_all(&seq.to_le_bytes())
+            .map_err(|source| LedgerError::Io {
+                path: self.path.clone(),
+                source,
+            })
+    }
+}
+
+/// How many whole records a [`SeqLedger`] holds (0 if it does not exist yet).
+pub fn count_seqs(path: &Path) -> Result<u64, LedgerError> {
+    match std::fs::metadata(path) {
+        Ok(m) => Ok(m.len() / SEQ_RECORD),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(0),
+        Err(source) => Err(LedgerError::Io {
+            path: path.to_owned(),
+            source,
+        }),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -123,6 +177,30 @@ mod tests {
         let mut l: LabelFrame = bytemuck::Zeroable::zeroed();
         l.header = Header::new(seq, 1, 0);
         l
+    }
+
+    #[test]
+    fn a_resumed_seq_ledger_counts_every_whole_record_and_drops_a_torn_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("forwarded.ledger");
+        assert_eq!(count_seqs(&path).unwrap(), 0);
+        let mut first = SeqLedger::resume(&path).unwrap();
+        for seq in 0..5 {
+            first.append(seq).unwrap();
+        }
+        drop(first);
+        // A crash mid-write leaves 3 bytes of a sixth record.
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .unwrap()
+            .write_all(&[1, 2, 3])
+            .unwrap();
+        assert_eq!(count_seqs(&path).unwrap(), 5);
+        let mut second = SeqLedger::resume(&path).unwrap();
+        second.append(7).unwrap();
+        assert_eq!(count_seqs(&path).unwrap(), 6);
+        assert_eq!(std::fs::metadata(&path).unwrap().len(), 48);
     }
 
     #[test]

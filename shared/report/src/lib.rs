@@ -137,6 +137,8 @@ pub struct ClassifierStats {
     /// The end-of-stream frame's sequence number, once it has been labelled.
     pub end_of_stream_seq: Option<u64>,
     next_seq: Option<u64>,
+    /// The first and last label's publication time, ns.
+    published_span_ns: Option<(u64, u64)>,
 }
 
 impl ClassifierStats {
@@ -173,6 +175,10 @@ impl ClassifierStats {
             self.end_of_stream_seq = Some(label.header.seq);
         }
         let now_ns = label.stamps.published_ns[Stage::Classifier as usize];
+        self.published_span_ns = Some(match self.published_span_ns {
+            Some((first, last)) => (first.min(now_ns), last.max(now_ns)),
+            None => (now_ns, now_ns),
+        });
         let capture = label.header.t_capture_ns;
         if capture > 0 && now_ns >= capture {
             let e2e = now_ns - capture;
@@ -190,6 +196,13 @@ impl ClassifierStats {
             self.labelled += 1;
             self.correct += u64::from(label.header.truth_seeker == label.label);
         }
+    }
+
+    /// Seconds from the first label published to the last (none before the second label).
+    pub fn labelling_seconds(&self) -> Option<f64> {
+        self.published_span_ns
+            .filter(|(first, last)| last > first)
+            .map(|(first, last)| (last - first) as f64 / 1e9)
     }
 
     pub fn online_error_rate(&self) -> Option<f64> {
@@ -279,8 +292,10 @@ pub struct PipelineReport {
     pub model: String,
     pub decoder: String,
     pub rate: String,
+    /// From the source's ready line to the run's end; on a host whose source is a bridge, from
+    /// its first label to its last (its bridge is ready long before the other host sends).
     pub wall_seconds: f64,
-    /// Frames classified per wall-clock second.
+    /// Frames classified (on a forwarding host: sent) per wall-clock second.
     pub frames_per_second: f64,
     /// Restarts per service.
     pub restarts_by_service: BTreeMap<String, u64>,
@@ -300,8 +315,9 @@ pub struct PipelineReport {
     /// What the viewer showed, where one ran (summed over its incarnations).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub view: Option<ViewSummary>,
-    /// On a host that sends its tracks on to another (`--forward`): the frames it sent. It
-    /// labels none; `frames_lost` is then what it published and did not send.
+    /// On a host that sends its tracks on to another (`--forward`): the frames its bridges
+    /// handed to the network, from their ledger (a killed bridge's too). It labels none;
+    /// `frames_lost` is then what it published and did not send.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frames_forwarded: Option<u64>,
     /// On a host that takes its tracks from another (`--source bridge:track`): the network

@@ -10,6 +10,7 @@ use serde::Deserialize;
 use seeker_service::bounds::{DAY_S, OutOfRange, Range};
 use seeker_service::wake::{MAX_LEAD_US, Wake};
 
+use crate::hosts::{HostConfig, NetConfig};
 use crate::policy::RestartPolicy;
 
 #[derive(Debug, Clone, Deserialize)]
@@ -21,6 +22,12 @@ pub struct FileConfig {
     /// `[view]`; a config without it runs no viewer.
     #[serde(default)]
     pub view: ViewConfig,
+    /// `[net]`: what the hosts of a split run share.
+    #[serde(default)]
+    pub net: NetConfig,
+    /// `[hosts.NAME]`: where each service runs when the run spans hosts (`--host NAME`).
+    #[serde(default)]
+    pub hosts: BTreeMap<String, HostConfig>,
 }
 
 /// `[view]`: the live view (the `viewer` service) beside the pipeline.
@@ -89,8 +96,9 @@ pub struct LatencyConfig {
 /// The accepted ranges of `[latency]`.
 pub const LEAD_US: Range = Range::non_negative(MAX_LEAD_US as f64, "µs");
 pub const SPIN_BUDGET_US: Range = Range::positive(MAX_LEAD_US as f64, "µs");
-/// Room above for the three services upstream of the classifier, under the kernel's 99.
-pub const PRIORITY: Range = Range::positive(96.0, "");
+/// Room above for the five services upstream of the classifier across two hosts (this host's
+/// three, and a sending host's tracker and source above its bridge), under the kernel's 99.
+pub const PRIORITY: Range = Range::positive(93.0, "");
 
 impl LatencyConfig {
     pub fn check(&self) -> Result<(), OutOfRange> {

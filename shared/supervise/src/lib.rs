@@ -1,6 +1,7 @@
 //! The supervisor's logic as a library, so it can be tested without starting a process:
 //!
 //! - [`config`]: `deploy/pipeline.toml`, every number checked;
+//! - [`hosts`]: `[hosts]`, each host's share of a run that spans hosts;
 //! - [`source`]: what `live` or `replay:FILE` means — decided here and nowhere else;
 //! - [`plan`]: the services of a run, their arguments and order, and each restart's command;
 //! - [`policy`]: which endings are crashes, the backoff, the restart limit;
@@ -11,6 +12,7 @@
 //! `services/supervisor` is the thin shell that spawns, watches and stops the processes.
 
 pub mod config;
+pub mod hosts;
 pub mod plan;
 pub mod policy;
 pub mod restarts;

@@ -11,6 +11,7 @@ use seeker_service::bounds::{OutOfRange, Range, YEAR_S};
 use seeker_service::wake::Wake;
 
 use crate::config::{FileConfig, LEAD_US, LatencyConfig, Supervision};
+use crate::hosts::{PlacementError, Share, place};
 use crate::source::{Source, SourceError, VisionFile, resolve};
 
 pub const CLASSIFIER: &str = "crf-classifier";
@@ -116,8 +117,11 @@ pub struct Overrides {
     pub view_http: Option<String>,
     /// Run the pipeline's first half and send the tracks to another host (`--forward track`).
     pub forward: Option<String>,
-    /// The bridge's zenoh arguments (`--net-listen`, `--net-connect`, `--net-run`), as given.
+    /// The bridge's zenoh arguments (`--net-listen`, `--net-connect`, `--net-run`), as given;
+    /// with `host`, they replace the host's own.
     pub net_args: Vec<String>,
+    /// Run this host's share of the placement in `[hosts]` (`--host NAME`).
+    pub host: Option<String>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -128,6 +132,8 @@ pub enum PlanError {
     Source(#[from] SourceError),
     #[error("{name}: {message}")]
     Invalid { name: String, message: String },
+    #[error(transparent)]
+    Placement(#[from] PlacementError),
     #[error("model {0} not found (models/make-default.sh makes the default)")]
     NoModel(PathBuf),
 }
@@ -164,6 +170,7 @@ fn pick<T>(flag: Option<T>, file: T, flag_name: &str, key: &str) -> (T, String) 
 
 impl RunPlan {
     pub fn new(file: FileConfig, over: Overrides, run_dir: PathBuf) -> Result<Self, PlanError> {
+        let over = on_host(&file, over)?;
         let run = file.run;
         let supervision = file.supervise.check()?;
         let (seconds, name) = pick(over.seconds, run.seconds, "--seconds", "run.seconds");
@@ -221,9 +228,14 @@ impl RunPlan {
             args
         };
         let mut services = if forward {
+            let mut args = bridge("send");
+            args.extend([
+                "--ledger".to_string(),
+                forward_ledger_path(&run_dir).display().to_string(),
+            ]);
             vec![ServiceSpec {
                 name: BRIDGE,
-                args: bridge("send"),
+                args,
                 role: Role::Forward,
             }]
         } else {
@@ -406,6 +418,57 @@ impl RunPlan {
     pub fn ledger(&self) -> PathBuf {
         ledger_path(&self.run_dir)
     }
+
+    /// The forwarding bridge's ledger of frames sent, on a host that forwards its tracks.
+    pub fn forward_ledger(&self) -> Option<PathBuf> {
+        self.services
+            .iter()
+            .any(|s| s.role == Role::Forward)
+            .then(|| forward_ledger_path(&self.run_dir))
+    }
+}
+
+/// The overrides with host `over.host`'s share of `[hosts]` applied: the sending host forwards
+/// its tracks, the receiving host's source is its bridge, and the bridge gets the host's
+/// endpoints (the command line's `--net-*` replace them one by one).
+fn on_host(file: &FileConfig, mut over: Overrides) -> Result<Overrides, PlanError> {
+    let Some(host) = over.host.clone() else {
+        return Ok(over);
+    };
+    let placement = place(&file.hosts, &file.net, &host)?;
+    let placed_by = |flag: &str, found: &str| PlanError::Invalid {
+        name: flag.into(),
+        message: format!(
+            "host {host:?} takes its share from [hosts.{host}], which decides it; found {flag} \
+             {found:?}"
+        ),
+    };
+    match placement.share {
+        Share::Whole => {}
+        Share::Sends => {
+            if let Some(f) = &over.forward {
+                return Err(placed_by("--forward", f));
+            }
+            over.forward = Some("track".into());
+        }
+        Share::Receives => {
+            if let Some(s) = &over.source {
+                return Err(placed_by("--source", s));
+            }
+            over.source = Some("bridge:track".into());
+        }
+    }
+    let given: Vec<&String> = over.net_args.iter().step_by(2).collect();
+    let mut net_args: Vec<String> = placement
+        .net_args
+        .chunks(2)
+        .filter(|pair| !given.contains(&&pair[0]))
+        .flatten()
+        .cloned()
+        .collect();
+    net_args.extend(over.net_args);
+    over.net_args = net_args;
+    Ok(over)
 }
 
 /// Gives every service its wake settings and, for a real-time run, its SCHED_FIFO priority:
@@ -414,6 +477,10 @@ impl RunPlan {
 /// the stage holding the frame always preempts the stages spinning for it, and never the other
 /// way round (`seeker_service::realtime`). The recorder blocks at the normal priority: it is a
 /// sink, and nothing waits for it.
+/// The services of a host that takes its tracks from a bridge: the bridge, the feature server
+/// and the classifier.
+pub const RECEIVING_HOST_SERVICES: u32 = 3;
+
 fn apply_latency(
     services: &mut [ServiceSpec],
     latency: &LatencyConfig,
@@ -444,8 +511,17 @@ fn apply_latency(
                 .into(),
         });
     }
-    // Start order is downstream first: the classifier, then each stage's upstream in turn.
-    let mut rank = 0;
+    // Start order is downstream first: the classifier, then each stage's upstream in turn. A
+    // host that forwards its tracks is upstream of the other host's bridge, feature server and
+    // classifier, so its ranks start above theirs: the chain's priorities then fall across
+    // both hosts, and two hosts on one machine (the tests' namespaces) never have a spinning
+    // stage of one hold the CPU the other's upstream needs. On two machines this changes
+    // nothing.
+    let mut rank = if services.iter().any(|s| s.role == Role::Forward) {
+        RECEIVING_HOST_SERVICES
+    } else {
+        0
+    };
     for spec in services.iter_mut() {
         let wake = match spec.role {
             Role::Recorder | Role::Viewer => Wake::Block,
@@ -488,6 +564,10 @@ fn replay_field(source: &Source) -> Option<(f64, f64)> {
 
 fn ledger_path(run_dir: &Path) -> PathBuf {
     run_dir.join("labels.ledger")
+}
+
+fn forward_ledger_path(run_dir: &Path) -> PathBuf {
+    run_dir.join("forwarded.ledger")
 }
 
 #[cfg(test)]
@@ -722,6 +802,58 @@ mod tests {
         }
     }
 
+    /// The committed `[hosts]`: `--host` gives each host its half and its endpoints, and the
+    /// command line's endpoints replace the file's.
+    #[test]
+    fn the_committed_hosts_split_the_run_at_the_tracks() {
+        let on = |host: &str, net_args: &[&str]| Overrides {
+            host: Some(host.into()),
+            net_args: net_args.iter().map(|s| s.to_string()).collect(),
+            ..Overrides::default()
+        };
+        let a = plan(on("vision-pc", &[])).unwrap();
+        let names: Vec<_> = a.services.iter().map(|s| s.name).collect();
+        assert_eq!(names, [BRIDGE, "ekf-tracker", "vision-sim"]);
+        assert_eq!(a.services[0].args[0], "send");
+        assert_eq!(
+            arg(&a.services[0], "--net-connect"),
+            Some("tcp/192.168.10.2:7447")
+        );
+        assert_eq!(arg(&a.services[0], "--net-run"), Some("seeker"));
+        let b = plan(on("recognizer", &["--net-listen", "tcp/10.1.1.2:7447"])).unwrap();
+        let names: Vec<_> = b.services.iter().map(|s| s.name).collect();
+        assert_eq!(names, ["crf-classifier", "feature-server", BRIDGE]);
+        assert_eq!(b.source, Source::Bridge);
+        let bridge = &b.services[2];
+        assert_eq!(arg(bridge, "--net-listen"), Some("tcp/10.1.1.2:7447"));
+        assert_eq!(
+            bridge.args.iter().filter(|a| *a == "--net-listen").count(),
+            1,
+            "{:?}",
+            bridge.args
+        );
+        // The placement decides the share: a flag that would decide it too is refused.
+        let e = plan(Overrides {
+            source: Some("live".into()),
+            ..on("recognizer", &[])
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("--source") && e.contains("[hosts.recognizer]"),
+            "{e}"
+        );
+        let e = plan(Overrides {
+            forward: Some("track".into()),
+            ..on("vision-pc", &[])
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("--forward"), "{e}");
+        let e = plan(on("laptop", &[])).unwrap_err().to_string();
+        assert!(e.contains("recognizer, vision-pc"), "{e}");
+    }
+
     fn arg<'a>(spec: &'a ServiceSpec, flag: &str) -> Option<&'a str> {
         spec.args
             .windows(2)
@@ -752,6 +884,28 @@ mod tests {
         let priorities: Vec<_> = chain.iter().map(|n| priority(n).unwrap()).collect();
         assert_eq!(priorities, [53, 52, 51, 50]);
         assert_eq!(priority(RECORDER), None);
+        // Split across hosts, the chain's priorities fall across both: the sending host's
+        // source, tracker and bridge above the receiving host's bridge, features, classifier.
+        let on = |host: &str| {
+            plan(Overrides {
+                host: Some(host.into()),
+                realtime: Some(true),
+                ..Overrides::default()
+            })
+            .unwrap()
+            .services
+            .iter()
+            .map(|s| {
+                arg(s, "--realtime-priority")
+                    .unwrap()
+                    .parse::<u8>()
+                    .unwrap()
+            })
+            .collect::<Vec<_>>()
+        };
+        // In start order: downstream first.
+        assert_eq!(on("vision-pc"), [53, 54, 55]);
+        assert_eq!(on("recognizer"), [50, 51, 52]);
         let recorder = p.services.iter().find(|s| s.name == RECORDER).unwrap();
         assert_eq!(arg(recorder, "--wake"), Some("block"));
         // At maximum rate every service is busy all the time: never SCHED_FIFO.

@@ -1,0 +1,306 @@
+//! `[hosts]`: where each service of the pipeline runs when it spans hosts. One config serves
+//! every host of the run; each host's supervisor is started with `--host NAME` and runs its
+//! share, plus the bridge at the cut. The bridge carries tracks, so the pipeline crosses hosts
+//! there: the source and the tracker on one host, the feature server and the classifier on
+//! the other.
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+
+use crate::plan::CLASSIFIER;
+
+/// `[hosts.NAME]`: one host's services and where it meets the others over zenoh.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HostConfig {
+    pub services: Vec<String>,
+    /// Zenoh endpoints this host listens on, e.g. "tcp/0.0.0.0:7447".
+    #[serde(default)]
+    pub listen: Vec<String>,
+    /// Zenoh endpoints of the other hosts, e.g. "tcp/192.168.1.20:7447".
+    #[serde(default)]
+    pub connect: Vec<String>,
+}
+
+/// `[net]`: what every host of a run shares.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct NetConfig {
+    /// The run's name on the network (the same on every host of the run).
+    pub run: String,
+}
+
+impl Default for NetConfig {
+    fn default() -> Self {
+        Self { run: "run".into() }
+    }
+}
+
+/// The source may be named by what runs it.
+const SOURCE_NAMES: [&str; 3] = ["source", "vision-sim", "replay"];
+const TRACKER: &str = "ekf-tracker";
+const FEATURES: &str = "feature-server";
+/// The two halves of the pipeline, split at the tracks.
+const FIRST_HALF: [&str; 2] = ["source", TRACKER];
+const SECOND_HALF: [&str; 2] = [FEATURES, CLASSIFIER];
+
+/// What one host runs of a placed pipeline.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Share {
+    /// Every service: an ordinary run.
+    Whole,
+    /// The source and the tracker, forwarding the tracks.
+    Sends,
+    /// The feature server and the classifier, taking the tracks from the bridge.
+    Receives,
+}
+
+/// A host's share of the run and its bridge's zenoh arguments.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Placement {
+    pub share: Share,
+    /// `--net-listen …`, `--net-connect …`, `--net-run …`, as the bridge takes them.
+    pub net_args: Vec<String>,
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum PlacementError {
+    #[error("--host {found:?}: the config places services on {known}")]
+    UnknownHost { found: String, known: String },
+    #[error(
+        "hosts.{host}.services: expected a pipeline service (source, vision-sim, replay, \
+         ekf-tracker, feature-server, crf-classifier), found {found:?}"
+    )]
+    UnknownService { host: String, found: String },
+    #[error("{service} is placed on both hosts.{first} and hosts.{second}")]
+    Twice {
+        service: String,
+        first: String,
+        second: String,
+    },
+    #[error("{service} is placed on no host (every pipeline service needs one)")]
+    Unplaced { service: String },
+    #[error(
+        "hosts.{host}.services: the pipeline crosses hosts at the tracks (the bridge carries \
+         them): the source and ekf-tracker on one host, feature-server and crf-classifier on \
+         the other; found {found:?}"
+    )]
+    Cut { host: String, found: Vec<String> },
+    #[error(
+        "hosts.{host} runs no pipeline service: place the source and ekf-tracker, or feature-server and crf-classifier, on it"
+    )]
+    Idle { host: String },
+    #[error(
+        "hosts.{host}: neither listen nor connect: the hosts of a split run meet at zenoh \
+         endpoints (one listens, e.g. \"tcp/0.0.0.0:7447\", the other connects to it)"
+    )]
+    NoEndpoint { host: String },
+}
+
+fn canonical(name: &str) -> &str {
+    if SOURCE_NAMES.contains(&name) {
+        "source"
+    } else {
+        name
+    }
+}
+
+/// Host `host`'s share of the run placed by `hosts`, checked as a whole: every pipeline
+/// service on exactly one host, the cut at the tracks, endpoints where the hosts meet.
+pub fn place(
+    hosts: &BTreeMap<String, HostConfig>,
+    net: &NetConfig,
+    host: &str,
+) -> Result<Placement, PlacementError> {
+    let Some(this) = hosts.get(host) else {
+        let known = if hosts.is_empty() {
+            "no host (the config has no [hosts.NAME] tables)".to_string()
+        } else {
+            hosts.keys().cloned().collect::<Vec<_>>().join(", ")
+        };
+        return Err(PlacementError::UnknownHost {
+            found: host.to_string(),
+            known,
+        });
+    };
+    let mut placed: BTreeMap<&str, &str> = BTreeMap::new();
+    for (name, config) in hosts {
+        for service in &config.services {
+            let service = canonical(service);
+            if !FIRST_HALF.contains(&service) && !SECOND_HALF.contains(&service) {
+                return Err(PlacementError::UnknownService {
+                    host: name.clone(),
+                    found: service.to_string(),
+                });
+            }
+            if let Some(first) = placed.insert(service, name) {
+                return Err(PlacementError::Twice {
+                    service: service.to_string(),
+                    first: first.to_string(),
+                    second: name.clone(),
+                });
+            }
+        }
+    }
+    if let Some(service) = FIRST_HALF
+        .iter()
+        .chain(&SECOND_HALF)
+        .find(|s| !placed.contains_key(**s))
+    {
+        return Err(PlacementError::Unplaced {
+            service: service.to_string(),
+        });
+    }
+    // Every host holds whole halves: a cut elsewhere is refused whichever host is started.
+    for (name, config) in hosts {
+        let half_here = |half: &[&str]| half.iter().all(|s| placed[s] == name.as_str());
+        let cut = config.services.iter().any(|s| {
+            let half: &[&str] = if FIRST_HALF.contains(&canonical(s)) {
+                &FIRST_HALF
+            } else {
+                &SECOND_HALF
+            };
+            !half_here(half)
+        });
+        if cut {
+            return Err(PlacementError::Cut {
+                host: name.clone(),
+                found: config.services.clone(),
+            });
+        }
+    }
+    let holds = |half: &[&str]| half.iter().all(|s| placed[s] == host);
+    let share = match (holds(&FIRST_HALF), holds(&SECOND_HALF)) {
+        (true, true) => Share::Whole,
+        (true, false) => Share::Sends,
+        (false, true) => Share::Receives,
+        (false, false) => {
+            return Err(PlacementError::Idle {
+                host: host.to_string(),
+            });
+        }
+    };
+    let mut net_args = Vec::new();
+    if share != Share::Whole {
+        if this.listen.is_empty() && this.connect.is_empty() {
+            return Err(PlacementError::NoEndpoint {
+                host: host.to_string(),
+            });
+        }
+        for (flag, endpoints) in [
+            ("--net-listen", &this.listen),
+            ("--net-connect", &this.connect),
+        ] {
+            if !endpoints.is_empty() {
+                net_args.extend([flag.to_string(), endpoints.join(",")]);
+            }
+        }
+        net_args.extend(["--net-run".to_string(), net.run.clone()]);
+    }
+    Ok(Placement { share, net_args })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn host(services: &[&str], listen: &[&str], connect: &[&str]) -> HostConfig {
+        let strings = |v: &[&str]| v.iter().map(|s| s.to_string()).collect();
+        HostConfig {
+            services: strings(services),
+            listen: strings(listen),
+            connect: strings(connect),
+        }
+    }
+
+    fn two(a: &[&str], b: &[&str]) -> BTreeMap<String, HostConfig> {
+        BTreeMap::from([
+            ("a".to_string(), host(a, &[], &["tcp/10.0.0.2:7447"])),
+            ("b".to_string(), host(b, &["tcp/0.0.0.0:7447"], &[])),
+        ])
+    }
+
+    #[test]
+    fn the_issue_placement_gives_each_host_its_half_and_its_endpoints() {
+        let hosts = two(
+            &["vision-sim", "ekf-tracker"],
+            &["feature-server", "crf-classifier"],
+        );
+        let net = NetConfig { run: "lab".into() };
+        let a = place(&hosts, &net, "a").unwrap();
+        assert_eq!(a.share, Share::Sends);
+        assert_eq!(
+            a.net_args,
+            ["--net-connect", "tcp/10.0.0.2:7447", "--net-run", "lab"]
+        );
+        let b = place(&hosts, &net, "b").unwrap();
+        assert_eq!(b.share, Share::Receives);
+        assert_eq!(
+            b.net_args,
+            ["--net-listen", "tcp/0.0.0.0:7447", "--net-run", "lab"]
+        );
+        // Every name of the source means the source.
+        for name in SOURCE_NAMES {
+            let hosts = two(
+                &[name, "ekf-tracker"],
+                &["feature-server", "crf-classifier"],
+            );
+            assert_eq!(place(&hosts, &net, "a").unwrap().share, Share::Sends);
+        }
+    }
+
+    #[test]
+    fn one_host_with_every_service_is_an_ordinary_run() {
+        let hosts = BTreeMap::from([(
+            "here".to_string(),
+            host(
+                &["source", "ekf-tracker", "feature-server", "crf-classifier"],
+                &[],
+                &[],
+            ),
+        )]);
+        let p = place(&hosts, &NetConfig::default(), "here").unwrap();
+        assert_eq!(p.share, Share::Whole);
+        assert!(p.net_args.is_empty());
+    }
+
+    /// Each way a placement can be wrong is refused, naming the host and what it found.
+    #[test]
+    fn every_bad_placement_is_refused_by_name() {
+        let net = NetConfig::default();
+        let good_a = ["vision-sim", "ekf-tracker"];
+        let good_b = ["feature-server", "crf-classifier"];
+        let err = |hosts: &BTreeMap<String, HostConfig>, h: &str| {
+            place(hosts, &net, h).unwrap_err().to_string()
+        };
+        let e = err(&two(&good_a, &good_b), "c");
+        assert!(e.contains("\"c\"") && e.contains("a, b"), "{e}");
+        let e = err(&two(&["vision-sim", "ekf-tracker", "viewer"], &good_b), "a");
+        assert!(e.contains("hosts.a") && e.contains("\"viewer\""), "{e}");
+        let e = err(&two(&good_a, &["ekf-tracker", "feature-server"]), "a");
+        assert!(
+            e.contains("ekf-tracker") && e.contains("hosts.a and hosts.b"),
+            "{e}"
+        );
+        let e = err(&two(&good_a, &["feature-server"]), "a");
+        assert!(e.contains("crf-classifier is placed on no host"), "{e}");
+        // A cut after the feature server: refused on either host.
+        let cut = two(
+            &["replay", "ekf-tracker", "feature-server"],
+            &["crf-classifier"],
+        );
+        for h in ["a", "b"] {
+            let e = err(&cut, h);
+            assert!(e.contains("crosses hosts at the tracks"), "{e}");
+        }
+        // A host with no endpoints cannot meet the other.
+        let mut hosts = two(&good_a, &good_b);
+        hosts.get_mut("b").unwrap().listen.clear();
+        let e = err(&hosts, "b");
+        assert!(
+            e.contains("hosts.b") && e.contains("neither listen nor connect"),
+            "{e}"
+        );
+    }
+}
