@@ -466,12 +466,11 @@ fn absorb(p: &mut Pipeline, m: Message) {
             {
                 p.view.get_or_insert_default().add(&view);
             }
-            if m.service == BRIDGE {
-                if let Ok(hop) = serde_json::from_value::<NetworkHop>(v.clone())
-                    && v.get("network_us").is_some()
-                {
-                    p.network = Some(hop);
-                }
+            if m.service == BRIDGE
+                && v.get("network_us").is_some()
+                && let Ok(hop) = serde_json::from_value::<NetworkHop>(v.clone())
+            {
+                p.network = Some(hop);
             }
         }
         Line::Other(_) => {}
