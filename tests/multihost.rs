@@ -277,6 +277,11 @@ fn a_killed_bridge_is_restarted_and_its_loss_counted() {
         "{a:#}"
     );
     assert!(u(&a, "frames_lost") <= u(&b, "frames_lost"), "{a:#}\n{b:#}");
+    // Its restart log says what the kill cost there, and how long the bridge was down.
+    let entry = &a["restart_log"][0];
+    assert_eq!(entry["service"], "bridge", "{a:#}");
+    assert_eq!(u(entry, "frames_lost"), u(&a, "frames_lost"), "{a:#}");
+    assert!(entry["downtime_ms"].as_f64().unwrap() > 0.0, "{a:#}");
     eprintln!(
         "bridge killed: {} of {} frames lost; restart log {}",
         u(&b, "frames_lost"),

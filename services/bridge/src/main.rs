@@ -14,11 +14,11 @@ use clap::Parser;
 use serde_json::json;
 
 use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd};
-use seeker_frames::{Frame, NUM_STAGES, TrackFrame};
+use seeker_frames::{Frame, NUM_STAGES, Stage, TrackFrame, monotonic_ns};
 use seeker_net::clock::shift;
 use seeker_net::{Link, NetArgs};
 use seeker_report::Recorder;
-use seeker_report::ledger::SeqLedger;
+use seeker_report::ledger::{ForwardLedger, Forwarded};
 
 #[derive(Parser)]
 #[command(
@@ -40,8 +40,9 @@ struct Args {
     topic: String,
     #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
     give_up_s: f64,
-    /// Sending: append the seq of every frame handed to the network to this ledger (the
-    /// supervisor counts what its host forwarded from it, a killed bridge's frames too).
+    /// Sending: append every frame handed to the network to this ledger, with its stamps (the
+    /// supervisor counts what its host forwarded from it, and what each crash there cost, a
+    /// killed bridge's frames too).
     #[arg(long)]
     ledger: Option<PathBuf>,
 }
@@ -103,7 +104,11 @@ fn send<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) -> Re
             args.net.net_run
         );
     }
-    let mut ledger = args.ledger.as_deref().map(SeqLedger::resume).transpose()?;
+    let mut ledger = args
+        .ledger
+        .as_deref()
+        .map(ForwardLedger::resume)
+        .transpose()?;
     let input = bus.subscriber::<F>()?;
     bus.ready(json!({ "direction": "send", "topic": F::TOPIC }));
     let (mut sent, mut failed) = (0u64, None);
@@ -112,8 +117,15 @@ fn send<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) -> Re
             failed = Some(anyhow::Error::from(e));
             return Flow::Stop;
         }
+        let published = |stage: Stage| frame.stamps().published_ns[stage as usize];
+        let record = Forwarded {
+            seq: frame.header().seq,
+            source_ns: published(Stage::Source),
+            tracker_ns: published(Stage::Tracker),
+            sent_ns: monotonic_ns(),
+        };
         if let Some(ledger) = &mut ledger
-            && let Err(e) = ledger.append(frame.header().seq)
+            && let Err(e) = ledger.append(&record)
         {
             failed = Some(e.into());
             return Flow::Stop;

@@ -294,8 +294,11 @@ fn run(args: Args) -> Result<()> {
         stats.record(l);
         restarts.add(l);
     });
-    // What a forwarding host sent, from its bridges' ledger: a killed bridge's count too.
-    let forwarded = plan.forward_ledger().map(|path| ledger::count_seqs(&path));
+    // A forwarding host labels nothing: what it sent, and what each crash there cost, are in
+    // its bridges' ledger (a killed bridge's frames too).
+    let forwarded = plan
+        .forward_ledger()
+        .map(|path| ledger::for_each_forwarded(&path, |f| restarts.add_forwarded(f)));
     let _ = std::fs::remove_dir_all(&run_dir);
     if let Err(e) = cleaned {
         tracing::warn!("cleaning the run's files: {e}");

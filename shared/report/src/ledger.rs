@@ -114,17 +114,29 @@ impl LedgerWriter {
     }
 }
 
-/// A forwarding bridge's ledger: the seq of every frame it handed to the network, 8 bytes
-/// each, appended the moment it is handed over. As with the labels, the kernel keeps what a
-/// killed bridge wrote, so the frames a host forwarded are counted exactly across restarts.
-pub struct SeqLedger {
+/// One frame a forwarding bridge handed to the network, with the times host A's services
+/// published it (CLOCK_MONOTONIC ns), so the supervisor of a host that labels nothing can
+/// still tell what each crash there cost.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Forwarded {
+    pub seq: u64,
+    pub source_ns: u64,
+    pub tracker_ns: u64,
+    pub sent_ns: u64,
+}
+
+const FORWARDED: usize = std::mem::size_of::<Forwarded>();
+
+/// A forwarding bridge's ledger: every frame it handed to the network, appended the moment it
+/// is handed over. As with the labels, the kernel keeps what a killed bridge wrote, so the
+/// frames a host forwarded are counted exactly across restarts.
+pub struct ForwardLedger {
     file: File,
     path: PathBuf,
 }
 
-const SEQ_RECORD: u64 = 8;
-
-impl SeqLedger {
+impl ForwardLedger {
     /// Opens `path` for appending (a restarted bridge continues its predecessor's), cutting off
     /// a partial record a crash left at the end.
     pub fn resume(path: &Path) -> Result<Self, LedgerError> {
@@ -137,7 +149,8 @@ impl SeqLedger {
             .append(true)
             .open(path)
             .map_err(io)?;
-        let whole = file.metadata().map_err(io)?.len() / SEQ_RECORD * SEQ_RECORD;
+        let record = FORWARDED as u64;
+        let whole = file.metadata().map_err(io)?.len() / record * record;
         file.set_len(whole).map_err(io)?;
         Ok(Self {
             file,
@@ -146,9 +159,9 @@ impl SeqLedger {
     }
 
     /// One write(2) per frame.
-    pub fn append(&mut self, seq: u64) -> Result<(), LedgerError> {
+    pub fn append(&mut self, frame: &Forwarded) -> Result<(), LedgerError> {
         self.file
-            .write_all(&seq.to_le_bytes())
+            .write_all(bytemuck::bytes_of(frame))
             .map_err(|source| LedgerError::Io {
                 path: self.path.clone(),
                 source,
@@ -156,15 +169,35 @@ impl SeqLedger {
     }
 }
 
-/// How many whole records a [`SeqLedger`] holds (0 if it does not exist yet).
-pub fn count_seqs(path: &Path) -> Result<u64, LedgerError> {
-    match std::fs::metadata(path) {
-        Ok(m) => Ok(m.len() / SEQ_RECORD),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(0),
-        Err(source) => Err(LedgerError::Io {
-            path: path.to_owned(),
-            source,
-        }),
+/// Calls `f` with every whole record of a [`ForwardLedger`], in order; returns how many
+/// there were (none if it does not exist yet).
+pub fn for_each_forwarded(path: &Path, mut f: impl FnMut(&Forwarded)) -> Result<u64, LedgerError> {
+    let file = match File::open(path) {
+        Ok(file) => file,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(source) => {
+            return Err(LedgerError::Io {
+                path: path.to_owned(),
+                source,
+            });
+        }
+    };
+    let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
+    let mut record = [0u8; FORWARDED];
+    let mut count = 0;
+    loop {
+        match reader.read_exact(&mut record) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(count),
+            Err(source) => {
+                return Err(LedgerError::Io {
+                    path: path.to_owned(),
+                    source,
+                });
+            }
+        }
+        f(&bytemuck::pod_read_unaligned(&record));
+        count += 1;
     }
 }
 
@@ -180,13 +213,25 @@ mod tests {
     }
 
     #[test]
-    fn a_resumed_seq_ledger_counts_every_whole_record_and_drops_a_torn_one() {
+    fn a_resumed_forward_ledger_keeps_every_whole_record_and_drops_a_torn_one() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("forwarded.ledger");
-        assert_eq!(count_seqs(&path).unwrap(), 0);
-        let mut first = SeqLedger::resume(&path).unwrap();
+        let read = |path: &Path| {
+            let mut seqs = Vec::new();
+            let n = for_each_forwarded(path, |f| seqs.push(f.seq)).unwrap();
+            assert_eq!(n as usize, seqs.len());
+            seqs
+        };
+        assert!(read(&path).is_empty());
+        let frame = |seq| Forwarded {
+            seq,
+            source_ns: 10 * seq,
+            tracker_ns: 10 * seq + 1,
+            sent_ns: 10 * seq + 2,
+        };
+        let mut first = ForwardLedger::resume(&path).unwrap();
         for seq in 0..5 {
-            first.append(seq).unwrap();
+            first.append(&frame(seq)).unwrap();
         }
         drop(first);
         // A crash mid-write leaves 3 bytes of a sixth record.
@@ -196,11 +241,13 @@ mod tests {
             .unwrap()
             .write_all(&[1, 2, 3])
             .unwrap();
-        assert_eq!(count_seqs(&path).unwrap(), 5);
-        let mut second = SeqLedger::resume(&path).unwrap();
-        second.append(7).unwrap();
-        assert_eq!(count_seqs(&path).unwrap(), 6);
-        assert_eq!(std::fs::metadata(&path).unwrap().len(), 48);
+        assert_eq!(read(&path), [0, 1, 2, 3, 4]);
+        let mut second = ForwardLedger::resume(&path).unwrap();
+        second.append(&frame(7)).unwrap();
+        assert_eq!(read(&path), [0, 1, 2, 3, 4, 7]);
+        let mut last = None;
+        for_each_forwarded(&path, |f| last = Some(*f)).unwrap();
+        assert_eq!(last, Some(frame(7)));
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 use seeker_frames::{LabelFrame, Stage};
 use seeker_report::RestartRecord;
+use seeker_report::ledger::Forwarded;
 
 use crate::plan::Role;
 use crate::policy::Ending;
@@ -72,14 +73,31 @@ impl<'a> RestartLog<'a> {
     }
 
     pub fn add(&mut self, label: &LabelFrame) {
+        let published = |stage: Stage| label.stamps.published_ns[stage as usize];
+        self.saw(label.header.seq, |role| match role {
+            Role::Source => Some(published(Stage::Source)),
+            Role::Stage(stage) => Some(published(stage)),
+            Role::Recorder | Role::Viewer | Role::Forward => None,
+        });
+    }
+
+    /// A frame a forwarding bridge sent (its ledger): on a host that forwards its tracks and
+    /// labels none, what its source's, tracker's and bridge's crashes cost.
+    pub fn add_forwarded(&mut self, frame: &Forwarded) {
+        self.saw(frame.seq, |role| match role {
+            Role::Source => Some(frame.source_ns),
+            Role::Stage(Stage::Tracker) => Some(frame.tracker_ns),
+            Role::Forward => Some(frame.sent_ns),
+            _ => None,
+        });
+    }
+
+    /// Frame `seq`, which the service of each role published at `published(role)`, if it did.
+    fn saw(&mut self, seq: u64, published: impl Fn(Role) -> Option<u64>) {
         for (i, crash) in self.crashes.iter().enumerate() {
-            let stage = match crash.role {
-                Role::Source => Stage::Source,
-                Role::Stage(stage) => stage,
-                Role::Recorder | Role::Viewer | Role::Forward => continue,
+            let Some(t) = published(crash.role) else {
+                continue;
             };
-            let t = label.stamps.published_ns[stage as usize];
-            let seq = label.header.seq;
             if t > 0 && t < crash.at_ns {
                 self.before[i] = Some(self.before[i].map_or(seq, |b: u64| b.max(seq)));
             } else if t > crash.at_ns
@@ -101,9 +119,6 @@ impl<'a> RestartLog<'a> {
                 let (downtime_ns, frames_lost) = match (crash.role, self.after[i]) {
                     // The viewer is beside the pipeline: its restart loses the pipeline nothing.
                     (Role::Viewer, _) => (None, 0),
-                    // What a forwarding bridge's crash costs is counted where the frames are
-                    // labelled: as gaps on the receiving host.
-                    (Role::Forward, _) => (None, 0),
                     (Role::Recorder, _) => {
                         recorder_crashes += 1;
                         recorder_gap(crash.at_ns, segments, recorder_crashes)
@@ -170,6 +185,48 @@ mod tests {
             cause: Ending::Signalled(9),
             at_ns: 1_000 * MS + at_ms * MS,
         }
+    }
+
+    /// A host that forwards its tracks labels nothing: its bridge's ledger (frame k sent 1.5 ms
+    /// after its tracker published it) tells what the crashes of its bridge and tracker cost.
+    #[test]
+    fn a_forwarding_host_counts_its_crashes_from_the_bridge_ledger() {
+        let forwarded = |seq: u64| {
+            let l = label(seq);
+            Forwarded {
+                seq,
+                source_ns: l.stamps.published_ns[0],
+                tracker_ns: l.stamps.published_ns[1],
+                sent_ns: l.stamps.published_ns[1] + MS / 2,
+            }
+        };
+        let crashes = [
+            // 5 ms after frame 9's capture: frames 10–12 are never sent.
+            crash("bridge", Role::Forward, 9 * 16 + 5),
+            // 5 ms after frame 20's capture: frames 21 and 22 never reach the bridge.
+            crash("ekf-tracker", Role::Stage(Stage::Tracker), 20 * 16 + 5),
+        ];
+        let mut log = RestartLog::new(&crashes);
+        for seq in (0..=9).chain(13..=20).chain(23..30) {
+            log.add_forwarded(&forwarded(seq));
+        }
+        let records = log.finish(30, &[]);
+        let summary: Vec<_> = records
+            .iter()
+            .map(|r| (r.service.as_str(), r.frames_lost, r.downtime_ms))
+            .collect();
+        // Frame 13 sent at 13·16 + 1.5 ms; frame 23's tracker stamp at 23·16 + 1 ms.
+        assert_eq!(
+            summary,
+            [
+                (
+                    "bridge",
+                    3,
+                    Some((13 * 16) as f64 + 1.5 - (9 * 16 + 5) as f64)
+                ),
+                ("ekf-tracker", 2, Some((23 * 16 + 1 - (20 * 16 + 5)) as f64)),
+            ]
+        );
     }
 
     /// A pipeline of 100 frames whose `missing` frames never reached the classifier.
