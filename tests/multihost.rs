@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use seeker_frames::LabelFrame;
 use seeker_record::Recording;
-use seeker_system::{bin, count as u, ok, recorded_labels, run_files, workspace};
+use seeker_system::{bin, count as u, failed, ok, recorded_labels, run_files, workspace};
 
 fn ip(args: &[&str]) {
     let out = Command::new("ip")
@@ -313,4 +313,47 @@ fn a_lossless_split_run_carries_every_frame() {
         b["frames_per_second"]
     );
     drop(s.hosts);
+}
+
+/// Hosts started at different rates would drop frames in a run that promised none: host B's
+/// bridge refuses the first frame, naming both deliveries, and host B's run fails with it (no
+/// restart: a restart would only repeat it). Host A's run ends on its own.
+#[test]
+fn hosts_at_different_rates_fail_with_a_clear_error() {
+    let hosts = Hosts::new(5);
+    let dir = tempfile::tempdir().unwrap();
+    let config = placed_config(dir.path(), &hosts, "t5");
+    let b = hosts.supervisor(
+        &hosts.b.clone(),
+        &config,
+        &["--host", "recognizer", "--rate", "max"],
+    );
+    let a = hosts.supervisor(
+        &hosts.a.clone(),
+        &config,
+        &["--host", "vision-pc", "--seconds", "3"],
+    );
+    let b_pid = b.id();
+    let b_out = b.wait_with_output().unwrap();
+    let stderr = failed(&b_out);
+    let report: serde_json::Value =
+        serde_json::from_slice(&b_out.stdout).expect("host B still reports");
+    // The report names the service; its own error, relayed on stderr, says why.
+    assert!(
+        report["error"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("bridge"),
+        "{report:#}"
+    );
+    assert!(
+        stderr.contains("sends live") && stderr.contains("lossless") && stderr.contains("--rate"),
+        "{stderr}"
+    );
+    assert_eq!(report["restarts"], 0, "{report:#}");
+    assert_eq!(run_files(b_pid), Vec::<PathBuf>::new(), "host B left files");
+    let a_pid = a.id();
+    let _ = a.wait_with_output().unwrap();
+    assert_eq!(run_files(a_pid), Vec::<PathBuf>::new(), "host A left files");
+    drop(hosts);
 }

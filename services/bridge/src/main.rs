@@ -16,7 +16,7 @@ use serde_json::json;
 use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd};
 use seeker_frames::{Frame, NUM_STAGES, Stage, TrackFrame, monotonic_ns};
 use seeker_net::clock::shift;
-use seeker_net::{Link, NetArgs};
+use seeker_net::{Link, NetArgs, NetError};
 use seeker_report::Recorder;
 use seeker_report::ledger::{ForwardLedger, Forwarded};
 
@@ -203,6 +203,8 @@ fn receive<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) ->
                 }
                 continue;
             }
+            // Hosts at different rates: every frame would be refused, so say so once.
+            Err(e @ NetError::Delivery { .. }) => bail!(e),
             Err(e) => {
                 refused += 1;
                 tracing::warn!("{e}");

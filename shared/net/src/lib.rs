@@ -2,7 +2,8 @@
 //!
 //! A frame crosses as its own fixed-size bytes under the key
 //! `seeker/<run>/<topic>/<type name>` (the type name carries the layout version), with the
-//! sending bridge's publication time (its CLOCK_MONOTONIC, 8 bytes) as the attachment. A
+//! sending bridge's publication time (its CLOCK_MONOTONIC, 8 bytes) and its delivery (a byte:
+//! live or lossless; both hosts of a run must agree) as the attachment. A
 //! receiver takes every type name of its topic, so a frame of another layout version is an
 //! error naming both, not silence. Live runs drop frames zenoh cannot send (and a receiver
 //! keeps only the newest it has not taken); lossless runs block the sender instead. The clocks
@@ -67,6 +68,14 @@ pub enum NetError {
     Malformed {
         expected: &'static str,
         source: FrameError,
+    },
+    #[error(
+        "the other host sends {sender} frames and this one takes them {receiver}: both hosts \
+         of a run need the same --rate (60: live, max: lossless)"
+    )]
+    Delivery {
+        sender: &'static str,
+        receiver: &'static str,
     },
     #[error("run name {0:?}: expected letters, digits, '-' or '_'")]
     BadRun(String),
@@ -152,6 +161,7 @@ impl Link {
             CongestionControl::Drop
         };
         Ok(FrameSender {
+            lossless,
             publisher: declare(congestion)?,
             // The end of the stream must arrive even in a live run.
             last: declare(CongestionControl::Block)?,
@@ -180,6 +190,7 @@ impl Link {
             )
         };
         Ok(FrameReceiver {
+            lossless,
             queue,
             _frame: std::marker::PhantomData,
         })
@@ -255,6 +266,17 @@ impl Link {
     }
 }
 
+/// A frame's attachment: the send time, then the delivery (1 lossless, 0 live).
+fn attachment(sent_ns: u64, lossless: bool) -> Vec<u8> {
+    let mut bytes = sent_ns.to_le_bytes().to_vec();
+    bytes.push(u8::from(lossless));
+    bytes
+}
+
+fn delivery(lossless: bool) -> &'static str {
+    if lossless { "lossless" } else { "live" }
+}
+
 fn u64_at(bytes: &[u8], at: usize) -> Option<u64> {
     bytes
         .get(at..at + 8)
@@ -263,6 +285,7 @@ fn u64_at(bytes: &[u8], at: usize) -> Option<u64> {
 
 /// Sends one frame type to the other hosts.
 pub struct FrameSender<F: Frame> {
+    lossless: bool,
     publisher: zenoh::pubsub::Publisher<'static>,
     last: zenoh::pubsub::Publisher<'static>,
     _frame: std::marker::PhantomData<F>,
@@ -299,7 +322,7 @@ impl<F: Frame> FrameSender<F> {
         };
         publisher
             .put(frame.as_bytes().to_vec())
-            .attachment(monotonic_ns().to_le_bytes().to_vec())
+            .attachment(attachment(monotonic_ns(), self.lossless))
             .wait()
             .map_err(zenoh_err("put"))
     }
@@ -322,6 +345,7 @@ pub struct Arrival<F> {
 
 /// Receives one frame type from the other hosts.
 pub struct FrameReceiver<F: Frame> {
+    lossless: bool,
     queue: Queue,
     _frame: std::marker::PhantomData<F>,
 }
@@ -361,10 +385,19 @@ impl<F: Frame> FrameReceiver<F> {
             expected: F::TYPE_NAME,
             source,
         })?;
-        let sent_ns = sample
+        let attached = sample
             .attachment()
-            .and_then(|a| u64_at(&a.to_bytes(), 0))
-            .unwrap_or(0);
+            .map(|a| a.to_bytes())
+            .unwrap_or_default();
+        if let Some(&lossless) = attached.get(8)
+            && (lossless != 0) != self.lossless
+        {
+            return Err(NetError::Delivery {
+                sender: delivery(lossless != 0),
+                receiver: delivery(self.lossless),
+            });
+        }
+        let sent_ns = u64_at(&attached, 0).unwrap_or(0);
         Ok(Some(Arrival {
             frame,
             sent_ns,
@@ -469,6 +502,25 @@ mod tests {
         let good = next().unwrap();
         assert_eq!(good.frame.as_bytes(), track(2).as_bytes());
         assert!(good.sent_ns >= before && good.arrived_ns >= good.sent_ns);
+    }
+
+    /// A live sender and a lossless receiver (hosts started at different rates) would drop
+    /// frames in a run that promised none: the receiver refuses, naming both.
+    #[test]
+    fn hosts_at_different_rates_are_refused_by_name() {
+        let (a, b) = pair(17_448);
+        let receiver = b.receiver::<TrackFrame>(true).unwrap();
+        let sender = a.sender::<TrackFrame>(false).unwrap();
+        assert!(sender.wait_for_receiver(Duration::from_secs(10)).unwrap());
+        sender.send(&track(0)).unwrap();
+        let e = receiver
+            .recv_timeout(Duration::from_secs(10))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("sends live") && e.contains("them lossless") && e.contains("--rate"),
+            "{e}"
+        );
     }
 
     #[test]
