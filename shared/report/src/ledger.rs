@@ -28,10 +28,14 @@ pub enum LedgerError {
 
 const RECORD: usize = std::mem::size_of::<LabelFrame>();
 
-/// Calls `f` with every whole label in the ledger, in order, reading it as a stream (a long
-/// run's ledger never sits in memory). Returns how many there were; none if the ledger does
-/// not exist yet.
-pub fn for_each(path: &Path, mut f: impl FnMut(&LabelFrame)) -> Result<usize, LedgerError> {
+/// Calls `f` with every whole record of type `T` in the file at `path`, in order, and its
+/// index, reading it as a stream (a long run's ledger never sits in memory). A record a crash
+/// left partial at the end is not one. Returns how many there were; none if the file does not
+/// exist yet.
+fn for_each_record<T: bytemuck::Pod>(
+    path: &Path,
+    mut f: impl FnMut(usize, T) -> Result<(), LedgerError>,
+) -> Result<usize, LedgerError> {
     let io = |source| LedgerError::Io {
         path: path.to_owned(),
         source,
@@ -42,7 +46,7 @@ pub fn for_each(path: &Path, mut f: impl FnMut(&LabelFrame)) -> Result<usize, Le
         Err(e) => return Err(io(e)),
     };
     let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
-    let mut record = [0u8; RECORD];
+    let mut record = vec![0u8; std::mem::size_of::<T>()];
     let mut index = 0;
     loop {
         match reader.read_exact(&mut record) {
@@ -51,15 +55,23 @@ pub fn for_each(path: &Path, mut f: impl FnMut(&LabelFrame)) -> Result<usize, Le
             Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(index),
             Err(e) => return Err(io(e)),
         }
-        let label: LabelFrame = bytemuck::pod_read_unaligned(&record);
+        f(index, bytemuck::pod_read_unaligned(&record))?;
+        index += 1;
+    }
+}
+
+/// Calls `f` with every whole label in the ledger, in order; returns how many there were
+/// (none if the ledger does not exist yet).
+pub fn for_each(path: &Path, mut f: impl FnMut(&LabelFrame)) -> Result<usize, LedgerError> {
+    for_each_record(path, |index, label: LabelFrame| {
         label.validate().map_err(|source| LedgerError::BadLabel {
             path: path.to_owned(),
             index,
             source,
         })?;
         f(&label);
-        index += 1;
-    }
+        Ok(())
+    })
 }
 
 /// Reads every whole label in the ledger (none if it does not exist yet).
@@ -172,33 +184,11 @@ impl ForwardLedger {
 /// Calls `f` with every whole record of a [`ForwardLedger`], in order; returns how many
 /// there were (none if it does not exist yet).
 pub fn for_each_forwarded(path: &Path, mut f: impl FnMut(&Forwarded)) -> Result<u64, LedgerError> {
-    let file = match File::open(path) {
-        Ok(file) => file,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
-        Err(source) => {
-            return Err(LedgerError::Io {
-                path: path.to_owned(),
-                source,
-            });
-        }
-    };
-    let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
-    let mut record = [0u8; FORWARDED];
-    let mut count = 0;
-    loop {
-        match reader.read_exact(&mut record) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(count),
-            Err(source) => {
-                return Err(LedgerError::Io {
-                    path: path.to_owned(),
-                    source,
-                });
-            }
-        }
-        f(&bytemuck::pod_read_unaligned(&record));
-        count += 1;
-    }
+    for_each_record(path, |_, frame: Forwarded| {
+        f(&frame);
+        Ok(())
+    })
+    .map(|n| n as u64)
 }
 
 #[cfg(test)]
