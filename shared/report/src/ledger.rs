@@ -13,7 +13,7 @@ use seeker_frames::{Frame, LabelFrame};
 
 #[derive(Debug, thiserror::Error)]
 pub enum LedgerError {
-    #[error("label ledger {path}: {source}")]
+    #[error("ledger {path}: {source}")]
     Io {
         path: PathBuf,
         source: std::io::Error,

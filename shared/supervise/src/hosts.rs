@@ -152,21 +152,13 @@ pub fn place(
             service: service.to_string(),
         });
     }
-    // Every host holds whole halves: a cut elsewhere is refused whichever host is started.
-    for (name, config) in hosts {
-        let half_here = |half: &[&str]| half.iter().all(|s| placed[s] == name.as_str());
-        let cut = config.services.iter().any(|s| {
-            let half: &[&str] = if FIRST_HALF.contains(&canonical(s)) {
-                &FIRST_HALF
-            } else {
-                &SECOND_HALF
-            };
-            !half_here(half)
-        });
-        if cut {
+    // Each half on one host: a cut elsewhere is refused whichever host is started.
+    for half in [&FIRST_HALF, &SECOND_HALF] {
+        if let Some(split) = half.iter().find(|s| placed[**s] != placed[half[0]]) {
+            let name = placed[split];
             return Err(PlacementError::Cut {
-                host: name.clone(),
-                found: config.services.clone(),
+                host: name.to_string(),
+                found: hosts[name].services.clone(),
             });
         }
     }
