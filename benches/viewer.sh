@@ -30,7 +30,7 @@ for r in $(seq 1 "$rounds"); do
     run "$sched-client-$r" "${flags[@]}" --view --view-http 127.0.0.1:18080 --view-ws 127.0.0.1:18765 &
     pid=$!
     until (exec 3<>/dev/tcp/127.0.0.1/18765) 2>/dev/null; do sleep 0.1; done
-    (cd tests/browser && node protocol.mjs ws://127.0.0.1:18765 $((seconds - 4))) > "$out/$sched-client-$r.client.json"
+    (cd tests/browser && node protocol.mjs ws://127.0.0.1:18765 seconds $((seconds - 4))) > "$out/$sched-client-$r.client.json"
     wait "$pid"
     run "$sched-watched-$r" "${flags[@]}" --view --view-http 127.0.0.1:18080 --view-ws 127.0.0.1:18765 &
     pid=$!

@@ -1,20 +1,35 @@
 //! The fault suite: the real binaries, killed, stalled and fed bad frames mid-run. In every
 //! case the report is written, `frames_lost` is exactly the frames missing at the classifier
 //! (checked against a recording of the labels the run published), the restart log accounts for
-//! them, and no iceoryx2 file of the run remains. Every case runs under each wake strategy:
-//! block, predictive (both with the default real-time scheduling, where granted), and spin
-//! (under the normal scheduler: spinning under SCHED_FIFO is refused).
+//! them, and no iceoryx2 file of the run remains. A fault is struck when the recording shows
+//! the run has got that far, never after a fixed time, and what a fault may cost is bounded by
+//! the outage the test itself measured: nothing here depends on the machine's speed.
+//!
+//! Every case runs under the default wake strategy (`auto`: predictive where SCHED_FIFO is
+//! granted, block where not). The cases where the strategy changes what happens run under each
+//! strategy instead — block, predictive (both with the default real-time scheduling, where
+//! granted) and spin (under the normal scheduler: spinning under SCHED_FIFO is refused) — which
+//! covers both of `auto`'s outcomes: a restarted source (every subscriber downstream learns its
+//! new phase), a restarted stage in the middle (its waiter starts over, its neighbours
+//! reconnect) and a stall (the burst of buffered frames after it). The tracker's and the
+//! classifier's restarts take the same path as the feature server's, the recorder always
+//! blocks, and the malformed frames, the replay's restart and the supervisor's files do not
+//! depend on how a stage waits.
 
 use std::collections::BTreeSet;
-use std::path::Path;
 use std::time::{Duration, Instant};
 
-use seeker_system::{Run, bin, count as u, ok, recorded_labels, run_files, vision_recording};
+use seeker_bus::{REALTIME_BUFFER, RECORDER_BUFFER};
+use seeker_frames::{LabelFrame, Stage, monotonic_ns};
+use seeker_system::{
+    Run, await_condition, await_labels, bin, count as u, ok, recorded_labels, run_files,
+    vision_recording,
+};
 
-/// The sequence numbers a recording of labels holds (a cut-short one read as far as it goes).
-fn recorded_seqs(path: &Path) -> BTreeSet<u64> {
-    recorded_labels(path).iter().map(|l| l.header.seq).collect()
-}
+/// The live runs' frame period.
+const PERIOD_NS: f64 = 1e9 / 60.0;
+/// Labels between faults: 2.5 s of game.
+const LABELS_BETWEEN_FAULTS: usize = 150;
 
 /// What every faulty run must show: a report with status ok, every published frame classified
 /// or counted lost, and nothing left behind.
@@ -31,12 +46,17 @@ fn check_accounting(r: &serde_json::Value, run_pid: u32) {
 
 /// One line of the fault table (`cargo test --test faults -- --nocapture` prints them all).
 fn table_row(wake: &[&str], case: &str, expected_lost: u64, r: &serde_json::Value, run_pid: u32) {
-    // Every stage waited as it was told.
-    let asked = wake[1];
+    // Every stage waited as it was told (`auto` resolves to predictive or block).
+    let asked = wake.get(1).copied().unwrap_or("auto");
     let stages = r["wake"].as_object().expect("the report's wake");
     for stage in ["ekf-tracker", "feature-server", "crf-classifier"] {
         if let Some(w) = stages.get(stage) {
-            assert_eq!(w["strategy"], asked, "{stage}: {r:#}");
+            let strategy = w["strategy"].as_str().unwrap_or_default();
+            let as_told = match asked {
+                "auto" => ["predictive", "block"].contains(&strategy),
+                _ => strategy == asked,
+            };
+            assert!(as_told, "{stage} waited by {strategy}, told {asked}: {r:#}");
         }
     }
     let downtimes: Vec<String> = r["restart_log"]
@@ -66,13 +86,26 @@ fn restarts_of<'a>(r: &'a serde_json::Value, service: &str) -> Vec<&'a serde_jso
         .collect()
 }
 
-/// Kills `service` with SIGKILL `times` times, `gap` apart, in a 10 s live run recording its
-/// labels; returns the report, the labels recorded and the run's pid.
+/// One kill: when the test sent it, on the clock the frames are stamped with.
+struct Kill {
+    at_ns: u64,
+}
+
+/// Kills `service` with SIGKILL and waits for its restart.
+fn kill(run: &Run, service: &str) -> Kill {
+    let at_ns = monotonic_ns();
+    run.kill_and_await_restart(service);
+    Kill { at_ns }
+}
+
+/// Kills `service` with SIGKILL `times` times, each once another 150 labels are recorded, in a
+/// 10 s live run recording its labels; returns the report, the labels recorded, the kills and
+/// the run's pid.
 fn kill_mid_run(
     service: &str,
     times: usize,
     wake: &[&str],
-) -> (serde_json::Value, BTreeSet<u64>, u32) {
+) -> (serde_json::Value, Vec<LabelFrame>, Vec<Kill>, u32) {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("labels.mcap");
     let rec_arg = rec.display().to_string();
@@ -81,20 +114,53 @@ fn kill_mid_run(
         &["--seconds", "10", "--record", &rec_arg],
         &["vision-sim", service],
     );
-    for _ in 0..times {
-        std::thread::sleep(Duration::from_millis(2_500));
-        run.kill_and_await_restart(service);
-    }
+    let kills = (1..=times)
+        .map(|k| {
+            await_labels(&rec, k * LABELS_BETWEEN_FAULTS);
+            kill(&run, service)
+        })
+        .collect();
     let pid = run.pid;
     let (r, _) = run.finish();
-    let seqs = recorded_seqs(&rec);
-    (r, seqs, pid)
+    (r, recorded_labels(&rec), kills, pid)
+}
+
+/// What one outage cost at the classifier, read off the recorded labels by `stage`'s stamps:
+/// the frames missing between the last label that stage published before the kill and the
+/// first after, and the most the outage can explain — the frames due from the kill to that
+/// first label, plus the `buffer` the killed process held, plus one at each end.
+fn outage(labels: &[LabelFrame], stage: Stage, kill: &Kill) -> (u64, u64) {
+    let at = |l: &LabelFrame| l.stamps.published_ns[stage as usize];
+    let before = labels.iter().rev().find(|l| at(l) < kill.at_ns);
+    let after = labels
+        .iter()
+        .find(|l| at(l) > kill.at_ns)
+        .expect("a label after the restart");
+    let next = before.map_or(0, |l| l.header.seq + 1);
+    let missing = after.header.seq - next;
+    let due = ((at(after) - kill.at_ns) as f64 / PERIOD_NS).ceil() as u64;
+    (missing, due + 2)
+}
+
+/// Every outage lost only what it must: at most the frames due while the service was down and
+/// what its buffer held.
+fn check_outages(labels: &[LabelFrame], stage: Stage, buffer: usize, kills: &[Kill]) {
+    for (k, kill) in kills.iter().enumerate() {
+        let (missing, due) = outage(labels, stage, kill);
+        assert!(
+            missing <= due + buffer as u64,
+            "kill {k}: {missing} frames missing, yet only {due} were due while it was down \
+             and its buffer holds {buffer}"
+        );
+    }
 }
 
 /// The stage kills: each stage once, the source and the classifier twice. The frames the
-/// recording misses are the frames the report counts lost, and the restart log sums to them.
-fn check_stage_kill(service: &str, times: usize, wake: &[&str]) {
-    let (r, recorded, pid) = kill_mid_run(service, times, wake);
+/// recording misses are the frames the report counts lost, the restart log sums to them, and
+/// each outage lost only what it explains.
+fn check_stage_kill(service: &str, stage: Stage, times: usize, wake: &[&str]) {
+    let (r, labels, kills, pid) = kill_mid_run(service, times, wake);
+    let recorded: BTreeSet<u64> = labels.iter().map(|l| l.header.seq).collect();
     check_accounting(&r, pid);
     assert_eq!(u(&r, "frames_published"), 600, "{r:#}");
     assert_eq!(r["restarts_by_service"][service], times as u64, "{r:#}");
@@ -113,7 +179,9 @@ fn check_stage_kill(service: &str, times: usize, wake: &[&str]) {
         logged, lost,
         "the restart log accounts for every frame lost: {r:#}"
     );
-    assert!(lost > 0 && lost < 60 * times as u64, "{r:#}");
+    // A restart waits at least its backoff (20 ms), longer than a frame.
+    assert!(lost > 0, "{r:#}");
+    check_outages(&labels, stage, REALTIME_BUFFER, &kills);
     let missing = 600 - recorded.len() as u64;
     table_row(
         wake,
@@ -137,23 +205,24 @@ fn check_stage_kill(service: &str, times: usize, wake: &[&str]) {
 }
 
 fn the_source_killed_twice_resumes_on_its_clock(wake: &[&str]) {
-    check_stage_kill("vision-sim", 2, wake);
+    check_stage_kill("vision-sim", Stage::Source, 2, wake);
 }
 
 fn a_killed_tracker_loses_only_its_outage(wake: &[&str]) {
-    check_stage_kill("ekf-tracker", 1, wake);
+    check_stage_kill("ekf-tracker", Stage::Tracker, 1, wake);
 }
 
 fn a_killed_feature_server_loses_only_its_outage(wake: &[&str]) {
-    check_stage_kill("feature-server", 1, wake);
+    check_stage_kill("feature-server", Stage::Features, 1, wake);
 }
 
 fn the_classifier_killed_twice_resumes_its_statistics(wake: &[&str]) {
-    check_stage_kill("crf-classifier", 2, wake);
+    check_stage_kill("crf-classifier", Stage::Classifier, 2, wake);
 }
 
 fn a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote(wake: &[&str]) {
-    let (r, recorded, pid) = kill_mid_run("recorder", 1, wake);
+    let (r, labels, kills, pid) = kill_mid_run("recorder", 1, wake);
+    let recorded: BTreeSet<u64> = labels.iter().map(|l| l.header.seq).collect();
     check_accounting(&r, pid);
     assert_eq!(
         u(&r, "frames_lost"),
@@ -175,12 +244,14 @@ fn a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote(wake: &[&str]
         log[0]["frames_lost"]
     );
     assert_eq!(log[0]["frames_lost"].as_u64(), Some(missing), "{r:#}");
-    assert!(missing > 0 && missing < 60, "{r:#}");
+    assert!(missing > 0, "{r:#}");
+    // The labels it missed are those the classifier published while it was down.
+    check_outages(&labels, Stage::Classifier, RECORDER_BUFFER, &kills);
     // Before the crash and after the restart, everything is there: one gap, no truncation.
     let first_gap = (0..600).find(|s| !recorded.contains(s)).unwrap();
     assert!(
-        first_gap > 100,
-        "what was recorded before the crash was kept"
+        first_gap as usize >= LABELS_BETWEEN_FAULTS,
+        "what was recorded before the crash was kept: the first gap is at {first_gap}"
     );
     assert!((first_gap + missing..600).all(|s| recorded.contains(&s)));
 }
@@ -190,26 +261,28 @@ fn a_killed_replay_resumes_on_its_clock(wake: &[&str]) {
     let d = dir.path();
     vision_recording(d, "rec.mcap", 91, 10);
     let source = format!("replay:{}", d.join("rec.mcap").display());
-    let labels = d.join("labels.mcap").display().to_string();
+    let rec = d.join("labels.mcap");
+    let labels_arg = rec.display().to_string();
     let run = Run::start_with(
         wake,
-        &["--source", &source, "--record", &labels],
+        &["--source", &source, "--record", &labels_arg],
         &["replay"],
     );
-    std::thread::sleep(Duration::from_millis(3_000));
-    run.kill_and_await_restart("replay");
+    await_labels(&rec, LABELS_BETWEEN_FAULTS);
+    let kills = [kill(&run, "replay")];
     let pid = run.pid;
     let (r, _) = run.finish();
     check_accounting(&r, pid);
     assert_eq!(u(&r, "frames_published"), 600, "{r:#}");
     let lost = u(&r, "frames_lost");
-    assert!(lost > 0 && lost < 60, "{r:#}");
+    assert!(lost > 0, "{r:#}");
     let log = restarts_of(&r, "replay");
     assert_eq!(log.len(), 1);
     assert_eq!(log[0]["frames_lost"].as_u64(), Some(lost));
-    let recorded = recorded_seqs(&d.join("labels.mcap"));
-    table_row(wake, "kill -9 replay", 600 - recorded.len() as u64, &r, pid);
-    assert_eq!(600 - recorded.len() as u64, lost);
+    let labels = recorded_labels(&rec);
+    check_outages(&labels, Stage::Source, REALTIME_BUFFER, &kills);
+    table_row(wake, "kill -9 replay", 600 - labels.len() as u64, &r, pid);
+    assert_eq!(600 - labels.len() as u64, lost);
 }
 
 fn a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact(wake: &[&str]) {
@@ -221,27 +294,37 @@ fn a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact(wake
         &["--seconds", "8", "--record", &rec_arg],
         &["vision-sim", "feature-server"],
     );
-    std::thread::sleep(Duration::from_millis(2_000));
+    // Frames flow through the whole chain before the stall.
+    await_labels(&rec, 60);
+    let stopped = Instant::now();
     let pid = run.signal("feature-server", libc::SIGSTOP);
     std::thread::sleep(Duration::from_millis(2_000));
     // SAFETY: kill(2) of the process stopped above.
     unsafe { libc::kill(pid as i32, libc::SIGCONT) };
+    let stall = stopped.elapsed();
     let run_pid = run.pid;
     let (r, _) = run.finish();
     check_accounting(&r, run_pid);
     assert_eq!(u(&r, "restarts"), 0, "a stall is not a crash: {r:#}");
     let lost = u(&r, "frames_lost");
-    // 120 frames came during the stall; the feature server's buffer kept the newest 16.
-    assert!((80..=120).contains(&lost), "{r:#}");
-    let recorded = recorded_seqs(&rec);
+    // The frames due during the stall: at least its 2 s, at most what the test measured around
+    // the two signals. The feature server's buffer kept the newest 16 of them.
+    let due = |t: Duration| (t.as_nanos() as f64 / PERIOD_NS) as u64;
+    let (least, most) = (due(Duration::from_secs(2)), due(stall));
+    let kept = REALTIME_BUFFER as u64;
+    assert!(
+        (least - kept - 4..=most + 2).contains(&lost),
+        "a {stall:?} stall: {least}..{most} frames due, {kept} buffered, {lost} lost: {r:#}"
+    );
+    let recorded = recorded_labels(&rec).len() as u64;
     table_row(
         wake,
         "SIGSTOP feature-server 2 s",
-        480 - recorded.len() as u64,
+        480 - recorded,
         &r,
         run_pid,
     );
-    assert_eq!(480 - recorded.len() as u64, lost, "{r:#}");
+    assert_eq!(480 - recorded, lost, "{r:#}");
     assert!(
         u(&r, "deadline_misses") > 0,
         "the buffered frames were late: {r:#}"
@@ -249,8 +332,16 @@ fn a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact(wake
 }
 
 fn malformed_frames_on_the_bus_are_dropped_and_counted(wake: &[&str]) {
-    let run = Run::start_with(wake, &["--seconds", "6"], &["vision-sim", "feature-server"]);
-    std::thread::sleep(Duration::from_millis(1_500));
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("labels.mcap");
+    let rec_arg = rec.display().to_string();
+    let run = Run::start_with(
+        wake,
+        &["--seconds", "6", "--record", &rec_arg],
+        &["vision-sim", "feature-server"],
+    );
+    // The feature server takes frames: a misbehaving publisher reaches it.
+    await_labels(&rec, 1);
     let (prefix, root) = run.bus();
     let misbehave = |kind: &str| {
         let out = std::process::Command::new(bin("seeker-misbehave"))
@@ -289,18 +380,18 @@ fn a_killed_supervisors_files_are_removed_by_the_next_run(wake: &[&str]) {
         .collect();
     let dead = run.kill_supervisor();
     // Its services end with it (they are told by SIGTERM when their parent dies).
-    let until = Instant::now() + Duration::from_secs(20);
-    let alive = |p: &u32| {
+    let alive = |p: &&u32| {
         std::fs::read_to_string(format!("/proc/{p}/stat"))
             .is_ok_and(|s| s.split_whitespace().nth(2).is_none_or(|st| st != "Z"))
     };
-    while services.iter().any(alive) {
-        assert!(
-            Instant::now() < until,
-            "the dead supervisor's services lived on"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    await_condition("the dead supervisor's services to end", || {
+        let living: Vec<_> = services.iter().filter(alive).collect();
+        if living.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("still alive: {living:?}"))
+        }
+    });
     assert!(
         !run_files(dead).is_empty(),
         "a killed supervisor cleans nothing"
@@ -325,7 +416,7 @@ fn a_killed_supervisors_files_are_removed_by_the_next_run(wake: &[&str]) {
     assert_eq!(run_files(next_pid), Vec::<std::path::PathBuf>::new());
 }
 
-/// Every case, once per wake strategy.
+/// The cases where the wake strategy changes what happens, once per strategy.
 macro_rules! under_each_wake {
     ($($case:ident),* $(,)?) => {
         mod block {
@@ -342,12 +433,23 @@ macro_rules! under_each_wake {
 
 under_each_wake!(
     the_source_killed_twice_resumes_on_its_clock,
-    a_killed_tracker_loses_only_its_outage,
     a_killed_feature_server_loses_only_its_outage,
-    the_classifier_killed_twice_resumes_its_statistics,
-    a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote,
-    a_killed_replay_resumes_on_its_clock,
     a_stalled_stage_loses_what_its_buffer_cannot_hold_and_the_count_is_exact,
-    malformed_frames_on_the_bus_are_dropped_and_counted,
-    a_killed_supervisors_files_are_removed_by_the_next_run,
 );
+
+/// The rest, under the default wake strategy as a user runs it.
+mod default_wake {
+    macro_rules! default_wake {
+        ($($case:ident),* $(,)?) => {
+            $(#[test] fn $case() { super::$case(&[]) })*
+        };
+    }
+    default_wake!(
+        a_killed_tracker_loses_only_its_outage,
+        the_classifier_killed_twice_resumes_its_statistics,
+        a_killed_recorder_loses_only_its_outage_and_keeps_what_it_wrote,
+        a_killed_replay_resumes_on_its_clock,
+        malformed_frames_on_the_bus_are_dropped_and_counted,
+        a_killed_supervisors_files_are_removed_by_the_next_run,
+    );
+}

@@ -6,11 +6,11 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use seeker_frames::LabelFrame;
-use seeker_record::Recording;
-use seeker_system::{bin, count as u, failed, ok, recorded_labels, run_files, workspace};
+use seeker_system::{
+    await_labels, bin, count as u, failed, ok, recorded_labels, run_files, workspace,
+};
 
 fn ip(args: &[&str]) {
     let out = Command::new("ip")
@@ -130,24 +130,6 @@ fn assert_counted_end_to_end(a: &serde_json::Value, b: &serde_json::Value, label
         "{b:#}"
     );
     assert_eq!(*labelled.last().unwrap(), u(a, "frames_published") - 1);
-}
-
-/// Frames labelled so far by a run still recording (0 before its first label is written).
-fn labelled_so_far(path: &Path) -> usize {
-    // Not `recorded_labels`: before the first label the recording has no channel yet.
-    Recording::recover(path)
-        .ok()
-        .and_then(|(rec, _)| rec.frames::<LabelFrame>().ok())
-        .map_or(0, |labels| labels.len())
-}
-
-/// Waits until host B has labelled `n` frames.
-fn await_labels(path: &Path, n: usize) {
-    let until = Instant::now() + Duration::from_secs(30);
-    while labelled_so_far(path) < n {
-        assert!(Instant::now() < until, "fewer than {n} frames crossed");
-        std::thread::sleep(Duration::from_millis(100));
-    }
 }
 
 /// The committed config, its `[hosts]` placement (vision-pc: source and tracker; recognizer:

@@ -6,7 +6,7 @@
 use std::os::unix::process::CommandExt;
 use std::process::{Command, Stdio};
 
-use seeker_system::{Run, bin, workspace};
+use seeker_system::{Run, await_labels, bin, workspace};
 
 const CAP_SYS_NICE: libc::c_ulong = 23;
 
@@ -114,8 +114,14 @@ fn scheduling_of(pid: u32) -> (i32, i32) {
 /// scheduler with the reason where not.
 #[test]
 fn each_service_runs_at_its_planned_priority_or_says_why_not() {
-    let run = Run::start(&["--seconds", "4"], &CHAIN);
-    std::thread::sleep(std::time::Duration::from_millis(1_500));
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("labels.mcap");
+    let run = Run::start(
+        &["--seconds", "4", "--record", rec.to_str().unwrap()],
+        &CHAIN,
+    );
+    // A label came out: every service of the chain has set its scheduling and taken a frame.
+    await_labels(&rec, 1);
     let seen: Vec<(i32, i32)> = CHAIN
         .iter()
         .map(|s| scheduling_of(run.pid_of(s).expect("running")))

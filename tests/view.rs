@@ -9,12 +9,12 @@ use std::collections::BTreeMap;
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
 
 use seeker_frames::{LabelFrame, TrackFrame};
 use seeker_record::Recording;
 use seeker_system::{
-    Run, bin, count as u, dataset, ok, recorded_labels, run_files, seeker, workspace,
+    Run, await_condition, await_labels, bin, count as u, dataset, labelled_so_far, ok,
+    recorded_labels, run_files, seeker, workspace,
 };
 
 const CHROMIUM: &str = "/usr/bin/chromium";
@@ -65,11 +65,11 @@ fn shots(test: &str) -> PathBuf {
 
 /// Waits until something answers HTTP on `port` (the page is served).
 fn await_listening(port: u16, what: &str) {
-    let until = Instant::now() + Duration::from_secs(30);
-    while TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(Instant::now() < until, "{what} never listened on {port}");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    await_condition(&format!("{what} to listen on {port}"), || {
+        TcpStream::connect(("127.0.0.1", port))
+            .map(drop)
+            .map_err(|e| e.to_string())
+    });
 }
 
 /// A plain HTTP GET of `path`: the whole response, headers and body.
@@ -132,16 +132,29 @@ fn viewed(seconds: u32, source: Option<&str>) -> Viewed {
     }
 }
 
+/// What a browser script saw, asserting it got what it waited for (it says if it ran out of
+/// patience).
+fn saw_all(seen: &serde_json::Value) {
+    assert_eq!(seen["errors"], serde_json::json!([]), "{seen:#}");
+    assert!(
+        seen["timedOut"].is_null(),
+        "waited in vain for {}: {seen:#}",
+        seen["timedOut"]
+    );
+}
+
 #[test]
 fn the_page_shows_the_robots_moving_and_the_seeker_of_that_moment() {
-    let v = viewed(16, None);
-    // The robots start close together; by 5 s the game has spread them.
-    std::thread::sleep(Duration::from_secs(5));
+    // Until Ctrl-C: the page is watched for as long as it takes.
+    let v = viewed(0, None);
     let out = shots("live");
     let url = format!("http://127.0.0.1:{}/", v.http);
-    let page = node("page.mjs", &["live", &url, out.to_str().unwrap(), "3"]);
-    let (report, stderr) = v.run.finish();
-    assert_eq!(page["errors"], serde_json::json!([]), "{page:#}");
+    let page = node(
+        "page.mjs",
+        &["live", &url, out.to_str().unwrap(), "20", "10"],
+    );
+    let (report, stderr) = v.run.interrupt();
+    saw_all(&page);
     for shot in ["view-1.png", "view-2.png"] {
         let bytes = std::fs::read(out.join(shot)).expect("screenshot saved");
         assert!(bytes.starts_with(b"\x89PNG"), "{shot} is not a PNG");
@@ -169,9 +182,9 @@ fn the_page_shows_the_robots_moving_and_the_seeker_of_that_moment() {
         distinct.insert(seq);
     }
     assert!(distinct.len() >= 10, "the page kept up: {distinct:?}");
-    // It redrew at 30 fps or more.
+    // It redraws and counts its redraws (how fast is benches/viewer.sh's figure).
     let fps: f64 = second["fps"].as_str().unwrap().parse().unwrap();
-    assert!(fps >= 30.0, "{fps} fps");
+    assert!(fps > 0.0, "{fps} fps");
     // Watching cost the pipeline nothing.
     assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
     assert_eq!(u(&report, "frames_lost"), 0, "{report:#}");
@@ -186,14 +199,16 @@ fn the_page_shows_the_robots_moving_and_the_seeker_of_that_moment() {
 fn a_foxglove_client_sees_the_channels_and_every_message_fits_its_schema() {
     // A replay: --view works with --source replay:FILE too.
     let dir = tempfile::tempdir().unwrap();
-    let recording = seeker_system::vision_recording(dir.path(), "replayed.mcap", 5, 12);
+    // Longer than the client needs on any machine: it is stopped once the client has seen
+    // enough.
+    let recording = seeker_system::vision_recording(dir.path(), "replayed.mcap", 5, 60);
     let source = format!("replay:{}", recording.display());
     let v = viewed(0, Some(&source));
     let url = format!("ws://127.0.0.1:{}", v.ws);
-    let seen = node("protocol.mjs", &[&url, "3"]);
-    let (report, stderr) = v.run.finish();
+    let seen = node("protocol.mjs", &[&url, "scenes", "60"]);
+    let (report, stderr) = v.run.interrupt();
     assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
-    assert_eq!(seen["errors"], serde_json::json!([]), "{seen:#}");
+    saw_all(&seen);
     assert_eq!(seen["serverInfo"]["name"], "seeker viewer", "{seen:#}");
     let channels = seen["channels"].as_array().unwrap();
     let topics: Vec<&str> = channels
@@ -221,7 +236,7 @@ fn a_foxglove_client_sees_the_channels_and_every_message_fits_its_schema() {
     let scene = &channels[1];
     assert_eq!(scene["schemaName"], "foxglove.SceneUpdate");
     assert_eq!(scene["checkedAgainstSdk"], true);
-    assert!(u(scene, "received") >= 60, "3 s at 60 Hz: {scene:#}");
+    assert!(u(scene, "received") >= 60, "{scene:#}");
     assert_eq!(
         scene["sample"]["entities"].as_array().unwrap().len(),
         3,
@@ -232,7 +247,7 @@ fn a_foxglove_client_sees_the_channels_and_every_message_fits_its_schema() {
 #[test]
 fn killing_the_viewer_loses_no_pipeline_frame_and_it_comes_back() {
     let v = viewed(10, None);
-    std::thread::sleep(Duration::from_secs(3));
+    await_labels(&v.record, 60);
     v.run.kill_and_await_restart("viewer");
     // The restarted viewer serves again on the same ports.
     await_listening(v.http, "the restarted viewer's page");
@@ -265,12 +280,15 @@ fn killing_the_viewer_loses_no_pipeline_frame_and_it_comes_back() {
 
 #[test]
 fn a_stalled_viewer_drops_frames_for_itself_and_counts_each_one() {
-    let v = viewed(8, None);
-    std::thread::sleep(Duration::from_secs(2));
+    let v = viewed(0, None);
+    await_labels(&v.record, 60);
+    // Stopped for 3 s of game (180 frames): many more than its buffer holds.
+    const STALLED_FRAMES: usize = 180;
+    let before = labelled_so_far(&v.record);
     v.run.signal("viewer", libc::SIGSTOP);
-    std::thread::sleep(Duration::from_millis(1500));
+    await_labels(&v.record, before + STALLED_FRAMES);
     v.run.signal("viewer", libc::SIGCONT);
-    let (report, stderr) = v.run.finish();
+    let (report, stderr) = v.run.interrupt();
     assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
     // The pipeline did not wait for it.
     assert_eq!(u(&report, "frames_lost"), 0, "{report:#}");
@@ -285,8 +303,10 @@ fn a_stalled_viewer_drops_frames_for_itself_and_counts_each_one() {
         u(&report, "frames_published"),
         "{report:#}"
     );
-    // 1.5 s is 90 frames; its buffer holds 16.
-    assert!(u(view, "frames_missed") >= 60, "{report:#}");
+    // Of the frames published while it was stopped, its buffer held 16. The recording may
+    // have been behind the classifier by up to the recorder's buffer when the viewer stopped.
+    let least = STALLED_FRAMES - seeker_bus::RECORDER_BUFFER - seeker_bus::REALTIME_BUFFER;
+    assert!(u(view, "frames_missed") >= least as u64, "{report:#}");
 }
 
 /// `seeker view FILE` on its own ports, killed when dropped.
@@ -320,13 +340,12 @@ fn seeker_view_plays_pauses_and_seeks_a_recording() {
     let out = shots("playback");
     let url = format!("http://127.0.0.1:{http}/");
     let page = node("page.mjs", &["playback", &url, out.to_str().unwrap()]);
-    assert_eq!(page["errors"], serde_json::json!([]), "{page:#}");
+    saw_all(&page);
     let seq = |v: &serde_json::Value| v["seq"].as_str().unwrap().parse::<u64>().unwrap();
     let paused = page["paused"].as_array().unwrap();
     assert_eq!(paused[0]["playing"], "false", "{page:#}");
-    assert_eq!(
-        seq(&paused[0]),
-        seq(&paused[1]),
+    assert!(
+        paused.iter().all(|p| seq(p) == seq(&paused[0])),
         "paused, yet it moved: {page:#}"
     );
     // The dataset starts at frame 0, 60 frames a second.

@@ -1,19 +1,24 @@
 // A Foxglove WebSocket client (the protocol's own, @foxglove/ws-protocol) against the viewer:
 // connects, reads the server's info and advertised channels, subscribes to every channel, and
 // checks each message it receives against its channel's advertised JSON schema (and, for
-// foxglove.* schemas, against @foxglove/schemas' own). Prints a summary as JSON.
-//   node protocol.mjs ws://HOST:PORT SECONDS
+// foxglove.* schemas, against @foxglove/schemas' own). Prints a summary as JSON:
+//   node protocol.mjs ws://HOST:PORT scenes N
+//     once every channel has had a message and /scene N of them (the tests); past 60 s, what
+//     it has with `"timedOut"` set (a slow machine only takes longer)
+//   node protocol.mjs ws://HOST:PORT seconds S
+//     after S seconds subscribed (a client watching; benches/viewer.sh)
 import wsProtocol from "@foxglove/ws-protocol";
 import WebSocket from "ws";
 import Ajv from "ajv";
 import foxgloveSchemas from "@foxglove/schemas/jsonschema.js";
 
-const [url, secondsText] = process.argv.slice(2);
-if (!url) {
-  console.error("usage: node protocol.mjs ws://HOST:PORT [SECONDS]");
+const [url, until, countText] = process.argv.slice(2);
+const count = Number(countText);
+if (!url || !["scenes", "seconds"].includes(until) || !(count > 0)) {
+  console.error("usage: node protocol.mjs ws://HOST:PORT scenes N | seconds S");
   process.exit(2);
 }
-const seconds = Number(secondsText || "3");
+const PATIENCE_MS = 60000;
 const { FoxgloveClient } = wsProtocol;
 const ajv = new Ajv({ strict: false, allErrors: true });
 const client = new FoxgloveClient({
@@ -66,8 +71,26 @@ client.on("message", ({ subscriptionId, data }) => {
   }
   s.entry.sample ??= msg;
 });
-setTimeout(() => {
+const report = () => {
   client.close();
   console.log(JSON.stringify(result));
   process.exit(0);
-}, seconds * 1000);
+};
+const enough = () => {
+  const scene = result.channels.find((c) => c.topic === "/scene");
+  return result.channels.length > 0 && result.channels.every((c) => c.received >= 1)
+    && scene !== undefined && scene.received >= count;
+};
+if (until === "seconds") {
+  setTimeout(report, count * 1000);
+} else {
+  const started = Date.now();
+  setInterval(() => {
+    if (enough()) {
+      report();
+    } else if (Date.now() - started > PATIENCE_MS) {
+      result.timedOut = `a message on every channel and ${count} on /scene`;
+      report();
+    }
+  }, 50);
+}

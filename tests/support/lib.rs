@@ -6,6 +6,7 @@ pub mod fuzz;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 /// The workspace root.
 pub fn workspace() -> PathBuf {
@@ -23,7 +24,10 @@ fn profile_dir() -> PathBuf {
         .to_owned()
 }
 
-/// Builds every binary of the workspace once per test process, in the tests' profile.
+/// Builds every binary of the workspace once per test process, in the tests' profile. With the
+/// examples: building a target that needs dev-dependencies resolves features as `cargo test`
+/// does, so the dependencies it built serve the binaries too (without it, a clean clone's first
+/// test rebuilt a third of them with other features).
 fn ensure_built() {
     static BUILT: OnceLock<()> = OnceLock::new();
     BUILT.get_or_init(|| {
@@ -40,7 +44,14 @@ fn ensure_built() {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
         let status = Command::new(cargo)
             .current_dir(workspace())
-            .args(["build", "--workspace", "--bins", "--profile", &profile])
+            .args([
+                "build",
+                "--workspace",
+                "--bins",
+                "--examples",
+                "--profile",
+                &profile,
+            ])
             .status()
             .expect("cargo runs");
         assert!(status.success(), "building the binaries failed");
@@ -59,6 +70,45 @@ pub fn bin(name: &str) -> PathBuf {
 pub fn recorded_labels(path: &Path) -> Vec<seeker_frames::LabelFrame> {
     let (rec, _) = seeker_record::Recording::recover(path).expect("the recording reads back");
     rec.frames().expect("labels")
+}
+
+/// How long a test waits for something that takes a second on a quiet machine. Tests wait for
+/// conditions, never for a fixed time: a slow or loaded machine only makes them take longer.
+pub const PATIENCE: Duration = Duration::from_secs(60);
+
+/// Polls `probe` until it gives `Ok`, and returns that. Past [`PATIENCE`] it panics, naming
+/// `what` it waited for and the last thing `probe` saw.
+pub fn await_condition<T>(what: &str, mut probe: impl FnMut() -> Result<T, String>) -> T {
+    let until = Instant::now() + PATIENCE;
+    loop {
+        match probe() {
+            Ok(v) => return v,
+            Err(seen) if Instant::now() >= until => {
+                panic!("waited {PATIENCE:?} for {what}; last saw: {seen}")
+            }
+            Err(_) => std::thread::sleep(Duration::from_millis(20)),
+        }
+    }
+}
+
+/// Labels a run still recording has written so far (0 before its first label).
+pub fn labelled_so_far(path: &Path) -> usize {
+    // Not `recorded_labels`: before the first label the recording has no channel yet.
+    seeker_record::Recording::recover(path)
+        .ok()
+        .and_then(|(rec, _)| rec.frames::<seeker_frames::LabelFrame>().ok())
+        .map_or(0, |labels| labels.len())
+}
+
+/// Waits until the recording at `path` holds at least `n` labels; returns how many it holds.
+pub fn await_labels(path: &Path, n: usize) -> usize {
+    await_condition(
+        &format!("{n} labels in {}", path.display()),
+        || match labelled_so_far(path) {
+            k if k >= n => Ok(k),
+            k => Err(format!("{k} labels")),
+        },
+    )
 }
 
 /// A count in a JSON report, which must be there.
@@ -253,14 +303,17 @@ impl Run {
             pid: child.id(),
             child,
         };
-        let until = std::time::Instant::now() + std::time::Duration::from_secs(60);
-        while !wait_for.iter().all(|n| run.pid_of(n).is_some()) {
-            assert!(
-                std::time::Instant::now() < until,
-                "the pipeline never started {wait_for:?}"
-            );
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
+        await_condition(&format!("the pipeline to start {wait_for:?}"), || {
+            let missing: Vec<&&str> = wait_for
+                .iter()
+                .filter(|n| run.pid_of(n).is_none())
+                .collect();
+            if missing.is_empty() {
+                Ok(())
+            } else {
+                Err(format!("not running: {missing:?}"))
+            }
+        });
         run
     }
 
@@ -286,14 +339,12 @@ impl Run {
     /// Kills the service with SIGKILL and waits until its restart is running.
     pub fn kill_and_await_restart(&self, service: &str) {
         let old = self.signal(service, libc::SIGKILL);
-        let until = std::time::Instant::now() + std::time::Duration::from_secs(20);
-        while self.pid_of(service).is_none_or(|p| p == old) {
-            assert!(
-                std::time::Instant::now() < until,
-                "{service} was not restarted"
-            );
-            std::thread::sleep(std::time::Duration::from_millis(10));
-        }
+        await_condition(&format!("{service}'s restart"), || {
+            match self.pid_of(service) {
+                Some(p) if p != old => Ok(()),
+                seen => Err(format!("{service} pid {seen:?}, killed {old}")),
+            }
+        });
     }
 
     /// The bus of the run, as a service would be given it (prefix and root).
@@ -325,6 +376,13 @@ impl Run {
         let report = serde_json::from_str(&stdout)
             .unwrap_or_else(|e| panic!("no JSON report ({e}):\n{stdout}\n{stderr}"));
         (report, stderr)
+    }
+
+    /// Ends a run with no length of its own as Ctrl-C does (SIGINT), then [`Run::finish`].
+    pub fn interrupt(self) -> (serde_json::Value, String) {
+        // SAFETY: kill(2) of the supervisor this run started.
+        unsafe { libc::kill(self.pid as i32, libc::SIGINT) };
+        self.finish()
     }
 
     pub fn kill_supervisor(mut self) -> u32 {

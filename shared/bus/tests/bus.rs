@@ -6,6 +6,10 @@ use bytemuck::Zeroable;
 use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd, cleanup_run, leftover_files};
 use seeker_frames::{Header, TrackFrame};
 
+/// How long a test waits for a reader, a writer or a frame that comes within milliseconds on a
+/// quiet machine: a loaded one only takes longer.
+const PATIENCE: Duration = Duration::from_secs(60);
+
 fn args(tag: &str, delivery: Delivery) -> BusArgs {
     let unique = format!("sktest_{tag}_{}_", std::process::id());
     BusArgs {
@@ -31,7 +35,7 @@ fn frames_arrive_in_order_and_the_run_cleans_up_after_itself() {
             let rx = Bus::open(&a, "rx").unwrap();
             let sub = rx.subscriber::<TrackFrame>().unwrap();
             let publisher = tx.publisher::<TrackFrame>().unwrap();
-            assert!(publisher.wait_for_subscribers(1, Duration::from_secs(2)));
+            assert!(publisher.wait_for_subscribers(1, PATIENCE));
             for seq in 0..10 {
                 assert_eq!(publisher.send(&frame(seq)).unwrap(), 1);
             }
@@ -160,7 +164,7 @@ fn frames_still_buffered_vanish_with_their_publisher_unless_it_lingers() {
             .unwrap();
             n
         });
-        assert!(publisher.wait_for_subscribers(1, Duration::from_secs(5)));
+        assert!(publisher.wait_for_subscribers(1, PATIENCE));
         for seq in 0..100 {
             let mut f = frame(seq);
             if seq == 99 {
@@ -168,7 +172,7 @@ fn frames_still_buffered_vanish_with_their_publisher_unless_it_lingers() {
             }
             publisher.send(&f).unwrap();
         }
-        assert!(publisher.linger(Duration::from_secs(5)));
+        assert!(publisher.linger(PATIENCE));
         drop(publisher);
         assert_eq!(reader.join().unwrap(), 100);
     }
@@ -189,7 +193,7 @@ fn lossless_delivery_never_drops_a_frame_at_full_speed() {
             sub.run(
                 Patience {
                     warn_after: Duration::from_millis(500),
-                    give_up_after: Some(Duration::from_secs(5)),
+                    give_up_after: Some(PATIENCE),
                 },
                 |f, _| {
                     assert_eq!(f.header.seq, next, "a frame went missing");
@@ -204,7 +208,7 @@ fn lossless_delivery_never_drops_a_frame_at_full_speed() {
             .unwrap();
             next
         });
-        assert!(publisher.wait_for_subscribers(1, Duration::from_secs(5)));
+        assert!(publisher.wait_for_subscribers(1, PATIENCE));
         let n = 20_000;
         for seq in 0..n {
             let mut f = frame(seq);
@@ -213,7 +217,7 @@ fn lossless_delivery_never_drops_a_frame_at_full_speed() {
             }
             publisher.send(&f).unwrap();
         }
-        assert!(publisher.linger(Duration::from_secs(10)));
+        assert!(publisher.linger(PATIENCE));
         assert_eq!(reader.join().unwrap(), n);
     }
     cleanup_run(&a).unwrap();
@@ -235,7 +239,7 @@ fn a_lossless_chain_of_stages_carries_every_frame() {
                 .run(
                     Patience {
                         warn_after: Duration::from_millis(500),
-                        give_up_after: Some(Duration::from_secs(5)),
+                        give_up_after: Some(PATIENCE),
                     },
                     |f, _| {
                         let mut t = frame(f.header.seq);
@@ -250,7 +254,7 @@ fn a_lossless_chain_of_stages_carries_every_frame() {
                     },
                 )
                 .unwrap();
-            output.linger(Duration::from_secs(5));
+            output.linger(PATIENCE);
             k
         });
         let end_args = a.clone();
@@ -261,7 +265,7 @@ fn a_lossless_chain_of_stages_carries_every_frame() {
             let r = input.run(
                 Patience {
                     warn_after: Duration::from_millis(500),
-                    give_up_after: Some(Duration::from_secs(5)),
+                    give_up_after: Some(PATIENCE),
                 },
                 |f, _| {
                     assert_eq!(f.header.seq, k);
@@ -277,7 +281,7 @@ fn a_lossless_chain_of_stages_carries_every_frame() {
         });
         let bus = Bus::open(&a, "source").unwrap();
         let out = bus.publisher::<VisionFrame>().unwrap();
-        assert!(out.wait_for_subscribers(1, Duration::from_secs(5)));
+        assert!(out.wait_for_subscribers(1, PATIENCE));
         std::thread::sleep(Duration::from_millis(200));
         for seq in 0..n {
             let mut f: VisionFrame = bytemuck::Zeroable::zeroed();
@@ -287,7 +291,7 @@ fn a_lossless_chain_of_stages_carries_every_frame() {
             }
             out.send(&f).unwrap();
         }
-        out.linger(Duration::from_secs(10));
+        out.linger(PATIENCE);
         assert_eq!(middle.join().unwrap(), n);
         let (k, r) = end.join().unwrap();
         assert_eq!((k, r.unwrap()), (n, RunEnd::Stopped));

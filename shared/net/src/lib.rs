@@ -440,6 +440,9 @@ mod tests {
     use super::*;
     use seeker_frames::{Header, TrackFrame};
 
+    /// A generous deadline on what takes milliseconds on a quiet machine.
+    const PATIENCE: Duration = Duration::from_secs(60);
+
     fn pair(port: u16) -> (Link, Link) {
         let endpoint = format!("tcp/127.0.0.1:{port}");
         let args = |listen: bool| NetArgs {
@@ -474,7 +477,7 @@ mod tests {
         let (a, b) = pair(17_447);
         let receiver = b.receiver::<TrackFrame>(true).unwrap();
         let sender = a.sender::<TrackFrame>(true).unwrap();
-        assert!(sender.wait_for_receiver(Duration::from_secs(10)).unwrap());
+        assert!(sender.wait_for_receiver(PATIENCE).unwrap());
         let raw = |leaf: &str, bytes: Vec<u8>| {
             a.session.put(a.key("track", leaf), bytes).wait().unwrap();
         };
@@ -487,7 +490,7 @@ mod tests {
         sender.send(&track(2)).unwrap();
         let next = || {
             receiver
-                .recv_timeout(Duration::from_secs(10))
+                .recv_timeout(PATIENCE)
                 .map(|a| a.expect("a frame within 10 s"))
         };
         let e = next().unwrap_err().to_string();
@@ -511,12 +514,9 @@ mod tests {
         let (a, b) = pair(17_448);
         let receiver = b.receiver::<TrackFrame>(true).unwrap();
         let sender = a.sender::<TrackFrame>(false).unwrap();
-        assert!(sender.wait_for_receiver(Duration::from_secs(10)).unwrap());
+        assert!(sender.wait_for_receiver(PATIENCE).unwrap());
         sender.send(&track(0)).unwrap();
-        let e = receiver
-            .recv_timeout(Duration::from_secs(10))
-            .unwrap_err()
-            .to_string();
+        let e = receiver.recv_timeout(PATIENCE).unwrap_err().to_string();
         assert!(
             e.contains("sends live") && e.contains("them lossless") && e.contains("--rate"),
             "{e}"

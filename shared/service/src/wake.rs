@@ -561,10 +561,17 @@ mod tests {
     }
 
     /// The waiter against a real clock: a frame due 2 ms ahead is caught by spinning, and one
-    /// that never comes costs one budget and is then left to the blocking wait.
+    /// that never comes costs one budget and is then left to the blocking wait. (The frame
+    /// "arrives" on the waiter's third look, not at a time, and the catching waiter's budget is
+    /// a minute: a thread preempted on a loaded machine would otherwise find the frame already
+    /// there, or its budget spent.)
     #[test]
     fn the_waiter_spins_for_a_due_frame_and_gives_up_on_a_missing_one() {
-        let mut w = Waiter::new(&latency(Wake::Predictive));
+        let patient = Latency {
+            spin_budget_ns: 60_000_000_000,
+            ..latency(Wake::Predictive)
+        };
+        let mut w = Waiter::new(&patient);
         let now = seeker_frames::monotonic_ns();
         let period = 2_000_000;
         let epoch = now - 20 * period;
@@ -572,20 +579,31 @@ mod tests {
             w.observe(k, epoch + k * period);
         }
         let due = w.predictor().due_at(21).unwrap();
-        let got = w.anticipate(|| {}, || seeker_frames::monotonic_ns() >= due, || false);
-        assert!(got);
+        let looks = std::cell::Cell::new(0);
+        let arrived = || {
+            looks.set(looks.get() + 1);
+            looks.get() >= 3
+        };
+        assert!(w.anticipate(|| {}, arrived, || false));
+        // It slept until the lead before the frame was due, never less.
         let woke = seeker_frames::monotonic_ns();
-        assert!(woke >= due);
+        let lead = patient.lead_ns;
+        assert!(woke >= due - lead, "woke {} ns early", due - lead - woke);
         let s = w.stats();
         assert_eq!((s.windows, s.caught, s.fallbacks), (1, 1, 0));
-        assert!(s.spin_ns > 0 && s.spin_ns < 20_000_000, "{s:?}");
+        assert!(s.spin_ns > 0, "{s:?}");
         // Frame 21 was not taken (observe not called): the window for it is not opened twice.
         assert!(!w.anticipate(|| {}, || false, || false));
-        w.observe(21, due);
+
+        // Frame 22 never comes: one budget spun, then the blocking wait.
+        let mut w = Waiter::new(&latency(Wake::Predictive));
+        for k in 0..=21 {
+            w.observe(k, epoch + k * period);
+        }
         let before = seeker_frames::monotonic_ns();
         assert!(!w.anticipate(|| {}, || false, || false));
         let s = w.stats();
-        assert_eq!((s.windows, s.fallbacks), (2, 1));
+        assert_eq!((s.windows, s.caught, s.fallbacks), (1, 0, 1));
         let spent = seeker_frames::monotonic_ns() - before;
         assert!(spent >= 1_000_000, "spun the budget: {spent} ns");
     }

@@ -201,18 +201,26 @@ mod tests {
         let (h, s) = (hub.clone(), state.clone());
         let field = Field::parse("4000x3500").unwrap();
         let player = std::thread::spawn(move || play(&tape, field, &h, &rx, &s));
+        // Waits for the player to get there (a loaded machine only takes longer).
+        let await_state = |what: &str, done: &dyn Fn(&PlayState) -> bool| {
+            let until = Instant::now() + Duration::from_secs(60);
+            loop {
+                let now = state.lock().unwrap().clone();
+                if done(&now) {
+                    return now;
+                }
+                assert!(Instant::now() < until, "never {what}: {now:?}");
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        };
         tx.send(Control::Pause).unwrap();
         tx.send(Control::Seek(5.0)).unwrap();
-        std::thread::sleep(Duration::from_millis(400));
-        let at = state.lock().unwrap().clone();
-        assert!(!at.playing);
-        assert_eq!(at.frame, 301, "frame 300 (5 s) shown, 301 next");
+        // Frame 300 (5 s) shown, 301 next.
+        await_state("paused at frame 301", &|s| !s.playing && s.frame == 301);
         std::thread::sleep(Duration::from_millis(300));
         assert_eq!(state.lock().unwrap().frame, 301, "paused: no frame moves");
         tx.send(Control::Play).unwrap();
-        std::thread::sleep(Duration::from_millis(500));
-        let later = state.lock().unwrap().clone();
-        assert!(later.playing && later.frame > 301, "{later:?}");
+        await_state("playing on", &|s| s.playing && s.frame > 301);
         drop(tx);
         player.join().unwrap();
     }
