@@ -5,20 +5,21 @@
 //! the sending host's stamps onto its own clock by the offset its pings measure, so every hop
 //! in that host's report is on one clock, and it times the network hop itself.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
 use clap::Parser;
-use serde_json::json;
 
 use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd};
 use seeker_frames::{Frame, NUM_STAGES, Stage, TrackFrame, monotonic_ns};
 use seeker_net::clock::shift;
-use seeker_net::{Link, NetArgs, NetError};
-use seeker_report::Recorder;
+use seeker_net::{Link, NetError};
+use seeker_protocol::lines::NetworkSummary;
+use seeker_protocol::settings::{BridgeSettings, Direction};
+use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_report::ledger::{ForwardLedger, Forwarded};
+use seeker_report::{NetworkHop, Recorder};
 
 #[derive(Parser)]
 #[command(
@@ -27,32 +28,10 @@ use seeker_report::ledger::{ForwardLedger, Forwarded};
     about = "Carry a frame service between hosts over zenoh"
 )]
 struct Args {
-    /// send (this host's bus to the other hosts) or receive (theirs to this host's bus, as
-    /// its source).
-    #[arg(value_enum)]
-    direction: Direction,
     #[command(flatten)]
     bus: BusArgs,
     #[command(flatten)]
-    net: NetArgs,
-    /// The frame service to carry (the pipeline crosses hosts at the tracks).
-    #[arg(long, default_value = "track", value_parser = ["track"])]
-    topic: String,
-    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
-    give_up_s: f64,
-    /// Sending: append every frame handed to the network to this ledger, with its stamps (the
-    /// supervisor counts what its host forwarded from it, and what each crash there cost, a
-    /// killed bridge's frames too).
-    #[arg(long)]
-    ledger: Option<PathBuf>,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum Direction {
-    /// From this host's bus to the other hosts.
-    Send,
-    /// From the other hosts to this host's bus (this host's source).
-    Receive,
+    settings: BridgeSettings,
 }
 
 /// How long a sending bridge waits for the other host's receiver before it gives up.
@@ -62,30 +41,20 @@ const FIRST_PINGS: Duration = Duration::from_millis(200);
 const PINGS: Duration = Duration::from_secs(1);
 
 fn main() -> ExitCode {
-    seeker_service::init_logging("bridge");
-    match run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("bridge: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    seeker_service::main(ServiceKind::BridgeSend.binary(), || run(Args::parse()))
 }
 
 fn run(args: Args) -> Result<()> {
     // The bus first: it asks for this process's real-time priority, and zenoh's threads,
     // started by the link, inherit it (below a spinning stage's they would wait for a CPU).
-    let name = match args.direction {
+    let name = match args.settings.direction {
         Direction::Send => "bridge-send",
         Direction::Receive => "bridge-receive",
     };
     let bus = Bus::open(&args.bus, name)?;
-    let link = Link::open(&args.net)?;
-    let patience = Patience {
-        give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
-        ..Patience::default()
-    };
-    match args.direction {
+    let link = Link::open(&args.settings.net)?;
+    let patience = Patience::giving_up_after(args.settings.upstream.give_up_after());
+    match args.settings.direction {
         Direction::Send => send::<TrackFrame>(&args, &bus, &link, patience),
         Direction::Receive => receive::<TrackFrame>(&args, &bus, &link, patience),
     }
@@ -101,16 +70,17 @@ fn send<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) -> Re
             "no host took {} frames of run {:?} within {RECEIVER_WAIT:?}: is its bridge receiving \
              (--source bridge:track) and reachable at --net-connect?",
             F::TOPIC,
-            args.net.net_run
+            args.settings.net.net_run
         );
     }
     let mut ledger = args
+        .settings
         .ledger
         .as_deref()
         .map(ForwardLedger::resume)
         .transpose()?;
     let input = bus.subscriber::<F>()?;
-    bus.ready(json!({ "direction": "send", "topic": F::TOPIC }));
+    bus.ready(None);
     let (mut sent, mut failed) = (0u64, None);
     let end = input.run(patience, |frame, _| {
         if let Err(e) = sender.send(frame) {
@@ -143,11 +113,11 @@ fn send<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) -> Re
     if let RunEnd::UpstreamSilent(d) = end {
         tracing::warn!("no {} for {d:?}", F::TOPIC);
     }
-    seeker_service::summary(&json!({
-        "frames_sent": sent,
-        "malformed": input.malformed(),
-        "wake": input.wake_stats(),
-    }));
+    say_summary(&Summary::new(
+        sent,
+        input.malformed(),
+        Some(input.wake_stats()),
+    ));
     Ok(())
 }
 
@@ -171,7 +141,7 @@ fn receive<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) ->
     let input = link.receiver::<F>(lossless)?;
     let pinger = link.pinger::<F>()?;
     let output = bus.publisher::<F>()?;
-    bus.ready(json!({ "direction": "receive", "topic": F::TOPIC }));
+    bus.ready(None);
     let mut network = Recorder::default();
     let (mut received, mut refused, mut unclocked) = (0u64, 0u64, 0u64);
     let mut last_seq = None;
@@ -232,16 +202,21 @@ fn receive<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) ->
     // The last frames reach the next stage before this publisher goes.
     output.linger(Duration::from_secs(2));
     let clock = pinger.estimate();
-    seeker_service::summary(&json!({
-        "last_seq": last_seq,
-        "frames_received": received,
-        "refused": refused,
-        "frames_before_the_clock": unclocked,
-        "network_us": network.quantiles_us(),
-        "network_method": "one way: arrival minus the sender's send time moved onto this clock \
-                           by the offset of the shortest of the last 32 ping round trips (NTP)",
-        "round_trip_us": clock.round_trip_ns().map(|ns| ns as f64 / 1e3),
-        "clock_offset_us": clock.offset_ns().map(|ns| ns as f64 / 1e3),
-    }));
+    say_summary(&Summary {
+        last_seq,
+        network: Some(NetworkSummary {
+            hop: NetworkHop {
+                one_way_us: network.quantiles_us(),
+                method: "one way: arrival minus the sender's send time moved onto this clock by \
+                         the offset of the shortest of the last 32 ping round trips (NTP)"
+                    .into(),
+                round_trip_us: clock.round_trip_ns().map(|ns| ns as f64 / 1e3),
+                clock_offset_us: clock.offset_ns().map(|ns| ns as f64 / 1e3),
+            },
+            refused,
+            before_the_clock: unclocked,
+        }),
+        ..Summary::new(received, 0, None)
+    });
     Ok(())
 }

@@ -1,21 +1,23 @@
 //! `crf-classifier`: FeatureFrames in, LabelFrames out, by the causal filter (or a fixed
 //! lag). Keeps the run's latency histograms, deadline misses, lost frames and online error,
-//! and writes them as JSON when it ends. With `--ledger` every label is also appended to a
-//! file as it leaves: a restarted classifier resumes its statistics from it, and the
-//! supervisor reports from it however the run ended.
+//! and writes them as JSON when it ends (`--report`). With `--ledger` every label is also
+//! appended to a file as it leaves: a restarted classifier resumes its statistics from it, and
+//! the supervisor reports from it however the run ended.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::Parser;
 
-use seeker_bus::{Bus, BusArgs, Flow, Patience, RunEnd};
+use seeker_bus::{Bus, BusArgs, Flow, Patience};
 use seeker_crf::file;
-use seeker_frames::{FeatureFrame, LabelFrame};
+use seeker_frames::{FeatureFrame, Frame, LabelFrame};
+use seeker_protocol::settings::ClassifierSettings;
+use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_report::ledger::LedgerWriter;
 use seeker_stages::ClassifierStage;
+
+const KIND: ServiceKind = ServiceKind::Classifier;
 
 #[derive(Parser)]
 #[command(
@@ -26,38 +28,20 @@ use seeker_stages::ClassifierStage;
 struct Args {
     #[command(flatten)]
     bus: BusArgs,
-    #[arg(long)]
-    model: PathBuf,
-    /// filter (causal) or lag:N (each frame labelled N frames later, from N frames more).
-    #[arg(long, default_value = "filter")]
-    decoder: String,
-    /// Where to write the JSON report when the run ends.
-    #[arg(long)]
-    report: Option<PathBuf>,
-    /// Append every label to this ledger, and resume the statistics of the labels already in
-    /// it (a restart).
-    #[arg(long)]
-    ledger: Option<PathBuf>,
-    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
-    give_up_s: f64,
+    #[command(flatten)]
+    settings: ClassifierSettings,
 }
 
 fn main() -> ExitCode {
-    seeker_service::init_logging("crf-classifier");
-    match run(Args::parse()) {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("crf-classifier: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    seeker_service::main(KIND.binary(), || run(Args::parse()))
 }
 
-fn run(args: Args) -> Result<ExitCode> {
-    let lag = seeker_crf::decode::live_lag(&args.decoder).map_err(anyhow::Error::msg)?;
-    let model = file::load(&args.model)?;
+fn run(args: Args) -> Result<()> {
+    let settings = args.settings;
+    let lag = seeker_crf::decode::live_lag(&settings.decoder).map_err(anyhow::Error::msg)?;
+    let model = file::load(&settings.model)?;
     let mut stage = ClassifierStage::new(&model, lag)?;
-    let mut ledger = match &args.ledger {
+    let mut ledger = match &settings.ledger {
         Some(path) => {
             let (writer, earlier) = LedgerWriter::resume(path, |l| stage.resume_after(l))?;
             if earlier > 0 {
@@ -67,16 +51,13 @@ fn run(args: Args) -> Result<ExitCode> {
         }
         None => None,
     };
-    let bus = Bus::open(&args.bus, "crf-classifier")?;
+    let bus = Bus::open(&args.bus, KIND.binary())?;
     let input = bus.subscriber::<FeatureFrame>()?;
     let output = bus.publisher::<LabelFrame>()?;
-    bus.ready(serde_json::json!({}));
+    bus.ready(None);
     let mut failure: Option<anyhow::Error> = None;
     let mut eos = None;
-    let patience = Patience {
-        give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
-        ..Patience::default()
-    };
+    let patience = Patience::giving_up_after(settings.upstream.give_up_after());
     let end = input.run_prepared(
         patience,
         || output.prepare(),
@@ -111,28 +92,25 @@ fn run(args: Args) -> Result<ExitCode> {
             }
         },
     )?;
-    let mut summary = serde_json::to_value(stage.stats.summary())?;
-    summary["end_of_stream_seq"] = serde_json::json!(eos);
-    summary["malformed"] = serde_json::json!(input.malformed());
-    summary["repeated"] = serde_json::json!(stage.repeated);
-    summary["wake"] = serde_json::json!(input.wake_stats());
-    summary["decoder"] = serde_json::json!(args.decoder);
-    if let Some(path) = &args.report {
-        std::fs::write(path, serde_json::to_string_pretty(&summary)?)
+    let stats = stage.stats.summary();
+    if let Some(path) = &settings.report {
+        let mut report = serde_json::to_value(&stats)?;
+        report["end_of_stream_seq"] = serde_json::json!(eos);
+        report["malformed"] = serde_json::json!(input.malformed());
+        report["repeated"] = serde_json::json!(stage.repeated);
+        report["wake"] = serde_json::json!(input.wake_stats());
+        report["decoder"] = serde_json::json!(settings.decoder);
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
-    seeker_service::summary(&summary);
+    say_summary(&Summary::new(
+        stats.frames_classified,
+        input.malformed(),
+        Some(input.wake_stats()),
+    ));
     if let Some(e) = failure {
         return Err(e);
     }
-    if end == RunEnd::Stopped && !output.linger(Duration::from_secs(10)) {
-        tracing::warn!("downstream did not finish within 10 s of the end of stream");
-    }
-    Ok(match end {
-        RunEnd::UpstreamSilent(d) => {
-            eprintln!("crf-classifier: no feature frame for {d:?}: upstream gone");
-            ExitCode::FAILURE
-        }
-        RunEnd::Stopped | RunEnd::Terminated => ExitCode::SUCCESS,
-    })
+    seeker_bus::end_of_stage(FeatureFrame::TOPIC, end, &output)?;
+    Ok(())
 }

@@ -1,17 +1,19 @@
 //! `feature-server`: TrackFrames in, FeatureFrames out. Computes only the observation
 //! functions its model uses, and stamps the nanoseconds they took.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Duration;
 
 use anyhow::Result;
 use clap::Parser;
 
-use seeker_bus::{Bus, BusArgs, Patience, Relayed, RunEnd};
+use seeker_bus::{Bus, BusArgs, Patience};
 use seeker_crf::file;
 use seeker_frames::{FeatureFrame, Stage, TrackFrame};
+use seeker_protocol::ServiceKind;
+use seeker_protocol::settings::FeatureSettings;
 use seeker_stages::FeatureStage;
+
+const KIND: ServiceKind = ServiceKind::Features;
 
 #[derive(Parser)]
 #[command(
@@ -22,60 +24,27 @@ use seeker_stages::FeatureStage;
 struct Args {
     #[command(flatten)]
     bus: BusArgs,
-    /// The model whose observation functions to compute.
-    #[arg(long)]
-    model: PathBuf,
-    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
-    give_up_s: f64,
+    #[command(flatten)]
+    settings: FeatureSettings,
 }
 
 fn main() -> ExitCode {
-    seeker_service::init_logging("feature-server");
-    match run(Args::parse()) {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("feature-server: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    seeker_service::main(KIND.binary(), || run(Args::parse()))
 }
 
-fn run(args: Args) -> Result<ExitCode> {
-    let model = file::load(&args.model)?;
+fn run(args: Args) -> Result<()> {
+    let model = file::load(&args.settings.model)?;
     let mut stage = FeatureStage::for_model(&model);
-    let bus = Bus::open(&args.bus, "feature-server")?;
+    let bus = Bus::open(&args.bus, KIND.binary())?;
     let input = bus.subscriber::<TrackFrame>()?;
     let output = bus.publisher::<FeatureFrame>()?;
-    bus.ready(serde_json::json!({ "observation_functions": stage.plan().len() }));
-    let patience = Patience {
-        give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
-        ..Patience::default()
-    };
-    let Relayed {
-        end,
-        frames,
-        malformed,
-        wake,
-        send_failure,
-    } = input.relay(patience, Stage::Features, &output, |track, out| {
-        stage.process(track, out)
-    })?;
-    seeker_service::summary(&serde_json::json!({
-        "frames": frames,
-        "malformed": malformed,
-        "wake": wake,
-    }));
-    if let Some(e) = send_failure {
-        return Err(e.into());
-    }
-    if end == RunEnd::Stopped && !output.linger(Duration::from_secs(10)) {
-        tracing::warn!("downstream did not finish within 10 s of the end of stream");
-    }
-    Ok(match end {
-        RunEnd::UpstreamSilent(d) => {
-            eprintln!("feature-server: no track frame for {d:?}: upstream gone");
-            ExitCode::FAILURE
-        }
-        RunEnd::Stopped | RunEnd::Terminated => ExitCode::SUCCESS,
-    })
+    tracing::info!("{} observation functions", stage.plan().len());
+    bus.ready(None);
+    let patience = Patience::giving_up_after(args.settings.upstream.give_up_after());
+    input
+        .relay(patience, Stage::Features, &output, |track, out| {
+            stage.process(track, out)
+        })?
+        .finish(&output)?;
+    Ok(())
 }

@@ -4,7 +4,6 @@
 //! recorder loses nothing it wrote; a restarted one (`--segment N`) continues in the next
 //! segment file and never truncates the earlier ones.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -14,24 +13,19 @@ use crossbeam_channel::Sender;
 
 use seeker_bus::{BusArgs, Flow, Patience, RunEnd};
 use seeker_frames::{FeatureFrame, Frame, LabelFrame, TrackFrame, VisionFrame};
+use seeker_protocol::settings::RecorderSettings;
+use seeker_protocol::{Ready, ServiceKind, Summary, say_ready, say_summary};
 use seeker_record::{Metadata, RecordingWriter, segment_path};
+
+const KIND: ServiceKind = ServiceKind::Recorder;
 
 #[derive(Parser)]
 #[command(name = "recorder", version, about = "Record frame services to MCAP")]
 struct Args {
     #[command(flatten)]
     bus: BusArgs,
-    /// Comma-separated: vision, track, features, labels.
-    #[arg(long, default_value = "labels")]
-    topics: String,
-    #[arg(long)]
-    out: PathBuf,
-    /// Write segment N of the recording: `OUT` is segment 0, `OUT` with `.N` before its
-    /// extension is segment N (the supervisor passes it to a restarted recorder).
-    #[arg(long, default_value_t = 0)]
-    segment: u32,
-    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
-    give_up_s: f64,
+    #[command(flatten)]
+    settings: RecorderSettings,
 }
 
 enum Item {
@@ -44,14 +38,7 @@ enum Item {
 }
 
 fn main() -> ExitCode {
-    seeker_service::init_logging("recorder");
-    match run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("recorder: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    seeker_service::main(KIND.binary(), || run(Args::parse()))
 }
 
 /// Follows one topic on its own node and thread.
@@ -62,11 +49,8 @@ fn follow<F: Frame + Send>(
     ready: Sender<Result<(), String>>,
     give_up: Duration,
 ) {
-    let patience = Patience {
-        give_up_after: Some(give_up),
-        ..Patience::default()
-    };
-    let name = format!("recorder-{}", F::TOPIC);
+    let patience = Patience::giving_up_after(give_up);
+    let name = format!("{}-{}", KIND.binary(), F::TOPIC);
     let ready = move |r| {
         let _ = ready.send(r);
     };
@@ -87,7 +71,8 @@ fn follow<F: Frame + Send>(
 }
 
 fn run(args: Args) -> Result<()> {
-    let topics: Vec<&str> = args
+    let settings = args.settings;
+    let topics: Vec<&str> = settings
         .topics
         .split(',')
         .map(str::trim)
@@ -98,20 +83,24 @@ fn run(args: Args) -> Result<()> {
     }
     let metadata: Metadata = [
         ("kind", "recording".to_string()),
-        ("topics", args.topics.clone()),
-        ("segment", args.segment.to_string()),
+        ("topics", settings.topics.clone()),
+        ("segment", settings.segment.to_string()),
     ]
     .into_iter()
     .map(|(k, v)| (k.to_string(), v))
     .collect();
-    let out = segment_path(&args.out, args.segment);
-    if args.segment > 0 && out.exists() {
-        bail!("segment {} exists already: {}", args.segment, out.display());
+    let out = segment_path(&settings.out, settings.segment);
+    if settings.segment > 0 && out.exists() {
+        bail!(
+            "segment {} exists already: {}",
+            settings.segment,
+            out.display()
+        );
     }
     let mut writer = RecordingWriter::create_live(&out, &metadata)?;
     let (tx, rx) = crossbeam_channel::bounded::<Item>(4096);
     let (ready_tx, ready_rx) = crossbeam_channel::unbounded();
-    let give_up = Duration::from_secs_f64(args.give_up_s);
+    let give_up = settings.upstream.give_up_after();
     let mut threads = Vec::new();
     for topic in &topics {
         let (b, tx, r) = (args.bus.clone(), tx.clone(), ready_tx.clone());
@@ -137,7 +126,11 @@ fn run(args: Args) -> Result<()> {
             bail!("cannot subscribe: {e}");
         }
     }
-    seeker_service::ready(&());
+    // It paces nothing: it blocks on each topic, at the normal priority.
+    say_ready(&Ready {
+        scheduling: None,
+        clock: None,
+    });
     let (mut done, mut written) = (0, 0u64);
     while done < topics.len() {
         let Ok(item) = rx.recv() else { break };
@@ -161,9 +154,6 @@ fn run(args: Args) -> Result<()> {
     for t in threads {
         let _ = t.join();
     }
-    seeker_service::summary(&std::collections::BTreeMap::from([(
-        "frames_written",
-        written,
-    )]));
+    say_summary(&Summary::new(written, 0, None));
     Ok(())
 }

@@ -8,19 +8,20 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use crossbeam_channel::Sender;
 
-use seeker_service::{Line, parse_line};
-use seeker_supervise::{Ending, ServiceSpec};
+use seeker_protocol::lines::LineError;
+use seeker_protocol::{Line, ServiceKind, parse_line};
+use seeker_supervise::{Ending, Launch};
 
 /// Something a service printed.
 #[derive(Debug)]
 pub struct Message {
-    pub service: &'static str,
-    pub line: Line,
+    pub kind: ServiceKind,
+    pub line: Result<Line, LineError>,
 }
 
 /// A running (or ended) incarnation of a service.
 pub struct Running {
-    pub spec: ServiceSpec,
+    pub kind: ServiceKind,
     pub pid: i32,
     pub incarnation: u32,
     pub ended: Option<Ending>,
@@ -32,22 +33,22 @@ pub struct Running {
 }
 
 impl Running {
-    /// Starts incarnation `incarnation` of `spec` with `args` (the spec's command for it).
+    /// Starts incarnation `incarnation` of a service, as `launch` says.
     pub fn spawn(
-        spec: ServiceSpec,
-        args: &[String],
+        launch: &Launch,
         bin_dir: &Path,
-        env: &[(String, String)],
+        env: &[(&'static str, String)],
         incarnation: u32,
         lines: Sender<Message>,
         cpu_so_far: f64,
     ) -> Result<Running> {
         use std::os::unix::process::CommandExt;
-        let program = bin_dir.join(spec.name);
+        let kind = launch.kind();
+        let program = bin_dir.join(kind.binary());
         let mut command = Command::new(&program);
         command
-            .args(args)
-            .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())));
+            .args(launch.to_args())
+            .envs(env.iter().map(|(k, v)| (*k, v.as_str())));
         // SAFETY: prctl in the forked child before exec, async-signal-safe. A supervisor that
         // dies (even by SIGKILL) takes its services with it: they get SIGTERM and end.
         unsafe {
@@ -63,22 +64,21 @@ impl Running {
             .spawn()
             .with_context(|| format!("cannot start {}", program.display()))?;
         let stdout = child.stdout.take().expect("stdout is piped");
-        let service = spec.name;
         std::thread::spawn(move || {
             for line in std::io::BufReader::new(stdout).lines() {
                 let Ok(text) = line else { break };
                 let line = parse_line(&text);
-                if let Line::Other(text) = &line {
-                    println!("[{service}] {text}");
+                if let Ok(Line::Other(text)) = &line {
+                    println!("[{kind}] {text}");
                 }
-                if lines.send(Message { service, line }).is_err() {
+                if lines.send(Message { kind, line }).is_err() {
                     break;
                 }
             }
         });
         Ok(Running {
             pid: child.id() as i32,
-            spec,
+            kind,
             incarnation,
             ended: None,
             cpu_seconds: cpu_so_far,
@@ -134,10 +134,7 @@ impl Running {
             }
             std::thread::sleep(Duration::from_millis(5));
         }
-        tracing::warn!(
-            "{} ignored SIGTERM for {grace:?}: killing it",
-            self.spec.name
-        );
+        tracing::warn!("{} ignored SIGTERM for {grace:?}: killing it", self.kind);
         self.signal(libc::SIGKILL);
         while self.poll().is_none() {
             std::thread::sleep(Duration::from_millis(5));

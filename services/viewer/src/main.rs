@@ -5,7 +5,6 @@
 //! in what it saw), and a browser that falls behind loses messages in its own queue (counted
 //! too). A dead viewer costs the pipeline nothing; the supervisor restarts it.
 
-use std::net::SocketAddr;
 use std::process::ExitCode;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
@@ -16,7 +15,12 @@ use serde_json::json;
 
 use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd};
 use seeker_frames::{Frame, LabelFrame, TrackFrame};
+use seeker_protocol::settings::ViewerSettings;
+use seeker_protocol::{ServiceKind, Summary, say_summary};
+use seeker_report::ViewSummary;
 use seeker_view::{Field, ServerConfig, View};
+
+const KIND: ServiceKind = ServiceKind::Viewer;
 
 #[derive(Parser)]
 #[command(
@@ -27,17 +31,8 @@ use seeker_view::{Field, ServerConfig, View};
 struct Args {
     #[command(flatten)]
     bus: BusArgs,
-    /// The Foxglove WebSocket's address (Foxglove, Lichtblick and the page connect here).
-    #[arg(long, default_value = "127.0.0.1:8765")]
-    ws: SocketAddr,
-    /// The page's address (http://ADDR/).
-    #[arg(long, default_value = "127.0.0.1:8080")]
-    http: SocketAddr,
-    /// The field's size, LENGTHxWIDTH in millimetres (default: the live world's).
-    #[arg(long, value_parser = Field::parse)]
-    field_mm: Option<Field>,
-    #[arg(long, default_value_t = 30.0, value_parser = seeker_service::bounds::give_up_seconds)]
-    give_up_s: f64,
+    #[command(flatten)]
+    settings: ViewerSettings,
 }
 
 /// Tracks waiting for their labels: a lagged decoder labels a frame up to 600 frames later.
@@ -47,14 +42,7 @@ const TRACK_SLOTS: usize = 1024;
 const TRACK_WAIT: Duration = Duration::from_millis(5);
 
 fn main() -> ExitCode {
-    seeker_service::init_logging("viewer");
-    match run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("viewer: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    seeker_service::main(KIND.binary(), || run(Args::parse()))
 }
 
 /// The newest tracks by sequence number, and a signal when one comes.
@@ -103,7 +91,7 @@ fn follow_tracks(
     };
     seeker_bus::follow::<TrackFrame>(
         &bus_args,
-        "viewer-track",
+        &format!("{}-track", KIND.binary()),
         false,
         patience,
         ready,
@@ -125,10 +113,8 @@ fn run(args: Args) -> Result<()> {
              publishers, and a viewer must not"
         );
     }
-    let patience = Patience {
-        give_up_after: Some(Duration::from_secs_f64(args.give_up_s)),
-        ..Patience::default()
-    };
+    let settings = args.settings;
+    let patience = Patience::giving_up_after(settings.upstream.give_up_after());
     let tracks = Arc::new(Tracks::new());
     let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
     let track_thread = {
@@ -138,25 +124,27 @@ fn run(args: Args) -> Result<()> {
     if let Ok(Err(e)) = ready_rx.recv() {
         bail!("cannot subscribe to the tracks: {e}");
     }
-    let bus = Bus::open(&args.bus, "viewer")?;
+    let bus = Bus::open(&args.bus, KIND.binary())?;
     let labels = bus.subscriber::<LabelFrame>()?;
     let server = seeker_view::server::start(ServerConfig {
-        ws: args.ws,
-        http: Some(args.http),
+        ws: settings.ws,
+        http: Some(settings.http),
         name: "seeker viewer".into(),
         info: Arc::new(|| json!({ "mode": "live" })),
         control: None,
     })?;
-    let field = args.field_mm.unwrap_or_else(seeker_view::default_field);
+    let field = settings
+        .field_mm
+        .map_or_else(seeker_view::default_field, |f| Field {
+            length_mm: f.length_mm,
+            width_mm: f.width_mm,
+        });
     let mut view = View::new(field);
-    bus.ready(json!({
-        "ws": format!("ws://{}", server.ws_addr),
-        "page": server.http_addr.map(|a| format!("http://{a}/")),
-    }));
+    bus.ready(None);
     eprintln!(
         "viewer: Foxglove WebSocket ws://{}, page http://{}/",
         server.ws_addr,
-        server.http_addr.unwrap_or(args.http)
+        server.http_addr.unwrap_or(settings.http)
     );
     let (mut shown, mut without_track, mut client_drops) = (0u64, 0u64, 0u64);
     let end = labels.run(patience, |label, _| {
@@ -177,12 +165,14 @@ fn run(args: Args) -> Result<()> {
         tracing::warn!("no label for {d:?}");
     }
     let _ = track_thread.join();
-    seeker_service::summary(&json!({
-        "frames_shown": shown,
-        "frames_missed": view.frames_missed(),
-        "frames_without_track": without_track,
-        "messages_dropped_for_clients": server.hub.dropped(),
-        "malformed": labels.malformed(),
-    }));
+    say_summary(&Summary {
+        view: Some(ViewSummary {
+            frames_shown: shown,
+            frames_missed: view.frames_missed(),
+            frames_without_track: without_track,
+            messages_dropped_for_clients: server.hub.dropped(),
+        }),
+        ..Summary::new(shown, labels.malformed(), Some(labels.wake_stats()))
+    });
     Ok(())
 }

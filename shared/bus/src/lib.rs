@@ -14,6 +14,8 @@
 //! never hold up the camera) or [`Delivery::Lossless`] (the publisher waits: replay at maximum
 //! rate without losing a frame).
 
+pub mod source;
+
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -24,8 +26,10 @@ use iceoryx2::service::port_factory::{event as event_factory, publish_subscribe}
 use iceoryx2::waitset::WaitSetRunResult;
 
 use seeker_frames::{Frame, Stage};
+use seeker_protocol::lines::{Scheduling, SourceClock};
+use seeker_protocol::{Ready, Summary, say_summary};
 use seeker_service::realtime;
-use seeker_service::wake::{Latency, Pacer, Waiter, Wake, WakeArgs, WakeStats};
+use seeker_service::wake::{Latency, Pacer, Waiter, Wake, WakeStats};
 
 /// How many frames a subscriber buffers: at 60 Hz, 16 covers a quarter-second stall.
 pub const REALTIME_BUFFER: usize = 16;
@@ -50,29 +54,9 @@ const NOTIFIER_CREATED: EventId = EventId::new(5);
 const NOTIFIER_DROPPED: EventId = EventId::new(6);
 const NOTIFIER_DEAD: EventId = EventId::new(7);
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Delivery {
-    /// A full buffer drops its oldest frame (live 60 Hz runs).
-    Realtime,
-    /// The publisher waits for room (replay at maximum rate).
-    Lossless,
-}
-
-/// Where a run's processes meet. Every service takes these (the supervisor sets them).
-#[derive(Debug, Clone, clap::Args)]
-pub struct BusArgs {
-    /// The run's prefix for iceoryx2's shared-memory files: two runs with different prefixes
-    /// never see each other.
-    #[arg(long, env = "SEEKER_BUS_PREFIX", default_value = "seeker_")]
-    pub bus_prefix: String,
-    /// The run's directory for iceoryx2's bookkeeping files.
-    #[arg(long, env = "SEEKER_BUS_ROOT", default_value = "/tmp/iceoryx2/")]
-    pub bus_root: PathBuf,
-    #[arg(long, env = "SEEKER_DELIVERY", value_enum, default_value = "realtime")]
-    pub delivery: Delivery,
-    #[command(flatten)]
-    pub wake: WakeArgs,
-}
+/// A run's bus and how frames are delivered on it are part of the supervisor's contract with
+/// its services: defined there, with the environment that carries them.
+pub use seeker_protocol::{BusArgs, Delivery};
 
 #[derive(Debug, thiserror::Error)]
 pub enum BusError {
@@ -82,6 +66,11 @@ pub enum BusError {
     BadPrefix(String),
     #[error("bus root {0:?} is not a valid absolute path")]
     BadRoot(PathBuf),
+    #[error("no {topic} frame for {silent:?}: upstream gone")]
+    UpstreamGone {
+        topic: &'static str,
+        silent: Duration,
+    },
 }
 
 fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> BusError {
@@ -194,21 +183,18 @@ impl Bus {
     }
 
     /// Tells the supervisor the process is ready, once its ports are open and its setup done:
-    /// locks its memory if it runs under SCHED_FIFO, and adds to `details` (a JSON object) the
-    /// wake strategy in effect (`wake`) and the scheduling it got (`realtime`).
-    pub fn ready(&self, details: serde_json::Value) {
+    /// locks its memory if it runs under SCHED_FIFO, and says the wake strategy in effect and
+    /// the scheduling it got, with a source's `clock`.
+    pub fn ready(&self, clock: Option<SourceClock>) {
         let mut latency = self.latency.borrow_mut();
         realtime::lock_memory(&mut latency.realtime);
-        let mut details = match details {
-            serde_json::Value::Object(map) => map,
-            _ => serde_json::Map::new(),
-        };
-        details.insert("wake".into(), latency.wake.name().into());
-        details.insert(
-            "realtime".into(),
-            serde_json::to_value(&latency.realtime).unwrap_or_default(),
-        );
-        seeker_service::ready(&details);
+        seeker_protocol::say_ready(&Ready {
+            scheduling: Some(Scheduling {
+                wake: latency.wake,
+                realtime: latency.realtime.clone(),
+            }),
+            clock,
+        });
     }
 
     pub fn publisher<F: Frame>(&self) -> Result<FramePublisher<F>, BusError> {
@@ -430,6 +416,47 @@ pub struct Relayed {
     pub malformed: u64,
     pub wake: WakeStats,
     pub send_failure: Option<BusError>,
+    /// The frame service it read.
+    pub upstream: &'static str,
+}
+
+impl Relayed {
+    /// How a relaying stage ends: it says what it did, then ends as [`end_of_stage`] says (a
+    /// failed send first).
+    pub fn finish<O: Frame>(self, output: &FramePublisher<O>) -> Result<(), BusError> {
+        say_summary(&Summary::new(self.frames, self.malformed, Some(self.wake)));
+        if let Some(e) = self.send_failure {
+            return Err(e);
+        }
+        end_of_stage(self.upstream, self.end, output)
+    }
+}
+
+/// How long a stage's publisher waits, after the end of stream, for downstream to take what
+/// it sent (frames still buffered vanish with their publisher).
+pub const LINGER: Duration = Duration::from_secs(10);
+
+/// The end of a stage that publishes what it reads from `upstream`: after an end of stream its
+/// publisher lingers until downstream took every frame; an upstream that fell silent is an
+/// error (a killed source is restarted, a dead one ends the run); a signal ends it cleanly.
+pub fn end_of_stage<O: Frame>(
+    upstream: &'static str,
+    end: RunEnd,
+    output: &FramePublisher<O>,
+) -> Result<(), BusError> {
+    match end {
+        RunEnd::Stopped => {
+            if !output.linger(LINGER) {
+                tracing::warn!("downstream did not finish within {LINGER:?} of the end of stream");
+            }
+            Ok(())
+        }
+        RunEnd::Terminated => Ok(()),
+        RunEnd::UpstreamSilent(silent) => Err(BusError::UpstreamGone {
+            topic: upstream,
+            silent,
+        }),
+    }
 }
 
 /// How patient a subscriber is with its upstream.
@@ -439,6 +466,16 @@ pub struct Patience {
     pub warn_after: Duration,
     /// After this long without a frame, give up (`None`: never).
     pub give_up_after: Option<Duration>,
+}
+
+impl Patience {
+    /// The default warning, giving up after `give_up_after` without a frame.
+    pub fn giving_up_after(give_up_after: Duration) -> Self {
+        Self {
+            give_up_after: Some(give_up_after),
+            ..Self::default()
+        }
+    }
 }
 
 impl Default for Patience {
@@ -675,6 +712,7 @@ impl<F: Frame> FrameSubscriber<F> {
             malformed: self.malformed(),
             wake: self.wake_stats(),
             send_failure,
+            upstream: F::TOPIC,
         })
     }
 }

@@ -34,19 +34,8 @@ const DROP_AFTER_US: u64 = 16_667;
 /// Exchanges the clock estimate keeps (a ping a second: the last half minute).
 const CLOCK_EXCHANGES: usize = 32;
 
-/// Where this host meets the others. Both sides of a bridge take these.
-#[derive(Debug, Clone, clap::Args)]
-pub struct NetArgs {
-    /// Zenoh endpoints to listen on, e.g. tcp/10.0.0.1:7447 (comma-separated).
-    #[arg(long, env = "SEEKER_NET_LISTEN", value_delimiter = ',')]
-    pub net_listen: Vec<String>,
-    /// Zenoh endpoints of the other hosts, e.g. tcp/10.0.0.1:7447 (comma-separated).
-    #[arg(long, env = "SEEKER_NET_CONNECT", value_delimiter = ',')]
-    pub net_connect: Vec<String>,
-    /// The run's name on the network: both hosts of a run use the same one.
-    #[arg(long, env = "SEEKER_NET_RUN", default_value = "run")]
-    pub net_run: String,
-}
+/// Where this host meets the others: part of the supervisor's contract with the bridges.
+pub use seeker_protocol::settings::NetArgs;
 
 #[derive(Debug, thiserror::Error)]
 pub enum NetError {

@@ -50,7 +50,8 @@ impl std::fmt::Display for Wake {
 }
 
 /// The latency settings every process takes (the supervisor passes them per service).
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
 pub struct WakeArgs {
     /// How to wait for the next frame.
     #[arg(long, env = "SEEKER_WAKE", value_enum, default_value = "block")]

@@ -8,7 +8,9 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use crate::plan::CLASSIFIER;
+use seeker_protocol::ServiceKind;
+use seeker_protocol::services::{Half, Placed};
+use seeker_protocol::settings::NetArgs;
 
 /// `[hosts.NAME]`: one host's services and where it meets the others over zenoh.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -37,14 +39,6 @@ impl Default for NetConfig {
     }
 }
 
-/// The source may be named by what runs it.
-const SOURCE_NAMES: [&str; 3] = ["source", "vision-sim", "replay"];
-const TRACKER: &str = "ekf-tracker";
-const FEATURES: &str = "feature-server";
-/// The two halves of the pipeline, split at the tracks.
-const FIRST_HALF: [&str; 2] = ["source", TRACKER];
-const SECOND_HALF: [&str; 2] = [FEATURES, CLASSIFIER];
-
 /// What one host runs of a placed pipeline.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Share {
@@ -56,12 +50,11 @@ pub enum Share {
     Receives,
 }
 
-/// A host's share of the run and its bridge's zenoh arguments.
+/// A host's share of the run, and where its bridge meets the other host's (a split run's).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Placement {
     pub share: Share,
-    /// `--net-listen …`, `--net-connect …`, `--net-run …`, as the bridge takes them.
-    pub net_args: Vec<String>,
+    pub net: Option<NetArgs>,
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -98,14 +91,6 @@ pub enum PlacementError {
     NoEndpoint { host: String },
 }
 
-fn canonical(name: &str) -> &str {
-    if SOURCE_NAMES.contains(&name) {
-        "source"
-    } else {
-        name
-    }
-}
-
 /// Host `host`'s share of the run placed by `hosts`, checked as a whole: every pipeline
 /// service on exactly one host, the cut at the tracks, endpoints where the hosts meet.
 pub fn place(
@@ -124,37 +109,35 @@ pub fn place(
             known,
         });
     };
-    let mut placed: BTreeMap<&str, &str> = BTreeMap::new();
+    let mut placed: BTreeMap<Placed, &str> = BTreeMap::new();
     for (name, config) in hosts {
         for service in &config.services {
-            let service = canonical(service);
-            if !FIRST_HALF.contains(&service) && !SECOND_HALF.contains(&service) {
+            let Some(kind) = ServiceKind::placed(service) else {
                 return Err(PlacementError::UnknownService {
                     host: name.clone(),
                     found: service.to_string(),
                 });
-            }
-            if let Some(first) = placed.insert(service, name) {
+            };
+            if let Some(first) = placed.insert(kind, name) {
                 return Err(PlacementError::Twice {
-                    service: service.to_string(),
+                    service: kind.name().to_string(),
                     first: first.to_string(),
                     second: name.clone(),
                 });
             }
         }
     }
-    if let Some(service) = FIRST_HALF
-        .iter()
-        .chain(&SECOND_HALF)
-        .find(|s| !placed.contains_key(**s))
-    {
+    if let Some(service) = Placed::ALL.iter().find(|s| !placed.contains_key(s)) {
         return Err(PlacementError::Unplaced {
-            service: service.to_string(),
+            service: service.name().to_string(),
         });
     }
+    let half =
+        |h: Half| -> Vec<Placed> { Placed::ALL.into_iter().filter(|s| s.half() == h).collect() };
+    let (first_half, second_half) = (half(Half::First), half(Half::Second));
     // Each half on one host: a cut elsewhere is refused whichever host is started.
-    for half in [&FIRST_HALF, &SECOND_HALF] {
-        if let Some(split) = half.iter().find(|s| placed[**s] != placed[half[0]]) {
+    for half in [&first_half, &second_half] {
+        if let Some(split) = half.iter().find(|s| placed[s] != placed[&half[0]]) {
             let name = placed[split];
             return Err(PlacementError::Cut {
                 host: name.to_string(),
@@ -162,8 +145,8 @@ pub fn place(
             });
         }
     }
-    let holds = |half: &[&str]| half.iter().all(|s| placed[s] == host);
-    let share = match (holds(&FIRST_HALF), holds(&SECOND_HALF)) {
+    let holds = |half: &[Placed]| half.iter().all(|s| placed[s] == host);
+    let share = match (holds(&first_half), holds(&second_half)) {
         (true, true) => Share::Whole,
         (true, false) => Share::Sends,
         (false, true) => Share::Receives,
@@ -173,24 +156,21 @@ pub fn place(
             });
         }
     };
-    let mut net_args = Vec::new();
-    if share != Share::Whole {
+    let net = if share == Share::Whole {
+        None
+    } else {
         if this.listen.is_empty() && this.connect.is_empty() {
             return Err(PlacementError::NoEndpoint {
                 host: host.to_string(),
             });
         }
-        for (flag, endpoints) in [
-            ("--net-listen", &this.listen),
-            ("--net-connect", &this.connect),
-        ] {
-            if !endpoints.is_empty() {
-                net_args.extend([flag.to_string(), endpoints.join(",")]);
-            }
-        }
-        net_args.extend(["--net-run".to_string(), net.run.clone()]);
-    }
-    Ok(Placement { share, net_args })
+        Some(NetArgs {
+            net_listen: this.listen.clone(),
+            net_connect: this.connect.clone(),
+            net_run: net.run.clone(),
+        })
+    };
+    Ok(Placement { share, net })
 }
 
 #[cfg(test)]
@@ -222,18 +202,20 @@ mod tests {
         let net = NetConfig { run: "lab".into() };
         let a = place(&hosts, &net, "a").unwrap();
         assert_eq!(a.share, Share::Sends);
-        assert_eq!(
-            a.net_args,
-            ["--net-connect", "tcp/10.0.0.2:7447", "--net-run", "lab"]
-        );
+        let endpoints = |listen: &str, connect: &str| {
+            let list = |e: &str| e.split_terminator(',').map(String::from).collect();
+            Some(NetArgs {
+                net_listen: list(listen),
+                net_connect: list(connect),
+                net_run: "lab".into(),
+            })
+        };
+        assert_eq!(a.net, endpoints("", "tcp/10.0.0.2:7447"));
         let b = place(&hosts, &net, "b").unwrap();
         assert_eq!(b.share, Share::Receives);
-        assert_eq!(
-            b.net_args,
-            ["--net-listen", "tcp/0.0.0.0:7447", "--net-run", "lab"]
-        );
+        assert_eq!(b.net, endpoints("tcp/0.0.0.0:7447", ""));
         // Every name of the source means the source.
-        for name in SOURCE_NAMES {
+        for name in ["source", "vision-sim", "replay"] {
             let hosts = two(
                 &[name, "ekf-tracker"],
                 &["feature-server", "crf-classifier"],
@@ -254,7 +236,7 @@ mod tests {
         )]);
         let p = place(&hosts, &NetConfig::default(), "here").unwrap();
         assert_eq!(p.share, Share::Whole);
-        assert!(p.net_args.is_empty());
+        assert_eq!(p.net, None);
     }
 
     /// Each way a placement can be wrong is refused, naming the host and what it found.

@@ -3,25 +3,31 @@
 //! - [`config`]: `deploy/pipeline.toml`, every number checked;
 //! - [`hosts`]: `[hosts]`, each host's share of a run that spans hosts;
 //! - [`source`]: what `live` or `replay:FILE` means — decided here and nowhere else;
-//! - [`plan`]: the services of a run, their arguments and order, and each restart's command;
+//! - [`plan`]: the run's settings, resolved and checked; its services, their settings and order;
 //! - [`policy`]: which endings are crashes, the backoff, the restart limit;
 //! - [`restarts`]: the restart log of a run, read off the labels it published;
+//! - [`said`]: what the services said on their ready and summary lines, summed;
+//! - [`account`]: the run's report, from its ledger, what was said and what each process cost;
 //! - [`state`]: per-service state: restart counts, restarts waiting out their backoff, crashes;
 //! - [`run_id`]: the names a run's files carry, so a dead run's can be found.
 //!
 //! `services/supervisor` is the thin shell that spawns, watches and stops the processes.
 
+pub mod account;
 pub mod config;
 pub mod hosts;
 pub mod plan;
 pub mod policy;
 pub mod restarts;
+pub mod said;
 pub mod source;
 pub mod state;
 
 pub use config::{FileConfig, Supervision};
-pub use plan::{Overrides, Resume, Role, RunPlan, ServiceSpec};
+pub use plan::{NetOverrides, Overrides, RunPlan, RunSettings};
 pub use policy::{Ending, RestartPolicy, Verdict};
+pub use seeker_protocol::settings::{Launch, Resume};
+pub use seeker_protocol::{Role, ServiceKind};
 pub use source::{Source, VisionFile};
 pub mod run_id;
 pub use run_id::RunId;

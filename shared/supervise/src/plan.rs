@@ -1,98 +1,26 @@
-//! The run plan: which services run, with which arguments, in which order — from the config
-//! file and the command line, every value checked. A restart's command is built from the
-//! service's spec and what the run knows by then ([`Resume`]); nothing is ever appended to a
-//! spec.
+//! The run plan, in two steps: [`RunSettings::resolve`] reads the config file and the command
+//! line into typed settings, every value checked; [`RunPlan::lay_out`] turns them into the
+//! run's services, in start order, each with its [`Launch`]. A restart's launch is built from
+//! the first start's ([`Launch::incarnation`]); nothing is ever appended to it.
 
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
-use seeker_frames::Stage;
+use seeker_frames::{Frame, TrackFrame};
+use seeker_protocol::settings::{
+    BridgeSettings, ClassifierSettings, Direction, FeatureSettings, FieldMm, NetArgs, Pace,
+    RecorderSettings, ReplaySettings, SimSettings, SourceStart, TrackerSettings, Upstream,
+    ViewerSettings,
+};
+pub use seeker_protocol::settings::{Launch, Resume};
+use seeker_protocol::{Role, ServiceKind, Settings};
 use seeker_service::Rate;
 use seeker_service::bounds::{OutOfRange, Range, YEAR_S};
-use seeker_service::wake::Wake;
+use seeker_service::wake::{Wake, WakeArgs};
 
 use crate::config::{FileConfig, LEAD_US, LatencyConfig, Supervision};
 use crate::hosts::{PlacementError, Share, place};
 use crate::source::{Source, SourceError, VisionFile, resolve};
-
-pub const CLASSIFIER: &str = "crf-classifier";
-pub const RECORDER: &str = "recorder";
-pub const VIEWER: &str = "viewer";
-pub const BRIDGE: &str = "bridge";
-
-/// What a service is in the pipeline.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Role {
-    /// Publishes the frames (`vision-sim` or `replay`): started last, stopped first.
-    Source,
-    /// A stage that stamps the frames it passes on.
-    Stage(Stage),
-    /// Writes frames to a recording.
-    Recorder,
-    /// Shows the run (the `viewer`): watches, never holds up; its restart loses no frame of
-    /// the pipeline's.
-    Viewer,
-    /// Sends the frames on to another host (`bridge send`): the last stage of a host that runs
-    /// the pipeline's first half, and the end of its run.
-    Forward,
-}
-
-impl ServiceSpec {
-    /// Whether this service's end is the run's: the classifier's, or on a host that forwards
-    /// its frames, the bridge's.
-    pub fn ends_run(&self) -> bool {
-        self.name == CLASSIFIER || self.role == Role::Forward
-    }
-}
-
-impl Role {
-    /// A sink beside the pipeline: nothing waits for it, so it blocks at normal priority.
-    pub fn is_sink(self) -> bool {
-        matches!(self, Role::Recorder | Role::Viewer)
-    }
-}
-
-/// How one service is started.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ServiceSpec {
-    pub name: &'static str,
-    pub args: Vec<String>,
-    pub role: Role,
-}
-
-/// What the run knows that a restarted service needs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Resume {
-    /// CLOCK_MONOTONIC ns of the source's frame 0 (its ready line says it).
-    pub epoch_ns: Option<u64>,
-    /// The last frame the classifier labelled, when the source is restarted: a replay at
-    /// maximum rate (no clock) resumes after it.
-    pub labelled_through: Option<u64>,
-}
-
-impl ServiceSpec {
-    /// The arguments of incarnation `incarnation` (0 is the first start): the spec's own, and
-    /// for a restart what lets it carry on — the source resumes on the run's clock, the
-    /// recorder continues in a new segment.
-    pub fn command(&self, incarnation: u32, resume: Resume) -> Vec<String> {
-        let mut args = self.args.clone();
-        if incarnation == 0 {
-            return args;
-        }
-        if self.role == Role::Source
-            && let Some(epoch) = resume.epoch_ns
-        {
-            args.extend(["--epoch-ns".to_string(), epoch.to_string()]);
-        }
-        if self.name == "replay" {
-            let next = resume.labelled_through.map_or(0, |s| s + 1);
-            args.extend(["--from-seq".to_string(), next.to_string()]);
-        }
-        if self.role == Role::Recorder {
-            args.extend(["--segment".to_string(), incarnation.to_string()]);
-        }
-        args
-    }
-}
 
 /// The command line's overrides of the config file (`None`: the file's value).
 #[derive(Debug, Clone, Default)]
@@ -117,11 +45,29 @@ pub struct Overrides {
     pub view_http: Option<String>,
     /// Run the pipeline's first half and send the tracks to another host (`--forward track`).
     pub forward: Option<String>,
-    /// The bridge's zenoh arguments (`--net-listen`, `--net-connect`, `--net-run`), as given;
-    /// with `host`, they replace the host's own.
-    pub net_args: Vec<String>,
+    /// The bridge's zenoh endpoints and run name; with `host`, each given replaces the host's.
+    pub net: NetOverrides,
     /// Run this host's share of the placement in `[hosts]` (`--host NAME`).
     pub host: Option<String>,
+}
+
+/// `--net-listen`, `--net-connect`, `--net-run`, where given.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct NetOverrides {
+    pub listen: Option<Vec<String>>,
+    pub connect: Option<Vec<String>>,
+    pub run: Option<String>,
+}
+
+impl NetOverrides {
+    /// These over `base`, one by one.
+    fn over(self, base: NetArgs) -> NetArgs {
+        NetArgs {
+            net_listen: self.listen.unwrap_or(base.net_listen),
+            net_connect: self.connect.unwrap_or(base.net_connect),
+            net_run: self.run.unwrap_or(base.net_run),
+        }
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -141,23 +87,40 @@ pub enum PlanError {
 /// `--seconds`: 0 runs until Ctrl-C; nothing runs longer than a year.
 pub const RUN_SECONDS: Range = Range::non_negative(YEAR_S, "s");
 
-/// The whole run, decided before anything starts.
+/// The services of a host that takes its tracks from a bridge: the bridge, the feature server
+/// and the classifier.
+pub const RECEIVING_HOST_SERVICES: u32 = 3;
+
+/// Where the viewer listens.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewAddresses {
+    pub ws: SocketAddr,
+    pub http: SocketAddr,
+}
+
+/// Everything a run is, resolved from the config file and the command line and checked,
+/// before anything is laid out or started.
 #[derive(Debug, Clone)]
-pub struct RunPlan {
-    /// In start order: downstream first, the source last.
-    pub services: Vec<ServiceSpec>,
+pub struct RunSettings {
+    pub seconds: f64,
     pub source: Source,
     pub rate: Rate,
-    pub seconds: f64,
+    pub seed: u64,
     pub model: PathBuf,
     pub decoder: String,
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,
+    pub record_topics: String,
     pub supervision: Supervision,
-    /// The run's scratch directory (the ledger, iceoryx2's files).
-    pub run_dir: PathBuf,
-    /// Whether the services were asked to run under SCHED_FIFO.
-    pub realtime: bool,
+    /// This host runs the pipeline's first half and forwards its tracks.
+    pub forward: bool,
+    pub view: Option<ViewAddresses>,
+    /// Where the bridges meet the other host.
+    pub net: NetArgs,
+    /// How the services wait; `realtime` is already off at maximum rate.
+    pub latency: LatencyConfig,
+    /// `--wake`: every service's strategy, over the file's exceptions.
+    pub wake_for_all: Option<Wake>,
 }
 
 /// The flag's value if given, else the file's, with the name to blame if it is wrong.
@@ -168,9 +131,18 @@ fn pick<T>(flag: Option<T>, file: T, flag_name: &str, key: &str) -> (T, String) 
     }
 }
 
-impl RunPlan {
-    pub fn new(file: FileConfig, over: Overrides, run_dir: PathBuf) -> Result<Self, PlanError> {
-        let over = on_host(&file, over)?;
+fn invalid(name: &str, message: impl Into<String>) -> PlanError {
+    PlanError::Invalid {
+        name: name.into(),
+        message: message.into(),
+    }
+}
+
+impl RunSettings {
+    /// The file's settings, with the command line's over them (and `--host`'s share of
+    /// `[hosts]`), every value checked.
+    pub fn resolve(file: FileConfig, over: Overrides) -> Result<Self, PlanError> {
+        let (over, placed_net) = on_host(&file, over)?;
         let run = file.run;
         let supervision = file.supervise.check()?;
         let (seconds, name) = pick(over.seconds, run.seconds, "--seconds", "run.seconds");
@@ -181,210 +153,63 @@ impl RunPlan {
         let (rate_text, name) = pick(over.rate, run.rate, "--rate", "run.rate");
         let rate: Rate = rate_text
             .parse()
-            .map_err(|message| PlanError::Invalid { name, message })?;
+            .map_err(|message: String| invalid(&name, message))?;
         let (model, _) = pick(over.model, run.model, "--model", "run.model");
         if !model.is_file() {
             return Err(PlanError::NoModel(model));
         }
         let (decoder, name) = pick(over.decoder, run.decoder, "--decoder", "run.decoder");
-        seeker_crf::decode::live_lag(&decoder)
-            .map_err(|message| PlanError::Invalid { name, message })?;
+        seeker_crf::decode::live_lag(&decoder).map_err(|message| invalid(&name, message))?;
         let non_empty = |s: String| (!s.is_empty()).then(|| PathBuf::from(s));
-        let report = over.report.or_else(|| non_empty(run.report));
-        let record = over.record.or_else(|| non_empty(run.record));
-        let topics = over.record_topics.unwrap_or(run.record_topics);
-        let seed = over.seed.unwrap_or(run.seed);
-
-        let give_up = supervision.upstream_give_up_s.to_string();
-        let stage = |name: &'static str, stage: Stage, mut args: Vec<String>| {
-            args.extend(["--give-up-s".to_string(), give_up.clone()]);
-            ServiceSpec {
-                name,
-                args,
-                role: Role::Stage(stage),
-            }
-        };
-        let model_arg = model.display().to_string();
         let forward = match over.forward.as_deref() {
             None => false,
             Some("track") => true,
             Some(other) => {
-                return Err(PlanError::Invalid {
-                    name: "--forward".into(),
-                    message: format!("the pipeline crosses hosts at \"track\", found {other:?}"),
-                });
+                return Err(invalid(
+                    "--forward",
+                    format!("the pipeline crosses hosts at \"track\", found {other:?}"),
+                ));
             }
         };
         if forward && source == Source::Bridge {
-            return Err(PlanError::Invalid {
-                name: "--forward".into(),
-                message: "a host that takes its tracks from a bridge has none to forward".into(),
-            });
+            return Err(invalid(
+                "--forward",
+                "a host that takes its tracks from a bridge has none to forward",
+            ));
         }
-        let bridge = |direction: &str| {
-            let mut args = vec![direction.to_string()];
-            args.extend(over.net_args.iter().cloned());
-            args.extend(["--give-up-s".to_string(), give_up.clone()]);
-            args
-        };
-        let mut services = if forward {
-            let mut args = bridge("send");
-            args.extend([
-                "--ledger".to_string(),
-                forward_ledger_path(&run_dir).display().to_string(),
-            ]);
-            vec![ServiceSpec {
-                name: BRIDGE,
-                args,
-                role: Role::Forward,
-            }]
-        } else {
-            vec![
-                stage(
-                    CLASSIFIER,
-                    Stage::Classifier,
-                    vec![
-                        "--model".into(),
-                        model_arg.clone(),
-                        "--decoder".into(),
-                        decoder.clone(),
-                        "--ledger".into(),
-                        ledger_path(&run_dir).display().to_string(),
-                    ],
-                ),
-                stage(
-                    "feature-server",
-                    Stage::Features,
-                    vec!["--model".into(), model_arg],
-                ),
-            ]
-        };
-        match &source {
-            Source::Live { world } => services.push(stage(
-                "ekf-tracker",
-                Stage::Tracker,
-                vec![
-                    "--tracker".into(),
-                    if world == "sim" { "truth" } else { "ekf" }.into(),
-                ],
-            )),
-            Source::ReplayVision { .. } => {
-                let mut args = Vec::new();
-                if let Some((l, w)) = replay_field(&source) {
-                    args.extend(["--ssl-field".to_string(), format!("{l}x{w}")]);
-                }
-                services.push(stage("ekf-tracker", Stage::Tracker, args));
-            }
-            Source::ReplayTracks { .. } | Source::Bridge => {}
-        }
-        let view = file.view;
-        if over.view.unwrap_or(view.enabled) {
+        let view = if over.view.unwrap_or(file.view.enabled) {
             if forward {
-                return Err(PlanError::Invalid {
-                    name: "--view".into(),
-                    message: "a host that forwards its tracks labels none: start the viewer on \
-                              the host that runs the classifier"
-                        .into(),
-                });
+                return Err(invalid(
+                    "--view",
+                    "a host that forwards its tracks labels none: start the viewer on the host \
+                     that runs the classifier",
+                ));
             }
             if rate == Rate::Max {
-                return Err(PlanError::Invalid {
-                    name: "--view".into(),
-                    message: "the viewer watches runs at 60 Hz; at --rate max every subscriber \
-                              holds up the publishers (drop --view, or --rate 60)"
-                        .into(),
-                });
+                return Err(invalid(
+                    "--view",
+                    "the viewer watches runs at 60 Hz; at --rate max every subscriber holds up \
+                     the publishers (drop --view, or --rate 60)",
+                ));
             }
             let address = |flag: Option<String>, file: String, flag_name: &str, key: &str| {
                 let (text, name) = pick(flag, file, flag_name, key);
-                text.parse::<std::net::SocketAddr>()
-                    .map(|_| text.clone())
-                    .map_err(|_| PlanError::Invalid {
-                        name,
-                        message: format!(
+                text.parse::<SocketAddr>().map_err(|_| {
+                    invalid(
+                        &name,
+                        format!(
                             "expected an address HOST:PORT (e.g. 127.0.0.1:8080), found {text:?}"
                         ),
-                    })
+                    )
+                })
             };
-            let mut args = vec![
-                "--ws".to_string(),
-                address(over.view_ws, view.ws, "--view-ws", "view.ws")?,
-                "--http".to_string(),
-                address(over.view_http, view.http, "--view-http", "view.http")?,
-                "--give-up-s".into(),
-                give_up.clone(),
-            ];
-            if let Some((l, w)) = replay_field(&source) {
-                args.extend(["--field-mm".to_string(), format!("{l}x{w}")]);
-            }
-            services.push(ServiceSpec {
-                name: VIEWER,
-                args,
-                role: Role::Viewer,
-            });
-        }
-        if let Some(out) = &record {
-            services.push(ServiceSpec {
-                name: RECORDER,
-                args: vec![
-                    "--topics".into(),
-                    topics,
-                    "--out".into(),
-                    out.display().to_string(),
-                    "--give-up-s".into(),
-                    give_up.clone(),
-                ],
-                role: Role::Recorder,
-            });
-        }
-        services.push(match &source {
-            Source::Live { world } => {
-                let hz = match rate {
-                    Rate::Hz(hz) => hz,
-                    Rate::Max => 60.0,
-                };
-                ServiceSpec {
-                    name: "vision-sim",
-                    args: vec![
-                        "--world".into(),
-                        world.clone(),
-                        "--seed".into(),
-                        seed.to_string(),
-                        "--frames".into(),
-                        ((seconds * hz).round() as u64).to_string(),
-                        "--rate".into(),
-                        rate.name(),
-                    ],
-                    role: Role::Source,
-                }
-            }
-            Source::Bridge => ServiceSpec {
-                name: BRIDGE,
-                args: bridge("receive"),
-                role: Role::Source,
-            },
-            Source::ReplayVision { file, .. } | Source::ReplayTracks { file } => {
-                let pace = match rate {
-                    Rate::Max => "max".to_string(),
-                    Rate::Hz(60.0) => "recorded".to_string(),
-                    Rate::Hz(hz) => format!("{hz}"),
-                };
-                let mut args = vec![
-                    "--file".into(),
-                    file.display().to_string(),
-                    "--rate".into(),
-                    pace,
-                ];
-                if matches!(source, Source::ReplayTracks { .. }) {
-                    args.push("--tracks".into());
-                }
-                ServiceSpec {
-                    name: "replay",
-                    args,
-                    role: Role::Source,
-                }
-            }
-        });
+            Some(ViewAddresses {
+                ws: address(over.view_ws, file.view.ws, "--view-ws", "view.ws")?,
+                http: address(over.view_http, file.view.http, "--view-http", "view.http")?,
+            })
+        } else {
+            None
+        };
         let (lead, name) = pick(
             over.wake_lead_us,
             file.latency.lead_us,
@@ -399,19 +224,157 @@ impl RunPlan {
             realtime: over.realtime.unwrap_or(file.latency.realtime) && rate != Rate::Max,
             ..file.latency
         };
-        apply_latency(&mut services, &latency, over.wake)?;
         Ok(Self {
-            services,
+            seconds,
             source,
             rate,
-            seconds,
+            seed: over.seed.unwrap_or(run.seed),
             model,
             decoder,
-            report,
-            record,
+            report: over.report.or_else(|| non_empty(run.report)),
+            record: over.record.or_else(|| non_empty(run.record)),
+            record_topics: over.record_topics.unwrap_or(run.record_topics),
             supervision,
+            forward,
+            view,
+            net: over.net.over(placed_net.unwrap_or_default()),
+            latency,
+            wake_for_all: over.wake,
+        })
+    }
+}
+
+/// The whole run, decided before anything starts.
+#[derive(Debug, Clone)]
+pub struct RunPlan {
+    /// In start order: downstream first, the source last.
+    pub services: Vec<Launch>,
+    pub source: Source,
+    pub rate: Rate,
+    pub seconds: f64,
+    pub model: PathBuf,
+    pub decoder: String,
+    pub report: Option<PathBuf>,
+    pub record: Option<PathBuf>,
+    pub supervision: Supervision,
+    /// The run's scratch directory (the ledger, iceoryx2's files).
+    pub run_dir: PathBuf,
+    /// Whether the services were asked to run under SCHED_FIFO.
+    pub realtime: bool,
+}
+
+impl RunPlan {
+    pub fn new(file: FileConfig, over: Overrides, run_dir: PathBuf) -> Result<Self, PlanError> {
+        Self::lay_out(RunSettings::resolve(file, over)?, run_dir)
+    }
+
+    /// The run's services, with their settings, in start order.
+    pub fn lay_out(run: RunSettings, run_dir: PathBuf) -> Result<Self, PlanError> {
+        let upstream = Upstream {
+            give_up_s: run.supervision.upstream_give_up_s,
+        };
+        let mut services = Vec::new();
+        if run.forward {
+            services.push(Settings::Bridge(BridgeSettings {
+                direction: Direction::Send,
+                net: run.net.clone(),
+                topic: TrackFrame::TOPIC.into(),
+                upstream,
+                ledger: Some(forward_ledger_path(&run_dir)),
+            }));
+        } else {
+            services.push(Settings::Classifier(ClassifierSettings {
+                model: run.model.clone(),
+                decoder: run.decoder.clone(),
+                report: None,
+                ledger: Some(ledger_path(&run_dir)),
+                upstream,
+            }));
+            services.push(Settings::Features(FeatureSettings {
+                model: run.model.clone(),
+                upstream,
+            }));
+        }
+        let field = replay_field(&run.source);
+        let tracker = |tracker: &str, ssl_field| {
+            Settings::Tracker(TrackerSettings {
+                tracker: tracker.into(),
+                ssl_field,
+                upstream,
+            })
+        };
+        match &run.source {
+            Source::Live { world } => {
+                services.push(tracker(if world == "sim" { "truth" } else { "ekf" }, None))
+            }
+            Source::ReplayVision { .. } => services.push(tracker("ekf", field)),
+            Source::ReplayTracks { .. } | Source::Bridge => {}
+        }
+        if let Some(view) = run.view {
+            services.push(Settings::Viewer(ViewerSettings {
+                ws: view.ws,
+                http: view.http,
+                field_mm: field,
+                upstream,
+            }));
+        }
+        if let Some(out) = &run.record {
+            services.push(Settings::Recorder(RecorderSettings {
+                topics: run.record_topics.clone(),
+                out: out.clone(),
+                segment: 0,
+                upstream,
+            }));
+        }
+        services.push(match &run.source {
+            Source::Live { world } => {
+                let hz = match run.rate {
+                    Rate::Hz(hz) => hz,
+                    Rate::Max => 60.0,
+                };
+                Settings::VisionSim(SimSettings {
+                    world: world.clone(),
+                    seed: run.seed,
+                    frames: (run.seconds * hz).round() as u64,
+                    rate: run.rate,
+                    start: SourceStart::default(),
+                })
+            }
+            Source::Bridge => Settings::Bridge(BridgeSettings {
+                direction: Direction::Receive,
+                net: run.net.clone(),
+                topic: TrackFrame::TOPIC.into(),
+                upstream,
+                ledger: None,
+            }),
+            Source::ReplayVision { file, .. } | Source::ReplayTracks { file } => {
+                Settings::Replay(ReplaySettings {
+                    file: file.clone(),
+                    rate: match run.rate {
+                        Rate::Hz(60.0) => Pace::Recorded,
+                        rate => Pace::Rate(rate),
+                    },
+                    tracks: matches!(run.source, Source::ReplayTracks { .. }),
+                    start: SourceStart::default(),
+                    from_seq: 0,
+                })
+            }
+        });
+        // Downstream first, so that no frame is published before its reader exists.
+        services.sort_by_key(|s| s.kind().start_rank());
+        let services = with_wake(services, &run.latency, run.wake_for_all)?;
+        Ok(Self {
+            services,
+            source: run.source,
+            rate: run.rate,
+            seconds: run.seconds,
+            model: run.model,
+            decoder: run.decoder,
+            report: run.report,
+            record: run.record,
+            supervision: run.supervision,
             run_dir,
-            realtime: latency.realtime,
+            realtime: run.latency.realtime,
         })
     }
 
@@ -423,25 +386,35 @@ impl RunPlan {
     pub fn forward_ledger(&self) -> Option<PathBuf> {
         self.services
             .iter()
-            .any(|s| s.role == Role::Forward)
+            .any(|s| s.kind().role() == Role::Forward)
             .then(|| forward_ledger_path(&self.run_dir))
+    }
+
+    /// The service of `kind` in this run.
+    pub fn service(&self, kind: ServiceKind) -> Option<&Launch> {
+        self.services.iter().find(|s| s.kind() == kind)
     }
 }
 
 /// The overrides with host `over.host`'s share of `[hosts]` applied: the sending host forwards
-/// its tracks, the receiving host's source is its bridge, and the bridge gets the host's
-/// endpoints (the command line's `--net-*` replace them one by one).
-fn on_host(file: &FileConfig, mut over: Overrides) -> Result<Overrides, PlanError> {
+/// its tracks, the receiving host's source is its bridge; and where the host's bridge meets the
+/// other host's, as placed.
+fn on_host(
+    file: &FileConfig,
+    mut over: Overrides,
+) -> Result<(Overrides, Option<NetArgs>), PlanError> {
     let Some(host) = over.host.clone() else {
-        return Ok(over);
+        return Ok((over, None));
     };
     let placement = place(&file.hosts, &file.net, &host)?;
-    let placed_by = |flag: &str, found: &str| PlanError::Invalid {
-        name: flag.into(),
-        message: format!(
-            "host {host:?} takes its share from [hosts.{host}], which decides it; found {flag} \
-             {found:?}"
-        ),
+    let placed_by = |flag: &str, found: &str| {
+        invalid(
+            flag,
+            format!(
+                "host {host:?} takes its share from [hosts.{host}], which decides it; found \
+                 {flag} {found:?}"
+            ),
+        )
     };
     match placement.share {
         Share::Whole => {}
@@ -458,58 +431,44 @@ fn on_host(file: &FileConfig, mut over: Overrides) -> Result<Overrides, PlanErro
             over.source = Some("bridge:track".into());
         }
     }
-    let given: Vec<&String> = over.net_args.iter().step_by(2).collect();
-    let mut net_args: Vec<String> = placement
-        .net_args
-        .chunks(2)
-        .filter(|pair| !given.contains(&&pair[0]))
-        .flatten()
-        .cloned()
-        .collect();
-    net_args.extend(over.net_args);
-    over.net_args = net_args;
-    Ok(over)
+    Ok((over, placement.net))
 }
 
 /// Gives every service its wake settings and, for a real-time run, its SCHED_FIFO priority:
 /// the classifier `latency.priority`, each service upstream of it one higher, the source
 /// highest. A predictive stage spins while it waits; with its upstream at a higher priority,
 /// the stage holding the frame always preempts the stages spinning for it, and never the other
-/// way round (`seeker_service::realtime`). The recorder blocks at the normal priority: it is a
-/// sink, and nothing waits for it.
-/// The services of a host that takes its tracks from a bridge: the bridge, the feature server
-/// and the classifier.
-pub const RECEIVING_HOST_SERVICES: u32 = 3;
-
-fn apply_latency(
-    services: &mut [ServiceSpec],
+/// way round (`seeker_service::realtime`). The recorder and the viewer block at the normal
+/// priority: they are sinks, and nothing waits for them.
+fn with_wake(
+    services: Vec<Settings>,
     latency: &LatencyConfig,
     wake_for_all: Option<Wake>,
-) -> Result<(), PlanError> {
+) -> Result<Vec<Launch>, PlanError> {
     for name in latency.wake_by_service.keys() {
-        if !services.iter().any(|s| s.name == name) {
-            let known: Vec<_> = services.iter().map(|s| s.name).collect();
-            return Err(PlanError::Invalid {
-                name: "latency.wake_by_service".into(),
-                message: format!("no service {name:?} in this run; its services are {known:?}"),
-            });
+        if !services.iter().any(|s| s.kind().binary() == name) {
+            let known: Vec<_> = services.iter().map(|s| s.kind().binary()).collect();
+            return Err(invalid(
+                "latency.wake_by_service",
+                format!("no service {name:?} in this run; its services are {known:?}"),
+            ));
         }
     }
-    if latency.realtime
-        && services.iter().any(|s| {
-            !s.role.is_sink()
-                && wake_for_all
-                    .or_else(|| latency.wake_by_service.get(s.name).copied())
-                    .unwrap_or(latency.wake)
-                    == Wake::Spin
-        })
-    {
-        return Err(PlanError::Invalid {
-            name: "--wake spin".into(),
-            message: "spinning under SCHED_FIFO starves every process of normal priority, the \
-                      supervisor's too: add --no-realtime (or latency.realtime = false)"
-                .into(),
-        });
+    let wake_of = |kind: ServiceKind| {
+        if kind.role().is_sink() {
+            Wake::Block
+        } else {
+            wake_for_all
+                .or_else(|| latency.wake_by_service.get(kind.binary()).copied())
+                .unwrap_or(latency.wake)
+        }
+    };
+    if latency.realtime && services.iter().any(|s| wake_of(s.kind()) == Wake::Spin) {
+        return Err(invalid(
+            "--wake spin",
+            "spinning under SCHED_FIFO starves every process of normal priority, the \
+             supervisor's too: add --no-realtime (or latency.realtime = false)",
+        ));
     }
     // Start order is downstream first: the classifier, then each stage's upstream in turn. A
     // host that forwards its tracks is upstream of the other host's bridge, feature server and
@@ -517,49 +476,52 @@ fn apply_latency(
     // both hosts, and two hosts on one machine (the tests' namespaces) never have a spinning
     // stage of one hold the CPU the other's upstream needs. On two machines this changes
     // nothing.
-    let mut rank = if services.iter().any(|s| s.role == Role::Forward) {
+    let mut rank = if services.iter().any(|s| s.kind().role() == Role::Forward) {
         RECEIVING_HOST_SERVICES
     } else {
         0
     };
-    for spec in services.iter_mut() {
-        let wake = match spec.role {
-            Role::Recorder | Role::Viewer => Wake::Block,
-            _ => wake_for_all
-                .or_else(|| latency.wake_by_service.get(spec.name).copied())
-                .unwrap_or(latency.wake),
-        };
-        spec.args.extend([
-            "--wake".to_string(),
-            wake.name().to_string(),
-            "--wake-lead-us".to_string(),
-            latency.lead_us.to_string(),
-            "--spin-budget-us".to_string(),
-            latency.spin_budget_us.to_string(),
-        ]);
-        if latency.realtime && !spec.role.is_sink() {
-            let priority = u32::from(latency.priority) + rank;
-            spec.args
-                .extend(["--realtime-priority".to_string(), priority.to_string()]);
-            rank += 1;
-        }
-    }
-    Ok(())
+    Ok(services
+        .into_iter()
+        .map(|settings| {
+            let kind = settings.kind();
+            let realtime_priority = (latency.realtime && !kind.role().is_sink()).then(|| {
+                let priority = u32::from(latency.priority) + rank;
+                rank += 1;
+                u8::try_from(priority).expect("latency.priority leaves room above it")
+            });
+            Launch {
+                wake: WakeArgs {
+                    wake: wake_of(kind),
+                    wake_lead_us: latency.lead_us,
+                    spin_budget_us: latency.spin_budget_us,
+                    realtime_priority,
+                },
+                settings,
+            }
+        })
+        .collect())
 }
 
 /// The field a replayed vision file says it was recorded on (mm), where it says.
-fn replay_field(source: &Source) -> Option<(f64, f64)> {
-    match source {
+fn replay_field(source: &Source) -> Option<FieldMm> {
+    let (length_mm, width_mm) = match source {
         Source::ReplayVision {
             kind: VisionFile::SslLog { field_mm },
             ..
-        } => Some(*field_mm),
+        } => *field_mm,
         Source::ReplayVision {
-            kind: VisionFile::Recording { field_mm },
+            kind: VisionFile::Recording {
+                field_mm: Some(field_mm),
+            },
             ..
         } => *field_mm,
-        _ => None,
-    }
+        _ => return None,
+    };
+    Some(FieldMm {
+        length_mm,
+        width_mm,
+    })
 }
 
 fn ledger_path(run_dir: &Path) -> PathBuf {
@@ -593,55 +555,87 @@ mod tests {
         RunPlan::new(file(), with_model(o), PathBuf::from("/tmp/run"))
     }
 
+    fn kinds(p: &RunPlan) -> Vec<ServiceKind> {
+        p.services.iter().map(Launch::kind).collect()
+    }
+
+    fn service(p: &RunPlan, kind: ServiceKind) -> &Launch {
+        p.service(kind)
+            .unwrap_or_else(|| panic!("no {kind} in {:?}", kinds(p)))
+    }
+
     #[test]
     fn the_default_plan_starts_downstream_first_and_the_source_last() {
         let p = plan(Overrides::default()).unwrap();
-        let names: Vec<_> = p.services.iter().map(|s| s.name).collect();
         assert_eq!(
-            names,
+            kinds(&p),
             [
-                "crf-classifier",
-                "feature-server",
-                "ekf-tracker",
-                "vision-sim"
+                ServiceKind::Classifier,
+                ServiceKind::Features,
+                ServiceKind::Tracker,
+                ServiceKind::VisionSim,
             ]
         );
-        let source = &p.services[3].args;
-        assert!(
-            source.windows(2).any(|w| w == ["--frames", "3600"]),
-            "{source:?}"
-        );
-        assert_eq!(p.services[3].role, Role::Source);
+        let Settings::VisionSim(sim) = &p.services[3].settings else {
+            panic!("{:?}", p.services[3]);
+        };
+        assert_eq!(sim.frames, 3600);
+        assert_eq!(p.services[3].kind().role(), Role::Source);
     }
 
-    /// Every restart's command is the spec's own plus what the restart needs, however many
+    /// Every restart's launch is the first start's plus what the restart needs, however many
     /// restarts came before (it used to grow by an --epoch-ns per restart).
     #[test]
-    fn restart_commands_are_built_from_the_spec_not_appended() {
+    fn restart_launches_are_built_from_the_first_not_appended() {
         let p = plan(Overrides {
             record: Some("/tmp/r.mcap".into()),
             ..Overrides::default()
         })
         .unwrap();
-        let source = p.services.iter().find(|s| s.name == "vision-sim").unwrap();
+        let source = service(&p, ServiceKind::VisionSim);
         let resume = Resume {
             epoch_ns: Some(42),
             labelled_through: Some(7),
         };
-        assert_eq!(source.command(0, resume), source.args);
+        assert_eq!(&source.incarnation(0, resume), source);
         for n in 1..5 {
-            let cmd = source.command(n, resume);
-            assert_eq!(cmd.iter().filter(|a| *a == "--epoch-ns").count(), 1);
-            assert_eq!(cmd[..source.args.len()], source.args[..]);
-            assert_eq!(cmd.last().unwrap(), "42");
+            let restart = source.incarnation(n, resume);
+            let Settings::VisionSim(sim) = &restart.settings else {
+                unreachable!()
+            };
+            assert_eq!(sim.start.epoch_ns, Some(42));
+            let args = restart.to_args();
+            assert_eq!(args.iter().filter(|a| *a == "--epoch-ns").count(), 1);
         }
-        let recorder = p.services.iter().find(|s| s.name == RECORDER).unwrap();
-        assert_eq!(
-            recorder.command(3, resume)[recorder.args.len()..],
-            ["--segment", "3"]
-        );
+        let recorder = service(&p, ServiceKind::Recorder);
+        let Settings::Recorder(r) = recorder.incarnation(3, resume).settings else {
+            unreachable!()
+        };
+        assert_eq!(r.segment, 3);
         let classifier = &p.services[0];
-        assert_eq!(classifier.command(2, resume), classifier.args);
+        assert_eq!(&classifier.incarnation(2, resume), classifier);
+    }
+
+    #[test]
+    fn a_restarted_replay_at_maximum_rate_starts_after_the_last_label() {
+        let recording = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tests/data/ssl/robocup2022-kiks-vs-erforce-5s.log");
+        let p = plan(Overrides {
+            source: Some(format!("replay:{}", recording.display())),
+            rate: Some("max".into()),
+            ..Overrides::default()
+        })
+        .unwrap();
+        let replay = service(&p, ServiceKind::Replay);
+        let resume = Resume {
+            epoch_ns: None,
+            labelled_through: Some(99),
+        };
+        let Settings::Replay(r) = replay.incarnation(1, resume).settings else {
+            unreachable!()
+        };
+        assert_eq!((r.from_seq, r.start.epoch_ns), (100, None));
+        assert_eq!(r.rate, Pace::Rate(Rate::Max));
     }
 
     /// One row per class of bad value of each checked flag; the error names the flag.
@@ -699,25 +693,29 @@ mod tests {
             ..Overrides::default()
         })
         .unwrap();
-        let names: Vec<_> = p.services.iter().map(|s| s.name).collect();
-        let at = |n: &str| names.iter().position(|x| *x == n).unwrap();
-        assert!(at(VIEWER) < at("vision-sim"), "{names:?}");
-        let viewer = &p.services[at(VIEWER)];
-        assert_eq!(viewer.role, Role::Viewer);
-        assert_eq!(arg(viewer, "--http"), Some("127.0.0.1:9090"));
+        let order = kinds(&p);
+        let at = |k: ServiceKind| order.iter().position(|x| *x == k).unwrap();
+        assert!(
+            at(ServiceKind::Viewer) < at(ServiceKind::VisionSim),
+            "{order:?}"
+        );
+        let viewer = service(&p, ServiceKind::Viewer);
+        let Settings::Viewer(v) = &viewer.settings else {
+            unreachable!()
+        };
+        assert_eq!(v.http, "127.0.0.1:9090".parse().unwrap());
         assert_eq!(
-            arg(viewer, "--ws"),
-            Some("127.0.0.1:8765"),
+            v.ws,
+            "127.0.0.1:8765".parse().unwrap(),
             "the file's default"
         );
-        assert_eq!(arg(viewer, "--wake"), Some("block"));
-        assert_eq!(arg(viewer, "--realtime-priority"), None);
+        assert_eq!(viewer.wake.wake, Wake::Block);
+        assert_eq!(viewer.wake.realtime_priority, None);
         assert!(
             plan(Overrides::default())
                 .unwrap()
-                .services
-                .iter()
-                .all(|s| s.name != VIEWER)
+                .service(ServiceKind::Viewer)
+                .is_none()
         );
 
         let e = view(Overrides {
@@ -741,36 +739,56 @@ mod tests {
         }
     }
 
+    fn net_of(launch: &Launch) -> &NetArgs {
+        match &launch.settings {
+            Settings::Bridge(b) => &b.net,
+            other => panic!("not a bridge: {other:?}"),
+        }
+    }
+
     /// A split run: host A forwards its tracks through a bridge that ends its run; host B's
     /// source is a bridge, and it runs no tracker. Both bridges get the zenoh arguments.
     #[test]
     fn a_split_run_puts_a_bridge_at_each_end() {
-        let net = vec!["--net-run".to_string(), "lab".to_string()];
+        let net = NetOverrides {
+            run: Some("lab".into()),
+            ..NetOverrides::default()
+        };
         let a = plan(Overrides {
             forward: Some("track".into()),
-            net_args: net.clone(),
+            net: net.clone(),
             ..Overrides::default()
         })
         .unwrap();
-        let names: Vec<_> = a.services.iter().map(|s| s.name).collect();
-        assert_eq!(names, [BRIDGE, "ekf-tracker", "vision-sim"]);
-        assert!(a.services[0].ends_run());
-        assert_eq!(a.services[0].args[0], "send");
-        assert_eq!(arg(&a.services[0], "--net-run"), Some("lab"));
+        assert_eq!(
+            kinds(&a),
+            [
+                ServiceKind::BridgeSend,
+                ServiceKind::Tracker,
+                ServiceKind::VisionSim
+            ]
+        );
+        assert!(a.services[0].kind().ends_run());
+        assert_eq!(a.services[0].to_args()[0], "send");
+        assert_eq!(net_of(&a.services[0]).net_run, "lab");
         let b = plan(Overrides {
             source: Some("bridge:track".into()),
-            net_args: net,
+            net,
             ..Overrides::default()
         })
         .unwrap();
-        let names: Vec<_> = b.services.iter().map(|s| s.name).collect();
-        assert_eq!(names, ["crf-classifier", "feature-server", BRIDGE]);
-        let source = &b.services[2];
         assert_eq!(
-            (source.role, source.args[0].as_str()),
-            (Role::Source, "receive")
+            kinds(&b),
+            [
+                ServiceKind::Classifier,
+                ServiceKind::Features,
+                ServiceKind::BridgeReceive
+            ]
         );
-        assert!(!source.ends_run());
+        let source = &b.services[2];
+        assert_eq!(source.kind().role(), Role::Source);
+        assert_eq!(source.to_args()[0], "receive");
+        assert!(!source.kind().ends_run());
 
         for (over, flag) in [
             (
@@ -806,36 +824,47 @@ mod tests {
     /// command line's endpoints replace the file's.
     #[test]
     fn the_committed_hosts_split_the_run_at_the_tracks() {
-        let on = |host: &str, net_args: &[&str]| Overrides {
+        let on = |host: &str, net: NetOverrides| Overrides {
             host: Some(host.into()),
-            net_args: net_args.iter().map(|s| s.to_string()).collect(),
+            net,
             ..Overrides::default()
         };
-        let a = plan(on("vision-pc", &[])).unwrap();
-        let names: Vec<_> = a.services.iter().map(|s| s.name).collect();
-        assert_eq!(names, [BRIDGE, "ekf-tracker", "vision-sim"]);
-        assert_eq!(a.services[0].args[0], "send");
+        let a = plan(on("vision-pc", NetOverrides::default())).unwrap();
         assert_eq!(
-            arg(&a.services[0], "--net-connect"),
-            Some("tcp/192.168.10.2:7447")
+            kinds(&a),
+            [
+                ServiceKind::BridgeSend,
+                ServiceKind::Tracker,
+                ServiceKind::VisionSim
+            ]
         );
-        assert_eq!(arg(&a.services[0], "--net-run"), Some("seeker"));
-        let b = plan(on("recognizer", &["--net-listen", "tcp/10.1.1.2:7447"])).unwrap();
-        let names: Vec<_> = b.services.iter().map(|s| s.name).collect();
-        assert_eq!(names, ["crf-classifier", "feature-server", BRIDGE]);
+        assert_eq!(
+            net_of(&a.services[0]).net_connect,
+            ["tcp/192.168.10.2:7447"]
+        );
+        assert_eq!(net_of(&a.services[0]).net_run, "seeker");
+        let b = plan(on(
+            "recognizer",
+            NetOverrides {
+                listen: Some(vec!["tcp/10.1.1.2:7447".into()]),
+                ..NetOverrides::default()
+            },
+        ))
+        .unwrap();
+        assert_eq!(
+            kinds(&b),
+            [
+                ServiceKind::Classifier,
+                ServiceKind::Features,
+                ServiceKind::BridgeReceive
+            ]
+        );
         assert_eq!(b.source, Source::Bridge);
-        let bridge = &b.services[2];
-        assert_eq!(arg(bridge, "--net-listen"), Some("tcp/10.1.1.2:7447"));
-        assert_eq!(
-            bridge.args.iter().filter(|a| *a == "--net-listen").count(),
-            1,
-            "{:?}",
-            bridge.args
-        );
+        assert_eq!(net_of(&b.services[2]).net_listen, ["tcp/10.1.1.2:7447"]);
         // The placement decides the share: a flag that would decide it too is refused.
         let e = plan(Overrides {
             source: Some("live".into()),
-            ..on("recognizer", &[])
+            ..on("recognizer", NetOverrides::default())
         })
         .unwrap_err()
         .to_string();
@@ -845,20 +874,15 @@ mod tests {
         );
         let e = plan(Overrides {
             forward: Some("track".into()),
-            ..on("vision-pc", &[])
+            ..on("vision-pc", NetOverrides::default())
         })
         .unwrap_err()
         .to_string();
         assert!(e.starts_with("--forward"), "{e}");
-        let e = plan(on("laptop", &[])).unwrap_err().to_string();
+        let e = plan(on("laptop", NetOverrides::default()))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("recognizer, vision-pc"), "{e}");
-    }
-
-    fn arg<'a>(spec: &'a ServiceSpec, flag: &str) -> Option<&'a str> {
-        spec.args
-            .windows(2)
-            .find(|w| w[0] == flag)
-            .map(|w| w[1].as_str())
     }
 
     /// Upstream above downstream: the source highest, the classifier lowest, each stage one
@@ -871,19 +895,16 @@ mod tests {
             ..Overrides::default()
         })
         .unwrap();
-        let priority = |name: &str| {
-            let spec = p.services.iter().find(|s| s.name == name).unwrap();
-            arg(spec, "--realtime-priority").map(|v| v.parse::<u8>().unwrap())
-        };
+        let priority = |kind| service(&p, kind).wake.realtime_priority;
         let chain = [
-            "vision-sim",
-            "ekf-tracker",
-            "feature-server",
-            "crf-classifier",
+            ServiceKind::VisionSim,
+            ServiceKind::Tracker,
+            ServiceKind::Features,
+            ServiceKind::Classifier,
         ];
-        let priorities: Vec<_> = chain.iter().map(|n| priority(n).unwrap()).collect();
+        let priorities: Vec<_> = chain.iter().map(|k| priority(*k).unwrap()).collect();
         assert_eq!(priorities, [53, 52, 51, 50]);
-        assert_eq!(priority(RECORDER), None);
+        assert_eq!(priority(ServiceKind::Recorder), None);
         // Split across hosts, the chain's priorities fall across both: the sending host's
         // source, tracker and bridge above the receiving host's bridge, features, classifier.
         let on = |host: &str| {
@@ -895,19 +916,13 @@ mod tests {
             .unwrap()
             .services
             .iter()
-            .map(|s| {
-                arg(s, "--realtime-priority")
-                    .unwrap()
-                    .parse::<u8>()
-                    .unwrap()
-            })
+            .map(|s| s.wake.realtime_priority.unwrap())
             .collect::<Vec<_>>()
         };
         // In start order: downstream first.
         assert_eq!(on("vision-pc"), [53, 54, 55]);
         assert_eq!(on("recognizer"), [50, 51, 52]);
-        let recorder = p.services.iter().find(|s| s.name == RECORDER).unwrap();
-        assert_eq!(arg(recorder, "--wake"), Some("block"));
+        assert_eq!(service(&p, ServiceKind::Recorder).wake.wake, Wake::Block);
         // At maximum rate every service is busy all the time: never SCHED_FIFO.
         for over in [
             Overrides {
@@ -925,7 +940,7 @@ mod tests {
             assert!(
                 p.services
                     .iter()
-                    .all(|s| arg(s, "--realtime-priority").is_none())
+                    .all(|s| s.wake.realtime_priority.is_none())
             );
         }
     }
@@ -945,14 +960,14 @@ mod tests {
         })
         .unwrap();
         for s in &p.services {
-            assert_eq!(arg(s, "--wake"), Some("spin"), "{}", s.name);
-            assert_eq!(arg(s, "--wake-lead-us"), Some("150"));
+            assert_eq!(s.wake.wake, Wake::Spin, "{}", s.kind());
+            assert_eq!(s.wake.wake_lead_us, 150);
         }
         let mut f = file();
         f.latency.wake_by_service = [("crf-classifier".to_string(), Wake::Block)].into();
         let p = RunPlan::new(f.clone(), with_model(Overrides::default()), "/tmp/r".into()).unwrap();
-        assert_eq!(arg(&p.services[0], "--wake"), Some("block"));
-        assert_eq!(arg(&p.services[1], "--wake"), Some("auto"));
+        assert_eq!(p.services[0].wake.wake, Wake::Block);
+        assert_eq!(p.services[1].wake.wake, Wake::Auto);
         f.latency.wake_by_service = [("classifier".to_string(), Wake::Block)].into();
         let e = RunPlan::new(f, with_model(Overrides::default()), "/tmp/r".into())
             .unwrap_err()
@@ -979,13 +994,10 @@ mod tests {
             ..Overrides::default()
         })
         .unwrap();
-        let tracker = p.services.iter().find(|s| s.name == "ekf-tracker").unwrap();
-        assert!(
-            tracker
-                .args
-                .windows(2)
-                .any(|w| w == ["--ssl-field", "12040x9020"])
-        );
-        assert_eq!(p.services.last().unwrap().name, "replay");
+        let Settings::Tracker(tracker) = &service(&p, ServiceKind::Tracker).settings else {
+            unreachable!()
+        };
+        assert_eq!(tracker.ssl_field, Some("12040x9020".parse().unwrap()));
+        assert_eq!(p.services.last().unwrap().kind(), ServiceKind::Replay);
     }
 }

@@ -6,8 +6,8 @@ use seeker_frames::{LabelFrame, Stage};
 use seeker_report::RestartRecord;
 use seeker_report::ledger::Forwarded;
 
-use crate::plan::Role;
 use crate::policy::Ending;
+use seeker_protocol::Role;
 
 /// A crash the supervisor saw: when it reaped the process (within its 10 ms poll of the death).
 #[derive(Debug, Clone, PartialEq)]

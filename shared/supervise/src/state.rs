@@ -5,7 +5,8 @@
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-use crate::plan::ServiceSpec;
+use seeker_protocol::ServiceKind;
+
 use crate::policy::{Ending, RestartPolicy, Verdict};
 use crate::restarts::Crash;
 
@@ -13,7 +14,7 @@ use crate::restarts::Crash;
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Outcome {
     /// The service finished its work; `run_done` when its end is the run's
-    /// ([`ServiceSpec::ends_run`]).
+    /// ([`ServiceKind::ends_run`]).
     Finished { run_done: bool },
     /// A restart is scheduled after this backoff.
     Restarting { after: Duration },
@@ -31,26 +32,27 @@ pub struct Services {
 }
 
 impl Services {
-    /// Takes in that service `index` (`spec`) ended with `ending`, seen at `now` (`now_ns` on
-    /// the monotonic clock the frames' stamps use).
+    /// Takes in that service `index` (of `kind`) ended with `ending`, seen at `now` (`now_ns`
+    /// on the monotonic clock the frames' stamps use).
     pub fn ended(
         &mut self,
         index: usize,
-        spec: &ServiceSpec,
+        kind: ServiceKind,
         ending: Ending,
         policy: &RestartPolicy,
         now: Instant,
         now_ns: u64,
     ) -> Outcome {
-        match policy.verdict(spec.name, ending, self.restarts(spec.name)) {
+        let name = kind.binary();
+        match policy.verdict(name, ending, self.restarts(name)) {
             Verdict::Finished => Outcome::Finished {
-                run_done: spec.ends_run(),
+                run_done: kind.ends_run(),
             },
             Verdict::Fail(why) => Outcome::Failed(why),
             Verdict::Restart { after } => {
                 self.crashes.push(Crash {
-                    service: spec.name,
-                    role: spec.role,
+                    service: name,
+                    role: kind.role(),
                     cause: ending,
                     at_ns: now_ns,
                 });
@@ -98,18 +100,6 @@ impl Services {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::CLASSIFIER;
-    use crate::plan::Role;
-    use seeker_frames::Stage;
-
-    fn spec(name: &'static str) -> ServiceSpec {
-        ServiceSpec {
-            name,
-            args: Vec::new(),
-            role: Role::Stage(Stage::Tracker),
-        }
-    }
-
     const POLICY: RestartPolicy = RestartPolicy {
         max_restarts: 2,
         backoff: Duration::from_millis(20),
@@ -119,8 +109,8 @@ mod tests {
     fn a_crash_waits_out_its_backoff_then_is_due_once() {
         let mut s = Services::default();
         let t0 = Instant::now();
-        let tracker = spec("ekf-tracker");
-        let out = s.ended(2, &tracker, Ending::Signalled(9), &POLICY, t0, 1_000);
+        let tracker = ServiceKind::Tracker;
+        let out = s.ended(2, tracker, Ending::Signalled(9), &POLICY, t0, 1_000);
         assert_eq!(
             out,
             Outcome::Restarting {
@@ -141,9 +131,9 @@ mod tests {
     fn the_restart_limit_fails_the_run_and_a_clean_classifier_ends_it() {
         let mut s = Services::default();
         let t0 = Instant::now();
-        let tracker = spec("ekf-tracker");
+        let tracker = ServiceKind::Tracker;
         for n in 0..2 {
-            let out = s.ended(2, &tracker, Ending::Signalled(9), &POLICY, t0, 0);
+            let out = s.ended(2, tracker, Ending::Signalled(9), &POLICY, t0, 0);
             assert_eq!(
                 out,
                 Outcome::Restarting {
@@ -154,7 +144,7 @@ mod tests {
             s.restarted("ekf-tracker");
         }
         assert!(matches!(
-            s.ended(2, &tracker, Ending::Signalled(9), &POLICY, t0, 0),
+            s.ended(2, tracker, Ending::Signalled(9), &POLICY, t0, 0),
             Outcome::Failed(_)
         ));
         assert_eq!(
@@ -163,18 +153,18 @@ mod tests {
             "the refused restart is no crash of the log"
         );
         assert_eq!(
-            s.ended(0, &spec(CLASSIFIER), Ending::Exited(0), &POLICY, t0, 0),
-            Outcome::Finished { run_done: true }
-        );
-        assert_eq!(
             s.ended(
-                1,
-                &spec("feature-server"),
+                0,
+                ServiceKind::Classifier,
                 Ending::Exited(0),
                 &POLICY,
                 t0,
                 0
             ),
+            Outcome::Finished { run_done: true }
+        );
+        assert_eq!(
+            s.ended(1, ServiceKind::Features, Ending::Exited(0), &POLICY, t0, 0),
             Outcome::Finished { run_done: false }
         );
         assert_eq!(s.restarts_by_service()["ekf-tracker"], 2);

@@ -1,0 +1,129 @@
+//! The supervisor's command line: the config file, and every option that overrides it.
+
+use std::path::PathBuf;
+
+use clap::Parser;
+
+use seeker_service::wake::Wake;
+use seeker_supervise::{NetOverrides, Overrides};
+
+#[derive(Parser)]
+#[command(
+    name = "supervisor",
+    version,
+    about = "Run Seeker's live pipeline and report on it"
+)]
+pub struct Args {
+    /// The pipeline's configuration (options below override it).
+    #[arg(long, default_value = "deploy/pipeline.toml")]
+    pub config: PathBuf,
+    /// Seconds to run (0: until Ctrl-C).
+    #[arg(long)]
+    seconds: Option<f64>,
+    /// "live" or "replay:FILE" (an MCAP recording or an SSL_LOG_FILE, plain or gzipped).
+    #[arg(long)]
+    source: Option<String>,
+    /// The live world: "sim" or "vision".
+    #[arg(long)]
+    world: Option<String>,
+    #[arg(long)]
+    seed: Option<u64>,
+    /// "60" (Hz; for a replay: its recorded pace) or "max".
+    #[arg(long)]
+    rate: Option<String>,
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// "filter" or "lag:N".
+    #[arg(long)]
+    decoder: Option<String>,
+    /// Write the JSON report here too.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Record topics to this MCAP file.
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// Comma-separated topics to record: vision, track, features, labels.
+    #[arg(long)]
+    record_topics: Option<String>,
+    /// Where the service binaries are (default: beside the supervisor).
+    #[arg(long)]
+    pub bin_dir: Option<PathBuf>,
+    /// Every service's wake strategy: auto (predictive where SCHED_FIFO was granted, else
+    /// block), block, predictive, or spin (benchmarks only).
+    #[arg(long, value_enum)]
+    wake: Option<Wake>,
+    /// Predictive: wake this many µs before the next frame is due.
+    #[arg(long)]
+    wake_lead_us: Option<u64>,
+    /// Run the source and stages under SCHED_FIFO, upstream above downstream, with locked
+    /// memory (where the system refuses, the run goes on and the report says why).
+    #[arg(long, conflicts_with = "no_realtime")]
+    realtime: bool,
+    /// The normal scheduler for every service.
+    #[arg(long)]
+    no_realtime: bool,
+    /// Print the report as JSON on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Start the viewer: the Foxglove WebSocket and the page (http://127.0.0.1:8080/).
+    #[arg(long)]
+    view: bool,
+    /// The viewer's Foxglove WebSocket address (default from the config: 127.0.0.1:8765).
+    #[arg(long)]
+    view_ws: Option<String>,
+    /// The viewer's page address (default from the config: 127.0.0.1:8080).
+    #[arg(long)]
+    view_http: Option<String>,
+    /// Run this host's share of a run across hosts, as placed in the config's
+    /// `[hosts.NAME]` (the source and tracker on one host, the feature server and classifier on
+    /// the other); each host's supervisor gets its own name.
+    #[arg(long, conflicts_with = "forward")]
+    host: Option<String>,
+    /// Run the pipeline's first half here and send its tracks to another host ("track"),
+    /// whose supervisor runs `--source bridge:track` (what `--host` decides from the config).
+    #[arg(long)]
+    forward: Option<String>,
+    /// The bridge's zenoh endpoints to listen on, e.g. tcp/10.0.0.2:7447 (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    net_listen: Option<Vec<String>>,
+    /// The other host's zenoh endpoints, e.g. tcp/10.0.0.2:7447 (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    net_connect: Option<Vec<String>>,
+    /// The run's name on the network: the same on both hosts.
+    #[arg(long)]
+    net_run: Option<String>,
+}
+
+impl Args {
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            seconds: self.seconds,
+            source: self.source.clone(),
+            world: self.world.clone(),
+            seed: self.seed,
+            rate: self.rate.clone(),
+            model: self.model.clone(),
+            decoder: self.decoder.clone(),
+            report: self.report.clone(),
+            record: self.record.clone(),
+            record_topics: self.record_topics.clone(),
+            wake: self.wake,
+            wake_lead_us: self.wake_lead_us,
+            realtime: match (self.realtime, self.no_realtime) {
+                (true, _) => Some(true),
+                (_, true) => Some(false),
+                _ => None,
+            },
+            view: self.view.then_some(true),
+            view_ws: self.view_ws.clone(),
+            view_http: self.view_http.clone(),
+            forward: self.forward.clone(),
+            host: self.host.clone(),
+            net: NetOverrides {
+                listen: self.net_listen.clone(),
+                connect: self.net_connect.clone(),
+                run: self.net_run.clone(),
+            },
+        }
+    }
+}

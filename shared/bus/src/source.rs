@@ -1,0 +1,265 @@
+//! How a source publishes, written once for `vision-sim` and `replay`: frame k goes out at
+//! `epoch + offset(k)` on the monotonic clock (absolute deadlines: no drift), or at once at
+//! maximum rate. A source restarted on the run's clock skips the frames whose time passed
+//! while it was down — they are what its outage lost — and always sends its last frame, which
+//! ends the stream. Each frame is made before its deadline (the iterator runs ahead), and its
+//! capture stamp is taken as it leaves, so the latency measures the pipeline, not the source.
+
+use std::time::Duration;
+
+use seeker_frames::{FLAG_END_OF_STREAM, Frame, Stage, StageStamps, monotonic_ns};
+use seeker_protocol::lines::SourceClock;
+use seeker_service::wake::WakeStats;
+
+use crate::{Bus, BusError, FramePublisher, LINGER};
+
+/// One frame a source may send.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Due<F> {
+    pub seq: u64,
+    /// When it is due after the epoch; `None`: at once (maximum rate).
+    pub offset_ns: Option<u64>,
+    pub frame: F,
+}
+
+/// A source's frames, in order, each readable or not.
+pub type Frames<'a, F, E> = Box<dyn Iterator<Item = Result<Due<F>, E>> + 'a>;
+
+/// When a source's frames are due, and where a restart picks up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Schedule {
+    epoch_ns: u64,
+    /// Restarted on the run's clock: the frames due before it came back are skipped.
+    resumed_at_ns: Option<u64>,
+    /// Untimed (maximum rate), start at this frame: a restart's is after the last labelled.
+    from_seq: u64,
+}
+
+/// A first start's frame 0 is due this long after the start: time to stamp and send it.
+const FIRST_FRAME_LEAD_NS: u64 = 1_000_000;
+
+impl Schedule {
+    /// A restart's schedule on the run's clock (`epoch_ns` given) as of `now_ns`, or a first
+    /// start's, whose frame 0 is due `first_offset_ns` (or a millisecond) from now.
+    pub fn new(epoch_ns: Option<u64>, from_seq: u64, now_ns: u64, first_offset_ns: u64) -> Self {
+        match epoch_ns {
+            Some(epoch_ns) => Self {
+                epoch_ns,
+                resumed_at_ns: Some(now_ns),
+                from_seq,
+            },
+            None => Self {
+                epoch_ns: now_ns + first_offset_ns.max(FIRST_FRAME_LEAD_NS),
+                resumed_at_ns: None,
+                from_seq,
+            },
+        }
+    }
+
+    pub fn epoch_ns(&self) -> u64 {
+        self.epoch_ns
+    }
+
+    /// Whether `due` is not sent: its time passed before a restart, or (untimed) it comes
+    /// before `from_seq`.
+    fn passed<F>(&self, due: &Due<F>) -> bool {
+        match (due.offset_ns, self.resumed_at_ns) {
+            (Some(offset), Some(now)) => self.epoch_ns + offset < now,
+            (Some(_), None) => false,
+            (None, _) => due.seq < self.from_seq,
+        }
+    }
+
+    /// `frames` from the first this source sends on. The last frame is sent even if its time
+    /// passed: it ends the stream.
+    pub fn skip_passed<'a, F: 'a, E: 'a>(
+        &self,
+        frames: impl Iterator<Item = Result<Due<F>, E>> + 'a,
+    ) -> Result<Frames<'a, F, E>, E> {
+        let mut frames = frames.peekable();
+        let mut skipped = None;
+        while let Some(Ok(due)) = frames.peek() {
+            if !self.passed(due) {
+                break;
+            }
+            skipped = frames.next();
+        }
+        if let Some(Err(_)) = frames.peek() {
+            let Some(Err(e)) = frames.next() else {
+                unreachable!("peeked an error")
+            };
+            return Err(e);
+        }
+        Ok(match frames.peek() {
+            None => Box::new(skipped.into_iter().chain(frames)),
+            Some(_) => Box::new(frames),
+        })
+    }
+}
+
+/// What a source sent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Published {
+    pub sent: u64,
+    pub last_seq: Option<u64>,
+    pub wake: WakeStats,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SourceError<E> {
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    /// A frame that could not be read (a corrupt log).
+    #[error(transparent)]
+    Frame(E),
+    #[error("no subscriber on the {topic} service after {waited:?}")]
+    NoSubscriber {
+        topic: &'static str,
+        waited: Duration,
+    },
+}
+
+/// How long a source waits for its first readers.
+pub const SUBSCRIBER_WAIT: Duration = Duration::from_secs(30);
+
+/// Publishes `frames` on `out` by `schedule` once `subscribers` readers are there: says the
+/// source is ready (with its clock), paces each frame to its deadline by the process's wake
+/// strategy, stamps it as it leaves, marks the last one (or the one a SIGTERM catches) the end
+/// of the stream, then lingers until its readers took it.
+pub fn publish<F: Frame, E>(
+    bus: &Bus,
+    out: &FramePublisher<F>,
+    subscribers: usize,
+    schedule: Schedule,
+    frames: impl Iterator<Item = Result<Due<F>, E>>,
+) -> Result<Published, SourceError<E>> {
+    if !out.wait_for_subscribers(subscribers, SUBSCRIBER_WAIT) {
+        return Err(SourceError::NoSubscriber {
+            topic: F::TOPIC,
+            waited: SUBSCRIBER_WAIT,
+        });
+    }
+    out.settle();
+    let mut frames = schedule
+        .skip_passed(frames)
+        .map_err(SourceError::Frame)?
+        .peekable();
+    let first_seq = match frames.peek() {
+        Some(Ok(due)) => due.seq,
+        _ => 0,
+    };
+    let mut pacer = bus.pacer();
+    bus.ready(Some(SourceClock {
+        epoch_ns: schedule.epoch_ns(),
+        first_seq,
+    }));
+    let mut published = Published {
+        sent: 0,
+        last_seq: None,
+        wake: WakeStats::default(),
+    };
+    while let Some(due) = frames.next() {
+        let Due {
+            seq,
+            offset_ns,
+            mut frame,
+        } = due.map_err(SourceError::Frame)?;
+        // The next frame is made now, before this one's deadline.
+        let last = frames.peek().is_none();
+        if let Some(offset) = offset_ns {
+            pacer.wait_until(schedule.epoch_ns() + offset, || bus.terminated());
+        }
+        // The slot first, then the frame: its capture time starts the latency.
+        out.prepare();
+        let header = frame.header_mut();
+        header.seq = seq;
+        header.t_capture_ns = monotonic_ns();
+        if last || bus.terminated() {
+            header.flags |= FLAG_END_OF_STREAM;
+        }
+        *frame.stamps_mut() = StageStamps::default();
+        frame.stamps_mut().mark_published(Stage::Source);
+        out.send(&frame)?;
+        published.sent += 1;
+        published.last_seq = Some(seq);
+        if frame.header().end_of_stream() {
+            break;
+        }
+    }
+    // Frames still in the readers' buffers vanish with this publisher: wait until they are done.
+    if !out.linger(LINGER) {
+        tracing::warn!(
+            "the {} readers did not finish within {LINGER:?} of the end of stream",
+            F::TOPIC
+        );
+    }
+    published.wake = pacer.stats();
+    Ok(published)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frames(n: u64, period: Option<u64>) -> impl Iterator<Item = Result<Due<u64>, String>> {
+        (0..n).map(move |seq| {
+            Ok(Due {
+                seq,
+                offset_ns: period.map(|p| seq * p),
+                frame: seq,
+            })
+        })
+    }
+
+    fn seqs(schedule: Schedule, n: u64, period: Option<u64>) -> Vec<u64> {
+        schedule
+            .skip_passed(frames(n, period))
+            .unwrap()
+            .map(|d| d.unwrap().seq)
+            .collect()
+    }
+
+    #[test]
+    fn a_first_start_sends_every_frame_from_a_millisecond_on() {
+        let s = Schedule::new(None, 0, 5_000_000, 0);
+        assert_eq!(s.epoch_ns(), 6_000_000);
+        assert_eq!(seqs(s, 10, Some(100)), (0..10).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_restart_on_the_clock_skips_its_outage_and_always_sends_the_last_frame() {
+        // Frames every 10 ns from 1000: at 1035 frames 0–3 are past.
+        let s = Schedule::new(Some(1_000), 0, 1_035, 0);
+        assert_eq!(seqs(s, 10, Some(10)), (4..10).collect::<Vec<_>>());
+        // Back after the clock ran out: the last frame still ends the stream.
+        let late = Schedule::new(Some(1_000), 0, 9_999, 0);
+        assert_eq!(seqs(late, 10, Some(10)), [9]);
+        // A frame due exactly now is sent.
+        let on_time = Schedule::new(Some(1_000), 0, 1_030, 0);
+        assert_eq!(seqs(on_time, 5, Some(10))[0], 3);
+    }
+
+    #[test]
+    fn untimed_a_restart_starts_after_the_last_frame_labelled() {
+        let s = Schedule::new(Some(1_000), 6, 99_999, 0);
+        assert_eq!(seqs(s, 10, None), (6..10).collect::<Vec<_>>());
+        assert_eq!(seqs(s, 4, None), [3], "past the end: the last still goes");
+    }
+
+    #[test]
+    fn a_bad_frame_among_the_skipped_is_an_error() {
+        let s = Schedule::new(Some(0), 0, 1_000, 0);
+        let bad = (0..5u64).map(|seq| {
+            if seq == 2 {
+                Err("corrupt".to_string())
+            } else {
+                Ok(Due {
+                    seq,
+                    offset_ns: Some(seq),
+                    frame: seq,
+                })
+            }
+        });
+        assert_eq!(s.skip_passed(bad).err(), Some("corrupt".to_string()));
+    }
+}

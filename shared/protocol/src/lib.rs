@@ -1,0 +1,18 @@
+//! The contract between the supervisor and its services, written once and used by both sides:
+//!
+//! - [`services`]: the table of service kinds — binary, role, start order, half of a split run;
+//! - [`settings`]: one struct per kind, which the supervisor's plan renders to argv
+//!   ([`to_args`]) and the service parses with clap; the bus's environment ([`BusArgs`]);
+//! - [`lines`]: the ready and summary lines a service prints for its supervisor.
+//!
+//! No flag is spelled as a string anywhere else: a flag is a settings field's name.
+
+pub mod lines;
+mod render;
+pub mod services;
+pub mod settings;
+
+pub use lines::{Line, Ready, Summary, parse_line, say_ready, say_summary};
+pub use render::to_args;
+pub use services::{Half, Role, ServiceKind};
+pub use settings::{BusArgs, Delivery, Launch, Settings};

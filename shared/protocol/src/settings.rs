@@ -1,0 +1,495 @@
+//! What the supervisor tells each service: one struct per kind, parsed by the service with clap
+//! and rendered by the supervisor's plan with [`crate::to_args`]. A flag is a field's name,
+//! written once; `tests/round_trip.rs` renders and parses every kind.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+use serde::{Serialize, Serializer};
+
+use seeker_service::Rate;
+use seeker_service::bounds::give_up_seconds;
+use seeker_service::wake::WakeArgs;
+
+use crate::render::to_args;
+use crate::services::ServiceKind;
+
+/// Environment variables every service of a run is started with.
+pub const BUS_PREFIX_ENV: &str = "SEEKER_BUS_PREFIX";
+pub const BUS_ROOT_ENV: &str = "SEEKER_BUS_ROOT";
+pub const DELIVERY_ENV: &str = "SEEKER_DELIVERY";
+
+/// How frames are delivered on a run's bus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Delivery {
+    /// A full buffer drops its oldest frame (live runs).
+    Realtime,
+    /// The publisher waits for room (replay at maximum rate).
+    Lossless,
+}
+
+impl Delivery {
+    pub fn name(self) -> &'static str {
+        match self {
+            Delivery::Realtime => "realtime",
+            Delivery::Lossless => "lossless",
+        }
+    }
+}
+
+/// Where a run's processes meet. Every service takes these: the supervisor sets the bus in the
+/// environment ([`BusArgs::env`]) and the wake settings as flags, per service.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+pub struct BusArgs {
+    /// The run's prefix for iceoryx2's shared-memory files: two runs with different prefixes
+    /// never see each other.
+    #[arg(long, env = BUS_PREFIX_ENV, default_value = "seeker_")]
+    pub bus_prefix: String,
+    /// The run's directory for iceoryx2's bookkeeping files.
+    #[arg(long, env = BUS_ROOT_ENV, default_value = "/tmp/iceoryx2/")]
+    pub bus_root: PathBuf,
+    #[arg(long, env = DELIVERY_ENV, value_enum, default_value = "realtime")]
+    pub delivery: Delivery,
+    #[command(flatten)]
+    pub wake: WakeArgs,
+}
+
+impl BusArgs {
+    /// The bus as the environment a run's services are started with (their wake settings are
+    /// their own flags).
+    pub fn env(&self) -> Vec<(&'static str, String)> {
+        vec![
+            (BUS_PREFIX_ENV, self.bus_prefix.clone()),
+            (BUS_ROOT_ENV, self.bus_root.display().to_string()),
+            (DELIVERY_ENV, self.delivery.name().to_string()),
+        ]
+    }
+}
+
+/// A field's size, LENGTHxWIDTH in millimetres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldMm {
+    pub length_mm: f64,
+    pub width_mm: f64,
+}
+
+impl std::str::FromStr for FieldMm {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Self, String> {
+        let bad = || {
+            format!(
+                "expected LENGTHxWIDTH in millimetres, each in (0, 1e6] (e.g. 12040x9020), found {text:?}"
+            )
+        };
+        let (l, w) = text.split_once('x').ok_or_else(bad)?;
+        let (length_mm, width_mm): (f64, f64) = (
+            l.trim().parse().map_err(|_| bad())?,
+            w.trim().parse().map_err(|_| bad())?,
+        );
+        let fits = |v: f64| v.is_finite() && v > 0.0 && v <= 1e6;
+        if !(fits(length_mm) && fits(width_mm)) {
+            return Err(bad());
+        }
+        Ok(Self {
+            length_mm,
+            width_mm,
+        })
+    }
+}
+
+impl std::fmt::Display for FieldMm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}", self.length_mm, self.width_mm)
+    }
+}
+
+impl Serialize for FieldMm {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+/// A replay's pace: the recording's own, a fixed rate, or as fast as the pipeline takes them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pace {
+    Recorded,
+    Rate(Rate),
+}
+
+impl std::str::FromStr for Pace {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Self, String> {
+        match text {
+            "recorded" => Ok(Pace::Recorded),
+            rate => rate
+                .parse()
+                .map(Pace::Rate)
+                .map_err(|e| format!("{e}, or \"recorded\"")),
+        }
+    }
+}
+
+impl std::fmt::Display for Pace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Pace::Recorded => f.write_str("recorded"),
+            Pace::Rate(rate) => f.write_str(&rate.name()),
+        }
+    }
+}
+
+impl Serialize for Pace {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+/// How long a service waits for its upstream before it gives up.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct Upstream {
+    /// Give up after this many seconds without a frame.
+    #[arg(long, default_value_t = 30.0, value_parser = give_up_seconds)]
+    pub give_up_s: f64,
+}
+
+impl Default for Upstream {
+    fn default() -> Self {
+        Self { give_up_s: 30.0 }
+    }
+}
+
+impl Upstream {
+    pub fn give_up_after(&self) -> std::time::Duration {
+        std::time::Duration::from_secs_f64(self.give_up_s)
+    }
+}
+
+/// What every source takes: when its clock starts, and whom it waits for.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct SourceStart {
+    /// CLOCK_MONOTONIC nanoseconds of frame 0 (the supervisor passes it to a restart, which
+    /// resumes on that clock: the frames whose time passed while it was down are the ones
+    /// lost).
+    #[arg(long)]
+    pub epoch_ns: Option<u64>,
+    /// Subscribers to wait for before the first frame.
+    #[arg(long, default_value_t = 1)]
+    pub wait_subscribers: usize,
+}
+
+impl Default for SourceStart {
+    fn default() -> Self {
+        Self {
+            epoch_ns: None,
+            wait_subscribers: 1,
+        }
+    }
+}
+
+/// `vision-sim`: the simulated tag world's camera frames.
+#[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct SimSettings {
+    /// sim: ideal robots, perfect cameras; vision: real dynamics, calibrated cameras.
+    #[arg(long, default_value = "vision", value_parser = ["sim", "vision"])]
+    pub world: String,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Frames to publish, the last marked end-of-stream; 0 publishes until SIGTERM.
+    #[arg(long, default_value_t = 0)]
+    pub frames: u64,
+    /// Frames per second, or "max".
+    #[arg(long, default_value = "60")]
+    pub rate: Rate,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub start: SourceStart,
+}
+
+/// `replay`: a recording or a real log, published in place of the processes that made it.
+#[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct ReplaySettings {
+    /// An MCAP recording (with VisionFrames or TrackFrames) or an SSL_LOG_FILE.
+    #[arg(long)]
+    pub file: PathBuf,
+    /// recorded (the recording's own pace), a rate in Hz, or max.
+    #[arg(long, default_value = "recorded")]
+    pub rate: Pace,
+    /// Publish TrackFrames even if the recording also has VisionFrames.
+    #[arg(long)]
+    pub tracks: bool,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub start: SourceStart,
+    /// At maximum rate (no clock to resume on), start at this frame: a restart passes the
+    /// frame after the last one labelled (the classifier drops any it has labelled already).
+    #[arg(long, default_value_t = 0)]
+    pub from_seq: u64,
+}
+
+/// `ekf-tracker`: VisionFrames in, TrackFrames out.
+#[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct TrackerSettings {
+    /// ekf: the tracker; truth: take the perfect cameras' detections as the state (sim world).
+    #[arg(long, default_value = "ekf", value_parser = ["ekf", "truth"])]
+    pub tracker: String,
+    /// Tune for a real SSL log on a field LENGTHxWIDTH mm (e.g. 12040x9020).
+    #[arg(long)]
+    pub ssl_field: Option<FieldMm>,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub upstream: Upstream,
+}
+
+/// `feature-server`: TrackFrames in, FeatureFrames out.
+#[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct FeatureSettings {
+    /// The model whose observation functions to compute.
+    #[arg(long)]
+    pub model: PathBuf,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub upstream: Upstream,
+}
+
+/// `crf-classifier`: FeatureFrames in, LabelFrames out.
+#[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct ClassifierSettings {
+    #[arg(long)]
+    pub model: PathBuf,
+    /// filter (causal) or lag:N (each frame labelled N frames later, from N frames more).
+    #[arg(long, default_value = "filter")]
+    pub decoder: String,
+    /// Where to write the JSON report when the run ends.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Append every label to this ledger, and resume the statistics of the labels already in
+    /// it (a restart).
+    #[arg(long)]
+    pub ledger: Option<PathBuf>,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub upstream: Upstream,
+}
+
+/// `recorder`: frame services to an MCAP recording.
+#[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct RecorderSettings {
+    /// Comma-separated: vision, track, features, labels.
+    #[arg(long, default_value = "labels")]
+    pub topics: String,
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write segment N of the recording: `OUT` is segment 0, `OUT` with `.N` before its
+    /// extension is segment N (the supervisor passes it to a restarted recorder).
+    #[arg(long, default_value_t = 0)]
+    pub segment: u32,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub upstream: Upstream,
+}
+
+/// `viewer`: the Foxglove WebSocket and the page.
+#[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct ViewerSettings {
+    /// The Foxglove WebSocket's address (Foxglove, Lichtblick and the page connect here).
+    #[arg(long, default_value = "127.0.0.1:8765")]
+    pub ws: SocketAddr,
+    /// The page's address (http://ADDR/).
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub http: SocketAddr,
+    /// The field's size, LENGTHxWIDTH in millimetres (default: the live world's).
+    #[arg(long)]
+    pub field_mm: Option<FieldMm>,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub upstream: Upstream,
+}
+
+/// Where a bridge meets the other hosts over zenoh.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct NetArgs {
+    /// Zenoh endpoints to listen on, e.g. tcp/10.0.0.1:7447 (comma-separated).
+    #[arg(long, env = "SEEKER_NET_LISTEN", value_delimiter = ',')]
+    pub net_listen: Vec<String>,
+    /// Zenoh endpoints of the other hosts, e.g. tcp/10.0.0.1:7447 (comma-separated).
+    #[arg(long, env = "SEEKER_NET_CONNECT", value_delimiter = ',')]
+    pub net_connect: Vec<String>,
+    /// The run's name on the network: both hosts of a run use the same one.
+    #[arg(long, env = "SEEKER_NET_RUN", default_value = "run")]
+    pub net_run: String,
+}
+
+impl Default for NetArgs {
+    fn default() -> Self {
+        Self {
+            net_listen: Vec::new(),
+            net_connect: Vec::new(),
+            net_run: "run".into(),
+        }
+    }
+}
+
+/// Which way a bridge carries the frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Direction {
+    /// From this host's bus to the other hosts.
+    Send,
+    /// From the other hosts to this host's bus (this host's source).
+    Receive,
+}
+
+impl Direction {
+    pub fn name(self) -> String {
+        clap::ValueEnum::to_possible_value(&self)
+            .expect("no direction is hidden")
+            .get_name()
+            .to_string()
+    }
+}
+
+/// `bridge`: one frame service between this host's bus and another host's.
+#[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
+#[serde(rename_all = "kebab-case")]
+pub struct BridgeSettings {
+    /// send (this host's bus to the other hosts) or receive (theirs to this host's bus, as
+    /// its source).
+    #[arg(value_enum)]
+    #[serde(skip)]
+    pub direction: Direction,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub net: NetArgs,
+    /// The frame service to carry (the pipeline crosses hosts at the tracks).
+    #[arg(long, default_value = "track", value_parser = ["track"])]
+    pub topic: String,
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub upstream: Upstream,
+    /// Sending: append every frame handed to the network to this ledger, with its stamps (the
+    /// supervisor counts what its host forwarded from it, and what each crash there cost, a
+    /// killed bridge's frames too).
+    #[arg(long)]
+    pub ledger: Option<PathBuf>,
+}
+
+/// One service's settings, of whichever kind.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Settings {
+    VisionSim(SimSettings),
+    Replay(ReplaySettings),
+    Tracker(TrackerSettings),
+    Features(FeatureSettings),
+    Classifier(ClassifierSettings),
+    Recorder(RecorderSettings),
+    Viewer(ViewerSettings),
+    Bridge(BridgeSettings),
+}
+
+impl Settings {
+    pub fn kind(&self) -> ServiceKind {
+        match self {
+            Settings::VisionSim(_) => ServiceKind::VisionSim,
+            Settings::Replay(_) => ServiceKind::Replay,
+            Settings::Tracker(_) => ServiceKind::Tracker,
+            Settings::Features(_) => ServiceKind::Features,
+            Settings::Classifier(_) => ServiceKind::Classifier,
+            Settings::Recorder(_) => ServiceKind::Recorder,
+            Settings::Viewer(_) => ServiceKind::Viewer,
+            Settings::Bridge(b) => match b.direction {
+                Direction::Send => ServiceKind::BridgeSend,
+                Direction::Receive => ServiceKind::BridgeReceive,
+            },
+        }
+    }
+
+    /// The command line the service parses back into these settings.
+    pub fn to_args(&self) -> Vec<String> {
+        match self {
+            Settings::VisionSim(s) => to_args(s),
+            Settings::Replay(s) => to_args(s),
+            Settings::Tracker(s) => to_args(s),
+            Settings::Features(s) => to_args(s),
+            Settings::Classifier(s) => to_args(s),
+            Settings::Recorder(s) => to_args(s),
+            Settings::Viewer(s) => to_args(s),
+            // The direction is the bridge's first word.
+            Settings::Bridge(s) => std::iter::once(s.direction.name())
+                .chain(to_args(s))
+                .collect(),
+        }
+    }
+
+    /// A source's start, where this is a source that keeps a clock.
+    pub fn source_start_mut(&mut self) -> Option<&mut SourceStart> {
+        match self {
+            Settings::VisionSim(s) => Some(&mut s.start),
+            Settings::Replay(s) => Some(&mut s.start),
+            _ => None,
+        }
+    }
+}
+
+/// What the run knows that a restarted service needs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Resume {
+    /// CLOCK_MONOTONIC ns of the source's frame 0 (its ready line says it).
+    pub epoch_ns: Option<u64>,
+    /// The last frame the classifier labelled, when the source is restarted: a replay at
+    /// maximum rate (no clock) resumes after it.
+    pub labelled_through: Option<u64>,
+}
+
+/// How a service is started: its settings and how it waits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Launch {
+    pub settings: Settings,
+    pub wake: WakeArgs,
+}
+
+impl Launch {
+    pub fn kind(&self) -> ServiceKind {
+        self.settings.kind()
+    }
+
+    /// Incarnation `incarnation` (0 is the first start): for a restart, what lets it carry on —
+    /// a source resumes on the run's clock (a replay at maximum rate after the last frame
+    /// labelled), the recorder continues in a new segment. Built from the first start's
+    /// settings each time, never added to them.
+    pub fn incarnation(&self, incarnation: u32, resume: Resume) -> Launch {
+        let mut launch = self.clone();
+        if incarnation == 0 {
+            return launch;
+        }
+        if let Some(start) = launch.settings.source_start_mut()
+            && resume.epoch_ns.is_some()
+        {
+            start.epoch_ns = resume.epoch_ns;
+        }
+        match &mut launch.settings {
+            Settings::Replay(replay) => {
+                replay.from_seq = resume.labelled_through.map_or(0, |s| s + 1);
+            }
+            Settings::Recorder(recorder) => recorder.segment = incarnation,
+            _ => {}
+        }
+        launch
+    }
+
+    /// The whole command line (its bus comes in the environment).
+    pub fn to_args(&self) -> Vec<String> {
+        let mut args = self.settings.to_args();
+        args.extend(to_args(&self.wake));
+        args
+    }
+}

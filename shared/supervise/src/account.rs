@@ -1,0 +1,249 @@
+//! The run's report, assembled from what the run left: the classifier's ledger (its labels'
+//! statistics and the restart log read off them), what the services said, what each process
+//! cost, and whether the run failed. A pure function: the shell gathers, this decides.
+
+use std::collections::BTreeMap;
+
+use seeker_report::{ClassifierStats, PipelineReport, ReportContext, ServiceWake};
+
+use crate::plan::RunPlan;
+use crate::restarts::{Recorded, RestartLog};
+use crate::said::Said;
+use crate::source::Source;
+
+/// What one service's processes cost, over its incarnations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cost {
+    pub cpu_seconds: f64,
+    pub peak_rss_mib: f64,
+}
+
+/// Everything the report is made of.
+pub struct Ingredients<'a> {
+    pub plan: &'a RunPlan,
+    /// The labels the ledger holds.
+    pub labels: &'a ClassifierStats,
+    /// The restart log, fed the ledger's labels (and a forwarding host's forwarded frames).
+    pub restarts: RestartLog<'a>,
+    /// What each incarnation of the recorder recorded.
+    pub segments: &'a [Vec<Recorded>],
+    pub said: &'a Said,
+    pub restarts_by_service: BTreeMap<String, u64>,
+    pub costs: BTreeMap<String, Cost>,
+    /// Seconds from the source's ready line to the end.
+    pub since_source_ready_s: Option<f64>,
+    /// On a host that forwards its tracks: the frames its bridges handed to the network.
+    pub forwarded: Option<u64>,
+    pub failure: Option<String>,
+}
+
+/// The run's report.
+pub fn report(i: Ingredients) -> PipelineReport {
+    let plan = i.plan;
+    // The source may have died before it said how far it got; the ledger knows too.
+    let published = i
+        .said
+        .frames_published
+        .max(i.labels.end_of_stream_seq.map_or(0, |s| s + 1))
+        .max(i.labels.seqs_seen());
+    let wall = match plan.source {
+        // A bridge is ready long before the other host sends: this host's run is its labels'.
+        Source::Bridge => i.labels.labelling_seconds().unwrap_or(0.0),
+        _ => i.since_source_ready_s.unwrap_or(0.0),
+    };
+    let mut report = PipelineReport::new(
+        &i.labels.summary(),
+        published,
+        i.restarts_by_service,
+        i.costs
+            .iter()
+            .map(|(name, c)| (name.clone(), c.cpu_seconds))
+            .collect(),
+        ReportContext {
+            source: plan.source.describe(),
+            model: plan.model.display().to_string(),
+            decoder: plan.decoder.clone(),
+            rate: plan.rate.name(),
+            wall_seconds: wall,
+        },
+    );
+    report.restart_log = i.restarts.finish(published, i.segments);
+    report.peak_rss_mib = i
+        .costs
+        .iter()
+        .map(|(name, c)| (name.clone(), c.peak_rss_mib))
+        .collect();
+    report.malformed_frames = i
+        .said
+        .malformed
+        .iter()
+        .map(|(k, v)| (k.to_string(), *v))
+        .collect();
+    report.wake = i
+        .said
+        .scheduling
+        .iter()
+        .map(|(name, s)| {
+            let stats = i.said.wake.get(name).copied().unwrap_or_default();
+            (name.to_string(), ServiceWake::new(s.wake, stats))
+        })
+        .collect();
+    report.realtime = i
+        .said
+        .scheduling
+        .iter()
+        .map(|(name, s)| (name.to_string(), s.realtime.describe()))
+        .collect();
+    report.view = i.said.view;
+    report.network_hop = i.said.network.clone();
+    if let Some(n) = i.forwarded {
+        // This host labels nothing: what it did not forward is what it lost.
+        report.frames_forwarded = Some(n);
+        report.frames_per_second = n as f64 / wall.max(1e-9);
+        report.frames_lost = published.saturating_sub(n);
+    }
+    match i.failure {
+        Some(f) => report.failed(f),
+        None => report,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::{Path, PathBuf};
+
+    use bytemuck::Zeroable;
+    use seeker_frames::{FLAG_END_OF_STREAM, Header, LabelFrame, Stage};
+    use seeker_protocol::lines::Scheduling;
+    use seeker_report::RunStatus;
+    use seeker_service::realtime::RealtimeStatus;
+    use seeker_service::wake::Wake;
+
+    use crate::config;
+    use crate::plan::Overrides;
+    use crate::restarts::Crash;
+    use crate::{Ending, Role};
+
+    fn plan(over: Overrides) -> RunPlan {
+        let file = config::parse(
+            include_str!("../../../deploy/pipeline.toml"),
+            Path::new("pipeline.toml"),
+        )
+        .unwrap();
+        let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default.model");
+        let over = Overrides {
+            model: Some(model),
+            ..over
+        };
+        RunPlan::new(file, over, PathBuf::from("/tmp/run")).unwrap()
+    }
+
+    fn label(seq: u64, classifier_ns: u64) -> LabelFrame {
+        let mut l = LabelFrame::zeroed();
+        l.header = Header::new(seq, 1_000 + seq, 0);
+        l.stamps.published_ns[Stage::Source as usize] = classifier_ns - 3;
+        l.stamps.published_ns[Stage::Classifier as usize] = classifier_ns;
+        l
+    }
+
+    fn ingredients<'a>(
+        plan: &'a RunPlan,
+        labels: &'a ClassifierStats,
+        restarts: RestartLog<'a>,
+        said: &'a Said,
+    ) -> Ingredients<'a> {
+        Ingredients {
+            plan,
+            labels,
+            restarts,
+            segments: &[],
+            said,
+            restarts_by_service: BTreeMap::new(),
+            costs: BTreeMap::from([(
+                "vision-sim".to_string(),
+                Cost {
+                    cpu_seconds: 1.5,
+                    peak_rss_mib: 20.0,
+                },
+            )]),
+            since_source_ready_s: Some(10.0),
+            forwarded: None,
+            failure: None,
+        }
+    }
+
+    /// Published is the most any account gives: the source's word, the end of stream, the
+    /// labels seen. A crash is in the log with the frames it cost, read off the labels.
+    #[test]
+    fn the_labels_and_the_services_words_make_the_report() {
+        let p = plan(Overrides::default());
+        let mut labels = ClassifierStats::default();
+        let crashes = [Crash {
+            service: "ekf-tracker",
+            role: Role::Stage(Stage::Tracker),
+            cause: Ending::Signalled(9),
+            at_ns: 10_095,
+        }];
+        let mut restarts = RestartLog::new(&crashes);
+        for seq in (0..10).chain(13..20) {
+            let mut l = label(seq, 10_000 + seq * 10);
+            l.stamps.published_ns[Stage::Tracker as usize] = 10_000 + seq * 10 - 1;
+            if seq == 19 {
+                l.header.flags |= FLAG_END_OF_STREAM;
+            }
+            labels.record(&l);
+            restarts.add(&l);
+        }
+        let said = Said {
+            frames_published: 15,
+            scheduling: BTreeMap::from([(
+                "ekf-tracker",
+                Scheduling {
+                    wake: Wake::Predictive,
+                    realtime: RealtimeStatus::Off,
+                },
+            )]),
+            malformed: BTreeMap::from([("feature-server", 2)]),
+            ..Said::default()
+        };
+        let r = report(ingredients(&p, &labels, restarts, &said));
+        assert_eq!(r.status, RunStatus::Ok);
+        assert_eq!(r.frames_published, 20, "the end of stream was frame 19");
+        assert_eq!(r.frames_classified, 17);
+        assert_eq!(r.frames_lost, 3);
+        assert_eq!(r.restart_log.len(), 1);
+        assert_eq!(r.restart_log[0].frames_lost, 3);
+        assert_eq!(r.malformed_frames["feature-server"], 2);
+        assert_eq!(r.wake["ekf-tracker"].strategy, Wake::Predictive);
+        assert_eq!(r.realtime["ekf-tracker"], "off");
+        assert_eq!(r.cpu_seconds["vision-sim"], 1.5);
+        assert_eq!(r.peak_rss_mib["vision-sim"], 20.0);
+        assert_eq!(r.wall_seconds, 10.0);
+    }
+
+    /// A forwarding host labels nothing: what it did not forward is what it lost; a failure
+    /// is the report's status, with its reason.
+    #[test]
+    fn a_forwarding_host_counts_what_it_sent_and_a_failure_says_why() {
+        let p = plan(Overrides {
+            forward: Some("track".into()),
+            ..Overrides::default()
+        });
+        let labels = ClassifierStats::default();
+        let said = Said {
+            frames_published: 600,
+            ..Said::default()
+        };
+        let r = report(Ingredients {
+            forwarded: Some(590),
+            failure: Some("feature-server crashed".into()),
+            ..ingredients(&p, &labels, RestartLog::new(&[]), &said)
+        });
+        assert_eq!(r.frames_forwarded, Some(590));
+        assert_eq!(r.frames_lost, 10);
+        assert_eq!(r.frames_per_second, 59.0);
+        assert_eq!(r.status, RunStatus::Failed);
+        assert_eq!(r.error.as_deref(), Some("feature-server crashed"));
+    }
+}
