@@ -15,7 +15,7 @@ use seeker_features::{
     FeatureExtractor, FeatureSpace, Layout, ObservationPlan, ObservationTable, Standardization,
 };
 use seeker_frames::{FeatureFrame, TrackFrame};
-use seeker_stages::{SourceConfig, SourceKind, dataset};
+use seeker_frontend::{SourceConfig, SourceKind, dataset};
 
 fn frames(n: u64) -> Vec<TrackFrame> {
     game(201, n)

@@ -21,7 +21,7 @@ use seeker_features::{
     FeatureExtractor, FeatureSpace, Layout, Needs, ObsKind, ObservationPlan, Part,
 };
 use seeker_frames::{MAX_OBSERVATIONS, TrackFrame};
-use seeker_stages::{SourceConfig, SourceKind, dataset};
+use seeker_frontend::{SourceConfig, SourceKind, dataset};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

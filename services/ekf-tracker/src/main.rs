@@ -8,9 +8,9 @@ use clap::Parser;
 
 use seeker_bus::{Bus, BusArgs, Patience};
 use seeker_frames::{Stage, TrackFrame, VisionFrame};
+use seeker_frontend::{DEFAULT_SLOTS, TrackerStage};
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::TrackerSettings;
-use seeker_stages::{DEFAULT_SLOTS, TrackerStage};
 use seeker_tracker::TrackerConfig;
 
 const KIND: ServiceKind = ServiceKind::Tracker;

@@ -12,9 +12,9 @@ use clap::Parser;
 use seeker_bus::source::{Due, Schedule, publish};
 use seeker_bus::{Bus, BusArgs};
 use seeker_frames::{VisionFrame, monotonic_ns};
+use seeker_frontend::{SourceConfig, SourceKind, VisionSource};
 use seeker_protocol::settings::SimSettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
-use seeker_stages::{SourceConfig, SourceKind, VisionSource};
 
 const KIND: ServiceKind = ServiceKind::VisionSim;
 

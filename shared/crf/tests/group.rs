@@ -5,7 +5,7 @@ use seeker_crf::optim::{Groups, Termination, group_optimality};
 use seeker_crf::path::{FunctionGroups, PathOptions, group_path};
 use seeker_crf::{L1Optimizer, Likelihood, Objective, Regularizer, fit, fit_group};
 use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
-use seeker_stages::{SourceConfig, SourceKind, dataset};
+use seeker_frontend::{SourceConfig, SourceKind, dataset};
 
 struct Data {
     space: FeatureSpace,

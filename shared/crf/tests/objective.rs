@@ -5,7 +5,7 @@ use rand::{Rng, SeedableRng};
 use seeker_crf::inference::Filter;
 use seeker_crf::{CrfModel, Likelihood, Objective, TrainingInfo};
 use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
-use seeker_stages::{SourceConfig, SourceKind, dataset};
+use seeker_frontend::{SourceConfig, SourceKind, dataset};
 
 fn table(
     layout: Layout,

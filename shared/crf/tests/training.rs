@@ -9,7 +9,7 @@ use seeker_crf::{
 };
 use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
 use seeker_frames::TrackFrame;
-use seeker_stages::{SourceConfig, SourceKind, dataset};
+use seeker_frontend::{SourceConfig, SourceKind, dataset};
 
 struct Data {
     space: FeatureSpace,

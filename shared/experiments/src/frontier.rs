@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use seeker_crf::path::PathOptions;
 use seeker_crf::{Decoder, Likelihood, TrainingInfo, file};
 use seeker_features::{CostTable, FeatureSpace, Layout};
-use seeker_stages::SourceKind;
+use seeker_frontend::SourceKind;
 
 use crate::Progress;
 use crate::learning::{games, seeds};

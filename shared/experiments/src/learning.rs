@@ -17,7 +17,7 @@ use seeker_crf::path::PathOptions;
 use seeker_crf::{CrfModel, Decoder, Likelihood, decode, error_rate, file};
 use seeker_features::Layout;
 use seeker_frames::TrackFrame;
-use seeker_stages::{SourceConfig, SourceKind, dataset};
+use seeker_frontend::{SourceConfig, SourceKind, dataset};
 
 use crate::Progress;
 use crate::training::{

@@ -25,8 +25,8 @@ use seeker_crf::{
 };
 use seeker_features::Layout;
 use seeker_frames::TrackFrame;
-use seeker_stages::dataset::{self, DatasetSummary};
-use seeker_stages::{SourceConfig, SourceKind};
+use seeker_frontend::dataset::{self, DatasetSummary};
+use seeker_frontend::{SourceConfig, SourceKind};
 
 use training::{Holdout, Penalty, Recordings, Setup, TrainingSet, l2_on_grid, select_on_path};
 

@@ -4,7 +4,7 @@ use seeker_features::{
     FeatureExtractor, FeatureSpace, Layout, ObservationPlan, ObservationTable, Standardization,
 };
 use seeker_frames::FeatureFrame;
-use seeker_stages::{SourceConfig, SourceKind, dataset};
+use seeker_frontend::{SourceConfig, SourceKind, dataset};
 
 #[test]
 fn the_table_and_the_live_extractor_compute_the_same_values() {

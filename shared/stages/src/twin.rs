@@ -19,7 +19,8 @@ use seeker_service::Rate;
 use seeker_service::realtime::RealtimeStatus;
 use seeker_service::wake::{Latency, Pacer, Waiter, Wake, WakeArgs, WakeStats};
 
-use crate::{ClassifierStage, FeatureStage, SourceConfig, SourceKind, TrackerStage, VisionSource};
+use crate::{ClassifierStage, FeatureStage};
+use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, VisionSource};
 
 /// What feeds the twin.
 pub enum TwinSource {

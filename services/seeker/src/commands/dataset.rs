@@ -5,9 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 
+use seeker_frontend::dataset::{self, GenerateError};
+use seeker_frontend::{SourceConfig, SourceKind};
 use seeker_record::RecordingWriter;
-use seeker_stages::dataset::{self, GenerateError};
-use seeker_stages::{SourceConfig, SourceKind};
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Source {

@@ -6,8 +6,8 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 use seeker_frames::{TrackFrame, VisionFrame};
+use seeker_frontend::dataset::{TrackSummary, summarize_tracks};
 use seeker_record::{ChannelInfo, Metadata, Recording, Recovery};
-use seeker_stages::dataset::{TrackSummary, summarize_tracks};
 use seeker_supervise::source::DEFAULT_SSL_FIELD_MM;
 use seeker_tracker::{Tracker, TrackerConfig, TrackerStats, parse_field_mm};
 use seeker_vision::ssl_log::{self, LogSummary};

@@ -8,12 +8,12 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 
 use seeker_frames::TrackFrame;
+use seeker_frontend::{DEFAULT_SLOTS, SourceKind, TrackerStage};
 use seeker_record::Recording;
 use seeker_report::{PipelineReport, ReportContext, ServiceWake};
 use seeker_service::Rate;
 use seeker_service::wake::WakeArgs;
 use seeker_stages::twin::{self, TwinLatency, TwinSource};
-use seeker_stages::{DEFAULT_SLOTS, SourceKind, TrackerStage};
 use seeker_supervise::plan::RUN_SECONDS;
 use seeker_supervise::source::{self, Source, VisionFile};
 use seeker_tracker::TrackerConfig;

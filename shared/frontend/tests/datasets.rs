@@ -2,7 +2,7 @@
 //! source's exactness, and determinism.
 
 use seeker_frames::{TRACK_UPDATED, TrackFrame};
-use seeker_stages::{SourceConfig, SourceKind, dataset};
+use seeker_frontend::{SourceConfig, SourceKind, dataset};
 
 const FRAMES: u64 = 36_000;
 

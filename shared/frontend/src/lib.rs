@@ -1,0 +1,14 @@
+//! The pipeline's front end as per-frame functions: what makes and tracks the frames, below
+//! everything that learns from them.
+//!
+//! [`VisionSource`] turns the tag world into one [`VisionFrame`](seeker_frames::VisionFrame) per
+//! tick; [`TrackerStage`] turns each into a [`TrackFrame`](seeker_frames::TrackFrame). The live
+//! `vision-sim` and `ekf-tracker` call exactly these; [`dataset::generate`] chains them to
+//! write training data. The features and the CRF (`seeker-stages`) sit above.
+
+pub mod dataset;
+mod source;
+mod track;
+
+pub use source::{SourceConfig, SourceKind, VisionSource};
+pub use track::{DEFAULT_SLOTS, TrackerStage};
