@@ -24,6 +24,13 @@ fn frames_flow_end_to_end_at_60_hz_and_the_report_is_well_formed() {
     assert_eq!(u(&r, "frames_classified"), 300);
     assert_eq!(u(&r, "frames_lost"), 0);
     assert_eq!(u(&r, "restarts"), 0);
+    assert_eq!(
+        r["frame_rate_hz"].as_f64(),
+        Some(60.0),
+        "the simulator's rate"
+    );
+    let deadline = r["deadline_ms"].as_f64().unwrap();
+    assert!((deadline - 16.667).abs() < 1e-3, "{deadline}");
     assert!(
         took >= Duration::from_secs(5),
         "300 frames at 60 Hz take 5 s, took {took:?}"
@@ -71,6 +78,52 @@ fn frames_flow_end_to_end_at_60_hz_and_the_report_is_well_formed() {
         assert!(
             r["cpu_seconds"][service].as_f64().unwrap() >= 0.0,
             "cpu of {service}"
+        );
+    }
+}
+
+/// `--rate 30` is the run's frame rate: the world steps at it, a second holds 30 frames, and
+/// every frame's deadline is its period, 33.3 ms. The misses are counted against it: the
+/// labels' own times say so.
+#[test]
+fn a_30_hz_run_is_held_to_a_33_ms_deadline() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("labels.mcap");
+    let r = report(supervisor(&[
+        "--rate",
+        "30",
+        "--seconds",
+        "2",
+        "--record",
+        rec.to_str().unwrap(),
+        "--record-topics",
+        "track,labels",
+        "--json",
+    ]));
+    assert_eq!(u(&r, "frames_published"), 60, "{r}");
+    assert_eq!(u(&r, "frames_classified"), 60);
+    assert_eq!(r["frame_rate_hz"].as_f64(), Some(30.0));
+    let deadline = r["deadline_ms"].as_f64().unwrap();
+    assert!((deadline - 33.333).abs() < 1e-3, "{deadline}");
+    let recording = Recording::open(&rec).unwrap();
+    let labels = recording.frames::<LabelFrame>().unwrap();
+    let late = labels
+        .iter()
+        .filter(|l| {
+            let classified = l.stamps.published_ns[seeker_frames::Stage::Classifier as usize];
+            classified - l.header.t_capture_ns > 33_333_333
+        })
+        .count() as u64;
+    assert_eq!(u(&r, "deadline_misses"), late);
+    // The world's clock: frame k is seen k/30 s into the game.
+    let tracks = recording.frames::<seeker_frames::TrackFrame>().unwrap();
+    assert_eq!(tracks.len(), 60);
+    for (k, track) in tracks.iter().enumerate() {
+        let expected = tracks[0].t_frame + k as f64 / 30.0;
+        assert!(
+            (track.t_frame - expected).abs() < 1e-9,
+            "frame {k}: {}",
+            track.t_frame
         );
     }
 }

@@ -40,7 +40,7 @@ fn run(args: Args) -> Result<()> {
     let settings = args.settings;
     let lag = seeker_crf::decode::live_lag(&settings.decoder).map_err(anyhow::Error::msg)?;
     let model = file::load(&settings.model)?;
-    let mut stage = ClassifierStage::new(&model, lag)?;
+    let mut stage = ClassifierStage::new(&model, lag, settings.frame_rate)?;
     let mut ledger = match &settings.ledger {
         Some(path) => {
             let (writer, earlier) = LedgerWriter::resume(path, |l| stage.resume_after(l))?;

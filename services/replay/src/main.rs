@@ -88,8 +88,8 @@ impl std::error::Error for Unreadable {}
 /// When frame `k` (captured at `t_frame` s) is due after the replay's epoch, at `pace`.
 fn offset_ns(pace: Pace, k: u64, t_frame: f64, t0: f64) -> Option<u64> {
     match pace {
-        Pace::Recorded => Some(((t_frame - t0).max(0.0) * 1e9) as u64),
-        Pace::Rate(Rate::Hz(hz)) => Some((k as f64 * 1e9 / hz) as u64),
+        Pace::Source => Some(((t_frame - t0).max(0.0) * 1e9) as u64),
+        Pace::Rate(Rate::Hz(rate)) => Some((k as f64 * 1e9 / rate.hz()) as u64),
         Pace::Rate(Rate::Max) => None,
     }
 }

@@ -28,7 +28,8 @@ pub struct Args {
     world: Option<String>,
     #[arg(long)]
     seed: Option<u64>,
-    /// "60" (Hz; for a replay: its recorded pace) or "max".
+    /// "source" (the source's own rate: the simulator's 60 Hz, a recording's capture times), a
+    /// rate in Hz (1 to 1000), or "max". The deadline is one period of the run's frame rate.
     #[arg(long)]
     rate: Option<String>,
     #[arg(long)]

@@ -17,7 +17,6 @@ use clap::Parser;
 
 use seeker_bus::{BusArgs, Delivery, cleanup_run, leftover_files};
 use seeker_report::{ClassifierStats, ledger};
-use seeker_service::Rate;
 use seeker_service::wake::WakeArgs;
 use seeker_supervise::account::{self, Ingredients};
 use seeker_supervise::restarts::RestartLog;
@@ -40,7 +39,7 @@ fn run(args: Args) -> Result<()> {
     let bins = bin_dir(&args)?;
     std::fs::create_dir_all(&run_dir)
         .with_context(|| format!("cannot create {}", run_dir.display()))?;
-    let bus = bus_of(&id, &run_dir, plan.rate);
+    let bus = bus_of(&id, &run_dir, plan.pace.is_max());
     let interrupted = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupted.clone();
@@ -48,10 +47,11 @@ fn run(args: Args) -> Result<()> {
             .context("cannot handle Ctrl-C")?;
     }
     eprintln!(
-        "pipeline: {} · model {} · rate {} · {} s{}",
+        "pipeline: {} · model {} · rate {} ({} Hz frames) · {} s{}",
         plan.source.describe(),
         plan.model.display(),
-        plan.rate.name(),
+        plan.pace,
+        plan.frame_rate,
         plan.seconds,
         if plan.realtime { " · realtime" } else { "" }
     );
@@ -66,7 +66,7 @@ fn run(args: Args) -> Result<()> {
     let cleaned = cleanup_run(&bus);
     let leftovers = leftover_files(&bus);
     // One pass over the ledger (a long run's labels never sit in memory at once).
-    let mut labels = ClassifierStats::default();
+    let mut labels = ClassifierStats::new(plan.frame_rate);
     let mut restarts = RestartLog::new(&p.services.crashes);
     let read = ledger::for_each(&plan.ledger(), |l| {
         labels.record(l);
@@ -127,11 +127,11 @@ fn run(args: Args) -> Result<()> {
 }
 
 /// The run's own bus: its files under the run's directory, lossless when nothing keeps time.
-fn bus_of(id: &RunId, run_dir: &Path, rate: Rate) -> BusArgs {
+fn bus_of(id: &RunId, run_dir: &Path, lossless: bool) -> BusArgs {
     BusArgs {
         bus_prefix: id.bus_prefix(),
         bus_root: run_dir.join("iox2"),
-        delivery: if rate == Rate::Max {
+        delivery: if lossless {
             Delivery::Lossless
         } else {
             Delivery::Realtime
@@ -154,7 +154,7 @@ fn bin_dir(args: &Args) -> Result<PathBuf> {
 /// Removes what runs whose supervisor died (a `kill -9`, a power cut) left behind.
 fn clean_dead_runs(scratch: &Path) {
     for (id, dir) in run_id::dead_runs(scratch) {
-        let removed = cleanup_run(&bus_of(&id, &dir, Rate::Max)).unwrap_or(0);
+        let removed = cleanup_run(&bus_of(&id, &dir, true)).unwrap_or(0);
         let _ = std::fs::remove_dir_all(&dir);
         eprintln!(
             "pipeline: removed {removed} iceoryx2 files of a dead run (supervisor pid {})",

@@ -6,7 +6,7 @@
 //! too). A dead viewer costs the pipeline nothing; the supervisor restarts it.
 
 use std::process::ExitCode;
-use std::sync::{Arc, Condvar, Mutex};
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{Result, bail};
@@ -18,6 +18,7 @@ use seeker_frames::{Frame, LabelFrame, TrackFrame};
 use seeker_protocol::settings::ViewerSettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_report::ViewSummary;
+use seeker_view::tracks::RecentTracks;
 use seeker_view::{Field, ServerConfig, View};
 
 const KIND: ServiceKind = ServiceKind::Viewer;
@@ -35,8 +36,6 @@ struct Args {
     settings: ViewerSettings,
 }
 
-/// Tracks waiting for their labels: a lagged decoder labels a frame up to 600 frames later.
-const TRACK_SLOTS: usize = 1024;
 /// A label's track was published before it, but the track thread may not have taken it yet:
 /// the label waits this long for it (the viewer's time, never the pipeline's).
 const TRACK_WAIT: Duration = Duration::from_millis(5);
@@ -45,44 +44,10 @@ fn main() -> ExitCode {
     seeker_service::main(KIND.binary(), || run(Args::parse()))
 }
 
-/// The newest tracks by sequence number, and a signal when one comes.
-struct Tracks {
-    slots: Mutex<Vec<Option<TrackFrame>>>,
-    arrived: Condvar,
-}
-
-impl Tracks {
-    fn new() -> Self {
-        Self {
-            slots: Mutex::new(vec![None; TRACK_SLOTS]),
-            arrived: Condvar::new(),
-        }
-    }
-
-    fn put(&self, frame: &TrackFrame) {
-        let mut slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
-        slots[frame.header.seq as usize % TRACK_SLOTS] = Some(*frame);
-        self.arrived.notify_all();
-    }
-
-    /// Frame `seq`'s track, waiting a little for it.
-    fn take(&self, seq: u64) -> Option<TrackFrame> {
-        let slot = |slots: &Vec<Option<TrackFrame>>| {
-            slots[seq as usize % TRACK_SLOTS].filter(|t| t.header.seq == seq)
-        };
-        let slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
-        let (slots, _) = self
-            .arrived
-            .wait_timeout_while(slots, TRACK_WAIT, |s| slot(s).is_none())
-            .unwrap_or_else(|p| p.into_inner());
-        slot(&slots)
-    }
-}
-
 /// Keeps the newest tracks by sequence number, on the thread that owns the track subscriber.
 fn follow_tracks(
     bus_args: BusArgs,
-    tracks: Arc<Tracks>,
+    tracks: Arc<RecentTracks>,
     patience: Patience,
     ready: crossbeam_channel::Sender<Result<(), String>>,
 ) {
@@ -109,13 +74,13 @@ fn follow_tracks(
 fn run(args: Args) -> Result<()> {
     if args.bus.delivery == Delivery::Lossless {
         bail!(
-            "the viewer watches runs at 60 Hz: at --rate max every subscriber holds up the \
-             publishers, and a viewer must not"
+            "the viewer watches runs in real time: at --rate max every subscriber holds up \
+             the publishers, and a viewer must not"
         );
     }
     let settings = args.settings;
     let patience = Patience::giving_up_after(settings.upstream.give_up_after());
-    let tracks = Arc::new(Tracks::new());
+    let tracks = Arc::new(RecentTracks::default());
     let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
     let track_thread = {
         let (b, t) = (args.bus.clone(), tracks.clone());
@@ -139,7 +104,7 @@ fn run(args: Args) -> Result<()> {
             length_mm: f.length_mm,
             width_mm: f.width_mm,
         });
-    let mut view = View::new(field);
+    let mut view = View::new(field, settings.frame_rate);
     bus.ready(None);
     eprintln!(
         "viewer: Foxglove WebSocket ws://{}, page http://{}/",
@@ -148,7 +113,7 @@ fn run(args: Args) -> Result<()> {
     );
     let (mut shown, mut without_track, mut client_drops) = (0u64, 0u64, 0u64);
     let end = labels.run(patience, |label, _| {
-        let track = tracks.take(label.header.seq);
+        let track = tracks.take(label.header.seq, TRACK_WAIT);
         without_track += u64::from(track.is_none());
         let dropped = server.hub.dropped();
         view.dropped(dropped - client_drops);

@@ -11,10 +11,11 @@ use clap::Parser;
 
 use seeker_bus::source::{Due, Schedule, publish};
 use seeker_bus::{Bus, BusArgs};
-use seeker_frames::{VisionFrame, monotonic_ns};
+use seeker_frames::{FrameRate, VisionFrame, monotonic_ns};
 use seeker_frontend::{SourceConfig, SourceKind, VisionSource};
 use seeker_protocol::settings::SimSettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
+use seeker_service::Rate;
 
 const KIND: ServiceKind = ServiceKind::VisionSim;
 
@@ -38,7 +39,12 @@ fn main() -> ExitCode {
 fn run(args: Args) -> Result<()> {
     let settings = args.settings;
     let kind: SourceKind = settings.world.parse().map_err(anyhow::Error::msg)?;
-    let mut world = VisionSource::new(&SourceConfig::new(kind), settings.seed)
+    // At maximum rate the frames still hold the simulator's time.
+    let frame_rate = match settings.rate {
+        Rate::Hz(rate) => rate,
+        Rate::Max => FrameRate::SIMULATOR,
+    };
+    let mut world = VisionSource::new(&SourceConfig::at(kind, frame_rate), settings.seed)
         .context("world configuration")?;
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let out = bus.publisher::<VisionFrame>()?;

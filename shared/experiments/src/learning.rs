@@ -26,7 +26,6 @@ use crate::training::{
 
 /// Seconds per game.
 pub const GAME_SECONDS: u64 = 600;
-const FPS: u64 = 60;
 
 /// The curve's settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -138,7 +137,8 @@ pub(crate) fn games(
         ids: Vec::new(),
     };
     for seed in first_seed..first_seed + count as u64 {
-        let (frames, _) = dataset::generate(&cfg, seed, game_seconds * FPS).context("dataset")?;
+        let (frames, _) =
+            dataset::generate(&cfg, seed, cfg.frames_in(game_seconds as f64)).context("dataset")?;
         let id = format!("{} seed {seed} {game_seconds} s", kind.name());
         out.frames.push(frames);
         out.names.push(id.clone());

@@ -16,9 +16,11 @@ use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 mod clock;
+pub mod rate;
 mod validate;
 
 pub use clock::monotonic_ns;
+pub use rate::FrameRate;
 pub use validate::FrameError;
 
 /// Robots in the tag game; also the number of CRF labels (label i = "robot i is seeker").

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use seeker_frames::VisionFrame;
+use seeker_frames::{FrameRate, VisionFrame};
 use seeker_tagworld::{ConfigError, Snapshot, World, WorldConfig};
 use seeker_tracker::TrackerConfig;
 use seeker_vision::{CameraModel, VisionConfig};
@@ -49,8 +49,14 @@ pub struct SourceConfig {
 }
 
 impl SourceConfig {
+    /// The paper's source of `kind`, at the simulator's rate.
     pub fn new(kind: SourceKind) -> Self {
-        match kind {
+        Self::at(kind, FrameRate::SIMULATOR)
+    }
+
+    /// The source of `kind` whose world steps once a frame at `rate`.
+    pub fn at(kind: SourceKind, rate: FrameRate) -> Self {
+        let mut cfg = match kind {
             SourceKind::Sim => Self {
                 kind,
                 world: WorldConfig::ideal(),
@@ -63,7 +69,14 @@ impl SourceConfig {
                 vision: VisionConfig::default(),
                 tracker: TrackerConfig::default(),
             },
-        }
+        };
+        cfg.world.rate_hz = rate.hz();
+        cfg
+    }
+
+    /// The frames `seconds` of this source hold: one per step of its world.
+    pub fn frames_in(&self, seconds: f64) -> u64 {
+        (seconds * self.world.rate_hz).round() as u64
     }
 }
 

@@ -16,3 +16,26 @@ pub use lines::{Line, Ready, Summary, parse_line, say_ready, say_summary};
 pub use render::to_args;
 pub use services::{Half, Role, ServiceKind};
 pub use settings::{BusArgs, Delivery, Launch, Settings};
+
+/// Every flag a service takes, as `--name`: its settings' and its wake strategy's, of every
+/// kind. What a check that no flag is spelled elsewhere looks for.
+pub fn service_flags() -> std::collections::BTreeSet<String> {
+    use clap::Args;
+    use settings::*;
+    let commands = [
+        SimSettings::augment_args(clap::Command::new("s")),
+        ReplaySettings::augment_args(clap::Command::new("s")),
+        TrackerSettings::augment_args(clap::Command::new("s")),
+        FeatureSettings::augment_args(clap::Command::new("s")),
+        ClassifierSettings::augment_args(clap::Command::new("s")),
+        RecorderSettings::augment_args(clap::Command::new("s")),
+        ViewerSettings::augment_args(clap::Command::new("s")),
+        BridgeSettings::augment_args(clap::Command::new("s")),
+        seeker_service::wake::WakeArgs::augment_args(clap::Command::new("s")),
+    ];
+    commands
+        .iter()
+        .flat_map(|c| c.get_arguments().filter_map(|a| a.get_long()))
+        .map(|long| format!("--{long}"))
+        .collect()
+}

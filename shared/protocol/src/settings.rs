@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use serde::{Serialize, Serializer};
 
+use seeker_frames::FrameRate;
 use seeker_service::Rate;
 use seeker_service::bounds::give_up_seconds;
 use seeker_service::wake::WakeArgs;
@@ -110,22 +111,30 @@ impl Serialize for FieldMm {
     }
 }
 
-/// A replay's pace: the recording's own, a fixed rate, or as fast as the pipeline takes them.
+/// A source's pace: the source's own (the simulator's 60 Hz, a recording's capture times), a
+/// fixed rate, or as fast as the pipeline takes frames.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Pace {
-    Recorded,
+    Source,
     Rate(Rate),
+}
+
+impl Pace {
+    /// Nothing keeps time: every subscriber holds up the publishers.
+    pub fn is_max(self) -> bool {
+        self == Pace::Rate(Rate::Max)
+    }
 }
 
 impl std::str::FromStr for Pace {
     type Err = String;
     fn from_str(text: &str) -> Result<Self, String> {
         match text {
-            "recorded" => Ok(Pace::Recorded),
+            "source" => Ok(Pace::Source),
             rate => rate
                 .parse()
                 .map(Pace::Rate)
-                .map_err(|e| format!("{e}, or \"recorded\"")),
+                .map_err(|e| format!("{e}, or \"source\" (the source's own)")),
         }
     }
 }
@@ -133,7 +142,7 @@ impl std::str::FromStr for Pace {
 impl std::fmt::Display for Pace {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Pace::Recorded => f.write_str("recorded"),
+            Pace::Source => f.write_str("source"),
             Pace::Rate(rate) => f.write_str(&rate.name()),
         }
     }
@@ -216,8 +225,8 @@ pub struct ReplaySettings {
     /// An MCAP recording (with VisionFrames or TrackFrames) or an SSL_LOG_FILE.
     #[arg(long)]
     pub file: PathBuf,
-    /// recorded (the recording's own pace), a rate in Hz, or max.
-    #[arg(long, default_value = "recorded")]
+    /// source (the recording's own pace), a rate in Hz, or max.
+    #[arg(long, default_value = "source")]
     pub rate: Pace,
     /// Publish TrackFrames even if the recording also has VisionFrames.
     #[arg(long)]
@@ -274,6 +283,10 @@ pub struct ClassifierSettings {
     /// it (a restart).
     #[arg(long)]
     pub ledger: Option<PathBuf>,
+    /// The run's frame rate: a label later than one period after its frame's capture missed
+    /// its deadline.
+    #[arg(long, default_value_t = FrameRate::SIMULATOR)]
+    pub frame_rate: FrameRate,
     #[command(flatten)]
     #[serde(flatten)]
     pub upstream: Upstream,
@@ -310,6 +323,10 @@ pub struct ViewerSettings {
     /// The field's size, LENGTHxWIDTH in millimetres (default: the live world's).
     #[arg(long)]
     pub field_mm: Option<FieldMm>,
+    /// The run's frame rate: a label later than one period after its frame's capture missed
+    /// its deadline.
+    #[arg(long, default_value_t = FrameRate::SIMULATOR)]
+    pub frame_rate: FrameRate,
     #[command(flatten)]
     #[serde(flatten)]
     pub upstream: Upstream,

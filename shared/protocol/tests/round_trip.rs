@@ -8,9 +8,14 @@ use std::path::PathBuf;
 
 use clap::{Args, CommandFactory, FromArgMatches, Parser};
 
+use seeker_frames::FrameRate;
 use seeker_protocol::settings::*;
 use seeker_protocol::{BusArgs, Launch, ServiceKind, Settings};
 use seeker_service::Rate;
+
+fn hz(hz: f64) -> FrameRate {
+    FrameRate::new(hz).unwrap()
+}
 use seeker_service::wake::{Wake, WakeArgs};
 
 /// What a service's main parses: its bus (from the environment, with its wake flags) and its
@@ -102,12 +107,12 @@ fn sample(kind: ServiceKind) -> Settings {
             world: "sim".into(),
             seed: 7,
             frames: 600,
-            rate: Rate::Hz(30.0),
+            rate: Rate::Hz(hz(30.0)),
             start: start(),
         }),
         ServiceKind::Replay => Settings::Replay(ReplaySettings {
             file: PathBuf::from("/data/a game.mcap"),
-            rate: Pace::Rate(Rate::Hz(25.0)),
+            rate: Pace::Rate(Rate::Hz(hz(25.0))),
             tracks: true,
             start: start(),
             from_seq: 41,
@@ -127,6 +132,7 @@ fn sample(kind: ServiceKind) -> Settings {
             decoder: "lag:30".into(),
             report: Some(PathBuf::from("r.json")),
             ledger: Some(PathBuf::from("/run/ledger")),
+            frame_rate: hz(29.97),
             upstream: upstream(),
         }),
         ServiceKind::BridgeSend => bridge(Direction::Send),
@@ -140,6 +146,7 @@ fn sample(kind: ServiceKind) -> Settings {
             ws: "127.0.0.1:9000".parse().unwrap(),
             http: "0.0.0.0:9001".parse().unwrap(),
             field_mm: Some("4000x3500.5".parse().unwrap()),
+            frame_rate: hz(100.0),
             upstream: upstream(),
         }),
     }
@@ -164,7 +171,7 @@ fn every_kind_comes_back_as_it_went() {
 
 #[test]
 fn a_replay_at_maximum_rate_and_at_its_recorded_pace() {
-    for rate in [Pace::Rate(Rate::Max), Pace::Recorded] {
+    for rate in [Pace::Rate(Rate::Max), Pace::Source] {
         let Settings::Replay(mut s) = sample(ServiceKind::Replay) else {
             unreachable!()
         };

@@ -9,11 +9,8 @@ pub mod ledger;
 use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
 
-use seeker_frames::{LABEL_UNKNOWN, LabelFrame, NUM_STAGES, Stage, StageStamps};
+use seeker_frames::{FrameRate, LABEL_UNKNOWN, LabelFrame, NUM_STAGES, Stage, StageStamps};
 use seeker_service::wake::{Wake, WakeStats};
-
-/// The 60 Hz frame period: a frame not labelled within it of its capture missed its deadline.
-pub const DEADLINE_NS: u64 = 16_666_667;
 
 /// The pipeline's hops, in order: transport between stages and each stage's own work.
 pub const HOPS: [&str; 6] = [
@@ -121,8 +118,11 @@ const _: () = assert!(NUM_STAGES == 4);
 /// What the classifier accumulates as labels leave it. Everything it counts is read off the
 /// labels themselves, so the same statistics can be rebuilt from the labels a run published
 /// (its [`ledger`]), across restarts of the classifier.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ClassifierStats {
+    /// A label later than this after its frame's capture missed its deadline: the run's frame
+    /// period.
+    pub deadline_ns: u64,
     pub classified: u64,
     /// Frames missing from the sequence numbers seen (before the first, between, and after the
     /// last up to the end-of-stream frame).
@@ -142,9 +142,31 @@ pub struct ClassifierStats {
 }
 
 impl ClassifierStats {
+    /// Nothing counted yet, for a run at `rate`.
+    pub fn new(rate: FrameRate) -> Self {
+        Self {
+            deadline_ns: rate.deadline_ns(),
+            classified: 0,
+            lost: 0,
+            deadline_misses: 0,
+            labelled: 0,
+            correct: 0,
+            end_to_end: Recorder::default(),
+            hops: Default::default(),
+            feature_compute: Recorder::default(),
+            observation_functions: 0,
+            end_of_stream_seq: None,
+            next_seq: None,
+            published_span_ns: None,
+        }
+    }
+
     /// The statistics of labels already published (a restarted classifier resumes from them).
-    pub fn from_labels<'a>(labels: impl IntoIterator<Item = &'a LabelFrame>) -> Self {
-        let mut stats = Self::default();
+    pub fn from_labels<'a>(
+        rate: FrameRate,
+        labels: impl IntoIterator<Item = &'a LabelFrame>,
+    ) -> Self {
+        let mut stats = Self::new(rate);
         for label in labels {
             stats.record(label);
         }
@@ -183,7 +205,7 @@ impl ClassifierStats {
         if capture > 0 && now_ns >= capture {
             let e2e = now_ns - capture;
             self.end_to_end.record_ns(e2e);
-            if e2e > DEADLINE_NS {
+            if e2e > self.deadline_ns {
                 self.deadline_misses += 1;
             }
         }
@@ -213,6 +235,7 @@ impl ClassifierStats {
         ClassifierSummary {
             frames_classified: self.classified,
             frames_lost_in_gaps: self.lost,
+            deadline_ms: self.deadline_ns as f64 / 1e6,
             deadline_misses: self.deadline_misses,
             online_error_rate: self.online_error_rate(),
             labelled: self.labelled,
@@ -233,6 +256,8 @@ impl ClassifierStats {
 pub struct ClassifierSummary {
     pub frames_classified: u64,
     pub frames_lost_in_gaps: u64,
+    /// The deadline the misses are counted against: one frame period.
+    pub deadline_ms: f64,
     pub deadline_misses: u64,
     pub online_error_rate: Option<f64>,
     pub labelled: u64,
@@ -280,6 +305,10 @@ pub struct PipelineReport {
     pub frames_published: u64,
     pub frames_classified: u64,
     pub frames_lost: u64,
+    /// The run's frame rate, where it came from the source or `--rate`.
+    pub frame_rate_hz: f64,
+    /// A label later than this after its frame's capture missed its deadline: one frame period.
+    pub deadline_ms: f64,
     pub deadline_misses: u64,
     pub online_error_rate: Option<f64>,
     pub restarts: u64,
@@ -397,6 +426,8 @@ impl PipelineReport {
             frames_published,
             frames_classified: classifier.frames_classified,
             frames_lost: frames_published.saturating_sub(classifier.frames_classified),
+            frame_rate_hz: context.frame_rate.hz(),
+            deadline_ms: classifier.deadline_ms,
             deadline_misses: classifier.deadline_misses,
             online_error_rate: classifier.online_error_rate,
             restarts: restarts_by_service.values().sum(),
@@ -446,11 +477,13 @@ impl PipelineReport {
         );
         let _ = writeln!(
             s,
-            "frames: {} published, {} classified, {} lost, {} deadline misses (> 16.67 ms), {} restarts; {:.0} frames/s",
+            "frames: {} published, {} classified, {} lost, {} deadline misses (> {:.2} ms at {} Hz), {} restarts; {:.0} frames/s",
             self.frames_published,
             self.frames_classified,
             self.frames_lost,
             self.deadline_misses,
+            self.deadline_ms,
+            self.frame_rate_hz,
             self.restarts,
             self.frames_per_second
         );
@@ -539,12 +572,14 @@ impl PipelineReport {
 }
 
 /// What the report says about the run besides the classifier's numbers.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ReportContext {
     pub source: String,
     pub model: String,
     pub decoder: String,
+    /// The source's pace: `source`, a rate, or `max`.
     pub rate: String,
+    pub frame_rate: FrameRate,
     pub wall_seconds: f64,
 }
 
@@ -555,31 +590,38 @@ mod tests {
 
     #[test]
     fn gaps_in_sequence_numbers_are_lost_frames() {
-        let mut s = ClassifierStats::default();
+        let mut s = ClassifierStats::new(FrameRate::SIMULATOR);
         for seq in [0, 1, 2, 5, 6, 10] {
             s.saw_seq(seq);
         }
         assert_eq!(s.lost, 2 + 3);
-        let mut late = ClassifierStats::default();
+        let mut late = ClassifierStats::new(FrameRate::SIMULATOR);
         late.saw_seq(3);
         assert_eq!(late.lost, 3, "frames before the first seen count too");
     }
 
+    /// Labels 50 µs, 20 ms and 40 ms after their capture: at 60 Hz the last two missed their
+    /// 16.7 ms deadline, at 30 Hz only the last its 33.3 ms one.
     #[test]
     fn a_label_past_the_frame_period_is_a_deadline_miss() {
-        let mut s = ClassifierStats::default();
-        let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
-        label.header = Header::new(0, 1_000, 1);
-        label.label = 1;
-        label.stamps.published_ns[Stage::Classifier as usize] = 1_000 + 50_000;
-        s.record(&label);
-        label.label = 2;
-        label.header.seq = 1;
-        label.stamps.published_ns[Stage::Classifier as usize] = 1_000 + DEADLINE_NS + 1;
-        s.record(&label);
-        assert_eq!(s.deadline_misses, 1);
-        assert_eq!(s.online_error_rate(), Some(0.5));
-        assert!((s.end_to_end.quantiles_us().p50 - 50.0).abs() < 0.1);
+        for (hz, deadline_ms, misses) in [(60.0, 16.666_667, 2), (30.0, 33.333_333, 1)] {
+            let mut s = ClassifierStats::new(FrameRate::new(hz).unwrap());
+            let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
+            for (seq, after_ns) in [50_000, 20_000_000, 40_000_000].into_iter().enumerate() {
+                label.header = Header::new(seq as u64, 1_000, 1);
+                label.label = if seq == 0 { 1 } else { 2 };
+                label.stamps.published_ns[Stage::Classifier as usize] = 1_000 + after_ns;
+                s.record(&label);
+            }
+            assert_eq!(s.deadline_misses, misses, "at {hz} Hz");
+            let summary = s.summary();
+            assert!(
+                (summary.deadline_ms - deadline_ms).abs() < 1e-6,
+                "{summary:?}"
+            );
+            assert!((s.online_error_rate().unwrap() - 2.0 / 3.0).abs() < 1e-12);
+            assert!((s.end_to_end.quantiles_us().p50 - 20_000.0).abs() < 100.0);
+        }
     }
 
     #[test]

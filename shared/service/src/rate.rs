@@ -1,10 +1,12 @@
-//! The `--rate` of sources: a frequency, or as fast as the pipeline takes frames.
+//! The `--rate` of sources: a frame rate, or as fast as the pipeline takes frames.
 
 use std::time::Duration;
 
+use seeker_frames::FrameRate;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Rate {
-    Hz(f64),
+    Hz(FrameRate),
     Max,
 }
 
@@ -12,14 +14,14 @@ impl Rate {
     /// The frame period, or `None` at maximum rate.
     pub fn period(self) -> Option<Duration> {
         match self {
-            Rate::Hz(hz) => Some(Duration::from_secs_f64(1.0 / hz)),
+            Rate::Hz(rate) => Some(Duration::from_secs_f64(rate.period_s())),
             Rate::Max => None,
         }
     }
 
     pub fn name(self) -> String {
         match self {
-            Rate::Hz(hz) => format!("{hz}"),
+            Rate::Hz(rate) => rate.to_string(),
             Rate::Max => "max".to_string(),
         }
     }
@@ -38,11 +40,8 @@ impl std::str::FromStr for Rate {
         if s == "max" {
             return Ok(Rate::Max);
         }
-        match s.parse::<f64>() {
-            Ok(hz) if hz.is_finite() && hz > 0.0 && hz <= 100_000.0 => Ok(Rate::Hz(hz)),
-            _ => Err(format!(
-                "expected a rate in Hz (0 < rate ≤ 100000) or \"max\", found {s:?}"
-            )),
-        }
+        s.parse()
+            .map(Rate::Hz)
+            .map_err(|e: String| format!("{e}, or \"max\""))
     }
 }

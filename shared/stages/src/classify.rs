@@ -4,8 +4,8 @@ use seeker_crf::inference::{Filter, FixedLag, L, Unary};
 use seeker_crf::{CrfModel, ModelError, Scorer};
 use seeker_features::{FeatureExtractor, ObservationPlan};
 use seeker_frames::{
-    FLAG_END_OF_STREAM, FeatureFrame, Header, LabelFrame, Stage, StageStamps, TrackFrame,
-    monotonic_ns,
+    FLAG_END_OF_STREAM, FeatureFrame, FrameRate, Header, LabelFrame, Stage, StageStamps,
+    TrackFrame, monotonic_ns,
 };
 use seeker_report::ClassifierStats;
 
@@ -65,8 +65,9 @@ pub struct ClassifierStage {
 }
 
 impl ClassifierStage {
-    /// `lag` 0 is the causal filter; n > 0 labels each frame n frames later.
-    pub fn new(model: &CrfModel, lag: usize) -> Result<Self, ModelError> {
+    /// `lag` 0 is the causal filter; n > 0 labels each frame n frames later. Its statistics
+    /// count a label later than one period of `rate` after its capture as a deadline miss.
+    pub fn new(model: &CrfModel, lag: usize, rate: FrameRate) -> Result<Self, ModelError> {
         let scorer = model.scorer(&model.plan())?;
         let decider = if lag == 0 {
             Decider::Filter(Filter::new())
@@ -83,7 +84,7 @@ impl ClassifierStage {
             lag,
             newest_seq: None,
             repeated: 0,
-            stats: ClassifierStats::default(),
+            stats: ClassifierStats::new(rate),
         })
     }
 
@@ -179,7 +180,8 @@ pub fn label_tracks(
     tracks: &[TrackFrame],
 ) -> Result<Vec<LabelFrame>, ModelError> {
     let mut features = FeatureStage::for_model(model);
-    let mut classifier = ClassifierStage::new(model, lag)?;
+    // Offline there is no deadline: the stamps are not kept.
+    let mut classifier = ClassifierStage::new(model, lag, FrameRate::SIMULATOR)?;
     let mut out = <FeatureFrame as bytemuck::Zeroable>::zeroed();
     let mut labels = Vec::with_capacity(tracks.len());
     for (i, track) in tracks.iter().enumerate() {

@@ -11,7 +11,7 @@ use crossbeam_channel::{Receiver, Sender, bounded};
 
 use seeker_crf::{CrfModel, ModelError};
 use seeker_frames::{
-    FLAG_END_OF_STREAM, FeatureFrame, Frame, LabelFrame, Stage, StageStamps, TrackFrame,
+    FLAG_END_OF_STREAM, FeatureFrame, Frame, FrameRate, LabelFrame, Stage, StageStamps, TrackFrame,
     VisionFrame, monotonic_ns,
 };
 use seeker_report::ClassifierSummary;
@@ -155,6 +155,7 @@ pub fn run(
     model: &CrfModel,
     lag: usize,
     rate: Rate,
+    frame_rate: FrameRate,
     latency: &TwinLatency,
 ) -> Result<TwinRun, ModelError> {
     let mut latency = latency.clone();
@@ -162,7 +163,7 @@ pub fn run(
         latency.wake.wake = Wake::Block;
     }
     let latency = &latency;
-    let mut classifier = ClassifierStage::new(model, lag)?;
+    let mut classifier = ClassifierStage::new(model, lag, frame_rate)?;
     let mut features = FeatureStage::for_model(model);
     let began = Instant::now();
     let (track_tx, track_rx) = bounded::<TrackFrame>(DEPTH);

@@ -63,7 +63,8 @@ pub fn report(i: Ingredients) -> PipelineReport {
             source: plan.source.describe(),
             model: plan.model.display().to_string(),
             decoder: plan.decoder.clone(),
-            rate: plan.rate.name(),
+            rate: plan.pace.to_string(),
+            frame_rate: plan.frame_rate,
             wall_seconds: wall,
         },
     );
@@ -178,7 +179,7 @@ mod tests {
     #[test]
     fn the_labels_and_the_services_words_make_the_report() {
         let p = plan(Overrides::default());
-        let mut labels = ClassifierStats::default();
+        let mut labels = ClassifierStats::new(p.frame_rate);
         let crashes = [Crash {
             service: "ekf-tracker",
             role: Role::Stage(Stage::Tracker),
@@ -230,7 +231,7 @@ mod tests {
             forward: Some("track".into()),
             ..Overrides::default()
         });
-        let labels = ClassifierStats::default();
+        let labels = ClassifierStats::new(p.frame_rate);
         let said = Said {
             frames_published: 600,
             ..Said::default()

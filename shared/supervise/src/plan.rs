@@ -6,7 +6,7 @@
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
-use seeker_frames::{Frame, TrackFrame};
+use seeker_frames::{Frame, FrameRate, TrackFrame};
 use seeker_protocol::settings::{
     BridgeSettings, ClassifierSettings, Direction, FeatureSettings, FieldMm, NetArgs, Pace,
     RecorderSettings, ReplaySettings, SimSettings, SourceStart, TrackerSettings, Upstream,
@@ -104,7 +104,10 @@ pub struct ViewAddresses {
 pub struct RunSettings {
     pub seconds: f64,
     pub source: Source,
-    pub rate: Rate,
+    /// How fast the source publishes: its own pace, a rate, or as fast as the stages take.
+    pub pace: Pace,
+    /// The frames' rate: its period is every frame's deadline.
+    pub frame_rate: FrameRate,
     pub seed: u64,
     pub model: PathBuf,
     pub decoder: String,
@@ -151,9 +154,10 @@ impl RunSettings {
         let (spec, _) = pick(over.source, run.source, "--source", "run.source");
         let source = resolve(&spec, &world)?;
         let (rate_text, name) = pick(over.rate, run.rate, "--rate", "run.rate");
-        let rate: Rate = rate_text
+        let pace: Pace = rate_text
             .parse()
             .map_err(|message: String| invalid(&name, message))?;
+        let frame_rate = frame_rate(&source, pace)?;
         let (model, _) = pick(over.model, run.model, "--model", "run.model");
         if !model.is_file() {
             return Err(PlanError::NoModel(model));
@@ -185,10 +189,10 @@ impl RunSettings {
                      that runs the classifier",
                 ));
             }
-            if rate == Rate::Max {
+            if pace.is_max() {
                 return Err(invalid(
                     "--view",
-                    "the viewer watches runs at 60 Hz; at --rate max every subscriber holds up \
+                    "the viewer watches runs in real time; at --rate max every subscriber holds up \
                      the publishers (drop --view, or --rate 60)",
                 ));
             }
@@ -219,15 +223,14 @@ impl RunSettings {
         LEAD_US.check(&name, lead as f64)?;
         let latency = LatencyConfig {
             lead_us: lead,
-            // At maximum rate every service is busy all the time: under SCHED_FIFO they would
-            // starve the machine, and there is no deadline to meet.
-            realtime: over.realtime.unwrap_or(file.latency.realtime) && rate != Rate::Max,
+            realtime: over.realtime.unwrap_or(file.latency.realtime) && realtime_allowed(pace),
             ..file.latency
         };
         Ok(Self {
             seconds,
             source,
-            rate,
+            pace,
+            frame_rate,
             seed: over.seed.unwrap_or(run.seed),
             model,
             decoder,
@@ -244,13 +247,50 @@ impl RunSettings {
     }
 }
 
+/// The run's frame rate: a rate `--rate` names, else the source's own (the simulator's; a
+/// recording's or a log's capture times; for another host's frames, which this host cannot
+/// see, the simulator's unless `--rate` says).
+pub fn frame_rate(source: &Source, pace: Pace) -> Result<FrameRate, PlanError> {
+    Ok(match pace {
+        Pace::Rate(Rate::Hz(rate)) => rate,
+        Pace::Source | Pace::Rate(Rate::Max) => match source.own_rate()? {
+            Some(rate) => rate,
+            None if *source == Source::Bridge => FrameRate::SIMULATOR,
+            None => {
+                return Err(invalid(
+                    "--rate",
+                    format!(
+                        "{} has too few frames to tell its rate: give it (--rate HZ)",
+                        source.describe()
+                    ),
+                ));
+            }
+        },
+    })
+}
+
+/// How fast the source sends: at its own pace, frames at the run's frame rate.
+pub fn source_rate(pace: Pace, frame_rate: FrameRate) -> Rate {
+    match pace {
+        Pace::Source => Rate::Hz(frame_rate),
+        Pace::Rate(rate) => rate,
+    }
+}
+
+/// Whether the run may ask for SCHED_FIFO: not at maximum rate, where every stage is busy all
+/// the time (it would starve the machine) and there is no deadline to meet.
+pub fn realtime_allowed(pace: Pace) -> bool {
+    !pace.is_max()
+}
+
 /// The whole run, decided before anything starts.
 #[derive(Debug, Clone)]
 pub struct RunPlan {
     /// In start order: downstream first, the source last.
     pub services: Vec<Launch>,
     pub source: Source,
-    pub rate: Rate,
+    pub pace: Pace,
+    pub frame_rate: FrameRate,
     pub seconds: f64,
     pub model: PathBuf,
     pub decoder: String,
@@ -288,6 +328,7 @@ impl RunPlan {
                 decoder: run.decoder.clone(),
                 report: None,
                 ledger: Some(ledger_path(&run_dir)),
+                frame_rate: run.frame_rate,
                 upstream,
             }));
             services.push(Settings::Features(FeatureSettings {
@@ -315,6 +356,7 @@ impl RunPlan {
                 ws: view.ws,
                 http: view.http,
                 field_mm: field,
+                frame_rate: run.frame_rate,
                 upstream,
             }));
         }
@@ -327,19 +369,13 @@ impl RunPlan {
             }));
         }
         services.push(match &run.source {
-            Source::Live { world } => {
-                let hz = match run.rate {
-                    Rate::Hz(hz) => hz,
-                    Rate::Max => 60.0,
-                };
-                Settings::VisionSim(SimSettings {
-                    world: world.clone(),
-                    seed: run.seed,
-                    frames: (run.seconds * hz).round() as u64,
-                    rate: run.rate,
-                    start: SourceStart::default(),
-                })
-            }
+            Source::Live { world } => Settings::VisionSim(SimSettings {
+                world: world.clone(),
+                seed: run.seed,
+                frames: run.frame_rate.frames_in(run.seconds),
+                rate: source_rate(run.pace, run.frame_rate),
+                start: SourceStart::default(),
+            }),
             Source::Bridge => Settings::Bridge(BridgeSettings {
                 direction: Direction::Receive,
                 net: run.net.clone(),
@@ -350,10 +386,7 @@ impl RunPlan {
             Source::ReplayVision { file, .. } | Source::ReplayTracks { file } => {
                 Settings::Replay(ReplaySettings {
                     file: file.clone(),
-                    rate: match run.rate {
-                        Rate::Hz(60.0) => Pace::Recorded,
-                        rate => Pace::Rate(rate),
-                    },
+                    rate: run.pace,
                     tracks: matches!(run.source, Source::ReplayTracks { .. }),
                     start: SourceStart::default(),
                     from_seq: 0,
@@ -366,7 +399,8 @@ impl RunPlan {
         Ok(Self {
             services,
             source: run.source,
-            rate: run.rate,
+            pace: run.pace,
+            frame_rate: run.frame_rate,
             seconds: run.seconds,
             model: run.model,
             decoder: run.decoder,

@@ -3,9 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use seeker_frames::VisionFrame;
+use seeker_frames::{FrameRate, TrackFrame, VisionFrame};
 use seeker_record::Recording;
 use seeker_vision::ssl_log;
+use seeker_vision::ssl_stream::VisionFrames;
 
 /// The field of a real match log whose geometry says nothing (a full-size SSL field).
 pub const DEFAULT_SSL_FIELD_MM: (f64, f64) = (12_040.0, 9_020.0);
@@ -67,6 +68,52 @@ impl Source {
 
     pub fn is_replay(&self) -> bool {
         !matches!(self, Source::Live { .. })
+    }
+
+    /// The frame rate of what this source publishes: the simulator's, or the median spacing of
+    /// a file's first frames' capture times. `None` where it cannot say (another host's
+    /// frames, or a file with fewer than two distinct times).
+    pub fn own_rate(&self) -> Result<Option<FrameRate>, SourceError> {
+        /// Enough frames for a median that outages and camera interleaving do not move.
+        const SAMPLE: usize = 600;
+        let read = |file: &Path, source| SourceError::Read {
+            path: file.to_owned(),
+            source,
+        };
+        Ok(match self {
+            Source::Live { .. } => Some(FrameRate::SIMULATOR),
+            Source::Bridge => None,
+            Source::ReplayVision {
+                file,
+                kind: VisionFile::SslLog { .. },
+            } => {
+                let stream = ssl_log::open(file).map_err(|e| read(file, e))?;
+                let frames = VisionFrames::new(stream).map_err(|source| SourceError::SslLog {
+                    path: file.to_owned(),
+                    source,
+                })?;
+                let mut times = Vec::with_capacity(SAMPLE);
+                for frame in frames.take(SAMPLE) {
+                    times.push(
+                        frame
+                            .map_err(|source| SourceError::SslLog {
+                                path: file.to_owned(),
+                                source,
+                            })?
+                            .t_frame,
+                    );
+                }
+                FrameRate::of_times(times)
+            }
+            Source::ReplayVision { file, .. } => {
+                let frames = Recording::open(file)?.frames::<VisionFrame>()?;
+                FrameRate::of_times(frames.iter().take(SAMPLE).map(|f| f.t_frame))
+            }
+            Source::ReplayTracks { file } => {
+                let frames = Recording::open(file)?.frames::<TrackFrame>()?;
+                FrameRate::of_times(frames.iter().take(SAMPLE).map(|f| f.t_frame))
+            }
+        })
     }
 }
 
@@ -184,5 +231,55 @@ mod tests {
             } => assert_eq!(field_mm, (12_040.0, 9_020.0)),
             other => panic!("{other:?}"),
         }
+    }
+
+    /// A recording's rate is its capture times': 25 Hz tracks with an outage of 3 frames are
+    /// a 25 Hz source; a single frame says nothing.
+    #[test]
+    fn a_recording_says_its_own_rate() {
+        use bytemuck::Zeroable;
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, times: &[f64]| {
+            let frames: Vec<TrackFrame> = times
+                .iter()
+                .enumerate()
+                .map(|(k, &t)| {
+                    let mut f = TrackFrame::zeroed();
+                    f.header = seeker_frames::Header::new(k as u64, 0, 0);
+                    f.t_frame = t;
+                    f
+                })
+                .collect();
+            let path = dir.path().join(name);
+            seeker_record::write_frames(&path, &Default::default(), &frames).unwrap();
+            Source::ReplayTracks { file: path }
+        };
+        let times: Vec<f64> = (0..100)
+            .filter(|k| !(40..43).contains(k))
+            .map(|k| k as f64 / 25.0)
+            .collect();
+        let rate = write("25hz.mcap", &times).own_rate().unwrap().unwrap();
+        assert!((rate.hz() - 25.0).abs() < 1e-6, "{rate}");
+        assert_eq!(write("one.mcap", &[3.0]).own_rate().unwrap(), None);
+        assert_eq!(
+            Source::Live {
+                world: "sim".into()
+            }
+            .own_rate()
+            .unwrap(),
+            Some(FrameRate::SIMULATOR)
+        );
+        assert_eq!(Source::Bridge.own_rate().unwrap(), None);
+    }
+
+    /// The real log's frames are its cameras' frames interleaved, one VisionFrame each: 145.7
+    /// a second, so each must be labelled within 6.9 ms to keep up.
+    #[test]
+    fn the_real_log_says_its_cameras_rate() {
+        let log = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tests/data/ssl/robocup2022-kiks-vs-erforce-5s.log");
+        let source = resolve(&format!("replay:{}", log.display()), "vision").unwrap();
+        let rate = source.own_rate().unwrap().expect("the log has frames");
+        assert!((rate.hz() - 145.69).abs() < 0.01, "{rate}");
     }
 }

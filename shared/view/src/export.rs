@@ -53,7 +53,7 @@ pub fn foxglove(
         .iter()
         .map(|c| writer.json_channel(c.topic, c.schema_name, c.schema))
         .collect::<Result<Vec<u16>, _>>()?;
-    let mut view = View::new(field);
+    let mut view = View::new(field, crate::scene::recorded_rate(labels));
     for label in labels {
         let track = tracks
             .binary_search_by_key(&label.header.seq, |t| t.header.seq)

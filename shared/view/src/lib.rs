@@ -18,6 +18,7 @@ pub mod foxglove;
 pub mod playback;
 pub mod scene;
 pub mod server;
+pub mod tracks;
 
 pub use scene::{CHANNELS, Field, Message, View};
 pub use server::{Control, Hub, Server, ServerConfig};

@@ -7,9 +7,9 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, RecvTimeoutError};
 use serde::Serialize;
 
-use seeker_frames::{LabelFrame, TrackFrame};
+use seeker_frames::{FrameRate, LabelFrame, TrackFrame};
 
-use crate::scene::{Field, View};
+use crate::scene::{Field, View, recorded_rate};
 use crate::server::{Control, Hub};
 
 /// A recording's frames, ready to play: its labels in order, and its tracks by sequence number.
@@ -18,6 +18,8 @@ pub struct Tape {
     tracks: Vec<TrackFrame>,
     /// Seconds from the first label, per label.
     times: Vec<f64>,
+    /// The labels' rate, from their capture times.
+    rate: FrameRate,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -35,7 +37,8 @@ impl Tape {
         tracks.sort_by_key(|t| t.header.seq);
         let t0 = labels[0].header.t_capture_ns;
         let last = labels[labels.len() - 1].header.t_capture_ns;
-        // Capture times where they increase; 60 Hz by sequence number where they do not.
+        let rate = recorded_rate(&labels);
+        // Capture times where they increase; the rate by sequence number where they do not.
         let timed = last > t0;
         let s0 = labels[0].header.seq;
         let times = labels
@@ -44,7 +47,7 @@ impl Tape {
                 if timed {
                     l.header.t_capture_ns.saturating_sub(t0) as f64 / 1e9
                 } else {
-                    l.header.seq.saturating_sub(s0) as f64 / 60.0
+                    rate.seconds_at(l.header.seq.saturating_sub(s0))
                 }
             })
             .collect();
@@ -52,6 +55,7 @@ impl Tape {
             labels,
             tracks,
             times,
+            rate,
         })
     }
 
@@ -100,7 +104,7 @@ pub fn play(
     control: &Receiver<Control>,
     state: &Arc<Mutex<PlayState>>,
 ) {
-    let mut view = View::new(field);
+    let mut view = View::new(field, tape.rate);
     let mut index = 0;
     let mut playing = true;
     // The wall-clock instant at which the tape's time `anchor_s` is shown.

@@ -4,8 +4,10 @@
 
 use serde_json::json;
 
-use seeker_frames::{LABEL_UNKNOWN, LabelFrame, NUM_ROBOTS, Stage, TRACK_UNTRACKED, TrackFrame};
-use seeker_report::{ClassifierStats, DEADLINE_NS, HOPS, hop_ns};
+use seeker_frames::{
+    FrameRate, LABEL_UNKNOWN, LabelFrame, NUM_ROBOTS, Stage, TRACK_UNTRACKED, TrackFrame,
+};
+use seeker_report::{ClassifierStats, HOPS, hop_ns};
 
 use crate::foxglove::{
     ArrowPrimitive, Color, CylinderPrimitive, KeyValuePair, LINE_LIST, LINE_LOOP, LinePrimitive,
@@ -124,9 +126,17 @@ impl Field {
     }
 }
 
+/// The rate of recorded labels, from their capture times; the simulator's where they carry
+/// none (a run at maximum rate stamps none that increase).
+pub fn recorded_rate(labels: &[LabelFrame]) -> FrameRate {
+    FrameRate::of_times(labels.iter().map(|l| l.header.t_capture_ns as f64 / 1e9))
+        .unwrap_or(FrameRate::SIMULATOR)
+}
+
 /// Turns frames into the view's messages and keeps the run's counters.
 pub struct View {
     field: Field,
+    rate: FrameRate,
     stats: ClassifierStats,
     histogram: [u64; HISTOGRAM_EDGES_US.len()],
     frames: u64,
@@ -140,10 +150,12 @@ pub struct View {
 }
 
 impl View {
-    pub fn new(field: Field) -> Self {
+    /// A view of a run at `rate` (its frames' deadline is one period) on `field`.
+    pub fn new(field: Field, rate: FrameRate) -> Self {
         Self {
             field,
-            stats: ClassifierStats::default(),
+            rate,
+            stats: ClassifierStats::new(rate),
             histogram: [0; HISTOGRAM_EDGES_US.len()],
             frames: 0,
             dropped: 0,
@@ -159,7 +171,7 @@ impl View {
 
     /// Starts the counters again (a player seeking back).
     pub fn reset(&mut self) {
-        *self = Self::new(self.field);
+        *self = Self::new(self.field, self.rate);
     }
 
     pub fn stats(&self) -> &ClassifierStats {
@@ -227,7 +239,7 @@ impl View {
                 "end_to_end_us": e2e.map(|ns| ns as f64 / 1e3),
                 "hops_us": hops,
                 "feature_compute_us": label.feature_compute_ns as f64 / 1e3,
-                "deadline_missed": e2e.is_some_and(|ns| ns > DEADLINE_NS),
+                "deadline_missed": e2e.is_some_and(|ns| ns > self.stats.deadline_ns),
             }),
         );
         if refresh || self.frames.is_multiple_of(STATS_EVERY) || label.header.end_of_stream() {
@@ -458,7 +470,7 @@ mod tests {
 
     #[test]
     fn the_scene_marks_the_predicted_and_the_true_seeker() {
-        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let mut view = View::new(Field::parse("4000x3500").unwrap(), FrameRate::SIMULATOR);
         let (track, label) = frames(7, 2, 1);
         let messages = view.frame(Some(&track), &label);
         let scene = decode(messages.iter().find(|m| m.channel == SCENE).unwrap());
@@ -496,7 +508,7 @@ mod tests {
 
     #[test]
     fn the_field_comes_first_and_again_every_second() {
-        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let mut view = View::new(Field::parse("4000x3500").unwrap(), FrameRate::SIMULATOR);
         let mut fields = Vec::new();
         for seq in 0..130 {
             let (track, label) = frames(seq, 0, 0);
@@ -513,7 +525,7 @@ mod tests {
 
     #[test]
     fn after_a_seek_the_next_frame_brings_the_field_and_the_counters_so_far() {
-        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let mut view = View::new(Field::parse("4000x3500").unwrap(), FrameRate::SIMULATOR);
         view.reset();
         for seq in 0..100 {
             view.skip(&frames(seq, 0, 0).1);
@@ -527,13 +539,14 @@ mod tests {
 
     #[test]
     fn stats_count_what_the_view_saw() {
-        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let mut view = View::new(Field::parse("4000x3500").unwrap(), FrameRate::SIMULATOR);
         let mut last = None;
         // Frame 3 never arrives; frame 5's label is late.
         for seq in [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15] {
             let (track, mut label) = frames(seq, (seq % 3) as u8, 0);
             if seq == 5 {
-                label.stamps.published_ns[Stage::Classifier as usize] += DEADLINE_NS;
+                label.stamps.published_ns[Stage::Classifier as usize] +=
+                    FrameRate::SIMULATOR.deadline_ns();
             }
             for m in view.frame(Some(&track), &label) {
                 if m.channel == STATS {
@@ -559,7 +572,7 @@ mod tests {
 
     #[test]
     fn a_view_started_mid_run_has_missed_only_the_gaps_after_its_first_frame() {
-        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let mut view = View::new(Field::parse("4000x3500").unwrap(), FrameRate::SIMULATOR);
         for seq in [500, 501, 503, 504] {
             view.skip(&frames(seq, 0, 0).1);
         }
@@ -568,7 +581,7 @@ mod tests {
 
     #[test]
     fn a_frame_without_its_track_still_shows_its_label() {
-        let mut view = View::new(Field::parse("4000x3500").unwrap());
+        let mut view = View::new(Field::parse("4000x3500").unwrap(), FrameRate::SIMULATOR);
         let (_, label) = frames(0, 1, 1);
         let channels: Vec<usize> = view.frame(None, &label).iter().map(|m| m.channel).collect();
         assert_eq!(channels, [FIELD, MARGINALS, LABELS, LATENCY, STATS]);

@@ -56,7 +56,7 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     let cfg = SourceConfig::new(args.source.into());
-    let frames = (args.seconds * cfg.world.rate_hz).round() as u64;
+    let frames = cfg.frames_in(args.seconds);
     let metadata = BTreeMap::from([
         ("kind".to_string(), "dataset".to_string()),
         ("source".to_string(), cfg.kind.name().to_string()),

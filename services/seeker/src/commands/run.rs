@@ -9,12 +9,12 @@ use anyhow::{Result, bail};
 
 use seeker_frames::TrackFrame;
 use seeker_frontend::{DEFAULT_SLOTS, SourceKind, TrackerStage};
+use seeker_protocol::settings::Pace;
 use seeker_record::Recording;
 use seeker_report::{PipelineReport, ReportContext, ServiceWake};
-use seeker_service::Rate;
 use seeker_service::wake::WakeArgs;
 use seeker_stages::twin::{self, TwinLatency, TwinSource};
-use seeker_supervise::plan::RUN_SECONDS;
+use seeker_supervise::plan::{self, RUN_SECONDS};
 use seeker_supervise::source::{self, Source, VisionFile};
 use seeker_tracker::TrackerConfig;
 use seeker_vision::ssl_log;
@@ -32,12 +32,13 @@ pub struct Args {
     world: String,
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Seconds of the live world (60 frames each).
+    /// Seconds of the live world.
     #[arg(long, default_value_t = 60.0)]
     seconds: f64,
-    /// "60" (Hz) or "max".
-    #[arg(long, default_value = "60")]
-    rate: Rate,
+    /// "source" (the source's own rate: the simulator's 60 Hz, a recording's capture times),
+    /// a rate in Hz, or "max". The deadline is one period of the run's frame rate.
+    #[arg(long, default_value = "source")]
+    rate: Pace,
     #[arg(long, default_value = "models/default.model")]
     model: PathBuf,
     /// "filter" or "lag:N".
@@ -70,13 +71,16 @@ pub fn run(args: Args) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("--decoder: {e}"))?;
     let model = seeker_crf::file::load(&args.model)?;
     let kind: SourceKind = args.world.parse().map_err(anyhow::Error::msg)?;
-    let (source, tracker) = match source::resolve(&args.source, &args.world)? {
+    let resolved = source::resolve(&args.source, &args.world)?;
+    let frame_rate = plan::frame_rate(&resolved, args.rate)?;
+    let rate = plan::source_rate(args.rate, frame_rate);
+    let (source, tracker) = match resolved {
         Source::Live { .. } => {
             let seconds = RUN_SECONDS.check("--seconds", args.seconds)?;
             if seconds == 0.0 {
                 bail!("--seconds must be positive: the in-process twin runs a fixed length");
             }
-            let frames = (seconds * 60.0).round() as u64;
+            let frames = frame_rate.frames_in(seconds);
             (
                 TwinSource::Live {
                     kind,
@@ -113,17 +117,15 @@ pub fn run(args: Args) -> Result<()> {
         ),
     };
     let latency = TwinLatency {
-        // At maximum rate the threads are busy all the time: no SCHED_FIFO (it would starve
-        // the machine), as in the processes' plan.
         realtime_priority: match (args.realtime, args.wake.realtime_priority) {
-            _ if args.rate == Rate::Max => None,
+            _ if !plan::realtime_allowed(args.rate) => None,
             (_, Some(p)) => Some(p.min(96)),
             (true, None) => Some(50),
             (false, None) => None,
         },
         wake: args.wake.clone(),
     };
-    let out = twin::run(source, tracker, &model, lag, args.rate, &latency)?;
+    let out = twin::run(source, tracker, &model, lag, rate, frame_rate, &latency)?;
     if let Some(path) = &args.record {
         let meta = BTreeMap::from([
             ("kind".to_string(), "recording".to_string()),
@@ -140,7 +142,8 @@ pub fn run(args: Args) -> Result<()> {
             source: format!("{} (in process)", args.source),
             model: args.model.display().to_string(),
             decoder: args.decoder.clone(),
-            rate: args.rate.name(),
+            rate: args.rate.to_string(),
+            frame_rate,
             wall_seconds: out.wall_seconds,
         },
     );
