@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Seeker's main job: the live pipeline (vision-sim → ekf-tracker → feature-server →
-# crf-classifier over iceoryx2 shared memory at 60 Hz) on the committed default model, then
+# crf-classifier over iceoryx2 shared memory at the simulator's 60 Hz) on the committed default model, then
 # its report. Builds what is missing first. Options (all optional; defaults in
 # deploy/pipeline.toml):
 #   --seconds N          run N seconds (0: until Ctrl-C)
 #   --model FILE         a model from `seeker train` or `seeker path`
 #   --source live|replay:FILE   replay an MCAP recording or a real SSL_LOG_FILE instead
 #   --world sim|vision   the live world
-#   --rate 60|max        60 Hz, or as fast as the pipeline goes (lossless)
+#   --rate source|HZ|max the source's own rate (the simulator's 60 Hz, a recording's), a
+#                        rate of 1 to 1000 Hz, or as fast as the pipeline goes (lossless);
+#                        each frame's deadline is one period of the run's frame rate
 #   --decoder filter|lag:N
 #   --report FILE        also write the JSON report there
 #   --record FILE [--record-topics labels,track,...]   record to MCAP

@@ -9,23 +9,33 @@
 #   models/make-default.sh [OUT]    (default OUT: models/default.model)
 # CATALOG (paper | extended) and PENALTY (l1 | group-l1 | cost-group-l1) choose the catalog and
 # the penalty (default: paper, l1); the committed default's are in models/README.md.
+# A quick model of the same recipe, to check that a change moved nothing (a minute or two):
+#   GAMES=2 GAME_SECONDS=60 STEPS=6 models/make-default.sh /tmp/quick.model
+# SEEKER=PATH runs that `seeker` binary instead of building one (an older build, to compare).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=$(realpath -m "${1:-models/default.model}")
 catalog=${CATALOG:-paper}
 penalty=${PENALTY:-l1}
-cargo build --release -q -p seeker
-seeker=target/release/seeker
+games=${GAMES:-18}
+game_seconds=${GAME_SECONDS:-600}
+steps=${STEPS:-40}
+if [ -n "${SEEKER:-}" ]; then
+  seeker=$SEEKER
+else
+  cargo build --release -q -p seeker
+  seeker=target/release/seeker
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 train=()
-for seed in $(seq 210000 210017); do
-  $seeker dataset --source vision --seed "$seed" --seconds 600 --out "$work/train-$seed.mcap" >/dev/null
+for seed in $(seq 210000 $((210000 + games - 1))); do
+  $seeker dataset --source vision --seed "$seed" --seconds "$game_seconds" --out "$work/train-$seed.mcap" >/dev/null
   train+=("$work/train-$seed.mcap")
 done
-$seeker dataset --source vision --seed 220000 --seconds 600 --out "$work/holdout.mcap" >/dev/null
+$seeker dataset --source vision --seed 220000 --seconds "$game_seconds" --out "$work/holdout.mcap" >/dev/null
 $seeker path --train "${train[@]}" --holdout "$work/holdout.mcap" --objective filter \
   --catalog "$catalog" --penalty "$penalty" \
-  --ratio 0.7 --steps 40 --patience 4 --relative-decrease 1e-4 --out "$work/path"
+  --ratio 0.7 --steps "$steps" --patience 4 --relative-decrease 1e-4 --out "$work/path"
 cp "$work/path/best.model" "$out"
 $seeker model show "$out" | head -2

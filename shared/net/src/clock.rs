@@ -5,6 +5,8 @@
 
 use std::collections::VecDeque;
 
+use seeker_frames::{Frame, NUM_STAGES};
+
 /// One ping's exchange: `sent` and `back` on this host's clock, `received` and `replied` on
 /// the other's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -81,9 +83,46 @@ pub fn shift(there_ns: u64, offset_ns: i64) -> u64 {
     (there_ns as i128 - offset_ns as i128).max(0) as u64
 }
 
+/// Moves every stamp a frame got on a clock `offset_ns` ahead of this one onto this one: its
+/// capture time and each stage's. A stamp not made (0) stays unmade.
+pub fn to_local<F: Frame>(frame: &mut F, offset_ns: i64) {
+    let move_ns = |t: &mut u64| {
+        if *t > 0 {
+            *t = shift(*t, offset_ns);
+        }
+    };
+    move_ns(&mut frame.header_mut().t_capture_ns);
+    let stamps = frame.stamps_mut();
+    for k in 0..NUM_STAGES {
+        move_ns(&mut stamps.received_ns[k]);
+        move_ns(&mut stamps.published_ns[k]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_frame_from_a_clock_ahead_comes_back_by_the_offset_and_unmade_stamps_stay_unmade() {
+        use bytemuck::Zeroable;
+        let mut frame = seeker_frames::TrackFrame::zeroed();
+        frame.header.t_capture_ns = 5_000;
+        frame.stamps.published_ns[0] = 5_100;
+        frame.stamps.received_ns[1] = 5_200;
+        frame.stamps.published_ns[1] = 5_300;
+        to_local(&mut frame, 1_000);
+        assert_eq!(frame.header.t_capture_ns, 4_000);
+        assert_eq!(frame.stamps.published_ns[..2], [4_100, 4_300]);
+        assert_eq!(frame.stamps.received_ns[..2], [0, 4_200]);
+        assert_eq!(frame.stamps.published_ns[2..], [0, 0]);
+        // A clock behind: later here, never before 0.
+        to_local(&mut frame, -500);
+        assert_eq!(frame.header.t_capture_ns, 4_500);
+        frame.header.t_capture_ns = 10;
+        to_local(&mut frame, 1_000);
+        assert_eq!(frame.header.t_capture_ns, 0);
+    }
 
     /// The other clock runs `offset` ahead; the way out takes `out`, the way back `back`, the
     /// other host takes `busy` to reply.

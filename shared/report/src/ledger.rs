@@ -9,7 +9,7 @@ use std::io::{Read, Write};
 
 use std::path::{Path, PathBuf};
 
-use seeker_frames::{Frame, LabelFrame};
+use seeker_frames::{Frame, LabelFrame, Stage};
 
 #[derive(Debug, thiserror::Error)]
 pub enum LedgerError {
@@ -136,6 +136,19 @@ pub struct Forwarded {
     pub source_ns: u64,
     pub tracker_ns: u64,
     pub sent_ns: u64,
+}
+
+impl Forwarded {
+    /// `frame`, handed to the network at `sent_ns`.
+    pub fn of<F: Frame>(frame: &F, sent_ns: u64) -> Self {
+        let published = |stage: Stage| frame.stamps().published_ns[stage as usize];
+        Self {
+            seq: frame.header().seq,
+            source_ns: published(Stage::Source),
+            tracker_ns: published(Stage::Tracker),
+            sent_ns,
+        }
+    }
 }
 
 const FORWARDED: usize = std::mem::size_of::<Forwarded>();
