@@ -11,7 +11,7 @@ use seeker_net::clock::{shift, to_local};
 use seeker_net::{Link, NetError};
 use seeker_protocol::lines::NetworkSummary;
 use seeker_protocol::{Summary, say_summary};
-use seeker_report::{NetworkHop, Recorder};
+use seeker_report::{LatencyHistogram, NetworkHop};
 
 use crate::{Args, FIRST_PINGS, PINGS};
 
@@ -21,7 +21,7 @@ pub fn receive<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience
     let pinger = link.pinger::<F>()?;
     let output = bus.publisher::<F>()?;
     bus.ready(None);
-    let mut network = Recorder::default();
+    let mut network = LatencyHistogram::default();
     let (mut received, mut refused, mut unclocked) = (0u64, 0u64, 0u64);
     let mut last_seq = None;
     let mut last_frame = Instant::now();

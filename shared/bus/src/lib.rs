@@ -29,7 +29,7 @@ use seeker_frames::{Frame, Stage};
 use seeker_protocol::lines::{Scheduling, SourceClock};
 use seeker_protocol::{Ready, Summary, say_summary};
 use seeker_service::realtime;
-use seeker_service::wake::{Latency, Pacer, Waiter, Wake, WakeStats};
+use seeker_service::wake::{Pacer, Waiter, Wake, WakeInEffect, WakeStats};
 
 /// How many frames a subscriber buffers: at 60 Hz, 16 covers a quarter-second stall.
 pub const REALTIME_BUFFER: usize = 16;
@@ -141,7 +141,7 @@ pub fn service_settings<F: Frame>(
 pub struct Bus {
     node: Node<ipc::Service>,
     delivery: Delivery,
-    latency: std::cell::RefCell<Latency>,
+    latency: std::cell::RefCell<WakeInEffect>,
     terminated: std::cell::Cell<bool>,
 }
 
@@ -173,7 +173,7 @@ impl Bus {
     }
 
     /// The wake strategy in effect and what the scheduler granted.
-    pub fn latency(&self) -> Latency {
+    pub fn latency(&self) -> WakeInEffect {
         self.latency.borrow().clone()
     }
 

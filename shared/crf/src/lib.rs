@@ -5,6 +5,13 @@
 //! - [`model`]: a trained model and the per-frame [`model::Scorer`] (plan values → potentials)
 //!   that the live classifier and the offline decoders share.
 //! - [`objective`]: −log-likelihood (joint or the filter's) and gradient over a training table.
+//! - [`optim`]: the optimizers — L-BFGS, the paper's projected conjugate gradient, OWL-QN,
+//!   proximal gradient for group-ℓ1.
+//! - [`train`]: a fit with no regularization, ℓ2 or ℓ1 (and group-ℓ1), from the objective and
+//!   an optimizer.
+//! - [`path`]: the warm-started ℓ1 regularization path and λ* by hold-out error.
+//! - [`decode`]: labelling a recording — Viterbi, the causal filter, a fixed lag.
+//! - [`file`]: model files (magic number, format version, bincode).
 
 // Label maths over 3 × 3 arrays reads clearest with explicit indices.
 #![allow(clippy::needless_range_loop)]

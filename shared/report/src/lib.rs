@@ -33,7 +33,7 @@ pub struct Quantiles {
 
 /// p50 / p99 / max (the feature cost's fixed fields).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Quantiles3 {
+pub struct ComputeQuantiles {
     pub p50: f64,
     pub p99: f64,
     pub max: f64,
@@ -41,11 +41,11 @@ pub struct Quantiles3 {
 
 /// Nanosecond samples from 1 ns to 100 s, 3 significant digits.
 #[derive(Debug, Clone)]
-pub struct Recorder {
+pub struct LatencyHistogram {
     histogram: Histogram<u64>,
 }
 
-impl Default for Recorder {
+impl Default for LatencyHistogram {
     fn default() -> Self {
         Self {
             histogram: Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid bounds"),
@@ -53,7 +53,7 @@ impl Default for Recorder {
     }
 }
 
-impl Recorder {
+impl LatencyHistogram {
     pub fn record_ns(&mut self, ns: u64) {
         self.histogram.saturating_record(ns.max(1));
     }
@@ -81,19 +81,19 @@ impl Recorder {
     }
 
     /// Quantiles in nanoseconds.
-    pub fn quantiles3_ns(&self) -> Quantiles3 {
+    pub fn compute_quantiles_ns(&self) -> ComputeQuantiles {
         if self.is_empty() {
-            return Quantiles3::default();
+            return ComputeQuantiles::default();
         }
         let q = |p: f64| self.histogram.value_at_quantile(p) as f64;
-        Quantiles3 {
+        ComputeQuantiles {
             p50: q(0.5),
             p99: q(0.99),
             max: self.histogram.max() as f64,
         }
     }
 
-    pub fn add(&mut self, other: &Recorder) {
+    pub fn add(&mut self, other: &LatencyHistogram) {
         self.histogram.add(&other.histogram).expect("same bounds");
     }
 }
@@ -130,9 +130,9 @@ pub struct ClassifierStats {
     pub deadline_misses: u64,
     pub labelled: u64,
     pub correct: u64,
-    pub end_to_end: Recorder,
-    pub hops: [Recorder; HOPS.len()],
-    pub feature_compute: Recorder,
+    pub end_to_end: LatencyHistogram,
+    pub hops: [LatencyHistogram; HOPS.len()],
+    pub feature_compute: LatencyHistogram,
     pub observation_functions: u32,
     /// The end-of-stream frame's sequence number, once it has been labelled.
     pub end_of_stream_seq: Option<u64>,
@@ -151,9 +151,9 @@ impl ClassifierStats {
             deadline_misses: 0,
             labelled: 0,
             correct: 0,
-            end_to_end: Recorder::default(),
+            end_to_end: LatencyHistogram::default(),
             hops: Default::default(),
-            feature_compute: Recorder::default(),
+            feature_compute: LatencyHistogram::default(),
             observation_functions: 0,
             end_of_stream_seq: None,
             next_seq: None,
@@ -245,7 +245,7 @@ impl ClassifierStats {
                 .zip(&self.hops)
                 .map(|(name, r)| (name.to_string(), r.quantiles_us()))
                 .collect(),
-            feature_compute_ns: self.feature_compute.quantiles3_ns(),
+            feature_compute_ns: self.feature_compute.compute_quantiles_ns(),
             observation_functions_computed: self.observation_functions,
         }
     }
@@ -263,7 +263,7 @@ pub struct ClassifierSummary {
     pub labelled: u64,
     pub end_to_end: Quantiles,
     pub per_hop: BTreeMap<String, Quantiles>,
-    pub feature_compute_ns: Quantiles3,
+    pub feature_compute_ns: ComputeQuantiles,
     pub observation_functions_computed: u32,
 }
 
@@ -313,7 +313,7 @@ pub struct PipelineReport {
     pub online_error_rate: Option<f64>,
     pub restarts: u64,
     pub latency_us: Latencies,
-    pub feature_compute_ns: Quantiles3,
+    pub feature_compute_ns: ComputeQuantiles,
     pub observation_functions_computed: u32,
     pub cpu_seconds: BTreeMap<String, f64>,
     /// Context: what ran.

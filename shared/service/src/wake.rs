@@ -88,7 +88,7 @@ impl Default for WakeArgs {
 /// What a process runs with once it has asked for it: the wake strategy in effect (never
 /// `Auto`) and what the scheduler granted.
 #[derive(Debug, Clone)]
-pub struct Latency {
+pub struct WakeInEffect {
     pub wake: Wake,
     pub lead_ns: u64,
     pub spin_budget_ns: u64,
@@ -99,7 +99,7 @@ impl WakeArgs {
     /// Asks for the real-time priority (if any), then settles the wake strategy: `auto` becomes
     /// predictive only where SCHED_FIFO was granted. Predictive waits sleep with 1 ns timer
     /// slack (the default 50 µs would eat the lead under the normal scheduler).
-    pub fn enter(&self, process: &str) -> Latency {
+    pub fn enter(&self, process: &str) -> WakeInEffect {
         let realtime = match self.realtime_priority {
             Some(priority) => realtime::enter(priority),
             None => RealtimeStatus::Off,
@@ -115,7 +115,7 @@ impl WakeArgs {
         if wake != Wake::Block {
             realtime::set_timer_slack_ns(1);
         }
-        Latency {
+        WakeInEffect {
             wake,
             lead_ns: self.wake_lead_us * 1_000,
             spin_budget_ns: self.spin_budget_us * 1_000,
@@ -325,8 +325,8 @@ pub struct Waiter {
 const SPIN_SLICE_NS: u64 = 100_000_000;
 
 impl Waiter {
-    /// `wake` is the strategy in effect ([`Latency::wake`]); `Auto` blocks.
-    pub fn new(latency: &Latency) -> Self {
+    /// `wake` is the strategy in effect ([`WakeInEffect::wake`]); `Auto` blocks.
+    pub fn new(latency: &WakeInEffect) -> Self {
         Self {
             wake: match latency.wake {
                 Wake::Auto => Wake::Block,
@@ -436,7 +436,7 @@ pub struct Pacer {
 }
 
 impl Pacer {
-    pub fn new(latency: &Latency) -> Self {
+    pub fn new(latency: &WakeInEffect) -> Self {
         Self {
             wake: latency.wake,
             stats: WakeStats::default(),
@@ -552,8 +552,8 @@ mod tests {
         }
     }
 
-    fn latency(wake: Wake) -> Latency {
-        Latency {
+    fn latency(wake: Wake) -> WakeInEffect {
+        WakeInEffect {
             wake,
             lead_ns: 300_000,
             spin_budget_ns: 1_000_000,
@@ -568,7 +568,7 @@ mod tests {
     /// there, or its budget spent.)
     #[test]
     fn the_waiter_spins_for_a_due_frame_and_gives_up_on_a_missing_one() {
-        let patient = Latency {
+        let patient = WakeInEffect {
             spin_budget_ns: 60_000_000_000,
             ..latency(Wake::Predictive)
         };

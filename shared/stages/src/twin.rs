@@ -17,7 +17,7 @@ use seeker_frames::{
 use seeker_report::ClassifierSummary;
 use seeker_service::Rate;
 use seeker_service::realtime::RealtimeStatus;
-use seeker_service::wake::{Latency, Pacer, Waiter, Wake, WakeArgs, WakeStats};
+use seeker_service::wake::{Pacer, Waiter, Wake, WakeArgs, WakeInEffect, WakeStats};
 
 use crate::{ClassifierStage, FeatureStage};
 use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, VisionSource};
@@ -57,7 +57,7 @@ pub struct TwinLatency {
 
 impl TwinLatency {
     /// What the thread `rank` places upstream of the classifier asks for (call on that thread).
-    fn enter(&self, thread: &str, rank: u8) -> Latency {
+    fn enter(&self, thread: &str, rank: u8) -> WakeInEffect {
         let args = WakeArgs {
             realtime_priority: self.realtime_priority.map(|p| p + rank),
             ..self.wake.clone()
@@ -68,7 +68,7 @@ impl TwinLatency {
 
 type ThreadWake = (String, (Wake, WakeStats, RealtimeStatus));
 
-fn report(thread: &str, latency: &Latency, stats: WakeStats) -> ThreadWake {
+fn report(thread: &str, latency: &WakeInEffect, stats: WakeStats) -> ThreadWake {
     (
         thread.to_string(),
         (latency.wake, stats, latency.realtime.clone()),
