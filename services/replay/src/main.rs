@@ -10,13 +10,12 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 
-use seeker_bus::source::{Due, Published, Schedule, publish};
+use seeker_bus::source::{Due, Published, Schedule, offset_ns, publish};
 use seeker_bus::{Bus, BusArgs};
 use seeker_frames::{Frame, TrackFrame, VisionFrame, monotonic_ns};
-use seeker_protocol::settings::{Pace, ReplaySettings};
+use seeker_protocol::settings::ReplaySettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_record::Recording;
-use seeker_service::Rate;
 use seeker_supervise::source::{self, Source, VisionFile};
 use seeker_vision::ssl_log;
 use seeker_vision::ssl_stream::VisionFrames;
@@ -86,14 +85,6 @@ impl std::fmt::Display for Unreadable {
 impl std::error::Error for Unreadable {}
 
 /// When frame `k` (captured at `t_frame` s) is due after the replay's epoch, at `pace`.
-fn offset_ns(pace: Pace, k: u64, t_frame: f64, t0: f64) -> Option<u64> {
-    match pace {
-        Pace::Source => Some(((t_frame - t0).max(0.0) * 1e9) as u64),
-        Pace::Rate(Rate::Hz(rate)) => Some((k as f64 * 1e9 / rate.hz()) as u64),
-        Pace::Rate(Rate::Max) => None,
-    }
-}
-
 fn replay<F: Frame>(
     bus: &Bus,
     frames: Stream<F>,

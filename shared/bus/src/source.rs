@@ -9,6 +9,8 @@ use std::time::Duration;
 
 use seeker_frames::{FLAG_END_OF_STREAM, Frame, Stage, StageStamps, monotonic_ns};
 use seeker_protocol::lines::SourceClock;
+use seeker_protocol::settings::Pace;
+use seeker_service::Rate;
 use seeker_service::wake::WakeStats;
 
 use crate::{Bus, BusError, FramePublisher, LINGER};
@@ -197,9 +199,32 @@ pub fn publish<F: Frame, E>(
     Ok(published)
 }
 
+/// When frame `k` (captured at `t_frame_s`; the first at `t0_s`) is due after the epoch at
+/// `pace`: at its capture time's offset (the source's own pace), at k periods of a rate, or at
+/// once (`None`, maximum rate).
+pub fn offset_ns(pace: Pace, k: u64, t_frame_s: f64, t0_s: f64) -> Option<u64> {
+    match pace {
+        Pace::Source => Some(((t_frame_s - t0_s).max(0.0) * 1e9) as u64),
+        Pace::Rate(Rate::Hz(rate)) => Some((k as f64 * 1e9 / rate.hz()) as u64),
+        Pace::Rate(Rate::Max) => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_frame_is_due_at_its_own_time_at_a_rate_or_at_once() {
+        use seeker_frames::FrameRate;
+        // Recorded 2.5 s after the first frame, the 100th: due 2.5 s in at its own pace.
+        assert_eq!(offset_ns(Pace::Source, 99, 12.5, 10.0), Some(2_500_000_000));
+        // A time before the first (a log's clock stepping back) is due at once, not before.
+        assert_eq!(offset_ns(Pace::Source, 3, 9.0, 10.0), Some(0));
+        let thirty = Pace::Rate(Rate::Hz(FrameRate::new(30.0).unwrap()));
+        assert_eq!(offset_ns(thirty, 3, 99.0, 0.0), Some(100_000_000));
+        assert_eq!(offset_ns(Pace::Rate(Rate::Max), 3, 1.0, 0.0), None);
+    }
 
     fn frames(n: u64, period: Option<u64>) -> impl Iterator<Item = Result<Due<u64>, String>> {
         (0..n).map(move |seq| {
