@@ -7,23 +7,23 @@ mod args;
 mod child;
 mod pipeline;
 mod recording;
+mod run_files;
 
-use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, anyhow};
 use clap::Parser;
 
-use seeker_bus::{BusArgs, Delivery, cleanup_run, leftover_files};
+use seeker_bus::{cleanup_run, leftover_files};
 use seeker_report::{ClassifierStats, ledger};
-use seeker_service::wake::WakeArgs;
 use seeker_supervise::account::{self, Ingredients};
 use seeker_supervise::restarts::RestartLog;
-use seeker_supervise::{RunId, RunPlan, ServiceKind, config, run_id};
+use seeker_supervise::{RunId, RunPlan, ServiceKind, config};
 
 use args::Args;
 use pipeline::{Launcher, Pipeline};
+use run_files::{bin_dir, bus_of, clean_dead_runs};
 
 fn main() -> std::process::ExitCode {
     seeker_service::main("pipeline", || run(Args::parse()))
@@ -124,41 +124,4 @@ fn run(args: Args) -> Result<()> {
         print!("{}", report.table());
     }
     failure.map_or(Ok(()), |f| Err(anyhow!(f)))
-}
-
-/// The run's own bus: its files under the run's directory, lossless when nothing keeps time.
-fn bus_of(id: &RunId, run_dir: &Path, lossless: bool) -> BusArgs {
-    BusArgs {
-        bus_prefix: id.bus_prefix(),
-        bus_root: run_dir.join("iox2"),
-        delivery: if lossless {
-            Delivery::Lossless
-        } else {
-            Delivery::Realtime
-        },
-        wake: WakeArgs::default(),
-    }
-}
-
-fn bin_dir(args: &Args) -> Result<PathBuf> {
-    if let Some(d) = &args.bin_dir {
-        return Ok(d.clone());
-    }
-    let exe = std::env::current_exe().context("cannot find the supervisor's own path")?;
-    Ok(exe
-        .parent()
-        .context("the supervisor lives in no directory")?
-        .to_owned())
-}
-
-/// Removes what runs whose supervisor died (a `kill -9`, a power cut) left behind.
-fn clean_dead_runs(scratch: &Path) {
-    for (id, dir) in run_id::dead_runs(scratch) {
-        let removed = cleanup_run(&bus_of(&id, &dir, true)).unwrap_or(0);
-        let _ = std::fs::remove_dir_all(&dir);
-        eprintln!(
-            "pipeline: removed {removed} iceoryx2 files of a dead run (supervisor pid {})",
-            id.pid
-        );
-    }
 }
