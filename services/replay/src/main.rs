@@ -13,8 +13,8 @@ use clap::Parser;
 use seeker_bus::source::{Due, Published, Schedule, offset_ns, publish};
 use seeker_bus::{Bus, BusArgs};
 use seeker_frames::{Frame, TrackFrame, VisionFrame, monotonic_ns};
+use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::ReplaySettings;
-use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_record::Recording;
 use seeker_supervise::source::{self, Source, VisionFile};
 use seeker_vision::ssl_log;
@@ -127,13 +127,9 @@ fn run(args: Args) -> Result<()> {
     let settings = args.settings;
     let frames = load(&settings.file, settings.tracks)?;
     let bus = Bus::open(&args.bus, KIND.binary())?;
-    let published = match frames {
+    match frames {
         Frames::Vision(v) => replay(&bus, v, &settings, |f| f.t_frame)?,
         Frames::Track(t) => replay(&bus, t, &settings, |f| f.t_frame)?,
     };
-    say_summary(&Summary {
-        last_seq: published.last_seq,
-        ..Summary::new(published.sent, 0, Some(published.wake))
-    });
     Ok(())
 }

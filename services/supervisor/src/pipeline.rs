@@ -152,7 +152,24 @@ impl Pipeline {
             std::thread::sleep(Duration::from_millis(10));
         }
         self.stop_all(grace);
-        let drained = self.drain(&rx);
+        // Every process has ended; each reader still delivers what its process printed last
+        // (its summary), then hangs up.
+        drop(tx);
+        let until = Instant::now() + grace;
+        let drained = loop {
+            match rx.recv_deadline(until) {
+                Ok(m) => {
+                    if let Err(e) = self.take(m) {
+                        break Err(e);
+                    }
+                }
+                Err(crossbeam_channel::RecvTimeoutError::Disconnected) => break Ok(()),
+                Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
+                    tracing::warn!("a service's output was still open {grace:?} after it ended");
+                    break Ok(());
+                }
+            }
+        };
         ran.and(drained)
     }
 

@@ -13,8 +13,8 @@ use seeker_bus::source::{Due, Schedule, publish};
 use seeker_bus::{Bus, BusArgs};
 use seeker_frames::{FrameRate, VisionFrame, monotonic_ns};
 use seeker_frontend::{SourceConfig, SourceKind, VisionSource};
+use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::SimSettings;
-use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_service::Rate;
 
 const KIND: ServiceKind = ServiceKind::VisionSim;
@@ -64,16 +64,12 @@ fn run(args: Args) -> Result<()> {
                 frame: world.next_frame(None).0,
             })
         });
-    let published = publish(
+    publish(
         &bus,
         &out,
         settings.start.wait_subscribers,
         schedule,
         frames,
     )?;
-    say_summary(&Summary {
-        last_seq: published.last_seq,
-        ..Summary::new(published.sent, 0, Some(published.wake))
-    });
     Ok(())
 }

@@ -4,12 +4,14 @@
 //! while it was down — they are what its outage lost — and always sends its last frame, which
 //! ends the stream. Each frame is made before its deadline (the iterator runs ahead), and its
 //! capture stamp is taken as it leaves, so the latency measures the pipeline, not the source.
+//! It says its summary, then lingers until its readers took the last frames.
 
 use std::time::Duration;
 
 use seeker_frames::{FLAG_END_OF_STREAM, Frame, Stage, StageStamps, monotonic_ns};
 use seeker_protocol::lines::SourceClock;
 use seeker_protocol::settings::Pace;
+use seeker_protocol::{Summary, say_summary};
 use seeker_service::Rate;
 use seeker_service::wake::WakeStats;
 
@@ -188,6 +190,13 @@ pub fn publish<F: Frame, E>(
             break;
         }
     }
+    published.wake = pacer.stats();
+    // Said before the linger: a source stopped while it lingers (a reader that was killed
+    // stays registered) has still said how far it got.
+    say_summary(&Summary {
+        last_seq: published.last_seq,
+        ..Summary::new(published.sent, 0, Some(published.wake))
+    });
     // Frames still in the readers' buffers vanish with this publisher: wait until they are done.
     if !out.linger(LINGER) {
         tracing::warn!(
@@ -195,7 +204,6 @@ pub fn publish<F: Frame, E>(
             F::TOPIC
         );
     }
-    published.wake = pacer.stats();
     Ok(published)
 }
 
