@@ -193,7 +193,7 @@ impl RunSettings {
                 return Err(invalid(
                     "--view",
                     "the viewer watches runs in real time; at --rate max every subscriber holds up \
-                     the publishers (drop --view, or --rate 60)",
+                     the publishers (drop --view, or run at --rate source or a rate in Hz)",
                 ));
             }
             let address = |flag: Option<String>, file: String, flag_name: &str, key: &str| {
