@@ -13,7 +13,7 @@ use crossbeam_channel::Sender;
 
 use seeker_bus::{BusArgs, Flow, Patience, RunEnd};
 use seeker_frames::{FeatureFrame, Frame, LabelFrame, TrackFrame, VisionFrame};
-use seeker_protocol::settings::RecorderSettings;
+use seeker_protocol::settings::{RecorderSettings, Topic};
 use seeker_protocol::{Ready, ServiceKind, Summary, say_ready, say_summary};
 use seeker_record::{Metadata, RecordingWriter, segment_path};
 
@@ -72,18 +72,9 @@ fn follow<F: Frame + Send>(
 
 fn run(args: Args) -> Result<()> {
     let settings = args.settings;
-    let topics: Vec<&str> = settings
-        .topics
-        .split(',')
-        .map(str::trim)
-        .filter(|t| !t.is_empty())
-        .collect();
-    if topics.is_empty() {
-        bail!("--topics names none of vision, track, features, labels");
-    }
     let metadata: Metadata = [
         ("kind", "recording".to_string()),
-        ("topics", settings.topics.clone()),
+        ("topics", settings.topics.to_string()),
         ("segment", settings.segment.to_string()),
     ]
     .into_iter()
@@ -102,26 +93,25 @@ fn run(args: Args) -> Result<()> {
     let (ready_tx, ready_rx) = crossbeam_channel::unbounded();
     let give_up = settings.upstream.give_up_after();
     let mut threads = Vec::new();
-    for topic in &topics {
+    for topic in settings.topics.iter() {
         let (b, tx, r) = (args.bus.clone(), tx.clone(), ready_tx.clone());
-        threads.push(match *topic {
-            "vision" => std::thread::spawn(move || {
+        threads.push(match topic {
+            Topic::Vision => std::thread::spawn(move || {
                 follow::<VisionFrame>(b, |f| Item::Vision(Box::new(*f)), tx, r, give_up)
             }),
-            "track" => std::thread::spawn(move || {
+            Topic::Track => std::thread::spawn(move || {
                 follow::<TrackFrame>(b, |f| Item::Track(*f), tx, r, give_up)
             }),
-            "features" => std::thread::spawn(move || {
+            Topic::Features => std::thread::spawn(move || {
                 follow::<FeatureFrame>(b, |f| Item::Features(Box::new(*f)), tx, r, give_up)
             }),
-            "labels" => std::thread::spawn(move || {
+            Topic::Labels => std::thread::spawn(move || {
                 follow::<LabelFrame>(b, |f| Item::Labels(*f), tx, r, give_up)
             }),
-            other => bail!("unknown topic {other:?}: expected vision, track, features or labels"),
         });
     }
     drop(tx);
-    for _ in &topics {
+    for _ in settings.topics.iter() {
         if let Ok(Err(e)) = ready_rx.recv() {
             bail!("cannot subscribe: {e}");
         }
@@ -132,7 +122,7 @@ fn run(args: Args) -> Result<()> {
         clock: None,
     });
     let (mut done, mut written) = (0, 0u64);
-    while done < topics.len() {
+    while done < settings.topics.len() {
         let Ok(item) = rx.recv() else { break };
         match item {
             Item::Vision(f) => writer.write(&*f)?,

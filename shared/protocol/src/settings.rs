@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use serde::{Serialize, Serializer};
 
-use seeker_frames::FrameRate;
+use seeker_frames::{FeatureFrame, Frame, FrameRate, LabelFrame, TrackFrame, VisionFrame};
 use seeker_service::Rate;
 use seeker_service::bounds::give_up_seconds;
 use seeker_service::wake::WakeArgs;
@@ -292,13 +292,97 @@ pub struct ClassifierSettings {
     pub upstream: Upstream,
 }
 
+/// A frame service a recording can hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Topic {
+    Vision,
+    Track,
+    Features,
+    Labels,
+}
+
+impl Topic {
+    pub const ALL: [Topic; 4] = [Topic::Vision, Topic::Track, Topic::Features, Topic::Labels];
+
+    /// Its frames' service name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::Vision => VisionFrame::TOPIC,
+            Topic::Track => TrackFrame::TOPIC,
+            Topic::Features => FeatureFrame::TOPIC,
+            Topic::Labels => LabelFrame::TOPIC,
+        }
+    }
+}
+
+/// The topics to record: at least one, each once, as `--topics` and `--record-topics` name
+/// them (comma-separated).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Topics(Vec<Topic>);
+
+impl Topics {
+    pub fn iter(&self) -> impl Iterator<Item = Topic> + '_ {
+        self.0.iter().copied()
+    }
+
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Never: a `Topics` names at least one.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl std::str::FromStr for Topics {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Self, String> {
+        let expected = || {
+            let names: Vec<&str> = Topic::ALL.iter().map(|t| t.name()).collect();
+            names.join(", ")
+        };
+        let mut topics = Vec::new();
+        for word in text.split(',').map(str::trim).filter(|w| !w.is_empty()) {
+            let topic = Topic::ALL
+                .into_iter()
+                .find(|t| t.name() == word)
+                .ok_or_else(|| format!("unknown topic {word:?}: expected {}", expected()))?;
+            if topics.contains(&topic) {
+                return Err(format!("topic {word:?} named twice in {text:?}"));
+            }
+            topics.push(topic);
+        }
+        if topics.is_empty() {
+            return Err(format!(
+                "{text:?} names no topic: expected some of {}",
+                expected()
+            ));
+        }
+        Ok(Self(topics))
+    }
+}
+
+impl std::fmt::Display for Topics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let names: Vec<&str> = self.iter().map(Topic::name).collect();
+        f.write_str(&names.join(","))
+    }
+}
+
+impl Serialize for Topics {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
 /// `recorder`: frame services to an MCAP recording.
 #[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
 #[serde(rename_all = "kebab-case")]
 pub struct RecorderSettings {
     /// Comma-separated: vision, track, features, labels.
     #[arg(long, default_value = "labels")]
-    pub topics: String,
+    pub topics: Topics,
     #[arg(long)]
     pub out: PathBuf,
     /// Write segment N of the recording: `OUT` is segment 0, `OUT` with `.N` before its
@@ -508,5 +592,34 @@ impl Launch {
         let mut args = self.settings.to_args();
         args.extend(to_args(&self.wake));
         args
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn topics_are_named_once_each_and_a_wrong_one_is_named_back() {
+        let t: Topics = " track, labels ".parse().unwrap();
+        assert_eq!(t.iter().collect::<Vec<_>>(), [Topic::Track, Topic::Labels]);
+        assert_eq!(t.to_string(), "track,labels");
+        let e = "track,lables".parse::<Topics>().unwrap_err();
+        assert!(
+            e.contains("\"lables\"") && e.contains("vision, track, features, labels"),
+            "{e}"
+        );
+        assert!(
+            "labels,labels"
+                .parse::<Topics>()
+                .unwrap_err()
+                .contains("twice")
+        );
+        assert!(
+            " , "
+                .parse::<Topics>()
+                .unwrap_err()
+                .contains("names no topic")
+        );
     }
 }

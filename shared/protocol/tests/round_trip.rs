@@ -137,7 +137,7 @@ fn sample(kind: ServiceKind) -> Settings {
         }),
         ServiceKind::BridgeSend => bridge(Direction::Send),
         ServiceKind::Recorder => Settings::Recorder(RecorderSettings {
-            topics: "track,labels".into(),
+            topics: "track,labels".parse().unwrap(),
             out: PathBuf::from("out.mcap"),
             segment: 2,
             upstream: upstream(),

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use seeker_frames::{Frame, FrameRate, TrackFrame};
 use seeker_protocol::settings::{
     BridgeSettings, ClassifierSettings, Direction, FeatureSettings, FieldMm, NetArgs, Pace,
-    RecorderSettings, ReplaySettings, SimSettings, SourceStart, TrackerSettings, Upstream,
+    RecorderSettings, ReplaySettings, SimSettings, SourceStart, Topics, TrackerSettings, Upstream,
     ViewerSettings,
 };
 pub use seeker_protocol::settings::{Launch, Resume};
@@ -113,7 +113,7 @@ pub struct RunSettings {
     pub decoder: String,
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,
-    pub record_topics: String,
+    pub record_topics: Topics,
     pub supervision: Supervision,
     /// This host runs the pipeline's first half and forwards its tracks.
     pub forward: bool,
@@ -214,6 +214,15 @@ impl RunSettings {
         } else {
             None
         };
+        let (topics_text, name) = pick(
+            over.record_topics,
+            run.record_topics,
+            "--record-topics",
+            "run.record_topics",
+        );
+        let record_topics: Topics = topics_text
+            .parse()
+            .map_err(|message: String| invalid(&name, message))?;
         let (lead, name) = pick(
             over.wake_lead_us,
             file.latency.lead_us,
@@ -236,7 +245,7 @@ impl RunSettings {
             decoder,
             report: over.report.or_else(|| non_empty(run.report)),
             record: over.record.or_else(|| non_empty(run.record)),
-            record_topics: over.record_topics.unwrap_or(run.record_topics),
+            record_topics,
             supervision,
             forward,
             view,
@@ -1033,5 +1042,73 @@ mod tests {
         };
         assert_eq!(tracker.ssl_field, Some("12040x9020".parse().unwrap()));
         assert_eq!(p.services.last().unwrap().kind(), ServiceKind::Replay);
+    }
+
+    /// A topic the recorder cannot record is refused before anything starts, naming the
+    /// option and the topic; the recorder gets the topics as parsed.
+    #[test]
+    fn record_topics_are_checked_by_the_plan() {
+        let e = plan(Overrides {
+            record: Some("/tmp/r.mcap".into()),
+            record_topics: Some("track,lables".into()),
+            ..Overrides::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("--record-topics") && e.contains("\"lables\""),
+            "{e}"
+        );
+        let p = plan(Overrides {
+            record: Some("/tmp/r.mcap".into()),
+            record_topics: Some("labels, track".into()),
+            ..Overrides::default()
+        })
+        .unwrap();
+        let Settings::Recorder(r) = &service(&p, ServiceKind::Recorder).settings else {
+            unreachable!()
+        };
+        assert_eq!(r.topics.to_string(), "labels,track");
+    }
+
+    /// The run's frame rate is `--rate`'s where it names one, the simulator's where the
+    /// source's own is asked for; the source makes that many frames a second, and the
+    /// classifier and the viewer count against its period.
+    #[test]
+    fn the_frame_rate_reaches_the_source_the_classifier_and_the_viewer() {
+        for (rate, hz) in [(None, 60.0), (Some("30"), 30.0), (Some("max"), 60.0)] {
+            let p = plan(Overrides {
+                rate: rate.map(String::from),
+                seconds: Some(10.0),
+                view: Some(rate != Some("max")),
+                ..Overrides::default()
+            })
+            .unwrap();
+            assert_eq!(p.frame_rate.hz(), hz);
+            let Settings::VisionSim(sim) = &service(&p, ServiceKind::VisionSim).settings else {
+                unreachable!()
+            };
+            assert_eq!(sim.frames, (10.0 * hz) as u64);
+            let Settings::Classifier(c) = &service(&p, ServiceKind::Classifier).settings else {
+                unreachable!()
+            };
+            assert_eq!(c.frame_rate.hz(), hz);
+            if rate != Some("max") {
+                let Settings::Viewer(v) = &service(&p, ServiceKind::Viewer).settings else {
+                    unreachable!()
+                };
+                assert_eq!(v.frame_rate.hz(), hz);
+            }
+        }
+        let e = plan(Overrides {
+            rate: Some("0".into()),
+            ..Overrides::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("--rate") && e.contains("from 1 to 1000 Hz"),
+            "{e}"
+        );
     }
 }
