@@ -39,7 +39,7 @@ fn run(args: Args) -> Result<()> {
     let bins = bin_dir(&args)?;
     std::fs::create_dir_all(&run_dir)
         .with_context(|| format!("cannot create {}", run_dir.display()))?;
-    let bus = bus_of(&id, &run_dir, plan.pace.is_max());
+    let bus = bus_of(&id, &run_dir, plan.run.pace.is_max());
     let interrupted = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupted.clone();
@@ -48,12 +48,16 @@ fn run(args: Args) -> Result<()> {
     }
     eprintln!(
         "pipeline: {} · model {} · rate {} ({} Hz frames) · {} s{}",
-        plan.source.describe(),
-        plan.model.display(),
-        plan.pace,
-        plan.frame_rate,
-        plan.seconds,
-        if plan.realtime { " · realtime" } else { "" }
+        plan.run.source.describe(),
+        plan.run.model.display(),
+        plan.run.pace,
+        plan.run.frame_rate,
+        plan.run.seconds,
+        if plan.run.latency.realtime {
+            " · realtime"
+        } else {
+            ""
+        }
     );
     let mut p = Pipeline::default();
     let env = bus.env();
@@ -66,7 +70,7 @@ fn run(args: Args) -> Result<()> {
     let cleaned = cleanup_run(&bus);
     let leftovers = leftover_files(&bus);
     // One pass over the ledger (a long run's labels never sit in memory at once).
-    let mut labels = ClassifierStats::new(plan.frame_rate);
+    let mut labels = ClassifierStats::new(plan.run.frame_rate);
     let mut restarts = RestartLog::new(&p.services.crashes);
     let read = ledger::for_each(&plan.ledger(), |l| {
         labels.record(l);
@@ -93,7 +97,7 @@ fn run(args: Args) -> Result<()> {
         failure.get_or_insert(format!("{e}"));
         None
     });
-    let segments = match &plan.record {
+    let segments = match &plan.run.record {
         Some(out) => recording::gather(out, p.services.restarts(ServiceKind::Recorder.binary()))
             .unwrap_or_else(|e| {
                 failure.get_or_insert(format!("{e:#}"));
@@ -114,7 +118,7 @@ fn run(args: Args) -> Result<()> {
         failure: failure.clone(),
     });
     let json = serde_json::to_string_pretty(&report)?;
-    if let Some(path) = &plan.report {
+    if let Some(path) = &plan.run.report {
         std::fs::write(path, &json)
             .with_context(|| format!("cannot write the report to {}", path.display()))?;
     }

@@ -135,12 +135,12 @@ impl Pipeline {
         interrupted: &AtomicBool,
     ) -> Result<()> {
         let (tx, rx) = crossbeam_channel::unbounded::<Message>();
-        let grace = plan.supervision.stop_timeout;
+        let grace = plan.run.supervision.stop_timeout;
         let started = (|| -> Result<()> {
             for index in 0..plan.services.len() {
                 let r = self.spawn(launcher, &tx, plan, index, 0, 0.0)?;
                 self.running.push(r);
-                self.wait_ready(index, &rx, plan.supervision.ready_timeout)?;
+                self.wait_ready(index, &rx, plan.run.supervision.ready_timeout)?;
                 eprintln!("pipeline: {} ready", plan.services[index].kind());
             }
             Ok(())
@@ -182,9 +182,9 @@ impl Pipeline {
         rx: &Receiver<Message>,
         interrupted: &AtomicBool,
     ) -> Result<()> {
-        let grace = plan.supervision.stop_timeout;
-        let safety = (plan.seconds > 0.0 && !plan.source.is_replay())
-            .then(|| Instant::now() + Duration::from_secs_f64(plan.seconds * 1.5 + 30.0));
+        let grace = plan.run.supervision.stop_timeout;
+        let safety = (plan.run.seconds > 0.0 && !plan.run.source.is_replay())
+            .then(|| Instant::now() + Duration::from_secs_f64(plan.run.seconds * 1.5 + 30.0));
         loop {
             self.drain(rx)?;
             for i in 0..self.running.len() {
@@ -196,7 +196,7 @@ impl Pipeline {
                     continue;
                 }
                 let kind = plan.services[i].kind();
-                let policy = &plan.supervision.restart;
+                let policy = &plan.run.supervision.restart;
                 match (self.services).ended(i, kind, ending, policy, Instant::now(), monotonic_ns())
                 {
                     Outcome::Finished { run_done: true } => return Ok(()),

@@ -46,7 +46,7 @@ pub fn report(i: Ingredients) -> PipelineReport {
         .frames_published
         .max(i.labels.end_of_stream_seq.map_or(0, |s| s + 1))
         .max(i.labels.seqs_seen());
-    let wall = match plan.source {
+    let wall = match plan.run.source {
         // A bridge is ready long before the other host sends: this host's run is its labels'.
         Source::Bridge => i.labels.labelling_seconds().unwrap_or(0.0),
         _ => i.since_source_ready_s.unwrap_or(0.0),
@@ -60,11 +60,11 @@ pub fn report(i: Ingredients) -> PipelineReport {
             .map(|(name, c)| (name.clone(), c.cpu_seconds))
             .collect(),
         ReportContext {
-            source: plan.source.describe(),
-            model: plan.model.display().to_string(),
-            decoder: plan.decoder.clone(),
-            rate: plan.pace.to_string(),
-            frame_rate: plan.frame_rate,
+            source: plan.run.source.describe(),
+            model: plan.run.model.display().to_string(),
+            decoder: plan.run.decoder.clone(),
+            rate: plan.run.pace.to_string(),
+            frame_rate: plan.run.frame_rate,
             wall_seconds: wall,
         },
     );
@@ -179,7 +179,7 @@ mod tests {
     #[test]
     fn the_labels_and_the_services_words_make_the_report() {
         let p = plan(Overrides::default());
-        let mut labels = ClassifierStats::new(p.frame_rate);
+        let mut labels = ClassifierStats::new(p.run.frame_rate);
         let crashes = [Crash {
             service: "ekf-tracker",
             role: Role::Stage(Stage::Tracker),
@@ -231,7 +231,7 @@ mod tests {
             forward: Some("track".into()),
             ..Overrides::default()
         });
-        let labels = ClassifierStats::new(p.frame_rate);
+        let labels = ClassifierStats::new(p.run.frame_rate);
         let said = Said {
             frames_published: 600,
             ..Said::default()

@@ -297,19 +297,10 @@ pub fn realtime_allowed(pace: Pace) -> bool {
 pub struct RunPlan {
     /// In start order: downstream first, the source last.
     pub services: Vec<Launch>,
-    pub source: Source,
-    pub pace: Pace,
-    pub frame_rate: FrameRate,
-    pub seconds: f64,
-    pub model: PathBuf,
-    pub decoder: String,
-    pub report: Option<PathBuf>,
-    pub record: Option<PathBuf>,
-    pub supervision: Supervision,
+    /// What the run is, as resolved.
+    pub run: RunSettings,
     /// The run's scratch directory (the ledger, iceoryx2's files).
     pub run_dir: PathBuf,
-    /// Whether the services were asked to run under SCHED_FIFO.
-    pub realtime: bool,
 }
 
 impl RunPlan {
@@ -407,17 +398,8 @@ impl RunPlan {
         let services = with_wake(services, &run.latency, run.wake_for_all)?;
         Ok(Self {
             services,
-            source: run.source,
-            pace: run.pace,
-            frame_rate: run.frame_rate,
-            seconds: run.seconds,
-            model: run.model,
-            decoder: run.decoder,
-            report: run.report,
-            record: run.record,
-            supervision: run.supervision,
+            run,
             run_dir,
-            realtime: run.latency.realtime,
         })
     }
 
@@ -902,7 +884,7 @@ mod tests {
                 ServiceKind::BridgeReceive
             ]
         );
-        assert_eq!(b.source, Source::Bridge);
+        assert_eq!(b.run.source, Source::Bridge);
         assert_eq!(net_of(&b.services[2]).net_listen, ["tcp/10.1.1.2:7447"]);
         // The placement decides the share: a flag that would decide it too is refused.
         let e = plan(Overrides {
@@ -979,7 +961,7 @@ mod tests {
             },
         ] {
             let p = plan(over).unwrap();
-            assert!(!p.realtime);
+            assert!(!p.run.latency.realtime);
             assert!(
                 p.services
                     .iter()
@@ -1084,7 +1066,7 @@ mod tests {
                 ..Overrides::default()
             })
             .unwrap();
-            assert_eq!(p.frame_rate.hz(), hz);
+            assert_eq!(p.run.frame_rate.hz(), hz);
             let Settings::VisionSim(sim) = &service(&p, ServiceKind::VisionSim).settings else {
                 unreachable!()
             };
