@@ -43,7 +43,7 @@ fn a_vision_dataset_is_summarised_and_exported() {
     assert_eq!(info["tracks"]["seq_gaps"], 0);
     assert_eq!(
         info["channels"][0]["schema"]["type_name"],
-        "seeker.TrackFrame.v2"
+        "seeker.TrackFrame.v3"
     );
     let counts: u64 = info["tracks"]["label_counts"]
         .as_array()
@@ -188,7 +188,7 @@ fn a_recording_without_track_frames_cannot_be_exported() {
         &["export", "--data", "vision-only.mcap", "--out", "x.csv"],
     ));
     assert!(
-        err.contains("no seeker.TrackFrame.v2") && err.contains("seeker.VisionFrame.v2"),
+        err.contains("no seeker.TrackFrame.v3") && err.contains("seeker.VisionFrame.v3"),
         "{err}"
     );
 }

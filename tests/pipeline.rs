@@ -320,7 +320,7 @@ fn a_filter_trained_model_runs_in_the_live_classifier_and_says_what_the_filter_s
     for (live, want) in labels.iter().zip(&offline) {
         assert_eq!(live.label, *want, "frame {}", live.header.seq);
     }
-    let truth: Vec<u8> = tracks.iter().map(|t| t.header.truth_seeker).collect();
+    let truth: Vec<u8> = tracks.iter().map(|t| t.header.truth_label).collect();
     let e = seeker_crf::error_rate(&offline, &truth);
     let online = r["online_error_rate"].as_f64().unwrap();
     assert!((online - e).abs() < 1e-12, "report {online}, filter {e}");

@@ -42,7 +42,7 @@ struct Args {
 #[type_name("seeker.TrackFrame.v1")]
 struct OldTrackFrame {
     header: Header,
-    bytes: [u8; 184],
+    bytes: [u8; 1848],
     stamps: StageStamps,
 }
 
@@ -79,7 +79,8 @@ fn main() -> Result<()> {
                 let mut f = TrackFrame::zeroed();
                 // A sequence number far from the run's: were it taken, the counts would show it.
                 f.header = Header::new(1 << 40 | k, seeker_frames::monotonic_ns(), 0);
-                f.robots[0].x = f32::NAN;
+                f.num_agents = 3;
+                f.agents[0].x = f32::NAN;
                 f.stamps.mark_published(Stage::Tracker);
                 out.send(&f)?;
                 std::thread::sleep(Duration::from_millis(20));

@@ -7,11 +7,12 @@ use anyhow::Result;
 use clap::Parser;
 
 use seeker_bus::{Bus, BusArgs, Patience};
+use seeker_frames::TEAM_BLUE;
 use seeker_frames::{Stage, TrackFrame, VisionFrame};
-use seeker_frontend::{DEFAULT_SLOTS, TrackerStage};
+use seeker_frontend::{SourceConfig, SourceKind, TrackerStage};
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::TrackerSettings;
-use seeker_tracker::TrackerConfig;
+use seeker_tracker::{Slots, TrackerConfig};
 
 const KIND: ServiceKind = ServiceKind::Tracker;
 
@@ -36,11 +37,17 @@ fn run(args: Args) -> Result<()> {
     let settings = args.settings;
     let config = match settings.ssl_field {
         Some(field) => TrackerConfig::for_ssl_log(field.length_mm, field.width_mm),
-        None => TrackerConfig::default(),
+        // The simulated game's field, which grows with its robots.
+        None => {
+            SourceConfig::new(SourceKind::Vision)
+                .with_robots(settings.robots)
+                .tracker
+        }
     };
+    let slots = Slots::team(TEAM_BLUE, settings.robots);
     let mut stage = match settings.tracker.as_str() {
-        "truth" => TrackerStage::truth(DEFAULT_SLOTS),
-        _ => TrackerStage::ekf(config, DEFAULT_SLOTS),
+        "truth" => TrackerStage::truth(slots),
+        _ => TrackerStage::ekf(config, slots),
     };
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let input = bus.subscriber::<VisionFrame>()?;

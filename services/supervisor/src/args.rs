@@ -26,6 +26,9 @@ pub struct Args {
     /// The live world: "sim" or "vision".
     #[arg(long)]
     world: Option<String>,
+    /// Robots in the live game, 2 to 32 (its field grows to keep the paper's area per robot).
+    #[arg(long)]
+    robots: Option<usize>,
     #[arg(long)]
     seed: Option<u64>,
     /// "source" (the source's own rate: the simulator's 60 Hz, a recording's capture times), a
@@ -101,6 +104,7 @@ impl Args {
             seconds: self.seconds,
             source: self.source.clone(),
             world: self.world.clone(),
+            robots: self.robots,
             seed: self.seed,
             rate: self.rate.clone(),
             model: self.model.clone(),

@@ -44,8 +44,8 @@ fn run(args: Args) -> Result<()> {
         Rate::Hz(rate) => rate,
         Rate::Max => FrameRate::SIMULATOR,
     };
-    let mut world = VisionSource::new(&SourceConfig::at(kind, frame_rate), settings.seed)
-        .context("world configuration")?;
+    let config = SourceConfig::at(kind, frame_rate).with_robots(settings.robots);
+    let mut world = VisionSource::new(&config, settings.seed).context("world configuration")?;
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let out = bus.publisher::<VisionFrame>()?;
     let period = settings.rate.period().map(|p| p.as_nanos() as u64);

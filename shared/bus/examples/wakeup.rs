@@ -85,6 +85,7 @@ fn main() -> anyhow::Result<()> {
 
     let period = Duration::from_micros(args.period_us);
     let mut frame: LabelFrame = bytemuck::Zeroable::zeroed();
+    frame.num_labels = 3;
     let mut overshoot = Vec::new();
     let mut next = std::time::Instant::now() + period;
     for seq in 0..args.frames {

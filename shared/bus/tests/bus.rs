@@ -23,6 +23,7 @@ fn args(tag: &str, delivery: Delivery) -> BusArgs {
 fn frame(seq: u64) -> TrackFrame {
     let mut f = TrackFrame::zeroed();
     f.header = Header::new(seq, seq * 10, (seq % 3) as u8);
+    f.num_agents = 3;
     f
 }
 

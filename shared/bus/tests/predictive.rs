@@ -57,6 +57,7 @@ fn source(bus_args: BusArgs, steps: Vec<Step>) -> Vec<u64> {
     let mut publish = |out: &seeker_bus::FramePublisher<TrackFrame>, seq: u64, deadline| {
         let mut f = TrackFrame::zeroed();
         f.header = Header::new(seq, monotonic_ns(), 0);
+        f.num_agents = 3;
         if sent.len() as u64 + 1 == total {
             f.header.flags |= FLAG_END_OF_STREAM;
         }

@@ -9,7 +9,7 @@
 //! kept, and every exponent has its maximum subtracted first, so no score overflows and log Z
 //! is exact to rounding.
 
-use seeker_frames::NUM_LABELS;
+use seeker_features::PAPER_LABELS as NUM_LABELS;
 
 pub const L: usize = NUM_LABELS;
 pub type Unary = [f64; L];

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use seeker_features::{
     Conditioning, FeatureExtractor, FeatureSpace, Layout, ObsKind, ObservationPlan, Standardization,
 };
-use seeker_frames::{FeatureFrame, NUM_LABELS, TrackFrame};
+use seeker_frames::{FeatureFrame, TrackFrame};
 
 use crate::inference::{L, Pair, Unary};
 
@@ -285,4 +285,4 @@ impl Scorer {
     }
 }
 
-const _: () = assert!(NUM_LABELS == L);
+const _: () = assert!(seeker_features::PAPER_LABELS == L);

@@ -328,7 +328,7 @@ fn a_trained_model_decodes_far_better_than_chance_with_every_decoder() {
         &Termination::for_frames(6000),
     );
     let m = model(&d, f.weights);
-    let truth: Vec<u8> = d.frames.iter().map(|f| f.header.truth_seeker).collect();
+    let truth: Vec<u8> = d.frames.iter().map(|f| f.header.truth_label).collect();
     for decoder in [Decoder::Viterbi, Decoder::Filter, Decoder::Lag(30)] {
         let labels = decode(&m, &d.frames, decoder).unwrap();
         assert_eq!(labels.len(), truth.len());

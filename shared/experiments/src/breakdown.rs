@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use seeker_frames::NUM_LABELS;
+use seeker_features::PAPER_LABELS as NUM_LABELS;
 
 /// The game's clock, in frames.
 #[derive(Debug, Clone, Copy)]

@@ -165,7 +165,7 @@ fn test_errors(model: &CrfModel, tests: &[Vec<TrackFrame>], lag: usize) -> Resul
     {
         let mut wrong = 0.0;
         for game in tests {
-            let truth: Vec<u8> = game.iter().map(|f| f.header.truth_seeker).collect();
+            let truth: Vec<u8> = game.iter().map(|f| f.header.truth_label).collect();
             wrong += error_rate(&decode(model, game, decoder)?, &truth) * game.len() as f64;
         }
         out[k] = wrong / frames as f64;

@@ -158,7 +158,7 @@ pub struct Errors {
 }
 
 fn errors(model: &CrfModel, frames: &[TrackFrame]) -> Result<Errors> {
-    let truth: Vec<u8> = frames.iter().map(|f| f.header.truth_seeker).collect();
+    let truth: Vec<u8> = frames.iter().map(|f| f.header.truth_label).collect();
     Ok(Errors {
         offline: error_rate(&decode(model, frames, Decoder::Viterbi)?, &truth),
         online: error_rate(&decode(model, frames, Decoder::Filter)?, &truth),
@@ -449,11 +449,7 @@ pub fn reproduce(opts: &Options, progress: &mut dyn Progress) -> Result<Results>
             progress.step(&format!("{} {reg}", name(s.kind)));
         }
         table_i.insert(name(s.kind).to_string(), row);
-        let truth: Vec<u8> = s
-            .test_frames
-            .iter()
-            .map(|f| f.header.truth_seeker)
-            .collect();
+        let truth: Vec<u8> = s.test_frames.iter().map(|f| f.header.truth_label).collect();
         let lags = LAGS
             .iter()
             .map(|&lag| {

@@ -26,8 +26,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use seeker_frames::{NUM_LABELS, NUM_ROBOTS};
-
 /// Speed thresholds of the velocity-threshold family, mm/s: 5, 10, …, 100.
 pub const SPEED_THRESHOLDS: usize = 20;
 pub fn speed_threshold_mm_s(index: usize) -> f64 {
@@ -44,6 +42,12 @@ pub fn distance_threshold_mm(index: usize) -> f64 {
 pub const WINDOWS: [usize; 4] = [5, 15, 30, 60];
 /// The window whose mean speed gets the paper's speed thresholds (index into [`WINDOWS`]).
 pub const SMOOTHED_WINDOW: u8 = 2;
+/// The paper's game: three robots, and one CRF label per robot (label i = "robot i is
+/// seeker"). The paper's catalog reads the first three slots of a frame, whatever else it
+/// carries.
+pub const PAPER_ROBOTS: usize = 3;
+pub const PAPER_LABELS: usize = PAPER_ROBOTS;
+
 /// Two robots this close have met (a tag happens at 240 mm; tracking noise is tens of mm).
 pub const CLOSE_APPROACH_MM: f64 = 300.0;
 /// A robot whose EKF speed is below this is still, mm/s.
@@ -269,8 +273,8 @@ pub enum Conditioning {
 impl Conditioning {
     pub fn features(self) -> usize {
         match self {
-            Conditioning::State => NUM_LABELS,
-            Conditioning::Pair => NUM_LABELS * NUM_LABELS,
+            Conditioning::State => PAPER_LABELS,
+            Conditioning::Pair => PAPER_LABELS * PAPER_LABELS,
         }
     }
 }
@@ -332,25 +336,25 @@ impl FeatureSpace {
         };
         kinds.push((ObsKind::Constant, Conditioning::State));
         for axis in 0..2 {
-            for robot in 0..NUM_ROBOTS as u8 {
+            for robot in 0..PAPER_ROBOTS as u8 {
                 kinds.push((ObsKind::Coord { robot, axis }, Conditioning::State));
             }
         }
         for axis in 0..2 {
-            for robot in 0..NUM_ROBOTS as u8 {
+            for robot in 0..PAPER_ROBOTS as u8 {
                 kinds.push((ObsKind::CoordSquared { robot, axis }, Conditioning::State));
             }
         }
-        for robot in 0..NUM_ROBOTS as u8 {
+        for robot in 0..PAPER_ROBOTS as u8 {
             kinds.push((ObsKind::Speed { robot }, Conditioning::State));
         }
-        for robot in 0..NUM_ROBOTS as u8 {
+        for robot in 0..PAPER_ROBOTS as u8 {
             kinds.push((ObsKind::Chase { robot }, Conditioning::State));
         }
         for pair in 0..PAIRS.len() as u8 {
             kinds.push((ObsKind::VelCorr { pair }, Conditioning::State));
         }
-        for robot in 0..NUM_ROBOTS as u8 {
+        for robot in 0..PAPER_ROBOTS as u8 {
             for index in 0..SPEED_THRESHOLDS as u8 {
                 kinds.push((ObsKind::SpeedAtMost { robot, index }, Conditioning::State));
             }
@@ -422,8 +426,8 @@ impl FeatureSpace {
             Conditioning::Pair => format!(
                 "{}[y'={},y={}]",
                 o.kind.name(o.conditioning),
-                k / NUM_LABELS,
-                k % NUM_LABELS
+                k / PAPER_LABELS,
+                k % PAPER_LABELS
             ),
         }
     }
@@ -501,7 +505,7 @@ impl FeatureSpace {
 
 /// The extended catalog's functions, in their fixed order.
 fn extended_kinds() -> Vec<ObsKind> {
-    let robots = 0..NUM_ROBOTS as u8;
+    let robots = 0..PAPER_ROBOTS as u8;
     let pairs = 0..PAIRS.len() as u8;
     let mut kinds = Vec::new();
     kinds.extend(robots.clone().map(|robot| ObsKind::EkfSpeed { robot }));

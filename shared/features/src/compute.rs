@@ -2,7 +2,9 @@
 //! velocities, distances), the track history the extended catalog reads (window sums, close
 //! approaches, stillness), and each function's value from them.
 
-use seeker_frames::{NUM_ROBOTS, TrackFrame};
+use seeker_frames::TrackFrame;
+
+use crate::catalog::PAPER_ROBOTS;
 
 use crate::catalog::{
     CLOSE_APPROACH_MM, MAX_COUNT_FRAMES, ObsKind, PAIRS, SMOOTHED_WINDOW, STILL_MM_S, WINDOWS,
@@ -179,12 +181,12 @@ pub struct History {
     last_t: Option<f64>,
     /// Frames pushed since the reset.
     frames: usize,
-    speeds: [[f64; NUM_ROBOTS]; RING],
-    positions: [[[f64; 2]; NUM_ROBOTS]; RING],
-    speed_sums: [[f64; NUM_ROBOTS]; WINDOWS.len()],
+    speeds: [[f64; PAPER_ROBOTS]; RING],
+    positions: [[[f64; 2]; PAPER_ROBOTS]; RING],
+    speed_sums: [[f64; PAPER_ROBOTS]; WINDOWS.len()],
     since_close: [u32; 3],
     approach_mid: [Option<[f64; 2]>; 3],
-    still: [u32; NUM_ROBOTS],
+    still: [u32; PAPER_ROBOTS],
 }
 
 impl Default for History {
@@ -192,12 +194,12 @@ impl Default for History {
         Self {
             last_t: None,
             frames: 0,
-            speeds: [[0.0; NUM_ROBOTS]; RING],
-            positions: [[[0.0; 2]; NUM_ROBOTS]; RING],
-            speed_sums: [[0.0; NUM_ROBOTS]; WINDOWS.len()],
+            speeds: [[0.0; PAPER_ROBOTS]; RING],
+            positions: [[[0.0; 2]; PAPER_ROBOTS]; RING],
+            speed_sums: [[0.0; PAPER_ROBOTS]; WINDOWS.len()],
             since_close: [MAX_COUNT_FRAMES; 3],
             approach_mid: [None; 3],
-            still: [0; NUM_ROBOTS],
+            still: [0; PAPER_ROBOTS],
         }
     }
 }
@@ -233,7 +235,7 @@ impl History {
                 continue;
             }
             let sums = &mut self.speed_sums[w];
-            for r in 0..NUM_ROBOTS {
+            for r in 0..PAPER_ROBOTS {
                 sums[r] += g.speed[r];
                 if n >= len {
                     sums[r] -= self.speeds[(n - len) % RING][r];
@@ -245,7 +247,7 @@ impl History {
             self.positions[slot] = g.pos;
             for (w, &len) in WINDOWS.iter().enumerate() {
                 let then = &self.positions[n.saturating_sub(len) % RING];
-                for r in 0..NUM_ROBOTS {
+                for r in 0..PAPER_ROBOTS {
                     g.displacement[w][r] = norm(g.pos[r][0] - then[r][0], g.pos[r][1] - then[r][1]);
                 }
             }
@@ -272,7 +274,7 @@ impl History {
             }
         }
         if needs.has(Part::Stillness) {
-            for r in 0..NUM_ROBOTS {
+            for r in 0..PAPER_ROBOTS {
                 self.still[r] = if g.ekf_speed[r] < STILL_MM_S {
                     (self.still[r] + 1).min(MAX_COUNT_FRAMES)
                 } else {
@@ -290,39 +292,39 @@ impl History {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Geometry {
     /// mm.
-    pub pos: [[f64; 2]; NUM_ROBOTS],
+    pub pos: [[f64; 2]; PAPER_ROBOTS],
     /// mm/s; zero without a previous frame or when not needed.
-    pub vel: [[f64; 2]; NUM_ROBOTS],
-    pub speed: [f64; NUM_ROBOTS],
+    pub vel: [[f64; 2]; PAPER_ROBOTS],
+    pub speed: [f64; PAPER_ROBOTS],
     /// Squared distance of each pair of [`PAIRS`], mm².
     pub dist2: [f64; 3],
     /// The EKF's velocity estimate (mm/s) and its speed.
-    pub ekf_vel: [[f64; 2]; NUM_ROBOTS],
-    pub ekf_speed: [f64; NUM_ROBOTS],
+    pub ekf_vel: [[f64; 2]; PAPER_ROBOTS],
+    pub ekf_speed: [f64; PAPER_ROBOTS],
     /// Mean differenced speed over window [`WINDOWS`]\[w\], per robot, mm/s.
-    pub mean_speed: [[f64; NUM_ROBOTS]; WINDOWS.len()],
+    pub mean_speed: [[f64; PAPER_ROBOTS]; WINDOWS.len()],
     /// |pos now − pos [`WINDOWS`]\[w\] frames ago| per robot, mm.
-    pub displacement: [[f64; NUM_ROBOTS]; WINDOWS.len()],
+    pub displacement: [[f64; PAPER_ROBOTS]; WINDOWS.len()],
     /// Per pair: frames since it was last within [`CLOSE_APPROACH_MM`].
     pub since_close: [f64; 3],
     /// Per pair (a, b): how much farther a is than b from where they last met, mm.
     pub moved_away: [f64; 3],
     /// Per robot: frames its EKF speed has stayed below [`STILL_MM_S`].
-    pub still: [f64; NUM_ROBOTS],
+    pub still: [f64; PAPER_ROBOTS],
 }
 
 /// What the velocity of the next frame needs of this one: its time and positions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Previous {
     pub t_frame: f64,
-    pub pos: [[f32; 2]; NUM_ROBOTS],
+    pub pos: [[f32; 2]; PAPER_ROBOTS],
 }
 
 impl Previous {
     pub fn of(frame: &TrackFrame) -> Previous {
         Previous {
             t_frame: frame.t_frame,
-            pos: frame.robots.map(|r| [r.x, r.y]),
+            pos: std::array::from_fn(|i| [frame.agents[i].x, frame.agents[i].y]),
         }
     }
 }
@@ -341,11 +343,11 @@ impl Geometry {
     /// frame, and copies nothing it does not read.
     fn update(&mut self, frame: &TrackFrame, prev: Option<&Previous>, needs: Needs) {
         let g = self;
-        for (i, r) in frame.robots.iter().enumerate() {
+        for (i, r) in frame.agents[..PAPER_ROBOTS].iter().enumerate() {
             g.pos[i] = [r.x as f64, r.y as f64];
         }
         if needs.has(Part::EkfVelocity) {
-            for (i, r) in frame.robots.iter().enumerate() {
+            for (i, r) in frame.agents[..PAPER_ROBOTS].iter().enumerate() {
                 g.ekf_vel[i] = [r.vx as f64, r.vy as f64];
             }
         }
@@ -368,8 +370,8 @@ impl Geometry {
                     }
                 }
                 None => {
-                    g.vel = [[0.0; 2]; NUM_ROBOTS];
-                    g.speed = [0.0; NUM_ROBOTS];
+                    g.vel = [[0.0; 2]; PAPER_ROBOTS];
+                    g.speed = [0.0; PAPER_ROBOTS];
                 }
             }
         }
@@ -424,7 +426,7 @@ impl Geometry {
 
     /// The robot closest to `k` (ties to the lower index).
     pub fn closest_to(&self, k: usize) -> usize {
-        let others = (0..NUM_ROBOTS).filter(|&j| j != k);
+        let others = (0..PAPER_ROBOTS).filter(|&j| j != k);
         let mut best = (usize::MAX, f64::INFINITY);
         for j in others {
             let d = self.pair_dist2(k, j);
@@ -558,7 +560,8 @@ mod tests {
     fn frame(t: f64, pos: [[f32; 2]; 3]) -> TrackFrame {
         let mut f = TrackFrame::zeroed();
         f.t_frame = t;
-        for (r, p) in f.robots.iter_mut().zip(pos) {
+        f.num_agents = PAPER_ROBOTS as u32;
+        for (r, p) in f.agents.iter_mut().zip(pos) {
             r.x = p[0];
             r.y = p[1];
         }

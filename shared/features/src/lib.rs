@@ -13,7 +13,9 @@ pub mod cost;
 pub mod plan;
 pub mod table;
 
-pub use catalog::{Conditioning, Family, FeatureSpace, Layout, ObsKind, Observation};
+pub use catalog::{
+    Conditioning, Family, FeatureSpace, Layout, ObsKind, Observation, PAPER_LABELS, PAPER_ROBOTS,
+};
 pub use compute::{Geometry, History, Needs, Part, Previous};
 pub use cost::{Cost, CostTable, SetCost};
 pub use plan::{FeatureExtractor, ObservationPlan, PlanError};

@@ -9,7 +9,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use seeker_frames::{LABEL_UNKNOWN, NUM_LABELS, TrackFrame};
+use seeker_frames::{LABEL_UNKNOWN, TrackFrame};
+
+use crate::catalog::{PAPER_LABELS, PAPER_ROBOTS};
 
 use crate::catalog::{Conditioning, FeatureSpace, ObsKind, SMOOTHED_WINDOW};
 use crate::compute::{Geometry, History, Needs, speed_bucket};
@@ -146,15 +148,14 @@ impl ObservationTable {
             .iter()
             .fold(Needs::NONE, |n, o| n.union(Needs::of(o.kind)));
         for (index, frame) in frames.iter().enumerate() {
-            let label = frame.header.truth_seeker;
-            if label == LABEL_UNKNOWN || label as usize >= NUM_LABELS {
+            let label = frame.header.truth_label;
+            if label == LABEL_UNKNOWN || label as usize >= PAPER_LABELS {
                 return Err(TableError::Unlabelled {
                     index,
                     seq: frame.header.seq,
                 });
             }
-            if let Some(robot) = frame
-                .robots
+            if let Some(robot) = frame.agents[..PAPER_ROBOTS]
                 .iter()
                 .position(|r| !(r.x.is_finite() && r.y.is_finite()))
             {

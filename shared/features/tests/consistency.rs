@@ -153,7 +153,7 @@ fn the_history_restarts_after_a_long_gap_and_runs_on_across_a_short_one() {
     one_lost.extend_from_slice(&frames[301..]);
     let bridged = run(&one_lost);
     let disp = obs_named(&space, "displacement0_w60");
-    let p = |f: &seeker_frames::TrackFrame| [f.robots[0].x as f64, f.robots[0].y as f64];
+    let p = |f: &seeker_frames::TrackFrame| [f.agents[0].x as f64, f.agents[0].y as f64];
     // Frame 310 of the bridged run is recording frame 311; 60 received frames back is 250.
     let (now, then) = (p(&one_lost[310]), p(&one_lost[250]));
     let want = (now[0] - then[0]).hypot(now[1] - then[1]);
@@ -193,7 +193,7 @@ fn standardized_columns_have_zero_mean_and_unit_sigma() {
 fn unlabelled_frames_cannot_be_trained_on() {
     let space = FeatureSpace::new(Layout::Full);
     let (mut frames, _) = dataset::generate(&SourceConfig::new(SourceKind::Sim), 6, 10).unwrap();
-    frames[4].header.truth_seeker = seeker_frames::LABEL_UNKNOWN;
+    frames[4].header.truth_label = seeker_frames::LABEL_UNKNOWN;
     let err = ObservationTable::new(&space, &frames).unwrap_err();
     assert!(err.to_string().contains("frame 4"), "{err}");
 }

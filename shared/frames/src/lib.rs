@@ -6,8 +6,8 @@
 //! change a layout and bump its version, and old recordings are refused by name.
 //!
 //! A frame's way through the pipeline: [`VisionFrame`] (camera detections) → [`TrackFrame`]
-//! (EKF state of the three robots) → [`FeatureFrame`] (observation functions) →
-//! [`LabelFrame`] (who is seeker). Every frame carries a [`Header`] (sequence number, capture
+//! (EKF state of up to [`MAX_AGENTS`] agents and a ball) → [`FeatureFrame`] (observation
+//! functions) → [`LabelFrame`] (which agent holds the role: in tag, who is seeker). Every frame carries a [`Header`] (sequence number, capture
 //! time, ground-truth label where known) and ends with a [`StageStamps`] trailer that each
 //! stage stamps on receipt and on publication.
 
@@ -23,30 +23,32 @@ pub use clock::monotonic_ns;
 pub use rate::FrameRate;
 pub use validate::FrameError;
 
-/// Robots in the tag game; also the number of CRF labels (label i = "robot i is seeker").
-pub const NUM_ROBOTS: usize = 3;
-/// CRF labels: one per robot.
-pub const NUM_LABELS: usize = NUM_ROBOTS;
+/// Agent slots a [`TrackFrame`] carries, and labels a [`LabelFrame`] can weigh: 11 against 11
+/// with room to spare, or a football match's 22 players.
+pub const MAX_AGENTS: usize = 32;
 /// Cameras one [`VisionFrame`] can carry (the simulator uses two, a real log one per frame).
 pub const MAX_CAMERAS: usize = 4;
-/// Robot detections per camera frame: a full 11-a-side match fits in one camera.
-pub const MAX_DETECTIONS: usize = 24;
+/// Robot detections per camera frame: every agent a frame can carry, in one camera.
+pub const MAX_DETECTIONS: usize = MAX_AGENTS;
 /// Observation-function values one [`FeatureFrame`] can carry.
 pub const MAX_OBSERVATIONS: usize = 384;
 /// The longest look-ahead of the classifier's fixed-lag decoder: 10 s at 60 Hz.
 pub const MAX_LAG: usize = 600;
 /// The ground-truth label where none is known (real logs).
 pub const LABEL_UNKNOWN: u8 = u8::MAX;
+/// The label "no agent holds the role", for a task that has it (nobody holds the ball).
+pub const LABEL_NONE: u8 = u8::MAX - 1;
 
-/// ssl-vision's team colours, as stored in [`Detection::team`] and [`TrackedRobot::team`].
+/// ssl-vision's team colours, as stored in [`Detection::team`] and [`TrackedAgent::team`].
 pub const TEAM_BLUE: u8 = 0;
 pub const TEAM_YELLOW: u8 = 1;
 
-/// [`TrackedRobot::status`]: no detection of this robot yet.
+/// [`TrackedAgent::status`]: the slot is absent this frame (never seen, lost, or hidden from
+/// a broadcast camera); an absent agent cannot hold the role.
 pub const TRACK_UNTRACKED: u8 = 0;
-/// [`TrackedRobot::status`]: updated by a detection in this frame.
+/// [`TrackedAgent::status`]: updated by a detection in this frame.
 pub const TRACK_UPDATED: u8 = 1;
-/// [`TrackedRobot::status`]: predicted only (missed or gated detection).
+/// [`TrackedAgent::status`]: predicted only (missed or gated detection).
 pub const TRACK_COASTING: u8 = 2;
 
 /// The pipeline stages, in order; indices into [`StageStamps`].
@@ -89,8 +91,8 @@ pub struct Header {
     /// CLOCK_MONOTONIC nanoseconds when the source produced the frame (live), or simulated
     /// time since the start of the recording (offline).
     pub t_capture_ns: u64,
-    /// Index of the robot that is seeker, or [`LABEL_UNKNOWN`].
-    pub truth_seeker: u8,
+    /// The slot that holds the role (in tag, the seeker), [`LABEL_NONE`] or [`LABEL_UNKNOWN`].
+    pub truth_label: u8,
     /// [`FLAG_END_OF_STREAM`] and future bits.
     pub flags: u8,
     pub _reserved: [u8; 6],
@@ -101,11 +103,11 @@ pub struct Header {
 pub const FLAG_END_OF_STREAM: u8 = 1;
 
 impl Header {
-    pub fn new(seq: u64, t_capture_ns: u64, truth_seeker: u8) -> Self {
+    pub fn new(seq: u64, t_capture_ns: u64, truth_label: u8) -> Self {
         Self {
             seq,
             t_capture_ns,
-            truth_seeker,
+            truth_label,
             flags: 0,
             _reserved: [0; 6],
         }
@@ -145,13 +147,16 @@ pub struct RobotPose {
     pub theta: f32,
 }
 
-/// The simulator's true poses, carried alongside what the cameras saw so that tracking error
-/// can be measured anywhere downstream. `valid == 0` for real data.
+/// The simulator's true poses of its agents (slot i = agent i), carried alongside what the
+/// cameras saw so that tracking error can be measured anywhere downstream. `valid == 0` for
+/// real data.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.GroundTruth.v1")]
+#[type_name("seeker.GroundTruth.v2")]
 pub struct GroundTruth {
-    pub poses: [RobotPose; NUM_ROBOTS],
+    pub poses: [RobotPose; MAX_AGENTS],
+    /// Poses in use: `poses[..count]`.
+    pub count: u32,
     pub valid: u32,
 }
 
@@ -161,16 +166,28 @@ impl GroundTruth {
             x: 0.0,
             y: 0.0,
             theta: 0.0,
-        }; NUM_ROBOTS],
+        }; MAX_AGENTS],
+        count: 0,
         valid: 0,
     };
 
-    pub fn known(poses: [RobotPose; NUM_ROBOTS]) -> Self {
-        Self { poses, valid: 1 }
+    /// The truth of `poses.len()` agents (at most [`MAX_AGENTS`]; the rest are dropped).
+    pub fn known(poses: &[RobotPose]) -> Self {
+        let mut truth = Self::UNKNOWN;
+        let n = poses.len().min(MAX_AGENTS);
+        truth.poses[..n].copy_from_slice(&poses[..n]);
+        truth.count = n as u32;
+        truth.valid = 1;
+        truth
     }
 
     pub fn is_valid(&self) -> bool {
         self.valid != 0
+    }
+
+    /// The poses in use.
+    pub fn poses(&self) -> &[RobotPose] {
+        &self.poses[..(self.count as usize).min(MAX_AGENTS)]
     }
 }
 
@@ -195,7 +212,7 @@ pub struct Detection {
 /// One camera's detection frame (`SSL_DetectionFrame`, robots only).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.CameraDetections.v1")]
+#[type_name("seeker.CameraDetections.v2")]
 pub struct CameraDetections {
     /// Vision clock, seconds: when the image was taken.
     pub t_capture: f64,
@@ -233,7 +250,7 @@ impl CameraDetections {
 /// run unsynchronised, gives one frame per camera frame.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.VisionFrame.v2")]
+#[type_name("seeker.VisionFrame.v3")]
 pub struct VisionFrame {
     pub header: Header,
     /// Vision clock, seconds: the instant this frame stands for; the tracker reports its
@@ -267,11 +284,11 @@ impl VisionFrame {
     }
 }
 
-/// The tracker's estimate of one robot.
+/// The tracker's estimate of one agent (a robot, a player): one slot of a [`TrackFrame`].
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.TrackedRobot.v1")]
-pub struct TrackedRobot {
+#[type_name("seeker.TrackedAgent.v1")]
+pub struct TrackedAgent {
     /// Millimetres.
     pub x: f32,
     pub y: f32,
@@ -291,35 +308,61 @@ pub struct TrackedRobot {
     pub frames_unseen: u32,
     pub robot_id: u8,
     pub team: u8,
-    /// [`TRACK_UNTRACKED`], [`TRACK_UPDATED`] or [`TRACK_COASTING`].
+    /// [`TRACK_UNTRACKED`] (absent), [`TRACK_UPDATED`] or [`TRACK_COASTING`].
     pub status: u8,
     pub _reserved: u8,
 }
 
-/// The three robots' tracked state at one instant: the tracker's output and a training
-/// dataset's row.
+impl TrackedAgent {
+    /// Whether the slot holds an agent this frame (updated or coasting).
+    pub fn present(&self) -> bool {
+        self.status != TRACK_UNTRACKED
+    }
+}
+
+/// The one object the agents play with (a ball), where the source has it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.TrackedBall.v1")]
+pub struct TrackedBall {
+    /// Millimetres.
+    pub x: f32,
+    pub y: f32,
+    /// Millimetres above the field (0 where the source gives none).
+    pub z: f32,
+    /// Millimetres per second.
+    pub vx: f32,
+    pub vy: f32,
+    /// √(½ trace) of the position covariance, mm (0 where the source gives none).
+    pub sigma_xy: f32,
+    /// [`TRACK_UNTRACKED`] (no ball this frame), [`TRACK_UPDATED`] or [`TRACK_COASTING`].
+    pub status: u8,
+    pub _reserved: [u8; 7],
+}
+
+/// Every agent's tracked state at one instant: the tracker's output and a training dataset's
+/// row. Slot i is the same agent in every frame of a stream; `agents[..num_agents]` are in
+/// use, and a slot in use may be absent in a frame (see [`TrackedAgent::present`]).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.TrackFrame.v2")]
+#[type_name("seeker.TrackFrame.v3")]
 pub struct TrackFrame {
     pub header: Header,
     /// Vision clock, seconds (see [`VisionFrame::t_frame`]).
     pub t_frame: f64,
-    pub robots: [TrackedRobot; NUM_ROBOTS],
-    pub truth: GroundTruth,
+    /// Slots in use, at most [`MAX_AGENTS`].
+    pub num_agents: u32,
     pub _reserved: u32,
+    pub agents: [TrackedAgent; MAX_AGENTS],
+    pub ball: TrackedBall,
+    pub truth: GroundTruth,
     pub stamps: StageStamps,
 }
 
 impl TrackFrame {
-    /// Positions as the CRF sees them: x₀, y₀, x₁, y₁, x₂, y₂ (mm).
-    pub fn positions(&self) -> [f64; 2 * NUM_ROBOTS] {
-        let mut out = [0.0; 2 * NUM_ROBOTS];
-        for (i, r) in self.robots.iter().enumerate() {
-            out[2 * i] = r.x as f64;
-            out[2 * i + 1] = r.y as f64;
-        }
-        out
+    /// The slots in use.
+    pub fn agents(&self) -> &[TrackedAgent] {
+        &self.agents[..(self.num_agents as usize).min(MAX_AGENTS)]
     }
 }
 
@@ -349,23 +392,33 @@ impl FeatureFrame {
 /// The classifier's answer for one frame.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.LabelFrame.v3")]
+#[type_name("seeker.LabelFrame.v4")]
 pub struct LabelFrame {
     pub header: Header,
     pub t_frame: f64,
-    /// P(robot i is seeker | observations so far).
-    pub marginals: [f64; NUM_LABELS],
+    /// P(slot i holds the role | observations so far), for i < `num_labels`.
+    pub marginals: [f64; MAX_AGENTS],
+    /// P(no agent holds the role | …), for a task that has "none" (0 otherwise).
+    pub marginal_none: f64,
     /// Nanoseconds the feature server spent on this frame (copied for the report).
     pub feature_compute_ns: u64,
-    /// The decided label, 0..NUM_LABELS.
-    pub label: u8,
-    pub _reserved: u8,
+    /// Observation functions the feature server computed for this frame (for the report).
+    pub observation_functions: u32,
     /// Frames of look-ahead of the decoder that produced `label` (0 = causal filter); wide
     /// enough for every lag the classifier accepts ([`MAX_LAG`]).
     pub lag: u16,
-    /// Observation functions the feature server computed for this frame (for the report).
-    pub observation_functions: u32,
+    /// Labels the model weighs: `marginals[..num_labels]`.
+    pub num_labels: u8,
+    /// The decided label: a slot below `num_labels`, or [`LABEL_NONE`].
+    pub label: u8,
     pub stamps: StageStamps,
+}
+
+impl LabelFrame {
+    /// The marginals in use.
+    pub fn marginals(&self) -> &[f64] {
+        &self.marginals[..(self.num_labels as usize).min(MAX_AGENTS)]
+    }
 }
 
 /// What the recording, replay and IPC layers need to know of a frame type.
@@ -418,15 +471,15 @@ macro_rules! impl_frame {
 
 impl_frame!(
     VisionFrame,
-    "seeker.VisionFrame.v2",
-    2,
+    "seeker.VisionFrame.v3",
+    3,
     "vision",
     validate::vision_frame
 );
 impl_frame!(
     TrackFrame,
-    "seeker.TrackFrame.v2",
-    2,
+    "seeker.TrackFrame.v3",
+    3,
     "track",
     validate::track_frame
 );
@@ -439,8 +492,8 @@ impl_frame!(
 );
 impl_frame!(
     LabelFrame,
-    "seeker.LabelFrame.v3",
-    3,
+    "seeker.LabelFrame.v4",
+    4,
     "labels",
     validate::label_frame
 );
@@ -448,11 +501,13 @@ impl_frame!(
 // Layout is part of the wire contract: a change here must come with a version bump.
 const _: () = assert!(std::mem::size_of::<Header>() == 24);
 const _: () = assert!(std::mem::size_of::<StageStamps>() == 64);
-const _: () = assert!(std::mem::size_of::<CameraDetections>() == 512);
-const _: () = assert!(std::mem::size_of::<VisionFrame>() == 2192);
-const _: () = assert!(std::mem::size_of::<TrackFrame>() == 272);
+const _: () = assert!(std::mem::size_of::<CameraDetections>() == 672);
+const _: () = assert!(std::mem::size_of::<VisionFrame>() == 3184);
+const _: () = assert!(std::mem::size_of::<TrackedAgent>() == 44);
+const _: () = assert!(std::mem::size_of::<TrackedBall>() == 32);
+const _: () = assert!(std::mem::size_of::<TrackFrame>() == 1936);
 const _: () = assert!(std::mem::size_of::<FeatureFrame>() == 3192);
-const _: () = assert!(std::mem::size_of::<LabelFrame>() == 136);
+const _: () = assert!(std::mem::size_of::<LabelFrame>() == 376);
 
 #[cfg(test)]
 mod tests {
@@ -475,8 +530,9 @@ mod tests {
     fn bytes_round_trip() {
         let mut f = TrackFrame::zeroed();
         f.header = Header::new(7, 123, 2);
-        f.robots[1].x = -1234.5;
-        f.robots[2].status = TRACK_COASTING;
+        f.num_agents = 3;
+        f.agents[1].x = -1234.5;
+        f.agents[2].status = TRACK_COASTING;
         let bytes = f.as_bytes().to_vec();
         let back: TrackFrame = bytemuck::pod_read_unaligned(&bytes);
         assert_eq!(back, f);

@@ -1,8 +1,8 @@
 //! Checks of frames that come from outside the process (files, shared memory).
 
 use crate::{
-    FeatureFrame, LABEL_UNKNOWN, LabelFrame, MAX_CAMERAS, MAX_DETECTIONS, MAX_LAG,
-    MAX_OBSERVATIONS, NUM_LABELS, TRACK_COASTING, TrackFrame, VisionFrame,
+    FeatureFrame, LABEL_NONE, LABEL_UNKNOWN, LabelFrame, MAX_AGENTS, MAX_CAMERAS, MAX_DETECTIONS,
+    MAX_LAG, MAX_OBSERVATIONS, TRACK_COASTING, TrackFrame, VisionFrame,
 };
 
 /// A frame whose contents cannot be what a stage wrote.
@@ -23,22 +23,33 @@ pub enum FrameError {
         field: &'static str,
         found: f64,
     },
-    #[error("{frame} seq {seq}: truth label is {found}, expected 0..{labels} or {unknown} (unknown)", labels = NUM_LABELS, unknown = LABEL_UNKNOWN)]
+    #[error("{frame} seq {seq}: {field} is {found}, expected a slot 0..{slots}, {none} (none) or {unknown} (unknown)", none = LABEL_NONE, unknown = LABEL_UNKNOWN)]
     BadLabel {
         frame: &'static str,
         seq: u64,
+        field: &'static str,
         found: u8,
+        slots: usize,
     },
 }
 
-fn check_label(frame: &'static str, seq: u64, label: u8) -> Result<(), FrameError> {
-    if (label as usize) < NUM_LABELS || label == LABEL_UNKNOWN {
+/// A label names one of `slots` slots, or none, or is unknown.
+fn check_label(
+    frame: &'static str,
+    seq: u64,
+    field: &'static str,
+    label: u8,
+    slots: usize,
+) -> Result<(), FrameError> {
+    if (label as usize) < slots || label == LABEL_UNKNOWN || label == LABEL_NONE {
         Ok(())
     } else {
         Err(FrameError::BadLabel {
             frame,
             seq,
+            field,
             found: label,
+            slots,
         })
     }
 }
@@ -82,7 +93,20 @@ fn check_count(
 
 pub(crate) fn vision_frame(f: &VisionFrame) -> Result<(), FrameError> {
     let seq = f.header.seq;
-    check_label("VisionFrame", seq, f.header.truth_seeker)?;
+    check_label(
+        "VisionFrame",
+        seq,
+        "truth label",
+        f.header.truth_label,
+        MAX_AGENTS,
+    )?;
+    check_count(
+        "VisionFrame",
+        seq,
+        "truth count",
+        f.truth.count as u64,
+        MAX_AGENTS,
+    )?;
     check_count(
         "VisionFrame",
         seq,
@@ -105,8 +129,35 @@ pub(crate) fn vision_frame(f: &VisionFrame) -> Result<(), FrameError> {
 
 pub(crate) fn track_frame(f: &TrackFrame) -> Result<(), FrameError> {
     let seq = f.header.seq;
-    check_label("TrackFrame", seq, f.header.truth_seeker)?;
-    for r in &f.robots {
+    check_count(
+        "TrackFrame",
+        seq,
+        "num_agents",
+        f.num_agents as u64,
+        MAX_AGENTS,
+    )?;
+    check_label(
+        "TrackFrame",
+        seq,
+        "truth label",
+        f.header.truth_label,
+        f.num_agents as usize,
+    )?;
+    check_count(
+        "TrackFrame",
+        seq,
+        "truth count",
+        f.truth.count as u64,
+        MAX_AGENTS,
+    )?;
+    check_count(
+        "TrackFrame",
+        seq,
+        "ball status",
+        f.ball.status as u64,
+        TRACK_COASTING as usize,
+    )?;
+    for r in f.agents() {
         check_count(
             "TrackFrame",
             seq,
@@ -118,17 +169,29 @@ pub(crate) fn track_frame(f: &TrackFrame) -> Result<(), FrameError> {
     check_finite(
         "TrackFrame",
         seq,
-        "a robot's state",
-        f.robots
+        "an agent's state",
+        f.agents()
             .iter()
             .flat_map(|r| [r.x, r.y, r.theta, r.vx, r.vy, r.omega].map(f64::from)),
+    )?;
+    check_finite(
+        "TrackFrame",
+        seq,
+        "the ball's state",
+        [f.ball.x, f.ball.y, f.ball.z, f.ball.vx, f.ball.vy].map(f64::from),
     )?;
     check_finite("TrackFrame", seq, "t_frame", [f.t_frame])
 }
 
 pub(crate) fn feature_frame(f: &FeatureFrame) -> Result<(), FrameError> {
     let seq = f.header.seq;
-    check_label("FeatureFrame", seq, f.header.truth_seeker)?;
+    check_label(
+        "FeatureFrame",
+        seq,
+        "truth label",
+        f.header.truth_label,
+        MAX_AGENTS,
+    )?;
     check_count(
         "FeatureFrame",
         seq,
@@ -141,8 +204,36 @@ pub(crate) fn feature_frame(f: &FeatureFrame) -> Result<(), FrameError> {
 
 pub(crate) fn label_frame(f: &LabelFrame) -> Result<(), FrameError> {
     let seq = f.header.seq;
-    check_label("LabelFrame", seq, f.header.truth_seeker)?;
-    check_count("LabelFrame", seq, "label", f.label as u64, NUM_LABELS - 1)?;
+    check_count(
+        "LabelFrame",
+        seq,
+        "num_labels",
+        f.num_labels as u64,
+        MAX_AGENTS,
+    )?;
+    check_label(
+        "LabelFrame",
+        seq,
+        "truth label",
+        f.header.truth_label,
+        MAX_AGENTS,
+    )?;
+    if f.label == LABEL_UNKNOWN {
+        // A decision is always made: "unknown" is for the truth only.
+        return Err(FrameError::BadLabel {
+            frame: "LabelFrame",
+            seq,
+            field: "label",
+            found: f.label,
+            slots: f.num_labels as usize,
+        });
+    }
+    check_label("LabelFrame", seq, "label", f.label, f.num_labels as usize)?;
     check_count("LabelFrame", seq, "lag", f.lag as u64, MAX_LAG)?;
-    check_finite("LabelFrame", seq, "a marginal", f.marginals)
+    check_finite(
+        "LabelFrame",
+        seq,
+        "a marginal",
+        f.marginals().iter().copied().chain([f.marginal_none]),
+    )
 }

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use seeker_frames::{NUM_ROBOTS, TRACK_UNTRACKED, TrackFrame, VisionFrame};
+use seeker_frames::{MAX_AGENTS, TRACK_UNTRACKED, TrackFrame, VisionFrame};
 use seeker_tagworld::{ConfigError, Snapshot};
 
 use crate::{SourceConfig, TrackerStage, VisionSource};
@@ -42,8 +42,8 @@ pub struct DatasetSummary {
     pub seconds: f64,
     pub tags: u64,
     pub tags_per_minute: f64,
-    /// Frames with each robot as seeker.
-    pub label_counts: [u64; NUM_ROBOTS],
+    /// Frames with each robot as seeker, by slot.
+    pub label_counts: Vec<u64>,
     /// `None` for the `sim` source (no tracker).
     pub tracking: Option<TrackingReport>,
 }
@@ -81,7 +81,7 @@ impl Accumulator {
     }
 
     fn add_track(&mut self, track: &TrackFrame, truth: &Snapshot) {
-        for (r, t) in track.robots.iter().zip(&truth.robots) {
+        for (r, t) in track.agents().iter().zip(&truth.robots) {
             if r.status == TRACK_UNTRACKED {
                 self.untracked += 1;
                 continue;
@@ -130,9 +130,9 @@ pub fn generate_into<E>(
     mut sink: impl FnMut(&VisionFrame, &TrackFrame) -> Result<(), E>,
 ) -> Result<DatasetSummary, GenerateError<E>> {
     let mut source = VisionSource::new(cfg, seed)?;
-    let mut tracker = TrackerStage::for_source(cfg.kind, cfg.tracker);
+    let mut tracker = TrackerStage::for_source(cfg);
     let mut acc = Accumulator::default();
-    let mut label_counts = [0u64; NUM_ROBOTS];
+    let mut label_counts = vec![0u64; cfg.world.robots];
     for _ in 0..frames {
         let (vision, truth) = source.next_frame(None);
         let track = tracker.process(&vision);
@@ -181,8 +181,9 @@ pub struct TrackSummary {
     pub frames: u64,
     /// Span of the frames' vision-clock times, seconds.
     pub seconds: f64,
-    /// Frames with each robot as seeker, and with no label.
-    pub label_counts: [u64; NUM_ROBOTS],
+    /// Frames with each slot as the label (as many as the widest frame has slots), and with
+    /// no label.
+    pub label_counts: Vec<u64>,
     pub unlabelled: u64,
     /// Changes of label between consecutive labelled frames.
     pub tags: u64,
@@ -205,7 +206,15 @@ pub fn summarize_tracks(frames: &[TrackFrame]) -> TrackSummary {
             (Some(a), Some(b)) => b.t_frame - a.t_frame,
             _ => 0.0,
         },
-        label_counts: [0; NUM_ROBOTS],
+        label_counts: vec![
+            0;
+            frames
+                .iter()
+                .map(|f| f.num_agents as usize)
+                .max()
+                .unwrap_or(0)
+                .min(MAX_AGENTS)
+        ],
         unlabelled: 0,
         tags: 0,
         tags_per_minute: 0.0,
@@ -218,13 +227,13 @@ pub fn summarize_tracks(frames: &[TrackFrame]) -> TrackSummary {
     let (mut sq, mut n) = (0.0, 0u64);
     let mut previous: Option<&TrackFrame> = None;
     for f in frames {
-        let label = f.header.truth_seeker;
+        let label = f.header.truth_label;
         match s.label_counts.get_mut(label as usize) {
             Some(c) => *c += 1,
             None => s.unlabelled += 1,
         }
         if let Some(p) = previous {
-            let (a, b) = (p.header.truth_seeker, label);
+            let (a, b) = (p.header.truth_label, label);
             if a != LABEL_UNKNOWN && b != LABEL_UNKNOWN && a != b {
                 s.tags += 1;
             }
@@ -232,13 +241,16 @@ pub fn summarize_tracks(frames: &[TrackFrame]) -> TrackSummary {
                 s.seq_gaps += 1;
             }
         }
-        for (r, t) in f.robots.iter().zip(&f.truth.poses) {
+        for (i, r) in f.agents().iter().enumerate() {
             match r.status {
                 TRACK_UPDATED => s.updated += 1,
                 TRACK_COASTING => s.coasting += 1,
                 _ => s.untracked += 1,
             }
-            if f.truth.is_valid() && r.status != TRACK_UNTRACKED {
+            let truth = f.truth.poses().get(i).filter(|_| f.truth.is_valid());
+            if let Some(t) = truth
+                && r.status != TRACK_UNTRACKED
+            {
                 sq += (r.x as f64 - t.x as f64).powi(2) + (r.y as f64 - t.y as f64).powi(2);
                 n += 1;
             }

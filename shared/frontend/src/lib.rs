@@ -11,4 +11,4 @@ mod source;
 mod track;
 
 pub use source::{SourceConfig, SourceKind, VisionSource};
-pub use track::{DEFAULT_SLOTS, TrackerStage};
+pub use track::TrackerStage;

@@ -74,6 +74,16 @@ impl SourceConfig {
         cfg
     }
 
+    /// The same source with `robots` robots: the world's field grows to keep the paper's area
+    /// per robot ([`WorldConfig::with_robots`]), and the cameras and the tracker cover it.
+    pub fn with_robots(mut self, robots: usize) -> Self {
+        self.world = self.world.with_robots(robots);
+        self.vision = self.vision.covering(self.world.field_length_mm);
+        self.tracker.field_length_mm = self.world.field_length_mm;
+        self.tracker.field_width_mm = self.world.field_width_mm;
+        self
+    }
+
     /// The frames `seconds` of this source hold: one per step of its world.
     pub fn frames_in(&self, seconds: f64) -> u64 {
         (seconds * self.world.rate_hz).round() as u64

@@ -1,63 +1,47 @@
 //! The tracker stage: [`VisionFrame`] in, [`TrackFrame`] out.
 
 use seeker_frames::{
-    NUM_ROBOTS, TEAM_BLUE, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame, TrackedRobot, VisionFrame,
+    MAX_AGENTS, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame, TrackedAgent, VisionFrame,
 };
-use seeker_tracker::{RobotKey, Tracker, TrackerConfig, TrackerStats};
+use seeker_tracker::{Slots, Tracker, TrackerConfig, TrackerStats};
 
+use crate::source::SourceConfig;
 use crate::source::SourceKind;
 
-/// The tag robots: blue 0, 1, 2.
-pub const DEFAULT_SLOTS: [RobotKey; NUM_ROBOTS] = [
-    RobotKey {
-        team: TEAM_BLUE,
-        id: 0,
-    },
-    RobotKey {
-        team: TEAM_BLUE,
-        id: 1,
-    },
-    RobotKey {
-        team: TEAM_BLUE,
-        id: 2,
-    },
-];
-
-/// Turns detections into the three robots' state.
+/// Turns detections into every slot's agent state.
 #[derive(Debug, Clone)]
 pub enum TrackerStage {
     /// The EKF (the `vision` source and real logs).
-    Ekf {
-        tracker: Box<Tracker>,
-        slots: [RobotKey; NUM_ROBOTS],
-    },
+    Ekf { tracker: Box<Tracker>, slots: Slots },
     /// The `sim` source's perfect cameras report the truth: take the first detection of each
     /// robot as its position, velocity from the difference with the previous one.
     Truth {
-        slots: [RobotKey; NUM_ROBOTS],
-        last: [Option<(f64, TrackedRobot)>; NUM_ROBOTS],
+        slots: Slots,
+        last: Box<[Option<(f64, TrackedAgent)>; MAX_AGENTS]>,
     },
 }
 
 impl TrackerStage {
-    pub fn for_source(kind: SourceKind, cfg: TrackerConfig) -> Self {
-        match kind {
-            SourceKind::Sim => Self::truth(DEFAULT_SLOTS),
-            SourceKind::Vision => Self::ekf(cfg, DEFAULT_SLOTS),
+    /// The tracker of a simulated source: its robots, blue 0..N, in fixed slots.
+    pub fn for_source(cfg: &SourceConfig) -> Self {
+        let slots = Slots::team(cfg.vision.team, cfg.world.robots);
+        match cfg.kind {
+            SourceKind::Sim => Self::truth(slots),
+            SourceKind::Vision => Self::ekf(cfg.tracker, slots),
         }
     }
 
-    pub fn ekf(cfg: TrackerConfig, slots: [RobotKey; NUM_ROBOTS]) -> Self {
+    pub fn ekf(cfg: TrackerConfig, slots: Slots) -> Self {
         Self::Ekf {
             tracker: Box::new(Tracker::new(cfg)),
             slots,
         }
     }
 
-    pub fn truth(slots: [RobotKey; NUM_ROBOTS]) -> Self {
+    pub fn truth(slots: Slots) -> Self {
         Self::Truth {
             slots,
-            last: [None; NUM_ROBOTS],
+            last: Box::new([None; MAX_AGENTS]),
         }
     }
 
@@ -83,15 +67,16 @@ impl TrackerStage {
 
 fn truth_frame(
     frame: &VisionFrame,
-    slots: &[RobotKey; NUM_ROBOTS],
-    last: &mut [Option<(f64, TrackedRobot)>; NUM_ROBOTS],
+    slots: &Slots,
+    last: &mut [Option<(f64, TrackedAgent)>; MAX_AGENTS],
 ) -> TrackFrame {
     let mut out: TrackFrame = bytemuck::Zeroable::zeroed();
     out.header = frame.header;
     out.t_frame = frame.t_frame;
     out.truth = frame.truth;
     out.stamps = frame.stamps;
-    for (slot, key) in slots.iter().enumerate() {
+    out.num_agents = slots.len() as u32;
+    for (slot, key) in slots.keys().iter().enumerate() {
         let seen = frame
             .cameras()
             .iter()
@@ -99,14 +84,14 @@ fn truth_frame(
             .find(|d| d.team == key.team && d.robot_id == key.id);
         let robot = match (seen, last[slot]) {
             (Some(d), previous) => {
-                let mut r = TrackedRobot {
+                let mut r = TrackedAgent {
                     x: d.x,
                     y: d.y,
                     theta: d.orientation,
                     robot_id: key.id,
                     team: key.team,
                     status: TRACK_UPDATED,
-                    ..TrackedRobot::default()
+                    ..TrackedAgent::default()
                 };
                 if let Some((t, p)) = previous {
                     let dt = (frame.t_frame - t) as f32;
@@ -118,14 +103,14 @@ fn truth_frame(
                 last[slot] = Some((frame.t_frame, r));
                 r
             }
-            (None, _) => TrackedRobot {
+            (None, _) => TrackedAgent {
                 robot_id: key.id,
                 team: key.team,
                 status: TRACK_UNTRACKED,
-                ..TrackedRobot::default()
+                ..TrackedAgent::default()
             },
         };
-        out.robots[slot] = robot;
+        out.agents[slot] = robot;
     }
     out
 }

@@ -56,7 +56,8 @@ fn the_sim_source_reports_the_true_positions() {
     assert!(summary.tracking.is_none());
     for f in &frames {
         assert!(f.truth.is_valid());
-        for (r, t) in f.robots.iter().zip(&f.truth.poses) {
+        assert_eq!((f.agents().len(), f.truth.poses().len()), (3, 3));
+        for (r, t) in f.agents().iter().zip(f.truth.poses()) {
             assert_eq!(r.status, TRACK_UPDATED);
             assert_eq!((r.x, r.y), (t.x, t.y));
         }

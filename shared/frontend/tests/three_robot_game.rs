@@ -19,9 +19,9 @@ fn content(frames: &[TrackFrame]) -> String {
     for f in frames {
         h.update(f.header.seq.to_le_bytes());
         h.update(f.header.t_capture_ns.to_le_bytes());
-        h.update([f.header.truth_seeker, f.header.flags]);
+        h.update([f.header.truth_label, f.header.flags]);
         h.update(f.t_frame.to_le_bytes());
-        for r in &f.robots[..3] {
+        for r in &f.agents[..3] {
             for v in [
                 r.x,
                 r.y,
@@ -52,12 +52,12 @@ fn content(frames: &[TrackFrame]) -> String {
 fn tags(frames: &[TrackFrame]) -> Vec<[u64; 3]> {
     frames
         .windows(2)
-        .filter(|w| w[0].header.truth_seeker != w[1].header.truth_seeker)
+        .filter(|w| w[0].header.truth_label != w[1].header.truth_label)
         .map(|w| {
             [
                 w[1].header.seq,
-                w[0].header.truth_seeker as u64,
-                w[1].header.truth_seeker as u64,
+                w[0].header.truth_label as u64,
+                w[1].header.truth_label as u64,
             ]
         })
         .collect()

@@ -455,6 +455,7 @@ mod tests {
     fn track(seq: u64) -> TrackFrame {
         let mut f: TrackFrame = bytemuck::Zeroable::zeroed();
         f.header = Header::new(seq, 1_000 + seq, 0);
+        f.num_agents = 3;
         f
     }
 
@@ -473,7 +474,8 @@ mod tests {
         raw("seeker.TrackFrame.v1", track(0).as_bytes().to_vec());
         raw(TrackFrame::TYPE_NAME, vec![0u8; 100]);
         let mut bad = track(1);
-        bad.robots[0].x = f32::NAN;
+        bad.num_agents = 3;
+        bad.agents[0].x = f32::NAN;
         raw(TrackFrame::TYPE_NAME, bad.as_bytes().to_vec());
         let before = monotonic_ns();
         sender.send(&track(2)).unwrap();
@@ -488,7 +490,10 @@ mod tests {
             "{e}"
         );
         let e = next().unwrap_err().to_string();
-        assert!(e.contains("100 bytes") && e.contains("272"), "{e}");
+        assert!(
+            e.contains("100 bytes") && e.contains(&std::mem::size_of::<TrackFrame>().to_string()),
+            "{e}"
+        );
         let e = next().unwrap_err().to_string();
         assert!(e.contains("malformed"), "{e}");
         let good = next().unwrap();

@@ -7,7 +7,9 @@ use std::path::PathBuf;
 
 use serde::{Serialize, Serializer};
 
-use seeker_frames::{FeatureFrame, Frame, FrameRate, LabelFrame, TrackFrame, VisionFrame};
+use seeker_frames::{
+    FeatureFrame, Frame, FrameRate, LabelFrame, MAX_AGENTS, TrackFrame, VisionFrame,
+};
 use seeker_service::Rate;
 use seeker_service::bounds::give_up_seconds;
 use seeker_service::wake::WakeArgs;
@@ -198,6 +200,19 @@ impl Default for SourceStart {
     }
 }
 
+/// The robots of a simulated game: 2 to [`MAX_AGENTS`], one of them seeker.
+pub fn robots(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if (2..=MAX_AGENTS).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "expected a number of robots from 2 to {MAX_AGENTS}, found {text:?}"
+        )),
+    }
+}
+
+/// The paper's game.
+pub const PAPER_ROBOTS: usize = 3;
+
 /// `vision-sim`: the simulated tag world's camera frames.
 #[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
 #[serde(rename_all = "kebab-case")]
@@ -205,6 +220,9 @@ pub struct SimSettings {
     /// sim: ideal robots, perfect cameras; vision: real dynamics, calibrated cameras.
     #[arg(long, default_value = "vision", value_parser = ["sim", "vision"])]
     pub world: String,
+    /// Robots in the game (its field grows to keep the paper's area per robot).
+    #[arg(long, default_value_t = PAPER_ROBOTS, value_parser = robots)]
+    pub robots: usize,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Frames to publish, the last marked end-of-stream; 0 publishes until SIGTERM.
@@ -250,6 +268,10 @@ pub struct TrackerSettings {
     /// Tune for a real SSL log on a field LENGTHxWIDTH mm (e.g. 12040x9020).
     #[arg(long)]
     pub ssl_field: Option<FieldMm>,
+    /// The simulated game's robots: blue 0..N hold slots 0..N (their truth labels); any other
+    /// robot gets the next slot when first tracked.
+    #[arg(long, default_value_t = PAPER_ROBOTS, value_parser = robots)]
+    pub robots: usize,
     #[command(flatten)]
     #[serde(flatten)]
     pub upstream: Upstream,

@@ -105,6 +105,7 @@ fn sample(kind: ServiceKind) -> Settings {
     match kind {
         ServiceKind::VisionSim => Settings::VisionSim(SimSettings {
             world: "sim".into(),
+            robots: 11,
             seed: 7,
             frames: 600,
             rate: Rate::Hz(hz(30.0)),
@@ -121,6 +122,7 @@ fn sample(kind: ServiceKind) -> Settings {
         ServiceKind::Tracker => Settings::Tracker(TrackerSettings {
             tracker: "truth".into(),
             ssl_field: Some("12040x9020".parse().unwrap()),
+            robots: 22,
             upstream: upstream(),
         }),
         ServiceKind::Features => Settings::Features(FeatureSettings {

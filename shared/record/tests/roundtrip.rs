@@ -21,8 +21,9 @@ fn track_frames(n: u64) -> Vec<TrackFrame> {
         .map(|i| {
             let mut f = TrackFrame::zeroed();
             f.header = Header::new(i, i * 16_666_667, (i % 3) as u8);
-            f.robots[0].x = i as f32;
-            f.robots[2].vy = -(i as f32);
+            f.num_agents = 3;
+            f.agents[0].x = i as f32;
+            f.agents[2].vy = -(i as f32);
             f
         })
         .collect()
@@ -94,7 +95,7 @@ fn a_missing_channel_names_what_was_wanted_and_what_is_there() {
     let msg = err.to_string();
     assert!(matches!(err, RecordError::MissingChannel { .. }), "{msg}");
     assert!(
-        msg.contains("seeker.LabelFrame.v3") && msg.contains("seeker.TrackFrame.v2"),
+        msg.contains("seeker.LabelFrame.v4") && msg.contains("seeker.TrackFrame.v3"),
         "{msg}"
     );
 }
@@ -123,13 +124,29 @@ fn truncation_anywhere_is_an_error_never_a_short_read() {
     }
 }
 
+/// The offset of the middle of the first chunk record (MCAP: 8 magic bytes, then records of
+/// opcode u8, length u64 LE and content; a chunk's opcode is 0x06).
+fn chunk_middle(bytes: &[u8]) -> usize {
+    let mut at = 8;
+    while at + 9 <= bytes.len() {
+        let length = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        if bytes[at] == 0x06 {
+            return at + 9 + length / 2;
+        }
+        at += 9 + length;
+    }
+    panic!("the recording has no chunk");
+}
+
 #[test]
 fn a_flipped_byte_inside_the_data_is_caught() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("a.mcap");
     write_frames(&path, &metadata(), &track_frames(2000)).unwrap();
     let mut bytes = std::fs::read(&path).unwrap();
-    let mid = bytes.len() / 2;
+    // Into a chunk's compressed frames, not the message indexes after it (which a reader
+    // does not need, and which are most of a file of well-compressed frames).
+    let mid = chunk_middle(&bytes);
     bytes[mid] ^= 0x5a;
     assert!(Recording::from_bytes(&bytes, &path).is_err());
 }
@@ -177,9 +194,9 @@ fn hand_written(path: &Path, schema: &FrameSchema, payload: &[u8], with_metadata
 #[test]
 fn another_layout_version_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("v3.mcap");
+    let path = dir.path().join("v2.mcap");
     let mut schema = FrameSchema::of::<TrackFrame>();
-    schema.layout_version = 3;
+    schema.layout_version = 2;
     hand_written(&path, &schema, TrackFrame::zeroed().as_bytes(), true);
     let err = Recording::open(&path)
         .unwrap()
@@ -200,7 +217,7 @@ fn a_message_of_the_wrong_size_is_refused() {
         matches!(
             err,
             RecordError::MessageSize {
-                expected: 272,
+                expected: 1936,
                 found: 100,
                 ..
             }
@@ -214,7 +231,7 @@ fn a_frame_with_impossible_counts_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.mcap");
     let mut f = TrackFrame::zeroed();
-    f.header.truth_seeker = 9;
+    f.header.truth_label = 9;
     write_frames(&path, &metadata(), &[f]).unwrap();
     let err = Recording::open(&path)
         .unwrap()

@@ -212,6 +212,7 @@ mod tests {
     fn label(seq: u64) -> LabelFrame {
         let mut l: LabelFrame = bytemuck::Zeroable::zeroed();
         l.header = Header::new(seq, 1, 0);
+        l.num_labels = 3;
         l
     }
 

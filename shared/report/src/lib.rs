@@ -214,9 +214,9 @@ impl ClassifierStats {
                 rec.record_ns(ns);
             }
         }
-        if label.header.truth_seeker != LABEL_UNKNOWN {
+        if label.header.truth_label != LABEL_UNKNOWN {
             self.labelled += 1;
-            self.correct += u64::from(label.header.truth_seeker == label.label);
+            self.correct += u64::from(label.header.truth_label == label.label);
         }
     }
 

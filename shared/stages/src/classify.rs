@@ -213,7 +213,8 @@ fn make_label(
     let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
     label.header = header;
     label.t_frame = t_frame;
-    label.marginals = marginals;
+    label.marginals[..marginals.len()].copy_from_slice(&marginals);
+    label.num_labels = marginals.len() as u8;
     label.feature_compute_ns = compute_ns;
     label.label = argmax(&marginals);
     label.lag = lag;

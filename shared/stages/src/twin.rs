@@ -276,5 +276,5 @@ pub fn run(
 
 /// The tracker a twin uses for a source: the truth for the sim world, the EKF otherwise.
 pub fn tracker_for(kind: SourceKind) -> TrackerStage {
-    TrackerStage::for_source(kind, SourceConfig::new(kind).tracker)
+    TrackerStage::for_source(&SourceConfig::new(kind))
 }

@@ -52,12 +52,19 @@ impl Default for ViewConfig {
     }
 }
 
+fn paper_robots() -> usize {
+    seeker_protocol::settings::PAPER_ROBOTS
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
     pub seconds: f64,
     pub source: String,
     pub world: String,
+    /// Robots in the live game (the paper's three where the file says nothing).
+    #[serde(default = "paper_robots")]
+    pub robots: usize,
     pub seed: u64,
     pub rate: String,
     pub model: PathBuf,

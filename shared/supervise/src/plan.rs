@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 
 use seeker_frames::{Frame, FrameRate, TrackFrame};
 use seeker_protocol::settings::{
-    BridgeSettings, ClassifierSettings, Direction, FeatureSettings, FieldMm, NetArgs, Pace,
-    RecorderSettings, ReplaySettings, SimSettings, SourceStart, Topics, TrackerSettings, Upstream,
-    ViewerSettings,
+    BridgeSettings, ClassifierSettings, Direction, FeatureSettings, FieldMm, NetArgs, PAPER_ROBOTS,
+    Pace, RecorderSettings, ReplaySettings, SimSettings, SourceStart, Topics, TrackerSettings,
+    Upstream, ViewerSettings,
 };
 pub use seeker_protocol::settings::{Launch, Resume};
 use seeker_protocol::{Role, ServiceKind, Settings};
@@ -28,6 +28,7 @@ pub struct Overrides {
     pub seconds: Option<f64>,
     pub source: Option<String>,
     pub world: Option<String>,
+    pub robots: Option<usize>,
     pub seed: Option<u64>,
     pub rate: Option<String>,
     pub model: Option<PathBuf>,
@@ -108,6 +109,8 @@ pub struct RunSettings {
     pub pace: Pace,
     /// The frames' rate: its period is every frame's deadline.
     pub frame_rate: FrameRate,
+    /// Robots in the live game; a replay's tracker keeps slots 0..N for blue 0..N.
+    pub robots: usize,
     pub seed: u64,
     pub model: PathBuf,
     pub decoder: String,
@@ -158,6 +161,9 @@ impl RunSettings {
             .parse()
             .map_err(|message: String| invalid(&name, message))?;
         let frame_rate = frame_rate(&source, pace)?;
+        let (robots, name) = pick(over.robots, run.robots, "--robots", "run.robots");
+        let robots = seeker_protocol::settings::robots(&robots.to_string())
+            .map_err(|message| invalid(&name, message))?;
         let (model, _) = pick(over.model, run.model, "--model", "run.model");
         if !model.is_file() {
             return Err(PlanError::NoModel(model));
@@ -240,6 +246,7 @@ impl RunSettings {
             source,
             pace,
             frame_rate,
+            robots,
             seed: over.seed.unwrap_or(run.seed),
             model,
             decoder,
@@ -341,6 +348,7 @@ impl RunPlan {
             Settings::Tracker(TrackerSettings {
                 tracker: tracker.into(),
                 ssl_field,
+                robots: run.robots,
                 upstream,
             })
         };
@@ -355,7 +363,7 @@ impl RunPlan {
             services.push(Settings::Viewer(ViewerSettings {
                 ws: view.ws,
                 http: view.http,
-                field_mm: field,
+                field_mm: field.or_else(|| live_field(&run)),
                 frame_rate: run.frame_rate,
                 upstream,
             }));
@@ -371,6 +379,7 @@ impl RunPlan {
         services.push(match &run.source {
             Source::Live { world } => Settings::VisionSim(SimSettings {
                 world: world.clone(),
+                robots: run.robots,
                 seed: run.seed,
                 frames: run.frame_rate.frames_in(run.seconds),
                 rate: source_rate(run.pace, run.frame_rate),
@@ -546,6 +555,18 @@ fn replay_field(source: &Source) -> Option<FieldMm> {
     Some(FieldMm {
         length_mm,
         width_mm,
+    })
+}
+
+/// A live game's field, where it is not the paper's (more robots play on a larger one).
+fn live_field(run: &RunSettings) -> Option<FieldMm> {
+    if !matches!(run.source, Source::Live { .. }) || run.robots == PAPER_ROBOTS {
+        return None;
+    }
+    let world = seeker_tagworld::WorldConfig::ideal().with_robots(run.robots);
+    Some(FieldMm {
+        length_mm: world.field_length_mm,
+        width_mm: world.field_width_mm,
     })
 }
 

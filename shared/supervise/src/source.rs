@@ -246,6 +246,7 @@ mod tests {
                 .map(|(k, &t)| {
                     let mut f = TrackFrame::zeroed();
                     f.header = seeker_frames::Header::new(k as u64, 0, 0);
+                    f.num_agents = 3;
                     f.t_frame = t;
                     f
                 })

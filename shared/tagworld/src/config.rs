@@ -39,10 +39,18 @@ impl Default for RealDynamics {
     }
 }
 
+/// Robots a game can have: every slot of a frame (`seeker_frames::MAX_AGENTS`).
+pub const MAX_ROBOTS: usize = 32;
+/// The paper's game.
+pub const PAPER_ROBOTS: usize = 3;
+
 /// The game's rules and the robots' limits. Defaults follow the paper's §II where it gives a
 /// number and are stated here where it does not.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WorldConfig {
+    /// Robots in the game, one of them seeker (paper: 3; 2 to [`MAX_ROBOTS`]).
+    #[serde(default = "paper_robots")]
+    pub robots: usize,
     /// Field extent along x, mm (paper: 4 m).
     pub field_length_mm: f64,
     /// Field extent along y, mm (paper: 3.5 m).
@@ -74,10 +82,15 @@ pub struct WorldConfig {
     pub dynamics: Dynamics,
 }
 
+fn paper_robots() -> usize {
+    PAPER_ROBOTS
+}
+
 impl WorldConfig {
     /// The paper's "Simulation": ideal kinematics.
     pub fn ideal() -> Self {
         Self {
+            robots: PAPER_ROBOTS,
             field_length_mm: 4000.0,
             field_width_mm: 3500.0,
             robot_radius_mm: 100.0,
@@ -103,6 +116,21 @@ impl WorldConfig {
         }
     }
 
+    /// The same game with `robots` robots on a field scaled to keep the paper's area per robot
+    /// (4.7 m²; a division A field gives 22 robots 4.9 m² each): the tag rules, speeds and
+    /// pause are the paper's, and the density the robots meet is too. Three robots keep the
+    /// paper's field exactly.
+    pub fn with_robots(self, robots: usize) -> Self {
+        let scale = (robots as f64 / PAPER_ROBOTS as f64).sqrt();
+        let paper = Self::ideal();
+        Self {
+            robots,
+            field_length_mm: paper.field_length_mm * scale,
+            field_width_mm: paper.field_width_mm * scale,
+            ..self
+        }
+    }
+
     pub fn dt(&self) -> f64 {
         1.0 / self.rate_hz
     }
@@ -117,8 +145,26 @@ impl WorldConfig {
         self.field_width_mm / 2.0 - self.robot_radius_mm
     }
 
+    /// Expected conflicts of one uniform placement: passive robots inside the seeker's
+    /// rejection disc, and pairs closer than three radii. The first placement that has none
+    /// starts the game, so this bounds how long the start takes: e^crowding draws.
+    pub fn crowding(&self) -> f64 {
+        let area = 4.0 * self.x_limit() * self.y_limit();
+        let disc = |r: f64| std::f64::consts::PI * r * r;
+        let n = self.robots as f64;
+        ((n - 1.0) * disc(self.target_rejection_mm)
+            + (n - 1.0) * (n - 2.0) / 2.0 * disc(3.0 * self.robot_radius_mm))
+            / area
+    }
+
     /// Refuses parameters under which the game cannot be played.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if !(2..=MAX_ROBOTS).contains(&self.robots) {
+            return Err(ConfigError::Robots {
+                found: self.robots,
+                max: MAX_ROBOTS,
+            });
+        }
         let positive = [
             ("field_length_mm", self.field_length_mm),
             ("field_width_mm", self.field_width_mm),
@@ -145,7 +191,17 @@ impl WorldConfig {
         if self.x_limit() <= 2.0 * self.robot_radius_mm
             || self.y_limit() <= 2.0 * self.robot_radius_mm
         {
-            return Err(ConfigError::FieldTooSmall);
+            return Err(ConfigError::FieldTooSmall {
+                robots: self.robots,
+            });
+        }
+        if self.crowding() > MAX_CROWDING {
+            return Err(ConfigError::Crowded {
+                robots: self.robots,
+                length: self.field_length_mm,
+                width: self.field_width_mm,
+                crowding: self.crowding(),
+            });
         }
         if let Dynamics::Real(real) = self.dynamics
             && !(real.motor_accel_mm_s2.is_finite() && real.motor_accel_mm_s2 > 0.0)
@@ -158,6 +214,9 @@ impl WorldConfig {
         Ok(())
     }
 }
+
+/// Above this, starting a game would take more than e⁸ ≈ 3,000 placements.
+const MAX_CROWDING: f64 = 8.0;
 
 impl Default for WorldConfig {
     fn default() -> Self {
@@ -173,6 +232,17 @@ pub enum ConfigError {
         "tag distance {tag} mm is below the contact distance {contact} mm: no tag could happen"
     )]
     TagInsideContact { tag: f64, contact: f64 },
-    #[error("the field is too small for three robots of this radius")]
-    FieldTooSmall,
+    #[error("the field is too small for {robots} robots of this radius")]
+    FieldTooSmall { robots: usize },
+    #[error("a game has 2 to {max} robots, found {found}")]
+    Robots { found: usize, max: usize },
+    #[error(
+        "{robots} robots do not fit a {length:.0} × {width:.0} mm field: a placement would meet {crowding:.1} conflicts on average (at most {MAX_CROWDING}); use a larger field (the default field grows with the robots)"
+    )]
+    Crowded {
+        robots: usize,
+        length: f64,
+        width: f64,
+        crowding: f64,
+    },
 }

@@ -2,9 +2,13 @@
 //!
 //! Three holonomic robots of 100 mm radius play on a 4.0 × 3.5 m field (origin at the centre,
 //! millimetres). The seeker chases its closest neighbour; a centre distance of at most 240 mm
-//! is a tag; the tagged robot becomes seeker and pauses in place for 300 frames; the other two
+//! is a tag; the tagged robot becomes seeker and pauses in place for 300 frames; the others
 //! drive to targets drawn uniformly over the field, rejecting any within 1 m of the seeker, and
 //! draw a new one on arrival. Robots never overlap and never leave the field.
+//!
+//! The same rules hold for N robots, one seeker among them ([`WorldConfig::with_robots`], on a
+//! field that keeps the paper's area per robot); three robots play the paper's game, draw for
+//! draw.
 //!
 //! [`Dynamics::Ideal`] moves robots exactly as commanded (the paper's "Simulation");
 //! [`Dynamics::Real`] adds command latency, weaker and noisier motors (standing in for the
@@ -15,5 +19,5 @@ mod config;
 mod physics;
 mod world;
 
-pub use config::{ConfigError, Dynamics, RealDynamics, WorldConfig};
+pub use config::{ConfigError, Dynamics, MAX_ROBOTS, PAPER_ROBOTS, RealDynamics, WorldConfig};
 pub use world::{RobotState, Snapshot, Tag, World};

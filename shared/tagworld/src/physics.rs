@@ -3,9 +3,9 @@
 use glam::DVec2;
 
 use crate::config::WorldConfig;
-use crate::world::{NUM_ROBOTS, RobotState};
+use crate::world::RobotState;
 
-pub(crate) fn integrate(states: &mut [RobotState; NUM_ROBOTS], dt: f64) {
+pub(crate) fn integrate(states: &mut [RobotState], dt: f64) {
     for s in states.iter_mut() {
         s.pos += s.vel * dt;
         s.theta += s.omega * dt;
@@ -16,17 +16,17 @@ pub(crate) fn integrate(states: &mut [RobotState; NUM_ROBOTS], dt: f64) {
 /// their centres. An `immovable` robot (the paused seeker) is never pushed. Velocity into a
 /// wall or into another robot is removed, so robots slide along what they touch.
 pub(crate) fn resolve_contacts(
-    states: &mut [RobotState; NUM_ROBOTS],
+    states: &mut [RobotState],
     cfg: &WorldConfig,
     immovable: Option<usize>,
 ) {
     let contact = 2.0 * cfg.robot_radius_mm;
-    // Sweeps until nothing overlaps; three bodies settle in a few, a robot squeezed between
+    // Sweeps until nothing overlaps; a few bodies settle in a few sweeps, a robot squeezed between
     // the paused seeker and a wall in a few dozen. Bounds are exact after every sweep.
     for _ in 0..200 {
         let mut moved = false;
-        for i in 0..NUM_ROBOTS {
-            for j in (i + 1)..NUM_ROBOTS {
+        for i in 0..states.len() {
+            for j in (i + 1)..states.len() {
                 let delta = states[j].pos - states[i].pos;
                 let distance = delta.length();
                 if distance >= contact {

@@ -10,9 +10,6 @@ use rand_distr::{Distribution, Normal};
 use crate::config::{ConfigError, Dynamics, WorldConfig};
 use crate::physics;
 
-/// Robots in the game.
-pub const NUM_ROBOTS: usize = 3;
-
 /// One robot's true state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobotState {
@@ -42,7 +39,8 @@ pub struct Snapshot {
     pub frame: u64,
     /// Seconds since the start.
     pub t: f64,
-    pub robots: [RobotState; NUM_ROBOTS],
+    /// Robot i's state; `robots.len()` is the game's [`WorldConfig::robots`].
+    pub robots: Vec<RobotState>,
     /// The label: which robot is seeker.
     pub seeker: usize,
     /// Frames of pause the seeker still has to serve before it may move.
@@ -50,9 +48,9 @@ pub struct Snapshot {
     /// Set in the frame a tag happened.
     pub tag: Option<Tag>,
     /// Every robot's current target (the seeker's is the one it had when tagged; unused).
-    pub targets: [DVec2; NUM_ROBOTS],
+    pub targets: Vec<DVec2>,
     /// Which robots drew a new target this frame, with the seeker's position at the draw.
-    pub drew_target: [Option<DVec2>; NUM_ROBOTS],
+    pub drew_target: Vec<Option<DVec2>>,
 }
 
 #[derive(Debug, Clone)]
@@ -73,7 +71,7 @@ struct Robot {
 pub struct World {
     cfg: WorldConfig,
     rng: ChaCha8Rng,
-    robots: [Robot; NUM_ROBOTS],
+    robots: Vec<Robot>,
     seeker: usize,
     pause_left: u32,
     frame: u64,
@@ -85,29 +83,32 @@ impl World {
     pub fn new(cfg: WorldConfig, seed: u64) -> Result<Self, ConfigError> {
         cfg.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let seeker = rng.random_range(0..NUM_ROBOTS);
+        let n = cfg.robots;
+        let seeker = rng.random_range(0..n);
         let positions = initial_positions(&cfg, &mut rng, seeker);
         let gain_noise = match cfg.dynamics {
             Dynamics::Real(real) => Normal::new(1.0, real.gain_sigma.max(0.0)).ok(),
             Dynamics::Ideal => None,
         };
-        let robots = std::array::from_fn(|i| {
-            let theta = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-            let gain = gain_noise.map_or(1.0, |n| n.sample(&mut rng).clamp(0.5, 1.5));
-            Robot {
-                state: RobotState {
-                    pos: positions[i],
-                    vel: DVec2::ZERO,
-                    theta,
-                    omega: 0.0,
-                },
-                command: DVec2::ZERO,
-                in_flight: VecDeque::new(),
-                gain,
-                target: positions[i],
-                frames_on_target: 0,
-            }
-        });
+        let robots = (0..n)
+            .map(|i| {
+                let theta = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+                let gain = gain_noise.map_or(1.0, |n| n.sample(&mut rng).clamp(0.5, 1.5));
+                Robot {
+                    state: RobotState {
+                        pos: positions[i],
+                        vel: DVec2::ZERO,
+                        theta,
+                        omega: 0.0,
+                    },
+                    command: DVec2::ZERO,
+                    in_flight: VecDeque::new(),
+                    gain,
+                    target: positions[i],
+                    frames_on_target: 0,
+                }
+            })
+            .collect();
         let mut world = Self {
             cfg,
             rng,
@@ -119,20 +120,15 @@ impl World {
             last: Snapshot {
                 frame: 0,
                 t: 0.0,
-                robots: [RobotState {
-                    pos: DVec2::ZERO,
-                    vel: DVec2::ZERO,
-                    theta: 0.0,
-                    omega: 0.0,
-                }; NUM_ROBOTS],
+                robots: Vec::new(),
                 seeker,
                 pause_left: 0,
                 tag: None,
-                targets: [DVec2::ZERO; NUM_ROBOTS],
-                drew_target: [None; NUM_ROBOTS],
+                targets: Vec::new(),
+                drew_target: Vec::new(),
             },
         };
-        let mut drew = [None; NUM_ROBOTS];
+        let mut drew = vec![None; n];
         for (i, slot) in drew.iter_mut().enumerate() {
             if i != seeker {
                 *slot = Some(world.draw_target(i));
@@ -160,7 +156,8 @@ impl World {
     pub fn step(&mut self) -> &Snapshot {
         let dt = self.cfg.dt();
         let paused = self.pause_left > 0;
-        let mut drew = [None; NUM_ROBOTS];
+        let n = self.robots.len();
+        let mut drew = vec![None; n];
 
         // Behaviours act on the state at the start of the frame.
         for (i, drew_i) in drew.iter_mut().enumerate() {
@@ -199,12 +196,12 @@ impl World {
             robot.frames_on_target += 1;
         }
 
-        for i in 0..NUM_ROBOTS {
+        for i in 0..n {
             let hold = i == self.seeker && paused;
             self.actuate(i, hold);
         }
 
-        let mut states: [RobotState; NUM_ROBOTS] = std::array::from_fn(|i| self.robots[i].state);
+        let mut states: Vec<RobotState> = self.robots.iter().map(|r| r.state).collect();
         let immovable = paused.then_some(self.seeker);
         physics::integrate(&mut states, dt);
         physics::resolve_contacts(&mut states, &self.cfg, immovable);
@@ -301,7 +298,7 @@ impl World {
 
     fn closest_other(&self, i: usize) -> usize {
         let p = self.robots[i].state.pos;
-        (0..NUM_ROBOTS)
+        (0..self.robots.len())
             .filter(|&j| j != i)
             .min_by(|&a, &b| {
                 let da = self.robots[a].state.pos.distance_squared(p);
@@ -331,38 +328,39 @@ impl World {
         seeker_pos
     }
 
-    fn snapshot(&self, tag: Option<Tag>, drew_target: [Option<DVec2>; NUM_ROBOTS]) -> Snapshot {
+    fn snapshot(&self, tag: Option<Tag>, drew_target: Vec<Option<DVec2>>) -> Snapshot {
         Snapshot {
             frame: self.frame,
             t: self.frame as f64 * self.cfg.dt(),
-            robots: std::array::from_fn(|i| {
-                let mut s = self.robots[i].state;
-                s.theta = wrap_angle(s.theta);
-                s
-            }),
+            robots: self
+                .robots
+                .iter()
+                .map(|r| RobotState {
+                    theta: wrap_angle(r.state.theta),
+                    ..r.state
+                })
+                .collect(),
             seeker: self.seeker,
             pause_left: self.pause_left,
             tag,
-            targets: std::array::from_fn(|i| self.robots[i].target),
+            targets: self.robots.iter().map(|r| r.target).collect(),
             drew_target,
         }
     }
 }
 
 /// Initial placement: no overlaps, and the passive robots at least the rejection radius from
-/// the seeker so that the game does not open with a tag.
-fn initial_positions(
-    cfg: &WorldConfig,
-    rng: &mut ChaCha8Rng,
-    seeker: usize,
-) -> [DVec2; NUM_ROBOTS] {
+/// the seeker so that the game does not open with a tag. Whole placements are drawn until one
+/// fits (at the default density about one in five fits at 32 robots).
+fn initial_positions(cfg: &WorldConfig, rng: &mut ChaCha8Rng, seeker: usize) -> Vec<DVec2> {
     let (xl, yl) = (cfg.x_limit(), cfg.y_limit());
+    let n = cfg.robots;
     loop {
-        let p: [DVec2; NUM_ROBOTS] = std::array::from_fn(|_| {
-            DVec2::new(rng.random_range(-xl..=xl), rng.random_range(-yl..=yl))
-        });
-        let separated = (0..NUM_ROBOTS).all(|i| {
-            (0..NUM_ROBOTS).all(|j| {
+        let p: Vec<DVec2> = (0..n)
+            .map(|_| DVec2::new(rng.random_range(-xl..=xl), rng.random_range(-yl..=yl)))
+            .collect();
+        let separated = (0..n).all(|i| {
+            (0..n).all(|j| {
                 let d = p[i].distance(p[j]);
                 let min = if i == seeker || j == seeker {
                     cfg.target_rejection_mm

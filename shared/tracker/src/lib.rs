@@ -1,4 +1,5 @@
-//! The EKF tracker: turns camera detections into the three robots' smoothed pose and velocity.
+//! The EKF tracker: turns camera detections into every robot's smoothed pose and velocity, one
+//! [`Slots`] slot per robot.
 //!
 //! Per robot (team, id) a constant-velocity filter ([`ekf::RobotFilter`]) over (x, y, θ, vx,
 //! vy, ω) with white-acceleration process noise; measurements (x, y, θ) with the angle
@@ -8,6 +9,8 @@
 //! 0.5 s without an accepted detection.
 
 pub mod ekf;
+mod slots;
 mod tracker;
 
+pub use slots::Slots;
 pub use tracker::{RobotKey, Tracker, TrackerConfig, TrackerStats, parse_field_mm};

@@ -6,10 +6,11 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use seeker_frames::{
-    Detection, NUM_ROBOTS, TRACK_COASTING, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame,
-    TrackedRobot, VisionFrame,
+    Detection, TRACK_COASTING, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame, TrackedAgent,
+    VisionFrame,
 };
 
+use crate::Slots;
 use crate::ekf::{
     Measurement, MeasurementCovariance, OMEGA, RobotFilter, THETA, UpdateOutcome, VX, VY, X, Y,
     wrap_angle,
@@ -369,12 +370,12 @@ impl Tracker {
     }
 
     /// A robot's estimate at the last frame's time (predicted, if it was not seen then).
-    pub fn estimate(&self, key: RobotKey) -> TrackedRobot {
-        let mut out = TrackedRobot {
+    pub fn estimate(&self, key: RobotKey) -> TrackedAgent {
+        let mut out = TrackedAgent {
             robot_id: key.id,
             team: key.team,
             status: TRACK_UNTRACKED,
-            ..TrackedRobot::default()
+            ..TrackedAgent::default()
         };
         let Some(track) = self.tracks.get(&key) else {
             return out;
@@ -404,13 +405,17 @@ impl Tracker {
         out
     }
 
-    /// The three `slots` robots' state after `frame`, with the frame's header, truth and stage
-    /// stamps carried forward.
-    pub fn track_frame(&self, frame: &VisionFrame, slots: &[RobotKey; NUM_ROBOTS]) -> TrackFrame {
+    /// Every slot's robot after `frame` (admitting robots first tracked in it, if the slots are
+    /// open), with the frame's header, truth and stage stamps carried forward.
+    pub fn track_frame(&self, frame: &VisionFrame, slots: &mut Slots) -> TrackFrame {
+        slots.admit(self.tracks.keys().copied());
         let mut out: TrackFrame = bytemuck::Zeroable::zeroed();
         out.header = frame.header;
         out.t_frame = frame.t_frame;
-        out.robots = slots.map(|key| self.estimate(key));
+        out.num_agents = slots.len() as u32;
+        for (slot, key) in out.agents.iter_mut().zip(slots.keys()) {
+            *slot = self.estimate(*key);
+        }
         out.truth = frame.truth;
         out.stamps = frame.stamps;
         out

@@ -4,9 +4,7 @@
 
 use serde_json::json;
 
-use seeker_frames::{
-    FrameRate, LABEL_UNKNOWN, LabelFrame, NUM_ROBOTS, Stage, TRACK_UNTRACKED, TrackFrame,
-};
+use seeker_frames::{FrameRate, LABEL_UNKNOWN, LabelFrame, Stage, TRACK_UNTRACKED, TrackFrame};
 use seeker_report::{ClassifierStats, HOPS, hop_ns};
 
 use crate::foxglove::{
@@ -204,13 +202,12 @@ impl View {
         if let Some(track) = track {
             push(SCENE, &scene(track, label));
         }
-        let truth =
-            (label.header.truth_seeker != LABEL_UNKNOWN).then_some(label.header.truth_seeker);
+        let truth = (label.header.truth_label != LABEL_UNKNOWN).then_some(label.header.truth_label);
         push(
             MARGINALS,
             &json!({
                 "seq": label.header.seq,
-                "p": label.marginals,
+                "p": label.marginals(),
                 "predicted": label.label,
                 "truth": truth,
                 "lag": label.lag,
@@ -335,20 +332,20 @@ fn line(kind: u8, points: Vec<Vector3>, color: Color) -> LinePrimitive {
     }
 }
 
-/// The robots of one frame: a cylinder each (the predicted seeker in orange), a green ring
-/// round the true seeker, a velocity arrow, and a label with P(seeker). Untracked robots are
-/// left out. Each entity's metadata carries the frame's sequence number and its role, for
+/// The agents of one frame: a cylinder each (the predicted seeker in orange), a green ring
+/// round the true seeker, a velocity arrow, and a label with P(seeker) where the model weighs
+/// that slot. Absent agents are left out. Each entity's metadata carries the frame's sequence number and its role, for
 /// clients that read rather than draw (the page's tests).
 fn scene(track: &TrackFrame, label: &LabelFrame) -> SceneUpdate {
     let t = Time::from_ns(label.header.t_capture_ns);
-    let mut entities = Vec::with_capacity(NUM_ROBOTS);
-    for (i, robot) in track.robots.iter().enumerate() {
+    let mut entities = Vec::with_capacity(track.agents().len());
+    for (i, robot) in track.agents().iter().enumerate() {
         if robot.status == TRACK_UNTRACKED {
             continue;
         }
         let (x, y) = (robot.x as f64 / 1e3, robot.y as f64 / 1e3);
         let predicted = usize::from(label.label) == i;
-        let truth = usize::from(label.header.truth_seeker) == i;
+        let truth = usize::from(label.header.truth_label) == i;
         let mut entity = SceneEntity::new(t, FRAME_ID, format!("robot/{i}"));
         entity.cylinders.push(CylinderPrimitive {
             pose: Pose::at(x, y, ROBOT_HEIGHT_M / 2.0),
@@ -397,14 +394,17 @@ fn scene(track: &TrackFrame, label: &LabelFrame) -> SceneUpdate {
                 color: ARROW,
             });
         }
-        let p = label.marginals[i];
+        let text = match label.marginals().get(i) {
+            Some(p) => format!("robot {i}  P(seeker) {p:.2}"),
+            None => format!("robot {i}"),
+        };
         entity.texts.push(TextPrimitive {
             pose: Pose::at(x, y, ROBOT_HEIGHT_M + 0.12),
             billboard: true,
             font_size: 14.0,
             scale_invariant: true,
             color: LINE,
-            text: format!("robot {i}  P(seeker) {p:.2}"),
+            text,
         });
         for (key, value) in [
             ("seq", label.header.seq.to_string()),
@@ -450,7 +450,8 @@ mod tests {
     fn frames(seq: u64, predicted: u8, truth: u8) -> (TrackFrame, LabelFrame) {
         let mut track = TrackFrame::zeroed();
         track.header = Header::new(seq, 1_000_000 + seq * 16_666_667, truth);
-        for (i, r) in track.robots.iter_mut().enumerate() {
+        track.num_agents = 3;
+        for (i, r) in track.agents[..3].iter_mut().enumerate() {
             r.x = 500.0 * i as f32;
             r.y = -250.0;
             r.vx = 300.0;
@@ -459,7 +460,8 @@ mod tests {
         let mut label = LabelFrame::zeroed();
         label.header = track.header;
         label.label = predicted;
-        label.marginals = [0.1, 0.2, 0.7];
+        label.num_labels = 3;
+        label.marginals[..3].copy_from_slice(&[0.1, 0.2, 0.7]);
         label.stamps.published_ns[Stage::Classifier as usize] = label.header.t_capture_ns + 400_000;
         (track, label)
     }

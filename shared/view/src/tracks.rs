@@ -56,6 +56,7 @@ mod tests {
     fn track(seq: u64) -> TrackFrame {
         let mut t = TrackFrame::zeroed();
         t.header = Header::new(seq, seq * 10, 0);
+        t.num_agents = 3;
         t
     }
 

@@ -14,7 +14,7 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use seeker_frames::{
-    Detection, GroundTruth, Header, NUM_ROBOTS, RobotPose, StageStamps, TEAM_BLUE, VisionFrame,
+    Detection, GroundTruth, Header, MAX_AGENTS, RobotPose, StageStamps, TEAM_BLUE, VisionFrame,
 };
 use seeker_tagworld::Snapshot;
 
@@ -62,7 +62,7 @@ pub struct VisionConfig {
     /// Probability that a detection is an outlier, displaced 100–500 mm in a random direction
     /// (a misread marker); the tracker's gate should reject these.
     pub outlier_rate: f64,
-    /// Team colour of the three tag robots; their ids are 0, 1, 2.
+    /// Team colour of the tag robots; their ids are 0, 1, …
     pub team: u8,
 }
 
@@ -121,6 +121,25 @@ impl VisionConfig {
         }
     }
 
+    /// The same cameras, split over a field `length_mm` long: each covers its half and the
+    /// robots' radius beyond the line, with the default's 500 mm of overlap in the middle. The
+    /// default field (4 m) keeps the default bounds exactly.
+    pub fn covering(mut self, length_mm: f64) -> Self {
+        // An outer bound lies beyond the overlap; it moves with the field's end line.
+        let outer = |x: f64| {
+            if x.abs() > 250.0 {
+                x.signum() * (length_mm / 2.0 + 100.0)
+            } else {
+                x
+            }
+        };
+        for c in &mut self.cameras {
+            c.x_min_mm = outer(c.x_min_mm);
+            c.x_max_mm = outer(c.x_max_mm);
+        }
+        self
+    }
+
     /// Position noise σ (mm) at a speed (mm/s).
     pub fn position_sigma_mm(&self, speed_mm_s: f64) -> f64 {
         self.noise_at_rest_mm + self.noise_per_m_s_mm * speed_mm_s / 1000.0
@@ -170,14 +189,15 @@ impl CameraModel {
         frame.header = Header::new(seq, t_capture_ns, snapshot.seeker as u8);
         frame.t_frame = snapshot.t;
         frame.stamps = StageStamps::default();
-        frame.truth = GroundTruth::known(std::array::from_fn(|i| {
-            let r = &snapshot.robots[i];
-            RobotPose {
+        frame.truth = GroundTruth::known(&[]);
+        for (pose, r) in frame.truth.poses.iter_mut().zip(&snapshot.robots) {
+            *pose = RobotPose {
                 x: r.pos.x as f32,
                 y: r.pos.y as f32,
                 theta: r.theta as f32,
-            }
-        }));
+            };
+        }
+        frame.truth.count = snapshot.robots.len().min(MAX_AGENTS) as u32;
 
         let cfg = &self.cfg;
         let normal = |sigma: f64| Normal::new(0.0, sigma.max(0.0)).expect("σ ≥ 0 is valid");
@@ -205,7 +225,7 @@ impl CameraModel {
             block.frame_number = frame_number;
             block.t_capture = t_capture;
             block.t_sent = t_sent;
-            for (i, robot) in snapshot.robots.iter().enumerate().take(NUM_ROBOTS) {
+            for (i, robot) in snapshot.robots.iter().enumerate().take(MAX_AGENTS) {
                 if robot.pos.x < layout.x_min_mm || robot.pos.x > layout.x_max_mm {
                     continue;
                 }
@@ -280,7 +300,7 @@ mod tests {
                     );
                 }
             }
-            assert_eq!(frame.header.truth_seeker as usize, snap.seeker);
+            assert_eq!(frame.header.truth_label as usize, snap.seeker);
         }
         assert!(in_overlap > 100);
     }

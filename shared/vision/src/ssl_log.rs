@@ -705,7 +705,7 @@ mod tests {
         assert_eq!(vf[1].header.t_capture_ns, 5_000_000);
         assert_eq!(vf[1].cameras()[0].camera_id, 1);
         assert_eq!(vf[0].cameras()[0].robots().len(), 2);
-        assert_eq!(vf[0].header.truth_seeker, seeker_frames::LABEL_UNKNOWN);
+        assert_eq!(vf[0].header.truth_label, seeker_frames::LABEL_UNKNOWN);
     }
 
     #[test]
@@ -828,14 +828,15 @@ mod tests {
 
     #[test]
     fn crowded_frames_keep_the_most_confident_detections() {
-        let robots: Vec<_> = (0..30u32).map(|i| robot(i % 16, i as f32)).collect();
+        let crowd = MAX_DETECTIONS as u32 + 6;
+        let robots: Vec<_> = (0..crowd).map(|i| robot(i % 16, i as f32)).collect();
         let log = parse(&log_file(&[(
             TYPE_VISION_2014,
             wrapper(0, 1, 1.0, &robots),
         )]))
         .unwrap();
         let (vf, stats) = log.vision_frames();
-        assert_eq!(stats.detections_dropped, 30 - MAX_DETECTIONS);
+        assert_eq!(stats.detections_dropped, 6);
         assert_eq!(vf[0].cameras()[0].robots().len(), MAX_DETECTIONS);
     }
 }

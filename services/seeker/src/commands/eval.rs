@@ -7,7 +7,8 @@ use serde::Serialize;
 
 use seeker_crf::{Decoder, decode, error_rate};
 use seeker_experiments::breakdown::{Breakdown, Phases, breakdown};
-use seeker_frames::{LABEL_UNKNOWN, NUM_LABELS};
+use seeker_features::PAPER_LABELS as NUM_LABELS;
+use seeker_frames::LABEL_UNKNOWN;
 
 use super::training::{load_frames, load_model};
 
@@ -49,11 +50,18 @@ struct Report {
 pub fn run(args: Args) -> Result<()> {
     let model = load_model(&args.model)?;
     let frames = load_frames(&args.data)?;
-    let truth: Vec<u8> = frames.iter().map(|f| f.header.truth_seeker).collect();
+    let truth: Vec<u8> = frames.iter().map(|f| f.header.truth_label).collect();
     if let Some(i) = truth.iter().position(|&l| l == LABEL_UNKNOWN) {
         bail!(
             "{}: frame {i} has no seeker label; eval needs labelled data",
             args.data.display()
+        );
+    }
+    if let Some(i) = truth.iter().position(|&l| l as usize >= NUM_LABELS) {
+        bail!(
+            "{}: frame {i} is labelled slot {}, but the model weighs the paper's {NUM_LABELS} robots",
+            args.data.display(),
+            truth[i]
         );
     }
     let predicted = decode(&model, &frames, args.decoder)?;

@@ -11,8 +11,9 @@ use seeker_record::Recording;
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Format {
-    /// t, label, x0, y0, x1, y1, x2, y2 (seconds, robot index or empty, millimetres); with
-    /// --features, one column per observation function instead of the positions.
+    /// t, label, x0, y0, x1, y1, … for every slot of the recording (seconds, slot or empty,
+    /// millimetres; an absent agent's cells empty); with --features, one column per
+    /// observation function instead of the positions.
     Csv,
     /// CRFsuite's attribute format: `label TAB attr:value …` per frame, a blank line between
     /// sequences; every observation function standardized, as Seeker trains on them.
@@ -184,22 +185,28 @@ fn escape(name: &str) -> String {
 }
 
 fn label_text(f: &TrackFrame) -> String {
-    match f.header.truth_seeker {
+    match f.header.truth_label {
         LABEL_UNKNOWN => String::new(),
         l => l.to_string(),
     }
 }
 
 fn write_csv(out: &mut impl Write, frames: &[TrackFrame]) -> Result<()> {
-    writeln!(out, "t,label,x0,y0,x1,y1,x2,y2")?;
+    let slots = frames.iter().map(|f| f.agents().len()).max().unwrap_or(0);
+    write!(out, "t,label")?;
+    for i in 0..slots {
+        write!(out, ",x{i},y{i}")?;
+    }
+    writeln!(out)?;
     for f in frames {
-        let label = label_text(f);
-        let p = f.positions();
-        writeln!(
-            out,
-            "{:.6},{label},{},{},{},{},{},{}",
-            f.t_frame, p[0], p[1], p[2], p[3], p[4], p[5]
-        )?;
+        write!(out, "{:.6},{}", f.t_frame, label_text(f))?;
+        for i in 0..slots {
+            match f.agents().get(i).filter(|a| a.present()) {
+                Some(a) => write!(out, ",{},{}", a.x, a.y)?,
+                None => write!(out, ",,")?,
+            }
+        }
+        writeln!(out)?;
     }
     Ok(())
 }

@@ -7,8 +7,9 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 
-use seeker_frames::TrackFrame;
-use seeker_frontend::{DEFAULT_SLOTS, SourceKind, TrackerStage};
+use seeker_features::PAPER_ROBOTS;
+use seeker_frames::{TEAM_BLUE, TrackFrame};
+use seeker_frontend::{SourceKind, TrackerStage};
 use seeker_protocol::settings::Pace;
 use seeker_record::Recording;
 use seeker_report::{PipelineReport, ReportContext, ServiceWake};
@@ -16,7 +17,7 @@ use seeker_service::wake::WakeArgs;
 use seeker_stages::twin::{self, TwinLatency, TwinSource};
 use seeker_supervise::plan::{self, RUN_SECONDS};
 use seeker_supervise::source::{self, Source, VisionFile};
-use seeker_tracker::TrackerConfig;
+use seeker_tracker::{Slots, TrackerConfig};
 use seeker_vision::ssl_log;
 
 #[derive(clap::Args)]
@@ -95,7 +96,10 @@ pub fn run(args: Args) -> Result<()> {
             kind: VisionFile::SslLog { field_mm: (l, w) },
         } => (
             TwinSource::Vision(ssl_log::read_path(&file)?.vision_frames().0),
-            TrackerStage::ekf(TrackerConfig::for_ssl_log(l, w), DEFAULT_SLOTS),
+            TrackerStage::ekf(
+                TrackerConfig::for_ssl_log(l, w),
+                Slots::team(TEAM_BLUE, PAPER_ROBOTS),
+            ),
         ),
         Source::ReplayVision {
             file,
@@ -103,7 +107,10 @@ pub fn run(args: Args) -> Result<()> {
         } => (
             TwinSource::Vision(Recording::open(&file)?.frames()?),
             match field_mm {
-                Some((l, w)) => TrackerStage::ekf(TrackerConfig::for_ssl_log(l, w), DEFAULT_SLOTS),
+                Some((l, w)) => TrackerStage::ekf(
+                    TrackerConfig::for_ssl_log(l, w),
+                    Slots::team(TEAM_BLUE, PAPER_ROBOTS),
+                ),
                 None => twin::tracker_for(SourceKind::Vision),
             },
         ),
