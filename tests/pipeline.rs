@@ -257,16 +257,164 @@ fn ctrl_c_stops_the_pipeline_cleanly_with_its_report() {
     assert_eq!(u(&r, "frames_lost"), 0);
 }
 
+/// The real log's 16 robots (KIKS yellow, ER-Force blue) all travel through the pipeline:
+/// every one of them holds a slot of the recorded TrackFrames, and keeps it.
 #[test]
-fn a_real_ssl_log_replays_through_the_tracker_and_classifier() {
+fn a_real_ssl_log_replays_through_the_tracker_and_classifier_with_all_16_robots() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("real.mcap");
     let source = format!("replay:{}", seeker_system::real_log().display());
     let r = report(supervisor(&[
-        "--source", &source, "--rate", "max", "--json",
+        "--source",
+        &source,
+        "--rate",
+        "max",
+        "--record",
+        rec.to_str().unwrap(),
+        "--record-topics",
+        "track,labels",
+        "--json",
     ]));
     assert_eq!(r["status"], "ok", "{r:#}");
     assert_eq!(u(&r, "frames_published"), 732, "one frame per camera frame");
     assert_eq!(u(&r, "frames_classified"), 732);
     assert!(r["online_error_rate"].is_null(), "a real log has no truth");
+    let tracks = Recording::open(&rec)
+        .unwrap()
+        .frames::<seeker_frames::TrackFrame>()
+        .unwrap();
+    assert_eq!(tracks.len(), 732);
+    let last = tracks.last().unwrap();
+    assert_eq!(last.num_agents, 16, "16 robots in 16 slots");
+    let mut robots: Vec<(u8, u8)> = last.agents().iter().map(|a| (a.team, a.robot_id)).collect();
+    robots.sort();
+    robots.dedup();
+    assert_eq!(robots.len(), 16, "each robot once: {robots:?}");
+    // The very robots the log's cameras detected.
+    let (vision, _) = seeker_vision::ssl_log::read_path(&seeker_system::real_log())
+        .unwrap()
+        .vision_frames();
+    let mut detected: Vec<(u8, u8)> = vision
+        .iter()
+        .flat_map(|f| f.cameras().iter().flat_map(|c| c.robots().iter()))
+        .map(|d| (d.team, d.robot_id))
+        .collect();
+    detected.sort();
+    detected.dedup();
+    assert_eq!(robots, detected);
+    assert!(
+        last.agents().iter().all(|a| a.present()),
+        "every robot tracked at the end of the log"
+    );
+    // A slot never changes hands.
+    for f in &tracks {
+        for (slot, a) in f.agents().iter().enumerate() {
+            assert_eq!(
+                (a.team, a.robot_id),
+                (last.agents[slot].team, last.agents[slot].robot_id),
+                "slot {slot} at seq {}",
+                f.header.seq
+            );
+        }
+    }
+}
+
+/// Eleven robots live: the simulator plays them, the EKF tracks all eleven on the larger
+/// field, and the labels name slots of the eleven (the paper's model weighs the first three).
+#[test]
+fn a_live_game_of_eleven_robots_runs_through_the_pipeline() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("eleven.mcap");
+    let r = report(supervisor(&[
+        "--robots",
+        "11",
+        "--seconds",
+        "3",
+        "--record",
+        rec.to_str().unwrap(),
+        "--record-topics",
+        "track,labels",
+        "--json",
+    ]));
+    assert_eq!(r["status"], "ok", "{r:#}");
+    assert_eq!(u(&r, "frames_published"), 180);
+    assert_eq!(u(&r, "frames_lost"), 0);
+    let tracks = Recording::open(&rec)
+        .unwrap()
+        .frames::<seeker_frames::TrackFrame>()
+        .unwrap();
+    assert_eq!(tracks.len(), 180);
+    for f in &tracks {
+        assert_eq!(f.num_agents, 11);
+        assert_eq!(f.truth.count, 11);
+        assert!((f.header.truth_label as usize) < 11);
+        for (slot, (a, t)) in f.agents().iter().zip(f.truth.poses()).enumerate() {
+            assert_eq!(
+                (a.team, a.robot_id as usize),
+                (seeker_frames::TEAM_BLUE, slot)
+            );
+            if a.present() {
+                let error = ((a.x - t.x).powi(2) + (a.y - t.y).powi(2)).sqrt();
+                assert!(error < 50.0, "slot {slot} tracked {error} mm off");
+            }
+        }
+    }
+    // Beyond the paper's 4 m field: the larger field is covered by the cameras and the gate.
+    let far = tracks
+        .iter()
+        .flat_map(|f| f.agents())
+        .filter(|a| a.present() && a.x.abs() > 2_000.0)
+        .count();
+    assert!(far > 0, "no robot ever beyond the paper's field");
+}
+
+#[test]
+fn an_eleven_robot_recording_replays_with_its_own_robots() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(&seeker(
+        d,
+        &[
+            "dataset",
+            "--source",
+            "vision",
+            "--robots",
+            "11",
+            "--seconds",
+            "5",
+            "--with-vision",
+            "--out",
+            "eleven.mcap",
+        ],
+    ));
+    let rec = d.join("replayed.mcap");
+    let source = format!("replay:{}", d.join("eleven.mcap").display());
+    let r = report(supervisor(&[
+        "--source",
+        &source,
+        "--rate",
+        "max",
+        "--record",
+        rec.to_str().unwrap(),
+        "--record-topics",
+        "track",
+        "--json",
+    ]));
+    assert_eq!(r["status"], "ok", "{r:#}");
+    let tracks = Recording::open(&rec)
+        .unwrap()
+        .frames::<seeker_frames::TrackFrame>()
+        .unwrap();
+    let recorded = Recording::open(&d.join("eleven.mcap"))
+        .unwrap()
+        .frames::<seeker_frames::TrackFrame>()
+        .unwrap();
+    assert_eq!(tracks.len(), recorded.len());
+    // The same tracker on the same detections: the replay's tracks are the dataset's.
+    for (a, b) in tracks.iter().zip(&recorded) {
+        assert_eq!(a.num_agents, 11);
+        assert_eq!(a.agents, b.agents, "seq {}", a.header.seq);
+    }
 }
 
 #[test]

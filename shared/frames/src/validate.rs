@@ -237,3 +237,71 @@ pub(crate) fn label_frame(f: &LabelFrame) -> Result<(), FrameError> {
         f.marginals().iter().copied().chain([f.marginal_none]),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Frame, Header, TrackFrame};
+    use bytemuck::Zeroable;
+
+    fn track(agents: u32, label: u8) -> TrackFrame {
+        let mut f = TrackFrame::zeroed();
+        f.header = Header::new(4, 0, label);
+        f.num_agents = agents;
+        f
+    }
+
+    #[test]
+    fn a_track_frame_names_a_slot_it_has_or_none_or_unknown() {
+        assert!(track(3, 2).validate().is_ok());
+        assert!(track(3, LABEL_NONE).validate().is_ok());
+        assert!(track(0, LABEL_UNKNOWN).validate().is_ok());
+        let err = track(3, 3).validate().unwrap_err().to_string();
+        assert!(
+            err.contains("truth label is 3") && err.contains("0..3"),
+            "{err}"
+        );
+        let err = track(MAX_AGENTS as u32 + 1, 0)
+            .validate()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("num_agents is 33") && err.contains("at most 32"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn only_slots_in_use_must_be_finite() {
+        let mut f = track(2, 0);
+        f.agents[5].x = f32::NAN;
+        assert!(f.validate().is_ok(), "slot 5 is not in use");
+        f.agents[1].vy = f32::INFINITY;
+        assert!(f.validate().is_err());
+        let mut f = track(2, 0);
+        f.ball.x = f32::NAN;
+        assert!(f.validate().unwrap_err().to_string().contains("ball"));
+    }
+
+    #[test]
+    fn a_label_frame_decides_a_label_it_weighs() {
+        let mut l = LabelFrame::zeroed();
+        l.num_labels = 3;
+        l.label = 2;
+        assert!(l.validate().is_ok());
+        l.label = LABEL_NONE;
+        assert!(l.validate().is_ok());
+        for bad in [3, LABEL_UNKNOWN] {
+            l.label = bad;
+            assert!(l.validate().is_err(), "label {bad}");
+        }
+        l.label = 0;
+        l.marginals[2] = f64::NAN;
+        assert!(l.validate().is_err());
+        l.marginals[2] = 0.0;
+        l.marginals[7] = f64::NAN;
+        assert!(l.validate().is_ok(), "marginal 7 is not weighed");
+        l.num_labels = 33;
+        assert!(l.validate().is_err());
+    }
+}

@@ -83,3 +83,28 @@ fn a_seed_gives_bit_identical_frames() {
         assert_ne!(bytes(7), bytes(8), "{kind:?}");
     }
 }
+
+#[test]
+fn the_ekf_tracks_every_robot_of_a_larger_game_on_its_larger_field() {
+    for robots in [11, 22] {
+        let cfg = SourceConfig::new(SourceKind::Vision).with_robots(robots);
+        let (frames, summary) = dataset::generate(&cfg, 4, 6_000).unwrap();
+        let t = summary.tracking.unwrap();
+        assert_eq!(t.untracked_robot_frames, 0, "{robots} robots: {t:?}");
+        assert_eq!(
+            t.invalid, 0,
+            "{robots} robots: a detection outside the field"
+        );
+        assert!(t.rmse_ratio < 1.0, "{robots} robots: {t:?}");
+        assert!(t.gate_accept_rate >= 0.99, "{robots} robots: {t:?}");
+        assert_eq!(summary.label_counts.len(), robots);
+        assert_eq!(summary.label_counts.iter().sum::<u64>(), 6_000);
+        for f in &frames {
+            assert_eq!(
+                (f.num_agents as usize, f.truth.count as usize),
+                (robots, robots)
+            );
+            assert!((f.header.truth_label as usize) < robots);
+        }
+    }
+}

@@ -161,7 +161,18 @@ impl RunSettings {
             .parse()
             .map_err(|message: String| invalid(&name, message))?;
         let frame_rate = frame_rate(&source, pace)?;
-        let (robots, name) = pick(over.robots, run.robots, "--robots", "run.robots");
+        // A recorded game says how many robots it has, unless the command line says otherwise.
+        let recorded = match source {
+            Source::ReplayVision {
+                kind: VisionFile::Recording { robots, .. },
+                ..
+            } => robots,
+            _ => None,
+        };
+        let (robots, name) = match recorded {
+            Some(n) if over.robots.is_none() => (n, "the recording's robots".to_string()),
+            _ => pick(over.robots, run.robots, "--robots", "run.robots"),
+        };
         let robots = seeker_protocol::settings::robots(&robots.to_string())
             .map_err(|message| invalid(&name, message))?;
         let (model, _) = pick(over.model, run.model, "--model", "run.model");
@@ -545,9 +556,11 @@ fn replay_field(source: &Source) -> Option<FieldMm> {
             ..
         } => *field_mm,
         Source::ReplayVision {
-            kind: VisionFile::Recording {
-                field_mm: Some(field_mm),
-            },
+            kind:
+                VisionFile::Recording {
+                    field_mm: Some(field_mm),
+                    ..
+                },
             ..
         } => *field_mm,
         _ => return None,

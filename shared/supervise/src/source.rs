@@ -28,8 +28,12 @@ pub enum Source {
 /// Where a replay's VisionFrames come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum VisionFile {
-    /// An MCAP recording with a `vision` channel; an import says its field (`field_mm`).
-    Recording { field_mm: Option<(f64, f64)> },
+    /// An MCAP recording with a `vision` channel; an import says its field (`field_mm`), a
+    /// simulated game its robots (`robots`).
+    Recording {
+        field_mm: Option<(f64, f64)>,
+        robots: Option<usize>,
+    },
     /// A real `SSL_LOG_FILE` (plain or gzipped) on a field of this size, mm.
     SslLog { field_mm: (f64, f64) },
 }
@@ -167,6 +171,10 @@ pub fn replay_file(file: &Path, tracks: bool) -> Result<Source, SourceError> {
                     .metadata
                     .get("field_mm")
                     .and_then(|f| seeker_tracker::parse_field_mm(f)),
+                robots: recording
+                    .metadata
+                    .get("robots")
+                    .and_then(|n| n.parse().ok()),
             },
         }
     } else {

@@ -34,6 +34,10 @@ pub struct Args {
     /// Seed of the game and of the cameras: the same seed gives a bit-identical recording.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Robots in the game, 2 to 32 (the paper's 3); the field grows to keep the paper's area
+    /// per robot.
+    #[arg(long, default_value_t = seeker_protocol::settings::PAPER_ROBOTS, value_parser = seeker_protocol::settings::robots)]
+    robots: usize,
     /// Length in seconds at 60 Hz (600 s = the paper's 36,000 steps).
     #[arg(long, default_value_t = 600.0)]
     seconds: f64,
@@ -55,12 +59,13 @@ pub fn run(args: Args) -> Result<()> {
             args.seconds
         );
     }
-    let cfg = SourceConfig::new(args.source.into());
+    let cfg = SourceConfig::new(args.source.into()).with_robots(args.robots);
     let frames = cfg.frames_in(args.seconds);
     let metadata = BTreeMap::from([
         ("kind".to_string(), "dataset".to_string()),
         ("source".to_string(), cfg.kind.name().to_string()),
         ("seed".to_string(), args.seed.to_string()),
+        ("robots".to_string(), args.robots.to_string()),
         ("frames".to_string(), frames.to_string()),
         ("rate_hz".to_string(), cfg.world.rate_hz.to_string()),
         ("config".to_string(), serde_json::to_string(&cfg)?),

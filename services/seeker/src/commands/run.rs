@@ -103,7 +103,7 @@ pub fn run(args: Args) -> Result<()> {
         ),
         Source::ReplayVision {
             file,
-            kind: VisionFile::Recording { field_mm },
+            kind: VisionFile::Recording { field_mm, .. },
         } => (
             TwinSource::Vision(Recording::open(&file)?.frames()?),
             match field_mm {
