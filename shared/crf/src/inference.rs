@@ -1,40 +1,37 @@
-//! Inference in the linear-chain CRF of equations 1–4, over potentials.
+//! Inference in the linear-chain CRF of equations 1–4 over the paper's three labels, on
+//! potentials as fixed arrays: the typed face of [`crate::chain`], which does the work for any
+//! number of labels.
 //!
 //! A sequence's potentials are `unary[t][j]` (the state features' score of label j at frame
 //! t) and `pair[t][i][j]` (the transition and label-pair features' score of i → j between
 //! frames t−1 and t; `pair[0]` is unused). The score of a labelling is
 //! Σₜ unary[t][yₜ] + Σₜ≥₁ pair[t][yₜ₋₁][yₜ].
-//!
-//! Forward–backward is scaled: each step's messages are normalised and the log of the scale
-//! kept, and every exponent has its maximum subtracted first, so no score overflows and log Z
-//! is exact to rounding.
 
 use seeker_features::PAPER_LABELS as NUM_LABELS;
+
+use crate::chain;
 
 pub const L: usize = NUM_LABELS;
 pub type Unary = [f64; L];
 pub type Pair = [[f64; L]; L];
 
-/// log Σ exp over a small slice, safe for large and −∞ entries.
+fn flat_unary(unary: &[Unary]) -> &[f64] {
+    bytemuck::cast_slice(unary)
+}
+
+fn flat_pair(pair: &[Pair]) -> &[f64] {
+    bytemuck::cast_slice(pair)
+}
+
+#[cfg(test)]
 fn log_sum_exp(v: &[f64]) -> f64 {
-    let m = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if m == f64::NEG_INFINITY {
-        return m;
-    }
-    m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
+    chain::log_sum_exp(v)
 }
 
 /// Reusable buffers for forward–backward on one sequence.
 #[derive(Debug, Default, Clone)]
 pub struct ForwardBackward {
-    /// Normalised forward messages αₜ.
-    pub alpha: Vec<Unary>,
-    /// Backward messages βₜ, scaled so that αₜ ⊙ βₜ sums to 1.
-    pub beta: Vec<Unary>,
-    /// exp(pair[t][i][j] + unary[t][j] − shift[t]).
-    kernel: Vec<Pair>,
-    /// Per-step normaliser of α (after the shift).
-    scale: Vec<f64>,
+    chain: chain::ForwardBackward,
     /// log Z of the last run.
     pub log_z: f64,
 }
@@ -42,106 +39,30 @@ pub struct ForwardBackward {
 impl ForwardBackward {
     /// Runs forward–backward; afterwards [`Self::marginal`] and [`Self::pair_marginal`] hold.
     pub fn run(&mut self, unary: &[Unary], pair: &[Pair]) {
-        let n = unary.len();
-        self.alpha.resize(n, [0.0; L]);
-        self.beta.resize(n, [0.0; L]);
-        self.kernel.resize(n, [[0.0; L]; L]);
-        self.scale.resize(n, 0.0);
-        if n == 0 {
-            self.log_z = 0.0;
-            return;
-        }
-        let m0 = unary[0].iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mut s = 0.0;
-        for j in 0..L {
-            self.alpha[0][j] = (unary[0][j] - m0).exp();
-            s += self.alpha[0][j];
-        }
-        for a in &mut self.alpha[0] {
-            *a /= s;
-        }
-        self.scale[0] = s;
-        let mut log_z = m0 + s.ln();
-        for t in 1..n {
-            let mut shift = f64::NEG_INFINITY;
-            for i in 0..L {
-                for j in 0..L {
-                    shift = shift.max(pair[t][i][j] + unary[t][j]);
-                }
-            }
-            let mut next = [0.0; L];
-            for i in 0..L {
-                for j in 0..L {
-                    let k = (pair[t][i][j] + unary[t][j] - shift).exp();
-                    self.kernel[t][i][j] = k;
-                    next[j] += self.alpha[t - 1][i] * k;
-                }
-            }
-            let s: f64 = next.iter().sum();
-            for (a, v) in self.alpha[t].iter_mut().zip(next) {
-                *a = v / s;
-            }
-            self.scale[t] = s;
-            log_z += shift + s.ln();
-        }
-        self.log_z = log_z;
-        self.beta[n - 1] = [1.0; L];
-        for t in (0..n - 1).rev() {
-            let mut b = [0.0; L];
-            for (i, bi) in b.iter_mut().enumerate() {
-                for j in 0..L {
-                    *bi += self.kernel[t + 1][i][j] * self.beta[t + 1][j];
-                }
-                *bi /= self.scale[t + 1];
-            }
-            self.beta[t] = b;
-        }
+        self.chain.run(L, flat_unary(unary), flat_pair(pair));
+        self.log_z = self.chain.log_z;
     }
 
     /// P(yₜ = j | X).
     pub fn marginal(&self, t: usize) -> Unary {
         let mut m = [0.0; L];
-        for j in 0..L {
-            m[j] = self.alpha[t][j] * self.beta[t][j];
-        }
+        self.chain.marginal(t, &mut m);
         m
     }
 
     /// P(yₜ₋₁ = i, yₜ = j | X), for t ≥ 1.
     pub fn pair_marginal(&self, t: usize) -> Pair {
-        let mut m = [[0.0; L]; L];
-        let inv = 1.0 / self.scale[t];
-        let (a, k, b) = (&self.alpha[t - 1], &self.kernel[t], &self.beta[t]);
-        for i in 0..L {
-            let ai = a[i] * inv;
-            for j in 0..L {
-                m[i][j] = ai * k[i][j] * b[j];
-            }
-        }
-        m
+        let mut m = [0.0; L * L];
+        self.chain.pair_marginal(t, &mut m);
+        bytemuck::cast(m)
     }
 }
 
-/// The causal filter's conditional likelihood −Σₜ log P(yₜ | x₁..ₜ) of one labelled sequence,
-/// and its gradient with respect to the potentials: the objective that trains for the
-/// decoder the live classifier runs.
-///
-/// Forward, aₜ(j) = unary[t][j] + log Σᵢ exp(aₜ₋₁(i) + pair[t][i][j]) (kept normalised, which
-/// changes no conditional), and the loss is Σₜ log Σⱼ exp aₜ(j) − aₜ(yₜ). Backward, with
-/// rₜ(i, j) = ∂aₜ(j)/∂aₜ₋₁(i) (a softmax over i) and qₜ = softmax aₜ:
-/// gₜ = qₜ − e(yₜ) + Σⱼ gₜ₊₁(j) rₜ₊₁(·, j), ∂/∂unary[t] = gₜ and ∂/∂pair[t][i][j] =
-/// gₜ(j) rₜ(i, j). Unlike the joint likelihood, the pair gradient has no observed term of
-/// its own: a transition is scored only through the filtered beliefs it produces.
+/// The causal filter's conditional likelihood −Σₜ log P(yₜ | x₁..ₜ) of one labelled sequence
+/// and its gradient with respect to the potentials ([`chain::FilterLikelihood`]).
 #[derive(Debug, Default, Clone)]
 pub struct FilterLikelihood {
-    /// log qₜ, the filtered log-marginals.
-    log_belief: Vec<Unary>,
-    /// rₜ(i, j); `weights[0]` is unused.
-    weights: Vec<Pair>,
-    /// ∂loss/∂unary[t].
-    pub unary_gradient: Vec<Unary>,
-    /// ∂loss/∂pair[t] (zero at t = 0).
-    pub pair_gradient: Vec<Pair>,
+    chain: chain::FilterLikelihood,
     /// −Σₜ log P(yₜ | x₁..ₜ) of the last run.
     pub nll: f64,
 }
@@ -149,125 +70,42 @@ pub struct FilterLikelihood {
 impl FilterLikelihood {
     /// Runs the forward pass and the reverse-mode backward pass.
     pub fn run(&mut self, unary: &[Unary], pair: &[Pair], labels: &[u8]) {
-        let n = unary.len();
-        assert_eq!(labels.len(), n, "one label per frame");
-        self.log_belief.resize(n, [0.0; L]);
-        self.weights.resize(n, [[0.0; L]; L]);
-        self.unary_gradient.resize(n, [0.0; L]);
-        self.pair_gradient.resize(n, [[0.0; L]; L]);
-        self.nll = 0.0;
-        if n == 0 {
-            return;
-        }
-        let mut nll = 0.0;
-        for t in 0..n {
-            let mut a = unary[t];
-            if t > 0 {
-                let previous = self.log_belief[t - 1];
-                for j in 0..L {
-                    let terms: [f64; L] = std::array::from_fn(|i| previous[i] + pair[t][i][j]);
-                    let m = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                    let e = terms.map(|v| (v - m).exp());
-                    let s: f64 = e.iter().sum();
-                    for i in 0..L {
-                        self.weights[t][i][j] = e[i] / s;
-                    }
-                    a[j] += m + s.ln();
-                }
-            }
-            let z = log_sum_exp(&a);
-            self.log_belief[t] = a.map(|v| v - z);
-            nll -= self.log_belief[t][labels[t] as usize];
-        }
-        self.nll = nll;
-        // Backward: g carries ∂loss/∂aₜ from the frames after t.
-        let mut carried = [0.0; L];
-        for t in (0..n).rev() {
-            let mut g = self.log_belief[t].map(f64::exp);
-            g[labels[t] as usize] -= 1.0;
-            for i in 0..L {
-                g[i] += carried[i];
-            }
-            self.unary_gradient[t] = g;
-            if t == 0 {
-                self.pair_gradient[0] = [[0.0; L]; L];
-                break;
-            }
-            let r = &self.weights[t];
-            let mut pg = [[0.0; L]; L];
-            let mut next = [0.0; L];
-            for i in 0..L {
-                for j in 0..L {
-                    pg[i][j] = g[j] * r[i][j];
-                    next[i] += pg[i][j];
-                }
-            }
-            self.pair_gradient[t] = pg;
-            carried = next;
-        }
+        self.chain
+            .run(L, flat_unary(unary), flat_pair(pair), labels);
+        self.nll = self.chain.nll;
+    }
+
+    /// ∂loss/∂unary[t].
+    pub fn unary_gradient(&self) -> &[Unary] {
+        bytemuck::cast_slice(&self.chain.unary_gradient)
+    }
+
+    /// ∂loss/∂pair[t] (zero at t = 0).
+    pub fn pair_gradient(&self) -> &[Pair] {
+        bytemuck::cast_slice(&self.chain.pair_gradient)
     }
 
     /// P(yₜ = j | x₁..ₜ).
     pub fn belief(&self, t: usize) -> Unary {
-        self.log_belief[t].map(f64::exp)
+        let mut b = [0.0; L];
+        self.chain.belief(t, &mut b);
+        b
     }
 }
 
 /// The score of one labelling.
 pub fn score(unary: &[Unary], pair: &[Pair], labels: &[u8]) -> f64 {
-    let mut s = 0.0;
-    for (t, &y) in labels.iter().enumerate() {
-        s += unary[t][y as usize];
-        if t > 0 {
-            s += pair[t][labels[t - 1] as usize][y as usize];
-        }
-    }
-    s
+    chain::score(L, flat_unary(unary), flat_pair(pair), labels)
 }
 
 /// The most likely labelling (Viterbi), with its score.
 pub fn viterbi(unary: &[Unary], pair: &[Pair]) -> (Vec<u8>, f64) {
-    let n = unary.len();
-    if n == 0 {
-        return (Vec::new(), 0.0);
-    }
-    let mut delta = unary[0];
-    let mut back = vec![[0u8; L]; n];
-    for t in 1..n {
-        let mut next = [f64::NEG_INFINITY; L];
-        for j in 0..L {
-            for i in 0..L {
-                let v = delta[i] + pair[t][i][j];
-                if v > next[j] {
-                    next[j] = v;
-                    back[t][j] = i as u8;
-                }
-            }
-            next[j] += unary[t][j];
-        }
-        delta = next;
-    }
-    let mut best = 0;
-    for j in 1..L {
-        if delta[j] > delta[best] {
-            best = j;
-        }
-    }
-    let total = delta[best];
-    let mut labels = vec![0u8; n];
-    labels[n - 1] = best as u8;
-    for t in (1..n).rev() {
-        labels[t - 1] = back[t][labels[t] as usize];
-    }
-    (labels, total)
+    chain::viterbi(L, flat_unary(unary), flat_pair(pair))
 }
 
 /// The causal forward filter: P(yₜ | x₁..ₜ), one frame at a time, allocation-free.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Filter {
-    belief: Unary,
-    started: bool,
-}
+pub struct Filter(chain::Filter);
 
 impl Default for Filter {
     fn default() -> Self {
@@ -277,124 +115,57 @@ impl Default for Filter {
 
 impl Filter {
     pub fn new() -> Self {
-        Self {
-            belief: [1.0 / L as f64; L],
-            started: false,
-        }
+        Self(chain::Filter::new(L))
     }
 
     /// Forgets the past (the next frame is treated as the first of a sequence).
     pub fn reset(&mut self) {
-        *self = Self::new();
+        self.0.reset();
     }
 
     /// Takes one frame's potentials (`pair` ignored on the first frame) and returns the
     /// filtered marginal.
     pub fn step(&mut self, unary: &Unary, pair: &Pair) -> Unary {
-        let mut log_next = [0.0; L];
-        if self.started {
-            for j in 0..L {
-                let terms: [f64; L] = std::array::from_fn(|i| self.belief[i].ln() + pair[i][j]);
-                log_next[j] = log_sum_exp(&terms) + unary[j];
-            }
-        } else {
-            log_next = *unary;
-            self.started = true;
-        }
-        let z = log_sum_exp(&log_next);
-        for j in 0..L {
-            self.belief[j] = (log_next[j] - z).exp();
-        }
-        self.belief
+        let b = self.0.step(unary, bytemuck::cast_slice(pair));
+        [b[0], b[1], b[2]]
     }
 
     pub fn belief(&self) -> Unary {
-        self.belief
+        let b = self.0.belief();
+        [b[0], b[1], b[2]]
     }
 }
 
-/// The fixed-lag smoother: after frame t, P(yₜ₋ₗₐ₉ | x₁..ₜ). Allocation-free after
-/// construction (ring buffers of `lag + 1` frames).
+/// The fixed-lag smoother: after frame t, P(yₜ₋ₗₐ₉ | x₁..ₜ) ([`chain::FixedLag`]).
 #[derive(Debug, Clone)]
-pub struct FixedLag {
-    lag: usize,
-    filter: Filter,
-    /// Ring of the last lag + 1 frames: filtered beliefs and potentials.
-    beliefs: Vec<Unary>,
-    unaries: Vec<Unary>,
-    pairs: Vec<Pair>,
-    seen: usize,
-}
+pub struct FixedLag(chain::FixedLag);
 
 impl FixedLag {
     pub fn new(lag: usize) -> Self {
-        Self {
-            lag,
-            filter: Filter::new(),
-            beliefs: vec![[0.0; L]; lag + 1],
-            unaries: vec![[0.0; L]; lag + 1],
-            pairs: vec![[[0.0; L]; L]; lag + 1],
-            seen: 0,
-        }
+        Self(chain::FixedLag::new(L, lag))
     }
 
     pub fn lag(&self) -> usize {
-        self.lag
+        self.0.lag()
     }
 
     pub fn reset(&mut self) {
-        self.filter.reset();
-        self.seen = 0;
+        self.0.reset();
     }
 
     /// Takes frame t's potentials; returns the smoothed marginal of frame t − lag once that
     /// many frames have been seen (`None` before).
     pub fn step(&mut self, unary: &Unary, pair: &Pair) -> Option<Unary> {
-        let slot = self.seen % (self.lag + 1);
-        self.beliefs[slot] = self.filter.step(unary, pair);
-        self.unaries[slot] = *unary;
-        self.pairs[slot] = *pair;
-        self.seen += 1;
-        if self.seen <= self.lag {
-            return None;
-        }
-        Some(self.smooth_oldest())
+        let mut out = [0.0; L];
+        self.0
+            .step(unary, bytemuck::cast_slice(pair), &mut out)
+            .then_some(out)
     }
 
     /// After the last frame: the smoothed marginals of the frames still in the window, oldest
     /// first (so every frame gets an answer).
     pub fn flush(&self) -> Vec<Unary> {
-        let n = self.seen.min(self.lag + 1);
-        // The frames still owed an answer: the last min(seen, lag) ones.
-        let owed = self.seen.min(self.lag);
-        (0..owed)
-            .map(|k| self.smooth_back(n - owed + k, n))
-            .collect()
-    }
-
-    fn smooth_oldest(&self) -> Unary {
-        self.smooth_back(0, self.lag + 1)
-    }
-
-    /// Smoothed marginal of the frame at position `pos` (0 = oldest) among the `n` newest.
-    fn smooth_back(&self, pos: usize, n: usize) -> Unary {
-        let ring = |k: usize| (self.seen - n + k) % (self.lag + 1);
-        // Backward message from the newest frame down to `pos`, in the log domain.
-        let mut log_beta = [0.0; L];
-        for k in ((pos + 1)..n).rev() {
-            let (u, p) = (&self.unaries[ring(k)], &self.pairs[ring(k)]);
-            let mut next = [0.0; L];
-            for (i, ni) in next.iter_mut().enumerate() {
-                let terms: [f64; L] = std::array::from_fn(|j| p[i][j] + u[j] + log_beta[j]);
-                *ni = log_sum_exp(&terms);
-            }
-            let z = log_sum_exp(&next);
-            log_beta = next.map(|v| v - z);
-        }
-        let b = &self.beliefs[ring(pos)];
-        let log_post: [f64; L] = std::array::from_fn(|j| b[j].ln() + log_beta[j]);
-        let z = log_sum_exp(&log_post);
-        log_post.map(|v| (v - z).exp())
+        bytemuck::cast_slice(&self.0.flush()).to_vec()
     }
 }
 
@@ -526,7 +297,7 @@ mod tests {
             let labels: Vec<u8> = (0..n).map(|_| rng.random_range(0..L as u8)).collect();
             let mut f = FilterLikelihood::default();
             f.run(&u, &p, &labels);
-            let (gu, gp) = (f.unary_gradient.clone(), f.pair_gradient.clone());
+            let (gu, gp) = (f.unary_gradient().to_vec(), f.pair_gradient().to_vec());
             let h = 1e-6;
             let mut probe = FilterLikelihood::default();
             let mut nll_at = |u: &[Unary], p: &[Pair]| {

@@ -1,7 +1,8 @@
 //! The linear-chain CRF of the paper's §III over the three seeker labels.
 //!
-//! - [`inference`]: forward–backward (log Z, marginals), Viterbi, the causal filter and the
-//!   fixed-lag smoother, on potentials.
+//! - [`chain`]: forward–backward (log Z, marginals), Viterbi, the causal filter and the
+//!   fixed-lag smoother, on potentials of any number of labels; [`inference`], the same over
+//!   the paper's three, as fixed arrays.
 //! - [`model`]: a trained model and the per-frame [`model::Scorer`] (plan values → potentials)
 //!   that the live classifier and the offline decoders share.
 //! - [`objective`]: −log-likelihood (joint or the filter's) and gradient over a training table.
@@ -16,6 +17,7 @@
 // Label maths over 3 × 3 arrays reads clearest with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
+pub mod chain;
 pub mod inference;
 pub mod model;
 pub mod objective;

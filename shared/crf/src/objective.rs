@@ -452,11 +452,11 @@ impl<'a> Objective<'a> {
                 scratch.filter.run(&scratch.unary, &scratch.pair, labels);
                 sums.nll += scratch.filter.nll;
                 for k in 0..range.len() {
-                    let d = scratch.filter.unary_gradient[k];
+                    let d = scratch.filter.unary_gradient()[k];
                     for j in 0..L {
                         scratch.lanes[j][k] = d[j];
                     }
-                    let m = &scratch.filter.pair_gradient[k];
+                    let m = &scratch.filter.pair_gradient()[k];
                     scratch
                         .pair_residual
                         .push(std::array::from_fn(|q| m[q / L][q % L]));
