@@ -17,6 +17,7 @@
 // Label maths over 3 × 3 arrays reads clearest with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
+pub mod agent;
 pub mod chain;
 pub mod inference;
 pub mod model;
@@ -30,5 +31,5 @@ pub mod optim;
 pub mod train;
 
 pub use decode::{Decoder, decode, decode_potentials, error_rate};
-pub use train::{Fit, L1Optimizer, Regularizer, fit, fit_group, lambda_max};
+pub use train::{Fit, L1Optimizer, Loss, Regularizer, fit, fit_group, lambda_max};
 pub mod path;

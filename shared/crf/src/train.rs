@@ -89,13 +89,31 @@ pub struct Fit {
     pub optimizer: &'static str,
 }
 
+/// A negative log-likelihood over a training set and its gradient: the paper's parametrization
+/// ([`Objective`]) or the agent model's ([`crate::agent::AgentObjective`]). Every trainer and
+/// penalty below takes either.
+pub trait Loss: Sync {
+    fn num_features(&self) -> usize;
+    /// The loss at `w`, with its gradient written to `grad`.
+    fn value_and_gradient(&self, w: &[f64], grad: &mut [f64]) -> f64;
+}
+
+impl Loss for Objective<'_> {
+    fn num_features(&self) -> usize {
+        Objective::num_features(self)
+    }
+    fn value_and_gradient(&self, w: &[f64], grad: &mut [f64]) -> f64 {
+        Objective::value_and_gradient(self, w, grad)
+    }
+}
+
 /// The negative log-likelihood, plus λ‖w‖² for ℓ2.
-struct Penalized<'a, 'b> {
-    objective: &'a Objective<'b>,
+struct Penalized<'a> {
+    objective: &'a dyn Loss,
     l2: f64,
 }
 
-impl Smooth for Penalized<'_, '_> {
+impl Smooth for Penalized<'_> {
     fn dim(&self) -> usize {
         self.objective.num_features()
     }
@@ -114,7 +132,7 @@ impl Smooth for Penalized<'_, '_> {
 /// Fits `objective` under `regularizer` from `start`, moving only `free` features (the others
 /// keep their start value: dead functions, and features the strong rule screened out).
 pub fn fit(
-    objective: &Objective,
+    objective: &dyn Loss,
     regularizer: Regularizer,
     l1_optimizer: L1Optimizer,
     start: &[f64],
@@ -160,7 +178,7 @@ pub fn fit(
 /// Fits `objective` + λ Σ_g w_g ‖w_g‖₂ (group-ℓ1) from `start` by proximal gradient, moving
 /// only `free` features.
 pub fn fit_group(
-    objective: &Objective,
+    objective: &dyn Loss,
     lambda: f64,
     groups: &optim::Groups,
     start: &[f64],
@@ -198,7 +216,7 @@ pub fn merge_negated_twins(pairs: &[(usize, usize)], w: &mut [f64]) {
 
 /// The largest |∂ℓ/∂wⱼ| at w = 0 over the free features: the smallest λ at which the empty
 /// model is the ℓ1 optimum.
-pub fn lambda_max(objective: &Objective, free: &[bool]) -> f64 {
+pub fn lambda_max(objective: &dyn Loss, free: &[bool]) -> f64 {
     let w = vec![0.0; objective.num_features()];
     let mut g = vec![0.0; w.len()];
     objective.value_and_gradient(&w, &mut g);

@@ -281,10 +281,12 @@ struct LearningCurve<'a> {
     curve: &'a crate::learning::Curve,
 }
 
-fn likelihood_color(l: seeker_crf::Likelihood) -> RGBColor {
-    match l {
-        seeker_crf::Likelihood::Joint => RGBColor(31, 119, 180),
-        seeker_crf::Likelihood::Filter => RGBColor(214, 39, 40),
+fn likelihood_color(model: &str, l: seeker_crf::Likelihood) -> RGBColor {
+    match (model, l) {
+        ("agent", seeker_crf::Likelihood::Joint) => RGBColor(44, 160, 44),
+        ("agent", seeker_crf::Likelihood::Filter) => RGBColor(148, 103, 189),
+        (_, seeker_crf::Likelihood::Joint) => RGBColor(31, 119, 180),
+        (_, seeker_crf::Likelihood::Filter) => RGBColor(214, 39, 40),
     }
 }
 
@@ -325,20 +327,26 @@ impl Figure for LearningCurve<'_> {
                 .label_style((FONT, 14))
                 .draw()
                 .map_err(err)?;
-            for likelihood in seeker_crf::Likelihood::ALL {
-                let mut line: Vec<_> = mine.iter().filter(|p| p.likelihood == likelihood).collect();
+            for (model, likelihood) in ["paper", "agent"]
+                .into_iter()
+                .flat_map(|m| seeker_crf::Likelihood::ALL.map(|l| (m, l)))
+            {
+                let mut line: Vec<_> = mine
+                    .iter()
+                    .filter(|p| p.likelihood == likelihood && p.model == model)
+                    .collect();
                 if line.is_empty() {
                     continue;
                 }
                 line.sort_by(|a, b| a.minutes.total_cmp(&b.minutes));
-                let color = likelihood_color(likelihood);
+                let color = likelihood_color(model, likelihood);
                 chart
                     .draw_series(LineSeries::new(
                         line.iter().map(|p| (p.minutes, 100.0 * p.live)),
                         color.stroke_width(3),
                     ))
                     .map_err(err)?
-                    .label(format!("{likelihood} likelihood: live (filter)"))
+                    .label(format!("{model}, {likelihood}: live (filter)"))
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
                     });
@@ -356,9 +364,7 @@ impl Figure for LearningCurve<'_> {
                         color.stroke_width(2),
                     ))
                     .map_err(err)?
-                    .label(format!(
-                        "{likelihood} likelihood: offline (Viterbi), dashed"
-                    ))
+                    .label(format!("{model}, {likelihood}: offline (Viterbi), dashed"))
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(1))
                     });

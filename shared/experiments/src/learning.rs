@@ -1,7 +1,9 @@
 //! The learning curve: live and offline test error against the minutes of training game, for
-//! both likelihoods (joint, filter) on both sources (sim, vision). Every point is an ℓ1 path
-//! with λ* chosen on hold-out data by the decoder its likelihood trains for, and tested on
-//! games no training saw.
+//! both likelihoods (joint, filter) on both sources (sim, vision), and for both models: the
+//! paper's parametrization (a weight per label per function) and the agent model (one weight
+//! vector tied across agents, [`seeker_crf::agent`]). Every paper point is an ℓ1 path with λ*
+//! chosen on hold-out data by the decoder its likelihood trains for; every agent point an ℓ2
+//! grid chosen the same way. Both are tested on games no training saw.
 //!
 //! The training games are nested: the 30-minute set is the 10-minute set and two more games,
 //! so the curve measures data and not a reshuffle of it.
@@ -13,8 +15,12 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
+use seeker_crf::agent::{AgentData, AgentDecoder, AgentModel, AgentObjective, WEIGHTS};
+use seeker_crf::optim::Termination;
 use seeker_crf::path::PathOptions;
-use seeker_crf::{CrfModel, Decoder, Likelihood, decode, error_rate, file};
+use seeker_crf::{
+    CrfModel, Decoder, L1Optimizer, Likelihood, Regularizer, TrainingInfo, decode, error_rate, file,
+};
 use seeker_features::Layout;
 use seeker_frames::TrackFrame;
 use seeker_frontend::{SourceConfig, SourceKind, dataset};
@@ -27,9 +33,54 @@ use crate::training::{
 /// Seconds per game.
 pub const GAME_SECONDS: u64 = 600;
 
+/// Which parametrization a point trains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Model {
+    /// The paper's: a weight per label (robot) per observation function.
+    Paper,
+    /// Tied weights over features relative to each agent ([`seeker_crf::agent`]).
+    Agent,
+}
+
+impl std::str::FromStr for Model {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "paper" => Ok(Model::Paper),
+            "agent" => Ok(Model::Agent),
+            other => Err(format!("expected paper or agent, found {other:?}")),
+        }
+    }
+}
+
+impl Model {
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Paper => "paper",
+            Model::Agent => "agent",
+        }
+    }
+}
+
+fn paper_only() -> Vec<Model> {
+    vec![Model::Paper]
+}
+
+fn paper_name() -> String {
+    Model::Paper.name().to_string()
+}
+
+/// The agent model's ℓ2 grid, per 36,000 training frames (λ grows with the data, as the
+/// likelihood does).
+pub const AGENT_L2_GRID: [f64; 5] = [0.01, 0.1, 1.0, 10.0, 100.0];
+
 /// The curve's settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CurveOptions {
+    /// The parametrizations to train at every point.
+    #[serde(default = "paper_only")]
+    pub models: Vec<Model>,
     /// Minutes of training game at each point (multiples of the game length).
     pub minutes: Vec<u64>,
     pub sources: Vec<SourceKind>,
@@ -55,6 +106,7 @@ impl CurveOptions {
     /// The committed curve: 10, 30, 60 and 180 minutes.
     pub fn full() -> Self {
         Self {
+            models: vec![Model::Paper, Model::Agent],
             minutes: vec![10, 30, 60, 180],
             sources: vec![SourceKind::Sim, SourceKind::Vision],
             likelihoods: Likelihood::ALL.to_vec(),
@@ -94,6 +146,9 @@ pub(crate) fn seeds(kind: SourceKind) -> (u64, u64, u64) {
 /// One point of the curve.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Point {
+    /// "paper" or "agent".
+    #[serde(default = "paper_name")]
+    pub model: String,
     pub source: String,
     pub likelihood: Likelihood,
     pub minutes: f64,
@@ -213,6 +268,37 @@ pub fn learning_curve(
         progress.step("test games");
         for &minutes in &opts.minutes {
             let count = (minutes * 60 / opts.game_seconds) as usize;
+            if opts.models.contains(&Model::Agent) {
+                for &likelihood in &opts.likelihoods {
+                    progress.phase(
+                        &format!(
+                            "{} · {minutes} min · {likelihood} · agent model",
+                            kind.name()
+                        ),
+                        AGENT_L2_GRID.len() as u64,
+                    );
+                    let (point, model) = agent_point(
+                        kind,
+                        likelihood,
+                        minutes,
+                        &first(&train_games, count),
+                        &holdout_games,
+                        &test_games,
+                        opts,
+                        progress,
+                    )?;
+                    let path = models.join(format!(
+                        "{}-{minutes}min-{likelihood}-agent.json",
+                        kind.name()
+                    ));
+                    std::fs::write(&path, serde_json::to_string_pretty(&model)?)
+                        .with_context(|| format!("cannot write {}", path.display()))?;
+                    points.push(point);
+                }
+            }
+            if !opts.models.contains(&Model::Paper) {
+                continue;
+            }
             let train = TrainingSet::new(Layout::Full, &first(&train_games, count))?;
             let holdout = Holdout::new(&train, &holdout_games)?;
             for &likelihood in &opts.likelihoods {
@@ -249,6 +335,7 @@ pub fn learning_curve(
                     &models.join(format!("{}-{minutes}min-{likelihood}.model", kind.name())),
                 )?;
                 points.push(Point {
+                    model: paper_name(),
                     source: kind.name().to_string(),
                     likelihood,
                     minutes: minutes as f64,
@@ -278,6 +365,113 @@ pub fn learning_curve(
     Ok(curve)
 }
 
+/// The error of `decoder` over `games`, each labelled from its own start.
+fn agent_error(model: &AgentModel, games: &[Vec<TrackFrame>], decoder: AgentDecoder) -> f64 {
+    let (mut wrong, mut frames) = (0.0, 0usize);
+    for game in games {
+        let truth: Vec<u8> = game.iter().map(|f| f.header.truth_label).collect();
+        wrong += error_rate(&model.decode(game, decoder), &truth) * game.len() as f64;
+        frames += game.len();
+    }
+    wrong / frames.max(1) as f64
+}
+
+/// One agent-model point: ℓ2 fits along [`AGENT_L2_GRID`] (each from the last), λ* by the
+/// hold-out error of the decoder the likelihood trains for, tested live, lagged and offline.
+#[allow(clippy::too_many_arguments)]
+fn agent_point(
+    kind: SourceKind,
+    likelihood: Likelihood,
+    minutes: u64,
+    train: &Recordings,
+    holdout: &Recordings,
+    tests: &Recordings,
+    opts: &CurveOptions,
+    progress: &mut dyn Progress,
+) -> Result<(Point, AgentModel)> {
+    let began = Instant::now();
+    let games: Vec<&[TrackFrame]> = train.frames.iter().map(Vec::as_slice).collect();
+    let data = AgentData::new(&games, opts.sequence_length)?;
+    let objective = AgentObjective {
+        data: &data,
+        likelihood,
+    };
+    let select = match likelihood {
+        Likelihood::Joint => AgentDecoder::Viterbi,
+        Likelihood::Filter => AgentDecoder::Filter,
+    };
+    let mut termination = Termination::for_frames(data.frames());
+    termination.relative_decrease = opts.relative_decrease;
+    let scale = data.frames() as f64 / 36_000.0;
+    let mut start = vec![0.0; WEIGHTS];
+    let mut best: Option<(f64, f64, AgentModel)> = None;
+    let mut evaluations = 0;
+    // From strong to weak: each fit starts where the stronger one ended.
+    for &per in AGENT_L2_GRID.iter().rev() {
+        let lambda = per * scale;
+        let fit = seeker_crf::fit(
+            &objective,
+            Regularizer::L2 { lambda },
+            L1Optimizer::Owlqn,
+            &start,
+            &[true; WEIGHTS],
+            &termination,
+        );
+        evaluations += fit.evaluations;
+        let model = AgentModel {
+            training: TrainingInfo {
+                regularizer: "l2".into(),
+                lambda,
+                optimizer: fit.optimizer.into(),
+                iterations: fit.iterations,
+                evaluations: fit.evaluations,
+                objective: fit.objective,
+                seconds: fit.seconds,
+                data_sha256: Vec::new(),
+                frames: data.frames(),
+                sequence_length: opts.sequence_length,
+                note: format!(
+                    "learning curve: {} games of {}",
+                    train.frames.len(),
+                    kind.name()
+                ),
+                likelihood: likelihood.name().into(),
+            },
+            weights: fit.weights.clone(),
+        };
+        let error = agent_error(&model, &holdout.frames, select);
+        progress.step(&format!("λ {lambda:.3} · hold-out {:.2} %", 100.0 * error));
+        if best.as_ref().is_none_or(|(e, _, _)| error < *e) {
+            best = Some((error, lambda, model));
+        }
+        start = fit.weights;
+    }
+    let (holdout_error, lambda, model) = best.expect("the grid is not empty");
+    let point = Point {
+        model: Model::Agent.name().to_string(),
+        source: kind.name().to_string(),
+        likelihood,
+        minutes: minutes as f64,
+        games: train.frames.len(),
+        frames: data.frames(),
+        select_by: match select {
+            AgentDecoder::Viterbi => "viterbi".into(),
+            _ => "filter".into(),
+        },
+        lambda,
+        path_steps: AGENT_L2_GRID.len(),
+        active_features: model.weights.iter().filter(|w| **w != 0.0).count(),
+        observation_functions: WEIGHTS,
+        holdout_error,
+        live: agent_error(&model, &tests.frames, AgentDecoder::Filter),
+        lagged: agent_error(&model, &tests.frames, AgentDecoder::Lag(opts.lag)),
+        offline: agent_error(&model, &tests.frames, AgentDecoder::Viterbi),
+        seconds: began.elapsed().as_secs_f64(),
+        evaluations,
+    };
+    Ok((point, model))
+}
+
 /// Writes the table and figure again from a curve's JSON (`<out>/learning-curve.json`).
 pub fn redraw(out: &Path) -> Result<Curve> {
     let loaded: Curve = crate::read_json(out, "learning-curve", "a learning curve")?;
@@ -299,11 +493,13 @@ fn write(curve: &Curve, out: &Path) -> Result<()> {
 pub fn markdown(curve: &Curve) -> String {
     let o = &curve.options;
     let mut s = format!(
-        "# Learning curve\n\nTest error (% of frames) against minutes of training game. Each row is an ℓ1 path \
+        "# Learning curve\n\nTest error (% of frames) against minutes of training game. A *paper* row is the paper's parametrization (a weight per robot per function); an *agent* row the agent model (one weight vector over features relative to each robot, tied across robots: {} weights), fitted along an ℓ2 grid of λ = {:?} per 36,000 frames and chosen like the paper's. Each paper row is an ℓ1 path \
          (λₖ₊₁ = {} λₖ, stopped {} steps after the best, each fit to a relative decrease of {:e}) with λ* chosen on {} hold-out game(s) by the decoder \
          the likelihood trains for; the test set is {} game(s) of {} s no training saw. \
          *Live* is the causal filter, what the live classifier says; *lag {}* answers {} frames late; \
          *offline* is Viterbi over each whole game. Made by `seeker learning-curve --out results` in {:.0} s.\n\n",
+        seeker_crf::agent::WEIGHTS,
+        AGENT_L2_GRID,
         o.ratio,
         o.patience,
         o.relative_decrease,
@@ -315,13 +511,16 @@ pub fn markdown(curve: &Curve) -> String {
         curve.seconds
     );
     s.push_str(&format!(
-        "| source | likelihood | minutes | frames | λ* | features | functions | live | lag {} | offline | path s |\n",
+        "| model | source | likelihood | minutes | frames | λ* | features | functions | live | lag {} | offline | path s |\n",
         o.lag
     ));
-    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-    let mut by_source: BTreeMap<&str, Vec<&Point>> = BTreeMap::new();
+    s.push_str("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    let mut by_source: BTreeMap<(&str, &str), Vec<&Point>> = BTreeMap::new();
     for p in &curve.points {
-        by_source.entry(&p.source).or_default().push(p);
+        by_source
+            .entry((&p.source, p.model.as_str()))
+            .or_default()
+            .push(p);
     }
     for points in by_source.values() {
         let mut points = points.clone();
@@ -332,7 +531,8 @@ pub fn markdown(curve: &Curve) -> String {
         });
         for p in points {
             s.push_str(&format!(
-                "| {} | {} | {} | {} | {:.2} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0} |\n",
+                "| {} | {} | {} | {} | {} | {:.2} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0} |\n",
+                p.model,
                 p.source,
                 p.likelihood,
                 p.minutes,

@@ -13,6 +13,7 @@ pub mod cost;
 pub mod plan;
 pub mod table;
 
+pub mod agent;
 pub use catalog::{
     Conditioning, Family, FeatureSpace, Layout, ObsKind, Observation, PAPER_LABELS, PAPER_ROBOTS,
 };

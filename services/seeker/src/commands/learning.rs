@@ -24,6 +24,10 @@ pub struct Args {
     /// e.g. `--minutes 10,30` (default 10,30,60,180).
     #[arg(long, value_delimiter = ',')]
     minutes: Option<Vec<u64>>,
+    /// The parametrizations to train: paper (a weight per robot per function), agent (weights
+    /// tied across robots), or both (the default), e.g. `--models agent`.
+    #[arg(long, value_delimiter = ',')]
+    models: Option<Vec<seeker_experiments::learning::Model>>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -38,6 +42,9 @@ pub fn run(args: Args) -> Result<()> {
     };
     if let Some(m) = args.minutes {
         opts.minutes = m;
+    }
+    if let Some(m) = args.models {
+        opts.models = m;
     }
     let mut bars = Bars::default();
     let curve = learning_curve(&opts, &args.out, &mut bars)?;

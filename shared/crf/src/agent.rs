@@ -1,0 +1,421 @@
+//! The agent model: a linear-chain CRF whose labels are a frame's agent slots ("slot i holds
+//! the role"), scored by one weight vector applied to features relative to each agent
+//! ([`seeker_features::agent`]). The weights are tied across agents, so the model's size does
+//! not depend on how many there are, one model labels games of any size up to
+//! [`MAX_AGENTS`](seeker_frames::MAX_AGENTS), and relabelling the slots relabels the
+//! marginals.
+//!
+//! Potentials at frame t: unary[i] = w_u · φ_u(i) for a present agent and −∞ for an absent one
+//! (it cannot hold the role); pair[j][i] = w_p · φ_p(j → i) for a change of holder and
+//! w_s · φ_s(j) for the holder staying. Inference is [`crate::chain`]'s, O(T·N²).
+
+use std::ops::Range;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use seeker_features::agent::{AgentExtractor, AgentFeatures, PAIR_NAMES, STAY_NAMES, UNARY_NAMES};
+use seeker_frames::{LABEL_UNKNOWN, MAX_AGENTS, TrackFrame};
+
+use crate::chain::{self, FilterLikelihood, ForwardBackward};
+use crate::objective::Likelihood;
+use crate::train::Loss;
+
+pub const UNARY: usize = UNARY_NAMES.len();
+pub const PAIR: usize = PAIR_NAMES.len();
+pub const STAY: usize = STAY_NAMES.len();
+/// Weights of the model: unary, then transition, then staying.
+pub const WEIGHTS: usize = UNARY + PAIR + STAY;
+
+/// The name of weight k.
+pub fn weight_name(k: usize) -> String {
+    if k < UNARY {
+        format!("agent:{}", UNARY_NAMES[k])
+    } else if k < UNARY + PAIR {
+        format!("switch:{}", PAIR_NAMES[k - UNARY])
+    } else {
+        format!("stay:{}", STAY_NAMES[k - UNARY - PAIR])
+    }
+}
+
+fn sum_bits(bits: u32, w: &[f64]) -> f64 {
+    let mut s = 0.0;
+    let mut b = bits;
+    while b != 0 {
+        let k = b.trailing_zeros() as usize;
+        s += w[k];
+        b &= b - 1;
+    }
+    s
+}
+
+/// Adds `v` to `grad[k]` for every bit k of `bits`.
+fn add_bits(bits: u32, v: f64, grad: &mut [f64]) {
+    let mut b = bits;
+    while b != 0 {
+        let k = b.trailing_zeros() as usize;
+        grad[k] += v;
+        b &= b - 1;
+    }
+}
+
+/// One frame's potentials over `labels` slots (≥ the frame's agents; the rest are absent):
+/// `unary[i]`, `pair[j·labels + i]`. A frame with no agent present says nothing: its unary
+/// potentials are all 0.
+pub fn frame_potentials(
+    w: &[f64],
+    f: &AgentFeatures,
+    labels: usize,
+    unary: &mut [f64],
+    pair: &mut [f64],
+) {
+    let (wu, rest) = w.split_at(UNARY);
+    let (wp, ws) = rest.split_at(PAIR);
+    let n = f.agents;
+    let any = f.unary.iter().any(Option::is_some);
+    for i in 0..labels {
+        unary[i] = match f.unary.get(i).copied().flatten() {
+            Some(bits) => sum_bits(bits, wu),
+            None if any => f64::NEG_INFINITY,
+            None => 0.0,
+        };
+    }
+    for j in 0..labels {
+        for i in 0..labels {
+            pair[j * labels + i] = if i >= n || j >= n {
+                0.0
+            } else if i == j {
+                sum_bits(u32::from(f.stay[j]), ws)
+            } else {
+                sum_bits(u32::from(f.pair[j * n + i]), wp)
+            };
+        }
+    }
+}
+
+/// Labelled frames as the agent model trains on them: each frame's features, the label, and
+/// the sequences (consecutive frames of one recording, each as wide as its widest frame).
+#[derive(Debug, Clone, Default)]
+pub struct AgentData {
+    pub features: Vec<AgentFeatures>,
+    pub labels: Vec<u8>,
+    pub sequences: Vec<Range<usize>>,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AgentDataError {
+    #[error(
+        "recording {recording}, frame {index} (seq {seq}): no label; training needs labelled frames"
+    )]
+    Unlabelled {
+        recording: usize,
+        index: usize,
+        seq: u64,
+    },
+    #[error(
+        "recording {recording}, frame {index} (seq {seq}): the label is slot {label}, which is absent (or beyond the frame's {agents} slots)"
+    )]
+    AbsentHolder {
+        recording: usize,
+        index: usize,
+        seq: u64,
+        label: u8,
+        agents: usize,
+    },
+}
+
+impl AgentData {
+    /// The features of every frame of `recordings` (each its own stream), cut into sequences
+    /// of at most `length` frames.
+    pub fn new(recordings: &[&[TrackFrame]], length: usize) -> Result<Self, AgentDataError> {
+        let mut data = AgentData::default();
+        for (recording, frames) in recordings.iter().enumerate() {
+            let mut extractor = AgentExtractor::new();
+            let start = data.features.len();
+            for (index, f) in frames.iter().enumerate() {
+                let label = f.header.truth_label;
+                let seq = f.header.seq;
+                if label == LABEL_UNKNOWN {
+                    return Err(AgentDataError::Unlabelled {
+                        recording,
+                        index,
+                        seq,
+                    });
+                }
+                let features = extractor.process(f);
+                if !features
+                    .unary
+                    .get(label as usize)
+                    .is_some_and(Option::is_some)
+                {
+                    return Err(AgentDataError::AbsentHolder {
+                        recording,
+                        index,
+                        seq,
+                        label,
+                        agents: features.agents,
+                    });
+                }
+                data.features.push(features);
+                data.labels.push(label);
+            }
+            data.sequences.extend(
+                crate::split_sequences(frames.len(), length)
+                    .into_iter()
+                    .map(|r| start + r.start..start + r.end),
+            );
+        }
+        Ok(data)
+    }
+
+    pub fn frames(&self) -> usize {
+        self.labels.len()
+    }
+
+    fn labels_of(&self, seq: &Range<usize>) -> usize {
+        self.features[seq.clone()]
+            .iter()
+            .map(|f| f.agents)
+            .max()
+            .unwrap_or(1)
+            .max(1)
+    }
+}
+
+/// Flat potentials of a sequence of frames over `labels` slots.
+pub fn sequence_potentials(
+    w: &[f64],
+    frames: &[AgentFeatures],
+    labels: usize,
+    unary: &mut Vec<f64>,
+    pair: &mut Vec<f64>,
+) {
+    unary.resize(frames.len() * labels, 0.0);
+    pair.resize(frames.len() * labels * labels, 0.0);
+    for (t, f) in frames.iter().enumerate() {
+        frame_potentials(
+            w,
+            f,
+            labels,
+            &mut unary[t * labels..(t + 1) * labels],
+            &mut pair[t * labels * labels..(t + 1) * labels * labels],
+        );
+    }
+}
+
+/// −log-likelihood of the agent model over [`AgentData`] (joint or the filter's), and its
+/// gradient: the [`Loss`] every trainer takes.
+pub struct AgentObjective<'a> {
+    pub data: &'a AgentData,
+    pub likelihood: Likelihood,
+}
+
+#[derive(Default)]
+struct Scratch {
+    unary: Vec<f64>,
+    pair: Vec<f64>,
+    fb: ForwardBackward,
+    filter: FilterLikelihood,
+    marginal: Vec<f64>,
+    pair_marginal: Vec<f64>,
+}
+
+impl AgentObjective<'_> {
+    /// Adds the gradient of one potential, ∂loss/∂unary[t][i] = `d`, to the weights' gradient.
+    fn unary_gradient(f: &AgentFeatures, i: usize, d: f64, grad: &mut [f64]) {
+        if let Some(Some(bits)) = f.unary.get(i) {
+            add_bits(*bits, d, &mut grad[..UNARY]);
+        }
+    }
+
+    fn pair_gradient(f: &AgentFeatures, j: usize, i: usize, d: f64, grad: &mut [f64]) {
+        let n = f.agents;
+        if i >= n || j >= n {
+            return;
+        }
+        if i == j {
+            add_bits(u32::from(f.stay[j]), d, &mut grad[UNARY + PAIR..]);
+        } else {
+            add_bits(
+                u32::from(f.pair[j * n + i]),
+                d,
+                &mut grad[UNARY..UNARY + PAIR],
+            );
+        }
+    }
+
+    fn sequence(&self, w: &[f64], seq: &Range<usize>, s: &mut Scratch, grad: &mut [f64]) -> f64 {
+        let l = self.data.labels_of(seq);
+        let frames = &self.data.features[seq.clone()];
+        let y = &self.data.labels[seq.clone()];
+        sequence_potentials(w, frames, l, &mut s.unary, &mut s.pair);
+        match self.likelihood {
+            Likelihood::Joint => {
+                s.fb.run(l, &s.unary, &s.pair);
+                let nll = s.fb.log_z - chain::score(l, &s.unary, &s.pair, y);
+                s.marginal.resize(l, 0.0);
+                s.pair_marginal.resize(l * l, 0.0);
+                for (t, f) in frames.iter().enumerate() {
+                    s.fb.marginal(t, &mut s.marginal);
+                    for i in 0..l {
+                        let d = s.marginal[i] - f64::from(u8::from(y[t] as usize == i));
+                        Self::unary_gradient(f, i, d, grad);
+                    }
+                    if t == 0 {
+                        continue;
+                    }
+                    s.fb.pair_marginal(t, &mut s.pair_marginal);
+                    for j in 0..l {
+                        for i in 0..l {
+                            let observed = y[t - 1] as usize == j && y[t] as usize == i;
+                            let d = s.pair_marginal[j * l + i] - f64::from(u8::from(observed));
+                            Self::pair_gradient(f, j, i, d, grad);
+                        }
+                    }
+                }
+                nll
+            }
+            Likelihood::Filter => {
+                s.filter.run(l, &s.unary, &s.pair, y);
+                for (t, f) in frames.iter().enumerate() {
+                    for i in 0..l {
+                        Self::unary_gradient(f, i, s.filter.unary_gradient[t * l + i], grad);
+                    }
+                    if t == 0 {
+                        continue;
+                    }
+                    for j in 0..l {
+                        for i in 0..l {
+                            let d = s.filter.pair_gradient[t * l * l + j * l + i];
+                            Self::pair_gradient(f, j, i, d, grad);
+                        }
+                    }
+                }
+                s.filter.nll
+            }
+        }
+    }
+}
+
+impl Loss for AgentObjective<'_> {
+    fn num_features(&self) -> usize {
+        WEIGHTS
+    }
+
+    fn value_and_gradient(&self, w: &[f64], grad: &mut [f64]) -> f64 {
+        let (nll, g) = self
+            .data
+            .sequences
+            .par_iter()
+            .fold(
+                || (0.0, vec![0.0; WEIGHTS], Scratch::default()),
+                |(nll, mut g, mut s), seq| {
+                    let v = self.sequence(w, seq, &mut s, &mut g);
+                    (nll + v, g, s)
+                },
+            )
+            .map(|(nll, g, _)| (nll, g))
+            .reduce(
+                || (0.0, vec![0.0; WEIGHTS]),
+                |(a, mut ga), (b, gb)| {
+                    for (x, y) in ga.iter_mut().zip(gb) {
+                        *x += y;
+                    }
+                    (a + b, ga)
+                },
+            );
+        grad.copy_from_slice(&g);
+        nll
+    }
+}
+
+/// A trained agent model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentModel {
+    pub weights: Vec<f64>,
+    pub training: crate::TrainingInfo,
+}
+
+/// How to label a recording: the causal filter, a fixed lag, or Viterbi.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AgentDecoder {
+    Filter,
+    Lag(usize),
+    Viterbi,
+}
+
+impl AgentModel {
+    /// Each frame's marginals over the recording's slots (as wide as its widest frame; slots
+    /// a frame lacks are absent), by `decoder`; for Viterbi, the one-hot path.
+    pub fn marginals(&self, frames: &[TrackFrame], decoder: AgentDecoder) -> Vec<Vec<f64>> {
+        let l = frames
+            .iter()
+            .map(|f| f.agents().len())
+            .max()
+            .unwrap_or(1)
+            .clamp(1, MAX_AGENTS);
+        let mut extractor = AgentExtractor::new();
+        let features: Vec<AgentFeatures> = frames.iter().map(|f| extractor.process(f)).collect();
+        let (mut unary, mut pair) = (Vec::new(), Vec::new());
+        sequence_potentials(&self.weights, &features, l, &mut unary, &mut pair);
+        let frame = |t: usize| {
+            (
+                &unary[t * l..(t + 1) * l],
+                &pair[t * l * l..(t + 1) * l * l],
+            )
+        };
+        match decoder {
+            AgentDecoder::Filter => {
+                let mut filter = chain::Filter::new(l);
+                (0..frames.len())
+                    .map(|t| {
+                        let (u, p) = frame(t);
+                        filter.step(u, p).to_vec()
+                    })
+                    .collect()
+            }
+            AgentDecoder::Lag(lag) => {
+                let mut smoother = chain::FixedLag::new(l, lag);
+                let mut out = Vec::with_capacity(frames.len());
+                let mut m = vec![0.0; l];
+                for t in 0..frames.len() {
+                    let (u, p) = frame(t);
+                    if smoother.step(u, p, &mut m) {
+                        out.push(m.clone());
+                    }
+                }
+                out.extend(smoother.flush().chunks(l).map(<[f64]>::to_vec));
+                out
+            }
+            AgentDecoder::Viterbi => {
+                let (path, _) = chain::viterbi(l, &unary, &pair);
+                path.iter()
+                    .map(|&y| {
+                        let mut m = vec![0.0; l];
+                        m[y as usize] = 1.0;
+                        m
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    /// The decided label of every frame.
+    pub fn decode(&self, frames: &[TrackFrame], decoder: AgentDecoder) -> Vec<u8> {
+        self.marginals(frames, decoder)
+            .iter()
+            .map(|m| argmax(m) as u8)
+            .collect()
+    }
+}
+
+/// The first index of the largest value.
+pub fn argmax(v: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x > v[best] {
+            best = i;
+        }
+    }
+    best
+}

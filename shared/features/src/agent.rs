@@ -1,0 +1,378 @@
+//! The agent model's observation functions: the paper's families seen from each agent, with
+//! weights tied across agents, so one set of weights scores a game of any size.
+//!
+//! Every function is a threshold, so a frame's features are bit masks: per agent i a
+//! [`UnaryBits`] mask ("i's speed is below 200 mm/s", "another agent is chasing i"), and per
+//! ordered pair a [`PairBits`] mask on the transition from holder j to holder i ("j and i are
+//! within 240 mm", "i is j's nearest"); the holder staying has its own [`StayBits`]. Relabelling
+//! the slots relabels the masks: nothing depends on a slot's index. Absent agents get no
+//! features (the model gives them probability 0).
+//!
+//! One [`AgentExtractor`] serves training and the live feature server, frame after frame: it
+//! keeps, per slot, how long the agent has been still.
+
+use seeker_frames::{MAX_AGENTS, TrackFrame};
+
+/// Unary bits: which functions fire for agent i.
+pub type UnaryBits = u32;
+/// Transition bits j → i (i ≠ j).
+pub type PairBits = u16;
+/// Staying bits j → j.
+pub type StayBits = u16;
+
+/// EKF speed at or below which an agent is still, mm/s (the paper's catalog's).
+pub const STILL_MM_S: f64 = crate::catalog::STILL_MM_S;
+/// Speed above which an agent's heading means something, mm/s.
+const MOVING_MM_S: f64 = 200.0;
+/// Others within this distance count as near agent i, mm.
+const NEAR_MM: f64 = 1500.0;
+/// The longest time an agent's stillness is counted, s.
+const MAX_STILL_S: f64 = 30.0;
+
+const SPEED_BELOW_MM_S: [f64; 4] = [50.0, 200.0, 500.0, 800.0];
+/// A tagged robot pauses 5 s: stillness of 0.25 to 4.5 s says where in its pause it is.
+const STILL_FOR_S: [f64; 4] = [0.25, 1.0, 2.5, 4.5];
+const COSINE_ABOVE: [f64; 3] = [0.0, 0.7, 0.95];
+const FLEE_ABOVE: [f64; 2] = [0.0, 0.5];
+/// A tag is a centre distance of 240 mm: distances about it and further out.
+const NEAREST_WITHIN_MM: [f64; 5] = [240.0, 400.0, 700.0, 1000.0, 1500.0];
+const PAIR_WITHIN_MM: [f64; 5] = [240.0, 300.0, 400.0, 600.0, 1000.0];
+
+/// Names of the unary functions, bit by bit.
+pub const UNARY_NAMES: [&str; 22] = [
+    "speed<50",
+    "speed<200",
+    "speed<500",
+    "speed<800",
+    "still>=0.25s",
+    "still>=1s",
+    "still>=2.5s",
+    "still>=4.5s",
+    "chases_nearest>0",
+    "chases_nearest>0.7",
+    "chases_nearest>0.95",
+    "chased>0",
+    "chased>0.7",
+    "chased>0.95",
+    "others_flee>0",
+    "others_flee>0.5",
+    "none_within_1m",
+    "nearest<=240",
+    "nearest<=400",
+    "nearest<=700",
+    "nearest<=1000",
+    "nearest<=1500",
+];
+
+/// Names of the transition functions j → i.
+pub const PAIR_NAMES: [&str; 9] = [
+    "switch",
+    "dist<=240",
+    "dist<=300",
+    "dist<=400",
+    "dist<=600",
+    "dist<=1000",
+    "new_is_nearest_of_old",
+    "old_is_nearest_of_new",
+    "new_speed<200",
+];
+
+/// Names of the staying functions j → j (the reference transition: no bias of its own).
+pub const STAY_NAMES: [&str; 5] = [
+    "stay_nearest<=240",
+    "stay_nearest<=300",
+    "stay_nearest<=400",
+    "stay_nearest<=600",
+    "stay_nearest<=1000",
+];
+
+/// One frame's features: masks for the `agents` slots of the frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentFeatures {
+    pub agents: usize,
+    /// Per slot; `None` for an absent agent.
+    pub unary: Vec<Option<UnaryBits>>,
+    /// `pair[j·agents + i]`, the transition j → i; the diagonal holds 0.
+    pub pair: Vec<PairBits>,
+    /// Per slot j.
+    pub stay: Vec<StayBits>,
+}
+
+impl AgentFeatures {
+    pub fn present(&self, i: usize) -> bool {
+        self.unary[i].is_some()
+    }
+}
+
+fn set<T: From<u8> + std::ops::BitOrAssign + std::ops::Shl<usize, Output = T>>(
+    bits: &mut T,
+    bit: usize,
+    on: bool,
+) {
+    if on {
+        *bits |= T::from(1) << bit;
+    }
+}
+
+/// Per-slot state across frames: how long each agent has been still.
+#[derive(Debug, Clone)]
+pub struct AgentExtractor {
+    still_s: [f64; MAX_AGENTS],
+    last_t: Option<f64>,
+}
+
+impl Default for AgentExtractor {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl AgentExtractor {
+    pub fn new() -> Self {
+        Self {
+            still_s: [0.0; MAX_AGENTS],
+            last_t: None,
+        }
+    }
+
+    /// Forgets the history (a new stream).
+    pub fn reset(&mut self) {
+        *self = Self::new();
+    }
+
+    /// The features of `frame`, which follows the frames given before.
+    pub fn process(&mut self, frame: &TrackFrame) -> AgentFeatures {
+        let agents = frame.agents();
+        let n = agents.len();
+        let dt = match self.last_t {
+            Some(t) if frame.t_frame > t && frame.t_frame - t < 1.0 => frame.t_frame - t,
+            _ => 0.0,
+        };
+        self.last_t = Some(frame.t_frame);
+        let pos: Vec<[f64; 2]> = agents.iter().map(|a| [a.x as f64, a.y as f64]).collect();
+        let vel: Vec<[f64; 2]> = agents.iter().map(|a| [a.vx as f64, a.vy as f64]).collect();
+        let present: Vec<bool> = agents.iter().map(|a| a.present()).collect();
+        let speed: Vec<f64> = vel.iter().map(|v| v[0].hypot(v[1])).collect();
+        for i in 0..n {
+            self.still_s[i] = if present[i] && speed[i] <= STILL_MM_S {
+                (self.still_s[i] + dt).min(MAX_STILL_S)
+            } else {
+                0.0
+            };
+        }
+        let distance = |i: usize, j: usize| (pos[j][0] - pos[i][0]).hypot(pos[j][1] - pos[i][1]);
+        // cos(v_a, p_b − p_a): how straight a is heading for b (0 if a is not moving).
+        let heading = |a: usize, b: usize| {
+            if speed[a] <= MOVING_MM_S {
+                return 0.0;
+            }
+            let d = distance(a, b);
+            if d <= 0.0 {
+                return 0.0;
+            }
+            (vel[a][0] * (pos[b][0] - pos[a][0]) + vel[a][1] * (pos[b][1] - pos[a][1]))
+                / (speed[a] * d)
+        };
+        let nearest: Vec<Option<usize>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .filter(|&j| j != i && present[j])
+                    .min_by(|&a, &b| distance(i, a).total_cmp(&distance(i, b)))
+            })
+            .collect();
+        let mut unary = vec![None; n];
+        let mut stay = vec![0; n];
+        for i in (0..n).filter(|&i| present[i]) {
+            let mut bits: UnaryBits = 0;
+            for (k, &v) in SPEED_BELOW_MM_S.iter().enumerate() {
+                set(&mut bits, k, speed[i] < v);
+            }
+            for (k, &s) in STILL_FOR_S.iter().enumerate() {
+                set(&mut bits, 4 + k, self.still_s[i] >= s);
+            }
+            let chase = nearest[i].map_or(0.0, |j| heading(i, j));
+            for (k, &c) in COSINE_ABOVE.iter().enumerate() {
+                set(&mut bits, 8 + k, chase > c);
+            }
+            let near: Vec<usize> = (0..n)
+                .filter(|&k| k != i && present[k] && distance(i, k) <= NEAR_MM)
+                .collect();
+            let chased = near
+                .iter()
+                .map(|&k| heading(k, i))
+                .fold(f64::NEG_INFINITY, f64::max);
+            for (k, &c) in COSINE_ABOVE.iter().enumerate() {
+                set(&mut bits, 11 + k, chased > c);
+            }
+            // Others moving away from i: −cos(v_k, p_i − p_k), averaged over the near ones.
+            let flee = if near.is_empty() {
+                f64::NEG_INFINITY
+            } else {
+                near.iter().map(|&k| -heading(k, i)).sum::<f64>() / near.len() as f64
+            };
+            for (k, &c) in FLEE_ABOVE.iter().enumerate() {
+                set(&mut bits, 14 + k, flee > c);
+            }
+            let closest = nearest[i].map_or(f64::INFINITY, |j| distance(i, j));
+            set(&mut bits, 16, closest > 1000.0);
+            for (k, &d) in NEAREST_WITHIN_MM.iter().enumerate() {
+                set(&mut bits, 17 + k, closest <= d);
+            }
+            unary[i] = Some(bits);
+            let mut s: StayBits = 0;
+            for (k, &d) in PAIR_WITHIN_MM.iter().enumerate() {
+                set(&mut s, k, closest <= d);
+            }
+            stay[i] = s;
+        }
+        let mut pair = vec![0; n * n];
+        for j in (0..n).filter(|&j| present[j]) {
+            for i in (0..n).filter(|&i| i != j && present[i]) {
+                let d = distance(j, i);
+                let mut bits: PairBits = 1;
+                for (k, &within) in PAIR_WITHIN_MM.iter().enumerate() {
+                    set(&mut bits, 1 + k, d <= within);
+                }
+                set(&mut bits, 6, nearest[j] == Some(i));
+                set(&mut bits, 7, nearest[i] == Some(j));
+                set(&mut bits, 8, speed[i] < 200.0);
+                pair[j * n + i] = bits;
+            }
+        }
+        AgentFeatures {
+            agents: n,
+            unary,
+            pair,
+            stay,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bytemuck::Zeroable;
+    use seeker_frames::{Header, TRACK_UNTRACKED, TRACK_UPDATED};
+
+    fn frame(t: f64, agents: &[(f32, f32, f32, f32)]) -> TrackFrame {
+        let mut f = TrackFrame::zeroed();
+        f.header = Header::new(0, 0, 0);
+        f.t_frame = t;
+        f.num_agents = agents.len() as u32;
+        for (slot, &(x, y, vx, vy)) in f.agents.iter_mut().zip(agents) {
+            slot.x = x;
+            slot.y = y;
+            slot.vx = vx;
+            slot.vy = vy;
+            slot.status = TRACK_UPDATED;
+        }
+        f
+    }
+
+    #[test]
+    fn the_names_cover_the_bits() {
+        assert!(UNARY_NAMES.len() <= UnaryBits::BITS as usize);
+        assert!(PAIR_NAMES.len() <= PairBits::BITS as usize);
+        assert!(STAY_NAMES.len() <= StayBits::BITS as usize);
+    }
+
+    #[test]
+    fn a_chaser_and_its_prey_see_each_other() {
+        // Agent 0 runs at agent 1, 200 mm away; agent 2 stands far off.
+        let f = frame(
+            0.0,
+            &[
+                (0.0, 0.0, 1000.0, 0.0),
+                (200.0, 0.0, 0.0, 0.0),
+                (3000.0, 0.0, 0.0, 0.0),
+            ],
+        );
+        let g = AgentExtractor::new().process(&f);
+        let bit = |i: usize, name: &str| {
+            let k = UNARY_NAMES.iter().position(|n| *n == name).unwrap();
+            g.unary[i].unwrap() >> k & 1 == 1
+        };
+        assert!(bit(0, "chases_nearest>0.95") && !bit(1, "chases_nearest>0"));
+        assert!(bit(1, "chased>0.95") && !bit(0, "chased>0"));
+        assert!(bit(1, "speed<50") && !bit(0, "speed<800"));
+        assert!(bit(2, "none_within_1m") && bit(0, "nearest<=240"));
+        let pair = |j: usize, i: usize, name: &str| {
+            let k = PAIR_NAMES.iter().position(|n| *n == name).unwrap();
+            g.pair[j * 3 + i] >> k & 1 == 1
+        };
+        assert!(pair(0, 1, "dist<=240") && pair(0, 1, "new_is_nearest_of_old"));
+        assert!(pair(0, 1, "new_speed<200") && !pair(1, 0, "new_speed<200"));
+        assert!(!pair(0, 2, "dist<=1000") && pair(0, 2, "switch"));
+        assert_eq!(g.pair[0], 0, "no transition bits on the diagonal");
+        assert_eq!(g.stay[0] & 1, 1, "the holder is within a tag of another");
+    }
+
+    #[test]
+    fn stillness_is_counted_in_seconds_whatever_the_rate() {
+        for hz in [30.0, 60.0, 120.0] {
+            let mut x = AgentExtractor::new();
+            let mut last = None;
+            for k in 0..=(1.2 * hz) as usize {
+                last = Some(x.process(&frame(
+                    k as f64 / hz,
+                    &[(0.0, 0.0, 0.0, 0.0), (900.0, 0.0, 0.0, 0.0)],
+                )));
+            }
+            let bits = last.unwrap().unary[0].unwrap();
+            assert_eq!(bits >> 5 & 1, 1, "{hz} Hz: still ≥ 1 s");
+            assert_eq!(bits >> 6 & 1, 0, "{hz} Hz: not still ≥ 2.5 s");
+        }
+    }
+
+    #[test]
+    fn relabelling_the_slots_relabels_the_features() {
+        let agents = [
+            (0.0, 0.0, 800.0, 100.0),
+            (350.0, 40.0, -100.0, 600.0),
+            (-900.0, 700.0, 0.0, 0.0),
+            (1200.0, -300.0, 300.0, -900.0),
+        ];
+        let order = [2, 0, 3, 1];
+        let permuted: Vec<_> = order.iter().map(|&k| agents[k]).collect();
+        let (mut a, mut b) = (AgentExtractor::new(), AgentExtractor::new());
+        for step in 0..30 {
+            let t = step as f64 / 60.0;
+            let (g, h) = (
+                a.process(&frame(t, &agents)),
+                b.process(&frame(t, &permuted)),
+            );
+            for (new, &old) in order.iter().enumerate() {
+                assert_eq!(h.unary[new], g.unary[old]);
+                assert_eq!(h.stay[new], g.stay[old]);
+                for (new_j, &old_j) in order.iter().enumerate() {
+                    assert_eq!(h.pair[new_j * 4 + new], g.pair[old_j * 4 + old]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_absent_agent_has_no_features_and_is_nobodys_neighbour() {
+        let mut f = frame(
+            0.0,
+            &[
+                (0.0, 0.0, 0.0, 0.0),
+                (100.0, 0.0, 0.0, 0.0),
+                (2000.0, 0.0, 0.0, 0.0),
+            ],
+        );
+        f.agents[1].status = TRACK_UNTRACKED;
+        let g = AgentExtractor::new().process(&f);
+        assert!(!g.present(1));
+        assert_eq!(
+            g.pair[3 + 0] | g.pair[1] | g.pair[3 + 2] | g.pair[2 * 3 + 1],
+            0
+        );
+        let nearest_240 = 17;
+        assert_eq!(
+            g.unary[0].unwrap() >> nearest_240 & 1,
+            0,
+            "the absent neighbour is not counted"
+        );
+    }
+}
