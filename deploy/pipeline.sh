@@ -7,6 +7,8 @@
 #   --model FILE         a model from `seeker train` or `seeker path`
 #   --source live|replay:FILE   replay an MCAP recording or a real SSL_LOG_FILE instead
 #   --world sim|vision   the live world
+#   --robots N           robots in the live game, 2 to 32 (default 3, the paper's); the field
+#                        grows to keep the paper's area per robot
 #   --rate source|HZ|max the source's own rate (the simulator's 60 Hz, a recording's), a
 #                        rate of 1 to 1000 Hz, or as fast as the pipeline goes (lossless);
 #                        each frame's deadline is one period of the run's frame rate
@@ -29,7 +31,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then
-  sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'
   exit 0
 fi
 profile=${SEEKER_PROFILE:-release}

@@ -573,8 +573,8 @@ fn the_learning_curve_smoke_test_writes_its_table_figure_and_models() {
     let table = ok(&seeker(d, &["learning-curve", "--quick", "--out", "lc"]));
     let curve = json(&std::fs::read_to_string(d.join("lc/learning-curve.json")).unwrap());
     let points = curve["points"].as_array().unwrap();
-    // 2 sources × 2 likelihoods × 2 sizes.
-    assert_eq!(points.len(), 8, "{curve}");
+    // 2 models × 2 sources × 2 likelihoods × 2 sizes.
+    assert_eq!(points.len(), 16, "{curve}");
     for p in points {
         for key in ["live", "lagged", "offline"] {
             let e = p[key].as_f64().unwrap();
@@ -584,8 +584,13 @@ fn the_learning_curve_smoke_test_writes_its_table_figure_and_models() {
             p["frames"].as_u64().unwrap(),
             3600 * p["games"].as_u64().unwrap()
         );
+        let (model, ext) = match p["model"].as_str().unwrap() {
+            "paper" => ("", "model"),
+            "agent" => ("-agent", "json"),
+            other => panic!("model {other}"),
+        };
         let name = format!(
-            "lc/learning-curve-models/{}-{}min-{}.model",
+            "lc/learning-curve-models/{}-{}min-{}{model}.{ext}",
             p["source"].as_str().unwrap(),
             p["minutes"].as_f64().unwrap(),
             p["likelihood"].as_str().unwrap()
@@ -595,7 +600,46 @@ fn the_learning_curve_smoke_test_writes_its_table_figure_and_models() {
     for ext in ["md", "png", "svg"] {
         assert!(d.join(format!("lc/learning-curve.{ext}")).exists());
     }
-    assert!(table.contains("| vision | filter | 2 |"), "{table}");
+    assert!(table.contains("| paper | vision | filter | 2 |"), "{table}");
+    assert!(table.contains("| agent | vision | filter | 2 |"), "{table}");
+    // One model only, by name; a name it does not know is refused.
+    ok(&seeker(
+        d,
+        &["learning-curve", "--quick", "--models", "agent", "--out", "a"],
+    ));
+    let agent = json(&std::fs::read_to_string(d.join("a/learning-curve.json")).unwrap());
+    assert!(
+        agent["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| p["model"] == "agent")
+    );
+    let err = failed(&seeker(
+        d,
+        &["learning-curve", "--quick", "--models", "agents", "--out", "b"],
+    ));
+    assert!(err.contains("expected paper or agent") && err.contains("agents"), "{err}");
+}
+
+#[test]
+fn the_teams_smoke_test_tests_every_model_on_every_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let table = ok(&seeker(d, &["teams", "--quick", "--out", "t"]));
+    let teams = json(&std::fs::read_to_string(d.join("t/teams.json")).unwrap());
+    let rows = teams["rows"].as_array().unwrap();
+    // Trained on 3, on 6 and on both: each tested on 3 and on 6.
+    assert_eq!(rows.len(), 3, "{teams}");
+    for r in rows {
+        let live = r["live"].as_array().unwrap();
+        assert_eq!(live.len(), 2);
+        for e in live {
+            assert!((0.0..=1.0).contains(&e.as_f64().unwrap()), "{r}");
+        }
+        assert_eq!(r["frames"], 7200);
+    }
+    assert!(table.contains("| mixed sizes | 2 |"), "{table}");
 }
 
 #[test]

@@ -47,6 +47,9 @@ enum Command {
     /// The learning curve: live and offline test error against minutes of training game, both
     /// likelihoods, both sources (--quick for the smoke test).
     LearningCurve(commands::learning::Args),
+    /// Across team sizes: the agent model's live error on tag games of 3, 6, 11 and 22 robots,
+    /// trained on each size, on three robots, and on a mix.
+    Teams(commands::teams::Args),
     /// The cost–error front: test error against measured cost per frame for ℓ1, group-ℓ1 and
     /// cost-weighted group-ℓ1, both catalogs, both likelihoods, both sources (--quick).
     Frontier(commands::frontier::Args),
@@ -87,6 +90,7 @@ fn main() -> std::process::ExitCode {
         Command::View(a) => commands::view::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::LearningCurve(a) => commands::learning::run(a),
+        Command::Teams(a) => commands::teams::run(a),
         Command::Frontier(a) => commands::frontier::run(a),
     };
     match result {

@@ -366,7 +366,7 @@ pub fn learning_curve(
 }
 
 /// The error of `decoder` over `games`, each labelled from its own start.
-fn agent_error(model: &AgentModel, games: &[Vec<TrackFrame>], decoder: AgentDecoder) -> f64 {
+pub fn agent_error(model: &AgentModel, games: &[Vec<TrackFrame>], decoder: AgentDecoder) -> f64 {
     let (mut wrong, mut frames) = (0.0, 0usize);
     for game in games {
         let truth: Vec<u8> = game.iter().map(|f| f.header.truth_label).collect();
@@ -376,22 +376,28 @@ fn agent_error(model: &AgentModel, games: &[Vec<TrackFrame>], decoder: AgentDeco
     wrong / frames.max(1) as f64
 }
 
-/// One agent-model point: ℓ2 fits along [`AGENT_L2_GRID`] (each from the last), λ* by the
-/// hold-out error of the decoder the likelihood trains for, tested live, lagged and offline.
-#[allow(clippy::too_many_arguments)]
-fn agent_point(
-    kind: SourceKind,
+/// An agent model chosen along [`AGENT_L2_GRID`].
+pub struct SelectedAgent {
+    pub model: AgentModel,
+    pub lambda: f64,
+    pub holdout_error: f64,
+    pub frames: usize,
+    pub evaluations: usize,
+    pub select: AgentDecoder,
+}
+
+/// ℓ2 fits of the agent model on `train` along [`AGENT_L2_GRID`] (strong to weak, each from
+/// the last), λ* by the error on `holdout` of the decoder the likelihood trains for.
+pub fn select_agent_model(
+    train: &[&[TrackFrame]],
+    holdout: &[Vec<TrackFrame>],
     likelihood: Likelihood,
-    minutes: u64,
-    train: &Recordings,
-    holdout: &Recordings,
-    tests: &Recordings,
-    opts: &CurveOptions,
+    sequence_length: usize,
+    relative_decrease: f64,
+    note: &str,
     progress: &mut dyn Progress,
-) -> Result<(Point, AgentModel)> {
-    let began = Instant::now();
-    let games: Vec<&[TrackFrame]> = train.frames.iter().map(Vec::as_slice).collect();
-    let data = AgentData::new(&games, opts.sequence_length)?;
+) -> Result<SelectedAgent> {
+    let data = AgentData::new(train, sequence_length)?;
     let objective = AgentObjective {
         data: &data,
         likelihood,
@@ -401,12 +407,11 @@ fn agent_point(
         Likelihood::Filter => AgentDecoder::Filter,
     };
     let mut termination = Termination::for_frames(data.frames());
-    termination.relative_decrease = opts.relative_decrease;
+    termination.relative_decrease = relative_decrease;
     let scale = data.frames() as f64 / 36_000.0;
     let mut start = vec![0.0; WEIGHTS];
     let mut best: Option<(f64, f64, AgentModel)> = None;
     let mut evaluations = 0;
-    // From strong to weak: each fit starts where the stronger one ended.
     for &per in AGENT_L2_GRID.iter().rev() {
         let lambda = per * scale;
         let fit = seeker_crf::fit(
@@ -429,17 +434,13 @@ fn agent_point(
                 seconds: fit.seconds,
                 data_sha256: Vec::new(),
                 frames: data.frames(),
-                sequence_length: opts.sequence_length,
-                note: format!(
-                    "learning curve: {} games of {}",
-                    train.frames.len(),
-                    kind.name()
-                ),
+                sequence_length,
+                note: note.into(),
                 likelihood: likelihood.name().into(),
             },
             weights: fit.weights.clone(),
         };
-        let error = agent_error(&model, &holdout.frames, select);
+        let error = agent_error(&model, holdout, select);
         progress.step(&format!("λ {lambda:.3} · hold-out {:.2} %", 100.0 * error));
         if best.as_ref().is_none_or(|(e, _, _)| error < *e) {
             best = Some((error, lambda, model));
@@ -447,27 +448,65 @@ fn agent_point(
         start = fit.weights;
     }
     let (holdout_error, lambda, model) = best.expect("the grid is not empty");
+    Ok(SelectedAgent {
+        model,
+        lambda,
+        holdout_error,
+        frames: data.frames(),
+        evaluations,
+        select,
+    })
+}
+
+/// One agent-model point: [`select_agent_model`], tested live, lagged and offline.
+#[allow(clippy::too_many_arguments)]
+fn agent_point(
+    kind: SourceKind,
+    likelihood: Likelihood,
+    minutes: u64,
+    train: &Recordings,
+    holdout: &Recordings,
+    tests: &Recordings,
+    opts: &CurveOptions,
+    progress: &mut dyn Progress,
+) -> Result<(Point, AgentModel)> {
+    let began = Instant::now();
+    let games: Vec<&[TrackFrame]> = train.frames.iter().map(Vec::as_slice).collect();
+    let selected = select_agent_model(
+        &games,
+        &holdout.frames,
+        likelihood,
+        opts.sequence_length,
+        opts.relative_decrease,
+        &format!(
+            "learning curve: {} games of {}",
+            train.frames.len(),
+            kind.name()
+        ),
+        progress,
+    )?;
+    let model = selected.model;
     let point = Point {
         model: Model::Agent.name().to_string(),
         source: kind.name().to_string(),
         likelihood,
         minutes: minutes as f64,
         games: train.frames.len(),
-        frames: data.frames(),
-        select_by: match select {
+        frames: selected.frames,
+        select_by: match selected.select {
             AgentDecoder::Viterbi => "viterbi".into(),
             _ => "filter".into(),
         },
-        lambda,
+        lambda: selected.lambda,
         path_steps: AGENT_L2_GRID.len(),
         active_features: model.weights.iter().filter(|w| **w != 0.0).count(),
         observation_functions: WEIGHTS,
-        holdout_error,
+        holdout_error: selected.holdout_error,
         live: agent_error(&model, &tests.frames, AgentDecoder::Filter),
         lagged: agent_error(&model, &tests.frames, AgentDecoder::Lag(opts.lag)),
         offline: agent_error(&model, &tests.frames, AgentDecoder::Viterbi),
         seconds: began.elapsed().as_secs_f64(),
-        evaluations,
+        evaluations: selected.evaluations,
     };
     Ok((point, model))
 }

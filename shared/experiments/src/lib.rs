@@ -8,6 +8,7 @@ mod figures;
 pub mod frontier;
 pub mod learning;
 mod tables;
+pub mod teams;
 pub mod training;
 
 use std::collections::BTreeMap;

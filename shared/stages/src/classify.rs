@@ -2,7 +2,7 @@
 
 use seeker_crf::inference::{Filter, FixedLag, L, Unary};
 use seeker_crf::{CrfModel, ModelError, Scorer};
-use seeker_features::{FeatureExtractor, ObservationPlan};
+use seeker_features::{FeatureExtractor, ObservationPlan, PAPER_ROBOTS};
 use seeker_frames::{
     FLAG_END_OF_STREAM, FeatureFrame, FrameRate, Header, LabelFrame, Stage, StageStamps,
     TrackFrame, monotonic_ns,
@@ -13,12 +13,16 @@ use seeker_report::ClassifierStats;
 #[derive(Debug, Clone)]
 pub struct FeatureStage {
     extractor: FeatureExtractor,
+    /// The most slots a frame has had: the paper's model weighs the first three, and a wider
+    /// stream is said once, when it first widens.
+    widest: usize,
 }
 
 impl FeatureStage {
     pub fn new(plan: ObservationPlan) -> Self {
         Self {
             extractor: FeatureExtractor::new(plan),
+            widest: PAPER_ROBOTS,
         }
     }
 
@@ -34,6 +38,14 @@ impl FeatureStage {
     /// stamps, and the nanoseconds the values took. A gap in the frames needs no care: the
     /// velocities divide by the frames' time difference.
     pub fn process(&mut self, frame: &TrackFrame, out: &mut FeatureFrame) {
+        let agents = frame.agents().len();
+        if agents > self.widest {
+            self.widest = agents;
+            tracing::warn!(
+                "frames carry {agents} agents; the paper's model weighs the first {PAPER_ROBOTS} \
+                 slots only (labels name slots 0..{PAPER_ROBOTS})"
+            );
+        }
         self.extractor.process(frame, out);
     }
 }

@@ -11,6 +11,7 @@ pub mod model;
 pub mod path;
 pub mod reproduce;
 pub mod run;
+pub mod teams;
 pub mod train;
 pub mod training;
 pub mod view;
