@@ -605,7 +605,14 @@ fn the_learning_curve_smoke_test_writes_its_table_figure_and_models() {
     // One model only, by name; a name it does not know is refused.
     ok(&seeker(
         d,
-        &["learning-curve", "--quick", "--models", "agent", "--out", "a"],
+        &[
+            "learning-curve",
+            "--quick",
+            "--models",
+            "agent",
+            "--out",
+            "a",
+        ],
     ));
     let agent = json(&std::fs::read_to_string(d.join("a/learning-curve.json")).unwrap());
     assert!(
@@ -617,9 +624,19 @@ fn the_learning_curve_smoke_test_writes_its_table_figure_and_models() {
     );
     let err = failed(&seeker(
         d,
-        &["learning-curve", "--quick", "--models", "agents", "--out", "b"],
+        &[
+            "learning-curve",
+            "--quick",
+            "--models",
+            "agents",
+            "--out",
+            "b",
+        ],
     ));
-    assert!(err.contains("expected paper or agent") && err.contains("agents"), "{err}");
+    assert!(
+        err.contains("expected paper or agent") && err.contains("agents"),
+        "{err}"
+    );
 }
 
 #[test]

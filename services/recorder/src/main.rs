@@ -30,9 +30,9 @@ struct Args {
 
 enum Item {
     Vision(Box<VisionFrame>),
-    Track(TrackFrame),
+    Track(Box<TrackFrame>),
     Features(Box<FeatureFrame>),
-    Labels(LabelFrame),
+    Labels(Box<LabelFrame>),
     /// A topic's stream ended.
     Done,
 }
@@ -100,13 +100,13 @@ fn run(args: Args) -> Result<()> {
                 follow::<VisionFrame>(b, |f| Item::Vision(Box::new(*f)), tx, r, give_up)
             }),
             Topic::Track => std::thread::spawn(move || {
-                follow::<TrackFrame>(b, |f| Item::Track(*f), tx, r, give_up)
+                follow::<TrackFrame>(b, |f| Item::Track(Box::new(*f)), tx, r, give_up)
             }),
             Topic::Features => std::thread::spawn(move || {
                 follow::<FeatureFrame>(b, |f| Item::Features(Box::new(*f)), tx, r, give_up)
             }),
             Topic::Labels => std::thread::spawn(move || {
-                follow::<LabelFrame>(b, |f| Item::Labels(*f), tx, r, give_up)
+                follow::<LabelFrame>(b, |f| Item::Labels(Box::new(*f)), tx, r, give_up)
             }),
         });
     }
@@ -126,9 +126,9 @@ fn run(args: Args) -> Result<()> {
         let Ok(item) = rx.recv() else { break };
         match item {
             Item::Vision(f) => writer.write(&*f)?,
-            Item::Track(f) => writer.write(&f)?,
+            Item::Track(f) => writer.write(&*f)?,
             Item::Features(f) => writer.write(&*f)?,
-            Item::Labels(f) => writer.write(&f)?,
+            Item::Labels(f) => writer.write(&*f)?,
             Item::Done => {
                 done += 1;
                 continue;

@@ -365,7 +365,8 @@ mod tests {
         let g = AgentExtractor::new().process(&f);
         assert!(!g.present(1));
         assert_eq!(
-            g.pair[3 + 0] | g.pair[1] | g.pair[3 + 2] | g.pair[2 * 3 + 1],
+            // 1 → 0, 0 → 1, 1 → 2, 2 → 1.
+            g.pair[3] | g.pair[1] | g.pair[5] | g.pair[7],
             0
         );
         let nearest_240 = 17;
