@@ -622,7 +622,8 @@ fn the_learning_curve_smoke_test_writes_its_table_figure_and_models() {
             .iter()
             .all(|p| p["model"] == "agent")
     );
-    let err = failed(&seeker(
+    // A bad value is a usage error (clap's exit code 2), naming what it takes.
+    let out = seeker(
         d,
         &[
             "learning-curve",
@@ -632,7 +633,9 @@ fn the_learning_curve_smoke_test_writes_its_table_figure_and_models() {
             "--out",
             "b",
         ],
-    ));
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
         err.contains("expected paper or agent") && err.contains("agents"),
         "{err}"
