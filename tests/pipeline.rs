@@ -9,6 +9,11 @@ use seeker_system::{
     Run, await_labels, dataset, failed, ok, report, run_files, seeker, supervisor, vision_recording,
 };
 
+/// The TrackFrames a recording holds.
+fn recorded_tracks(path: &std::path::Path) -> Vec<seeker_frames::TrackFrame> {
+    Recording::open(path).unwrap().frames().unwrap()
+}
+
 fn u(v: &serde_json::Value, key: &str) -> u64 {
     v[key]
         .as_u64()
@@ -279,10 +284,7 @@ fn a_real_ssl_log_replays_through_the_tracker_and_classifier_with_all_16_robots(
     assert_eq!(u(&r, "frames_published"), 732, "one frame per camera frame");
     assert_eq!(u(&r, "frames_classified"), 732);
     assert!(r["online_error_rate"].is_null(), "a real log has no truth");
-    let tracks = Recording::open(&rec)
-        .unwrap()
-        .frames::<seeker_frames::TrackFrame>()
-        .unwrap();
+    let tracks = recorded_tracks(&rec);
     assert_eq!(tracks.len(), 732);
     let last = tracks.last().unwrap();
     assert_eq!(last.num_agents, 16, "16 robots in 16 slots");
@@ -339,10 +341,7 @@ fn a_live_game_of_eleven_robots_runs_through_the_pipeline() {
     assert_eq!(r["status"], "ok", "{r:#}");
     assert_eq!(u(&r, "frames_published"), 180);
     assert_eq!(u(&r, "frames_lost"), 0);
-    let tracks = Recording::open(&rec)
-        .unwrap()
-        .frames::<seeker_frames::TrackFrame>()
-        .unwrap();
+    let tracks = recorded_tracks(&rec);
     assert_eq!(tracks.len(), 180);
     for f in &tracks {
         assert_eq!(f.num_agents, 11);
@@ -401,14 +400,8 @@ fn an_eleven_robot_recording_replays_with_its_own_robots() {
         "--json",
     ]));
     assert_eq!(r["status"], "ok", "{r:#}");
-    let tracks = Recording::open(&rec)
-        .unwrap()
-        .frames::<seeker_frames::TrackFrame>()
-        .unwrap();
-    let recorded = Recording::open(&d.join("eleven.mcap"))
-        .unwrap()
-        .frames::<seeker_frames::TrackFrame>()
-        .unwrap();
+    let tracks = recorded_tracks(&rec);
+    let recorded = recorded_tracks(&d.join("eleven.mcap"));
     assert_eq!(tracks.len(), recorded.len());
     // The same tracker on the same detections: the replay's tracks are the dataset's.
     for (a, b) in tracks.iter().zip(&recorded) {
