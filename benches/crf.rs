@@ -1,7 +1,8 @@
 //! The CRF's costs, per the issues' aims: one objective-and-gradient evaluation with the full
 //! feature set, for each likelihood, on one 600 s game (36,000 frames) and on six (216,000: the
 //! cost must stay linear in frames); the observation functions of one frame and one filter
-//! step, with the full feature set and with the committed default model's.
+//! step, with the full feature set and with the paper parametrization's λ* model
+//! (`models/paper.model`).
 //!
 //! `cargo bench --bench crf`; results in benches/RESULTS.md.
 
@@ -27,9 +28,10 @@ fn game(seed: u64, n: u64) -> Vec<TrackFrame> {
         .0
 }
 
+/// The paper parametrization's λ* model (the default before the agent model).
 fn default_model() -> CrfModel {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/default.model");
-    file::load(&path).expect("models/default.model (run models/make-default.sh)")
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/paper.model");
+    file::load_paper(&path, "the CRF bench").expect("models/paper.model")
 }
 
 /// A dense model over every feature, for the full-set comparisons.

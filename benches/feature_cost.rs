@@ -36,9 +36,10 @@ fn main() {
             println!("{} functions, checksum {sum:.6}", plan.len());
         }
         [_, "model", path, n] => {
-            let plan = seeker_crf::file::load(std::path::Path::new(path))
-                .unwrap_or_else(|e| panic!("{e}"))
-                .plan();
+            let plan =
+                seeker_crf::file::load_paper(std::path::Path::new(path), "the feature-cost bench")
+                    .unwrap_or_else(|e| panic!("{e}"))
+                    .plan();
             let sum = measured(&plan, &data, parse(n));
             println!("{} functions, checksum {sum:.6}", plan.len());
         }
@@ -94,9 +95,9 @@ fn frames() -> Vec<TrackFrame> {
 }
 
 fn default_plan() -> ObservationPlan {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/default.model");
-    seeker_crf::file::load(&path)
-        .expect("models/default.model")
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/paper.model");
+    seeker_crf::file::load_paper(&path, "the feature-cost bench")
+        .expect("models/paper.model")
         .plan()
 }
 

@@ -18,7 +18,7 @@ S=target/timing/seeker
 probe=target/release/examples/feature_cost
 [ -f "$out/train.mcap" ] || $S dataset --source vision --seed 201 --seconds 600 --out "$out/train.mcap" >/dev/null
 [ -f "$out/full.model" ] || $S train --data "$out/train.mcap" --reg l2 --lambda 1 --out "$out/full.model" >/dev/null
-models=("$out/full.model" models/default.model "$@")
+models=("$out/full.model" models/paper.model "$@")
 if [ $# -eq 0 ] && [ -f results/front-cheap.model ]; then models+=(results/front-cheap.model); fi
 count() { # model, frames → instructions
   valgrind --tool=callgrind --callgrind-out-file=/dev/null --collect-atstart=no \

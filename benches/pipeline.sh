@@ -42,7 +42,7 @@ declare -A mode=(
   [predictive]="--wake predictive --no-realtime"
   [predictive-rt]="--wake predictive --realtime"
 )
-declare -A model=([full]="$out/full.model" [selected]=models/default.model)
+declare -A model=([full]="$out/full.model" [selected]=models/paper.model)
 cc -O2 -o "$out/chain_probe" benches/chain_probe.c
 want latency && for load in quiet loaded; do
   [ $load = loaded ] && hogs
@@ -61,9 +61,9 @@ want latency && for load in quiet loaded; do
 done
 if want max; then
   run max-full --source "replay:$out/replay.mcap" --rate max --model "$out/full.model"
-  run max-selected --source "replay:$out/replay.mcap" --rate max --model models/default.model
+  run max-selected --source "replay:$out/replay.mcap" --rate max --model models/paper.model
   echo "pipeline: in-process twin at max rate" >&2
-  $S run --in-process --source "replay:$out/replay.mcap" --rate max --model models/default.model --json > "$out/twin-max-selected.json"
+  $S run --in-process --source "replay:$out/replay.mcap" --rate max --model models/paper.model --json > "$out/twin-max-selected.json"
   $S run --in-process --source "replay:$out/replay.mcap" --rate max --model "$out/full.model" --json > "$out/twin-max-full.json"
 fi
 if want floor; then

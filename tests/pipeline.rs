@@ -456,8 +456,8 @@ fn a_filter_trained_model_runs_in_the_live_classifier_and_says_what_the_filter_s
     assert_eq!((tracks.len(), labels.len()), (1200, 1200));
     // The same tracks through the offline causal filter: the same label at every frame.
     let m = seeker_crf::file::load(std::path::Path::new(&model)).unwrap();
-    assert_eq!(m.training.likelihood, "filter");
-    let offline = seeker_crf::decode(&m, &tracks, seeker_crf::Decoder::Filter).unwrap();
+    assert_eq!(m.training().likelihood, "filter");
+    let offline = seeker_crf::decode_model(&m, &tracks, seeker_crf::Decoder::Filter).unwrap();
     for (live, want) in labels.iter().zip(&offline) {
         assert_eq!(live.label, *want, "frame {}", live.header.seq);
     }

@@ -89,7 +89,7 @@ pub fn mcap(data: &[u8]) {
 /// A model file.
 pub fn model(data: &[u8]) {
     if let Ok(model) = seeker_crf::file::from_bytes(data, "fuzz.model") {
-        let _ = model.scorer(&model.plan());
+        let _ = seeker_stages::ClassifierStage::new(&model, 0, seeker_frames::FrameRate::SIMULATOR);
     }
 }
 

@@ -38,7 +38,10 @@ fn run(args: Args) -> Result<()> {
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let input = bus.subscriber::<TrackFrame>()?;
     let output = bus.publisher::<FeatureFrame>()?;
-    tracing::info!("{} observation functions", stage.plan().len());
+    match stage.plan() {
+        Some(plan) => tracing::info!("paper model: {} observation functions", plan.len()),
+        None => tracing::info!("agent model: its whole catalog, for every agent and pair"),
+    }
     bus.ready(None);
     let patience = Patience::giving_up_after(args.settings.upstream.give_up_after());
     input

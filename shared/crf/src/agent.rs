@@ -14,9 +14,12 @@ use std::ops::Range;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use seeker_features::agent::{AgentExtractor, AgentFeatures, PAIR_NAMES, STAY_NAMES, UNARY_NAMES};
+use seeker_features::agent::{
+    AgentExtractor, AgentFeatures, AgentView, PAIR_NAMES, STAY_NAMES, UNARY_NAMES,
+};
 use seeker_frames::{LABEL_UNKNOWN, MAX_AGENTS, TrackFrame};
 
+use crate::ModelError;
 use crate::chain::{self, FilterLikelihood, ForwardBackward};
 use crate::objective::Likelihood;
 use crate::train::Loss;
@@ -64,30 +67,36 @@ fn add_bits(bits: u32, v: f64, grad: &mut [f64]) {
 /// potentials are all 0.
 pub fn frame_potentials(
     w: &[f64],
-    f: &AgentFeatures,
+    f: &impl AgentView,
     labels: usize,
     unary: &mut [f64],
     pair: &mut [f64],
 ) {
     let (wu, rest) = w.split_at(UNARY);
     let (wp, ws) = rest.split_at(PAIR);
-    let n = f.agents;
-    let any = f.unary.iter().any(Option::is_some);
-    for i in 0..labels {
-        unary[i] = match f.unary.get(i).copied().flatten() {
+    let n = f.agents();
+    let any = f.any_present();
+    for (i, u) in unary[..labels].iter_mut().enumerate() {
+        *u = match (i < n).then(|| f.unary(i)).flatten() {
             Some(bits) => sum_bits(bits, wu),
             None if any => f64::NEG_INFINITY,
             None => 0.0,
         };
     }
     for j in 0..labels {
-        for i in 0..labels {
-            pair[j * labels + i] = if i >= n || j >= n {
+        let row = &mut pair[j * labels..(j + 1) * labels];
+        if j >= n || f.unary(j).is_none() {
+            // No holder j: the row is never taken (its belief is 0), and 0 keeps it finite.
+            row.fill(0.0);
+            continue;
+        }
+        for (i, p) in row.iter_mut().enumerate() {
+            *p = if i >= n {
                 0.0
             } else if i == j {
-                sum_bits(u32::from(f.stay[j]), ws)
+                sum_bits(u32::from(f.stay(j)), ws)
             } else {
-                sum_bits(u32::from(f.pair[j * n + i]), wp)
+                sum_bits(u32::from(f.pair(j, i)), wp)
             };
         }
     }
@@ -332,6 +341,10 @@ impl Loss for AgentObjective<'_> {
 /// A trained agent model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentModel {
+    /// [`seeker_features::agent::fingerprint`] of the catalog the weights refer to. (Models
+    /// saved as JSON before it was recorded were all trained on today's catalog.)
+    #[serde(default = "seeker_features::agent::fingerprint")]
+    pub catalog_fingerprint: u64,
     pub weights: Vec<f64>,
     pub training: crate::TrainingInfo,
 }
@@ -345,6 +358,45 @@ pub enum AgentDecoder {
 }
 
 impl AgentModel {
+    /// A model of this build's catalog.
+    pub fn new(weights: Vec<f64>, training: crate::TrainingInfo) -> Self {
+        Self {
+            catalog_fingerprint: seeker_features::agent::fingerprint(),
+            weights,
+            training,
+        }
+    }
+
+    /// Checks the model against this build's catalog.
+    pub fn check(&self) -> Result<(), ModelError> {
+        let ours = seeker_features::agent::fingerprint();
+        if self.catalog_fingerprint != ours {
+            return Err(ModelError::CatalogMismatch {
+                model: self.catalog_fingerprint,
+                ours,
+                layout: "agent",
+            });
+        }
+        if self.weights.len() != WEIGHTS {
+            return Err(ModelError::WeightCount {
+                found: self.weights.len(),
+                expected: WEIGHTS,
+                layout: "agent",
+            });
+        }
+        if let Some(k) = self.weights.iter().position(|w| !w.is_finite()) {
+            return Err(ModelError::NonFiniteWeight {
+                name: weight_name(k),
+            });
+        }
+        Ok(())
+    }
+
+    /// Weights that are not zero.
+    pub fn active_features(&self) -> usize {
+        self.weights.iter().filter(|w| **w != 0.0).count()
+    }
+
     /// Each frame's marginals over the recording's slots (as wide as its widest frame; slots
     /// a frame lacks are absent), by `decoder`; for Viterbi, the one-hot path.
     pub fn marginals(&self, frames: &[TrackFrame], decoder: AgentDecoder) -> Vec<Vec<f64>> {

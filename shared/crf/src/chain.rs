@@ -354,10 +354,14 @@ impl Filter {
         let l = self.labels;
         let mut log_next = [0.0; MAX_LABELS];
         if self.started {
+            let mut log_belief = [0.0; MAX_LABELS];
+            for i in 0..l {
+                log_belief[i] = self.belief[i].ln();
+            }
             let mut terms = [0.0; MAX_LABELS];
             for j in 0..l {
                 for i in 0..l {
-                    terms[i] = self.belief[i].ln() + pair[i * l + j];
+                    terms[i] = log_belief[i] + pair[i * l + j];
                 }
                 log_next[j] = log_sum_exp(&terms[..l]) + unary[j];
             }
@@ -374,6 +378,22 @@ impl Filter {
 
     pub fn belief(&self) -> &[f64] {
         &self.belief[..self.labels]
+    }
+
+    /// Takes `labels` ≥ today's labels from now on (agents that join a stream): the new
+    /// labels held no probability so far.
+    pub fn widen(&mut self, labels: usize) {
+        assert!(
+            (self.labels..=MAX_LABELS).contains(&labels),
+            "widen from {} to at most {MAX_LABELS} labels",
+            self.labels
+        );
+        if !self.started {
+            *self = Self::new(labels);
+            return;
+        }
+        self.belief[self.labels..labels].fill(0.0);
+        self.labels = labels;
     }
 }
 
@@ -413,6 +433,30 @@ impl FixedLag {
     pub fn reset(&mut self) {
         self.filter.reset();
         self.seen = 0;
+    }
+
+    /// Takes `labels` ≥ today's labels from now on: in the window, the new labels held no
+    /// probability and could not have been taken (their potentials are −∞).
+    pub fn widen(&mut self, labels: usize) {
+        let old = self.labels();
+        if labels == old {
+            return;
+        }
+        self.filter.widen(labels);
+        let frames = self.lag + 1;
+        let mut beliefs = vec![0.0; frames * labels];
+        let mut unaries = vec![f64::NEG_INFINITY; frames * labels];
+        let mut pairs = vec![0.0; frames * labels * labels];
+        for r in 0..frames {
+            beliefs[r * labels..r * labels + old].copy_from_slice(&self.beliefs[r * old..(r + 1) * old]);
+            unaries[r * labels..r * labels + old].copy_from_slice(&self.unaries[r * old..(r + 1) * old]);
+            for i in 0..old {
+                let to = r * labels * labels + i * labels;
+                let from = r * old * old + i * old;
+                pairs[to..to + old].copy_from_slice(&self.pairs[from..from + old]);
+            }
+        }
+        (self.beliefs, self.unaries, self.pairs) = (beliefs, unaries, pairs);
     }
 
     /// Takes frame t's potentials; writes the smoothed marginal of frame t − lag to `out` and

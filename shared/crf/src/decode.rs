@@ -108,3 +108,23 @@ pub fn error_rate(predicted: &[u8], truth: &[u8]) -> f64 {
     let wrong = predicted.iter().zip(truth).filter(|(a, b)| a != b).count();
     wrong as f64 / truth.len() as f64
 }
+
+/// Labels a recording with a model of either kind through the live path.
+pub fn decode_model(
+    model: &crate::Recognizer,
+    frames: &[TrackFrame],
+    decoder: Decoder,
+) -> Result<Vec<u8>, ModelError> {
+    match model {
+        crate::Recognizer::Paper(m) => decode(m, frames, decoder),
+        crate::Recognizer::Agent(m) => {
+            m.check()?;
+            let decoder = match decoder {
+                Decoder::Viterbi => crate::agent::AgentDecoder::Viterbi,
+                Decoder::Filter => crate::agent::AgentDecoder::Filter,
+                Decoder::Lag(n) => crate::agent::AgentDecoder::Lag(n),
+            };
+            Ok(m.decode(frames, decoder))
+        }
+    }
+}

@@ -3,12 +3,14 @@
 use std::path::Path;
 
 use crate::model::{CrfModel, ModelError};
+use crate::recognizer::{AsRecognizer, Recognizer};
 
 pub const MAGIC: &[u8; 8] = b"SEEKRCRF";
-/// Bumped on every change to [`CrfModel`]'s serialized form.
-/// Version 1 lacked `TrainingInfo::likelihood` (every such model was trained on the joint
-/// likelihood) and is still read.
-pub const FORMAT_VERSION: u32 = 2;
+/// Bumped on every change to the serialized form. Version 3 holds a [`Recognizer`] (the
+/// paper's model or the agent model); versions 1 and 2 hold a paper model and are still read
+/// (version 1 lacked `TrainingInfo::likelihood`: every such model was trained on the joint
+/// likelihood).
+pub const FORMAT_VERSION: u32 = 3;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ModelFileError {
@@ -27,12 +29,16 @@ pub enum ModelFileError {
     Corrupt { path: String, detail: String },
     #[error("{path}: {source}")]
     Model { path: String, source: ModelError },
+    #[error(
+        "{path}: an agent model (weights tied across agents); {what} takes the paper's three-label models only"
+    )]
+    NotPaper { path: String, what: &'static str },
 }
 
-pub fn to_bytes(model: &CrfModel) -> Vec<u8> {
+pub fn to_bytes(model: &impl AsRecognizer) -> Vec<u8> {
     let mut out = MAGIC.to_vec();
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-    let body = bincode::serde::encode_to_vec(model, bincode::config::standard())
+    let body = bincode::serde::encode_to_vec(model.as_recognizer(), bincode::config::standard())
         .expect("a model always serializes");
     out.extend_from_slice(&body);
     out
@@ -41,7 +47,23 @@ pub fn to_bytes(model: &CrfModel) -> Vec<u8> {
 /// The largest model body the loader decodes.
 pub const MAX_MODEL_BYTES: usize = 64 << 20;
 
-pub fn from_bytes(bytes: &[u8], path: &str) -> Result<CrfModel, ModelFileError> {
+/// A paper model from a file's bytes; an agent model is refused, naming `what` (the tool that
+/// takes paper models only).
+pub fn paper_from_bytes(
+    bytes: &[u8],
+    path: &str,
+    what: &'static str,
+) -> Result<CrfModel, ModelFileError> {
+    match from_bytes(bytes, path)? {
+        Recognizer::Paper(m) => Ok(m),
+        Recognizer::Agent(_) => Err(ModelFileError::NotPaper {
+            path: path.to_string(),
+            what,
+        }),
+    }
+}
+
+pub fn from_bytes(bytes: &[u8], path: &str) -> Result<Recognizer, ModelFileError> {
     let head = &bytes[..bytes.len().min(MAGIC.len())];
     if head != MAGIC {
         return Err(ModelFileError::BadMagic {
@@ -63,11 +85,16 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<CrfModel, ModelFileError> 
         path: path.to_string(),
         detail: e.to_string(),
     };
-    let (model, used): (CrfModel, usize) = match version {
+    let (model, used): (Recognizer, usize) = match version {
         1 => {
             let (v1, used): (v1::CrfModel, usize) =
                 bincode::serde::decode_from_slice(&bytes[12..], config).map_err(corrupt)?;
-            (v1.into(), used)
+            (Recognizer::Paper(v1.into()), used)
+        }
+        2 => {
+            let (v2, used): (CrfModel, usize) =
+                bincode::serde::decode_from_slice(&bytes[12..], config).map_err(corrupt)?;
+            (Recognizer::Paper(v2), used)
         }
         FORMAT_VERSION => {
             bincode::serde::decode_from_slice(&bytes[12..], config).map_err(corrupt)?
@@ -92,7 +119,7 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<CrfModel, ModelFileError> 
     Ok(model)
 }
 
-pub fn save(model: &CrfModel, path: &Path) -> Result<(), ModelFileError> {
+pub fn save(model: &impl AsRecognizer, path: &Path) -> Result<(), ModelFileError> {
     // Write beside and rename: a crash never leaves half a model under the real name.
     let partial = path.with_extension("model.partial");
     let io = |source| ModelFileError::Io {
@@ -103,12 +130,24 @@ pub fn save(model: &CrfModel, path: &Path) -> Result<(), ModelFileError> {
     std::fs::rename(&partial, path).map_err(io)
 }
 
-pub fn load(path: &Path) -> Result<CrfModel, ModelFileError> {
+/// A model file of either kind.
+pub fn load(path: &Path) -> Result<Recognizer, ModelFileError> {
     let bytes = std::fs::read(path).map_err(|source| ModelFileError::Io {
         path: path.display().to_string(),
         source,
     })?;
     from_bytes(&bytes, &path.display().to_string())
+}
+
+/// A paper model file; an agent model is refused, naming `what` takes paper models only.
+pub fn load_paper(path: &Path, what: &'static str) -> Result<CrfModel, ModelFileError> {
+    match load(path)? {
+        Recognizer::Paper(m) => Ok(m),
+        Recognizer::Agent(_) => Err(ModelFileError::NotPaper {
+            path: path.display().to_string(),
+            what,
+        }),
+    }
 }
 
 /// SHA-256 of a file, hex: how a model names the data it was trained on.

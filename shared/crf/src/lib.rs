@@ -30,6 +30,8 @@ pub mod file;
 pub mod optim;
 pub mod train;
 
-pub use decode::{Decoder, decode, decode_potentials, error_rate};
+pub use decode::{Decoder, decode, decode_model, decode_potentials, error_rate};
 pub use train::{Fit, L1Optimizer, Loss, Regularizer, fit, fit_group, lambda_max};
 pub mod path;
+mod recognizer;
+pub use recognizer::{AsRecognizer, Recognizer, RecognizerRef};

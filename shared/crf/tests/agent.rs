@@ -187,10 +187,10 @@ fn the_gradients_match_finite_differences() {
 fn relabelling_the_slots_relabels_the_marginals_exactly() {
     let frames = random_frames(80, 4, 3);
     let mut rng = ChaCha8Rng::seed_from_u64(4);
-    let model = AgentModel {
-        weights: (0..WEIGHTS).map(|_| rng.random_range(-1.0..1.0)).collect(),
-        training: TrainingInfo::default(),
-    };
+    let model = AgentModel::new(
+        (0..WEIGHTS).map(|_| rng.random_range(-1.0..1.0)).collect(),
+        TrainingInfo::default(),
+    );
     let order = [2usize, 0, 3, 1];
     let permuted: Vec<TrackFrame> = frames
         .iter()
@@ -263,10 +263,7 @@ fn it_learns_the_tag_game_and_the_weights_carry_to_more_robots() {
         &[true; WEIGHTS],
         &seeker_crf::optim::Termination::for_frames(data.frames()),
     );
-    let model = AgentModel {
-        weights: fit.weights,
-        training: TrainingInfo::default(),
-    };
+    let model = AgentModel::new(fit.weights, TrainingInfo::default());
     for (robots, worst) in [(3, 0.15), (6, 0.25)] {
         let test = frames(robots, 32, 120.0);
         let labels = model.decode(&test, AgentDecoder::Filter);

@@ -1,7 +1,9 @@
 //! The trainers on real datasets: ℓ1 optimality conditions, the two ℓ1 optimizers' agreement,
 //! the ℓ2 stationarity, the path's shape, and model files.
 
+use seeker_crf::agent::AgentModel;
 use seeker_crf::optim::Termination;
+use seeker_crf::Recognizer;
 use seeker_crf::path::{PathOptions, l1_path, select_best};
 use seeker_crf::{
     CrfModel, Decoder, Fit, L1Optimizer, Objective, Regularizer, TrainingInfo, decode, error_rate,
@@ -276,18 +278,44 @@ fn model_files_round_trip_and_refuse_what_they_cannot_be() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("m.model");
     file::save(&m, &path).unwrap();
-    assert_eq!(file::load(&path).unwrap(), m);
+    assert_eq!(file::load(&path).unwrap(), Recognizer::Paper(m.clone()));
+    assert_eq!(file::load_paper(&path, "this test").unwrap(), m);
 
     let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(&bytes[8..12], &3u32.to_le_bytes());
     let cut = file::from_bytes(&bytes[..bytes.len() - 9], "cut.model").unwrap_err();
     assert!(cut.to_string().contains("truncated or corrupt"), "{cut}");
-    let mut v3 = bytes.clone();
-    v3[8] = 3;
-    let err = file::from_bytes(&v3, "v3.model").unwrap_err();
+    let mut v4 = bytes.clone();
+    v4[8] = 4;
+    let err = file::from_bytes(&v4, "v4.model").unwrap_err();
     assert!(
-        err.to_string().contains("version 3") && err.to_string().contains("versions 1 to 2"),
+        err.to_string().contains("version 4") && err.to_string().contains("versions 1 to 3"),
         "{err}"
     );
+    // Version 2 held a paper model alone (no kind): still read as one.
+    let mut v2 = file::MAGIC.to_vec();
+    v2.extend_from_slice(&2u32.to_le_bytes());
+    v2.extend(bincode::serde::encode_to_vec(&m, bincode::config::standard()).unwrap());
+    assert_eq!(file::from_bytes(&v2, "v2.model").unwrap(), Recognizer::Paper(m.clone()));
+    // An agent model round-trips, and a tool of the paper's models names what it found.
+    let agent = AgentModel::new(vec![0.25; seeker_crf::agent::WEIGHTS], TrainingInfo::default());
+    let agent_path = dir.path().join("agent.model");
+    file::save(&agent, &agent_path).unwrap();
+    assert_eq!(file::load(&agent_path).unwrap(), Recognizer::Agent(agent.clone()));
+    let err = file::load_paper(&agent_path, "this test").unwrap_err();
+    assert!(err.to_string().contains("an agent model") && err.to_string().contains("this test"), "{err}");
+    let mut wrong = agent.clone();
+    wrong.weights.pop();
+    let err = file::from_bytes(&file::to_bytes(&wrong), "short-agent.model").unwrap_err();
+    assert!(err.to_string().contains("35 weights") && err.to_string().contains("36"), "{err}");
+    let mut other = agent.clone();
+    other.catalog_fingerprint ^= 1;
+    let err = file::from_bytes(&file::to_bytes(&other), "old-agent.model").unwrap_err();
+    assert!(err.to_string().contains("feature catalog"), "{err}");
+    let mut nan = agent;
+    nan.weights[3] = f64::NAN;
+    let err = file::from_bytes(&file::to_bytes(&nan), "nan-agent.model").unwrap_err();
+    assert!(err.to_string().contains("not finite"), "{err}");
     // A version 1 file (before the likelihood was recorded) reads as a joint model.
     let v1 = std::fs::read(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -295,7 +323,7 @@ fn model_files_round_trip_and_refuse_what_they_cannot_be() {
     ))
     .expect("the committed version 1 model");
     assert_eq!(&v1[8..12], &1u32.to_le_bytes());
-    let old = file::from_bytes(&v1, "version1.model").unwrap();
+    let old = file::paper_from_bytes(&v1, "version1.model", "this test").unwrap();
     assert_eq!(old.training.likelihood, "joint");
     assert!(old.active_features() > 0);
     let err = file::from_bytes(b"\x89MCAP0\r\n....", "x.mcap").unwrap_err();

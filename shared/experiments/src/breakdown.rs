@@ -107,8 +107,15 @@ pub fn breakdown(decoder: &str, truth: &[u8], predicted: &[u8], phases: Phases) 
         .collect();
     let mut phase_frames = [0usize; 4];
     let mut phase_wrong = [0usize; 4];
-    let mut label_frames = [0usize; NUM_LABELS];
-    let mut label_wrong = [0usize; NUM_LABELS];
+    // A row per label the truth names (the paper's three at least): a game of N agents has N.
+    let labels = truth
+        .iter()
+        .map(|&l| usize::from(l) + 1)
+        .max()
+        .unwrap_or(0)
+        .max(NUM_LABELS);
+    let mut label_frames = vec![0usize; labels];
+    let mut label_wrong = vec![0usize; labels];
     let mut last_tag: Option<usize> = None;
     let mut next = 0;
     for i in 0..truth.len() {
@@ -125,7 +132,7 @@ pub fn breakdown(decoder: &str, truth: &[u8], predicted: &[u8], phases: Phases) 
         let wrong = usize::from(truth[i] != predicted[i]);
         phase_frames[phase] += 1;
         phase_wrong[phase] += wrong;
-        let label = usize::from(truth[i]).min(NUM_LABELS - 1);
+        let label = usize::from(truth[i]);
         label_frames[label] += 1;
         label_wrong[label] += wrong;
     }
@@ -154,7 +161,7 @@ pub fn breakdown(decoder: &str, truth: &[u8], predicted: &[u8], phases: Phases) 
                 share_of_errors: rate(phase_wrong[p], wrong),
             })
             .collect(),
-        by_true_label: (0..NUM_LABELS)
+        by_true_label: (0..labels)
             .map(|l| LabelErrors {
                 label: l,
                 frames: label_frames[l],
@@ -261,13 +268,15 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (state >> 33) as usize
         };
-        for _ in 0..50 {
+        for round in 0..60 {
+            // The paper's three robots, and teams of 11 and 22.
+            let labels = [NUM_LABELS, 11, 22][round % 3];
             let n = 20 + next() % 200;
             let mut truth = Vec::with_capacity(n);
-            let mut seeker = (next() % NUM_LABELS) as u8;
+            let mut seeker = (next() % labels) as u8;
             for _ in 0..n {
                 if next() % 17 == 0 {
-                    seeker = (next() % NUM_LABELS) as u8;
+                    seeker = (next() % labels) as u8;
                 }
                 truth.push(seeker);
             }
@@ -275,7 +284,7 @@ mod tests {
                 .iter()
                 .map(|&t| {
                     if next() % 4 == 0 {
-                        (next() % NUM_LABELS) as u8
+                        (next() % labels) as u8
                     } else {
                         t
                     }
@@ -290,6 +299,12 @@ mod tests {
                 b.by_true_label.iter().map(|l| l.wrong).sum::<usize>(),
                 wrong
             );
+            let named = usize::from(*truth.iter().max().unwrap()) + 1;
+            assert_eq!(b.by_true_label.len(), named.max(NUM_LABELS));
+            for (l, row) in b.by_true_label.iter().enumerate() {
+                let frames = truth.iter().filter(|&&t| usize::from(t) == l).count();
+                assert_eq!(row.frames, frames, "label {l}");
+            }
             let tags: Vec<usize> = (1..n).filter(|&i| truth[i] != truth[i - 1]).collect();
             assert_eq!(b.detection_delay.tags, tags.len());
             let mut delays: Vec<usize> = tags

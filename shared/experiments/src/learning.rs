@@ -423,8 +423,9 @@ pub fn select_agent_model(
             &termination,
         );
         evaluations += fit.evaluations;
-        let model = AgentModel {
-            training: TrainingInfo {
+        let model = AgentModel::new(
+            fit.weights.clone(),
+            TrainingInfo {
                 regularizer: "l2".into(),
                 lambda,
                 optimizer: fit.optimizer.into(),
@@ -438,8 +439,7 @@ pub fn select_agent_model(
                 note: note.into(),
                 likelihood: likelihood.name().into(),
             },
-            weights: fit.weights.clone(),
-        };
+        );
         let error = agent_error(&model, holdout, select);
         progress.step(&format!("λ {lambda:.3} · hold-out {:.2} %", 100.0 * error));
         if best.as_ref().is_none_or(|(e, _, _)| error < *e) {

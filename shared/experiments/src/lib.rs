@@ -3,6 +3,7 @@
 //! λ grid, the unregularized fit; Tables I–III; Figures 2 and 3; and the online (causal
 //! filter) and fixed-lag errors the paper did not report.
 
+pub mod agent_cost;
 pub mod breakdown;
 mod figures;
 pub mod frontier;

@@ -11,7 +11,8 @@
 //! One [`AgentExtractor`] serves training and the live feature server, frame after frame: it
 //! keeps, per slot, how long the agent has been still.
 
-use seeker_frames::{MAX_AGENTS, TrackFrame};
+use bytemuck::Zeroable;
+use seeker_frames::{AgentMasks, FeatureFrame, MAX_AGENTS, TrackFrame};
 
 /// Unary bits: which functions fire for agent i.
 pub type UnaryBits = u32;
@@ -28,6 +29,10 @@ const MOVING_MM_S: f64 = 200.0;
 const NEAR_MM: f64 = 1500.0;
 /// The longest time an agent's stillness is counted, s.
 const MAX_STILL_S: f64 = 30.0;
+/// "None within 1 m": no other agent is this near, mm.
+const NONE_WITHIN_MM: f64 = 1000.0;
+/// The new holder is slow (a tagged robot has stopped), mm/s.
+const NEW_SLOW_MM_S: f64 = 200.0;
 
 const SPEED_BELOW_MM_S: [f64; 4] = [50.0, 200.0, 500.0, 800.0];
 /// A tagged robot pauses 5 s: stillness of 0.25 to 4.5 s says where in its pause it is.
@@ -86,7 +91,64 @@ pub const STAY_NAMES: [&str; 5] = [
     "stay_nearest<=1000",
 ];
 
-/// One frame's features: masks for the `agents` slots of the frame.
+/// The catalog's identity: a model trained with other names or thresholds is refused.
+pub fn fingerprint() -> u64 {
+    // FNV-1a over the names and thresholds, stable across builds and platforms.
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for name in UNARY_NAMES.iter().chain(&PAIR_NAMES).chain(&STAY_NAMES) {
+        eat(name.as_bytes());
+    }
+    let thresholds = [
+        STILL_MM_S,
+        MOVING_MM_S,
+        NEAR_MM,
+        MAX_STILL_S,
+        NONE_WITHIN_MM,
+        NEW_SLOW_MM_S,
+    ]
+    .into_iter()
+    .chain(SPEED_BELOW_MM_S)
+    .chain(STILL_FOR_S)
+    .chain(COSINE_ABOVE)
+    .chain(FLEE_ABOVE)
+    .chain(NEAREST_WITHIN_MM)
+    .chain(PAIR_WITHIN_MM);
+    for v in thresholds {
+        eat(&v.to_le_bytes());
+    }
+    h
+}
+
+/// Observation functions evaluated for a frame with `present` agents (each unary and staying
+/// function per agent, each transition function per ordered pair).
+pub fn functions(present: usize) -> usize {
+    present * (UNARY_NAMES.len() + STAY_NAMES.len())
+        + present * present.saturating_sub(1) * PAIR_NAMES.len()
+}
+
+/// What the model reads of a frame's features, whether held compactly for training
+/// ([`AgentFeatures`]) or in a [`FeatureFrame`](seeker_frames::FeatureFrame) ([`AgentMasks`]).
+pub trait AgentView {
+    /// Slots described.
+    fn agents(&self) -> usize;
+    /// Agent i's unary bits; `None` if it is absent.
+    fn unary(&self, i: usize) -> Option<UnaryBits>;
+    /// The transition j → i (i ≠ j, both below `agents`).
+    fn pair(&self, j: usize, i: usize) -> PairBits;
+    /// Holder j staying.
+    fn stay(&self, j: usize) -> StayBits;
+    /// Whether any agent is present.
+    fn any_present(&self) -> bool;
+}
+
+/// One frame's features: masks for the `agents` slots of the frame, as compact as the frame
+/// (what training keeps for every frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AgentFeatures {
     pub agents: usize,
@@ -101,6 +163,56 @@ pub struct AgentFeatures {
 impl AgentFeatures {
     pub fn present(&self, i: usize) -> bool {
         self.unary[i].is_some()
+    }
+
+    pub fn from_masks(m: &AgentMasks) -> Self {
+        let n = (m.agents as usize).min(MAX_AGENTS);
+        Self {
+            agents: n,
+            unary: (0..n)
+                .map(|i| m.present(i).then_some(m.unary[i]))
+                .collect(),
+            pair: (0..n)
+                .flat_map(|j| (0..n).map(move |i| m.pair[j * MAX_AGENTS + i]))
+                .collect(),
+            stay: m.stay[..n].to_vec(),
+        }
+    }
+}
+
+impl AgentView for AgentFeatures {
+    fn agents(&self) -> usize {
+        self.agents
+    }
+    fn unary(&self, i: usize) -> Option<UnaryBits> {
+        self.unary.get(i).copied().flatten()
+    }
+    fn pair(&self, j: usize, i: usize) -> PairBits {
+        self.pair[j * self.agents + i]
+    }
+    fn stay(&self, j: usize) -> StayBits {
+        self.stay[j]
+    }
+    fn any_present(&self) -> bool {
+        self.unary.iter().any(Option::is_some)
+    }
+}
+
+impl AgentView for AgentMasks {
+    fn agents(&self) -> usize {
+        (self.agents as usize).min(MAX_AGENTS)
+    }
+    fn unary(&self, i: usize) -> Option<UnaryBits> {
+        self.present(i).then(|| self.unary[i])
+    }
+    fn pair(&self, j: usize, i: usize) -> PairBits {
+        self.pair[j * MAX_AGENTS + i]
+    }
+    fn stay(&self, j: usize) -> StayBits {
+        self.stay[j]
+    }
+    fn any_present(&self) -> bool {
+        self.present != 0
     }
 }
 
@@ -142,6 +254,31 @@ impl AgentExtractor {
 
     /// The features of `frame`, which follows the frames given before.
     pub fn process(&mut self, frame: &TrackFrame) -> AgentFeatures {
+        let mut masks = AgentMasks::zeroed();
+        self.process_into(frame, &mut masks);
+        AgentFeatures::from_masks(&masks)
+    }
+
+    /// The feature server's per-frame function for the agent model: `out` gets the masks,
+    /// the frame's header and stamps, the catalog and the nanoseconds the masks took (no
+    /// values).
+    pub fn process_frame(&mut self, frame: &TrackFrame, out: &mut FeatureFrame) -> u64 {
+        let start = std::time::Instant::now();
+        self.process_into(frame, &mut out.agent);
+        let ns = start.elapsed().as_nanos() as u64;
+        out.header = frame.header;
+        out.t_frame = frame.t_frame;
+        out.compute_ns = ns;
+        out.plan_id = fingerprint();
+        out.num_values = 0;
+        out.functions = functions(out.agent.present.count_ones() as usize) as u32;
+        out.stamps = frame.stamps;
+        ns
+    }
+
+    /// The features of `frame` into `out` (every field of it written), without allocating:
+    /// the feature server's per-frame function. Costs O(N²) in the agents.
+    pub fn process_into(&mut self, frame: &TrackFrame, out: &mut AgentMasks) {
         let agents = frame.agents();
         let n = agents.len();
         let dt = match self.last_t {
@@ -149,10 +286,16 @@ impl AgentExtractor {
             _ => 0.0,
         };
         self.last_t = Some(frame.t_frame);
-        let pos: Vec<[f64; 2]> = agents.iter().map(|a| [a.x as f64, a.y as f64]).collect();
-        let vel: Vec<[f64; 2]> = agents.iter().map(|a| [a.vx as f64, a.vy as f64]).collect();
-        let present: Vec<bool> = agents.iter().map(|a| a.present()).collect();
-        let speed: Vec<f64> = vel.iter().map(|v| v[0].hypot(v[1])).collect();
+        let mut pos = [[0.0f64; 2]; MAX_AGENTS];
+        let mut vel = [[0.0f64; 2]; MAX_AGENTS];
+        let mut speed = [0.0f64; MAX_AGENTS];
+        let mut present = [false; MAX_AGENTS];
+        for (i, a) in agents.iter().enumerate() {
+            pos[i] = [f64::from(a.x), f64::from(a.y)];
+            vel[i] = [f64::from(a.vx), f64::from(a.vy)];
+            speed[i] = vel[i][0].hypot(vel[i][1]);
+            present[i] = a.present();
+        }
         for i in 0..n {
             self.still_s[i] = if present[i] && speed[i] <= STILL_MM_S {
                 (self.still_s[i] + dt).min(MAX_STILL_S)
@@ -160,29 +303,36 @@ impl AgentExtractor {
                 0.0
             };
         }
-        let distance = |i: usize, j: usize| (pos[j][0] - pos[i][0]).hypot(pos[j][1] - pos[i][1]);
+        // Distances once per pair: the rest of the frame reads them.
+        let mut distance = [[0.0f64; MAX_AGENTS]; MAX_AGENTS];
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = (pos[j][0] - pos[i][0]).hypot(pos[j][1] - pos[i][1]);
+                distance[i][j] = d;
+                distance[j][i] = d;
+            }
+        }
         // cos(v_a, p_b − p_a): how straight a is heading for b (0 if a is not moving).
         let heading = |a: usize, b: usize| {
-            if speed[a] <= MOVING_MM_S {
-                return 0.0;
-            }
-            let d = distance(a, b);
-            if d <= 0.0 {
+            let d = distance[a][b];
+            if speed[a] <= MOVING_MM_S || d <= 0.0 {
                 return 0.0;
             }
             (vel[a][0] * (pos[b][0] - pos[a][0]) + vel[a][1] * (pos[b][1] - pos[a][1]))
                 / (speed[a] * d)
         };
-        let nearest: Vec<Option<usize>> = (0..n)
-            .map(|i| {
-                (0..n)
-                    .filter(|&j| j != i && present[j])
-                    .min_by(|&a, &b| distance(i, a).total_cmp(&distance(i, b)))
-            })
-            .collect();
-        let mut unary = vec![None; n];
-        let mut stay = vec![0; n];
+        let mut nearest = [None::<usize>; MAX_AGENTS];
         for i in (0..n).filter(|&i| present[i]) {
+            nearest[i] = (0..n)
+                .filter(|&j| j != i && present[j])
+                .min_by(|&a, &b| distance[i][a].total_cmp(&distance[i][b]));
+        }
+        out.agents = n as u32;
+        out.present = 0;
+        out.unary = [0; MAX_AGENTS];
+        out.stay = [0; MAX_AGENTS];
+        for i in (0..n).filter(|&i| present[i]) {
+            out.present |= 1 << i;
             let mut bits: UnaryBits = 0;
             for (k, &v) in SPEED_BELOW_MM_S.iter().enumerate() {
                 set(&mut bits, k, speed[i] < v);
@@ -194,64 +344,63 @@ impl AgentExtractor {
             for (k, &c) in COSINE_ABOVE.iter().enumerate() {
                 set(&mut bits, 8 + k, chase > c);
             }
-            let near: Vec<usize> = (0..n)
-                .filter(|&k| k != i && present[k] && distance(i, k) <= NEAR_MM)
-                .collect();
-            let chased = near
-                .iter()
-                .map(|&k| heading(k, i))
-                .fold(f64::NEG_INFINITY, f64::max);
+            // The others near i: the fastest heading for it, and how they move off on average.
+            let (mut chased, mut flee_sum, mut near) = (f64::NEG_INFINITY, 0.0, 0usize);
+            for k in (0..n).filter(|&k| k != i && present[k] && distance[i][k] <= NEAR_MM) {
+                let towards = heading(k, i);
+                chased = chased.max(towards);
+                flee_sum -= towards;
+                near += 1;
+            }
             for (k, &c) in COSINE_ABOVE.iter().enumerate() {
                 set(&mut bits, 11 + k, chased > c);
             }
             // Others moving away from i: −cos(v_k, p_i − p_k), averaged over the near ones.
-            let flee = if near.is_empty() {
+            let flee = if near == 0 {
                 f64::NEG_INFINITY
             } else {
-                near.iter().map(|&k| -heading(k, i)).sum::<f64>() / near.len() as f64
+                flee_sum / near as f64
             };
             for (k, &c) in FLEE_ABOVE.iter().enumerate() {
                 set(&mut bits, 14 + k, flee > c);
             }
-            let closest = nearest[i].map_or(f64::INFINITY, |j| distance(i, j));
-            set(&mut bits, 16, closest > 1000.0);
+            let closest = nearest[i].map_or(f64::INFINITY, |j| distance[i][j]);
+            set(&mut bits, 16, closest > NONE_WITHIN_MM);
             for (k, &d) in NEAREST_WITHIN_MM.iter().enumerate() {
                 set(&mut bits, 17 + k, closest <= d);
             }
-            unary[i] = Some(bits);
+            out.unary[i] = bits;
             let mut s: StayBits = 0;
             for (k, &d) in PAIR_WITHIN_MM.iter().enumerate() {
                 set(&mut s, k, closest <= d);
             }
-            stay[i] = s;
+            out.stay[i] = s;
         }
-        let mut pair = vec![0; n * n];
-        for j in (0..n).filter(|&j| present[j]) {
+        for j in 0..n {
+            let row = &mut out.pair[j * MAX_AGENTS..(j + 1) * MAX_AGENTS];
+            row.fill(0);
+            if !present[j] {
+                continue;
+            }
             for i in (0..n).filter(|&i| i != j && present[i]) {
-                let d = distance(j, i);
+                let d = distance[j][i];
                 let mut bits: PairBits = 1;
                 for (k, &within) in PAIR_WITHIN_MM.iter().enumerate() {
                     set(&mut bits, 1 + k, d <= within);
                 }
                 set(&mut bits, 6, nearest[j] == Some(i));
                 set(&mut bits, 7, nearest[i] == Some(j));
-                set(&mut bits, 8, speed[i] < 200.0);
-                pair[j * n + i] = bits;
+                set(&mut bits, 8, speed[i] < NEW_SLOW_MM_S);
+                row[i] = bits;
             }
         }
-        AgentFeatures {
-            agents: n,
-            unary,
-            pair,
-            stay,
-        }
+        // Rows beyond the frame's slots are left as they were: nothing reads them.
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use bytemuck::Zeroable;
     use seeker_frames::{Header, TRACK_UNTRACKED, TRACK_UPDATED};
 
     fn frame(t: f64, agents: &[(f32, f32, f32, f32)]) -> TrackFrame {
@@ -305,6 +454,30 @@ mod tests {
         assert!(!pair(0, 2, "dist<=1000") && pair(0, 2, "switch"));
         assert_eq!(g.pair[0], 0, "no transition bits on the diagonal");
         assert_eq!(g.stay[0] & 1, 1, "the holder is within a tag of another");
+    }
+
+    #[test]
+    fn masks_written_over_a_wider_frame_describe_only_the_new_one() {
+        let wide = frame(
+            0.0,
+            &[
+                (0.0, 0.0, 900.0, 0.0),
+                (150.0, 0.0, 0.0, 0.0),
+                (600.0, 0.0, 0.0, 0.0),
+                (900.0, 900.0, 0.0, 0.0),
+            ],
+        );
+        let narrow = frame(1.0 / 60.0, &[(0.0, 0.0, 0.0, 0.0), (3000.0, 0.0, 0.0, 0.0)]);
+        let mut reused = AgentMasks::zeroed();
+        let mut x = AgentExtractor::new();
+        x.process_into(&wide, &mut reused);
+        x.process_into(&narrow, &mut reused);
+        let mut y = AgentExtractor::new();
+        y.process(&wide);
+        let fresh = y.process(&narrow);
+        assert_eq!(AgentFeatures::from_masks(&reused), fresh);
+        assert_eq!(reused.present, 0b11);
+        assert_eq!(functions(2), 2 * 27 + 2 * 9);
     }
 
     #[test]

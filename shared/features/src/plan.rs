@@ -176,6 +176,9 @@ impl FeatureExtractor {
         out.compute_ns = ns;
         out.plan_id = self.plan.id();
         out.num_values = self.plan.len() as u32;
+        out.functions = out.num_values;
+        out.agent.agents = 0;
+        out.agent.present = 0;
         out.stamps = frame.stamps;
         ns
     }

@@ -366,20 +366,45 @@ impl TrackFrame {
     }
 }
 
-/// Observation-function values g(x) for one frame: the feature server's output.
+/// The agent model's features of one frame (`seeker_features::agent`), as bit masks: bit k of
+/// `unary[i]` says unary function k fires for agent i; `pair[j·MAX_AGENTS + i]` the transition
+/// functions from holder j to holder i; `stay[j]` the holder j staying.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.FeatureFrame.v3")]
+pub struct AgentMasks {
+    /// Slots described: those of the TrackFrame.
+    pub agents: u32,
+    /// Bit i: slot i is present (an absent agent has no features and cannot hold the role).
+    pub present: u32,
+    pub unary: [u32; MAX_AGENTS],
+    pub stay: [u16; MAX_AGENTS],
+    pub pair: [u16; MAX_AGENTS * MAX_AGENTS],
+}
+
+impl AgentMasks {
+    pub fn present(&self, i: usize) -> bool {
+        i < MAX_AGENTS && self.present >> i & 1 == 1
+    }
+}
+
+/// Observation-function values g(x) for one frame: the feature server's output. A paper
+/// model's plan fills `values`; the agent model's fills `agent` (and no values).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.FeatureFrame.v4")]
 pub struct FeatureFrame {
     pub header: Header,
     pub t_frame: f64,
-    /// Nanoseconds the feature server spent computing `values`.
+    /// Nanoseconds the feature server spent computing `values` (or `agent`).
     pub compute_ns: u64,
-    /// Identifies the observation plan (which functions, in which order) of the model.
+    /// Identifies the observation plan (which functions, in which order) of the model, or the
+    /// agent model's catalog.
     pub plan_id: u64,
     pub num_values: u32,
-    pub _reserved: u32,
+    /// Observation functions evaluated for this frame (`num_values` for a paper plan).
+    pub functions: u32,
     pub values: [f64; MAX_OBSERVATIONS],
+    pub agent: AgentMasks,
     pub stamps: StageStamps,
 }
 
@@ -485,8 +510,8 @@ impl_frame!(
 );
 impl_frame!(
     FeatureFrame,
-    "seeker.FeatureFrame.v3",
-    3,
+    "seeker.FeatureFrame.v4",
+    4,
     "features",
     validate::feature_frame
 );
@@ -506,8 +531,9 @@ const _: () = assert!(std::mem::size_of::<VisionFrame>() == 3184);
 const _: () = assert!(std::mem::size_of::<TrackedAgent>() == 44);
 const _: () = assert!(std::mem::size_of::<TrackedBall>() == 32);
 const _: () = assert!(std::mem::size_of::<TrackFrame>() == 1936);
-const _: () = assert!(std::mem::size_of::<FeatureFrame>() == 3192);
+const _: () = assert!(std::mem::size_of::<FeatureFrame>() == 5440);
 const _: () = assert!(std::mem::size_of::<LabelFrame>() == 376);
+const _: () = assert!(std::mem::size_of::<AgentMasks>() == 2248);
 
 #[cfg(test)]
 mod tests {

@@ -199,6 +199,13 @@ pub(crate) fn feature_frame(f: &FeatureFrame) -> Result<(), FrameError> {
         f.num_values as u64,
         MAX_OBSERVATIONS,
     )?;
+    check_count(
+        "FeatureFrame",
+        seq,
+        "agent.agents",
+        f.agent.agents as u64,
+        MAX_AGENTS,
+    )?;
     check_finite("FeatureFrame", seq, "a value", f.values().iter().copied())
 }
 

@@ -1,74 +1,176 @@
-//! The feature server's and the classifier's per-frame functions.
+//! The feature server's and the classifier's per-frame functions, for either kind of model
+//! ([`Recognizer`]): the paper's three labels, or the agent model over the frame's slots.
 
-use seeker_crf::inference::{Filter, FixedLag, L, Unary};
-use seeker_crf::{CrfModel, ModelError, Scorer};
-use seeker_features::{FeatureExtractor, ObservationPlan, PAPER_ROBOTS};
+use seeker_crf::agent::{self, AgentModel};
+use seeker_crf::chain::{self, MAX_LABELS};
+use seeker_crf::{CrfModel, ModelError, Recognizer, Scorer};
+use seeker_features::agent::AgentExtractor;
+use seeker_features::{FeatureExtractor, ObservationPlan, PAPER_LABELS, PAPER_ROBOTS};
 use seeker_frames::{
-    FLAG_END_OF_STREAM, FeatureFrame, FrameRate, Header, LabelFrame, Stage, StageStamps,
-    TrackFrame, monotonic_ns,
+    FLAG_END_OF_STREAM, FeatureFrame, FrameRate, Header, LabelFrame, MAX_AGENTS, Stage,
+    StageStamps, TrackFrame, monotonic_ns,
 };
 use seeker_report::ClassifierStats;
 
 /// Computes a model's observation functions, and only those.
 #[derive(Debug, Clone)]
 pub struct FeatureStage {
-    extractor: FeatureExtractor,
-    /// The most slots a frame has had: the paper's model weighs the first three, and a wider
-    /// stream is said once, when it first widens.
-    widest: usize,
+    kind: Features,
+}
+
+#[derive(Debug, Clone)]
+enum Features {
+    Paper {
+        extractor: FeatureExtractor,
+        /// The most slots a frame has had: the paper's model weighs the first three, and a
+        /// wider stream is said once, when it first widens.
+        widest: usize,
+    },
+    Agent(AgentExtractor),
 }
 
 impl FeatureStage {
+    /// The paper model's plan.
     pub fn new(plan: ObservationPlan) -> Self {
         Self {
-            extractor: FeatureExtractor::new(plan),
-            widest: PAPER_ROBOTS,
+            kind: Features::Paper {
+                extractor: FeatureExtractor::new(plan),
+                widest: PAPER_ROBOTS,
+            },
         }
     }
 
-    pub fn for_model(model: &CrfModel) -> Self {
-        Self::new(model.plan())
+    pub fn for_model(model: &Recognizer) -> Self {
+        match model {
+            Recognizer::Paper(m) => Self::new(m.plan()),
+            Recognizer::Agent(_) => Self {
+                kind: Features::Agent(AgentExtractor::new()),
+            },
+        }
     }
 
-    pub fn plan(&self) -> &ObservationPlan {
-        self.extractor.plan()
+    /// The paper model's plan (`None` for the agent model, which computes its whole catalog).
+    pub fn plan(&self) -> Option<&ObservationPlan> {
+        match &self.kind {
+            Features::Paper { extractor, .. } => Some(extractor.plan()),
+            Features::Agent(_) => None,
+        }
     }
 
-    /// The feature server's per-frame function: `out` gets the values, the frame's header and
-    /// stamps, and the nanoseconds the values took. A gap in the frames needs no care: the
-    /// velocities divide by the frames' time difference.
+    /// The feature server's per-frame function: `out` gets the values (or the agent masks),
+    /// the frame's header and stamps, and the nanoseconds they took. A gap in the frames needs
+    /// no care: velocities and stillness divide by the frames' time difference.
     pub fn process(&mut self, frame: &TrackFrame, out: &mut FeatureFrame) {
-        let agents = frame.agents().len();
-        if agents > self.widest {
-            self.widest = agents;
-            tracing::warn!(
-                "frames carry {agents} agents; the paper's model weighs the first {PAPER_ROBOTS} \
-                 slots only (labels name slots 0..{PAPER_ROBOTS})"
-            );
+        match &mut self.kind {
+            Features::Paper { extractor, widest } => {
+                let agents = frame.agents().len();
+                if agents > *widest {
+                    *widest = agents;
+                    tracing::warn!(
+                        "frames carry {agents} agents; the paper's model weighs the first \
+                         {PAPER_ROBOTS} slots only (labels name slots 0..{PAPER_ROBOTS})"
+                    );
+                }
+                extractor.process(frame, out);
+            }
+            Features::Agent(extractor) => {
+                extractor.process_frame(frame, out);
+            }
         }
-        self.extractor.process(frame, out);
+    }
+}
+
+/// Turns a feature frame into one frame's potentials over `labels` labels, flat as
+/// [`chain`] takes them (`pair[i·labels + j]`, from label i to label j).
+#[derive(Debug, Clone)]
+enum Potentials {
+    Paper(Scorer),
+    Agent(AgentModel),
+}
+
+impl Potentials {
+    /// The labels a frame needs: the paper's three, or the frame's slots.
+    fn labels(&self, frame: &FeatureFrame) -> usize {
+        match self {
+            Potentials::Paper(_) => PAPER_LABELS,
+            Potentials::Agent(_) => (frame.agent.agents as usize).clamp(1, MAX_AGENTS),
+        }
+    }
+
+    fn check_frame(&self, frame: &FeatureFrame) -> Result<(), ModelError> {
+        match self {
+            Potentials::Paper(scorer) => scorer.check_frame(frame),
+            Potentials::Agent(_) => {
+                if frame.plan_id != seeker_features::agent::fingerprint() {
+                    return Err(ModelError::NotAgentFeatures {
+                        found: frame.plan_id,
+                        values: frame.num_values as usize,
+                    });
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Writes the potentials over `labels` (≥ [`Self::labels`]) labels.
+    fn compute(
+        &self,
+        frame: &FeatureFrame,
+        labels: usize,
+        unary: &mut [f64],
+        pair: &mut [f64],
+    ) -> Result<(), ModelError> {
+        match self {
+            Potentials::Paper(scorer) => {
+                let (u, p) = scorer.potentials(frame.values())?;
+                unary[..PAPER_LABELS].copy_from_slice(&u);
+                pair[..PAPER_LABELS * PAPER_LABELS].copy_from_slice(bytemuck::cast_slice(&p));
+            }
+            Potentials::Agent(model) => {
+                agent::frame_potentials(&model.weights, &frame.agent, labels, unary, pair);
+            }
+        }
+        Ok(())
     }
 }
 
 /// How the classifier decides.
 #[derive(Debug, Clone)]
 enum Decider {
-    Filter(Filter),
+    Filter(chain::Filter),
     /// The smoother, and the headers and stamps of the frames still waiting for their label.
     Lag {
-        smoother: FixedLag,
-        pending: Vec<(Header, StageStamps, f64, u64)>,
+        smoother: chain::FixedLag,
+        pending: Vec<(Header, StageStamps, f64, u64, u32)>,
         seen: usize,
     },
 }
 
-/// Turns feature frames into labels: the scorer, then the causal filter or the fixed-lag
-/// smoother; and the run's accounting as labels leave.
+impl Decider {
+    fn labels(&self) -> usize {
+        match self {
+            Decider::Filter(f) => f.labels(),
+            Decider::Lag { smoother, .. } => smoother.labels(),
+        }
+    }
+
+    fn widen(&mut self, labels: usize) {
+        match self {
+            Decider::Filter(f) => f.widen(labels),
+            Decider::Lag { smoother, .. } => smoother.widen(labels),
+        }
+    }
+}
+
+/// Turns feature frames into labels: the potentials, then the causal filter or the fixed-lag
+/// smoother; and the run's accounting as labels leave. Allocation-free per frame.
 #[derive(Debug, Clone)]
 pub struct ClassifierStage {
-    scorer: Scorer,
+    potentials: Potentials,
     decider: Decider,
     lag: usize,
+    unary: [f64; MAX_LABELS],
+    pair: Vec<f64>,
     /// The newest frame taken in: a frame at or before it (a restarted source sending again
     /// what was already labelled) is dropped and counted in `repeated`.
     newest_seq: Option<u64>,
@@ -79,25 +181,39 @@ pub struct ClassifierStage {
 impl ClassifierStage {
     /// `lag` 0 is the causal filter; n > 0 labels each frame n frames later. Its statistics
     /// count a label later than one period of `rate` after its capture as a deadline miss.
-    pub fn new(model: &CrfModel, lag: usize, rate: FrameRate) -> Result<Self, ModelError> {
-        let scorer = model.scorer(&model.plan())?;
+    pub fn new(model: &Recognizer, lag: usize, rate: FrameRate) -> Result<Self, ModelError> {
+        let (potentials, labels) = match model {
+            Recognizer::Paper(m) => (Potentials::Paper(m.scorer(&m.plan())?), PAPER_LABELS),
+            Recognizer::Agent(m) => {
+                m.check()?;
+                // Widened to the stream's slots as frames come.
+                (Potentials::Agent(m.clone()), 1)
+            }
+        };
         let decider = if lag == 0 {
-            Decider::Filter(Filter::new())
+            Decider::Filter(chain::Filter::new(labels))
         } else {
             Decider::Lag {
-                smoother: FixedLag::new(lag),
-                pending: vec![(Header::new(0, 0, 0), StageStamps::default(), 0.0, 0); lag + 1],
+                smoother: chain::FixedLag::new(labels, lag),
+                pending: vec![(Header::new(0, 0, 0), StageStamps::default(), 0.0, 0, 0); lag + 1],
                 seen: 0,
             }
         };
         Ok(Self {
-            scorer,
+            potentials,
             decider,
             lag,
+            unary: [0.0; MAX_LABELS],
+            pair: vec![0.0; MAX_LABELS * MAX_LABELS],
             newest_seq: None,
             repeated: 0,
             stats: ClassifierStats::new(rate),
         })
+    }
+
+    /// The paper model's classifier (what the offline tools built before the agent model).
+    pub fn for_paper(model: &CrfModel, lag: usize, rate: FrameRate) -> Result<Self, ModelError> {
+        Self::new(&Recognizer::Paper(model.clone()), lag, rate)
     }
 
     /// Continues a run after a restart, one label published before at a time: its
@@ -123,7 +239,7 @@ impl ClassifierStage {
         arrived_ns: u64,
         emit: &mut dyn FnMut(&LabelFrame),
     ) -> Result<(), ModelError> {
-        self.scorer.check_frame(frame)?;
+        self.potentials.check_frame(frame)?;
         if self.newest_seq.is_some_and(|n| frame.header.seq <= n) {
             self.repeated += 1;
             return Ok(());
@@ -131,13 +247,22 @@ impl ClassifierStage {
         self.newest_seq = Some(frame.header.seq);
         let mut stamps = frame.stamps;
         stamps.received_ns[Stage::Classifier as usize] = arrived_ns;
-        let (unary, pair) = self.scorer.potentials(frame.values())?;
+        // A stream's slots only grow (the tracker gives a newcomer the next slot): a frame
+        // narrower than the decider has its missing slots absent.
+        let needed = self.potentials.labels(frame);
+        if needed > self.decider.labels() {
+            self.decider.widen(needed);
+        }
+        let l = self.decider.labels();
+        self.potentials
+            .compute(frame, l, &mut self.unary[..l], &mut self.pair[..l * l])?;
+        let (unary, pair) = (&self.unary[..l], &self.pair[..l * l]);
         let end = frame.header.end_of_stream();
         let lag = self.lag as u16;
-        let functions = frame.num_values;
+        let functions = frame.functions;
         match &mut self.decider {
             Decider::Filter(filter) => {
-                let belief = filter.step(&unary, &pair);
+                let belief = filter.step(unary, pair);
                 let label = make_label(
                     frame.header,
                     stamps,
@@ -155,27 +280,37 @@ impl ClassifierStage {
                 seen,
             } => {
                 let ring = pending.len();
-                pending[*seen % ring] = (frame.header, stamps, frame.t_frame, frame.compute_ns);
+                pending[*seen % ring] = (
+                    frame.header,
+                    stamps,
+                    frame.t_frame,
+                    frame.compute_ns,
+                    functions,
+                );
                 *seen += 1;
-                let mut out: Vec<(usize, Unary)> = Vec::new();
-                if let Some(m) = smoother.step(&unary, &pair) {
-                    out.push((*seen - 1 - smoother.lag(), m));
+                let mut m = [0.0; MAX_LABELS];
+                let decided = smoother.step(unary, pair, &mut m[..l]);
+                // At the end the window is flushed too: its last label closes the stream.
+                let owed = if end { smoother.flush() } else { Vec::new() };
+                if decided {
+                    let index = *seen - 1 - smoother.lag();
+                    let closes = end && owed.is_empty();
+                    emit_pending(&mut self.stats, pending, index, &m[..l], lag, closes, emit);
                 }
                 if end {
-                    let owed = smoother.flush();
-                    let first = *seen - owed.len();
-                    out.extend(owed.into_iter().enumerate().map(|(k, m)| (first + k, m)));
-                }
-                let last = out.len();
-                for (k, (index, m)) in out.into_iter().enumerate() {
-                    let (mut header, stamps, t, ns) = pending[index % ring];
-                    // Only the last label out carries the end of the stream.
-                    header.flags &= !FLAG_END_OF_STREAM;
-                    if end && k + 1 == last {
-                        header.flags |= FLAG_END_OF_STREAM;
+                    let count = owed.len() / l;
+                    let first = *seen - count;
+                    for (k, m) in owed.chunks(l).enumerate() {
+                        emit_pending(
+                            &mut self.stats,
+                            pending,
+                            first + k,
+                            m,
+                            lag,
+                            k + 1 == count,
+                            emit,
+                        );
                     }
-                    let label = make_label(header, stamps, t, ns, m, lag, functions);
-                    publish(&mut self.stats, label, emit);
                 }
             }
         }
@@ -183,11 +318,31 @@ impl ClassifierStage {
     }
 }
 
+/// Publishes the label of the pending frame `index`; only the last label out carries the end
+/// of the stream.
+fn emit_pending(
+    stats: &mut ClassifierStats,
+    pending: &[(Header, StageStamps, f64, u64, u32)],
+    index: usize,
+    marginals: &[f64],
+    lag: u16,
+    end_of_stream: bool,
+    emit: &mut dyn FnMut(&LabelFrame),
+) {
+    let (mut header, stamps, t, ns, functions) = pending[index % pending.len()];
+    header.flags &= !FLAG_END_OF_STREAM;
+    if end_of_stream {
+        header.flags |= FLAG_END_OF_STREAM;
+    }
+    let label = make_label(header, stamps, t, ns, marginals, lag, functions);
+    publish(stats, label, emit);
+}
+
 /// Labels recorded tracks offline, frame by frame through the feature server's and the
 /// classifier's own functions (what the live pipeline would have published, without its
 /// stamps); the last track is taken as the end of the stream, so a lag's window is flushed.
 pub fn label_tracks(
-    model: &CrfModel,
+    model: &Recognizer,
     lag: usize,
     tracks: &[TrackFrame],
 ) -> Result<Vec<LabelFrame>, ModelError> {
@@ -218,17 +373,17 @@ fn make_label(
     stamps: StageStamps,
     t_frame: f64,
     compute_ns: u64,
-    marginals: Unary,
+    marginals: &[f64],
     lag: u16,
     observation_functions: u32,
 ) -> LabelFrame {
     let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
     label.header = header;
     label.t_frame = t_frame;
-    label.marginals[..marginals.len()].copy_from_slice(&marginals);
+    label.marginals[..marginals.len()].copy_from_slice(marginals);
     label.num_labels = marginals.len() as u8;
     label.feature_compute_ns = compute_ns;
-    label.label = argmax(&marginals);
+    label.label = agent::argmax(marginals) as u8;
     label.lag = lag;
     label.observation_functions = observation_functions;
     label.stamps = stamps;
@@ -239,14 +394,4 @@ fn publish(stats: &mut ClassifierStats, mut label: LabelFrame, emit: &mut dyn Fn
     label.stamps.published_ns[Stage::Classifier as usize] = monotonic_ns();
     stats.record(&label);
     emit(&label);
-}
-
-fn argmax(m: &Unary) -> u8 {
-    let mut best = 0;
-    for j in 1..L {
-        if m[j] > m[best] {
-            best = j;
-        }
-    }
-    best as u8
 }

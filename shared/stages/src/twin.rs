@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use crossbeam_channel::{Receiver, Sender, bounded};
 
-use seeker_crf::{CrfModel, ModelError};
+use seeker_crf::{ModelError, Recognizer};
 use seeker_frames::{
     FLAG_END_OF_STREAM, FeatureFrame, Frame, FrameRate, LabelFrame, Stage, StageStamps, TrackFrame,
     VisionFrame, monotonic_ns,
@@ -152,7 +152,7 @@ fn stage<I: Frame + Send, O: Frame + Send>(
 pub fn run(
     source: TwinSource,
     mut tracker: TrackerStage,
-    model: &CrfModel,
+    model: &Recognizer,
     lag: usize,
     rate: Rate,
     frame_rate: FrameRate,

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use serde::Serialize;
 
-use seeker_crf::{Decoder, decode, error_rate};
+use seeker_crf::{Decoder, Recognizer, decode_model, error_rate};
 use seeker_experiments::breakdown::{Breakdown, Phases, breakdown};
-use seeker_features::PAPER_LABELS as NUM_LABELS;
+use seeker_features::PAPER_LABELS;
 use seeker_frames::LABEL_UNKNOWN;
 
 use super::training::{load_frames, load_model};
@@ -32,14 +32,17 @@ pub struct Args {
 
 #[derive(Serialize)]
 struct Report {
+    /// "paper" or "agent".
+    model_kind: &'static str,
     error_rate: f64,
     frames: usize,
     active_features: usize,
     total_features: usize,
     observation_functions: usize,
     decoder: String,
-    /// confusion[truth][predicted].
-    confusion: [[u64; NUM_LABELS]; NUM_LABELS],
+    /// confusion[truth][predicted], one row and column per slot (the paper's three robots, or
+    /// every agent of the recording).
+    confusion: Vec<Vec<u64>>,
     model: String,
     data: String,
     /// With --breakdown: one per decoder (viterbi, filter, and --decoder if another).
@@ -57,15 +60,26 @@ pub fn run(args: Args) -> Result<()> {
             args.data.display()
         );
     }
-    if let Some(i) = truth.iter().position(|&l| l as usize >= NUM_LABELS) {
+    // The paper's model weighs three robots; the agent model every slot of the recording.
+    let labels = match &model {
+        Recognizer::Paper(_) => PAPER_LABELS,
+        Recognizer::Agent(_) => frames
+            .iter()
+            .map(|f| f.agents().len())
+            .max()
+            .unwrap_or(0)
+            .max(1),
+    };
+    if let Some(i) = truth.iter().position(|&l| l as usize >= labels) {
         bail!(
-            "{}: frame {i} is labelled slot {}, but the model weighs the paper's {NUM_LABELS} robots",
+            "{}: frame {i} is labelled slot {}, but the {} model weighs {labels} slots here",
             args.data.display(),
-            truth[i]
+            truth[i],
+            model.kind()
         );
     }
-    let predicted = decode(&model, &frames, args.decoder)?;
-    let mut confusion = [[0u64; NUM_LABELS]; NUM_LABELS];
+    let predicted = decode_model(&model, &frames, args.decoder)?;
+    let mut confusion = vec![vec![0u64; labels]; labels];
     for (&t, &p) in truth.iter().zip(&predicted) {
         confusion[t as usize][p as usize] += 1;
     }
@@ -79,7 +93,7 @@ pub fn run(args: Args) -> Result<()> {
             let labels = if d == args.decoder {
                 predicted.clone()
             } else {
-                decode(&model, &frames, d)?
+                decode_model(&model, &frames, d)?
             };
             breakdowns.push(breakdown(
                 &d.name(),
@@ -89,12 +103,21 @@ pub fn run(args: Args) -> Result<()> {
             ));
         }
     }
+    let (total_features, observation_functions) = match &model {
+        Recognizer::Paper(m) => (m.weights.len(), m.plan().len()),
+        // Every function of the catalog, per agent (and pair).
+        Recognizer::Agent(m) => (
+            m.weights.len(),
+            seeker_features::agent::functions(labels),
+        ),
+    };
     let report = Report {
+        model_kind: model.kind(),
         error_rate: error_rate(&predicted, &truth),
         frames: frames.len(),
         active_features: model.active_features(),
-        total_features: model.weights.len(),
-        observation_functions: model.plan().len(),
+        total_features,
+        observation_functions,
         decoder: args.decoder.name(),
         confusion,
         model: args.model.display().to_string(),
@@ -105,8 +128,9 @@ pub fn run(args: Args) -> Result<()> {
         return super::print_json(&report);
     }
     println!(
-        "{}: error {:.2} % on {} frames ({}); {} of {} features, {} observation functions",
+        "{} ({} model): error {:.2} % on {} frames ({}); {} of {} features, {} observation functions",
         args.model.display(),
+        report.model_kind,
         100.0 * report.error_rate,
         report.frames,
         report.decoder,
@@ -114,10 +138,10 @@ pub fn run(args: Args) -> Result<()> {
         report.total_features,
         report.observation_functions
     );
-    println!(
-        "confusion (rows: true seeker, columns: predicted): {:?}",
-        report.confusion
-    );
+    println!("confusion (rows: true seeker, columns: predicted):");
+    for row in &report.confusion {
+        println!("  {row:?}");
+    }
     for b in &report.breakdown {
         print!("{}", b.table());
     }

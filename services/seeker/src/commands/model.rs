@@ -1,11 +1,12 @@
 //! `seeker model show`: what a model holds.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use serde::Serialize;
 
-use seeker_crf::TrainingInfo;
+use seeker_crf::agent::{self, AgentModel};
+use seeker_crf::{Recognizer, TrainingInfo};
 
 use super::training::load_model;
 
@@ -29,6 +30,8 @@ struct Weight {
 
 #[derive(Serialize)]
 struct Shown<'a> {
+    /// "paper" or "agent".
+    kind: &'static str,
     feature_set: &'static str,
     active_features: usize,
     total_features: usize,
@@ -40,7 +43,10 @@ struct Shown<'a> {
 
 pub fn run(command: Command) -> Result<()> {
     let Command::Show { model: path, json } = command;
-    let model = load_model(&path)?;
+    let model = match load_model(&path)? {
+        Recognizer::Paper(m) => m,
+        Recognizer::Agent(m) => return show_agent(&path, &m, json),
+    };
     let space = model.space();
     let mut weights: Vec<Weight> = model
         .weights
@@ -59,6 +65,7 @@ pub fn run(command: Command) -> Result<()> {
         .collect();
     weights.sort_by(|a, b| b.weight.abs().total_cmp(&a.weight.abs()));
     let shown = Shown {
+        kind: "paper",
         feature_set: model.layout.name(),
         active_features: model.active_features(),
         total_features: model.weights.len(),
@@ -97,6 +104,61 @@ pub fn run(command: Command) -> Result<()> {
     );
     for w in &shown.weights {
         println!("{:>12.6}  {:<22} {}", w.weight, w.family, w.name);
+    }
+    Ok(())
+}
+
+/// The agent model: every weight by name (there are few), and how it was trained. Its
+/// functions are computed for every agent, whatever the weights.
+fn show_agent(path: &Path, model: &AgentModel, json: bool) -> Result<()> {
+    let mut weights: Vec<Weight> = model
+        .weights
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| **w != 0.0)
+        .map(|(id, &weight)| {
+            let name = agent::weight_name(id);
+            Weight {
+                id,
+                family: name.split(':').next().unwrap_or("?").to_string(),
+                name,
+                weight,
+            }
+        })
+        .collect();
+    weights.sort_by(|a, b| b.weight.abs().total_cmp(&a.weight.abs()));
+    let shown = Shown {
+        kind: "agent",
+        feature_set: "agent",
+        active_features: model.active_features(),
+        total_features: model.weights.len(),
+        l1_norm: model.weights.iter().map(|w| w.abs()).sum(),
+        observation_functions: (0..agent::WEIGHTS).map(agent::weight_name).collect(),
+        training: &model.training,
+        weights,
+    };
+    if json {
+        return super::print_json(&shown);
+    }
+    let t = &model.training;
+    println!(
+        "{}: agent model (weights tied across agents), {} of {} weights, ‖w‖₁ = {:.3}",
+        path.display(),
+        shown.active_features,
+        shown.total_features,
+        shown.l1_norm
+    );
+    println!(
+        "trained: {} likelihood, {} λ = {} by {} in {} iterations, {} frames; {}",
+        t.likelihood, t.regularizer, t.lambda, t.optimizer, t.iterations, t.frames, t.note
+    );
+    println!(
+        "observation functions per frame: {} per agent and {} per ordered pair",
+        agent::UNARY + agent::STAY,
+        agent::PAIR
+    );
+    for w in &shown.weights {
+        println!("{:>12.6}  {:<8} {}", w.weight, w.family, w.name);
     }
     Ok(())
 }

@@ -8,14 +8,29 @@ use serde::Serialize;
 
 use seeker_crf::path::{L2Step, Path, PathOptions};
 use seeker_crf::{Decoder, Likelihood, file};
+use seeker_experiments::learning::{AGENT_L2_GRID, select_agent_model};
 use seeker_experiments::training::{
-    Holdout, Setup, TrainingSet, default_selection, l2_on_grid, select_on_path,
+    Holdout, Setup, TrainingSet, default_selection, l2_on_grid, load_frames, select_on_path,
 };
 
 use super::training::{FeatureSet, ObjectiveArg, Optimizer};
 
+/// The parametrization to train.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelArg {
+    /// The paper's: one weight vector per label, three robots; the ℓ1 path picks its features.
+    Paper,
+    /// The agent model: weights tied across agents, any team size; ℓ2 over a fixed grid.
+    Agent,
+}
+
 #[derive(clap::Args)]
 pub struct Args {
+    /// Which model: the paper's parametrization (the ℓ1 path) or the agent model (its ℓ2
+    /// grid, λ* by the hold-out error; --penalty, --catalog, --steps and --ratio are the
+    /// paper's only).
+    #[arg(long, value_enum, default_value = "paper")]
+    model: ModelArg,
     /// The labelled training recordings, one or more.
     #[arg(long, num_args = 1.., required = true)]
     train: Vec<PathBuf>,
@@ -101,6 +116,9 @@ struct PathFile<'a> {
 }
 
 pub fn run(args: Args) -> Result<()> {
+    if args.model == ModelArg::Agent {
+        return run_agent(&args);
+    }
     if !(args.ratio > 0.0 && args.ratio < 1.0) {
         bail!("--ratio must lie in (0, 1), found {}", args.ratio);
     }
@@ -253,5 +271,99 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct AgentPathFile {
+    model: &'static str,
+    train: DataRef,
+    holdout: DataRef,
+    objective: Likelihood,
+    select_by: &'static str,
+    /// λ per 36,000 training frames (scaled by the frames trained on).
+    grid_per_36000_frames: Vec<f64>,
+    best_lambda: f64,
+    best_holdout_error: f64,
+    weights: usize,
+    evaluations: usize,
+}
+
+/// The agent model's λ selection: ℓ2 fits along [`AGENT_L2_GRID`], λ* by the hold-out error
+/// of the decoder the likelihood trains for; writes best.model and path.json.
+fn run_agent(args: &Args) -> Result<()> {
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let load = |paths: &[PathBuf]| -> Result<(Vec<Vec<seeker_frames::TrackFrame>>, DataRef)> {
+        let mut games = Vec::new();
+        let mut sha256 = Vec::new();
+        for p in paths {
+            games.push(load_frames(p)?);
+            sha256.push(
+                file::sha256_file(p).with_context(|| format!("cannot read {}", p.display()))?,
+            );
+        }
+        let frames = games.iter().map(Vec::len).sum();
+        let paths = paths.iter().map(|p| p.display().to_string()).collect();
+        Ok((
+            games,
+            DataRef {
+                paths,
+                sha256,
+                frames,
+            },
+        ))
+    };
+    let (train, train_ref) = load(&args.train)?;
+    let (holdout, holdout_ref) = load(&args.holdout)?;
+    let likelihood: Likelihood = args.objective.into();
+    let games: Vec<&[seeker_frames::TrackFrame]> = train.iter().map(Vec::as_slice).collect();
+    let mut bars = super::reproduce::Bars::default();
+    seeker_experiments::Progress::phase(&mut bars, "agent model: ℓ2 grid", AGENT_L2_GRID.len() as u64);
+    let selected = select_agent_model(
+        &games,
+        &holdout,
+        likelihood,
+        args.sequence_length,
+        args.relative_decrease,
+        &format!(
+            "seeker path --model agent --objective {likelihood} on {} recording(s)",
+            train.len()
+        ),
+        &mut bars,
+    )?;
+    bars.finish();
+    let mut model = selected.model;
+    model.training.data_sha256 = train_ref.sha256.clone();
+    file::save(&model, &args.out.join("best.model"))?;
+    let summary = AgentPathFile {
+        model: "agent",
+        train: train_ref,
+        holdout: holdout_ref,
+        objective: likelihood,
+        select_by: match likelihood {
+            Likelihood::Joint => "viterbi",
+            Likelihood::Filter => "filter",
+        },
+        grid_per_36000_frames: AGENT_L2_GRID.to_vec(),
+        best_lambda: selected.lambda,
+        best_holdout_error: selected.holdout_error,
+        weights: model.weights.len(),
+        evaluations: selected.evaluations,
+    };
+    let text = serde_json::to_string_pretty(&summary)?;
+    std::fs::write(args.out.join("path.json"), text.clone() + "\n")
+        .with_context(|| format!("cannot write {}", args.out.join("path.json").display()))?;
+    if args.json {
+        println!("{text}");
+    } else {
+        eprintln!(
+            "agent model: λ* = {:.3}, hold-out error {:.2} % ({}); wrote {}",
+            selected.lambda,
+            100.0 * selected.holdout_error,
+            summary.select_by,
+            args.out.join("best.model").display()
+        );
+    }
     Ok(())
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use seeker_crf::{CrfModel, Likelihood, file};
+use seeker_crf::{Likelihood, Recognizer, file};
 use seeker_features::Layout;
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -95,7 +95,7 @@ impl From<ObjectiveArg> for Likelihood {
     }
 }
 
-/// Loads a model file.
-pub fn load_model(path: &Path) -> Result<CrfModel> {
+/// Loads a model file of either kind.
+pub fn load_model(path: &Path) -> Result<Recognizer> {
     Ok(file::load(path)?)
 }

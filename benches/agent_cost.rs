@@ -1,0 +1,178 @@
+//! The per-frame work of the tracker, the feature server and the classifier against the number
+//! of agents, on the agent model (`models/default.model`), for counting and timing
+//! (`benches/agents.sh`).
+//!
+//! - `agent_cost measure STAGE N FRAMES`: STAGE (`tracker`, `features` or `classifier`) over
+//!   FRAMES frames of an N-robot `vision` game, inputs made beforehand: callgrind counts the
+//!   `measured` call at two frame counts, and the difference is the per-frame count.
+//! - `agent_cost time N FRAMES`: each stage timed natively frame by frame; prints JSON with the
+//!   medians in ns.
+//! - `agent_cost report ROWS NOTE OUT_STEM`: ROWS (JSON lines of
+//!   `seeker_experiments::agent_cost::CostRow`) into the table, the growth exponents and the
+//!   figure: OUT_STEM.{json,md,png,svg}.
+//!
+//! `cargo run --release --example agent_cost -- …`
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use seeker_crf::Recognizer;
+use seeker_experiments::agent_cost::{CostReport, CostRow};
+use seeker_features::agent::AgentExtractor;
+use seeker_frames::{FeatureFrame, FrameRate, TrackFrame, VisionFrame};
+use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, VisionSource};
+use seeker_stages::ClassifierStage;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    match args.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+        [_, "measure", stage, n, frames] => {
+            let game = Game::new(parse(n), parse(frames));
+            let sum = measured(stage, &game);
+            println!("{stage} {n} robots {frames} frames, checksum {sum:.6}");
+        }
+        [_, "time", n, frames] => {
+            let game = Game::new(parse(n), parse(frames));
+            let times: Vec<String> = ["tracker", "features", "classifier"]
+                .iter()
+                .map(|stage| format!("\"{stage}_ns\": {:.1}", median_ns(stage, &game)))
+                .collect();
+            println!("{{\"robots\": {n}, {}}}", times.join(", "));
+        }
+        [_, "report", rows, note, stem] => {
+            let text = std::fs::read_to_string(rows).expect("the rows file");
+            let rows: Vec<CostRow> = text
+                .lines()
+                .filter(|l| !l.trim().is_empty())
+                .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("a row: {e}: {l}")))
+                .collect();
+            let report = CostReport::new(rows, note.to_string());
+            report
+                .write(std::path::Path::new(stem))
+                .expect("the report is written");
+            print!("{}", report.markdown());
+        }
+        _ => {
+            eprintln!(
+                "usage: agent_cost measure tracker|features|classifier N FRAMES | time N FRAMES | report ROWS NOTE OUT_STEM"
+            );
+            std::process::exit(2);
+        }
+    }
+}
+
+fn parse(n: &str) -> usize {
+    n.parse().expect("a count")
+}
+
+/// One game's inputs to every stage, made before anything is counted.
+struct Game {
+    cfg: SourceConfig,
+    vision: Vec<VisionFrame>,
+    tracks: Vec<TrackFrame>,
+    features: Vec<FeatureFrame>,
+    model: Recognizer,
+}
+
+impl Game {
+    fn new(robots: usize, frames: usize) -> Self {
+        let cfg = SourceConfig::new(SourceKind::Vision).with_robots(robots);
+        let mut source = VisionSource::new(&cfg, 301).expect("a valid game");
+        let vision: Vec<VisionFrame> = (0..frames).map(|_| source.next_frame(None).0).collect();
+        let mut tracker = TrackerStage::for_source(&cfg);
+        let tracks: Vec<TrackFrame> = vision.iter().map(|v| tracker.process(v)).collect();
+        let mut extractor = AgentExtractor::new();
+        let features = tracks
+            .iter()
+            .map(|t| {
+                let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
+                extractor.process_frame(t, &mut out);
+                out
+            })
+            .collect();
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/default.model");
+        let model = seeker_crf::file::load(&path).expect("models/default.model");
+        assert_eq!(model.kind(), "agent", "models/default.model is the agent model");
+        Self {
+            cfg,
+            vision,
+            tracks,
+            features,
+            model,
+        }
+    }
+}
+
+/// One stage over the whole game: what callgrind counts.
+#[inline(never)]
+fn measured(stage: &str, game: &Game) -> f64 {
+    let mut sum = 0.0;
+    match stage {
+        "tracker" => {
+            let mut tracker = TrackerStage::for_source(&game.cfg);
+            for v in &game.vision {
+                sum += f64::from(black_box(tracker.process(black_box(v))).agents[0].x);
+            }
+        }
+        "features" => {
+            let mut extractor = AgentExtractor::new();
+            let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
+            for t in &game.tracks {
+                extractor.process_frame(black_box(t), &mut out);
+                sum += f64::from(black_box(&out).agent.unary[0]);
+            }
+        }
+        "classifier" => {
+            let mut classifier =
+                ClassifierStage::new(&game.model, 0, FrameRate::SIMULATOR).expect("the model");
+            for f in &game.features {
+                classifier
+                    .process(black_box(f), 0, &mut |l| sum += l.marginals[0])
+                    .expect("agent features");
+            }
+        }
+        other => panic!("unknown stage {other:?}: expected tracker, features or classifier"),
+    }
+    sum
+}
+
+/// The median of one stage's per-frame time over the game, three times over.
+fn median_ns(stage: &str, game: &Game) -> f64 {
+    let mut ns = Vec::with_capacity(3 * game.vision.len());
+    for _ in 0..3 {
+        match stage {
+            "tracker" => {
+                let mut tracker = TrackerStage::for_source(&game.cfg);
+                for v in &game.vision {
+                    let start = Instant::now();
+                    black_box(tracker.process(black_box(v)));
+                    ns.push(start.elapsed().as_nanos() as f64);
+                }
+            }
+            "features" => {
+                let mut extractor = AgentExtractor::new();
+                let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
+                for t in &game.tracks {
+                    let start = Instant::now();
+                    extractor.process_frame(black_box(t), &mut out);
+                    ns.push(start.elapsed().as_nanos() as f64);
+                }
+            }
+            _ => {
+                let mut classifier =
+                    ClassifierStage::new(&game.model, 0, FrameRate::SIMULATOR).expect("the model");
+                for f in &game.features {
+                    let start = Instant::now();
+                    classifier
+                        .process(black_box(f), 0, &mut |l| {
+                            black_box(l);
+                        })
+                        .expect("agent features");
+                    ns.push(start.elapsed().as_nanos() as f64);
+                }
+            }
+        }
+    }
+    ns.sort_by(f64::total_cmp);
+    ns[ns.len() / 2]
+}
