@@ -92,7 +92,11 @@ impl Game {
             .collect();
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/default.model");
         let model = seeker_crf::file::load(&path).expect("models/default.model");
-        assert_eq!(model.kind(), "agent", "models/default.model is the agent model");
+        assert_eq!(
+            model.kind(),
+            "agent",
+            "models/default.model is the agent model"
+        );
         Self {
             cfg,
             vision,

@@ -99,6 +99,11 @@ struct Viewed {
 }
 
 fn viewed(seconds: u32, source: Option<&str>) -> Viewed {
+    viewed_with(seconds, source, &[])
+}
+
+/// [`viewed`] with more of the supervisor's arguments.
+fn viewed_with(seconds: u32, source: Option<&str>, extra: &[&str]) -> Viewed {
     let dir = tempfile::tempdir().unwrap();
     let record = dir.path().join("run.mcap");
     let (http, ws) = (free_port(), free_port());
@@ -120,6 +125,7 @@ fn viewed(seconds: u32, source: Option<&str>) -> Viewed {
     if let Some(s) = source {
         args.extend(["--source", s]);
     }
+    args.extend(extra);
     let run = Run::start(&args, &["viewer", "crf-classifier"]);
     await_listening(http, "the page");
     await_listening(ws, "the Foxglove WebSocket");
@@ -145,8 +151,9 @@ fn saw_all(seen: &serde_json::Value) {
 
 #[test]
 fn the_page_shows_the_robots_moving_and_the_seeker_of_that_moment() {
-    // Until Ctrl-C: the page is watched for as long as it takes.
-    let v = viewed(0, None);
+    // Until Ctrl-C: the page is watched for as long as it takes. Six robots, the agent model
+    // (the default) weighing each: the page draws them all and a bar for each.
+    let v = viewed_with(0, None, &["--robots", "6"]);
     let out = shots("live");
     let url = format!("http://127.0.0.1:{}/", v.http);
     let page = node(
@@ -164,6 +171,10 @@ fn the_page_shows_the_robots_moving_and_the_seeker_of_that_moment() {
     let seq = |v: &serde_json::Value| v["seq"].as_str().unwrap().parse::<u64>().unwrap();
     assert!(seq(second) > seq(first), "{page:#}");
     assert_ne!(first["robots"], second["robots"], "{page:#}");
+    let robots: Vec<serde_json::Value> =
+        serde_json::from_str(second["robots"].as_str().unwrap()).unwrap();
+    assert_eq!(robots.len(), 6, "every robot drawn: {page:#}");
+    assert_eq!(second["bars"], "6", "a bar per robot: {page:#}");
     // What the page showed is what the classifier published for that frame.
     let labels = labels_by_seq(&v.record);
     let samples = page["samples"].as_array().unwrap();

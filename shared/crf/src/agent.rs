@@ -312,28 +312,26 @@ impl Loss for AgentObjective<'_> {
     }
 
     fn value_and_gradient(&self, w: &[f64], grad: &mut [f64]) -> f64 {
-        let (nll, g) = self
+        // Each sequence on its own, then summed in order: the same sum whatever the threads
+        // did, so the same data train the same model on any machine.
+        let parts: Vec<(f64, [f64; WEIGHTS])> = self
             .data
             .sequences
             .par_iter()
-            .fold(
-                || (0.0, vec![0.0; WEIGHTS], Scratch::default()),
-                |(nll, mut g, mut s), seq| {
-                    let v = self.sequence(w, seq, &mut s, &mut g);
-                    (nll + v, g, s)
-                },
-            )
-            .map(|(nll, g, _)| (nll, g))
-            .reduce(
-                || (0.0, vec![0.0; WEIGHTS]),
-                |(a, mut ga), (b, gb)| {
-                    for (x, y) in ga.iter_mut().zip(gb) {
-                        *x += y;
-                    }
-                    (a + b, ga)
-                },
-            );
-        grad.copy_from_slice(&g);
+            .map_init(Scratch::default, |s, seq| {
+                let mut g = [0.0; WEIGHTS];
+                let v = self.sequence(w, seq, s, &mut g);
+                (v, g)
+            })
+            .collect();
+        grad.fill(0.0);
+        let mut nll = 0.0;
+        for (v, g) in &parts {
+            nll += v;
+            for (x, y) in grad.iter_mut().zip(g) {
+                *x += y;
+            }
+        }
         nll
     }
 }

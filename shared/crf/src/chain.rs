@@ -448,8 +448,10 @@ impl FixedLag {
         let mut unaries = vec![f64::NEG_INFINITY; frames * labels];
         let mut pairs = vec![0.0; frames * labels * labels];
         for r in 0..frames {
-            beliefs[r * labels..r * labels + old].copy_from_slice(&self.beliefs[r * old..(r + 1) * old]);
-            unaries[r * labels..r * labels + old].copy_from_slice(&self.unaries[r * old..(r + 1) * old]);
+            beliefs[r * labels..r * labels + old]
+                .copy_from_slice(&self.beliefs[r * old..(r + 1) * old]);
+            unaries[r * labels..r * labels + old]
+                .copy_from_slice(&self.unaries[r * old..(r + 1) * old]);
             for i in 0..old {
                 let to = r * labels * labels + i * labels;
                 let from = r * old * old + i * old;

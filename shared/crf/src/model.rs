@@ -68,7 +68,9 @@ pub enum ModelError {
     ValueCount { expected: usize, found: usize },
     #[error("the model's weight {name} is not finite")]
     NonFiniteWeight { name: String },
-    #[error("feature frame without the agent model's features (plan {found:016x}, {values} values): the feature server runs another model")]
+    #[error(
+        "feature frame without the agent model's features (plan {found:016x}, {values} values): the feature server runs another model"
+    )]
     NotAgentFeatures { found: u64, values: usize },
     #[error("the plan lacks observation {obs} ({name}), which the model uses")]
     PlanLacks { obs: usize, name: String },

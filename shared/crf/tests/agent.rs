@@ -277,3 +277,33 @@ fn it_learns_the_tag_game_and_the_weights_carry_to_more_robots() {
         assert!(wrong < worst, "{robots} robots: {wrong}");
     }
 }
+
+/// The objective sums its sequences in order, whatever the threads did: the same weights give
+/// the same value and gradient to the last bit, so the same data train the same model.
+#[test]
+fn the_objective_is_the_same_to_the_bit_on_every_call() {
+    let frames = random_frames(3000, 6, 9);
+    let data = AgentData::new(&[&frames], 40).unwrap();
+    assert!(data.sequences.len() >= 50);
+    let w: Vec<f64> = (0..WEIGHTS).map(|k| 0.1 * (k as f64 - 17.0)).collect();
+    for likelihood in Likelihood::ALL {
+        let objective = AgentObjective {
+            data: &data,
+            likelihood,
+        };
+        let mut first = vec![0.0; WEIGHTS];
+        let v = objective.value_and_gradient(&w, &mut first);
+        for _ in 0..5 {
+            let mut g = vec![0.0; WEIGHTS];
+            assert_eq!(
+                objective.value_and_gradient(&w, &mut g).to_bits(),
+                v.to_bits()
+            );
+            assert!(
+                g.iter()
+                    .zip(&first)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            );
+        }
+    }
+}

@@ -1,9 +1,9 @@
 //! The trainers on real datasets: ℓ1 optimality conditions, the two ℓ1 optimizers' agreement,
 //! the ℓ2 stationarity, the path's shape, and model files.
 
+use seeker_crf::Recognizer;
 use seeker_crf::agent::AgentModel;
 use seeker_crf::optim::Termination;
-use seeker_crf::Recognizer;
 use seeker_crf::path::{PathOptions, l1_path, select_best};
 use seeker_crf::{
     CrfModel, Decoder, Fit, L1Optimizer, Objective, Regularizer, TrainingInfo, decode, error_rate,
@@ -296,18 +296,33 @@ fn model_files_round_trip_and_refuse_what_they_cannot_be() {
     let mut v2 = file::MAGIC.to_vec();
     v2.extend_from_slice(&2u32.to_le_bytes());
     v2.extend(bincode::serde::encode_to_vec(&m, bincode::config::standard()).unwrap());
-    assert_eq!(file::from_bytes(&v2, "v2.model").unwrap(), Recognizer::Paper(m.clone()));
+    assert_eq!(
+        file::from_bytes(&v2, "v2.model").unwrap(),
+        Recognizer::Paper(m.clone())
+    );
     // An agent model round-trips, and a tool of the paper's models names what it found.
-    let agent = AgentModel::new(vec![0.25; seeker_crf::agent::WEIGHTS], TrainingInfo::default());
+    let agent = AgentModel::new(
+        vec![0.25; seeker_crf::agent::WEIGHTS],
+        TrainingInfo::default(),
+    );
     let agent_path = dir.path().join("agent.model");
     file::save(&agent, &agent_path).unwrap();
-    assert_eq!(file::load(&agent_path).unwrap(), Recognizer::Agent(agent.clone()));
+    assert_eq!(
+        file::load(&agent_path).unwrap(),
+        Recognizer::Agent(agent.clone())
+    );
     let err = file::load_paper(&agent_path, "this test").unwrap_err();
-    assert!(err.to_string().contains("an agent model") && err.to_string().contains("this test"), "{err}");
+    assert!(
+        err.to_string().contains("an agent model") && err.to_string().contains("this test"),
+        "{err}"
+    );
     let mut wrong = agent.clone();
     wrong.weights.pop();
     let err = file::from_bytes(&file::to_bytes(&wrong), "short-agent.model").unwrap_err();
-    assert!(err.to_string().contains("35 weights") && err.to_string().contains("36"), "{err}");
+    assert!(
+        err.to_string().contains("35 weights") && err.to_string().contains("36"),
+        "{err}"
+    );
     let mut other = agent.clone();
     other.catalog_fingerprint ^= 1;
     let err = file::from_bytes(&file::to_bytes(&other), "old-agent.model").unwrap_err();

@@ -137,9 +137,15 @@ mod tests {
             assert!((growth_exponent(&points) - b).abs() < 1e-12, "{b}");
         }
         // A constant plus a quadratic part grows slower than N² at small N.
-        let mixed: Vec<(f64, f64)> = [3.0f64, 32.0].iter().map(|&n| (n, 1000.0 + n * n)).collect();
+        let mixed: Vec<(f64, f64)> = [3.0f64, 32.0]
+            .iter()
+            .map(|&n| (n, 1000.0 + n * n))
+            .collect();
         let e = growth_exponent(&mixed);
         assert!(e > 0.0 && e < 2.0, "{e}");
-        assert!(growth_exponent(&[(3.0, 1.0)]).is_nan(), "one point fits nothing");
+        assert!(
+            growth_exponent(&[(3.0, 1.0)]).is_nan(),
+            "one point fits nothing"
+        );
     }
 }

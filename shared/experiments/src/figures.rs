@@ -579,9 +579,24 @@ impl Figure for AgentCost<'_> {
         let n_hi = rows.iter().map(|r| r.robots).max().unwrap_or(32) as f64 * 1.1;
         type Of = fn(&crate::agent_cost::CostRow) -> f64;
         let stages: [(&str, f64, Of, RGBColor); 3] = [
-            ("tracker", self.report.tracker_exponent, |r| r.tracker_instructions, RGBColor(31, 119, 180)),
-            ("features", self.report.features_exponent, |r| r.features_instructions, RGBColor(44, 160, 44)),
-            ("classifier", self.report.classifier_exponent, |r| r.classifier_instructions, RGBColor(214, 39, 40)),
+            (
+                "tracker",
+                self.report.tracker_exponent,
+                |r| r.tracker_instructions,
+                RGBColor(31, 119, 180),
+            ),
+            (
+                "features",
+                self.report.features_exponent,
+                |r| r.features_instructions,
+                RGBColor(44, 160, 44),
+            ),
+            (
+                "classifier",
+                self.report.classifier_exponent,
+                |r| r.classifier_instructions,
+                RGBColor(214, 39, 40),
+            ),
         ];
         let all: Vec<f64> = rows
             .iter()
@@ -612,7 +627,9 @@ impl Figure for AgentCost<'_> {
                 .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
                 .map_err(err)?
                 .label(format!("{name} (N^{exponent:.2})"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
             chart
                 .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
                 .map_err(err)?;
@@ -651,7 +668,9 @@ impl Figure for AgentCost<'_> {
                 .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
                 .map_err(err)?
                 .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
             chart
                 .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
                 .map_err(err)?;

@@ -169,9 +169,7 @@ impl AgentFeatures {
         let n = (m.agents as usize).min(MAX_AGENTS);
         Self {
             agents: n,
-            unary: (0..n)
-                .map(|i| m.present(i).then_some(m.unary[i]))
-                .collect(),
+            unary: (0..n).map(|i| m.present(i).then_some(m.unary[i])).collect(),
             pair: (0..n)
                 .flat_map(|j| (0..n).map(move |i| m.pair[j * MAX_AGENTS + i]))
                 .collect(),

@@ -102,7 +102,11 @@ fn a_classifier_refuses_the_other_kinds_features_by_name() {
     FeatureStage::for_model(&paper).process(&frames[0], &mut out);
     let mut classifier = ClassifierStage::new(&agent, 0, FrameRate::SIMULATOR).unwrap();
     let err = classifier.process(&out, 0, &mut |_| {}).unwrap_err();
-    assert!(err.to_string().contains("without the agent model's features"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("without the agent model's features"),
+        "{err}"
+    );
     FeatureStage::for_model(&agent).process(&frames[0], &mut out);
     assert_eq!(out.num_values, 0);
     assert_eq!(out.functions as usize, seeker_features::agent::functions(3));

@@ -5,14 +5,19 @@
 //
 // What it shows is also in the DOM, on #view, for tests and scripts: data-seq and
 // data-predicted-seeker (the labelled frame drawn), data-true-seeker, data-scene-seq,
-// data-robots (positions in mm, JSON), data-fps, data-connected.
+// data-robots (positions in mm, JSON), data-bars (marginal bars: one per slot weighed),
+// data-fps, data-connected.
 "use strict";
 
 const SUBPROTOCOL = "foxglove.websocket.v1";
 const MESSAGE_DATA = 1;
 const TIMELINE_FRAMES = 600;
 // Robots' own colours on the timeline (the field colours roles: predicted seeker, others).
+// The paper's three robots keep their colours; further slots (teams of up to 32) go round the
+// hue circle.
 const ROBOT_COLORS = ["#2ec4b6", "#e9c46a", "#b070e0"];
+const robotColor = (i) =>
+  i < ROBOT_COLORS.length ? ROBOT_COLORS[i] : `hsl(${(i * 137.5) % 360}, 60%, 58%)`;
 const COLORS = {
   seeker: "#ee5420", other: "#4080d9", truth: "#33d94d", arrow: "#ffd933",
   line: "#d8dde3", dim: "#8b949e", grass: "#1f3a26", wrong: "#8a2f2f",
@@ -166,7 +171,7 @@ function drawField() {
     g.fillStyle = COLORS.line;
     g.font = "bold 15px system-ui, sans-serif";
     g.textAlign = "left";
-    const p = m ? ` ${m.p[robot.id].toFixed(2)}` : "";
+    const p = m && robot.id < m.p.length ? ` ${m.p[robot.id].toFixed(2)}` : "";
     g.fillText(`${robot.id}${p}`, x + r * 1.8, y - r * 0.9);
   }
 }
@@ -174,15 +179,19 @@ function drawField() {
 function drawBars() {
   const m = state.marginals;
   const bars = $("bars");
-  if (!bars.children.length) {
-    for (let i = 0; i < 3; i++) {
+  // A bar per slot the model weighs: three for the paper's model, the team for the agent
+  // model (made again when the count changes, as agents join).
+  const slots = m ? m.p.length : 3;
+  if (bars.children.length !== slots) {
+    bars.innerHTML = "";
+    for (let i = 0; i < slots; i++) {
       bars.insertAdjacentHTML("beforeend",
         `<div class="bar" id="bar${i}"><span class="name">robot ${i}</span>` +
         `<div class="track"><div class="fill"></div></div><span class="p">–</span></div>`);
     }
   }
   if (!m) return;
-  for (let i = 0; i < 3; i++) {
+  for (let i = 0; i < slots; i++) {
     const bar = $(`bar${i}`);
     bar.classList.toggle("predicted", m.predicted === i);
     bar.querySelector(".name").classList.toggle("truth", m.truth === i);
@@ -194,15 +203,14 @@ function drawBars() {
 function drawTimeline() {
   const canvas = $("timeline");
   const g = canvas.getContext("2d");
-  const robotColor = ROBOT_COLORS;
   g.clearRect(0, 0, canvas.width, canvas.height);
   const w = canvas.width / TIMELINE_FRAMES;
   const h = canvas.height / 2 - 2;
   state.timeline.forEach(([predicted, truth], i) => {
     const x = i * w;
-    g.fillStyle = truth !== null && truth !== predicted ? COLORS.wrong : robotColor[predicted];
+    g.fillStyle = truth !== null && truth !== predicted ? COLORS.wrong : robotColor(predicted);
     g.fillRect(x, 0, Math.ceil(w), h);
-    g.fillStyle = truth === null ? COLORS.dim : robotColor[truth];
+    g.fillStyle = truth === null ? COLORS.dim : robotColor(truth);
     g.fillRect(x, h + 4, Math.ceil(w), h);
   });
 }
@@ -286,6 +294,7 @@ function frame(now) {
   const set = (k, v) => { if (view.dataset[k] !== String(v)) view.dataset[k] = v; };
   set("connected", state.connected);
   set("fps", fps.toFixed(1));
+  set("bars", $("bars").children.length);
   if (m) {
     set("seq", m.seq);
     set("predictedSeeker", m.predicted);

@@ -106,10 +106,7 @@ pub fn run(args: Args) -> Result<()> {
     let (total_features, observation_functions) = match &model {
         Recognizer::Paper(m) => (m.weights.len(), m.plan().len()),
         // Every function of the catalog, per agent (and pair).
-        Recognizer::Agent(m) => (
-            m.weights.len(),
-            seeker_features::agent::functions(labels),
-        ),
+        Recognizer::Agent(m) => (m.weights.len(), seeker_features::agent::functions(labels)),
     };
     let report = Report {
         model_kind: model.kind(),

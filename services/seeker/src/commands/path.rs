@@ -319,7 +319,11 @@ fn run_agent(args: &Args) -> Result<()> {
     let likelihood: Likelihood = args.objective.into();
     let games: Vec<&[seeker_frames::TrackFrame]> = train.iter().map(Vec::as_slice).collect();
     let mut bars = super::reproduce::Bars::default();
-    seeker_experiments::Progress::phase(&mut bars, "agent model: ℓ2 grid", AGENT_L2_GRID.len() as u64);
+    seeker_experiments::Progress::phase(
+        &mut bars,
+        "agent model: ℓ2 grid",
+        AGENT_L2_GRID.len() as u64,
+    );
     let selected = select_agent_model(
         &games,
         &holdout,
