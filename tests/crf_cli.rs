@@ -817,3 +817,112 @@ fn a_cost_weighted_group_path_on_the_extended_catalog_makes_a_model_the_classifi
     ));
     assert!(err.contains("--catalog extended"), "{err}");
 }
+
+/// The agent model as a user trains and uses it on a team of five: `seeker path --model agent`
+/// writes a model file of the agent kind, `model show` names its weights, `eval` counts a
+/// 5 × 5 confusion and a breakdown row per robot; a paper model refuses labels beyond three.
+#[test]
+fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (name, seed) in [("train.mcap", "51"), ("holdout.mcap", "52")] {
+        ok(&seeker(
+            d,
+            &[
+                "dataset",
+                "--source",
+                "sim",
+                "--robots",
+                "5",
+                "--seed",
+                seed,
+                "--seconds",
+                "90",
+                "--out",
+                name,
+            ],
+        ));
+    }
+    let path = json(&ok(&seeker(
+        d,
+        &[
+            "path",
+            "--model",
+            "agent",
+            "--objective",
+            "filter",
+            "--train",
+            "train.mcap",
+            "--holdout",
+            "holdout.mcap",
+            "--out",
+            "agent",
+            "--json",
+        ],
+    )));
+    assert_eq!(path["model"], "agent", "{path}");
+    assert_eq!(path["weights"], 36, "{path}");
+    let holdout_error = path["best_holdout_error"].as_f64().unwrap();
+    let show = json(&ok(&seeker(
+        d,
+        &["model", "show", "agent/best.model", "--json"],
+    )));
+    assert_eq!(show["kind"], "agent", "{show}");
+    assert_eq!(show["total_features"], 36);
+    assert!(
+        show["weights"][0]["name"].as_str().unwrap().contains(':'),
+        "{show}"
+    );
+    let eval = json(&ok(&seeker(
+        d,
+        &[
+            "eval",
+            "--model",
+            "agent/best.model",
+            "--data",
+            "holdout.mcap",
+            "--decoder",
+            "filter",
+            "--breakdown",
+            "--json",
+        ],
+    )));
+    assert_eq!(eval["model_kind"], "agent");
+    // The hold-out error that picked λ* is this error: the same decoder on the same game.
+    assert!(
+        (eval["error_rate"].as_f64().unwrap() - holdout_error).abs() < 1e-12,
+        "{eval}"
+    );
+    let confusion = eval["confusion"].as_array().unwrap();
+    assert_eq!(confusion.len(), 5);
+    assert!(
+        confusion
+            .iter()
+            .all(|row| row.as_array().unwrap().len() == 5)
+    );
+    let total: u64 = confusion
+        .iter()
+        .flat_map(|r| r.as_array().unwrap().iter().map(|c| c.as_u64().unwrap()))
+        .sum();
+    assert_eq!(total, eval["frames"].as_u64().unwrap());
+    let filter = &eval["breakdown"][1];
+    assert_eq!(filter["decoder"], "filter");
+    assert_eq!(
+        filter["by_true_label"].as_array().unwrap().len(),
+        5,
+        "{filter}"
+    );
+    // A paper model's eval refuses the five-robot game's labels beyond its three.
+    let paper = seeker_system::workspace().join("models/paper.model");
+    let refused = failed(&seeker(
+        d,
+        &[
+            "eval",
+            "--model",
+            paper.to_str().unwrap(),
+            "--data",
+            "holdout.mcap",
+        ],
+    ));
+    assert!(refused.contains("weighs 3 slots"), "{refused}");
+}

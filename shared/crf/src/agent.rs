@@ -72,17 +72,15 @@ pub fn frame_potentials(
     unary: &mut [f64],
     pair: &mut [f64],
 ) {
-    let (wu, rest) = w.split_at(UNARY);
-    let (wp, ws) = rest.split_at(PAIR);
+    frame_unary(w, f, labels, unary);
+    frame_pairs(w, f, labels, pair);
+}
+
+/// One frame's pair potentials over `labels` slots, `pair[j·labels + i]` (what
+/// [`frame_potentials`] writes into `pair`).
+pub fn frame_pairs(w: &[f64], f: &impl AgentView, labels: usize, pair: &mut [f64]) {
+    let (wp, ws) = w[UNARY..].split_at(PAIR);
     let n = f.agents();
-    let any = f.any_present();
-    for (i, u) in unary[..labels].iter_mut().enumerate() {
-        *u = match (i < n).then(|| f.unary(i)).flatten() {
-            Some(bits) => sum_bits(bits, wu),
-            None if any => f64::NEG_INFINITY,
-            None => 0.0,
-        };
-    }
     for j in 0..labels {
         let row = &mut pair[j * labels..(j + 1) * labels];
         if j >= n || f.unary(j).is_none() {
@@ -99,6 +97,166 @@ pub fn frame_potentials(
                 sum_bits(u32::from(f.pair(j, i)), wp)
             };
         }
+    }
+}
+
+/// exp of the transition potentials, by bit pattern (there are 2⁹ switch patterns and 2⁵
+/// staying ones): the causal filter's transition matrix at no exp per pair.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transitions {
+    switch: Vec<f64>,
+    stay: Vec<f64>,
+}
+
+/// The largest |pair potential| the probability-space filter takes: e^±230 keeps every
+/// product it forms far from underflow and overflow, so it is the log-space filter's answer
+/// to rounding. A model beyond it (no trained one comes near: they stay within ±60) is
+/// filtered in logs.
+pub const EXP_SAFE_POTENTIAL: f64 = 230.0;
+
+impl Transitions {
+    pub fn new(w: &[f64]) -> Self {
+        let (wp, ws) = w[UNARY..].split_at(PAIR);
+        Self {
+            switch: (0..1u32 << PAIR).map(|b| sum_bits(b, wp).exp()).collect(),
+            stay: (0..1u32 << STAY).map(|b| sum_bits(b, ws).exp()).collect(),
+        }
+    }
+
+    /// Whether every transition potential is within ±[`EXP_SAFE_POTENTIAL`].
+    pub fn exp_safe(&self) -> bool {
+        let (lo, hi) = ((-EXP_SAFE_POTENTIAL).exp(), EXP_SAFE_POTENTIAL.exp());
+        self.switch
+            .iter()
+            .chain(&self.stay)
+            .all(|&e| (lo..=hi).contains(&e))
+    }
+
+    /// One frame's exp(pair potentials) over `labels` slots, `out[j·labels + i]`: what
+    /// [`frame_potentials`] writes into `pair`, exponentiated.
+    pub fn frame(&self, f: &impl AgentView, labels: usize, out: &mut [f64]) {
+        let n = f.agents();
+        for j in 0..labels {
+            let row = &mut out[j * labels..(j + 1) * labels];
+            if j >= n || f.unary(j).is_none() {
+                row.fill(1.0);
+                continue;
+            }
+            for (i, e) in row.iter_mut().enumerate() {
+                *e = if i >= n {
+                    1.0
+                } else if i == j {
+                    self.stay[usize::from(f.stay(j))]
+                } else {
+                    self.switch[usize::from(f.pair(j, i))]
+                };
+            }
+        }
+    }
+}
+
+/// One frame's unary potentials over `labels` slots (what [`frame_potentials`] writes into
+/// `unary`).
+pub fn frame_unary(w: &[f64], f: &impl AgentView, labels: usize, unary: &mut [f64]) {
+    let wu = &w[..UNARY];
+    let n = f.agents();
+    let any = f.any_present();
+    for (i, u) in unary[..labels].iter_mut().enumerate() {
+        *u = match (i < n).then(|| f.unary(i)).flatten() {
+            Some(bits) => sum_bits(bits, wu),
+            None if any => f64::NEG_INFINITY,
+            None => 0.0,
+        };
+    }
+}
+
+/// The agent model's causal filter, in probability space over exponentiated potentials
+/// ([`Transitions`]): P(yₜ = i | x₁..ₜ) ∝ e^{unary[i]} Σⱼ P(yₜ₋₁ = j | x₁..ₜ₋₁) e^{pair[j][i]}.
+/// The live classifier and [`AgentModel::marginals`] both run it. Where the products would
+/// underflow it takes [`chain::Filter`]'s log-space step instead.
+#[derive(Debug, Clone)]
+pub struct AgentFilter {
+    labels: usize,
+    belief: [f64; chain::MAX_LABELS],
+    started: bool,
+    /// The model's transitions are not [`Transitions::exp_safe`]: every step in logs.
+    in_logs: bool,
+}
+
+impl AgentFilter {
+    pub fn new(labels: usize, transitions: &Transitions) -> Self {
+        assert!((1..=chain::MAX_LABELS).contains(&labels));
+        let mut belief = [0.0; chain::MAX_LABELS];
+        belief[..labels].fill(1.0 / labels as f64);
+        Self {
+            labels,
+            belief,
+            started: false,
+            in_logs: !transitions.exp_safe(),
+        }
+    }
+
+    pub fn labels(&self) -> usize {
+        self.labels
+    }
+
+    /// As [`chain::Filter::widen`]: the new labels held no probability so far.
+    pub fn widen(&mut self, labels: usize) {
+        assert!((self.labels..=chain::MAX_LABELS).contains(&labels));
+        if !self.started {
+            self.belief[..labels].fill(1.0 / labels as f64);
+        } else {
+            self.belief[self.labels..labels].fill(0.0);
+        }
+        self.labels = labels;
+    }
+
+    /// One frame: its unary potentials (log) and exp(pair potentials) (`transitions`, ignored
+    /// on the first frame); returns the filtered marginal. `log_pairs` writes the pair
+    /// potentials themselves, asked for only where the exponentials underflow.
+    pub fn step(
+        &mut self,
+        unary: &[f64],
+        transitions: &[f64],
+        log_pairs: impl FnOnce(&mut [f64]),
+    ) -> &[f64] {
+        if self.in_logs {
+            return self.step_in_logs(unary, log_pairs);
+        }
+        let l = self.labels;
+        let top = unary[..l].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mut next = [0.0; chain::MAX_LABELS];
+        let mut z = 0.0;
+        for i in 0..l {
+            let mut inflow = 1.0;
+            if self.started {
+                inflow = 0.0;
+                for j in 0..l {
+                    inflow += self.belief[j] * transitions[j * l + i];
+                }
+            }
+            next[i] = (unary[i] - top).exp() * inflow;
+            z += next[i];
+        }
+        if !(z > 0.0 && z.is_finite()) {
+            return self.step_in_logs(unary, log_pairs);
+        }
+        for i in 0..l {
+            self.belief[i] = next[i] / z;
+        }
+        self.started = true;
+        &self.belief[..l]
+    }
+
+    fn step_in_logs(&mut self, unary: &[f64], log_pairs: impl FnOnce(&mut [f64])) -> &[f64] {
+        let l = self.labels;
+        let mut log_pair = [0.0; chain::MAX_LABELS * chain::MAX_LABELS];
+        log_pairs(&mut log_pair[..l * l]);
+        let mut filter = chain::Filter::resume(&self.belief[..l], self.started);
+        let belief = filter.step(&unary[..l], &log_pair[..l * l]);
+        self.belief[..l].copy_from_slice(belief);
+        self.started = true;
+        &self.belief[..l]
     }
 }
 
@@ -416,11 +574,14 @@ impl AgentModel {
         };
         match decoder {
             AgentDecoder::Filter => {
-                let mut filter = chain::Filter::new(l);
+                let transitions = Transitions::new(&self.weights);
+                let mut filter = AgentFilter::new(l, &transitions);
+                let mut e = vec![0.0; l * l];
                 (0..frames.len())
                     .map(|t| {
+                        transitions.frame(&features[t], l, &mut e);
                         let (u, p) = frame(t);
-                        filter.step(u, p).to_vec()
+                        filter.step(u, &e, |out| out.copy_from_slice(p)).to_vec()
                     })
                     .collect()
             }

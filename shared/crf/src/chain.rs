@@ -343,6 +343,16 @@ impl Filter {
         self.labels
     }
 
+    /// A filter whose last belief is `belief` (`started`: at least one frame taken).
+    pub fn resume(belief: &[f64], started: bool) -> Self {
+        let mut f = Self::new(belief.len());
+        if started {
+            f.belief[..belief.len()].copy_from_slice(belief);
+            f.started = true;
+        }
+        f
+    }
+
     /// Forgets the past (the next frame is treated as the first of a sequence).
     pub fn reset(&mut self) {
         *self = Self::new(self.labels);

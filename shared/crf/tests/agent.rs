@@ -307,3 +307,48 @@ fn the_objective_is_the_same_to_the_bit_on_every_call() {
         }
     }
 }
+
+/// The agent filter works in probability space over exp(potentials) looked up by bit pattern;
+/// it gives the log-space filter's marginals, with absent agents, and with weights so large
+/// that the products underflow (where it steps in logs instead).
+#[test]
+fn the_probability_space_filter_is_the_log_space_filter() {
+    let frames = random_frames(300, 6, 12);
+    let features: Vec<_> = {
+        let mut x = seeker_features::agent::AgentExtractor::new();
+        frames.iter().map(|f| x.process(f)).collect()
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let base: Vec<f64> = (0..WEIGHTS).map(|_| rng.random_range(-1.0..1.0)).collect();
+    for scale in [1.0, 40.0, 400.0, 4000.0] {
+        let model = AgentModel::new(
+            base.iter().map(|w| w * scale).collect(),
+            TrainingInfo::default(),
+        );
+        // The first is filtered in probability space, the last (|potentials| in the
+        // thousands) in logs.
+        let safe = seeker_crf::agent::Transitions::new(&model.weights).exp_safe();
+        if scale == 1.0 {
+            assert!(safe);
+        }
+        if scale == 4000.0 {
+            assert!(!safe);
+        }
+        let fast = model.marginals(&frames, AgentDecoder::Filter);
+        let (mut unary, mut pair) = (Vec::new(), Vec::new());
+        seeker_crf::agent::sequence_potentials(&model.weights, &features, 6, &mut unary, &mut pair);
+        let mut slow = chain::Filter::new(6);
+        for (t, m) in fast.iter().enumerate() {
+            let want = slow.step(&unary[t * 6..(t + 1) * 6], &pair[t * 36..(t + 1) * 36]);
+            for i in 0..6 {
+                assert!(
+                    (m[i] - want[i]).abs() < 1e-9,
+                    "scale {scale} frame {t} slot {i}: {} against {}",
+                    m[i],
+                    want[i]
+                );
+            }
+            assert!((m.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        }
+    }
+}

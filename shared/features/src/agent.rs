@@ -93,6 +93,12 @@ pub const STAY_NAMES: [&str; 5] = [
 
 /// The catalog's identity: a model trained with other names or thresholds is refused.
 pub fn fingerprint() -> u64 {
+    // Every feature frame carries it: worked out once.
+    static FINGERPRINT: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *FINGERPRINT.get_or_init(compute_fingerprint)
+}
+
+fn compute_fingerprint() -> u64 {
     // FNV-1a over the names and thresholds, stable across builds and platforms.
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: &[u8]| {
@@ -214,6 +220,17 @@ impl AgentView for AgentMasks {
     }
 }
 
+/// Bit k set where `d` ≤ [`PAIR_WITHIN_MM`]\[k\] (the thresholds rise, so the bits set are
+/// the top ones from the first threshold at or above `d`).
+fn within_bits(d: f64) -> u16 {
+    if d.is_nan() {
+        return 0;
+    }
+    let first = PAIR_WITHIN_MM.partition_point(|&within| within < d);
+    let all = (1u16 << PAIR_WITHIN_MM.len()) - 1;
+    all & !((1u16 << first) - 1)
+}
+
 fn set<T: From<u8> + std::ops::BitOrAssign + std::ops::Shl<usize, Output = T>>(
     bits: &mut T,
     bit: usize,
@@ -224,11 +241,14 @@ fn set<T: From<u8> + std::ops::BitOrAssign + std::ops::Shl<usize, Output = T>>(
     }
 }
 
-/// Per-slot state across frames: how long each agent has been still.
+/// Per-slot state across frames: how long each agent has been still; and a frame's pairwise
+/// distances, kept to be written over rather than made (and zeroed) each frame.
 #[derive(Debug, Clone)]
 pub struct AgentExtractor {
     still_s: [f64; MAX_AGENTS],
     last_t: Option<f64>,
+    /// `distance[i·n + j]` for the frame's n slots.
+    distance: Box<[f64; MAX_AGENTS * MAX_AGENTS]>,
 }
 
 impl Default for AgentExtractor {
@@ -242,6 +262,7 @@ impl AgentExtractor {
         Self {
             still_s: [0.0; MAX_AGENTS],
             last_t: None,
+            distance: Box::new([0.0; MAX_AGENTS * MAX_AGENTS]),
         }
     }
 
@@ -288,10 +309,13 @@ impl AgentExtractor {
         let mut vel = [[0.0f64; 2]; MAX_AGENTS];
         let mut speed = [0.0f64; MAX_AGENTS];
         let mut present = [false; MAX_AGENTS];
+        // √(x² + y²), not hypot: field coordinates in mm cannot overflow, and hypot's care
+        // costs a sixth of the frame at 22 agents.
+        let norm = |x: f64, y: f64| (x * x + y * y).sqrt();
         for (i, a) in agents.iter().enumerate() {
             pos[i] = [f64::from(a.x), f64::from(a.y)];
             vel[i] = [f64::from(a.vx), f64::from(a.vy)];
-            speed[i] = vel[i][0].hypot(vel[i][1]);
+            speed[i] = norm(vel[i][0], vel[i][1]);
             present[i] = a.present();
         }
         for i in 0..n {
@@ -302,17 +326,20 @@ impl AgentExtractor {
             };
         }
         // Distances once per pair: the rest of the frame reads them.
-        let mut distance = [[0.0f64; MAX_AGENTS]; MAX_AGENTS];
+        let distance = &mut self.distance[..n * n];
         for i in 0..n {
+            distance[i * n + i] = 0.0;
             for j in i + 1..n {
-                let d = (pos[j][0] - pos[i][0]).hypot(pos[j][1] - pos[i][1]);
-                distance[i][j] = d;
-                distance[j][i] = d;
+                let d = norm(pos[j][0] - pos[i][0], pos[j][1] - pos[i][1]);
+                distance[i * n + j] = d;
+                distance[j * n + i] = d;
             }
         }
+        let distance = &self.distance[..n * n];
+        let distance = |i: usize, j: usize| distance[i * n + j];
         // cos(v_a, p_b − p_a): how straight a is heading for b (0 if a is not moving).
         let heading = |a: usize, b: usize| {
-            let d = distance[a][b];
+            let d = distance(a, b);
             if speed[a] <= MOVING_MM_S || d <= 0.0 {
                 return 0.0;
             }
@@ -323,7 +350,7 @@ impl AgentExtractor {
         for i in (0..n).filter(|&i| present[i]) {
             nearest[i] = (0..n)
                 .filter(|&j| j != i && present[j])
-                .min_by(|&a, &b| distance[i][a].total_cmp(&distance[i][b]));
+                .min_by(|&a, &b| distance(i, a).total_cmp(&distance(i, b)));
         }
         out.agents = n as u32;
         out.present = 0;
@@ -344,7 +371,7 @@ impl AgentExtractor {
             }
             // The others near i: the fastest heading for it, and how they move off on average.
             let (mut chased, mut flee_sum, mut near) = (f64::NEG_INFINITY, 0.0, 0usize);
-            for k in (0..n).filter(|&k| k != i && present[k] && distance[i][k] <= NEAR_MM) {
+            for k in (0..n).filter(|&k| k != i && present[k] && distance(i, k) <= NEAR_MM) {
                 let towards = heading(k, i);
                 chased = chased.max(towards);
                 flee_sum -= towards;
@@ -362,18 +389,15 @@ impl AgentExtractor {
             for (k, &c) in FLEE_ABOVE.iter().enumerate() {
                 set(&mut bits, 14 + k, flee > c);
             }
-            let closest = nearest[i].map_or(f64::INFINITY, |j| distance[i][j]);
+            let closest = nearest[i].map_or(f64::INFINITY, |j| distance(i, j));
             set(&mut bits, 16, closest > NONE_WITHIN_MM);
             for (k, &d) in NEAREST_WITHIN_MM.iter().enumerate() {
                 set(&mut bits, 17 + k, closest <= d);
             }
             out.unary[i] = bits;
-            let mut s: StayBits = 0;
-            for (k, &d) in PAIR_WITHIN_MM.iter().enumerate() {
-                set(&mut s, k, closest <= d);
-            }
-            out.stay[i] = s;
+            out.stay[i] = within_bits(closest);
         }
+        let slow_new: [bool; MAX_AGENTS] = std::array::from_fn(|i| speed[i] < NEW_SLOW_MM_S);
         for j in 0..n {
             let row = &mut out.pair[j * MAX_AGENTS..(j + 1) * MAX_AGENTS];
             row.fill(0);
@@ -381,14 +405,13 @@ impl AgentExtractor {
                 continue;
             }
             for i in (0..n).filter(|&i| i != j && present[i]) {
-                let d = distance[j][i];
-                let mut bits: PairBits = 1;
-                for (k, &within) in PAIR_WITHIN_MM.iter().enumerate() {
-                    set(&mut bits, 1 + k, d <= within);
-                }
-                set(&mut bits, 6, nearest[j] == Some(i));
-                set(&mut bits, 7, nearest[i] == Some(j));
-                set(&mut bits, 8, speed[i] < NEW_SLOW_MM_S);
+                // "switch", then the distance thresholds; then who is whose nearest and
+                // whether the new holder is slow. Branch-free: this runs N² times a frame.
+                let bits = 1
+                    | within_bits(distance(j, i)) << 1
+                    | PairBits::from(nearest[j] == Some(i)) << 6
+                    | PairBits::from(nearest[i] == Some(j)) << 7
+                    | PairBits::from(slow_new[i]) << 8;
                 row[i] = bits;
             }
         }
@@ -414,6 +437,21 @@ mod tests {
             slot.status = TRACK_UPDATED;
         }
         f
+    }
+
+    #[test]
+    fn the_distance_bits_are_the_thresholds_one_by_one() {
+        let mut ds: Vec<f64> = vec![0.0, -1.0, 1e9, f64::INFINITY, f64::NAN];
+        for &w in &PAIR_WITHIN_MM {
+            ds.extend([w, w - 1e-9, w + 1e-9, w.next_up(), w.next_down()]);
+        }
+        for d in ds {
+            let mut want = 0u16;
+            for (k, &within) in PAIR_WITHIN_MM.iter().enumerate() {
+                set(&mut want, k, d <= within);
+            }
+            assert_eq!(within_bits(d), want, "{d}");
+        }
     }
 
     #[test]

@@ -21,12 +21,14 @@ pub struct FeatureStage {
 #[derive(Debug, Clone)]
 enum Features {
     Paper {
-        extractor: FeatureExtractor,
+        /// Boxed, as the agent's is: the plan's history is kilobytes, the agent's state
+        /// hundreds of bytes.
+        extractor: Box<FeatureExtractor>,
         /// The most slots a frame has had: the paper's model weighs the first three, and a
         /// wider stream is said once, when it first widens.
         widest: usize,
     },
-    Agent(AgentExtractor),
+    Agent(Box<AgentExtractor>),
 }
 
 impl FeatureStage {
@@ -34,7 +36,7 @@ impl FeatureStage {
     pub fn new(plan: ObservationPlan) -> Self {
         Self {
             kind: Features::Paper {
-                extractor: FeatureExtractor::new(plan),
+                extractor: Box::new(FeatureExtractor::new(plan)),
                 widest: PAPER_ROBOTS,
             },
         }
@@ -44,7 +46,7 @@ impl FeatureStage {
         match model {
             Recognizer::Paper(m) => Self::new(m.plan()),
             Recognizer::Agent(_) => Self {
-                kind: Features::Agent(AgentExtractor::new()),
+                kind: Features::Agent(Box::new(AgentExtractor::new())),
             },
         }
     }
@@ -85,7 +87,11 @@ impl FeatureStage {
 #[derive(Debug, Clone)]
 enum Potentials {
     Paper(Scorer),
-    Agent(AgentModel),
+    Agent {
+        model: AgentModel,
+        /// exp of its transition potentials, for its filter.
+        transitions: agent::Transitions,
+    },
 }
 
 impl Potentials {
@@ -93,14 +99,14 @@ impl Potentials {
     fn labels(&self, frame: &FeatureFrame) -> usize {
         match self {
             Potentials::Paper(_) => PAPER_LABELS,
-            Potentials::Agent(_) => (frame.agent.agents as usize).clamp(1, MAX_AGENTS),
+            Potentials::Agent { .. } => (frame.agent.agents as usize).clamp(1, MAX_AGENTS),
         }
     }
 
     fn check_frame(&self, frame: &FeatureFrame) -> Result<(), ModelError> {
         match self {
             Potentials::Paper(scorer) => scorer.check_frame(frame),
-            Potentials::Agent(_) => {
+            Potentials::Agent { .. } => {
                 if frame.plan_id != seeker_features::agent::fingerprint() {
                     return Err(ModelError::NotAgentFeatures {
                         found: frame.plan_id,
@@ -112,11 +118,13 @@ impl Potentials {
         }
     }
 
-    /// Writes the potentials over `labels` (≥ [`Self::labels`]) labels.
+    /// Writes the potentials over `labels` (≥ [`Self::labels`]) labels; with `exp_pairs`,
+    /// `pair` gets exp(pair potentials) (the agent filter's input).
     fn compute(
         &self,
         frame: &FeatureFrame,
         labels: usize,
+        exp_pairs: bool,
         unary: &mut [f64],
         pair: &mut [f64],
     ) -> Result<(), ModelError> {
@@ -126,7 +134,11 @@ impl Potentials {
                 unary[..PAPER_LABELS].copy_from_slice(&u);
                 pair[..PAPER_LABELS * PAPER_LABELS].copy_from_slice(bytemuck::cast_slice(&p));
             }
-            Potentials::Agent(model) => {
+            Potentials::Agent { model, transitions } if exp_pairs => {
+                agent::frame_unary(&model.weights, &frame.agent, labels, unary);
+                transitions.frame(&frame.agent, labels, pair);
+            }
+            Potentials::Agent { model, .. } => {
                 agent::frame_potentials(&model.weights, &frame.agent, labels, unary, pair);
             }
         }
@@ -138,6 +150,8 @@ impl Potentials {
 #[derive(Debug, Clone)]
 enum Decider {
     Filter(chain::Filter),
+    /// The agent model's filter, in probability space (no exp per pair).
+    AgentFilter(agent::AgentFilter),
     /// The smoother, and the headers and stamps of the frames still waiting for their label.
     Lag {
         smoother: chain::FixedLag,
@@ -150,6 +164,7 @@ impl Decider {
     fn labels(&self) -> usize {
         match self {
             Decider::Filter(f) => f.labels(),
+            Decider::AgentFilter(f) => f.labels(),
             Decider::Lag { smoother, .. } => smoother.labels(),
         }
     }
@@ -157,6 +172,7 @@ impl Decider {
     fn widen(&mut self, labels: usize) {
         match self {
             Decider::Filter(f) => f.widen(labels),
+            Decider::AgentFilter(f) => f.widen(labels),
             Decider::Lag { smoother, .. } => smoother.widen(labels),
         }
     }
@@ -186,12 +202,24 @@ impl ClassifierStage {
             Recognizer::Paper(m) => (Potentials::Paper(m.scorer(&m.plan())?), PAPER_LABELS),
             Recognizer::Agent(m) => {
                 m.check()?;
+                let transitions = agent::Transitions::new(&m.weights);
                 // Widened to the stream's slots as frames come.
-                (Potentials::Agent(m.clone()), 1)
+                (
+                    Potentials::Agent {
+                        model: m.clone(),
+                        transitions,
+                    },
+                    1,
+                )
             }
         };
         let decider = if lag == 0 {
-            Decider::Filter(chain::Filter::new(labels))
+            match &potentials {
+                Potentials::Paper(_) => Decider::Filter(chain::Filter::new(labels)),
+                Potentials::Agent { transitions, .. } => {
+                    Decider::AgentFilter(agent::AgentFilter::new(labels, transitions))
+                }
+            }
         } else {
             Decider::Lag {
                 smoother: chain::FixedLag::new(labels, lag),
@@ -254,26 +282,45 @@ impl ClassifierStage {
             self.decider.widen(needed);
         }
         let l = self.decider.labels();
-        self.potentials
-            .compute(frame, l, &mut self.unary[..l], &mut self.pair[..l * l])?;
+        let exp_pairs = matches!(self.decider, Decider::AgentFilter(_));
+        self.potentials.compute(
+            frame,
+            l,
+            exp_pairs,
+            &mut self.unary[..l],
+            &mut self.pair[..l * l],
+        )?;
         let (unary, pair) = (&self.unary[..l], &self.pair[..l * l]);
         let end = frame.header.end_of_stream();
         let lag = self.lag as u16;
         let functions = frame.functions;
-        match &mut self.decider {
-            Decider::Filter(filter) => {
-                let belief = filter.step(unary, pair);
-                let label = make_label(
-                    frame.header,
-                    stamps,
-                    frame.t_frame,
-                    frame.compute_ns,
-                    belief,
-                    0,
-                    functions,
-                );
-                publish(&mut self.stats, label, emit);
+        let filtered = match &mut self.decider {
+            Decider::Filter(filter) => Some(filter.step(unary, pair)),
+            Decider::AgentFilter(filter) => {
+                let Potentials::Agent { model, .. } = &self.potentials else {
+                    unreachable!("the agent filter runs the agent model");
+                };
+                Some(filter.step(unary, pair, |out| {
+                    agent::frame_pairs(&model.weights, &frame.agent, l, out)
+                }))
             }
+            Decider::Lag { .. } => None,
+        };
+        if let Some(belief) = filtered {
+            let label = make_label(
+                frame.header,
+                stamps,
+                frame.t_frame,
+                frame.compute_ns,
+                belief,
+                0,
+                functions,
+            );
+            publish(&mut self.stats, label, emit);
+            return Ok(());
+        }
+        match &mut self.decider {
+            Decider::Filter(_) | Decider::AgentFilter(_) => {}
             Decider::Lag {
                 smoother,
                 pending,

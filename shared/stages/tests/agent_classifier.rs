@@ -32,12 +32,11 @@ fn assert_same(live: &[LabelFrame], offline: &[Vec<f64>], what: &str) {
     for (t, (l, m)) in live.iter().zip(offline).enumerate() {
         let n = l.num_labels as usize;
         assert!(n <= m.len(), "{what} frame {t}: {n} labels of {}", m.len());
-        for i in 0..m.len() {
+        for (i, want) in m.iter().enumerate() {
             let got = if i < n { l.marginals[i] } else { 0.0 };
             assert!(
-                (got - m[i]).abs() < 1e-9,
-                "{what} frame {t} slot {i}: live {got}, offline {}",
-                m[i]
+                (got - want).abs() < 1e-9,
+                "{what} frame {t} slot {i}: live {got}, offline {want}"
             );
         }
         assert_eq!(
@@ -85,6 +84,17 @@ fn agents_joining_a_stream_widen_the_classifier_without_a_restart() {
         assert_eq!(live[0].num_labels, 3, "lag {lag}: three slots at first");
         assert_eq!(live.last().unwrap().num_labels, 5);
     }
+}
+
+#[test]
+fn the_default_model_is_filtered_in_probability_space() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default.model");
+    let Recognizer::Agent(model) = seeker_crf::file::load(&path).expect("the committed default")
+    else {
+        panic!("models/default.model is the agent model");
+    };
+    // Its transitions are far inside the range where exp is exact (no step falls to logs).
+    assert!(seeker_crf::agent::Transitions::new(&model.weights).exp_safe());
 }
 
 #[test]
