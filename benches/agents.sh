@@ -5,7 +5,8 @@
 #       by callgrind at two frame counts (setup cancels), and each stage's median ns natively;
 #   (2) the live pipeline at 60 Hz for SECONDS: end-to-end p50 / p99, deadline misses, frames
 #       lost (the supervisor's report);
-#   (3) the live pipeline on a replay of an N-robot game at full rate: frames per second.
+#   (3) the live pipeline on a replay of an N-robot game's TrackFrames at full rate (the
+#       feature server and the classifier): frames per second.
 # Then each stage's growth exponent, the table and the figure: results/agent-model/
 # cost-against-agents.{json,md,png,svg} (OUT_STEM to write elsewhere).
 # With OLD=DIR (the timing binaries of an older build, e.g. f616180's three-slot frames), also
@@ -57,7 +58,7 @@ print(json.dumps({
 }))
 PY
 done
-note="benches/agents.sh $out $seconds on $(nproc) cores, $(date -u +%Y-%m-%d): the agent model (models/default.model), vision source; Ir = instructions per frame (callgrind), ns = native medians; the live pipeline's report at 60 Hz for $seconds s, and on a 60 s replay at full rate."
+note="benches/agents.sh $out $seconds on $(nproc) cores, $(date -u +%Y-%m-%d): the agent model (models/default.model), vision source; Ir = instructions per frame (callgrind), ns = native medians; the live pipeline's report at 60 Hz for $seconds s, and on a 60 s replay of the game's TrackFrames at full rate (no tracker)."
 "$probe" report "$out/rows.jsonl" "$note" "$stem"
 if [ -n "${OLD:-}" ]; then
   echo "agents: per hop, the old build against this one (3 robots)" >&2
