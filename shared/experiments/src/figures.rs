@@ -623,25 +623,14 @@ impl Figure for AgentCost<'_> {
             .map_err(err)?;
         for (name, exponent, of, color) in stages {
             let points: Vec<(f64, f64)> = rows.iter().map(|r| (r.robots as f64, of(r))).collect();
-            chart
-                .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
-                .map_err(err)?
-                .label(format!("{name} (N^{exponent:.2})"))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-            chart
-                .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                .map_err(err)?;
+            dotted_line(
+                &mut chart,
+                points,
+                format!("{name} (N^{exponent:.2})"),
+                color,
+            )?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(err)?;
+        legend_upper_left(&mut chart)?;
         let top = rows.iter().map(|r| r.end_to_end_p99_us).fold(1.0, f64::max) * 1.3;
         let mut chart = ChartBuilder::on(&right)
             .caption("end to end at 60 Hz, live pipeline", (FONT, 18))
@@ -664,26 +653,49 @@ impl Figure for AgentCost<'_> {
         ];
         for (name, of, color) in lines {
             let points: Vec<(f64, f64)> = rows.iter().map(|r| (r.robots as f64, of(r))).collect();
-            chart
-                .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
-                .map_err(err)?
-                .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-            chart
-                .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                .map_err(err)?;
+            dotted_line(&mut chart, points, name.to_string(), color)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(err)?;
+        legend_upper_left(&mut chart)?;
         root.present().map_err(err)?;
         Ok(())
     }
+}
+
+/// A line through `points` with a dot at each, labelled for the legend.
+fn dotted_line<'a, DB: DrawingBackend + 'a, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    points: Vec<(f64, f64)>,
+    label: String,
+    color: RGBColor,
+) -> Result<()>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    chart
+        .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
+        .map_err(err)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    chart
+        .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+        .map_err(err)?;
+    Ok(())
+}
+
+fn legend_upper_left<'a, DB: DrawingBackend + 'a, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+) -> Result<()>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font((FONT, 13))
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(err)
 }

@@ -3,7 +3,7 @@
 
 use seeker_crf::agent::{self, AgentModel};
 use seeker_crf::chain::{self, MAX_LABELS};
-use seeker_crf::{CrfModel, ModelError, Recognizer, Scorer};
+use seeker_crf::{ModelError, Recognizer, Scorer};
 use seeker_features::agent::AgentExtractor;
 use seeker_features::{FeatureExtractor, ObservationPlan, PAPER_LABELS, PAPER_ROBOTS};
 use seeker_frames::{
@@ -237,11 +237,6 @@ impl ClassifierStage {
             repeated: 0,
             stats: ClassifierStats::new(rate),
         })
-    }
-
-    /// The paper model's classifier (what the offline tools built before the agent model).
-    pub fn for_paper(model: &CrfModel, lag: usize, rate: FrameRate) -> Result<Self, ModelError> {
-        Self::new(&Recognizer::Paper(model.clone()), lag, rate)
     }
 
     /// Continues a run after a restart, one label published before at a time: its

@@ -93,10 +93,7 @@ pub fn run(command: Command) -> Result<()> {
         shown.feature_set,
         shown.l1_norm
     );
-    println!(
-        "trained: {} likelihood, {} λ = {} by {} in {} iterations, {} frames; {}",
-        t.likelihood, t.regularizer, t.lambda, t.optimizer, t.iterations, t.frames, t.note
-    );
+    println!("{}", trained(t));
     println!(
         "observation functions computed ({}): {}",
         shown.observation_functions.len(),
@@ -106,6 +103,14 @@ pub fn run(command: Command) -> Result<()> {
         println!("{:>12.6}  {:<22} {}", w.weight, w.family, w.name);
     }
     Ok(())
+}
+
+/// How a model was trained, in a line.
+fn trained(t: &TrainingInfo) -> String {
+    format!(
+        "trained: {} likelihood, {} λ = {} by {} in {} iterations, {} frames; {}",
+        t.likelihood, t.regularizer, t.lambda, t.optimizer, t.iterations, t.frames, t.note
+    )
 }
 
 /// The agent model: every weight by name (there are few), and how it was trained. Its
@@ -148,10 +153,7 @@ fn show_agent(path: &Path, model: &AgentModel, json: bool) -> Result<()> {
         shown.total_features,
         shown.l1_norm
     );
-    println!(
-        "trained: {} likelihood, {} λ = {} by {} in {} iterations, {} frames; {}",
-        t.likelihood, t.regularizer, t.lambda, t.optimizer, t.iterations, t.frames, t.note
-    );
+    println!("{}", trained(t));
     println!(
         "observation functions per frame: {} per agent and {} per ordered pair",
         agent::UNARY + agent::STAY,
