@@ -134,13 +134,13 @@ impl Link {
     /// Sends frames of type `F`; `lossless` blocks when zenoh cannot send at once.
     pub fn sender<F: Frame>(&self, lossless: bool) -> Result<FrameSender<F>, NetError> {
         let key = self.key(F::TOPIC, F::TYPE_NAME);
-        // Live frames go out at once; lossless ones may share a batch with the next (a frame
-        // is 272 bytes, and a write per frame would cap the rate the bridge can carry).
-        let declare = |congestion| {
+        // Live frames go out at once; lossless ones may share a batch with the next (a write
+        // per frame would cap the rate the bridge can carry).
+        let declare = |congestion, express| {
             self.session
                 .declare_publisher(key.clone())
                 .congestion_control(congestion)
-                .express(!lossless)
+                .express(express)
                 .wait()
                 .map_err(zenoh_err("publisher"))
         };
@@ -151,9 +151,11 @@ impl Link {
         };
         Ok(FrameSender {
             lossless,
-            publisher: declare(congestion)?,
-            // The end of the stream must arrive even in a live run.
-            last: declare(CongestionControl::Block)?,
+            publisher: declare(congestion, !lossless)?,
+            // The end of the stream must arrive even in a live run; and it goes out at once,
+            // taking the batch before it (a lossless run's last ~30 frames) along, before the
+            // bridge closes its session. Batched, that tail was lost when the session closed.
+            last: declare(CongestionControl::Block, true)?,
             _frame: std::marker::PhantomData,
         })
     }
