@@ -15,7 +15,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use seeker_features::agent::{
-    AgentExtractor, AgentFeatures, AgentView, PAIR_NAMES, STAY_NAMES, UNARY_NAMES,
+    AgentExtractor, AgentFeatures, AgentView, PAIR_NAMES, PairBits, STAY_NAMES, StayBits,
+    UNARY_NAMES,
 };
 use seeker_frames::{LABEL_UNKNOWN, MAX_AGENTS, TrackFrame};
 
@@ -80,21 +81,41 @@ pub fn frame_potentials(
 /// [`frame_potentials`] writes into `pair`).
 pub fn frame_pairs(w: &[f64], f: &impl AgentView, labels: usize, pair: &mut [f64]) {
     let (wp, ws) = w[UNARY..].split_at(PAIR);
+    fill_pairs(
+        f,
+        labels,
+        pair,
+        0.0,
+        |bits| sum_bits(u32::from(bits), ws),
+        |bits| sum_bits(u32::from(bits), wp),
+    );
+}
+
+/// Fills `out[j·labels + i]` over a frame's slots: `stay(bits)` on the diagonal, `switch(bits)`
+/// from j to i, and `none` where holder j is absent or beyond the frame (the row is never
+/// taken: its belief is 0) and for i beyond the frame.
+fn fill_pairs(
+    f: &impl AgentView,
+    labels: usize,
+    out: &mut [f64],
+    none: f64,
+    stay: impl Fn(StayBits) -> f64,
+    switch: impl Fn(PairBits) -> f64,
+) {
     let n = f.agents();
     for j in 0..labels {
-        let row = &mut pair[j * labels..(j + 1) * labels];
+        let row = &mut out[j * labels..(j + 1) * labels];
         if j >= n || f.unary(j).is_none() {
-            // No holder j: the row is never taken (its belief is 0), and 0 keeps it finite.
-            row.fill(0.0);
+            row.fill(none);
             continue;
         }
         for (i, p) in row.iter_mut().enumerate() {
             *p = if i >= n {
-                0.0
+                none
             } else if i == j {
-                sum_bits(u32::from(f.stay(j)), ws)
+                stay(f.stay(j))
             } else {
-                sum_bits(u32::from(f.pair(j, i)), wp)
+                switch(f.pair(j, i))
             };
         }
     }
@@ -135,23 +156,14 @@ impl Transitions {
     /// One frame's exp(pair potentials) over `labels` slots, `out[j·labels + i]`: what
     /// [`frame_potentials`] writes into `pair`, exponentiated.
     pub fn frame(&self, f: &impl AgentView, labels: usize, out: &mut [f64]) {
-        let n = f.agents();
-        for j in 0..labels {
-            let row = &mut out[j * labels..(j + 1) * labels];
-            if j >= n || f.unary(j).is_none() {
-                row.fill(1.0);
-                continue;
-            }
-            for (i, e) in row.iter_mut().enumerate() {
-                *e = if i >= n {
-                    1.0
-                } else if i == j {
-                    self.stay[usize::from(f.stay(j))]
-                } else {
-                    self.switch[usize::from(f.pair(j, i))]
-                };
-            }
-        }
+        fill_pairs(
+            f,
+            labels,
+            out,
+            1.0,
+            |bits| self.stay[usize::from(bits)],
+            |bits| self.switch[usize::from(bits)],
+        );
     }
 }
 
