@@ -213,6 +213,17 @@ pub fn real_log() -> PathBuf {
     p
 }
 
+/// A file of the real labelled football data (`tests/data/real/`), asserting it is there.
+pub fn real_data(name: &str) -> PathBuf {
+    let p = workspace().join("tests/data/real").join(name);
+    assert!(
+        p.is_file(),
+        "the real data {} is missing: it is part of the repository",
+        p.display()
+    );
+    p
+}
+
 /// Starts the pipeline's supervisor from the workspace root (where its default config and
 /// model live) with `args`; the caller waits.
 pub fn supervisor(args: &[&str]) -> std::process::Child {

@@ -7,6 +7,7 @@ pub mod import;
 mod protobuf;
 pub mod ssl_log;
 pub mod ssl_stream;
+pub mod tracks;
 
 pub use calibrate::{Calibration, calibrate};
 pub use camera::{CameraLayout, CameraModel, ObservationStats, VisionConfig};

@@ -261,8 +261,8 @@ pub fn decode_packet(body: &[u8]) -> Result<Option<CameraFrame>, SslLogError> {
 /// What starts every gzip stream.
 const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
 
-/// Opens a log file, `.log` or gzipped (`.log.gz`, told by its first bytes, not its name), as a
-/// buffered stream of the log's bytes.
+/// Opens a log file (or any file: the imports' CSV too), plain or gzipped (told by its first
+/// bytes, not its name), as a buffered stream of its bytes.
 pub fn open(path: &std::path::Path) -> std::io::Result<Box<dyn std::io::Read + Send>> {
     use std::io::BufRead;
     let mut file = std::io::BufReader::with_capacity(1 << 16, std::fs::File::open(path)?);

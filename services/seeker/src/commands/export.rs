@@ -6,12 +6,12 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use seeker_features::{FeatureSpace, Layout, ObsKind, ObservationTable, Standardization};
-use seeker_frames::{LABEL_UNKNOWN, TrackFrame};
+use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN, TrackFrame};
 use seeker_record::Recording;
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Format {
-    /// t, label, x0, y0, x1, y1, … for every slot of the recording (seconds, slot or empty,
+    /// t, label, x0, y0, x1, y1, … for every slot of the recording (seconds, slot, none or empty,
     /// millimetres; an absent agent's cells empty); with --features, one column per
     /// observation function instead of the positions.
     Csv,
@@ -187,6 +187,7 @@ fn escape(name: &str) -> String {
 fn label_text(f: &TrackFrame) -> String {
     match f.header.truth_label {
         LABEL_UNKNOWN => String::new(),
+        LABEL_NONE => "none".to_string(),
         l => l.to_string(),
     }
 }

@@ -1,20 +1,34 @@
-//! `seeker import`: another tracking system's detections (CSV) as a VisionFrame recording,
-//! which `replay`, the EKF and `seeker info` take like a real log.
+//! `seeker import`: another system's data as a recording. Detections (`--format csv`) become
+//! VisionFrames, which `replay`, the EKF and `seeker info` take like a real log; tracks with
+//! labels (`--format tracks`) become labelled TrackFrames, which `eval`, `path`, `train` and
+//! `replay` take like a dataset. Input files may be gzipped.
 
 use std::collections::BTreeMap;
-use std::io::BufReader;
-use std::path::PathBuf;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 
 use seeker_record::write_frames;
 use seeker_vision::import::read_csv;
+use seeker_vision::tracks::{Units, read_tracks};
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Format {
     /// One detection per row: t_capture_s, camera, team, robot_id, x_mm, y_mm, theta_rad,
     /// confidence (with that header line).
     Csv,
+    /// One tracked agent (or the ball, team `ball`) per row: t_s, team, agent_id, x, y
+    /// [, vx, vy], in --units; labels from --labels.
+    Tracks,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum UnitsArg {
+    /// Metres (and metres per second).
+    M,
+    /// Millimetres.
+    Mm,
 }
 
 #[derive(clap::Args)]
@@ -24,19 +38,59 @@ pub struct Args {
     /// The MCAP recording to write.
     #[arg(long)]
     out: PathBuf,
-    /// The detections.
+    /// The detections or tracks (CSV, or CSV gzipped).
     input: PathBuf,
+    /// The unit of the tracks' positions (tracks only; required there).
+    #[arg(long, value_enum)]
+    units: Option<UnitsArg>,
+    /// Per frame, who or what holds the role: t_s, label (team:agent_id, a class, none, or
+    /// empty for unknown). Tracks only.
+    #[arg(long)]
+    labels: Option<PathBuf>,
+    /// The class names in the order of their label values (default: sorted), so files of one
+    /// task number their classes alike.
+    #[arg(long, value_delimiter = ',')]
+    classes: Option<Vec<String>>,
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
 }
 
+/// A file as lines, gunzipped where it starts with gzip's magic bytes.
+fn open_text(path: &Path) -> Result<Box<dyn BufRead>> {
+    let stream = seeker_vision::ssl_log::open(path)
+        .with_context(|| format!("cannot open {}", path.display()))?;
+    Ok(Box::new(BufReader::new(stream)))
+}
+
+/// Writes beside the target and renames: a failed import leaves no half file.
+fn write_recording<F: seeker_frames::Frame>(
+    out: &Path,
+    metadata: &seeker_record::Metadata,
+    frames: &[F],
+) -> Result<()> {
+    let partial = out.with_extension("mcap.partial");
+    write_frames(&partial, metadata, frames)?;
+    std::fs::rename(&partial, out).with_context(|| format!("cannot write {}", out.display()))
+}
+
 pub fn run(args: Args) -> Result<()> {
-    let Format::Csv = args.format;
-    let file = std::fs::File::open(&args.input)
-        .with_context(|| format!("cannot open {}", args.input.display()))?;
+    match args.format {
+        Format::Csv => {
+            if args.units.is_some() || args.labels.is_some() || args.classes.is_some() {
+                bail!(
+                    "--units, --labels and --classes are for --format tracks; detections are in mm and unlabelled"
+                );
+            }
+            detections(&args)
+        }
+        Format::Tracks => tracks(&args),
+    }
+}
+
+fn detections(args: &Args) -> Result<()> {
     let imported =
-        read_csv(BufReader::new(file)).with_context(|| format!("{}", args.input.display()))?;
+        read_csv(open_text(&args.input)?).with_context(|| format!("{}", args.input.display()))?;
     let (length, width) = imported.field_mm;
     let metadata = BTreeMap::from([
         ("kind".to_string(), "import".to_string()),
@@ -51,11 +105,7 @@ pub fn run(args: Args) -> Result<()> {
             env!("CARGO_PKG_VERSION").to_string(),
         ),
     ]);
-    // Written beside the target and renamed: a failed import leaves no half file.
-    let partial = args.out.with_extension("mcap.partial");
-    write_frames(&partial, &metadata, &imported.frames)?;
-    std::fs::rename(&partial, &args.out)
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    write_recording(&args.out, &metadata, &imported.frames)?;
     let summary = serde_json::json!({
         "out": args.out.display().to_string(),
         "detections": imported.detections,
@@ -73,5 +123,91 @@ pub fn run(args: Args) -> Result<()> {
         imported.cameras,
         imported.frames.len()
     );
+    Ok(())
+}
+
+fn tracks(args: &Args) -> Result<()> {
+    let units = match args.units {
+        Some(UnitsArg::M) => Units::Metres,
+        Some(UnitsArg::Mm) => Units::Millimetres,
+        None => bail!("--format tracks needs --units m or --units mm: the file does not say"),
+    };
+    let mut imported = read_tracks(open_text(&args.input)?, units)
+        .with_context(|| format!("{}", args.input.display()))?;
+    let labels = match &args.labels {
+        Some(path) => Some(
+            imported
+                .apply_labels(open_text(path)?, args.classes.as_deref())
+                .with_context(|| format!("{}", path.display()))?,
+        ),
+        None if args.classes.is_some() => bail!("--classes names the classes of --labels"),
+        None => None,
+    };
+    let (length, width) = imported.field_mm;
+    let rate_hz = imported.rate.map(|r| r.hz());
+    let mut metadata = BTreeMap::from([
+        ("kind".to_string(), "import".to_string()),
+        (
+            "source".to_string(),
+            format!("tracks:{}", args.input.display()),
+        ),
+        ("frames".to_string(), imported.frames.len().to_string()),
+        ("field_mm".to_string(), format!("{length}x{width}")),
+        ("teams".to_string(), imported.teams.join(",")),
+        ("agents".to_string(), imported.agents.to_string()),
+        (
+            "seeker_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+    ]);
+    if let Some(hz) = rate_hz {
+        metadata.insert("rate_hz".to_string(), hz.to_string());
+    }
+    if let Some(l) = &labels {
+        metadata.insert("labels".to_string(), l.kind.clone());
+        if !l.classes.is_empty() {
+            metadata.insert("classes".to_string(), l.classes.join(","));
+        }
+    }
+    write_recording(&args.out, &metadata, &imported.frames)?;
+    let summary = serde_json::json!({
+        "out": args.out.display().to_string(),
+        "frames": imported.frames.len(),
+        "rows": imported.rows,
+        "agents": imported.agents,
+        "teams": imported.teams,
+        "ball_frames": imported.ball_frames,
+        "rate_hz": rate_hz,
+        "field_mm": [length, width],
+        "labels": labels,
+    });
+    if args.json {
+        return super::print_json(&summary);
+    }
+    println!(
+        "{}: {} frames at {} of {} agents in {} teams, the ball in {}; field {length:.0} × {width:.0} mm",
+        args.out.display(),
+        imported.frames.len(),
+        rate_hz.map_or("no rate (one frame)".to_string(), |hz| format!(
+            "{hz:.2} Hz"
+        )),
+        imported.agents,
+        imported.teams.len(),
+        imported.ball_frames,
+    );
+    if let Some(l) = labels {
+        println!(
+            "labels ({}): {} labelled, {} none, {} unknown{}",
+            l.kind,
+            l.labelled,
+            l.none,
+            l.unknown,
+            if l.classes.is_empty() {
+                String::new()
+            } else {
+                format!("; classes {}", l.classes.join(", "))
+            }
+        );
+    }
     Ok(())
 }

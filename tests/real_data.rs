@@ -1,0 +1,258 @@
+//! Tracks with labels from another system (`seeker import --format tracks`): a hand-made file
+//! round-tripped, bad rows named, absent agents, and the real football match in
+//! `tests/data/real` read whole.
+
+use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN, TrackFrame};
+use seeker_record::Recording;
+use seeker_system::{failed, ok, real_data, seeker};
+
+fn json(out: &str) -> serde_json::Value {
+    serde_json::from_str(out).unwrap()
+}
+
+/// Home 7 and away 9 run; home 7 leaves the broadcast at 0.2 s and comes back; the ball is
+/// seen at 0 and 0.3 s.
+const TRACKS: &str = "t_s,team,agent_id,x,y\n\
+    0.0,home,7,1.0,2.0\n\
+    0.0,away,9,-1.0,0.5\n\
+    0.0,ball,,1.1,2.0\n\
+    0.1,home,7,1.5,2.0\n\
+    0.1,away,9,-1.2,0.5\n\
+    0.2,away,9,-1.4,0.5\n\
+    0.3,home,7,2.0,2.0\n\
+    0.3,away,9,-1.6,0.5\n\
+    0.3,ball,,2.0,2.1\n";
+
+#[test]
+fn a_hand_made_file_round_trips_through_import_and_export() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("tracks.csv"), TRACKS).unwrap();
+    std::fs::write(
+        d.join("labels.csv"),
+        "t_s,label\n0.0,home:7\n0.1,away:9\n0.2,none\n0.3,\n",
+    )
+    .unwrap();
+    let summary = json(&ok(&seeker(
+        d,
+        &[
+            "import",
+            "--format",
+            "tracks",
+            "--units",
+            "m",
+            "tracks.csv",
+            "--labels",
+            "labels.csv",
+            "--out",
+            "lab.mcap",
+            "--json",
+        ],
+    )));
+    assert_eq!(summary["frames"], 4, "{summary}");
+    assert_eq!(summary["agents"], 2);
+    assert_eq!(summary["ball_frames"], 2);
+    assert_eq!(summary["rate_hz"].as_f64().unwrap().round(), 10.0);
+    assert_eq!(summary["labels"]["kind"], "agents");
+    assert_eq!(
+        (
+            &summary["labels"]["labelled"],
+            &summary["labels"]["none"],
+            &summary["labels"]["unknown"]
+        ),
+        (&2.into(), &1.into(), &1.into())
+    );
+    ok(&seeker(
+        d,
+        &[
+            "export",
+            "--data",
+            "lab.mcap",
+            "--format",
+            "csv",
+            "--out",
+            "lab-out.csv",
+        ],
+    ));
+    let exported = std::fs::read_to_string(d.join("lab-out.csv")).unwrap();
+    // Millimetres, the slot of the labelled agent, none, unknown; home 7 absent at 0.2 s.
+    assert_eq!(
+        exported,
+        "t,label,x0,y0,x1,y1\n\
+         0.000000,0,1000,2000,-1000,500\n\
+         0.100000,1,1500,2000,-1200,500\n\
+         0.200000,none,,,-1400,500\n\
+         0.300000,,2000,2000,-1600,500\n"
+    );
+    let frames = Recording::open(&d.join("lab.mcap"))
+        .unwrap()
+        .frames::<TrackFrame>()
+        .unwrap();
+    assert_eq!(frames[3].ball.x, 2000.0);
+    assert!(
+        (frames[1].agents[1].vx + 2000.0).abs() < 0.1,
+        "from the frame before"
+    );
+    let info = json(&ok(&seeker(d, &["info", "lab.mcap", "--json"])));
+    assert_eq!(info["metadata"]["teams"], "home,away", "{info:#}");
+    assert_eq!(info["metadata"]["labels"], "agents");
+
+    // Gzipped input reads the same.
+    let gz = d.join("tracks.csv.gz");
+    let mut enc = flate2::write::GzEncoder::new(
+        std::fs::File::create(&gz).unwrap(),
+        flate2::Compression::fast(),
+    );
+    std::io::Write::write_all(&mut enc, TRACKS.as_bytes()).unwrap();
+    enc.finish().unwrap();
+    ok(&seeker(
+        d,
+        &[
+            "import",
+            "--format",
+            "tracks",
+            "--units",
+            "mm",
+            "tracks.csv.gz",
+            "--out",
+            "mm.mcap",
+        ],
+    ));
+    let mm = Recording::open(&d.join("mm.mcap"))
+        .unwrap()
+        .frames::<TrackFrame>()
+        .unwrap();
+    assert_eq!(
+        (mm[0].agents[0].x, mm[0].header.truth_label),
+        (1.0, LABEL_UNKNOWN)
+    );
+}
+
+#[test]
+fn bad_tracks_and_labels_name_the_line_column_and_value_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("tracks.csv"), TRACKS).unwrap();
+    let import = |tracks: &str, labels: Option<&str>, extra: &[&str]| {
+        std::fs::write(d.join("t.csv"), tracks).unwrap();
+        let mut args = vec!["import", "--format", "tracks", "t.csv", "--out", "bad.mcap"];
+        if let Some(l) = labels {
+            std::fs::write(d.join("l.csv"), l).unwrap();
+            args.extend(["--labels", "l.csv"]);
+        }
+        args.extend(extra);
+        let err = failed(&seeker(d, &args));
+        assert!(!d.join("bad.mcap").exists(), "{err}");
+        err
+    };
+    let m = ["--units", "m"];
+    let err = import(&TRACKS.replacen("1.5", "1.5m", 1), None, &m);
+    assert!(
+        err.contains("t.csv")
+            && err.contains("tracks line 5, column x: expected a finite position, found \"1.5m\""),
+        "{err}"
+    );
+    let err = import(&TRACKS.replacen("away", "away:b", 1), None, &m);
+    assert!(err.contains("tracks line 3, column team"), "{err}");
+    let err = import(TRACKS, None, &[]);
+    assert!(err.contains("--units m or --units mm"), "{err}");
+    let err = import(TRACKS, Some("t_s,label\n0.2,home:7\n"), &m);
+    assert!(
+        err.contains("l.csv")
+            && err.contains(
+                "labels line 2, column label: \"home:7\" is not in the frame at t = 0.2 s"
+            ),
+        "{err}"
+    );
+    let err = import(TRACKS, Some("t_s,label\n0.25,none\n"), &m);
+    assert!(
+        err.contains("labels line 2, column t_s: expected the time of a frame"),
+        "{err}"
+    );
+    let err = import(
+        TRACKS,
+        Some("t_s,label\n0.0,home\n"),
+        &["--units", "m", "--classes", "away"],
+    );
+    assert!(
+        err.contains("expected one of the classes [\"away\"]"),
+        "{err}"
+    );
+    let err = import(TRACKS, None, &["--units", "m", "--classes", "away"]);
+    assert!(
+        err.contains("--classes names the classes of --labels"),
+        "{err}"
+    );
+}
+
+/// SkillCorner's whole match, both halves, read with both tasks' labels: every frame is
+/// there, every agent label names an agent present in its frame, and the counts are the
+/// converter's (tests/data/real/README.md).
+#[test]
+fn the_real_match_is_imported_whole_with_both_tasks_labels() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut frames_total = 0;
+    for (half, frames, holders) in [("p1", 17_881, 6_441), ("p2", 16_898, 6_211)] {
+        let tracks = real_data(&format!("skillcorner-{half}.tracks.csv.gz"));
+        let tracks = tracks.to_str().unwrap();
+        for task in ["holder", "team"] {
+            let labels = real_data(&format!("skillcorner-{half}.{task}.csv.gz"));
+            let out = format!("{half}-{task}.mcap");
+            let mut args = vec![
+                "import",
+                "--format",
+                "tracks",
+                "--units",
+                "m",
+                tracks,
+                "--labels",
+                labels.to_str().unwrap(),
+                "--out",
+                &out,
+                "--json",
+            ];
+            if task == "team" {
+                args.extend(["--classes", "home,away"]);
+            }
+            let s = json(&ok(&seeker(d, &args)));
+            assert_eq!(s["frames"], frames, "{s}");
+            assert_eq!(s["rate_hz"].as_f64().unwrap().round(), 10.0);
+            let mut teams: Vec<&str> = s["teams"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|t| t.as_str().unwrap())
+                .collect();
+            teams.sort();
+            assert_eq!(teams, ["away", "home"]);
+            let recorded = Recording::open(&d.join(&out))
+                .unwrap()
+                .frames::<TrackFrame>()
+                .unwrap();
+            assert_eq!(recorded.len(), frames);
+            for f in &recorded {
+                let present = f.agents().iter().filter(|a| a.present()).count();
+                assert!(present <= 23, "frame {} holds {present}", f.header.seq);
+                let l = f.header.truth_label;
+                if task == "holder" && l != LABEL_NONE && l != LABEL_UNKNOWN {
+                    assert!(
+                        f.agents()[usize::from(l)].present(),
+                        "frame {}",
+                        f.header.seq
+                    );
+                }
+                if task == "team" {
+                    assert!(l <= 1 || l == LABEL_NONE || l == LABEL_UNKNOWN, "{l}");
+                }
+            }
+            if task == "holder" {
+                assert_eq!(s["labels"]["labelled"], holders, "{s}");
+            } else {
+                assert_eq!(s["labels"]["classes"], serde_json::json!(["home", "away"]));
+            }
+        }
+        frames_total += frames;
+    }
+    assert_eq!(frames_total, 34_779);
+}
