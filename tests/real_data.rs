@@ -256,3 +256,60 @@ fn the_real_match_is_imported_whole_with_both_tasks_labels() {
     }
     assert_eq!(frames_total, 34_779);
 }
+
+/// `seeker benchmark real`: every heuristic on both tasks and every split, the files it
+/// promises, and the carry-forward rule's figure as it was measured independently of Seeker
+/// (on SkillCorner's raw JSON, before this import existed: 69.5 % of the 33,043 frames labelled
+/// home or away).
+#[test]
+fn the_real_benchmark_scores_every_method_on_the_same_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let data = real_data("SHA256SUMS");
+    let data = data.parent().unwrap().to_str().unwrap();
+    for quick in [true, false] {
+        let mut args = vec![
+            "benchmark",
+            "real",
+            "--data",
+            data,
+            "--out",
+            "out",
+            "--json",
+        ];
+        if quick {
+            args.push("--quick");
+        }
+        let report = json(&ok(&seeker(d, &args)));
+        let rows = report["rows"].as_array().unwrap();
+        // 4 heuristics × (2 tasks × 2 SkillCorner splits + Hawk-Eye's 2 windows).
+        assert_eq!(rows.len(), 24, "{report:#}");
+        for r in rows {
+            let all = &r["test"]["all"];
+            let (agree, frames) = (
+                all["agree"].as_u64().unwrap(),
+                all["frames"].as_u64().unwrap(),
+            );
+            assert!(frames > 0 && agree <= frames, "{r}");
+        }
+        for ext in ["json", "md", "png", "svg"] {
+            let p = d.join("out").join(format!("real-data.{ext}"));
+            assert!(p.metadata().unwrap().len() > 0, "{}", p.display());
+        }
+        if quick {
+            continue;
+        }
+        let (mut agree, mut frames) = (0, 0);
+        for r in rows.iter().filter(|r| {
+            r["task"] == "team"
+                && r["method"] == "nearest + carry-forward, any distance"
+                && r["tested_on"].as_str().unwrap().starts_with("skillcorner")
+        }) {
+            agree += r["test"]["held"]["agree"].as_u64().unwrap();
+            frames += r["test"]["held"]["frames"].as_u64().unwrap();
+        }
+        let percent = 100.0 * agree as f64 / frames as f64;
+        assert!((69.0..70.0).contains(&percent), "{percent} % of {frames}");
+        assert!((33_000..=33_043).contains(&frames), "{frames}");
+    }
+}

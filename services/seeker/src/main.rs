@@ -26,7 +26,8 @@ enum Command {
     /// Export a recording's observations: CSV (positions, or every observation function) or
     /// CRFsuite's attribute format.
     Export(commands::export::Args),
-    /// Import another tracking system's detections (CSV) as a VisionFrame recording.
+    /// Import another system's detections (as VisionFrames) or tracks with labels (as
+    /// labelled TrackFrames), CSV plain or gzipped.
     Import(commands::import::Args),
     /// Measure a real SSL log's vision noise and timing, beside the camera model's defaults.
     CalibrateVision(commands::calibrate::Args),
@@ -56,6 +57,9 @@ enum Command {
     /// Run the live pipeline's twin in this process (--in-process): threads instead of
     /// services, channels instead of shared memory.
     Run(commands::run::Args),
+    /// Benchmarks against the methods a user would otherwise pick, on the same frames.
+    #[command(subcommand)]
+    Benchmark(commands::benchmark::Command),
     /// Play a recording in the live view's page (http://127.0.0.1:8080/) and to Foxglove,
     /// with play, pause and seek.
     View(commands::view::Args),
@@ -80,6 +84,7 @@ fn main() -> std::process::ExitCode {
         Command::Info(a) => commands::info::run(a),
         Command::Export(a) => commands::export::run(a),
         Command::Import(a) => commands::import::run(a),
+        Command::Benchmark(c) => commands::benchmark::run(c),
         Command::CalibrateVision(a) => commands::calibrate::run(a),
         Command::Features(a) => commands::features::run(a),
         Command::Train(a) => commands::train::run(a),

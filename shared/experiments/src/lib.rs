@@ -8,6 +8,7 @@ pub mod breakdown;
 mod figures;
 pub mod frontier;
 pub mod learning;
+pub mod real;
 mod tables;
 pub mod teams;
 pub mod training;
