@@ -313,3 +313,43 @@ fn the_real_benchmark_scores_every_method_on_the_same_frames() {
         assert!((33_000..=33_043).contains(&frames), "{frames}");
     }
 }
+
+/// The live pipeline on the real match: its own 10 Hz, so a 100 ms deadline; every frame of
+/// the half through the feature server and the classifier, with 32 slots handed between the
+/// broadcast's players.
+#[test]
+fn the_live_pipeline_replays_a_real_half_at_its_own_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let tracks = real_data("skillcorner-p2.tracks.csv.gz");
+    let labels = real_data("skillcorner-p2.team.csv.gz");
+    ok(&seeker(
+        d,
+        &[
+            "import",
+            "--format",
+            "tracks",
+            "--units",
+            "m",
+            tracks.to_str().unwrap(),
+            "--labels",
+            labels.to_str().unwrap(),
+            "--classes",
+            "home,away",
+            "--out",
+            "p2.mcap",
+        ],
+    ));
+    let source = format!("replay:{}", d.join("p2.mcap").display());
+    let r = seeker_system::report(seeker_system::supervisor(&[
+        "--source", &source, "--rate", "max", "--json",
+    ]));
+    assert_eq!(r["frames_published"], 16_898, "{r:#}");
+    assert_eq!(r["frames_classified"], 16_898);
+    assert_eq!(r["frames_lost"], 0);
+    assert!(
+        (r["frame_rate_hz"].as_f64().unwrap() - 10.0).abs() < 1e-6,
+        "{r:#}"
+    );
+    assert!((r["deadline_ms"].as_f64().unwrap() - 100.0).abs() < 1e-6);
+}

@@ -51,7 +51,7 @@ fn run(args: Args) -> Result<()> {
         plan.run.source.describe(),
         plan.run.model.display(),
         plan.run.pace,
-        plan.run.frame_rate,
+        seeker_frames::format_hz(plan.run.frame_rate.hz()),
         plan.run.seconds,
         if plan.run.latency.realtime {
             " · realtime"

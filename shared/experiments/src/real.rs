@@ -490,8 +490,11 @@ mod tests {
     use bytemuck::Zeroable;
     use seeker_frames::{Header, TRACK_UPDATED};
 
-    /// A stream of frames from (ball, [(team, x)], label): agents on a line y = 0.
-    fn stream(task: Task, frames: &[(Option<f32>, &[(u8, f32)], u8)]) -> Stream {
+    /// A frame as (the ball's x if seen, [(team, x)] with NaN for absent, label).
+    type Sketch<'a> = (Option<f32>, &'a [(u8, f32)], u8);
+
+    /// A stream of sketched frames: agents and ball on the line y = 0.
+    fn stream(task: Task, frames: &[Sketch]) -> Stream {
         let frames = frames
             .iter()
             .enumerate()

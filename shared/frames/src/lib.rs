@@ -20,7 +20,7 @@ pub mod rate;
 mod validate;
 
 pub use clock::monotonic_ns;
-pub use rate::FrameRate;
+pub use rate::{FrameRate, format_hz};
 pub use validate::FrameError;
 
 /// Agent slots a [`TrackFrame`] carries, and labels a [`LabelFrame`] can weigh: 11 against 11

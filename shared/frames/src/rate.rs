@@ -89,6 +89,14 @@ impl From<FrameRate> for f64 {
     }
 }
 
+/// A rate for people: at most three decimals, trailing zeros dropped ("10", "59.94"). A rate
+/// from a recording's times is a ratio of floats (9.999999999999858 Hz for a 10 Hz file);
+/// `Display` keeps every digit, since the supervisor passes the rate on as text.
+pub fn format_hz(hz: f64) -> String {
+    let text = format!("{hz:.3}");
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 impl std::fmt::Display for FrameRate {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}", self.0)
@@ -108,6 +116,14 @@ impl std::str::FromStr for FrameRate {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rate_for_people_has_at_most_three_decimals() {
+        assert_eq!(format_hz(9.999999999999858), "10");
+        assert_eq!(format_hz(60.0), "60");
+        assert_eq!(format_hz(59.94006), "59.94");
+        assert_eq!(format_hz(0.5), "0.5");
+    }
 
     #[test]
     fn the_period_and_deadline_follow_from_the_rate() {

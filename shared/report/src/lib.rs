@@ -483,7 +483,7 @@ impl PipelineReport {
             self.frames_lost,
             self.deadline_misses,
             self.deadline_ms,
-            self.frame_rate_hz,
+            seeker_frames::format_hz(self.frame_rate_hz),
             self.restarts,
             self.frames_per_second
         );
