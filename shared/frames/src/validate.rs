@@ -136,12 +136,15 @@ pub(crate) fn track_frame(f: &TrackFrame) -> Result<(), FrameError> {
         f.num_agents as u64,
         MAX_AGENTS,
     )?;
+    // A label is a slot or, for a task of classes (an import's team in possession), a class;
+    // whether it names an agent present in the frame is the agent model's check
+    // (`AgentDataError::AbsentHolder`).
     check_label(
         "TrackFrame",
         seq,
         "truth label",
         f.header.truth_label,
-        f.num_agents as usize,
+        MAX_AGENTS,
     )?;
     check_count(
         "TrackFrame",
@@ -259,13 +262,15 @@ mod tests {
     }
 
     #[test]
-    fn a_track_frame_names_a_slot_it_has_or_none_or_unknown() {
+    fn a_track_frame_names_a_slot_or_class_or_none_or_unknown() {
         assert!(track(3, 2).validate().is_ok());
         assert!(track(3, LABEL_NONE).validate().is_ok());
         assert!(track(0, LABEL_UNKNOWN).validate().is_ok());
-        let err = track(3, 3).validate().unwrap_err().to_string();
+        // A class of a task of classes (the team in possession) with one agent seen.
+        assert!(track(1, 1).validate().is_ok());
+        let err = track(3, 40).validate().unwrap_err().to_string();
         assert!(
-            err.contains("truth label is 3") && err.contains("0..3"),
+            err.contains("truth label is 40") && err.contains("0..32"),
             "{err}"
         );
         let err = track(MAX_AGENTS as u32 + 1, 0)

@@ -231,7 +231,7 @@ fn a_frame_with_impossible_counts_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.mcap");
     let mut f = TrackFrame::zeroed();
-    f.header.truth_label = 9;
+    f.header.truth_label = 40;
     write_frames(&path, &metadata(), &[f]).unwrap();
     let err = Recording::open(&path)
         .unwrap()

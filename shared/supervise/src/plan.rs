@@ -403,7 +403,7 @@ impl RunPlan {
                 upstream,
                 ledger: None,
             }),
-            Source::ReplayVision { file, .. } | Source::ReplayTracks { file } => {
+            Source::ReplayVision { file, .. } | Source::ReplayTracks { file, .. } => {
                 Settings::Replay(ReplaySettings {
                     file: file.clone(),
                     rate: run.pace,
@@ -548,7 +548,7 @@ fn with_wake(
         .collect())
 }
 
-/// The field a replayed vision file says it was recorded on (mm), where it says.
+/// The field a replayed file says it was recorded on (mm), where it says.
 fn replay_field(source: &Source) -> Option<FieldMm> {
     let (length_mm, width_mm) = match source {
         Source::ReplayVision {
@@ -561,6 +561,10 @@ fn replay_field(source: &Source) -> Option<FieldMm> {
                     field_mm: Some(field_mm),
                     ..
                 },
+            ..
+        }
+        | Source::ReplayTracks {
+            field_mm: Some(field_mm),
             ..
         } => *field_mm,
         _ => return None,
@@ -1058,6 +1062,35 @@ mod tests {
         };
         assert_eq!(tracker.ssl_field, Some("12040x9020".parse().unwrap()));
         assert_eq!(p.services.last().unwrap().kind(), ServiceKind::Replay);
+    }
+
+    /// An import of tracks says its field; the viewer draws that field, not the live world's.
+    #[test]
+    fn a_tracks_replay_gives_the_viewer_its_field() {
+        use bytemuck::Zeroable;
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("import.mcap");
+        let frames: Vec<seeker_frames::TrackFrame> = (0..3)
+            .map(|k| {
+                let mut f = seeker_frames::TrackFrame::zeroed();
+                f.header = seeker_frames::Header::new(k, k * 100_000_000, 0);
+                f.t_frame = k as f64 * 0.1;
+                f
+            })
+            .collect();
+        let metadata = [("field_mm".to_string(), "109000x72000".to_string())].into();
+        seeker_record::write_frames(&file, &metadata, &frames).unwrap();
+        let p = view(Overrides {
+            source: Some(format!("replay:{}", file.display())),
+            ..Overrides::default()
+        })
+        .unwrap();
+        let Settings::Viewer(v) = &service(&p, ServiceKind::Viewer).settings else {
+            unreachable!()
+        };
+        let field = v.field_mm.expect("the import's field");
+        assert_eq!((field.length_mm, field.width_mm), (109_000.0, 72_000.0));
+        assert!((v.frame_rate.hz() - 10.0).abs() < 1e-6, "{}", v.frame_rate);
     }
 
     /// A topic the recorder cannot record is refused before anything starts, naming the

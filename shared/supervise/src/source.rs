@@ -18,8 +18,12 @@ pub enum Source {
     Live { world: String },
     /// VisionFrames (a recording with them, or a real SSL log) in place of `vision-sim`.
     ReplayVision { file: PathBuf, kind: VisionFile },
-    /// TrackFrames (a dataset) in place of `vision-sim` and `ekf-tracker`.
-    ReplayTracks { file: PathBuf },
+    /// TrackFrames (a dataset, an import) in place of `vision-sim` and `ekf-tracker`; an
+    /// import says its field (`field_mm`).
+    ReplayTracks {
+        file: PathBuf,
+        field_mm: Option<(f64, f64)>,
+    },
     /// TrackFrames from another host (`bridge receive`): this host runs the pipeline's
     /// second half.
     Bridge,
@@ -65,7 +69,9 @@ impl Source {
             Source::ReplayVision { file, .. } => {
                 format!("replay of {} (vision frames)", file.display())
             }
-            Source::ReplayTracks { file } => format!("replay of {} (track frames)", file.display()),
+            Source::ReplayTracks { file, .. } => {
+                format!("replay of {} (track frames)", file.display())
+            }
             Source::Bridge => "bridge (track frames from another host)".to_string(),
         }
     }
@@ -113,7 +119,7 @@ impl Source {
                 let frames = Recording::open(file)?.frames::<VisionFrame>()?;
                 FrameRate::of_times(frames.iter().take(SAMPLE).map(|f| f.t_frame))
             }
-            Source::ReplayTracks { file } => {
+            Source::ReplayTracks { file, .. } => {
                 let frames = Recording::open(file)?.frames::<TrackFrame>()?;
                 FrameRate::of_times(frames.iter().take(SAMPLE).map(|f| f.t_frame))
             }
@@ -163,14 +169,15 @@ pub fn replay_file(file: &Path, tracks: bool) -> Result<Source, SourceError> {
         });
     }
     let recording = Recording::open(file)?;
+    let field_mm = recording
+        .metadata
+        .get("field_mm")
+        .and_then(|f| seeker_tracker::parse_field_mm(f));
     Ok(if recording.has::<VisionFrame>() && !tracks {
         Source::ReplayVision {
             file: file.to_owned(),
             kind: VisionFile::Recording {
-                field_mm: recording
-                    .metadata
-                    .get("field_mm")
-                    .and_then(|f| seeker_tracker::parse_field_mm(f)),
+                field_mm,
                 robots: recording
                     .metadata
                     .get("robots")
@@ -180,6 +187,7 @@ pub fn replay_file(file: &Path, tracks: bool) -> Result<Source, SourceError> {
     } else {
         Source::ReplayTracks {
             file: file.to_owned(),
+            field_mm,
         }
     })
 }
@@ -261,7 +269,10 @@ mod tests {
                 .collect();
             let path = dir.path().join(name);
             seeker_record::write_frames(&path, &Default::default(), &frames).unwrap();
-            Source::ReplayTracks { file: path }
+            Source::ReplayTracks {
+                file: path,
+                field_mm: None,
+            }
         };
         let times: Vec<f64> = (0..100)
             .filter(|k| !(40..43).contains(k))

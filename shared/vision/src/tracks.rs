@@ -593,13 +593,14 @@ impl ImportedTracks {
                 names
             }
         };
-        if classes.len() >= usize::from(LABEL_NONE) {
+        // A label is a byte of the frame, below MAX_AGENTS whether slot or class.
+        if classes.len() > MAX_AGENTS {
             return Err(TracksError::Value {
                 file: "labels",
                 line: 1,
                 column: "label",
-                expected: format!("at most {} classes", LABEL_NONE),
-                value: classes.len().to_string(),
+                expected: format!("at most {MAX_AGENTS} classes"),
+                value: format!("{} classes", classes.len()),
             });
         }
         let mut summary = LabelSummary {
@@ -872,6 +873,15 @@ mod tests {
             .to_string();
         assert!(
             e.contains("expected one of the classes [\"home\"], none or nothing, found \"away\""),
+            "{e}"
+        );
+        let many: Vec<String> = (0..=MAX_AGENTS).map(|k| format!("c{k}")).collect();
+        let e = t
+            .apply_labels("t_s,label\n0.0,c1\n".as_bytes(), Some(&many))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("expected at most 32 classes, found \"33 classes\""),
             "{e}"
         );
     }

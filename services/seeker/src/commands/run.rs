@@ -114,7 +114,7 @@ pub fn run(args: Args) -> Result<()> {
                 None => twin::tracker_for(SourceKind::Vision),
             },
         ),
-        Source::ReplayTracks { file } => (
+        Source::ReplayTracks { file, .. } => (
             TwinSource::Tracks(Recording::open(&file)?.frames::<TrackFrame>()?),
             twin::tracker_for(SourceKind::Vision),
         ),

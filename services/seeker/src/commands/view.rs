@@ -31,7 +31,8 @@ pub struct Args {
     /// The Foxglove WebSocket.
     #[arg(long, default_value = "127.0.0.1:8765")]
     ws: SocketAddr,
-    /// The field's size, LENGTHxWIDTH in millimetres (default: the live world's).
+    /// The field's size, LENGTHxWIDTH in millimetres (default: the recording's own, as an
+    /// import or a dataset states it, else the live world's).
     #[arg(long, value_parser = Field::parse)]
     field_mm: Option<Field>,
 }
@@ -101,7 +102,18 @@ pub fn run(args: Args) -> Result<()> {
         server.http_addr.unwrap_or(args.http),
         server.ws_addr,
     );
-    let field = args.field_mm.unwrap_or_else(seeker_view::default_field);
+    let recorded_field = recording
+        .metadata
+        .get("field_mm")
+        .and_then(|f| seeker_tracker::parse_field_mm(f))
+        .map(|(length_mm, width_mm)| Field {
+            length_mm,
+            width_mm,
+        });
+    let field = args
+        .field_mm
+        .or(recorded_field)
+        .unwrap_or_else(seeker_view::default_field);
     // The control sender lives in the page server, which lives as long as the process.
     play(&tape, field, &server.hub, &control_rx, &state);
     Ok(())
