@@ -13,6 +13,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::Serialize;
 
+use seeker_features::ball::ball_relative;
 use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN, TRACK_UNTRACKED, TrackFrame};
 use seeker_vision::tracks::{Units, read_tracks};
 
@@ -193,7 +194,7 @@ impl Nearest {
         for f in &stream.frames {
             let agents = f.agents();
             let present = |s: u8| agents.get(usize::from(s)).is_some_and(|a| a.present());
-            if f.ball.status == TRACK_UNTRACKED {
+            let Some(relative) = ball_relative(f) else {
                 let keep = self.carry
                     && match stream.task {
                         Task::Holder => current != LABEL_NONE && present(current),
@@ -204,12 +205,8 @@ impl Nearest {
                 }
                 out.push(current);
                 continue;
-            }
-            let (bx, by) = (f64::from(f.ball.x), f64::from(f.ball.y));
-            let distance = |s: usize| {
-                let a = &agents[s];
-                (f64::from(a.x) - bx).hypot(f64::from(a.y) - by)
             };
+            let distance = |s: usize| relative.agents[s].map_or(f64::INFINITY, |a| a.distance_mm);
             let nearest_where = |keep: &dyn Fn(usize) -> bool| {
                 (0..agents.len())
                     .filter(|&s| agents[s].present() && keep(s))
