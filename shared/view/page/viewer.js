@@ -5,8 +5,8 @@
 //
 // What it shows is also in the DOM, on #view, for tests and scripts: data-seq and
 // data-predicted-seeker (the labelled frame drawn), data-true-seeker, data-scene-seq,
-// data-robots (positions in mm, JSON), data-bars (marginal bars: one per slot weighed),
-// data-fps, data-connected.
+// data-robots (positions in mm, JSON), data-ball (its position in mm, JSON, or empty),
+// data-bars (marginal bars: one per slot weighed), data-fps, data-connected.
 "use strict";
 
 const SUBPROTOCOL = "foxglove.websocket.v1";
@@ -19,14 +19,16 @@ const ROBOT_COLORS = ["#2ec4b6", "#e9c46a", "#b070e0"];
 const robotColor = (i) =>
   i < ROBOT_COLORS.length ? ROBOT_COLORS[i] : `hsl(${(i * 137.5) % 360}, 60%, 58%)`;
 const COLORS = {
-  seeker: "#ee5420", other: "#4080d9", truth: "#33d94d", arrow: "#ffd933",
+  seeker: "#ee5420", other: "#4080d9", otherTeam: "#d9d9cc", ball: "#ffffff",
+  truth: "#33d94d", arrow: "#ffd933",
   line: "#d8dde3", dim: "#8b949e", grass: "#1f3a26", wrong: "#8a2f2f",
 };
 
 const state = {
   connected: false,
   field: { length_m: 4.0, width_m: 3.5 },
-  robots: [],          // { id, x, y, vx, vy } in metres, from /scene
+  robots: [],          // { id, team, x, y, vx, vy } in metres, from /scene
+  ball: null,          // { x, y } in metres, from /scene, where the ball is seen
   sceneSeq: null,
   marginals: null,     // the latest /marginals message
   stats: null,         // the latest /stats message
@@ -86,16 +88,19 @@ function receive(topic, msg) {
       }
       break;
     }
-    case "/scene":
-      state.robots = msg.entities.map((e) => {
+    case "/scene": {
+      const ball = msg.entities.find((e) => e.id === "ball");
+      state.ball = ball ? { x: ball.cylinders[0].pose.position.x, y: ball.cylinders[0].pose.position.y } : null;
+      state.robots = msg.entities.filter((e) => e.id.startsWith("robot/")).map((e) => {
         const p = e.cylinders[0].pose.position;
         return {
-          id: Number(meta(e, "robot")), x: p.x, y: p.y,
+          id: Number(meta(e, "robot")), team: Number(meta(e, "team") || 0), x: p.x, y: p.y,
           vx: Number(meta(e, "vx_m_s")), vy: Number(meta(e, "vy_m_s")),
         };
       });
       if (msg.entities.length) state.sceneSeq = Number(meta(msg.entities[0], "seq"));
       break;
+    }
     case "/marginals":
       // A seek (or a restarted source) jumps: the timeline starts again.
       if (state.marginals && (msg.seq < state.marginals.seq || msg.seq > state.marginals.seq + 120)) {
@@ -137,7 +142,8 @@ function drawField() {
   g.stroke();
 
   const m = state.marginals;
-  const r = 0.09 * scale;
+  // A robot's size, but never smaller than a mark one sees (a football pitch is 100 m).
+  const r = Math.max(0.09 * scale, 5);
   for (const robot of state.robots) {
     const x = X(robot.x), y = Y(robot.y);
     const predicted = m && m.predicted === robot.id;
@@ -148,7 +154,7 @@ function drawField() {
       g.arc(x, y, r * 1.6, 0, 2 * Math.PI);
       g.stroke();
     }
-    g.fillStyle = predicted ? COLORS.seeker : COLORS.other;
+    g.fillStyle = predicted ? COLORS.seeker : robot.team === 1 ? COLORS.otherTeam : COLORS.other;
     g.beginPath();
     g.arc(x, y, r, 0, 2 * Math.PI);
     g.fill();
@@ -173,6 +179,15 @@ function drawField() {
     g.textAlign = "left";
     const p = m && robot.id < m.p.length ? ` ${m.p[robot.id].toFixed(2)}` : "";
     g.fillText(`${robot.id}${p}`, x + r * 1.8, y - r * 0.9);
+  }
+  if (state.ball) {
+    g.fillStyle = COLORS.ball;
+    g.strokeStyle = "#000000";
+    g.lineWidth = 1;
+    g.beginPath();
+    g.arc(X(state.ball.x), Y(state.ball.y), Math.max(0.0215 * scale, 4), 0, 2 * Math.PI);
+    g.fill();
+    g.stroke();
   }
 }
 
@@ -303,6 +318,7 @@ function frame(now) {
   if (state.sceneSeq !== null) {
     set("sceneSeq", state.sceneSeq);
     set("robots", JSON.stringify(state.robots.map((r) => [Math.round(r.x * 1000), Math.round(r.y * 1000)])));
+    set("ball", state.ball ? JSON.stringify([Math.round(state.ball.x * 1000), Math.round(state.ball.y * 1000)]) : "");
   }
   requestAnimationFrame(frame);
 }

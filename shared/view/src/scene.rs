@@ -77,12 +77,17 @@ pub const HISTOGRAM_EDGES_US: [f64; 16] = [
 ];
 
 const ROBOT_DIAMETER_M: f64 = 0.18;
+/// The league's ball (43 mm); the page draws it no smaller than a few pixels on any field.
+const BALL_DIAMETER_M: f64 = 0.043;
 const ROBOT_HEIGHT_M: f64 = 0.15;
 /// A velocity arrow is as long as the distance covered in this time.
 const ARROW_SECONDS: f64 = 0.5;
 
 const SEEKER: Color = Color::rgb(0.93, 0.33, 0.12);
 const OTHER: Color = Color::rgb(0.25, 0.5, 0.85);
+/// The others of the second team (a ball game's away side).
+const OTHER_TEAM: Color = Color::rgb(0.85, 0.85, 0.8);
+const BALL: Color = Color::rgb(1.0, 1.0, 1.0);
 const TRUTH: Color = Color::rgb(0.2, 0.85, 0.3);
 const LINE: Color = Color::rgb(0.9, 0.9, 0.9);
 const ARROW: Color = Color::rgb(1.0, 0.85, 0.2);
@@ -356,7 +361,11 @@ fn scene(track: &TrackFrame, label: &LabelFrame) -> SceneUpdate {
             },
             bottom_scale: 1.0,
             top_scale: 1.0,
-            color: if predicted { SEEKER } else { OTHER },
+            color: match (predicted, robot.team) {
+                (true, _) => SEEKER,
+                (false, 0) => OTHER,
+                _ => OTHER_TEAM,
+            },
         });
         if truth {
             let r = ROBOT_DIAMETER_M * 0.85;
@@ -409,6 +418,7 @@ fn scene(track: &TrackFrame, label: &LabelFrame) -> SceneUpdate {
         for (key, value) in [
             ("seq", label.header.seq.to_string()),
             ("robot", i.to_string()),
+            ("team", robot.team.to_string()),
             ("predicted_seeker", predicted.to_string()),
             ("true_seeker", truth.to_string()),
             ("vx_m_s", format!("{vx:.3}")),
@@ -419,6 +429,26 @@ fn scene(track: &TrackFrame, label: &LabelFrame) -> SceneUpdate {
                 value,
             });
         }
+        entities.push(entity);
+    }
+    if track.ball.status != TRACK_UNTRACKED {
+        let (x, y) = (track.ball.x as f64 / 1e3, track.ball.y as f64 / 1e3);
+        let mut entity = SceneEntity::new(t, FRAME_ID, "ball".to_string());
+        entity.cylinders.push(CylinderPrimitive {
+            pose: Pose::at(x, y, BALL_DIAMETER_M / 2.0),
+            size: Vector3 {
+                x: BALL_DIAMETER_M,
+                y: BALL_DIAMETER_M,
+                z: BALL_DIAMETER_M,
+            },
+            bottom_scale: 1.0,
+            top_scale: 1.0,
+            color: BALL,
+        });
+        entity.metadata.push(KeyValuePair {
+            key: "seq".into(),
+            value: label.header.seq.to_string(),
+        });
         entities.push(entity);
     }
     SceneUpdate {
@@ -500,6 +530,22 @@ mod tests {
             assert_eq!(e["lines"].as_array().unwrap().len(), usize::from(i == 1));
             assert_eq!(e["arrows"].as_array().unwrap().len(), 1);
         }
+        // A seen ball is one more entity, after the robots; the second team has its colour.
+        let (mut track, label) = (track, label);
+        track.ball.x = 250.0;
+        track.ball.status = seeker_frames::TRACK_UPDATED;
+        track.agents[0].team = 1;
+        let with_ball = view.frame(Some(&track), &label);
+        let scene = decode(with_ball.iter().find(|m| m.channel == SCENE).unwrap());
+        let entities = scene["entities"].as_array().unwrap();
+        assert_eq!(entities.len(), 4);
+        assert_eq!(entities[3]["id"], "ball");
+        assert_eq!(entities[3]["cylinders"][0]["pose"]["position"]["x"], 0.25);
+        assert_eq!(meta(&entities[0], "team"), "1");
+        assert_ne!(
+            entities[0]["cylinders"][0]["color"],
+            entities[1]["cylinders"][0]["color"]
+        );
         let marginals = decode(messages.iter().find(|m| m.channel == MARGINALS).unwrap());
         assert_eq!(marginals["predicted"], 2);
         assert_eq!(marginals["truth"], 1);
