@@ -96,6 +96,11 @@ fn a_hand_made_file_round_trips_through_import_and_export() {
     let info = json(&ok(&seeker(d, &["info", "lab.mcap", "--json"])));
     assert_eq!(info["metadata"]["teams"], "home,away", "{info:#}");
     assert_eq!(info["metadata"]["labels"], "agents");
+    assert_eq!(info["tracks"]["label_counts"], serde_json::json!([1, 1]));
+    assert_eq!(
+        (&info["tracks"]["none"], &info["tracks"]["unlabelled"]),
+        (&1.into(), &1.into())
+    );
 
     // Gzipped input reads the same.
     let gz = d.join("tracks.csv.gz");

@@ -181,11 +181,12 @@ pub struct TrackSummary {
     pub frames: u64,
     /// Span of the frames' vision-clock times, seconds.
     pub seconds: f64,
-    /// Frames with each slot as the label (as many as the widest frame has slots), and with
-    /// no label.
+    /// Frames with each slot (or class) as the label, as many as the widest frame has slots;
+    /// with the label none (nobody holds the role); and with no label.
     pub label_counts: Vec<u64>,
+    pub none: u64,
     pub unlabelled: u64,
-    /// Changes of label between consecutive labelled frames.
+    /// Changes of label between consecutive frames labelled with a slot or class.
     pub tags: u64,
     pub tags_per_minute: f64,
     /// Robot-frames by track status: updated, coasting, untracked.
@@ -199,7 +200,7 @@ pub struct TrackSummary {
 }
 
 pub fn summarize_tracks(frames: &[TrackFrame]) -> TrackSummary {
-    use seeker_frames::{LABEL_UNKNOWN, TRACK_COASTING, TRACK_UPDATED};
+    use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN, TRACK_COASTING, TRACK_UPDATED};
     let mut s = TrackSummary {
         frames: frames.len() as u64,
         seconds: match (frames.first(), frames.last()) {
@@ -215,6 +216,7 @@ pub fn summarize_tracks(frames: &[TrackFrame]) -> TrackSummary {
                 .unwrap_or(0)
                 .min(MAX_AGENTS)
         ],
+        none: 0,
         unlabelled: 0,
         tags: 0,
         tags_per_minute: 0.0,
@@ -230,11 +232,13 @@ pub fn summarize_tracks(frames: &[TrackFrame]) -> TrackSummary {
         let label = f.header.truth_label;
         match s.label_counts.get_mut(label as usize) {
             Some(c) => *c += 1,
+            None if label == LABEL_NONE => s.none += 1,
             None => s.unlabelled += 1,
         }
         if let Some(p) = previous {
             let (a, b) = (p.header.truth_label, label);
-            if a != LABEL_UNKNOWN && b != LABEL_UNKNOWN && a != b {
+            let held = |l: u8| l != LABEL_UNKNOWN && l != LABEL_NONE;
+            if held(a) && held(b) && a != b {
                 s.tags += 1;
             }
             if f.header.seq != p.header.seq + 1 {

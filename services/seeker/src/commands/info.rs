@@ -113,6 +113,11 @@ fn recording(args: &Args) -> Result<()> {
         "seed",
         "frames",
         "rate_hz",
+        "field_mm",
+        "teams",
+        "agents",
+        "labels",
+        "classes",
         "seeker_version",
     ] {
         if let Some(v) = rec.metadata.get(key) {
@@ -147,10 +152,13 @@ fn recording(args: &Args) -> Result<()> {
             t.frames, t.seconds, t.seq_gaps
         );
         println!(
-            "  frames as seeker: {:?} (unlabelled {})",
-            t.label_counts, t.unlabelled
+            "  frames per label (slot or class): {:?} (none {}, unlabelled {})",
+            t.label_counts, t.none, t.unlabelled
         );
-        println!("  tags: {} ({:.2} per minute)", t.tags, t.tags_per_minute);
+        println!(
+            "  changes of label (tags): {} ({:.2} per minute)",
+            t.tags, t.tags_per_minute
+        );
         println!(
             "  robot-frames updated / coasting / untracked: {} / {} / {}",
             t.updated, t.coasting, t.untracked
