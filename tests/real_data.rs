@@ -287,8 +287,9 @@ fn the_real_benchmark_scores_every_method_on_the_same_frames() {
         }
         let report = json(&ok(&seeker(d, &args)));
         let rows = report["rows"].as_array().unwrap();
-        // 4 heuristics × (2 tasks × 2 SkillCorner splits + Hawk-Eye's 2 windows).
-        assert_eq!(rows.len(), 24, "{report:#}");
+        // 4 heuristics × (2 tasks × 2 SkillCorner splits + Hawk-Eye's 2 windows), and
+        // Seeker's three decoders on the team task: each half, and Hawk-Eye's two windows.
+        assert_eq!(rows.len(), 24 + 3 * 4, "{report:#}");
         for r in rows {
             let all = &r["test"]["all"];
             let (agree, frames) = (
@@ -304,18 +305,29 @@ fn the_real_benchmark_scores_every_method_on_the_same_frames() {
         if quick {
             continue;
         }
-        let (mut agree, mut frames) = (0, 0);
-        for r in rows.iter().filter(|r| {
-            r["task"] == "team"
-                && r["method"] == "nearest + carry-forward, any distance"
-                && r["tested_on"].as_str().unwrap().starts_with("skillcorner")
-        }) {
-            agree += r["test"]["held"]["agree"].as_u64().unwrap();
-            frames += r["test"]["held"]["frames"].as_u64().unwrap();
-        }
-        let percent = 100.0 * agree as f64 / frames as f64;
-        assert!((69.0..70.0).contains(&percent), "{percent} % of {frames}");
+        let held = |method: &str| {
+            let (mut agree, mut frames) = (0, 0);
+            for r in rows.iter().filter(|r| {
+                r["task"] == "team"
+                    && r["method"] == method
+                    && r["tested_on"].as_str().unwrap().starts_with("skillcorner")
+            }) {
+                agree += r["test"]["held"]["agree"].as_u64().unwrap();
+                frames += r["test"]["held"]["frames"].as_u64().unwrap();
+            }
+            (100.0 * agree as f64 / frames as f64, frames)
+        };
+        let (heuristic, frames) = held("nearest + carry-forward, any distance");
+        assert!(
+            (69.0..70.0).contains(&heuristic),
+            "{heuristic} % of {frames}"
+        );
         assert!((33_000..=33_043).contains(&frames), "{frames}");
+        // The model is scored on the very same frames, and a model that learned nothing
+        // would not pass the rule a user tries first.
+        let (live, same) = held("Seeker agent CRF, live (filter)");
+        assert_eq!(same, frames);
+        assert!(live > heuristic, "live {live} % against {heuristic} %");
     }
 }
 

@@ -347,6 +347,39 @@ impl AgentData {
         Ok(data)
     }
 
+    /// Labelled features made elsewhere (another extractor of the same bit layout), one
+    /// stream per entry, each cut into sequences of at most `length` frames. Every label must
+    /// name a present slot.
+    pub fn from_features(
+        streams: Vec<(Vec<AgentFeatures>, Vec<u8>)>,
+        length: usize,
+    ) -> Result<Self, AgentDataError> {
+        let mut data = AgentData::default();
+        for (recording, (features, labels)) in streams.into_iter().enumerate() {
+            let start = data.features.len();
+            for (index, (f, &label)) in features.iter().zip(&labels).enumerate() {
+                if !f.unary.get(label as usize).is_some_and(Option::is_some) {
+                    return Err(AgentDataError::AbsentHolder {
+                        recording,
+                        index,
+                        seq: index as u64,
+                        label,
+                        agents: f.agents,
+                    });
+                }
+            }
+            let frames = features.len().min(labels.len());
+            data.features.extend(features.into_iter().take(frames));
+            data.labels.extend(labels.into_iter().take(frames));
+            data.sequences.extend(
+                crate::split_sequences(frames, length)
+                    .into_iter()
+                    .map(|r| start + r.start..start + r.end),
+            );
+        }
+        Ok(data)
+    }
+
     pub fn frames(&self) -> usize {
         self.labels.len()
     }
@@ -568,14 +601,20 @@ impl AgentModel {
     /// Each frame's marginals over the recording's slots (as wide as its widest frame; slots
     /// a frame lacks are absent), by `decoder`; for Viterbi, the one-hot path.
     pub fn marginals(&self, frames: &[TrackFrame], decoder: AgentDecoder) -> Vec<Vec<f64>> {
-        let l = frames
+        let mut extractor = AgentExtractor::new();
+        let features: Vec<AgentFeatures> = frames.iter().map(|f| extractor.process(f)).collect();
+        self.marginals_of(&features, decoder)
+    }
+
+    /// As [`AgentModel::marginals`], of features already made (one stream, in order).
+    pub fn marginals_of(&self, features: &[AgentFeatures], decoder: AgentDecoder) -> Vec<Vec<f64>> {
+        let l = features
             .iter()
-            .map(|f| f.agents().len())
+            .map(|f| f.agents)
             .max()
             .unwrap_or(1)
             .clamp(1, MAX_AGENTS);
-        let mut extractor = AgentExtractor::new();
-        let features: Vec<AgentFeatures> = frames.iter().map(|f| extractor.process(f)).collect();
+        let frames = features;
         let (mut unary, mut pair) = (Vec::new(), Vec::new());
         sequence_potentials(&self.weights, &features, l, &mut unary, &mut pair);
         let frame = |t: usize| {

@@ -352,3 +352,43 @@ fn the_probability_space_filter_is_the_log_space_filter() {
         }
     }
 }
+
+/// Features made elsewhere train the same model as the frames they came from, and a label on
+/// an absent slot is refused by position.
+#[test]
+fn features_made_elsewhere_are_the_same_data_as_the_frames() {
+    use seeker_features::agent::AgentExtractor;
+    let frames = random_frames(120, 3, 9);
+    let from_frames = AgentData::new(&[&frames], 50).unwrap();
+    let mut x = AgentExtractor::new();
+    let features: Vec<_> = frames.iter().map(|f| x.process(f)).collect();
+    let labels: Vec<u8> = frames.iter().map(|f| f.header.truth_label).collect();
+    let made = AgentData::from_features(vec![(features.clone(), labels.clone())], 50).unwrap();
+    assert_eq!(made.features, from_frames.features);
+    assert_eq!(made.labels, from_frames.labels);
+    assert_eq!(made.sequences, from_frames.sequences);
+    let w: Vec<f64> = (0..WEIGHTS).map(|k| (k as f64 * 0.37).sin()).collect();
+    let model = AgentModel::new(w, TrainingInfo::default());
+    for decoder in [
+        AgentDecoder::Filter,
+        AgentDecoder::Lag(4),
+        AgentDecoder::Viterbi,
+    ] {
+        assert_eq!(
+            model.marginals(&frames, decoder),
+            model.marginals_of(&features, decoder)
+        );
+    }
+    let mut bad = labels;
+    let absent = (0..features.len())
+        .find(|&t| features[t].unary[2].is_none())
+        .expect("slot 2 is absent somewhere");
+    bad[absent] = 2;
+    let err = AgentData::from_features(vec![(features, bad)], 50)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains(&format!("frame {absent}")) && err.contains("absent"),
+        "{err}"
+    );
+}

@@ -398,6 +398,28 @@ pub fn select_agent_model(
     progress: &mut dyn Progress,
 ) -> Result<SelectedAgent> {
     let data = AgentData::new(train, sequence_length)?;
+    Ok(select_agent_on(
+        &data,
+        &|model, decoder| agent_error(model, holdout, decoder),
+        likelihood,
+        sequence_length,
+        relative_decrease,
+        note,
+        progress,
+    ))
+}
+
+/// [`select_agent_model`] on labelled features however made: `holdout_error` scores a
+/// candidate with the decoder the likelihood trains for.
+pub fn select_agent_on(
+    data: &AgentData,
+    holdout_error: &dyn Fn(&AgentModel, AgentDecoder) -> f64,
+    likelihood: Likelihood,
+    sequence_length: usize,
+    relative_decrease: f64,
+    note: &str,
+    progress: &mut dyn Progress,
+) -> SelectedAgent {
     let objective = AgentObjective {
         data: &data,
         likelihood,
@@ -440,7 +462,7 @@ pub fn select_agent_model(
                 likelihood: likelihood.name().into(),
             },
         );
-        let error = agent_error(&model, holdout, select);
+        let error = holdout_error(&model, select);
         progress.step(&format!("λ {lambda:.3} · hold-out {:.2} %", 100.0 * error));
         if best.as_ref().is_none_or(|(e, _, _)| error < *e) {
             best = Some((error, lambda, model));
@@ -448,14 +470,14 @@ pub fn select_agent_model(
         start = fit.weights;
     }
     let (holdout_error, lambda, model) = best.expect("the grid is not empty");
-    Ok(SelectedAgent {
+    SelectedAgent {
         model,
         lambda,
         holdout_error,
         frames: data.frames(),
         evaluations,
         select,
-    })
+    }
 }
 
 /// One agent-model point: [`select_agent_model`], tested live, lagged and offline.

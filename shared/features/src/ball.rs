@@ -153,6 +153,205 @@ pub fn team_shapes(frame: &TrackFrame, attack: &[f64]) -> Vec<TeamShape> {
     out
 }
 
+/// The team in possession as the agent model's task: three "agents" per frame, the two teams
+/// (slots 0 and 1, by class) and nobody (slot 2), described by bit masks in the agent model's
+/// layout (22 unary, 9 switch, 5 staying bits), so the agent model's training and inference
+/// serve it unchanged. The teams share their weights (they are exchangeable: a team's bits say
+/// what it is doing, never which team it is); nobody's bits are its own.
+///
+/// An experiment of `seeker benchmark real`, not yet a catalog a model file can name.
+pub mod team_task {
+    use super::{ball_relative, team_shapes};
+    use crate::agent::{AgentFeatures, PairBits, StayBits, UnaryBits};
+    use seeker_frames::TrackFrame;
+
+    /// The slot of "nobody has the ball".
+    pub const NOBODY: usize = 2;
+
+    pub const UNARY_NAMES: [&str; 22] = [
+        "team_nearest<=1m",
+        "team_nearest<=2m",
+        "team_nearest<=4m",
+        "team_nearest<=8m",
+        "has_the_nearest",
+        "has_the_two_nearest",
+        "unseen:had_the_nearest",
+        "unseen:had_the_nearest_within_2m",
+        "ball_heading_to_its_nearest>0.9",
+        "forward>1m/s",
+        "forward>3m/s",
+        "backward>1m/s",
+        "ball_in_its_attacking_half",
+        "back_line_past_halfway",
+        "more_players_seen",
+        "its_nearest_closing>1m/s",
+        "nobody:bias",
+        "nobody:ball_unseen",
+        "nobody:ball_unseen>1s",
+        "nobody:ball>10m/s",
+        "nobody:none_within_2m",
+        "nobody:none_within_5m",
+    ];
+    pub const PAIR_NAMES: [&str; 7] = [
+        "switch",
+        "to_the_team_with_the_nearest",
+        "ball>5m/s",
+        "ball_unseen",
+        "from_a_team_4m_off",
+        "to_nobody",
+        "from_nobody",
+    ];
+    pub const STAY_NAMES: [&str; 3] = ["keeps_the_nearest", "ball_unseen", "nobody_stays"];
+
+    /// Per team class, what the last frame with the ball said, and since when it is unseen.
+    #[derive(Debug, Clone, Default)]
+    pub struct TeamTaskExtractor {
+        last_nearest: Option<(usize, f64)>,
+        unseen_since: Option<f64>,
+    }
+
+    impl TeamTaskExtractor {
+        /// The features of `frame`; `class_of[team]` is the class (0 home, 1 away) of each
+        /// team index of its agents, and home attacks +x.
+        pub fn process(&mut self, frame: &TrackFrame, class_of: &[u8]) -> AgentFeatures {
+            let class = |team: u8| class_of.get(usize::from(team)).map(|&c| usize::from(c));
+            let attack: Vec<f64> = class_of
+                .iter()
+                .map(|&c| if c == 0 { 1.0 } else { -1.0 })
+                .collect();
+            let shapes = team_shapes(frame, &attack);
+            let relative = ball_relative(frame);
+            let agents = frame.agents();
+            // Per class: the nearest player's distance and closing speed, how many of the two
+            // nearest it has, the ball heading to its nearest.
+            let mut nearest = [None::<(f64, f64, Option<f64>)>; 2];
+            let mut top_two = [0usize; 2];
+            let mut overall: Option<(usize, f64)> = None;
+            let mut ball_speed = 0.0;
+            if let Some(r) = &relative {
+                ball_speed = r.ball_speed_mm_s;
+                for (slot, a) in r.agents.iter().enumerate() {
+                    let (Some(a), Some(c)) = (a, class(agents[slot].team)) else {
+                        continue;
+                    };
+                    if c > 1 {
+                        continue;
+                    }
+                    if nearest[c].is_none_or(|(d, ..)| a.distance_mm < d) {
+                        nearest[c] = Some((a.distance_mm, a.closing_mm_s, a.ball_heading_to_agent));
+                    }
+                    if a.rank < 2 {
+                        top_two[c] += 1;
+                    }
+                    if overall.is_none_or(|(_, d)| a.distance_mm < d) {
+                        overall = Some((c, a.distance_mm));
+                    }
+                }
+                self.last_nearest = overall;
+                self.unseen_since = None;
+            } else if self.unseen_since.is_none() {
+                self.unseen_since = Some(frame.t_frame);
+            }
+            let unseen_s = self.unseen_since.map(|t| frame.t_frame - t);
+            let players = |c: usize| {
+                shapes
+                    .iter()
+                    .filter(|s| class_of.get(usize::from(s.team)) == Some(&(c as u8)))
+                    .map(|s| s.players)
+                    .sum::<usize>()
+            };
+            let shape = |c: usize| {
+                shapes
+                    .iter()
+                    .find(|s| class_of.get(usize::from(s.team)) == Some(&(c as u8)))
+                    .copied()
+            };
+            let mut unary: Vec<Option<UnaryBits>> = vec![Some(0); 3];
+            for c in 0..2 {
+                let mut bits: UnaryBits = 0;
+                let mut set = |k: usize, on: bool| {
+                    if on {
+                        bits |= 1 << k;
+                    }
+                };
+                if let Some((d, closing, heading)) = nearest[c] {
+                    for (k, within) in [1000.0, 2000.0, 4000.0, 8000.0].into_iter().enumerate() {
+                        set(k, d <= within);
+                    }
+                    set(8, heading.is_some_and(|h| h > 0.9));
+                    set(15, closing > 1000.0);
+                }
+                set(4, overall.is_some_and(|(o, _)| o == c));
+                set(5, top_two[c] == 2);
+                if relative.is_none() {
+                    set(6, self.last_nearest.is_some_and(|(o, _)| o == c));
+                    set(
+                        7,
+                        self.last_nearest
+                            .is_some_and(|(o, d)| o == c && d <= 2000.0),
+                    );
+                }
+                if let Some(s) = shape(c) {
+                    set(9, s.forward_mm_s > 1000.0);
+                    set(10, s.forward_mm_s > 3000.0);
+                    set(11, s.forward_mm_s < -1000.0);
+                    set(13, s.back_line_mm.is_some_and(|b| b > 0.0));
+                }
+                let sign = if c == 0 { 1.0 } else { -1.0 };
+                set(
+                    12,
+                    relative.is_some() && sign * f64::from(frame.ball.x) > 0.0,
+                );
+                set(14, players(c) > players(1 - c));
+                unary[c] = Some(bits);
+            }
+            let mut none: UnaryBits = 1 << 16;
+            let mut set = |k: usize, on: bool| {
+                if on {
+                    none |= 1 << k;
+                }
+            };
+            set(17, relative.is_none());
+            set(18, unseen_s.is_some_and(|s| s > 1.0));
+            set(19, relative.is_some() && ball_speed > 10_000.0);
+            set(
+                20,
+                relative.is_some() && overall.is_none_or(|(_, d)| d > 2000.0),
+            );
+            set(
+                21,
+                relative.is_some() && overall.is_none_or(|(_, d)| d > 5000.0),
+            );
+            unary[NOBODY] = Some(none);
+            let mut pair: Vec<PairBits> = vec![0; 9];
+            let mut stay: Vec<StayBits> = vec![0; 3];
+            let has_nearest = |c: usize| c < 2 && overall.is_some_and(|(o, _)| o == c);
+            for j in 0..3 {
+                for i in (0..3).filter(|&i| i != j) {
+                    let far =
+                        j < 2 && relative.is_some() && nearest[j].is_none_or(|(d, ..)| d > 4000.0);
+                    pair[j * 3 + i] = 1
+                        | PairBits::from(has_nearest(i)) << 1
+                        | PairBits::from(relative.is_some() && ball_speed > 5000.0) << 2
+                        | PairBits::from(relative.is_none()) << 3
+                        | PairBits::from(far) << 4
+                        | PairBits::from(i == NOBODY) << 5
+                        | PairBits::from(j == NOBODY) << 6;
+                }
+                stay[j] = StayBits::from(has_nearest(j))
+                    | StayBits::from(relative.is_none()) << 1
+                    | StayBits::from(j == NOBODY) << 2;
+            }
+            AgentFeatures {
+                agents: 3,
+                unary,
+                pair,
+                stay,
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -185,6 +384,72 @@ mod tests {
             f.ball.status = TRACK_UPDATED;
         }
         f
+    }
+
+    #[test]
+    fn the_team_task_bits_say_who_is_near_the_ball_and_remember_it_when_unseen() {
+        use crate::agent::AgentView;
+        use team_task::{NOBODY, TeamTaskExtractor, UNARY_NAMES};
+        let bit = |name: &str| UNARY_NAMES.iter().position(|n| *n == name).unwrap();
+        // Home (team 0, class 0) has a player 0.8 m from the ball; away's nearest is 6 m off.
+        let agents = [
+            (0, 800.0, 0.0, 0.0, 0.0),
+            (1, 6000.0, 0.0, 0.0, 0.0),
+            (0, -9000.0, 0.0, 0.0, 0.0),
+        ];
+        let seen = frame(&agents, Some((0.0, 0.0, 0.0, 0.0)));
+        let mut x = TeamTaskExtractor::default();
+        let f = x.process(&seen, &[0, 1]);
+        assert_eq!(f.agents, 3);
+        let (home, away, nobody) = (
+            f.unary(0).unwrap(),
+            f.unary(1).unwrap(),
+            f.unary(NOBODY).unwrap(),
+        );
+        assert!(
+            home >> bit("team_nearest<=1m") & 1 == 1 && home >> bit("has_the_nearest") & 1 == 1
+        );
+        assert!(
+            away >> bit("team_nearest<=8m") & 1 == 1 && away >> bit("team_nearest<=4m") & 1 == 0
+        );
+        assert_eq!(away >> bit("has_the_nearest") & 1, 0);
+        // Nobody's bits are its own: the teams never set them, it sets no team bit.
+        let nobody_bits: u32 = (16..22).map(|k| 1 << k).sum();
+        assert_eq!((home | away) & nobody_bits, 0);
+        assert_eq!(nobody & !nobody_bits, 0);
+        assert_eq!(nobody >> bit("nobody:bias") & 1, 1);
+        assert_eq!(nobody >> bit("nobody:ball_unseen") & 1, 0);
+        // The ball goes out of view: home had the nearest, within 2 m, and nobody sees it.
+        let mut unseen = frame(&agents, None);
+        unseen.t_frame = 0.1;
+        let g = x.process(&unseen, &[0, 1]);
+        let (home, away, nobody) = (
+            g.unary(0).unwrap(),
+            g.unary(1).unwrap(),
+            g.unary(NOBODY).unwrap(),
+        );
+        assert_eq!(home >> bit("unseen:had_the_nearest_within_2m") & 1, 1);
+        assert_eq!(away >> bit("unseen:had_the_nearest") & 1, 0);
+        assert_eq!(
+            home >> bit("team_nearest<=8m") & 1,
+            0,
+            "no distance without a ball"
+        );
+        assert_eq!(nobody >> bit("nobody:ball_unseen") & 1, 1);
+        unseen.t_frame = 1.5;
+        let g = x.process(&unseen, &[0, 1]);
+        assert_eq!(
+            g.unary(NOBODY).unwrap() >> bit("nobody:ball_unseen>1s") & 1,
+            1
+        );
+        // The classes follow the team's class, not its index.
+        let swapped = x.process(&seen, &[1, 0]);
+        assert_eq!(swapped.unary(1).unwrap() >> bit("has_the_nearest") & 1, 1);
+        // Transitions to and from nobody say so; staying says who keeps the nearest.
+        assert_eq!(f.pair(0, NOBODY) >> 5 & 1, 1);
+        assert_eq!(f.pair(NOBODY, 0) >> 6 & 1, 1);
+        assert_eq!(f.pair(1, 0) >> 1 & 1, 1, "to the team with the nearest");
+        assert_eq!((f.stay(0) & 1, f.stay(1) & 1), (1, 0));
     }
 
     #[test]
