@@ -614,9 +614,8 @@ impl AgentModel {
             .max()
             .unwrap_or(1)
             .clamp(1, MAX_AGENTS);
-        let frames = features;
         let (mut unary, mut pair) = (Vec::new(), Vec::new());
-        sequence_potentials(&self.weights, &features, l, &mut unary, &mut pair);
+        sequence_potentials(&self.weights, features, l, &mut unary, &mut pair);
         let frame = |t: usize| {
             (
                 &unary[t * l..(t + 1) * l],
@@ -628,7 +627,7 @@ impl AgentModel {
                 let transitions = Transitions::new(&self.weights);
                 let mut filter = AgentFilter::new(l, &transitions);
                 let mut e = vec![0.0; l * l];
-                (0..frames.len())
+                (0..features.len())
                     .map(|t| {
                         transitions.frame(&features[t], l, &mut e);
                         let (u, p) = frame(t);
@@ -638,9 +637,9 @@ impl AgentModel {
             }
             AgentDecoder::Lag(lag) => {
                 let mut smoother = chain::FixedLag::new(l, lag);
-                let mut out = Vec::with_capacity(frames.len());
+                let mut out = Vec::with_capacity(features.len());
                 let mut m = vec![0.0; l];
-                for t in 0..frames.len() {
+                for t in 0..features.len() {
                     let (u, p) = frame(t);
                     if smoother.step(u, p, &mut m) {
                         out.push(m.clone());

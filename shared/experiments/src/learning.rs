@@ -420,10 +420,7 @@ pub fn select_agent_on(
     note: &str,
     progress: &mut dyn Progress,
 ) -> SelectedAgent {
-    let objective = AgentObjective {
-        data: &data,
-        likelihood,
-    };
+    let objective = AgentObjective { data, likelihood };
     let select = match likelihood {
         Likelihood::Joint => AgentDecoder::Viterbi,
         Likelihood::Filter => AgentDecoder::Filter,
