@@ -288,8 +288,9 @@ fn the_real_benchmark_scores_every_method_on_the_same_frames() {
         let report = json(&ok(&seeker(d, &args)));
         let rows = report["rows"].as_array().unwrap();
         // 4 heuristics × (2 tasks × 2 SkillCorner splits + Hawk-Eye's 2 windows), and
-        // Seeker's three decoders on the team task: each half, and Hawk-Eye's two windows.
-        assert_eq!(rows.len(), 24 + 3 * 4, "{report:#}");
+        // Seeker's three decoders: the holder on each half; the team on each half and on
+        // Hawk-Eye's two windows.
+        assert_eq!(rows.len(), 24 + 3 * 2 + 3 * 4, "{report:#}");
         for r in rows {
             let all = &r["test"]["all"];
             let (agree, frames) = (
@@ -305,18 +306,19 @@ fn the_real_benchmark_scores_every_method_on_the_same_frames() {
         if quick {
             continue;
         }
-        let held = |method: &str| {
+        let pooled = |task: &str, method: &str, kind: &str| {
             let (mut agree, mut frames) = (0, 0);
             for r in rows.iter().filter(|r| {
-                r["task"] == "team"
+                r["task"] == task
                     && r["method"] == method
                     && r["tested_on"].as_str().unwrap().starts_with("skillcorner")
             }) {
-                agree += r["test"]["held"]["agree"].as_u64().unwrap();
-                frames += r["test"]["held"]["frames"].as_u64().unwrap();
+                agree += r["test"][kind]["agree"].as_u64().unwrap();
+                frames += r["test"][kind]["frames"].as_u64().unwrap();
             }
             (100.0 * agree as f64 / frames as f64, frames)
         };
+        let held = |method: &str| pooled("team", method, "held");
         let (heuristic, frames) = held("nearest + carry-forward, any distance");
         assert!(
             (69.0..70.0).contains(&heuristic),
@@ -328,6 +330,10 @@ fn the_real_benchmark_scores_every_method_on_the_same_frames() {
         let (live, same) = held("Seeker agent CRF, live (filter)");
         assert_eq!(same, frames);
         assert!(live > heuristic, "live {live} % against {heuristic} %");
+        let (rule, frames) = pooled("holder", "nearest + carry-forward", "all");
+        let (live, same) = pooled("holder", "Seeker agent CRF, live (filter)", "all");
+        assert_eq!(same, frames);
+        assert!(live > rule, "holder: live {live} % against {rule} %");
     }
 }
 

@@ -17,6 +17,7 @@ use seeker_crf::Likelihood;
 use seeker_crf::agent::{AgentData, AgentDecoder, AgentModel, argmax};
 use seeker_features::agent::AgentFeatures;
 use seeker_features::ball::ball_relative;
+use seeker_features::ball::holder_task::{self, HolderTaskExtractor};
 use seeker_features::ball::team_task::{self, TeamTaskExtractor};
 
 use crate::learning::select_agent_on;
@@ -392,42 +393,69 @@ pub fn heuristic_rows(data: &RealData) -> Vec<Row> {
     rows
 }
 
-/// The team task's frames as the agent model reads them ([`team_task`]), in order.
-fn team_features(stream: &Stream) -> Vec<AgentFeatures> {
-    let mut extractor = TeamTaskExtractor::default();
-    stream
-        .frames
-        .iter()
-        .map(|f| extractor.process(f, &stream.team_class))
-        .collect()
+/// A task as the agent model reads it: its frames' features, and its labels as slots.
+struct TaskModel {
+    features: fn(&Stream) -> Vec<AgentFeatures>,
+    /// A frame's label as the model's slot (`None`: unknown).
+    slot: fn(u8) -> Option<u8>,
+    /// A slot as a frame's label.
+    label: fn(usize) -> u8,
 }
 
-/// A team-task label as the model's slot: home 0, away 1, nobody [`team_task::NOBODY`].
-fn team_slot(label: u8) -> Option<u8> {
-    match label {
+/// The team in possession ([`team_task`]): home 0, away 1, nobody [`team_task::NOBODY`].
+const TEAM_MODEL: TaskModel = TaskModel {
+    features: |stream| {
+        let mut extractor = TeamTaskExtractor::default();
+        stream
+            .frames
+            .iter()
+            .map(|f| extractor.process(f, &stream.team_class))
+            .collect()
+    },
+    slot: |label| match label {
         0 | 1 => Some(label),
         LABEL_NONE => Some(team_task::NOBODY as u8),
         _ => None,
-    }
-}
+    },
+    label: |slot| {
+        if slot == team_task::NOBODY {
+            LABEL_NONE
+        } else {
+            slot as u8
+        }
+    },
+};
 
-fn slot_label(slot: usize) -> u8 {
-    if slot == team_task::NOBODY {
-        LABEL_NONE
-    } else {
-        slot as u8
-    }
-}
+/// The ball holder ([`holder_task`]): nobody 0, the frame's agent s at s + 1.
+const HOLDER_MODEL: TaskModel = TaskModel {
+    features: |stream| {
+        let mut extractor = HolderTaskExtractor::default();
+        stream.frames.iter().map(|f| extractor.process(f)).collect()
+    },
+    slot: |label| match label {
+        LABEL_NONE => Some(holder_task::NOBODY as u8),
+        LABEL_UNKNOWN => None,
+        s => s.checked_add(1),
+    },
+    label: |slot| {
+        if slot == holder_task::NOBODY {
+            LABEL_NONE
+        } else {
+            (slot - 1) as u8
+        }
+    },
+};
 
 /// Runs of consecutive frames with a known label, as training streams.
 fn labelled_runs(
+    task: &TaskModel,
     features: &[AgentFeatures],
     frames: &[TrackFrame],
 ) -> Vec<(Vec<AgentFeatures>, Vec<u8>)> {
     let mut runs = Vec::new();
     let (mut run, mut labels) = (Vec::new(), Vec::new());
     for (f, frame) in features.iter().zip(frames) {
-        match team_slot(frame.header.truth_label) {
+        match (task.slot)(frame.header.truth_label) {
             Some(slot) => {
                 run.push(f.clone());
                 labels.push(slot);
@@ -445,11 +473,16 @@ fn labelled_runs(
 }
 
 /// One label per frame by `decoder`.
-fn decode_team(model: &AgentModel, features: &[AgentFeatures], decoder: AgentDecoder) -> Vec<u8> {
+fn decode(
+    task: &TaskModel,
+    model: &AgentModel,
+    features: &[AgentFeatures],
+    decoder: AgentDecoder,
+) -> Vec<u8> {
     model
         .marginals_of(features, decoder)
         .iter()
-        .map(|m| slot_label(argmax(m)))
+        .map(|m| (task.label)(argmax(m)))
         .collect()
 }
 
@@ -466,78 +499,77 @@ fn half_second(stream: &Stream) -> usize {
     (0.5 * hz).round().max(1.0) as usize
 }
 
-/// Seeker's agent model on the team task: trained for the live filter on the first 80 % of
-/// one half (ℓ2, λ chosen on its last 20 %), tested on the other half live, at a lag of 0.5 s
-/// and offline; and, trained on the first half, on Hawk-Eye's windows.
-pub fn seeker_team_rows(data: &RealData) -> Vec<Row> {
+/// Seeker's agent model on both tasks: trained for the live filter on the first 80 % of one
+/// half (ℓ2, λ chosen on its last 20 %), tested on the other half live, at a lag of 0.5 s
+/// and offline; the team model trained on the first half is tested on Hawk-Eye's windows too.
+pub fn seeker_rows(data: &RealData) -> Vec<Row> {
     let mut rows = Vec::new();
-    let streams = &data.team;
-    for (k, (train, test)) in [(&streams[0], &streams[1]), (&streams[1], &streams[0])]
-        .into_iter()
-        .enumerate()
-    {
-        let start = Instant::now();
-        let features = team_features(train);
-        let cut = features.len() * 4 / 5;
-        let Ok(fit_data) =
-            AgentData::from_features(labelled_runs(&features[..cut], &train.frames[..cut]), 1000)
-        else {
-            continue;
-        };
-        let holdout = Stream {
-            name: train.name.clone(),
-            task: Task::Team,
-            frames: train.frames[cut..].to_vec(),
-            team_class: train.team_class.clone(),
-        };
-        let holdout_features = &features[cut..];
-        let selected = select_agent_on(
-            &fit_data,
-            &|model, decoder| {
-                let b = score(&holdout, &decode_team(model, holdout_features, decoder));
-                1.0 - b.all.agree as f64 / b.all.frames.max(1) as f64
-            },
-            Likelihood::Filter,
-            1000,
-            1e-4,
-            "the team in possession (seeker benchmark real)",
-            &mut Quiet,
-        );
-        let fit_s = start.elapsed().as_secs_f64();
-        let fitted = format!(
-            "ℓ2 λ {:.3} on {} frames, {} weights active",
-            selected.lambda,
-            selected.frames,
-            selected.model.active_features()
-        );
-        let mut tests = vec![test];
-        if k == 0 {
-            tests.extend(&data.hawkeye);
-        }
-        for test in tests {
-            let test_features = team_features(test);
-            for (method, decoder) in [
-                ("Seeker agent CRF, live (filter)", AgentDecoder::Filter),
-                (
-                    "Seeker agent CRF, lag 0.5 s",
-                    AgentDecoder::Lag(half_second(test)),
-                ),
-                ("Seeker agent CRF, offline (Viterbi)", AgentDecoder::Viterbi),
-            ] {
-                let train_features = &features;
-                rows.push(Row {
-                    task: Task::Team,
-                    method: method.to_string(),
-                    trained_on: train.name.clone(),
-                    tested_on: test.name.clone(),
-                    train: score(
-                        train,
-                        &decode_team(&selected.model, train_features, decoder),
+    for (task, streams) in [(&HOLDER_MODEL, &data.holder), (&TEAM_MODEL, &data.team)] {
+        for (k, (train, test)) in [(&streams[0], &streams[1]), (&streams[1], &streams[0])]
+            .into_iter()
+            .enumerate()
+        {
+            let start = Instant::now();
+            let features = (task.features)(train);
+            let cut = features.len() * 4 / 5;
+            let Ok(fit_data) = AgentData::from_features(
+                labelled_runs(task, &features[..cut], &train.frames[..cut]),
+                1000,
+            ) else {
+                continue;
+            };
+            let holdout = Stream {
+                frames: train.frames[cut..].to_vec(),
+                ..train.clone()
+            };
+            let holdout_features = &features[cut..];
+            let selected = select_agent_on(
+                &fit_data,
+                &|model, decoder| {
+                    let b = score(&holdout, &decode(task, model, holdout_features, decoder));
+                    1.0 - b.all.agree as f64 / b.all.frames.max(1) as f64
+                },
+                Likelihood::Filter,
+                1000,
+                1e-4,
+                "seeker benchmark real",
+                &mut Quiet,
+            );
+            let fit_s = start.elapsed().as_secs_f64();
+            let fitted = format!(
+                "ℓ2 λ {:.3} on {} frames, {} weights active",
+                selected.lambda,
+                selected.frames,
+                selected.model.active_features()
+            );
+            let mut tests = vec![test];
+            if k == 0 && train.task == Task::Team {
+                tests.extend(&data.hawkeye);
+            }
+            for test in tests {
+                let test_features = (task.features)(test);
+                for (method, decoder) in [
+                    ("Seeker agent CRF, live (filter)", AgentDecoder::Filter),
+                    (
+                        "Seeker agent CRF, lag 0.5 s",
+                        AgentDecoder::Lag(half_second(test)),
                     ),
-                    test: score(test, &decode_team(&selected.model, &test_features, decoder)),
-                    fit_s,
-                    fitted: fitted.clone(),
-                });
+                    ("Seeker agent CRF, offline (Viterbi)", AgentDecoder::Viterbi),
+                ] {
+                    rows.push(Row {
+                        task: train.task,
+                        method: method.to_string(),
+                        trained_on: train.name.clone(),
+                        tested_on: test.name.clone(),
+                        train: score(train, &decode(task, &selected.model, &features, decoder)),
+                        test: score(
+                            test,
+                            &decode(task, &selected.model, &test_features, decoder),
+                        ),
+                        fit_s,
+                        fitted: fitted.clone(),
+                    });
+                }
             }
         }
     }
@@ -565,7 +597,7 @@ pub fn benchmark(dir: &Path, quick: bool) -> Result<RealReport> {
         streams.push((format!("{} ({})", s.name, s.task.name()), s.frames.len()));
     }
     let mut rows = heuristic_rows(&data);
-    rows.extend(seeker_team_rows(&data));
+    rows.extend(seeker_rows(&data));
     Ok(RealReport {
         quick,
         rows,

@@ -352,6 +352,187 @@ pub mod team_task {
     }
 }
 
+/// The ball holder as the agent model's task: slot 0 is "nobody holds it", slot s + 1 the
+/// frame's agent s; bit masks in the agent model's layout (22 unary, 9 switch, 5 staying bits)
+/// relative to the ball, so the agent model's training and inference serve it unchanged. The
+/// players share their weights (their ids are not features); nobody's bits are its own.
+///
+/// An experiment of `seeker benchmark real`, not yet a catalog a model file can name.
+pub mod holder_task {
+    use super::ball_relative;
+    use crate::agent::{AgentFeatures, PairBits, StayBits, UnaryBits};
+    use seeker_frames::{MAX_AGENTS, TrackFrame};
+
+    /// The slot of "nobody holds the ball".
+    pub const NOBODY: usize = 0;
+
+    pub const UNARY_NAMES: [&str; 22] = [
+        "ball<=0.5m",
+        "ball<=1m",
+        "ball<=2m",
+        "ball<=4m",
+        "nearest_to_ball",
+        "second_nearest",
+        "ball_heading_to_it>0.9",
+        "closing_on_ball>1m/s",
+        "unseen:was_nearest",
+        "unseen:was_nearest_within_1m",
+        "unseen:was_second",
+        "speed<2m/s",
+        "speed<5m/s",
+        "nearest_opponent<=2m",
+        "nearest_teammate<=5m",
+        "unused",
+        "nobody:bias",
+        "nobody:ball_unseen",
+        "nobody:ball_unseen>1s",
+        "nobody:ball>10m/s",
+        "nobody:none_within_1m",
+        "nobody:none_within_2m",
+    ];
+    pub const PAIR_NAMES: [&str; 8] = [
+        "switch",
+        "same_team",
+        "to_the_nearest",
+        "ball_heading_to_new>0.9",
+        "ball>5m/s",
+        "ball_unseen",
+        "to_nobody",
+        "from_nobody",
+    ];
+    pub const STAY_NAMES: [&str; 4] = ["stays_nearest", "ball_unseen", "nobody_stays", "ball<=1m"];
+
+    /// What the last frame with the ball said: each slot's rank and distance.
+    #[derive(Debug, Clone, Default)]
+    pub struct HolderTaskExtractor {
+        last_seen: Option<Vec<Option<(usize, f64)>>>,
+        unseen_since: Option<f64>,
+    }
+
+    impl HolderTaskExtractor {
+        pub fn process(&mut self, frame: &TrackFrame) -> AgentFeatures {
+            let agents = frame.agents();
+            let n = agents.len().min(MAX_AGENTS - 1);
+            let labels = n + 1;
+            let relative = ball_relative(frame);
+            let mut rank_distance: Vec<Option<(usize, f64)>> = vec![None; n];
+            let (mut heading, mut closing) = (vec![None; n], vec![0.0; n]);
+            let mut ball_speed = 0.0;
+            if let Some(r) = &relative {
+                ball_speed = r.ball_speed_mm_s;
+                for s in 0..n {
+                    if let Some(a) = r.agents[s] {
+                        rank_distance[s] = Some((a.rank, a.distance_mm));
+                        heading[s] = a.ball_heading_to_agent;
+                        closing[s] = a.closing_mm_s;
+                    }
+                }
+                self.last_seen = Some(rank_distance.clone());
+                self.unseen_since = None;
+            } else if self.unseen_since.is_none() {
+                self.unseen_since = Some(frame.t_frame);
+            }
+            let unseen_s = self.unseen_since.map(|t| frame.t_frame - t);
+            let last = |s: usize| {
+                self.last_seen
+                    .as_ref()
+                    .and_then(|l| l.get(s).copied().flatten())
+            };
+            let pos = |s: usize| (f64::from(agents[s].x), f64::from(agents[s].y));
+            let gap = |a: usize, b: usize| {
+                let ((ax, ay), (bx, by)) = (pos(a), pos(b));
+                (ax - bx).hypot(ay - by)
+            };
+            let mut unary: Vec<Option<UnaryBits>> = vec![None; labels];
+            let mut nearest_any = f64::INFINITY;
+            for s in 0..n {
+                if !agents[s].present() {
+                    continue;
+                }
+                let mut bits: UnaryBits = 0;
+                let mut set = |k: usize, on: bool| {
+                    if on {
+                        bits |= 1 << k;
+                    }
+                };
+                if let Some((rank, d)) = rank_distance[s] {
+                    nearest_any = nearest_any.min(d);
+                    for (k, within) in [500.0, 1000.0, 2000.0, 4000.0].into_iter().enumerate() {
+                        set(k, d <= within);
+                    }
+                    set(4, rank == 0);
+                    set(5, rank == 1);
+                    set(6, heading[s].is_some_and(|h| h > 0.9));
+                    set(7, closing[s] > 1000.0);
+                } else if relative.is_none() {
+                    set(8, last(s).is_some_and(|(r, _)| r == 0));
+                    set(9, last(s).is_some_and(|(r, d)| r == 0 && d <= 1000.0));
+                    set(10, last(s).is_some_and(|(r, _)| r == 1));
+                }
+                let speed = f64::from(agents[s].vx).hypot(f64::from(agents[s].vy));
+                set(11, speed < 2000.0);
+                set(12, speed < 5000.0);
+                let others = (0..n).filter(|&o| o != s && agents[o].present());
+                let (mut opponent, mut mate) = (f64::INFINITY, f64::INFINITY);
+                for o in others {
+                    if agents[o].team == agents[s].team {
+                        mate = mate.min(gap(s, o));
+                    } else {
+                        opponent = opponent.min(gap(s, o));
+                    }
+                }
+                set(13, opponent <= 2000.0);
+                set(14, mate <= 5000.0);
+                unary[s + 1] = Some(bits);
+            }
+            let mut none: UnaryBits = 1 << 16;
+            let mut set = |k: usize, on: bool| {
+                if on {
+                    none |= 1 << k;
+                }
+            };
+            set(17, relative.is_none());
+            set(18, unseen_s.is_some_and(|s| s > 1.0));
+            set(19, relative.is_some() && ball_speed > 10_000.0);
+            set(20, relative.is_some() && nearest_any > 1000.0);
+            set(21, relative.is_some() && nearest_any > 2000.0);
+            unary[NOBODY] = Some(none);
+            let mut pair: Vec<PairBits> = vec![0; labels * labels];
+            let mut stay: Vec<StayBits> = vec![0; labels];
+            let rank0 =
+                |label: usize| label > 0 && rank_distance[label - 1].is_some_and(|(r, _)| r == 0);
+            for j in 0..labels {
+                if unary[j].is_none() {
+                    continue;
+                }
+                for i in (0..labels).filter(|&i| i != j && unary[i].is_some()) {
+                    let same_team = i > 0 && j > 0 && agents[i - 1].team == agents[j - 1].team;
+                    pair[j * labels + i] = 1
+                        | PairBits::from(same_team) << 1
+                        | PairBits::from(rank0(i)) << 2
+                        | PairBits::from(i > 0 && heading[i - 1].is_some_and(|h| h > 0.9)) << 3
+                        | PairBits::from(relative.is_some() && ball_speed > 5000.0) << 4
+                        | PairBits::from(relative.is_none()) << 5
+                        | PairBits::from(i == NOBODY) << 6
+                        | PairBits::from(j == NOBODY) << 7;
+                }
+                stay[j] = StayBits::from(rank0(j))
+                    | StayBits::from(relative.is_none()) << 1
+                    | StayBits::from(j == NOBODY) << 2
+                    | StayBits::from(
+                        j > 0 && rank_distance[j - 1].is_some_and(|(_, d)| d <= 1000.0),
+                    ) << 3;
+            }
+            AgentFeatures {
+                agents: labels,
+                unary,
+                pair,
+                stay,
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -450,6 +631,47 @@ mod tests {
         assert_eq!(f.pair(NOBODY, 0) >> 6 & 1, 1);
         assert_eq!(f.pair(1, 0) >> 1 & 1, 1, "to the team with the nearest");
         assert_eq!((f.stay(0) & 1, f.stay(1) & 1), (1, 0));
+    }
+
+    #[test]
+    fn the_holder_task_puts_nobody_first_and_remembers_the_last_nearest() {
+        use crate::agent::AgentView;
+        use holder_task::{HolderTaskExtractor, NOBODY, UNARY_NAMES};
+        let bit = |name: &str| UNARY_NAMES.iter().position(|n| *n == name).unwrap();
+        let agents = [
+            (0, 400.0, 0.0, 0.0, 0.0),
+            (1, 3000.0, 0.0, 0.0, 0.0),
+            (0, 9000.0, 0.0, 0.0, 0.0),
+        ];
+        let mut seen = frame(&agents, Some((0.0, 0.0, 0.0, 0.0)));
+        seen.agents[2].status = TRACK_UNTRACKED;
+        let mut x = HolderTaskExtractor::default();
+        let f = x.process(&seen);
+        assert_eq!(
+            (f.agents, NOBODY),
+            (4, 0),
+            "nobody, then the frame's three slots"
+        );
+        let first = f.unary(1).unwrap();
+        assert!(first >> bit("ball<=0.5m") & 1 == 1 && first >> bit("nearest_to_ball") & 1 == 1);
+        assert_eq!(f.unary(2).unwrap() >> bit("second_nearest") & 1, 1);
+        assert_eq!(f.unary(3), None, "absent, so it cannot hold the ball");
+        assert_eq!(f.pair(1, 3) | f.pair(3, 1), 0);
+        assert_eq!(f.pair(2, 1) >> 2 & 1, 1, "to the nearest");
+        assert_eq!(f.pair(1, NOBODY) >> 6 & 1, 1);
+        assert_eq!(
+            f.unary(NOBODY).unwrap() >> bit("nobody:none_within_1m") & 1,
+            0
+        );
+        let unseen = frame(&agents, None);
+        let g = x.process(&unseen);
+        assert_eq!(
+            g.unary(1).unwrap() >> bit("unseen:was_nearest_within_1m") & 1,
+            1
+        );
+        assert_eq!(g.unary(2).unwrap() >> bit("unseen:was_second") & 1, 1);
+        assert_eq!(g.unary(1).unwrap() >> bit("ball<=4m") & 1, 0);
+        assert_eq!(g.unary(NOBODY).unwrap() >> bit("nobody:ball_unseen") & 1, 1);
     }
 
     #[test]
