@@ -730,6 +730,7 @@ impl Figure for RealAgreement<'_> {
             RGBColor(44, 160, 44),
             RGBColor(214, 39, 40),
             RGBColor(148, 103, 189),
+            RGBColor(140, 86, 75),
         ];
         for (area, task) in [(left, Task::Holder), (right, Task::Team)] {
             // SkillCorner's two tests (each half once), pooled per method.
