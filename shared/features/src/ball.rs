@@ -153,6 +153,47 @@ pub fn team_shapes(frame: &TrackFrame, attack: &[f64]) -> Vec<TeamShape> {
     out
 }
 
+/// How long the ball has been out of sight: "nobody has it" grows likelier the longer.
+#[derive(Debug, Clone, Default)]
+struct UnseenClock {
+    since: Option<f64>,
+}
+
+impl UnseenClock {
+    /// Seconds the ball has been unseen at `t_s` (`None` while it is seen).
+    fn tick(&mut self, seen: bool, t_s: f64) -> Option<f64> {
+        if seen {
+            self.since = None;
+        } else if self.since.is_none() {
+            self.since = Some(t_s);
+        }
+        self.since.map(|since| t_s - since)
+    }
+}
+
+/// The "nobody has the ball" slot's bits (16–21 of both tasks' layouts): a bias, the ball
+/// unseen and for how long, the ball fast, and nobody within `within_mm` of it.
+fn nobody_bits(
+    seen: bool,
+    unseen_s: Option<f64>,
+    ball_speed_mm_s: f64,
+    nearest_mm: f64,
+    within_mm: [f64; 2],
+) -> u32 {
+    let mut bits = 1 << 16;
+    let mut set = |k: usize, on: bool| {
+        if on {
+            bits |= 1 << k;
+        }
+    };
+    set(17, !seen);
+    set(18, unseen_s.is_some_and(|s| s > 1.0));
+    set(19, seen && ball_speed_mm_s > 10_000.0);
+    set(20, seen && nearest_mm > within_mm[0]);
+    set(21, seen && nearest_mm > within_mm[1]);
+    bits
+}
+
 /// The team in possession as the agent model's task: three "agents" per frame, the two teams
 /// (slots 0 and 1, by class) and nobody (slot 2), described by bit masks in the agent model's
 /// layout (22 unary, 9 switch, 5 staying bits), so the agent model's training and inference
@@ -161,7 +202,7 @@ pub fn team_shapes(frame: &TrackFrame, attack: &[f64]) -> Vec<TeamShape> {
 ///
 /// An experiment of `seeker benchmark real`, not yet a catalog a model file can name.
 pub mod team_task {
-    use super::{ball_relative, team_shapes};
+    use super::{UnseenClock, ball_relative, nobody_bits, team_shapes};
     use crate::agent::{AgentFeatures, PairBits, StayBits, UnaryBits};
     use seeker_frames::TrackFrame;
 
@@ -207,7 +248,7 @@ pub mod team_task {
     #[derive(Debug, Clone, Default)]
     pub struct TeamTaskExtractor {
         last_nearest: Option<(usize, f64)>,
-        unseen_since: Option<f64>,
+        unseen: UnseenClock,
     }
 
     impl TeamTaskExtractor {
@@ -248,11 +289,8 @@ pub mod team_task {
                     }
                 }
                 self.last_nearest = overall;
-                self.unseen_since = None;
-            } else if self.unseen_since.is_none() {
-                self.unseen_since = Some(frame.t_frame);
             }
-            let unseen_s = self.unseen_since.map(|t| frame.t_frame - t);
+            let unseen_s = self.unseen.tick(relative.is_some(), frame.t_frame);
             let players = |c: usize| {
                 shapes
                     .iter()
@@ -305,22 +343,13 @@ pub mod team_task {
                 set(14, players(c) > players(1 - c));
                 unary[c] = Some(bits);
             }
-            let mut none: UnaryBits = 1 << 16;
-            let mut set = |k: usize, on: bool| {
-                if on {
-                    none |= 1 << k;
-                }
-            };
-            set(17, relative.is_none());
-            set(18, unseen_s.is_some_and(|s| s > 1.0));
-            set(19, relative.is_some() && ball_speed > 10_000.0);
-            set(
-                20,
-                relative.is_some() && overall.is_none_or(|(_, d)| d > 2000.0),
-            );
-            set(
-                21,
-                relative.is_some() && overall.is_none_or(|(_, d)| d > 5000.0),
+            let nearest_mm = overall.map_or(f64::INFINITY, |(_, d)| d);
+            let none = nobody_bits(
+                relative.is_some(),
+                unseen_s,
+                ball_speed,
+                nearest_mm,
+                [2000.0, 5000.0],
             );
             unary[NOBODY] = Some(none);
             let mut pair: Vec<PairBits> = vec![0; 9];
@@ -359,7 +388,7 @@ pub mod team_task {
 ///
 /// An experiment of `seeker benchmark real`, not yet a catalog a model file can name.
 pub mod holder_task {
-    use super::ball_relative;
+    use super::{UnseenClock, ball_relative, nobody_bits};
     use crate::agent::{AgentFeatures, PairBits, StayBits, UnaryBits};
     use seeker_frames::{MAX_AGENTS, TrackFrame};
 
@@ -406,7 +435,7 @@ pub mod holder_task {
     #[derive(Debug, Clone, Default)]
     pub struct HolderTaskExtractor {
         last_seen: Option<Vec<Option<(usize, f64)>>>,
-        unseen_since: Option<f64>,
+        unseen: UnseenClock,
     }
 
     impl HolderTaskExtractor {
@@ -428,11 +457,8 @@ pub mod holder_task {
                     }
                 }
                 self.last_seen = Some(rank_distance.clone());
-                self.unseen_since = None;
-            } else if self.unseen_since.is_none() {
-                self.unseen_since = Some(frame.t_frame);
             }
-            let unseen_s = self.unseen_since.map(|t| frame.t_frame - t);
+            let unseen_s = self.unseen.tick(relative.is_some(), frame.t_frame);
             let last = |s: usize| {
                 self.last_seen
                     .as_ref()
@@ -485,17 +511,13 @@ pub mod holder_task {
                 set(14, mate <= 5000.0);
                 unary[s + 1] = Some(bits);
             }
-            let mut none: UnaryBits = 1 << 16;
-            let mut set = |k: usize, on: bool| {
-                if on {
-                    none |= 1 << k;
-                }
-            };
-            set(17, relative.is_none());
-            set(18, unseen_s.is_some_and(|s| s > 1.0));
-            set(19, relative.is_some() && ball_speed > 10_000.0);
-            set(20, relative.is_some() && nearest_any > 1000.0);
-            set(21, relative.is_some() && nearest_any > 2000.0);
+            let none = nobody_bits(
+                relative.is_some(),
+                unseen_s,
+                ball_speed,
+                nearest_any,
+                [1000.0, 2000.0],
+            );
             unary[NOBODY] = Some(none);
             let mut pair: Vec<PairBits> = vec![0; labels * labels];
             let mut stay: Vec<StayBits> = vec![0; labels];
