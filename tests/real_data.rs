@@ -188,6 +188,40 @@ fn bad_tracks_and_labels_name_the_line_column_and_value_and_write_nothing() {
         err.contains("--classes names the classes of --labels"),
         "{err}"
     );
+
+    // A model without a none state refuses a none label by name, not as unlabelled.
+    std::fs::write(
+        d.join("l.csv"),
+        "t_s,label\n0.0,home:7\n0.1,away:9\n0.2,none\n0.3,home:7\n",
+    )
+    .unwrap();
+    ok(&seeker(
+        d,
+        &[
+            "import",
+            "--format",
+            "tracks",
+            "--units",
+            "m",
+            "tracks.csv",
+            "--labels",
+            "l.csv",
+            "--out",
+            "none.mcap",
+        ],
+    ));
+    let model = seeker_system::workspace().join("models/default.model");
+    let err = failed(&seeker(
+        d,
+        &[
+            "eval",
+            "--model",
+            model.to_str().unwrap(),
+            "--data",
+            "none.mcap",
+        ],
+    ));
+    assert!(err.contains("frame 2 is labelled none"), "{err}");
 }
 
 /// SkillCorner's whole match, both halves, read with both tasks' labels: every frame is

@@ -8,7 +8,7 @@ use serde::Serialize;
 use seeker_crf::{Decoder, Recognizer, decode_model, error_rate};
 use seeker_experiments::breakdown::{Breakdown, Phases, breakdown};
 use seeker_features::PAPER_LABELS;
-use seeker_frames::LABEL_UNKNOWN;
+use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN};
 
 use super::training::{load_frames, load_model};
 
@@ -58,6 +58,14 @@ pub fn run(args: Args) -> Result<()> {
         bail!(
             "{}: frame {i} has no seeker label; eval needs labelled data",
             args.data.display()
+        );
+    }
+    if let Some(i) = truth.iter().position(|&l| l == LABEL_NONE) {
+        bail!(
+            "{}: frame {i} is labelled none (nobody holds the role), which the {} model cannot \
+             say; `seeker benchmark real` scores such labels",
+            args.data.display(),
+            model.kind()
         );
     }
     // The paper's model weighs three robots; the agent model every slot of the recording.
