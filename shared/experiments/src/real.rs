@@ -502,7 +502,7 @@ fn half_second(stream: &Stream) -> usize {
 /// Seeker's agent model on both tasks: trained for the live filter on the first 80 % of one
 /// half (ℓ2, λ chosen on its last 20 %), tested on the other half live, at a lag of 0.5 s
 /// and offline; the team model trained on the first half is tested on Hawk-Eye's windows too.
-pub fn seeker_rows(data: &RealData) -> Vec<Row> {
+pub fn seeker_rows(data: &RealData) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     for (task, streams) in [(&HOLDER_MODEL, &data.holder), (&TEAM_MODEL, &data.team)] {
         for (k, (train, test)) in [(&streams[0], &streams[1]), (&streams[1], &streams[0])]
@@ -512,12 +512,11 @@ pub fn seeker_rows(data: &RealData) -> Vec<Row> {
             let start = Instant::now();
             let features = (task.features)(train);
             let cut = features.len() * 4 / 5;
-            let Ok(fit_data) = AgentData::from_features(
+            let fit_data = AgentData::from_features(
                 labelled_runs(task, &features[..cut], &train.frames[..cut]),
                 1000,
-            ) else {
-                continue;
-            };
+            )
+            .with_context(|| format!("{} ({})", train.name, train.task.name()))?;
             let holdout = Stream {
                 frames: train.frames[cut..].to_vec(),
                 ..train.clone()
@@ -573,7 +572,7 @@ pub fn seeker_rows(data: &RealData) -> Vec<Row> {
             }
         }
     }
-    rows
+    Ok(rows)
 }
 
 fn describe(rule: &Nearest) -> String {
@@ -597,7 +596,7 @@ pub fn benchmark(dir: &Path, quick: bool) -> Result<RealReport> {
         streams.push((format!("{} ({})", s.name, s.task.name()), s.frames.len()));
     }
     let mut rows = heuristic_rows(&data);
-    rows.extend(seeker_rows(&data));
+    rows.extend(seeker_rows(&data)?);
     Ok(RealReport {
         quick,
         rows,
