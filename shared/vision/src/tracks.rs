@@ -209,7 +209,7 @@ fn word(text: &str) -> bool {
 
 /// The lines of a CSV after its header, which must be one of `headers`; returns the header's
 /// index and the rows as (line number, text).
-fn rows(
+fn csv_rows(
     file: &'static str,
     input: impl BufRead,
     headers: &[&[&str]],
@@ -275,7 +275,7 @@ struct RawFrame {
 
 /// Reads the tracks and makes the frames.
 pub fn read_tracks(input: impl BufRead, units: Units) -> Result<ImportedTracks, TracksError> {
-    let (which, lines) = rows(
+    let (which, lines) = csv_rows(
         "tracks",
         input,
         &[&TRACK_COLUMNS, &TRACK_COLUMNS_WITH_VELOCITY],
@@ -513,7 +513,7 @@ impl ImportedTracks {
         input: impl BufRead,
         classes: Option<&[String]>,
     ) -> Result<LabelSummary, TracksError> {
-        let (_, lines) = rows("labels", input, &[&LABEL_COLUMNS])?;
+        let (_, lines) = csv_rows("labels", input, &[&LABEL_COLUMNS])?;
         let index: HashMap<u64, usize> = self
             .frames
             .iter()
