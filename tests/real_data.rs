@@ -10,6 +10,25 @@ fn json(out: &str) -> serde_json::Value {
     serde_json::from_str(out).unwrap()
 }
 
+/// `seeker import --format tracks --units UNITS TRACKS [--labels LABELS] --out OUT EXTRA…`
+/// in `dir`, which must succeed; its stdout.
+fn import_tracks(
+    dir: &std::path::Path,
+    units: &str,
+    tracks: &str,
+    labels: Option<&str>,
+    out: &str,
+    extra: &[&str],
+) -> String {
+    let mut args = vec!["import", "--format", "tracks", "--units", units, tracks];
+    if let Some(labels) = labels {
+        args.extend(["--labels", labels]);
+    }
+    args.extend(["--out", out]);
+    args.extend(extra);
+    ok(&seeker(dir, &args))
+}
+
 /// Home 7 and away 9 run; home 7 leaves the broadcast at 0.2 s and comes back; the ball is
 /// seen at 0 and 0.3 s.
 const TRACKS: &str = "t_s,team,agent_id,x,y\n\
@@ -33,22 +52,14 @@ fn a_hand_made_file_round_trips_through_import_and_export() {
         "t_s,label\n0.0,home:7\n0.1,away:9\n0.2,none\n0.3,\n",
     )
     .unwrap();
-    let summary = json(&ok(&seeker(
+    let summary = json(&import_tracks(
         d,
-        &[
-            "import",
-            "--format",
-            "tracks",
-            "--units",
-            "m",
-            "tracks.csv",
-            "--labels",
-            "labels.csv",
-            "--out",
-            "lab.mcap",
-            "--json",
-        ],
-    )));
+        "m",
+        "tracks.csv",
+        Some("labels.csv"),
+        "lab.mcap",
+        &["--json"],
+    ));
     assert_eq!(summary["frames"], 4, "{summary}");
     assert_eq!(summary["agents"], 2);
     assert_eq!(summary["ball_frames"], 2);
@@ -110,19 +121,7 @@ fn a_hand_made_file_round_trips_through_import_and_export() {
     );
     std::io::Write::write_all(&mut enc, TRACKS.as_bytes()).unwrap();
     enc.finish().unwrap();
-    ok(&seeker(
-        d,
-        &[
-            "import",
-            "--format",
-            "tracks",
-            "--units",
-            "mm",
-            "tracks.csv.gz",
-            "--out",
-            "mm.mcap",
-        ],
-    ));
+    import_tracks(d, "mm", "tracks.csv.gz", None, "mm.mcap", &[]);
     let mm = Recording::open(&d.join("mm.mcap"))
         .unwrap()
         .frames::<TrackFrame>()
@@ -195,21 +194,7 @@ fn bad_tracks_and_labels_name_the_line_column_and_value_and_write_nothing() {
         "t_s,label\n0.0,home:7\n0.1,away:9\n0.2,none\n0.3,home:7\n",
     )
     .unwrap();
-    ok(&seeker(
-        d,
-        &[
-            "import",
-            "--format",
-            "tracks",
-            "--units",
-            "m",
-            "tracks.csv",
-            "--labels",
-            "l.csv",
-            "--out",
-            "none.mcap",
-        ],
-    ));
+    import_tracks(d, "m", "tracks.csv", Some("l.csv"), "none.mcap", &[]);
     let model = seeker_system::workspace().join("models/default.model");
     let err = failed(&seeker(
         d,
@@ -238,23 +223,18 @@ fn the_real_match_is_imported_whole_with_both_tasks_labels() {
         for task in ["holder", "team"] {
             let labels = real_data(&format!("skillcorner-{half}.{task}.csv.gz"));
             let out = format!("{half}-{task}.mcap");
-            let mut args = vec![
-                "import",
-                "--format",
-                "tracks",
-                "--units",
+            let mut extra = vec!["--json"];
+            if task == "team" {
+                extra.extend(["--classes", "home,away"]);
+            }
+            let s = json(&import_tracks(
+                d,
                 "m",
                 tracks,
-                "--labels",
-                labels.to_str().unwrap(),
-                "--out",
+                labels.to_str(),
                 &out,
-                "--json",
-            ];
-            if task == "team" {
-                args.extend(["--classes", "home,away"]);
-            }
-            let s = json(&ok(&seeker(d, &args)));
+                &extra,
+            ));
             assert_eq!(s["frames"], frames, "{s}");
             assert_eq!(s["rate_hz"].as_f64().unwrap().round(), 10.0);
             let mut teams: Vec<&str> = s["teams"]
@@ -380,23 +360,14 @@ fn the_live_pipeline_replays_a_real_half_at_its_own_rate() {
     let d = dir.path();
     let tracks = real_data("skillcorner-p2.tracks.csv.gz");
     let labels = real_data("skillcorner-p2.team.csv.gz");
-    ok(&seeker(
+    import_tracks(
         d,
-        &[
-            "import",
-            "--format",
-            "tracks",
-            "--units",
-            "m",
-            tracks.to_str().unwrap(),
-            "--labels",
-            labels.to_str().unwrap(),
-            "--classes",
-            "home,away",
-            "--out",
-            "p2.mcap",
-        ],
-    ));
+        "m",
+        tracks.to_str().unwrap(),
+        labels.to_str(),
+        "p2.mcap",
+        &["--classes", "home,away"],
+    );
     let source = format!("replay:{}", d.join("p2.mcap").display());
     let r = seeker_system::report(seeker_system::supervisor(&[
         "--source", &source, "--rate", "max", "--json",
