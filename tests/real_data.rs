@@ -305,6 +305,11 @@ fn the_real_benchmark_scores_every_method_on_the_same_frames() {
         // Seeker's three decoders: the holder on each half; the team on each half and on
         // Hawk-Eye's two windows.
         assert_eq!(rows.len(), 24 + 3 * 2 + 3 * 4, "{report:#}");
+        // python-crfsuite's rows are tests/python's (they need its virtual environment);
+        // without --crfsuite the report says they are missing.
+        assert_eq!(report["peer"], false);
+        let md = std::fs::read_to_string(d.join("out/real-data.md")).unwrap();
+        assert!(md.contains("python-crfsuite was not run"), "{md}");
         for r in rows {
             let all = &r["test"]["all"];
             let (agree, frames) = (
@@ -351,33 +356,220 @@ fn the_real_benchmark_scores_every_method_on_the_same_frames() {
     }
 }
 
-/// The live pipeline on the real match: its own 10 Hz, so a 100 ms deadline; every frame of
-/// the half through the feature server and the classifier, with 32 slots handed between the
-/// broadcast's players.
+/// `seeker path --model agent --agent-catalog team` trains a ball game's model from imports:
+/// its file names the task, `seeker model show` its bits, `seeker eval` scores it; another
+/// task's labels are refused by name.
 #[test]
-fn the_live_pipeline_replays_a_real_half_at_its_own_rate() {
+fn a_ball_games_model_is_trained_from_imports_and_names_its_task() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for half in ["p1", "p2"] {
+        for (task, extra) in [
+            ("team", &["--classes", "home,away"][..]),
+            ("holder", &[][..]),
+        ] {
+            let tracks = real_data(&format!("skillcorner-{half}.tracks.csv.gz"));
+            let labels = real_data(&format!("skillcorner-{half}.{task}.csv.gz"));
+            import_tracks(
+                d,
+                "m",
+                tracks.to_str().unwrap(),
+                labels.to_str(),
+                &format!("{half}-{task}.mcap"),
+                extra,
+            );
+        }
+    }
+    let path = |catalog: &str, train: &str, holdout: &str| {
+        seeker(
+            d,
+            &[
+                "path",
+                "--model",
+                "agent",
+                "--agent-catalog",
+                catalog,
+                "--objective",
+                "filter",
+                "--train",
+                train,
+                "--holdout",
+                holdout,
+                "--out",
+                catalog,
+                "--json",
+            ],
+        )
+    };
+    let summary = json(&ok(&path("team", "p1-team.mcap", "p2-team.mcap")));
+    assert_eq!(summary["catalog"], "team", "{summary:#}");
+    let shown = json(&ok(&seeker(
+        d,
+        &["model", "show", "team/best.model", "--json"],
+    )));
+    let names = shown["observation_functions"].to_string();
+    assert!(
+        names.contains("switch:to_nobody") && names.contains("agent:has_the_nearest"),
+        "{names}"
+    );
+    let eval = json(&ok(&seeker(
+        d,
+        &[
+            "eval",
+            "--model",
+            "team/best.model",
+            "--data",
+            "p2-team.mcap",
+            "--decoder",
+            "filter",
+            "--json",
+        ],
+    )));
+    // λ* by the filter's error on the hold-out: that error is eval's on the same half.
+    let (error, selected) = (
+        eval["error_rate"].as_f64().unwrap(),
+        summary["best_holdout_error"].as_f64().unwrap(),
+    );
+    assert!(
+        (error - selected).abs() < 1e-12,
+        "eval {error}, path {selected}"
+    );
+    assert!(error < 0.3, "{error}");
+    assert_eq!(
+        eval["confusion"].as_array().unwrap().len(),
+        3,
+        "home, away, nobody"
+    );
+    // Holder labels (agents) are not the team task's.
+    let err = failed(&path("team", "p1-holder.mcap", "p2-team.mcap"));
+    assert!(err.contains("is none of the team task's"), "{err}");
+    // Nor is the paper's model a ball game's.
+    let err = failed(&seeker(
+        d,
+        &[
+            "path",
+            "--agent-catalog",
+            "holder",
+            "--train",
+            "p1-holder.mcap",
+            "--holdout",
+            "p2-holder.mcap",
+            "--out",
+            "x",
+        ],
+    ));
+    assert!(err.contains("is the agent model's"), "{err}");
+}
+
+/// A peer that cannot run is named before any work, with what to install.
+#[test]
+fn a_missing_crfsuite_peer_is_named_before_the_benchmark_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let data = real_data("SHA256SUMS");
+    let data = data.parent().unwrap().to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "benchmark",
+            "real",
+            "--quick",
+            "--data",
+            data,
+            "--out",
+            "out",
+        ];
+        args.extend(extra);
+        failed(&seeker(d, &args))
+    };
+    // A "Python" that runs and imports nothing.
+    let err = run(&["--crfsuite", "/bin/false"]);
+    assert!(
+        err.contains("/bin/false cannot import pycrfsuite")
+            && err.contains("tools/real-data/requirements.txt"),
+        "{err}"
+    );
+    let err = run(&["--crfsuite", "no-such-python-here"]);
+    assert!(err.contains("cannot run no-such-python-here"), "{err}");
+    assert!(!d.join("out").exists(), "a failed run wrote its results");
+}
+
+/// The live pipeline on the real match: its own 10 Hz, so a 100 ms deadline; every frame of
+/// the half through the feature server and the classifier (with 32 slots handed between the
+/// broadcast's players), labelled by the committed models trained on the other half, and the
+/// report's online error against the real labels is the very error `seeker eval` gives
+/// offline through the same functions.
+#[test]
+fn the_live_pipeline_labels_a_real_half_with_a_model_of_the_other() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let tracks = real_data("skillcorner-p2.tracks.csv.gz");
-    let labels = real_data("skillcorner-p2.team.csv.gz");
-    import_tracks(
-        d,
-        "m",
-        tracks.to_str().unwrap(),
-        labels.to_str(),
-        "p2.mcap",
-        &["--classes", "home,away"],
-    );
-    let source = format!("replay:{}", d.join("p2.mcap").display());
-    let r = seeker_system::report(seeker_system::supervisor(&[
-        "--source", &source, "--rate", "max", "--json",
-    ]));
-    assert_eq!(r["frames_published"], 16_898, "{r:#}");
-    assert_eq!(r["frames_classified"], 16_898);
-    assert_eq!(r["frames_lost"], 0);
-    assert!(
-        (r["frame_rate_hz"].as_f64().unwrap() - 10.0).abs() < 1e-6,
-        "{r:#}"
-    );
-    assert!((r["deadline_ms"].as_f64().unwrap() - 100.0).abs() < 1e-6);
+    for (task, extra) in [
+        ("team", &["--classes", "home,away"][..]),
+        ("holder", &[][..]),
+    ] {
+        let labels = real_data(&format!("skillcorner-p2.{task}.csv.gz"));
+        let recording = format!("p2-{task}.mcap");
+        import_tracks(
+            d,
+            "m",
+            tracks.to_str().unwrap(),
+            labels.to_str(),
+            &recording,
+            extra,
+        );
+        let model = seeker_system::workspace()
+            .join(format!("models/real/{task}-skillcorner-p1.model"))
+            .display()
+            .to_string();
+        let source = format!("replay:{}", d.join(&recording).display());
+        let r = seeker_system::report(seeker_system::supervisor(&[
+            "--source", &source, "--model", &model, "--rate", "max", "--json",
+        ]));
+        assert_eq!(r["frames_published"], 16_898, "{task}: {r:#}");
+        assert_eq!(r["frames_classified"], 16_898);
+        assert_eq!(r["frames_lost"], 0);
+        assert!(
+            (r["frame_rate_hz"].as_f64().unwrap() - 10.0).abs() < 1e-6,
+            "{r:#}"
+        );
+        assert!((r["deadline_ms"].as_f64().unwrap() - 100.0).abs() < 1e-6);
+        let eval = json(&ok(&seeker(
+            d,
+            &[
+                "eval",
+                "--model",
+                &model,
+                "--data",
+                &recording,
+                "--decoder",
+                "filter",
+                "--json",
+            ],
+        )));
+        assert_eq!(eval["catalog"], task);
+        let (live, offline) = (
+            r["online_error_rate"].as_f64().unwrap(),
+            eval["error_rate"].as_f64().unwrap(),
+        );
+        assert!(
+            (live - offline).abs() < 1e-12,
+            "{task}: live {live}, eval {offline}"
+        );
+        // Every frame of the half has a label (none included), and the model learned something:
+        // the tag game's model was wrong on 98 % of them.
+        assert_eq!(eval["frames"], 16_898);
+        assert!(live < 0.35, "{task}: {live}");
+        let err = failed(&seeker(
+            d,
+            &[
+                "eval",
+                "--model",
+                &model,
+                "--data",
+                &recording,
+                "--breakdown",
+            ],
+        ));
+        assert!(err.contains("--breakdown is the tag game's"), "{err}");
+    }
 }

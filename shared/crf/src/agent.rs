@@ -18,6 +18,7 @@ use seeker_features::agent::{
     AgentExtractor, AgentFeatures, AgentView, PAIR_NAMES, PairBits, STAY_NAMES, StayBits,
     UNARY_NAMES,
 };
+use seeker_features::agent_catalog::AgentCatalog;
 use seeker_frames::{LABEL_UNKNOWN, MAX_AGENTS, TrackFrame};
 
 use crate::ModelError;
@@ -31,14 +32,18 @@ pub const STAY: usize = STAY_NAMES.len();
 /// Weights of the model: unary, then transition, then staying.
 pub const WEIGHTS: usize = UNARY + PAIR + STAY;
 
-/// The name of weight k.
-pub fn weight_name(k: usize) -> String {
+/// The name of weight k in `catalog` (a ball catalog names fewer switch and staying bits
+/// than the layout holds: the rest are `unused`).
+pub fn weight_name(catalog: AgentCatalog, k: usize) -> String {
+    let (unary, pair, stay) = catalog.names();
+    let name =
+        |names: &[&str], k: usize| names.get(k).map_or(format!("unused{k}"), |n| n.to_string());
     if k < UNARY {
-        format!("agent:{}", UNARY_NAMES[k])
+        format!("agent:{}", name(unary, k))
     } else if k < UNARY + PAIR {
-        format!("switch:{}", PAIR_NAMES[k - UNARY])
+        format!("switch:{}", name(pair, k - UNARY))
     } else {
-        format!("stay:{}", STAY_NAMES[k - UNARY - PAIR])
+        format!("stay:{}", name(stay, k - UNARY - PAIR))
     }
 }
 
@@ -301,6 +306,44 @@ pub enum AgentDataError {
         label: u8,
         agents: usize,
     },
+    #[error("no frame has a label the {catalog} task holds: nothing to train on")]
+    NoLabels { catalog: AgentCatalog },
+    #[error(
+        "recording {recording}, frame {index}: label {label} is none of the {catalog} task's (team: home 0, away 1 or none; holder: an agent or none)"
+    )]
+    NotOfTask {
+        catalog: AgentCatalog,
+        recording: usize,
+        index: usize,
+        label: u8,
+    },
+}
+
+/// The runs of consecutive frames whose label `catalog` holds, as (features, slots): what a
+/// ball game's training reads (its labels come and go).
+pub fn labelled_runs(
+    catalog: AgentCatalog,
+    features: &[AgentFeatures],
+    frames: &[TrackFrame],
+) -> Vec<(Vec<AgentFeatures>, Vec<u8>)> {
+    let mut runs = Vec::new();
+    let (mut run, mut labels) = (Vec::new(), Vec::new());
+    for (f, frame) in features.iter().zip(frames) {
+        match catalog.slot_of_label(frame.header.truth_label) {
+            Some(slot) => {
+                run.push(f.clone());
+                labels.push(slot);
+            }
+            None if !run.is_empty() => {
+                runs.push((std::mem::take(&mut run), std::mem::take(&mut labels)));
+            }
+            None => {}
+        }
+    }
+    if !run.is_empty() {
+        runs.push((run, labels));
+    }
+    runs
 }
 
 impl AgentData {
@@ -345,6 +388,43 @@ impl AgentData {
             );
         }
         Ok(data)
+    }
+
+    /// The features of `catalog` of every frame of `recordings` (each its own stream, the
+    /// features made over all of it), trained on the runs of frames whose label is known and
+    /// one the task holds, each cut into sequences of at most `length` frames. The tag
+    /// catalog is [`AgentData::new`]: every frame must be labelled.
+    pub fn for_catalog(
+        catalog: AgentCatalog,
+        recordings: &[&[TrackFrame]],
+        length: usize,
+    ) -> Result<Self, AgentDataError> {
+        if catalog == AgentCatalog::Tag {
+            return Self::new(recordings, length);
+        }
+        let mut runs = Vec::new();
+        for (recording, frames) in recordings.iter().enumerate() {
+            // A known label the task cannot hold is another task's data, not a gap.
+            if let Some((index, f)) = frames.iter().enumerate().find(|(_, f)| {
+                f.header.truth_label != LABEL_UNKNOWN
+                    && catalog.slot_of_label(f.header.truth_label).is_none()
+            }) {
+                return Err(AgentDataError::NotOfTask {
+                    catalog,
+                    recording,
+                    index,
+                    label: f.header.truth_label,
+                });
+            }
+            let mut extractor = catalog.extractor();
+            let features: Vec<AgentFeatures> =
+                frames.iter().map(|f| extractor.process(f)).collect();
+            runs.extend(labelled_runs(catalog, &features, frames));
+        }
+        if runs.is_empty() {
+            return Err(AgentDataError::NoLabels { catalog });
+        }
+        Self::from_features(runs, length)
     }
 
     /// Labelled features made elsewhere (another extractor of the same bit layout), one
@@ -542,8 +622,9 @@ impl Loss for AgentObjective<'_> {
 /// A trained agent model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentModel {
-    /// [`seeker_features::agent::fingerprint`] of the catalog the weights refer to. (Models
-    /// saved as JSON before it was recorded were all trained on today's catalog.)
+    /// [`AgentCatalog::fingerprint`] of the catalog the weights refer to, which names the
+    /// task too ([`AgentModel::catalog`]). (Models saved as JSON before it was recorded were
+    /// all trained on today's tag catalog.)
     #[serde(default = "seeker_features::agent::fingerprint")]
     pub catalog_fingerprint: u64,
     pub weights: Vec<f64>,
@@ -559,18 +640,33 @@ pub enum AgentDecoder {
 }
 
 impl AgentModel {
-    /// A model of this build's catalog.
+    /// A model of this build's tag catalog.
     pub fn new(weights: Vec<f64>, training: crate::TrainingInfo) -> Self {
+        Self::of_catalog(AgentCatalog::Tag, weights, training)
+    }
+
+    /// A model of this build's `catalog`.
+    pub fn of_catalog(
+        catalog: AgentCatalog,
+        weights: Vec<f64>,
+        training: crate::TrainingInfo,
+    ) -> Self {
         Self {
-            catalog_fingerprint: seeker_features::agent::fingerprint(),
+            catalog_fingerprint: catalog.fingerprint(),
             weights,
             training,
         }
     }
 
-    /// Checks the model against this build's catalog.
+    /// The task its slots stand for: the catalog its fingerprint names (tag where it names
+    /// none of this build's, which [`AgentModel::check`] refuses).
+    pub fn catalog(&self) -> AgentCatalog {
+        AgentCatalog::of_fingerprint(self.catalog_fingerprint).unwrap_or_default()
+    }
+
+    /// Checks the model against this build's catalogs.
     pub fn check(&self) -> Result<(), ModelError> {
-        let ours = seeker_features::agent::fingerprint();
+        let ours = self.catalog().fingerprint();
         if self.catalog_fingerprint != ours {
             return Err(ModelError::CatalogMismatch {
                 model: self.catalog_fingerprint,
@@ -587,7 +683,7 @@ impl AgentModel {
         }
         if let Some(k) = self.weights.iter().position(|w| !w.is_finite()) {
             return Err(ModelError::NonFiniteWeight {
-                name: weight_name(k),
+                name: weight_name(self.catalog(), k),
             });
         }
         Ok(())
@@ -601,7 +697,7 @@ impl AgentModel {
     /// Each frame's marginals over the recording's slots (as wide as its widest frame; slots
     /// a frame lacks are absent), by `decoder`; for Viterbi, the one-hot path.
     pub fn marginals(&self, frames: &[TrackFrame], decoder: AgentDecoder) -> Vec<Vec<f64>> {
-        let mut extractor = AgentExtractor::new();
+        let mut extractor = self.catalog().extractor();
         let features: Vec<AgentFeatures> = frames.iter().map(|f| extractor.process(f)).collect();
         self.marginals_of(&features, decoder)
     }
@@ -661,11 +757,12 @@ impl AgentModel {
         }
     }
 
-    /// The decided label of every frame.
+    /// The decided label of every frame: an agent, a class or none, as the
+    /// catalog says of the most probable slot.
     pub fn decode(&self, frames: &[TrackFrame], decoder: AgentDecoder) -> Vec<u8> {
         self.marginals(frames, decoder)
             .iter()
-            .map(|m| argmax(m) as u8)
+            .map(|m| self.catalog().label_of_slot(argmax(m)))
             .collect()
     }
 }

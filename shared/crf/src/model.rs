@@ -72,6 +72,13 @@ pub enum ModelError {
         "feature frame without the agent model's features (plan {found:016x}, {values} values): the feature server runs another model"
     )]
     NotAgentFeatures { found: u64, values: usize },
+    #[error(
+        "feature frame of the agent model's {found} catalog, but the model is of the {model} catalog: the feature server runs another model"
+    )]
+    OtherAgentCatalog {
+        found: seeker_features::agent_catalog::AgentCatalog,
+        model: seeker_features::agent_catalog::AgentCatalog,
+    },
     #[error("the plan lacks observation {obs} ({name}), which the model uses")]
     PlanLacks { obs: usize, name: String },
 }

@@ -176,7 +176,10 @@ fn the_gradients_match_finite_differences() {
             assert!(
                 (fd - g[k]).abs() < 1e-5 * fd.abs().max(1.0),
                 "{likelihood} weight {k} ({}): {fd} vs {}",
-                seeker_crf::agent::weight_name(k),
+                seeker_crf::agent::weight_name(
+                    seeker_features::agent_catalog::AgentCatalog::Tag,
+                    k
+                ),
                 g[k]
             );
         }

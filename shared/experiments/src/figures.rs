@@ -731,6 +731,8 @@ impl Figure for RealAgreement<'_> {
             RGBColor(214, 39, 40),
             RGBColor(148, 103, 189),
             RGBColor(140, 86, 75),
+            RGBColor(227, 119, 194),
+            RGBColor(188, 189, 34),
         ];
         for (area, task) in [(left, Task::Holder), (right, Task::Team)] {
             // SkillCorner's two tests (each half once), pooled per method.

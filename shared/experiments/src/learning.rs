@@ -22,6 +22,7 @@ use seeker_crf::{
     CrfModel, Decoder, L1Optimizer, Likelihood, Regularizer, TrainingInfo, decode, error_rate, file,
 };
 use seeker_features::Layout;
+use seeker_features::agent_catalog::AgentCatalog;
 use seeker_frames::TrackFrame;
 use seeker_frontend::{SourceConfig, SourceKind, dataset};
 
@@ -367,13 +368,17 @@ pub fn learning_curve(
 
 /// The error of `decoder` over `games`, each labelled from its own start.
 pub fn agent_error(model: &AgentModel, games: &[Vec<TrackFrame>], decoder: AgentDecoder) -> f64 {
-    let (mut wrong, mut frames) = (0.0, 0usize);
+    // Over the frames whose label is known (a ball game's come and go; a tag game's are all).
+    let (mut wrong, mut frames) = (0usize, 0usize);
     for game in games {
-        let truth: Vec<u8> = game.iter().map(|f| f.header.truth_label).collect();
-        wrong += error_rate(&model.decode(game, decoder), &truth) * game.len() as f64;
-        frames += game.len();
+        for (predicted, f) in model.decode(game, decoder).iter().zip(game) {
+            if f.header.truth_label != seeker_frames::LABEL_UNKNOWN {
+                frames += 1;
+                wrong += usize::from(*predicted != f.header.truth_label);
+            }
+        }
     }
-    wrong / frames.max(1) as f64
+    wrong as f64 / frames.max(1) as f64
 }
 
 /// An agent model chosen along [`AGENT_L2_GRID`].
@@ -388,7 +393,9 @@ pub struct SelectedAgent {
 
 /// ℓ2 fits of the agent model on `train` along [`AGENT_L2_GRID`] (strong to weak, each from
 /// the last), λ* by the error on `holdout` of the decoder the likelihood trains for.
+#[allow(clippy::too_many_arguments)]
 pub fn select_agent_model(
+    catalog: AgentCatalog,
     train: &[&[TrackFrame]],
     holdout: &[Vec<TrackFrame>],
     likelihood: Likelihood,
@@ -397,8 +404,9 @@ pub fn select_agent_model(
     note: &str,
     progress: &mut dyn Progress,
 ) -> Result<SelectedAgent> {
-    let data = AgentData::new(train, sequence_length)?;
+    let data = AgentData::for_catalog(catalog, train, sequence_length)?;
     Ok(select_agent_on(
+        catalog,
         &data,
         &|model, decoder| agent_error(model, holdout, decoder),
         likelihood,
@@ -411,7 +419,9 @@ pub fn select_agent_model(
 
 /// [`select_agent_model`] on labelled features however made: `holdout_error` scores a
 /// candidate with the decoder the likelihood trains for.
+#[allow(clippy::too_many_arguments)]
 pub fn select_agent_on(
+    catalog: AgentCatalog,
     data: &AgentData,
     holdout_error: &dyn Fn(&AgentModel, AgentDecoder) -> f64,
     likelihood: Likelihood,
@@ -442,7 +452,8 @@ pub fn select_agent_on(
             &termination,
         );
         evaluations += fit.evaluations;
-        let model = AgentModel::new(
+        let model = AgentModel::of_catalog(
+            catalog,
             fit.weights.clone(),
             TrainingInfo {
                 regularizer: "l2".into(),
@@ -492,6 +503,7 @@ fn agent_point(
     let began = Instant::now();
     let games: Vec<&[TrackFrame]> = train.frames.iter().map(Vec::as_slice).collect();
     let selected = select_agent_model(
+        AgentCatalog::Tag,
         &games,
         &holdout.frames,
         likelihood,

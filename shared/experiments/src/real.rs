@@ -14,13 +14,15 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 use seeker_crf::Likelihood;
-use seeker_crf::agent::{AgentData, AgentDecoder, AgentModel, argmax};
+use seeker_crf::agent::{AgentData, AgentDecoder, AgentModel, argmax, labelled_runs};
 use seeker_features::agent::AgentFeatures;
+use seeker_features::agent_catalog::AgentCatalog;
 use seeker_features::ball::ball_relative;
-use seeker_features::ball::holder_task::{self, HolderTaskExtractor};
-use seeker_features::ball::team_task::{self, TeamTaskExtractor};
 
 use crate::learning::select_agent_on;
+
+mod crfsuite;
+pub use crfsuite::Peer;
 use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN, TRACK_UNTRACKED, TrackFrame};
 use seeker_vision::tracks::{Units, read_tracks};
 
@@ -39,6 +41,14 @@ impl Task {
         match self {
             Task::Holder => "ball holder",
             Task::Team => "team in possession",
+        }
+    }
+
+    /// The agent model's catalog for the task.
+    pub fn catalog(self) -> AgentCatalog {
+        match self {
+            Task::Holder => AgentCatalog::Holder,
+            Task::Team => AgentCatalog::Team,
         }
     }
 }
@@ -86,7 +96,18 @@ impl Stream {
                     .map(|k| k as u8)
                     .with_context(|| format!("{name}: team {t:?} is neither home nor away"))
             })
-            .collect::<Result<_>>()?;
+            .collect::<Result<Vec<u8>>>()?;
+        // The team catalog reads team k as class k (the import numbers teams so when the
+        // classes name them), as the live feature server does.
+        anyhow::ensure!(
+            task != Task::Team
+                || team_class
+                    .iter()
+                    .enumerate()
+                    .all(|(k, &c)| usize::from(c) == k),
+            "{name}: the teams are {:?}; the team task needs home, away in that order",
+            tracks.teams
+        );
         let mut frames_read = tracks.frames;
         if let Some(n) = frames {
             frames_read.truncate(n);
@@ -321,13 +342,22 @@ pub struct Row {
     pub fitted: String,
 }
 
+/// Models by name (`team-skillcorner-p1`).
+pub type NamedModels = Vec<(String, AgentModel)>;
+
 /// Every row of the benchmark, and what it ran on.
 #[derive(Debug, Clone, Serialize)]
 pub struct RealReport {
     pub quick: bool,
+    /// Whether python-crfsuite's rows were run (`--crfsuite PYTHON`).
+    pub peer: bool,
     pub rows: Vec<Row>,
     /// Frames per stream read.
     pub streams: Vec<(String, usize)>,
+    /// Seeker's models, by task and training half (`team-skillcorner-p1`): files the live
+    /// classifier runs.
+    #[serde(skip)]
+    pub models: NamedModels,
 }
 
 /// The streams: SkillCorner's halves for both tasks, Hawk-Eye's windows for the team task.
@@ -393,96 +423,18 @@ pub fn heuristic_rows(data: &RealData) -> Vec<Row> {
     rows
 }
 
-/// A task as the agent model reads it: its frames' features, and its labels as slots.
-struct TaskModel {
-    features: fn(&Stream) -> Vec<AgentFeatures>,
-    /// A frame's label as the model's slot (`None`: unknown).
-    slot: fn(u8) -> Option<u8>,
-    /// A slot as a frame's label.
-    label: fn(usize) -> u8,
-}
-
-/// The team in possession ([`team_task`]): home 0, away 1, nobody [`team_task::NOBODY`].
-const TEAM_MODEL: TaskModel = TaskModel {
-    features: |stream| {
-        let mut extractor = TeamTaskExtractor::default();
-        stream
-            .frames
-            .iter()
-            .map(|f| extractor.process(f, &stream.team_class))
-            .collect()
-    },
-    slot: |label| match label {
-        0 | 1 => Some(label),
-        LABEL_NONE => Some(team_task::NOBODY as u8),
-        _ => None,
-    },
-    label: |slot| {
-        if slot == team_task::NOBODY {
-            LABEL_NONE
-        } else {
-            slot as u8
-        }
-    },
-};
-
-/// The ball holder ([`holder_task`]): nobody 0, the frame's agent s at s + 1.
-const HOLDER_MODEL: TaskModel = TaskModel {
-    features: |stream| {
-        let mut extractor = HolderTaskExtractor::default();
-        stream.frames.iter().map(|f| extractor.process(f)).collect()
-    },
-    slot: |label| match label {
-        LABEL_NONE => Some(holder_task::NOBODY as u8),
-        LABEL_UNKNOWN => None,
-        s => s.checked_add(1),
-    },
-    label: |slot| {
-        if slot == holder_task::NOBODY {
-            LABEL_NONE
-        } else {
-            (slot - 1) as u8
-        }
-    },
-};
-
-/// Runs of consecutive frames with a known label, as training streams.
-fn labelled_runs(
-    task: &TaskModel,
-    features: &[AgentFeatures],
-    frames: &[TrackFrame],
-) -> Vec<(Vec<AgentFeatures>, Vec<u8>)> {
-    let mut runs = Vec::new();
-    let (mut run, mut labels) = (Vec::new(), Vec::new());
-    for (f, frame) in features.iter().zip(frames) {
-        match (task.slot)(frame.header.truth_label) {
-            Some(slot) => {
-                run.push(f.clone());
-                labels.push(slot);
-            }
-            None if !run.is_empty() => {
-                runs.push((std::mem::take(&mut run), std::mem::take(&mut labels)));
-            }
-            None => {}
-        }
-    }
-    if !run.is_empty() {
-        runs.push((run, labels));
-    }
-    runs
+/// A stream's features in `catalog` (made over the whole stream, in order).
+fn features_of(catalog: AgentCatalog, stream: &Stream) -> Vec<AgentFeatures> {
+    let mut extractor = catalog.extractor();
+    stream.frames.iter().map(|f| extractor.process(f)).collect()
 }
 
 /// One label per frame by `decoder`.
-fn decode(
-    task: &TaskModel,
-    model: &AgentModel,
-    features: &[AgentFeatures],
-    decoder: AgentDecoder,
-) -> Vec<u8> {
+fn decode(model: &AgentModel, features: &[AgentFeatures], decoder: AgentDecoder) -> Vec<u8> {
     model
         .marginals_of(features, decoder)
         .iter()
-        .map(|m| (task.label)(argmax(m)))
+        .map(|m| model.catalog().label_of_slot(argmax(m)))
         .collect()
 }
 
@@ -502,18 +454,20 @@ fn half_second(stream: &Stream) -> usize {
 /// Seeker's agent model on both tasks: trained for the live filter on the first 80 % of one
 /// half (ℓ2, λ chosen on its last 20 %), tested on the other half live, at a lag of 0.5 s
 /// and offline; the team model trained on the first half is tested on Hawk-Eye's windows too.
-pub fn seeker_rows(data: &RealData) -> Result<Vec<Row>> {
+pub fn seeker_rows(data: &RealData) -> Result<(Vec<Row>, NamedModels)> {
     let mut rows = Vec::new();
-    for (task, streams) in [(&HOLDER_MODEL, &data.holder), (&TEAM_MODEL, &data.team)] {
+    let mut models = Vec::new();
+    for streams in [&data.holder, &data.team] {
         for (k, (train, test)) in [(&streams[0], &streams[1]), (&streams[1], &streams[0])]
             .into_iter()
             .enumerate()
         {
+            let catalog = train.task.catalog();
             let start = Instant::now();
-            let features = (task.features)(train);
+            let features = features_of(catalog, train);
             let cut = features.len() * 4 / 5;
             let fit_data = AgentData::from_features(
-                labelled_runs(task, &features[..cut], &train.frames[..cut]),
+                labelled_runs(catalog, &features[..cut], &train.frames[..cut]),
                 1000,
             )
             .with_context(|| format!("{} ({})", train.name, train.task.name()))?;
@@ -523,15 +477,20 @@ pub fn seeker_rows(data: &RealData) -> Result<Vec<Row>> {
             };
             let holdout_features = &features[cut..];
             let selected = select_agent_on(
+                catalog,
                 &fit_data,
                 &|model, decoder| {
-                    let b = score(&holdout, &decode(task, model, holdout_features, decoder));
+                    let b = score(&holdout, &decode(model, holdout_features, decoder));
                     1.0 - b.all.agree as f64 / b.all.frames.max(1) as f64
                 },
                 Likelihood::Filter,
                 1000,
                 1e-4,
-                "seeker benchmark real",
+                &format!(
+                    "seeker benchmark real: the {} on the first 80 % of {}, λ on the rest",
+                    train.task.name(),
+                    train.name
+                ),
                 &mut Quiet,
             );
             let fit_s = start.elapsed().as_secs_f64();
@@ -546,7 +505,7 @@ pub fn seeker_rows(data: &RealData) -> Result<Vec<Row>> {
                 tests.extend(&data.hawkeye);
             }
             for test in tests {
-                let test_features = (task.features)(test);
+                let test_features = features_of(catalog, test);
                 for (method, decoder) in [
                     ("Seeker agent CRF, live (filter)", AgentDecoder::Filter),
                     (
@@ -560,19 +519,17 @@ pub fn seeker_rows(data: &RealData) -> Result<Vec<Row>> {
                         method: method.to_string(),
                         trained_on: train.name.clone(),
                         tested_on: test.name.clone(),
-                        train: score(train, &decode(task, &selected.model, &features, decoder)),
-                        test: score(
-                            test,
-                            &decode(task, &selected.model, &test_features, decoder),
-                        ),
+                        train: score(train, &decode(&selected.model, &features, decoder)),
+                        test: score(test, &decode(&selected.model, &test_features, decoder)),
                         fit_s,
                         fitted: fitted.clone(),
                     });
                 }
             }
+            models.push((format!("{}-{}", catalog, train.name), selected.model));
         }
     }
-    Ok(rows)
+    Ok((rows, models))
 }
 
 fn describe(rule: &Nearest) -> String {
@@ -587,8 +544,29 @@ fn describe(rule: &Nearest) -> String {
     s
 }
 
-/// The benchmark over `dir`.
-pub fn benchmark(dir: &Path, quick: bool) -> Result<RealReport> {
+/// python-crfsuite on both tasks and the same splits as [`seeker_rows`] ([`Peer`]).
+pub fn crfsuite_rows(data: &RealData, peer: &Peer) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for streams in [&data.holder, &data.team] {
+        for (k, (train, test)) in [(&streams[0], &streams[1]), (&streams[1], &streams[0])]
+            .into_iter()
+            .enumerate()
+        {
+            let mut tests = vec![test];
+            if k == 0 && train.task == Task::Team {
+                tests.extend(&data.hawkeye);
+            }
+            rows.extend(crfsuite::rows(peer, train, &tests)?);
+        }
+    }
+    Ok(rows)
+}
+
+/// The benchmark over `dir`, with python-crfsuite's rows where a `peer` is given.
+pub fn benchmark(dir: &Path, quick: bool, peer: Option<&Peer>) -> Result<RealReport> {
+    if let Some(peer) = peer {
+        peer.check()?;
+    }
     // The quick form: the first 3 minutes of each SkillCorner half, 20 s of each window.
     let data = RealData::read(dir, quick.then_some(1800))?;
     let mut streams: Vec<(String, usize)> = Vec::new();
@@ -596,11 +574,17 @@ pub fn benchmark(dir: &Path, quick: bool) -> Result<RealReport> {
         streams.push((format!("{} ({})", s.name, s.task.name()), s.frames.len()));
     }
     let mut rows = heuristic_rows(&data);
-    rows.extend(seeker_rows(&data)?);
+    let (seeker, models) = seeker_rows(&data)?;
+    rows.extend(seeker);
+    if let Some(peer) = peer {
+        rows.extend(crfsuite_rows(&data, peer)?);
+    }
     Ok(RealReport {
         quick,
+        peer: peer.is_some(),
         rows,
         streams,
+        models,
     })
 }
 
@@ -629,6 +613,10 @@ impl RealReport {
         );
         if self.quick {
             out += "**Quick form**: the first 1,800 frames of each stream only.\n\n";
+        }
+        if !self.peer {
+            out += "**python-crfsuite was not run** (`--crfsuite PYTHON` names a Python with \
+                    `pycrfsuite`): its rows are missing.\n\n";
         }
         for task in [Task::Holder, Task::Team] {
             out += &format!("## {}\n\n", task.name());

@@ -173,6 +173,7 @@ pub fn teams(opts: &TeamsOptions, out: &Path, progress: &mut dyn Progress) -> Re
             );
             let games: Vec<&[TrackFrame]> = train.iter().map(Vec::as_slice).collect();
             let selected = select_agent_model(
+                seeker_features::agent_catalog::AgentCatalog::Tag,
                 &games,
                 &holdout,
                 opts.likelihood,

@@ -134,8 +134,7 @@ fn compute_fingerprint() -> u64 {
 /// Observation functions evaluated for a frame with `present` agents (each unary and staying
 /// function per agent, each transition function per ordered pair).
 pub fn functions(present: usize) -> usize {
-    present * (UNARY_NAMES.len() + STAY_NAMES.len())
-        + present * present.saturating_sub(1) * PAIR_NAMES.len()
+    crate::agent_catalog::AgentCatalog::Tag.functions(present)
 }
 
 /// What the model reads of a frame's features, whether held compactly for training

@@ -279,6 +279,12 @@ impl Conditioning {
     }
 }
 
+/// An attribute name as CRFsuite's data format writes it: ':' and '\\' escaped with a
+/// backslash (a bare ':' would start the attribute's value).
+pub fn crfsuite_attribute(name: &str) -> String {
+    name.replace('\\', "\\\\").replace(':', "\\:")
+}
+
 /// Which features a model has: the paper's, or the state-only set CRFsuite can express.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]

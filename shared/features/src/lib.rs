@@ -14,6 +14,7 @@ pub mod plan;
 pub mod table;
 
 pub mod agent;
+pub mod agent_catalog;
 pub mod ball;
 pub use catalog::{
     Conditioning, Family, FeatureSpace, Layout, ObsKind, Observation, PAPER_LABELS, PAPER_ROBOTS,

@@ -4,7 +4,7 @@
 use seeker_crf::agent::{self, AgentModel};
 use seeker_crf::chain::{self, MAX_LABELS};
 use seeker_crf::{ModelError, Recognizer, Scorer};
-use seeker_features::agent::AgentExtractor;
+use seeker_features::agent_catalog::{AgentCatalog, CatalogExtractor};
 use seeker_features::{FeatureExtractor, ObservationPlan, PAPER_LABELS, PAPER_ROBOTS};
 use seeker_frames::{
     FLAG_END_OF_STREAM, FeatureFrame, FrameRate, Header, LabelFrame, MAX_AGENTS, Stage,
@@ -28,7 +28,7 @@ enum Features {
         /// wider stream is said once, when it first widens.
         widest: usize,
     },
-    Agent(Box<AgentExtractor>),
+    Agent(CatalogExtractor),
 }
 
 impl FeatureStage {
@@ -45,8 +45,8 @@ impl FeatureStage {
     pub fn for_model(model: &Recognizer) -> Self {
         match model {
             Recognizer::Paper(m) => Self::new(m.plan()),
-            Recognizer::Agent(_) => Self {
-                kind: Features::Agent(Box::new(AgentExtractor::new())),
+            Recognizer::Agent(m) => Self {
+                kind: Features::Agent(m.catalog().extractor()),
             },
         }
     }
@@ -106,11 +106,18 @@ impl Potentials {
     fn check_frame(&self, frame: &FeatureFrame) -> Result<(), ModelError> {
         match self {
             Potentials::Paper(scorer) => scorer.check_frame(frame),
-            Potentials::Agent { .. } => {
-                if frame.plan_id != seeker_features::agent::fingerprint() {
-                    return Err(ModelError::NotAgentFeatures {
-                        found: frame.plan_id,
-                        values: frame.num_values as usize,
+            Potentials::Agent { model, .. } => {
+                // check() has made sure the model's fingerprint is one of this build's catalogs.
+                if frame.plan_id != model.catalog_fingerprint {
+                    return Err(match AgentCatalog::of_fingerprint(frame.plan_id) {
+                        Some(found) => ModelError::OtherAgentCatalog {
+                            found,
+                            model: model.catalog(),
+                        },
+                        None => ModelError::NotAgentFeatures {
+                            found: frame.plan_id,
+                            values: frame.num_values as usize,
+                        },
                     });
                 }
                 Ok(())
@@ -183,6 +190,8 @@ impl Decider {
 #[derive(Debug, Clone)]
 pub struct ClassifierStage {
     potentials: Potentials,
+    /// What the model's slots stand for: a label frame names agents (or classes) and none.
+    catalog: AgentCatalog,
     decider: Decider,
     lag: usize,
     unary: [f64; MAX_LABELS],
@@ -227,8 +236,13 @@ impl ClassifierStage {
                 seen: 0,
             }
         };
+        let catalog = match model {
+            Recognizer::Paper(_) => AgentCatalog::Tag,
+            Recognizer::Agent(m) => m.catalog(),
+        };
         Ok(Self {
             potentials,
+            catalog,
             decider,
             lag,
             unary: [0.0; MAX_LABELS],
@@ -289,6 +303,7 @@ impl ClassifierStage {
         let end = frame.header.end_of_stream();
         let lag = self.lag as u16;
         let functions = frame.functions;
+        let catalog = self.catalog;
         let filtered = match &mut self.decider {
             Decider::Filter(filter) => Some(filter.step(unary, pair)),
             Decider::AgentFilter(filter) => {
@@ -303,6 +318,7 @@ impl ClassifierStage {
         };
         if let Some(belief) = filtered {
             let label = make_label(
+                catalog,
                 frame.header,
                 stamps,
                 frame.t_frame,
@@ -337,7 +353,16 @@ impl ClassifierStage {
                 if decided {
                     let index = *seen - 1 - smoother.lag();
                     let closes = end && owed.is_empty();
-                    emit_pending(&mut self.stats, pending, index, &m[..l], lag, closes, emit);
+                    emit_pending(
+                        &mut self.stats,
+                        catalog,
+                        pending,
+                        index,
+                        &m[..l],
+                        lag,
+                        closes,
+                        emit,
+                    );
                 }
                 if end {
                     let count = owed.len() / l;
@@ -345,6 +370,7 @@ impl ClassifierStage {
                     for (k, m) in owed.chunks(l).enumerate() {
                         emit_pending(
                             &mut self.stats,
+                            catalog,
                             pending,
                             first + k,
                             m,
@@ -362,8 +388,10 @@ impl ClassifierStage {
 
 /// Publishes the label of the pending frame `index`; only the last label out carries the end
 /// of the stream.
+#[allow(clippy::too_many_arguments)]
 fn emit_pending(
     stats: &mut ClassifierStats,
+    catalog: AgentCatalog,
     pending: &[(Header, StageStamps, f64, u64, u32)],
     index: usize,
     marginals: &[f64],
@@ -376,7 +404,7 @@ fn emit_pending(
     if end_of_stream {
         header.flags |= FLAG_END_OF_STREAM;
     }
-    let label = make_label(header, stamps, t, ns, marginals, lag, functions);
+    let label = make_label(catalog, header, stamps, t, ns, marginals, lag, functions);
     publish(stats, label, emit);
 }
 
@@ -410,7 +438,9 @@ pub fn label_tracks(
     Ok(labels)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn make_label(
+    catalog: AgentCatalog,
     header: Header,
     stamps: StageStamps,
     t_frame: f64,
@@ -422,10 +452,13 @@ fn make_label(
     let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
     label.header = header;
     label.t_frame = t_frame;
-    label.marginals[..marginals.len()].copy_from_slice(marginals);
-    label.num_labels = marginals.len() as u8;
+    // A ball game's slots are its agents (or classes) and nobody: none's apart, the label
+    // an agent, a class or none.
+    let (labels, none) = catalog.write_marginals(marginals, &mut label.marginals);
+    label.num_labels = labels as u8;
+    label.marginal_none = none;
     label.feature_compute_ns = compute_ns;
-    label.label = agent::argmax(marginals) as u8;
+    label.label = catalog.label_of_slot(agent::argmax(marginals));
     label.lag = lag;
     label.observation_functions = observation_functions;
     label.stamps = stamps;

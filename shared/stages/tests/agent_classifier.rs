@@ -124,3 +124,97 @@ fn a_classifier_refuses_the_other_kinds_features_by_name() {
     let err = classifier.process(&out, 0, &mut |_| {}).unwrap_err();
     assert!(err.to_string().contains("plan"), "{err}");
 }
+
+/// A tag game with a ball at agent 0's feet on the first half of each second, unseen on the
+/// other: the ball catalogs' features have both cases to read.
+fn ball_game(seed: u64, frames: u64) -> Vec<TrackFrame> {
+    let mut game = game(5, seed, frames);
+    for (t, f) in game.iter_mut().enumerate() {
+        if t % 60 < 30 {
+            let holder = f.agents[0];
+            f.ball.x = holder.x + 100.0;
+            f.ball.y = holder.y;
+            f.ball.status = seeker_frames::TRACK_UPDATED;
+        } else {
+            f.ball.status = seeker_frames::TRACK_UNTRACKED;
+        }
+    }
+    game
+}
+
+#[test]
+fn a_ball_games_model_labels_agents_or_classes_and_none_as_offline() {
+    use seeker_features::agent_catalog::AgentCatalog;
+    let frames = ball_game(41, 600);
+    for (catalog, seed) in [(AgentCatalog::Holder, 5), (AgentCatalog::Team, 6)] {
+        let mut weights = random_model(seed).weights;
+        // Nobody while the ball is unseen, its nearest (team) while it is seen: both kinds of
+        // label come out.
+        weights[17] = 4.0;
+        weights[4] = 4.0;
+        let model = AgentModel::of_catalog(catalog, weights, TrainingInfo::default());
+        let recognizer = Recognizer::Agent(model.clone());
+        let live = label_tracks(&recognizer, 0, &frames).unwrap();
+        let offline = model.marginals(&frames, AgentDecoder::Filter);
+        let nobody = catalog.nobody().unwrap();
+        assert_eq!(live.len(), offline.len());
+        let (mut none, mut some) = (0, 0);
+        for (t, (l, m)) in live.iter().zip(&offline).enumerate() {
+            let others: Vec<f64> = (0..m.len())
+                .filter(|&s| s != nobody)
+                .map(|s| m[s])
+                .collect();
+            assert_eq!(l.num_labels as usize, others.len(), "{catalog} frame {t}");
+            assert!(
+                (l.marginal_none - m[nobody]).abs() < 1e-9,
+                "{catalog} frame {t}"
+            );
+            for (got, want) in l.marginals().iter().zip(&others) {
+                assert!((got - want).abs() < 1e-9, "{catalog} frame {t}");
+            }
+            let total: f64 = l.marginals().iter().sum::<f64>() + l.marginal_none;
+            assert!((total - 1.0).abs() < 1e-9, "{catalog} frame {t}: {total}");
+            let best = seeker_crf::agent::argmax(m);
+            assert_eq!(l.label, catalog.label_of_slot(best), "{catalog} frame {t}");
+            if best == nobody {
+                assert_eq!(l.label, seeker_frames::LABEL_NONE);
+                none += 1;
+            } else {
+                some += 1;
+            }
+        }
+        assert!(none > 0 && some > 0, "{catalog}: {none} none, {some} held");
+        if catalog == AgentCatalog::Team {
+            assert!(live.iter().all(|l| l.num_labels == 2), "home and away");
+        }
+    }
+}
+
+#[test]
+fn a_classifier_refuses_another_catalogs_features_by_name() {
+    use seeker_features::agent_catalog::AgentCatalog;
+    let frames = ball_game(42, 5);
+    let model = |c| {
+        Recognizer::Agent(AgentModel::of_catalog(
+            c,
+            random_model(7).weights,
+            TrainingInfo::default(),
+        ))
+    };
+    let (team, holder) = (model(AgentCatalog::Team), model(AgentCatalog::Holder));
+    let mut out = FeatureFrame::zeroed();
+    FeatureStage::for_model(&holder).process(&frames[0], &mut out);
+    assert_eq!(out.plan_id, AgentCatalog::Holder.fingerprint());
+    let mut classifier = ClassifierStage::new(&team, 0, FrameRate::SIMULATOR).unwrap();
+    let err = classifier.process(&out, 0, &mut |_| {}).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("of the agent model's holder catalog, but the model is of the team catalog"),
+        "{err}"
+    );
+    // A tag model on them too: the tag game's default knows no holder features.
+    let mut classifier =
+        ClassifierStage::new(&Recognizer::Agent(random_model(8)), 0, FrameRate::SIMULATOR).unwrap();
+    let err = classifier.process(&out, 0, &mut |_| {}).unwrap_err();
+    assert!(err.to_string().contains("holder catalog"), "{err}");
+}

@@ -4,7 +4,9 @@
 
 use serde_json::json;
 
-use seeker_frames::{FrameRate, LABEL_UNKNOWN, LabelFrame, Stage, TRACK_UNTRACKED, TrackFrame};
+use seeker_frames::{
+    FrameRate, LABEL_NONE, LABEL_UNKNOWN, LabelFrame, Stage, TRACK_UNTRACKED, TrackFrame,
+};
 use seeker_report::{ClassifierStats, HOPS, hop_ns};
 
 use crate::foxglove::{
@@ -218,7 +220,11 @@ impl View {
                 "lag": label.lag,
             }),
         );
-        let name = |r: Option<u8>| r.map_or("unknown".to_string(), |r| format!("robot {r}"));
+        let name = |r: Option<u8>| match r {
+            None => "unknown".to_string(),
+            Some(LABEL_NONE) => "none".to_string(),
+            Some(r) => format!("robot {r}"),
+        };
         push(
             LABELS,
             &json!({

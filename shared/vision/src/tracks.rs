@@ -655,9 +655,44 @@ impl ImportedTracks {
             }
         }
         if summary.kind == "classes" {
+            self.order_teams_as(&classes);
             summary.classes = classes;
         }
         Ok(summary)
+    }
+
+    /// Where classes name teams (home, away), team k becomes the team of class k, so that a
+    /// team task's class is the frames' own team index (what the live feature server reads);
+    /// teams no class names follow in their order.
+    fn order_teams_as(&mut self, classes: &[String]) {
+        let mut order: Vec<usize> = classes
+            .iter()
+            .filter_map(|c| self.teams.iter().position(|t| t == c))
+            .collect();
+        let unnamed: Vec<usize> = (0..self.teams.len())
+            .filter(|t| !order.contains(t))
+            .collect();
+        order.extend(unnamed);
+        if order.iter().enumerate().all(|(new, &old)| new == old) {
+            return;
+        }
+        let mut new_index = vec![0u8; self.teams.len()];
+        for (new, &old) in order.iter().enumerate() {
+            new_index[old] = new as u8;
+        }
+        self.teams = order.iter().map(|&old| self.teams[old].clone()).collect();
+        for f in &mut self.frames {
+            let n = f.agents().len();
+            for a in f.agents[..n].iter_mut().filter(|a| a.present()) {
+                a.team = new_index[usize::from(a.team)];
+            }
+        }
+        for slots in &mut self.slots {
+            *slots = std::mem::take(slots)
+                .into_iter()
+                .map(|((team, id), slot)| ((new_index[usize::from(team)], id), slot))
+                .collect();
+        }
     }
 }
 
@@ -765,10 +800,24 @@ mod tests {
             "classes sorted: away, home"
         );
         assert_eq!(s.classes, ["away", "home"]);
+        // Classes that name the teams number them too: team k is class k (slot 1 is away's
+        // k2), in every frame.
+        assert_eq!(t.teams, ["away", "home"]);
+        assert!(t.frames.iter().all(|f| f.agents[1].team == 0));
+        assert_eq!(t.frames[0].agents[0].team, 1);
         let given = ["home".to_string(), "away".to_string()];
         t.apply_labels("t_s,label\n0.0,home\n".as_bytes(), Some(&given))
             .unwrap();
         assert_eq!(t.frames[0].header.truth_label, 0);
+        assert_eq!(t.teams, ["home", "away"]);
+        assert_eq!(
+            (t.frames[0].agents[0].team, t.frames[0].agents[1].team),
+            (0, 1)
+        );
+        // An agent's label still finds its agent after the teams moved.
+        t.apply_labels("t_s,label\n0.1,away:k2\n".as_bytes(), None)
+            .unwrap();
+        assert_eq!(t.frames[1].header.truth_label, 1);
     }
 
     fn error(text: &str) -> String {

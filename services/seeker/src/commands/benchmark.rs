@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -23,6 +23,16 @@ pub struct RealArgs {
     /// The smoke test: the first 1,800 frames of each stream.
     #[arg(long)]
     quick: bool,
+    /// A Python with python-crfsuite (`pip install -r tools/real-data/requirements.txt`): adds
+    /// its rows, fitted by benches/crfsuite_real.py on the same frames and bits. Without it
+    /// they are missing, and the report says so.
+    #[arg(long, value_name = "PYTHON")]
+    crfsuite: Option<PathBuf>,
+    /// Also write Seeker's models here, one per task and training half
+    /// (`team-skillcorner-p1.model`, …): the live classifier runs them
+    /// (`deploy/pipeline.sh --model`).
+    #[arg(long, value_name = "DIR")]
+    save_models: Option<PathBuf>,
     /// Print the report as JSON instead of the table.
     #[arg(long)]
     json: bool,
@@ -31,8 +41,25 @@ pub struct RealArgs {
 pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Real(args) => {
-            let report = seeker_experiments::real::benchmark(&args.data, args.quick)?;
+            // The peer's data files live only as long as the run.
+            let work = tempfile::Builder::new()
+                .prefix("seeker-crfsuite-")
+                .tempdir()
+                .context("cannot make a directory for python-crfsuite's files")?;
+            let peer = args.crfsuite.map(|python| seeker_experiments::real::Peer {
+                python,
+                work: work.path().to_path_buf(),
+            });
+            let report =
+                seeker_experiments::real::benchmark(&args.data, args.quick, peer.as_ref())?;
             report.write(&args.out)?;
+            if let Some(dir) = &args.save_models {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("cannot create {}", dir.display()))?;
+                for (name, model) in &report.models {
+                    seeker_crf::file::save(model, &dir.join(format!("{name}.model")))?;
+                }
+            }
             if args.json {
                 return super::print_json(&report);
             }

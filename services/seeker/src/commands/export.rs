@@ -159,7 +159,7 @@ fn write_crfsuite(
         .iter()
         .map(|&o| {
             let ob = &space.observations()[o];
-            escape(&ob.kind.name(ob.conditioning))
+            seeker_features::catalog::crfsuite_attribute(&ob.kind.name(ob.conditioning))
         })
         .collect();
     for t in 0..table.frames {
@@ -177,11 +177,6 @@ fn write_crfsuite(
     }
     writeln!(out)?;
     Ok(())
-}
-
-/// CRFsuite escapes ':' and '\\' in attribute names with a backslash.
-fn escape(name: &str) -> String {
-    name.replace('\\', "\\\\").replace(':', "\\:")
 }
 
 fn label_text(f: &TrackFrame) -> String {

@@ -122,7 +122,7 @@ fn show_agent(path: &Path, model: &AgentModel, json: bool) -> Result<()> {
         .enumerate()
         .filter(|(_, w)| **w != 0.0)
         .map(|(id, &weight)| {
-            let name = agent::weight_name(id);
+            let name = agent::weight_name(model.catalog(), id);
             Weight {
                 id,
                 family: name.split(':').next().unwrap_or("?").to_string(),
@@ -138,7 +138,9 @@ fn show_agent(path: &Path, model: &AgentModel, json: bool) -> Result<()> {
         active_features: model.active_features(),
         total_features: model.weights.len(),
         l1_norm: model.weights.iter().map(|w| w.abs()).sum(),
-        observation_functions: (0..agent::WEIGHTS).map(agent::weight_name).collect(),
+        observation_functions: (0..agent::WEIGHTS)
+            .map(|k| agent::weight_name(model.catalog(), k))
+            .collect(),
         training: &model.training,
         weights,
     };

@@ -12,6 +12,7 @@ use seeker_experiments::learning::{AGENT_L2_GRID, select_agent_model};
 use seeker_experiments::training::{
     Holdout, Setup, TrainingSet, default_selection, l2_on_grid, load_frames, select_on_path,
 };
+use seeker_features::agent_catalog::AgentCatalog;
 
 use super::training::{FeatureSet, ObjectiveArg, Optimizer};
 
@@ -31,6 +32,11 @@ pub struct Args {
     /// paper's only).
     #[arg(long, value_enum, default_value = "paper")]
     model: ModelArg,
+    /// The agent model's task: tag (the tag game's "it"), or a ball game's team in
+    /// possession (team: home, away, none) or ball holder (holder: an agent or none), from an
+    /// import's labels (README, "Bring your own tracks").
+    #[arg(long, default_value = "tag", value_parser = parse_agent_catalog)]
+    agent_catalog: AgentCatalog,
     /// The labelled training recordings, one or more.
     #[arg(long, num_args = 1.., required = true)]
     train: Vec<PathBuf>,
@@ -115,7 +121,18 @@ struct PathFile<'a> {
     l2: Option<L2Result>,
 }
 
+fn parse_agent_catalog(s: &str) -> Result<AgentCatalog, String> {
+    s.parse()
+}
+
 pub fn run(args: Args) -> Result<()> {
+    if args.model == ModelArg::Paper && args.agent_catalog != AgentCatalog::Tag {
+        anyhow::bail!(
+            "--agent-catalog {} is the agent model's (--model agent); the paper's model is the \
+             tag game's",
+            args.agent_catalog
+        );
+    }
     if args.model == ModelArg::Agent {
         return run_agent(&args);
     }
@@ -277,6 +294,7 @@ pub fn run(args: Args) -> Result<()> {
 #[derive(Serialize)]
 struct AgentPathFile {
     model: &'static str,
+    catalog: AgentCatalog,
     train: DataRef,
     holdout: DataRef,
     objective: Likelihood,
@@ -325,13 +343,15 @@ fn run_agent(args: &Args) -> Result<()> {
         AGENT_L2_GRID.len() as u64,
     );
     let selected = select_agent_model(
+        args.agent_catalog,
         &games,
         &holdout,
         likelihood,
         args.sequence_length,
         args.relative_decrease,
         &format!(
-            "seeker path --model agent --objective {likelihood} on {} recording(s)",
+            "seeker path --model agent --agent-catalog {} --objective {likelihood} on {} recording(s)",
+            args.agent_catalog,
             train.len()
         ),
         &mut bars,
@@ -342,6 +362,7 @@ fn run_agent(args: &Args) -> Result<()> {
     file::save(&model, &args.out.join("best.model"))?;
     let summary = AgentPathFile {
         model: "agent",
+        catalog: args.agent_catalog,
         train: train_ref,
         holdout: holdout_ref,
         objective: likelihood,
