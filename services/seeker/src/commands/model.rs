@@ -32,6 +32,8 @@ struct Weight {
 struct Shown<'a> {
     /// "paper" or "agent".
     kind: &'static str,
+    /// The agent model's task: tag, team or holder (tag for the paper's).
+    catalog: seeker_features::agent_catalog::AgentCatalog,
     feature_set: &'static str,
     active_features: usize,
     total_features: usize,
@@ -66,6 +68,7 @@ pub fn run(command: Command) -> Result<()> {
     weights.sort_by(|a, b| b.weight.abs().total_cmp(&a.weight.abs()));
     let shown = Shown {
         kind: "paper",
+        catalog: Default::default(),
         feature_set: model.layout.name(),
         active_features: model.active_features(),
         total_features: model.weights.len(),
@@ -134,6 +137,7 @@ fn show_agent(path: &Path, model: &AgentModel, json: bool) -> Result<()> {
     weights.sort_by(|a, b| b.weight.abs().total_cmp(&a.weight.abs()));
     let shown = Shown {
         kind: "agent",
+        catalog: model.catalog(),
         feature_set: "agent",
         active_features: model.active_features(),
         total_features: model.weights.len(),
@@ -149,17 +153,19 @@ fn show_agent(path: &Path, model: &AgentModel, json: bool) -> Result<()> {
     }
     let t = &model.training;
     println!(
-        "{}: agent model (weights tied across agents), {} of {} weights, ‖w‖₁ = {:.3}",
+        "{}: agent model (weights tied across agents) of the {} task, {} of {} weights, ‖w‖₁ = {:.3}",
         path.display(),
+        shown.catalog,
         shown.active_features,
         shown.total_features,
         shown.l1_norm
     );
     println!("{}", trained(t));
+    let (unary, pair, stay) = model.catalog().names();
     println!(
         "observation functions per frame: {} per agent and {} per ordered pair",
-        agent::UNARY + agent::STAY,
-        agent::PAIR
+        unary.len() + stay.len(),
+        pair.len()
     );
     for w in &shown.weights {
         println!("{:>12.6}  {:<8} {}", w.weight, w.family, w.name);
