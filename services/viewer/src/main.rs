@@ -104,7 +104,7 @@ fn run(args: Args) -> Result<()> {
             length_mm: f.length_mm,
             width_mm: f.width_mm,
         });
-    let mut view = View::new(field, settings.frame_rate);
+    let mut view = View::new(field, settings.frame_rate).for_task(settings.task);
     bus.ready(None);
     eprintln!(
         "viewer: Foxglove WebSocket ws://{}, page http://{}/",

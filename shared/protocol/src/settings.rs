@@ -2,6 +2,7 @@
 //! and rendered by the supervisor's plan with [`crate::to_args`]. A flag is a field's name,
 //! written once; `tests/round_trip.rs` renders and parses every kind.
 
+use seeker_features::agent_catalog::AgentCatalog;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
@@ -433,6 +434,11 @@ pub struct ViewerSettings {
     /// its deadline.
     #[arg(long, default_value_t = FrameRate::SIMULATOR)]
     pub frame_rate: FrameRate,
+    /// What the labels stand for, the model's task: tag (the tag game's seeker), holder (a
+    /// ball game's holder: an agent or none) or team (a ball game's team in possession: every
+    /// player of it is marked).
+    #[arg(long, default_value_t = AgentCatalog::Tag)]
+    pub task: AgentCatalog,
     #[command(flatten)]
     #[serde(flatten)]
     pub upstream: Upstream,

@@ -149,6 +149,7 @@ fn sample(kind: ServiceKind) -> Settings {
             http: "0.0.0.0:9001".parse().unwrap(),
             field_mm: Some("4000x3500.5".parse().unwrap()),
             frame_rate: hz(100.0),
+            task: seeker_features::agent_catalog::AgentCatalog::Holder,
             upstream: upstream(),
         }),
     }

@@ -3,6 +3,7 @@
 //! run's services, in start order, each with its [`Launch`]. A restart's launch is built from
 //! the first start's ([`Launch::incarnation`]); nothing is ever appended to it.
 
+use seeker_features::agent_catalog::AgentCatalog;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
@@ -91,6 +92,15 @@ pub const RUN_SECONDS: Range = Range::non_negative(YEAR_S, "s");
 /// The services of a host that takes its tracks from a bridge: the bridge, the feature server
 /// and the classifier.
 pub const RECEIVING_HOST_SERVICES: u32 = 3;
+
+/// The task of the model at `path`, for the viewer: what its labels stand for. A file that is
+/// no model is the classifier's to refuse, by name; the view then shows the tag game's.
+fn model_task(path: &Path) -> AgentCatalog {
+    match seeker_crf::file::load(path) {
+        Ok(seeker_crf::Recognizer::Agent(m)) => m.catalog(),
+        _ => AgentCatalog::Tag,
+    }
+}
 
 /// Where the viewer listens.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -376,6 +386,7 @@ impl RunPlan {
                 http: view.http,
                 field_mm: field.or_else(|| live_field(&run)),
                 frame_rate: run.frame_rate,
+                task: model_task(&run.model),
                 upstream,
             }));
         }
@@ -774,6 +785,36 @@ mod tests {
         );
         assert_eq!(viewer.wake.wake, Wake::Block);
         assert_eq!(viewer.wake.realtime_priority, None);
+        assert_eq!(
+            v.task,
+            AgentCatalog::Tag,
+            "the default model is the tag game's"
+        );
+        // A ball game's model: the viewer is told what its labels stand for.
+        let team = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../models/real/team-skillcorner-p1.model");
+        let p = RunPlan::new(
+            file(),
+            Overrides {
+                model: Some(team),
+                view: Some(true),
+                ..Overrides::default()
+            },
+            PathBuf::from("/tmp/run"),
+        )
+        .unwrap();
+        let Settings::Viewer(v) = &service(&p, ServiceKind::Viewer).settings else {
+            unreachable!()
+        };
+        assert_eq!(v.task, AgentCatalog::Team);
+        assert!(
+            Settings::Viewer(v.clone())
+                .to_args()
+                .windows(2)
+                .any(|w| w == ["--task", "team"]),
+            "{:?}",
+            Settings::Viewer(v.clone()).to_args()
+        );
         assert!(
             plan(Overrides::default())
                 .unwrap()

@@ -3,6 +3,7 @@
 //! in Foxglove or Lichtblick with `deploy/foxglove-layout.json` and still reads as a Seeker
 //! recording (readers step over the JSON channels).
 
+use seeker_features::agent_catalog::AgentCatalog;
 use std::path::Path;
 
 use seeker_frames::{FeatureFrame, LabelFrame, TrackFrame, VisionFrame};
@@ -22,6 +23,7 @@ pub struct Exported {
 pub fn foxglove(
     recording: &Recording,
     labels: &[LabelFrame],
+    task: AgentCatalog,
     field: Field,
     out: &Path,
     metadata: &Metadata,
@@ -53,7 +55,7 @@ pub fn foxglove(
         .iter()
         .map(|c| writer.json_channel(c.topic, c.schema_name, c.schema))
         .collect::<Result<Vec<u16>, _>>()?;
-    let mut view = View::new(field, crate::scene::recorded_rate(labels));
+    let mut view = View::new(field, crate::scene::recorded_rate(labels)).for_task(task);
     for label in labels {
         let track = tracks
             .binary_search_by_key(&label.header.seq, |t| t.header.seq)

@@ -1,6 +1,7 @@
 //! `seeker view FILE.mcap`: a recording played into the same servers and page as a live run,
 //! at its recorded pace, with play, pause and seek from the page.
 
+use seeker_features::agent_catalog::AgentCatalog;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -20,6 +21,8 @@ pub struct Tape {
     times: Vec<f64>,
     /// The labels' rate, from their capture times.
     rate: FrameRate,
+    /// What the labels stand for.
+    task: AgentCatalog,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -56,7 +59,14 @@ impl Tape {
             tracks,
             times,
             rate,
+            task: AgentCatalog::Tag,
         })
+    }
+
+    /// The tape of a model of `task` (what its labels stand for).
+    pub fn for_task(mut self, task: AgentCatalog) -> Self {
+        self.task = task;
+        self
     }
 
     pub fn duration_s(&self) -> f64 {
@@ -104,7 +114,7 @@ pub fn play(
     control: &Receiver<Control>,
     state: &Arc<Mutex<PlayState>>,
 ) {
-    let mut view = View::new(field, tape.rate);
+    let mut view = View::new(field, tape.rate).for_task(tape.task);
     let mut index = 0;
     let mut playing = true;
     // The wall-clock instant at which the tape's time `anchor_s` is shown.

@@ -4,6 +4,7 @@
 
 use serde_json::json;
 
+use seeker_features::agent_catalog::AgentCatalog;
 use seeker_frames::{
     FrameRate, LABEL_NONE, LABEL_UNKNOWN, LabelFrame, Stage, TRACK_UNTRACKED, TrackFrame,
 };
@@ -141,6 +142,8 @@ pub fn recorded_rate(labels: &[LabelFrame]) -> FrameRate {
 /// Turns frames into the view's messages and keeps the run's counters.
 pub struct View {
     field: Field,
+    /// What the labels stand for (the model's task): an agent's slot, or a team.
+    task: AgentCatalog,
     rate: FrameRate,
     stats: ClassifierStats,
     histogram: [u64; HISTOGRAM_EDGES_US.len()],
@@ -159,6 +162,7 @@ impl View {
     pub fn new(field: Field, rate: FrameRate) -> Self {
         Self {
             field,
+            task: AgentCatalog::Tag,
             rate,
             stats: ClassifierStats::new(rate),
             histogram: [0; HISTOGRAM_EDGES_US.len()],
@@ -169,6 +173,13 @@ impl View {
         }
     }
 
+    /// The view of a model of `task`: a team model's label marks the team's players, an agent
+    /// model's the agent.
+    pub fn for_task(mut self, task: AgentCatalog) -> Self {
+        self.task = task;
+        self
+    }
+
     /// Counts frames or messages the viewer dropped for itself (shown in `/stats`).
     pub fn dropped(&mut self, n: u64) {
         self.dropped += n;
@@ -176,7 +187,7 @@ impl View {
 
     /// Starts the counters again (a player seeking back).
     pub fn reset(&mut self) {
-        *self = Self::new(self.field, self.rate);
+        *self = Self::new(self.field, self.rate).for_task(self.task);
     }
 
     pub fn stats(&self) -> &ClassifierStats {
@@ -207,7 +218,7 @@ impl View {
         }
         self.skip(label);
         if let Some(track) = track {
-            push(SCENE, &scene(track, label));
+            push(SCENE, &scene(track, label, self.task));
         }
         let truth = (label.header.truth_label != LABEL_UNKNOWN).then_some(label.header.truth_label);
         push(
@@ -220,9 +231,11 @@ impl View {
                 "lag": label.lag,
             }),
         );
+        let task = self.task;
         let name = |r: Option<u8>| match r {
             None => "unknown".to_string(),
             Some(LABEL_NONE) => "none".to_string(),
+            Some(r) if task == AgentCatalog::Team => format!("team {r}"),
             Some(r) => format!("robot {r}"),
         };
         push(
@@ -347,7 +360,12 @@ fn line(kind: u8, points: Vec<Vector3>, color: Color) -> LinePrimitive {
 /// round the true seeker, a velocity arrow, and a label with P(seeker) where the model weighs
 /// that slot. Absent agents are left out. Each entity's metadata carries the frame's sequence number and its role, for
 /// clients that read rather than draw (the page's tests).
-fn scene(track: &TrackFrame, label: &LabelFrame) -> SceneUpdate {
+fn scene(track: &TrackFrame, label: &LabelFrame, task: AgentCatalog) -> SceneUpdate {
+    // A team model's label is a team (team k is class k): every player of it is marked.
+    let marks = |value: u8, i: usize, team: u8| match task {
+        AgentCatalog::Team => value != LABEL_NONE && value == team,
+        _ => usize::from(value) == i,
+    };
     let t = Time::from_ns(label.header.t_capture_ns);
     let mut entities = Vec::with_capacity(track.agents().len());
     for (i, robot) in track.agents().iter().enumerate() {
@@ -355,8 +373,9 @@ fn scene(track: &TrackFrame, label: &LabelFrame) -> SceneUpdate {
             continue;
         }
         let (x, y) = (robot.x as f64 / 1e3, robot.y as f64 / 1e3);
-        let predicted = usize::from(label.label) == i;
-        let truth = usize::from(label.header.truth_label) == i;
+        let predicted = marks(label.label, i, robot.team);
+        let truth = label.header.truth_label != LABEL_UNKNOWN
+            && marks(label.header.truth_label, i, robot.team);
         let mut entity = SceneEntity::new(t, FRAME_ID, format!("robot/{i}"));
         entity.cylinders.push(CylinderPrimitive {
             pose: Pose::at(x, y, ROBOT_HEIGHT_M / 2.0),
@@ -409,8 +428,18 @@ fn scene(track: &TrackFrame, label: &LabelFrame) -> SceneUpdate {
                 color: ARROW,
             });
         }
-        let text = match label.marginals().get(i) {
-            Some(p) => format!("robot {i}  P(seeker) {p:.2}"),
+        // The probability that this agent (or its team) holds the role.
+        let p = match task {
+            AgentCatalog::Team => label.marginals().get(usize::from(robot.team)),
+            _ => label.marginals().get(i),
+        };
+        let role = match task {
+            AgentCatalog::Tag => "seeker",
+            AgentCatalog::Holder => "holder",
+            AgentCatalog::Team => "team has it",
+        };
+        let text = match p {
+            Some(p) => format!("robot {i}  P({role}) {p:.2}"),
             None => format!("robot {i}"),
         };
         entity.texts.push(TextPrimitive {
@@ -558,6 +587,70 @@ mod tests {
         let latency = decode(messages.iter().find(|m| m.channel == LATENCY).unwrap());
         assert_eq!(latency["end_to_end_us"], 400.0);
         assert_eq!(latency["deadline_missed"], false);
+    }
+
+    #[test]
+    fn a_team_models_label_marks_every_player_of_the_team_and_none_marks_nobody() {
+        let view = || {
+            View::new(Field::parse("4000x3500").unwrap(), FrameRate::SIMULATOR)
+                .for_task(AgentCatalog::Team)
+        };
+        // Robots 0 and 2 play for team 1, robot 1 for team 0; team 1 is predicted, team 0 true.
+        let (mut track, mut label) = frames(3, 1, 0);
+        track.agents[0].team = 1;
+        track.agents[2].team = 1;
+        label.num_labels = 2;
+        label.marginals[..2].copy_from_slice(&[0.3, 0.6]);
+        label.marginal_none = 0.1;
+        let marks = |messages: &[Message], key: &str| -> Vec<bool> {
+            let scene = decode(messages.iter().find(|m| m.channel == SCENE).unwrap());
+            scene["entities"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|e| e["id"] != "ball")
+                .map(|e| {
+                    e["metadata"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .find(|kv| kv["key"] == key)
+                        .unwrap()["value"]
+                        == "true"
+                })
+                .collect()
+        };
+        let messages = view().frame(Some(&track), &label);
+        assert_eq!(marks(&messages, "predicted_seeker"), [true, false, true]);
+        assert_eq!(marks(&messages, "true_seeker"), [false, true, false]);
+        let scene = decode(messages.iter().find(|m| m.channel == SCENE).unwrap());
+        assert_eq!(
+            scene["entities"][1]["texts"][0]["text"],
+            "robot 1  P(team has it) 0.30"
+        );
+        let labels = decode(messages.iter().find(|m| m.channel == LABELS).unwrap());
+        assert_eq!(
+            (&labels["predicted"], &labels["truth"]),
+            (&"team 1".into(), &"team 0".into())
+        );
+        // Nobody has the ball: no player is marked, and the label says so.
+        label.label = LABEL_NONE;
+        track.header.truth_label = LABEL_NONE;
+        label.header.truth_label = LABEL_NONE;
+        let messages = view().frame(Some(&track), &label);
+        assert_eq!(marks(&messages, "predicted_seeker"), [false; 3]);
+        assert_eq!(marks(&messages, "true_seeker"), [false; 3]);
+        let labels = decode(messages.iter().find(|m| m.channel == LABELS).unwrap());
+        assert_eq!(
+            (&labels["predicted"], &labels["correct"]),
+            (&"none".into(), &true.into())
+        );
+        // A holder model's label is an agent, as the tag game's.
+        let (track, label) = frames(4, 2, 2);
+        let mut view = View::new(Field::parse("4000x3500").unwrap(), FrameRate::SIMULATOR)
+            .for_task(AgentCatalog::Holder);
+        let messages = view.frame(Some(&track), &label);
+        assert_eq!(marks(&messages, "predicted_seeker"), [false, false, true]);
     }
 
     #[test]

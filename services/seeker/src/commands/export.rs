@@ -89,12 +89,13 @@ fn export_rows(args: &Args) -> Result<()> {
 
 fn export_foxglove(args: &Args) -> Result<()> {
     let recording = Recording::open(&args.data)?;
-    let (labels, made_by) = super::view::labels_of(&recording, &args.data, &args.model)?;
+    let (labels, made_by, task) = super::view::labels_of(&recording, &args.data, &args.model)?;
     let mut metadata = recording.metadata.clone();
     metadata.insert("foxglove_export_labels".into(), made_by);
     let field = args.field_mm.unwrap_or_else(seeker_view::default_field);
     let partial = args.out.with_extension("partial");
-    let exported = seeker_view::export::foxglove(&recording, &labels, field, &partial, &metadata)?;
+    let exported =
+        seeker_view::export::foxglove(&recording, &labels, task, field, &partial, &metadata)?;
     std::fs::rename(&partial, &args.out)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     eprintln!(

@@ -2,6 +2,7 @@
 //! its WebSocket), with play, pause and seek; its labels are the recording's own, or made with
 //! `--model` where it has none.
 
+use seeker_features::agent_catalog::AgentCatalog;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -42,9 +43,15 @@ pub fn labels_of(
     recording: &Recording,
     file: &Path,
     model: &Path,
-) -> Result<(Vec<LabelFrame>, String)> {
+) -> Result<(Vec<LabelFrame>, String, AgentCatalog)> {
     if recording.has::<LabelFrame>() {
-        return Ok((recording.frames::<LabelFrame>()?, "recorded".to_string()));
+        // Recorded labels say no task: a recording of a run on a ball game's model is
+        // viewed with --task.
+        return Ok((
+            recording.frames::<LabelFrame>()?,
+            "recorded".to_string(),
+            AgentCatalog::Tag,
+        ));
     }
     if !recording.has::<TrackFrame>() {
         bail!(
@@ -54,22 +61,28 @@ pub fn labels_of(
         );
     }
     let tracks = recording.frames::<TrackFrame>()?;
-    let labels = seeker_stages::label_tracks(&load_model(model)?, 0, &tracks)?;
+    let model_file = load_model(model)?;
+    let labels = seeker_stages::label_tracks(&model_file, 0, &tracks)?;
+    let task = match &model_file {
+        seeker_crf::Recognizer::Agent(m) => m.catalog(),
+        seeker_crf::Recognizer::Paper(_) => AgentCatalog::Tag,
+    };
     Ok((
         labels,
         format!("labelled with {} (filter)", model.display()),
+        task,
     ))
 }
 
 pub fn run(args: Args) -> Result<()> {
     let recording = Recording::open(&args.file)?;
-    let (labels, made_by) = labels_of(&recording, &args.file, &args.model)?;
+    let (labels, made_by, task) = labels_of(&recording, &args.file, &args.model)?;
     let tracks = if recording.has::<TrackFrame>() {
         recording.frames::<TrackFrame>()?
     } else {
         Vec::new()
     };
-    let tape = Tape::new(labels, tracks)?;
+    let tape = Tape::new(labels, tracks)?.for_task(task);
     let state = Arc::new(Mutex::new(PlayState::default()));
     let (control_tx, control_rx) = crossbeam_channel::unbounded();
     let name = args
