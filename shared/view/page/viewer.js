@@ -93,9 +93,12 @@ function receive(topic, msg) {
       state.ball = ball ? { x: ball.cylinders[0].pose.position.x, y: ball.cylinders[0].pose.position.y } : null;
       state.robots = msg.entities.filter((e) => e.id.startsWith("robot/")).map((e) => {
         const p = e.cylinders[0].pose.position;
+        // The marks are the view's own (a team model marks every player of its team).
         return {
           id: Number(meta(e, "robot")), team: Number(meta(e, "team") || 0), x: p.x, y: p.y,
           vx: Number(meta(e, "vx_m_s")), vy: Number(meta(e, "vy_m_s")),
+          predicted: meta(e, "predicted_seeker") === "true", truth: meta(e, "true_seeker") === "true",
+          p: meta(e, "p") || "",
         };
       });
       if (msg.entities.length) state.sceneSeq = Number(meta(msg.entities[0], "seq"));
@@ -141,13 +144,12 @@ function drawField() {
   g.arc(X(0), Y(0), (Math.min(length_m, width_m) / 8) * scale, 0, 2 * Math.PI);
   g.stroke();
 
-  const m = state.marginals;
   // A robot's size, but never smaller than a mark one sees (a football pitch is 100 m).
   const r = Math.max(0.09 * scale, 5);
   for (const robot of state.robots) {
     const x = X(robot.x), y = Y(robot.y);
-    const predicted = m && m.predicted === robot.id;
-    if (m && m.truth === robot.id) {
+    const predicted = robot.predicted;
+    if (robot.truth) {
       g.strokeStyle = COLORS.truth;
       g.lineWidth = 4;
       g.beginPath();
@@ -177,7 +179,7 @@ function drawField() {
     g.fillStyle = COLORS.line;
     g.font = "bold 15px system-ui, sans-serif";
     g.textAlign = "left";
-    const p = m && robot.id < m.p.length ? ` ${m.p[robot.id].toFixed(2)}` : "";
+    const p = robot.p ? ` ${robot.p}` : "";
     g.fillText(`${robot.id}${p}`, x + r * 1.8, y - r * 0.9);
   }
   if (state.ball) {
@@ -201,7 +203,7 @@ function drawBars() {
     bars.innerHTML = "";
     for (let i = 0; i < slots; i++) {
       bars.insertAdjacentHTML("beforeend",
-        `<div class="bar" id="bar${i}"><span class="name">robot ${i}</span>` +
+        `<div class="bar" id="bar${i}"><span class="name">${m && m.names ? m.names[i] : `robot ${i}`}</span>` +
         `<div class="track"><div class="fill"></div></div><span class="p">–</span></div>`);
     }
   }

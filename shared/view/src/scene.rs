@@ -226,18 +226,18 @@ impl View {
             &json!({
                 "seq": label.header.seq,
                 "p": label.marginals(),
+                // What each of `p` is, and P(nobody) where the task has none.
+                "names": (0..label.marginals().len())
+                    .map(|k| label_name(self.task, k as u8))
+                    .collect::<Vec<_>>(),
+                "none": self.task.nobody().map(|_| label.marginal_none),
                 "predicted": label.label,
                 "truth": truth,
                 "lag": label.lag,
             }),
         );
         let task = self.task;
-        let name = |r: Option<u8>| match r {
-            None => "unknown".to_string(),
-            Some(LABEL_NONE) => "none".to_string(),
-            Some(r) if task == AgentCatalog::Team => format!("team {r}"),
-            Some(r) => format!("robot {r}"),
-        };
+        let name = |r: Option<u8>| r.map_or("unknown".to_string(), |r| label_name(task, r));
         push(
             LABELS,
             &json!({
@@ -356,6 +356,15 @@ fn line(kind: u8, points: Vec<Vector3>, color: Color) -> LinePrimitive {
     }
 }
 
+/// A label's name: a robot, a team (a team model's) or none.
+fn label_name(task: AgentCatalog, label: u8) -> String {
+    match label {
+        LABEL_NONE => "none".to_string(),
+        r if task == AgentCatalog::Team => format!("team {r}"),
+        r => format!("robot {r}"),
+    }
+}
+
 /// The agents of one frame: a cylinder each (the predicted seeker in orange), a green ring
 /// round the true seeker, a velocity arrow, and a label with P(seeker) where the model weighs
 /// that slot. Absent agents are left out. Each entity's metadata carries the frame's sequence number and its role, for
@@ -442,6 +451,7 @@ fn scene(track: &TrackFrame, label: &LabelFrame, task: AgentCatalog) -> SceneUpd
             Some(p) => format!("robot {i}  P({role}) {p:.2}"),
             None => format!("robot {i}"),
         };
+        let p = p.map_or(String::new(), |p| format!("{p:.2}"));
         entity.texts.push(TextPrimitive {
             pose: Pose::at(x, y, ROBOT_HEIGHT_M + 0.12),
             billboard: true,
@@ -456,6 +466,8 @@ fn scene(track: &TrackFrame, label: &LabelFrame, task: AgentCatalog) -> SceneUpd
             ("team", robot.team.to_string()),
             ("predicted_seeker", predicted.to_string()),
             ("true_seeker", truth.to_string()),
+            // P(this robot, or its team, holds the role), as the model weighs it ("" if not).
+            ("p", p),
             ("vx_m_s", format!("{vx:.3}")),
             ("vy_m_s", format!("{vy:.3}")),
         ] {
