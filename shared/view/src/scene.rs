@@ -543,6 +543,19 @@ mod tests {
         (track, label)
     }
 
+    /// An entity's metadata value for `key`.
+    fn meta(e: &serde_json::Value, key: &str) -> String {
+        e["metadata"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|kv| kv["key"] == key)
+            .unwrap()["value"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    }
+
     fn decode(m: &Message) -> serde_json::Value {
         serde_json::from_slice(&m.payload).unwrap()
     }
@@ -555,17 +568,6 @@ mod tests {
         let scene = decode(messages.iter().find(|m| m.channel == SCENE).unwrap());
         let entities = scene["entities"].as_array().unwrap();
         assert_eq!(entities.len(), 3);
-        let meta = |e: &serde_json::Value, key: &str| {
-            e["metadata"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|kv| kv["key"] == key)
-                .unwrap()["value"]
-                .as_str()
-                .unwrap()
-                .to_string()
-        };
         for (i, e) in entities.iter().enumerate() {
             assert_eq!(meta(e, "seq"), "7");
             assert_eq!(meta(e, "predicted_seeker"), (i == 2).to_string());
@@ -621,15 +623,7 @@ mod tests {
                 .unwrap()
                 .iter()
                 .filter(|e| e["id"] != "ball")
-                .map(|e| {
-                    e["metadata"]
-                        .as_array()
-                        .unwrap()
-                        .iter()
-                        .find(|kv| kv["key"] == key)
-                        .unwrap()["value"]
-                        == "true"
-                })
+                .map(|e| meta(e, key) == "true")
                 .collect()
         };
         let messages = view().frame(Some(&track), &label);
