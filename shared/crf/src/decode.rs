@@ -2,7 +2,7 @@
 
 use seeker_frames::{MAX_LAG, TrackFrame};
 
-use crate::inference::{Filter, FixedLag, Pair, Unary, viterbi};
+use crate::inference::{Filter, FixedLag, ForwardBackward, Pair, Unary, viterbi};
 use crate::model::{CrfModel, ModelError};
 
 /// How labels are decided.
@@ -68,25 +68,54 @@ fn argmax(m: &Unary) -> u8 {
 pub fn decode_potentials(unary: &[Unary], pair: &[Pair], decoder: Decoder) -> Vec<u8> {
     match decoder {
         Decoder::Viterbi => viterbi(unary, pair).0,
+        Decoder::Filter | Decoder::Lag(_) => marginals_of_potentials(unary, pair, decoder)
+            .iter()
+            .map(argmax)
+            .collect(),
+    }
+}
+
+/// Each frame's label probabilities from a sequence's potentials, as `decoder` sees the
+/// sequence: forward–backward's P(yₜ | x₁..ₜ) for Viterbi (the whole sequence), the filter's
+/// P(yₜ | x₁..ₜ), or the fixed lag's P(yₜ | x₁..ₜ₊ₙ). The filter and the lag label each frame
+/// by the argmax of these.
+pub fn marginals_of_potentials(unary: &[Unary], pair: &[Pair], decoder: Decoder) -> Vec<Unary> {
+    match decoder {
+        Decoder::Viterbi => {
+            let mut fb = ForwardBackward::default();
+            fb.run(unary, pair);
+            (0..unary.len()).map(|t| fb.marginal(t)).collect()
+        }
         Decoder::Filter => {
             let mut filter = Filter::new();
             unary
                 .iter()
                 .zip(pair)
-                .map(|(u, p)| argmax(&filter.step(u, p)))
+                .map(|(u, p)| filter.step(u, p))
                 .collect()
         }
         Decoder::Lag(n) => {
             let mut smoother = FixedLag::new(n);
-            let mut out: Vec<u8> = unary
+            let mut out: Vec<Unary> = unary
                 .iter()
                 .zip(pair)
-                .filter_map(|(u, p)| smoother.step(u, p).map(|m| argmax(&m)))
+                .filter_map(|(u, p)| smoother.step(u, p))
                 .collect();
-            out.extend(smoother.flush().iter().map(argmax));
+            out.extend(smoother.flush());
             out
         }
     }
+}
+
+/// Each frame's label probabilities under `model` through the live path (see
+/// [`marginals_of_potentials`]).
+pub fn marginals(
+    model: &CrfModel,
+    frames: &[TrackFrame],
+    decoder: Decoder,
+) -> Result<Vec<Unary>, ModelError> {
+    let (unary, pair) = model.potentials(frames)?;
+    Ok(marginals_of_potentials(&unary, &pair, decoder))
 }
 
 /// Labels a recording with `model` through the live path (plan, scorer, decoder).

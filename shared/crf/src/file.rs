@@ -152,10 +152,14 @@ pub fn load_paper(path: &Path, what: &'static str) -> Result<CrfModel, ModelFile
 
 /// SHA-256 of a file, hex: how a model names the data it was trained on.
 pub fn sha256_file(path: &Path) -> std::io::Result<String> {
+    Ok(sha256_bytes(&std::fs::read(path)?))
+}
+
+/// SHA-256 of bytes, hex: how a model names data given in memory (Python's sequences).
+pub fn sha256_bytes(bytes: &[u8]) -> String {
     use sha2::Digest;
-    let bytes = std::fs::read(path)?;
-    let digest = sha2::Sha256::digest(&bytes);
-    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+    let digest = sha2::Sha256::digest(bytes);
+    digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// The version 1 layout, read and converted.

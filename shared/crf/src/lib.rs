@@ -30,7 +30,10 @@ pub mod file;
 pub mod optim;
 pub mod train;
 
-pub use decode::{Decoder, decode, decode_model, decode_potentials, error_rate};
+pub use decode::{
+    Decoder, decode, decode_model, decode_potentials, error_rate, marginals,
+    marginals_of_potentials,
+};
 pub use train::{Fit, L1Optimizer, Loss, Regularizer, fit, fit_group, lambda_max};
 pub mod path;
 mod recognizer;

@@ -7,12 +7,13 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
+use seeker_crf::optim::{Groups, Termination};
 use seeker_crf::path::{
     FunctionGroups, L2Step, PathOptions, PathStep, group_path, l1_path, l2_grid,
 };
 use seeker_crf::{
-    CrfModel, Decoder, Likelihood, Objective, Regularizer, TrainingInfo, decode_potentials,
-    error_rate, file,
+    CrfModel, Decoder, Fit, L1Optimizer, Likelihood, Objective, Regularizer, TrainingInfo,
+    decode_potentials, error_rate, file, fit, fit_group, lambda_max,
 };
 use seeker_features::{CostTable, FeatureSpace, Layout, ObservationTable, Standardization};
 use seeker_frames::TrackFrame;
@@ -121,6 +122,128 @@ impl TrainingSet {
             weights,
             training,
         }
+    }
+}
+
+/// How one fit at one λ runs: what `seeker train` and Python's `seeker.CRF.fit` share.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitSettings {
+    pub likelihood: Likelihood,
+    /// ℓ1 or ℓ2 at a λ, or none.
+    pub regularizer: Regularizer,
+    /// λ Σ_f √|f| ‖w_f‖₂ over observation functions f at this λ, in place of `regularizer`.
+    pub group_lambda: Option<f64>,
+    pub optimizer: L1Optimizer,
+    /// Frames per training chain: each recording is cut into chains this long.
+    pub sequence_length: usize,
+    pub relative_decrease: f64,
+    pub max_iterations: usize,
+}
+
+impl FitSettings {
+    /// `seeker train`'s defaults at `regularizer`.
+    pub fn new(regularizer: Regularizer) -> Self {
+        Self {
+            likelihood: Likelihood::Joint,
+            regularizer,
+            group_lambda: None,
+            optimizer: L1Optimizer::Pcg,
+            sequence_length: 1000,
+            relative_decrease: 1e-5,
+            max_iterations: 5000,
+        }
+    }
+
+    /// The penalty's name and λ, as a model records them.
+    pub fn penalty(&self) -> (&'static str, f64) {
+        match self.group_lambda {
+            Some(lambda) => (Penalty::GroupL1.name(), lambda),
+            None => (self.regularizer.name(), self.regularizer.lambda()),
+        }
+    }
+}
+
+/// One fit and what it says of itself.
+pub struct Trained {
+    pub model: CrfModel,
+    pub fit: Fit,
+    /// The smallest λ at which ℓ1 keeps no feature.
+    pub lambda_max: f64,
+    pub sequences: usize,
+    /// Viterbi's error on the training data.
+    pub training_error_rate: f64,
+    /// The causal filter's.
+    pub training_filter_error_rate: f64,
+}
+
+/// Fits the CRF at one λ from zero. `note` goes into the model's training record.
+pub fn train_at(data: &TrainingSet, settings: &FitSettings, note: String) -> Trained {
+    let objective = data.objective(settings.sequence_length, settings.likelihood);
+    let free = data.live();
+    let lambda_max = lambda_max(&objective, &free);
+    let termination = Termination {
+        relative_decrease: settings.relative_decrease,
+        max_iterations: settings.max_iterations,
+        ..Termination::for_frames(data.table.frames)
+    };
+    let zero = vec![0.0; data.space.num_features()];
+    let fit = match settings.group_lambda {
+        Some(lambda) => {
+            let groups = FunctionGroups::new(&data.space, &free);
+            let problem = Groups {
+                weights: groups
+                    .members
+                    .iter()
+                    .map(|m| (m.len() as f64).sqrt())
+                    .collect(),
+                members: groups.members,
+            };
+            fit_group(&objective, lambda, &problem, &zero, &free, &termination)
+        }
+        None => fit(
+            &objective,
+            settings.regularizer,
+            settings.optimizer,
+            &zero,
+            &free,
+            &termination,
+        ),
+    };
+    let training_error = |decoder| {
+        let mut predicted = Vec::with_capacity(data.table.frames);
+        for r in &data.table.recordings {
+            let (u, p) = objective.potentials(&fit.weights, r.clone());
+            predicted.extend(decode_potentials(&u, &p, decoder));
+        }
+        error_rate(&predicted, &data.table.labels)
+    };
+    let training_error_rate = training_error(Decoder::Viterbi);
+    let training_filter_error_rate = training_error(Decoder::Filter);
+    let (regularizer, lambda) = settings.penalty();
+    let model = data.model(
+        fit.weights.clone(),
+        TrainingInfo {
+            regularizer: regularizer.to_string(),
+            lambda,
+            optimizer: fit.optimizer.to_string(),
+            iterations: fit.iterations,
+            evaluations: fit.evaluations,
+            objective: fit.objective,
+            seconds: fit.seconds,
+            data_sha256: data.sha256.clone(),
+            frames: data.table.frames,
+            sequence_length: settings.sequence_length,
+            note,
+            likelihood: settings.likelihood.name().to_string(),
+        },
+    );
+    Trained {
+        model,
+        lambda_max,
+        sequences: objective.sequences().len(),
+        training_error_rate,
+        training_filter_error_rate,
+        fit,
     }
 }
 

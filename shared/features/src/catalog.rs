@@ -311,6 +311,18 @@ impl Layout {
     }
 }
 
+impl std::str::FromStr for Layout {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        [Layout::Full, Layout::StateOnly, Layout::Extended]
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or_else(|| {
+                format!("unknown feature catalog {s:?}: expected \"full\", \"state_only\" or \"extended\"")
+            })
+    }
+}
+
 /// One observation function of a layout, with its conditioning and where its features start.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Observation {

@@ -21,5 +21,5 @@ pub use catalog::{
 };
 pub use compute::{Geometry, History, Needs, Part, Previous};
 pub use cost::{Cost, CostTable, SetCost};
-pub use plan::{FeatureExtractor, ObservationPlan, PlanError};
+pub use plan::{AllObservations, FeatureExtractor, ObservationPlan, PlanError};
 pub use table::{ObservationTable, Standardization, TableError, ThresholdGroup};

@@ -184,6 +184,48 @@ impl FeatureExtractor {
     }
 }
 
+/// Every observation function of a layout but the constants, in catalog order, computed frame
+/// by frame by the feature server's extractor: the columns of `seeker export --features` and
+/// of Python's `seeker.features`.
+#[derive(Debug, Clone)]
+pub struct AllObservations {
+    names: Vec<String>,
+    extractor: FeatureExtractor,
+    values: Vec<f64>,
+}
+
+impl AllObservations {
+    pub fn new(layout: crate::catalog::Layout) -> Result<Self, PlanError> {
+        let space = FeatureSpace::new(layout);
+        let obs: Vec<usize> = (0..space.observations().len())
+            .filter(|&o| space.observations()[o].kind != ObsKind::Constant)
+            .collect();
+        let names = obs
+            .iter()
+            .map(|&o| {
+                let ob = &space.observations()[o];
+                ob.kind.name(ob.conditioning)
+            })
+            .collect();
+        let plan = ObservationPlan::new(&space, obs)?;
+        Ok(Self {
+            names,
+            values: vec![0.0; plan.len()],
+            extractor: FeatureExtractor::new(plan),
+        })
+    }
+
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// This frame's values, one per name; the frame is kept as the previous one.
+    pub fn values(&mut self, frame: &TrackFrame) -> &[f64] {
+        self.extractor.compute(frame, &mut self.values);
+        &self.values
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -93,6 +93,31 @@ impl Accumulator {
     }
 }
 
+/// What a dataset's recording says of itself: `seeker dataset` writes it, and Python's
+/// `seeker.simulate` returns it.
+pub fn metadata(
+    cfg: &SourceConfig,
+    seed: u64,
+    frames: u64,
+) -> std::collections::BTreeMap<String, String> {
+    std::collections::BTreeMap::from([
+        ("kind".to_string(), "dataset".to_string()),
+        ("source".to_string(), cfg.kind.name().to_string()),
+        ("seed".to_string(), seed.to_string()),
+        ("robots".to_string(), cfg.world.robots.to_string()),
+        ("frames".to_string(), frames.to_string()),
+        ("rate_hz".to_string(), cfg.world.rate_hz.to_string()),
+        (
+            "config".to_string(),
+            serde_json::to_string(cfg).expect("a source configuration serializes"),
+        ),
+        (
+            "seeker_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+    ])
+}
+
 /// Runs `cfg`'s source and tracker for `frames` ticks from `seed`: the labelled
 /// [`TrackFrame`]s of a training dataset, and what was measured on the way.
 pub fn generate(

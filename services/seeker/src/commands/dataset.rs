@@ -1,6 +1,5 @@
 //! `seeker dataset`: the tag world through the cameras and tracker into a recording.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
@@ -61,19 +60,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let cfg = SourceConfig::new(args.source.into()).with_robots(args.robots);
     let frames = cfg.frames_in(args.seconds);
-    let metadata = BTreeMap::from([
-        ("kind".to_string(), "dataset".to_string()),
-        ("source".to_string(), cfg.kind.name().to_string()),
-        ("seed".to_string(), args.seed.to_string()),
-        ("robots".to_string(), args.robots.to_string()),
-        ("frames".to_string(), frames.to_string()),
-        ("rate_hz".to_string(), cfg.world.rate_hz.to_string()),
-        ("config".to_string(), serde_json::to_string(&cfg)?),
-        (
-            "seeker_version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-    ]);
+    let metadata = dataset::metadata(&cfg, args.seed, frames);
     // Write beside the target and rename at the end: a failed run leaves no half file behind.
     let partial = args.out.with_extension("mcap.partial");
     let mut writer = RecordingWriter::create(&partial, &metadata)?;

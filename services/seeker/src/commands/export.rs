@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use seeker_features::{FeatureSpace, Layout, ObsKind, ObservationTable, Standardization};
+use seeker_features::{
+    AllObservations, FeatureSpace, Layout, ObsKind, ObservationTable, Standardization,
+};
 use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN, TrackFrame};
 use seeker_record::Recording;
 
@@ -139,23 +141,15 @@ fn exported_observations(space: &FeatureSpace) -> Vec<usize> {
 }
 
 fn write_feature_csv(out: &mut impl Write, frames: &[TrackFrame]) -> Result<()> {
-    let space = FeatureSpace::new(Layout::Full);
-    let obs = exported_observations(&space);
-    let mut plan = seeker_features::FeatureExtractor::new(seeker_features::ObservationPlan::new(
-        &space,
-        obs.clone(),
-    )?);
+    let mut all = AllObservations::new(Layout::Full)?;
     write!(out, "t,label")?;
-    for &o in &obs {
-        let ob = &space.observations()[o];
-        write!(out, ",{}", ob.kind.name(ob.conditioning))?;
+    for name in all.names() {
+        write!(out, ",{name}")?;
     }
     writeln!(out)?;
-    let mut values: seeker_frames::FeatureFrame = bytemuck::Zeroable::zeroed();
     for f in frames {
-        plan.process(f, &mut values);
         write!(out, "{:.6},{}", f.t_frame, label_text(f))?;
-        for v in values.values() {
+        for v in all.values(f) {
             write!(out, ",{v}")?;
         }
         writeln!(out)?;

@@ -5,13 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use serde::Serialize;
 
-use seeker_crf::optim::Termination;
-use seeker_crf::{
-    Decoder, Regularizer, TrainingInfo, decode_potentials, error_rate, file, fit, lambda_max,
-};
-
-use seeker_crf::Likelihood;
-use seeker_experiments::training::TrainingSet;
+use seeker_crf::{Likelihood, Regularizer, file};
+use seeker_experiments::training::{FitSettings, Trained, TrainingSet, train_at};
 
 use super::training::{FeatureSet, ObjectiveArg, Optimizer};
 
@@ -104,61 +99,34 @@ pub fn run(args: Args) -> Result<()> {
         super::training::layout(args.feature_set, args.catalog)?,
     )?;
     let likelihood: Likelihood = args.objective.into();
-    let objective = data.objective(args.sequence_length, likelihood);
-    let free = data.live();
-    let top = lambda_max(&objective, &free);
-    let termination = Termination {
+    let settings = FitSettings {
+        likelihood,
+        regularizer,
+        group_lambda: None,
+        optimizer: args.optimizer.into(),
+        sequence_length: args.sequence_length,
         relative_decrease: args.relative_decrease,
         max_iterations: args.max_iterations,
-        ..Termination::for_frames(data.table.frames)
     };
     eprintln!(
-        "training the {likelihood} likelihood on {} frames ({} recording(s), {} sequences), λ_max = {top:.4}",
+        "training the {likelihood} likelihood on {} frames ({} recording(s))",
         data.table.frames,
         data.table.recordings.len(),
-        objective.sequences().len()
     );
-    let zero = vec![0.0; data.space.num_features()];
-    let f = fit(
-        &objective,
-        regularizer,
-        args.optimizer.into(),
-        &zero,
-        &free,
-        &termination,
+    let note = format!(
+        "seeker train --objective {likelihood} --reg {} --feature-set {} on {} recording(s)",
+        regularizer.name(),
+        data.space.layout.name(),
+        data.table.recordings.len()
     );
-    let training_error = |decoder| {
-        let mut predicted = Vec::with_capacity(data.table.frames);
-        for r in &data.table.recordings {
-            let (u, p) = objective.potentials(&f.weights, r.clone());
-            predicted.extend(decode_potentials(&u, &p, decoder));
-        }
-        error_rate(&predicted, &data.table.labels)
-    };
-    let training_error_rate = training_error(Decoder::Viterbi);
-    let training_filter_error_rate = training_error(Decoder::Filter);
-    let model = data.model(
-        f.weights.clone(),
-        TrainingInfo {
-            regularizer: regularizer.name().to_string(),
-            lambda: regularizer.lambda(),
-            optimizer: f.optimizer.to_string(),
-            iterations: f.iterations,
-            evaluations: f.evaluations,
-            objective: f.objective,
-            seconds: f.seconds,
-            data_sha256: data.sha256.clone(),
-            frames: data.table.frames,
-            sequence_length: args.sequence_length,
-            note: format!(
-                "seeker train --objective {likelihood} --reg {} --feature-set {} on {} recording(s)",
-                regularizer.name(),
-                data.space.layout.name(),
-                data.table.recordings.len()
-            ),
-            likelihood: likelihood.name().to_string(),
-        },
-    );
+    let Trained {
+        model,
+        fit: f,
+        lambda_max: top,
+        training_error_rate,
+        training_filter_error_rate,
+        ..
+    } = train_at(&data, &settings, note);
     file::save(&model, &args.out)?;
     let report = Report {
         objective_kind: likelihood.name(),
@@ -184,11 +152,12 @@ pub fn run(args: Args) -> Result<()> {
         return super::print_json(&report);
     }
     println!(
-        "wrote {}: {} likelihood, {} λ = {} by {} in {} iterations ({} evaluations, {:.2} s, stopped by {:?})",
+        "wrote {}: {} likelihood, {} λ = {} (λ_max {:.4}) by {} in {} iterations ({} evaluations, {:.2} s, stopped by {:?})",
         args.out.display(),
         report.objective_kind,
         report.regularizer,
         report.lambda,
+        report.lambda_max,
         report.optimizer,
         report.iterations,
         report.evaluations,

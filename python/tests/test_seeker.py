@@ -1,0 +1,322 @@
+"""The Python package against the CLI it wraps: the same arrays as `seeker export`, the same
+models as `seeker train` and `seeker path`, the same figures as `seeker eval`; its errors; and
+sklearn's conventions."""
+
+import csv
+import json
+import os
+import pathlib
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import seeker
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def seeker_binary():
+    """The CLI `cargo build` made (.ci/run builds it before the Python tests), or $SEEKER_BIN."""
+    path = pathlib.Path(os.environ.get("SEEKER_BIN", ROOT / "target" / "debug" / "seeker"))
+    assert path.is_file(), f"{path} is missing: build the workspace first (cargo build)"
+    return str(path)
+
+
+def cli(*args):
+    done = subprocess.run([seeker_binary(), *map(str, args)], capture_output=True, text=True)
+    assert done.returncode == 0, f"seeker {' '.join(map(str, args))} failed:\n{done.stderr}"
+    return done.stdout
+
+
+@pytest.fixture(scope="module")
+def games(tmp_path_factory):
+    """Two short simulated games (cameras and the EKF), written by the CLI."""
+    out = tmp_path_factory.mktemp("games")
+    paths = []
+    for seed in (3, 4):
+        path = out / f"game{seed}.mcap"
+        cli("dataset", "--source", "vision", "--seed", seed, "--seconds", 40, "--out", path)
+        paths.append(path)
+    return paths
+
+
+# -- data in and out --------------------------------------------------------------------------
+
+
+def test_read_gives_what_the_csv_export_writes(games, tmp_path):
+    tracks = seeker.read(games[0])
+    out = tmp_path / "game.csv"
+    cli("export", "--data", games[0], "--format", "csv", "--out", out)
+    with open(out) as f:
+        rows = list(csv.reader(f))
+    header, rows = rows[0], rows[1:]
+    assert len(rows) == len(tracks) == 2400
+    assert header[:2] == ["t", "label"] and len(header) == 2 + 2 * tracks.agents
+    present = tracks.present
+    for k, row in enumerate(rows):
+        assert row[0] == f"{tracks.times[k]:.6f}"
+        assert int(row[1]) == tracks.labels[k]
+        for i in range(tracks.agents):
+            x, y = row[2 + 2 * i], row[3 + 2 * i]
+            if present[k, i]:
+                assert np.float32(x) == tracks.tracks[k, i, 0]
+                assert np.float32(y) == tracks.tracks[k, i, 1]
+            else:
+                assert (x, y) == ("", "")
+    assert tracks.metadata["seed"] == "3" and tracks.metadata["kind"] == "dataset"
+
+
+def test_the_arrays_are_views_of_the_frames_not_copies(games):
+    tracks = seeker.read(games[0])
+    for array in (tracks.tracks, tracks.times, tracks.labels, tracks.team, tracks.ball):
+        assert not array.flags.owndata and not array.flags.writeable
+    assert tracks.tracks.shape == (len(tracks), 3, len(seeker.TRACK_FIELDS))
+    assert tracks.tracks.dtype == np.float32
+
+
+def test_simulate_makes_the_game_seeker_dataset_makes(games):
+    made = seeker.simulate(source="vision", seed=3, seconds=40)
+    assert made.raw == seeker.read(games[0]).raw
+
+
+def test_features_are_the_columns_seeker_export_features_writes(games, tmp_path):
+    tracks = seeker.read(games[0])
+    values, names = seeker.features(tracks)
+    out = tmp_path / "features.csv"
+    cli("export", "--data", games[0], "--format", "csv", "--features", "--out", out)
+    with open(out) as f:
+        rows = list(csv.reader(f))
+    assert rows[0][2:] == names
+    expected = np.array([[float(v) for v in row[2:]] for row in rows[1:]])
+    assert values.shape == expected.shape == (len(tracks), len(names))
+    assert np.array_equal(values, expected)
+
+
+def test_to_pandas_has_a_row_per_present_agent(games):
+    pd = pytest.importorskip("pandas")
+    tracks = seeker.read(games[0])[:100]
+    frame = tracks.to_pandas()
+    assert isinstance(frame, pd.DataFrame)
+    assert len(frame) == int(tracks.present.sum())
+    first = frame.iloc[0]
+    assert first["x"] == tracks.tracks[int(first["frame"]), int(first["agent"]), 0]
+
+
+# -- the CRF against the CLI ------------------------------------------------------------------
+
+
+def test_fit_gives_the_model_seeker_train_gives(games, tmp_path):
+    cli_model = tmp_path / "cli.model"
+    cli(
+        "train", "--data", games[0], "--reg", "l1", "--lambda", 4, "--objective", "filter",
+        "--out", cli_model, "--json",
+    )
+    crf = seeker.CRF(penalty="l1", C=0.25, objective="filter").fit(seeker.read(games[0]))
+    trained_by_cli = seeker.load(cli_model)
+    assert np.array_equal(crf.coef_, trained_by_cli.coef_)
+    assert crf.lambda_ == 4.0 and 0 < crf.n_active_ < len(crf.coef_)
+
+
+def test_a_model_saved_from_python_gives_the_cli_eval_figures(games, tmp_path):
+    crf = seeker.CRF(penalty="l1", C=0.25).fit(seeker.read(games[0]))
+    saved = tmp_path / "python.model"
+    crf.save(saved)
+    test = seeker.read(games[1])
+    for decoder in ("viterbi", "filter", "lag:30"):
+        report = json.loads(
+            cli("eval", "--model", saved, "--data", games[1], "--decoder", decoder, "--json")
+        )
+        predicted = crf.decode(test, decoder)
+        confusion = np.zeros((3, 3), dtype=np.int64)
+        np.add.at(confusion, (test.labels, predicted), 1)
+        assert report["confusion"] == confusion.tolist(), decoder
+        assert report["error_rate"] == np.count_nonzero(predicted != test.labels) / len(test)
+
+
+def test_the_path_is_the_one_seeker_path_walks(games, tmp_path):
+    out = tmp_path / "path"
+    cli(
+        "path", "--train", games[0], "--holdout", games[1], "--steps", 6, "--ratio", 0.7,
+        "--out", out,
+    )
+    with open(out / "path.json") as f:
+        expected = json.load(f)["path"]
+    walked = seeker.path(
+        seeker.read(games[0]), seeker.read(games[1]), max_steps=6, ratio=0.7
+    )
+    assert len(walked) == len(expected["steps"]) == 6
+    assert walked.lambdas.tolist() == [s["lambda"] for s in expected["steps"]]
+    assert walked.active.tolist() == [s["active"] for s in expected["steps"]]
+    assert walked.holdout_error.tolist() == [s["holdout_error"] for s in expected["steps"]]
+    assert walked.best == expected["best"]
+    # glmnet's shape: λ falls from λ_max, where nothing is active, and the weights fill in.
+    assert walked.lambdas[0] == walked.lambda_max and walked.active[0] == 0
+    assert np.all(np.diff(walked.lambdas) < 0)
+    assert walked.coef.shape == (6, len(walked.model.coef_))
+    assert np.array_equal(np.count_nonzero(walked.coef, axis=1), walked.active)
+    assert np.array_equal(walked.coef[walked.best], walked.model.coef_)
+    best = seeker.load(out / "best.model")
+    assert np.array_equal(best.coef_, walked.model.coef_)
+
+
+def test_marginals_are_the_decoders_probabilities(games):
+    crf = seeker.CRF(penalty="l1", C=0.25, objective="filter").fit(seeker.read(games[0]))
+    test = seeker.read(games[1])
+    for decoder in ("viterbi", "filter", "lag:10"):
+        p = crf.predict_marginals(test, decoder=decoder)
+        assert p.shape == (len(test), 3)
+        assert np.allclose(p.sum(axis=1), 1.0) and np.all(p >= 0)
+        if decoder != "viterbi":  # the filter and the lag label by the marginals' argmax
+            assert np.array_equal(p.argmax(axis=1), crf.decode(test, decoder))
+    # Forward–backward sees the future, the filter only the past: they differ somewhere.
+    assert not np.allclose(crf.predict_marginals(test, "viterbi"), crf.predict_marginals(test, "filter"))
+
+
+def test_sequences_are_decoded_each_on_its_own(games):
+    tracks = seeker.read(games[1])
+    crf = seeker.CRF(C=0.25).fit(seeker.read(games[0]))
+    halves = tracks.split([1200, 1200])
+    as_list = crf.predict(halves)
+    assert isinstance(as_list, list) and [len(p) for p in as_list] == [1200, 1200]
+    assert np.array_equal(np.concatenate(as_list), crf.predict(tracks, lengths=[1200, 1200]))
+    assert np.array_equal(as_list[0], crf.predict(tracks[:1200]))
+
+
+def test_y_replaces_the_tracks_labels(games):
+    tracks = seeker.read(games[0])
+    relabelled = tracks.with_labels(np.full(len(tracks), 1))
+    assert np.all(relabelled.labels == 1) and not np.all(tracks.labels == 1)
+    a = seeker.CRF(C=0.25).fit(tracks, y=np.full(len(tracks), 1))
+    b = seeker.CRF(C=0.25).fit(relabelled)
+    assert np.array_equal(a.coef_, b.coef_)
+
+
+# -- errors, one per kind -----------------------------------------------------------------------
+
+
+def test_bad_input_is_a_python_exception_with_the_clis_words(games, tmp_path):
+    tracks = seeker.read(games[0])[:300]
+    with pytest.raises(TypeError, match="seeker.Tracks"):
+        seeker.CRF().fit(np.zeros((10, 3)))
+    with pytest.raises(ValueError, match="expected 300 labels"):
+        seeker.CRF().fit(tracks, y=np.zeros(10, dtype=int))
+    with pytest.raises(ValueError, match="unknown feature catalog \"paper\": expected"):
+        seeker.CRF(catalog="paper").fit(tracks)
+    with pytest.raises(ValueError, match="unknown penalty"):
+        seeker.CRF(penalty="l3").fit(tracks)
+    with pytest.raises(ValueError, match="C must be a positive"):
+        seeker.CRF(C=0).fit(tracks)
+    with pytest.raises(ValueError, match="unknown decoder"):
+        seeker.CRF(C=0.25, decoder="beam").fit(tracks).predict(tracks)
+    # NaN: a frame whose time is not a number.
+    raw = bytearray(tracks.raw)
+    times = np.ndarray((len(tracks),), np.float64, raw, seeker._tracks._LAYOUT["t_frame"], (seeker.FRAME_BYTES,))
+    times[5] = np.nan
+    with pytest.raises(ValueError, match="frame 5's time is NaN"):
+        seeker.CRF().fit(seeker.Tracks(bytes(raw)))
+    # Unlabelled frames: the CLI's training refuses them, and so does fit.
+    with pytest.raises(ValueError, match="label"):
+        seeker.CRF().fit(tracks.with_labels(np.full(len(tracks), seeker.LABEL_UNKNOWN)))
+    with pytest.raises(ValueError, match="not a whole number"):
+        seeker.Tracks(b"\0" * (seeker.FRAME_BYTES + 1))
+    with pytest.raises(seeker.NotFittedError, match="not fitted"):
+        seeker.CRF().predict(tracks)
+    with pytest.raises(OSError, match="no-such.model"):
+        seeker.load(tmp_path / "no-such.model")
+    garbage = tmp_path / "garbage.model"
+    garbage.write_bytes(b"not a model at all")
+    with pytest.raises(ValueError, match="garbage.model"):
+        seeker.load(garbage)
+    with pytest.raises(OSError, match="no-such.mcap"):
+        seeker.read(tmp_path / "no-such.mcap")
+    with pytest.raises(ValueError, match="robots"):
+        seeker.simulate(robots=1, seconds=1)
+
+
+# -- sklearn's conventions ------------------------------------------------------------------------
+
+
+def test_sklearn_conventions_hold(games):
+    sklearn = pytest.importorskip("sklearn")
+    from sklearn.base import clone
+
+    tracks = seeker.read(games[0])[:1200]
+    crf = seeker.CRF(penalty="l2", C=2.0, objective="filter")
+    assert crf.get_params()["C"] == 2.0
+    assert crf.set_params(C=4.0) is crf and crf.C == 4.0
+    with pytest.raises(ValueError):
+        crf.set_params(c1=0.1)
+    twin = clone(crf)
+    assert twin.get_params() == crf.get_params() and not hasattr(twin, "model_")
+    assert crf.fit(tracks) is crf
+    first = crf.coef_.copy()
+    assert np.array_equal(crf.fit(tracks).coef_, first), "fit is idempotent"
+    assert crf.get_params()["C"] == 4.0, "fit leaves the parameters alone"
+    again = pickle.loads(pickle.dumps(crf))
+    assert np.array_equal(again.predict(tracks), crf.predict(tracks))
+    assert 0.0 <= crf.score(tracks) <= 1.0
+    assert "CRF(" in repr(crf) and sklearn.__version__
+
+
+def test_the_estimator_checks_that_apply_pass():
+    pytest.importorskip("sklearn")
+    from sklearn.utils import estimator_checks as checks
+
+    # The checks of an estimator's parameters and construction. The rest feed X as a 2-D
+    # numeric array of independent rows; a CRF's X is a sequence of multi-agent tracks, so
+    # those do not apply (the tests above cover fit's, predict's and pickling's contracts on
+    # real sequences).
+    applicable = [
+        "check_no_attributes_set_in_init",
+        "check_parameters_default_constructible",
+        "check_get_params_invariance",
+        "check_set_params",
+        "check_estimator_repr",
+        "check_estimator_cloneable",
+        "check_do_not_raise_errors_in_init_or_set_params",
+    ]
+    ran = 0
+    for name in applicable:
+        check = getattr(checks, name, None)
+        if check is None:
+            continue
+        check("CRF", seeker.CRF())
+        ran += 1
+    assert ran >= 4, "this sklearn has too few of the parameter checks"
+
+
+# -- the example, and its model in the live pipeline ------------------------------------------------
+
+
+def test_the_example_trains_a_model_the_live_pipeline_runs(games, tmp_path):
+    model = tmp_path / "example.model"
+    done = subprocess.run(
+        [
+            sys.executable, str(ROOT / "python" / "examples" / "train_simulated.py"),
+            "--seconds", "40", "--steps", "5", "--out", str(model), "--plot", str(tmp_path / "path"),
+        ],
+        capture_output=True, text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "λ*" in done.stdout and model.is_file()
+    crf = seeker.load(model)
+    assert crf.objective == "filter" and crf.n_active_ > 0
+    # The pipeline's live classifier on a recorded game labels every frame as the filter does
+    # offline here: the report's online error is Python's.
+    supervisor = pathlib.Path(seeker_binary()).with_name("supervisor")
+    done = subprocess.run(
+        [
+            str(supervisor), "--source", f"replay:{games[1]}", "--rate", "max",
+            "--model", str(model), "--json",
+        ],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    test = seeker.read(games[1])
+    assert report["frames_classified"] == len(test) and report["frames_lost"] == 0, report
+    offline = np.count_nonzero(crf.decode(test, "filter") != test.labels) / len(test)
+    assert abs(report["online_error_rate"] - offline) < 1e-12
