@@ -51,10 +51,14 @@ def _penalty_name(penalty: str) -> str:
 
 
 class CRF(_Base):
-    """The paper's linear-chain CRF over which agent holds the role, trained by `seeker train`.
+    """A linear-chain CRF over which agent holds the role, trained as `seeker train` trains.
 
     Parameters
     ----------
+    model : "paper" or "agent"
+        The paper's parametrization (a weight vector per label: three robots), or the agent
+        model (one weight vector tied across agents, so one model labels a game of any size;
+        the live pipeline's default).
     penalty : "l1", "l2", "group-l1" or "none"
         ℓ1 is the paper's feature selection; group-ℓ1 keeps or drops an observation function whole.
     C : float
@@ -63,9 +67,11 @@ class CRF(_Base):
     objective : "joint" or "filter"
         The CRF's joint likelihood (right for Viterbi) or the causal filter's (right for the
         live classifier).
-    catalog : "full", "state_only" or "extended"
-        The features: the paper's 1,173, the state-only set CRFsuite can express, or the paper's
-        with the causal functions of the track history.
+    catalog : None, or for the paper's model "full", "state_only" or "extended", for the
+        agent model "tag", "team" or "holder"
+        The paper model's features: the paper's 1,173, the state-only set CRFsuite can express,
+        or the paper's with the causal functions of the track history. The agent model's task:
+        tag's "it", a ball game's team in possession, or its ball holder. None: "full", "tag".
     decoder : None, "viterbi", "filter" or "lag:N"
         How `predict` labels: None picks what the objective trains for (joint: Viterbi,
         filter: the filter).
@@ -80,16 +86,18 @@ class CRF(_Base):
 
     def __init__(
         self,
+        model: str = "paper",
         penalty: str = "l1",
         C: float = 1.0,
         objective: str = "joint",
-        catalog: str = "full",
+        catalog: Optional[str] = None,
         decoder: Optional[str] = None,
         optimizer: str = "pcg",
         sequence_length: int = 1000,
         tol: float = 1e-5,
         max_iter: int = 5000,
     ):
+        self.model = model
         self.penalty = penalty
         self.C = C
         self.objective = objective
@@ -116,17 +124,32 @@ class CRF(_Base):
         if self.objective not in _OBJECTIVES:
             raise ValueError(f"unknown objective {self.objective!r}: expected joint or filter")
         sequences = _as_sequences(X, y, lengths)
-        model, report = _seeker.fit(
-            [s.raw for s in sequences],
-            self.catalog,
-            _penalty_name(self.penalty),
-            self._lambda(),
-            self.objective,
-            self.optimizer,
-            int(self.sequence_length),
-            float(self.tol),
-            int(self.max_iter),
-        )
+        raw = [s.raw for s in sequences]
+        if self.model == "paper":
+            model, report = _seeker.fit(
+                raw,
+                self.catalog or "full",
+                _penalty_name(self.penalty),
+                self._lambda(),
+                self.objective,
+                self.optimizer,
+                int(self.sequence_length),
+                float(self.tol),
+                int(self.max_iter),
+            )
+        elif self.model == "agent":
+            model, report = _seeker.fit_agent(
+                raw,
+                self.catalog or "tag",
+                _penalty_name(self.penalty),
+                self._lambda(),
+                self.objective,
+                int(self.sequence_length),
+                float(self.tol),
+                int(self.max_iter),
+            )
+        else:
+            raise ValueError(f"unknown model {self.model!r}: expected paper or agent")
         self._set_model(model)
         self.fit_report_ = json.loads(report)
         return self
@@ -171,16 +194,21 @@ class CRF(_Base):
         return self.decode(X, None, lengths)
 
     def predict_marginals(self, X, decoder: Optional[str] = None, lengths=None):
-        """frames × 3 label probabilities: forward–backward's P(yₜ | whole sequence) for
-        "viterbi", the filter's P(yₜ | past) for "filter", P(yₜ | past and N ahead) for "lag:N"."""
+        """frames × labels probabilities: forward–backward's P(yₜ | whole sequence) for
+        "viterbi", the filter's P(yₜ | past) for "filter", P(yₜ | past and N ahead) for "lag:N".
+        The paper model has 3 labels; the agent model one per slot (0 where a slot is absent),
+        so sequences of different widths are padded with zeros to the widest."""
         model = self._check_fitted()
         decoder = self._decoder(decoder)
         sequences = _as_sequences(X, None, lengths)
-        out = [
-            np.frombuffer(_seeker.marginals(model, s.raw, decoder), dtype=np.float64).reshape(len(s), -1)
-            for s in sequences
-        ]
-        return out if isinstance(X, (list, tuple)) else np.concatenate(out)
+        out = []
+        for s in sequences:
+            values, width = _seeker.marginals(model, s.raw, decoder)
+            out.append(np.frombuffer(values, dtype=np.float64).reshape(len(s), width))
+        if isinstance(X, (list, tuple)):
+            return out
+        widest = max(p.shape[1] for p in out)
+        return np.concatenate([np.pad(p, ((0, 0), (0, widest - p.shape[1]))) for p in out])
 
     def score(self, X, y=None, lengths=None):
         """Accuracy on the labelled frames (the share `predict` gets right)."""
@@ -203,19 +231,15 @@ class CRF(_Base):
 
 
 def load(path) -> CRF:
-    """A model file (from `seeker train`, `seeker path` or `CRF.save`) as a fitted CRF, its
-    parameters as it was trained."""
+    """A model file (from `seeker train`, `seeker path` or `CRF.save`; the paper's model or
+    the agent model) as a fitted CRF, its parameters as it was trained."""
     model = _seeker.load(os.fspath(path))
     info = json.loads(_seeker.describe(model))
-    if info["kind"] != "paper":
-        raise ValueError(
-            f"{os.fspath(path)} is an {info['kind']} model; seeker.CRF holds the paper's model "
-            "(catalog full, state_only or extended)"
-        )
     training = info["training"]
     penalty = {"group_l1": "group-l1", "cost_group_l1": "group-l1"}.get(training["regularizer"], training["regularizer"])
     lam = float(training["lambda"])
     crf = CRF(
+        model=info["kind"],
         penalty=penalty if penalty in _PENALTIES else "l1",
         C=(1.0 / lam) if lam > 0 else 1.0,
         objective=training.get("likelihood") or "joint",

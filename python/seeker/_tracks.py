@@ -194,10 +194,13 @@ class Tracks:
         return f"Tracks({len(self)} frames, {self.agents} agents)"
 
 
-def read(path: "os.PathLike | str") -> Tracks:
+def read(path: "os.PathLike | str", robots: int = 3) -> Tracks:
     """The tracks, labels and metadata of a recording (MCAP from `seeker dataset`,
-    `seeker import` or the live recorder)."""
-    raw, metadata = _seeker.read(os.fspath(path))
+    `seeker import` or the live recorder), or of a league log (`SSL_LOG_FILE`, plain or
+    gzipped), whose camera frames go through the EKF as the pipeline's replay of it does:
+    blue robots 0..`robots` in the first slots, then every other robot as it appears.
+    A log's frames are unlabelled (LABEL_UNKNOWN)."""
+    raw, metadata = _seeker.read(os.fspath(path), int(robots))
     return Tracks(raw, metadata)
 
 

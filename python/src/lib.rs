@@ -15,17 +15,23 @@ use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedBytes;
 use pyo3::types::{PyBytes, PyDict};
 
+use seeker_crf::agent::{AgentData, WEIGHTS};
+use seeker_crf::optim::Termination;
 use seeker_crf::path::PathOptions;
 use seeker_crf::{Decoder, L1Optimizer, Likelihood, Recognizer, Regularizer, file};
+use seeker_experiments::learning::fit_agent_at;
 use seeker_experiments::training::{
     FitSettings, Holdout, Penalty, Recordings, Setup, TrainingSet, select_on_path, train_at,
 };
-use seeker_features::{AllObservations, Layout};
+use seeker_features::agent_catalog::AgentCatalog;
+use seeker_features::{AllObservations, Layout, PAPER_LABELS};
 use seeker_frames::{
     LABEL_NONE, LABEL_UNKNOWN, MAX_AGENTS, TRACK_UNTRACKED, TrackFrame, TrackedAgent, TrackedBall,
 };
-use seeker_frontend::{SourceConfig, SourceKind, dataset};
+use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, dataset};
 use seeker_record::Recording;
+use seeker_vision::ssl_log::{self, SslLogError};
+use seeker_vision::ssl_stream::VisionFrames;
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -151,9 +157,43 @@ fn layout(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
-/// A recording's TrackFrames and metadata.
+/// A recording's TrackFrames and metadata; or a league log's camera frames through the EKF
+/// the pipeline runs on a replay of it (`robots`: the blue robots given the first slots).
 #[pyfunction]
-fn read(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyBytes>, BTreeMap<String, String>)> {
+#[pyo3(signature = (path, robots = seeker_protocol::settings::PAPER_ROBOTS))]
+fn read(
+    py: Python<'_>,
+    path: PathBuf,
+    robots: usize,
+) -> PyResult<(Bound<'_, PyBytes>, BTreeMap<String, String>)> {
+    let io = |e: std::io::Error| PyOSError::new_err(format!("cannot read {}: {e}", path.display()));
+    if ssl_log::is_ssl_log(&path).map_err(io)? {
+        check_robots(robots)?;
+        let log = |e: SslLogError| value_error(format!("{}: {e}", path.display()));
+        let (length, width) = ssl_log::field_size(ssl_log::open(&path).map_err(io)?)
+            .map_err(log)?
+            .unwrap_or(ssl_log::DEFAULT_FIELD_MM);
+        let stream = VisionFrames::new(ssl_log::open(&path).map_err(io)?).map_err(log)?;
+        let tracked: Result<Vec<TrackFrame>, SslLogError> = py.detach(|| {
+            let mut stage = TrackerStage::for_ssl(length, width, robots);
+            stream.map(|f| f.map(|f| stage.process(&f))).collect()
+        });
+        let frames = tracked.map_err(log)?;
+        if frames.is_empty() {
+            return Err(value_error(format!(
+                "{}: the log holds no camera frames",
+                path.display()
+            )));
+        }
+        let metadata = BTreeMap::from([
+            ("kind".to_string(), "ssl_log".to_string()),
+            ("source".to_string(), path.display().to_string()),
+            ("field_mm".to_string(), format!("{length}x{width}")),
+            ("robots".to_string(), robots.to_string()),
+            ("frames".to_string(), frames.len().to_string()),
+        ]);
+        return Ok((frames_bytes(py, &frames), metadata));
+    }
     let recording = Recording::open(&path).map_err(|e| PyOSError::new_err(e.to_string()))?;
     let frames = recording
         .frames::<TrackFrame>()
@@ -166,6 +206,12 @@ fn read(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyBytes>, BTreeMap
         )));
     }
     Ok((frames_bytes(py, &frames), recording.metadata.clone()))
+}
+
+fn check_robots(robots: usize) -> PyResult<()> {
+    seeker_protocol::settings::robots(&robots.to_string())
+        .map(drop)
+        .map_err(|e| value_error(format!("robots: {e}")))
 }
 
 /// A simulated game, as `seeker dataset` makes it.
@@ -222,6 +268,24 @@ fn features<'py>(
     Ok((PyBytes::new(py, bytemuck::cast_slice(&values)), names))
 }
 
+/// λ, the chain length and the stopping rule of a fit, checked.
+fn check_fit_numbers(lam: f64, sequence_length: usize, relative_decrease: f64) -> PyResult<()> {
+    if !(lam.is_finite() && lam >= 0.0) {
+        return Err(value_error(format!(
+            "λ must be a finite number ≥ 0, found {lam}"
+        )));
+    }
+    if sequence_length == 0 {
+        return Err(value_error("sequence_length must be at least 1 frame"));
+    }
+    if !(relative_decrease.is_finite() && (0.0..1.0).contains(&relative_decrease)) {
+        return Err(value_error(format!(
+            "relative_decrease must be a fraction in [0, 1), found {relative_decrease}"
+        )));
+    }
+    Ok(())
+}
+
 /// One fit at one λ (`seeker train`). `penalty`: "none", "l1", "l2" or "group_l1".
 #[pyfunction]
 #[pyo3(signature = (sequences, catalog, penalty, lam, objective, optimizer, sequence_length, relative_decrease, max_iterations))]
@@ -238,19 +302,7 @@ fn fit<'py>(
     relative_decrease: f64,
     max_iterations: usize,
 ) -> PyResult<(Bound<'py, PyBytes>, String)> {
-    if !(lam.is_finite() && lam >= 0.0) {
-        return Err(value_error(format!(
-            "λ must be a finite number ≥ 0, found {lam}"
-        )));
-    }
-    if sequence_length == 0 {
-        return Err(value_error("sequence_length must be at least 1 frame"));
-    }
-    if !(relative_decrease.is_finite() && (0.0..1.0).contains(&relative_decrease)) {
-        return Err(value_error(format!(
-            "relative_decrease must be a fraction in [0, 1), found {relative_decrease}"
-        )));
-    }
+    check_fit_numbers(lam, sequence_length, relative_decrease)?;
     let (regularizer, group_lambda) = match penalty {
         "none" => (Regularizer::None, None),
         "l1" => (Regularizer::L1 { lambda: lam }, None),
@@ -302,6 +354,77 @@ fn fit<'py>(
     ))
 }
 
+/// One fit of the agent model (one weight vector tied across agents, any team size) at one
+/// λ, for the task `catalog` ("tag", "team" or "holder"). `penalty`: "l2" (what `seeker path
+/// --model agent` fits along its grid), "l1" or "none".
+#[pyfunction]
+#[pyo3(signature = (sequences, catalog, penalty, lam, objective, sequence_length, relative_decrease, max_iterations))]
+#[allow(clippy::too_many_arguments)]
+fn fit_agent<'py>(
+    py: Python<'py>,
+    sequences: Vec<PyBackedBytes>,
+    catalog: &str,
+    penalty: &str,
+    lam: f64,
+    objective: &str,
+    sequence_length: usize,
+    relative_decrease: f64,
+    max_iterations: usize,
+) -> PyResult<(Bound<'py, PyBytes>, String)> {
+    check_fit_numbers(lam, sequence_length, relative_decrease)?;
+    let catalog: AgentCatalog = catalog
+        .parse()
+        .map_err(|e| value_error(format!("unknown agent catalog: {e}")))?;
+    let regularizer = match penalty {
+        "none" => Regularizer::None,
+        "l1" => Regularizer::L1 { lambda: lam },
+        "l2" => Regularizer::L2 { lambda: lam },
+        _ => {
+            return Err(value_error(format!(
+                "unknown penalty {penalty:?} for the agent model: expected \"l2\", \"l1\" or \"none\" (group-ℓ1 is the paper model's)"
+            )));
+        }
+    };
+    let likelihood = likelihood_of(objective)?;
+    let recordings = recordings_of(&sequences, "fit")?;
+    let trained = py.detach(|| {
+        let games: Vec<&[TrackFrame]> = recordings.frames.iter().map(Vec::as_slice).collect();
+        let data = AgentData::for_catalog(catalog, &games, sequence_length)?;
+        let termination = Termination {
+            relative_decrease,
+            max_iterations,
+            ..Termination::for_frames(data.frames())
+        };
+        let note = format!(
+            "seeker.CRF.fit (Python) --model agent --agent-catalog {catalog} --objective {likelihood} --reg {penalty} on {} sequence(s)",
+            games.len()
+        );
+        anyhow::Ok(fit_agent_at(
+            catalog,
+            &data,
+            likelihood,
+            regularizer,
+            &vec![0.0; WEIGHTS],
+            &termination,
+            sequence_length,
+            &note,
+        ))
+    });
+    let (model, fit) = trained.map_err(chain_error)?;
+    let report = serde_json::json!({
+        "iterations": fit.iterations,
+        "evaluations": fit.evaluations,
+        "objective": fit.objective,
+        "nll": fit.nll,
+        "seconds": fit.seconds,
+        "stop": fit.stop,
+    });
+    Ok((
+        PyBytes::new(py, &file::to_bytes(&model)),
+        report.to_string(),
+    ))
+}
+
 /// The labels a model gives a sequence, through the live path (`seeker eval`'s decode).
 #[pyfunction]
 fn decode<'py>(
@@ -319,25 +442,37 @@ fn decode<'py>(
     Ok(PyBytes::new(py, &labels))
 }
 
-/// Each frame's label probabilities (f64, frames × 3), as `decoder` sees the sequence.
+/// Each frame's label probabilities (f64, frames × slots, frame-major), as `decoder` sees the
+/// sequence: the paper model's 3 labels, or the agent model's slots (a slot absent from a
+/// frame, or past the frame's, has probability 0). Returns the values and the slots.
 #[pyfunction]
 fn marginals<'py>(
     py: Python<'py>,
     model: &[u8],
     frames: &[u8],
     decoder: &str,
-) -> PyResult<Bound<'py, PyBytes>> {
-    let Recognizer::Paper(model) = model_of(model)? else {
-        return Err(value_error(
-            "marginals are the paper model's (catalog full, state_only or extended); the agent model has labels only",
-        ));
-    };
+) -> PyResult<(Bound<'py, PyBytes>, usize)> {
+    let model = model_of(model)?;
     let frames = frames_of(frames, "marginals")?;
     let decoder = decoder_of(decoder)?;
-    let m = py
-        .detach(|| seeker_crf::marginals(&model, &frames, decoder))
-        .map_err(value_error)?;
-    Ok(PyBytes::new(py, bytemuck::cast_slice(&m)))
+    let (values, width) = match &model {
+        Recognizer::Paper(m) => {
+            let rows = py
+                .detach(|| seeker_crf::marginals(m, &frames, decoder))
+                .map_err(value_error)?;
+            (bytemuck::cast_slice::<_, f64>(&rows).to_vec(), PAPER_LABELS)
+        }
+        Recognizer::Agent(m) => {
+            let rows = py.detach(|| m.marginals(&frames, decoder.into()));
+            let width = rows.iter().map(Vec::len).max().unwrap_or(0);
+            let mut values = vec![0.0; rows.len() * width];
+            for (t, row) in rows.iter().enumerate() {
+                values[t * width..t * width + row.len()].copy_from_slice(row);
+            }
+            (values, width)
+        }
+    };
+    Ok((PyBytes::new(py, bytemuck::cast_slice(&values)), width))
 }
 
 /// The warm-started regularization path on `train`, λ* by hold-out error on `holdout`
@@ -472,6 +607,7 @@ fn _seeker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(features, m)?)?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
+    m.add_function(wrap_pyfunction!(fit_agent, m)?)?;
     m.add_function(wrap_pyfunction!(decode, m)?)?;
     m.add_function(wrap_pyfunction!(marginals, m)?)?;
     m.add_function(wrap_pyfunction!(path, m)?)?;

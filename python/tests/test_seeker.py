@@ -69,6 +69,29 @@ def test_read_gives_what_the_csv_export_writes(games, tmp_path):
     assert tracks.metadata["seed"] == "3" and tracks.metadata["kind"] == "dataset"
 
 
+def test_a_league_log_reads_as_the_pipeline_tracks_it(tmp_path):
+    log = ROOT / "tests" / "data" / "ssl" / "robocup2022-kiks-vs-erforce-5s.log"
+    assert log.is_file(), f"{log} is missing"
+    tracks = seeker.read(log)
+    assert tracks.metadata["kind"] == "ssl_log" and tracks.agents == 16
+    assert np.all(tracks.labels == seeker.LABEL_UNKNOWN)
+    # The live pipeline's replay of the same log, its tracker's frames recorded.
+    recorded = tmp_path / "tracks.mcap"
+    supervisor = pathlib.Path(seeker_binary()).with_name("supervisor")
+    done = subprocess.run(
+        [str(supervisor), "--source", f"replay:{log}", "--rate", "max", "--record", str(recorded),
+         "--record-topics", "track", "--json"],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert done.returncode == 0, done.stderr
+    live = seeker.read(recorded)
+    assert len(live) == len(tracks)
+    assert np.array_equal(live.times, tracks.times)
+    assert np.array_equal(live.present, tracks.present)
+    assert np.array_equal(live.tracks[live.present], tracks.tracks[tracks.present])
+    assert np.array_equal(live.team, tracks.team) and np.array_equal(live.robot_id, tracks.robot_id)
+
+
 def test_the_arrays_are_views_of_the_frames_not_copies(games):
     tracks = seeker.read(games[0])
     for array in (tracks.tracks, tracks.times, tracks.labels, tracks.team, tracks.ball):
@@ -192,6 +215,35 @@ def test_y_replaces_the_tracks_labels(games):
     a = seeker.CRF(C=0.25).fit(tracks, y=np.full(len(tracks), 1))
     b = seeker.CRF(C=0.25).fit(relabelled)
     assert np.array_equal(a.coef_, b.coef_)
+
+
+def test_the_agent_model_labels_any_team_size_as_the_cli_scores_it(games, tmp_path):
+    test_file = tmp_path / "five.mcap"
+    cli("dataset", "--source", "vision", "--seed", 9, "--seconds", 40, "--robots", 5, "--out", test_file)
+    five = seeker.simulate(source="vision", seed=8, seconds=40, robots=5)
+    crf = seeker.CRF(model="agent", penalty="l2", C=1.0, objective="filter").fit(five)
+    assert crf.training_["regularizer"] == "l2" and crf.lambda_ == 1.0
+    saved = tmp_path / "agent.model"
+    crf.save(saved)
+    test = seeker.read(test_file)
+    report = json.loads(cli("eval", "--model", saved, "--data", test_file, "--decoder", "filter", "--json"))
+    predicted = crf.predict(test)
+    confusion = np.zeros((5, 5), dtype=np.int64)
+    np.add.at(confusion, (test.labels, predicted), 1)
+    assert report["model_kind"] == "agent" and report["confusion"] == confusion.tolist()
+    p = crf.predict_marginals(test)
+    assert p.shape == (len(test), 5) and np.allclose(p.sum(axis=1), 1.0)
+    assert np.array_equal(p.argmax(axis=1), predicted)
+    loaded = seeker.load(saved)
+    assert (loaded.model, loaded.catalog, loaded.objective) == ("agent", "tag", "filter")
+    assert np.array_equal(loaded.coef_, crf.coef_)
+    # Weights tied across agents: the same model labels the 3-robot game.
+    three = seeker.read(games[0])
+    assert set(np.unique(crf.predict(three))) <= {0, 1, 2}
+    with pytest.raises(ValueError, match="group-ℓ1 is the paper model's"):
+        seeker.CRF(model="agent", penalty="group-l1").fit(five)
+    with pytest.raises(ValueError, match="expected tag, team or holder"):
+        seeker.CRF(model="agent", catalog="full").fit(five)
 
 
 # -- errors, one per kind -----------------------------------------------------------------------

@@ -12,7 +12,7 @@ use seeker_frames::{Stage, TrackFrame, VisionFrame};
 use seeker_frontend::{SourceConfig, SourceKind, TrackerStage};
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::TrackerSettings;
-use seeker_tracker::{Slots, TrackerConfig};
+use seeker_tracker::Slots;
 
 const KIND: ServiceKind = ServiceKind::Tracker;
 
@@ -35,19 +35,17 @@ fn main() -> ExitCode {
 
 fn run(args: Args) -> Result<()> {
     let settings = args.settings;
-    let config = match settings.ssl_field {
-        Some(field) => TrackerConfig::for_ssl_log(field.length_mm, field.width_mm),
+    let slots = Slots::team(TEAM_BLUE, settings.robots);
+    let mut stage = match (settings.tracker.as_str(), settings.ssl_field) {
+        ("truth", _) => TrackerStage::truth(slots),
+        (_, Some(field)) => TrackerStage::for_ssl(field.length_mm, field.width_mm, settings.robots),
         // The simulated game's field, which grows with its robots.
-        None => {
+        (_, None) => TrackerStage::ekf(
             SourceConfig::new(SourceKind::Vision)
                 .with_robots(settings.robots)
-                .tracker
-        }
-    };
-    let slots = Slots::team(TEAM_BLUE, settings.robots);
-    let mut stage = match settings.tracker.as_str() {
-        "truth" => TrackerStage::truth(slots),
-        _ => TrackerStage::ekf(config, slots),
+                .tracker,
+            slots,
+        ),
     };
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let input = bus.subscriber::<VisionFrame>()?;

@@ -138,6 +138,16 @@ pub fn error_rate(predicted: &[u8], truth: &[u8]) -> f64 {
     wrong as f64 / truth.len() as f64
 }
 
+impl From<Decoder> for crate::agent::AgentDecoder {
+    fn from(d: Decoder) -> Self {
+        match d {
+            Decoder::Viterbi => Self::Viterbi,
+            Decoder::Filter => Self::Filter,
+            Decoder::Lag(n) => Self::Lag(n),
+        }
+    }
+}
+
 /// Labels a recording with a model of either kind through the live path.
 pub fn decode_model(
     model: &crate::Recognizer,
@@ -148,12 +158,7 @@ pub fn decode_model(
         crate::Recognizer::Paper(m) => decode(m, frames, decoder),
         crate::Recognizer::Agent(m) => {
             m.check()?;
-            let decoder = match decoder {
-                Decoder::Viterbi => crate::agent::AgentDecoder::Viterbi,
-                Decoder::Filter => crate::agent::AgentDecoder::Filter,
-                Decoder::Lag(n) => crate::agent::AgentDecoder::Lag(n),
-            };
-            Ok(m.decode(frames, decoder))
+            Ok(m.decode(frames, decoder.into()))
         }
     }
 }

@@ -430,7 +430,6 @@ pub fn select_agent_on(
     note: &str,
     progress: &mut dyn Progress,
 ) -> SelectedAgent {
-    let objective = AgentObjective { data, likelihood };
     let select = match likelihood {
         Likelihood::Joint => AgentDecoder::Viterbi,
         Likelihood::Filter => AgentDecoder::Filter,
@@ -443,33 +442,17 @@ pub fn select_agent_on(
     let mut evaluations = 0;
     for &per in AGENT_L2_GRID.iter().rev() {
         let lambda = per * scale;
-        let fit = seeker_crf::fit(
-            &objective,
+        let (model, fit) = fit_agent_at(
+            catalog,
+            data,
+            likelihood,
             Regularizer::L2 { lambda },
-            L1Optimizer::Owlqn,
             &start,
-            &[true; WEIGHTS],
             &termination,
+            sequence_length,
+            note,
         );
         evaluations += fit.evaluations;
-        let model = AgentModel::of_catalog(
-            catalog,
-            fit.weights.clone(),
-            TrainingInfo {
-                regularizer: "l2".into(),
-                lambda,
-                optimizer: fit.optimizer.into(),
-                iterations: fit.iterations,
-                evaluations: fit.evaluations,
-                objective: fit.objective,
-                seconds: fit.seconds,
-                data_sha256: Vec::new(),
-                frames: data.frames(),
-                sequence_length,
-                note: note.into(),
-                likelihood: likelihood.name().into(),
-            },
-        );
         let error = holdout_error(&model, select);
         progress.step(&format!("λ {lambda:.3} · hold-out {:.2} %", 100.0 * error));
         if best.as_ref().is_none_or(|(e, _, _)| error < *e) {
@@ -486,6 +469,49 @@ pub fn select_agent_on(
         evaluations,
         select,
     }
+}
+
+/// One fit of the agent model under `regularizer` from `start` (by OWL-QN for ℓ1, L-BFGS
+/// otherwise): a point of [`select_agent_on`]'s grid, and Python's `CRF(model="agent").fit`.
+#[allow(clippy::too_many_arguments)]
+pub fn fit_agent_at(
+    catalog: AgentCatalog,
+    data: &AgentData,
+    likelihood: Likelihood,
+    regularizer: Regularizer,
+    start: &[f64],
+    termination: &Termination,
+    sequence_length: usize,
+    note: &str,
+) -> (AgentModel, seeker_crf::Fit) {
+    let objective = AgentObjective { data, likelihood };
+    let fit = seeker_crf::fit(
+        &objective,
+        regularizer,
+        L1Optimizer::Owlqn,
+        start,
+        &[true; WEIGHTS],
+        termination,
+    );
+    let model = AgentModel::of_catalog(
+        catalog,
+        fit.weights.clone(),
+        TrainingInfo {
+            regularizer: regularizer.name().into(),
+            lambda: regularizer.lambda(),
+            optimizer: fit.optimizer.into(),
+            iterations: fit.iterations,
+            evaluations: fit.evaluations,
+            objective: fit.objective,
+            seconds: fit.seconds,
+            data_sha256: Vec::new(),
+            frames: data.frames(),
+            sequence_length,
+            note: note.into(),
+            likelihood: likelihood.name().into(),
+        },
+    );
+    (model, fit)
 }
 
 /// One agent-model point: [`select_agent_model`], tested live, lagged and offline.

@@ -1,7 +1,7 @@
 //! The tracker stage: [`VisionFrame`] in, [`TrackFrame`] out.
 
 use seeker_frames::{
-    MAX_AGENTS, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame, TrackedAgent, VisionFrame,
+    MAX_AGENTS, TEAM_BLUE, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame, TrackedAgent, VisionFrame,
 };
 use seeker_tracker::{Slots, Tracker, TrackerConfig, TrackerStats};
 
@@ -29,6 +29,16 @@ impl TrackerStage {
             SourceKind::Sim => Self::truth(slots),
             SourceKind::Vision => Self::ekf(cfg.tracker, slots),
         }
+    }
+
+    /// The tracker of a real league log or feed on a `length × width` mm field: the EKF tuned
+    /// for the league's cameras, blue robots 0..`robots` in the first slots, then every other
+    /// robot as it appears.
+    pub fn for_ssl(length_mm: f64, width_mm: f64, robots: usize) -> Self {
+        Self::ekf(
+            TrackerConfig::for_ssl_log(length_mm, width_mm),
+            Slots::team(TEAM_BLUE, robots),
+        )
     }
 
     pub fn ekf(cfg: TrackerConfig, slots: Slots) -> Self {

@@ -11,8 +11,7 @@ use seeker_record::Recording;
 use seeker_vision::ssl_log;
 use seeker_vision::ssl_stream::VisionFrames;
 
-/// The field of a real match log whose geometry says nothing (a full-size SSL field).
-pub const DEFAULT_SSL_FIELD_MM: (f64, f64) = (12_040.0, 9_020.0);
+pub use seeker_vision::ssl_log::DEFAULT_FIELD_MM as DEFAULT_SSL_FIELD_MM;
 
 /// What feeds the pipeline.
 #[derive(Debug, Clone, PartialEq)]

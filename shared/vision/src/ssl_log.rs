@@ -130,6 +130,9 @@ pub struct Records<R: std::io::Read> {
 }
 
 /// No record of a real log comes near this; a larger size is a corrupt header.
+/// The field of a real match log whose geometry says nothing (a full-size SSL field).
+pub const DEFAULT_FIELD_MM: (f64, f64) = (12_040.0, 9_020.0);
+
 pub const MAX_RECORD_BYTES: i32 = 16 << 20;
 
 impl<R: std::io::Read> Records<R> {
