@@ -82,13 +82,13 @@ def accuracy(predicted, truth):
     return right / sum(len(t) for t in truth)
 
 
-def side_seeker_fit(files, lam):
+def side_seeker_fit(files, lam, optimizer):
     import numpy as np
     import seeker
 
     train, test = seeker.read(files["train"]), seeker.read(files["test"])
     start = time.perf_counter()
-    crf = seeker.CRF(penalty="l1", C=1.0 / lam, catalog="state_only", optimizer="owlqn").fit(train)
+    crf = seeker.CRF(penalty="l1", C=1.0 / lam, catalog="state_only", optimizer=optimizer).fit(train)
     fit_s = time.perf_counter() - start
     return {
         "fit_s": fit_s,
@@ -159,7 +159,8 @@ def side_crfsuite_path(files, lambdas):
 
 
 SIDES = {
-    "seeker-fit": lambda a: side_seeker_fit(a["files"], a["lam"]),
+    "seeker-fit": lambda a: side_seeker_fit(a["files"], a["lam"], "owlqn"),
+    "seeker-fit-pcg": lambda a: side_seeker_fit(a["files"], a["lam"], "pcg"),
     "crfsuite-fit": lambda a: side_crfsuite_fit(a["files"], a["lam"]),
     "seeker-path": lambda a: side_seeker_path(a["files"], a["steps"], a["ratio"]),
     "crfsuite-path": lambda a: side_crfsuite_path(a["files"], a["lambdas"]),
@@ -179,6 +180,7 @@ def run_side(name, args):
         raise SystemExit(f"{name} failed (exit {child.returncode})")
     result = json.loads(out)
     result["peak_mib"] = usage.ru_maxrss / 1024
+    print(f"{name}: {json.dumps(result)}", file=sys.stderr, flush=True)
     return result
 
 
@@ -213,13 +215,20 @@ def main():
         files = prepare(args.seeker, minutes, args.out)
         common = {"files": files, "lam": args.lam}
         fit_s, fit_c = run_side("seeker-fit", common), run_side("crfsuite-fit", common)
-        run = {"minutes": minutes, "lambda": args.lam, "seeker_fit": fit_s, "crfsuite_fit": fit_c}
-        rows.append(
-            f"| {minutes} min | fit, λ = c1 = {args.lam:g} | {fit_c['fit_s']:.2f} | {fit_s['fit_s']:.2f} | "
-            f"**{fit_c['fit_s'] / fit_s['fit_s']:.1f}×** | {100 * fit_c['viterbi']:.2f} | "
-            f"{100 * fit_s['viterbi']:.2f} / {100 * fit_s['filter']:.2f} | "
-            f"{fit_c['peak_mib']:.0f} | {fit_s['peak_mib']:.0f} |"
-        )
+        fit_p = run_side("seeker-fit-pcg", common)
+        run = {"minutes": minutes, "lambda": args.lam, "seeker_fit": fit_s, "crfsuite_fit": fit_c,
+               "seeker_fit_pcg": fit_p}
+        results["runs"].append(run)
+        for what, seeker_side in (("OWL-QN both", fit_s), ("Seeker's default, projected CG", fit_p)):
+            rows.append(
+                f"| {minutes} min | fit, λ = c1 = {args.lam:g}, {what} | {fit_c['fit_s']:.2f} | "
+                f"{seeker_side['fit_s']:.2f} | **{fit_c['fit_s'] / seeker_side['fit_s']:.1f}×** | "
+                f"{100 * fit_c['viterbi']:.2f} | {100 * seeker_side['viterbi']:.2f} / "
+                f"{100 * seeker_side['filter']:.2f} | {fit_c['peak_mib']:.0f} | {seeker_side['peak_mib']:.0f} |"
+            )
+            # Each row as it is measured: a long run stopped early keeps what it measured.
+            print(rows[-1], flush=True)
+        save(args.out, results, rows)
         if minutes in args.path_minutes:
             path_s = run_side("seeker-path", {**common, "steps": args.steps, "ratio": args.ratio})
             path_c = run_side("crfsuite-path", {**common, "lambdas": path_s["lambdas"]})
@@ -230,8 +239,12 @@ def main():
                 f"{100 * path_c['viterbi']:.2f} | {100 * path_s['viterbi']:.2f} / {100 * path_s['filter']:.2f} | "
                 f"{path_c['peak_mib']:.0f} | {path_s['peak_mib']:.0f} |"
             )
-        results["runs"].append(run)
-        print(rows[-1], flush=True)
+            print(rows[-1], flush=True)
+            save(args.out, results, rows)
+    print(save(args.out, results, rows))
+
+
+def save(out, results, rows):
     table = "\n".join(
         [
             "| training game | what | sklearn-crfsuite s | Seeker s | ratio | sklearn-crfsuite accuracy % (Viterbi) | Seeker accuracy % (Viterbi / filter) | sklearn-crfsuite peak MiB | Seeker peak MiB |",
@@ -239,9 +252,9 @@ def main():
             *rows,
         ]
     )
-    (args.out / "python-peer.md").write_text(table + "\n")
-    (args.out / "python-peer.json").write_text(json.dumps(results, indent=1) + "\n")
-    print(table)
+    (out / "python-peer.md").write_text(table + "\n")
+    (out / "python-peer.json").write_text(json.dumps(results, indent=1) + "\n")
+    return table
 
 
 if __name__ == "__main__":
