@@ -416,6 +416,78 @@ fn a_killed_supervisors_files_are_removed_by_the_next_run(wake: &[&str]) {
     assert_eq!(run_files(next_pid), Vec::<std::path::PathBuf>::new());
 }
 
+/// Restarts are a rate, not a count for the run: with at most 3 restarts in any 5 s, the
+/// feature server killed every 2 s of game, 14 times, is restarted every time (a lifetime
+/// limit of 3 would have failed the run at the fourth kill), and every frame is accounted for.
+/// Its backoff starts over each time, since it has run more than `stable_after_s` = 1 s.
+fn a_service_killed_every_two_seconds_is_restarted_within_its_window(wake: &[&str]) {
+    const KILLS: usize = 14;
+    const LABELS_APART: usize = 120;
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("pipeline.toml");
+    let committed =
+        std::fs::read_to_string(seeker_system::workspace().join("deploy/pipeline.toml"))
+            .expect("the committed config");
+    let mut text = String::new();
+    for line in committed.lines() {
+        let key = line.split('=').next().map(str::trim);
+        text.push_str(match key {
+            Some("max_restarts") => "max_restarts = 3",
+            Some("restart_window_s") => "restart_window_s = 5",
+            Some("stable_after_s") => "stable_after_s = 1",
+            _ => line,
+        });
+        text.push('\n');
+    }
+    for key in [
+        "max_restarts = 3",
+        "restart_window_s = 5",
+        "stable_after_s = 1",
+    ] {
+        assert!(
+            text.contains(key),
+            "the committed config has no {key:?} line to replace"
+        );
+    }
+    std::fs::write(&config, text).unwrap();
+    let rec = dir.path().join("labels.mcap");
+    let rec_arg = rec.display().to_string();
+    let args: Vec<&str> = wake
+        .iter()
+        .copied()
+        .chain(["--seconds", "40", "--record", &rec_arg])
+        .collect();
+    let service = "feature-server";
+    let run = Run::start_config(&config, &args, &["vision-sim", service]);
+    let kills: Vec<Kill> = (1..=KILLS)
+        .map(|k| {
+            await_labels(&rec, k * LABELS_APART);
+            kill(&run, service)
+        })
+        .collect();
+    let pid = run.pid;
+    let (r, _) = run.finish();
+    let labels = recorded_labels(&rec);
+    check_accounting(&r, pid);
+    assert_eq!(u(&r, "frames_published"), 2400, "{r:#}");
+    assert_eq!(r["restarts_by_service"][service], KILLS as u64, "{r:#}");
+    let log = restarts_of(&r, service);
+    assert_eq!(log.len(), KILLS, "{r:#}");
+    let lost = u(&r, "frames_lost");
+    let logged: u64 = log.iter().map(|e| e["frames_lost"].as_u64().unwrap()).sum();
+    assert_eq!(logged, lost, "{r:#}");
+    let recorded: BTreeSet<u64> = labels.iter().map(|l| l.header.seq).collect();
+    assert_eq!(2400 - recorded.len() as u64, lost, "{r:#}");
+    check_outages(&labels, Stage::Features, REALTIME_BUFFER, &kills);
+    table_row(
+        wake,
+        &format!("kill -9 {service} ×{KILLS}, 2 s apart"),
+        lost,
+        &r,
+        pid,
+    );
+}
+
 /// The cases where the wake strategy changes what happens, once per strategy.
 macro_rules! under_each_wake {
     ($($case:ident),* $(,)?) => {
@@ -451,5 +523,6 @@ mod default_wake {
         a_killed_replay_resumes_on_its_clock,
         malformed_frames_on_the_bus_are_dropped_and_counted,
         a_killed_supervisors_files_are_removed_by_the_next_run,
+        a_service_killed_every_two_seconds_is_restarted_within_its_window,
     );
 }

@@ -65,6 +65,10 @@ fn frames_flow_end_to_end_at_60_hz_and_the_report_is_well_formed() {
             "hop {hop}"
         );
     }
+    assert!(
+        r["latency_us"]["to_receipt"].is_null(),
+        "no recording, no receipt: {r}"
+    );
     for q in ["p50", "p99", "max"] {
         assert!(r["feature_compute_ns"][q].as_f64().unwrap() > 0.0);
     }
@@ -84,6 +88,55 @@ fn frames_flow_end_to_end_at_60_hz_and_the_report_is_well_formed() {
             r["cpu_seconds"][service].as_f64().unwrap() >= 0.0,
             "cpu of {service}"
         );
+    }
+}
+
+/// The recorder stamps each label as it arrives (the recording's log time), and the report
+/// gives the latency to that receipt beside the latency to publication: every label arrives
+/// after it was published, and the report's figures are the recording's.
+#[test]
+fn the_report_gives_the_latency_to_where_the_labels_arrive() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("labels.mcap");
+    let r = report(supervisor(&[
+        "--seconds",
+        "3",
+        "--record",
+        rec.to_str().unwrap(),
+        "--json",
+    ]));
+    let recording = Recording::open(&rec).unwrap();
+    let labels = recording.frames::<LabelFrame>().unwrap();
+    let arrived = recording.log_times::<LabelFrame>();
+    assert_eq!(labels.len(), 180);
+    assert_eq!(arrived.len(), labels.len());
+    let classifier = seeker_frames::Stage::Classifier as usize;
+    let mut to_receipt_us: Vec<f64> = Vec::new();
+    for (l, &at) in labels.iter().zip(arrived) {
+        assert!(
+            at >= l.stamps.published_ns[classifier] && l.stamps.published_ns[classifier] > 0,
+            "label {} arrived at {at}, published at {}",
+            l.header.seq,
+            l.stamps.published_ns[classifier]
+        );
+        to_receipt_us.push((at - l.header.t_capture_ns) as f64 / 1e3);
+    }
+    let q = |name: &str, key: &str| r["latency_us"][name][key].as_f64().unwrap();
+    let longest = to_receipt_us.iter().copied().fold(0.0, f64::max);
+    // The histogram keeps 3 significant digits.
+    assert!(
+        (q("to_receipt", "max") - longest).abs() <= longest * 1e-3 + 1e-3,
+        "report {} µs, recording {longest} µs",
+        q("to_receipt", "max")
+    );
+    for key in ["p50", "p99", "max"] {
+        assert!(
+            q("to_receipt", key) >= q("end_to_end", key) * (1.0 - 2e-3),
+            "{key}: to receipt {} µs, to publication {} µs",
+            q("to_receipt", key),
+            q("end_to_end", key)
+        );
+        assert!(q("publish_to_receipt", key) > 0.0, "{r}");
     }
 }
 

@@ -386,6 +386,133 @@ fn seeker_view_plays_pauses_and_seeks_a_recording() {
     );
 }
 
+/// The status line of a WebSocket handshake (or a POST of `body` to `path`) sent to `port`
+/// with `origin` in its `Origin` header (none: no header), and the response's body.
+fn request_with_origin(
+    port: u16,
+    request: &str,
+    origin: Option<&str>,
+    body: &str,
+) -> (String, String) {
+    use std::io::{Read, Write};
+    let mut stream = TcpStream::connect(("127.0.0.1", port)).expect("connect");
+    let origin = origin.map_or(String::new(), |o| format!("Origin: {o}\r\n"));
+    let headers = match request {
+        "handshake" => {
+            "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+             Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\
+             Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n"
+                .to_string()
+        }
+        path => format!(
+            "POST {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\
+             Content-Type: application/json\r\nContent-Length: {}\r\n",
+            body.len()
+        ),
+    };
+    write!(stream, "{headers}{origin}\r\n{body}").unwrap();
+    stream
+        .set_read_timeout(Some(std::time::Duration::from_secs(30)))
+        .unwrap();
+    let mut response = Vec::new();
+    let mut buf = [0u8; 4096];
+    // Up to the end of the headers and what body came with them (a 101 leaves the socket open).
+    while let Ok(n) = stream.read(&mut buf) {
+        if n == 0 {
+            break;
+        }
+        response.extend_from_slice(&buf[..n]);
+        let text = String::from_utf8_lossy(&response);
+        if let Some(end) = text.find("\r\n\r\n") {
+            let length = text[..end]
+                .lines()
+                .find_map(|l| {
+                    l.to_ascii_lowercase()
+                        .strip_prefix("content-length:")
+                        .map(|v| v.trim().to_string())
+                })
+                .and_then(|v| v.parse::<usize>().ok());
+            if text.starts_with("HTTP/1.1 101") || length.is_some_and(|n| text.len() >= end + 4 + n)
+            {
+                break;
+            }
+        }
+    }
+    let text = String::from_utf8_lossy(&response).into_owned();
+    let status = text.lines().next().unwrap_or_default().to_string();
+    let body = text
+        .split_once("\r\n\r\n")
+        .map_or("", |(_, b)| b)
+        .to_string();
+    (status, body)
+}
+
+/// Closed doors: a page from another origin can neither read the stream nor drive the player
+/// (403, saying what is let in); the view's own page, a configured origin and a client that is
+/// no browser (no Origin) can.
+#[test]
+fn a_page_from_a_foreign_origin_is_refused_and_the_configured_ones_are_let_in() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dataset(dir.path(), "vision", 4, 10, "game.mcap");
+    let (http, ws) = (free_port(), free_port());
+    let _player = Player(
+        Command::new(bin("seeker"))
+            .current_dir(workspace())
+            .args(["view", data.to_str().unwrap()])
+            .args(["--http", &format!("127.0.0.1:{http}")])
+            .args(["--ws", &format!("127.0.0.1:{ws}")])
+            .args(["--allow-origin", "https://app.foxglove.dev"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("seeker view starts"),
+    );
+    await_listening(http, "seeker view's page");
+    await_listening(ws, "seeker view's WebSocket");
+    let own = format!("http://127.0.0.1:{http}");
+    let own_by_name = format!("http://localhost:{http}");
+    for (origin, let_in) in [
+        (Some("http://evil.example"), false),
+        (Some("http://127.0.0.1:1"), false),
+        (Some("null"), false),
+        (Some(own.as_str()), true),
+        (Some(own_by_name.as_str()), true),
+        (Some("https://app.foxglove.dev"), true),
+        (None, true),
+    ] {
+        let (status, body) = request_with_origin(ws, "handshake", origin, "");
+        if let_in {
+            assert!(
+                status.starts_with("HTTP/1.1 101"),
+                "{origin:?}: {status} {body}"
+            );
+        } else {
+            assert!(
+                status.starts_with("HTTP/1.1 403"),
+                "{origin:?}: {status} {body}"
+            );
+            assert!(
+                body.contains(origin.unwrap())
+                    && body.contains(&own)
+                    && body.contains("--allow-origin"),
+                "{origin:?}: {body}"
+            );
+        }
+        let (status, body) = request_with_origin(http, "/control", origin, r#"{"action":"pause"}"#);
+        let expected = if let_in {
+            "HTTP/1.1 200"
+        } else {
+            "HTTP/1.1 403"
+        };
+        assert!(
+            status.starts_with(expected),
+            "POST from {origin:?}: {status} {body}"
+        );
+    }
+    // Reading the page needs no Origin check: a GET changes nothing.
+    assert!(http_get(http, "/info").contains("playback"));
+}
+
 #[test]
 fn a_bad_recording_or_address_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();

@@ -1,6 +1,7 @@
 """Seeker from Python: real-time activity recognition with ℓ1-regularized linear-chain CRFs.
 
-- :func:`read` and :func:`simulate` give :class:`Tracks`, numpy views over the pipeline's
+- :func:`read`, :func:`simulate` and :func:`import_tracks` (your own tracks and labels) give
+  :class:`Tracks`, numpy views over the pipeline's
   TrackFrames; :func:`features` the feature server's observation values.
 - :class:`CRF` trains and decodes the sklearn way; :func:`path` walks the warm-started ℓ1
   path; :meth:`CRF.save` and :func:`load` use the CLI's model files, so a model trained here
@@ -19,6 +20,7 @@ from ._tracks import (
     TRACK_FIELDS,
     Tracks,
     features,
+    import_tracks,
     read,
     simulate,
 )
@@ -37,6 +39,7 @@ __all__ = [
     "Tracks",
     "__version__",
     "features",
+    "import_tracks",
     "load",
     "path",
     "read",

@@ -204,6 +204,86 @@ def read(path: "os.PathLike | str", robots: int = 3) -> Tracks:
     return Tracks(raw, metadata)
 
 
+#: The columns of a tracks table, and of a labels table, for :func:`import_tracks`.
+TRACK_COLUMNS = ("t_s", "team", "agent_id", "x", "y")
+VELOCITY_COLUMNS = ("vx", "vy")
+LABEL_COLUMNS = ("t_s", "label")
+
+
+def import_tracks(tracks, units: str, labels=None, classes: Optional[Sequence[str]] = None) -> Tracks:
+    """Another system's tracks (a lab's motion capture, a sports provider's tracking) as
+    labelled :class:`Tracks`, as `seeker import --format tracks` makes them: the same reader,
+    the same checks and messages, the same frames.
+
+    `tracks`: a CSV file (plain or gzipped), or a table (a pandas DataFrame or a mapping of
+    equal-length columns) with one row per agent and frame: ``t_s`` (seconds), ``team`` (any
+    word; ``ball`` for the ball, whose ``agent_id`` is empty), ``agent_id``, ``x``, ``y`` in
+    `units` ("m" or "mm"), and optionally ``vx``, ``vy`` (NaN or empty: worked out from the frame
+    before). The rows of one ``t_s`` make one frame; an agent without a row is absent from it.
+
+    `labels`: per frame, who or what holds the role: a file or table of ``t_s`` and ``label``
+    (``team:agent_id``, a class name, ``none``, or empty/None for unknown); `classes` orders the
+    class names (default: sorted).
+
+    A table is read as the CSV it would be, so an error's "line N" is the table's row N − 2
+    (line 1 is the header)."""
+    units = str(units)
+    if classes is not None:
+        classes = [str(c) for c in classes]
+    raw, metadata = _seeker.import_tracks(
+        _table_csv(tracks, TRACK_COLUMNS, VELOCITY_COLUMNS, "tracks"),
+        units,
+        None if labels is None else _table_csv(labels, LABEL_COLUMNS, (), "labels"),
+        classes,
+    )
+    return Tracks(raw, metadata)
+
+
+def _table_csv(table, required, optional, what):
+    """A path as it is (the reader opens it), or a table as the bytes of its CSV. Floats are
+    written as Python's repr, the shortest text that reads back as the same double."""
+    if isinstance(table, (str, bytes, os.PathLike)):
+        return os.fspath(table) if not isinstance(table, bytes) else table
+    if hasattr(table, "columns") and hasattr(table, "__getitem__"):
+        names = [str(c) for c in table.columns]
+    elif isinstance(table, dict):
+        names = [str(c) for c in table]
+    else:
+        raise TypeError(
+            f"{what}: expected a CSV file's path, a pandas DataFrame or a mapping of columns, "
+            f"found {type(table).__name__}"
+        )
+    with_optional = [*required, *optional]
+    if sorted(names) not in (sorted(required), sorted(with_optional)):
+        expected = ", ".join(required)
+        if optional:
+            expected += f" (and optionally {', '.join(optional)})"
+        raise ValueError(f"{what}: expected the columns {expected}, found {', '.join(names)}")
+    columns = [c for c in with_optional if c in names]
+    cells = [_cells(np.asarray(table[c]), f"{what}: column {c}", c == "agent_id") for c in columns]
+    lengths = {len(c) for c in cells}
+    if len(lengths) > 1:
+        raise ValueError(f"{what}: the columns have different lengths {sorted(lengths)}")
+    lines = [",".join(columns)]
+    lines.extend(",".join(row) for row in zip(*cells))
+    return ("\n".join(lines) + "\n").encode()
+
+
+def _cells(column: np.ndarray, what: str, is_id: bool) -> list:
+    if column.ndim != 1:
+        raise ValueError(f"{what}: expected one value per row, found shape {column.shape}")
+    if is_id and column.dtype.kind == "f":
+        # pandas makes an integer column float where a cell is missing (the ball's agent_id):
+        # 7.0 is the agent 7, as its labels name it.
+        return ["" if v != v else str(int(v)) if v.is_integer() else repr(v) for v in column.tolist()]
+    if column.dtype.kind == "f":
+        return ["" if v != v else repr(v) for v in column.astype(np.float64).tolist()]
+    if column.dtype.kind in "iub":
+        return [str(int(v)) for v in column.tolist()]
+    # Strings and objects: None and NaN are empty cells (the ball's agent_id, an unknown label).
+    return ["" if v is None or (isinstance(v, float) and v != v) else str(v) for v in column.tolist()]
+
+
 def simulate(source: str = "vision", seed: int = 1, seconds: float = 600.0, robots: int = 3) -> Tracks:
     """A simulated game of tag, as `seeker dataset --source SOURCE --seed SEED` makes it:
     "sim" (ideal observations) or "vision" (cameras and the EKF)."""

@@ -32,6 +32,7 @@ use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, dataset};
 use seeker_record::Recording;
 use seeker_vision::ssl_log::{self, SslLogError};
 use seeker_vision::ssl_stream::VisionFrames;
+use seeker_vision::tracks::{Units, read_tracks};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -206,6 +207,72 @@ fn read(
         )));
     }
     Ok((frames_bytes(py, &frames), recording.metadata.clone()))
+}
+
+/// A table given from Python: a CSV file's path (plain or gzipped), or its text.
+#[derive(FromPyObject)]
+enum Table {
+    Text(PyBackedBytes),
+    File(PathBuf),
+}
+
+impl Table {
+    /// The lines, and the name errors carry: the file's path, or `what`.
+    fn open(&self, what: &str) -> PyResult<(Box<dyn std::io::BufRead + Send>, String)> {
+        match self {
+            Table::Text(text) => Ok((
+                Box::new(std::io::Cursor::new(text.to_vec())),
+                what.to_string(),
+            )),
+            Table::File(path) => {
+                let stream = ssl_log::open(path).map_err(|e| {
+                    PyOSError::new_err(format!("cannot open {}: {e}", path.display()))
+                })?;
+                Ok((
+                    Box::new(std::io::BufReader::new(stream)),
+                    path.display().to_string(),
+                ))
+            }
+        }
+    }
+}
+
+/// Another system's tracks (and labels) as labelled TrackFrames: `seeker import --format
+/// tracks`, whose reader this is.
+#[pyfunction]
+#[pyo3(signature = (tracks, units, labels = None, classes = None))]
+fn import_tracks<'py>(
+    py: Python<'py>,
+    tracks: Table,
+    units: &str,
+    labels: Option<Table>,
+    classes: Option<Vec<String>>,
+) -> PyResult<(Bound<'py, PyBytes>, BTreeMap<String, String>)> {
+    let units: Units = units.parse().map_err(value_error)?;
+    let (input, name) = tracks.open("the tracks table")?;
+    let mut imported = py
+        .detach(|| read_tracks(input, units))
+        .map_err(|e| value_error(format!("{name}: {e}")))?;
+    let summary = match labels {
+        Some(labels) => {
+            let (input, name) = labels.open("the labels table")?;
+            Some(
+                imported
+                    .apply_labels(input, classes.as_deref())
+                    .map_err(|e| value_error(format!("{name}: {e}")))?,
+            )
+        }
+        None if classes.is_some() => {
+            return Err(value_error("classes names the classes of labels"));
+        }
+        None => None,
+    };
+    let source = match &tracks {
+        Table::Text(_) => "tracks:python".to_string(),
+        Table::File(path) => format!("tracks:{}", path.display()),
+    };
+    let metadata = imported.metadata(&source, summary.as_ref());
+    Ok((frames_bytes(py, &imported.frames), metadata))
 }
 
 fn check_robots(robots: usize) -> PyResult<()> {
@@ -605,6 +672,7 @@ fn _seeker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(layout, m)?)?;
     m.add_function(wrap_pyfunction!(read, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(import_tracks, m)?)?;
     m.add_function(wrap_pyfunction!(features, m)?)?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_function(wrap_pyfunction!(fit_agent, m)?)?;

@@ -119,7 +119,7 @@ def test_features_are_the_columns_seeker_export_features_writes(games, tmp_path)
 
 
 def test_to_pandas_has_a_row_per_present_agent(games):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     tracks = seeker.read(games[0])[:100]
     frame = tracks.to_pandas()
     assert isinstance(frame, pd.DataFrame)
@@ -129,6 +129,84 @@ def test_to_pandas_has_a_row_per_present_agent(games):
 
 
 # -- the CRF against the CLI ------------------------------------------------------------------
+
+
+def a_lab_table():
+    """Two teams of three and a ball for 16 s at 25 Hz, in metres, as a lab's tracker writes
+    them: away:2 leaves for 2 s, the ball's agent_id is missing (so pandas makes the column
+    float), labels name agents, none, or nothing."""
+    import pandas as pd
+    rng = np.random.default_rng(7)
+    rows = []
+    times = np.round(np.arange(400) / 25, 2)
+    agents = [(team, i) for team in ("home", "away") for i in (1, 2, 3)]
+    position = {a: rng.uniform(-4, 4, 2) for a in agents + [("ball", None)]}
+    for k, t in enumerate(times):
+        for a in agents + [("ball", None)]:
+            position[a] = position[a] + rng.normal(0, 0.05, 2)
+            if a == ("away", 2) and 100 <= k < 150:
+                continue
+            rows.append({"t_s": t, "team": a[0], "agent_id": a[1], "x": position[a][0], "y": position[a][1]})
+    tracks = pd.DataFrame(rows)
+    labels = ["home:1"] * 150 + ["away:2"] * 150 + ["none"] * 50 + [None] * 50
+    return tracks, pd.DataFrame({"t_s": times, "label": labels})
+
+
+def test_import_tracks_makes_the_frames_seeker_import_makes(tmp_path):
+    tracks, labels = a_lab_table()
+    assert tracks["agent_id"].dtype.kind == "f"
+    tracks_csv, labels_csv = tmp_path / "tracks.csv", tmp_path / "labels.csv"
+    tracks.to_csv(tracks_csv, index=False, float_format="%.17g")
+    labels.to_csv(labels_csv, index=False)
+    # The files as a lab writes them: ids as integers, the ball's empty.
+    text = tracks_csv.read_text().replace(".0,", ",")
+    tracks_csv.write_text(text)
+    out = tmp_path / "imported.mcap"
+    cli("import", "--format", "tracks", "--units", "m", "--labels", labels_csv, "--out", out, tracks_csv)
+    from_cli = seeker.read(out)
+    from_table = seeker.import_tracks(tracks, units="m", labels=labels)
+    from_files = seeker.import_tracks(tracks_csv, units="m", labels=labels_csv)
+    assert from_table.raw == from_cli.raw == from_files.raw
+    assert len(from_table) == 400 and from_table.agents == 6
+    # Metres became millimetres; an absent agent is absent, not at zero.
+    first = tracks[(tracks.t_s == 0) & (tracks.team == "home") & (tracks.agent_id == 1)]
+    assert from_table.tracks[0, 0, 0] == np.float32(first.x.iloc[0] * 1000)
+    assert from_table.present[120].sum() == 5 and from_table.present[99].sum() == 6
+    y = from_table.labels
+    assert y[0] == 0 and np.all(y[350:] == seeker.LABEL_UNKNOWN) and np.all(y[300:350] == seeker.LABEL_NONE)
+    meta = {k: v for k, v in from_table.metadata.items() if k != "source"}
+    assert meta == {k: v for k, v in from_cli.metadata.items() if k != "source"}
+    assert meta["labels"] == "agents" and meta["teams"] == "home,away"
+    assert abs(float(meta["rate_hz"]) - 25) < 1e-9
+    assert from_table.metadata["source"] == "tracks:python"
+
+
+def test_import_tracks_refuses_what_seeker_import_refuses(tmp_path):
+    tracks, labels = a_lab_table()
+    bad = tracks.copy()
+    bad.loc[7, "x"] = np.inf
+    csv_path = tmp_path / "bad.csv"
+    bad.to_csv(csv_path, index=False)
+    done = subprocess.run(
+        [seeker_binary(), "import", "--format", "tracks", "--units", "m", "--out", tmp_path / "x.mcap", csv_path],
+        capture_output=True, text=True,
+    )
+    assert done.returncode != 0
+    cli_message = done.stderr.strip().removeprefix("error: ")
+    assert 'line 9, column x: expected a finite position, found "inf"' in cli_message
+    with pytest.raises(ValueError) as refused:
+        seeker.import_tracks(bad, units="m")
+    assert str(refused.value) == cli_message.replace(str(csv_path), "the tracks table")
+    with pytest.raises(ValueError, match=r"labels line 102, column label: \"away:2\" is not in the frame at t = 4 s"):
+        seeker.import_tracks(tracks, units="m", labels=labels.assign(label=["away:2"] * 400))
+    with pytest.raises(ValueError, match='expected "m" \\(metres\\) or "mm"'):
+        seeker.import_tracks(tracks, units="feet")
+    with pytest.raises(ValueError, match="expected the columns t_s, team, agent_id, x, y"):
+        seeker.import_tracks(tracks.rename(columns={"x": "X"}), units="m")
+    with pytest.raises(TypeError, match="found list"):
+        seeker.import_tracks([1, 2], units="m")
+    with pytest.raises(OSError, match="cannot open"):
+        seeker.import_tracks(tmp_path / "missing.csv", units="m")
 
 
 def test_fit_gives_the_model_seeker_train_gives(games, tmp_path):
@@ -292,7 +370,7 @@ def test_bad_input_is_a_python_exception_with_the_clis_words(games, tmp_path):
 
 
 def test_sklearn_conventions_hold(games):
-    sklearn = pytest.importorskip("sklearn")
+    import sklearn
     from sklearn.base import clone
 
     tracks = seeker.read(games[0])[:1200]
@@ -314,7 +392,6 @@ def test_sklearn_conventions_hold(games):
 
 
 def test_the_estimator_checks_that_apply_pass():
-    pytest.importorskip("sklearn")
     from sklearn.utils import estimator_checks as checks
 
     # The checks of an estimator's parameters and construction. The rest feed X as a 2-D

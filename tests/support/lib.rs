@@ -228,10 +228,15 @@ pub fn real_data(name: &str) -> PathBuf {
 /// Starts the pipeline's supervisor from the workspace root (where its default config and
 /// model live) with `args`; the caller waits.
 pub fn supervisor(args: &[&str]) -> std::process::Child {
+    supervisor_with_config(&workspace().join("deploy/pipeline.toml"), args)
+}
+
+/// [`supervisor`] with a config file of the test's own.
+pub fn supervisor_with_config(config: &Path, args: &[&str]) -> std::process::Child {
     Command::new(bin("supervisor"))
         .current_dir(workspace())
         .arg("--config")
-        .arg(workspace().join("deploy/pipeline.toml"))
+        .arg(config)
         .args(args)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -308,9 +313,14 @@ impl Run {
 
     /// Starts `supervisor --json ARGS` and waits until every service in `wait_for` runs.
     pub fn start(args: &[&str], wait_for: &[&str]) -> Run {
+        Run::start_config(&workspace().join("deploy/pipeline.toml"), args, wait_for)
+    }
+
+    /// [`Run::start`] with a config file of the test's own.
+    pub fn start_config(config: &Path, args: &[&str], wait_for: &[&str]) -> Run {
         let mut all = args.to_vec();
         all.push("--json");
-        let child = supervisor(&all);
+        let child = supervisor_with_config(config, &all);
         let run = Run {
             pid: child.id(),
             child,

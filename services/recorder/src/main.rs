@@ -46,7 +46,7 @@ fn main() -> ExitCode {
 fn follow<F: Frame + Send>(
     bus_args: BusArgs,
     wrap: fn(&F) -> Item,
-    tx: Sender<Item>,
+    tx: Sender<(Item, u64)>,
     ready: Sender<Result<(), String>>,
     give_up: Duration,
 ) {
@@ -55,20 +55,28 @@ fn follow<F: Frame + Send>(
     let ready = move |r| {
         let _ = ready.send(r);
     };
-    let end = seeker_bus::follow::<F>(&bus_args, &name, true, patience, ready, |frame, _| {
-        if tx.send(wrap(frame)).is_err() {
-            return Flow::Stop;
-        }
-        if frame.header().end_of_stream() {
-            Flow::Stop
-        } else {
-            Flow::Continue
-        }
-    });
+    let end = seeker_bus::follow::<F>(
+        &bus_args,
+        &name,
+        true,
+        patience,
+        ready,
+        |frame, arrived_ns| {
+            // Stamped as it arrives: the recording's log time is where the label was received.
+            if tx.send((wrap(frame), arrived_ns)).is_err() {
+                return Flow::Stop;
+            }
+            if frame.header().end_of_stream() {
+                Flow::Stop
+            } else {
+                Flow::Continue
+            }
+        },
+    );
     if let Some(Ok(RunEnd::UpstreamSilent(d))) = end {
         tracing::warn!("{}: no frame for {d:?}", F::TOPIC);
     }
-    let _ = tx.send(Item::Done);
+    let _ = tx.send((Item::Done, 0));
 }
 
 fn run(args: Args) -> Result<()> {
@@ -90,7 +98,7 @@ fn run(args: Args) -> Result<()> {
         );
     }
     let mut writer = RecordingWriter::create_live(&out, &metadata)?;
-    let (tx, rx) = crossbeam_channel::bounded::<Item>(4096);
+    let (tx, rx) = crossbeam_channel::bounded::<(Item, u64)>(4096);
     let (ready_tx, ready_rx) = crossbeam_channel::unbounded();
     let give_up = settings.upstream.give_up_after();
     let mut threads = Vec::new();
@@ -127,13 +135,15 @@ fn run(args: Args) -> Result<()> {
     });
     let (mut done, mut written) = (0, 0u64);
     while done < settings.topics.len() {
-        let Ok(item) = rx.recv() else { break };
+        let Ok((item, arrived_ns)) = rx.recv() else {
+            break;
+        };
         match item {
-            Item::Vision(f) => writer.write(&*f)?,
-            Item::Track(f) => writer.write(&*f)?,
-            Item::Features(f) => writer.write(&*f)?,
-            Item::Labels(f) => writer.write(&*f)?,
-            Item::Referee(f) => writer.write(&*f)?,
+            Item::Vision(f) => writer.write_logged(&*f, arrived_ns)?,
+            Item::Track(f) => writer.write_logged(&*f, arrived_ns)?,
+            Item::Features(f) => writer.write_logged(&*f, arrived_ns)?,
+            Item::Labels(f) => writer.write_logged(&*f, arrived_ns)?,
+            Item::Referee(f) => writer.write_logged(&*f, arrived_ns)?,
             Item::Done => {
                 done += 1;
                 continue;

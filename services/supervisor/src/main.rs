@@ -97,19 +97,26 @@ fn run(args: Args) -> Result<()> {
         failure.get_or_insert(format!("{e}"));
         None
     });
-    let segments = match &plan.run.record {
+    let gathered = match &plan.run.record {
         Some(out) => recording::gather(out, p.services.restarts(ServiceKind::Recorder.binary()))
             .unwrap_or_else(|e| {
                 failure.get_or_insert(format!("{e:#}"));
-                Vec::new()
+                recording::Gathered {
+                    segments: Vec::new(),
+                    receipt: None,
+                }
             }),
-        None => Vec::new(),
+        None => recording::Gathered {
+            segments: Vec::new(),
+            receipt: None,
+        },
     };
     let report = account::report(Ingredients {
         plan: &plan,
         labels: &labels,
         restarts,
-        segments: &segments,
+        segments: &gathered.segments,
+        receipt: gathered.receipt.as_ref(),
         said: &p.said,
         restarts_by_service: p.services.restarts_by_service(),
         costs: p.costs(),

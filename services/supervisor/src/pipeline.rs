@@ -217,7 +217,7 @@ impl Pipeline {
                     .map_err(|e| anyhow!("cannot restart {kind}: {e:#}"))?;
                 r.peak_rss_mib = rss;
                 self.running[i] = r;
-                self.services.restarted(kind.binary());
+                self.services.restarted(kind.binary(), Instant::now());
             }
             let out_of_time = safety.is_some_and(|t| Instant::now() > t);
             if interrupted.load(Ordering::SeqCst) || out_of_time {

@@ -9,11 +9,20 @@ use anyhow::{Context, Result};
 
 use seeker_frames::{FeatureFrame, Frame, LabelFrame, TrackFrame, VisionFrame};
 use seeker_record::{Recording, RecordingWriter, segment_path};
+use seeker_report::ReceiptLatency;
 use seeker_supervise::restarts::Recorded;
 
-/// Reads segments `0..=restarts` of `out`; with more than one, merges them into `out`. Returns,
-/// per segment, the (seq, capture time) of the frames of its first topic (labels if recorded).
-pub fn gather(out: &Path, restarts: u32) -> Result<Vec<Vec<Recorded>>> {
+/// What the recording says about the run.
+pub struct Gathered {
+    /// Per segment, the (seq, capture time) of the frames of its first topic (labels if
+    /// recorded).
+    pub segments: Vec<Vec<Recorded>>,
+    /// Where labels were recorded: when each arrived at the recorder.
+    pub receipt: Option<ReceiptLatency>,
+}
+
+/// Reads segments `0..=restarts` of `out`; with more than one, merges them into `out`.
+pub fn gather(out: &Path, restarts: u32) -> Result<Gathered> {
     let mut segments = Vec::new();
     for n in 0..=restarts {
         let path = segment_path(out, n);
@@ -52,10 +61,24 @@ pub fn gather(out: &Path, restarts: u32) -> Result<Vec<Vec<Recorded>>> {
             _ => Vec::new(),
         });
     }
+    let mut receipt = None;
+    for rec in segments.iter().flatten().filter(|r| r.has::<LabelFrame>()) {
+        let r: &mut ReceiptLatency = receipt.get_or_insert_with(ReceiptLatency::default);
+        for (label, arrived_ns) in rec
+            .frames::<LabelFrame>()?
+            .iter()
+            .zip(rec.log_times::<LabelFrame>())
+        {
+            r.record(label, *arrived_ns);
+        }
+    }
     if restarts > 0 {
         merge(out, &segments)?;
     }
-    Ok(seqs)
+    Ok(Gathered {
+        segments: seqs,
+        receipt,
+    })
 }
 
 fn sequence(rec: &Recording, topic: &str) -> Result<Vec<Recorded>> {
@@ -89,8 +112,8 @@ fn merge(out: &Path, segments: &[Option<Recording>]) -> Result<()> {
     let mut w = RecordingWriter::create(&partial, &metadata)?;
     fn copy<F: Frame>(rec: &Recording, w: &mut RecordingWriter) -> Result<()> {
         if rec.has::<F>() {
-            for f in rec.frames::<F>()? {
-                w.write(&f)?;
+            for (f, logged_ns) in rec.frames::<F>()?.iter().zip(rec.log_times::<F>()) {
+                w.write_logged(f, *logged_ns)?;
             }
         }
         Ok(())

@@ -136,6 +136,11 @@ fn run(args: Args) -> Result<()> {
         name: "seeker viewer".into(),
         info: Arc::new(|| json!({ "mode": "live" })),
         control: None,
+        allowed_origins: settings
+            .allow_origin
+            .iter()
+            .map(ToString::to_string)
+            .collect(),
     })?;
     let field = settings
         .field_mm

@@ -114,6 +114,62 @@ impl Serialize for FieldMm {
     }
 }
 
+/// A web page's origin, `scheme://host[:port]` as a browser sends it in `Origin`: one the
+/// viewer lets in besides its own page (the Foxglove app's `https://app.foxglove.dev`, the page
+/// reached by another name). Kept lower-case, as browsers send scheme and host.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WebOrigin(String);
+
+impl std::str::FromStr for WebOrigin {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Self, String> {
+        let bad = |why: &str| {
+            format!(
+                "expected a web origin scheme://host[:port] (e.g. https://app.foxglove.dev or \
+                 http://lab-pc:8080) {why}, found {text:?}"
+            )
+        };
+        let (scheme, rest) = text
+            .split_once("://")
+            .ok_or_else(|| bad("with its scheme"))?;
+        if !matches!(scheme, "http" | "https") {
+            return Err(bad("with scheme http or https"));
+        }
+        if rest.is_empty() || rest.contains(['/', '?', '#', '@', ' ']) {
+            return Err(bad("with no path, query or user"));
+        }
+        // host, [v6], host:port, [v6]:port: a port, where given, is a number.
+        let port = match rest.rsplit_once(':') {
+            Some((host, port)) if !port.contains(']') && !host.is_empty() => Some(port),
+            _ => None,
+        };
+        if let Some(port) = port
+            && port.parse::<u16>().is_err()
+        {
+            return Err(bad("with a port 0..=65535"));
+        }
+        Ok(WebOrigin(text.to_ascii_lowercase()))
+    }
+}
+
+impl WebOrigin {
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::fmt::Display for WebOrigin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl Serialize for WebOrigin {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
 /// A source's pace: the source's own (the simulator's 60 Hz, a recording's capture times), a
 /// fixed rate, or as fast as the pipeline takes frames.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -510,6 +566,11 @@ pub struct ViewerSettings {
     /// Show what the game controller says (a live league feed publishes its RefereeFrames).
     #[arg(long)]
     pub referee: bool,
+    /// A web origin whose pages may connect besides the viewer's own page, e.g.
+    /// https://app.foxglove.dev (repeatable). A browser's handshake from any other origin is
+    /// refused with 403, so a web page the user opens cannot read the stream.
+    #[arg(long)]
+    pub allow_origin: Vec<WebOrigin>,
     #[command(flatten)]
     #[serde(flatten)]
     pub upstream: Upstream,
@@ -704,6 +765,44 @@ impl Launch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn web_origins_are_scheme_host_and_port_only() {
+        for good in [
+            "https://app.foxglove.dev",
+            "http://lab-pc:8080",
+            "http://127.0.0.1:8080",
+            "http://[::1]:8080",
+            "http://[::1]",
+        ] {
+            let o: WebOrigin = good.parse().unwrap_or_else(|e| panic!("{good}: {e}"));
+            assert_eq!(o.as_str(), good);
+        }
+        assert_eq!(
+            "HTTPS://App.Foxglove.dev".parse::<WebOrigin>(),
+            Err(
+                "expected a web origin scheme://host[:port] (e.g. https://app.foxglove.dev or \
+                 http://lab-pc:8080) with scheme http or https, found \"HTTPS://App.Foxglove.dev\""
+                    .into()
+            ),
+            "browsers send the scheme lower-case"
+        );
+        assert_eq!(
+            "http://Lab-PC:8080".parse::<WebOrigin>().unwrap().as_str(),
+            "http://lab-pc:8080"
+        );
+        for (bad, why) in [
+            ("app.foxglove.dev", "with its scheme"),
+            ("ws://lab-pc:8765", "scheme http or https"),
+            ("https://app.foxglove.dev/", "no path"),
+            ("http://", "no path"),
+            ("http://lab-pc:80800", "a port"),
+            ("http://lab-pc:x", "a port"),
+        ] {
+            let e = bad.parse::<WebOrigin>().unwrap_err();
+            assert!(e.contains(why) && e.contains(bad), "{bad}: {e}");
+        }
+    }
 
     #[test]
     fn topics_are_named_once_each_and_a_wrong_one_is_named_back() {

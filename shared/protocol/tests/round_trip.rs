@@ -163,6 +163,10 @@ fn sample(kind: ServiceKind) -> Settings {
             frame_rate: hz(100.0),
             task: seeker_features::agent_catalog::AgentCatalog::Holder,
             referee: true,
+            allow_origin: vec![
+                "https://app.foxglove.dev".parse().unwrap(),
+                "http://lab-pc:8080".parse().unwrap(),
+            ],
             upstream: upstream(),
         }),
     }

@@ -210,12 +210,23 @@ impl<W: Write + Seek> RecordingWriter<W> {
 
     /// Appends one frame to its type's channel; its log time is the header's capture time.
     pub fn write<F: Frame>(&mut self, frame: &F) -> Result<(), RecordError> {
+        self.write_logged(frame, frame.header().t_capture_ns)
+    }
+
+    /// Appends one frame received at `log_time_ns` (MCAP's log time: when it was recorded; the
+    /// live recorder's arrival stamp, on the clock of the frames' capture times). The publish
+    /// time stays the capture time.
+    pub fn write_logged<F: Frame>(
+        &mut self,
+        frame: &F,
+        log_time_ns: u64,
+    ) -> Result<(), RecordError> {
         let channel_id = self.channel::<F>()?;
         let sequence = self.sequence.entry(channel_id).or_insert(0);
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: *sequence,
-            log_time: frame.header().t_capture_ns,
+            log_time: log_time_ns,
             publish_time: frame.header().t_capture_ns,
         };
         *sequence = sequence.wrapping_add(1);
@@ -367,6 +378,8 @@ pub struct Recording {
     channels: Vec<ChannelInfo>,
     /// Each channel's messages, back to back (all messages of a channel have its schema's size).
     payloads: Vec<Vec<u8>>,
+    /// Each channel's messages' log times, in order.
+    log_times: Vec<Vec<u64>>,
 }
 
 impl Recording {
@@ -430,6 +443,7 @@ impl Recording {
         let mut by_id: BTreeMap<u16, usize> = BTreeMap::new();
         let mut channels: Vec<ChannelInfo> = Vec::new();
         let mut payloads: Vec<Vec<u8>> = Vec::new();
+        let mut log_times: Vec<Vec<u64>> = Vec::new();
         let mut metadata = None;
         for record in records {
             let record = match record {
@@ -489,6 +503,7 @@ impl Recording {
                         last_log_time_ns: None,
                     });
                     payloads.push(Vec::new());
+                    log_times.push(Vec::new());
                 }
                 mcap::records::Record::Message { header, data } => {
                     let Some(&index) = by_id.get(&header.channel_id) else {
@@ -511,6 +526,7 @@ impl Recording {
                     info.first_log_time_ns.get_or_insert(header.log_time);
                     info.last_log_time_ns = Some(header.log_time);
                     payloads[index].extend_from_slice(&data);
+                    log_times[index].push(header.log_time);
                 }
                 mcap::records::Record::Metadata(m) if m.name == METADATA_NAME => {
                     metadata = Some(m.metadata);
@@ -534,6 +550,7 @@ impl Recording {
                 metadata,
                 channels,
                 payloads,
+                log_times,
             },
             recovery,
         ))
@@ -541,6 +558,16 @@ impl Recording {
 
     pub fn channels(&self) -> &[ChannelInfo] {
         &self.channels
+    }
+
+    /// The log times of `F`'s messages, in the order of [`Recording::frames`] (none without
+    /// its channel): when the live recorder received each, or the capture time where the
+    /// recording was written offline.
+    pub fn log_times<F: Frame>(&self) -> &[u64] {
+        self.channels
+            .iter()
+            .position(|c| c.topic == F::TOPIC)
+            .map_or(&[], |index| &self.log_times[index])
     }
 
     /// Whether the recording has a channel for `F`.

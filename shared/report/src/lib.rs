@@ -270,8 +270,38 @@ pub struct ClassifierSummary {
 /// Latencies, microseconds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Latencies {
+    /// From capture to the label's publication (the classifier's stamp).
     pub end_to_end: Quantiles,
     pub per_hop: BTreeMap<String, Quantiles>,
+    /// From capture to the label's arrival where it is read (the recorder's arrival stamp),
+    /// where the run recorded its labels; `None` otherwise.
+    #[serde(default)]
+    pub to_receipt: Option<Quantiles>,
+    /// From the label's publication to its arrival at the recorder.
+    #[serde(default)]
+    pub publish_to_receipt: Option<Quantiles>,
+}
+
+/// Where the labels arrived: each recorded label's arrival stamp (its log time in the
+/// recording) against its capture and its publication.
+#[derive(Debug, Clone, Default)]
+pub struct ReceiptLatency {
+    pub to_receipt: LatencyHistogram,
+    pub publish_to_receipt: LatencyHistogram,
+}
+
+impl ReceiptLatency {
+    /// Takes in a label that arrived at `arrived_ns` (the clock of its stamps).
+    pub fn record(&mut self, label: &LabelFrame, arrived_ns: u64) {
+        let capture = label.header.t_capture_ns;
+        if capture > 0 && arrived_ns >= capture {
+            self.to_receipt.record_ns(arrived_ns - capture);
+        }
+        let published = label.stamps.published_ns[Stage::Classifier as usize];
+        if published > 0 && arrived_ns >= published {
+            self.publish_to_receipt.record_ns(arrived_ns - published);
+        }
+    }
 }
 
 /// One restart of a crashed service, as the report lists it.
@@ -474,6 +504,8 @@ impl PipelineReport {
             latency_us: Latencies {
                 end_to_end: classifier.end_to_end,
                 per_hop: classifier.per_hop.clone(),
+                to_receipt: None,
+                publish_to_receipt: None,
             },
             feature_compute_ns: classifier.feature_compute_ns,
             observation_functions_computed: classifier.observation_functions_computed,
@@ -549,6 +581,13 @@ impl PipelineReport {
             );
         };
         row(&mut s, "end to end", &self.latency_us.end_to_end);
+        if let (Some(e2e), Some(hop)) = (
+            &self.latency_us.to_receipt,
+            &self.latency_us.publish_to_receipt,
+        ) {
+            row(&mut s, "end to end, to receipt", e2e);
+            row(&mut s, "classifier→recorder", hop);
+        }
         for hop in HOPS {
             if let Some(q) = self.latency_us.per_hop.get(hop) {
                 row(&mut s, hop, q);

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use seeker_report::{ClassifierStats, PipelineReport, ReportContext, ServiceWake};
+use seeker_report::{ClassifierStats, PipelineReport, ReceiptLatency, ReportContext, ServiceWake};
 
 use crate::plan::RunPlan;
 use crate::restarts::{Recorded, RestartLog};
@@ -27,6 +27,8 @@ pub struct Ingredients<'a> {
     pub restarts: RestartLog<'a>,
     /// What each incarnation of the recorder recorded.
     pub segments: &'a [Vec<Recorded>],
+    /// Where the recorded labels arrived (a run that recorded its labels).
+    pub receipt: Option<&'a ReceiptLatency>,
     pub said: &'a Said,
     pub restarts_by_service: BTreeMap<String, u64>,
     pub costs: BTreeMap<String, Cost>,
@@ -69,6 +71,10 @@ pub fn report(i: Ingredients) -> PipelineReport {
         },
     );
     report.restart_log = i.restarts.finish(published, i.segments);
+    if let Some(r) = i.receipt.filter(|r| !r.to_receipt.is_empty()) {
+        report.latency_us.to_receipt = Some(r.to_receipt.quantiles_us());
+        report.latency_us.publish_to_receipt = Some(r.publish_to_receipt.quantiles_us());
+    }
     report.peak_rss_mib = i
         .costs
         .iter()
@@ -160,6 +166,7 @@ mod tests {
             labels,
             restarts,
             segments: &[],
+            receipt: None,
             said,
             restarts_by_service: BTreeMap::new(),
             costs: BTreeMap::from([(
@@ -222,6 +229,44 @@ mod tests {
         assert_eq!(r.cpu_seconds["vision-sim"], 1.5);
         assert_eq!(r.peak_rss_mib["vision-sim"], 20.0);
         assert_eq!(r.wall_seconds, 10.0);
+    }
+
+    /// Where the labels were recorded, the report gives the latency to their arrival beside
+    /// the latency to their publication; a run without a label recording gives none.
+    #[test]
+    fn the_recorders_arrival_stamps_give_the_latency_to_receipt() {
+        let p = plan(Overrides::default());
+        let mut labels = ClassifierStats::new(p.run.frame_rate);
+        let mut receipt = ReceiptLatency::default();
+        for seq in 0..100 {
+            // Captured at 1,000 + seq ns, published 100 µs later, received 40 µs after that.
+            let l = label(seq, 1_000 + seq + 100_000);
+            labels.record(&l);
+            receipt.record(&l, 1_000 + seq + 140_000);
+        }
+        let said = Said::default();
+        let r = report(Ingredients {
+            receipt: Some(&receipt),
+            ..ingredients(&p, &labels, RestartLog::new(&[]), &said)
+        });
+        let near = |a: f64, b: f64| (a - b).abs() <= b * 1e-3;
+        assert!(
+            near(r.latency_us.end_to_end.p50, 100.0),
+            "{:?}",
+            r.latency_us
+        );
+        let to_receipt = r.latency_us.to_receipt.expect("recorded labels");
+        let hop = r.latency_us.publish_to_receipt.expect("recorded labels");
+        assert!(
+            near(to_receipt.p50, 140.0) && near(to_receipt.max, 140.0),
+            "{to_receipt:?}"
+        );
+        assert!(near(hop.p50, 40.0), "{hop:?}");
+        let table = r.table();
+        assert!(table.contains("end to end, to receipt"), "{table}");
+        let none = report(ingredients(&p, &labels, RestartLog::new(&[]), &said));
+        assert_eq!(none.latency_us.to_receipt, None);
+        assert!(!none.table().contains("to receipt"));
     }
 
     /// A forwarding host labels nothing: what it did not forward is what it lost; a failure

@@ -40,6 +40,9 @@ pub struct ViewConfig {
     pub ws: String,
     /// The page's address.
     pub http: String,
+    /// Web origins whose pages may connect besides the viewer's own (the Foxglove app's).
+    #[serde(default)]
+    pub allowed_origins: Vec<String>,
 }
 
 impl Default for ViewConfig {
@@ -48,6 +51,7 @@ impl Default for ViewConfig {
             enabled: false,
             ws: "127.0.0.1:8765".into(),
             http: "127.0.0.1:8080".into(),
+            allowed_origins: Vec::new(),
         }
     }
 }
@@ -79,8 +83,12 @@ pub struct RunConfig {
 pub struct SuperviseConfig {
     pub ready_timeout_s: f64,
     pub stop_timeout_s: f64,
+    /// At most this many restarts of one service within `restart_window_s`.
     pub max_restarts: u32,
+    pub restart_window_s: f64,
     pub backoff_ms: u64,
+    /// A service that has run this long since its restart starts the backoff over.
+    pub stable_after_s: f64,
     pub upstream_give_up_s: f64,
 }
 
@@ -169,6 +177,9 @@ pub struct Supervision {
 pub const READY_TIMEOUT: Range = Range::positive(3_600.0, "s");
 pub const STOP_TIMEOUT: Range = Range::positive(3_600.0, "s");
 pub const MAX_RESTARTS: Range = Range::non_negative(1_000.0, "");
+/// Up to a week: a window as long as the run makes `max_restarts` a count for the run.
+pub const RESTART_WINDOW: Range = Range::positive(7.0 * DAY_S, "s");
+pub const STABLE_AFTER: Range = Range::non_negative(DAY_S, "s");
 pub const BACKOFF_MS: Range = Range::non_negative(60_000.0, "ms");
 pub const UPSTREAM_GIVE_UP: Range = Range::positive(DAY_S, "s");
 
@@ -182,7 +193,11 @@ impl SuperviseConfig {
             stop_timeout: STOP_TIMEOUT.seconds("supervise.stop_timeout_s", self.stop_timeout_s)?,
             restart: RestartPolicy {
                 max_restarts: self.max_restarts,
+                restart_window: RESTART_WINDOW
+                    .seconds("supervise.restart_window_s", self.restart_window_s)?,
                 backoff: Duration::from_millis(self.backoff_ms),
+                stable_after: STABLE_AFTER
+                    .seconds("supervise.stable_after_s", self.stable_after_s)?,
             },
             upstream_give_up_s: UPSTREAM_GIVE_UP
                 .check("supervise.upstream_give_up_s", self.upstream_give_up_s)?,
@@ -215,6 +230,8 @@ mod tests {
         let c = parse(GOOD, Path::new("pipeline.toml")).unwrap();
         let s = c.supervise.check().unwrap();
         assert_eq!(s.restart.max_restarts, 5);
+        assert_eq!(s.restart.restart_window, Duration::from_secs(60));
+        assert_eq!(s.restart.stable_after, Duration::from_secs(10));
     }
 
     /// One row per class of bad value, for every number in `[supervise]`: the error names the
@@ -237,6 +254,11 @@ mod tests {
             ("upstream_give_up_s", "1e300"),
             ("backoff_ms", "3600000"),
             ("max_restarts", "100000"),
+            ("restart_window_s", "0"),
+            ("restart_window_s", "nan"),
+            ("restart_window_s", "1e9"),
+            ("stable_after_s", "-1"),
+            ("stable_after_s", "inf"),
         ];
         let rows = rows.map(|(k, v)| (format!("supervise.{k}"), k, v));
         let latency = [

@@ -11,7 +11,7 @@ use seeker_frames::{Frame, FrameRate, TrackFrame};
 use seeker_protocol::settings::{
     BridgeSettings, ClassifierSettings, Direction, FeatureSettings, FeedKind, FieldMm, NetArgs,
     PAPER_ROBOTS, Pace, RecorderSettings, ReplaySettings, SimSettings, SourceStart,
-    SslReceiveSettings, Topic, Topics, TrackerSettings, Upstream, ViewerSettings,
+    SslReceiveSettings, Topic, Topics, TrackerSettings, Upstream, ViewerSettings, WebOrigin,
 };
 pub use seeker_protocol::settings::{Launch, Resume};
 use seeker_protocol::{Role, ServiceKind, Settings};
@@ -102,11 +102,12 @@ fn model_task(path: &Path) -> AgentCatalog {
     }
 }
 
-/// Where the viewer listens.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Where the viewer listens, and which other pages it lets in.
+#[derive(Debug, Clone, PartialEq)]
 pub struct ViewAddresses {
     pub ws: SocketAddr,
     pub http: SocketAddr,
+    pub allowed_origins: Vec<WebOrigin>,
 }
 
 /// Everything a run is, resolved from the config file and the command line and checked,
@@ -234,9 +235,16 @@ impl RunSettings {
                     )
                 })
             };
+            let allowed_origins = file
+                .view
+                .allowed_origins
+                .iter()
+                .map(|o| o.parse().map_err(|e| invalid("view.allowed_origins", e)))
+                .collect::<Result<Vec<WebOrigin>, _>>()?;
             Some(ViewAddresses {
                 ws: address(over.view_ws, file.view.ws, "--view-ws", "view.ws")?,
                 http: address(over.view_http, file.view.http, "--view-http", "view.http")?,
+                allowed_origins,
             })
         } else {
             None
@@ -393,10 +401,11 @@ impl RunPlan {
             }
             Source::ReplayTracks { .. } | Source::Bridge | Source::Feed(_) => {}
         }
-        if let Some(view) = run.view {
+        if let Some(view) = &run.view {
             services.push(Settings::Viewer(ViewerSettings {
                 ws: view.ws,
                 http: view.http,
+                allow_origin: view.allowed_origins.clone(),
                 field_mm: field.or_else(|| live_field(&run)),
                 frame_rate: run.frame_rate,
                 task: model_task(&run.model),
@@ -784,6 +793,47 @@ mod tests {
             view: Some(true),
             ..over
         })
+    }
+
+    /// `[view] allowed_origins` reach the viewer as its `--allow-origin`s; a bad one is refused
+    /// by its key.
+    #[test]
+    fn the_viewers_other_origins_come_from_the_file_and_are_checked() {
+        let mut f = file();
+        f.view.allowed_origins = vec!["https://app.foxglove.dev".into()];
+        let p = RunPlan::new(
+            f.clone(),
+            with_model(Overrides {
+                view: Some(true),
+                ..Overrides::default()
+            }),
+            PathBuf::from("/tmp/run"),
+        )
+        .unwrap();
+        let viewer = service(&p, ServiceKind::Viewer);
+        assert!(
+            viewer
+                .to_args()
+                .windows(2)
+                .any(|w| w == ["--allow-origin", "https://app.foxglove.dev"]),
+            "{:?}",
+            viewer.to_args()
+        );
+        f.view.allowed_origins = vec!["app.foxglove.dev".into()];
+        let e = RunPlan::new(
+            f,
+            with_model(Overrides {
+                view: Some(true),
+                ..Overrides::default()
+            }),
+            PathBuf::from("/tmp/run"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("view.allowed_origins") && e.contains("\"app.foxglove.dev\""),
+            "{e}"
+        );
     }
 
     /// The viewer starts before the source, on the addresses given, blocking without a

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use seeker_protocol::ServiceKind;
 
-use crate::policy::{Ending, RestartPolicy, Verdict};
+use crate::policy::{Ending, RestartHistory, RestartPolicy, Verdict};
 use crate::restarts::Crash;
 
 /// What an ending means for the run.
@@ -26,6 +26,8 @@ pub enum Outcome {
 #[derive(Debug, Default)]
 pub struct Services {
     restarts: BTreeMap<&'static str, u32>,
+    /// What the restart policy remembers of each service.
+    histories: BTreeMap<&'static str, RestartHistory>,
     /// Services (by index in the plan) waiting for their restart, and when it is due.
     pending: Vec<(usize, Instant)>,
     pub crashes: Vec<Crash>,
@@ -44,7 +46,8 @@ impl Services {
         now_ns: u64,
     ) -> Outcome {
         let name = kind.binary();
-        match policy.verdict(name, ending, self.restarts(name)) {
+        let history = self.histories.entry(name).or_default();
+        match policy.verdict(name, ending, history, now) {
             Verdict::Finished => Outcome::Finished {
                 run_done: kind.ends_run(),
             },
@@ -79,9 +82,10 @@ impl Services {
         due
     }
 
-    /// Counts a restart that has been started.
-    pub fn restarted(&mut self, name: &'static str) {
+    /// Counts a restart that has been started at `now`.
+    pub fn restarted(&mut self, name: &'static str, now: Instant) {
         *self.restarts.entry(name).or_insert(0) += 1;
+        self.histories.entry(name).or_default().started(now);
     }
 
     pub fn restarts(&self, name: &str) -> u32 {
@@ -102,7 +106,9 @@ mod tests {
     use super::*;
     const POLICY: RestartPolicy = RestartPolicy {
         max_restarts: 2,
+        restart_window: Duration::from_secs(60),
         backoff: Duration::from_millis(20),
+        stable_after: Duration::from_secs(10),
     };
 
     #[test]
@@ -121,14 +127,14 @@ mod tests {
         assert!(s.due(t0 + Duration::from_millis(19)).is_empty());
         assert_eq!(s.due(t0 + Duration::from_millis(20)), [2]);
         assert!(!s.is_pending(2) && s.due(t0 + Duration::from_secs(1)).is_empty());
-        s.restarted("ekf-tracker");
+        s.restarted("ekf-tracker", t0 + Duration::from_millis(20));
         assert_eq!(s.restarts("ekf-tracker"), 1);
         assert_eq!(s.crashes.len(), 1);
         assert_eq!(s.crashes[0].at_ns, 1_000);
     }
 
     #[test]
-    fn the_restart_limit_fails_the_run_and_a_clean_classifier_ends_it() {
+    fn the_restart_intensity_fails_the_run_and_a_clean_classifier_ends_it() {
         let mut s = Services::default();
         let t0 = Instant::now();
         let tracker = ServiceKind::Tracker;
@@ -141,7 +147,7 @@ mod tests {
                 }
             );
             s.due(t0 + Duration::from_secs(1));
-            s.restarted("ekf-tracker");
+            s.restarted("ekf-tracker", t0 + Duration::from_secs(1));
         }
         assert!(matches!(
             s.ended(2, tracker, Ending::Signalled(9), &POLICY, t0, 0),

@@ -130,6 +130,72 @@ pub struct ServerConfig {
     pub info: Info,
     /// Where the page's controls go (a player); `None` refuses them.
     pub control: Option<Sender<Control>>,
+    /// Web origins (`scheme://host[:port]`, lower-case) whose pages may connect and send
+    /// controls besides the view's own page.
+    pub allowed_origins: Vec<String>,
+}
+
+/// Which web pages may use the servers. A browser says which page a request comes from in
+/// `Origin` (on every WebSocket handshake and every POST): without this check any page the
+/// user opens could read the live stream from `ws://127.0.0.1:8765` or drive the player. The
+/// view's own page is let in by the names of its address; other origins only by
+/// configuration. A request without `Origin` is no browser's page (a native client, curl) and
+/// is let in.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Origins {
+    allowed: Vec<String>,
+}
+
+impl Origins {
+    /// The page's own origins when it is served on `page` (loopback or any address: its
+    /// loopback names; a given address: that one), and the `extra` ones.
+    pub fn new(page: Option<SocketAddr>, extra: &[String]) -> Self {
+        let mut allowed = Vec::new();
+        if let Some(page) = page {
+            let port = page.port();
+            let ip = page.ip();
+            if ip.is_loopback() || ip.is_unspecified() {
+                allowed.extend([
+                    format!("http://127.0.0.1:{port}"),
+                    format!("http://localhost:{port}"),
+                    format!("http://[::1]:{port}"),
+                ]);
+            }
+            if !ip.is_loopback() && !ip.is_unspecified() {
+                allowed.push(format!("http://{page}"));
+            }
+        }
+        allowed.extend(extra.iter().map(|o| o.to_ascii_lowercase()));
+        Origins { allowed }
+    }
+
+    /// Whether a request whose `Origin` header is `origin` may go on.
+    pub fn allows(&self, origin: Option<&str>) -> bool {
+        match origin {
+            None => true,
+            Some(o) => self
+                .allowed
+                .iter()
+                .any(|a| a.eq_ignore_ascii_case(o.trim())),
+        }
+    }
+
+    pub fn allowed(&self) -> &[String] {
+        &self.allowed
+    }
+
+    /// The body of a refusal: what came, what is let in, how to let more in.
+    fn refusal(&self, origin: &str) -> String {
+        format!(
+            "origin {origin:?} is not allowed: this view lets in pages from {} (add others with \
+             --allow-origin or [view] allowed_origins)",
+            if self.allowed.is_empty() {
+                "no web origin".to_string()
+            } else {
+                self.allowed.join(", ")
+            }
+        )
+    }
 }
 
 /// The running servers.
@@ -164,26 +230,32 @@ pub fn start(config: ServerConfig) -> Result<Server, ServeError> {
         source,
     })?;
     let hub = Arc::new(Hub::default());
+    // The page's port is known once it is bound; its origins are checked from the start.
+    let origins = Arc::new(Mutex::new(Origins::new(None, &config.allowed_origins)));
     let http_addr = match config.http {
         Some(addr) => Some(serve_page(
             addr,
             ws_addr,
             config.info.clone(),
             config.control,
+            origins.clone(),
         )?),
         None => None,
     };
+    *origins.lock().unwrap_or_else(|p| p.into_inner()) =
+        Origins::new(http_addr, &config.allowed_origins);
     let (name, accepting) = (config.name, hub.clone());
     std::thread::Builder::new()
         .name("view-ws".into())
         .spawn(move || {
             for stream in listener.incoming().flatten() {
                 let (hub, name) = (accepting.clone(), name.clone());
+                let origins = origins.lock().unwrap_or_else(|p| p.into_inner()).clone();
                 let _ = std::thread::Builder::new()
                     .name("view-client".into())
                     .spawn(move || {
                         let peer = stream.peer_addr().ok();
-                        if let Err(e) = serve_client(stream, &hub, &name) {
+                        if let Err(e) = serve_client(stream, &hub, &name, &origins) {
                             tracing::debug!("client {peer:?}: {e}");
                         }
                     });
@@ -201,9 +273,25 @@ pub fn start(config: ServerConfig) -> Result<Server, ServeError> {
     })
 }
 
-/// Answers the handshake with the protocol's subprotocol where the client asks for it.
+/// Answers the handshake with the protocol's subprotocol where the client asks for it; a
+/// browser's page from an origin not let in gets 403.
 #[allow(clippy::result_large_err)] // tungstenite's callback type
-fn negotiate(request: &Request, mut response: Response) -> Result<Response, ErrorResponse> {
+fn negotiate(
+    request: &Request,
+    mut response: Response,
+    origins: &Origins,
+) -> Result<Response, ErrorResponse> {
+    let origin = request
+        .headers()
+        .get("Origin")
+        .map(|v| v.to_str().unwrap_or("(not text)"));
+    if !origins.allows(origin) {
+        let origin = origin.unwrap_or_default();
+        tracing::warn!("refused a WebSocket handshake from origin {origin:?}");
+        let mut refusal = ErrorResponse::new(Some(origins.refusal(origin)));
+        *refusal.status_mut() = tungstenite::http::StatusCode::FORBIDDEN;
+        return Err(refusal);
+    }
     let asked = request
         .headers()
         .get_all("Sec-WebSocket-Protocol")
@@ -220,12 +308,15 @@ fn negotiate(request: &Request, mut response: Response) -> Result<Response, Erro
     Ok(response)
 }
 
-fn serve_client(stream: TcpStream, hub: &Hub, name: &str) -> Result<(), String> {
+fn serve_client(stream: TcpStream, hub: &Hub, name: &str, origins: &Origins) -> Result<(), String> {
     stream.set_nodelay(true).map_err(|e| e.to_string())?;
     stream
         .set_write_timeout(Some(WRITE_TIMEOUT))
         .map_err(|e| e.to_string())?;
-    let mut socket = tungstenite::accept_hdr(stream, negotiate).map_err(|e| e.to_string())?;
+    let mut socket = tungstenite::accept_hdr(stream, |request: &Request, response: Response| {
+        negotiate(request, response, origins)
+    })
+    .map_err(|e| e.to_string())?;
     // Reads only look: the thread's wait is on its queue.
     socket
         .get_ref()
@@ -338,6 +429,7 @@ fn serve_page(
     ws: SocketAddr,
     info: Info,
     control: Option<Sender<Control>>,
+    origins: Arc<Mutex<Origins>>,
 ) -> Result<SocketAddr, ServeError> {
     let server = tiny_http::Server::http(addr).map_err(|e| ServeError::Http {
         addr,
@@ -354,7 +446,8 @@ fn serve_page(
         .name("view-http".into())
         .spawn(move || {
             for mut request in server.incoming_requests() {
-                let response = route(&mut request, ws, &info, control.as_ref());
+                let origins = origins.lock().unwrap_or_else(|p| p.into_inner()).clone();
+                let response = route(&mut request, ws, &info, control.as_ref(), &origins);
                 let _ = request.respond(response);
             }
         })
@@ -380,9 +473,23 @@ fn route(
     ws: SocketAddr,
     info: &Info,
     control: Option<&Sender<Control>>,
+    origins: &Origins,
 ) -> Reply {
     use tiny_http::Method;
     let path = request.url().split('?').next().unwrap_or("").to_string();
+    // Whatever changes something (a POST) must come from a page let in.
+    if *request.method() != Method::Get {
+        let origin = request
+            .headers()
+            .iter()
+            .find(|h| h.field.equiv("Origin"))
+            .map(|h| h.value.as_str().to_string());
+        if !origins.allows(origin.as_deref()) {
+            let origin = origin.unwrap_or_default();
+            tracing::warn!("refused {} {path} from origin {origin:?}", request.method());
+            return reply(403, "text/plain", origins.refusal(&origin));
+        }
+    }
     match (request.method(), path.as_str()) {
         (Method::Get, "/" | "/index.html") => reply(200, "text/html; charset=utf-8", PAGE_HTML),
         (Method::Get, "/viewer.js") => reply(200, "text/javascript; charset=utf-8", PAGE_JS),
@@ -427,6 +534,49 @@ mod tests {
         let e = Control::parse(r#"{"action":"rewind"}"#).unwrap_err();
         assert!(e.contains("\"rewind\""), "{e}");
         assert!(Control::parse("play").unwrap_err().contains("JSON"));
+    }
+
+    #[test]
+    fn the_page_lets_in_its_own_origin_and_the_configured_ones_only() {
+        let local = Origins::new(Some("127.0.0.1:8080".parse().unwrap()), &[]);
+        for own in [
+            "http://127.0.0.1:8080",
+            "http://localhost:8080",
+            "http://[::1]:8080",
+            "HTTP://LOCALHOST:8080",
+        ] {
+            assert!(local.allows(Some(own)), "{own}");
+        }
+        for foreign in [
+            "http://evil.example",
+            "http://127.0.0.1:8081",
+            "https://127.0.0.1:8080",
+            "http://localhost:8080.evil.example",
+            "null",
+            "",
+        ] {
+            assert!(!local.allows(Some(foreign)), "{foreign}");
+        }
+        assert!(local.allows(None), "no Origin: not a browser's page");
+        let any = Origins::new(
+            Some("0.0.0.0:9000".parse().unwrap()),
+            &["https://App.Foxglove.dev".into()],
+        );
+        assert!(any.allows(Some("http://localhost:9000")));
+        assert!(any.allows(Some("https://app.foxglove.dev")));
+        assert!(
+            !any.allows(Some("http://lab-pc:9000")),
+            "by configuration only"
+        );
+        let lab = Origins::new(Some("10.0.0.2:8080".parse().unwrap()), &[]);
+        assert_eq!(lab.allowed(), ["http://10.0.0.2:8080"]);
+        let none = Origins::new(None, &[]);
+        assert!(!none.allows(Some("http://127.0.0.1:8080")) && none.allows(None));
+        let e = local.refusal("http://evil.example");
+        assert!(
+            e.contains("\"http://evil.example\"") && e.contains("http://127.0.0.1:8080"),
+            "{e}"
+        );
     }
 
     #[test]

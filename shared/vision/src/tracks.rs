@@ -53,6 +53,20 @@ pub enum Units {
     Millimetres,
 }
 
+impl std::str::FromStr for Units {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        match text {
+            "m" => Ok(Units::Metres),
+            "mm" => Ok(Units::Millimetres),
+            _ => Err(format!(
+                "unknown units {text:?}: expected \"m\" (metres) or \"mm\" (millimetres)"
+            )),
+        }
+    }
+}
+
 impl Units {
     fn to_mm(self) -> f64 {
         match self {
@@ -506,6 +520,38 @@ fn build(
 }
 
 impl ImportedTracks {
+    /// The recording's metadata, as `seeker import --format tracks` writes it: where the
+    /// tracks came from (`source`), the field, teams, agents, the rate and what the labels said.
+    pub fn metadata(
+        &self,
+        source: &str,
+        labels: Option<&LabelSummary>,
+    ) -> BTreeMap<String, String> {
+        let (length, width) = self.field_mm;
+        let mut metadata = BTreeMap::from([
+            ("kind".to_string(), "import".to_string()),
+            ("source".to_string(), source.to_string()),
+            ("frames".to_string(), self.frames.len().to_string()),
+            ("field_mm".to_string(), format!("{length}x{width}")),
+            ("teams".to_string(), self.teams.join(",")),
+            ("agents".to_string(), self.agents.to_string()),
+            (
+                "seeker_version".to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+        ]);
+        if let Some(rate) = self.rate {
+            metadata.insert("rate_hz".to_string(), rate.hz().to_string());
+        }
+        if let Some(l) = labels {
+            metadata.insert("labels".to_string(), l.kind.clone());
+            if !l.classes.is_empty() {
+                metadata.insert("classes".to_string(), l.classes.join(","));
+            }
+        }
+        metadata
+    }
+
     /// Sets every frame's label from a labels file. `classes`, where given, names the classes in
     /// the order of their label values; otherwise they are the labels' class names sorted.
     pub fn apply_labels(

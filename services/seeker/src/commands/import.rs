@@ -145,30 +145,7 @@ fn tracks(args: &Args) -> Result<()> {
     };
     let (length, width) = imported.field_mm;
     let rate_hz = imported.rate.map(|r| r.hz());
-    let mut metadata = BTreeMap::from([
-        ("kind".to_string(), "import".to_string()),
-        (
-            "source".to_string(),
-            format!("tracks:{}", args.input.display()),
-        ),
-        ("frames".to_string(), imported.frames.len().to_string()),
-        ("field_mm".to_string(), format!("{length}x{width}")),
-        ("teams".to_string(), imported.teams.join(",")),
-        ("agents".to_string(), imported.agents.to_string()),
-        (
-            "seeker_version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-    ]);
-    if let Some(hz) = rate_hz {
-        metadata.insert("rate_hz".to_string(), hz.to_string());
-    }
-    if let Some(l) = &labels {
-        metadata.insert("labels".to_string(), l.kind.clone());
-        if !l.classes.is_empty() {
-            metadata.insert("classes".to_string(), l.classes.join(","));
-        }
-    }
+    let metadata = imported.metadata(&format!("tracks:{}", args.input.display()), labels.as_ref());
     write_recording(&args.out, &metadata, &imported.frames)?;
     let summary = serde_json::json!({
         "out": args.out.display().to_string(),

@@ -32,6 +32,10 @@ pub struct Args {
     /// The Foxglove WebSocket.
     #[arg(long, default_value = "127.0.0.1:8765")]
     ws: SocketAddr,
+    /// A web origin whose pages may connect and use the controls besides the view's own page,
+    /// e.g. https://app.foxglove.dev (repeatable); any other browser page is refused with 403.
+    #[arg(long)]
+    allow_origin: Vec<seeker_protocol::settings::WebOrigin>,
     /// The field's size, LENGTHxWIDTH in millimetres (default: the recording's own, as an
     /// import or a dataset states it, else the live world's).
     #[arg(long, value_parser = Field::parse)]
@@ -106,6 +110,7 @@ pub fn run(args: Args) -> Result<()> {
         name: format!("seeker view {name}"),
         info,
         control: Some(control_tx),
+        allowed_origins: args.allow_origin.iter().map(ToString::to_string).collect(),
     })?;
     eprintln!(
         "view: {} ({} frames, {:.1} s, labels {made_by}) · page http://{}/ · Foxglove ws://{} · Ctrl-C ends",
