@@ -15,7 +15,8 @@ For each length of training game (`vision`, seed 1; the hold-out is seed 2, the 
   Seeker's catalog is `state_only`, the features CRFsuite can express.
 - path: Seeker's warm-started path of `--steps` λ values from λ_max against CRFsuite fitted
   cold at each of the same λs; each picks λ* by the hold-out's accuracy (Viterbi) and is
-  scored on the test game.
+  scored on the test game. Both are timed over their fits and hold-out decodings (Seeker's
+  path decodes the hold-out at every step); CRFsuite's fits alone are in the JSON.
 
 Accuracy is on the test game: Viterbi for both, and Seeker's causal filter (CRFsuite has no
 filter). Prints a markdown table and writes it with the raw JSON under --out.
@@ -141,17 +142,22 @@ def side_crfsuite_path(files, lambdas):
     X, y = crfsuite_data(files["train_crfsuite"])
     Xh, yh = crfsuite_data(files["holdout_crfsuite"])
     Xt, yt = crfsuite_data(files["test_crfsuite"])
-    path_s, best = 0.0, None
+    # Timed as Seeker's path is: each λ's fit and its hold-out decoding (Seeker picks λ* by the
+    # hold-out's Viterbi error inside its path, step by step).
+    path_s, fit_s, best = 0.0, 0.0, None
     for lam in lambdas:
         crf = sklearn_crf(lam)
         start = time.perf_counter()
         crf.fit(X, y)
-        path_s += time.perf_counter() - start
+        fitted = time.perf_counter()
         held = accuracy(crf.predict(Xh), yh)
+        path_s += time.perf_counter() - start
+        fit_s += fitted - start
         if best is None or held > best[0]:
             best = (held, lam, crf)
     return {
         "path_s": path_s,
+        "fits_only_s": fit_s,
         "steps": len(lambdas),
         "best_lambda": best[1],
         "viterbi": accuracy(best[2].predict(Xt), yt),

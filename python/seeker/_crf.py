@@ -12,7 +12,7 @@ from typing import Optional
 import numpy as np
 
 from . import _seeker
-from ._tracks import Tracks, _as_sequences
+from ._tracks import LABEL_UNKNOWN, Tracks, _as_sequences
 
 try:  # sklearn's base and error where it is installed; the same conventions without it
     from sklearn.base import BaseEstimator as _Base
@@ -216,8 +216,6 @@ class CRF(_Base):
         predicted = self.predict(X, lengths)
         if isinstance(predicted, list):
             predicted = np.concatenate(predicted)
-        from ._tracks import LABEL_UNKNOWN
-
         scored = truth != LABEL_UNKNOWN
         if not scored.any():
             raise ValueError("no frame has a label to score against")
