@@ -330,23 +330,29 @@ impl Drop for Player {
     }
 }
 
+/// `seeker view DATA` on ports of its own, with `extra` arguments.
+fn play(data: &Path, http: u16, ws: u16, extra: &[&str]) -> Player {
+    Player(
+        Command::new(bin("seeker"))
+            .current_dir(workspace())
+            .args(["view", data.to_str().unwrap()])
+            .args(["--http", &format!("127.0.0.1:{http}")])
+            .args(["--ws", &format!("127.0.0.1:{ws}")])
+            .args(extra)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("seeker view starts"),
+    )
+}
+
 #[test]
 fn seeker_view_plays_pauses_and_seeks_a_recording() {
     let dir = tempfile::tempdir().unwrap();
     // A dataset has tracks only: the view labels them with the default model.
     let data = dataset(dir.path(), "vision", 4, 30, "game.mcap");
     let (http, ws) = (free_port(), free_port());
-    let _player = Player(
-        Command::new(bin("seeker"))
-            .current_dir(workspace())
-            .args(["view", data.to_str().unwrap()])
-            .args(["--http", &format!("127.0.0.1:{http}")])
-            .args(["--ws", &format!("127.0.0.1:{ws}")])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("seeker view starts"),
-    );
+    let _player = play(&data, http, ws, &[]);
     await_listening(http, "seeker view's page");
     let out = shots("playback");
     let url = format!("http://127.0.0.1:{http}/");
@@ -455,17 +461,11 @@ fn a_page_from_a_foreign_origin_is_refused_and_the_configured_ones_are_let_in() 
     let dir = tempfile::tempdir().unwrap();
     let data = dataset(dir.path(), "vision", 4, 10, "game.mcap");
     let (http, ws) = (free_port(), free_port());
-    let _player = Player(
-        Command::new(bin("seeker"))
-            .current_dir(workspace())
-            .args(["view", data.to_str().unwrap()])
-            .args(["--http", &format!("127.0.0.1:{http}")])
-            .args(["--ws", &format!("127.0.0.1:{ws}")])
-            .args(["--allow-origin", "https://app.foxglove.dev"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("seeker view starts"),
+    let _player = play(
+        &data,
+        http,
+        ws,
+        &["--allow-origin", "https://app.foxglove.dev"],
     );
     await_listening(http, "seeker view's page");
     await_listening(ws, "seeker view's WebSocket");

@@ -271,28 +271,22 @@ mod tests {
             ..POLICY
         };
         let (t0, mut h) = (Instant::now(), RestartHistory::default());
-        assert_eq!(policy.verdict("a", KILL, &mut h, t0), restart(100));
-        h.started(at(t0, 100));
-        // Ran 4.9 s: not stable, the backoff doubles.
-        assert_eq!(
-            policy.verdict("a", KILL, &mut h, at(t0, 5_000)),
-            restart(200)
-        );
-        h.started(at(t0, 5_200));
-        assert_eq!(
-            policy.verdict("a", KILL, &mut h, at(t0, 6_000)),
-            restart(400)
-        );
-        h.started(at(t0, 6_400));
-        // Ran exactly 5 s: stable, the first step again.
-        assert_eq!(
-            policy.verdict("a", KILL, &mut h, at(t0, 11_400)),
-            restart(100)
-        );
-        h.started(at(t0, 11_500));
-        assert_eq!(
-            policy.verdict("a", KILL, &mut h, at(t0, 11_600)),
-            restart(200)
-        );
+        // (crash at ms, the backoff expected, restarted at ms): ran 4.9 s, then 0.8 s, both
+        // short of 5 s, so it doubles; then exactly 5 s: the first step again.
+        let crashes = [
+            (0, 100, 100),
+            (5_000, 200, 5_200),
+            (6_000, 400, 6_400),
+            (11_400, 100, 11_500),
+            (11_600, 200, 11_800),
+        ];
+        for (crash_ms, backoff_ms, restarted_ms) in crashes {
+            assert_eq!(
+                policy.verdict("a", KILL, &mut h, at(t0, crash_ms)),
+                restart(backoff_ms),
+                "the crash at {crash_ms} ms"
+            );
+            h.started(at(t0, restarted_ms));
+        }
     }
 }
