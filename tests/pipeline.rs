@@ -138,6 +138,33 @@ fn the_report_gives_the_latency_to_where_the_labels_arrive() {
         );
         assert!(q("publish_to_receipt", key) > 0.0, "{r}");
     }
+    // `seeker latency` cuts the same recording into windows: every label in one, and the
+    // longest to receipt is the report's.
+    let out = seeker_system::seeker(
+        dir.path(),
+        &[
+            "latency",
+            rec.to_str().unwrap(),
+            "--window-s",
+            "1",
+            "--json",
+        ],
+    );
+    let windows: Vec<serde_json::Value> =
+        serde_json::from_str(&seeker_system::ok(&out)).expect("seeker latency --json");
+    assert!((3..=4).contains(&windows.len()), "{windows:?}");
+    let labelled: u64 = windows.iter().map(|w| w["labels"].as_u64().unwrap()).sum();
+    assert_eq!(labelled, 180);
+    let longest_window = windows
+        .iter()
+        .map(|w| w["to_receipt"]["max"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert_eq!(longest_window, q("to_receipt", "max"));
+    let misses: u64 = windows
+        .iter()
+        .map(|w| w["deadline_misses"].as_u64().unwrap())
+        .sum();
+    assert_eq!(misses, u(&r, "deadline_misses"));
 }
 
 /// `--rate 30` is the run's frame rate: the world steps at it, a second holds 30 frames, and

@@ -29,6 +29,9 @@ enum Command {
     /// Import another system's detections (as VisionFrames) or tracks with labels (as
     /// labelled TrackFrames), CSV plain or gzipped.
     Import(commands::import::Args),
+    /// A label recording's latencies window by window: capture to publication and to the
+    /// recorder's receipt, and deadline misses (does a long run drift?).
+    Latency(commands::latency::Args),
     /// Measure a real SSL log's vision noise and timing, beside the camera model's defaults.
     CalibrateVision(commands::calibrate::Args),
     /// List the CRF's features (the paper's seven families) with counts per family.
@@ -87,6 +90,7 @@ fn main() -> std::process::ExitCode {
         Command::Info(a) => commands::info::run(a),
         Command::Export(a) => commands::export::run(a),
         Command::Import(a) => commands::import::run(a),
+        Command::Latency(a) => commands::latency::run(a),
         Command::Benchmark(c) => commands::benchmark::run(c),
         Command::CalibrateVision(a) => commands::calibrate::run(a),
         Command::Features(a) => commands::features::run(a),

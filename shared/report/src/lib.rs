@@ -304,6 +304,61 @@ impl ReceiptLatency {
     }
 }
 
+/// One window of a label recording's latencies: whether they drift over a long run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LatencyWindow {
+    /// Seconds from the first label's publication to the window's start.
+    pub start_s: f64,
+    pub labels: u64,
+    /// Labels published later than `deadline_ns` after capture.
+    pub deadline_misses: u64,
+    /// Capture to publication, µs.
+    pub to_publish: Quantiles,
+    /// Capture to the recorder's arrival stamp, µs.
+    pub to_receipt: Quantiles,
+}
+
+/// Cuts recorded labels (with their arrival stamps, `arrived_ns[i]` for `labels[i]`) into
+/// windows of `window_ns` by publication time, each with its latencies, as the report figures
+/// them for the whole run. Labels without a classifier stamp are left out.
+pub fn latency_windows(
+    labels: &[LabelFrame],
+    arrived_ns: &[u64],
+    window_ns: u64,
+    deadline_ns: u64,
+) -> Vec<LatencyWindow> {
+    let published = |l: &LabelFrame| l.stamps.published_ns[Stage::Classifier as usize];
+    let Some(first) = labels.iter().map(published).filter(|&p| p > 0).min() else {
+        return Vec::new();
+    };
+    let window_ns = window_ns.max(1);
+    let mut windows: BTreeMap<u64, (u64, u64, LatencyHistogram, ReceiptLatency)> = BTreeMap::new();
+    for (label, &arrived) in labels.iter().zip(arrived_ns) {
+        let at = published(label);
+        if at == 0 {
+            continue;
+        }
+        let w = windows.entry((at - first) / window_ns).or_default();
+        w.0 += 1;
+        let capture = label.header.t_capture_ns;
+        if capture > 0 && at >= capture {
+            w.2.record_ns(at - capture);
+            w.1 += u64::from(at - capture > deadline_ns);
+        }
+        w.3.record(label, arrived);
+    }
+    windows
+        .into_iter()
+        .map(|(k, (n, misses, publish, receipt))| LatencyWindow {
+            start_s: (k * window_ns) as f64 / 1e9,
+            labels: n,
+            deadline_misses: misses,
+            to_publish: publish.quantiles_us(),
+            to_receipt: receipt.to_receipt.quantiles_us(),
+        })
+        .collect()
+}
+
 /// One restart of a crashed service, as the report lists it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RestartRecord {
@@ -714,6 +769,47 @@ pub struct ReportContext {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Windows by publication time: each holds its own labels' latencies and misses.
+    #[test]
+    fn latency_windows_cut_by_publication_time() {
+        use bytemuck::Zeroable;
+        let mut labels = Vec::new();
+        let mut arrived = Vec::new();
+        // 10 labels a second for 3 s: 100 µs to publish in the first second, 200 µs then,
+        // and one label 20 ms late in the last; each arrives 50 µs after its publication.
+        for k in 0..30u64 {
+            let mut l = LabelFrame::zeroed();
+            let capture = 1_000_000_000 + k * 100_000_000;
+            l.header = seeker_frames::Header::new(k, capture, 0);
+            let e2e = if k == 25 {
+                20_000_000
+            } else if k < 10 {
+                100_000
+            } else {
+                200_000
+            };
+            l.stamps.published_ns[Stage::Classifier as usize] = capture + e2e;
+            labels.push(l);
+            arrived.push(capture + e2e + 50_000);
+        }
+        let w = latency_windows(&labels, &arrived, 1_000_000_000, 16_666_667);
+        assert_eq!(w.len(), 3, "{w:?}");
+        assert_eq!(
+            w.iter().map(|w| w.labels).sum::<u64>(),
+            30,
+            "every label in one window"
+        );
+        assert_eq!(w[0].start_s, 0.0);
+        assert!((w[0].to_publish.p50 - 100.0).abs() < 0.1, "{w:?}");
+        assert!((w[0].to_receipt.p50 - 150.0).abs() < 0.2, "{w:?}");
+        assert!((w[1].to_publish.p50 - 200.0).abs() < 0.2, "{w:?}");
+        assert_eq!(
+            w.iter().map(|w| w.deadline_misses).collect::<Vec<_>>(),
+            [0, 0, 1]
+        );
+        assert!(latency_windows(&[], &[], 1, 1).is_empty());
+    }
     use seeker_frames::Header;
 
     #[test]

@@ -7,6 +7,7 @@ pub mod features;
 pub mod frontier;
 pub mod import;
 pub mod info;
+pub mod latency;
 pub mod learning;
 pub mod model;
 pub mod path;
