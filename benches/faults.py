@@ -11,6 +11,8 @@ tests/faults.rs; their size is measured here.
 """
 import json, os, statistics, subprocess, sys, tempfile, time
 
+from procs import pid_of, run_files
+
 REPEATS = int(sys.argv[1]) if len(sys.argv) > 1 else 5
 BIN = sys.argv[2] if len(sys.argv) > 2 else "target/timing"
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -18,28 +20,8 @@ SERVICES = [("vision-sim", 2), ("ekf-tracker", 1), ("feature-server", 1),
             ("crf-classifier", 2), ("recorder", 1), ("replay", 1)]
 
 
-def children(pid):
-    out = []
-    for task in os.listdir(f"/proc/{pid}/task"):
-        try:
-            kids = open(f"/proc/{pid}/task/{task}/children").read().split()
-        except OSError:
-            continue
-        for k in kids:
-            try:
-                out.append((int(k), open(f"/proc/{k}/comm").read().strip()))
-            except OSError:
-                pass
-    return out
-
-
-def pid_of(sup, name):
-    return next((p for p, n in children(sup) if n == name[:15]), None)
-
-
 def leftovers(pid):
-    shm = [f for f in os.listdir("/dev/shm") if f.startswith(f"sk{pid}x")]
-    tmp = [f for f in os.listdir(tempfile.gettempdir()) if f.startswith(f"seeker-run-{pid}x")]
+    shm, tmp = run_files(pid)
     return shm + tmp
 
 

@@ -20,31 +20,13 @@ import os
 import random
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 
+from procs import pid_of, run_files
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SERVICES = ["vision-sim", "ekf-tracker", "feature-server", "crf-classifier", "recorder"]
-
-
-def children(pid):
-    out = []
-    for task in os.listdir(f"/proc/{pid}/task"):
-        try:
-            kids = open(f"/proc/{pid}/task/{task}/children").read().split()
-        except OSError:
-            continue
-        for k in kids:
-            try:
-                out.append((int(k), open(f"/proc/{k}/comm").read().strip()))
-            except OSError:
-                pass
-    return out
-
-
-def pid_of(sup, name):
-    return next((p for p, n in children(sup) if n == name[:15]), None)
 
 
 def rss_kib(pid):
@@ -62,12 +44,6 @@ def fds(pid):
         return len(os.listdir(f"/proc/{pid}/fd"))
     except OSError:
         return None
-
-
-def run_files(sup):
-    shm = glob.glob(f"/dev/shm/sk{sup}x*")
-    tmp = glob.glob(os.path.join(tempfile.gettempdir(), f"seeker-run-{sup}x*"))
-    return shm, tmp
 
 
 def size(paths):
