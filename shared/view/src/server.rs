@@ -230,27 +230,25 @@ pub fn start(config: ServerConfig) -> Result<Server, ServeError> {
         source,
     })?;
     let hub = Arc::new(Hub::default());
-    // The page's port is known once it is bound; its origins are checked from the start.
-    let origins = Arc::new(Mutex::new(Origins::new(None, &config.allowed_origins)));
     let http_addr = match config.http {
         Some(addr) => Some(serve_page(
             addr,
             ws_addr,
             config.info.clone(),
             config.control,
-            origins.clone(),
+            &config.allowed_origins,
         )?),
         None => None,
     };
-    *origins.lock().unwrap_or_else(|p| p.into_inner()) =
-        Origins::new(http_addr, &config.allowed_origins);
+    // The page's origins are known once it is bound.
+    let origins = Origins::new(http_addr, &config.allowed_origins);
     let (name, accepting) = (config.name, hub.clone());
     std::thread::Builder::new()
         .name("view-ws".into())
         .spawn(move || {
             for stream in listener.incoming().flatten() {
                 let (hub, name) = (accepting.clone(), name.clone());
-                let origins = origins.lock().unwrap_or_else(|p| p.into_inner()).clone();
+                let origins = origins.clone();
                 let _ = std::thread::Builder::new()
                     .name("view-client".into())
                     .spawn(move || {
@@ -429,7 +427,7 @@ fn serve_page(
     ws: SocketAddr,
     info: Info,
     control: Option<Sender<Control>>,
-    origins: Arc<Mutex<Origins>>,
+    allowed_origins: &[String],
 ) -> Result<SocketAddr, ServeError> {
     let server = tiny_http::Server::http(addr).map_err(|e| ServeError::Http {
         addr,
@@ -442,11 +440,11 @@ fn serve_page(
             addr,
             detail: "not an IP address".into(),
         })?;
+    let origins = Origins::new(Some(bound), allowed_origins);
     std::thread::Builder::new()
         .name("view-http".into())
         .spawn(move || {
             for mut request in server.incoming_requests() {
-                let origins = origins.lock().unwrap_or_else(|p| p.into_inner()).clone();
                 let response = route(&mut request, ws, &info, control.as_ref(), &origins);
                 let _ = request.respond(response);
             }
