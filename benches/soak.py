@@ -88,7 +88,7 @@ def main():
         now = time.time()
         if now >= next_sample:
             shm, tmp = run_files(sup.pid)
-            ledgers = [p for d in tmp for p in glob.glob(os.path.join(d, "*.ledger"))]
+            ledgers = [p for d in tmp for p in glob.glob(os.path.join(d, "*", "*.seg"))]
             row = {"t_s": round(now - started, 1), "shm_files": len(shm),
                    "ledger_bytes": size(ledgers),
                    "recording_bytes": size(glob.glob(rec.replace(".mcap", "*.mcap"))),
@@ -145,7 +145,8 @@ def main():
         f"{report['frames_lost']} lost (restart log: {logged}); {report['deadline_misses']} deadline misses",
         f"- kills / restarts per service: " + ", ".join(f"{s} {killed[s]}/{restarts.get(s, 0)}" for s in SERVICES),
         f"- files left after the run: {len(shm)} shared-memory, {len(tmp)} run directories",
-        f"- ledger {growth('ledger_bytes')}; recording {growth('recording_bytes')}; shared-memory "
+        f"- ledger at most {max(r['ledger_bytes'] for r in during):,} bytes, {growth('ledger_bytes')}; "
+        f"{report.get('ledger_segments_folded', 0)} segments folded; recording {growth('recording_bytes')}; shared-memory "
         f"files {min(r['shm_files'] for r in during)}–{max(r['shm_files'] for r in during)} during the run",
         "",
         "| process | RSS first → last (max) MiB | fds first → last (max) |",

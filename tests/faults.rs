@@ -416,6 +416,35 @@ fn a_killed_supervisors_files_are_removed_by_the_next_run(wake: &[&str]) {
     assert_eq!(run_files(next_pid), Vec::<std::path::PathBuf>::new());
 }
 
+/// The committed config with `key = value` in place of each key's line, written into `dir`.
+fn config_with(dir: &std::path::Path, replaced: &[(&str, &str)]) -> std::path::PathBuf {
+    let committed =
+        std::fs::read_to_string(seeker_system::workspace().join("deploy/pipeline.toml"))
+            .expect("the committed config");
+    let mut text = String::new();
+    let mut found = BTreeSet::new();
+    for line in committed.lines() {
+        let key = line.split('=').next().map(str::trim).unwrap_or_default();
+        match replaced.iter().find(|(k, _)| *k == key) {
+            Some((k, v)) => {
+                found.insert(*k);
+                text.push_str(&format!("{k} = {v}"));
+            }
+            None => text.push_str(line),
+        }
+        text.push('\n');
+    }
+    for (key, _) in replaced {
+        assert!(
+            found.contains(key),
+            "the committed config has no {key:?} line to replace"
+        );
+    }
+    let config = dir.join("pipeline.toml");
+    std::fs::write(&config, text).unwrap();
+    config
+}
+
 /// Restarts are a rate, not a count for the run: with at most 3 restarts in any 5 s, the
 /// feature server killed every 2 s of game, 14 times, is restarted every time (a lifetime
 /// limit of 3 would have failed the run at the fourth kill), and every frame is accounted for.
@@ -424,32 +453,14 @@ fn a_service_killed_every_two_seconds_is_restarted_within_its_window(wake: &[&st
     const KILLS: usize = 14;
     const LABELS_APART: usize = 120;
     let dir = tempfile::tempdir().unwrap();
-    let config = dir.path().join("pipeline.toml");
-    let committed =
-        std::fs::read_to_string(seeker_system::workspace().join("deploy/pipeline.toml"))
-            .expect("the committed config");
-    let mut text = String::new();
-    for line in committed.lines() {
-        let key = line.split('=').next().map(str::trim);
-        text.push_str(match key {
-            Some("max_restarts") => "max_restarts = 3",
-            Some("restart_window_s") => "restart_window_s = 5",
-            Some("stable_after_s") => "stable_after_s = 1",
-            _ => line,
-        });
-        text.push('\n');
-    }
-    for key in [
-        "max_restarts = 3",
-        "restart_window_s = 5",
-        "stable_after_s = 1",
-    ] {
-        assert!(
-            text.contains(key),
-            "the committed config has no {key:?} line to replace"
-        );
-    }
-    std::fs::write(&config, text).unwrap();
+    let config = config_with(
+        dir.path(),
+        &[
+            ("max_restarts", "3"),
+            ("restart_window_s", "5"),
+            ("stable_after_s", "1"),
+        ],
+    );
     let rec = dir.path().join("labels.mcap");
     let rec_arg = rec.display().to_string();
     let args: Vec<&str> = wake
@@ -483,6 +494,92 @@ fn a_service_killed_every_two_seconds_is_restarted_within_its_window(wake: &[&st
         wake,
         &format!("kill -9 {service} ×{KILLS}, 2 s apart"),
         lost,
+        &r,
+        pid,
+    );
+}
+
+/// The ledger stays bounded and keeps its promise across kills. In segments of 30 labels (half
+/// a second), the supervisor folds the closed ones into the run's account and deletes them as
+/// the run goes, while the classifier is killed 8 times at random moments (60 to 180 labels
+/// apart, its backoff at its first step since it has run 1 s; the seed is printed). The recording is checked against the report after every kill's
+/// outage: the restart log sums to the frames lost, each outage lost only what it must, and
+/// the recording misses exactly the frames the report counts lost, but for at most one label
+/// per kill that the ledger took and the killed classifier never sent.
+fn the_ledger_folded_as_the_run_goes_keeps_every_label_across_random_kills(wake: &[&str]) {
+    const KILLS: usize = 8;
+    const SEGMENT: u64 = 30;
+    const FRAMES: u64 = 1_800;
+    let seed = std::env::var("SEEKER_TEST_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| monotonic_ns() | 1);
+    println!("fault | random kills of the classifier: SEEKER_TEST_SEED={seed}");
+    let mut state: u64 = seed;
+    let mut next = move |below: u64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state % below
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let config = config_with(
+        dir.path(),
+        &[
+            ("max_restarts", "10"),
+            ("stable_after_s", "1"),
+            ("ledger_segment_labels", &SEGMENT.to_string()),
+        ],
+    );
+    let rec = dir.path().join("labels.mcap");
+    let rec_arg = rec.display().to_string();
+    let seconds = (FRAMES / 60).to_string();
+    let args: Vec<&str> = wake
+        .iter()
+        .copied()
+        .chain(["--seconds", &seconds, "--record", &rec_arg])
+        .collect();
+    let service = "crf-classifier";
+    let run = Run::start_config(&config, &args, &["vision-sim", service]);
+    let mut at = 0;
+    let kills: Vec<Kill> = (0..KILLS)
+        .map(|_| {
+            at += 60 + next(121) as usize;
+            await_labels(&rec, at);
+            kill(&run, service)
+        })
+        .collect();
+    let pid = run.pid;
+    let (r, _) = run.finish();
+    let labels = recorded_labels(&rec);
+    check_accounting(&r, pid);
+    assert_eq!(u(&r, "frames_published"), FRAMES, "{r:#}");
+    assert_eq!(r["restarts_by_service"][service], KILLS as u64, "{r:#}");
+    let classified = u(&r, "frames_classified");
+    // Folded as the run went, not at its end: the last fold leaves a second's labels or so.
+    assert!(
+        u(&r, "ledger_segments_folded") >= classified / SEGMENT / 2,
+        "{r:#}"
+    );
+    let log = restarts_of(&r, service);
+    assert_eq!(log.len(), KILLS, "{r:#}");
+    let lost = u(&r, "frames_lost");
+    let logged: u64 = log.iter().map(|e| e["frames_lost"].as_u64().unwrap()).sum();
+    assert_eq!(logged, lost, "{r:#}");
+    check_outages(&labels, Stage::Classifier, REALTIME_BUFFER, &kills);
+    let recorded: BTreeSet<u64> = labels.iter().map(|l| l.header.seq).collect();
+    let missing = FRAMES - recorded.len() as u64;
+    assert!(
+        (lost..=lost + KILLS as u64).contains(&missing),
+        "missing {missing}, lost {lost}: {r:#}"
+    );
+    table_row(
+        wake,
+        &format!(
+            "kill -9 {service} ×{KILLS} at random, {} ledger segments of {SEGMENT} folded",
+            u(&r, "ledger_segments_folded")
+        ),
+        missing,
         &r,
         pid,
     );
@@ -524,5 +621,6 @@ mod default_wake {
         malformed_frames_on_the_bus_are_dropped_and_counted,
         a_killed_supervisors_files_are_removed_by_the_next_run,
         a_service_killed_every_two_seconds_is_restarted_within_its_window,
+        the_ledger_folded_as_the_run_goes_keeps_every_label_across_random_kills,
     );
 }

@@ -76,7 +76,7 @@ fn send<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience) -> Re
         .settings
         .ledger
         .as_deref()
-        .map(ForwardLedger::resume)
+        .map(|dir| ForwardLedger::resume(dir, args.settings.ledger_segment))
         .transpose()?;
     let input = bus.subscriber::<F>()?;
     bus.ready(None);

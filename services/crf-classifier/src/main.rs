@@ -43,7 +43,8 @@ fn run(args: Args) -> Result<()> {
     let mut stage = ClassifierStage::new(&model, lag, settings.frame_rate)?;
     let mut ledger = match &settings.ledger {
         Some(path) => {
-            let (writer, earlier) = LedgerWriter::resume(path, |l| stage.resume_after(l))?;
+            let (writer, earlier) =
+                LedgerWriter::resume(path, settings.ledger_segment, |l| stage.resume_after(l))?;
             if earlier > 0 {
                 tracing::info!("resuming after {earlier} labels");
             }

@@ -16,9 +16,8 @@ use anyhow::{Context, Result, anyhow};
 use clap::Parser;
 
 use seeker_bus::{cleanup_run, leftover_files};
-use seeker_report::{ClassifierStats, ledger};
 use seeker_supervise::account::{self, Ingredients};
-use seeker_supervise::restarts::RestartLog;
+use seeker_supervise::tally::Tally;
 use seeker_supervise::{RunId, RunPlan, ServiceKind, config};
 
 use args::Args;
@@ -59,7 +58,7 @@ fn run(args: Args) -> Result<()> {
             ""
         }
     );
-    let mut p = Pipeline::default();
+    let mut p = Pipeline::new(plan.run.frame_rate);
     let env = bus.env();
     let launcher = Launcher {
         bins: &bins,
@@ -69,19 +68,11 @@ fn run(args: Args) -> Result<()> {
     // Whatever happened, leave nothing behind and write the report.
     let cleaned = cleanup_run(&bus);
     let leftovers = leftover_files(&bus);
-    // One pass over the ledger (a long run's labels never sit in memory at once).
-    let mut labels = ClassifierStats::new(plan.run.frame_rate);
-    let mut restarts = RestartLog::new(&p.services.crashes);
-    let read = ledger::for_each(&plan.ledger(), |l| {
-        labels.record(l);
-        restarts.add(l);
-    });
-    // A forwarding host labels nothing: what it sent, and what each crash there cost, are in
-    // its bridges' ledger (a killed bridge's frames too).
-    let forwarded = plan
-        .forward_ledger()
-        .map(|path| ledger::for_each_forwarded(&path, |f| restarts.add_forwarded(f)))
-        .transpose();
+    // What the ledgers still hold, after the segments folded as the run went (a long run's
+    // labels never sit in memory at once). A forwarding host labels nothing: what it sent, and
+    // what each crash there cost, are in its bridges' ledger (a killed bridge's frames too).
+    let read = p.tally.finish(&p.services.crashes, &plan);
+    let tally = std::mem::replace(&mut p.tally, Tally::new(plan.run.frame_rate));
     let _ = std::fs::remove_dir_all(&run_dir);
     if let Err(e) = cleaned {
         tracing::warn!("cleaning the run's files: {e}");
@@ -93,10 +84,6 @@ fn run(args: Args) -> Result<()> {
     if let Err(e) = read {
         failure.get_or_insert(format!("{e}"));
     }
-    let forwarded = forwarded.unwrap_or_else(|e| {
-        failure.get_or_insert(format!("{e}"));
-        None
-    });
     let gathered = match &plan.run.record {
         Some(out) => recording::gather(out, p.services.restarts(ServiceKind::Recorder.binary()))
             .unwrap_or_else(|e| {
@@ -113,15 +100,16 @@ fn run(args: Args) -> Result<()> {
     };
     let report = account::report(Ingredients {
         plan: &plan,
-        labels: &labels,
-        restarts,
+        labels: &tally.labels,
+        restarts: tally.restarts,
         segments: &gathered.segments,
         receipt: gathered.receipt.as_ref(),
         said: &p.said,
         restarts_by_service: p.services.restarts_by_service(),
         costs: p.costs(),
         since_source_ready_s: p.source_ready_at.map(|t| t.elapsed().as_secs_f64()),
-        forwarded,
+        forwarded: tally.forwarded,
+        ledger_segments_folded: tally.segments_folded,
         failure: failure.clone(),
     });
     let json = serde_json::to_string_pretty(&report)?;

@@ -11,22 +11,26 @@ use std::time::{Duration, Instant};
 use anyhow::{Result, anyhow};
 use crossbeam_channel::Receiver;
 
-use seeker_frames::monotonic_ns;
+use seeker_frames::{FrameRate, monotonic_ns};
 use seeker_report::ledger;
 use seeker_supervise::account::Cost;
 use seeker_supervise::said::{Said, Took};
 use seeker_supervise::state::{Outcome, Services};
+use seeker_supervise::tally::Tally;
 use seeker_supervise::{Role, RunPlan};
 
 use crate::child::{Message, Running};
 
-/// The run's processes and what they have said.
-#[derive(Default)]
+/// How often the ledgers' closed segments are folded into the run's account.
+const FOLD_EVERY: Duration = Duration::from_secs(1);
+
+/// The run's processes, what they have said, and the account of their labels so far.
 pub struct Pipeline {
     pub running: Vec<Running>,
     pub services: Services,
     pub said: Said,
     pub source_ready_at: Option<Instant>,
+    pub tally: Tally,
 }
 
 /// Where the services' binaries are, their environment, where their lines go.
@@ -36,6 +40,16 @@ pub struct Launcher<'a> {
 }
 
 impl Pipeline {
+    pub fn new(rate: FrameRate) -> Self {
+        Self {
+            running: Vec::new(),
+            services: Services::default(),
+            said: Said::default(),
+            source_ready_at: None,
+            tally: Tally::new(rate),
+        }
+    }
+
     /// What each service's processes cost, over their incarnations.
     pub fn costs(&self) -> BTreeMap<String, Cost> {
         self.running
@@ -112,9 +126,7 @@ impl Pipeline {
         let launch = &plan.services[index];
         let mut resume = self.said.resume;
         if incarnation > 0 && launch.kind().role() == Role::Source {
-            ledger::for_each(&plan.ledger(), |l| {
-                resume.labelled_through = Some(l.header.seq)
-            })?;
+            resume.labelled_through = ledger::last_label(&plan.ledger())?.map(|l| l.header.seq);
         }
         Running::spawn(
             &launch.incarnation(incarnation, resume),
@@ -185,6 +197,7 @@ impl Pipeline {
         let grace = plan.run.supervision.stop_timeout;
         let safety = (plan.run.seconds > 0.0 && !plan.run.source.is_replay())
             .then(|| Instant::now() + Duration::from_secs_f64(plan.run.seconds * 1.5 + 30.0));
+        let mut folded_at = Instant::now();
         loop {
             self.drain(rx)?;
             for i in 0..self.running.len() {
@@ -218,6 +231,10 @@ impl Pipeline {
                 r.peak_rss_mib = rss;
                 self.running[i] = r;
                 self.services.restarted(kind.binary(), Instant::now());
+            }
+            if folded_at.elapsed() >= FOLD_EVERY {
+                self.tally.fold(&self.services.crashes, plan)?;
+                folded_at = Instant::now();
             }
             let out_of_time = safety.is_some_and(|t| Instant::now() > t);
             if interrupted.load(Ordering::SeqCst) || out_of_time {

@@ -417,10 +417,14 @@ pub struct ClassifierSettings {
     /// Where to write the JSON report when the run ends.
     #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Append every label to this ledger, and resume the statistics of the labels already in
-    /// it (a restart).
+    /// Append every label to the ledger in this directory, and resume the statistics of the
+    /// labels still in it (a restart; under a supervisor, which folds the ledger's closed
+    /// segments into the run's account as it goes, those of the segments not yet folded).
     #[arg(long)]
     pub ledger: Option<PathBuf>,
+    /// Labels to a ledger segment.
+    #[arg(long, default_value_t = seeker_report::ledger::SEGMENT_RECORDS)]
+    pub ledger_segment: u64,
     /// The run's frame rate: a label later than one period after its frame's capture missed
     /// its deadline.
     #[arg(long, default_value_t = FrameRate::SIMULATOR)]
@@ -639,9 +643,12 @@ pub struct BridgeSettings {
     pub upstream: Upstream,
     /// Sending: append every frame handed to the network to this ledger, with its stamps (the
     /// supervisor counts what its host forwarded from it, and what each crash there cost, a
-    /// killed bridge's frames too).
+    /// killed bridge's frames too). A directory of segments, as the classifier's.
     #[arg(long)]
     pub ledger: Option<PathBuf>,
+    /// Frames to a ledger segment.
+    #[arg(long, default_value_t = seeker_report::ledger::SEGMENT_RECORDS)]
+    pub ledger_segment: u64,
 }
 
 /// One service's settings, of whichever kind.

@@ -100,6 +100,7 @@ fn sample(kind: ServiceKind) -> Settings {
             topic: "track".into(),
             upstream: upstream(),
             ledger: Some(PathBuf::from("forwarded")),
+            ledger_segment: 512,
         })
     };
     match kind {
@@ -146,6 +147,7 @@ fn sample(kind: ServiceKind) -> Settings {
             decoder: "lag:30".into(),
             report: Some(PathBuf::from("r.json")),
             ledger: Some(PathBuf::from("/run/ledger")),
+            ledger_segment: 1_000,
             frame_rate: hz(29.97),
             upstream: upstream(),
         }),

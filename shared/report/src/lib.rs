@@ -442,6 +442,10 @@ pub struct PipelineReport {
     /// its datagrams were.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub live_feed: Option<FeedReport>,
+    /// Segments of the run's ledgers the supervisor folded into this account as the run went
+    /// and deleted (the ledger holds a segment or two whatever the run's length).
+    #[serde(default)]
+    pub ledger_segments_folded: u64,
 }
 
 /// A live league feed's account: what its datagrams were, summed over the source's
@@ -579,6 +583,7 @@ impl PipelineReport {
             realtime: BTreeMap::new(),
             view: None,
             frames_forwarded: None,
+            ledger_segments_folded: 0,
             network_hop: None,
             live_feed: None,
         }

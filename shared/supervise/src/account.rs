@@ -24,7 +24,7 @@ pub struct Ingredients<'a> {
     /// The labels the ledger holds.
     pub labels: &'a ClassifierStats,
     /// The restart log, fed the ledger's labels (and a forwarding host's forwarded frames).
-    pub restarts: RestartLog<'a>,
+    pub restarts: RestartLog,
     /// What each incarnation of the recorder recorded.
     pub segments: &'a [Vec<Recorded>],
     /// Where the recorded labels arrived (a run that recorded its labels).
@@ -36,6 +36,8 @@ pub struct Ingredients<'a> {
     pub since_source_ready_s: Option<f64>,
     /// On a host that forwards its tracks: the frames its bridges handed to the network.
     pub forwarded: Option<u64>,
+    /// Ledger segments folded into the account as the run went.
+    pub ledger_segments_folded: u64,
     pub failure: Option<String>,
 }
 
@@ -71,6 +73,7 @@ pub fn report(i: Ingredients) -> PipelineReport {
         },
     );
     report.restart_log = i.restarts.finish(published, i.segments);
+    report.ledger_segments_folded = i.ledger_segments_folded;
     if let Some(r) = i.receipt.filter(|r| !r.to_receipt.is_empty()) {
         report.latency_us.to_receipt = Some(r.to_receipt.quantiles_us());
         report.latency_us.publish_to_receipt = Some(r.publish_to_receipt.quantiles_us());
@@ -158,7 +161,7 @@ mod tests {
     fn ingredients<'a>(
         plan: &'a RunPlan,
         labels: &'a ClassifierStats,
-        restarts: RestartLog<'a>,
+        restarts: RestartLog,
         said: &'a Said,
     ) -> Ingredients<'a> {
         Ingredients {
@@ -178,6 +181,7 @@ mod tests {
             )]),
             since_source_ready_s: Some(10.0),
             forwarded: None,
+            ledger_segments_folded: 0,
             failure: None,
         }
     }
@@ -194,7 +198,10 @@ mod tests {
             cause: Ending::Signalled(9),
             at_ns: 10_095,
         }];
-        let mut restarts = RestartLog::new(&crashes);
+        let mut restarts = RestartLog::default();
+        for c in crashes {
+            restarts.crashed(c);
+        }
         for seq in (0..10).chain(13..20) {
             let mut l = label(seq, 10_000 + seq * 10);
             l.stamps.published_ns[Stage::Tracker as usize] = 10_000 + seq * 10 - 1;
@@ -247,7 +254,7 @@ mod tests {
         let said = Said::default();
         let r = report(Ingredients {
             receipt: Some(&receipt),
-            ..ingredients(&p, &labels, RestartLog::new(&[]), &said)
+            ..ingredients(&p, &labels, RestartLog::default(), &said)
         });
         let near = |a: f64, b: f64| (a - b).abs() <= b * 1e-3;
         assert!(
@@ -264,7 +271,7 @@ mod tests {
         assert!(near(hop.p50, 40.0), "{hop:?}");
         let table = r.table();
         assert!(table.contains("end to end, to receipt"), "{table}");
-        let none = report(ingredients(&p, &labels, RestartLog::new(&[]), &said));
+        let none = report(ingredients(&p, &labels, RestartLog::default(), &said));
         assert_eq!(none.latency_us.to_receipt, None);
         assert!(!none.table().contains("to receipt"));
     }
@@ -285,7 +292,7 @@ mod tests {
         let r = report(Ingredients {
             forwarded: Some(590),
             failure: Some("feature-server crashed".into()),
-            ..ingredients(&p, &labels, RestartLog::new(&[]), &said)
+            ..ingredients(&p, &labels, RestartLog::default(), &said)
         });
         assert_eq!(r.frames_forwarded, Some(590));
         assert_eq!(r.frames_lost, 10);

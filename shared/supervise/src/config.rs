@@ -90,6 +90,14 @@ pub struct SuperviseConfig {
     /// A service that has run this long since its restart starts the backoff over.
     pub stable_after_s: f64,
     pub upstream_give_up_s: f64,
+    /// Labels to a segment of the classifier's ledger (and frames to one of a forwarding
+    /// bridge's): the supervisor folds each closed segment into the run's account and deletes it.
+    #[serde(default = "ledger_segment_labels")]
+    pub ledger_segment_labels: u64,
+}
+
+fn ledger_segment_labels() -> u64 {
+    seeker_report::ledger::SEGMENT_RECORDS
 }
 
 /// `[latency]`: how the stages wait for their frames, and real-time scheduling.
@@ -171,6 +179,8 @@ pub struct Supervision {
     pub restart: RestartPolicy,
     /// Passed to every stage as `--give-up-s`.
     pub upstream_give_up_s: f64,
+    /// Records to a ledger segment.
+    pub ledger_segment: u64,
 }
 
 /// The accepted ranges of `[supervise]`.
@@ -182,11 +192,17 @@ pub const RESTART_WINDOW: Range = Range::positive(7.0 * DAY_S, "s");
 pub const STABLE_AFTER: Range = Range::non_negative(DAY_S, "s");
 pub const BACKOFF_MS: Range = Range::non_negative(60_000.0, "ms");
 pub const UPSTREAM_GIVE_UP: Range = Range::positive(DAY_S, "s");
+/// Up to 2^24 labels (6.3 GB of segment).
+pub const LEDGER_SEGMENT: Range = Range::positive(16_777_216.0, "labels");
 
 impl SuperviseConfig {
     pub fn check(&self) -> Result<Supervision, OutOfRange> {
         MAX_RESTARTS.check("supervise.max_restarts", self.max_restarts as f64)?;
         BACKOFF_MS.check("supervise.backoff_ms", self.backoff_ms as f64)?;
+        LEDGER_SEGMENT.check(
+            "supervise.ledger_segment_labels",
+            self.ledger_segment_labels as f64,
+        )?;
         Ok(Supervision {
             ready_timeout: READY_TIMEOUT
                 .seconds("supervise.ready_timeout_s", self.ready_timeout_s)?,
@@ -201,6 +217,7 @@ impl SuperviseConfig {
             },
             upstream_give_up_s: UPSTREAM_GIVE_UP
                 .check("supervise.upstream_give_up_s", self.upstream_give_up_s)?,
+            ledger_segment: self.ledger_segment_labels,
         })
     }
 }

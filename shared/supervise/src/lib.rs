@@ -8,6 +8,7 @@
 //! - [`restarts`]: the restart log of a run, read off the labels it published;
 //! - [`said`]: what the services said on their ready and summary lines, summed;
 //! - [`account`]: the run's report, from its ledger, what was said and what each process cost;
+//! - [`tally`]: the run's account as it goes, the ledgers' closed segments folded in;
 //! - [`state`]: per-service state: restart counts, restarts waiting out their backoff, crashes;
 //! - [`run_id`]: the names a run's files carry, so a dead run's can be found.
 //!
@@ -22,6 +23,7 @@ pub mod restarts;
 pub mod said;
 pub mod source;
 pub mod state;
+pub mod tally;
 
 pub use config::{FileConfig, Supervision};
 pub use plan::{NetOverrides, Overrides, RunPlan, RunSettings};

@@ -367,6 +367,7 @@ impl RunPlan {
                 topic: TrackFrame::TOPIC.into(),
                 upstream,
                 ledger: Some(forward_ledger_path(&run_dir)),
+                ledger_segment: run.supervision.ledger_segment,
             }));
         } else {
             services.push(Settings::Classifier(ClassifierSettings {
@@ -374,6 +375,7 @@ impl RunPlan {
                 decoder: run.decoder.clone(),
                 report: None,
                 ledger: Some(ledger_path(&run_dir)),
+                ledger_segment: run.supervision.ledger_segment,
                 frame_rate: run.frame_rate,
                 upstream,
             }));
@@ -436,6 +438,7 @@ impl RunPlan {
                 topic: TrackFrame::TOPIC.into(),
                 upstream,
                 ledger: None,
+                ledger_segment: run.supervision.ledger_segment,
             }),
             Source::Feed(feed) => Settings::SslReceive(SslReceiveSettings {
                 feed: feed.kind,
@@ -637,11 +640,11 @@ fn live_field(run: &RunSettings) -> Option<FieldMm> {
 }
 
 fn ledger_path(run_dir: &Path) -> PathBuf {
-    run_dir.join("labels.ledger")
+    run_dir.join("labels")
 }
 
 fn forward_ledger_path(run_dir: &Path) -> PathBuf {
-    run_dir.join("forwarded.ledger")
+    run_dir.join("forwarded")
 }
 
 #[cfg(test)]

@@ -34,42 +34,65 @@ pub fn restart_log(
     frames_published: u64,
     segments: &[Vec<Recorded>],
 ) -> Vec<RestartRecord> {
-    let mut log = RestartLog::new(crashes);
+    let mut log = RestartLog::default();
+    for crash in crashes {
+        log.crashed(crash.clone());
+    }
     for label in labels {
         log.add(label);
     }
     log.finish(frames_published, segments)
 }
 
-/// [`restart_log`] one label at a time, so a run's labels need not be in memory at once.
-pub struct RestartLog<'a> {
-    crashes: &'a [Crash],
+/// The roles whose publication stamps the labels and forwarded frames carry.
+const STAMPED: [Role; 5] = [
+    Role::Source,
+    Role::Stage(Stage::Tracker),
+    Role::Stage(Stage::Features),
+    Role::Stage(Stage::Classifier),
+    Role::Forward,
+];
+
+/// [`restart_log`] one label at a time, as the run goes: a run's labels need not be in memory
+/// at once, and its ledger need not outlive them. Crashes may come in as they happen, between
+/// labels, provided every label added before a crash was published before it: the supervisor
+/// folds only labels already written, and adds each crash it has reaped before its next fold.
+#[derive(Debug, Default)]
+pub struct RestartLog {
+    crashes: Vec<Crash>,
     /// Per crash: when the next crash of the same service came.
     next_crash: Vec<Option<u64>>,
     /// Per crash: the last sequence number its stage published before it.
     before: Vec<Option<u64>>,
     /// Per crash: the first label its stage published after it (stamp, sequence number).
     after: Vec<Option<(u64, u64)>>,
+    /// Per role in [`STAMPED`]: the newest sequence number it stamped among the labels so far.
+    newest: [Option<u64>; STAMPED.len()],
 }
 
-impl<'a> RestartLog<'a> {
-    pub fn new(crashes: &'a [Crash]) -> Self {
-        let next_crash = crashes
+impl RestartLog {
+    /// A crash the supervisor saw. Every label added so far was published before it.
+    pub fn crashed(&mut self, crash: Crash) {
+        if let Some(earlier) = self
+            .crashes
             .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                crashes[i + 1..]
-                    .iter()
-                    .find(|n| n.service == c.service)
-                    .map(|n| n.at_ns)
-            })
-            .collect();
-        Self {
-            crashes,
-            next_crash,
-            before: vec![None; crashes.len()],
-            after: vec![None; crashes.len()],
+            .rposition(|c| c.service == crash.service)
+        {
+            self.next_crash[earlier].get_or_insert(crash.at_ns);
         }
+        let before = STAMPED
+            .iter()
+            .position(|r| *r == crash.role)
+            .and_then(|i| self.newest[i]);
+        self.crashes.push(crash);
+        self.next_crash.push(None);
+        self.before.push(before);
+        self.after.push(None);
+    }
+
+    /// How many crashes it holds.
+    pub fn crashes(&self) -> usize {
+        self.crashes.len()
     }
 
     pub fn add(&mut self, label: &LabelFrame) {
@@ -94,6 +117,11 @@ impl<'a> RestartLog<'a> {
 
     /// Frame `seq`, which the service of each role published at `published(role)`, if it did.
     fn saw(&mut self, seq: u64, published: impl Fn(Role) -> Option<u64>) {
+        for (newest, role) in self.newest.iter_mut().zip(STAMPED) {
+            if published(role).is_some_and(|t| t > 0) {
+                *newest = Some(newest.map_or(seq, |n| n.max(seq)));
+            }
+        }
         for (i, crash) in self.crashes.iter().enumerate() {
             let Some(t) = published(crash.role) else {
                 continue;
@@ -206,7 +234,10 @@ mod tests {
             // 5 ms after frame 20's capture: frames 21 and 22 never reach the bridge.
             crash("ekf-tracker", Role::Stage(Stage::Tracker), 20 * 16 + 5),
         ];
-        let mut log = RestartLog::new(&crashes);
+        let mut log = RestartLog::default();
+        for c in &crashes {
+            log.crashed(c.clone());
+        }
         for seq in (0..=9).chain(13..=20).chain(23..30) {
             log.add_forwarded(&forwarded(seq));
         }
@@ -317,5 +348,54 @@ mod tests {
         );
         assert_eq!((log[0].downtime_ms, log[0].frames_lost), (None, 0));
         assert_eq!(log[1].frames_lost, 10);
+    }
+
+    /// The log the supervisor keeps as the run goes (crashes added as they are reaped, labels
+    /// as their segments are folded, at random moments) is the log of the whole run read at the
+    /// end: 300 random runs of 400 frames with random gaps and 1–8 crashes of any stage.
+    #[test]
+    fn the_log_kept_as_the_run_goes_is_the_log_read_at_its_end() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move |below: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % below
+        };
+        let roles = [
+            ("vision-sim", Role::Source),
+            ("ekf-tracker", Role::Stage(Stage::Tracker)),
+            ("feature-server", Role::Stage(Stage::Features)),
+            ("crf-classifier", Role::Stage(Stage::Classifier)),
+        ];
+        for _ in 0..300 {
+            let mut crashes: Vec<Crash> = (0..1 + next(8))
+                .map(|_| {
+                    let (service, role) = roles[next(4) as usize];
+                    crash(service, role, next(400 * 16))
+                })
+                .collect();
+            crashes.sort_by_key(|c| c.at_ns);
+            let labels: Vec<LabelFrame> = (0..400).filter(|_| next(10) > 0).map(label).collect();
+            let whole = restart_log(&crashes, &labels, 400, &[]);
+            let mut folds: Vec<u64> = (0..next(20))
+                .map(|_| label(next(400)).stamps.published_ns[3])
+                .collect();
+            folds.sort_unstable();
+            folds.push(u64::MAX);
+            let (mut live, mut pushed, mut added) = (RestartLog::default(), 0, 0);
+            for fold_at in folds {
+                while pushed < crashes.len() && crashes[pushed].at_ns <= fold_at {
+                    live.crashed(crashes[pushed].clone());
+                    pushed += 1;
+                }
+                while added < labels.len() && labels[added].stamps.published_ns[3] <= fold_at {
+                    live.add(&labels[added]);
+                    added += 1;
+                }
+            }
+            assert_eq!(live.crashes(), crashes.len());
+            assert_eq!(live.finish(400, &[]), whole, "{crashes:?}");
+        }
     }
 }
