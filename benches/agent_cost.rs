@@ -7,6 +7,10 @@
 //!   `measured` call at two frame counts, and the difference is the per-frame count.
 //! - `agent_cost time N FRAMES`: each stage timed natively frame by frame; prints JSON with the
 //!   medians in ns.
+//! - `agent_cost paced N FRAMES`: each stage timed frame by frame back to back and then with a
+//!   frame period (16.7 ms) asleep before each frame, as the live stages run: what cold caches
+//!   cost a stage's own work; and asleep, then rehearsed (a copy of the stage runs the previous
+//!   frame first). Prints JSON with p50 and p99 in ns, each way.
 //! - `agent_cost report ROWS NOTE OUT_STEM`: ROWS (JSON lines of
 //!   `seeker_experiments::agent_cost::CostRow`) into the table, the growth exponents and the
 //!   figure: OUT_STEM.{json,md,png,svg}.
@@ -38,6 +42,17 @@ fn main() {
                 .map(|stage| format!("\"{stage}_ns\": {:.1}", median_ns(stage, &game)))
                 .collect();
             println!("{{\"robots\": {n}, {}}}", times.join(", "));
+        }
+        [_, "paced", n, frames] => {
+            let game = Game::new(parse(n), parse(frames));
+            for stage in ["tracker", "features", "classifier"] {
+                let (hot50, hot99) = quantiles_ns(per_frame_ns(stage, &game, Pace::BackToBack));
+                let (cold50, cold99) = quantiles_ns(per_frame_ns(stage, &game, Pace::Asleep));
+                let (warm50, warm99) = quantiles_ns(per_frame_ns(stage, &game, Pace::Rehearsed));
+                println!(
+                    "{{\"stage\": \"{stage}\", \"robots\": {n}, \"back_to_back_p50_ns\": {hot50:.0}, \"back_to_back_p99_ns\": {hot99:.0}, \"paced_p50_ns\": {cold50:.0}, \"paced_p99_ns\": {cold99:.0}, \"rehearsed_p50_ns\": {warm50:.0}, \"rehearsed_p99_ns\": {warm99:.0}}}"
+                );
+            }
         }
         [_, "report", rows, note, stem] => {
             let text = std::fs::read_to_string(rows).expect("the rows file");
@@ -140,43 +155,89 @@ fn measured(stage: &str, game: &Game) -> f64 {
     sum
 }
 
-/// The median of one stage's per-frame time over the game, three times over.
-fn median_ns(stage: &str, game: &Game) -> f64 {
-    let mut ns = Vec::with_capacity(3 * game.vision.len());
-    for _ in 0..3 {
-        match stage {
-            "tracker" => {
-                let mut tracker = TrackerStage::for_source(&game.cfg);
-                for v in &game.vision {
-                    let start = Instant::now();
-                    black_box(tracker.process(black_box(v)));
-                    ns.push(start.elapsed().as_nanos() as f64);
+/// How a stage waits for its next frame.
+#[derive(Clone, Copy)]
+enum Pace {
+    BackToBack,
+    /// A frame period asleep before each frame.
+    Asleep,
+    /// Asleep, then a rehearsal of the previous frame, as the live stages rehearse in their
+    /// wait (`seeker_bus::Pass::Rehearsal`), so the real call finds its code and data in the
+    /// caches.
+    Rehearsed,
+}
+
+/// One stage's time for each frame of the game, paced by `pace`.
+fn per_frame_ns(stage: &str, game: &Game, pace: Pace) -> Vec<f64> {
+    let mut ns = Vec::with_capacity(game.vision.len());
+    let rest = || {
+        if !matches!(pace, Pace::BackToBack) {
+            std::thread::sleep(std::time::Duration::from_nanos(16_666_667));
+        }
+    };
+    let rehearse = matches!(pace, Pace::Rehearsed);
+    match stage {
+        "tracker" => {
+            let mut tracker = TrackerStage::for_source(&game.cfg);
+            for (k, v) in game.vision.iter().enumerate() {
+                rest();
+                if rehearse && k > 0 {
+                    tracker.rehearse(&game.vision[k - 1]);
                 }
+                let start = Instant::now();
+                black_box(tracker.process(black_box(v)));
+                ns.push(start.elapsed().as_nanos() as f64);
             }
-            "features" => {
-                let mut extractor = AgentExtractor::new();
-                let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
-                for t in &game.tracks {
-                    let start = Instant::now();
-                    extractor.process_frame(black_box(t), &mut out);
-                    ns.push(start.elapsed().as_nanos() as f64);
+        }
+        "features" => {
+            let mut extractor = AgentExtractor::new();
+            let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
+            let mut scratch = out;
+            for (k, t) in game.tracks.iter().enumerate() {
+                rest();
+                if rehearse && k > 0 {
+                    extractor
+                        .clone()
+                        .process_frame(&game.tracks[k - 1], &mut scratch);
+                    black_box(&scratch);
                 }
+                let start = Instant::now();
+                extractor.process_frame(black_box(t), &mut out);
+                ns.push(start.elapsed().as_nanos() as f64);
             }
-            _ => {
-                let mut classifier =
-                    ClassifierStage::new(&game.model, 0, FrameRate::SIMULATOR).expect("the model");
-                for f in &game.features {
-                    let start = Instant::now();
-                    classifier
-                        .process(black_box(f), 0, &mut |l| {
-                            black_box(l);
-                        })
-                        .expect("agent features");
-                    ns.push(start.elapsed().as_nanos() as f64);
+        }
+        _ => {
+            let mut classifier =
+                ClassifierStage::new(&game.model, 0, FrameRate::SIMULATOR).expect("the model");
+            for (k, f) in game.features.iter().enumerate() {
+                rest();
+                if rehearse && k > 0 {
+                    classifier.rehearse(&game.features[k - 1]);
                 }
+                let start = Instant::now();
+                classifier
+                    .process(black_box(f), 0, &mut |l| {
+                        black_box(l);
+                    })
+                    .expect("agent features");
+                ns.push(start.elapsed().as_nanos() as f64);
             }
         }
     }
+    ns
+}
+
+/// p50 and p99 of per-frame times.
+fn quantiles_ns(mut ns: Vec<f64>) -> (f64, f64) {
     ns.sort_by(f64::total_cmp);
-    ns[ns.len() / 2]
+    let at = |q: f64| ns[((ns.len() - 1) as f64 * q) as usize];
+    (at(0.5), at(0.99))
+}
+
+/// The median of one stage's per-frame time over the game, three times over.
+fn median_ns(stage: &str, game: &Game) -> f64 {
+    let ns: Vec<f64> = (0..3)
+        .flat_map(|_| per_frame_ns(stage, game, Pace::BackToBack))
+        .collect();
+    quantiles_ns(ns).0
 }

@@ -59,10 +59,20 @@ fn run(args: Args) -> Result<()> {
     let mut failure: Option<anyhow::Error> = None;
     let mut eos = None;
     let patience = Patience::giving_up_after(settings.upstream.give_up_after());
+    // The wait's rehearsal (`seeker_bus::Pass`) and the frame's pass share the stage, one at a
+    // time; the rehearsal replays the frame before, kept after its label has left.
+    let stage = std::cell::RefCell::new(stage);
+    let previous: std::cell::RefCell<Option<Box<FeatureFrame>>> = std::cell::RefCell::new(None);
     let end = input.run_prepared(
         patience,
-        || output.prepare(),
+        || {
+            output.prepare();
+            if let Some(frame) = previous.borrow().as_deref() {
+                stage.borrow_mut().rehearse(frame);
+            }
+        },
         |frame, arrived| {
+            let mut stage = stage.borrow_mut();
             let mut send_failure: Option<anyhow::Error> = None;
             let processed = stage.process(frame, arrived, &mut |label| {
                 // The ledger first: a kill between the two then leaves a label the ledger
@@ -85,6 +95,9 @@ fn run(args: Args) -> Result<()> {
                 failure = Some(e);
                 return Flow::Stop;
             }
+            // Off the label's path: it has been sent.
+            let mut kept = previous.borrow_mut();
+            **kept.get_or_insert_with(|| Box::new(*frame)) = *frame;
             if frame.header.end_of_stream() {
                 eos = Some(frame.header.seq);
                 Flow::Stop
@@ -93,6 +106,7 @@ fn run(args: Args) -> Result<()> {
             }
         },
     )?;
+    let stage = stage.into_inner();
     let stats = stage.stats.summary();
     if let Some(path) = &settings.report {
         let mut report = serde_json::to_value(&stats)?;

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Parser;
 
-use seeker_bus::{Bus, BusArgs, Patience};
+use seeker_bus::{Bus, BusArgs, Pass, Patience};
 use seeker_frames::TEAM_BLUE;
 use seeker_frames::{Stage, TrackFrame, VisionFrame};
 use seeker_frontend::{SourceConfig, SourceKind, TrackerStage};
@@ -53,9 +53,15 @@ fn run(args: Args) -> Result<()> {
     bus.ready(None);
     let patience = Patience::giving_up_after(settings.upstream.give_up_after());
     input
-        .relay(patience, Stage::Tracker, &output, |vision, track| {
-            *track = stage.process(vision)
-        })?
+        .relay(
+            patience,
+            Stage::Tracker,
+            &output,
+            |vision, track, pass| match pass {
+                Pass::Live => *track = stage.process(vision),
+                Pass::Rehearsal => stage.rehearse(vision),
+            },
+        )?
         .finish(&output)?;
     Ok(())
 }

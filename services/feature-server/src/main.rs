@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Parser;
 
-use seeker_bus::{Bus, BusArgs, Patience};
+use seeker_bus::{Bus, BusArgs, Pass, Patience};
 use seeker_crf::file;
 use seeker_frames::{FeatureFrame, Stage, TrackFrame};
 use seeker_protocol::ServiceKind;
@@ -45,9 +45,15 @@ fn run(args: Args) -> Result<()> {
     bus.ready(None);
     let patience = Patience::giving_up_after(args.settings.upstream.give_up_after());
     input
-        .relay(patience, Stage::Features, &output, |track, out| {
-            stage.process(track, out)
-        })?
+        .relay(
+            patience,
+            Stage::Features,
+            &output,
+            |track, out, pass| match pass {
+                Pass::Live => stage.process(track, out),
+                Pass::Rehearsal => stage.rehearse(track, out),
+            },
+        )?
         .finish(&output)?;
     Ok(())
 }

@@ -388,6 +388,19 @@ impl<F: Frame> FramePublisher<F> {
     }
 }
 
+/// Which pass of a relaying stage's work: the frame that came, or a rehearsal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pass {
+    /// The frame that came: its result is sent.
+    Live,
+    /// The previous frame once more, while the stage waits for its next (in a predictive
+    /// wait's window): the stage must change nothing it keeps, and its result is dropped. It
+    /// brings the work's code and data back into the caches that 16 ms asleep emptied: the
+    /// tracker's EKF took 17 µs after a sleep and 3 µs after a rehearsal (`benches/agents.sh`'s
+    /// `agent_cost paced`).
+    Rehearsal,
+}
+
 /// What the subscriber's callback wants next.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flow {
@@ -675,24 +688,35 @@ impl<F: Frame> FrameSubscriber<F> {
 
     /// The loop of a stage with one frame out for every frame in (tracker, feature server):
     /// stamps each frame's arrival at `stage`, lets `process` fill the outgoing frame, stamps
-    /// that published and sends it, until end of stream or what ends [`Self::run`].
+    /// that published and sends it, until end of stream or what ends [`Self::run`]. In each
+    /// predictive wait's window `process` rehearses the previous frame ([`Pass::Rehearsal`]).
     pub fn relay<O: Frame>(
         &self,
         patience: Patience,
         stage: Stage,
         output: &FramePublisher<O>,
-        mut process: impl FnMut(&F, &mut O),
+        process: impl FnMut(&F, &mut O, Pass),
     ) -> Result<Relayed, BusError> {
         let mut out: O = bytemuck::Zeroable::zeroed();
         let mut frames = 0;
         let mut send_failure = None;
+        // Both the rehearsal (in the wait) and the frame's pass use the stage, one at a time.
+        let process = std::cell::RefCell::new(process);
+        let previous: std::cell::RefCell<Option<F>> = std::cell::RefCell::new(None);
+        let mut scratch: O = bytemuck::Zeroable::zeroed();
         let end = self.run_prepared(
             patience,
-            || output.prepare(),
+            || {
+                output.prepare();
+                if let Some(frame) = previous.borrow().as_ref() {
+                    (process.borrow_mut())(frame, &mut scratch, Pass::Rehearsal);
+                }
+            },
             |frame, arrived| {
-                let mut input = *frame;
+                let mut previous = previous.borrow_mut();
+                let input = previous.insert(*frame);
                 input.stamps_mut().received_ns[stage as usize] = arrived;
-                process(&input, &mut out);
+                (process.borrow_mut())(input, &mut out, Pass::Live);
                 out.stamps_mut().mark_published(stage);
                 if let Err(e) = output.send(&out) {
                     send_failure = Some(e);

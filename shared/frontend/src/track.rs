@@ -66,6 +66,13 @@ impl TrackerStage {
         }
     }
 
+    /// [`Self::process`] on a copy, its result dropped: the stage's state is small, so the copy
+    /// reads all of it and the pass runs all of its code, bringing both back into the caches
+    /// before the next frame, and changes nothing.
+    pub fn rehearse(&self, frame: &VisionFrame) {
+        std::hint::black_box(self.clone().process(frame));
+    }
+
     /// The EKF's counts (`None` for the truth stage).
     pub fn stats(&self) -> Option<&TrackerStats> {
         match self {

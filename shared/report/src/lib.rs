@@ -43,19 +43,29 @@ pub struct ComputeQuantiles {
 #[derive(Debug, Clone)]
 pub struct LatencyHistogram {
     histogram: Histogram<u64>,
+    /// The newest sample: the next is likely to fall in its bucket.
+    newest: u64,
 }
 
 impl Default for LatencyHistogram {
     fn default() -> Self {
         Self {
             histogram: Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid bounds"),
+            newest: 1,
         }
     }
 }
 
 impl LatencyHistogram {
     pub fn record_ns(&mut self, ns: u64) {
-        self.histogram.saturating_record(ns.max(1));
+        self.newest = ns.max(1);
+        self.histogram.saturating_record(self.newest);
+    }
+
+    /// Reads the newest sample's bucket, changing nothing: a rehearsal brings it into the
+    /// cache before the next sample.
+    pub fn touch(&self) {
+        std::hint::black_box(self.histogram.count_at(self.newest));
     }
 
     pub fn len(&self) -> u64 {
@@ -217,6 +227,16 @@ impl ClassifierStats {
         if label.header.truth_label != LABEL_UNKNOWN {
             self.labelled += 1;
             self.correct += u64::from(label.header.truth_label == label.label);
+        }
+    }
+
+    /// Reads what the next label's counting will write, changing nothing (a classifier's
+    /// rehearsal while it waits for its frame).
+    pub fn touch(&self) {
+        self.end_to_end.touch();
+        self.feature_compute.touch();
+        for hop in &self.hops {
+            hop.touch();
         }
     }
 

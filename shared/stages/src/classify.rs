@@ -59,6 +59,14 @@ impl FeatureStage {
         }
     }
 
+    /// [`Self::process`] on a copy into `scratch`: the stage's state is small, so the copy
+    /// reads all of it and the pass runs all of its code, bringing both back into the caches
+    /// before the next frame, and changes nothing.
+    pub fn rehearse(&self, frame: &TrackFrame, scratch: &mut FeatureFrame) {
+        self.clone().process(frame, scratch);
+        std::hint::black_box(scratch);
+    }
+
     /// The feature server's per-frame function: `out` gets the values (or the agent masks),
     /// the frame's header and stamps, and the nanoseconds they took. A gap in the frames needs
     /// no care: velocities and stillness divide by the frames' time difference.
@@ -265,6 +273,46 @@ impl ClassifierStage {
 
     pub fn lag(&self) -> usize {
         self.lag
+    }
+
+    /// The per-frame work on `frame` once more, while waiting for the next: the potentials
+    /// into the stage's own scratch (the next frame's pass writes them before it reads them)
+    /// and a step of a copy of the decider, so the model's weights and the code are in the
+    /// caches when the frame comes, and a read of the histograms' buckets the next label's
+    /// counting will likely write. What the stage has decided and counted is untouched (its
+    /// statistics are not copied: a copy of their histograms would crowd out the rest).
+    pub fn rehearse(&mut self, frame: &FeatureFrame) {
+        self.stats.touch();
+        let l = self.decider.labels();
+        if self.potentials.check_frame(frame).is_err() || self.potentials.labels(frame) > l {
+            return;
+        }
+        let exp_pairs = matches!(self.decider, Decider::AgentFilter(_));
+        let (unary, pair) = (&mut self.unary[..l], &mut self.pair[..l * l]);
+        if self
+            .potentials
+            .compute(frame, l, exp_pairs, unary, pair)
+            .is_err()
+        {
+            return;
+        }
+        let (unary, pair) = (&self.unary[..l], &self.pair[..l * l]);
+        match self.decider.clone() {
+            Decider::Filter(mut filter) => {
+                std::hint::black_box(filter.step(unary, pair));
+            }
+            Decider::AgentFilter(mut filter) => {
+                if let Potentials::Agent { model, .. } = &self.potentials {
+                    std::hint::black_box(filter.step(unary, pair, |out| {
+                        agent::frame_pairs(&model.weights, &frame.agent, l, out)
+                    }));
+                }
+            }
+            Decider::Lag { mut smoother, .. } => {
+                let mut m = [0.0; MAX_LABELS];
+                std::hint::black_box(smoother.step(unary, pair, &mut m[..l]));
+            }
+        }
     }
 
     /// The classifier's per-frame function. `frame` arrived at `arrived_ns`; `emit` is called

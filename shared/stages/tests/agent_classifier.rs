@@ -218,3 +218,77 @@ fn a_classifier_refuses_another_catalogs_features_by_name() {
     let err = classifier.process(&out, 0, &mut |_| {}).unwrap_err();
     assert!(err.to_string().contains("holder catalog"), "{err}");
 }
+
+/// A rehearsal (`seeker_bus::Pass::Rehearsal`: the previous frame, or any other, run again while
+/// the stage waits) changes nothing a stage decides or counts: with one before every frame, of
+/// the frame before and of a wider one from later in the stream (which the classifier must
+/// skip, since it cannot widen in a rehearsal), the labels are those of the plain run, for the
+/// agent model (filter and lag, agents joining) and the paper's model.
+#[test]
+fn a_rehearsal_between_frames_changes_no_label() {
+    let mut frames = game(5, 31, 300);
+    for f in &mut frames[..100] {
+        f.num_agents = 3;
+        if f.header.truth_label >= 3 {
+            f.header.truth_label = 0;
+        }
+    }
+    let paper = seeker_crf::file::load_paper(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/paper.model"),
+        "this test",
+    )
+    .expect("the committed paper model");
+    let paper_frames = game(3, 32, 300);
+    let cases = [
+        ("agent", Recognizer::Agent(random_model(3)), 0, &frames),
+        ("agent", Recognizer::Agent(random_model(3)), 12, &frames),
+        ("paper", Recognizer::Paper(paper.clone()), 0, &paper_frames),
+        ("paper", Recognizer::Paper(paper), 7, &paper_frames),
+    ];
+    for (model, recognizer, lag, frames) in cases {
+        let plain = label_tracks(&recognizer, lag, frames).unwrap();
+        let mut features = FeatureStage::for_model(&recognizer);
+        let mut classifier = ClassifierStage::new(&recognizer, lag, FrameRate::SIMULATOR).unwrap();
+        let (mut out, mut scratch) = (FeatureFrame::zeroed(), FeatureFrame::zeroed());
+        let mut wide = FeatureFrame::zeroed();
+        FeatureStage::for_model(&recognizer).process(&frames[frames.len() - 1], &mut wide);
+        let mut rehearsed = Vec::new();
+        let mut before: Option<FeatureFrame> = None;
+        for (i, track) in frames.iter().enumerate() {
+            let mut track = *track;
+            if i + 1 == frames.len() {
+                track.header.flags |= seeker_frames::FLAG_END_OF_STREAM;
+            }
+            if i > 0 {
+                features.rehearse(&frames[i - 1], &mut scratch);
+            }
+            if let Some(f) = &before {
+                classifier.rehearse(f);
+                classifier.rehearse(&wide);
+            }
+            features.process(&track, &mut out);
+            classifier
+                .process(&out, 0, &mut |label| rehearsed.push(*label))
+                .unwrap();
+            before = Some(out);
+        }
+        assert_eq!(rehearsed.len(), plain.len());
+        for (t, (got, want)) in rehearsed.iter().zip(&plain).enumerate() {
+            // The stamps and the feature server's time are the clock's, not the model's.
+            let got = LabelFrame {
+                stamps: seeker_frames::StageStamps::default(),
+                feature_compute_ns: 0,
+                ..*got
+            };
+            let want = LabelFrame {
+                feature_compute_ns: 0,
+                ..*want
+            };
+            assert_eq!(
+                bytemuck::bytes_of(&got),
+                bytemuck::bytes_of(&want),
+                "{model} model, lag {lag}, label {t}"
+            );
+        }
+    }
+}
