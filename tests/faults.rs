@@ -98,6 +98,40 @@ fn kill(run: &Run, service: &str) -> Kill {
     Kill { at_ns }
 }
 
+/// Kills `service` once the recording at `rec` holds each of `labels` labels, in turn.
+fn kills_at(
+    run: &Run,
+    rec: &std::path::Path,
+    service: &str,
+    labels: impl IntoIterator<Item = usize>,
+) -> Vec<Kill> {
+    labels
+        .into_iter()
+        .map(|n| {
+            await_labels(rec, n);
+            kill(run, service)
+        })
+        .collect()
+}
+
+/// The report restarted `service` once per kill, its restart log has an entry for each, and
+/// they sum to the frames the run lost, which it returns.
+fn check_restart_log(r: &serde_json::Value, service: &str, kills: usize) -> u64 {
+    assert_eq!(r["restarts_by_service"][service], kills as u64, "{r:#}");
+    let log = restarts_of(r, service);
+    assert_eq!(log.len(), kills, "{r:#}");
+    for entry in &log {
+        assert_eq!(entry["cause"], "signal 9", "{r:#}");
+    }
+    let lost = u(r, "frames_lost");
+    let logged: u64 = log.iter().map(|e| e["frames_lost"].as_u64().unwrap()).sum();
+    assert_eq!(
+        logged, lost,
+        "the restart log accounts for every frame lost: {r:#}"
+    );
+    lost
+}
+
 /// Kills `service` with SIGKILL `times` times, each once another 150 labels are recorded, in a
 /// 10 s live run recording its labels; returns the report, the labels recorded, the kills and
 /// the run's pid.
@@ -114,12 +148,12 @@ fn kill_mid_run(
         &["--seconds", "10", "--record", &rec_arg],
         &["vision-sim", service],
     );
-    let kills = (1..=times)
-        .map(|k| {
-            await_labels(&rec, k * LABELS_BETWEEN_FAULTS);
-            kill(&run, service)
-        })
-        .collect();
+    let kills = kills_at(
+        &run,
+        &rec,
+        service,
+        (1..=times).map(|k| k * LABELS_BETWEEN_FAULTS),
+    );
     let pid = run.pid;
     let (r, _) = run.finish();
     (r, recorded_labels(&rec), kills, pid)
@@ -163,22 +197,13 @@ fn check_stage_kill(service: &str, stage: Stage, times: usize, wake: &[&str]) {
     let recorded: BTreeSet<u64> = labels.iter().map(|l| l.header.seq).collect();
     check_accounting(&r, pid);
     assert_eq!(u(&r, "frames_published"), 600, "{r:#}");
-    assert_eq!(r["restarts_by_service"][service], times as u64, "{r:#}");
-    let log = restarts_of(&r, service);
-    assert_eq!(log.len(), times, "{r:#}");
-    for entry in &log {
-        assert_eq!(entry["cause"], "signal 9");
+    let lost = check_restart_log(&r, service, times);
+    for entry in restarts_of(&r, service) {
         assert!(
             entry["downtime_ms"].as_f64().is_some_and(|d| d > 0.0),
             "{r:#}"
         );
     }
-    let lost = u(&r, "frames_lost");
-    let logged: u64 = log.iter().map(|e| e["frames_lost"].as_u64().unwrap()).sum();
-    assert_eq!(
-        logged, lost,
-        "the restart log accounts for every frame lost: {r:#}"
-    );
     // A restart waits at least its backoff (20 ms), longer than a frame.
     assert!(lost > 0, "{r:#}");
     check_outages(&labels, stage, REALTIME_BUFFER, &kills);
@@ -470,23 +495,13 @@ fn a_service_killed_every_two_seconds_is_restarted_within_its_window(wake: &[&st
         .collect();
     let service = "feature-server";
     let run = Run::start_config(&config, &args, &["vision-sim", service]);
-    let kills: Vec<Kill> = (1..=KILLS)
-        .map(|k| {
-            await_labels(&rec, k * LABELS_APART);
-            kill(&run, service)
-        })
-        .collect();
+    let kills = kills_at(&run, &rec, service, (1..=KILLS).map(|k| k * LABELS_APART));
     let pid = run.pid;
     let (r, _) = run.finish();
     let labels = recorded_labels(&rec);
     check_accounting(&r, pid);
     assert_eq!(u(&r, "frames_published"), 2400, "{r:#}");
-    assert_eq!(r["restarts_by_service"][service], KILLS as u64, "{r:#}");
-    let log = restarts_of(&r, service);
-    assert_eq!(log.len(), KILLS, "{r:#}");
-    let lost = u(&r, "frames_lost");
-    let logged: u64 = log.iter().map(|e| e["frames_lost"].as_u64().unwrap()).sum();
-    assert_eq!(logged, lost, "{r:#}");
+    let lost = check_restart_log(&r, service, KILLS);
     let recorded: BTreeSet<u64> = labels.iter().map(|l| l.header.seq).collect();
     assert_eq!(2400 - recorded.len() as u64, lost, "{r:#}");
     check_outages(&labels, Stage::Features, REALTIME_BUFFER, &kills);
@@ -542,30 +557,25 @@ fn the_ledger_folded_as_the_run_goes_keeps_every_label_across_random_kills(wake:
     let service = "crf-classifier";
     let run = Run::start_config(&config, &args, &["vision-sim", service]);
     let mut at = 0;
-    let kills: Vec<Kill> = (0..KILLS)
+    let moments: Vec<usize> = (0..KILLS)
         .map(|_| {
             at += 60 + next(121) as usize;
-            await_labels(&rec, at);
-            kill(&run, service)
+            at
         })
         .collect();
+    let kills = kills_at(&run, &rec, service, moments);
     let pid = run.pid;
     let (r, _) = run.finish();
     let labels = recorded_labels(&rec);
     check_accounting(&r, pid);
     assert_eq!(u(&r, "frames_published"), FRAMES, "{r:#}");
-    assert_eq!(r["restarts_by_service"][service], KILLS as u64, "{r:#}");
+    let lost = check_restart_log(&r, service, KILLS);
     let classified = u(&r, "frames_classified");
     // Folded as the run went, not at its end: the last fold leaves a second's labels or so.
     assert!(
         u(&r, "ledger_segments_folded") >= classified / SEGMENT / 2,
         "{r:#}"
     );
-    let log = restarts_of(&r, service);
-    assert_eq!(log.len(), KILLS, "{r:#}");
-    let lost = u(&r, "frames_lost");
-    let logged: u64 = log.iter().map(|e| e["frames_lost"].as_u64().unwrap()).sum();
-    assert_eq!(logged, lost, "{r:#}");
     check_outages(&labels, Stage::Classifier, REALTIME_BUFFER, &kills);
     let recorded: BTreeSet<u64> = labels.iter().map(|l| l.header.seq).collect();
     let missing = FRAMES - recorded.len() as u64;
