@@ -17,7 +17,8 @@ fn config() -> std::path::PathBuf {
     workspace().join("deploy/pipeline.toml")
 }
 
-/// Host B's pipeline on `spec`, recording `topics`, once its live source has joined `group`.
+/// Host B's pipeline on `spec`, recording `topics`, once its live source has joined `group`
+/// (it joins the game controller's group before the feed's, so that one is joined too).
 fn receive(hosts: &Hosts, spec: &str, args: &[&str], group: Ipv4Addr) -> Child {
     let source = format!("{spec}@{}", hosts.link_b);
     let mut all = vec!["--source", &source];

@@ -314,13 +314,14 @@ impl<F: Feed> Iterator for Arrivals<'_, F> {
 fn serve<F: Feed>(
     bus: &Bus,
     receiver: Receiver,
+    referee: Option<Receiver>,
     feed: F,
     settings: &SslReceiveSettings,
 ) -> Result<()> {
     let out = bus.publisher::<F::Out>()?;
-    let referee = match settings.referee {
-        Some(group) => Some(RefCell::new(Referee {
-            receiver: Receiver::join(&Endpoint::new(group, settings.interface.clone()), POLL)?,
+    let referee = match referee {
+        Some(receiver) => Some(RefCell::new(Referee {
+            receiver,
             feed: RefereeFeed::default(),
             out: bus.publisher::<RefereeFrame>()?,
             seq: 0,
@@ -376,6 +377,12 @@ fn run(args: Args) -> Result<()> {
     if !(settings.seconds >= 0.0 && settings.seconds.is_finite()) {
         bail!("--seconds must be 0 or more, found {}", settings.seconds);
     }
+    // The game controller's group is joined first: once the feed's group is joined, no
+    // message of either is missed.
+    let referee = settings
+        .referee
+        .map(|group| Receiver::join(&Endpoint::new(group, settings.interface.clone()), POLL))
+        .transpose()?;
     let endpoint = Endpoint::new(settings.group, settings.interface.clone());
     let receiver = Receiver::join(&endpoint, POLL)?;
     let bus = Bus::open(&args.bus, KIND.binary())?;
@@ -386,7 +393,7 @@ fn run(args: Args) -> Result<()> {
                 last_t_frame: None,
                 sender: None,
             };
-            serve(&bus, receiver, feed, &settings)
+            serve(&bus, receiver, referee, feed, &settings)
         }
         FeedKind::Tracker => {
             let feed = Tracker {
@@ -397,7 +404,7 @@ fn run(args: Args) -> Result<()> {
                 )),
                 previous: None,
             };
-            serve(&bus, receiver, feed, &settings)
+            serve(&bus, receiver, referee, feed, &settings)
         }
     }
 }
