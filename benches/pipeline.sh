@@ -9,7 +9,8 @@
 # floor under one hop (an iceoryx2 publisher and subscriber alone, and a bare pipe) at 60 Hz,
 # 1 kHz and 10 kHz. (4) Split across two hosts (two network namespaces joined by veth, placed
 # by deploy/pipeline.toml's [hosts]; needs root): the network hop at 60 Hz beside the same run's
-# shared-memory hop on one host, and the bridge's throughput at --rate max. Binaries built with
+# shared-memory hop on one host, TLS against plain TCP (three interleaved runs each), and the
+# bridge's throughput at --rate max over both. Binaries built with
 # the `timing` profile (lto, one codegen unit).
 #   benches/pipeline.sh [OUT_DIR] [SECONDS] [PARTS]
 # PARTS: comma-separated, of latency, max, floor, split (default: all four).
@@ -78,25 +79,39 @@ fi
 if want split; then
   source benches/netns.sh
   hosts_up
-  # NAME, host A's own arguments (one word list), then both hosts' arguments. Host B (the
-  # recognizer) first: host A's bridge waits for it.
+  # The hosts' certificates, as the README has a user make them, and the committed config
+  # naming them.
+  certs="$out/certs"
+  rm -rf "$certs"
+  deploy/make-certs.sh "$certs" vision-pc "recognizer@$addr_b"
+  sed -e "s|deploy/certs/|$certs/|" deploy/pipeline.toml > "$out/split.toml"
+  # NAME, DOORS (tls: the committed TLS; tcp: plain TCP, chosen), host A's own arguments (one
+  # word list), then both hosts' arguments. Host B (the recognizer) first: host A's bridge
+  # waits for it.
   split_run() {
-    local name=$1 a_args=$2; shift 2
+    local name=$1 doors=$2 a_args=$3; shift 3
+    local plain=(); [ "$doors" = tcp ] && plain=(--net-plain)
     echo "pipeline: split across hosts, $name" >&2
-    on_b $bin/supervisor --config deploy/pipeline.toml --json --host recognizer \
-      --net-listen "tcp/$addr_b:7447" --net-run bench "$@" > "$out/$name-B.json" &
+    on_b $bin/supervisor --config "$out/split.toml" --json --host recognizer \
+      --net-listen "$doors/$addr_b:7447" "${plain[@]}" --net-run bench "$@" > "$out/$name-B.json" &
     local b=$!
     # shellcheck disable=SC2086
-    on_a $bin/supervisor --config deploy/pipeline.toml --json --host vision-pc \
-      --net-connect "tcp/$addr_b:7447" --net-run bench $a_args "$@" > "$out/$name-A.json"
+    on_a $bin/supervisor --config "$out/split.toml" --json --host vision-pc \
+      --net-connect "$doors/$addr_b:7447" "${plain[@]}" --net-run bench $a_args "$@" > "$out/$name-A.json"
     wait $b
   }
   for w in auto block; do
     sched=(); [ $w = block ] && sched=(--wake block --no-realtime)
     run "onehost-$w" --seconds "$seconds" "${sched[@]}"
-    split_run "split-$w" "--seconds $seconds" "${sched[@]}"
   done
-  split_run split-max "--source replay:$out/replay.mcap" --rate max
+  split_run split-block tls "--seconds $seconds" --wake block --no-realtime
+  # TLS against plain TCP, interleaved, so that the machine's mood falls on both alike.
+  for rep in 1 2 3; do
+    split_run "split-tls-$rep" tls "--seconds $seconds"
+    split_run "split-tcp-$rep" tcp "--seconds $seconds"
+  done
+  split_run split-max tls "--source replay:$out/replay.mcap" --rate max
+  split_run split-max-tcp tcp "--source replay:$out/replay.mcap" --rate max
   hosts_down
 fi
 
@@ -166,7 +181,7 @@ if "split" in parts:
     q3 = lambda d: f"{d['p50']:.1f} / {d['p99']:.1f} / {d['max']:.0f}" if d else "-"
     print("| run | A published / forwarded | B classified | lost | network hop µs p50 / p99 / max | tracker → features µs p50 / p99 / max | end to end µs p50 / p99 / max | round trip µs | clock offset µs | frames/s |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    names = ["onehost-auto", "split-auto", "onehost-block", "split-block", "split-max"]
+    names = ["onehost-auto", "onehost-block", "split-block"] + [f"split-{d}-{r}" for r in (1, 2, 3) for d in ("tls", "tcp")] + ["split-max", "split-max-tcp"]
     for name in names:
         split_ = name.startswith("split")
         b_ = load(f"{name}-B" if split_ else name)
@@ -174,4 +189,12 @@ if "split" in parts:
         hop = b_.get("network_hop") or {}
         fwd = a_.get("frames_forwarded", "-")
         print(f"| {name} | {a_['frames_published']} / {fwd} | {b_['frames_classified']} | {b_['frames_lost']} | {q3(hop.get('network_us'))} | {q3(b_['latency_us']['per_hop']['tracker_to_features'])} | {q3(b_['latency_us']['end_to_end'])} | {hop.get('round_trip_us') or '-'} | {hop.get('clock_offset_us') or '-'} | {b_['frames_per_second']:.0f} |")
+    # The medians of the interleaved runs: what TLS costs the hop.
+    med = lambda v: sorted(v)[len(v) // 2]
+    by = {d: [load(f"split-{d}-{r}-B")["network_hop"]["network_us"] for r in (1, 2, 3)] for d in ("tls", "tcp")}
+    for q in ("p50", "p99"):
+        tls_, tcp_ = med([h[q] for h in by["tls"]]), med([h[q] for h in by["tcp"]])
+        print(f"network hop {q}, median of 3 interleaved runs: TLS {tls_:.1f} µs, plain TCP {tcp_:.1f} µs, TLS/TCP {tls_ / tcp_:.2f}x")
+    mx = {d: load(n + "-B")["frames_per_second"] for d, n in (("tls", "split-max"), ("tcp", "split-max-tcp"))}
+    print(f"at --rate max: TLS {mx['tls']:.0f} frames/s, plain TCP {mx['tcp']:.0f} frames/s")
 PY

@@ -3,17 +3,43 @@
 //! themselves, after a failure too. Host A runs the source and the tracker and forwards the
 //! tracks (`--forward track`); host B takes them from its bridge (`--source bridge:track`) and
 //! runs the feature server and the classifier. Traffic goes only between the two namespaces.
+//! The hosts meet over TLS with certificates made by `deploy/make-certs.sh`, as a user's do
+//! (one test chooses plain TCP); a visitor (`seeker peek`) tries the doors from outside.
 
 use std::path::{Path, PathBuf};
 use std::process::Child;
 use std::time::Duration;
 
 use seeker_system::netns::Hosts;
-use seeker_system::{await_labels, count as u, failed, ok, recorded_labels, run_files, workspace};
+use seeker_system::{
+    await_labels, bin, count as u, failed, ok, recorded_labels, run_files, workspace,
+};
 
-/// The zenoh endpoint host B listens on.
-fn zenoh_endpoint(hosts: &Hosts) -> String {
-    format!("tcp/{}:7447", hosts.addr_b)
+/// The zenoh endpoint host B listens on, over TLS or plain TCP.
+fn zenoh_endpoint(hosts: &Hosts, doors: Doors) -> String {
+    let scheme = match doors {
+        Doors::Tls => "tls",
+        Doors::Plain => "tcp",
+    };
+    format!("{scheme}/{}:7447", hosts.addr_b)
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Doors {
+    /// The committed config's: TLS, a certificate per host from the run's own authority.
+    Tls,
+    /// Plain TCP, chosen in the config.
+    Plain,
+}
+
+/// `deploy/make-certs.sh DIR HOSTS…`, as the README has a user do.
+fn make_certs(dir: &Path, hosts: &[&str]) {
+    let out = std::process::Command::new(workspace().join("deploy/make-certs.sh"))
+        .arg(dir)
+        .args(hosts)
+        .output()
+        .expect("deploy/make-certs.sh runs");
+    ok(&out);
 }
 
 /// A supervisor's JSON report and stderr, asserting it exited 0.
@@ -50,14 +76,29 @@ fn assert_counted_end_to_end(a: &serde_json::Value, b: &serde_json::Value, label
 }
 
 /// The committed config, its `[hosts]` placement (vision-pc: source and tracker; recognizer:
-/// feature server and classifier) given this test's endpoint and run name.
-fn placed_config(dir: &Path, hosts: &Hosts, run: &str) -> PathBuf {
+/// feature server and classifier) given this test's endpoint and run name; with TLS, its
+/// certificates made in `DIR/certs` (host B's for the address it is reached at).
+fn placed_config(dir: &Path, hosts: &Hosts, run: &str, doors: Doors) -> PathBuf {
     let committed = std::fs::read_to_string(workspace().join("deploy/pipeline.toml")).unwrap();
-    let endpoint = "tcp/192.168.10.2:7447";
-    assert!(committed.contains(endpoint), "the committed [hosts] moved");
-    let text = committed
-        .replace(endpoint, &zenoh_endpoint(hosts))
-        .replace("run = \"seeker\"", &format!("run = {run:?}"));
+    let endpoint = "tls/192.168.10.2:7447";
+    for moved in [endpoint, "deploy/certs/", "plain = false"] {
+        assert!(
+            committed.contains(moved),
+            "the committed [net] or [hosts] moved: {moved}"
+        );
+    }
+    let certs = dir.join("certs");
+    let mut text = committed
+        .replace(endpoint, &zenoh_endpoint(hosts, doors))
+        .replace("run = \"seeker\"", &format!("run = {run:?}"))
+        .replace("deploy/certs/", &format!("{}/", certs.display()));
+    match doors {
+        Doors::Tls => make_certs(
+            &certs,
+            &["vision-pc", &format!("recognizer@{}", hosts.addr_b)],
+        ),
+        Doors::Plain => text = text.replace("plain = false", "plain = true"),
+    }
     let path = dir.join("pipeline.toml");
     std::fs::write(&path, text).unwrap();
     path
@@ -71,14 +112,14 @@ struct Split {
     a: Child,
     b: Child,
     labels: PathBuf,
-    _dir: tempfile::TempDir,
+    dir: tempfile::TempDir,
 }
 
-fn split(tag: u8, a_args: &[&str], both: &[&str]) -> Split {
+fn split(tag: u8, doors: Doors, a_args: &[&str], both: &[&str]) -> Split {
     let hosts = Hosts::new(tag);
     let dir = tempfile::tempdir().unwrap();
     let labels = dir.path().join("labels.mcap");
-    let config = placed_config(dir.path(), &hosts, &format!("t{tag}"));
+    let config = placed_config(dir.path(), &hosts, &format!("t{tag}"), doors);
     let mut b_args = vec!["--host", "recognizer", "--record", labels.to_str().unwrap()];
     b_args.extend(both);
     let b = hosts.supervisor(&hosts.b.clone(), &config, &b_args);
@@ -90,14 +131,15 @@ fn split(tag: u8, a_args: &[&str], both: &[&str]) -> Split {
         a,
         b,
         labels,
-        _dir: dir,
+        dir,
     }
 }
 
 fn live_split(tag: u8, seconds: u32) -> Split {
-    split(tag, &["--seconds", &seconds.to_string()], &[])
+    split(tag, Doors::Tls, &["--seconds", &seconds.to_string()], &[])
 }
 
+/// Over TLS, both hosts proving themselves with the certificates `deploy/make-certs.sh` made.
 #[test]
 fn the_split_pipeline_runs_ten_seconds_at_60_hz_with_no_frame_lost() {
     let s = live_split(1, 10);
@@ -191,15 +233,22 @@ fn a_killed_bridge_is_restarted_and_its_loss_counted() {
 }
 
 /// At `--rate max` both hosts deliver losslessly: the bridge holds host A back rather than drop,
-/// and every frame of a replayed recording is labelled on host B, in order.
+/// and every frame of a replayed recording is labelled on host B, in order. Over plain TCP,
+/// chosen in the config (`[net] plain = true`), and warned of.
 #[test]
 fn a_lossless_split_run_carries_every_frame() {
     let dir = tempfile::tempdir().unwrap();
     let recording = seeker_system::vision_recording(dir.path(), "game.mcap", 7, 30);
     let source = format!("replay:{}", recording.display());
-    let s = split(4, &["--source", &source], &["--rate", "max"]);
+    let s = split(4, Doors::Plain, &["--source", &source], &["--rate", "max"]);
     let (a, a_err) = finish(s.a, "A");
     let (b, b_err) = finish(s.b, "B");
+    for err in [&a_err, &b_err] {
+        assert!(
+            err.contains("plain TCP") && err.contains("any host"),
+            "{err}"
+        );
+    }
     assert_eq!(a["status"], "ok", "{a:#}\n{a_err}");
     assert_eq!(b["status"], "ok", "{b:#}\n{b_err}");
     assert_eq!(u(&a, "frames_published"), 1800, "{a:#}");
@@ -221,7 +270,7 @@ fn a_lossless_split_run_carries_every_frame() {
 fn hosts_at_different_rates_fail_with_a_clear_error() {
     let hosts = Hosts::new(5);
     let dir = tempfile::tempdir().unwrap();
-    let config = placed_config(dir.path(), &hosts, "t5");
+    let config = placed_config(dir.path(), &hosts, "t5", Doors::Tls);
     let b = hosts.supervisor(
         &hosts.b.clone(),
         &config,
@@ -255,4 +304,105 @@ fn hosts_at_different_rates_fail_with_a_clear_error() {
     let _ = a.wait_with_output().unwrap();
     assert_eq!(run_files(a_pid), Vec::<PathBuf>::new(), "host A left files");
     drop(hosts);
+}
+
+/// `seeker peek ARGS` from host A, against host B's listener: its JSON report, or its error.
+fn peek(s: &Split, args: &[String]) -> std::process::Child {
+    s.hosts
+        .command(&s.hosts.a, &bin("seeker"))
+        .arg("peek")
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("seeker peek runs")
+}
+
+/// A TLS run's doors, tried from outside while it runs: a certificate of another authority and
+/// a plain TCP peer are refused (the run's own authority's certificate is let in: the control);
+/// and a peer that is let in can use the run's key expressions only: its subscription to
+/// everything gets nothing, and its puts onto keys that overlap the run's but are not the
+/// run's never reach host B's bridge. The run's accounting stays exact throughout.
+#[test]
+fn the_doors_let_in_only_the_run_s_certificates_and_its_key_expressions() {
+    let s = live_split(6, 20);
+    await_labels(&s.labels, 60);
+    let certs = s.dir.path().join("certs");
+    let other = s.dir.path().join("other-authority");
+    // A visitor with a certificate of the run's authority, and an intruder whose certificate
+    // another authority signed. The intruder trusts the run's authority, so that only host B's
+    // check of the intruder's certificate can keep it out.
+    make_certs(&certs, &["visitor"]);
+    make_certs(&other, &["intruder"]);
+    let path = |p: PathBuf| p.display().to_string();
+    let tls = zenoh_endpoint(&s.hosts, Doors::Tls);
+    let with = |cert_dir: &Path, name: &str| -> Vec<String> {
+        vec![
+            "--net-connect".into(),
+            tls.clone(),
+            "--net-tls-ca".into(),
+            path(certs.join("ca.pem")),
+            "--net-tls-certificate".into(),
+            path(cert_dir.join(format!("{name}.pem"))),
+            "--net-tls-key".into(),
+            path(cert_dir.join(format!("{name}.key"))),
+            "--join-within-s".into(),
+            "5".into(),
+        ]
+    };
+    let intruder = peek(&s, &with(&other, "intruder"));
+    let plain = peek(
+        &s,
+        &[
+            "--net-plain".into(),
+            "--net-connect".into(),
+            zenoh_endpoint(&s.hosts, Doors::Plain),
+            "--join-within-s".into(),
+            "5".into(),
+        ],
+    );
+    let run_track = "seeker/t6/track/*".to_string();
+    let mut visitor_args = with(&certs, "visitor");
+    visitor_args.extend(
+        [
+            "--subscribe",
+            &run_track,
+            "--subscribe",
+            "**",
+            // Overlaps the run's track key (host B's bridge subscribes to seeker/t6/track/*)
+            // without being inside the run's seeker/t6/**.
+            "--put",
+            "seeker/*/track/seeker.TrackFrame.v9",
+            "--until",
+            "30",
+            "--seconds",
+            "60",
+        ]
+        .map(String::from),
+    );
+    let visitor = peek(&s, &visitor_args);
+
+    for (who, child) in [("intruder", intruder), ("plain TCP peer", plain)] {
+        let out = child.wait_with_output().unwrap();
+        let stderr = failed(&out);
+        assert!(stderr.contains("not let in"), "{who}: {stderr}");
+    }
+    let out = visitor.wait_with_output().unwrap();
+    let seen: serde_json::Value = serde_json::from_str(&ok(&out)).unwrap();
+    assert_eq!(seen["reached"], true, "{seen:#}");
+    assert_eq!(seen["received"][0]["key"], run_track.as_str());
+    assert!(u(&seen["received"][0], "samples") >= 30, "{seen:#}");
+    assert_eq!(seen["received"][1]["key"], "**");
+    assert_eq!(u(&seen["received"][1], "samples"), 0, "{seen:#}");
+    assert_eq!(u(&seen, "put"), 20, "{seen:#}");
+
+    let (a, a_err) = finish(s.a, "A");
+    let (b, b_err) = finish(s.b, "B");
+    assert_eq!(a["status"], "ok", "{a:#}\n{a_err}");
+    assert_eq!(b["status"], "ok", "{b:#}\n{b_err}");
+    // Nothing of the visitor's reached host B's bridge: it refused no frame.
+    assert_eq!(b["malformed_frames"], serde_json::json!({}), "{b:#}");
+    let labelled = labelled_seqs(&s.labels);
+    assert_counted_end_to_end(&a, &b, &labelled);
+    drop(s.hosts);
 }

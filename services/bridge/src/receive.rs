@@ -95,7 +95,8 @@ pub fn receive<F: Frame>(args: &Args, bus: &Bus, link: &Link, patience: Patience
             refused,
             before_the_clock: unclocked,
         }),
-        ..Summary::new(received, 0, None)
+        // Refused frames are this stage's malformed ones: the report counts them by service.
+        ..Summary::new(received, refused, None)
     });
     Ok(())
 }

@@ -69,6 +69,9 @@ enum Command {
     /// Play a recording in the live view's page (http://127.0.0.1:8080/) and to Foxglove,
     /// with play, pause and seek.
     View(commands::view::Args),
+    /// Visit a run's network as another host would: whether its doors let this one in (TLS,
+    /// a certificate), and what it can see and publish there (the access list).
+    Peek(commands::peek::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -101,6 +104,7 @@ fn main() -> std::process::ExitCode {
         Command::Run(a) => commands::run::run(a),
         Command::View(a) => commands::view::run(a),
         Command::Play(a) => commands::play::run(a),
+        Command::Peek(a) => commands::peek::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::LearningCurve(a) => commands::learning::run(a),
         Command::Teams(a) => commands::teams::run(a),

@@ -89,15 +89,20 @@ pub struct Args {
     /// whose supervisor runs `--source bridge:track` (what `--host` decides from the config).
     #[arg(long)]
     forward: Option<String>,
-    /// The bridge's zenoh endpoints to listen on, e.g. tcp/10.0.0.2:7447 (comma-separated).
+    /// The bridge's zenoh endpoints to listen on, e.g. tls/10.0.0.2:7447 (comma-separated).
     #[arg(long, value_delimiter = ',')]
     net_listen: Option<Vec<String>>,
-    /// The other host's zenoh endpoints, e.g. tcp/10.0.0.2:7447 (comma-separated).
+    /// The other host's zenoh endpoints, e.g. tls/10.0.0.2:7447 (comma-separated).
     #[arg(long, value_delimiter = ',')]
     net_connect: Option<Vec<String>>,
     /// The run's name on the network: the same on both hosts.
     #[arg(long)]
     net_run: Option<String>,
+    /// Plain TCP between the hosts (tcp/ endpoints), leaving out [net]'s certificates: no
+    /// authentication, so any host that reaches the port can publish into the run and read
+    /// it. Only on a network you trust.
+    #[arg(long)]
+    net_plain: bool,
 }
 
 impl Args {
@@ -130,6 +135,7 @@ impl Args {
                 listen: self.net_listen.clone(),
                 connect: self.net_connect.clone(),
                 run: self.net_run.clone(),
+                plain: self.net_plain,
             },
         }
     }

@@ -35,7 +35,7 @@ const DROP_AFTER_US: u64 = 16_667;
 const CLOCK_EXCHANGES: usize = 32;
 
 /// Where this host meets the others: part of the supervisor's contract with the bridges.
-pub use seeker_protocol::settings::NetArgs;
+pub use seeker_protocol::settings::{Doors, DoorsError, NetArgs};
 
 #[derive(Debug, thiserror::Error)]
 pub enum NetError {
@@ -68,6 +68,14 @@ pub enum NetError {
     },
     #[error("run name {0:?}: expected letters, digits, '-' or '_'")]
     BadRun(String),
+    #[error(transparent)]
+    Doors(#[from] DoorsError),
+    #[error("{what}, {path}: {detail} (make a run's certificates with deploy/make-certs.sh)")]
+    Certificate {
+        what: &'static str,
+        path: String,
+        detail: String,
+    },
 }
 
 fn zenoh_err<E: std::fmt::Display>(what: &'static str) -> impl FnOnce(E) -> NetError {
@@ -77,6 +85,121 @@ fn zenoh_err<E: std::fmt::Display>(what: &'static str) -> impl FnOnce(E) -> NetE
     }
 }
 
+/// How a session meets the others.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// A host of the run: listens, keeps reconnecting, routes between its own sessions.
+    Peer,
+    /// A visitor ([`peek`]): connects once, and fails if it cannot.
+    Client { join_within: Duration },
+}
+
+fn insert(config: &mut zenoh::Config, key: &str, value: &str) -> Result<(), NetError> {
+    config
+        .insert_json5(key, value)
+        .map_err(zenoh_err("configuration"))
+}
+
+/// The run's name, the endpoints and their doors, as zenoh's configuration.
+fn session_config(args: &NetArgs, mode: Mode) -> Result<zenoh::Config, NetError> {
+    if args.net_run.is_empty()
+        || !args
+            .net_run
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        return Err(NetError::BadRun(args.net_run.clone()));
+    }
+    let doors = args.doors()?;
+    let mut config = zenoh::Config::default();
+    let list = |v: &[String]| {
+        let quoted: Vec<String> = v.iter().map(|e| format!("{e:?}")).collect();
+        format!("[{}]", quoted.join(","))
+    };
+    let (mode_name, timeout_ms, exit_on_failure) = match mode {
+        // Keep trying a host that is not up yet, or whose link went down.
+        Mode::Peer => ("peer", -1, false),
+        Mode::Client { join_within } => ("client", join_within.as_millis() as i64, true),
+    };
+    let settings = [
+        ("mode", format!("{mode_name:?}")),
+        ("scouting/multicast/enabled", "false".to_string()),
+        ("listen/endpoints", list(&args.net_listen)),
+        ("connect/endpoints", list(&args.net_connect)),
+        ("connect/timeout_ms", timeout_ms.to_string()),
+        ("connect/exit_on_failure", exit_on_failure.to_string()),
+        // A live frame may wait up to one frame period for room before it is dropped
+        // (zenoh's default, 1 ms, dropped frames whenever this 2-core machine stalled).
+        (
+            "transport/link/tx/queue/congestion_control/drop/wait_before_drop",
+            DROP_AFTER_US.to_string(),
+        ),
+    ];
+    for (key, value) in settings {
+        insert(&mut config, key, &value)?;
+    }
+    match doors {
+        Doors::Tls {
+            ca,
+            certificate,
+            key,
+        } => {
+            let mut tls = Vec::new();
+            for (what, path, keys) in [
+                (
+                    "the certificate authority (--net-tls-ca)",
+                    &ca,
+                    &["root_ca_certificate"][..],
+                ),
+                (
+                    "this host's certificate (--net-tls-certificate)",
+                    &certificate,
+                    &["listen_certificate", "connect_certificate"][..],
+                ),
+                (
+                    "this host's key (--net-tls-key)",
+                    &key,
+                    &["listen_private_key", "connect_private_key"][..],
+                ),
+            ] {
+                // zenoh would say only that a file is missing: name it, and what it is for.
+                if let Err(e) = std::fs::File::open(path) {
+                    return Err(NetError::Certificate {
+                        what,
+                        path: path.display().to_string(),
+                        detail: e.to_string(),
+                    });
+                }
+                let path = path.to_str().ok_or_else(|| NetError::Certificate {
+                    what,
+                    path: path.display().to_string(),
+                    detail: "not UTF-8".into(),
+                })?;
+                tls.extend(keys.iter().map(|k| format!("{k}: {path:?}")));
+            }
+            // Both ends prove themselves, and a listener's name is checked against its address.
+            tls.push("enable_mtls: true".into());
+            tls.push("verify_name_on_connect: true".into());
+            insert(
+                &mut config,
+                "transport/link/tls",
+                &format!("{{ {} }}", tls.join(", ")),
+            )?;
+        }
+        Doors::Plain => tracing::warn!(
+            "plain TCP on {:?}: any host that reaches these endpoints can publish into run \
+             {:?} and read it",
+            args.net_listen
+                .iter()
+                .chain(&args.net_connect)
+                .collect::<Vec<_>>(),
+            args.net_run
+        ),
+        Doors::None => {}
+    }
+    Ok(config)
+}
+
 /// This host's session with the others.
 pub struct Link {
     session: zenoh::Session,
@@ -84,42 +207,29 @@ pub struct Link {
 }
 
 impl Link {
-    /// Opens a peer session listening and connecting where `args` say; multicast scouting is
-    /// off, so a run reaches only the hosts it names.
+    /// Opens a peer session listening and connecting where `args` say, with the doors they
+    /// name (TLS with both ends authenticated, or plain TCP chosen explicitly), and an access
+    /// list that lets only the run's key expressions through, either way. Multicast scouting
+    /// is off, so a run reaches only the hosts it names.
     pub fn open(args: &NetArgs) -> Result<Self, NetError> {
-        if args.net_run.is_empty()
-            || !args
-                .net_run
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-        {
-            return Err(NetError::BadRun(args.net_run.clone()));
-        }
-        let mut config = zenoh::Config::default();
-        let list = |v: &[String]| {
-            let quoted: Vec<String> = v.iter().map(|e| format!("{e:?}")).collect();
-            format!("[{}]", quoted.join(","))
-        };
-        let settings = [
-            ("mode", "\"peer\"".to_string()),
-            ("scouting/multicast/enabled", "false".to_string()),
-            ("listen/endpoints", list(&args.net_listen)),
-            ("connect/endpoints", list(&args.net_connect)),
-            // Keep trying a host that is not up yet, or whose link went down.
-            ("connect/timeout_ms", "-1".to_string()),
-            ("connect/exit_on_failure", "false".to_string()),
-            // A live frame may wait up to one frame period for room before it is dropped
-            // (zenoh's default, 1 ms, dropped frames whenever this 2-core machine stalled).
-            (
-                "transport/link/tx/queue/congestion_control/drop/wait_before_drop",
-                DROP_AFTER_US.to_string(),
-            ),
-        ];
-        for (key, value) in settings {
-            config
-                .insert_json5(key, &value)
-                .map_err(zenoh_err("configuration"))?;
-        }
+        let mut config = session_config(args, Mode::Peer)?;
+        let run_keys = format!("seeker/{}/**", args.net_run);
+        let access = format!(
+            r#"{{
+                enabled: true,
+                default_permission: "deny",
+                rules: [{{
+                    id: "the-run",
+                    key_exprs: [{run_keys:?}],
+                    messages: ["put", "delete", "declare_subscriber"],
+                    flows: ["egress", "ingress"],
+                    permission: "allow",
+                }}],
+                subjects: [{{ id: "every-peer" }}],
+                policies: [{{ rules: ["the-run"], subjects: ["every-peer"] }}],
+            }}"#
+        );
+        insert(&mut config, "access_control", &access)?;
         let session = zenoh::open(config).wait().map_err(zenoh_err("session"))?;
         Ok(Self {
             session,
@@ -255,6 +365,110 @@ impl Link {
             _subscriber: subscriber,
         })
     }
+}
+
+/// What a visitor asks of a run's network: [`peek`].
+#[derive(Debug, Clone)]
+pub struct PeekPlan {
+    /// Key expressions to subscribe to, each from its own session (one session's samples
+    /// would reach all of its matching subscribers, whichever declaration let them in).
+    pub subscribe: Vec<String>,
+    /// Key expressions to put on, `puts` times each, a few milliseconds apart.
+    pub put: Vec<String>,
+    pub puts: u64,
+    /// Stop once the first subscription has this many samples (or at `deadline`).
+    pub until: Option<u64>,
+    pub deadline: Duration,
+    /// How long joining may take before it counts as refused.
+    pub join_within: Duration,
+}
+
+/// What a visitor saw: samples per subscription, in the plan's order, and puts made.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PeekReport {
+    pub received: Vec<(String, u64)>,
+    pub put: u64,
+    /// Whether the first subscription reached `until` before the deadline.
+    pub reached: bool,
+}
+
+/// Joins the network at `args`'s endpoints as a client would (no access list of its own),
+/// subscribes, puts, and counts what arrives: a check of a run's doors from outside it. A
+/// peer that is refused fails to join: the error says so.
+pub fn peek(args: &NetArgs, plan: &PeekPlan) -> Result<PeekReport, NetError> {
+    let mode = Mode::Client {
+        join_within: plan.join_within,
+    };
+    let open = || {
+        zenoh::open(session_config(args, mode)?)
+            .wait()
+            .map_err(zenoh_err("joining"))
+    };
+    let mut sessions = Vec::new();
+    let mut counts = Vec::new();
+    let mut subscribers = Vec::new();
+    for key in &plan.subscribe {
+        let session = open()?;
+        let count = Arc::new(std::sync::atomic::AtomicU64::new(0));
+        let counted = count.clone();
+        subscribers.push(
+            session
+                .declare_subscriber(key.clone())
+                .callback(move |_| {
+                    counted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                })
+                .wait()
+                .map_err(zenoh_err("subscriber"))?,
+        );
+        sessions.push(session);
+        counts.push(count);
+    }
+    // Puts from a session of their own (a subscriber's session would take them too); and a
+    // plan of neither still joins, to see whether it is let in.
+    let putter = if plan.put.is_empty() && !sessions.is_empty() {
+        None
+    } else {
+        Some(open()?)
+    };
+    let mut put = 0;
+    for _ in 0..plan.puts {
+        for (key, putter) in plan.put.iter().zip(std::iter::repeat(&putter)) {
+            putter
+                .as_ref()
+                .expect("a session for the puts")
+                .put(key.clone(), b"seeker peek".to_vec())
+                .wait()
+                .map_err(zenoh_err("put"))?;
+            put += 1;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let until = std::time::Instant::now() + plan.deadline;
+    let first = || {
+        counts
+            .first()
+            .map_or(0, |c| c.load(std::sync::atomic::Ordering::Relaxed))
+    };
+    let mut reached = false;
+    while std::time::Instant::now() < until {
+        if plan.until.is_some_and(|n| first() >= n) {
+            reached = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    drop(subscribers);
+    drop(sessions);
+    Ok(PeekReport {
+        received: plan
+            .subscribe
+            .iter()
+            .zip(&counts)
+            .map(|(k, c)| (k.clone(), c.load(std::sync::atomic::Ordering::Relaxed)))
+            .collect(),
+        put,
+        reached,
+    })
 }
 
 /// A frame's attachment: the send time, then the delivery (1 lossless, 0 live).
@@ -448,6 +662,8 @@ mod tests {
                 vec![endpoint.clone()]
             },
             net_run: "unit".into(),
+            net_plain: true,
+            ..NetArgs::default()
         };
         let b = Link::open(&args(true)).unwrap();
         let a = Link::open(&args(false)).unwrap();
@@ -526,6 +742,7 @@ mod tests {
                 net_listen: vec![],
                 net_connect: vec![],
                 net_run: bad.into(),
+                ..NetArgs::default()
             })
             .err()
             .expect("refused")

@@ -281,7 +281,7 @@ mod tests {
     #[test]
     fn a_forwarding_host_counts_what_it_sent_and_a_failure_says_why() {
         let p = plan(Overrides {
-            forward: Some("track".into()),
+            host: Some("vision-pc".into()),
             ..Overrides::default()
         });
         let labels = ClassifierStats::new(p.run.frame_rate);

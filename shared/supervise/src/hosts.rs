@@ -5,6 +5,7 @@
 //! the other.
 
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 use serde::Deserialize;
 
@@ -25,17 +26,71 @@ pub struct HostConfig {
     pub connect: Vec<String>,
 }
 
-/// `[net]`: what every host of a run shares.
+/// `[net]`: what every host of a run shares, and its doors: TLS with a certificate per host
+/// from one authority, or plain TCP chosen explicitly.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct NetConfig {
     /// The run's name on the network (the same on every host of the run).
     pub run: String,
+    /// The certificate authority (PEM) whose certificates are let in.
+    #[serde(default)]
+    pub ca: Option<PathBuf>,
+    /// This host's certificate and key (PEM); `{host}` stands for `--host`'s name, so one
+    /// config names every host's.
+    #[serde(default)]
+    pub certificate: Option<PathBuf>,
+    #[serde(default)]
+    pub key: Option<PathBuf>,
+    /// Plain TCP (`tcp/` endpoints): no authentication at all.
+    #[serde(default)]
+    pub plain: bool,
 }
 
 impl Default for NetConfig {
     fn default() -> Self {
-        Self { run: "run".into() }
+        Self {
+            run: "run".into(),
+            ca: None,
+            certificate: None,
+            key: None,
+            plain: false,
+        }
+    }
+}
+
+/// What a path of `[net]` stands for on host `host`.
+const HOST_IN_PATH: &str = "{host}";
+
+impl NetConfig {
+    /// The bridges' settings on `host` (its name put into the certificates' paths), without
+    /// endpoints: the placement, or the command line, gives those.
+    pub fn args(&self, host: Option<&str>) -> Result<NetArgs, PlacementError> {
+        let on_host = |key: &'static str, path: &Option<PathBuf>| {
+            let Some(path) = path else {
+                return Ok(None);
+            };
+            let text = path.to_string_lossy();
+            if !text.contains(HOST_IN_PATH) {
+                return Ok(Some(path.clone()));
+            }
+            match host {
+                Some(host) => Ok(Some(PathBuf::from(text.replace(HOST_IN_PATH, host)))),
+                None => Err(PlacementError::HostInPath {
+                    key,
+                    path: text.into_owned(),
+                }),
+            }
+        };
+        Ok(NetArgs {
+            net_listen: Vec::new(),
+            net_connect: Vec::new(),
+            net_run: self.run.clone(),
+            net_tls_ca: on_host("ca", &self.ca)?,
+            net_tls_certificate: on_host("certificate", &self.certificate)?,
+            net_tls_key: on_host("key", &self.key)?,
+            net_plain: self.plain,
+        })
     }
 }
 
@@ -89,6 +144,11 @@ pub enum PlacementError {
          endpoints (one listens, e.g. \"tcp/0.0.0.0:7447\", the other connects to it)"
     )]
     NoEndpoint { host: String },
+    #[error(
+        "net.{key} {path:?} names {{host}}: run with --host NAME (the host whose file it is), \
+         or name the file itself"
+    )]
+    HostInPath { key: &'static str, path: String },
 }
 
 /// Host `host`'s share of the run placed by `hosts`, checked as a whole: every pipeline
@@ -167,7 +227,7 @@ pub fn place(
         Some(NetArgs {
             net_listen: this.listen.clone(),
             net_connect: this.connect.clone(),
-            net_run: net.run.clone(),
+            ..net.args(Some(host))?
         })
     };
     Ok(Placement { share, net })
@@ -199,7 +259,10 @@ mod tests {
             &["vision-sim", "ekf-tracker"],
             &["feature-server", "crf-classifier"],
         );
-        let net = NetConfig { run: "lab".into() };
+        let net = NetConfig {
+            run: "lab".into(),
+            ..NetConfig::default()
+        };
         let a = place(&hosts, &net, "a").unwrap();
         assert_eq!(a.share, Share::Sends);
         let endpoints = |listen: &str, connect: &str| {
@@ -208,6 +271,7 @@ mod tests {
                 net_listen: list(listen),
                 net_connect: list(connect),
                 net_run: "lab".into(),
+                ..NetArgs::default()
             })
         };
         assert_eq!(a.net, endpoints("", "tcp/10.0.0.2:7447"));
@@ -275,6 +339,43 @@ mod tests {
         assert!(
             e.contains("hosts.b") && e.contains("neither listen nor connect"),
             "{e}"
+        );
+    }
+
+    /// One config names every host's certificate: `{host}` is the name `--host` gives, and a
+    /// path that needs it without one is refused by name.
+    #[test]
+    fn the_certificates_paths_name_the_host_started() {
+        let net = NetConfig {
+            run: "lab".into(),
+            ca: Some("certs/ca.pem".into()),
+            certificate: Some("certs/{host}.pem".into()),
+            key: Some("certs/{host}.key".into()),
+            plain: false,
+        };
+        let hosts = two(
+            &["vision-sim", "ekf-tracker"],
+            &["feature-server", "crf-classifier"],
+        );
+        let b = place(&hosts, &net, "b").unwrap().net.unwrap();
+        assert_eq!(b.net_tls_ca, Some("certs/ca.pem".into()));
+        assert_eq!(b.net_tls_certificate, Some("certs/b.pem".into()));
+        assert_eq!(b.net_tls_key, Some("certs/b.key".into()));
+        assert_eq!((b.net_run.as_str(), b.net_plain), ("lab", false));
+        let e = net.args(None).unwrap_err().to_string();
+        assert!(
+            e.contains("net.certificate") && e.contains("{host}") && e.contains("--host"),
+            "{e}"
+        );
+        let named = NetConfig {
+            certificate: Some("certs/recognizer.pem".into()),
+            key: None,
+            ..net
+        };
+        let args = named.args(None).unwrap();
+        assert_eq!(
+            args.net_tls_certificate,
+            Some("certs/recognizer.pem".into())
         );
     }
 }

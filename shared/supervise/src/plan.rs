@@ -53,21 +53,29 @@ pub struct Overrides {
     pub host: Option<String>,
 }
 
-/// `--net-listen`, `--net-connect`, `--net-run`, where given.
+/// `--net-listen`, `--net-connect`, `--net-run`, `--net-plain`, where given.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct NetOverrides {
     pub listen: Option<Vec<String>>,
     pub connect: Option<Vec<String>>,
     pub run: Option<String>,
+    /// Plain TCP chosen on the command line (the config's certificates are then left out).
+    pub plain: bool,
 }
 
 impl NetOverrides {
     /// These over `base`, one by one.
     fn over(self, base: NetArgs) -> NetArgs {
+        let plain = self.plain || base.net_plain;
+        let unless_plain = |path: Option<PathBuf>| if plain { None } else { path };
         NetArgs {
             net_listen: self.listen.unwrap_or(base.net_listen),
             net_connect: self.connect.unwrap_or(base.net_connect),
             net_run: self.run.unwrap_or(base.net_run),
+            net_tls_ca: unless_plain(base.net_tls_ca),
+            net_tls_certificate: unless_plain(base.net_tls_certificate),
+            net_tls_key: unless_plain(base.net_tls_key),
+            net_plain: plain,
         }
     }
 }
@@ -159,7 +167,8 @@ impl RunSettings {
     /// The file's settings, with the command line's over them (and `--host`'s share of
     /// `[hosts]`), every value checked.
     pub fn resolve(file: FileConfig, over: Overrides) -> Result<Self, PlanError> {
-        let (over, placed_net) = on_host(&file, over)?;
+        let (mut over, placed_net) = on_host(&file, over)?;
+        let net_over = std::mem::take(&mut over.net);
         let run = file.run;
         let supervision = file.supervise.check()?;
         let (seconds, name) = pick(over.seconds, run.seconds, "--seconds", "run.seconds");
@@ -249,6 +258,24 @@ impl RunSettings {
         } else {
             None
         };
+        // A host whose bridge meets another: [net]'s name and doors (without --host too; the
+        // command line gives the endpoints then), checked before anything starts.
+        let net = if forward || source == Source::Bridge {
+            let base = match placed_net {
+                Some(net) => net,
+                // Plain TCP chosen here needs none of [net]'s certificates.
+                None if net_over.plain => NetArgs {
+                    net_run: file.net.run.clone(),
+                    ..NetArgs::default()
+                },
+                None => file.net.args(None)?,
+            };
+            let net = net_over.over(base);
+            net.doors().map_err(|e| invalid("[net]", e.to_string()))?;
+            net
+        } else {
+            NetArgs::default()
+        };
         let (topics_text, name) = pick(
             over.record_topics,
             run.record_topics,
@@ -295,7 +322,7 @@ impl RunSettings {
             supervision,
             forward,
             view,
-            net: over.net.over(placed_net.unwrap_or_default()),
+            net,
             latency,
             wake_for_all: over.wake,
         })
@@ -938,8 +965,19 @@ mod tests {
     fn a_split_run_puts_a_bridge_at_each_end() {
         let net = NetOverrides {
             run: Some("lab".into()),
+            connect: Some(vec!["tcp/10.0.0.2:7447".into()]),
+            plain: true,
             ..NetOverrides::default()
         };
+        // The committed [net]'s certificates are each host's: without --host, the plan cannot
+        // say whose, and says so.
+        let e = plan(Overrides {
+            forward: Some("track".into()),
+            ..Overrides::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("{host}") && e.contains("--host"), "{e}");
         let a = plan(Overrides {
             forward: Some("track".into()),
             net: net.clone(),
@@ -1024,19 +1062,55 @@ mod tests {
                 ServiceKind::VisionSim
             ]
         );
+        let a_net = net_of(&a.services[0]);
+        assert_eq!(a_net.net_connect, ["tls/192.168.10.2:7447"]);
+        assert_eq!(a_net.net_run, "seeker");
+        // Each host's own certificate, from the one config.
         assert_eq!(
-            net_of(&a.services[0]).net_connect,
-            ["tcp/192.168.10.2:7447"]
+            a_net.doors().unwrap(),
+            seeker_protocol::settings::Doors::Tls {
+                ca: "deploy/certs/ca.pem".into(),
+                certificate: "deploy/certs/vision-pc.pem".into(),
+                key: "deploy/certs/vision-pc.key".into(),
+            }
         );
-        assert_eq!(net_of(&a.services[0]).net_run, "seeker");
         let b = plan(on(
             "recognizer",
             NetOverrides {
-                listen: Some(vec!["tcp/10.1.1.2:7447".into()]),
+                listen: Some(vec!["tls/10.1.1.2:7447".into()]),
                 ..NetOverrides::default()
             },
         ))
         .unwrap();
+        assert_eq!(
+            net_of(&b.services[2]).net_tls_certificate,
+            Some("deploy/certs/recognizer.pem".into())
+        );
+        // Plain TCP only by choice: a tcp/ endpoint over the TLS config is refused, naming
+        // the choice; with --net-plain it is taken, and the certificates are left out.
+        let tcp = || NetOverrides {
+            listen: Some(vec!["tcp/10.1.1.2:7447".into()]),
+            ..NetOverrides::default()
+        };
+        let e = plan(on("recognizer", tcp())).unwrap_err().to_string();
+        assert!(
+            e.contains("[net]") && e.contains("tcp/10.1.1.2:7447") && e.contains("--net-plain"),
+            "{e}"
+        );
+        let plain = plan(on(
+            "recognizer",
+            NetOverrides {
+                plain: true,
+                ..tcp()
+            },
+        ))
+        .unwrap();
+        let plain_net = net_of(&plain.services[2]);
+        assert_eq!(
+            plain_net.doors().unwrap(),
+            seeker_protocol::settings::Doors::Plain
+        );
+        assert_eq!(plain_net.net_tls_ca, None);
         assert_eq!(
             kinds(&b),
             [
@@ -1046,7 +1120,7 @@ mod tests {
             ]
         );
         assert_eq!(b.run.source, Source::Bridge);
-        assert_eq!(net_of(&b.services[2]).net_listen, ["tcp/10.1.1.2:7447"]);
+        assert_eq!(net_of(&b.services[2]).net_listen, ["tls/10.1.1.2:7447"]);
         // The placement decides the share: a flag that would decide it too is refused.
         let e = plan(Overrides {
             source: Some("live".into()),

@@ -11,6 +11,7 @@ pub mod latency;
 pub mod learning;
 pub mod model;
 pub mod path;
+pub mod peek;
 pub mod play;
 pub mod reproduce;
 pub mod run;
