@@ -27,13 +27,14 @@
 #                        the Foxglove WebSocket at ws://127.0.0.1:8765 (deploy/foxglove-layout.json)
 #   --host NAME          across hosts: this host's share as placed in [hosts.NAME] of
 #                        deploy/pipeline.toml, plus the bridge (README, "Across two hosts");
-#                        --net-listen / --net-connect tcp/ADDR:PORT replace its endpoints
+#                        --net-listen / --net-connect tls/ADDR:PORT replace its endpoints;
+#                        certificates: deploy/make-certs.sh; --net-plain: plain TCP (tcp/)
 #   --forward track | --source bridge:track   the same split by hand, with --net-* and
 #                        --net-run NAME
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then
-  sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,33p' "$0" | sed 's/^# \{0,1\}//'
   exit 0
 fi
 profile=${SEEKER_PROFILE:-release}
