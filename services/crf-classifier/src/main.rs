@@ -67,7 +67,9 @@ fn run(args: Args) -> Result<()> {
         patience,
         || {
             output.prepare();
-            if let Some(frame) = previous.borrow().as_deref() {
+            if let Some(frame) = previous.borrow().as_deref()
+                && input.rehearses()
+            {
                 stage.borrow_mut().rehearse(frame);
             }
         },

@@ -262,6 +262,7 @@ impl Bus {
             listener,
             malformed: std::cell::Cell::new(0),
             waiter: std::cell::RefCell::new(Waiter::new(&latency)),
+            rehearse: latency.rehearse,
         })
     }
 
@@ -507,9 +508,16 @@ pub struct FrameSubscriber<F: Frame> {
     listener: iceoryx2::port::listener::Listener<ipc::Service>,
     malformed: std::cell::Cell<u64>,
     waiter: std::cell::RefCell<Waiter>,
+    rehearse: bool,
 }
 
 impl<F: Frame> FrameSubscriber<F> {
+    /// Whether the stage behind this subscriber rehearses in its predictive wait's window
+    /// (`--no-rehearsal` says not).
+    pub fn rehearses(&self) -> bool {
+        self.rehearse
+    }
+
     pub fn publishers(&self) -> usize {
         self.service.dynamic_config().number_of_publishers()
     }
@@ -708,7 +716,9 @@ impl<F: Frame> FrameSubscriber<F> {
             patience,
             || {
                 output.prepare();
-                if let Some(frame) = previous.borrow().as_ref() {
+                if let Some(frame) = previous.borrow().as_ref()
+                    && self.rehearse
+                {
                     (process.borrow_mut())(frame, &mut scratch, Pass::Rehearsal);
                 }
             },

@@ -23,6 +23,7 @@ fn args(tag: &str, wake: Wake) -> BusArgs {
             wake_lead_us: 1_000,
             spin_budget_us: 2_000,
             realtime_priority: None,
+            no_rehearsal: false,
         },
     }
 }

@@ -34,6 +34,7 @@ fn wake() -> WakeArgs {
         wake_lead_us: 250,
         spin_budget_us: 900,
         realtime_priority: Some(52),
+        no_rehearsal: true,
     }
 }
 

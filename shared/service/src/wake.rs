@@ -67,6 +67,11 @@ pub struct WakeArgs {
     /// on under the normal scheduler and says why.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=99))]
     pub realtime_priority: Option<u8>,
+    /// Predictive: leave out the rehearsal of the previous frame in the wait's window (the
+    /// stage's code and data then meet the frame as the sleep left them): to measure what
+    /// the rehearsal buys.
+    #[arg(long)]
+    pub no_rehearsal: bool,
 }
 
 pub const DEFAULT_LEAD_US: u64 = 300;
@@ -81,6 +86,7 @@ impl Default for WakeArgs {
             wake_lead_us: DEFAULT_LEAD_US,
             spin_budget_us: DEFAULT_SPIN_BUDGET_US,
             realtime_priority: None,
+            no_rehearsal: false,
         }
     }
 }
@@ -93,6 +99,8 @@ pub struct WakeInEffect {
     pub lead_ns: u64,
     pub spin_budget_ns: u64,
     pub realtime: RealtimeStatus,
+    /// Whether a stage rehearses the previous frame in its predictive wait's window.
+    pub rehearse: bool,
 }
 
 impl WakeArgs {
@@ -120,6 +128,7 @@ impl WakeArgs {
             lead_ns: self.wake_lead_us * 1_000,
             spin_budget_ns: self.spin_budget_us * 1_000,
             realtime,
+            rehearse: !self.no_rehearsal,
         }
     }
 }
@@ -558,6 +567,7 @@ mod tests {
             lead_ns: 300_000,
             spin_budget_ns: 1_000_000,
             realtime: RealtimeStatus::Off,
+            rehearse: true,
         }
     }
 

@@ -114,6 +114,14 @@ pub struct LatencyConfig {
     pub realtime: bool,
     /// The classifier's SCHED_FIFO priority; each service upstream of it one higher.
     pub priority: u8,
+    /// Each stage rehearses the previous frame in its predictive wait's window (so the frame
+    /// finds warm caches); false leaves it out, to measure what it buys.
+    #[serde(default = "rehearse_by_default")]
+    pub rehearse: bool,
+}
+
+fn rehearse_by_default() -> bool {
+    true
 }
 
 /// The accepted ranges of `[latency]`.

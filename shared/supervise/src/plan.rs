@@ -618,6 +618,7 @@ fn with_wake(
                     wake_lead_us: latency.lead_us,
                     spin_budget_us: latency.spin_budget_us,
                     realtime_priority,
+                    no_rehearsal: !latency.rehearse,
                 },
                 settings,
             }
@@ -1143,6 +1144,34 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("recognizer, vision-pc"), "{e}");
+    }
+
+    /// The stages rehearse by default; `[latency] rehearse = false` reaches every service as
+    /// `--no-rehearsal`, and the key may be left out of an older config.
+    #[test]
+    fn the_rehearsal_is_on_unless_the_config_leaves_it_out() {
+        let flags = |p: &RunPlan| -> Vec<bool> {
+            p.services
+                .iter()
+                .map(|s| s.to_args().iter().any(|a| a == "--no-rehearsal"))
+                .collect()
+        };
+        let on = plan(Overrides::default()).unwrap();
+        assert!(flags(&on).iter().all(|f| !f), "{:?}", kinds(&on));
+        let committed = include_str!("../../../deploy/pipeline.toml");
+        assert!(committed.contains("\nrehearse = true\n"));
+        for (text, rehearses) in [
+            (
+                committed.replace("\nrehearse = true\n", "\nrehearse = false\n"),
+                false,
+            ),
+            (committed.replace("\nrehearse = true\n", "\n"), true),
+        ] {
+            let file = config::parse(&text, Path::new("pipeline.toml")).unwrap();
+            let p =
+                RunPlan::new(file, with_model(Overrides::default()), "/tmp/run".into()).unwrap();
+            assert!(flags(&p).iter().all(|f| *f != rehearses), "{:?}", kinds(&p));
+        }
     }
 
     /// Upstream above downstream: the source highest, the classifier lowest, each stage one
