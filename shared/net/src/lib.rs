@@ -431,17 +431,17 @@ pub fn peek(args: &NetArgs, plan: &PeekPlan) -> Result<PeekReport, NetError> {
         Some(open()?)
     };
     let mut put = 0;
-    for _ in 0..plan.puts {
-        for (key, putter) in plan.put.iter().zip(std::iter::repeat(&putter)) {
-            putter
-                .as_ref()
-                .expect("a session for the puts")
-                .put(key.clone(), b"seeker peek".to_vec())
-                .wait()
-                .map_err(zenoh_err("put"))?;
-            put += 1;
+    if let Some(putter) = putter.as_ref().filter(|_| !plan.put.is_empty()) {
+        for _ in 0..plan.puts {
+            for key in &plan.put {
+                putter
+                    .put(key.clone(), b"seeker peek".to_vec())
+                    .wait()
+                    .map_err(zenoh_err("put"))?;
+                put += 1;
+            }
+            std::thread::sleep(Duration::from_millis(5));
         }
-        std::thread::sleep(Duration::from_millis(5));
     }
     let until = std::time::Instant::now() + plan.deadline;
     let first = || {
