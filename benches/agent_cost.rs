@@ -138,7 +138,7 @@ fn measured(stage: &str, game: &Game) -> f64 {
             let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
             for t in &game.tracks {
                 extractor.process_frame(black_box(t), &mut out);
-                sum += f64::from(black_box(&out).agent.unary[0]);
+                sum += black_box(&out).agent.unary[0] as f64;
             }
         }
         "classifier" => {

@@ -15,10 +15,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use seeker_features::agent::{
-    AgentExtractor, AgentFeatures, AgentView, PAIR_NAMES, PairBits, STAY_NAMES, StayBits,
-    UNARY_NAMES,
+    AgentExtractor, AgentFeatures, AgentView, PAIR_NAMES, STAY_NAMES, UNARY_NAMES,
 };
-use seeker_features::agent_catalog::AgentCatalog;
+use seeker_features::agent_catalog::{AgentCatalog, CatalogExtractor};
+use seeker_features::space::plan::{PlanExtractor, Selection};
 use seeker_frames::{LABEL_UNKNOWN, MAX_AGENTS, TrackFrame};
 
 use crate::ModelError;
@@ -29,11 +29,11 @@ use crate::train::Loss;
 pub const UNARY: usize = UNARY_NAMES.len();
 pub const PAIR: usize = PAIR_NAMES.len();
 pub const STAY: usize = STAY_NAMES.len();
-/// Weights of the model: unary, then transition, then staying.
+/// Weights of a hand-written catalog's model: unary, then transition, then staying.
 pub const WEIGHTS: usize = UNARY + PAIR + STAY;
 
-/// The name of weight k in `catalog` (a ball catalog names fewer switch and staying bits
-/// than the layout holds: the rest are `unused`).
+/// The name of weight k of a hand-written `catalog`'s model (a ball catalog names fewer switch
+/// and staying bits than the layout holds: the rest are `unused`).
 pub fn weight_name(catalog: AgentCatalog, k: usize) -> String {
     let (unary, pair, stay) = catalog.names();
     let name =
@@ -47,7 +47,8 @@ pub fn weight_name(catalog: AgentCatalog, k: usize) -> String {
     }
 }
 
-fn sum_bits(bits: u32, w: &[f64]) -> f64 {
+#[inline]
+fn sum_bits(bits: u64, w: &[f64]) -> f64 {
     let mut s = 0.0;
     let mut b = bits;
     while b != 0 {
@@ -59,7 +60,7 @@ fn sum_bits(bits: u32, w: &[f64]) -> f64 {
 }
 
 /// Adds `v` to `grad[k]` for every bit k of `bits`.
-fn add_bits(bits: u32, v: f64, grad: &mut [f64]) {
+fn add_bits(bits: u64, v: f64, grad: &mut [f64]) {
     let mut b = bits;
     while b != 0 {
         let k = b.trailing_zeros() as usize;
@@ -68,11 +69,46 @@ fn add_bits(bits: u32, v: f64, grad: &mut [f64]) {
     }
 }
 
+/// A model's weights by family, in the order a model file lays them out: unary, pair, stay,
+/// then (a generated space's only) enter and leave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockWeights<'a> {
+    pub unary: &'a [f64],
+    pub pair: &'a [f64],
+    pub stay: &'a [f64],
+    pub enter: &'a [f64],
+    pub leave: &'a [f64],
+}
+
+impl<'a> BlockWeights<'a> {
+    /// A hand-written catalog's 22 unary, 9 switch and 5 staying weights.
+    pub fn catalog(w: &'a [f64]) -> Self {
+        Self::of_sizes(w, [UNARY, PAIR, STAY, 0, 0])
+    }
+
+    /// `w` cut into families of these sizes (unary, pair, stay, enter, leave).
+    pub fn of_sizes(w: &'a [f64], sizes: [usize; 5]) -> Self {
+        let mut rest = w;
+        let mut take = |n: usize| {
+            let (head, tail) = rest.split_at(n);
+            rest = tail;
+            head
+        };
+        Self {
+            unary: take(sizes[0]),
+            pair: take(sizes[1]),
+            stay: take(sizes[2]),
+            enter: take(sizes[3]),
+            leave: take(sizes[4]),
+        }
+    }
+}
+
 /// One frame's potentials over `labels` slots (≥ the frame's agents; the rest are absent):
 /// `unary[i]`, `pair[j·labels + i]`. A frame with no agent present says nothing: its unary
 /// potentials are all 0.
 pub fn frame_potentials(
-    w: &[f64],
+    w: BlockWeights<'_>,
     f: &impl AgentView,
     labels: usize,
     unary: &mut [f64],
@@ -83,55 +119,119 @@ pub fn frame_potentials(
 }
 
 /// One frame's pair potentials over `labels` slots, `pair[j·labels + i]` (what
-/// [`frame_potentials`] writes into `pair`).
-pub fn frame_pairs(w: &[f64], f: &impl AgentView, labels: usize, pair: &mut [f64]) {
-    let (wp, ws) = w[UNARY..].split_at(PAIR);
+/// [`frame_potentials`] writes into `pair`): a change j → i scores what j says alone (leave),
+/// what i says alone (enter) and what the two say together (pair); staying scores stay.
+pub fn frame_pairs(w: BlockWeights<'_>, f: &impl AgentView, labels: usize, pair: &mut [f64]) {
+    let n = f.agents().min(labels);
+    let mut enter = [0.0; chain::MAX_LABELS];
+    if !w.enter.is_empty() {
+        for (i, e) in enter[..n].iter_mut().enumerate() {
+            *e = sum_bits(f.enter(i), w.enter);
+        }
+    }
     fill_pairs(
         f,
         labels,
         pair,
         0.0,
-        |bits| sum_bits(u32::from(bits), ws),
-        |bits| sum_bits(u32::from(bits), wp),
+        |j| sum_bits(f.stay(j), w.stay),
+        |j| {
+            if w.leave.is_empty() {
+                0.0
+            } else {
+                sum_bits(f.leave(j), w.leave)
+            }
+        },
+        |leave, j, i| leave + enter[i] + sum_bits(u64::from(f.pair(j, i)), w.pair),
     );
 }
 
-/// Fills `out[j·labels + i]` over a frame's slots: `stay(bits)` on the diagonal, `switch(bits)`
-/// from j to i, and `none` where holder j is absent or beyond the frame (the row is never
-/// taken: its belief is 0) and for i beyond the frame.
+/// Fills `out[j·labels + i]` over a frame's slots: `stay(j)` on the diagonal, `switch(row(j),
+/// j, i)` from j to i, and `none` where holder j is absent or beyond the frame (the row is
+/// never taken: its belief is 0) and for i beyond the frame.
 fn fill_pairs(
     f: &impl AgentView,
     labels: usize,
     out: &mut [f64],
     none: f64,
-    stay: impl Fn(StayBits) -> f64,
-    switch: impl Fn(PairBits) -> f64,
+    stay: impl Fn(usize) -> f64,
+    row: impl Fn(usize) -> f64,
+    switch: impl Fn(f64, usize, usize) -> f64,
 ) {
     let n = f.agents();
     for j in 0..labels {
-        let row = &mut out[j * labels..(j + 1) * labels];
+        let line = &mut out[j * labels..(j + 1) * labels];
         if j >= n || f.unary(j).is_none() {
-            row.fill(none);
+            line.fill(none);
             continue;
         }
-        for (i, p) in row.iter_mut().enumerate() {
+        let r = row(j);
+        for (i, p) in line.iter_mut().enumerate() {
             *p = if i >= n {
                 none
             } else if i == j {
-                stay(f.stay(j))
+                stay(j)
             } else {
-                switch(f.pair(j, i))
+                switch(r, j, i)
             };
         }
     }
 }
 
-/// exp of the transition potentials, by bit pattern (there are 2⁹ switch patterns and 2⁵
-/// staying ones): the causal filter's transition matrix at no exp per pair.
+/// exp(w · bits) of one family by the bytes of its bits: one table of 256 products per byte,
+/// so a potential's exponential is a product of a few lookups, and no exp is taken per slot
+/// or per pair at run time.
+#[derive(Debug, Clone, PartialEq)]
+struct ExpTable {
+    bytes: Vec<[f64; 256]>,
+}
+
+impl ExpTable {
+    fn new(w: &[f64]) -> Self {
+        let bytes = w
+            .chunks(8)
+            .map(|chunk| {
+                std::array::from_fn(|pattern| {
+                    let mut s = 0.0;
+                    for (k, v) in chunk.iter().enumerate() {
+                        if pattern >> k & 1 == 1 {
+                            s += v;
+                        }
+                    }
+                    f64::exp(s)
+                })
+            })
+            .collect();
+        Self { bytes }
+    }
+
+    #[inline]
+    fn exp(&self, bits: u64) -> f64 {
+        let mut e = 1.0;
+        let mut b = bits;
+        let mut k = 0;
+        while b != 0 {
+            let byte = (b & 0xff) as usize;
+            if byte != 0 {
+                e *= self.bytes[k][byte];
+            }
+            b >>= 8;
+            k += 1;
+        }
+        e
+    }
+}
+
+/// exp of the transition potentials, by their families' bits: the causal filter's transition
+/// matrix at no exp per pair.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Transitions {
-    switch: Vec<f64>,
-    stay: Vec<f64>,
+    pair: ExpTable,
+    stay: ExpTable,
+    enter: ExpTable,
+    leave: ExpTable,
+    /// The largest |pair potential| any bits can give.
+    bound: f64,
 }
 
 /// The largest |pair potential| the probability-space filter takes: e^±230 keeps every
@@ -141,41 +241,59 @@ pub struct Transitions {
 pub const EXP_SAFE_POTENTIAL: f64 = 230.0;
 
 impl Transitions {
-    pub fn new(w: &[f64]) -> Self {
-        let (wp, ws) = w[UNARY..].split_at(PAIR);
+    pub fn new(w: BlockWeights<'_>) -> Self {
+        // The most any bits can add up to, either way.
+        let reach = |w: &[f64]| {
+            let up: f64 = w.iter().filter(|v| **v > 0.0).sum();
+            let down: f64 = w.iter().filter(|v| **v < 0.0).sum();
+            up.max(-down)
+        };
         Self {
-            switch: (0..1u32 << PAIR).map(|b| sum_bits(b, wp).exp()).collect(),
-            stay: (0..1u32 << STAY).map(|b| sum_bits(b, ws).exp()).collect(),
+            pair: ExpTable::new(w.pair),
+            stay: ExpTable::new(w.stay),
+            enter: ExpTable::new(w.enter),
+            leave: ExpTable::new(w.leave),
+            bound: reach(w.stay).max(reach(w.pair) + reach(w.enter) + reach(w.leave)),
         }
     }
 
     /// Whether every transition potential is within ±[`EXP_SAFE_POTENTIAL`].
     pub fn exp_safe(&self) -> bool {
-        let (lo, hi) = ((-EXP_SAFE_POTENTIAL).exp(), EXP_SAFE_POTENTIAL.exp());
-        self.switch
-            .iter()
-            .chain(&self.stay)
-            .all(|&e| (lo..=hi).contains(&e))
+        self.bound <= EXP_SAFE_POTENTIAL
     }
 
     /// One frame's exp(pair potentials) over `labels` slots, `out[j·labels + i]`: what
     /// [`frame_potentials`] writes into `pair`, exponentiated.
     pub fn frame(&self, f: &impl AgentView, labels: usize, out: &mut [f64]) {
+        let n = f.agents().min(labels);
+        let mut enter = [1.0; chain::MAX_LABELS];
+        if !self.enter.bytes.is_empty() {
+            for (i, e) in enter[..n].iter_mut().enumerate() {
+                *e = self.enter.exp(f.enter(i));
+            }
+        }
         fill_pairs(
             f,
             labels,
             out,
             1.0,
-            |bits| self.stay[usize::from(bits)],
-            |bits| self.switch[usize::from(bits)],
+            |j| self.stay.exp(f.stay(j)),
+            |j| {
+                if self.leave.bytes.is_empty() {
+                    1.0
+                } else {
+                    self.leave.exp(f.leave(j))
+                }
+            },
+            |leave, j, i| leave * enter[i] * self.pair.exp(u64::from(f.pair(j, i))),
         );
     }
 }
 
 /// One frame's unary potentials over `labels` slots (what [`frame_potentials`] writes into
 /// `unary`).
-pub fn frame_unary(w: &[f64], f: &impl AgentView, labels: usize, unary: &mut [f64]) {
-    let wu = &w[..UNARY];
+pub fn frame_unary(w: BlockWeights<'_>, f: &impl AgentView, labels: usize, unary: &mut [f64]) {
+    let wu = w.unary;
     let n = f.agents();
     let any = f.any_present();
     for (i, u) in unary[..labels].iter_mut().enumerate() {
@@ -476,7 +594,7 @@ impl AgentData {
 
 /// Flat potentials of a sequence of frames over `labels` slots.
 pub fn sequence_potentials(
-    w: &[f64],
+    w: BlockWeights<'_>,
     frames: &[AgentFeatures],
     labels: usize,
     unary: &mut Vec<f64>,
@@ -526,10 +644,10 @@ impl AgentObjective<'_> {
             return;
         }
         if i == j {
-            add_bits(u32::from(f.stay[j]), d, &mut grad[UNARY + PAIR..]);
+            add_bits(f.stay[j], d, &mut grad[UNARY + PAIR..]);
         } else {
             add_bits(
-                u32::from(f.pair[j * n + i]),
+                u64::from(f.pair[j * n + i]),
                 d,
                 &mut grad[UNARY..UNARY + PAIR],
             );
@@ -540,7 +658,13 @@ impl AgentObjective<'_> {
         let l = self.data.labels_of(seq);
         let frames = &self.data.features[seq.clone()];
         let y = &self.data.labels[seq.clone()];
-        sequence_potentials(w, frames, l, &mut s.unary, &mut s.pair);
+        sequence_potentials(
+            BlockWeights::catalog(w),
+            frames,
+            l,
+            &mut s.unary,
+            &mut s.pair,
+        );
         match self.likelihood {
             Likelihood::Joint => {
                 s.fb.run(l, &s.unary, &s.pair);
@@ -622,13 +746,15 @@ impl Loss for AgentObjective<'_> {
 /// A trained agent model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentModel {
-    /// [`AgentCatalog::fingerprint`] of the catalog the weights refer to, which names the
-    /// task too ([`AgentModel::catalog`]). (Models saved as JSON before it was recorded were
-    /// all trained on today's tag catalog.)
-    #[serde(default = "seeker_features::agent::fingerprint")]
+    /// The identity of the features the weights refer to, which names the task too
+    /// ([`AgentModel::catalog`]): a hand-written catalog's [`AgentCatalog::fingerprint`], or
+    /// the selection's [`Selection::fingerprint`]. Every feature frame carries it.
     pub catalog_fingerprint: u64,
     pub weights: Vec<f64>,
     pub training: crate::TrainingInfo,
+    /// The candidates selected from a generated space, in weight order; `None` for a
+    /// hand-written catalog's model (22 unary, 9 switch, 5 staying weights).
+    pub selection: Option<Selection>,
 }
 
 /// How to label a recording: the causal filter, a fixed lag, or Viterbi.
@@ -645,7 +771,7 @@ impl AgentModel {
         Self::of_catalog(AgentCatalog::Tag, weights, training)
     }
 
-    /// A model of this build's `catalog`.
+    /// A model of this build's hand-written `catalog`.
     pub fn of_catalog(
         catalog: AgentCatalog,
         weights: Vec<f64>,
@@ -655,35 +781,116 @@ impl AgentModel {
             catalog_fingerprint: catalog.fingerprint(),
             weights,
             training,
+            selection: None,
         }
     }
 
-    /// The task its slots stand for: the catalog its fingerprint names (tag where it names
-    /// none of this build's, which [`AgentModel::check`] refuses).
+    /// A model of the candidates `selection` names, `weights` in its order.
+    pub fn of_selection(
+        selection: Selection,
+        weights: Vec<f64>,
+        training: crate::TrainingInfo,
+    ) -> Self {
+        Self {
+            catalog_fingerprint: selection.fingerprint(),
+            weights,
+            training,
+            selection: Some(selection),
+        }
+    }
+
+    /// The task its slots stand for: the selection's, or the catalog its fingerprint names
+    /// (tag where it names none of this build's, which [`AgentModel::check`] refuses).
     pub fn catalog(&self) -> AgentCatalog {
-        AgentCatalog::of_fingerprint(self.catalog_fingerprint).unwrap_or_default()
+        match &self.selection {
+            Some(s) => s.spec.task,
+            None => AgentCatalog::of_fingerprint(self.catalog_fingerprint).unwrap_or_default(),
+        }
     }
 
-    /// Checks the model against this build's catalogs.
-    pub fn check(&self) -> Result<(), ModelError> {
-        let ours = self.catalog().fingerprint();
-        if self.catalog_fingerprint != ours {
-            return Err(ModelError::CatalogMismatch {
-                model: self.catalog_fingerprint,
-                ours,
-                layout: "agent",
-            });
+    /// The sizes of its weight families (unary, pair, stay, enter, leave).
+    pub fn sizes(&self) -> [usize; 5] {
+        match &self.selection {
+            Some(s) => s.sizes(),
+            None => [UNARY, PAIR, STAY, 0, 0],
         }
-        if self.weights.len() != WEIGHTS {
+    }
+
+    /// Its weights by family.
+    pub fn block_weights(&self) -> BlockWeights<'_> {
+        BlockWeights::of_sizes(&self.weights, self.sizes())
+    }
+
+    /// The name of weight k.
+    pub fn weight_name(&self, k: usize) -> String {
+        match &self.selection {
+            Some(s) => s
+                .names()
+                .get(k)
+                .cloned()
+                .unwrap_or_else(|| format!("unused{k}")),
+            None => weight_name(self.catalog(), k),
+        }
+    }
+
+    /// A fresh extractor of the model's features (one per stream). The model is checked
+    /// ([`AgentModel::check`]: every model read from a file is).
+    pub fn extractor(&self) -> CatalogExtractor {
+        match &self.selection {
+            Some(s) => CatalogExtractor::Selected(Box::new(
+                PlanExtractor::new(s).expect("a checked model's selection resolves"),
+            )),
+            None => self.catalog().extractor(),
+        }
+    }
+
+    /// Observation functions its features evaluate on a frame of `agents` agents.
+    pub fn functions(&self, agents: usize) -> usize {
+        match &self.selection {
+            Some(s) => PlanExtractor::new(s).map_or(0, |p| p.functions(agents)),
+            None => self.catalog().functions(self.catalog().slots(agents)),
+        }
+    }
+
+    /// Checks the model against this build's catalogs and spaces.
+    pub fn check(&self) -> Result<(), ModelError> {
+        let expected = match &self.selection {
+            Some(s) => {
+                s.resolve().map_err(|e| ModelError::Selection {
+                    detail: e.to_string(),
+                })?;
+                let ours = s.fingerprint();
+                if self.catalog_fingerprint != ours {
+                    return Err(ModelError::CatalogMismatch {
+                        model: self.catalog_fingerprint,
+                        ours,
+                        layout: "agent",
+                    });
+                }
+                s.len()
+            }
+            None => {
+                let ours = self.catalog().fingerprint();
+                if self.catalog_fingerprint != ours {
+                    return Err(ModelError::CatalogMismatch {
+                        model: self.catalog_fingerprint,
+                        ours,
+                        layout: "agent",
+                    });
+                }
+                WEIGHTS
+            }
+        };
+        if self.weights.len() != expected {
             return Err(ModelError::WeightCount {
                 found: self.weights.len(),
-                expected: WEIGHTS,
+                expected,
                 layout: "agent",
             });
         }
         if let Some(k) = self.weights.iter().position(|w| !w.is_finite()) {
             return Err(ModelError::NonFiniteWeight {
-                name: weight_name(self.catalog(), k),
+                name: self.weight_name(k),
             });
         }
         Ok(())
@@ -697,7 +904,7 @@ impl AgentModel {
     /// Each frame's marginals over the recording's slots (as wide as its widest frame; slots
     /// a frame lacks are absent), by `decoder`; for Viterbi, the one-hot path.
     pub fn marginals(&self, frames: &[TrackFrame], decoder: AgentDecoder) -> Vec<Vec<f64>> {
-        let mut extractor = self.catalog().extractor();
+        let mut extractor = self.extractor();
         let features: Vec<AgentFeatures> = frames.iter().map(|f| extractor.process(f)).collect();
         self.marginals_of(&features, decoder)
     }
@@ -711,7 +918,7 @@ impl AgentModel {
             .unwrap_or(1)
             .clamp(1, MAX_AGENTS);
         let (mut unary, mut pair) = (Vec::new(), Vec::new());
-        sequence_potentials(&self.weights, features, l, &mut unary, &mut pair);
+        sequence_potentials(self.block_weights(), features, l, &mut unary, &mut pair);
         let frame = |t: usize| {
             (
                 &unary[t * l..(t + 1) * l],
@@ -720,7 +927,7 @@ impl AgentModel {
         };
         match decoder {
             AgentDecoder::Filter => {
-                let transitions = Transitions::new(&self.weights);
+                let transitions = Transitions::new(self.block_weights());
                 let mut filter = AgentFilter::new(l, &transitions);
                 let mut e = vec![0.0; l * l];
                 (0..features.len())

@@ -6,11 +6,12 @@ use crate::model::{CrfModel, ModelError};
 use crate::recognizer::{AsRecognizer, Recognizer};
 
 pub const MAGIC: &[u8; 8] = b"SEEKRCRF";
-/// Bumped on every change to the serialized form. Version 3 holds a [`Recognizer`] (the
-/// paper's model or the agent model); versions 1 and 2 hold a paper model and are still read
-/// (version 1 lacked `TrainingInfo::likelihood`: every such model was trained on the joint
-/// likelihood).
-pub const FORMAT_VERSION: u32 = 3;
+/// Bumped on every change to the serialized form. Version 4 holds a [`Recognizer`] whose agent
+/// model may carry a selection from a generated space; version 3 is the same without it (every
+/// such agent model is a hand-written catalog's); versions 1 and 2 hold a paper model. All are
+/// still read (version 1 lacked `TrainingInfo::likelihood`: every such model was trained on
+/// the joint likelihood).
+pub const FORMAT_VERSION: u32 = 4;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ModelFileError {
@@ -96,6 +97,11 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<Recognizer, ModelFileError
                 bincode::serde::decode_from_slice(&bytes[12..], config).map_err(corrupt)?;
             (Recognizer::Paper(v2), used)
         }
+        3 => {
+            let (v3, used): (v3::Recognizer, usize) =
+                bincode::serde::decode_from_slice(&bytes[12..], config).map_err(corrupt)?;
+            (v3.into(), used)
+        }
         FORMAT_VERSION => {
             bincode::serde::decode_from_slice(&bytes[12..], config).map_err(corrupt)?
         }
@@ -160,6 +166,40 @@ pub fn sha256_bytes(bytes: &[u8]) -> String {
     use sha2::Digest;
     let digest = sha2::Sha256::digest(bytes);
     digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The version 3 layout: an agent model without a selection.
+mod v3 {
+    use serde::Deserialize;
+
+    use crate::model::{CrfModel, TrainingInfo};
+
+    #[derive(Deserialize)]
+    pub struct AgentModel {
+        catalog_fingerprint: u64,
+        weights: Vec<f64>,
+        training: TrainingInfo,
+    }
+
+    #[derive(Deserialize)]
+    pub enum Recognizer {
+        Paper(CrfModel),
+        Agent(AgentModel),
+    }
+
+    impl From<Recognizer> for crate::Recognizer {
+        fn from(r: Recognizer) -> Self {
+            match r {
+                Recognizer::Paper(m) => crate::Recognizer::Paper(m),
+                Recognizer::Agent(m) => crate::Recognizer::Agent(crate::agent::AgentModel {
+                    catalog_fingerprint: m.catalog_fingerprint,
+                    weights: m.weights,
+                    training: m.training,
+                    selection: None,
+                }),
+            }
+        }
+    }
 }
 
 /// The version 1 layout, read and converted.

@@ -54,6 +54,8 @@ pub enum ModelError {
         ours: u64,
         layout: &'static str,
     },
+    #[error("the model's selection from a generated space does not resolve: {detail}")]
+    Selection { detail: String },
     #[error("the model has {found} weights, its feature space {layout} has {expected}")]
     WeightCount {
         found: usize,

@@ -330,7 +330,7 @@ fn the_probability_space_filter_is_the_log_space_filter() {
         );
         // The first is filtered in probability space, the last (|potentials| in the
         // thousands) in logs.
-        let safe = seeker_crf::agent::Transitions::new(&model.weights).exp_safe();
+        let safe = seeker_crf::agent::Transitions::new(model.block_weights()).exp_safe();
         if scale == 1.0 {
             assert!(safe);
         }
@@ -339,7 +339,13 @@ fn the_probability_space_filter_is_the_log_space_filter() {
         }
         let fast = model.marginals(&frames, AgentDecoder::Filter);
         let (mut unary, mut pair) = (Vec::new(), Vec::new());
-        seeker_crf::agent::sequence_potentials(&model.weights, &features, 6, &mut unary, &mut pair);
+        seeker_crf::agent::sequence_potentials(
+            model.block_weights(),
+            &features,
+            6,
+            &mut unary,
+            &mut pair,
+        );
         let mut slow = chain::Filter::new(6);
         for (t, m) in fast.iter().enumerate() {
             let want = slow.step(&unary[t * 6..(t + 1) * 6], &pair[t * 36..(t + 1) * 36]);

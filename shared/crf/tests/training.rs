@@ -282,14 +282,14 @@ fn model_files_round_trip_and_refuse_what_they_cannot_be() {
     assert_eq!(file::load_paper(&path, "this test").unwrap(), m);
 
     let bytes = std::fs::read(&path).unwrap();
-    assert_eq!(&bytes[8..12], &3u32.to_le_bytes());
+    assert_eq!(&bytes[8..12], &4u32.to_le_bytes());
     let cut = file::from_bytes(&bytes[..bytes.len() - 9], "cut.model").unwrap_err();
     assert!(cut.to_string().contains("truncated or corrupt"), "{cut}");
-    let mut v4 = bytes.clone();
-    v4[8] = 4;
-    let err = file::from_bytes(&v4, "v4.model").unwrap_err();
+    let mut v5 = bytes.clone();
+    v5[8] = 5;
+    let err = file::from_bytes(&v5, "v5.model").unwrap_err();
     assert!(
-        err.to_string().contains("version 4") && err.to_string().contains("versions 1 to 3"),
+        err.to_string().contains("version 5") && err.to_string().contains("versions 1 to 4"),
         "{err}"
     );
     // Version 2 held a paper model alone (no kind): still read as one.
@@ -309,6 +309,15 @@ fn model_files_round_trip_and_refuse_what_they_cannot_be() {
     file::save(&agent, &agent_path).unwrap();
     assert_eq!(
         file::load(&agent_path).unwrap(),
+        Recognizer::Agent(agent.clone())
+    );
+    // Version 3 held the same agent model without a selection (its last field, whose `None`
+    // is one byte): still read, as a hand-written catalog's.
+    let mut v3 = std::fs::read(&agent_path).unwrap();
+    assert_eq!(v3.pop(), Some(0), "the selection's None");
+    v3[8] = 3;
+    assert_eq!(
+        file::from_bytes(&v3, "v3.model").unwrap(),
         Recognizer::Agent(agent.clone())
     );
     let err = file::load_paper(&agent_path, "this test").unwrap_err();

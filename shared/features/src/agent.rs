@@ -15,11 +15,12 @@ use bytemuck::Zeroable;
 use seeker_frames::{AgentMasks, FeatureFrame, MAX_AGENTS, TrackFrame};
 
 /// Unary bits: which functions fire for agent i.
-pub type UnaryBits = u32;
-/// Transition bits j → i (i ≠ j).
-pub type PairBits = u16;
-/// Staying bits j → j.
-pub type StayBits = u16;
+pub type UnaryBits = u64;
+/// Transition bits j → i (i ≠ j) that the two say together.
+pub type PairBits = u32;
+/// Staying bits j → j; and the bits of a change of holder that its new (enter) or its old
+/// (leave) holder says alone.
+pub type StayBits = u64;
 
 /// EKF speed at or below which an agent is still, mm/s (the paper's catalog's).
 pub const STILL_MM_S: f64 = crate::catalog::STILL_MM_S;
@@ -148,6 +149,10 @@ pub trait AgentView {
     fn pair(&self, j: usize, i: usize) -> PairBits;
     /// Holder j staying.
     fn stay(&self, j: usize) -> StayBits;
+    /// A change of holder to i, what i says alone.
+    fn enter(&self, i: usize) -> StayBits;
+    /// A change of holder from j, what j says alone.
+    fn leave(&self, j: usize) -> StayBits;
     /// Whether any agent is present.
     fn any_present(&self) -> bool;
 }
@@ -163,6 +168,9 @@ pub struct AgentFeatures {
     pub pair: Vec<PairBits>,
     /// Per slot j.
     pub stay: Vec<StayBits>,
+    /// Per slot (empty where the catalog has none: a hand-written one).
+    pub enter: Vec<StayBits>,
+    pub leave: Vec<StayBits>,
 }
 
 impl AgentFeatures {
@@ -179,7 +187,19 @@ impl AgentFeatures {
                 .flat_map(|j| (0..n).map(move |i| m.pair[j * MAX_AGENTS + i]))
                 .collect(),
             stay: m.stay[..n].to_vec(),
+            enter: trimmed(&m.enter[..n]),
+            leave: trimmed(&m.leave[..n]),
         }
+    }
+}
+
+/// The masks of a family, or none if they are all 0 (a hand-written catalog's enter and
+/// leave): compact, and equal however they were made.
+fn trimmed(masks: &[StayBits]) -> Vec<StayBits> {
+    if masks.iter().all(|&m| m == 0) {
+        Vec::new()
+    } else {
+        masks.to_vec()
     }
 }
 
@@ -195,6 +215,12 @@ impl AgentView for AgentFeatures {
     }
     fn stay(&self, j: usize) -> StayBits {
         self.stay[j]
+    }
+    fn enter(&self, i: usize) -> StayBits {
+        self.enter.get(i).copied().unwrap_or(0)
+    }
+    fn leave(&self, j: usize) -> StayBits {
+        self.leave.get(j).copied().unwrap_or(0)
     }
     fn any_present(&self) -> bool {
         self.unary.iter().any(Option::is_some)
@@ -214,6 +240,12 @@ impl AgentView for AgentMasks {
     fn stay(&self, j: usize) -> StayBits {
         self.stay[j]
     }
+    fn enter(&self, i: usize) -> StayBits {
+        self.enter[i]
+    }
+    fn leave(&self, j: usize) -> StayBits {
+        self.leave[j]
+    }
     fn any_present(&self) -> bool {
         self.present != 0
     }
@@ -221,13 +253,13 @@ impl AgentView for AgentMasks {
 
 /// Bit k set where `d` ≤ [`PAIR_WITHIN_MM`]\[k\] (the thresholds rise, so the bits set are
 /// the top ones from the first threshold at or above `d`).
-fn within_bits(d: f64) -> u16 {
+fn within_bits(d: f64) -> u32 {
     if d.is_nan() {
         return 0;
     }
     let first = PAIR_WITHIN_MM.partition_point(|&within| within < d);
-    let all = (1u16 << PAIR_WITHIN_MM.len()) - 1;
-    all & !((1u16 << first) - 1)
+    let all = (1u32 << PAIR_WITHIN_MM.len()) - 1;
+    all & !((1u32 << first) - 1)
 }
 
 fn set<T: From<u8> + std::ops::BitOrAssign + std::ops::Shl<usize, Output = T>>(
@@ -355,6 +387,8 @@ impl AgentExtractor {
         out.present = 0;
         out.unary = [0; MAX_AGENTS];
         out.stay = [0; MAX_AGENTS];
+        out.enter = [0; MAX_AGENTS];
+        out.leave = [0; MAX_AGENTS];
         for i in (0..n).filter(|&i| present[i]) {
             out.present |= 1 << i;
             let mut bits: UnaryBits = 0;
@@ -394,7 +428,7 @@ impl AgentExtractor {
                 set(&mut bits, 17 + k, closest <= d);
             }
             out.unary[i] = bits;
-            out.stay[i] = within_bits(closest);
+            out.stay[i] = StayBits::from(within_bits(closest));
         }
         let slow_new: [bool; MAX_AGENTS] = std::array::from_fn(|i| speed[i] < NEW_SLOW_MM_S);
         for j in 0..n {
@@ -445,7 +479,7 @@ mod tests {
             ds.extend([w, w - 1e-9, w + 1e-9, w.next_up(), w.next_down()]);
         }
         for d in ds {
-            let mut want = 0u16;
+            let mut want = 0u32;
             for (k, &within) in PAIR_WITHIN_MM.iter().enumerate() {
                 set(&mut want, k, d <= within);
             }

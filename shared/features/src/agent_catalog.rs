@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::agent::{self, AgentExtractor, AgentFeatures};
 use crate::ball::holder_task::{self, HolderTaskExtractor};
 use crate::ball::team_task::{self, TeamTaskExtractor};
+use crate::space::plan::PlanExtractor;
 use seeker_frames::{AgentMasks, FeatureFrame, LABEL_NONE, LABEL_UNKNOWN, MAX_AGENTS, TrackFrame};
 
 /// The task of an agent model.
@@ -119,6 +120,15 @@ impl AgentCatalog {
         present * (u.len() + s.len()) + present * present.saturating_sub(1) * p.len()
     }
 
+    /// The model's slots for a frame of `agents` agents.
+    pub fn slots(self, agents: usize) -> usize {
+        match self {
+            AgentCatalog::Tag => agents,
+            AgentCatalog::Team => 3,
+            AgentCatalog::Holder => (agents + 1).min(MAX_AGENTS),
+        }
+    }
+
     /// The slot that stands for "nobody holds the role", if the task has one.
     pub fn nobody(self) -> Option<usize> {
         match self {
@@ -196,13 +206,15 @@ impl std::str::FromStr for AgentCatalog {
     }
 }
 
-/// One stream's feature state, of one catalog.
+/// One stream's feature state, of one catalog or of a selection from a generated space.
 #[derive(Debug, Clone)]
 pub enum CatalogExtractor {
     /// Boxed: its history is hundreds of bytes.
     Tag(Box<AgentExtractor>),
     Team(TeamTaskExtractor),
     Holder(HolderTaskExtractor),
+    /// A model's selection: only the quantities it reads.
+    Selected(Box<PlanExtractor>),
 }
 
 impl CatalogExtractor {
@@ -211,6 +223,7 @@ impl CatalogExtractor {
             CatalogExtractor::Tag(_) => AgentCatalog::Tag,
             CatalogExtractor::Team(_) => AgentCatalog::Team,
             CatalogExtractor::Holder(_) => AgentCatalog::Holder,
+            CatalogExtractor::Selected(p) => p.selection().spec.task,
         }
     }
 
@@ -220,6 +233,7 @@ impl CatalogExtractor {
             CatalogExtractor::Tag(e) => e.process(frame),
             CatalogExtractor::Team(e) => e.process(frame, &TEAMS_AS_CLASSES),
             CatalogExtractor::Holder(e) => e.process(frame),
+            CatalogExtractor::Selected(p) => AgentFeatures::from_masks(&p.masks(frame)),
         }
     }
 
@@ -228,6 +242,7 @@ impl CatalogExtractor {
     pub fn process_frame(&mut self, frame: &TrackFrame, out: &mut FeatureFrame) -> u64 {
         let ball = match self {
             CatalogExtractor::Tag(e) => return e.process_frame(frame, out),
+            CatalogExtractor::Selected(p) => return p.process_frame(frame, out),
             CatalogExtractor::Team(_) | CatalogExtractor::Holder(_) => self.catalog(),
         };
         let start = std::time::Instant::now();
@@ -257,6 +272,8 @@ pub fn write_masks(features: &AgentFeatures, out: &mut AgentMasks) {
             out.unary[i] = bits;
         }
         out.stay[i] = features.stay[i];
+        out.enter[i] = crate::agent::AgentView::enter(features, i);
+        out.leave[i] = crate::agent::AgentView::leave(features, i);
         for j in 0..n {
             out.pair[i * MAX_AGENTS + j] = features.pair[i * features.agents + j];
         }
@@ -325,11 +342,19 @@ mod tests {
         let n = 4;
         let features = AgentFeatures {
             agents: n,
-            unary: vec![Some(0b1), None, Some(0b110), Some(1 << 21)],
+            unary: vec![Some(0b1), None, Some(0b110), Some(1 << 63)],
             pair: (0..n * n)
-                .map(|k| if k % (n + 1) == 0 { 0 } else { k as u16 })
+                .map(|k| {
+                    if k % (n + 1) == 0 {
+                        0
+                    } else {
+                        k as u32 | 1 << 31
+                    }
+                })
                 .collect(),
             stay: vec![1, 0, 3, 7],
+            enter: vec![0, 1 << 40, 2, 0],
+            leave: vec![5, 0, 0, 1],
         };
         let mut masks: AgentMasks = bytemuck::Zeroable::zeroed();
         masks.unary[7] = 99;

@@ -351,7 +351,7 @@ pub mod team_task {
                 nearest_mm,
                 [2000.0, 5000.0],
             );
-            unary[NOBODY] = Some(none);
+            unary[NOBODY] = Some(UnaryBits::from(none));
             let mut pair: Vec<PairBits> = vec![0; 9];
             let mut stay: Vec<StayBits> = vec![0; 3];
             let has_nearest = |c: usize| c < 2 && overall.is_some_and(|(o, _)| o == c);
@@ -376,6 +376,8 @@ pub mod team_task {
                 unary,
                 pair,
                 stay,
+                enter: Vec::new(),
+                leave: Vec::new(),
             }
         }
     }
@@ -518,7 +520,7 @@ pub mod holder_task {
                 nearest_any,
                 [1000.0, 2000.0],
             );
-            unary[NOBODY] = Some(none);
+            unary[NOBODY] = Some(UnaryBits::from(none));
             let mut pair: Vec<PairBits> = vec![0; labels * labels];
             let mut stay: Vec<StayBits> = vec![0; labels];
             let rank0 =
@@ -550,6 +552,8 @@ pub mod holder_task {
                 unary,
                 pair,
                 stay,
+                enter: Vec::new(),
+                leave: Vec::new(),
             }
         }
     }
@@ -617,7 +621,7 @@ mod tests {
         );
         assert_eq!(away >> bit("has_the_nearest") & 1, 0);
         // Nobody's bits are its own: the teams never set them, it sets no team bit.
-        let nobody_bits: u32 = (16..22).map(|k| 1 << k).sum();
+        let nobody_bits: u64 = (16..22).map(|k| 1 << k).sum();
         assert_eq!((home | away) & nobody_bits, 0);
         assert_eq!(nobody & !nobody_bits, 0);
         assert_eq!(nobody >> bit("nobody:bias") & 1, 1);

@@ -23,3 +23,4 @@ pub use compute::{Geometry, History, Needs, Part, Previous};
 pub use cost::{Cost, CostTable, SetCost};
 pub use plan::{AllObservations, FeatureExtractor, ObservationPlan, PlanError};
 pub use table::{ObservationTable, Standardization, TableError, ThresholdGroup};
+pub mod space;

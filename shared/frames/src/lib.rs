@@ -366,19 +366,25 @@ impl TrackFrame {
     }
 }
 
-/// The agent model's features of one frame (`seeker_features::agent`), as bit masks: bit k of
-/// `unary[i]` says unary function k fires for agent i; `pair[j·MAX_AGENTS + i]` the transition
-/// functions from holder j to holder i; `stay[j]` the holder j staying.
+/// The agent model's features of one frame, as bit masks: bit k of `unary[i]` says unary
+/// function k fires for slot i; a change of holder from j to i scores `leave[j]` (what the old
+/// holder alone says), `enter[i]` (what the new holder alone says) and `pair[j·MAX_AGENTS + i]`
+/// (what the two say together); `stay[j]` the holder j staying. A hand-written catalog
+/// (`seeker_features::agent`) fills unary, stay and pair; a generated space's selection
+/// (`seeker_features::space`) numbers its selected functions per mask, so a model that selects
+/// at most 64 of a family (32 of the pairs') fits.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
 pub struct AgentMasks {
-    /// Slots described: those of the TrackFrame.
+    /// Slots described: those of the TrackFrame (with a task's "nobody" slot where it has one).
     pub agents: u32,
     /// Bit i: slot i is present (an absent agent has no features and cannot hold the role).
     pub present: u32,
-    pub unary: [u32; MAX_AGENTS],
-    pub stay: [u16; MAX_AGENTS],
-    pub pair: [u16; MAX_AGENTS * MAX_AGENTS],
+    pub unary: [u64; MAX_AGENTS],
+    pub stay: [u64; MAX_AGENTS],
+    pub enter: [u64; MAX_AGENTS],
+    pub leave: [u64; MAX_AGENTS],
+    pub pair: [u32; MAX_AGENTS * MAX_AGENTS],
 }
 
 impl AgentMasks {
@@ -391,7 +397,7 @@ impl AgentMasks {
 /// model's plan fills `values`; the agent model's fills `agent` (and no values).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.FeatureFrame.v4")]
+#[type_name("seeker.FeatureFrame.v5")]
 pub struct FeatureFrame {
     pub header: Header,
     pub t_frame: f64,
@@ -541,8 +547,8 @@ impl_frame!(
 );
 impl_frame!(
     FeatureFrame,
-    "seeker.FeatureFrame.v4",
-    4,
+    "seeker.FeatureFrame.v5",
+    5,
     "features",
     validate::feature_frame
 );
@@ -569,9 +575,9 @@ const _: () = assert!(std::mem::size_of::<VisionFrame>() == 3184);
 const _: () = assert!(std::mem::size_of::<TrackedAgent>() == 44);
 const _: () = assert!(std::mem::size_of::<TrackedBall>() == 32);
 const _: () = assert!(std::mem::size_of::<TrackFrame>() == 1936);
-const _: () = assert!(std::mem::size_of::<FeatureFrame>() == 5440);
+const _: () = assert!(std::mem::size_of::<FeatureFrame>() == 8320);
 const _: () = assert!(std::mem::size_of::<LabelFrame>() == 376);
-const _: () = assert!(std::mem::size_of::<AgentMasks>() == 2248);
+const _: () = assert!(std::mem::size_of::<AgentMasks>() == 5128);
 const _: () = assert!(std::mem::size_of::<RefereeFrame>() == 136);
 
 #[cfg(test)]

@@ -46,7 +46,7 @@ impl FeatureStage {
         match model {
             Recognizer::Paper(m) => Self::new(m.plan()),
             Recognizer::Agent(m) => Self {
-                kind: Features::Agent(m.catalog().extractor()),
+                kind: Features::Agent(m.extractor()),
             },
         }
     }
@@ -96,7 +96,8 @@ impl FeatureStage {
 enum Potentials {
     Paper(Scorer),
     Agent {
-        model: AgentModel,
+        /// Boxed: a selection's model is far larger than the paper's scorer.
+        model: Box<AgentModel>,
         /// exp of its transition potentials, for its filter.
         transitions: agent::Transitions,
     },
@@ -150,11 +151,11 @@ impl Potentials {
                 pair[..PAPER_LABELS * PAPER_LABELS].copy_from_slice(bytemuck::cast_slice(&p));
             }
             Potentials::Agent { model, transitions } if exp_pairs => {
-                agent::frame_unary(&model.weights, &frame.agent, labels, unary);
+                agent::frame_unary(model.block_weights(), &frame.agent, labels, unary);
                 transitions.frame(&frame.agent, labels, pair);
             }
             Potentials::Agent { model, .. } => {
-                agent::frame_potentials(&model.weights, &frame.agent, labels, unary, pair);
+                agent::frame_potentials(model.block_weights(), &frame.agent, labels, unary, pair);
             }
         }
         Ok(())
@@ -219,11 +220,11 @@ impl ClassifierStage {
             Recognizer::Paper(m) => (Potentials::Paper(m.scorer(&m.plan())?), PAPER_LABELS),
             Recognizer::Agent(m) => {
                 m.check()?;
-                let transitions = agent::Transitions::new(&m.weights);
+                let transitions = agent::Transitions::new(m.block_weights());
                 // Widened to the stream's slots as frames come.
                 (
                     Potentials::Agent {
-                        model: m.clone(),
+                        model: Box::new(m.clone()),
                         transitions,
                     },
                     1,
@@ -304,7 +305,7 @@ impl ClassifierStage {
             Decider::AgentFilter(mut filter) => {
                 if let Potentials::Agent { model, .. } = &self.potentials {
                     std::hint::black_box(filter.step(unary, pair, |out| {
-                        agent::frame_pairs(&model.weights, &frame.agent, l, out)
+                        agent::frame_pairs(model.block_weights(), &frame.agent, l, out)
                     }));
                 }
             }
@@ -359,7 +360,7 @@ impl ClassifierStage {
                     unreachable!("the agent filter runs the agent model");
                 };
                 Some(filter.step(unary, pair, |out| {
-                    agent::frame_pairs(&model.weights, &frame.agent, l, out)
+                    agent::frame_pairs(model.block_weights(), &frame.agent, l, out)
                 }))
             }
             Decider::Lag { .. } => None,

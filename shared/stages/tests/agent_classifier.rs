@@ -94,7 +94,7 @@ fn the_default_model_is_filtered_in_probability_space() {
         panic!("models/default.model is the agent model");
     };
     // Its transitions are far inside the range where exp is exact (no step falls to logs).
-    assert!(seeker_crf::agent::Transitions::new(&model.weights).exp_safe());
+    assert!(seeker_crf::agent::Transitions::new(model.block_weights()).exp_safe());
 }
 
 #[test]

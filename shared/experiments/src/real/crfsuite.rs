@@ -77,7 +77,7 @@ impl Peer {
 fn attributes(catalog: AgentCatalog, f: &AgentFeatures) -> String {
     let (unary_names, _, stay_names) = catalog.names();
     let mut out = String::from("bias:1");
-    let mut bits = |names: &[&str], mask: u32, slot: &dyn std::fmt::Display| {
+    let mut bits = |names: &[&str], mask: u64, slot: &dyn std::fmt::Display| {
         debug_assert_eq!(mask >> names.len(), 0, "a bit without a name: {names:?}");
         for (b, name) in names.iter().enumerate() {
             if mask >> b & 1 == 1 {
@@ -90,7 +90,7 @@ fn attributes(catalog: AgentCatalog, f: &AgentFeatures) -> String {
             bits(&["present"], 1, &s);
             bits(unary_names, unary, &s);
             // Staying bits apart from the unary ones: the holder's `ball<=1m` is both.
-            bits(stay_names, u32::from(f.stay[s]), &format_args!("{s}:stay"));
+            bits(stay_names, f.stay[s], &format_args!("{s}:stay"));
         }
     }
     out
@@ -264,6 +264,8 @@ mod tests {
             unary: vec![Some(0); agents],
             pair: vec![0; agents * agents],
             stay: vec![0; agents],
+            enter: Vec::new(),
+            leave: Vec::new(),
         }
     }
 

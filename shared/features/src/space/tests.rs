@@ -1,0 +1,455 @@
+//! The space against itself: the offline table and the feature server's plan give the same
+//! bits for the same frames; the memory, kept incrementally, equals the past recomputed from
+//! scratch; the quantities are the geometry.
+
+use bytemuck::Zeroable;
+use seeker_frames::{Header, MAX_AGENTS, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame, TrackedAgent};
+
+use super::measure::{Geometry, Measurer};
+use super::mod_tests::{ball_spec, tag_spec};
+use super::plan::{MODEL_ORDER, PlanExtractor, Selection, masks_of_fires};
+use super::table::SpaceTable;
+use super::*;
+
+/// A deterministic little generator (xorshift).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A ball game of `players` (half each team) on a 12 × 9 m field at 60 Hz: players wander,
+/// the ball follows one of them and is passed now and then, and goes unseen in spells; some
+/// players leave the picture for a while.
+pub fn ball_game(players: usize, frames: usize, seed: u64) -> Vec<TrackFrame> {
+    let mut rng = Rng(seed | 1);
+    let mut pos: Vec<[f64; 2]> = (0..players)
+        .map(|_| [rng.next() * 10_000.0 - 5000.0, rng.next() * 8000.0 - 4000.0])
+        .collect();
+    let mut vel = vec![[0.0f64; 2]; players];
+    let mut holder = 0usize;
+    let mut ball = pos[0];
+    let mut out = Vec::with_capacity(frames);
+    let dt = 1.0 / 60.0;
+    for t in 0..frames {
+        for p in 0..players {
+            for k in 0..2 {
+                vel[p][k] = (vel[p][k] + (rng.next() - 0.5) * 400.0).clamp(-2500.0, 2500.0);
+                pos[p][k] += vel[p][k] * dt;
+            }
+            pos[p][0] = pos[p][0].clamp(-5900.0, 5900.0);
+            pos[p][1] = pos[p][1].clamp(-4400.0, 4400.0);
+        }
+        if rng.next() < 0.01 {
+            holder = (rng.next() * players as f64) as usize % players;
+        }
+        let target = pos[holder];
+        let ball_vel = [(target[0] - ball[0]) * 4.0, (target[1] - ball[1]) * 4.0];
+        ball = [ball[0] + ball_vel[0] * dt, ball[1] + ball_vel[1] * dt];
+        let mut f = TrackFrame::zeroed();
+        f.header = Header::new(t as u64, (t as f64 * dt * 1e9) as u64, holder as u8);
+        f.t_frame = t as f64 * dt;
+        f.num_agents = players as u32;
+        for p in 0..players {
+            let hidden = (t / 50 + p) % 11 == 0;
+            f.agents[p] = TrackedAgent {
+                x: pos[p][0] as f32,
+                y: pos[p][1] as f32,
+                vx: vel[p][0] as f32,
+                vy: vel[p][1] as f32,
+                team: (p % 2) as u8,
+                status: if hidden {
+                    TRACK_UNTRACKED
+                } else {
+                    TRACK_UPDATED
+                },
+                ..Default::default()
+            };
+        }
+        let unseen = (t / 40) % 5 == 3;
+        if !unseen {
+            f.ball.x = ball[0] as f32;
+            f.ball.y = ball[1] as f32;
+            f.ball.vx = ball_vel[0] as f32;
+            f.ball.vy = ball_vel[1] as f32;
+            f.ball.status = TRACK_UPDATED;
+        }
+        out.push(f);
+    }
+    out
+}
+
+/// A tag game of the simulator, with its cameras and tracker.
+fn tag_game(robots: usize, frames: usize) -> Vec<TrackFrame> {
+    let cfg =
+        seeker_frontend::SourceConfig::new(seeker_frontend::SourceKind::Vision).with_robots(robots);
+    seeker_frontend::dataset::generate(&cfg, 17, frames as u64)
+        .expect("a valid game")
+        .0
+}
+
+/// Some candidates of every family, as many as a frame carries: every `stride`th of each
+/// family, then the rest of the family's budget from its start.
+fn some_selection(space: &CandidateSpace, stride: usize) -> Selection {
+    let mut w = vec![0.0; space.len()];
+    let mut taken = [0usize; 5];
+    for block in &space.blocks {
+        let f = MODEL_ORDER.iter().position(|&m| m == block.family).unwrap();
+        for k in 0..block.len() {
+            let id = block.first + k;
+            if id % stride == 0 && taken[f] < block.family.capacity() {
+                w[id] = 1.0 + id as f64;
+                taken[f] += 1;
+            }
+        }
+    }
+    Selection::from_weights(space, &w).unwrap().0
+}
+
+fn offline_and_live_agree(spec: SpaceSpec, frames: &[TrackFrame], stride: usize) {
+    let space = CandidateSpace::new(spec).unwrap();
+    let mut table = SpaceTable::new(&space);
+    table.append_stream(&space, frames);
+    assert_eq!(table.frames(), frames.len());
+    let selection = some_selection(&space, stride);
+    assert!(selection.len() > 20, "{}", selection.len());
+    let mut live = PlanExtractor::new(&selection).unwrap();
+    // Rebuilt from the selection's spec alone, the space names the same candidates.
+    assert_eq!(live.space().names(), space.names());
+    let (_, ids) = selection.resolve().unwrap();
+    let mut fired_somewhere = [false; 5];
+    for (t, frame) in frames.iter().enumerate() {
+        let online = live.masks(frame);
+        let offline = masks_of_fires(&space, &ids, &table.frame(t));
+        let slots = online.agents as usize;
+        assert_eq!(offline.agents, online.agents, "frame {t}");
+        assert_eq!(offline.present, online.present, "frame {t}");
+        for s in 0..slots {
+            assert_eq!(
+                offline.unary[s], online.unary[s],
+                "frame {t} slot {s} unary"
+            );
+            assert_eq!(offline.stay[s], online.stay[s], "frame {t} slot {s} stay");
+            assert_eq!(
+                offline.enter[s], online.enter[s],
+                "frame {t} slot {s} enter"
+            );
+            assert_eq!(
+                offline.leave[s], online.leave[s],
+                "frame {t} slot {s} leave"
+            );
+            for i in 0..slots {
+                let p = s * MAX_AGENTS + i;
+                assert_eq!(offline.pair[p], online.pair[p], "frame {t} pair {s}→{i}");
+                fired_somewhere[1] |= online.pair[p] != 0;
+            }
+            fired_somewhere[0] |= online.unary[s] != 0;
+            fired_somewhere[2] |= online.stay[s] != 0;
+            fired_somewhere[3] |= online.enter[s] != 0;
+            fired_somewhere[4] |= online.leave[s] != 0;
+        }
+    }
+    for (f, fired) in MODEL_ORDER.iter().zip(fired_somewhere) {
+        let has = !selection.lists()[MODEL_ORDER.iter().position(|m| m == f).unwrap()].is_empty();
+        assert_eq!(fired, has, "{:?}: a selected family fires somewhere", f);
+    }
+}
+
+#[test]
+fn the_feature_servers_bits_are_the_training_tables_on_a_tag_game() {
+    let frames = tag_game(4, 900);
+    let sizes = Sizes {
+        field_length_mm: 4000.0 * 2f64.sqrt() * 4.0 / 3.0,
+        field_width_mm: 3500.0,
+        agent_radius_mm: 100.0,
+        rate_hz: 60.0,
+    };
+    let spec = SpaceSpec::of_data(AgentCatalog::Tag, sizes, &[&frames]).unwrap();
+    assert!(!spec.ball && spec.teams == 1);
+    for stride in [3, 7] {
+        offline_and_live_agree(spec, &frames, stride);
+    }
+}
+
+#[test]
+fn the_feature_servers_bits_are_the_training_tables_in_a_ball_game() {
+    let frames = ball_game(12, 1200, 5);
+    for task in [AgentCatalog::Holder, AgentCatalog::Team] {
+        for stride in [5, 13] {
+            offline_and_live_agree(ball_spec(task), &frames, stride);
+        }
+    }
+    // Labels the other slots: the bits do not depend on them.
+    let _ = tag_spec();
+}
+
+/// The memory quantities recomputed from the whole past at every frame: no state, no O(1).
+mod scratch {
+    use super::*;
+
+    pub struct Past {
+        pub t: Vec<f64>,
+        pub geometry: Vec<Geometry>,
+    }
+
+    impl Past {
+        pub fn new(scale: &Scale, frames: &[TrackFrame]) -> Self {
+            let geometry = frames
+                .iter()
+                .map(|f| {
+                    let mut g = Geometry::new(scale);
+                    g.measure(f, Parts::ALL);
+                    g
+                })
+                .collect();
+            Self {
+                t: frames.iter().map(|f| f.t_frame).collect(),
+                geometry,
+            }
+        }
+
+        /// t − the last time ≤ t that `holds`.
+        pub fn since(&self, t: usize, holds: impl Fn(&Geometry) -> bool) -> f64 {
+            (0..=t)
+                .rev()
+                .find(|&s| holds(&self.geometry[s]))
+                .map_or(f64::NAN, |s| self.t[t] - self.t[s])
+        }
+
+        /// Σ over the past of (1 − e^(−Δt/τ)) x e^(−(t − s)/τ).
+        pub fn share(&self, t: usize, tau: f64, x: impl Fn(&Geometry) -> bool) -> f64 {
+            (0..=t)
+                .filter(|&s| x(&self.geometry[s]))
+                .map(|s| {
+                    let dt = if s == 0 {
+                        0.0
+                    } else {
+                        self.t[s] - self.t[s - 1]
+                    };
+                    (1.0 - (-dt / tau).exp()) * (-(self.t[t] - self.t[s]) / tau).exp()
+                })
+                .sum()
+        }
+
+        /// The last frame ≤ t whose ball is seen.
+        pub fn last_sighting(&self, t: usize) -> Option<usize> {
+            (0..=t).rev().find(|&s| self.geometry[s].ball_seen)
+        }
+    }
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-9 * (1.0 + b.abs())
+}
+
+#[test]
+fn the_memory_kept_frame_by_frame_is_the_past_recomputed_from_scratch() {
+    let frames = ball_game(8, 700, 9);
+    let spec = ball_spec(AgentCatalog::Team);
+    let scale = spec.scale;
+    let past = scratch::Past::new(&scale, &frames);
+    let mut m = Measurer::new(&scale, Parts::ALL);
+    let contact_mm = 3.0 * scale.agent_radius_mm;
+    let still = scale.top_speed_mm_s / 32.0;
+    let taus = m.geometry.derived.tau_s;
+    let mut checked = 0usize;
+    for (t, frame) in frames.iter().enumerate() {
+        m.take(frame);
+        let g = &m.geometry;
+        let contact = |i: usize| {
+            move |h: &Geometry| {
+                h.present[i]
+                    && h.neighbours[i][0] != u8::MAX
+                    && h.distance(i, usize::from(h.neighbours[i][0])) <= contact_mm
+            }
+        };
+        let nearest = |i: usize| move |h: &Geometry| h.ball_seen && h.ball_first == Some(i);
+        let team_has =
+            |k: u8| move |h: &Geometry| h.ball_seen && h.ball_first.is_some_and(|s| h.team[s] == k);
+        for i in 0..g.n {
+            if !g.present[i] {
+                continue;
+            }
+            let value = |q| m.value(Quantity::Agent(q), i);
+            // Still: since the first frame of the spell of still frames that ends now.
+            let still_for = if g.speed[i] <= still {
+                let first = (0..=t)
+                    .rev()
+                    .take_while(|&s| {
+                        past.geometry[s].present[i] && past.geometry[s].speed[i] <= still
+                    })
+                    .last()
+                    .unwrap();
+                past.t[t] - past.t[first]
+            } else {
+                0.0
+            };
+            let want = [
+                (AgentQ::StillFor, still_for),
+                (AgentQ::SinceContact, past.since(t, contact(i))),
+                (
+                    AgentQ::ContactShareShort,
+                    past.share(t, taus[0], contact(i)),
+                ),
+                (AgentQ::ContactShare, past.share(t, taus[1], contact(i))),
+                (AgentQ::ContactShareLong, past.share(t, taus[2], contact(i))),
+                (AgentQ::SinceNearestToBall, past.since(t, nearest(i))),
+                (
+                    AgentQ::SinceAtBall,
+                    past.since(t, |h: &Geometry| {
+                        h.ball_seen && h.present[i] && h.ball_distance[i] <= contact_mm
+                    }),
+                ),
+                (AgentQ::BallShareShort, past.share(t, taus[0], nearest(i))),
+                (AgentQ::BallShare, past.share(t, taus[1], nearest(i))),
+                (AgentQ::BallShareLong, past.share(t, taus[2], nearest(i))),
+                (
+                    AgentQ::LastBallDistance,
+                    past.last_sighting(t).map_or(f64::NAN, |s| {
+                        let b = past.geometry[s].ball_pos;
+                        (g.pos[i][0] - b[0]).hypot(g.pos[i][1] - b[1])
+                    }),
+                ),
+                (
+                    AgentQ::RankAtLastSighting,
+                    past.last_sighting(t).map_or(f64::NAN, |s| {
+                        let r = past.geometry[s].ball_rank[i];
+                        if r == u8::MAX { f64::NAN } else { f64::from(r) }
+                    }),
+                ),
+            ];
+            for (q, expected) in want {
+                assert!(
+                    close(value(q), expected),
+                    "frame {t} agent {i} {q:?}: incremental {} from scratch {expected}",
+                    value(q)
+                );
+                checked += usize::from(!expected.is_nan());
+            }
+        }
+        for k in 0..2u8 {
+            let value = |q| m.value(Quantity::Team(q), usize::from(k));
+            let last_team = past.last_sighting(t).and_then(|s| {
+                past.geometry[s]
+                    .ball_first
+                    .map(|f| past.geometry[s].team[f])
+            });
+            let want = [
+                (TeamQ::SinceHadNearest, past.since(t, team_has(k))),
+                (
+                    TeamQ::NearestShareShort,
+                    past.share(t, taus[0], team_has(k)),
+                ),
+                (TeamQ::NearestShare, past.share(t, taus[1], team_has(k))),
+                (TeamQ::NearestShareLong, past.share(t, taus[2], team_has(k))),
+                (
+                    TeamQ::HadNearestAtLastSighting,
+                    f64::from(u8::from(last_team == Some(k))),
+                ),
+            ];
+            for (q, expected) in want {
+                assert!(
+                    close(value(q), expected),
+                    "frame {t} team {k} {q:?}: incremental {} from scratch {expected}",
+                    value(q)
+                );
+            }
+        }
+        let since_seen = if g.ball_seen {
+            0.0
+        } else {
+            past.since(t, |h: &Geometry| h.ball_seen)
+        };
+        assert!(close(
+            m.value(Quantity::Global(GlobalQ::SinceBallSeen), 0),
+            since_seen
+        ));
+    }
+    assert!(checked > 10_000, "{checked} values compared");
+}
+
+#[test]
+fn the_quantities_are_the_geometry() {
+    // Agent 0 at the origin runs at agent 1 (300 mm to its right) at 1 m/s; agent 2 of the
+    // other team stands 2 m up; the ball rolls at 4 m/s from agent 1 towards agent 2.
+    let mut f = TrackFrame::zeroed();
+    f.num_agents = 3;
+    let place = |x: f32, y: f32, vx: f32, team: u8| TrackedAgent {
+        x,
+        y,
+        vx,
+        team,
+        status: TRACK_UPDATED,
+        ..Default::default()
+    };
+    f.agents[0] = place(0.0, 0.0, 1000.0, 0);
+    f.agents[1] = place(300.0, 0.0, 0.0, 0);
+    f.agents[2] = place(0.0, 2000.0, 0.0, 1);
+    f.ball.x = 300.0;
+    f.ball.vx = -4000.0 * 0.3 / (0.3f32.hypot(2.0));
+    f.ball.vy = 4000.0 * 2.0 / (0.3f32.hypot(2.0));
+    f.ball.status = TRACK_UPDATED;
+    let spec = ball_spec(AgentCatalog::Holder);
+    let mut m = Measurer::new(&spec.scale, Parts::ALL);
+    m.take(&f);
+    let a = |q, i| m.value(Quantity::Agent(q), i);
+    assert_eq!(a(AgentQ::Speed, 0), 1000.0);
+    assert_eq!(a(AgentQ::Nearest, 0), 300.0);
+    assert!((a(AgentQ::SecondNearest, 0) - 2000.0).abs() < 1e-9);
+    assert!(
+        a(AgentQ::NearestMate, 2).is_nan(),
+        "agent 2 has no teammate"
+    );
+    assert!((a(AgentQ::NearestOpponent, 0) - 2000.0).abs() < 1e-9);
+    assert!((a(AgentQ::ChasesNearest, 0) - 1.0).abs() < 1e-12);
+    assert!(
+        a(AgentQ::ChasesNearest, 1).is_nan(),
+        "agent 1 stands: no heading"
+    );
+    assert!((a(AgentQ::NearestHeadsHere, 1) - 1.0).abs() < 1e-12);
+    assert!((a(AgentQ::ClosingNearest, 1) - 1000.0).abs() < 1e-9);
+    assert!((a(AgentQ::FastestApproach, 1) - 1000.0).abs() < 1e-9);
+    assert_eq!(a(AgentQ::BallDistance, 1), 0.0);
+    assert_eq!(a(AgentQ::BallRank, 1), 0.0);
+    assert_eq!(a(AgentQ::BallRank, 0), 1.0);
+    assert!((a(AgentQ::BallHeadsHere, 2) - 1.0).abs() < 1e-6);
+    assert!(
+        (a(AgentQ::LineDistance, 2) - 2500.0).abs() < 1e-9,
+        "9 m wide: 4.5 − 2 m"
+    );
+    assert!((a(AgentQ::AlongAttack, 1) - 300.0).abs() < 1e-9);
+    assert!((a(AgentQ::OwnGoal, 0) - 6000.0).abs() < 1e-9);
+    let r = |q, j, i| m.geometry.rel(q, j, i);
+    assert_eq!(r(RelQ::Distance, 0, 1), 300.0);
+    assert_eq!(r(RelQ::NewRankForOld, 0, 1), 0.0);
+    assert_eq!(r(RelQ::NewRankForOld, 0, 2), 1.0);
+    assert_eq!(r(RelQ::SameTeam, 0, 1), 1.0);
+    assert_eq!(r(RelQ::SameTeam, 0, 2), 0.0);
+    assert!(
+        (r(RelQ::BallFromOldToNew, 1, 2) - 1.0).abs() < 1e-6,
+        "a pass from 1 to 2"
+    );
+    assert!((r(RelQ::Closing, 0, 1) - 1000.0).abs() < 1e-9);
+    let global = |q| m.value(Quantity::Global(q), 0);
+    assert_eq!(global(GlobalQ::BallUnseen), 0.0);
+    assert_eq!(global(GlobalQ::NearestToBall), 0.0);
+    assert_eq!(global(GlobalQ::BallGap), 300.0);
+    assert_eq!(global(GlobalQ::ClosestPair), 300.0);
+    // Absent: no quantity at all, and nobody's neighbour.
+    f.agents[1].status = TRACK_UNTRACKED;
+    f.ball.status = TRACK_UNTRACKED;
+    m.take(&f);
+    assert!(m.value(Quantity::Agent(AgentQ::Speed), 1).is_nan());
+    assert!((m.value(Quantity::Agent(AgentQ::Nearest), 0) - 2000.0).abs() < 1e-9);
+    assert!(m.value(Quantity::Agent(AgentQ::BallDistance), 0).is_nan());
+    assert_eq!(m.value(Quantity::Global(GlobalQ::BallUnseen), 0), 1.0);
+    assert!(
+        (m.value(Quantity::Agent(AgentQ::LastBallDistance), 0) - 300.0).abs() < 1e-9,
+        "where the ball was last seen"
+    );
+}
