@@ -37,4 +37,5 @@ pub use decode::{
 pub use train::{Fit, L1Optimizer, Loss, Regularizer, fit, fit_group, lambda_max};
 pub mod path;
 mod recognizer;
+pub mod space;
 pub use recognizer::{AsRecognizer, Recognizer, RecognizerRef};

@@ -13,7 +13,62 @@ use seeker_features::FeatureSpace;
 
 use crate::objective::Objective;
 use crate::optim::{Groups, Termination};
-use crate::train::{self, L1Optimizer, Regularizer};
+use crate::train::{self, L1Optimizer, Loss, Regularizer};
+
+/// A loss a path walks: the paper's [`Objective`] or the agent model's over a generated space
+/// ([`crate::space::SpaceObjective`]).
+pub trait PathLoss: Loss {
+    /// The loss as a fit sees it that moves only some features: `touched` marks those it moves
+    /// and those at a nonzero weight, and every other weight is 0 throughout. The view gives
+    /// the same value, and the same gradient on `touched` (what the optimizer reads). A loss
+    /// that can skip the rest says so here: the strong rule's screened features then cost
+    /// nothing in the fit.
+    fn fit_view(&self, touched: Vec<bool>) -> Box<dyn Loss + '_>;
+
+    /// Moves weights onto features that say the same at a lower penalty (the paper's negated
+    /// distance twins); the likelihood and its gradient are unchanged.
+    fn merge_negated_twins(&self, _w: &mut [f64]) {}
+
+    /// Pairs (above, at_most) of exactly negated features.
+    fn negated_pairs(&self) -> &[(usize, usize)] {
+        &[]
+    }
+
+    fn value(&self, w: &[f64]) -> f64 {
+        let mut g = vec![0.0; self.num_features()];
+        self.value_and_gradient(w, &mut g)
+    }
+}
+
+impl PathLoss for Objective<'_> {
+    fn fit_view(&self, _touched: Vec<bool>) -> Box<dyn Loss + '_> {
+        Box::new(Whole(self))
+    }
+
+    fn merge_negated_twins(&self, w: &mut [f64]) {
+        Objective::merge_negated_twins(self, w);
+    }
+
+    fn negated_pairs(&self) -> &[(usize, usize)] {
+        Objective::negated_pairs(self)
+    }
+
+    fn value(&self, w: &[f64]) -> f64 {
+        Objective::value(self, w)
+    }
+}
+
+/// A loss seen whole.
+struct Whole<'a, L: Loss>(&'a L);
+
+impl<L: Loss> Loss for Whole<'_, L> {
+    fn num_features(&self) -> usize {
+        self.0.num_features()
+    }
+    fn value_and_gradient(&self, w: &[f64], grad: &mut [f64]) -> f64 {
+        self.0.value_and_gradient(w, grad)
+    }
+}
 
 /// How to walk the path.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -142,7 +197,7 @@ fn nonzero(w: &[f64]) -> Vec<(usize, f64)> {
 /// Walks the ℓ1 path on `objective`. `holdout` gives the hold-out error of a weight vector;
 /// `free` marks the live features (dead ones never move); `progress` sees every step.
 pub fn l1_path(
-    objective: &Objective,
+    objective: &impl PathLoss,
     holdout: &dyn Fn(&[f64]) -> f64,
     free: &[bool],
     opts: &PathOptions,
@@ -170,8 +225,9 @@ pub fn l1_path(
         let (mut iterations, mut evaluations, mut readmitted) = (0, 0, 0);
         let fit = loop {
             let fit_free: Vec<bool> = (0..n).map(|j| free[j] && !screened[j]).collect();
+            let view = objective.fit_view((0..n).map(|j| fit_free[j] || w[j] != 0.0).collect());
             let fit = train::fit(
-                objective,
+                &*view,
                 Regularizer::L1 { lambda },
                 opts.optimizer,
                 &w,
@@ -323,7 +379,7 @@ impl FunctionGroups {
 /// active (fixed weights ignore it; cost weights charge a shared part to the functions that
 /// use it). A group of weight 0 is not penalized: it is fitted from the first step on.
 pub fn group_path(
-    objective: &Objective,
+    objective: &impl PathLoss,
     holdout: &dyn Fn(&[f64]) -> f64,
     free: &[bool],
     groups: &FunctionGroups,

@@ -24,6 +24,7 @@ pub mod grid;
 pub mod measure;
 pub mod plan;
 pub mod quantity;
+pub mod synthetic;
 pub mod table;
 
 use serde::{Deserialize, Serialize};

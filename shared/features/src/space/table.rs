@@ -52,12 +52,11 @@ impl<'a> FrameFires<'a> {
         }
     }
 
-    /// Which own row slot s has: slots are laid out in order, nobody having none.
+    /// Which own row slot s has: slots are laid out in order, nobody (first or last, never
+    /// between) having none.
+    #[inline]
     fn row_of(&self, s: usize) -> usize {
-        s - self.kinds[..s]
-            .iter()
-            .filter(|k| **k == SlotKind::Nobody)
-            .count()
+        s - usize::from(self.kinds[0] == SlotKind::Nobody)
     }
 
     /// The pair row of agents j → i.

@@ -1,0 +1,712 @@
+//! The agent model over a generated candidate space ([`seeker_features::space`]): the labelled
+//! table it trains on, its −log-likelihood and gradient over every candidate, and decoding a
+//! table with candidate weights (the path's hold-out).
+//!
+//! A candidate fires as a prefix of its quantity's ladder, so a slot's potential is one lookup
+//! per quantity in a prefix sum of the ladder's weights, and its gradient one add into a
+//! histogram over the ladder's counts, summed back into suffixes at the end: an evaluation
+//! costs O(frames × slots × quantities), not × candidates. Ladders whose weights are all zero
+//! and which the fit does not move (the strong rule's screened ones) are skipped entirely.
+//!
+//! Potentials at frame t, as the feature server's bits give them ([`crate::agent`]):
+//! unary[s] for slot s, and for a change of holder j → i: leave[j] + enter[i] + pair[j][i];
+//! for the holder staying: stay[j].
+
+use std::ops::Range;
+
+use rayon::prelude::*;
+
+use seeker_features::agent_catalog::AgentCatalog;
+use seeker_features::space::table::{FrameFires, NO_TEAM, SpaceTable};
+use seeker_features::space::{CandidateSpace, Family, SlotKind, Source};
+use seeker_frames::{LABEL_UNKNOWN, TrackFrame};
+
+use crate::agent::{AgentDataError, AgentDecoder};
+use crate::chain::{self, FilterLikelihood, ForwardBackward};
+use crate::objective::Likelihood;
+use crate::path::PathLoss;
+use crate::train::Loss;
+
+/// A frame whose label training does not see.
+pub const NO_SLOT: u8 = u8::MAX;
+
+/// Labelled frames of a generated space: the table of every frame of some recordings (each
+/// measured as one stream), each frame's slot, and the sequences trained on.
+#[derive(Debug, Clone)]
+pub struct SpaceData {
+    pub space: CandidateSpace,
+    pub table: SpaceTable,
+    /// Per frame: the slot holding the role, or [`NO_SLOT`] where the label is unknown.
+    pub slots: Vec<u8>,
+    /// The recordings' frames, one range each (the streams a live filter would run over).
+    pub streams: Vec<Range<usize>>,
+    /// The runs of labelled frames, cut into sequences of at most the training length.
+    pub sequences: Vec<Range<usize>>,
+}
+
+impl SpaceData {
+    /// The table of `recordings` in `space`; trains on the runs of frames whose label the task
+    /// holds, each cut into sequences of at most `length` frames. The tag task needs every
+    /// frame labelled; a ball task's frames may be unlabelled (not trained on), but a label of
+    /// another task is refused. A label must name a slot present in its frame.
+    pub fn new(
+        space: CandidateSpace,
+        recordings: &[&[TrackFrame]],
+        length: usize,
+    ) -> Result<Self, AgentDataError> {
+        let task = space.spec.task;
+        let mut table = SpaceTable::new(&space);
+        let mut slots = Vec::new();
+        let mut streams = Vec::new();
+        let mut sequences = Vec::new();
+        for (recording, frames) in recordings.iter().enumerate() {
+            let start = table.frames();
+            table.append_stream(&space, frames);
+            let mut run: Option<usize> = None;
+            for (index, f) in frames.iter().enumerate() {
+                let label = f.header.truth_label;
+                let slot = task.slot_of_label(label);
+                if slot.is_none() {
+                    if task == AgentCatalog::Tag {
+                        return Err(AgentDataError::Unlabelled {
+                            recording,
+                            index,
+                            seq: f.header.seq,
+                        });
+                    }
+                    if label != LABEL_UNKNOWN {
+                        return Err(AgentDataError::NotOfTask {
+                            catalog: task,
+                            recording,
+                            index,
+                            label,
+                        });
+                    }
+                }
+                let t = start + index;
+                if let Some(s) = slot {
+                    let fires = table.frame(t);
+                    if usize::from(s) >= fires.slots || !fires.present(usize::from(s)) {
+                        return Err(AgentDataError::AbsentHolder {
+                            recording,
+                            index,
+                            seq: f.header.seq,
+                            label,
+                            agents: fires.slots,
+                        });
+                    }
+                }
+                slots.push(slot.unwrap_or(NO_SLOT));
+                match (slot, run) {
+                    (Some(_), None) => run = Some(t),
+                    (None, Some(first)) => {
+                        sequences.extend(cut(first..t, length));
+                        run = None;
+                    }
+                    _ => {}
+                }
+            }
+            if let Some(first) = run {
+                sequences.extend(cut(first..start + frames.len(), length));
+            }
+            streams.push(start..start + frames.len());
+        }
+        if sequences.is_empty() {
+            return Err(AgentDataError::NoLabels { catalog: task });
+        }
+        Ok(Self {
+            space,
+            table,
+            slots,
+            streams,
+            sequences,
+        })
+    }
+
+    /// Frames trained on.
+    pub fn frames(&self) -> usize {
+        self.sequences.iter().map(|r| r.len()).sum()
+    }
+
+    /// Which candidates fire somewhere in the data (the others cannot be learnt).
+    pub fn live(&self) -> Vec<bool> {
+        self.table.fired(&self.space)
+    }
+
+    fn labels_of(&self, seq: &Range<usize>) -> usize {
+        seq.clone()
+            .map(|t| self.table.frame(t).slots)
+            .max()
+            .unwrap_or(1)
+            .max(1)
+    }
+}
+
+fn cut(run: Range<usize>, length: usize) -> Vec<Range<usize>> {
+    crate::split_sequences(run.len(), length)
+        .into_iter()
+        .map(|r| run.start + r.start..run.start + r.end)
+        .collect()
+}
+
+/// One ladder read for one kind of slot: where its count is, and where its prefix sums are.
+#[derive(Debug, Clone, Copy)]
+struct Term {
+    block: u32,
+    /// The count's place in the slot's own row, the frame's, or the pair's.
+    row: u16,
+    frame: bool,
+    /// Fires only for a slot of this team ([`NO_TEAM`]: any).
+    crossing: u8,
+    /// The ladder's prefix sums start here in the table of prefix sums.
+    offset: u32,
+}
+
+const KINDS: usize = 3;
+
+fn kind_index(k: SlotKind) -> usize {
+    match k {
+        SlotKind::Agent => 0,
+        SlotKind::Team => 1,
+        SlotKind::Nobody => 2,
+    }
+}
+
+/// The terms of each family and kind of slot; the pairs'.
+#[derive(Debug, Clone, Default)]
+struct Terms {
+    /// [family: unary, stay, enter, leave][kind].
+    slot: [[Vec<Term>; KINDS]; 4],
+    pair: Vec<Term>,
+}
+
+/// Where each block's ladder lives in the prefix table: block b's prefix sums are
+/// `offset[b] .. offset[b] + len + 1`.
+#[derive(Debug, Clone)]
+struct Layout {
+    first: Vec<usize>,
+    len: Vec<usize>,
+    offset: Vec<usize>,
+    table: usize,
+    terms: Terms,
+}
+
+fn family_index(f: Family) -> Option<usize> {
+    match f {
+        Family::Unary => Some(0),
+        Family::Stay => Some(1),
+        Family::Enter => Some(2),
+        Family::Leave => Some(3),
+        Family::Pair => None,
+    }
+}
+
+impl Layout {
+    fn new(space: &CandidateSpace) -> Self {
+        let mut offset = Vec::with_capacity(space.blocks.len());
+        let mut table = 0;
+        let mut terms = Terms::default();
+        for (b, block) in space.blocks.iter().enumerate() {
+            offset.push(table);
+            let term = Term {
+                block: b as u32,
+                row: block.row as u16,
+                frame: block.source == Source::Frame,
+                crossing: block.crossing.unwrap_or(NO_TEAM),
+                offset: table as u32,
+            };
+            match family_index(block.family) {
+                Some(f) => terms.slot[f][kind_index(block.kind)].push(term),
+                None => terms.pair.push(term),
+            }
+            table += block.len() + 1;
+        }
+        Self {
+            first: space.blocks.iter().map(|b| b.first).collect(),
+            len: space.blocks.iter().map(|b| b.len()).collect(),
+            offset,
+            table,
+            terms,
+        }
+    }
+
+    /// The terms of the blocks marked active.
+    fn restrict(&self, active: &[bool]) -> Terms {
+        let keep = |v: &[Term]| -> Vec<Term> {
+            v.iter()
+                .filter(|t| active[t.block as usize])
+                .copied()
+                .collect()
+        };
+        let mut out = Terms::default();
+        for f in 0..4 {
+            for k in 0..KINDS {
+                out.slot[f][k] = keep(&self.terms.slot[f][k]);
+            }
+        }
+        out.pair = keep(&self.terms.pair);
+        out
+    }
+
+    /// Every active block's prefix sums of `w` (the rest stay 0).
+    fn prefix(&self, w: &[f64], active: &[bool], out: &mut Vec<f64>) {
+        out.clear();
+        out.resize(self.table, 0.0);
+        for b in (0..self.first.len()).filter(|&b| active[b]) {
+            let (o, first) = (self.offset[b], self.first[b]);
+            let mut sum = 0.0;
+            for k in 0..self.len[b] {
+                sum += w[first + k];
+                out[o + k + 1] = sum;
+            }
+        }
+    }
+
+    /// ∂/∂w from the histograms: candidate k of a block fires for every count above k.
+    fn gradient(&self, histogram: &[f64], active: &[bool], grad: &mut [f64]) {
+        grad.fill(0.0);
+        for b in (0..self.first.len()).filter(|&b| active[b]) {
+            let (o, first, len) = (self.offset[b], self.first[b], self.len[b]);
+            let mut suffix = 0.0;
+            for k in (0..len).rev() {
+                suffix += histogram[o + k + 1];
+                grad[first + k] = suffix;
+            }
+        }
+    }
+}
+
+/// A slot's potentials in each family (the pair's apart).
+#[derive(Debug, Clone, Copy, Default)]
+struct SlotPotentials {
+    unary: f64,
+    stay: f64,
+    enter: f64,
+    leave: f64,
+}
+
+#[inline]
+fn read(terms: &[Term], own: &[u8], global: &[u8], team: u8, prefix: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for t in terms {
+        if t.crossing != NO_TEAM && t.crossing != team {
+            continue;
+        }
+        let count = if t.frame { global } else { own }[usize::from(t.row)];
+        if count != 0 {
+            s += prefix[t.offset as usize + usize::from(count)];
+        }
+    }
+    s
+}
+
+#[inline]
+fn write(terms: &[Term], own: &[u8], global: &[u8], team: u8, d: f64, histogram: &mut [f64]) {
+    if d == 0.0 {
+        return;
+    }
+    for t in terms {
+        if t.crossing != NO_TEAM && t.crossing != team {
+            continue;
+        }
+        let count = if t.frame { global } else { own }[usize::from(t.row)];
+        if count != 0 {
+            histogram[t.offset as usize + usize::from(count)] += d;
+        }
+    }
+}
+
+/// The slot of agent a, and whether slots have agents (a holder's start at 1).
+fn first_agent(task: AgentCatalog) -> usize {
+    usize::from(task == AgentCatalog::Holder)
+}
+
+/// One frame's potentials over `labels` slots: `unary[s]`, `pair[j·labels + i]`, as
+/// [`crate::agent::frame_potentials`] gives them from the feature server's bits.
+fn frame_potentials(
+    terms: &Terms,
+    task: AgentCatalog,
+    prefix: &[f64],
+    f: &FrameFires,
+    labels: usize,
+    unary: &mut [f64],
+    pair: &mut [f64],
+) {
+    let mut slot = [SlotPotentials::default(); chain::MAX_LABELS];
+    let any = f.present != 0;
+    for s in 0..labels {
+        if s >= f.slots || !f.present(s) {
+            unary[s] = if any { f64::NEG_INFINITY } else { 0.0 };
+            continue;
+        }
+        let k = kind_index(f.kind(s));
+        let (own, team) = (f.own(s), f.team[s]);
+        let p = &mut slot[s];
+        p.unary = read(&terms.slot[0][k], own, f.global, team, prefix);
+        p.stay = read(&terms.slot[1][k], own, f.global, team, prefix);
+        p.enter = read(&terms.slot[2][k], own, f.global, team, prefix);
+        p.leave = read(&terms.slot[3][k], own, f.global, team, prefix);
+        unary[s] = p.unary;
+    }
+    let a0 = first_agent(task);
+    for j in 0..labels {
+        let line = &mut pair[j * labels..(j + 1) * labels];
+        if j >= f.slots || !f.present(j) {
+            line.fill(0.0);
+            continue;
+        }
+        for (i, p) in line.iter_mut().enumerate() {
+            *p = if i >= f.slots {
+                0.0
+            } else if i == j {
+                slot[j].stay
+            } else {
+                let mut v = slot[j].leave + slot[i].enter;
+                if !terms.pair.is_empty()
+                    && f.kind(i) == SlotKind::Agent
+                    && f.kind(j) == SlotKind::Agent
+                    && f.present(i)
+                {
+                    v += read(&terms.pair, f.pair(j - a0, i - a0), &[], NO_TEAM, prefix);
+                }
+                v
+            };
+        }
+    }
+}
+
+/// Adds one frame's potential gradients (∂loss/∂unary[s] = `du[s]`, ∂loss/∂pair[j][i] =
+/// `dp[j·labels + i]`) into the histograms.
+fn frame_gradient(
+    terms: &Terms,
+    task: AgentCatalog,
+    f: &FrameFires,
+    labels: usize,
+    du: &[f64],
+    dp: Option<&[f64]>,
+    histogram: &mut [f64],
+) {
+    let n = f.slots.min(labels);
+    let a0 = first_agent(task);
+    let mut enter = [0.0; chain::MAX_LABELS];
+    let mut leave = [0.0; chain::MAX_LABELS];
+    let mut stay = [0.0; chain::MAX_LABELS];
+    if let Some(dp) = dp {
+        for j in (0..n).filter(|&j| f.present(j)) {
+            for i in 0..n {
+                let d = dp[j * labels + i];
+                if i == j {
+                    stay[j] += d;
+                    continue;
+                }
+                leave[j] += d;
+                enter[i] += d;
+                if !terms.pair.is_empty()
+                    && f.kind(i) == SlotKind::Agent
+                    && f.kind(j) == SlotKind::Agent
+                    && f.present(i)
+                {
+                    write(
+                        &terms.pair,
+                        f.pair(j - a0, i - a0),
+                        &[],
+                        NO_TEAM,
+                        d,
+                        histogram,
+                    );
+                }
+            }
+        }
+    }
+    for s in (0..n).filter(|&s| f.present(s)) {
+        let k = kind_index(f.kind(s));
+        let (own, team) = (f.own(s), f.team[s]);
+        write(&terms.slot[0][k], own, f.global, team, du[s], histogram);
+        if dp.is_some() {
+            write(&terms.slot[1][k], own, f.global, team, stay[s], histogram);
+            write(&terms.slot[2][k], own, f.global, team, enter[s], histogram);
+            write(&terms.slot[3][k], own, f.global, team, leave[s], histogram);
+        }
+    }
+}
+
+/// Flat potentials of table frames `range` over `labels` slots.
+fn range_potentials(
+    terms: &Terms,
+    task: AgentCatalog,
+    prefix: &[f64],
+    table: &SpaceTable,
+    range: Range<usize>,
+    labels: usize,
+    unary: &mut Vec<f64>,
+    pair: &mut Vec<f64>,
+) {
+    let n = range.len();
+    unary.resize(n * labels, 0.0);
+    pair.resize(n * labels * labels, 0.0);
+    for (k, t) in range.enumerate() {
+        frame_potentials(
+            terms,
+            task,
+            prefix,
+            &table.frame(t),
+            labels,
+            &mut unary[k * labels..(k + 1) * labels],
+            &mut pair[k * labels * labels..(k + 1) * labels * labels],
+        );
+    }
+}
+
+/// −log-likelihood of the agent model over a generated space's [`SpaceData`] (joint or the
+/// filter's), over every candidate: a [`Loss`] every trainer takes, and a [`PathLoss`] whose
+/// fits skip the ladders they do not touch.
+pub struct SpaceObjective<'a> {
+    pub data: &'a SpaceData,
+    pub likelihood: Likelihood,
+    layout: Layout,
+    /// Per block: whether any of its candidates is touched (`None`: all are).
+    active: Option<Vec<bool>>,
+}
+
+#[derive(Default)]
+struct Scratch {
+    unary: Vec<f64>,
+    pair: Vec<f64>,
+    fb: ForwardBackward,
+    filter: FilterLikelihood,
+    marginal: Vec<f64>,
+    pair_marginal: Vec<f64>,
+    du: Vec<f64>,
+    dp: Vec<f64>,
+}
+
+impl<'a> SpaceObjective<'a> {
+    pub fn new(data: &'a SpaceData, likelihood: Likelihood) -> Self {
+        Self {
+            data,
+            likelihood,
+            layout: Layout::new(&data.space),
+            active: None,
+        }
+    }
+
+    fn active_blocks(&self) -> Vec<bool> {
+        self.active
+            .clone()
+            .unwrap_or_else(|| vec![true; self.layout.first.len()])
+    }
+
+    fn sequence(
+        &self,
+        terms: &Terms,
+        prefix: &[f64],
+        seq: &Range<usize>,
+        s: &mut Scratch,
+        histogram: &mut [f64],
+    ) -> f64 {
+        let task = self.data.space.spec.task;
+        let l = self.data.labels_of(seq);
+        let table = &self.data.table;
+        let y = &self.data.slots[seq.clone()];
+        range_potentials(
+            terms,
+            task,
+            prefix,
+            table,
+            seq.clone(),
+            l,
+            &mut s.unary,
+            &mut s.pair,
+        );
+        let frames = seq.len();
+        s.du.resize(l, 0.0);
+        match self.likelihood {
+            Likelihood::Joint => {
+                s.fb.run(l, &s.unary, &s.pair);
+                let nll = s.fb.log_z - chain::score(l, &s.unary, &s.pair, y);
+                s.marginal.resize(l, 0.0);
+                s.pair_marginal.resize(l * l, 0.0);
+                s.dp.resize(l * l, 0.0);
+                for k in 0..frames {
+                    let f = table.frame(seq.start + k);
+                    s.fb.marginal(k, &mut s.marginal);
+                    for i in 0..l {
+                        s.du[i] = s.marginal[i] - f64::from(u8::from(usize::from(y[k]) == i));
+                    }
+                    let dp = if k == 0 {
+                        None
+                    } else {
+                        s.fb.pair_marginal(k, &mut s.pair_marginal);
+                        for j in 0..l {
+                            for i in 0..l {
+                                let observed = usize::from(y[k - 1]) == j && usize::from(y[k]) == i;
+                                s.dp[j * l + i] =
+                                    s.pair_marginal[j * l + i] - f64::from(u8::from(observed));
+                            }
+                        }
+                        Some(&s.dp[..])
+                    };
+                    frame_gradient(terms, task, &f, l, &s.du, dp, histogram);
+                }
+                nll
+            }
+            Likelihood::Filter => {
+                s.filter.run(l, &s.unary, &s.pair, y);
+                for k in 0..frames {
+                    let f = table.frame(seq.start + k);
+                    s.du.copy_from_slice(&s.filter.unary_gradient[k * l..(k + 1) * l]);
+                    let dp = (k > 0).then(|| &s.filter.pair_gradient[k * l * l..(k + 1) * l * l]);
+                    frame_gradient(terms, task, &f, l, &s.du, dp, histogram);
+                }
+                s.filter.nll
+            }
+        }
+    }
+
+    /// Each frame's marginals over the stream `range` (as wide as its widest frame) with
+    /// candidate weights `w`, by `decoder`; for Viterbi the one-hot path.
+    pub fn marginals(
+        &self,
+        w: &[f64],
+        range: Range<usize>,
+        decoder: AgentDecoder,
+    ) -> Vec<Vec<f64>> {
+        let (l, unary, pair) = self.potentials(w, range);
+        decode_potentials(l, &unary, &pair, decoder)
+    }
+
+    /// The flat potentials of the stream `range` with candidate weights `w`: (labels, unary,
+    /// pair), as [`chain`] takes them.
+    pub fn potentials(&self, w: &[f64], range: Range<usize>) -> (usize, Vec<f64>, Vec<f64>) {
+        let active = self.active_blocks();
+        let terms = self.layout.restrict(&active);
+        let mut prefix = Vec::new();
+        self.layout.prefix(w, &active, &mut prefix);
+        let l = self.data.labels_of(&range);
+        let (mut unary, mut pair) = (Vec::new(), Vec::new());
+        range_potentials(
+            &terms,
+            self.data.space.spec.task,
+            &prefix,
+            &self.data.table,
+            range.clone(),
+            l,
+            &mut unary,
+            &mut pair,
+        );
+        (l, unary, pair)
+    }
+
+    /// Each frame's decided slot over the stream `range`.
+    pub fn decode(&self, w: &[f64], range: Range<usize>, decoder: AgentDecoder) -> Vec<u8> {
+        self.marginals(w, range, decoder)
+            .iter()
+            .map(|m| crate::agent::argmax(m) as u8)
+            .collect()
+    }
+}
+
+/// Marginals of flat potentials by `decoder`.
+fn decode_potentials(
+    l: usize,
+    unary: &[f64],
+    pair: &[f64],
+    decoder: AgentDecoder,
+) -> Vec<Vec<f64>> {
+    let frames = unary.len() / l.max(1);
+    let frame = |t: usize| {
+        (
+            &unary[t * l..(t + 1) * l],
+            &pair[t * l * l..(t + 1) * l * l],
+        )
+    };
+    match decoder {
+        AgentDecoder::Filter => {
+            let mut filter = chain::Filter::new(l);
+            (0..frames)
+                .map(|t| {
+                    let (u, p) = frame(t);
+                    filter.step(u, p).to_vec()
+                })
+                .collect()
+        }
+        AgentDecoder::Lag(lag) => {
+            let mut smoother = chain::FixedLag::new(l, lag);
+            let mut out = Vec::with_capacity(frames);
+            let mut m = vec![0.0; l];
+            for t in 0..frames {
+                let (u, p) = frame(t);
+                if smoother.step(u, p, &mut m) {
+                    out.push(m.clone());
+                }
+            }
+            out.extend(smoother.flush().chunks(l).map(<[f64]>::to_vec));
+            out
+        }
+        AgentDecoder::Viterbi => {
+            let (path, _) = chain::viterbi(l, unary, pair);
+            path.iter()
+                .map(|&y| {
+                    let mut m = vec![0.0; l];
+                    m[usize::from(y)] = 1.0;
+                    m
+                })
+                .collect()
+        }
+    }
+}
+
+impl Loss for SpaceObjective<'_> {
+    fn num_features(&self) -> usize {
+        self.data.space.len()
+    }
+
+    fn value_and_gradient(&self, w: &[f64], grad: &mut [f64]) -> f64 {
+        let active = self.active_blocks();
+        let terms = self.layout.restrict(&active);
+        let mut prefix = Vec::new();
+        self.layout.prefix(w, &active, &mut prefix);
+        let size = self.layout.table;
+        // Each sequence on its own, then summed in order: the same sum whatever the threads
+        // did, so the same data train the same model on any machine.
+        let parts: Vec<(f64, Vec<f64>)> = self
+            .data
+            .sequences
+            .par_iter()
+            .map_init(Scratch::default, |s, seq| {
+                let mut histogram = vec![0.0; size];
+                let v = self.sequence(&terms, &prefix, seq, s, &mut histogram);
+                (v, histogram)
+            })
+            .collect();
+        let mut total = vec![0.0; size];
+        let mut nll = 0.0;
+        for (v, h) in &parts {
+            nll += v;
+            for (x, y) in total.iter_mut().zip(h) {
+                *x += y;
+            }
+        }
+        self.layout.gradient(&total, &active, grad);
+        nll
+    }
+}
+
+impl PathLoss for SpaceObjective<'_> {
+    fn fit_view(&self, touched: Vec<bool>) -> Box<dyn Loss + '_> {
+        let active = (0..self.layout.first.len())
+            .map(|b| {
+                let first = self.layout.first[b];
+                touched[first..first + self.layout.len[b]]
+                    .iter()
+                    .any(|t| *t)
+            })
+            .collect();
+        Box::new(SpaceObjective {
+            data: self.data,
+            likelihood: self.likelihood,
+            layout: self.layout.clone(),
+            active: Some(active),
+        })
+    }
+}
