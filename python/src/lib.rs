@@ -603,6 +603,7 @@ fn path<'py>(
             penalty,
             likelihood,
             select_by,
+            criterion: seeker_crf::metrics::Criterion::Error,
             sequence_length,
             path: PathOptions {
                 max_steps,

@@ -35,6 +35,7 @@ pub use decode::{
     marginals_of_potentials,
 };
 pub use train::{Fit, L1Optimizer, Loss, Regularizer, fit, fit_group, lambda_max};
+pub mod metrics;
 pub mod path;
 mod recognizer;
 pub mod space;

@@ -85,6 +85,16 @@ pub struct PathOptions {
     /// (`None`: walk to the end). The hold-out error rises once λ is below λ*.
     pub patience: Option<usize>,
     pub termination: Termination,
+    /// Also stop a step's fit once its optimality measure (the ℓ1 pseudo-gradient) is at most
+    /// this share of the step's λ: every weight's optimality condition holds to that share of
+    /// the penalty. A warm-started step starts near its optimum, and this ends it when it is
+    /// there rather than after the decrease rule's window of iterations (`None`: the
+    /// termination's rules alone, the paper model's).
+    #[serde(default)]
+    pub kkt_tolerance: Option<f64>,
+    /// OWL-QN's fits keep their curvature pairs from one λ to the next.
+    #[serde(default)]
+    pub warm_curvature: bool,
 }
 
 impl PathOptions {
@@ -97,7 +107,20 @@ impl PathOptions {
             strong_rule: true,
             patience: None,
             termination: Termination::for_frames(frames),
+            kkt_tolerance: None,
+            warm_curvature: false,
         }
+    }
+}
+
+impl PathOptions {
+    /// The rules a fit at `lambda` stops by.
+    pub fn step_termination(&self, lambda: f64) -> Termination {
+        let mut t = self.termination;
+        if let Some(share) = self.kkt_tolerance {
+            t.gradient_tolerance = t.gradient_tolerance.max(share * lambda);
+        }
+        t
     }
 }
 
@@ -212,6 +235,7 @@ pub fn l1_path(
     objective.value_and_gradient(&w, &mut grad);
     let mut steps: Vec<PathStep> = Vec::new();
     let mut previous_lambda = lambda_max;
+    let mut curvature = crate::optim::Curvature::new(train::MEMORY);
     for k in 0..opts.max_steps {
         let step_began = Instant::now();
         let lambda = lambda_max * opts.ratio.powi(k as i32);
@@ -226,14 +250,25 @@ pub fn l1_path(
         let fit = loop {
             let fit_free: Vec<bool> = (0..n).map(|j| free[j] && !screened[j]).collect();
             let view = objective.fit_view((0..n).map(|j| fit_free[j] || w[j] != 0.0).collect());
-            let fit = train::fit(
-                &*view,
-                Regularizer::L1 { lambda },
-                opts.optimizer,
-                &w,
-                &fit_free,
-                &opts.termination,
-            );
+            let fit = if opts.warm_curvature && opts.optimizer == L1Optimizer::Owlqn {
+                train::fit_l1_warm(
+                    &*view,
+                    lambda,
+                    &w,
+                    &fit_free,
+                    &opts.step_termination(lambda),
+                    &mut curvature,
+                )
+            } else {
+                train::fit(
+                    &*view,
+                    Regularizer::L1 { lambda },
+                    opts.optimizer,
+                    &w,
+                    &fit_free,
+                    &opts.step_termination(lambda),
+                )
+            };
             iterations += fit.iterations;
             evaluations += fit.evaluations + 1;
             w = fit.weights.clone();
@@ -295,7 +330,7 @@ pub struct L2Step {
 /// ℓ2 fits over the same λ values, largest first, each warm-started from the last: the
 /// paper's comparison. Returns the steps and the weights of the best.
 pub fn l2_grid(
-    objective: &Objective,
+    objective: &dyn Loss,
     holdout: &dyn Fn(&[f64]) -> f64,
     free: &[bool],
     lambdas: &[f64],

@@ -17,7 +17,7 @@ use std::ops::Range;
 use rayon::prelude::*;
 
 use seeker_features::agent_catalog::AgentCatalog;
-use seeker_features::space::table::{FrameFires, NO_TEAM, SpaceTable};
+use seeker_features::space::table::{FrameFires, SpaceTable};
 use seeker_features::space::{CandidateSpace, Family, SlotKind, Source};
 use seeker_frames::{LABEL_UNKNOWN, TrackFrame};
 
@@ -128,9 +128,10 @@ impl SpaceData {
         self.sequences.iter().map(|r| r.len()).sum()
     }
 
-    /// Which candidates fire somewhere in the data (the others cannot be learnt).
+    /// The candidates a fit moves: those that tell some slots from others on this data, one
+    /// per distinct set of slots ([`SpaceTable::distinct`]).
     pub fn live(&self) -> Vec<bool> {
-        self.table.fired(&self.space)
+        self.table.distinct(&self.space)
     }
 
     fn labels_of(&self, seq: &Range<usize>) -> usize {
@@ -149,20 +150,23 @@ fn cut(run: Range<usize>, length: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
-/// One ladder read for one kind of slot: where its count is, and where its prefix sums are.
+/// One ladder read for one kind of slot: where its count is, which family it feeds, and where
+/// its prefix sums are.
 #[derive(Debug, Clone, Copy)]
-struct Term {
+struct Entry {
     block: u32,
-    /// The count's place in the slot's own row, the frame's, or the pair's.
-    row: u16,
-    frame: bool,
-    /// Fires only for a slot of this team ([`NO_TEAM`]: any).
-    crossing: u8,
-    /// The ladder's prefix sums start here in the table of prefix sums.
+    /// The count's place in the slot's counts: its own row, then the frame's.
+    index: u16,
+    /// 0 unary, 1 stay, 2 enter, 3 leave (pairs: 0).
+    family: u8,
+    /// The ladder's prefix sums start here in the table of prefix sums (the sum at count 0 is
+    /// always 0, so a count of 0 reads 0 and writes a bin nobody reads: no branch).
     offset: u32,
 }
 
 const KINDS: usize = 3;
+/// A slot's team as the crossings see it: 0, 1, or any other (no crossing applies).
+const TEAM_CLASSES: usize = 3;
 
 fn kind_index(k: SlotKind) -> usize {
     match k {
@@ -172,12 +176,16 @@ fn kind_index(k: SlotKind) -> usize {
     }
 }
 
-/// The terms of each family and kind of slot; the pairs'.
+fn team_class(team: u8) -> usize {
+    usize::from(team.min(2))
+}
+
+/// Per kind of slot and team, the ladders that apply (crossings sorted out beforehand), by
+/// family (a family's sum then runs in registers); the pairs'.
 #[derive(Debug, Clone, Default)]
 struct Terms {
-    /// [family: unary, stay, enter, leave][kind].
-    slot: [[Vec<Term>; KINDS]; 4],
-    pair: Vec<Term>,
+    slot: [[[Vec<Entry>; 4]; TEAM_CLASSES]; KINDS],
+    pair: Vec<Entry>,
 }
 
 /// Where each block's ladder lives in the prefix table: block b's prefix sums are
@@ -191,13 +199,12 @@ struct Layout {
     terms: Terms,
 }
 
-fn family_index(f: Family) -> Option<usize> {
+fn family_index(f: Family) -> u8 {
     match f {
-        Family::Unary => Some(0),
-        Family::Stay => Some(1),
-        Family::Enter => Some(2),
-        Family::Leave => Some(3),
-        Family::Pair => None,
+        Family::Unary | Family::Pair => 0,
+        Family::Stay => 1,
+        Family::Enter => 2,
+        Family::Leave => 3,
     }
 }
 
@@ -206,18 +213,35 @@ impl Layout {
         let mut offset = Vec::with_capacity(space.blocks.len());
         let mut table = 0;
         let mut terms = Terms::default();
+        let own_width = |kind: SlotKind| match kind {
+            SlotKind::Agent => space.agent.len(),
+            SlotKind::Team => space.team.len(),
+            SlotKind::Nobody => 0,
+        };
         for (b, block) in space.blocks.iter().enumerate() {
             offset.push(table);
-            let term = Term {
+            let index = match block.source {
+                Source::Own if block.kind != SlotKind::Nobody => block.row,
+                Source::Pair => block.row,
+                // Nobody's own row is the frame's.
+                _ => own_width(block.kind) + block.row,
+            };
+            let entry = Entry {
                 block: b as u32,
-                row: block.row as u16,
-                frame: block.source == Source::Frame,
-                crossing: block.crossing.unwrap_or(NO_TEAM),
+                index: index as u16,
+                family: family_index(block.family),
                 offset: table as u32,
             };
-            match family_index(block.family) {
-                Some(f) => terms.slot[f][kind_index(block.kind)].push(term),
-                None => terms.pair.push(term),
+            match block.family {
+                Family::Pair => terms.pair.push(entry),
+                _ => {
+                    for team in 0..TEAM_CLASSES {
+                        if block.crossing.is_none_or(|c| usize::from(c) == team) {
+                            terms.slot[kind_index(block.kind)][team][usize::from(entry.family)]
+                                .push(entry);
+                        }
+                    }
+                }
             }
             table += block.len() + 1;
         }
@@ -232,20 +256,18 @@ impl Layout {
 
     /// The terms of the blocks marked active.
     fn restrict(&self, active: &[bool]) -> Terms {
-        let keep = |v: &[Term]| -> Vec<Term> {
+        let keep = |v: &[Entry]| -> Vec<Entry> {
             v.iter()
-                .filter(|t| active[t.block as usize])
+                .filter(|e| active[e.block as usize])
                 .copied()
                 .collect()
         };
-        let mut out = Terms::default();
-        for f in 0..4 {
-            for k in 0..KINDS {
-                out.slot[f][k] = keep(&self.terms.slot[f][k]);
-            }
+        Terms {
+            slot: std::array::from_fn(|k| {
+                std::array::from_fn(|t| std::array::from_fn(|f| keep(&self.terms.slot[k][t][f])))
+            }),
+            pair: keep(&self.terms.pair),
         }
-        out.pair = keep(&self.terms.pair);
-        out
     }
 
     /// Every active block's prefix sums of `w` (the rest stay 0).
@@ -276,44 +298,55 @@ impl Layout {
     }
 }
 
-/// A slot's potentials in each family (the pair's apart).
-#[derive(Debug, Clone, Copy, Default)]
-struct SlotPotentials {
-    unary: f64,
-    stay: f64,
-    enter: f64,
-    leave: f64,
-}
+/// A slot's potentials in each family: unary, stay, enter, leave.
+type SlotPotentials = [f64; 4];
 
+/// The sum of every ladder's weights at its count: four partial sums, so the adds do not wait
+/// on each other.
 #[inline]
-fn read(terms: &[Term], own: &[u8], global: &[u8], team: u8, prefix: &[f64]) -> f64 {
-    let mut s = 0.0;
-    for t in terms {
-        if t.crossing != NO_TEAM && t.crossing != team {
-            continue;
-        }
-        let count = if t.frame { global } else { own }[usize::from(t.row)];
-        if count != 0 {
-            s += prefix[t.offset as usize + usize::from(count)];
+fn read(entries: &[Entry], counts: &[u8], prefix: &[f64]) -> f64 {
+    let at = |e: &Entry| prefix[e.offset as usize + usize::from(counts[usize::from(e.index)])];
+    let mut acc = [0.0; 4];
+    let mut chunks = entries.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] += at(&c[k]);
         }
     }
-    s
+    let mut rest = 0.0;
+    for e in chunks.remainder() {
+        rest += at(e);
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest
 }
 
+/// Adds the family's gradient `d` into every ladder's histogram at its count.
 #[inline]
-fn write(terms: &[Term], own: &[u8], global: &[u8], team: u8, d: f64, histogram: &mut [f64]) {
+fn write(entries: &[Entry], counts: &[u8], d: f64, histogram: &mut [f64]) {
     if d == 0.0 {
         return;
     }
-    for t in terms {
-        if t.crossing != NO_TEAM && t.crossing != team {
-            continue;
-        }
-        let count = if t.frame { global } else { own }[usize::from(t.row)];
-        if count != 0 {
-            histogram[t.offset as usize + usize::from(count)] += d;
-        }
+    for e in entries {
+        histogram[e.offset as usize + usize::from(counts[usize::from(e.index)])] += d;
     }
+}
+
+const _: () = assert!(
+    seeker_features::space::AgentQ::COUNT + seeker_features::space::GlobalQ::COUNT <= 128
+        && seeker_features::space::TeamQ::COUNT + seeker_features::space::GlobalQ::COUNT <= 128
+);
+
+/// Slot s's counts as its entries index them: its own row, then the frame's.
+#[inline]
+fn slot_counts<'a>(f: &FrameFires<'a>, s: usize, buffer: &'a mut [u8; 128]) -> &'a [u8] {
+    if f.kind(s) == SlotKind::Nobody {
+        return f.global;
+    }
+    let own = f.own(s);
+    let n = own.len();
+    buffer[..n].copy_from_slice(own);
+    buffer[n..n + f.global.len()].copy_from_slice(f.global);
+    &buffer[..n + f.global.len()]
 }
 
 /// The slot of agent a, and whether slots have agents (a holder's start at 1).
@@ -321,32 +354,43 @@ fn first_agent(task: AgentCatalog) -> usize {
     usize::from(task == AgentCatalog::Holder)
 }
 
+/// What a pass over the table reads: the active ladders, the task's slots, the weights' prefix
+/// sums.
+#[derive(Clone, Copy)]
+struct Pass<'a> {
+    terms: &'a Terms,
+    task: AgentCatalog,
+    prefix: &'a [f64],
+}
+
 /// One frame's potentials over `labels` slots: `unary[s]`, `pair[j·labels + i]`, as
 /// [`crate::agent::frame_potentials`] gives them from the feature server's bits.
 fn frame_potentials(
-    terms: &Terms,
-    task: AgentCatalog,
-    prefix: &[f64],
+    pass: Pass<'_>,
     f: &FrameFires,
     labels: usize,
     unary: &mut [f64],
     pair: &mut [f64],
+    slot: &mut [SlotPotentials],
 ) {
-    let mut slot = [SlotPotentials::default(); chain::MAX_LABELS];
+    let Pass {
+        terms,
+        task,
+        prefix,
+    } = pass;
     let any = f.present != 0;
+    let mut buffer = [0u8; 128];
     for s in 0..labels {
         if s >= f.slots || !f.present(s) {
             unary[s] = if any { f64::NEG_INFINITY } else { 0.0 };
             continue;
         }
-        let k = kind_index(f.kind(s));
-        let (own, team) = (f.own(s), f.team[s]);
-        let p = &mut slot[s];
-        p.unary = read(&terms.slot[0][k], own, f.global, team, prefix);
-        p.stay = read(&terms.slot[1][k], own, f.global, team, prefix);
-        p.enter = read(&terms.slot[2][k], own, f.global, team, prefix);
-        p.leave = read(&terms.slot[3][k], own, f.global, team, prefix);
-        unary[s] = p.unary;
+        let entries = &terms.slot[kind_index(f.kind(s))][team_class(f.team[s])];
+        let counts = slot_counts(f, s, &mut buffer);
+        for (family, e) in entries.iter().enumerate() {
+            slot[s][family] = read(e, counts, prefix);
+        }
+        unary[s] = slot[s][0];
     }
     let a0 = first_agent(task);
     for j in 0..labels {
@@ -359,15 +403,15 @@ fn frame_potentials(
             *p = if i >= f.slots {
                 0.0
             } else if i == j {
-                slot[j].stay
+                slot[j][1]
             } else {
-                let mut v = slot[j].leave + slot[i].enter;
+                let mut v = slot[j][3] + slot[i][2];
                 if !terms.pair.is_empty()
                     && f.kind(i) == SlotKind::Agent
                     && f.kind(j) == SlotKind::Agent
                     && f.present(i)
                 {
-                    v += read(&terms.pair, f.pair(j - a0, i - a0), &[], NO_TEAM, prefix);
+                    v += read(&terms.pair, f.pair(j - a0, i - a0), prefix);
                 }
                 v
             };
@@ -378,63 +422,55 @@ fn frame_potentials(
 /// Adds one frame's potential gradients (∂loss/∂unary[s] = `du[s]`, ∂loss/∂pair[j][i] =
 /// `dp[j·labels + i]`) into the histograms.
 fn frame_gradient(
-    terms: &Terms,
-    task: AgentCatalog,
+    pass: Pass<'_>,
     f: &FrameFires,
     labels: usize,
     du: &[f64],
     dp: Option<&[f64]>,
     histogram: &mut [f64],
+    sums: &mut [SlotPotentials],
 ) {
+    let (terms, task) = (pass.terms, pass.task);
     let n = f.slots.min(labels);
     let a0 = first_agent(task);
-    let mut enter = [0.0; chain::MAX_LABELS];
-    let mut leave = [0.0; chain::MAX_LABELS];
-    let mut stay = [0.0; chain::MAX_LABELS];
+    // Per slot: ∂/∂ its unary, stay, enter and leave potentials.
+    for (s, d) in sums[..n].iter_mut().enumerate() {
+        *d = [du[s], 0.0, 0.0, 0.0];
+    }
     if let Some(dp) = dp {
         for j in (0..n).filter(|&j| f.present(j)) {
             for i in 0..n {
                 let d = dp[j * labels + i];
                 if i == j {
-                    stay[j] += d;
+                    sums[j][1] += d;
                     continue;
                 }
-                leave[j] += d;
-                enter[i] += d;
+                sums[j][3] += d;
+                sums[i][2] += d;
                 if !terms.pair.is_empty()
+                    && d != 0.0
                     && f.kind(i) == SlotKind::Agent
                     && f.kind(j) == SlotKind::Agent
                     && f.present(i)
                 {
-                    write(
-                        &terms.pair,
-                        f.pair(j - a0, i - a0),
-                        &[],
-                        NO_TEAM,
-                        d,
-                        histogram,
-                    );
+                    write(&terms.pair, f.pair(j - a0, i - a0), d, histogram);
                 }
             }
         }
     }
+    let mut buffer = [0u8; 128];
     for s in (0..n).filter(|&s| f.present(s)) {
-        let k = kind_index(f.kind(s));
-        let (own, team) = (f.own(s), f.team[s]);
-        write(&terms.slot[0][k], own, f.global, team, du[s], histogram);
-        if dp.is_some() {
-            write(&terms.slot[1][k], own, f.global, team, stay[s], histogram);
-            write(&terms.slot[2][k], own, f.global, team, enter[s], histogram);
-            write(&terms.slot[3][k], own, f.global, team, leave[s], histogram);
+        let entries = &terms.slot[kind_index(f.kind(s))][team_class(f.team[s])];
+        let counts = slot_counts(f, s, &mut buffer);
+        for (family, e) in entries.iter().enumerate() {
+            write(e, counts, sums[s][family], histogram);
         }
     }
 }
 
 /// Flat potentials of table frames `range` over `labels` slots.
 fn range_potentials(
-    terms: &Terms,
-    task: AgentCatalog,
-    prefix: &[f64],
+    pass: Pass<'_>,
     table: &SpaceTable,
     range: Range<usize>,
     labels: usize,
@@ -444,15 +480,15 @@ fn range_potentials(
     let n = range.len();
     unary.resize(n * labels, 0.0);
     pair.resize(n * labels * labels, 0.0);
+    let mut slot = vec![[0.0; 4]; labels];
     for (k, t) in range.enumerate() {
         frame_potentials(
-            terms,
-            task,
-            prefix,
+            pass,
             &table.frame(t),
             labels,
             &mut unary[k * labels..(k + 1) * labels],
             &mut pair[k * labels * labels..(k + 1) * labels * labels],
+            &mut slot,
         );
     }
 }
@@ -478,6 +514,7 @@ struct Scratch {
     pair_marginal: Vec<f64>,
     du: Vec<f64>,
     dp: Vec<f64>,
+    sums: Vec<SlotPotentials>,
 }
 
 impl<'a> SpaceObjective<'a> {
@@ -504,22 +541,18 @@ impl<'a> SpaceObjective<'a> {
         s: &mut Scratch,
         histogram: &mut [f64],
     ) -> f64 {
-        let task = self.data.space.spec.task;
+        let pass = Pass {
+            terms,
+            task: self.data.space.spec.task,
+            prefix,
+        };
         let l = self.data.labels_of(seq);
         let table = &self.data.table;
         let y = &self.data.slots[seq.clone()];
-        range_potentials(
-            terms,
-            task,
-            prefix,
-            table,
-            seq.clone(),
-            l,
-            &mut s.unary,
-            &mut s.pair,
-        );
+        range_potentials(pass, table, seq.clone(), l, &mut s.unary, &mut s.pair);
         let frames = seq.len();
         s.du.resize(l, 0.0);
+        s.sums.resize(l, [0.0; 4]);
         match self.likelihood {
             Likelihood::Joint => {
                 s.fb.run(l, &s.unary, &s.pair);
@@ -546,7 +579,7 @@ impl<'a> SpaceObjective<'a> {
                         }
                         Some(&s.dp[..])
                     };
-                    frame_gradient(terms, task, &f, l, &s.du, dp, histogram);
+                    frame_gradient(pass, &f, l, &s.du, dp, histogram, &mut s.sums);
                 }
                 nll
             }
@@ -556,7 +589,7 @@ impl<'a> SpaceObjective<'a> {
                     let f = table.frame(seq.start + k);
                     s.du.copy_from_slice(&s.filter.unary_gradient[k * l..(k + 1) * l]);
                     let dp = (k > 0).then(|| &s.filter.pair_gradient[k * l * l..(k + 1) * l * l]);
-                    frame_gradient(terms, task, &f, l, &s.du, dp, histogram);
+                    frame_gradient(pass, &f, l, &s.du, dp, histogram, &mut s.sums);
                 }
                 s.filter.nll
             }
@@ -584,10 +617,13 @@ impl<'a> SpaceObjective<'a> {
         self.layout.prefix(w, &active, &mut prefix);
         let l = self.data.labels_of(&range);
         let (mut unary, mut pair) = (Vec::new(), Vec::new());
+        let pass = Pass {
+            terms: &terms,
+            task: self.data.space.spec.task,
+            prefix: &prefix,
+        };
         range_potentials(
-            &terms,
-            self.data.space.spec.task,
-            &prefix,
+            pass,
             &self.data.table,
             range.clone(),
             l,

@@ -175,6 +175,33 @@ pub fn fit(
     }
 }
 
+/// An ℓ1 fit by OWL-QN from `start`, starting from (and leaving in) `curvature`: a path's
+/// warm start of the quasi-Newton's memory as well as of the weights.
+pub fn fit_l1_warm(
+    objective: &dyn Loss,
+    lambda: f64,
+    start: &[f64],
+    free: &[bool],
+    termination: &Termination,
+    curvature: &mut optim::Curvature,
+) -> Fit {
+    let began = Instant::now();
+    let mut smooth = Penalized { objective, l2: 0.0 };
+    let outcome = optim::owlqn_warm(&mut smooth, start, lambda, free, curvature, termination);
+    let regularizer = Regularizer::L1 { lambda };
+    Fit {
+        nll: outcome.objective - regularizer.penalty(&outcome.x),
+        objective: outcome.objective,
+        iterations: outcome.iterations,
+        evaluations: outcome.evaluations,
+        stop: outcome.stop,
+        optimality: outcome.optimality,
+        seconds: began.elapsed().as_secs_f64(),
+        optimizer: "owlqn",
+        weights: outcome.x,
+    }
+}
+
 /// Fits `objective` + λ Σ_g w_g ‖w_g‖₂ (group-ℓ1) from `start` by proximal gradient, moving
 /// only `free` features.
 pub fn fit_group(

@@ -70,7 +70,6 @@ fn the_gradient_is_the_finite_difference_of_the_loss() {
     for task in [AgentCatalog::Holder, AgentCatalog::Team] {
         let frames = game(task, 6, 300, 3);
         let d = data(task, &frames, 60);
-        let live = d.live();
         let w = sparse_weights(&d.space, 0.05, 4);
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         for likelihood in [Likelihood::Joint, Likelihood::Filter] {
@@ -81,10 +80,6 @@ fn the_gradient_is_the_finite_difference_of_the_loss() {
             let mut checked = 0;
             for _ in 0..40 {
                 let k = rng.random_range(0..d.space.len());
-                if !live[k] {
-                    assert_eq!(g[k], 0.0, "{} never fires", d.space.name(k));
-                    continue;
-                }
                 let h = 1e-5;
                 let mut scratch = vec![0.0; d.space.len()];
                 probe[k] = w[k] + h;
@@ -101,7 +96,7 @@ fn the_gradient_is_the_finite_difference_of_the_loss() {
                 );
                 checked += 1;
             }
-            assert!(checked > 10, "{checked}");
+            assert_eq!(checked, 40);
         }
     }
 }

@@ -220,6 +220,7 @@ pub fn frontier(
                         penalty,
                         likelihood,
                         select_by: default_selection(likelihood),
+                        criterion: seeker_crf::metrics::Criterion::Error,
                         sequence_length: opts.sequence_length,
                         path,
                     };

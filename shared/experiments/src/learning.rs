@@ -312,6 +312,7 @@ pub fn learning_curve(
                     penalty: Penalty::L1,
                     likelihood,
                     select_by: default_selection(likelihood),
+                    criterion: seeker_crf::metrics::Criterion::Error,
                     sequence_length: opts.sequence_length,
                     path,
                 };

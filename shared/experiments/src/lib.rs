@@ -4,6 +4,7 @@
 //! filter) and fixed-lag errors the paper did not report.
 
 pub mod agent_cost;
+pub mod agent_path;
 pub mod breakdown;
 mod figures;
 pub mod frontier;
@@ -100,6 +101,7 @@ impl Source {
             penalty: Penalty::L1,
             likelihood: Likelihood::Joint,
             select_by: Decoder::Viterbi,
+            criterion: seeker_crf::metrics::Criterion::Error,
             sequence_length: SEQUENCE_LENGTH,
             path,
         }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
+use seeker_crf::metrics::Criterion;
 use seeker_crf::optim::{Groups, Termination};
 use seeker_crf::path::{
     FunctionGroups, L2Step, PathOptions, PathStep, group_path, l1_path, l2_grid,
@@ -270,6 +271,39 @@ impl Holdout {
         self.table.frames
     }
 
+    /// What a path minimizes on the hold-out under weights w: the share of frames a decoder
+    /// labels wrong, or 1 − its macro-F1 over the three robots.
+    pub fn loss<'a>(
+        &'a self,
+        train: &'a TrainingSet,
+        criterion: Criterion,
+    ) -> impl Fn(&[f64], Decoder) -> f64 + 'a {
+        let whole = Objective::new(
+            &train.space,
+            &self.table,
+            &train.standardization,
+            self.table.frames,
+        );
+        move |w, decoder| {
+            let mut predicted = Vec::with_capacity(self.table.frames);
+            for r in &self.table.recordings {
+                let (u, p) = whole.potentials(w, r.clone());
+                predicted.extend(decode_potentials(&u, &p, decoder));
+            }
+            match criterion {
+                Criterion::Error => error_rate(&predicted, &self.table.labels),
+                Criterion::MacroF1 => {
+                    let scores = seeker_crf::metrics::score(
+                        seeker_features::agent_catalog::AgentCatalog::Tag,
+                        &self.table.labels,
+                        &predicted,
+                    );
+                    Criterion::MacroF1.loss(&scores)
+                }
+            }
+        }
+    }
+
     /// The share of frames a decoder labels wrong under weights w, as a function of both:
     /// the table's columns are laid out once, for every step of a path.
     pub fn errors<'a>(&'a self, train: &'a TrainingSet) -> impl Fn(&[f64], Decoder) -> f64 + 'a {
@@ -331,9 +365,12 @@ pub struct Setup {
     #[serde(default)]
     pub penalty: Penalty,
     pub likelihood: Likelihood,
-    /// The decoder whose hold-out error picks λ*.
+    /// The decoder whose hold-out error (or macro-F1: `criterion`) picks λ*.
     #[serde(with = "decoder_name")]
     pub select_by: Decoder,
+    /// What of the decoder's labels picks λ*: the error (the paper's) or the macro-F1.
+    #[serde(default)]
+    pub criterion: Criterion,
     pub sequence_length: usize,
     pub path: PathOptions,
 }
@@ -393,7 +430,7 @@ pub fn select_on_path(
     progress: &mut dyn FnMut(&PathStep),
 ) -> Result<Selected> {
     let objective = train.objective(setup.sequence_length, setup.likelihood);
-    let error = holdout.errors(train);
+    let error = holdout.loss(train, setup.criterion);
     let holdout_error = |w: &[f64]| error(w, setup.select_by);
     let free = train.live();
     let groups = FunctionGroups::new(&train.space, &free);

@@ -21,17 +21,30 @@ use super::training::{FeatureSet, ObjectiveArg, Optimizer};
 pub enum ModelArg {
     /// The paper's: one weight vector per label, three robots; the ℓ1 path picks its features.
     Paper,
-    /// The agent model: weights tied across agents, any team size; ℓ2 over a fixed grid.
+    /// The agent model: weights tied across agents, any team size; the ℓ1 path over a space
+    /// of candidates generated from the recordings' sizes (or the hand-written catalog's ℓ2
+    /// grid, `--space catalog`).
     Agent,
+}
+
+/// Where the agent model's features come from.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SpaceArg {
+    /// Thousands of candidates built by rules from the recordings' sizes; the path selects.
+    Generated,
+    /// Today's hand-written catalog of 36 bits, ℓ2 over a fixed grid (no selection).
+    Catalog,
 }
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Which model: the paper's parametrization (the ℓ1 path) or the agent model (its ℓ2
-    /// grid, λ* by the hold-out error; --penalty, --catalog, --steps and --ratio are the
-    /// paper's only).
+    /// Which model: the paper's parametrization or the agent model; both walk the ℓ1 path.
     #[arg(long, value_enum, default_value = "paper")]
     model: ModelArg,
+    /// The agent model's candidates: generated from the recordings' sizes (the ℓ1 path picks
+    /// among them), or today's hand-written catalog (ℓ2 over a fixed grid).
+    #[arg(long, value_enum, default_value = "generated")]
+    space: SpaceArg,
     /// The agent model's task: tag (the tag game's "it"), or a ball game's team in
     /// possession (team: home, away, none) or ball holder (holder: an agent or none), from an
     /// import's labels (README, "Bring your own tracks").
@@ -50,24 +63,31 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "joint")]
     objective: ObjectiveArg,
     /// The penalty: l1 (every weight alike, the paper's), group-l1 (one group per observation
-    /// function) or cost-group-l1 (each function's group weighed by its measured cost).
+    /// function; the agent model's: per quantity) or cost-group-l1 (each group weighed by its
+    /// measured cost); l2 over the ℓ1 path's λ (the generated agent space's only: it selects
+    /// nothing).
     #[arg(long, value_enum, default_value = "l1")]
     penalty: super::training::PenaltyArg,
-    /// The decoder whose hold-out error picks λ*: viterbi, filter or lag:N. By default the one
-    /// the objective trains for (viterbi for joint, filter for filter).
+    /// What picks λ* on the hold-out: a decoder's error (viterbi, filter, lag:N), or macro-f1
+    /// (of the decoder the objective trains for) or macro-f1:DECODER. By default the error of
+    /// the decoder the objective trains for (viterbi for joint, filter for filter); for a ball
+    /// game's agent model (team, holder), its macro-F1, since one class holds most frames.
     #[arg(long)]
-    select_by: Option<Decoder>,
-    /// Most λ values to try (stops earlier once 95 % of the live features are active).
-    #[arg(long, default_value_t = 150, value_parser = seeker_service::bounds::count)]
-    steps: usize,
+    select_by: Option<super::training::SelectBy>,
+    /// Most λ values to try (stops earlier once 95 % of the live features are active);
+    /// default 150 for the paper's model, 100 for the agent model's.
+    #[arg(long, value_parser = seeker_service::bounds::count)]
+    steps: Option<usize>,
     /// λₖ₊₁ = ratio · λₖ.
     #[arg(long, default_value_t = 0.9)]
     ratio: f64,
-    /// Stop once this many λ values in a row have not bettered the best hold-out error.
+    /// Stop once this many λ values in a row have not bettered the best hold-out figure
+    /// (default: walk on, for the paper's model; 8, for the agent model's).
     #[arg(long, value_parser = seeker_service::bounds::count)]
     patience: Option<usize>,
-    #[arg(long, value_enum, default_value = "pcg")]
-    optimizer: Optimizer,
+    /// The ℓ1 optimizer (default pcg for the paper's model, owlqn for the agent model's).
+    #[arg(long, value_enum)]
+    optimizer: Option<Optimizer>,
     #[arg(long, value_enum, default_value = "full")]
     feature_set: FeatureSet,
     /// The catalog of observation functions.
@@ -81,9 +101,10 @@ pub struct Args {
     /// Also fit ℓ2 over the same λ grid (the paper's comparison); writes best-l2.model.
     #[arg(long)]
     l2: bool,
-    /// Stop a fit when the objective falls by less than this fraction over 10 iterations.
-    #[arg(long, default_value_t = 1e-5, value_parser = seeker_service::bounds::fraction)]
-    relative_decrease: f64,
+    /// Stop a fit when the objective falls by less than this fraction over 10 iterations
+    /// (default 1e-5 for the paper's model, 1e-4 for the agent model's).
+    #[arg(long, value_parser = seeker_service::bounds::fraction)]
+    relative_decrease: Option<f64>,
     /// Print path.json's summary as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -134,12 +155,22 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     if args.model == ModelArg::Agent {
-        return run_agent(&args);
+        return match args.space {
+            SpaceArg::Generated => run_generated(&args),
+            SpaceArg::Catalog => run_agent(&args),
+        };
     }
+    if args.penalty == super::training::PenaltyArg::L2 {
+        bail!(
+            "--penalty l2 is the generated agent space's; the paper's model fits ℓ2 over its \
+             ℓ1 path's λ with --l2"
+        );
+    }
+    let steps = args.steps.unwrap_or(150);
     if !(args.ratio > 0.0 && args.ratio < 1.0) {
         bail!("--ratio must lie in (0, 1), found {}", args.ratio);
     }
-    if args.steps == 0 {
+    if steps == 0 {
         bail!("--steps must be at least 1");
     }
     std::fs::create_dir_all(&args.out)
@@ -151,21 +182,26 @@ pub fn run(args: Args) -> Result<()> {
     let holdout = Holdout::load(&train, &args.holdout)?;
     let likelihood: Likelihood = args.objective.into();
     let mut opts = PathOptions::new(train.table.frames);
-    opts.max_steps = args.steps;
+    opts.max_steps = steps;
     opts.ratio = args.ratio;
-    opts.optimizer = args.optimizer.into();
+    opts.optimizer = args.optimizer.unwrap_or(Optimizer::Pcg).into();
     opts.strong_rule = !args.no_strong_rule;
     opts.patience = args.patience;
-    opts.termination.relative_decrease = args.relative_decrease;
+    opts.termination.relative_decrease = args.relative_decrease.unwrap_or(1e-5);
+    let select = args.select_by.unwrap_or(super::training::SelectBy {
+        criterion: seeker_crf::metrics::Criterion::Error,
+        decoder: None,
+    });
     let setup = Setup {
         penalty: args.penalty.into(),
         likelihood,
-        select_by: args.select_by.unwrap_or(default_selection(likelihood)),
+        select_by: select.decoder.unwrap_or(default_selection(likelihood)),
+        criterion: select.criterion,
         sequence_length: args.sequence_length,
         path: opts,
     };
 
-    let bar = crate::progress::bar(args.steps as u64, "path");
+    let bar = crate::progress::bar(steps as u64, "path");
     let selected = select_on_path(&train, &holdout, &setup, "seeker path", &mut |s| {
         bar.set_position(s.step as u64 + 1);
         bar.set_message(format!(
@@ -232,7 +268,7 @@ pub fn run(args: Args) -> Result<()> {
         total_features: n,
         objective: likelihood,
         penalty: setup.penalty.name(),
-        select_by: setup.select_by.name(),
+        select_by: format!("{}:{}", setup.criterion.name(), setup.select_by.name()),
         options: setup.path,
         grid,
         best_lambda: best.lambda,
@@ -249,7 +285,7 @@ pub fn run(args: Args) -> Result<()> {
     if args.json {
         return super::print_json(&serde_json::json!({
             "objective": likelihood.name(),
-            "select_by": setup.select_by.name(),
+            "select_by": format!("{}:{}", setup.criterion.name(), setup.select_by.name()),
             "steps": path.steps.len(),
             "lambda_max": path.lambda_max,
             "best_step": best.step,
@@ -265,7 +301,7 @@ pub fn run(args: Args) -> Result<()> {
         }));
     }
     println!(
-        "{} λ values from λ₀ = {:.4} in {:.1} s ({} iterations, {} evaluations); λ* = {:.4} (step {}): {} of {} features, hold-out error {:.2} % ({}, {} likelihood)",
+        "{} λ values from λ₀ = {:.4} in {:.1} s ({} iterations, {} evaluations); λ* = {:.4} (step {}): {} of {} features, hold-out error {:.2} % ({} of {}, {} likelihood)",
         path.steps.len(),
         path.lambda_max,
         path.seconds,
@@ -276,6 +312,7 @@ pub fn run(args: Args) -> Result<()> {
         best.active,
         n,
         100.0 * best.holdout_error,
+        setup.criterion.name(),
         setup.select_by.name(),
         likelihood
     );
@@ -348,7 +385,7 @@ fn run_agent(args: &Args) -> Result<()> {
         &holdout,
         likelihood,
         args.sequence_length,
-        args.relative_decrease,
+        args.relative_decrease.unwrap_or(1e-5),
         &format!(
             "seeker path --model agent --agent-catalog {} --objective {likelihood} on {} recording(s)",
             args.agent_catalog,
@@ -390,5 +427,256 @@ fn run_agent(args: &Args) -> Result<()> {
             args.out.join("best.model").display()
         );
     }
+    Ok(())
+}
+
+/// Labelled recordings with their metadata and identities.
+struct Loaded {
+    frames: Vec<Vec<seeker_frames::TrackFrame>>,
+    metadata: Vec<seeker_record::Metadata>,
+    data: DataRef,
+}
+
+fn load_recordings(paths: &[PathBuf]) -> Result<Loaded> {
+    let mut frames = Vec::new();
+    let mut metadata = Vec::new();
+    let mut sha256 = Vec::new();
+    for p in paths {
+        let recording = seeker_record::Recording::open(p)?;
+        let f = recording.frames::<seeker_frames::TrackFrame>()?;
+        if f.is_empty() {
+            bail!("{}: the recording holds no TrackFrames", p.display());
+        }
+        frames.push(f);
+        metadata.push(recording.metadata);
+        sha256.push(file::sha256_file(p).with_context(|| format!("cannot read {}", p.display()))?);
+    }
+    let count = frames.iter().map(Vec::len).sum();
+    Ok(Loaded {
+        frames,
+        metadata,
+        data: DataRef {
+            paths: paths.iter().map(|p| p.display().to_string()).collect(),
+            sha256,
+            frames: count,
+        },
+    })
+}
+
+#[derive(Serialize)]
+struct GeneratedPathFile<'a> {
+    model: &'static str,
+    space: &'static str,
+    task: AgentCatalog,
+    spec: seeker_features::space::SpaceSpec,
+    train: &'a DataRef,
+    holdout: &'a DataRef,
+    objective: Likelihood,
+    penalty: &'static str,
+    select_by: String,
+    options: PathOptions,
+    candidates: usize,
+    live_candidates: usize,
+    lambda_max: f64,
+    best_step: usize,
+    best_lambda: f64,
+    best_active: usize,
+    best_holdout: &'a seeker_experiments::agent_path::HoldoutStep,
+    /// The selected candidates, by family, with their weights.
+    selected: Vec<(String, f64)>,
+    seconds: f64,
+    iterations: usize,
+    evaluations: usize,
+    holdout_steps: &'a [seeker_experiments::agent_path::HoldoutStep],
+    path: &'a Path,
+    l2: Option<&'a [L2Step]>,
+}
+
+/// The agent model over a generated space: the ℓ1 path (or group-ℓ1, cost-group-ℓ1, ℓ2),
+/// λ* on the hold-out; writes best.model and path.json.
+fn run_generated(args: &Args) -> Result<()> {
+    use seeker_experiments::agent_path::{
+        AgentDecoderName, AgentPathSetup, Selector, sizes_of, walk,
+    };
+    use seeker_features::space::{CandidateSpace, SpaceSpec};
+    if !(args.ratio > 0.0 && args.ratio < 1.0) {
+        bail!("--ratio must lie in (0, 1), found {}", args.ratio);
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let train = load_recordings(&args.train)?;
+    let holdout = load_recordings(&args.holdout)?;
+    let task = args.agent_catalog;
+    let sizes = sizes_of(&train.metadata[0], &train.frames[0], &train.data.paths[0])?;
+    for (k, m) in train.metadata.iter().enumerate().skip(1) {
+        let other = sizes_of(m, &train.frames[k], &train.data.paths[k])?;
+        if other != sizes {
+            tracing::warn!(
+                "{} gives other sizes ({other:?}) than {} ({sizes:?}): the space takes the first's",
+                train.data.paths[k],
+                train.data.paths[0]
+            );
+        }
+    }
+    let games: Vec<&[seeker_frames::TrackFrame]> = train.frames.iter().map(Vec::as_slice).collect();
+    let spec = SpaceSpec::of_data(task, sizes, &games)?;
+    let space = CandidateSpace::new(spec)?;
+    let what = |e: seeker_crf::agent::AgentDataError, set: &str| anyhow::anyhow!("{set}: {e}");
+    let train_data = seeker_crf::space::SpaceData::new(space.clone(), &games, args.sequence_length)
+        .map_err(|e| what(e, "the training recordings"))?;
+    let held: Vec<&[seeker_frames::TrackFrame]> =
+        holdout.frames.iter().map(Vec::as_slice).collect();
+    let holdout_data = seeker_crf::space::SpaceData::new(space, &held, usize::MAX)
+        .map_err(|e| what(e, "the hold-out recordings"))?;
+    let likelihood: Likelihood = args.objective.into();
+    let mut setup = AgentPathSetup::new(task, train_data.frames());
+    setup.likelihood = likelihood;
+    setup.penalty = args.penalty.into();
+    setup.sequence_length = args.sequence_length;
+    let default = Selector::default_for(task, likelihood);
+    setup.select = match args.select_by {
+        None => default,
+        Some(s) => Selector {
+            criterion: s.criterion,
+            decoder: match s.decoder {
+                None => default.decoder,
+                Some(Decoder::Filter) => AgentDecoderName::Filter,
+                Some(Decoder::Viterbi) => AgentDecoderName::Viterbi,
+                Some(Decoder::Lag(n)) => AgentDecoderName::Lag(n),
+            },
+        },
+    };
+    setup.path.max_steps = args.steps.unwrap_or(100);
+    setup.path.ratio = args.ratio;
+    if let Some(o) = args.optimizer {
+        setup.path.optimizer = o.into();
+    }
+    setup.path.strong_rule = !args.no_strong_rule;
+    if args.patience.is_some() {
+        setup.path.patience = args.patience;
+    }
+    if let Some(r) = args.relative_decrease {
+        setup.path.termination.relative_decrease = r;
+    }
+    eprintln!(
+        "agent model: {} candidates generated for the {task} task ({} live on {} frames)",
+        train_data.space.len(),
+        train_data.live().iter().filter(|l| **l).count(),
+        train_data.frames()
+    );
+    let bar = crate::progress::bar(setup.path.max_steps as u64, "agent path");
+    let walked = walk(
+        &train_data,
+        &holdout_data,
+        &setup,
+        &format!(
+            "seeker path --model agent --agent-catalog {task} --objective {likelihood} --penalty {} --select-by {} on {} recording(s)",
+            setup.penalty.name(),
+            setup.select.name(),
+            args.train.len()
+        ),
+        &mut |s, h| {
+            bar.set_position(s.step as u64 + 1);
+            bar.set_message(format!(
+                "{} λ {:.4} active {} ({} quantities) hold-out error {:.2} % macro-F1 {:.3}",
+                setup.penalty.name(),
+                s.lambda,
+                s.active,
+                h.quantities,
+                100.0 * h.scores.error_rate,
+                h.scores.macro_f1
+            ));
+        },
+    )?;
+    bar.finish_and_clear();
+    let mut model = walked.model.clone();
+    model.training.data_sha256 = train
+        .data
+        .sha256
+        .iter()
+        .chain(&holdout.data.sha256)
+        .cloned()
+        .collect();
+    file::save(&model, &args.out.join("best.model"))?;
+    let best = walked.best_step();
+    let best_holdout = walked
+        .holdout
+        .get(walked.best)
+        .context("the path scored no step on the hold-out")?;
+    let selected: Vec<(String, f64)> = model
+        .selection
+        .as_ref()
+        .map(|s| {
+            s.names()
+                .into_iter()
+                .zip(model.weights.iter().copied())
+                .collect()
+        })
+        .unwrap_or_default();
+    let out = GeneratedPathFile {
+        model: "agent",
+        space: "generated",
+        task,
+        spec: walked.spec,
+        train: &train.data,
+        holdout: &holdout.data,
+        objective: likelihood,
+        penalty: setup.penalty.name(),
+        select_by: setup.select.name(),
+        options: setup.path,
+        candidates: walked.candidates,
+        live_candidates: walked.live,
+        lambda_max: walked.path.lambda_max,
+        best_step: walked.best,
+        best_lambda: model.training.lambda,
+        best_active: model.active_features(),
+        best_holdout,
+        selected,
+        seconds: walked.seconds,
+        iterations: walked.path.steps.iter().map(|s| s.iterations).sum(),
+        evaluations: walked.path.steps.iter().map(|s| s.evaluations).sum(),
+        holdout_steps: &walked.holdout,
+        path: &walked.path,
+        l2: walked.l2.as_deref(),
+    };
+    let json_path = args.out.join("path.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&out)? + "\n")
+        .with_context(|| format!("cannot write {}", json_path.display()))?;
+    if args.json {
+        return super::print_json(&serde_json::json!({
+            "task": task.name(),
+            "candidates": out.candidates,
+            "live_candidates": out.live_candidates,
+            "steps": walked.path.steps.len(),
+            "lambda_max": walked.path.lambda_max,
+            "best_step": walked.best,
+            "best_lambda": out.best_lambda,
+            "best_active": out.best_active,
+            "best_quantities": best_holdout.quantities,
+            "best_error_rate": best_holdout.scores.error_rate,
+            "best_macro_f1": best_holdout.scores.macro_f1,
+            "select_by": out.select_by,
+            "seconds": out.seconds,
+            "iterations": out.iterations,
+            "evaluations": out.evaluations,
+        }));
+    }
+    println!(
+        "{} λ values from λ₀ = {:.4} in {:.1} s ({} iterations, {} evaluations); λ* = {:.4} (step {}): {} of {} candidates ({} quantities), hold-out error {:.2} %, macro-F1 {:.3} ({}, {likelihood} likelihood)",
+        walked.path.steps.len(),
+        walked.path.lambda_max,
+        walked.seconds,
+        out.iterations,
+        out.evaluations,
+        best.lambda,
+        walked.best,
+        out.best_active,
+        out.candidates,
+        best_holdout.quantities,
+        100.0 * best_holdout.scores.error_rate,
+        best_holdout.scores.macro_f1,
+        out.select_by
+    );
+    println!("wrote {}", args.out.display());
     Ok(())
 }

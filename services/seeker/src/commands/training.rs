@@ -18,11 +18,13 @@ pub enum FeatureSet {
 }
 
 /// What the path penalizes (clap's face of [`Penalty`]).
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum PenaltyArg {
     L1,
     GroupL1,
     CostGroupL1,
+    /// ℓ2 over the ℓ1 path's λ (the agent model's: it selects nothing).
+    L2,
 }
 
 impl From<PenaltyArg> for Penalty {
@@ -31,7 +33,51 @@ impl From<PenaltyArg> for Penalty {
             PenaltyArg::L1 => Penalty::L1,
             PenaltyArg::GroupL1 => Penalty::GroupL1,
             PenaltyArg::CostGroupL1 => Penalty::CostGroupL1,
+            // The paper's path takes ℓ2 as `--l2`, beside its ℓ1 path; `run` refuses this.
+            PenaltyArg::L2 => Penalty::L1,
         }
+    }
+}
+
+impl From<PenaltyArg> for seeker_experiments::agent_path::AgentPenalty {
+    fn from(p: PenaltyArg) -> Self {
+        use seeker_experiments::agent_path::AgentPenalty;
+        match p {
+            PenaltyArg::L1 => AgentPenalty::L1,
+            PenaltyArg::GroupL1 => AgentPenalty::GroupL1,
+            PenaltyArg::CostGroupL1 => AgentPenalty::CostGroupL1,
+            PenaltyArg::L2 => AgentPenalty::L2,
+        }
+    }
+}
+
+/// What picks λ* on the hold-out: a decoder's error (`viterbi`, `filter`, `lag:N`), or the
+/// macro-F1 of the decoder the objective trains for (`macro-f1`) or of one named
+/// (`macro-f1:filter`); `error:DECODER` is the plain decoder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SelectBy {
+    pub criterion: seeker_crf::metrics::Criterion,
+    pub decoder: Option<seeker_crf::Decoder>,
+}
+
+impl std::str::FromStr for SelectBy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        use seeker_crf::metrics::Criterion;
+        let (criterion, decoder) = match s.split_once(':') {
+            Some(("macro-f1", d)) => (Criterion::MacroF1, Some(d)),
+            Some(("error", d)) => (Criterion::Error, Some(d)),
+            _ if s == "macro-f1" => (Criterion::MacroF1, None),
+            _ if s == "error" => (Criterion::Error, None),
+            _ => (Criterion::Error, Some(s)),
+        };
+        let decoder = decoder
+            .map(|d| d.parse::<seeker_crf::Decoder>())
+            .transpose()
+            .map_err(|e| {
+                format!("{e}; or macro-f1, macro-f1:DECODER, error:DECODER (found {s:?})")
+            })?;
+        Ok(Self { criterion, decoder })
     }
 }
 

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 pub use group::{Groups, group_lasso, group_norm, group_optimality, shrink_group};
 pub use lbfgs::lbfgs;
-pub use owlqn::owlqn;
+pub use owlqn::{Curvature, owlqn, owlqn_warm};
 pub use pcg::projected_cg;
 
 /// A smooth function and its gradient.

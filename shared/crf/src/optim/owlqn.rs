@@ -15,6 +15,30 @@ pub fn owlqn(
     memory: usize,
     stop: &Termination,
 ) -> Outcome {
+    owlqn_warm(f, x0, lambda, free, &mut Curvature::new(memory), stop)
+}
+
+/// The curvature pairs an OWL-QN fit learnt: a path's next fit, at a λ a little smaller,
+/// starts from them rather than from the steepest descent.
+#[derive(Debug)]
+pub struct Curvature(History);
+
+impl Curvature {
+    pub fn new(memory: usize) -> Self {
+        Self(History::new(memory))
+    }
+}
+
+/// [`owlqn`] starting from (and leaving in) `curvature`.
+pub fn owlqn_warm(
+    f: &mut dyn Smooth,
+    x0: &[f64],
+    lambda: f64,
+    free: &[bool],
+    curvature: &mut Curvature,
+    stop: &Termination,
+) -> Outcome {
+    let history = &mut curvature.0;
     let n = x0.len();
     let l1 = |x: &[f64]| lambda * x.iter().map(|v| v.abs()).sum::<f64>();
     let mut x = x0.to_vec();
@@ -23,7 +47,6 @@ pub fn owlqn(
     let mut evaluations = 1;
     let mut pg = vec![0.0; n];
     pseudo_gradient(&x, &g, lambda, free, &mut pg);
-    let mut history = History::new(memory);
     let mut values = vec![fx];
     let mut iterations = 0;
     loop {

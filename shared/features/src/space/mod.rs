@@ -20,6 +20,7 @@
 //! quantity and slot ([`table::SpaceTable`]); a model keeps the candidates it selected
 //! ([`plan::Selection`]), and the feature server computes only those ([`plan::PlanExtractor`]).
 
+pub mod cost;
 pub mod grid;
 pub mod measure;
 pub mod plan;

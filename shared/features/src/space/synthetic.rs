@@ -11,7 +11,7 @@ pub struct Rng(pub u64);
 
 impl Rng {
     /// Uniform in [0, 1).
-    pub fn next(&mut self) -> f64 {
+    pub fn uniform(&mut self) -> f64 {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 7;
         self.0 ^= self.0 << 17;
@@ -25,7 +25,12 @@ impl Rng {
 pub fn ball_game(players: usize, frames: usize, seed: u64) -> Vec<TrackFrame> {
     let mut rng = Rng(seed | 1);
     let mut pos: Vec<[f64; 2]> = (0..players)
-        .map(|_| [rng.next() * 10_000.0 - 5000.0, rng.next() * 8000.0 - 4000.0])
+        .map(|_| {
+            [
+                rng.uniform() * 10_000.0 - 5000.0,
+                rng.uniform() * 8000.0 - 4000.0,
+            ]
+        })
         .collect();
     let mut vel = vec![[0.0f64; 2]; players];
     let mut holder = 0usize;
@@ -35,14 +40,14 @@ pub fn ball_game(players: usize, frames: usize, seed: u64) -> Vec<TrackFrame> {
     for t in 0..frames {
         for p in 0..players {
             for k in 0..2 {
-                vel[p][k] = (vel[p][k] + (rng.next() - 0.5) * 400.0).clamp(-2500.0, 2500.0);
+                vel[p][k] = (vel[p][k] + (rng.uniform() - 0.5) * 400.0).clamp(-2500.0, 2500.0);
                 pos[p][k] += vel[p][k] * dt;
             }
             pos[p][0] = pos[p][0].clamp(-5900.0, 5900.0);
             pos[p][1] = pos[p][1].clamp(-4400.0, 4400.0);
         }
-        if rng.next() < 0.01 {
-            holder = (rng.next() * players as f64) as usize % players;
+        if rng.uniform() < 0.01 {
+            holder = (rng.uniform() * players as f64) as usize % players;
         }
         let target = pos[holder];
         let ball_vel = [(target[0] - ball[0]) * 4.0, (target[1] - ball[1]) * 4.0];

@@ -79,6 +79,7 @@ pub struct SpaceTable {
     /// Per frame, where its teams and its fires start.
     team_start: Vec<usize>,
     fires_start: Vec<usize>,
+    pairs_start: Vec<usize>,
     teams: Vec<u8>,
     fires: Vec<u8>,
     /// The slots' kinds of the widest frame: every frame's are a prefix (tag, holder) or the
@@ -161,6 +162,7 @@ impl SpaceTable {
                 }
             }
             self.present.push(present);
+            self.pairs_start.push(self.fires.len());
             if !rel_l.is_empty() {
                 for j in 0..n {
                     for i in 0..n {
@@ -183,12 +185,8 @@ impl SpaceTable {
         let agents = usize::from(self.agents[t]);
         let start = self.fires_start[t];
         let global = &self.fires[start..start + self.global_width];
-        let own_rows = self.kinds[..slots]
-            .iter()
-            .filter(|k| **k != SlotKind::Nobody)
-            .count();
         let rows_start = start + self.global_width;
-        let pairs_start = rows_start + own_rows * self.row_width;
+        let pairs_start = self.pairs_start[t];
         let pairs_end = pairs_start + agents * agents * self.pair_width;
         FrameFires {
             slots,
@@ -209,21 +207,22 @@ impl SpaceTable {
         self.fires.len() + self.teams.len() + self.slots.len() * 30
     }
 
-    /// How many frames fire each candidate of `space` at least once in some slot (or pair):
-    /// a candidate no frame fires cannot be learnt.
-    pub fn fired(&self, space: &CandidateSpace) -> Vec<bool> {
-        let mut fired = vec![false; space.len()];
-        // Per block, the largest count seen: its first that many features fire somewhere.
-        let mut top = vec![0u8; space.blocks.len()];
+    /// The counts each block's ladder takes over the data, where the block applies (present
+    /// slots of its kind and team; pairs of present agents): bit c is set where some frame
+    /// has count c.
+    pub fn observed_counts(&self, space: &CandidateSpace) -> Vec<[u64; 4]> {
+        let mut seen = vec![[0u64; 4]; space.blocks.len()];
+        let mark = |set: &mut [u64; 4], c: u8| set[usize::from(c >> 6)] |= 1 << (c & 63);
         for t in 0..self.frames() {
             let f = self.frame(t);
+            let a0 = f.slots.saturating_sub(f.agents);
             for (b, block) in space.blocks.iter().enumerate() {
-                let mut best = top[b];
+                let set = &mut seen[b];
                 match block.source {
                     super::Source::Pair => {
-                        for j in 0..f.agents {
-                            for i in (0..f.agents).filter(|&i| i != j) {
-                                best = best.max(f.pair(j, i)[block.row]);
+                        for j in (0..f.agents).filter(|&j| f.present(j + a0)) {
+                            for i in (0..f.agents).filter(|&i| i != j && f.present(i + a0)) {
+                                mark(set, f.pair(j, i)[block.row]);
                             }
                         }
                     }
@@ -236,18 +235,42 @@ impl SpaceTable {
                                 super::Source::Frame => f.global,
                                 _ => f.own(s),
                             };
-                            best = best.max(row[block.row]);
+                            mark(set, row[block.row]);
                         }
                     }
                 }
-                top[b] = best;
             }
         }
+        seen
+    }
+
+    /// The candidates worth learning on this data: each ladder's candidates that tell some
+    /// applicable slots (or pairs) from others, one per distinct set of them (a threshold no
+    /// value falls near fires where its neighbour does: the same feature twice, which ℓ1 could
+    /// split between the two at will). A candidate firing wherever its family applies is a
+    /// bias of that family, which the space's own biases already are (the frame's bias on a
+    /// change of holder, nobody's): left out too, except the biases themselves.
+    pub fn distinct(&self, space: &CandidateSpace) -> Vec<bool> {
+        let seen = self.observed_counts(space);
+        let mut keep = vec![false; space.len()];
         for (b, block) in space.blocks.iter().enumerate() {
-            for k in 0..usize::from(top[b]).min(block.len()) {
-                fired[block.first + k] = true;
+            let has = |c: usize| seen[b][c >> 6] >> (c & 63) & 1 == 1;
+            let counts: Vec<usize> = (0..=block.len()).filter(|&c| has(c)).collect();
+            if block.quantity == super::Quantity::Global(super::GlobalQ::Bias) {
+                // The bias fires wherever it applies: it is kept where it applies at all.
+                if counts.iter().any(|&c| c > 0) {
+                    keep[block.first] = true;
+                }
+                continue;
+            }
+            // Candidate k fires where the count exceeds k: between two observed counts
+            // c₁ < c₂ every k in [c₁, c₂) fires on the same set. Keep one of them: the
+            // tightest threshold, k = c₂ − 1. Below the smallest observed count a candidate
+            // fires everywhere; above the largest, nowhere.
+            for pair in counts.windows(2) {
+                keep[block.first + pair[1] - 1] = true;
             }
         }
-        fired
+        keep
     }
 }

@@ -381,3 +381,94 @@ fn the_quantities_are_the_geometry() {
         "where the ball was last seen"
     );
 }
+
+#[test]
+fn the_distinct_candidates_are_one_per_set_of_slots_and_never_constant() {
+    let frames = ball_game(6, 900, 21);
+    for spec in [
+        ball_spec(AgentCatalog::Holder),
+        ball_spec(AgentCatalog::Team),
+    ] {
+        let space = CandidateSpace::new(spec).unwrap();
+        let mut table = SpaceTable::new(&space);
+        table.append_stream(&space, &frames);
+        let keep = table.distinct(&space);
+        let (mut kept, mut dropped) = (0, 0);
+        for block in &space.blocks {
+            // Each candidate's firing pattern over every place the block applies, brute force.
+            let mut patterns: Vec<Vec<bool>> = vec![Vec::new(); block.len()];
+            for t in 0..table.frames() {
+                let f = table.frame(t);
+                let a0 = f.slots.saturating_sub(f.agents);
+                let mut counts = Vec::new();
+                match block.source {
+                    Source::Pair => {
+                        for j in (0..f.agents).filter(|&j| f.present(j + a0)) {
+                            for i in (0..f.agents).filter(|&i| i != j && f.present(i + a0)) {
+                                counts.push(f.pair(j, i)[block.row]);
+                            }
+                        }
+                    }
+                    source => {
+                        for s in (0..f.slots).filter(|&s| f.present(s) && f.kind(s) == block.kind) {
+                            if block.crossing.is_some_and(|c| f.team[s] != c) {
+                                continue;
+                            }
+                            let row = if source == Source::Frame {
+                                f.global
+                            } else {
+                                f.own(s)
+                            };
+                            counts.push(row[block.row]);
+                        }
+                    }
+                }
+                for (k, p) in patterns.iter_mut().enumerate() {
+                    p.extend(counts.iter().map(|&c| usize::from(c) > k));
+                }
+            }
+            let bias = block.quantity == Quantity::Global(GlobalQ::Bias);
+            let live: Vec<usize> = (0..block.len())
+                .filter(|&k| keep[block.first + k])
+                .collect();
+            for &k in &live {
+                let p = &patterns[k];
+                assert!(p.iter().any(|x| *x), "{} never fires", block.name(k));
+                assert!(
+                    bias || !p.iter().all(|x| *x),
+                    "{} fires everywhere",
+                    block.name(k)
+                );
+            }
+            for (a, &k) in live.iter().enumerate() {
+                for &l in &live[a + 1..] {
+                    assert_ne!(
+                        patterns[k],
+                        patterns[l],
+                        "{} and {}",
+                        block.name(k),
+                        block.name(l)
+                    );
+                }
+            }
+            // Every pattern the ladder can tell is kept once.
+            for k in 0..block.len() {
+                let p = &patterns[k];
+                let informative = p.iter().any(|x| *x) && (bias || !p.iter().all(|x| *x));
+                if informative {
+                    assert!(
+                        live.iter().any(|&l| patterns[l] == *p),
+                        "{}'s pattern is lost",
+                        block.name(k)
+                    );
+                }
+            }
+            kept += live.len();
+            dropped += block.len() - live.len();
+        }
+        assert!(
+            kept > 300 && dropped > 100,
+            "{kept} kept, {dropped} dropped"
+        );
+    }
+}
