@@ -1,6 +1,7 @@
 //! The per-frame work of the tracker, the feature server and the classifier against the number
-//! of agents, on the agent model (`models/default.model`), for counting and timing
-//! (`benches/agents.sh`).
+//! of agents, on an agent model (`MODEL`, or `models/default.model`), for counting and timing
+//! (`benches/agents.sh`). The feature server's work is its own stage's (`FeatureStage`), so a
+//! model of a generated space measures only the functions it selected.
 //!
 //! - `agent_cost measure STAGE N FRAMES`: STAGE (`tracker`, `features` or `classifier`) over
 //!   FRAMES frames of an N-robot `vision` game, inputs made beforehand: callgrind counts the
@@ -22,10 +23,9 @@ use std::time::Instant;
 
 use seeker_crf::Recognizer;
 use seeker_experiments::agent_cost::{CostReport, CostRow};
-use seeker_features::agent::AgentExtractor;
 use seeker_frames::{FeatureFrame, FrameRate, TrackFrame, VisionFrame};
 use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, VisionSource};
-use seeker_stages::ClassifierStage;
+use seeker_stages::{ClassifierStage, FeatureStage};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -96,22 +96,16 @@ impl Game {
         let vision: Vec<VisionFrame> = (0..frames).map(|_| source.next_frame(None).0).collect();
         let mut tracker = TrackerStage::for_source(&cfg);
         let tracks: Vec<TrackFrame> = vision.iter().map(|v| tracker.process(v)).collect();
-        let mut extractor = AgentExtractor::new();
+        let model = model();
+        let mut stage = FeatureStage::for_model(&model);
         let features = tracks
             .iter()
             .map(|t| {
                 let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
-                extractor.process_frame(t, &mut out);
+                stage.process(t, &mut out);
                 out
             })
             .collect();
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/default.model");
-        let model = seeker_crf::file::load(&path).expect("models/default.model");
-        assert_eq!(
-            model.kind(),
-            "agent",
-            "models/default.model is the agent model"
-        );
         Self {
             cfg,
             vision,
@@ -120,6 +114,22 @@ impl Game {
             model,
         }
     }
+}
+
+/// The model measured: `MODEL` (a model file), or `models/default.model`; an agent model.
+fn model() -> Recognizer {
+    let path = std::env::var_os("MODEL").map_or_else(
+        || std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/default.model"),
+        std::path::PathBuf::from,
+    );
+    let model = seeker_crf::file::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(
+        model.kind(),
+        "agent",
+        "{} is an agent model",
+        path.display()
+    );
+    model
 }
 
 /// One stage over the whole game: what callgrind counts.
@@ -134,10 +144,10 @@ fn measured(stage: &str, game: &Game) -> f64 {
             }
         }
         "features" => {
-            let mut extractor = AgentExtractor::new();
+            let mut stage = FeatureStage::for_model(&game.model);
             let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
             for t in &game.tracks {
-                extractor.process_frame(black_box(t), &mut out);
+                stage.process(black_box(t), &mut out);
                 sum += black_box(&out).agent.unary[0] as f64;
             }
         }
@@ -190,19 +200,16 @@ fn per_frame_ns(stage: &str, game: &Game, pace: Pace) -> Vec<f64> {
             }
         }
         "features" => {
-            let mut extractor = AgentExtractor::new();
+            let mut stage = FeatureStage::for_model(&game.model);
             let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
             let mut scratch = out;
             for (k, t) in game.tracks.iter().enumerate() {
                 rest();
                 if rehearse && k > 0 {
-                    extractor
-                        .clone()
-                        .process_frame(&game.tracks[k - 1], &mut scratch);
-                    black_box(&scratch);
+                    stage.rehearse(&game.tracks[k - 1], &mut scratch);
                 }
                 let start = Instant::now();
-                extractor.process_frame(black_box(t), &mut out);
+                stage.process(black_box(t), &mut out);
                 ns.push(start.elapsed().as_nanos() as f64);
             }
         }

@@ -178,16 +178,26 @@ fn fill_pairs(
     }
 }
 
-/// exp(w · bits) of one family by the bytes of its bits: one table of 256 products per byte,
-/// so a potential's exponential is a product of a few lookups, and no exp is taken per slot
-/// or per pair at run time.
+/// exp(w · bits) of one family: a table of every pattern where the family has at most
+/// [`WHOLE_TABLE_BITS`] bits (one lookup), else one table of 256 products per byte of its bits
+/// (a product of a few lookups); no exp is taken per slot or per pair at run time.
 #[derive(Debug, Clone, PartialEq)]
 struct ExpTable {
+    whole: Vec<f64>,
     bytes: Vec<[f64; 256]>,
 }
 
+/// The most bits a family's exponentials are tabled for whole (8 KB).
+const WHOLE_TABLE_BITS: usize = 10;
+
 impl ExpTable {
     fn new(w: &[f64]) -> Self {
+        if w.len() <= WHOLE_TABLE_BITS {
+            return Self {
+                whole: (0..1u64 << w.len()).map(|b| sum_bits(b, w).exp()).collect(),
+                bytes: Vec::new(),
+            };
+        }
         let bytes = w
             .chunks(8)
             .map(|chunk| {
@@ -202,11 +212,21 @@ impl ExpTable {
                 })
             })
             .collect();
-        Self { bytes }
+        Self {
+            whole: Vec::new(),
+            bytes,
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.bytes.is_empty() && self.whole.len() <= 1
     }
 
     #[inline]
     fn exp(&self, bits: u64) -> f64 {
+        if !self.whole.is_empty() {
+            return self.whole[bits as usize];
+        }
         let mut e = 1.0;
         let mut b = bits;
         let mut k = 0;
@@ -267,7 +287,7 @@ impl Transitions {
     pub fn frame(&self, f: &impl AgentView, labels: usize, out: &mut [f64]) {
         let n = f.agents().min(labels);
         let mut enter = [1.0; chain::MAX_LABELS];
-        if !self.enter.bytes.is_empty() {
+        if !self.enter.is_empty() {
             for (i, e) in enter[..n].iter_mut().enumerate() {
                 *e = self.enter.exp(f.enter(i));
             }
@@ -279,7 +299,7 @@ impl Transitions {
             1.0,
             |j| self.stay.exp(f.stay(j)),
             |j| {
-                if self.leave.bytes.is_empty() {
+                if self.leave.is_empty() {
                     1.0
                 } else {
                     self.leave.exp(f.leave(j))

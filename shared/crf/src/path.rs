@@ -13,7 +13,7 @@ use seeker_features::FeatureSpace;
 
 use crate::objective::Objective;
 use crate::optim::{Groups, Termination};
-use crate::train::{self, L1Optimizer, Loss, Regularizer};
+use crate::train::{self, Fit, L1Optimizer, Loss, Regularizer};
 
 /// A loss a path walks: the paper's [`Objective`] or the agent model's over a generated space
 /// ([`crate::space::SpaceObjective`]).
@@ -37,6 +37,12 @@ pub trait PathLoss: Loss {
     fn value(&self, w: &[f64]) -> f64 {
         let mut g = vec![0.0; self.num_features()];
         self.value_and_gradient(w, &mut g)
+    }
+
+    /// The shape of the loss's inverse curvature along each feature, where the loss knows it:
+    /// a warm-started quasi-Newton starts from it.
+    fn curvature_scale(&self) -> Option<Vec<f64>> {
+        None
     }
 }
 
@@ -95,6 +101,12 @@ pub struct PathOptions {
     /// OWL-QN's fits keep their curvature pairs from one λ to the next.
     #[serde(default)]
     pub warm_curvature: bool,
+    /// Refine each step's fit by Newton's method on its support (signs held, the Hessian by
+    /// differences of the gradient): the weights to the last digits the objective's rounding
+    /// allows, at k + 1 evaluations a Newton step for k nonzero weights. For small problems
+    /// (and the tests that compare two paths' weights), not for a long path.
+    #[serde(default)]
+    pub polish: bool,
 }
 
 impl PathOptions {
@@ -109,6 +121,7 @@ impl PathOptions {
             termination: Termination::for_frames(frames),
             kkt_tolerance: None,
             warm_curvature: false,
+            polish: false,
         }
     }
 }
@@ -235,7 +248,10 @@ pub fn l1_path(
     objective.value_and_gradient(&w, &mut grad);
     let mut steps: Vec<PathStep> = Vec::new();
     let mut previous_lambda = lambda_max;
-    let mut curvature = crate::optim::Curvature::new(train::MEMORY);
+    let mut curvature = match objective.curvature_scale() {
+        Some(scale) => crate::optim::Curvature::with_scale(train::MEMORY, scale),
+        None => crate::optim::Curvature::new(train::MEMORY),
+    };
     for k in 0..opts.max_steps {
         let step_began = Instant::now();
         let lambda = lambda_max * opts.ratio.powi(k as i32);
@@ -272,13 +288,19 @@ pub fn l1_path(
             iterations += fit.iterations;
             evaluations += fit.evaluations + 1;
             w = fit.weights.clone();
-            objective.value_and_gradient(&w, &mut grad);
+            if opts.polish {
+                evaluations += polish(objective, &mut w, lambda);
+            }
+            let value = objective.value_and_gradient(&w, &mut grad);
             // Optimality for a feature at zero: |∂ℓ/∂wⱼ| ≤ λ.
             let violators: Vec<usize> = (0..n)
                 .filter(|&j| screened[j] && grad[j].abs() > lambda * (1.0 + 1e-9))
                 .collect();
             if violators.is_empty() {
-                break fit;
+                break Fit {
+                    nll: if opts.polish { value } else { fit.nll },
+                    ..fit
+                };
             }
             readmitted += violators.len();
             for j in violators {
@@ -312,6 +334,111 @@ pub fn l1_path(
         }
     }
     finish(lambda_max, live, steps, began)
+}
+
+/// Newton's method for ∇ℓ(w) + λ sign(w) = 0 on the support of `w`, the signs held: each step
+/// solves H δ = −r with the support's Hessian by forward differences of the gradient, and is
+/// kept while it lowers the residual and changes no sign. Returns the evaluations spent.
+fn polish(objective: &dyn Loss, w: &mut [f64], lambda: f64) -> usize {
+    let n = w.len();
+    let support: Vec<usize> = (0..n).filter(|&j| w[j] != 0.0).collect();
+    let k = support.len();
+    if k == 0 || k > 200 {
+        return 0;
+    }
+    let mut grad = vec![0.0; n];
+    let mut evaluations = 0;
+    let residual = |g: &[f64], w: &[f64]| -> Vec<f64> {
+        support
+            .iter()
+            .map(|&j| g[j] + lambda * w[j].signum())
+            .collect()
+    };
+    let norm = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>().sqrt();
+    objective.value_and_gradient(w, &mut grad);
+    evaluations += 1;
+    let mut r = residual(&grad, w);
+    for _ in 0..8 {
+        let mut hessian = vec![0.0; k * k];
+        let mut probe = w.to_vec();
+        let mut g = vec![0.0; n];
+        for (c, &j) in support.iter().enumerate() {
+            let h = 1e-6 * w[j].abs().max(1.0);
+            probe[j] = w[j] + h;
+            objective.value_and_gradient(&probe, &mut g);
+            evaluations += 1;
+            probe[j] = w[j];
+            for (row, &i) in support.iter().enumerate() {
+                hessian[row * k + c] = (g[i] - grad[i]) / h;
+            }
+        }
+        for a in 0..k {
+            for b in a + 1..k {
+                let m = 0.5 * (hessian[a * k + b] + hessian[b * k + a]);
+                hessian[a * k + b] = m;
+                hessian[b * k + a] = m;
+            }
+        }
+        let Some(step) = solve(
+            &mut hessian,
+            &mut r.iter().map(|v| -v).collect::<Vec<_>>(),
+            k,
+        ) else {
+            break;
+        };
+        let mut next = w.to_vec();
+        for (c, &j) in support.iter().enumerate() {
+            next[j] = w[j] + step[c];
+        }
+        if support.iter().any(|&j| next[j].signum() != w[j].signum()) {
+            break;
+        }
+        let mut next_grad = vec![0.0; n];
+        objective.value_and_gradient(&next, &mut next_grad);
+        evaluations += 1;
+        let next_r = residual(&next_grad, &next);
+        if !(norm(&next_r) < norm(&r)) {
+            break;
+        }
+        w.copy_from_slice(&next);
+        grad = next_grad;
+        r = next_r;
+    }
+    evaluations
+}
+
+/// Solves A x = b (A k × k, row-major; both overwritten) by Gaussian elimination with partial
+/// pivoting; `None` if A is singular to working precision.
+fn solve(a: &mut [f64], b: &mut [f64], k: usize) -> Option<Vec<f64>> {
+    for col in 0..k {
+        let pivot =
+            (col..k).max_by(|&x, &y| a[x * k + col].abs().total_cmp(&a[y * k + col].abs()))?;
+        if a[pivot * k + col].abs() < 1e-300 {
+            return None;
+        }
+        if pivot != col {
+            for c in 0..k {
+                a.swap(pivot * k + c, col * k + c);
+            }
+            b.swap(pivot, col);
+        }
+        for row in col + 1..k {
+            let f = a[row * k + col] / a[col * k + col];
+            for c in col..k {
+                a[row * k + c] -= f * a[col * k + c];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = vec![0.0; k];
+    for row in (0..k).rev() {
+        let mut s = b[row];
+        for c in row + 1..k {
+            s -= a[row * k + c] * x[c];
+        }
+        x[row] = s / a[row * k + row];
+    }
+    Some(x)
 }
 
 /// One ℓ2 fit of the grid.

@@ -728,7 +728,22 @@ impl Loss for SpaceObjective<'_> {
     }
 }
 
+/// The least firing share the curvature's shape credits a candidate with: rarer ones are
+/// treated as this rare.
+const MIN_SHARE: f64 = 1e-3;
+
 impl PathLoss for SpaceObjective<'_> {
+    fn curvature_scale(&self) -> Option<Vec<f64>> {
+        Some(
+            self.data
+                .table
+                .firing_shares(&self.data.space)
+                .iter()
+                .map(|&s| 1.0 / s.max(MIN_SHARE))
+                .collect(),
+        )
+    }
+
     fn fit_view(&self, touched: Vec<bool>) -> Box<dyn Loss + '_> {
         let active = (0..self.layout.first.len())
             .map(|b| {

@@ -211,3 +211,70 @@ fn the_training_tables_potentials_are_the_live_classifiers() {
         }
     }
 }
+
+#[test]
+fn the_screened_path_is_the_unscreened_path() {
+    use seeker_crf::optim::Termination;
+    use seeker_crf::path::{PathOptions, l1_path};
+    let frames = game(AgentCatalog::Holder, 5, 240, 31);
+    let d = data(AgentCatalog::Holder, &frames, 80);
+    let objective = SpaceObjective::new(&d, Likelihood::Joint);
+    // A small problem, well posed: one threshold of each ladder (neighbouring thresholds of a
+    // ladder are nearly the same feature on 240 frames, and their split is then a matter of
+    // the last bits of the objective).
+    let distinct = d.live();
+    let mut live = vec![false; d.space.len()];
+    for b in &d.space.blocks {
+        let k = b.first + b.len() / 2;
+        live[k] = distinct[k];
+    }
+    let holdout = |w: &[f64]| -> f64 {
+        // The share of frames the joint model's Viterbi path gets wrong on its own data.
+        let path = objective.decode(w, d.streams[0].clone(), AgentDecoder::Viterbi);
+        let wrong = path
+            .iter()
+            .zip(&d.slots)
+            .filter(|(p, y)| **y != seeker_crf::space::NO_SLOT && p != y)
+            .count();
+        wrong as f64 / path.len() as f64
+    };
+    let walk = |strong_rule: bool| {
+        let mut opts = PathOptions::new(d.frames());
+        opts.max_steps = 14;
+        opts.ratio = 0.7;
+        opts.strong_rule = strong_rule;
+        opts.optimizer = seeker_crf::L1Optimizer::Pcg;
+        opts.polish = true;
+        opts.termination = Termination {
+            max_iterations: 20_000,
+            gradient_tolerance: 1e-10,
+            relative_decrease: 0.0,
+            window: 10,
+        };
+        l1_path(&objective, &holdout, &live, &opts, &mut |_| {})
+    };
+    let (screened, whole) = (walk(true), walk(false));
+    assert_eq!(screened.steps.len(), whole.steps.len());
+    assert_eq!(screened.best, whole.best, "the same λ*");
+    assert!(
+        screened.steps.iter().map(|s| s.screened).sum::<usize>() > 1000,
+        "the strong rule screened candidates out"
+    );
+    let n = d.space.len();
+    for (a, b) in screened.steps.iter().zip(&whole.steps) {
+        assert_eq!(a.lambda, b.lambda);
+        let (wa, wb) = (a.dense_weights(n), b.dense_weights(n));
+        for k in 0..n {
+            assert!(
+                (wa[k] - wb[k]).abs() <= 1e-9,
+                "step {} λ {:.3} {}: screened {} unscreened {}",
+                a.step,
+                a.lambda,
+                d.space.name(k),
+                wa[k],
+                wb[k]
+            );
+        }
+    }
+    assert!(screened.steps.last().unwrap().active > 5);
+}

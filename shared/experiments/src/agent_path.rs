@@ -237,6 +237,21 @@ impl AgentPath {
     pub fn best_step(&self) -> &PathStep {
         &self.path.steps[self.best]
     }
+
+    /// The step `criterion` would have picked on the same hold-out, among those whose
+    /// selection fits a frame (ties to fewer candidates): every step's figures are kept, so a
+    /// path answers for either criterion.
+    pub fn best_by(&self, criterion: Criterion) -> usize {
+        let errors: Vec<(f64, usize)> = self
+            .holdout
+            .iter()
+            .map(|h| {
+                let loss = criterion.loss(&h.scores);
+                (if h.fits { loss } else { 2.0 + loss }, h.active)
+            })
+            .collect();
+        seeker_crf::path::select_best(&errors)
+    }
 }
 
 /// The frame labels of a table's frames from slots.

@@ -135,6 +135,9 @@ pub(crate) struct History {
     s: std::collections::VecDeque<Vec<f64>>,
     y: std::collections::VecDeque<Vec<f64>>,
     rho: std::collections::VecDeque<f64>,
+    /// The initial inverse Hessian's shape, a diagonal (`None`: the identity), scaled by the
+    /// newest pair as the identity is.
+    scale: Option<Vec<f64>>,
 }
 
 impl History {
@@ -144,7 +147,14 @@ impl History {
             s: Default::default(),
             y: Default::default(),
             rho: Default::default(),
+            scale: None,
         }
+    }
+
+    /// The initial inverse Hessian shaped as `scale` (one positive entry a coordinate).
+    pub(crate) fn with_scale(mut self, scale: Vec<f64>) -> Self {
+        self.scale = Some(scale);
+        self
     }
 
     /// Adds a pair unless it would break positive definiteness.
@@ -180,11 +190,27 @@ impl History {
                 *qj -= alpha[i] * yj;
             }
         }
-        if k > 0 {
-            let gamma = dot(&self.s[k - 1], &self.y[k - 1]) / dot(&self.y[k - 1], &self.y[k - 1]);
-            for qj in &mut q {
-                *qj *= gamma;
+        match &self.scale {
+            Some(scale) => {
+                let gamma = if k > 0 {
+                    let y = &self.y[k - 1];
+                    let yhy: f64 = y.iter().zip(scale).map(|(v, c)| v * v * c).sum();
+                    dot(&self.s[k - 1], y) / yhy
+                } else {
+                    1.0
+                };
+                for (qj, c) in q.iter_mut().zip(scale) {
+                    *qj *= gamma * c;
+                }
             }
+            None if k > 0 => {
+                let gamma =
+                    dot(&self.s[k - 1], &self.y[k - 1]) / dot(&self.y[k - 1], &self.y[k - 1]);
+                for qj in &mut q {
+                    *qj *= gamma;
+                }
+            }
+            None => {}
         }
         for i in 0..k {
             let beta = self.rho[i] * dot(&self.y[i], &q);

@@ -27,6 +27,13 @@ impl Curvature {
     pub fn new(memory: usize) -> Self {
         Self(History::new(memory))
     }
+
+    /// The initial inverse Hessian shaped as `scale`, a diagonal: the loss's curvature along
+    /// each coordinate is about proportional to 1 / scale (a feature that fires on few frames
+    /// bends the loss little, and wants a long step).
+    pub fn with_scale(memory: usize, scale: Vec<f64>) -> Self {
+        Self(History::new(memory).with_scale(scale))
+    }
 }
 
 /// [`owlqn`] starting from (and leaving in) `curvature`.
@@ -70,7 +77,15 @@ pub fn owlqn_warm(
         }
         if dot(&d, &pg) >= 0.0 || d.iter().all(|v| *v == 0.0) {
             history.clear();
-            d = pg.iter().map(|v| -v).collect();
+            d = history.direction(&pg);
+            for i in 0..n {
+                if !free[i] || d[i] * pg[i] >= 0.0 {
+                    d[i] = 0.0;
+                }
+            }
+            if dot(&d, &pg) >= 0.0 {
+                d = pg.iter().map(|v| -v).collect();
+            }
         }
         // The orthant to stay in: the current signs, or for zeros the sign of the descent.
         let orthant: Vec<f64> = (0..n)

@@ -191,13 +191,15 @@ impl Ladder {
     }
 
     /// How many features fire at `value`: they are the first that many.
+    #[inline]
     pub fn count(&self, value: f64) -> u8 {
         // The ladders are short (at most a few dozen): a scan, stopping at the first that
-        // does not fire, is as fast as a search and plainly the same comparison.
-        let mut n = 0;
-        while n < self.thresholds.len() && self.fires(value, n) {
-            n += 1;
-        }
+        // does not fire, is as fast as a search and plainly the same comparison as `fires`.
+        let t = &self.thresholds;
+        let n = match self.direction {
+            Direction::AtMost => t.iter().take_while(|&&x| value <= x).count(),
+            Direction::Above => t.iter().take_while(|&&x| value > x).count(),
+        };
         n as u8
     }
 }

@@ -7,13 +7,13 @@ use serde::{Deserialize, Serialize};
 
 use seeker_frames::{AgentMasks, FeatureFrame, MAX_AGENTS, TrackFrame};
 
-use super::grid::threshold_fires;
 use super::measure::Measurer;
 use super::table::{FrameFires, NO_TEAM};
 use super::{
-    CandidateSpace, Direction, Family, Fnv, Parts, Quantity, SPACE_VERSION, SlotKind, Source,
-    SpaceError, SpaceSpec,
+    CandidateSpace, Family, Fnv, Parts, Quantity, SPACE_VERSION, SlotKind, Source, SpaceError,
+    SpaceSpec,
 };
+use crate::agent_catalog::AgentCatalog;
 
 /// The candidates a model selected, by name, per family in bit order, with the space they
 /// come from: what a model file keeps.
@@ -202,25 +202,95 @@ fn family_slot(f: Family) -> usize {
         .expect("every family")
 }
 
-/// One selected candidate as a comparison: its value's place among the slot's measured
-/// values, the threshold, the bit it sets.
-#[derive(Debug, Clone, Copy)]
-struct Check {
-    value: usize,
-    direction: Direction,
-    threshold: f64,
-    bit: u8,
-    crossing: Option<u8>,
+/// Team classes a slot's crossings tell apart: team 0, team 1, any other (no crossing fires).
+const TEAM_CLASSES: usize = 3;
+
+fn team_class(team: u8) -> usize {
+    usize::from(team.min(2))
 }
 
-/// What a slot of one kind measures and checks.
+/// One quantity a plan measures, the thresholds of its ladder that some selected candidate
+/// reads (in firing order: they fire as a prefix too), and for each count of those the bits of
+/// every family (model order) and team class it sets: a slot's work is one value, a short scan
+/// and one OR per family, however many candidates of the ladder were selected.
+#[derive(Debug, Clone)]
+struct Read {
+    quantity: Quantity,
+    direction: super::Direction,
+    ladder: super::Ladder,
+    /// The selected places of the ladder, ascending: `(place, family, bit, crossing)`.
+    selected: Vec<(usize, usize, u8, Option<u8>)>,
+    thresholds: Vec<f64>,
+    /// `masks[c][family][team class]` for c of `thresholds` firing.
+    masks: Vec<[[u64; TEAM_CLASSES]; 5]>,
+}
+
+impl Read {
+    fn new(quantity: Quantity, ladder: super::Ladder) -> Self {
+        Self {
+            quantity,
+            direction: ladder.direction,
+            ladder,
+            selected: Vec::new(),
+            thresholds: Vec::new(),
+            masks: Vec::new(),
+        }
+    }
+
+    /// Candidate k of the ladder sets `bit` of `family` (for `crossing`'s team, or any).
+    fn select(&mut self, k: usize, family: usize, bit: u8, crossing: Option<u8>) {
+        self.selected.push((k, family, bit, crossing));
+    }
+
+    /// Lays out the thresholds and masks once every candidate is selected.
+    fn finish(&mut self) {
+        let mut places: Vec<usize> = self.selected.iter().map(|s| s.0).collect();
+        places.sort_unstable();
+        places.dedup();
+        self.thresholds = places.iter().map(|&k| self.ladder.thresholds[k]).collect();
+        self.masks = vec![[[0; TEAM_CLASSES]; 5]; places.len() + 1];
+        for &(k, family, bit, crossing) in &self.selected {
+            // Candidate k fires once the places up to and including k fire.
+            let first = places.iter().position(|&p| p == k).expect("a place") + 1;
+            for mask in &mut self.masks[first..] {
+                for (team, m) in mask[family].iter_mut().enumerate() {
+                    if crossing.is_none_or(|t| usize::from(t) == team) {
+                        *m |= 1 << bit;
+                    }
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn bits(&self, value: f64) -> &[[u64; TEAM_CLASSES]; 5] {
+        let t = &self.thresholds;
+        // The same comparisons as the ladder's (`Ladder::count`), on the selected places.
+        let c = match self.direction {
+            super::Direction::AtMost => t.iter().take_while(|&&x| value <= x).count(),
+            super::Direction::Above => t.iter().take_while(|&&x| value > x).count(),
+        };
+        &self.masks[c]
+    }
+}
+
+/// What a slot of one kind measures: its own quantities, and the frame's as it sees them.
 #[derive(Debug, Clone, Default)]
 struct KindPlan {
-    /// The own quantities read, in value order.
-    own: Vec<Quantity>,
-    /// Per family (model order), the checks on own values (`value` < own.len()) and on the
-    /// frame's (`value` ≥ own.len(): the frame's value own.len() + k).
-    checks: [Vec<Check>; 5],
+    own: Vec<Read>,
+    frame: Vec<Read>,
+    /// Functions evaluated per slot of the kind.
+    functions: usize,
+}
+
+fn read_of<'a>(reads: &'a mut Vec<Read>, space: &CandidateSpace, q: Quantity) -> &'a mut Read {
+    match reads.iter().position(|r| r.quantity == q) {
+        Some(i) => &mut reads[i],
+        None => {
+            reads.push(Read::new(q, space.ladder_of(q)));
+            reads.last_mut().expect("just pushed")
+        }
+    }
 }
 
 /// The feature server's per-frame work for a selection: measure what it reads, set its bits.
@@ -233,14 +303,7 @@ pub struct PlanExtractor {
     agent: KindPlan,
     team: KindPlan,
     nobody: KindPlan,
-    /// The frame's quantities read (by any kind's frame checks, and nobody's own).
-    global: Vec<Quantity>,
-    pair_quantities: Vec<super::RelQ>,
-    pair_checks: Vec<Check>,
-    /// Functions evaluated per slot of each kind, and per pair.
-    per_agent: usize,
-    per_team: usize,
-    per_nobody: usize,
+    pair: Vec<(super::RelQ, Read)>,
     per_pair: usize,
 }
 
@@ -249,92 +312,54 @@ impl PlanExtractor {
         let (space, ids) = selection.resolve()?;
         let mut parts = Parts::default();
         let mut kinds: [KindPlan; 3] = Default::default();
-        let mut global: Vec<Quantity> = Vec::new();
-        let mut pair_quantities: Vec<super::RelQ> = Vec::new();
-        let mut pair_checks = Vec::new();
+        let mut pair: Vec<Read> = Vec::new();
         let mut k = 0;
-        // Pass 1: which quantities each kind reads; pass 2: the checks against them.
-        let mut located = Vec::new();
         for (f, list) in selection.lists().iter().enumerate() {
-            for (bit, _) in list.iter().enumerate() {
+            for bit in 0..list.len() {
                 let (b, step) = space.locate(ids[k]);
-                located.push((f, bit, b, step));
                 k += 1;
                 let block = &space.blocks[b];
                 parts = parts.union(block.quantity.spec().parts);
                 let plan = &mut kinds[kind_index(block.kind)];
-                match (block.source, block.kind) {
-                    (Source::Pair, _) => {
-                        if let Quantity::Rel(q) = block.quantity
-                            && !pair_quantities.contains(&q)
-                        {
-                            pair_quantities.push(q);
-                        }
-                    }
+                plan.functions += 1;
+                let read = match (block.source, block.kind) {
+                    (Source::Pair, _) => read_of(&mut pair, &space, block.quantity),
+                    // Nobody's own quantities are the frame's.
                     (Source::Frame, _) | (Source::Own, SlotKind::Nobody) => {
-                        if !global.contains(&block.quantity) {
-                            global.push(block.quantity);
-                        }
+                        read_of(&mut plan.frame, &space, block.quantity)
                     }
-                    (Source::Own, _) => {
-                        if !plan.own.contains(&block.quantity) {
-                            plan.own.push(block.quantity);
-                        }
-                    }
-                }
+                    (Source::Own, _) => read_of(&mut plan.own, &space, block.quantity),
+                };
+                read.select(step, f, bit as u8, block.crossing);
             }
         }
-        for &(f, bit, b, step) in &located {
-            let block = &space.blocks[b];
-            let plan = &mut kinds[kind_index(block.kind)];
-            let value = match (block.source, block.kind) {
-                (Source::Pair, _) => pair_quantities
-                    .iter()
-                    .position(|q| Quantity::Rel(*q) == block.quantity)
-                    .expect("listed"),
-                (Source::Frame, _) | (Source::Own, SlotKind::Nobody) => {
-                    plan.own.len()
-                        + global
-                            .iter()
-                            .position(|q| *q == block.quantity)
-                            .expect("listed")
-                }
-                (Source::Own, _) => plan
-                    .own
-                    .iter()
-                    .position(|q| *q == block.quantity)
-                    .expect("listed"),
-            };
-            let check = Check {
-                value,
-                direction: block.ladder.direction,
-                threshold: block.ladder.thresholds[step],
-                bit: bit as u8,
-                crossing: block.crossing,
-            };
-            if block.source == Source::Pair {
-                pair_checks.push(check);
-            } else {
-                plan.checks[f].push(check);
+        for plan in &mut kinds {
+            for r in plan.own.iter_mut().chain(&mut plan.frame) {
+                r.finish();
             }
+        }
+        for r in &mut pair {
+            r.finish();
         }
         let [agent, team, nobody] = kinds;
-        let count = |p: &KindPlan| p.checks.iter().map(Vec::len).sum::<usize>();
+        let per_pair = selection.pair.len();
+        let pair = pair
+            .into_iter()
+            .map(|r| match r.quantity {
+                Quantity::Rel(q) => (q, r),
+                _ => unreachable!("a pair block reads a pair quantity"),
+            })
+            .collect();
         Ok(Self {
             fingerprint: selection.fingerprint(),
             measurer: Measurer::new(&space.spec.scale, parts),
-            per_agent: count(&agent),
-            per_team: count(&team),
-            per_nobody: count(&nobody),
-            per_pair: pair_checks.len(),
             selection: selection.clone(),
             space,
             agent,
             team,
             nobody,
-            global,
-            pair_quantities,
-            pair_checks,
+            pair,
+            per_pair,
         })
     }
 
@@ -366,54 +391,54 @@ impl PlanExtractor {
         self.measurer.take(frame);
         let m = &self.measurer;
         let g = &m.geometry;
+        let task = self.space.spec.task;
         let n = g.n.min(self.space.max_agents());
         let slots = self.space.slots(n);
         out.agents = slots as u32;
         out.present = 0;
-        let mut frame_values = [f64::NAN; super::GlobalQ::COUNT];
-        for (k, &q) in self.global.iter().enumerate() {
-            frame_values[k] = m.value(q, 0);
-        }
+        // The frame's quantities are the same for every slot: their bits once per kind.
+        let frame_bits = |plan: &KindPlan| {
+            let mut bits = [[0u64; TEAM_CLASSES]; 5];
+            for r in &plan.frame {
+                let masks = r.bits(m.value(r.quantity, 0));
+                for (b, mask) in bits.iter_mut().zip(masks) {
+                    for (x, y) in b.iter_mut().zip(mask) {
+                        *x |= y;
+                    }
+                }
+            }
+            bits
+        };
+        let frames = [
+            frame_bits(&self.agent),
+            frame_bits(&self.team),
+            frame_bits(&self.nobody),
+        ];
         let mut functions = 0;
-        let mut values = [f64::NAN; MAX_VALUES];
         for s in 0..slots {
-            let (kind, subject, team, present) = match self.space.spec.task {
-                crate::agent_catalog::AgentCatalog::Tag => {
-                    (SlotKind::Agent, s, g.team[s], g.present[s])
-                }
-                crate::agent_catalog::AgentCatalog::Holder if s == 0 => {
-                    (SlotKind::Nobody, 0, NO_TEAM, true)
-                }
-                crate::agent_catalog::AgentCatalog::Holder => {
-                    (SlotKind::Agent, s - 1, g.team[s - 1], g.present[s - 1])
-                }
-                crate::agent_catalog::AgentCatalog::Team if s < 2 => {
-                    (SlotKind::Team, s, s as u8, true)
-                }
-                crate::agent_catalog::AgentCatalog::Team => (SlotKind::Nobody, 0, NO_TEAM, true),
+            let (kind, subject, team, present) = match task {
+                AgentCatalog::Tag => (SlotKind::Agent, s, g.team[s], g.present[s]),
+                AgentCatalog::Holder if s == 0 => (SlotKind::Nobody, 0, NO_TEAM, true),
+                AgentCatalog::Holder => (SlotKind::Agent, s - 1, g.team[s - 1], g.present[s - 1]),
+                AgentCatalog::Team if s < 2 => (SlotKind::Team, s, s as u8, true),
+                AgentCatalog::Team => (SlotKind::Nobody, 0, NO_TEAM, true),
             };
-            let plan = match kind {
-                SlotKind::Agent => &self.agent,
-                SlotKind::Team => &self.team,
-                SlotKind::Nobody => &self.nobody,
-            };
+            let k = kind_index(kind);
+            let plan = [&self.agent, &self.team, &self.nobody][k];
             let mut bits = [0u64; 5];
             if present {
                 out.present |= 1 << s;
-                let own = plan.own.len();
-                for (k, &q) in plan.own.iter().enumerate() {
-                    values[k] = m.value(q, subject);
+                let tc = team_class(team);
+                for (b, f) in bits.iter_mut().zip(&frames[k]) {
+                    *b = f[tc];
                 }
-                values[own..own + self.global.len()]
-                    .copy_from_slice(&frame_values[..self.global.len()]);
-                for (f, checks) in plan.checks.iter().enumerate() {
-                    for c in checks {
-                        let on = threshold_fires(c.direction, values[c.value], c.threshold)
-                            && c.crossing.is_none_or(|t| t == team);
-                        bits[f] |= u64::from(on) << c.bit;
+                for r in &plan.own {
+                    let masks = r.bits(m.value(r.quantity, subject));
+                    for (b, mask) in bits.iter_mut().zip(masks) {
+                        *b |= mask[tc];
                     }
-                    functions += checks.len();
                 }
+                functions += plan.functions;
             }
             out.unary[s] = bits[0];
             out.stay[s] = bits[2];
@@ -422,26 +447,20 @@ impl PlanExtractor {
         }
         // Pairs of agents (a holder's agent a is slot a + 1); nobody's and a team task's
         // slots have no pair bits.
-        let first_agent =
-            usize::from(self.space.spec.task == crate::agent_catalog::AgentCatalog::Holder);
+        let first_agent = usize::from(task == AgentCatalog::Holder);
         for j in 0..slots {
             out.pair[j * MAX_AGENTS..j * MAX_AGENTS + slots].fill(0);
         }
-        if !self.pair_checks.is_empty() {
-            let mut pv = [f64::NAN; super::RelQ::COUNT];
+        if !self.pair.is_empty() {
             for j in (0..n).filter(|&j| g.present[j]) {
                 let row = (j + first_agent) * MAX_AGENTS + first_agent;
                 for i in (0..n).filter(|&i| i != j && g.present[i]) {
-                    for (k, &q) in self.pair_quantities.iter().enumerate() {
-                        pv[k] = g.rel(q, j, i);
+                    let mut bits = 0u64;
+                    for (q, r) in &self.pair {
+                        bits |= r.bits(g.rel(*q, j, i))[1][0];
                     }
-                    let mut bits = 0u32;
-                    for c in &self.pair_checks {
-                        bits |= u32::from(threshold_fires(c.direction, pv[c.value], c.threshold))
-                            << c.bit;
-                    }
-                    out.pair[row + i] = bits;
-                    functions += self.pair_checks.len();
+                    out.pair[row + i] = bits as u32;
+                    functions += self.per_pair;
                 }
             }
         }
@@ -473,26 +492,14 @@ impl PlanExtractor {
 
     /// The functions a frame of `agents` agents evaluates (every slot present).
     pub fn functions(&self, agents: usize) -> usize {
+        let pairs = agents * agents.saturating_sub(1) * self.per_pair;
         match self.space.spec.task {
-            crate::agent_catalog::AgentCatalog::Tag => {
-                agents * self.per_agent + agents * agents.saturating_sub(1) * self.per_pair
-            }
-            crate::agent_catalog::AgentCatalog::Holder => {
-                self.per_nobody
-                    + agents * self.per_agent
-                    + agents * agents.saturating_sub(1) * self.per_pair
-            }
-            crate::agent_catalog::AgentCatalog::Team => 2 * self.per_team + self.per_nobody,
+            AgentCatalog::Tag => agents * self.agent.functions + pairs,
+            AgentCatalog::Holder => self.nobody.functions + agents * self.agent.functions + pairs,
+            AgentCatalog::Team => 2 * self.team.functions + self.nobody.functions,
         }
     }
 }
-
-/// The most values a slot reads: its own quantities and the frame's.
-const MAX_VALUES: usize = 64;
-const _: () = assert!(
-    super::AgentQ::COUNT + super::GlobalQ::COUNT <= MAX_VALUES
-        && super::TeamQ::COUNT + super::GlobalQ::COUNT <= MAX_VALUES
-);
 
 fn kind_index(kind: SlotKind) -> usize {
     match kind {
@@ -507,7 +514,7 @@ fn kind_index(kind: SlotKind) -> usize {
 pub fn masks_of_fires(space: &CandidateSpace, ids: &[usize], f: &FrameFires) -> AgentMasks {
     let mut out = AgentMasks::zeroed();
     out.agents = f.slots as u32;
-    let first_agent = usize::from(space.spec.task == crate::agent_catalog::AgentCatalog::Holder);
+    let first_agent = usize::from(space.spec.task == AgentCatalog::Holder);
     let mut bit = [0usize; 5];
     for &id in ids {
         let (b, k) = space.locate(id);

@@ -43,8 +43,13 @@ pub fn ball_game(players: usize, frames: usize, seed: u64) -> Vec<TrackFrame> {
                 vel[p][k] = (vel[p][k] + (rng.uniform() - 0.5) * 400.0).clamp(-2500.0, 2500.0);
                 pos[p][k] += vel[p][k] * dt;
             }
-            pos[p][0] = pos[p][0].clamp(-5900.0, 5900.0);
-            pos[p][1] = pos[p][1].clamp(-4400.0, 4400.0);
+            // The field's edges turn a player back.
+            for (k, edge) in [5900.0, 4400.0].into_iter().enumerate() {
+                if pos[p][k].abs() > edge {
+                    pos[p][k] = pos[p][k].clamp(-edge, edge);
+                    vel[p][k] = -vel[p][k];
+                }
+            }
         }
         if rng.uniform() < 0.01 {
             holder = (rng.uniform() * players as f64) as usize % players;

@@ -207,12 +207,11 @@ impl SpaceTable {
         self.fires.len() + self.teams.len() + self.slots.len() * 30
     }
 
-    /// The counts each block's ladder takes over the data, where the block applies (present
-    /// slots of its kind and team; pairs of present agents): bit c is set where some frame
-    /// has count c.
-    pub fn observed_counts(&self, space: &CandidateSpace) -> Vec<[u64; 4]> {
-        let mut seen = vec![[0u64; 4]; space.blocks.len()];
-        let mark = |set: &mut [u64; 4], c: u8| set[usize::from(c >> 6)] |= 1 << (c & 63);
+    /// How often each block's ladder takes each count over the data, where the block applies
+    /// (present slots of its kind and team; pairs of present agents).
+    pub fn count_histograms(&self, space: &CandidateSpace) -> Vec<Vec<u64>> {
+        let mut seen: Vec<Vec<u64>> = space.blocks.iter().map(|b| vec![0; b.len() + 1]).collect();
+        let mark = |set: &mut Vec<u64>, c: u8| set[usize::from(c)] += 1;
         for t in 0..self.frames() {
             let f = self.frame(t);
             let a0 = f.slots.saturating_sub(f.agents);
@@ -244,6 +243,26 @@ impl SpaceTable {
         seen
     }
 
+    /// Each candidate's share of the places its block applies where it fires: how much data
+    /// speaks to it (a rare feature's curvature is small).
+    pub fn firing_shares(&self, space: &CandidateSpace) -> Vec<f64> {
+        let seen = self.count_histograms(space);
+        let mut out = vec![0.0; space.len()];
+        for (b, block) in space.blocks.iter().enumerate() {
+            let total: u64 = seen[b].iter().sum();
+            let mut above: u64 = total;
+            for k in 0..block.len() {
+                above -= seen[b][k];
+                out[block.first + k] = if total == 0 {
+                    0.0
+                } else {
+                    above as f64 / total as f64
+                };
+            }
+        }
+        out
+    }
+
     /// The candidates worth learning on this data: each ladder's candidates that tell some
     /// applicable slots (or pairs) from others, one per distinct set of them (a threshold no
     /// value falls near fires where its neighbour does: the same feature twice, which ℓ1 could
@@ -251,10 +270,10 @@ impl SpaceTable {
     /// bias of that family, which the space's own biases already are (the frame's bias on a
     /// change of holder, nobody's): left out too, except the biases themselves.
     pub fn distinct(&self, space: &CandidateSpace) -> Vec<bool> {
-        let seen = self.observed_counts(space);
+        let seen = self.count_histograms(space);
         let mut keep = vec![false; space.len()];
         for (b, block) in space.blocks.iter().enumerate() {
-            let has = |c: usize| seen[b][c >> 6] >> (c & 63) & 1 == 1;
+            let has = |c: usize| seen[b][c] > 0;
             let counts: Vec<usize> = (0..=block.len()).filter(|&c| has(c)).collect();
             if block.quantity == super::Quantity::Global(super::GlobalQ::Bias) {
                 // The bias fires wherever it applies: it is kept where it applies at all.
