@@ -296,15 +296,26 @@ fn the_real_benchmark_scores_every_method_on_the_same_frames() {
             "out",
             "--json",
         ];
+        // The quick form runs both spaces' agent models; the whole match the hand-written
+        // catalogs' (the generated holder's path takes minutes a half: benches/ and results/).
         if quick {
             args.push("--quick");
+        } else {
+            args.extend(["--space", "catalog"]);
         }
         let report = json(&ok(&seeker(d, &args)));
         let rows = report["rows"].as_array().unwrap();
         // 4 heuristics × (2 tasks × 2 SkillCorner splits + Hawk-Eye's 2 windows), and
-        // Seeker's three decoders: the holder on each half; the team on each half and on
-        // Hawk-Eye's two windows.
-        assert_eq!(rows.len(), 24 + 3 * 2 + 3 * 4, "{report:#}");
+        // Seeker's three decoders for each of its models: the holder on each half; the team on
+        // each half and on Hawk-Eye's two windows.
+        let models = if quick { 2 } else { 1 };
+        assert_eq!(rows.len(), 24 + models * (3 * 2 + 3 * 4), "{report:#}");
+        for r in rows {
+            let s = &r["test_scores"];
+            let f1 = s["macro_f1"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&f1), "{r}");
+            assert!(!s["classes"].as_array().unwrap().is_empty(), "{r}");
+        }
         // python-crfsuite's rows are tests/python's (they need its virtual environment);
         // without --crfsuite the report says they are missing.
         assert_eq!(report["peer"], false);

@@ -263,6 +263,53 @@ def test_the_path_is_the_one_seeker_path_walks(games, tmp_path):
     assert np.array_equal(best.coef_, walked.model.coef_)
 
 
+def test_the_agent_path_is_the_one_seeker_path_walks(games, tmp_path):
+    out = tmp_path / "agent-path"
+    cli(
+        "path", "--model", "agent", "--train", games[0], "--holdout", games[1],
+        "--objective", "filter", "--steps", 8, "--ratio", 0.6, "--out", out,
+    )
+    with open(out / "path.json") as f:
+        expected = json.load(f)
+    walked = seeker.path(
+        seeker.read(games[0]), seeker.read(games[1]), model="agent", catalog="tag",
+        objective="filter", max_steps=8, ratio=0.6,
+    )
+    steps = expected["path"]["steps"]
+    assert len(walked) == len(steps) == 8
+    assert walked.lambdas.tolist() == [s["lambda"] for s in steps]
+    assert walked.active.tolist() == [s["active"] for s in steps]
+    assert walked.best == expected["best_step"]
+    assert len(walked.names) == expected["candidates"] == walked.coef.shape[1]
+    assert walked.macro_f1.shape == (8,) and np.all((0 <= walked.macro_f1) & (walked.macro_f1 <= 1))
+    # The model keeps what λ* selected, by name, with the path's weights.
+    best = seeker.load(out / "best.model")
+    assert np.array_equal(best.coef_, walked.model.coef_)
+    selected = {walked.names[j]: w for j, w in enumerate(walked.coef[walked.best]) if w != 0}
+    info = json.loads(seeker._seeker.describe(walked.model.model_))
+    assert info["space"] == "generated"
+    assert dict(zip(info["names"], info["weights"])) == selected
+
+
+def test_an_l1_agent_fit_selects_from_the_generated_space(games, tmp_path):
+    train = seeker.read(games[0])
+    crf = seeker.CRF(model="agent", penalty="l1", C=1 / 300, objective="filter").fit(train)
+    assert crf.fit_report_["candidates"] > 500
+    assert 0 < len(crf.coef_) < crf.fit_report_["candidates"] and np.all(crf.coef_ != 0)
+    saved = tmp_path / "l1.model"
+    crf.save(saved)
+    report = json.loads(cli("eval", "--model", saved, "--data", games[1], "--decoder", "filter", "--json"))
+    predicted = crf.predict(seeker.read(games[1]))
+    truth = seeker.read(games[1]).labels
+    assert report["error_rate"] == pytest.approx(np.mean(predicted != truth))
+    assert {c["class"] for c in report["scores"]["classes"]} == {"agent 0", "agent 1", "agent 2"}
+    with pytest.raises(ValueError, match="selected from by ℓ1"):
+        seeker.CRF(model="agent", penalty="l2", space="generated").fit(train)
+    with pytest.raises(ValueError, match="names no field"):
+        bare = seeker.Tracks(train.raw, {})
+        seeker.CRF(model="agent", penalty="l1").fit(bare)
+
+
 def test_marginals_are_the_decoders_probabilities(games):
     crf = seeker.CRF(penalty="l1", C=0.25, objective="filter").fit(seeker.read(games[0]))
     test = seeker.read(games[1])

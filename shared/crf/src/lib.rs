@@ -34,8 +34,8 @@ pub use decode::{
     Decoder, decode, decode_model, decode_potentials, error_rate, marginals,
     marginals_of_potentials,
 };
+pub use seeker_features::metrics;
 pub use train::{Fit, L1Optimizer, Loss, Regularizer, fit, fit_group, lambda_max};
-pub mod metrics;
 pub mod path;
 mod recognizer;
 pub mod space;

@@ -397,7 +397,8 @@ fn polish(objective: &dyn Loss, w: &mut [f64], lambda: f64) -> usize {
         objective.value_and_gradient(&next, &mut next_grad);
         evaluations += 1;
         let next_r = residual(&next_grad, &next);
-        if !(norm(&next_r) < norm(&r)) {
+        // A residual no smaller (or NaN) ends the polish.
+        if norm(&next_r).partial_cmp(&norm(&r)) != Some(std::cmp::Ordering::Less) {
             break;
         }
         w.copy_from_slice(&next);

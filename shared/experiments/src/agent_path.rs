@@ -200,6 +200,67 @@ pub fn sizes_of(metadata: &Metadata, frames: &[TrackFrame], what: &str) -> Resul
     })
 }
 
+/// The training and hold-out tables of `task` over the recordings, in the space the training
+/// recordings' `sizes` and frames give: what `seeker path --model agent` and Python's
+/// `seeker.path` train on.
+pub fn prepare(
+    task: AgentCatalog,
+    sizes: Sizes,
+    train: &[&[TrackFrame]],
+    holdout: &[&[TrackFrame]],
+    sequence_length: usize,
+) -> Result<(SpaceData, SpaceData)> {
+    let spec = SpaceSpec::of_data(task, sizes, train)?;
+    let space = CandidateSpace::new(spec)?;
+    let train_data = SpaceData::new(space.clone(), train, sequence_length)
+        .map_err(|e| anyhow::anyhow!("the training recordings: {e}"))?;
+    let holdout_data = SpaceData::new(space, holdout, usize::MAX)
+        .map_err(|e| anyhow::anyhow!("the hold-out recordings: {e}"))?;
+    Ok((train_data, holdout_data))
+}
+
+/// One ℓ1 fit over the generated space at `lambda` from zero (OWL-QN), and the model of the
+/// candidates it selects: Python's `seeker.CRF(model="agent", penalty="l1").fit`.
+pub fn fit_space_at(
+    data: &SpaceData,
+    likelihood: Likelihood,
+    lambda: f64,
+    termination: &seeker_crf::optim::Termination,
+    note: &str,
+) -> Result<(AgentModel, seeker_crf::Fit)> {
+    let objective = SpaceObjective::new(data, likelihood);
+    let live = data.live();
+    let fit = seeker_crf::fit(
+        &objective,
+        seeker_crf::Regularizer::L1 { lambda },
+        seeker_crf::L1Optimizer::Owlqn,
+        &vec![0.0; data.space.len()],
+        &live,
+        termination,
+    );
+    let (selection, weights) = Selection::from_weights(&data.space, &fit.weights)
+        .with_context(|| format!("at λ = {lambda} the fit selects more than a feature frame carries: raise λ (lower C)"))?;
+    let model = AgentModel::of_selection(
+        selection,
+        weights,
+        TrainingInfo {
+            regularizer: "l1".into(),
+            lambda,
+            optimizer: fit.optimizer.into(),
+            iterations: fit.iterations,
+            evaluations: fit.evaluations,
+            objective: fit.objective,
+            seconds: fit.seconds,
+            data_sha256: Vec::new(),
+            frames: data.frames(),
+            sequence_length: 0,
+            note: note.into(),
+            likelihood: likelihood.name().into(),
+        },
+    );
+    Ok((model, fit))
+}
+
 /// An import that states no agent radius gets the field's length over this.
 pub const DEFAULT_RADIUS_PER_LENGTH: f64 = 250.0;
 

@@ -61,6 +61,10 @@ pub struct Stream {
     pub frames: Vec<TrackFrame>,
     /// Per team index of the frames' agents, its class (team task: home 0, away 1).
     team_class: Vec<u8>,
+    /// The recording's sizes, as an import's metadata states them: its field (the players'
+    /// reach), its rate, and an agent's radius a 250th of the field's length (a football
+    /// player's reach about the ball, 0.4 m).
+    pub sizes: seeker_features::space::Sizes,
 }
 
 /// The team task's classes, in the order of their label values.
@@ -108,6 +112,13 @@ impl Stream {
             "{name}: the teams are {:?}; the team task needs home, away in that order",
             tracks.teams
         );
+        let (length, width) = tracks.field_mm;
+        let sizes = seeker_features::space::Sizes {
+            field_length_mm: length,
+            field_width_mm: width,
+            agent_radius_mm: length / crate::agent_path::DEFAULT_RADIUS_PER_LENGTH,
+            rate_hz: tracks.rate.map_or(10.0, |r| r.hz()),
+        };
         let mut frames_read = tracks.frames;
         if let Some(n) = frames {
             frames_read.truncate(n);
@@ -117,6 +128,7 @@ impl Stream {
             task,
             frames: frames_read,
             team_class,
+            sizes,
         })
     }
 
@@ -165,6 +177,12 @@ pub struct Breakdown {
 
 /// How long after a change of possession a frame counts as "after a change", s.
 pub const AFTER_CHANGE_S: f64 = 1.0;
+
+/// The per-class figures of `predicted` against the stream's labels.
+pub fn class_scores(stream: &Stream, predicted: &[u8]) -> seeker_features::metrics::Scores {
+    let truth: Vec<u8> = stream.frames.iter().map(|f| f.header.truth_label).collect();
+    seeker_features::metrics::score(stream.task.catalog(), &truth, predicted)
+}
 
 /// Scores `predicted` (one label per frame) against the stream's labels.
 pub fn score(stream: &Stream, predicted: &[u8]) -> Breakdown {
@@ -340,6 +358,8 @@ pub struct Row {
     pub fit_s: f64,
     /// What was fitted, in words.
     pub fitted: String,
+    /// Per class on the tested stream: precision, recall, F1, macro-F1.
+    pub test_scores: seeker_features::metrics::Scores,
 }
 
 /// Models by name (`team-skillcorner-p1`).
@@ -392,15 +412,17 @@ pub fn heuristic_rows(data: &RealData) -> Vec<Row> {
                 let start = Instant::now();
                 let rule = tune(which, &[train]);
                 let fit_s = start.elapsed().as_secs_f64();
+                let predicted = rule.predict(test);
                 rows.push(Row {
                     task: train.task,
                     method: method.to_string(),
                     trained_on: train.name.clone(),
                     tested_on: test.name.clone(),
                     train: score(train, &rule.predict(train)),
-                    test: score(test, &rule.predict(test)),
+                    test: score(test, &predicted),
                     fit_s,
                     fitted: describe(&rule),
+                    test_scores: class_scores(test, &predicted),
                 });
             }
         }
@@ -408,15 +430,17 @@ pub fn heuristic_rows(data: &RealData) -> Vec<Row> {
         let rule = tune(which, &[&data.team[0], &data.team[1]]);
         let fit_s = start.elapsed().as_secs_f64();
         for test in &data.hawkeye {
+            let predicted = rule.predict(test);
             rows.push(Row {
                 task: Task::Team,
                 method: method.to_string(),
                 trained_on: "skillcorner".into(),
                 tested_on: test.name.clone(),
                 train: Breakdown::default(),
-                test: score(test, &rule.predict(test)),
+                test: score(test, &predicted),
                 fit_s,
                 fitted: describe(&rule),
+                test_scores: class_scores(test, &predicted),
             });
         }
     }
@@ -514,15 +538,17 @@ pub fn seeker_rows(data: &RealData) -> Result<(Vec<Row>, NamedModels)> {
                     ),
                     ("Seeker agent CRF, offline (Viterbi)", AgentDecoder::Viterbi),
                 ] {
+                    let predicted = decode(&selected.model, &test_features, decoder);
                     rows.push(Row {
                         task: train.task,
                         method: method.to_string(),
                         trained_on: train.name.clone(),
                         tested_on: test.name.clone(),
                         train: score(train, &decode(&selected.model, &features, decoder)),
-                        test: score(test, &decode(&selected.model, &test_features, decoder)),
+                        test: score(test, &predicted),
                         fit_s,
                         fitted: fitted.clone(),
+                        test_scores: class_scores(test, &predicted),
                     });
                 }
             }
@@ -531,6 +557,99 @@ pub fn seeker_rows(data: &RealData) -> Result<(Vec<Row>, NamedModels)> {
     }
     Ok((rows, models))
 }
+
+/// Seeker's agent model over the space generated from each stream's own sizes: the ℓ1 path on
+/// the first 80 % of one half for the live filter, λ* by the task's criterion (macro-F1 of
+/// the filter) on the rest, tested on the other half live, at a lag of 0.5 s and offline; the
+/// team model trained on the first half on Hawk-Eye's windows too. The rows of `seeker_rows`,
+/// with selection.
+pub fn generated_rows(data: &RealData, quick: bool) -> Result<(Vec<Row>, NamedModels)> {
+    let mut rows = Vec::new();
+    let mut models = Vec::new();
+    for streams in [&data.holder, &data.team] {
+        for (k, (train, test)) in [(&streams[0], &streams[1]), (&streams[1], &streams[0])]
+            .into_iter()
+            .enumerate()
+        {
+            let task = train.task.catalog();
+            let start = Instant::now();
+            let cut = train.frames.len() * 4 / 5;
+            let (fit_data, holdout) = crate::agent_path::prepare(
+                task,
+                train.sizes,
+                &[&train.frames[..cut]],
+                &[&train.frames[cut..]],
+                1000,
+            )
+            .with_context(|| format!("{} ({})", train.name, train.task.name()))?;
+            let mut setup = crate::agent_path::AgentPathSetup::new(task, fit_data.frames());
+            // A quick run's path is a sketch: coarser steps, fewer of them.
+            if quick {
+                setup.path.ratio = 0.7;
+                setup.path.max_steps = 20;
+            }
+            setup.path.patience = Some(GENERATED_PATIENCE);
+            let walked = crate::agent_path::walk(
+                &fit_data,
+                &holdout,
+                &setup,
+                &format!(
+                    "seeker benchmark real: the {} on the first 80 % of {}, λ on the rest ({})",
+                    train.task.name(),
+                    train.name,
+                    setup.select.name()
+                ),
+                &mut |_, _| {},
+            )?;
+            let fit_s = start.elapsed().as_secs_f64();
+            let h = &walked.holdout[walked.best];
+            let fitted = format!(
+                "ℓ1 over {} candidates: {} selected ({} quantities) at λ {:.3}, by {}",
+                walked.candidates,
+                walked.model.active_features(),
+                h.quantities,
+                walked.best_step().lambda,
+                setup.select.name()
+            );
+            let model = walked.model;
+            let mut tests = vec![test];
+            if k == 0 && train.task == Task::Team {
+                tests.extend(&data.hawkeye);
+            }
+            for test in tests {
+                for (method, decoder) in [
+                    ("Seeker generated ℓ1, live (filter)", AgentDecoder::Filter),
+                    (
+                        "Seeker generated ℓ1, lag 0.5 s",
+                        AgentDecoder::Lag(half_second(test)),
+                    ),
+                    (
+                        "Seeker generated ℓ1, offline (Viterbi)",
+                        AgentDecoder::Viterbi,
+                    ),
+                ] {
+                    let predicted = model.decode(&test.frames, decoder);
+                    rows.push(Row {
+                        task: train.task,
+                        method: method.to_string(),
+                        trained_on: train.name.clone(),
+                        tested_on: test.name.clone(),
+                        train: score(train, &model.decode(&train.frames, decoder)),
+                        test: score(test, &predicted),
+                        fit_s,
+                        fitted: fitted.clone(),
+                        test_scores: class_scores(test, &predicted),
+                    });
+                }
+            }
+            models.push((format!("{}-generated-{}", task, train.name), model));
+        }
+    }
+    Ok((rows, models))
+}
+
+/// The generated path stops this many λ past its best hold-out figure.
+const GENERATED_PATIENCE: usize = 10;
 
 fn describe(rule: &Nearest) -> String {
     let mut s = if rule.within_mm.is_finite() {
@@ -562,8 +681,29 @@ pub fn crfsuite_rows(data: &RealData, peer: &Peer) -> Result<Vec<Row>> {
     Ok(rows)
 }
 
+/// Which of Seeker's agent models a benchmark runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Spaces {
+    /// The hand-written catalogs (ℓ2).
+    Catalog,
+    /// The generated spaces (ℓ1).
+    Generated,
+    Both,
+}
+
 /// The benchmark over `dir`, with python-crfsuite's rows where a `peer` is given.
 pub fn benchmark(dir: &Path, quick: bool, peer: Option<&Peer>) -> Result<RealReport> {
+    benchmark_of(dir, quick, peer, Spaces::Both)
+}
+
+/// [`benchmark`] of the agent models `spaces` names.
+pub fn benchmark_of(
+    dir: &Path,
+    quick: bool,
+    peer: Option<&Peer>,
+    spaces: Spaces,
+) -> Result<RealReport> {
     if let Some(peer) = peer {
         peer.check()?;
     }
@@ -574,8 +714,17 @@ pub fn benchmark(dir: &Path, quick: bool, peer: Option<&Peer>) -> Result<RealRep
         streams.push((format!("{} ({})", s.name, s.task.name()), s.frames.len()));
     }
     let mut rows = heuristic_rows(&data);
-    let (seeker, models) = seeker_rows(&data)?;
-    rows.extend(seeker);
+    let mut models = Vec::new();
+    if spaces != Spaces::Generated {
+        let (seeker, catalog_models) = seeker_rows(&data)?;
+        rows.extend(seeker);
+        models.extend(catalog_models);
+    }
+    if spaces != Spaces::Catalog {
+        let (generated, generated_models) = generated_rows(&data, quick)?;
+        rows.extend(generated);
+        models.extend(generated_models);
+    }
     if let Some(peer) = peer {
         rows.extend(crfsuite_rows(&data, peer)?);
     }
@@ -620,8 +769,8 @@ impl RealReport {
         }
         for task in [Task::Holder, Task::Team] {
             out += &format!("## {}\n\n", task.name());
-            out += "| method | trained on | tested on | all | held | ball seen | ball unseen | held, ball unseen | 1 s after a change | on the training stream | fit s | fitted |\n";
-            out += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+            out += "| method | trained on | tested on | all | held | ball seen | ball unseen | held, ball unseen | 1 s after a change | macro-F1 | on the training stream | fit s | fitted |\n";
+            out += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
             for r in self.rows.iter().filter(|r| r.task == task) {
                 let p = |rate: Rate| {
                     if rate.frames == 0 {
@@ -631,7 +780,7 @@ impl RealReport {
                     }
                 };
                 out += &format!(
-                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {} |\n",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {} | {:.2} | {} |\n",
                     r.method,
                     r.trained_on,
                     r.tested_on,
@@ -641,6 +790,7 @@ impl RealReport {
                     p(r.test.ball_unseen),
                     p(r.test.held_ball_unseen),
                     p(r.test.after_change),
+                    r.test_scores.macro_f1,
                     p(r.train.all),
                     r.fit_s,
                     r.fitted
@@ -700,6 +850,12 @@ mod tests {
             task,
             frames,
             team_class: vec![0, 1],
+            sizes: seeker_features::space::Sizes {
+                field_length_mm: 105_000.0,
+                field_width_mm: 68_000.0,
+                agent_radius_mm: 420.0,
+                rate_hz: 10.0,
+            },
         }
     }
 

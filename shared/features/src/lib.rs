@@ -16,6 +16,7 @@ pub mod table;
 pub mod agent;
 pub mod agent_catalog;
 pub mod ball;
+pub mod metrics;
 pub use catalog::{
     Conditioning, Family, FeatureSpace, Layout, ObsKind, Observation, PAPER_LABELS, PAPER_ROBOTS,
 };

@@ -9,6 +9,8 @@ pub mod ledger;
 use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
 
+use seeker_features::agent_catalog::AgentCatalog;
+use seeker_features::metrics::Scores;
 use seeker_frames::{FrameRate, LABEL_UNKNOWN, LabelFrame, NUM_STAGES, Stage, StageStamps};
 use seeker_service::wake::{Wake, WakeStats};
 
@@ -144,6 +146,8 @@ pub struct ClassifierStats {
     pub hops: [LatencyHistogram; HOPS.len()],
     pub feature_compute: LatencyHistogram,
     pub observation_functions: u32,
+    /// How often each true label was given each label: the per-class figures' counts.
+    pub outcomes: Outcomes,
     /// The end-of-stream frame's sequence number, once it has been labelled.
     pub end_of_stream_seq: Option<u64>,
     next_seq: Option<u64>,
@@ -165,6 +169,7 @@ impl ClassifierStats {
             hops: Default::default(),
             feature_compute: LatencyHistogram::default(),
             observation_functions: 0,
+            outcomes: Outcomes::default(),
             end_of_stream_seq: None,
             next_seq: None,
             published_span_ns: None,
@@ -227,6 +232,7 @@ impl ClassifierStats {
         if label.header.truth_label != LABEL_UNKNOWN {
             self.labelled += 1;
             self.correct += u64::from(label.header.truth_label == label.label);
+            self.outcomes.add(label.header.truth_label, label.label);
         }
     }
 
@@ -267,7 +273,71 @@ impl ClassifierStats {
                 .collect(),
             feature_compute_ns: self.feature_compute.compute_quantiles_ns(),
             observation_functions_computed: self.observation_functions,
+            outcomes: self.outcomes.triples(),
         }
+    }
+}
+
+/// Frame labels the outcomes count: every agent slot, and "nobody".
+const OUTCOME_LABELS: usize = seeker_frames::MAX_AGENTS + 1;
+
+/// How often each true label was given each label (agent slots, classes, "nobody"): a fixed
+/// table, so counting a label costs one add.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcomes(Box<[[u64; OUTCOME_LABELS]; OUTCOME_LABELS]>);
+
+impl Default for Outcomes {
+    fn default() -> Self {
+        Self(Box::new([[0; OUTCOME_LABELS]; OUTCOME_LABELS]))
+    }
+}
+
+fn outcome_index(label: u8) -> Option<usize> {
+    match label {
+        seeker_frames::LABEL_NONE => Some(OUTCOME_LABELS - 1),
+        l if usize::from(l) < seeker_frames::MAX_AGENTS => Some(usize::from(l)),
+        _ => None,
+    }
+}
+
+fn outcome_label(index: usize) -> u8 {
+    if index == OUTCOME_LABELS - 1 {
+        seeker_frames::LABEL_NONE
+    } else {
+        index as u8
+    }
+}
+
+impl Outcomes {
+    pub fn add(&mut self, truth: u8, predicted: u8) {
+        if let (Some(t), Some(p)) = (outcome_index(truth), outcome_index(predicted)) {
+            self.0[t][p] += 1;
+        }
+    }
+
+    /// (true label, given label, frames) for every pair that occurred.
+    pub fn triples(&self) -> Vec<(u8, u8, u64)> {
+        let mut out = Vec::new();
+        for (t, row) in self.0.iter().enumerate() {
+            for (p, &n) in row.iter().enumerate() {
+                if n > 0 {
+                    out.push((outcome_label(t), outcome_label(p), n));
+                }
+            }
+        }
+        out
+    }
+
+    /// The per-class figures of `task` over the triples.
+    pub fn scores(task: AgentCatalog, triples: &[(u8, u8, u64)]) -> Scores {
+        let (mut truth, mut predicted) = (Vec::new(), Vec::new());
+        for &(t, p, n) in triples {
+            for _ in 0..n {
+                truth.push(t);
+                predicted.push(p);
+            }
+        }
+        seeker_features::metrics::score(task, &truth, &predicted)
     }
 }
 
@@ -285,6 +355,9 @@ pub struct ClassifierSummary {
     pub per_hop: BTreeMap<String, Quantiles>,
     pub feature_compute_ns: ComputeQuantiles,
     pub observation_functions_computed: u32,
+    /// (true label, given label, frames) for every pair that occurred.
+    #[serde(default)]
+    pub outcomes: Vec<(u8, u8, u64)>,
 }
 
 /// Latencies, microseconds.
@@ -416,6 +489,10 @@ pub struct PipelineReport {
     pub deadline_ms: f64,
     pub deadline_misses: u64,
     pub online_error_rate: Option<f64>,
+    /// Per class of the model's task: precision, recall and F1, and macro-F1, beside the
+    /// error rate (a rare class hides behind a low error); none without ground truth.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub classes: Option<Scores>,
     pub restarts: u64,
     pub latency_us: Latencies,
     pub feature_compute_ns: ComputeQuantiles,
@@ -579,6 +656,8 @@ impl PipelineReport {
             deadline_ms: classifier.deadline_ms,
             deadline_misses: classifier.deadline_misses,
             online_error_rate: classifier.online_error_rate,
+            classes: (!classifier.outcomes.is_empty())
+                .then(|| Outcomes::scores(context.task, &classifier.outcomes)),
             restarts: restarts_by_service.values().sum(),
             latency_us: Latencies {
                 end_to_end: classifier.end_to_end,
@@ -643,6 +722,24 @@ impl PipelineReport {
         match self.online_error_rate {
             Some(e) => {
                 let _ = writeln!(s, "online error rate: {:.2} %", 100.0 * e);
+                if let Some(c) = &self.classes {
+                    let classes: Vec<String> = c
+                        .classes
+                        .iter()
+                        .map(|k| {
+                            format!(
+                                "{} P {:.3} R {:.3} F1 {:.3} ({})",
+                                k.class, k.precision, k.recall, k.f1, k.support
+                            )
+                        })
+                        .collect();
+                    let _ = writeln!(
+                        s,
+                        "per class: macro-F1 {:.3}; {}",
+                        c.macro_f1,
+                        classes.join("; ")
+                    );
+                }
             }
             None => {
                 let _ = writeln!(s, "online error rate: no ground truth");
@@ -789,6 +886,8 @@ pub struct ReportContext {
     pub rate: String,
     pub frame_rate: FrameRate,
     pub wall_seconds: f64,
+    /// The model's task: what its labels' classes are.
+    pub task: AgentCatalog,
 }
 
 #[cfg(test)]

@@ -123,6 +123,11 @@ pub fn fraction(text: &str) -> Result<f64, String> {
     }
 }
 
+/// A length above 0 and below 10⁹ (an agent's radius, in a file's units).
+pub fn length(text: &str) -> Result<f64, String> {
+    Range::positive(1e9, "").parse(text)
+}
+
 /// A count of at least 1 (frames, iterations, steps) no larger than 10⁹.
 pub fn count(text: &str) -> Result<usize, String> {
     match text.trim().parse::<usize>() {

@@ -70,6 +70,7 @@ pub fn report(i: Ingredients) -> PipelineReport {
             rate: plan.run.pace.to_string(),
             frame_rate: plan.run.frame_rate,
             wall_seconds: wall,
+            task: crate::plan::model_task(&plan.run.model),
         },
     );
     report.restart_log = i.restarts.finish(published, i.segments);

@@ -103,7 +103,7 @@ pub const RECEIVING_HOST_SERVICES: u32 = 3;
 
 /// The task of the model at `path`, for the viewer: what its labels stand for. A file that is
 /// no model is the classifier's to refuse, by name; the view then shows the tag game's.
-fn model_task(path: &Path) -> AgentCatalog {
+pub(crate) fn model_task(path: &Path) -> AgentCatalog {
     match seeker_crf::file::load(path) {
         Ok(seeker_crf::Recognizer::Agent(m)) => m.catalog(),
         _ => AgentCatalog::Tag,

@@ -33,9 +33,21 @@ pub struct RealArgs {
     /// (`deploy/pipeline.sh --model`).
     #[arg(long, value_name = "DIR")]
     save_models: Option<PathBuf>,
+    /// Seeker's agent models to run: the hand-written catalogs (ℓ2), the spaces generated
+    /// from each stream's sizes (the ℓ1 path selects; the holder's takes minutes a half), or
+    /// both.
+    #[arg(long, value_enum, default_value = "both")]
+    space: SpacesArg,
     /// Print the report as JSON instead of the table.
     #[arg(long)]
     json: bool,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum SpacesArg {
+    Catalog,
+    Generated,
+    Both,
 }
 
 pub fn run(command: Command) -> Result<()> {
@@ -50,8 +62,18 @@ pub fn run(command: Command) -> Result<()> {
                 python,
                 work: work.path().to_path_buf(),
             });
-            let report =
-                seeker_experiments::real::benchmark(&args.data, args.quick, peer.as_ref())?;
+            use seeker_experiments::real::Spaces;
+            let spaces = match args.space {
+                SpacesArg::Catalog => Spaces::Catalog,
+                SpacesArg::Generated => Spaces::Generated,
+                SpacesArg::Both => Spaces::Both,
+            };
+            let report = seeker_experiments::real::benchmark_of(
+                &args.data,
+                args.quick,
+                peer.as_ref(),
+                spaces,
+            )?;
             report.write(&args.out)?;
             if let Some(dir) = &args.save_models {
                 std::fs::create_dir_all(dir)

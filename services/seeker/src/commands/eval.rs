@@ -47,6 +47,8 @@ struct Report {
     /// every agent of the recording, or a ball game's model slots: team home, away, nobody;
     /// holder nobody, then agent s at s + 1).
     confusion: Vec<Vec<u64>>,
+    /// Per class: precision, recall, F1; and macro-F1 (a rare class hides behind a low error).
+    scores: seeker_crf::metrics::Scores,
     model: String,
     data: String,
     /// With --breakdown: one per decoder (viterbi, filter, and --decoder if another).
@@ -125,6 +127,7 @@ pub fn run(args: Args) -> Result<()> {
         wrong += usize::from(truth[i] != predicted[i]);
     }
     let error = wrong as f64 / scored.len() as f64;
+    let scores = seeker_crf::metrics::score(catalog, &truth, &predicted);
     let mut breakdowns = Vec::new();
     if args.breakdown {
         let mut decoders = vec![Decoder::Viterbi, Decoder::Filter];
@@ -147,8 +150,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     let (total_features, observation_functions) = match &model {
         Recognizer::Paper(m) => (m.weights.len(), m.plan().len()),
-        // Every function of the catalog, per agent (and pair).
-        Recognizer::Agent(m) => (m.weights.len(), catalog.functions(labels)),
+        // Every function the model's features evaluate, per agent (and pair).
+        Recognizer::Agent(m) => (m.weights.len(), m.functions(widest)),
     };
     let report = Report {
         model_kind: model.kind(),
@@ -160,6 +163,7 @@ pub fn run(args: Args) -> Result<()> {
         observation_functions,
         decoder: args.decoder.name(),
         confusion,
+        scores,
         model: args.model.display().to_string(),
         data: args.data.display().to_string(),
         breakdown: breakdowns,
@@ -178,10 +182,11 @@ pub fn run(args: Args) -> Result<()> {
         report.total_features,
         report.observation_functions
     );
-    println!("confusion (rows: true seeker, columns: predicted):");
+    println!("confusion (rows: true slot, columns: predicted):");
     for row in &report.confusion {
         println!("  {row:?}");
     }
+    print!("{}", report.scores.table());
     for b in &report.breakdown {
         print!("{}", b.table());
     }

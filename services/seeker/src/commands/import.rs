@@ -51,6 +51,11 @@ pub struct Args {
     /// task number their classes alike.
     #[arg(long, value_delimiter = ',')]
     classes: Option<Vec<String>>,
+    /// An agent's radius, in --units (tracks only): the smallest distance the agent model's
+    /// generated candidates threshold (its grids run from it to the field's length). Without
+    /// it they take a 250th of the field's length.
+    #[arg(long, value_parser = seeker_service::bounds::length)]
+    agent_radius: Option<f64>,
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
@@ -77,9 +82,13 @@ fn write_recording<F: seeker_frames::Frame>(
 pub fn run(args: Args) -> Result<()> {
     match args.format {
         Format::Csv => {
-            if args.units.is_some() || args.labels.is_some() || args.classes.is_some() {
+            if args.units.is_some()
+                || args.labels.is_some()
+                || args.classes.is_some()
+                || args.agent_radius.is_some()
+            {
                 bail!(
-                    "--units, --labels and --classes are for --format tracks; detections are in mm and unlabelled"
+                    "--units, --labels, --classes and --agent-radius are for --format tracks; detections are in mm and unlabelled"
                 );
             }
             detections(&args)
@@ -145,7 +154,20 @@ fn tracks(args: &Args) -> Result<()> {
     };
     let (length, width) = imported.field_mm;
     let rate_hz = imported.rate.map(|r| r.hz());
-    let metadata = imported.metadata(&format!("tracks:{}", args.input.display()), labels.as_ref());
+    let mut metadata =
+        imported.metadata(&format!("tracks:{}", args.input.display()), labels.as_ref());
+    if let Some(r) = args.agent_radius {
+        let mm = match units {
+            Units::Metres => r * 1000.0,
+            Units::Millimetres => r,
+        };
+        if mm * 2.0 >= width {
+            bail!(
+                "--agent-radius {r} is half the field's width ({width} mm) or more: a radius, in --units"
+            );
+        }
+        metadata.insert("agent_radius_mm".to_string(), mm.to_string());
+    }
     write_recording(&args.out, &metadata, &imported.frames)?;
     let summary = serde_json::json!({
         "out": args.out.display().to_string(),

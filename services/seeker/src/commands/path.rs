@@ -498,7 +498,6 @@ fn run_generated(args: &Args) -> Result<()> {
     use seeker_experiments::agent_path::{
         AgentDecoderName, AgentPathSetup, Selector, sizes_of, walk,
     };
-    use seeker_features::space::{CandidateSpace, SpaceSpec};
     if !(args.ratio > 0.0 && args.ratio < 1.0) {
         bail!("--ratio must lie in (0, 1), found {}", args.ratio);
     }
@@ -519,15 +518,10 @@ fn run_generated(args: &Args) -> Result<()> {
         }
     }
     let games: Vec<&[seeker_frames::TrackFrame]> = train.frames.iter().map(Vec::as_slice).collect();
-    let spec = SpaceSpec::of_data(task, sizes, &games)?;
-    let space = CandidateSpace::new(spec)?;
-    let what = |e: seeker_crf::agent::AgentDataError, set: &str| anyhow::anyhow!("{set}: {e}");
-    let train_data = seeker_crf::space::SpaceData::new(space.clone(), &games, args.sequence_length)
-        .map_err(|e| what(e, "the training recordings"))?;
     let held: Vec<&[seeker_frames::TrackFrame]> =
         holdout.frames.iter().map(Vec::as_slice).collect();
-    let holdout_data = seeker_crf::space::SpaceData::new(space, &held, usize::MAX)
-        .map_err(|e| what(e, "the hold-out recordings"))?;
+    let (train_data, holdout_data) =
+        seeker_experiments::agent_path::prepare(task, sizes, &games, &held, args.sequence_length)?;
     let likelihood: Likelihood = args.objective.into();
     let mut setup = AgentPathSetup::new(task, train_data.frames());
     setup.likelihood = likelihood;

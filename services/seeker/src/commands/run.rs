@@ -157,6 +157,12 @@ pub fn run(args: Args) -> Result<()> {
             rate: args.rate.to_string(),
             frame_rate,
             wall_seconds: out.wall_seconds,
+            task: match &model {
+                seeker_crf::Recognizer::Agent(m) => m.catalog(),
+                seeker_crf::Recognizer::Paper(_) => {
+                    seeker_features::agent_catalog::AgentCatalog::Tag
+                }
+            },
         },
     );
     let mut report = report;

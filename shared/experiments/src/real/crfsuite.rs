@@ -232,15 +232,17 @@ pub(super) fn rows(peer: &Peer, train: &Stream, tests: &[&Stream]) -> Result<Vec
         };
         let on_train = score(train, &labels_of(train)?);
         for test in tests {
+            let predicted = labels_of(test)?;
             rows.push(Row {
                 task: train.task,
                 method: format!("python-crfsuite, {} (Viterbi)", fitted.method),
                 trained_on: train.name.clone(),
                 tested_on: test.name.clone(),
                 train: on_train,
-                test: score(test, &labels_of(test)?),
+                test: score(test, &predicted),
                 fit_s: fitted.fit_s,
                 fitted: fitted.fitted.clone(),
+                test_scores: super::class_scores(test, &predicted),
             });
         }
     }

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use seeker_features::agent_catalog::AgentCatalog;
+use crate::agent_catalog::AgentCatalog;
 use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN};
 
 /// One class's figures.
