@@ -8,6 +8,11 @@
 # MODEL chooses the parametrization: agent (the default: weights tied across agents, ℓ2 over
 # the curve's grid; about 5 minutes on two cores) or paper (one weight vector per label; the ℓ1
 # path; about 30 minutes; models/paper.model is MODEL=paper's model).
+# For MODEL=agent, SPACE chooses what it selects from: catalog (the default: the hand-written
+# tag catalog, ℓ2 over the grid; the committed model) or generated (the ℓ1 path over the
+# generated candidate space, λ* by SELECT_BY, default the task's: the filter's error for tag;
+# about 40 minutes). The generated space's model did not beat the catalog's on the learning
+# curve's games (models/README.md), so the default stays the catalog's.
 # For MODEL=paper, CATALOG (paper | extended) and PENALTY (l1 | group-l1 | cost-group-l1)
 # choose the catalog and the penalty (default: paper, l1).
 # A quick model of the same recipe, to check that a change moved nothing (a minute or two):
@@ -19,6 +24,9 @@ out=$(realpath -m "${1:-models/default.model}")
 model=${MODEL:-agent}
 catalog=${CATALOG:-paper}
 penalty=${PENALTY:-l1}
+space=${SPACE:-catalog}
+select_by=()
+[ -n "${SELECT_BY:-}" ] && select_by=(--select-by "$SELECT_BY")
 games=${GAMES:-18}
 game_seconds=${GAME_SECONDS:-600}
 steps=${STEPS:-40}
@@ -38,8 +46,17 @@ done
 $seeker dataset --source vision --seed 220000 --seconds "$game_seconds" --out "$work/holdout.mcap" >/dev/null
 case $model in
   agent)
-    $seeker path --model agent --train "${train[@]}" --holdout "$work/holdout.mcap" \
-      --objective filter --relative-decrease 1e-4 --out "$work/path" ;;
+    case $space in
+      catalog)
+        $seeker path --model agent --space catalog --train "${train[@]}" \
+          --holdout "$work/holdout.mcap" --objective filter --relative-decrease 1e-4 \
+          --out "$work/path" ;;
+      generated)
+        $seeker path --model agent --space generated --train "${train[@]}" \
+          --holdout "$work/holdout.mcap" --objective filter "${select_by[@]}" \
+          --patience 15 --out "$work/path" ;;
+      *) echo "SPACE must be catalog or generated, found $space" >&2; exit 2 ;;
+    esac ;;
   paper)
     $seeker path --train "${train[@]}" --holdout "$work/holdout.mcap" --objective filter \
       --catalog "$catalog" --penalty "$penalty" \

@@ -855,22 +855,39 @@ fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
             "train.mcap",
             "--holdout",
             "holdout.mcap",
+            // A short, coarse path: λ* comes early on this game, and CI's time is shared.
+            "--steps",
+            "15",
+            "--ratio",
+            "0.7",
             "--out",
             "agent",
             "--json",
         ],
     )));
     assert_eq!(path["model"], "agent", "{path}");
-    assert_eq!(path["weights"], 36, "{path}");
+    assert_eq!(path["space"], "generated", "{path}");
+    assert_eq!(path["select_by"], "filter", "{path}");
+    let selected = path["best_active"].as_u64().unwrap();
+    assert!(
+        selected > 0 && selected < path["live_candidates"].as_u64().unwrap(),
+        "{path}"
+    );
     let holdout_error = path["best_holdout_error"].as_f64().unwrap();
     let show = json(&ok(&seeker(
         d,
         &["model", "show", "agent/best.model", "--json"],
     )));
     assert_eq!(show["kind"], "agent", "{show}");
-    assert_eq!(show["total_features"], 36);
+    // The model keeps only what λ* selected, each by its generated name.
+    assert_eq!(show["active_features"], selected, "{show}");
+    assert_eq!(show["total_features"], selected, "{show}");
+    let names = show["observation_functions"].as_array().unwrap();
+    assert_eq!(names.len() as u64, selected);
     assert!(
-        show["weights"][0]["name"].as_str().unwrap().contains(':'),
+        names
+            .iter()
+            .all(|n| n.as_str().unwrap().contains(':') && !n.as_str().unwrap().contains("unused")),
         "{show}"
     );
     let eval = json(&ok(&seeker(

@@ -391,54 +391,63 @@ fn a_ball_games_model_is_trained_from_imports_and_names_its_task() {
             );
         }
     }
-    let path = |catalog: &str, train: &str, holdout: &str| {
-        seeker(
+    let path = |catalog: &str, train: &str, holdout: &str, out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "path",
+            "--model",
+            "agent",
+            "--agent-catalog",
+            catalog,
+            "--objective",
+            "filter",
+            "--train",
+            train,
+            "--holdout",
+            holdout,
+            "--out",
+            out,
+            "--json",
+        ];
+        args.extend(extra);
+        seeker(d, &args)
+    };
+    let eval = |model: &str| {
+        json(&ok(&seeker(
             d,
             &[
-                "path",
+                "eval",
                 "--model",
-                "agent",
-                "--agent-catalog",
-                catalog,
-                "--objective",
+                model,
+                "--data",
+                "p2-team.mcap",
+                "--decoder",
                 "filter",
-                "--train",
-                train,
-                "--holdout",
-                holdout,
-                "--out",
-                catalog,
                 "--json",
             ],
-        )
+        )))
     };
-    let summary = json(&ok(&path("team", "p1-team.mcap", "p2-team.mcap")));
+    // The hand-written catalog, fitted with ℓ2 over its grid.
+    let summary = json(&ok(&path(
+        "team",
+        "p1-team.mcap",
+        "p2-team.mcap",
+        "catalog",
+        &["--space", "catalog"],
+    )));
     assert_eq!(summary["catalog"], "team", "{summary:#}");
     let shown = json(&ok(&seeker(
         d,
-        &["model", "show", "team/best.model", "--json"],
+        &["model", "show", "catalog/best.model", "--json"],
     )));
     let names = shown["observation_functions"].to_string();
     assert!(
         names.contains("switch:to_nobody") && names.contains("agent:has_the_nearest"),
         "{names}"
     );
-    let eval = json(&ok(&seeker(
-        d,
-        &[
-            "eval",
-            "--model",
-            "team/best.model",
-            "--data",
-            "p2-team.mcap",
-            "--decoder",
-            "filter",
-            "--json",
-        ],
-    )));
+    let scored = eval("catalog/best.model");
     // λ* by the filter's error on the hold-out: that error is eval's on the same half.
     let (error, selected) = (
-        eval["error_rate"].as_f64().unwrap(),
+        scored["error_rate"].as_f64().unwrap(),
         summary["best_holdout_error"].as_f64().unwrap(),
     );
     assert!(
@@ -447,12 +456,40 @@ fn a_ball_games_model_is_trained_from_imports_and_names_its_task() {
     );
     assert!(error < 0.3, "{error}");
     assert_eq!(
-        eval["confusion"].as_array().unwrap().len(),
+        scored["confusion"].as_array().unwrap().len(),
         3,
         "home, away, nobody"
     );
+    // The generated space, by default: the ℓ1 path's first steps (λ* comes early on the
+    // match; the whole path is the benchmark's), λ* by the team task's macro-F1.
+    let summary = json(&ok(&path(
+        "team",
+        "p1-team.mcap",
+        "p2-team.mcap",
+        "generated",
+        &["--steps", "5", "--ratio", "0.6"],
+    )));
+    assert_eq!(summary["space"], "generated", "{summary:#}");
+    assert_eq!(summary["select_by"], "macro-f1:filter", "{summary:#}");
+    let shown = json(&ok(&seeker(
+        d,
+        &["model", "show", "generated/best.model", "--json"],
+    )));
+    let names = shown["observation_functions"].as_array().unwrap();
+    assert_eq!(names.len() as u64, summary["best_active"].as_u64().unwrap());
+    assert!(
+        names.iter().any(|n| n.as_str().unwrap().contains("ball")),
+        "a team in possession is told by the ball: {shown:#}"
+    );
+    let scored = eval("generated/best.model");
+    let (f1, selected) = (
+        scored["scores"]["macro_f1"].as_f64().unwrap(),
+        summary["best_macro_f1"].as_f64().unwrap(),
+    );
+    assert!((f1 - selected).abs() < 1e-12, "eval {f1}, path {selected}");
+    assert!(scored["error_rate"].as_f64().unwrap() < 0.3, "{scored:#}");
     // Holder labels (agents) are not the team task's.
-    let err = failed(&path("team", "p1-holder.mcap", "p2-team.mcap"));
+    let err = failed(&path("team", "p1-holder.mcap", "p2-team.mcap", "x", &[]));
     assert!(err.contains("is none of the team task's"), "{err}");
     // Nor is the paper's model a ball game's.
     let err = failed(&seeker(

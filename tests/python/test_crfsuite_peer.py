@@ -65,7 +65,9 @@ def test_the_script_names_a_bad_tag_argument(tmp_path):
 
 def test_the_quick_benchmark_scores_crfsuite_on_seekers_frames(tmp_path):
     out = subprocess.run(
-        [seeker_binary(), "benchmark", "real", "--quick", "--json",
+        # The peer's rows sit beside the hand-written catalog's; the generated space's quick
+        # rows are tests/real_data.rs's.
+        [seeker_binary(), "benchmark", "real", "--quick", "--space", "catalog", "--json",
          "--data", ROOT / "tests" / "data" / "real", "--out", tmp_path / "out",
          "--crfsuite", sys.executable],
         check=True, capture_output=True, text=True,

@@ -83,7 +83,7 @@ impl Selector {
 
     /// `error:filter`, `macro-f1:viterbi`, …
     pub fn name(&self) -> String {
-        format!("{}:{}", self.criterion.name(), self.decoder.name())
+        self.criterion.on(&self.decoder.name())
     }
 }
 
@@ -414,6 +414,19 @@ pub fn walk(
         if let Some(h) = steps.last_mut() {
             h.step = s.step;
             h.lambda = s.lambda;
+            tracing::debug!(
+                step = s.step,
+                lambda = s.lambda,
+                active = s.active,
+                iterations = s.iterations,
+                evaluations = s.evaluations,
+                seconds = s.seconds,
+                screened = s.screened,
+                readmitted = s.readmitted,
+                holdout_error = h.scores.error_rate,
+                macro_f1 = h.scores.macro_f1,
+                "agent path step"
+            );
             progress(s, h);
         }
     };

@@ -583,12 +583,16 @@ pub fn generated_rows(data: &RealData, quick: bool) -> Result<(Vec<Row>, NamedMo
             )
             .with_context(|| format!("{} ({})", train.name, train.task.name()))?;
             let mut setup = crate::agent_path::AgentPathSetup::new(task, fit_data.frames());
-            // A quick run's path is a sketch: coarser steps, fewer of them.
-            if quick {
-                setup.path.ratio = 0.7;
-                setup.path.max_steps = 20;
-            }
             setup.path.patience = Some(GENERATED_PATIENCE);
+            // A quick run's path is a sketch: coarse steps, few of them, short fits (the
+            // holder's 23 slots cost 15 µs a frame an evaluation, its small λ hundreds of
+            // evaluations a step).
+            if quick {
+                setup.path.ratio = 0.6;
+                setup.path.max_steps = 8;
+                setup.path.patience = Some(3);
+                setup.path.termination.max_iterations = 100;
+            }
             let walked = crate::agent_path::walk(
                 &fit_data,
                 &holdout,

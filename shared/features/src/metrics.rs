@@ -173,6 +173,15 @@ impl Criterion {
         }
     }
 
+    /// How `--select-by` spells this criterion on a decoder: the decoder's name for its error
+    /// (as before macro-F1 existed), `macro-f1:DECODER` for the other.
+    pub fn on(self, decoder: &str) -> String {
+        match self {
+            Criterion::Error => decoder.to_string(),
+            Criterion::MacroF1 => format!("macro-f1:{decoder}"),
+        }
+    }
+
     /// The loss a path minimizes over its steps: the error, or 1 − macro-F1.
     pub fn loss(self, s: &Scores) -> f64 {
         match self {

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use serde::Serialize;
 
-use seeker_crf::agent::{self, AgentModel};
+use seeker_crf::agent::AgentModel;
 use seeker_crf::{Recognizer, TrainingInfo};
 
 use super::training::load_model;
@@ -125,7 +125,7 @@ fn show_agent(path: &Path, model: &AgentModel, json: bool) -> Result<()> {
         .enumerate()
         .filter(|(_, w)| **w != 0.0)
         .map(|(id, &weight)| {
-            let name = agent::weight_name(model.catalog(), id);
+            let name = model.weight_name(id);
             Weight {
                 id,
                 family: name.split(':').next().unwrap_or("?").to_string(),
@@ -142,8 +142,8 @@ fn show_agent(path: &Path, model: &AgentModel, json: bool) -> Result<()> {
         active_features: model.active_features(),
         total_features: model.weights.len(),
         l1_norm: model.weights.iter().map(|w| w.abs()).sum(),
-        observation_functions: (0..agent::WEIGHTS)
-            .map(|k| agent::weight_name(model.catalog(), k))
+        observation_functions: (0..model.weights.len())
+            .map(|k| model.weight_name(k))
             .collect(),
         training: &model.training,
         weights,
@@ -161,12 +161,23 @@ fn show_agent(path: &Path, model: &AgentModel, json: bool) -> Result<()> {
         shown.l1_norm
     );
     println!("{}", trained(t));
-    let (unary, pair, stay) = model.catalog().names();
-    println!(
-        "observation functions per frame: {} per agent and {} per ordered pair",
-        unary.len() + stay.len(),
-        pair.len()
-    );
+    match &model.selection {
+        Some(s) => {
+            let [unary, pair, stay, enter, leave] = s.sizes();
+            println!(
+                "selected from the generated space (v{}): {} per agent, {} per ordered pair, {} on staying, {} on entering, {} on leaving",
+                s.version, unary, pair, stay, enter, leave
+            );
+        }
+        None => {
+            let (unary, pair, stay) = model.catalog().names();
+            println!(
+                "observation functions per frame: {} per agent and {} per ordered pair",
+                unary.len() + stay.len(),
+                pair.len()
+            );
+        }
+    }
     for w in &shown.weights {
         println!("{:>12.6}  {:<8} {}", w.weight, w.family, w.name);
     }

@@ -268,7 +268,7 @@ pub fn run(args: Args) -> Result<()> {
         total_features: n,
         objective: likelihood,
         penalty: setup.penalty.name(),
-        select_by: format!("{}:{}", setup.criterion.name(), setup.select_by.name()),
+        select_by: setup.criterion.on(&setup.select_by.name()),
         options: setup.path,
         grid,
         best_lambda: best.lambda,
@@ -285,7 +285,7 @@ pub fn run(args: Args) -> Result<()> {
     if args.json {
         return super::print_json(&serde_json::json!({
             "objective": likelihood.name(),
-            "select_by": format!("{}:{}", setup.criterion.name(), setup.select_by.name()),
+            "select_by": setup.criterion.on(&setup.select_by.name()),
             "steps": path.steps.len(),
             "lambda_max": path.lambda_max,
             "best_step": best.step,
@@ -301,7 +301,7 @@ pub fn run(args: Args) -> Result<()> {
         }));
     }
     println!(
-        "{} λ values from λ₀ = {:.4} in {:.1} s ({} iterations, {} evaluations); λ* = {:.4} (step {}): {} of {} features, hold-out error {:.2} % ({} of {}, {} likelihood)",
+        "{} λ values from λ₀ = {:.4} in {:.1} s ({} iterations, {} evaluations); λ* = {:.4} (step {}): {} of {} features, hold-out error {:.2} % (selected by {}, {} likelihood)",
         path.steps.len(),
         path.lambda_max,
         path.seconds,
@@ -312,8 +312,7 @@ pub fn run(args: Args) -> Result<()> {
         best.active,
         n,
         100.0 * best.holdout_error,
-        setup.criterion.name(),
-        setup.select_by.name(),
+        setup.criterion.on(&setup.select_by.name()),
         likelihood
     );
     if let Some(l2) = &out.l2 {
@@ -638,6 +637,9 @@ fn run_generated(args: &Args) -> Result<()> {
         .with_context(|| format!("cannot write {}", json_path.display()))?;
     if args.json {
         return super::print_json(&serde_json::json!({
+            "model": "agent",
+            "space": "generated",
+            "catalog": task.name(),
             "task": task.name(),
             "candidates": out.candidates,
             "live_candidates": out.live_candidates,
@@ -648,6 +650,8 @@ fn run_generated(args: &Args) -> Result<()> {
             "best_active": out.best_active,
             "best_quantities": best_holdout.quantities,
             "best_error_rate": best_holdout.scores.error_rate,
+            // The selecting decoder's error, as the catalog's path and the paper's name it.
+            "best_holdout_error": best_holdout.scores.error_rate,
             "best_macro_f1": best_holdout.scores.macro_f1,
             "select_by": out.select_by,
             "seconds": out.seconds,

@@ -90,8 +90,9 @@ impl Parts {
             if next.contains(Parts::TEAMS) || next.contains(Parts::BALL_MEMORY) {
                 next = next.union(Parts::BALL_RANKS);
             }
+            // A team's distance to the ball's last sighting reads the ball's memory.
             if next.contains(Parts::TEAM_MEMORY) {
-                next = next.union(Parts::TEAMS);
+                next = next.union(Parts::TEAMS).union(Parts::BALL_MEMORY);
             }
             if next == p {
                 return p;

@@ -39,6 +39,26 @@ fn some_selection(space: &CandidateSpace, stride: usize) -> Selection {
     Selection::from_weights(space, &w).unwrap().0
 }
 
+/// Every candidate of one quantity, in every family, as many as a frame carries: the plan then
+/// measures only what that quantity needs, so a part it reads but does not name shows.
+fn one_quantity(space: &CandidateSpace, quantity: Quantity) -> Option<Selection> {
+    let mut w = vec![0.0; space.len()];
+    let mut taken = [0usize; 5];
+    for block in space.blocks.iter().filter(|b| b.quantity == quantity) {
+        let f = MODEL_ORDER.iter().position(|&m| m == block.family).unwrap();
+        for k in 0..block.len() {
+            if taken[f] < block.family.capacity() {
+                w[block.first + k] = 1.0;
+                taken[f] += 1;
+            }
+        }
+    }
+    Selection::from_weights(space, &w)
+        .ok()
+        .map(|s| s.0)
+        .filter(|s| s.len() > 0)
+}
+
 fn offline_and_live_agree(spec: SpaceSpec, frames: &[TrackFrame], stride: usize) {
     let space = CandidateSpace::new(spec).unwrap();
     let mut table = SpaceTable::new(&space);
@@ -46,6 +66,37 @@ fn offline_and_live_agree(spec: SpaceSpec, frames: &[TrackFrame], stride: usize)
     assert_eq!(table.frames(), frames.len());
     let selection = some_selection(&space, stride);
     assert!(selection.len() > 20, "{}", selection.len());
+    let fired = selection_agrees(&space, &table, &selection, frames);
+    for (f, fired) in MODEL_ORDER.iter().zip(fired) {
+        let has = !selection.lists()[MODEL_ORDER.iter().position(|m| m == f).unwrap()].is_empty();
+        assert_eq!(fired, has, "{:?}: a selected family fires somewhere", f);
+    }
+}
+
+/// Each quantity alone: the plan's bits are the table's.
+fn each_quantity_alone_agrees(spec: SpaceSpec, frames: &[TrackFrame]) {
+    let space = CandidateSpace::new(spec).unwrap();
+    let mut table = SpaceTable::new(&space);
+    table.append_stream(&space, frames);
+    let mut quantities: Vec<Quantity> = space.blocks.iter().map(|b| b.quantity).collect();
+    quantities.dedup();
+    let mut checked = 0;
+    for q in quantities {
+        if let Some(selection) = one_quantity(&space, q) {
+            selection_agrees(&space, &table, &selection, frames);
+            checked += 1;
+        }
+    }
+    assert!(checked > 20, "{checked} quantities checked");
+}
+
+/// The plan's masks against the table's fires, frame by frame; which families fired.
+fn selection_agrees(
+    space: &CandidateSpace,
+    table: &SpaceTable,
+    selection: &Selection,
+    frames: &[TrackFrame],
+) -> [bool; 5] {
     let mut live = PlanExtractor::new(&selection).unwrap();
     // Rebuilt from the selection's spec alone, the space names the same candidates.
     assert_eq!(live.space().names(), space.names());
@@ -82,10 +133,7 @@ fn offline_and_live_agree(spec: SpaceSpec, frames: &[TrackFrame], stride: usize)
             fired_somewhere[4] |= online.leave[s] != 0;
         }
     }
-    for (f, fired) in MODEL_ORDER.iter().zip(fired_somewhere) {
-        let has = !selection.lists()[MODEL_ORDER.iter().position(|m| m == f).unwrap()].is_empty();
-        assert_eq!(fired, has, "{:?}: a selected family fires somewhere", f);
-    }
+    fired_somewhere
 }
 
 #[test]
@@ -102,6 +150,7 @@ fn the_feature_servers_bits_are_the_training_tables_on_a_tag_game() {
     for stride in [3, 7] {
         offline_and_live_agree(spec, &frames, stride);
     }
+    each_quantity_alone_agrees(spec, &frames[..300]);
 }
 
 #[test]
@@ -111,6 +160,7 @@ fn the_feature_servers_bits_are_the_training_tables_in_a_ball_game() {
         for stride in [5, 13] {
             offline_and_live_agree(ball_spec(task), &frames, stride);
         }
+        each_quantity_alone_agrees(ball_spec(task), &frames[..400]);
     }
     // Labels the other slots: the bits do not depend on them.
     let _ = tag_spec();
