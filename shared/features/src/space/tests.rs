@@ -56,7 +56,7 @@ fn one_quantity(space: &CandidateSpace, quantity: Quantity) -> Option<Selection>
     Selection::from_weights(space, &w)
         .ok()
         .map(|s| s.0)
-        .filter(|s| s.len() > 0)
+        .filter(|s| !s.is_empty())
 }
 
 fn offline_and_live_agree(spec: SpaceSpec, frames: &[TrackFrame], stride: usize) {
@@ -97,14 +97,14 @@ fn selection_agrees(
     selection: &Selection,
     frames: &[TrackFrame],
 ) -> [bool; 5] {
-    let mut live = PlanExtractor::new(&selection).unwrap();
+    let mut live = PlanExtractor::new(selection).unwrap();
     // Rebuilt from the selection's spec alone, the space names the same candidates.
     assert_eq!(live.space().names(), space.names());
     let (_, ids) = selection.resolve().unwrap();
     let mut fired_somewhere = [false; 5];
     for (t, frame) in frames.iter().enumerate() {
         let online = live.masks(frame);
-        let offline = masks_of_fires(&space, &ids, &table.frame(t));
+        let offline = masks_of_fires(space, &ids, &table.frame(t));
         let slots = online.agents as usize;
         assert_eq!(offline.agents, online.agents, "frame {t}");
         assert_eq!(offline.present, online.present, "frame {t}");
