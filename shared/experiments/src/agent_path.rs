@@ -81,7 +81,7 @@ impl Selector {
         }
     }
 
-    /// `error:filter`, `macro-f1:viterbi`, …
+    /// `filter` (its error), `macro-f1:viterbi`, …
     pub fn name(&self) -> String {
         self.criterion.on(&self.decoder.name())
     }
