@@ -538,6 +538,18 @@ fn a_missing_crfsuite_peer_is_named_before_the_benchmark_runs() {
     );
     let err = run(&["--crfsuite", "no-such-python-here"]);
     assert!(err.contains("cannot run no-such-python-here"), "{err}");
+    // So is an earlier report that is missing or is not one.
+    let err = run(&["--keep-rows-from", "no-such-report.json"]);
+    assert!(
+        err.contains("cannot read the report no-such-report.json"),
+        "{err}"
+    );
+    std::fs::write(d.join("not-a-report.json"), "{\"rows\": 3}").unwrap();
+    let err = run(&["--keep-rows-from", "not-a-report.json"]);
+    assert!(
+        err.contains("not-a-report.json is not a report of `seeker benchmark real`"),
+        "{err}"
+    );
     assert!(!d.join("out").exists(), "a failed run wrote its results");
 }
 

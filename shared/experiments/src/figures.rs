@@ -733,6 +733,10 @@ impl Figure for RealAgreement<'_> {
             RGBColor(140, 86, 75),
             RGBColor(227, 119, 194),
             RGBColor(188, 189, 34),
+            RGBColor(23, 190, 207),
+            RGBColor(0, 0, 0),
+            RGBColor(255, 187, 120),
+            RGBColor(152, 223, 138),
         ];
         for (area, task) in [(left, Task::Holder), (right, Task::Team)] {
             // SkillCorner's two tests (each half once), pooled per method.
@@ -762,7 +766,7 @@ impl Figure for RealAgreement<'_> {
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(50)
-                .build_cartesian_2d(0.0..kinds.len() as f64, 0.0..125.0)
+                .build_cartesian_2d(0.0..kinds.len() as f64, 0.0..175.0)
                 .map_err(err)?;
             chart
                 .configure_mesh()

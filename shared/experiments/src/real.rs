@@ -11,7 +11,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use seeker_crf::Likelihood;
 use seeker_crf::agent::{AgentData, AgentDecoder, AgentModel, argmax, labelled_runs};
@@ -27,7 +27,7 @@ use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN, TRACK_UNTRACKED, TrackFrame};
 use seeker_vision::tracks::{Units, read_tracks};
 
 /// What a frame's label says.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Task {
     /// The player holding the ball, among those on the broadcast, or none.
@@ -141,7 +141,7 @@ impl Stream {
 }
 
 /// Agreement on a set of frames.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Rate {
     pub frames: usize,
     pub agree: usize,
@@ -160,7 +160,7 @@ impl Rate {
 }
 
 /// Agreement with the labels, over the frames whose label is known, and by kind of frame.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Breakdown {
     /// Every frame with a known label (none included).
     pub all: Rate,
@@ -345,7 +345,7 @@ pub fn tune(which: usize, train: &[&Stream]) -> Nearest {
 }
 
 /// One method on one split.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Row {
     pub task: Task,
     pub method: String,
@@ -358,15 +358,17 @@ pub struct Row {
     pub fit_s: f64,
     /// What was fitted, in words.
     pub fitted: String,
-    /// Per class on the tested stream: precision, recall, F1, macro-F1.
-    pub test_scores: seeker_features::metrics::Scores,
+    /// Per class on the tested stream: precision, recall, F1, macro-F1 (`None` in a row kept
+    /// from a report written before they were measured).
+    #[serde(default)]
+    pub test_scores: Option<seeker_features::metrics::Scores>,
 }
 
 /// Models by name (`team-skillcorner-p1`).
 pub type NamedModels = Vec<(String, AgentModel)>;
 
 /// Every row of the benchmark, and what it ran on.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RealReport {
     pub quick: bool,
     /// Whether python-crfsuite's rows were run (`--crfsuite PYTHON`).
@@ -374,10 +376,21 @@ pub struct RealReport {
     pub rows: Vec<Row>,
     /// Frames per stream read.
     pub streams: Vec<(String, usize)>,
+    /// The methods whose rows are kept from an earlier report, and its file.
+    #[serde(default)]
+    pub kept: Vec<Kept>,
     /// Seeker's models, by task and training half (`team-skillcorner-p1`): files the live
     /// classifier runs.
     #[serde(skip)]
     pub models: NamedModels,
+}
+
+/// A method's rows taken from an earlier report of the same streams
+/// ([`RealReport::keep_rows_from`]).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Kept {
+    pub method: String,
+    pub from: String,
 }
 
 /// The streams: SkillCorner's halves for both tasks, Hawk-Eye's windows for the team task.
@@ -422,7 +435,7 @@ pub fn heuristic_rows(data: &RealData) -> Vec<Row> {
                     test: score(test, &predicted),
                     fit_s,
                     fitted: describe(&rule),
-                    test_scores: class_scores(test, &predicted),
+                    test_scores: Some(class_scores(test, &predicted)),
                 });
             }
         }
@@ -440,7 +453,7 @@ pub fn heuristic_rows(data: &RealData) -> Vec<Row> {
                 test: score(test, &predicted),
                 fit_s,
                 fitted: describe(&rule),
-                test_scores: class_scores(test, &predicted),
+                test_scores: Some(class_scores(test, &predicted)),
             });
         }
     }
@@ -548,7 +561,7 @@ pub fn seeker_rows(data: &RealData) -> Result<(Vec<Row>, NamedModels)> {
                         test: score(test, &predicted),
                         fit_s,
                         fitted: fitted.clone(),
-                        test_scores: class_scores(test, &predicted),
+                        test_scores: Some(class_scores(test, &predicted)),
                     });
                 }
             }
@@ -642,7 +655,7 @@ pub fn generated_rows(data: &RealData, quick: bool) -> Result<(Vec<Row>, NamedMo
                         test: score(test, &predicted),
                         fit_s,
                         fitted: fitted.clone(),
-                        test_scores: class_scores(test, &predicted),
+                        test_scores: Some(class_scores(test, &predicted)),
                     });
                 }
             }
@@ -737,11 +750,59 @@ pub fn benchmark_of(
         peer: peer.is_some(),
         rows,
         streams,
+        kept: Vec::new(),
         models,
     })
 }
 
 impl RealReport {
+    /// Reads a report `seeker benchmark real --json` (or its `real-data.json`) wrote.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read the report {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| {
+            format!(
+                "{} is not a report of `seeker benchmark real` (its real-data.json)",
+                path.display()
+            )
+        })
+    }
+
+    /// Adds the rows of every method of `earlier` that this report has none of: a long
+    /// peer's fits (python-crfsuite's tuned grid takes half an hour) need not be run again to
+    /// re-score Seeker. The streams must be the same frames, or the rows would not compare.
+    pub fn keep_rows_from(&mut self, earlier: &RealReport, from: &str) -> Result<()> {
+        if earlier.quick != self.quick || earlier.streams != self.streams {
+            anyhow::bail!(
+                "{from} was scored on other frames (quick {}, streams {:?}) than this run \
+                 (quick {}, streams {:?}): its rows would not compare",
+                earlier.quick,
+                earlier.streams,
+                self.quick,
+                self.streams
+            );
+        }
+        let present: std::collections::BTreeSet<String> =
+            self.rows.iter().map(|r| r.method.clone()).collect();
+        let mut methods = Vec::new();
+        for row in &earlier.rows {
+            if !present.contains(&row.method) {
+                if !methods.contains(&row.method) {
+                    methods.push(row.method.clone());
+                }
+                self.rows.push(row.clone());
+            }
+        }
+        for method in methods {
+            let kept_earlier = earlier.kept.iter().find(|k| k.method == method);
+            self.kept.push(Kept {
+                from: kept_earlier.map_or_else(|| from.to_string(), |k| k.from.clone()),
+                method,
+            });
+        }
+        Ok(())
+    }
+
     /// Writes `<out>/real-data.{json,md,png,svg}`.
     pub fn write(&self, out: &Path) -> Result<()> {
         std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
@@ -767,7 +828,35 @@ impl RealReport {
         if self.quick {
             out += "**Quick form**: the first 1,800 frames of each stream only.\n\n";
         }
-        if !self.peer {
+        if !self.kept.is_empty() {
+            let mut files: Vec<&str> = Vec::new();
+            for k in &self.kept {
+                if !files.contains(&k.from.as_str()) {
+                    files.push(&k.from);
+                }
+            }
+            out += &format!(
+                "**Rows kept from an earlier run** of the same frames (`--keep-rows-from`): {}.\n\n",
+                files
+                    .iter()
+                    .map(|f| {
+                        let methods: Vec<&str> = self
+                            .kept
+                            .iter()
+                            .filter(|k| k.from == *f)
+                            .map(|k| k.method.as_str())
+                            .collect();
+                        format!("{} from `{f}`", methods.join(", "))
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            );
+        }
+        let peer_rows = self
+            .rows
+            .iter()
+            .any(|r| r.method.starts_with("python-crfsuite"));
+        if !self.peer && !peer_rows {
             out += "**python-crfsuite was not run** (`--crfsuite PYTHON` names a Python with \
                     `pycrfsuite`): its rows are missing.\n\n";
         }
@@ -783,8 +872,12 @@ impl RealReport {
                         format!("{:.1} ({})", rate.percent(), rate.frames)
                     }
                 };
+                let macro_f1 = r
+                    .test_scores
+                    .as_ref()
+                    .map_or("–".to_string(), |s| format!("{:.3}", s.macro_f1));
                 out += &format!(
-                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {} | {:.2} | {} |\n",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {} |\n",
                     r.method,
                     r.trained_on,
                     r.tested_on,
@@ -794,7 +887,7 @@ impl RealReport {
                     p(r.test.ball_unseen),
                     p(r.test.held_ball_unseen),
                     p(r.test.after_change),
-                    r.test_scores.macro_f1,
+                    macro_f1,
                     p(r.train.all),
                     r.fit_s,
                     r.fitted
@@ -962,5 +1055,69 @@ mod tests {
             "{rule:?}"
         );
         assert_eq!(score(&s, &rule.predict(&s)).all.agree, 3);
+    }
+
+    fn row(method: &str, agree: usize) -> Row {
+        let rate = Rate { frames: 10, agree };
+        let b = Breakdown {
+            all: rate,
+            ..Breakdown::default()
+        };
+        Row {
+            task: Task::Team,
+            method: method.into(),
+            trained_on: "a".into(),
+            tested_on: "b".into(),
+            train: b,
+            test: b,
+            fit_s: 1.0,
+            fitted: String::new(),
+            test_scores: None,
+        }
+    }
+
+    fn report(rows: Vec<Row>) -> RealReport {
+        RealReport {
+            quick: false,
+            peer: false,
+            rows,
+            streams: vec![("a (team in possession)".into(), 10)],
+            kept: Vec::new(),
+            models: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn kept_rows_are_the_methods_a_run_lacks_and_only_of_the_same_frames() {
+        let mut now = report(vec![row("rule", 5), row("Seeker", 6)]);
+        let older = report(vec![row("rule", 1), row("peer", 7), row("Seeker", 2)]);
+        // An earlier report survives its own JSON (a row without per-class scores too).
+        let text = serde_json::to_string(&older).unwrap();
+        let mut older: RealReport = serde_json::from_str(&text).unwrap();
+        older.kept.clear();
+        now.keep_rows_from(&older, "old.json").unwrap();
+        let rows: Vec<(&str, usize)> = now
+            .rows
+            .iter()
+            .map(|r| (r.method.as_str(), r.test.all.agree))
+            .collect();
+        assert_eq!(rows, [("rule", 5), ("Seeker", 6), ("peer", 7)]);
+        assert_eq!(
+            now.kept,
+            [Kept {
+                method: "peer".into(),
+                from: "old.json".into()
+            }]
+        );
+        let md = now.markdown();
+        assert!(md.contains("peer from `old.json`"), "{md}");
+        // A second file adds nothing the first gave, and names where a kept row came from.
+        let third = report(vec![row("peer", 9)]);
+        now.keep_rows_from(&third, "third.json").unwrap();
+        assert_eq!(now.rows.len(), 3);
+        let mut other = report(vec![row("peer", 9)]);
+        other.streams[0].1 = 11;
+        let err = now.keep_rows_from(&other, "other.json").unwrap_err();
+        assert!(err.to_string().contains("other frames"), "{err}");
     }
 }

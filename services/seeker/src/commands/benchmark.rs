@@ -38,6 +38,12 @@ pub struct RealArgs {
     /// both.
     #[arg(long, value_enum, default_value = "both")]
     space: SpacesArg,
+    /// An earlier report of the same frames (its real-data.json): every method this run has no
+    /// rows of keeps that report's rows, named as kept in the table (python-crfsuite's tuned
+    /// grid need not be fitted again to re-score Seeker). Repeat it; the first file that has a
+    /// method gives its rows.
+    #[arg(long, value_name = "REPORT")]
+    keep_rows_from: Vec<PathBuf>,
     /// Print the report as JSON instead of the table.
     #[arg(long)]
     json: bool,
@@ -68,12 +74,21 @@ pub fn run(command: Command) -> Result<()> {
                 SpacesArg::Generated => Spaces::Generated,
                 SpacesArg::Both => Spaces::Both,
             };
-            let report = seeker_experiments::real::benchmark_of(
+            // Read first: a bad file fails before the benchmark's minutes.
+            let earlier = args
+                .keep_rows_from
+                .iter()
+                .map(|path| Ok((path, seeker_experiments::real::RealReport::read(path)?)))
+                .collect::<Result<Vec<_>>>()?;
+            let mut report = seeker_experiments::real::benchmark_of(
                 &args.data,
                 args.quick,
                 peer.as_ref(),
                 spaces,
             )?;
+            for (path, earlier) in &earlier {
+                report.keep_rows_from(earlier, &path.display().to_string())?;
+            }
             report.write(&args.out)?;
             if let Some(dir) = &args.save_models {
                 std::fs::create_dir_all(dir)

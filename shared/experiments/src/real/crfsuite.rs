@@ -242,7 +242,7 @@ pub(super) fn rows(peer: &Peer, train: &Stream, tests: &[&Stream]) -> Result<Vec
                 test: score(test, &predicted),
                 fit_s: fitted.fit_s,
                 fitted: fitted.fitted.clone(),
-                test_scores: super::class_scores(test, &predicted),
+                test_scores: Some(super::class_scores(test, &predicted)),
             });
         }
     }
