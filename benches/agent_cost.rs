@@ -6,6 +6,9 @@
 //! - `agent_cost measure STAGE N FRAMES`: STAGE (`tracker`, `features` or `classifier`) over
 //!   FRAMES frames of an N-robot `vision` game, inputs made beforehand: callgrind counts the
 //!   `measured` call at two frame counts, and the difference is the per-frame count.
+//! - `agent_cost measure-on RECORDING STAGE FRAMES`: the same, STAGE `features` or
+//!   `classifier`, over the first FRAMES track frames of a recording (an import of a real match:
+//!   a ball game's model measured on its own data).
 //! - `agent_cost time N FRAMES`: each stage timed natively frame by frame; prints JSON with the
 //!   medians in ns.
 //! - `agent_cost paced N FRAMES`: each stage timed frame by frame back to back and then with a
@@ -34,6 +37,11 @@ fn main() {
             let game = Game::new(parse(n), parse(frames));
             let sum = measured(stage, &game);
             println!("{stage} {n} robots {frames} frames, checksum {sum:.6}");
+        }
+        [_, "measure-on", recording, stage, frames] => {
+            let game = Game::from_recording(std::path::Path::new(recording), parse(frames));
+            let sum = measured(stage, &game);
+            println!("{stage} on {recording} {frames} frames, checksum {sum:.6}");
         }
         [_, "time", n, frames] => {
             let game = Game::new(parse(n), parse(frames));
@@ -69,7 +77,7 @@ fn main() {
         }
         _ => {
             eprintln!(
-                "usage: agent_cost measure tracker|features|classifier N FRAMES | time N FRAMES | report ROWS NOTE OUT_STEM"
+                "usage: agent_cost measure tracker|features|classifier N FRAMES | measure-on RECORDING features|classifier FRAMES | time N FRAMES | paced N FRAMES | report ROWS NOTE OUT_STEM"
             );
             std::process::exit(2);
         }
@@ -96,6 +104,28 @@ impl Game {
         let vision: Vec<VisionFrame> = (0..frames).map(|_| source.next_frame(None).0).collect();
         let mut tracker = TrackerStage::for_source(&cfg);
         let tracks: Vec<TrackFrame> = vision.iter().map(|v| tracker.process(v)).collect();
+        Self::of_tracks(cfg, vision, tracks)
+    }
+
+    /// The first `frames` track frames of a recording (no vision frames: the tracker is not
+    /// measured on it).
+    fn from_recording(path: &std::path::Path, frames: usize) -> Self {
+        let recording = seeker_record::Recording::open(path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut tracks: Vec<TrackFrame> = recording
+            .frames()
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(
+            tracks.len() >= frames,
+            "{} has {} track frames, fewer than the {frames} asked for",
+            path.display(),
+            tracks.len()
+        );
+        tracks.truncate(frames);
+        Self::of_tracks(SourceConfig::new(SourceKind::Vision), Vec::new(), tracks)
+    }
+
+    fn of_tracks(cfg: SourceConfig, vision: Vec<VisionFrame>, tracks: Vec<TrackFrame>) -> Self {
         let model = model();
         let mut stage = FeatureStage::for_model(&model);
         let features = tracks

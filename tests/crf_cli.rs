@@ -929,6 +929,74 @@ fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
         5,
         "{filter}"
     );
+    // Cost-weighted ℓ1 on the same game: a model the classifier runs, named by its penalty;
+    // the paper's model has no such penalty and says which it has.
+    let costly = json(&ok(&seeker(
+        d,
+        &[
+            "path",
+            "--model",
+            "agent",
+            "--penalty",
+            "cost-l1",
+            "--objective",
+            "filter",
+            "--train",
+            "train.mcap",
+            "--holdout",
+            "holdout.mcap",
+            "--steps",
+            "15",
+            "--ratio",
+            "0.7",
+            "--out",
+            "costly",
+            "--json",
+        ],
+    )));
+    assert_eq!(costly["penalty"], "cost-l1", "{costly}");
+    let show = json(&ok(&seeker(
+        d,
+        &["model", "show", "costly/best.model", "--json"],
+    )));
+    assert_eq!(show["training"]["regularizer"], "cost-l1", "{show}");
+    let eval = json(&ok(&seeker(
+        d,
+        &[
+            "eval",
+            "--model",
+            "costly/best.model",
+            "--data",
+            "holdout.mcap",
+            "--decoder",
+            "filter",
+            "--json",
+        ],
+    )));
+    assert!(
+        (eval["error_rate"].as_f64().unwrap() - costly["best_holdout_error"].as_f64().unwrap())
+            .abs()
+            < 1e-12,
+        "{eval}"
+    );
+    let refused = failed(&seeker(
+        d,
+        &[
+            "path",
+            "--penalty",
+            "cost-l1",
+            "--train",
+            "train.mcap",
+            "--holdout",
+            "holdout.mcap",
+            "--out",
+            "paper",
+        ],
+    ));
+    assert!(
+        refused.contains("--penalty cost-l1") && refused.contains("cost-group-l1"),
+        "{refused}"
+    );
     // A paper model's eval refuses the five-robot game's labels beyond its three.
     let paper = seeker_system::workspace().join("models/paper.model");
     let refused = failed(&seeker(

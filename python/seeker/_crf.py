@@ -264,7 +264,7 @@ def load(path) -> CRF:
     model = _seeker.load(os.fspath(path))
     info = json.loads(_seeker.describe(model))
     training = info["training"]
-    penalty = {"group_l1": "group-l1", "cost_group_l1": "group-l1"}.get(training["regularizer"], training["regularizer"])
+    penalty = {"group_l1": "group-l1", "cost_group_l1": "group-l1", "cost-l1": "l1"}.get(training["regularizer"], training["regularizer"])
     lam = float(training["lambda"])
     crf = CRF(
         model=info["kind"],
@@ -351,8 +351,10 @@ def path(
     `model="agent"` walks the agent model's path over the candidates generated from X's sizes
     (its metadata), `catalog` naming the task ("tag", "team" or "holder"); λ* by the task's
     default (tag: the error; team, holder: macro-F1) unless `select_by` says otherwise."""
-    if penalty not in ("l1", "group-l1", "cost-group-l1"):
-        raise ValueError(f"unknown path penalty {penalty!r}: expected l1, group-l1 or cost-group-l1")
+    if penalty == "cost-l1" and model != "agent":
+        raise ValueError("penalty 'cost-l1' is the agent model's (model=\"agent\"); the paper model's is cost-group-l1")
+    if penalty not in ("l1", "group-l1", "cost-group-l1", "cost-l1"):
+        raise ValueError(f"unknown path penalty {penalty!r}: expected l1, group-l1, cost-group-l1 or cost-l1")
     train = _as_sequences(X, y)
     holdout = _as_sequences(X_holdout, y_holdout)
     if model == "agent":

@@ -734,9 +734,10 @@ fn agent_path<'py>(
         "l1" => AgentPenalty::L1,
         "group_l1" => AgentPenalty::GroupL1,
         "cost_group_l1" => AgentPenalty::CostGroupL1,
+        "cost_l1" => AgentPenalty::CostL1,
         _ => {
             return Err(value_error(format!(
-                "unknown path penalty {penalty:?}: expected \"l1\", \"group_l1\" or \"cost_group_l1\""
+                "unknown path penalty {penalty:?}: expected \"l1\", \"group_l1\", \"cost_group_l1\" or \"cost_l1\""
             )));
         }
     };

@@ -263,17 +263,19 @@ def test_the_path_is_the_one_seeker_path_walks(games, tmp_path):
     assert np.array_equal(best.coef_, walked.model.coef_)
 
 
-def test_the_agent_path_is_the_one_seeker_path_walks(games, tmp_path):
+@pytest.mark.parametrize("penalty", ["l1", "cost-l1"])
+def test_the_agent_path_is_the_one_seeker_path_walks(games, tmp_path, penalty):
     out = tmp_path / "agent-path"
     cli(
-        "path", "--model", "agent", "--train", games[0], "--holdout", games[1],
-        "--objective", "filter", "--steps", 8, "--ratio", 0.6, "--out", out,
+        "path", "--model", "agent", "--penalty", penalty, "--train", games[0],
+        "--holdout", games[1], "--objective", "filter", "--steps", 8, "--ratio", 0.6, "--out", out,
     )
     with open(out / "path.json") as f:
         expected = json.load(f)
+    assert expected["penalty"] == penalty
     walked = seeker.path(
         seeker.read(games[0]), seeker.read(games[1]), model="agent", catalog="tag",
-        objective="filter", max_steps=8, ratio=0.6,
+        objective="filter", max_steps=8, ratio=0.6, penalty=penalty,
     )
     steps = expected["path"]["steps"]
     assert len(walked) == len(steps) == 8
@@ -411,6 +413,10 @@ def test_bad_input_is_a_python_exception_with_the_clis_words(games, tmp_path):
         seeker.read(tmp_path / "no-such.mcap")
     with pytest.raises(ValueError, match="robots"):
         seeker.simulate(robots=1, seconds=1)
+    with pytest.raises(ValueError, match="cost-l1' is the agent model's"):
+        seeker.path(tracks, tracks, penalty="cost-l1")
+    with pytest.raises(ValueError, match="unknown path penalty 'l3'"):
+        seeker.path(tracks, tracks, model="agent", penalty="l3")
 
 
 # -- sklearn's conventions ------------------------------------------------------------------------

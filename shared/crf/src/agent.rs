@@ -142,13 +142,18 @@ pub fn frame_pairs(w: BlockWeights<'_>, f: &impl AgentView, labels: usize, pair:
                 sum_bits(f.leave(j), w.leave)
             }
         },
-        |leave, j, i| leave + enter[i] + sum_bits(u64::from(f.pair(j, i)), w.pair),
+        |leave, j, row| {
+            for ((p, &bits), e) in row.iter_mut().zip(f.pair_row(j)).zip(&enter) {
+                *p = leave + e + sum_bits(u64::from(bits), w.pair);
+            }
+        },
     );
 }
 
-/// Fills `out[j·labels + i]` over a frame's slots: `stay(j)` on the diagonal, `switch(row(j),
-/// j, i)` from j to i, and `none` where holder j is absent or beyond the frame (the row is
-/// never taken: its belief is 0) and for i beyond the frame.
+/// Fills `out[j·labels + i]` over a frame's slots: `switch(row(j), j, line)` writes the
+/// changes from j into the frame's slots of j's line, `stay(j)` then takes the diagonal, and
+/// `none` is written where holder j is absent or beyond the frame (the row is never taken: its
+/// belief is 0) and for i beyond the frame.
 fn fill_pairs(
     f: &impl AgentView,
     labels: usize,
@@ -156,9 +161,9 @@ fn fill_pairs(
     none: f64,
     stay: impl Fn(usize) -> f64,
     row: impl Fn(usize) -> f64,
-    switch: impl Fn(f64, usize, usize) -> f64,
+    switch: impl Fn(f64, usize, &mut [f64]),
 ) {
-    let n = f.agents();
+    let n = f.agents().min(labels);
     for j in 0..labels {
         let line = &mut out[j * labels..(j + 1) * labels];
         if j >= n || f.unary(j).is_none() {
@@ -166,15 +171,12 @@ fn fill_pairs(
             continue;
         }
         let r = row(j);
-        for (i, p) in line.iter_mut().enumerate() {
-            *p = if i >= n {
-                none
-            } else if i == j {
-                stay(j)
-            } else {
-                switch(r, j, i)
-            };
-        }
+        // The frame's slots, then the diagonal over its switch, then the slots beyond: no
+        // branch per pair (the classifier's inner loop at 22 agents).
+        let (frame, beyond) = line.split_at_mut(n);
+        switch(r, j, frame);
+        frame[j] = stay(j);
+        beyond.fill(none);
     }
 }
 
@@ -220,6 +222,23 @@ impl ExpTable {
 
     fn is_empty(&self) -> bool {
         self.bytes.is_empty() && self.whole.len() <= 1
+    }
+
+    /// `out[i] = scale · factor[i] · exp(w · bits[i])` along a row, the table's kind chosen
+    /// once for the row.
+    #[inline]
+    fn exp_row(&self, scale: f64, factor: &[f64], bits: &[u32], out: &mut [f64]) {
+        let cells = out.iter_mut().zip(factor).zip(bits);
+        if self.whole.is_empty() {
+            for ((p, e), &b) in cells {
+                *p = scale * e * self.exp(u64::from(b));
+            }
+        } else {
+            let whole = &self.whole[..];
+            for ((p, e), &b) in cells {
+                *p = scale * e * whole[b as usize];
+            }
+        }
     }
 
     #[inline]
@@ -305,7 +324,7 @@ impl Transitions {
                     self.leave.exp(f.leave(j))
                 }
             },
-            |leave, j, i| leave * enter[i] * self.pair.exp(u64::from(f.pair(j, i))),
+            |leave, j, row| self.pair.exp_row(leave, &enter, f.pair_row(j), row),
         );
     }
 }

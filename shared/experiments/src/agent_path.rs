@@ -12,7 +12,9 @@ use serde::{Deserialize, Serialize};
 
 use seeker_crf::agent::{AgentDecoder, AgentModel};
 use seeker_crf::metrics::{Criterion, Scores, score};
-use seeker_crf::path::{L2Step, Path, PathOptions, PathStep, group_path, l1_path, l2_grid};
+use seeker_crf::path::{
+    CostWeighted, L2Step, Path, PathOptions, PathStep, group_path, l1_path, l2_grid,
+};
 use seeker_crf::space::{NO_SLOT, SpaceData, SpaceObjective};
 use seeker_crf::{Likelihood, TrainingInfo, lambda_max};
 use seeker_features::agent_catalog::AgentCatalog;
@@ -98,6 +100,10 @@ pub enum AgentPenalty {
     GroupL1,
     /// The groups weighed by the quantities' measured cost.
     CostGroupL1,
+    /// ℓ1 with each candidate weighed by its quantity's measured cost: cheap quantities enter
+    /// first, and, unlike the groups, a quantity enters with only the thresholds that help (a
+    /// frame's 64 bits a family hold the selection where a whole group's do not).
+    CostL1,
     /// ℓ2 over the ℓ1 path's λ: it selects nothing (every live candidate stays).
     L2,
 }
@@ -108,6 +114,7 @@ impl AgentPenalty {
             AgentPenalty::L1 => "l1",
             AgentPenalty::GroupL1 => "group-l1",
             AgentPenalty::CostGroupL1 => "cost-group-l1",
+            AgentPenalty::CostL1 => "cost-l1",
             AgentPenalty::L2 => "l2",
         }
     }
@@ -447,6 +454,19 @@ pub fn walk(
                 &mut record,
             )
         }
+        AgentPenalty::CostL1 => {
+            // The ℓ1 path (OWL-QN, the strong rule, the optimality check) in the variables
+            // cⱼ wⱼ, where plain ℓ1 is the weighted penalty.
+            let weighted = CostWeighted::new(&objective, candidate_costs(space, &live)?);
+            let path = l1_path(
+                &weighted,
+                &|v: &[f64]| evaluate(&weighted.weights(v)),
+                &live,
+                &setup.path,
+                &mut record,
+            );
+            weighted.unscale(path)
+        }
     };
     let holdout_steps = steps.into_inner();
     let mut best = path.best;
@@ -529,15 +549,42 @@ pub fn quantity_groups(space: &CandidateSpace, live: &[bool]) -> seeker_crf::pat
     seeker_crf::path::FunctionGroups { obs, members }
 }
 
+/// Each candidate's cost-ℓ1 weight: its quantity's measured instructions per frame relative
+/// to the cheapest live quantity's (at least 1); 1 for a candidate not live (it never moves).
+pub fn candidate_costs(space: &CandidateSpace, live: &[bool]) -> Result<Vec<f64>> {
+    let groups = candidate_groups(space, live);
+    let weights = group_weights(space, &groups, AgentPenalty::CostL1)?;
+    let mut costs = vec![1.0; space.len()];
+    for (m, w) in groups.members.iter().zip(weights) {
+        costs[m[0]] = w;
+    }
+    Ok(costs)
+}
+
+/// One group per live candidate (`obs`: its quantity's index in
+/// [`CandidateSpace::quantity_groups`]).
+pub fn candidate_groups(space: &CandidateSpace, live: &[bool]) -> seeker_crf::path::FunctionGroups {
+    let mut obs = Vec::new();
+    let mut members = Vec::new();
+    for (k, (_, ids)) in space.quantity_groups().into_iter().enumerate() {
+        for j in ids.into_iter().filter(|&j| live[j]) {
+            obs.push(k);
+            members.push(vec![j]);
+        }
+    }
+    seeker_crf::path::FunctionGroups { obs, members }
+}
+
 /// The groups' penalty weights: √(candidates) for group-ℓ1 (as the paper model's), the
-/// quantity's measured instructions per frame relative to the cheapest for cost-group-ℓ1.
-fn group_weights(
+/// quantity's measured instructions per frame relative to the cheapest for cost-group-ℓ1
+/// (times √(candidates)), and for cost-ℓ1 over singletons ([`candidate_groups`]).
+pub fn group_weights(
     space: &CandidateSpace,
     groups: &seeker_crf::path::FunctionGroups,
     penalty: AgentPenalty,
 ) -> Result<Vec<f64>> {
     match penalty {
-        AgentPenalty::CostGroupL1 => {
+        AgentPenalty::CostGroupL1 | AgentPenalty::CostL1 => {
             let table = seeker_features::space::cost::SpaceCosts::committed()?;
             let quantities = space.quantity_groups();
             let costs: Vec<f64> = groups

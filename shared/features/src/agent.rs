@@ -147,6 +147,9 @@ pub trait AgentView {
     fn unary(&self, i: usize) -> Option<UnaryBits>;
     /// The transition j → i (i ≠ j, both below `agents`).
     fn pair(&self, j: usize, i: usize) -> PairBits;
+    /// The transitions from j, `[i]` for every i below `agents` (the diagonal's entry is
+    /// meaningless): what a loop over a holder's row reads without an index per pair.
+    fn pair_row(&self, j: usize) -> &[PairBits];
     /// Holder j staying.
     fn stay(&self, j: usize) -> StayBits;
     /// A change of holder to i, what i says alone.
@@ -213,6 +216,9 @@ impl AgentView for AgentFeatures {
     fn pair(&self, j: usize, i: usize) -> PairBits {
         self.pair[j * self.agents + i]
     }
+    fn pair_row(&self, j: usize) -> &[PairBits] {
+        &self.pair[j * self.agents..(j + 1) * self.agents]
+    }
     fn stay(&self, j: usize) -> StayBits {
         self.stay[j]
     }
@@ -236,6 +242,10 @@ impl AgentView for AgentMasks {
     }
     fn pair(&self, j: usize, i: usize) -> PairBits {
         self.pair[j * MAX_AGENTS + i]
+    }
+    fn pair_row(&self, j: usize) -> &[PairBits] {
+        let agents = self.agents();
+        &self.pair[j * MAX_AGENTS..j * MAX_AGENTS + agents]
     }
     fn stay(&self, j: usize) -> StayBits {
         self.stay[j]

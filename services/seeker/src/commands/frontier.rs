@@ -44,6 +44,17 @@ pub fn run(args: Args) -> Result<()> {
     }
     let replace = args.replace.is_some();
     if let Some(penalties) = args.replace {
+        use super::training::PenaltyArg;
+        for p in &penalties {
+            let other = match p {
+                PenaltyArg::L2 => "l2",
+                PenaltyArg::CostL1 => "cost-l1",
+                _ => continue,
+            };
+            anyhow::bail!(
+                "--replace takes the front's penalties (l1, group-l1, cost-group-l1), found {other}"
+            );
+        }
         opts.penalties = penalties.into_iter().map(Into::into).collect();
     }
     let mut bars = Bars::default();

@@ -64,7 +64,8 @@ pub struct Args {
     objective: ObjectiveArg,
     /// The penalty: l1 (every weight alike, the paper's), group-l1 (one group per observation
     /// function; the agent model's: per quantity) or cost-group-l1 (each group weighed by its
-    /// measured cost); l2 over the ℓ1 path's λ (the generated agent space's only: it selects
+    /// measured cost); cost-l1 (each candidate weighed by its quantity's measured cost: the
+    /// generated agent space's); l2 over the ℓ1 path's λ (the generated agent space's only: it selects
     /// nothing).
     #[arg(long, value_enum, default_value = "l1")]
     penalty: super::training::PenaltyArg,
@@ -164,6 +165,12 @@ pub fn run(args: Args) -> Result<()> {
         bail!(
             "--penalty l2 is the generated agent space's; the paper's model fits ℓ2 over its \
              ℓ1 path's λ with --l2"
+        );
+    }
+    if args.penalty == super::training::PenaltyArg::CostL1 {
+        bail!(
+            "--penalty cost-l1 is the generated agent space's (--model agent); the paper's model \
+             weighs cost by group: --penalty cost-group-l1"
         );
     }
     let steps = args.steps.unwrap_or(150);
@@ -643,6 +650,8 @@ fn run_generated(args: &Args) -> Result<()> {
             "task": task.name(),
             "candidates": out.candidates,
             "live_candidates": out.live_candidates,
+            "penalty": out.penalty,
+            "likelihood": likelihood.name(),
             "steps": walked.path.steps.len(),
             "lambda_max": walked.path.lambda_max,
             "best_step": walked.best,

@@ -23,6 +23,8 @@ pub enum PenaltyArg {
     L1,
     GroupL1,
     CostGroupL1,
+    /// ℓ1 with each candidate weighed by its quantity's measured cost (the agent model's).
+    CostL1,
     /// ℓ2 over the ℓ1 path's λ (the agent model's: it selects nothing).
     L2,
 }
@@ -33,8 +35,9 @@ impl From<PenaltyArg> for Penalty {
             PenaltyArg::L1 => Penalty::L1,
             PenaltyArg::GroupL1 => Penalty::GroupL1,
             PenaltyArg::CostGroupL1 => Penalty::CostGroupL1,
-            // The paper's path takes ℓ2 as `--l2`, beside its ℓ1 path; `run` refuses this.
-            PenaltyArg::L2 => Penalty::L1,
+            // The paper's path takes ℓ2 as `--l2`, beside its ℓ1 path, and has no cost-ℓ1;
+            // `run` refuses both.
+            PenaltyArg::L2 | PenaltyArg::CostL1 => Penalty::L1,
         }
     }
 }
@@ -46,6 +49,7 @@ impl From<PenaltyArg> for seeker_experiments::agent_path::AgentPenalty {
             PenaltyArg::L1 => AgentPenalty::L1,
             PenaltyArg::GroupL1 => AgentPenalty::GroupL1,
             PenaltyArg::CostGroupL1 => AgentPenalty::CostGroupL1,
+            PenaltyArg::CostL1 => AgentPenalty::CostL1,
             PenaltyArg::L2 => AgentPenalty::L2,
         }
     }
