@@ -556,6 +556,34 @@ impl Geometry {
 
     /// The pair's `q`, from the old holder j to the new holder i.
     pub fn rel(&self, q: RelQ, j: usize, i: usize) -> f64 {
+        self.rel_of(q, j, i)
+    }
+
+    /// `out[i]` = [`Self::rel`]`(q, j, i)` for every i below `out.len()`: one holder's row of
+    /// the feature server's pairs, the quantity chosen once for the row (the same arithmetic,
+    /// so the same values, as `rel`).
+    pub fn rel_row(&self, q: RelQ, j: usize, out: &mut [f64]) {
+        macro_rules! row {
+            ($q:expr) => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = self.rel_of($q, j, i);
+                }
+            };
+        }
+        match q {
+            RelQ::Distance => row!(RelQ::Distance),
+            RelQ::NewRankForOld => row!(RelQ::NewRankForOld),
+            RelQ::OldRankForNew => row!(RelQ::OldRankForNew),
+            RelQ::SameTeam => row!(RelQ::SameTeam),
+            RelQ::Closing => row!(RelQ::Closing),
+            RelQ::OldHeadsToNew => row!(RelQ::OldHeadsToNew),
+            RelQ::NewHeadsToOld => row!(RelQ::NewHeadsToOld),
+            RelQ::BallFromOldToNew => row!(RelQ::BallFromOldToNew),
+        }
+    }
+
+    #[inline(always)]
+    fn rel_of(&self, q: RelQ, j: usize, i: usize) -> f64 {
         if !(self.present[i] && self.present[j]) || i == j {
             return f64::NAN;
         }

@@ -452,16 +452,19 @@ impl PlanExtractor {
             out.pair[j * MAX_AGENTS..j * MAX_AGENTS + slots].fill(0);
         }
         if !self.pair.is_empty() {
+            // Quantity by quantity along each holder's row (the row's bits were cleared above).
+            let others = |j: usize| (0..n).filter(move |&i| i != j && g.present[i]);
+            let mut values = [f64::NAN; MAX_AGENTS];
             for j in (0..n).filter(|&j| g.present[j]) {
                 let row = (j + first_agent) * MAX_AGENTS + first_agent;
-                for i in (0..n).filter(|&i| i != j && g.present[i]) {
-                    let mut bits = 0u64;
-                    for (q, r) in &self.pair {
-                        bits |= r.bits(g.rel(*q, j, i))[1][0];
+                let bits = &mut out.pair[row..row + n];
+                for (q, r) in &self.pair {
+                    g.rel_row(*q, j, &mut values[..n]);
+                    for i in others(j) {
+                        bits[i] |= r.bits(values[i])[1][0] as u32;
                     }
-                    out.pair[row + i] = bits as u32;
-                    functions += self.per_pair;
                 }
+                functions += self.per_pair * others(j).count();
             }
         }
         functions
