@@ -4,7 +4,8 @@ on files it writes in CRFsuite's data format (one task, one split):
 
   --fit      labelled sequences to fit on (the first 80 % of the training half);
   --holdout  the rest of the training half, `?` for an unknown label, to choose c1 on;
-  --tag NAME=FILE  streams to tag whole (their labels are all `?`).
+  --tag NAME=FILE  streams to tag whole (their labels are all `?`);
+  --c1 A,B,…  the tuned fit's grid of c1 (default the six below; a quick benchmark passes two).
 
 Two fits, as a CRFsuite user would run them:
   defaults  pycrfsuite.Trainer's own parameters (L-BFGS, c1 = 0, c2 = 1);
@@ -73,7 +74,15 @@ def main():
     p.add_argument("--fit", required=True)
     p.add_argument("--holdout", required=True)
     p.add_argument("--tag", action="append", default=[], metavar="NAME=FILE")
+    p.add_argument("--c1", default=",".join(f"{c:g}" for c in C1_GRID),
+                   help="the tuned fit's c1 grid, comma-separated (default: %(default)s)")
     args = p.parse_args()
+    try:
+        grid = [float(c) for c in args.c1.split(",")]
+    except ValueError:
+        sys.exit(f"--c1: expected numbers separated by commas, found {args.c1!r}")
+    if not grid or any(not c > 0 for c in grid):
+        sys.exit(f"--c1: expected positive numbers, found {args.c1!r}")
 
     train = read(args.fit)
     if not train:
@@ -98,7 +107,7 @@ def main():
 
     tried, total = [], 0.0
     best = None
-    for c1 in C1_GRID:
+    for c1 in grid:
         path, seconds, iterations, active = fit(train, {"c1": c1, "c2": 0.0, "delta": DELTA})
         total += seconds
         rate = agreement(path, holdout)
@@ -113,7 +122,7 @@ def main():
     fits.append({
         "method": "ℓ1 tuned",
         "fit_s": total,
-        "fitted": f"OWL-QN c1 {c1:g} of {len(C1_GRID)} on the hold-out ({', '.join(tried)}), "
+        "fitted": f"OWL-QN c1 {c1:g} of {len(grid)} on the hold-out ({', '.join(tried)}), "
                   f"delta {DELTA:g}, {iterations} iterations, {active} features active",
         "predictions": {name: tag(path, s) for name, s in streams.items()},
     })

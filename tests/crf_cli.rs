@@ -843,30 +843,36 @@ fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
             ],
         ));
     }
-    let path = json(&ok(&seeker(
-        d,
-        &[
-            "path",
-            "--model",
-            "agent",
-            "--objective",
-            "filter",
-            "--train",
-            "train.mcap",
-            "--holdout",
-            "holdout.mcap",
-            // A short, coarse path: λ* comes early on this game, and CI's time is shared.
-            "--steps",
-            "15",
-            "--ratio",
-            "0.7",
-            "--out",
-            "agent",
-            "--json",
-        ],
-    )));
+    // A short, coarse path: λ* comes early on this game, and CI's time is shared.
+    let agent_path = |penalty: &str, out: &str| {
+        json(&ok(&seeker(
+            d,
+            &[
+                "path",
+                "--model",
+                "agent",
+                "--penalty",
+                penalty,
+                "--objective",
+                "filter",
+                "--train",
+                "train.mcap",
+                "--holdout",
+                "holdout.mcap",
+                "--steps",
+                "15",
+                "--ratio",
+                "0.7",
+                "--out",
+                out,
+                "--json",
+            ],
+        )))
+    };
+    let path = agent_path("l1", "agent");
     assert_eq!(path["model"], "agent", "{path}");
     assert_eq!(path["space"], "generated", "{path}");
+    assert_eq!(path["penalty"], "l1", "{path}");
     assert_eq!(path["select_by"], "filter", "{path}");
     let selected = path["best_active"].as_u64().unwrap();
     assert!(
@@ -931,29 +937,7 @@ fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
     );
     // Cost-weighted ℓ1 on the same game: a model the classifier runs, named by its penalty;
     // the paper's model has no such penalty and says which it has.
-    let costly = json(&ok(&seeker(
-        d,
-        &[
-            "path",
-            "--model",
-            "agent",
-            "--penalty",
-            "cost-l1",
-            "--objective",
-            "filter",
-            "--train",
-            "train.mcap",
-            "--holdout",
-            "holdout.mcap",
-            "--steps",
-            "15",
-            "--ratio",
-            "0.7",
-            "--out",
-            "costly",
-            "--json",
-        ],
-    )));
+    let costly = agent_path("cost-l1", "costly");
     assert_eq!(costly["penalty"], "cost-l1", "{costly}");
     let show = json(&ok(&seeker(
         d,
@@ -995,6 +979,29 @@ fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
     ));
     assert!(
         refused.contains("--penalty cost-l1") && refused.contains("cost-group-l1"),
+        "{refused}"
+    );
+    // The hand-written catalog is fitted by ℓ2: a selecting penalty is refused, not ignored.
+    let refused = failed(&seeker(
+        d,
+        &[
+            "path",
+            "--model",
+            "agent",
+            "--space",
+            "catalog",
+            "--penalty",
+            "group-l1",
+            "--train",
+            "train.mcap",
+            "--holdout",
+            "holdout.mcap",
+            "--out",
+            "catalog",
+        ],
+    ));
+    assert!(
+        refused.contains("--penalty group-l1 is the generated space's"),
         "{refused}"
     );
     // A paper model's eval refuses the five-robot game's labels beyond its three.

@@ -61,6 +61,14 @@ def test_the_script_names_a_bad_tag_argument(tmp_path):
     )
     assert out.returncode != 0
     assert "expected NAME=FILE, found 'no-equals-sign'" in out.stderr
+    for grid, words in [("1,x", "expected numbers separated by commas, found '1,x'"),
+                        ("1,-3", "expected positive numbers, found '1,-3'")]:
+        out = subprocess.run(
+            [sys.executable, SCRIPT, "--fit", tmp_path / "fit", "--holdout", tmp_path / "fit",
+             "--c1", grid],
+            capture_output=True, text=True,
+        )
+        assert out.returncode != 0 and words in out.stderr, out.stderr
 
 
 def test_the_quick_benchmark_scores_crfsuite_on_seekers_frames(tmp_path):
@@ -88,6 +96,9 @@ def test_the_quick_benchmark_scores_crfsuite_on_seekers_frames(tmp_path):
             assert 0 <= rate["agree"] <= rate["frames"]
         assert r["test"]["all"]["frames"] > 0
         assert r["fit_s"] > 0
+    # A quick run tunes c1 over two of the grid's six.
+    tuned = [r for r in peer if r["method"] == "python-crfsuite, ℓ1 tuned (Viterbi)"]
+    assert tuned and all(" of 2 on the hold-out (1: " in r["fitted"] for r in tuned), tuned[0]["fitted"]
     md = (tmp_path / "out" / "real-data.md").read_text()
     assert "not run" not in md
     assert "python-crfsuite, ℓ1 tuned (Viterbi)" in md

@@ -680,8 +680,9 @@ fn describe(rule: &Nearest) -> String {
     s
 }
 
-/// python-crfsuite on both tasks and the same splits as [`seeker_rows`] ([`Peer`]).
-pub fn crfsuite_rows(data: &RealData, peer: &Peer) -> Result<Vec<Row>> {
+/// python-crfsuite on both tasks and the same splits as [`seeker_rows`] ([`Peer`]); a quick
+/// run tunes its ℓ1 over two of the grid's c1 (a sketch, as the quick form's paths are).
+pub fn crfsuite_rows(data: &RealData, peer: &Peer, quick: bool) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     for streams in [&data.holder, &data.team] {
         for (k, (train, test)) in [(&streams[0], &streams[1]), (&streams[1], &streams[0])]
@@ -692,7 +693,7 @@ pub fn crfsuite_rows(data: &RealData, peer: &Peer) -> Result<Vec<Row>> {
             if k == 0 && train.task == Task::Team {
                 tests.extend(&data.hawkeye);
             }
-            rows.extend(crfsuite::rows(peer, train, &tests)?);
+            rows.extend(crfsuite::rows(peer, train, &tests, quick)?);
         }
     }
     Ok(rows)
@@ -743,7 +744,7 @@ pub fn benchmark_of(
         models.extend(generated_models);
     }
     if let Some(peer) = peer {
-        rows.extend(crfsuite_rows(&data, peer)?);
+        rows.extend(crfsuite_rows(&data, peer, quick)?);
     }
     Ok(RealReport {
         quick,

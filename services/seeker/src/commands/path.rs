@@ -156,6 +156,19 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     if args.model == ModelArg::Agent {
+        use super::training::PenaltyArg;
+        use clap::ValueEnum as _;
+        if args.space == SpaceArg::Catalog
+            && !matches!(args.penalty, PenaltyArg::L1 | PenaltyArg::L2)
+        {
+            bail!(
+                "--space catalog fits the hand-written catalog by ℓ2 over its grid; --penalty {} \
+                 is the generated space's (--space generated)",
+                args.penalty
+                    .to_possible_value()
+                    .map_or_else(String::new, |v| v.get_name().to_owned())
+            );
+        }
         return match args.space {
             SpaceArg::Generated => run_generated(&args),
             SpaceArg::Catalog => run_agent(&args),

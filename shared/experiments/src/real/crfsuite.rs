@@ -138,7 +138,15 @@ struct Output {
 /// The peer on one task and split: fitted on the first 80 % of `train`'s labelled runs (in
 /// sequences of 1,000 frames, as Seeker's), c1 chosen on the rest, then tagging `train` and
 /// each of `tests` whole.
-pub(super) fn rows(peer: &Peer, train: &Stream, tests: &[&Stream]) -> Result<Vec<Row>> {
+/// The c1 a quick run's tuned fit tries (the script's grid has six).
+const QUICK_C1: &str = "1,10";
+
+pub(super) fn rows(
+    peer: &Peer,
+    train: &Stream,
+    tests: &[&Stream],
+    quick: bool,
+) -> Result<Vec<Row>> {
     let catalog = train.task.catalog();
     let dir = peer
         .work
@@ -188,6 +196,9 @@ pub(super) fn rows(peer: &Peer, train: &Stream, tests: &[&Stream]) -> Result<Vec
         .arg(&fit)
         .arg("--holdout")
         .arg(&holdout);
+    if quick {
+        command.args(["--c1", QUICK_C1]);
+    }
     for (stream, path) in &predicted {
         command
             .arg("--tag")
