@@ -88,7 +88,7 @@ impl<'a, L: PathLoss> CostWeighted<'a, L> {
 
     /// w = v / c: the model's weights of the walked variables.
     pub fn weights(&self, v: &[f64]) -> Vec<f64> {
-        v.iter().zip(&self.costs).map(|(v, c)| v / c).collect()
+        divided(v, &self.costs)
     }
 
     /// A path walked in v, its steps' weights turned to w (each step's `l1_norm` stays the
@@ -103,6 +103,11 @@ impl<'a, L: PathLoss> CostWeighted<'a, L> {
     }
 }
 
+/// vⱼ / cⱼ.
+fn divided(v: &[f64], costs: &[f64]) -> Vec<f64> {
+    v.iter().zip(costs).map(|(v, c)| v / c).collect()
+}
+
 /// A loss read in scaled variables: ℓ(v / c), ∂/∂vⱼ = ∂ℓ/∂wⱼ / cⱼ.
 struct Scaled<'a> {
     inner: Box<dyn Loss + 'a>,
@@ -114,8 +119,7 @@ impl Loss for Scaled<'_> {
         self.inner.num_features()
     }
     fn value_and_gradient(&self, v: &[f64], grad: &mut [f64]) -> f64 {
-        let w: Vec<f64> = v.iter().zip(self.costs).map(|(v, c)| v / c).collect();
-        let value = self.inner.value_and_gradient(&w, grad);
+        let value = self.inner.value_and_gradient(&divided(v, self.costs), grad);
         for (g, c) in grad.iter_mut().zip(self.costs) {
             *g /= c;
         }
