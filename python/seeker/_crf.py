@@ -80,8 +80,9 @@ class CRF(_Base):
     decoder : None, "viterbi", "filter" or "lag:N"
         How `predict` labels: None picks what the objective trains for (joint: Viterbi,
         filter: the filter).
-    optimizer : "pcg" or "owlqn"
-        The ℓ1 optimizer: the paper's projected conjugate gradient, or OWL-QN.
+    optimizer : "pcg", "owlqn" or "proxqn"
+        The ℓ1 optimizer: the paper's projected conjugate gradient, OWL-QN, or proximal
+        quasi-Newton (the L-BFGS model and the ℓ1 term minimized together).
     sequence_length : int
         Frames per training chain: each sequence is cut into chains this long.
     tol : float
@@ -370,7 +371,7 @@ def path(
             int(max_steps),
             float(ratio),
             None if patience is None else int(patience),
-            "owlqn" if optimizer == "pcg" else optimizer,
+            "proxqn" if optimizer == "pcg" else optimizer,
         )
         best = CRF(
             model="agent",

@@ -90,13 +90,9 @@ fn likelihood_of(objective: &str) -> PyResult<Likelihood> {
 }
 
 fn optimizer_of(optimizer: &str) -> PyResult<L1Optimizer> {
-    match optimizer {
-        "pcg" => Ok(L1Optimizer::Pcg),
-        "owlqn" => Ok(L1Optimizer::Owlqn),
-        _ => Err(value_error(format!(
-            "unknown optimizer {optimizer:?}: expected \"pcg\" or \"owlqn\""
-        ))),
-    }
+    optimizer
+        .parse()
+        .map_err(|e: String| value_error(format!("unknown optimizer: {e}")))
 }
 
 fn model_of(model: &[u8]) -> PyResult<Recognizer> {

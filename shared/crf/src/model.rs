@@ -16,7 +16,7 @@ pub struct TrainingInfo {
     /// "none", "l2" or "l1".
     pub regularizer: String,
     pub lambda: f64,
-    /// "lbfgs", "pcg" or "owlqn".
+    /// "lbfgs", "pcg", "owlqn" or "proxqn".
     pub optimizer: String,
     pub iterations: usize,
     pub evaluations: usize,

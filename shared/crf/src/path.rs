@@ -206,7 +206,8 @@ pub struct PathOptions {
     /// termination's rules alone, the paper model's).
     #[serde(default)]
     pub kkt_tolerance: Option<f64>,
-    /// OWL-QN's fits keep their curvature pairs from one λ to the next.
+    /// The quasi-Newton fits (OWL-QN, proximal quasi-Newton) keep their curvature pairs from
+    /// one λ to the next.
     #[serde(default)]
     pub warm_curvature: bool,
     /// Refine each step's fit by Newton's method on its support (signs held, the Hessian by
@@ -215,6 +216,13 @@ pub struct PathOptions {
     /// (and the tests that compare two paths' weights), not for a long path.
     #[serde(default)]
     pub polish: bool,
+    /// Curvature pairs a warm-started quasi-Newton fit keeps (`warm_curvature`).
+    #[serde(default = "default_memory")]
+    pub memory: usize,
+}
+
+fn default_memory() -> usize {
+    train::MEMORY
 }
 
 impl PathOptions {
@@ -230,6 +238,7 @@ impl PathOptions {
             kkt_tolerance: None,
             warm_curvature: false,
             polish: false,
+            memory: train::MEMORY,
         }
     }
 }
@@ -357,8 +366,8 @@ pub fn l1_path(
     let mut steps: Vec<PathStep> = Vec::new();
     let mut previous_lambda = lambda_max;
     let mut curvature = match objective.curvature_scale() {
-        Some(scale) => crate::optim::Curvature::with_scale(train::MEMORY, scale),
-        None => crate::optim::Curvature::new(train::MEMORY),
+        Some(scale) => crate::optim::Curvature::with_scale(opts.memory, scale),
+        None => crate::optim::Curvature::new(opts.memory),
     };
     for k in 0..opts.max_steps {
         let step_began = Instant::now();
@@ -374,10 +383,11 @@ pub fn l1_path(
         let fit = loop {
             let fit_free: Vec<bool> = (0..n).map(|j| free[j] && !screened[j]).collect();
             let view = objective.fit_view((0..n).map(|j| fit_free[j] || w[j] != 0.0).collect());
-            let fit = if opts.warm_curvature && opts.optimizer == L1Optimizer::Owlqn {
+            let fit = if opts.warm_curvature {
                 train::fit_l1_warm(
                     &*view,
                     lambda,
+                    opts.optimizer,
                     &w,
                     &fit_free,
                     &opts.step_termination(lambda),

@@ -58,14 +58,30 @@ pub enum L1Optimizer {
     Pcg,
     /// Orthant-wise L-BFGS.
     Owlqn,
+    /// Proximal quasi-Newton: each step minimizes the L-BFGS model plus the ℓ1 term by
+    /// coordinate descent (fewer evaluations than OWL-QN where many weights sit near zero).
+    ProxQn,
 }
 
 impl L1Optimizer {
+    pub const ALL: [L1Optimizer; 3] = [L1Optimizer::Pcg, L1Optimizer::Owlqn, L1Optimizer::ProxQn];
+
     pub fn name(self) -> &'static str {
         match self {
             L1Optimizer::Pcg => "pcg",
             L1Optimizer::Owlqn => "owlqn",
+            L1Optimizer::ProxQn => "proxqn",
         }
+    }
+}
+
+impl std::str::FromStr for L1Optimizer {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        L1Optimizer::ALL
+            .into_iter()
+            .find(|o| o.name() == s)
+            .ok_or_else(|| format!("expected pcg, owlqn or proxqn, found {s:?}"))
     }
 }
 
@@ -159,6 +175,17 @@ pub fn fit(
                 optim::owlqn(&mut smooth, start, lambda, free, MEMORY, termination),
                 "owlqn",
             ),
+            L1Optimizer::ProxQn => (
+                optim::proximal_qn(
+                    &mut smooth,
+                    start,
+                    lambda,
+                    free,
+                    &mut optim::Curvature::new(MEMORY),
+                    termination,
+                ),
+                "proxqn",
+            ),
         },
     };
     let nll = outcome.objective - regularizer.penalty(&outcome.x);
@@ -175,11 +202,13 @@ pub fn fit(
     }
 }
 
-/// An ℓ1 fit by OWL-QN from `start`, starting from (and leaving in) `curvature`: a path's
-/// warm start of the quasi-Newton's memory as well as of the weights.
+/// An ℓ1 fit by OWL-QN or proximal quasi-Newton from `start`, starting from (and leaving in)
+/// `curvature`: a path's warm start of the quasi-Newton's memory as well as of the weights.
+/// The paper's projected conjugate gradient keeps no curvature and leaves it as it is.
 pub fn fit_l1_warm(
     objective: &dyn Loss,
     lambda: f64,
+    optimizer: L1Optimizer,
     start: &[f64],
     free: &[bool],
     termination: &Termination,
@@ -187,7 +216,15 @@ pub fn fit_l1_warm(
 ) -> Fit {
     let began = Instant::now();
     let mut smooth = Penalized { objective, l2: 0.0 };
-    let outcome = optim::owlqn_warm(&mut smooth, start, lambda, free, curvature, termination);
+    let outcome = match optimizer {
+        L1Optimizer::Owlqn => {
+            optim::owlqn_warm(&mut smooth, start, lambda, free, curvature, termination)
+        }
+        L1Optimizer::ProxQn => {
+            optim::proximal_qn(&mut smooth, start, lambda, free, curvature, termination)
+        }
+        L1Optimizer::Pcg => optim::projected_cg(&mut smooth, start, lambda, free, termination),
+    };
     let regularizer = Regularizer::L1 { lambda };
     Fit {
         nll: outcome.objective - regularizer.penalty(&outcome.x),
@@ -197,7 +234,7 @@ pub fn fit_l1_warm(
         stop: outcome.stop,
         optimality: outcome.optimality,
         seconds: began.elapsed().as_secs_f64(),
-        optimizer: "owlqn",
+        optimizer: optimizer.name(),
         weights: outcome.x,
     }
 }

@@ -62,7 +62,7 @@ fn the_l1_solution_satisfies_the_optimality_conditions() {
     let objective = Objective::new(&d.space, &d.table, &d.std, 1000);
     let free = live(&d);
     let lambda = 0.02 * lambda_max(&objective, &free);
-    for optimizer in [L1Optimizer::Pcg, L1Optimizer::Owlqn] {
+    for optimizer in L1Optimizer::ALL {
         let f = l1_fit(&d, &objective, lambda, optimizer, &Termination::tight(6000));
         let mut grad = vec![0.0; f.weights.len()];
         objective.value_and_gradient(&f.weights, &mut grad);
@@ -96,7 +96,7 @@ fn the_l1_solution_satisfies_the_optimality_conditions() {
 }
 
 #[test]
-fn the_two_l1_optimizers_reach_the_same_optimum() {
+fn the_l1_optimizers_reach_the_same_optimum() {
     let d = data(SourceKind::Sim, 22, 6000);
     let objective = Objective::new(&d.space, &d.table, &d.std, 1000);
     let top = lambda_max(&objective, &live(&d));
@@ -109,31 +109,29 @@ fn the_two_l1_optimizers_reach_the_same_optimum() {
             L1Optimizer::Pcg,
             &Termination::tight(6000),
         );
-        let owl = l1_fit(
-            &d,
-            &objective,
-            lambda,
-            L1Optimizer::Owlqn,
-            &Termination::tight(6000),
-        );
-        let rel = (pcg.objective - owl.objective).abs() / pcg.objective.abs();
-        println!(
-            "λ = {share} λmax: pcg {:.9} in {} iterations ({} evaluations, {:.2} s); owlqn {:.9} in {} iterations ({} evaluations, {:.2} s); relative difference {rel:.2e}",
-            pcg.objective,
-            pcg.iterations,
-            pcg.evaluations,
-            pcg.seconds,
-            owl.objective,
-            owl.iterations,
-            owl.evaluations,
-            owl.seconds
-        );
-        assert!(
-            rel < 1e-6,
-            "λ = {lambda}: pcg {} against owlqn {}",
-            pcg.objective,
-            owl.objective
-        );
+        for other in [L1Optimizer::Owlqn, L1Optimizer::ProxQn] {
+            let f = l1_fit(&d, &objective, lambda, other, &Termination::tight(6000));
+            let rel = (pcg.objective - f.objective).abs() / pcg.objective.abs();
+            println!(
+                "λ = {share} λmax: pcg {:.9} in {} iterations ({} evaluations, {:.2} s); {} {:.9} in {} iterations ({} evaluations, {:.2} s); relative difference {rel:.2e}",
+                pcg.objective,
+                pcg.iterations,
+                pcg.evaluations,
+                pcg.seconds,
+                other.name(),
+                f.objective,
+                f.iterations,
+                f.evaluations,
+                f.seconds
+            );
+            assert!(
+                rel < 1e-6,
+                "λ = {lambda}: pcg {} against {} {}",
+                pcg.objective,
+                other.name(),
+                f.objective
+            );
+        }
     }
 }
 

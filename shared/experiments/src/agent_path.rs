@@ -123,6 +123,10 @@ impl AgentPenalty {
 /// A step's fit ends once every weight's optimality condition holds to this share of λ.
 pub const KKT_TOLERANCE: f64 = 0.02;
 
+/// Curvature pairs an agent path's fits keep: on a tag path (9,000 frames, 80 λ) 30 pairs
+/// took 7,962 evaluations where 10 took 10,817, and ended nearer each optimum.
+pub const PATH_MEMORY: usize = 30;
+
 /// How to walk an agent path.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AgentPathSetup {
@@ -135,15 +139,17 @@ pub struct AgentPathSetup {
 
 impl AgentPathSetup {
     /// The defaults for `task` on `frames` training frames: the filter's likelihood (what the
-    /// live classifier runs), ℓ1 with the strong rule, OWL-QN, the task's selector, patience 8.
+    /// live classifier runs), ℓ1 with the strong rule, proximal quasi-Newton, the task's
+    /// selector, no patience.
     pub fn new(task: AgentCatalog, frames: usize) -> Self {
         let mut path = PathOptions::new(frames);
         path.max_steps = 100;
-        path.optimizer = seeker_crf::L1Optimizer::Owlqn;
+        path.optimizer = seeker_crf::L1Optimizer::ProxQn;
         path.patience = None;
         path.termination.relative_decrease = 1e-4;
         path.kkt_tolerance = Some(KKT_TOLERANCE);
         path.warm_curvature = true;
+        path.memory = PATH_MEMORY;
         Self {
             likelihood: Likelihood::Filter,
             penalty: AgentPenalty::L1,

@@ -2,9 +2,9 @@
 //! cost (relative to the cheapest), and every step of the path is optimal for that weighted
 //! penalty, not for plain ℓ1.
 
-use seeker_crf::Likelihood;
 use seeker_crf::space::{SpaceData, SpaceObjective};
 use seeker_crf::train::Loss;
+use seeker_crf::{L1Optimizer, Likelihood};
 use seeker_experiments::agent_path::{
     AgentPathSetup, AgentPenalty, KKT_TOLERANCE, candidate_costs, candidate_groups, group_weights,
     walk,
@@ -82,8 +82,15 @@ fn each_candidate_weighs_its_quantitys_cost_relative_to_the_cheapest() {
     );
 }
 
+/// Both quasi-Newton optimizers a path runs: each fit ends by its optimality conditions.
 #[test]
 fn every_step_of_the_cost_weighted_path_meets_its_weighted_optimality_conditions() {
+    for optimizer in [L1Optimizer::Owlqn, L1Optimizer::ProxQn] {
+        cost_weighted_path_is_optimal(optimizer);
+    }
+}
+
+fn cost_weighted_path_is_optimal(optimizer: L1Optimizer) {
     let (train, holdout) = data();
     let live = train.live();
     let groups = candidate_groups(&train.space, &live);
@@ -97,12 +104,19 @@ fn every_step_of_the_cost_weighted_path_meets_its_weighted_optimality_conditions
     }
     let mut setup = AgentPathSetup::new(AgentCatalog::Holder, train.frames());
     setup.penalty = AgentPenalty::CostL1;
+    setup.path.optimizer = optimizer;
     setup.path.max_steps = 8;
     setup.path.ratio = 0.6;
     // Each fit ends by its optimality conditions (to KKT_TOLERANCE of λ), not by a slowing
     // objective: what is checked below is what ends it.
     setup.path.termination.relative_decrease = 1e-13;
-    let walked = walk(&train, &holdout, &setup, "test", &mut |_, _| {}).unwrap();
+    let walked = walk(&train, &holdout, &setup, "test", &mut |s, _| {
+        println!(
+            "{optimizer:?} step {}: {} active, {} iterations, {} evaluations, {:.2} s",
+            s.step, s.active, s.iterations, s.evaluations, s.seconds
+        );
+    })
+    .unwrap();
     assert_eq!(walked.model.training.regularizer, "cost-l1");
     let objective = SpaceObjective::new(&train, Likelihood::Filter);
     let mut grad = vec![0.0; train.space.len()];
@@ -120,7 +134,7 @@ fn every_step_of_the_cost_weighted_path_meets_its_weighted_optimality_conditions
             if w[j].abs() <= 1e-6 {
                 assert!(
                     grad[j].abs() <= bound + slack,
-                    "step {}: candidate {j} at zero with |∂| {} above λ·c {bound}",
+                    "{optimizer:?} step {}: candidate {j} at zero with |∂| {} above λ·c {bound}",
                     step.step,
                     grad[j].abs()
                 );
@@ -129,7 +143,7 @@ fn every_step_of_the_cost_weighted_path_meets_its_weighted_optimality_conditions
             } else {
                 assert!(
                     (grad[j] + bound * w[j].signum()).abs() <= slack,
-                    "step {}: candidate {j} at {} with ∂ {} against −λ·c·sign {}",
+                    "{optimizer:?} step {}: candidate {j} at {} with ∂ {} against −λ·c·sign {}",
                     step.step,
                     w[j],
                     grad[j],
@@ -140,7 +154,10 @@ fn every_step_of_the_cost_weighted_path_meets_its_weighted_optimality_conditions
     }
     assert!(
         weighted_bound_binds,
-        "some costly candidate is kept out by its cost alone"
+        "{optimizer:?}: some costly candidate is kept out by its cost alone"
     );
-    assert!(walked.best_step().active > 0, "λ* selects something");
+    assert!(
+        walked.best_step().active > 0,
+        "{optimizer:?}: λ* selects something"
+    );
 }

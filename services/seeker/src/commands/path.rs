@@ -86,7 +86,7 @@ pub struct Args {
     /// (default: walk on, for the paper's model; 8, for the agent model's).
     #[arg(long, value_parser = seeker_service::bounds::count)]
     patience: Option<usize>,
-    /// The ℓ1 optimizer (default pcg for the paper's model, owlqn for the agent model's).
+    /// The ℓ1 optimizer (default pcg for the paper's model, proxqn for the agent model's).
     #[arg(long, value_enum)]
     optimizer: Option<Optimizer>,
     #[arg(long, value_enum, default_value = "full")]

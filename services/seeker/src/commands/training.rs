@@ -113,6 +113,9 @@ pub enum Optimizer {
     Pcg,
     /// Orthant-wise L-BFGS (CRFsuite's and Wapiti's ℓ1 method).
     Owlqn,
+    /// Proximal quasi-Newton: the L-BFGS model and the ℓ1 term minimized together by
+    /// coordinate descent.
+    Proxqn,
 }
 
 impl From<Optimizer> for seeker_crf::L1Optimizer {
@@ -120,6 +123,7 @@ impl From<Optimizer> for seeker_crf::L1Optimizer {
         match o {
             Optimizer::Pcg => seeker_crf::L1Optimizer::Pcg,
             Optimizer::Owlqn => seeker_crf::L1Optimizer::Owlqn,
+            Optimizer::Proxqn => seeker_crf::L1Optimizer::ProxQn,
         }
     }
 }

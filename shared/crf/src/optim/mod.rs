@@ -1,12 +1,14 @@
 //! The trainers' optimizers, written for this problem: L-BFGS (no regularization and ℓ2),
 //! the paper's projected conjugate gradient on the split w = w⁺ − w⁻ (ℓ1), OWL-QN (ℓ1,
-//! the method of CRFsuite and Wapiti), and proximal gradient for group-ℓ1. All stop by the
-//! same [`Termination`] rules.
+//! the method of CRFsuite and Wapiti), proximal quasi-Newton (ℓ1: the L-BFGS model and the
+//! penalty minimized together), and proximal gradient for group-ℓ1. All stop by the same
+//! [`Termination`] rules.
 
 mod group;
 mod lbfgs;
 mod owlqn;
 mod pcg;
+mod proxqn;
 
 use serde::{Deserialize, Serialize};
 
@@ -14,6 +16,7 @@ pub use group::{Groups, group_lasso, group_norm, group_optimality, shrink_group}
 pub use lbfgs::lbfgs;
 pub use owlqn::{Curvature, owlqn, owlqn_warm};
 pub use pcg::projected_cg;
+pub use proxqn::proximal_qn;
 
 /// A smooth function and its gradient.
 pub trait Smooth {
@@ -22,7 +25,7 @@ pub trait Smooth {
     fn eval(&mut self, x: &[f64], grad: &mut [f64]) -> f64;
 }
 
-/// When an optimizer stops. Shared by all three so their fits are comparable.
+/// When an optimizer stops. Shared by all of them so their fits are comparable.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Termination {
     pub max_iterations: usize,
@@ -179,6 +182,19 @@ impl History {
         self.rho.clear();
     }
 
+    /// γ of the initial inverse Hessian γ·diag(scale): sᵀy / yᵀ diag(scale) y of the newest
+    /// pair (Nocedal & Wright's eq. 7.20, shaped), 1 before any pair.
+    pub(crate) fn initial_gamma(&self) -> f64 {
+        let (Some(s), Some(y)) = (self.s.back(), self.y.back()) else {
+            return 1.0;
+        };
+        let yhy: f64 = match &self.scale {
+            Some(scale) => y.iter().zip(scale).map(|(v, c)| v * v * c).sum(),
+            None => dot(y, y),
+        };
+        dot(s, y) / yhy
+    }
+
     /// −H·g, with H the L-BFGS inverse-Hessian approximation.
     pub(crate) fn direction(&self, g: &[f64]) -> Vec<f64> {
         let mut q = g.to_vec();
@@ -190,27 +206,18 @@ impl History {
                 *qj -= alpha[i] * yj;
             }
         }
+        let gamma = self.initial_gamma();
         match &self.scale {
             Some(scale) => {
-                let gamma = if k > 0 {
-                    let y = &self.y[k - 1];
-                    let yhy: f64 = y.iter().zip(scale).map(|(v, c)| v * v * c).sum();
-                    dot(&self.s[k - 1], y) / yhy
-                } else {
-                    1.0
-                };
                 for (qj, c) in q.iter_mut().zip(scale) {
                     *qj *= gamma * c;
                 }
             }
-            None if k > 0 => {
-                let gamma =
-                    dot(&self.s[k - 1], &self.y[k - 1]) / dot(&self.y[k - 1], &self.y[k - 1]);
+            None => {
                 for qj in &mut q {
                     *qj *= gamma;
                 }
             }
-            None => {}
         }
         for i in 0..k {
             let beta = self.rho[i] * dot(&self.y[i], &q);

@@ -21,7 +21,7 @@ pub fn owlqn(
 /// The curvature pairs an OWL-QN fit learnt: a path's next fit, at a λ a little smaller,
 /// starts from them rather than from the steepest descent.
 #[derive(Debug)]
-pub struct Curvature(History);
+pub struct Curvature(pub(super) History);
 
 impl Curvature {
     pub fn new(memory: usize) -> Self {
