@@ -269,6 +269,37 @@ pub(crate) mod test_problems {
         }
     }
 
+    /// ½ Σ cᵢ(xᵢ − aᵢ)² + λ‖x‖₁ on 30 coordinates with λ = 4, solved from zero by `solve`
+    /// (the problem, the start, λ). The first two are coupled; from index 2 on the minimizer
+    /// is soft thresholding, and each is checked against it to `tolerance`. Returns the
+    /// outcome and those closed-form values, (index, value), for an optimizer's own checks.
+    pub fn check_soft_thresholding(
+        solve: impl FnOnce(&mut Quadratic, &[f64], f64) -> super::Outcome,
+        tolerance: f64,
+    ) -> (super::Outcome, Vec<(usize, f64)>) {
+        let n = 30;
+        let c: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        let a: Vec<f64> = (0..n).map(|i| ((i as f64) * 1.7).sin() * 3.0).collect();
+        let lambda = 4.0;
+        let mut q = Quadratic {
+            c: c.clone(),
+            a: a.clone(),
+            evals: 0,
+        };
+        let out = solve(&mut q, &vec![0.0; n], lambda);
+        let want: Vec<(usize, f64)> = (2..n)
+            .map(|i| (i, (a[i].abs() - lambda / c[i]).max(0.0) * a[i].signum()))
+            .collect();
+        for &(i, w) in &want {
+            assert!(
+                (out.x[i] - w).abs() < tolerance,
+                "x[{i}] = {} want {w}",
+                out.x[i]
+            );
+        }
+        (out, want)
+    }
+
     /// Rosenbrock's function in n dimensions (non-convex, classic).
     pub struct Rosenbrock;
 

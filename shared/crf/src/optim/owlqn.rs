@@ -151,35 +151,20 @@ pub fn owlqn_warm(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::optim::test_problems::Quadratic;
+    use crate::optim::test_problems::check_soft_thresholding;
 
     /// ½ Σ cᵢ(xᵢ − aᵢ)² + λ|x|₁ without coupling has the closed form: soft thresholding.
     #[test]
     fn recovers_soft_thresholding() {
-        let n = 30;
-        let c: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
-        let a: Vec<f64> = (0..n).map(|i| ((i as f64) * 1.7).sin() * 3.0).collect();
-        let lambda = 4.0;
-        let mut q = Quadratic {
-            c: c.clone(),
-            a: a.clone(),
-            evals: 0,
-        };
-        // Uncouple by zeroing the first two coordinates' roles: compare from index 2.
         let stop = Termination {
             gradient_tolerance: 1e-9,
             relative_decrease: 0.0,
             ..Termination::for_frames(1)
         };
-        let out = owlqn(&mut q, &vec![0.0; n], lambda, &vec![true; n], 6, &stop);
-        for i in 2..n {
-            let want = (a[i].abs() - lambda / c[i]).max(0.0) * a[i].signum();
-            assert!(
-                (out.x[i] - want).abs() < 1e-7,
-                "x[{i}] = {} want {want}",
-                out.x[i]
-            );
-        }
+        let (out, _) = check_soft_thresholding(
+            |q, x0, lambda| owlqn(q, x0, lambda, &vec![true; x0.len()], 6, &stop),
+            1e-7,
+        );
         assert!(
             out.x.iter().filter(|v| **v == 0.0).count() > 2,
             "some exact zeros"

@@ -254,34 +254,20 @@ fn projected_search(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::optim::test_problems::Quadratic;
+    use crate::optim::test_problems::check_soft_thresholding;
 
     #[test]
     fn recovers_soft_thresholding() {
-        let n = 30;
-        let c: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
-        let a: Vec<f64> = (0..n).map(|i| ((i as f64) * 1.7).sin() * 3.0).collect();
-        let lambda = 4.0;
-        let mut q = Quadratic {
-            c: c.clone(),
-            a: a.clone(),
-            evals: 0,
-        };
         let stop = Termination {
             gradient_tolerance: 1e-8,
             relative_decrease: 0.0,
             ..Termination::for_frames(1)
         };
-        let out = projected_cg(&mut q, &vec![0.0; n], lambda, &vec![true; n], &stop);
+        let (out, _) = check_soft_thresholding(
+            |q, x0, lambda| projected_cg(q, x0, lambda, &vec![true; x0.len()], &stop),
+            1e-7,
+        );
         // Either the gradient test, or no decrease left to find at working precision.
         assert!(out.optimality < 1e-6, "{out:?}");
-        for i in 2..n {
-            let want = (a[i].abs() - lambda / c[i]).max(0.0) * a[i].signum();
-            assert!(
-                (out.x[i] - want).abs() < 1e-7,
-                "x[{i}] = {} want {want}",
-                out.x[i]
-            );
-        }
     }
 }

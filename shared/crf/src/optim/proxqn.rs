@@ -308,7 +308,7 @@ fn invert(a: &[f64], size: usize) -> Option<Vec<f64>> {
 mod tests {
     use super::*;
     use crate::optim::Curvature;
-    use crate::optim::test_problems::Quadratic;
+    use crate::optim::test_problems::{Quadratic, check_soft_thresholding};
 
     fn tight() -> Termination {
         Termination {
@@ -321,34 +321,18 @@ mod tests {
     /// ½ Σ cᵢ(xᵢ − aᵢ)² + λ|x|₁, uncoupled from index 2 on: soft thresholding.
     #[test]
     fn recovers_soft_thresholding() {
-        let n = 30;
-        let c: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
-        let a: Vec<f64> = (0..n).map(|i| ((i as f64) * 1.7).sin() * 3.0).collect();
-        let lambda = 4.0;
-        let mut q = Quadratic {
-            c: c.clone(),
-            a: a.clone(),
-            evals: 0,
-        };
-        let out = proximal_qn(
-            &mut q,
-            &vec![0.0; n],
-            lambda,
-            &vec![true; n],
-            &mut Curvature::new(10),
-            &tight(),
+        let (out, want) = check_soft_thresholding(
+            |q, x0, lambda| {
+                let free = vec![true; x0.len()];
+                proximal_qn(q, x0, lambda, &free, &mut Curvature::new(10), &tight())
+            },
+            1e-8,
         );
         // Near 1e-8 the remaining decrease is below f's rounding: the line search may stop it.
         assert!(out.optimality < 1e-7, "{out:?}");
-        for i in 2..n {
-            let want = (a[i].abs() - lambda / c[i]).max(0.0) * a[i].signum();
-            assert!(
-                (out.x[i] - want).abs() < 1e-8,
-                "x[{i}] = {} want {want}",
-                out.x[i]
-            );
+        for (i, w) in want {
             // The penalty's zeros are exact, not small.
-            assert_eq!(out.x[i] == 0.0, want == 0.0, "x[{i}] = {}", out.x[i]);
+            assert_eq!(out.x[i] == 0.0, w == 0.0, "x[{i}] = {}", out.x[i]);
         }
     }
 
