@@ -20,9 +20,15 @@ for source in sim vision; do
   [ -f "$out/$source-holdout.mcap" ] || $S dataset --source $source --seed $((seed + 1)) --seconds 600 --out "$out/$source-holdout.mcap" >/dev/null
   [ -f "$out/$source-test.mcap" ] || $S dataset --source $source --seed $((seed + 2)) --seconds 600 --out "$out/$source-test.mcap" >/dev/null
   [[ $parts == *paths* ]] || continue
-  for optimizer in pcg owlqn; do
+  for optimizer in pcg owlqn proxqn; do
     echo "training: $source ℓ1 path by $optimizer" >&2
     $S path --train "$out/$source-train.mcap" --holdout "$out/$source-holdout.mcap" --out "$out/path-$source-$optimizer" --optimizer $optimizer --steps 100 --json > "$out/path-$source-$optimizer.json"
+  done
+  # The agent model's path over the generated tag space (issue 39's aim: 100 λ on 36,000
+  # frames in 30 s), trained for the live filter.
+  for optimizer in owlqn proxqn; do
+    echo "training: $source agent ℓ1 path by $optimizer" >&2
+    $S path --model agent --objective filter --train "$out/$source-train.mcap" --holdout "$out/$source-holdout.mcap" --out "$out/agent-path-$source-$optimizer" --optimizer $optimizer --steps 100 --json > "$out/agent-path-$source-$optimizer.json"
   done
 done
 
@@ -55,9 +61,11 @@ rows = []
 print("| source | optimizer | λ values | seconds | iterations | evaluations | λ* | active at λ* | hold-out error % |")
 print("|---|---|---|---|---|---|---|---|---|")
 for source in ["sim", "vision"]:
-    for opt in ["pcg", "owlqn"]:
-        p = json.load(open(f"{out}/path-{source}-{opt}.json"))
-        print(f"| {source} | {opt} | {p['steps']} | {p['seconds']:.1f} | {p['iterations']} | {p['evaluations']} | {p['best_lambda']:.3f} | {p['best_active']} | {100*p['best_holdout_error']:.2f} |")
+    for model, opts in [("path", ["pcg", "owlqn", "proxqn"]), ("agent-path", ["owlqn", "proxqn"])]:
+        for opt in opts:
+            p = json.load(open(f"{out}/{model}-{source}-{opt}.json"))
+            name = opt if model == "path" else f"agent model, {opt}"
+            print(f"| {source} | {name} | {p['steps']} | {p['seconds']:.1f} | {p['iterations']} | {p['evaluations']} | {p['best_lambda']:.3f} | {p['best_active']} | {100*p['best_holdout_error']:.2f} |")
 print()
 print("| fit (vision, state-only, 36,000 frames) | tool | seconds | iterations | s / iteration | objective | non-zero weights | test error % |")
 print("|---|---|---|---|---|---|---|---|")
