@@ -843,7 +843,8 @@ fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
             ],
         ));
     }
-    // A short, coarse path: λ* comes early on this game, and CI's time is shared.
+    // A short, coarse path: λ* comes early on this game, and CI's time is shared. No
+    // --objective: the agent model's default is the filter's likelihood.
     let agent_path = |penalty: &str, out: &str| {
         json(&ok(&seeker(
             d,
@@ -853,8 +854,6 @@ fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
                 "agent",
                 "--penalty",
                 penalty,
-                "--objective",
-                "filter",
                 "--train",
                 "train.mcap",
                 "--holdout",
@@ -873,6 +872,8 @@ fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
     assert_eq!(path["model"], "agent", "{path}");
     assert_eq!(path["space"], "generated", "{path}");
     assert_eq!(path["penalty"], "l1", "{path}");
+    // Without --objective the agent model trains for what the live classifier runs.
+    assert_eq!(path["objective"], "filter", "{path}");
     assert_eq!(path["select_by"], "filter", "{path}");
     let selected = path["best_active"].as_u64().unwrap();
     assert!(

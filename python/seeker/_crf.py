@@ -331,7 +331,7 @@ def path(
     y=None,
     y_holdout=None,
     penalty: str = "l1",
-    objective: str = "joint",
+    objective: Optional[str] = None,
     catalog: Optional[str] = None,
     model: str = "paper",
     select_by: Optional[str] = None,
@@ -351,7 +351,12 @@ def path(
 
     `model="agent"` walks the agent model's path over the candidates generated from X's sizes
     (its metadata), `catalog` naming the task ("tag", "team" or "holder"); λ* by the task's
-    default (tag: the error; team, holder: macro-F1) unless `select_by` says otherwise."""
+    default (tag: the error; team, holder: macro-F1) unless `select_by` says otherwise.
+
+    `objective` is what training maximizes: by default the paper model's "joint" (the paper's)
+    and the agent model's "filter" (what the live classifier runs), as `seeker path` has it."""
+    if objective is None:
+        objective = "filter" if model == "agent" else "joint"
     if penalty == "cost-l1" and model != "agent":
         raise ValueError("penalty 'cost-l1' is the agent model's (model=\"agent\"); the paper model's is cost-group-l1")
     if penalty not in ("l1", "group-l1", "cost-group-l1", "cost-l1"):

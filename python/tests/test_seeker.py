@@ -268,15 +268,18 @@ def test_the_agent_path_is_the_one_seeker_path_walks(games, tmp_path, penalty):
     out = tmp_path / "agent-path"
     cli(
         "path", "--model", "agent", "--penalty", penalty, "--train", games[0],
-        "--holdout", games[1], "--objective", "filter", "--steps", 8, "--ratio", 0.6, "--out", out,
+        "--holdout", games[1], "--steps", 8, "--ratio", 0.6, "--out", out,
     )
     with open(out / "path.json") as f:
         expected = json.load(f)
     assert expected["penalty"] == penalty
+    # Neither names the objective: both default to the filter's, what the live classifier runs.
+    assert expected["objective"] == "filter"
     walked = seeker.path(
         seeker.read(games[0]), seeker.read(games[1]), model="agent", catalog="tag",
-        objective="filter", max_steps=8, ratio=0.6, penalty=penalty,
+        max_steps=8, ratio=0.6, penalty=penalty,
     )
+    assert walked.model.objective == "filter"
     steps = expected["path"]["steps"]
     assert len(walked) == len(steps) == 8
     assert walked.lambdas.tolist() == [s["lambda"] for s in steps]

@@ -59,9 +59,11 @@ pub struct Args {
     /// Directory for path.json and best.model (created if missing).
     #[arg(long)]
     out: PathBuf,
-    /// What training maximizes: the CRF's joint likelihood or the causal filter's.
-    #[arg(long, value_enum, default_value = "joint")]
-    objective: ObjectiveArg,
+    /// What training maximizes: the CRF's joint likelihood or the causal filter's. By default
+    /// the paper model's joint (the paper's) and the agent model's filter (what the live
+    /// classifier runs).
+    #[arg(long, value_enum)]
+    objective: Option<ObjectiveArg>,
     /// The penalty: l1 (every weight alike, the paper's), group-l1 (one group per observation
     /// function; the agent model's: per quantity) or cost-group-l1 (each group weighed by its
     /// measured cost); cost-l1 (each candidate weighed by its quantity's measured cost: the
@@ -200,7 +202,7 @@ pub fn run(args: Args) -> Result<()> {
         super::training::layout(args.feature_set, args.catalog)?,
     )?;
     let holdout = Holdout::load(&train, &args.holdout)?;
-    let likelihood: Likelihood = args.objective.into();
+    let likelihood: Likelihood = args.objective.unwrap_or(ObjectiveArg::Joint).into();
     let mut opts = PathOptions::new(train.table.frames);
     opts.max_steps = steps;
     opts.ratio = args.ratio;
@@ -390,7 +392,7 @@ fn run_agent(args: &Args) -> Result<()> {
     };
     let (train, train_ref) = load(&args.train)?;
     let (holdout, holdout_ref) = load(&args.holdout)?;
-    let likelihood: Likelihood = args.objective.into();
+    let likelihood: Likelihood = args.objective.unwrap_or(ObjectiveArg::Filter).into();
     let games: Vec<&[seeker_frames::TrackFrame]> = train.iter().map(Vec::as_slice).collect();
     let mut bars = super::reproduce::Bars::default();
     seeker_experiments::Progress::phase(
@@ -541,7 +543,7 @@ fn run_generated(args: &Args) -> Result<()> {
         holdout.frames.iter().map(Vec::as_slice).collect();
     let (train_data, holdout_data) =
         seeker_experiments::agent_path::prepare(task, sizes, &games, &held, args.sequence_length)?;
-    let likelihood: Likelihood = args.objective.into();
+    let likelihood: Likelihood = args.objective.unwrap_or(ObjectiveArg::Filter).into();
     let mut setup = AgentPathSetup::new(task, train_data.frames());
     setup.likelihood = likelihood;
     setup.penalty = args.penalty.into();
