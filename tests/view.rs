@@ -207,6 +207,25 @@ fn the_page_shows_the_robots_moving_and_the_seeker_of_that_moment() {
 }
 
 #[test]
+fn the_page_states_the_deadline_of_the_runs_rate() {
+    // At --rate 30 the deadline is one period, 33.3 ms: the page says so, not 60 Hz's 16.7.
+    let v = viewed_with(0, None, &["--rate", "30"]);
+    let out = shots("counters");
+    let url = format!("http://127.0.0.1:{}/", v.http);
+    let page = node("page.mjs", &["counters", &url, out.to_str().unwrap()]);
+    let (report, stderr) = v.run.interrupt();
+    saw_all(&page);
+    let rows = page["counters"].as_array().expect("the counters' rows");
+    let names: Vec<&str> = rows.iter().filter_map(|r| r[0].as_str()).collect();
+    assert!(
+        names.contains(&"deadline misses (> 33.3 ms)"),
+        "{names:?}\n{page:#}"
+    );
+    assert!(!names.iter().any(|n| n.contains("16.7")), "{names:?}");
+    assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
+}
+
+#[test]
 fn a_foxglove_client_sees_the_channels_and_every_message_fits_its_schema() {
     // A replay: --view works with --source replay:FILE too.
     let dir = tempfile::tempdir().unwrap();

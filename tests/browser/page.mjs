@@ -6,6 +6,8 @@
 //     second screenshot, and the page's redraw rate
 //   node page.mjs playback URL OUT_DIR
 //     pause, seek, play through the page's own controls, with what the page showed after each
+//   node page.mjs counters URL OUT_DIR
+//     once the run's counters are shown, their rows as the page prints them
 //   node page.mjs watch URL OUT_DIR SECONDS
 //     keeps the page open SECONDS (a user watching; benches/viewer.sh), then its redraw rate
 // Every wait is for a condition, under PATIENCE_MS: a slow machine only takes longer. Past it,
@@ -15,8 +17,8 @@ import { chromium } from "playwright-core";
 
 const [mode, url, outDir, ...rest] = process.argv.slice(2);
 const PATIENCE_MS = 60000;
-if (!["live", "playback", "watch"].includes(mode) || !url || !outDir) {
-  console.error("usage: node page.mjs live|playback|watch URL OUT_DIR [SECONDS]");
+if (!["live", "playback", "counters", "watch"].includes(mode) || !url || !outDir) {
+  console.error("usage: node page.mjs live|playback|counters|watch URL OUT_DIR [SECONDS]");
   process.exit(2);
 }
 const executablePath = process.env.CHROMIUM || "/usr/bin/chromium";
@@ -76,6 +78,11 @@ try {
     }
     result.second = await shown();
     await page.screenshot({ path: `${outDir}/view-2.png` });
+  } else if (mode === "counters") {
+    await awaitPage("the run's counters", () =>
+      document.getElementById("counters").innerText.includes("deadline misses"));
+    result.counters = await page.locator("#counters tr").evaluateAll((rows) =>
+      rows.map((r) => [...r.cells].map((c) => c.innerText)));
   } else if (mode === "watch") {
     await page.waitForTimeout(Number(rest[0] || "10") * 1000);
     result.last = await shown();

@@ -21,7 +21,7 @@ use seeker_frames::{FLAG_END_OF_STREAM, Frame, LabelFrame, Stage, monotonic_ns};
 #[derive(Parser)]
 struct Args {
     /// Time between frames (at least 1 µs: back to back, the figure would be queueing).
-    #[arg(long, default_value_t = 16_667, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = seeker_frames::FrameRate::SIMULATOR.period_ns() / 1000, value_parser = clap::value_parser!(u64).range(1..))]
     period_us: u64,
     #[arg(long, default_value_t = 1200)]
     frames: u64,

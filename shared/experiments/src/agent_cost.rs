@@ -83,9 +83,11 @@ impl CostReport {
     pub fn markdown(&self) -> String {
         let mut s = String::new();
         s.push_str(&format!("{}\n\n", self.note));
-        s.push_str(
-            "| robots | tracker Ir / ns | features Ir / ns | classifier Ir / ns | features + classifier ns | e2e p50 / p99 µs at 60 Hz | misses / lost | full rate fps |\n",
-        );
+        // benches/agents.sh runs the pipeline at the simulator's rate.
+        s.push_str(&format!(
+            "| robots | tracker Ir / ns | features Ir / ns | classifier Ir / ns | features + classifier ns | e2e p50 / p99 µs at {} Hz | misses / lost | full rate fps |\n",
+            seeker_frames::FrameRate::SIMULATOR
+        ));
         s.push_str("|---|---|---|---|---|---|---|---|\n");
         for r in &self.rows {
             s.push_str(&format!(

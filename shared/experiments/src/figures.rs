@@ -633,7 +633,14 @@ impl Figure for AgentCost<'_> {
         legend_upper_left(&mut chart)?;
         let top = rows.iter().map(|r| r.end_to_end_p99_us).fold(1.0, f64::max) * 1.3;
         let mut chart = ChartBuilder::on(&right)
-            .caption("end to end at 60 Hz, live pipeline", (FONT, 18))
+            // benches/agents.sh runs the pipeline at the simulator's rate.
+            .caption(
+                format!(
+                    "end to end at {} Hz, live pipeline",
+                    seeker_frames::FrameRate::SIMULATOR
+                ),
+                (FONT, 18),
+            )
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)

@@ -13,7 +13,7 @@ use crate::catalog::{
 
 /// The frame interval assumed when two frames' times do not give one (the first frame, or a
 /// clock that stood still), seconds.
-pub const DEFAULT_DT_S: f64 = 1.0 / 60.0;
+pub const DEFAULT_DT_S: f64 = seeker_frames::FrameRate::SIMULATOR.period_s();
 
 /// A step between frames longer than this (or backwards) restarts the track history: windows
 /// count frames, and across a longer gap they would mix two stretches of play. One or two lost

@@ -45,12 +45,12 @@ impl FrameRate {
         Self::new(1.0 / spacing[spacing.len() / 2]).ok()
     }
 
-    pub fn hz(self) -> f64 {
+    pub const fn hz(self) -> f64 {
         self.0
     }
 
     /// The frame period, seconds.
-    pub fn period_s(self) -> f64 {
+    pub const fn period_s(self) -> f64 {
         1.0 / self.0
     }
 

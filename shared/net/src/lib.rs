@@ -20,7 +20,7 @@ use zenoh::handlers::{FifoChannel, FifoChannelHandler, RingChannel, RingChannelH
 use zenoh::qos::CongestionControl;
 use zenoh::sample::Sample;
 
-use seeker_frames::{Frame, FrameError, monotonic_ns};
+use seeker_frames::{Frame, FrameError, FrameRate, monotonic_ns};
 
 pub use clock::{ClockEstimate, Exchange};
 
@@ -29,8 +29,10 @@ pub const LIVE_BUFFER: usize = 16;
 /// A lossless receiver's queue; when it is full zenoh holds the sender back.
 pub const LOSSLESS_BUFFER: usize = 256;
 /// How long a live frame may wait for room in zenoh's queue before it is dropped, µs: one
-/// 60 Hz period.
-const DROP_AFTER_US: u64 = 16_667;
+/// period at the simulator's rate (a session does not know its run's).
+fn drop_after_us() -> u64 {
+    FrameRate::SIMULATOR.period_ns() / 1000
+}
 /// Exchanges the clock estimate keeps (a ping a second: the last half minute).
 const CLOCK_EXCHANGES: usize = 32;
 
@@ -60,7 +62,7 @@ pub enum NetError {
     },
     #[error(
         "the other host sends {sender} frames and this one takes them {receiver}: both hosts \
-         of a run need the same --rate (60: live, max: lossless)"
+         of a run need the same --rate (a rate in Hz: live; max: lossless)"
     )]
     Delivery {
         sender: &'static str,
@@ -132,7 +134,7 @@ fn session_config(args: &NetArgs, mode: Mode) -> Result<zenoh::Config, NetError>
         // (zenoh's default, 1 ms, dropped frames whenever this 2-core machine stalled).
         (
             "transport/link/tx/queue/congestion_control/drop/wait_before_drop",
-            DROP_AFTER_US.to_string(),
+            drop_after_us().to_string(),
         ),
     ];
     for (key, value) in settings {

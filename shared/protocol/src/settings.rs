@@ -286,7 +286,7 @@ pub struct SimSettings {
     #[arg(long, default_value_t = 0)]
     pub frames: u64,
     /// Frames per second, or "max".
-    #[arg(long, default_value = "60")]
+    #[arg(long, default_value_t = Rate::Hz(FrameRate::SIMULATOR))]
     pub rate: Rate,
     #[command(flatten)]
     #[serde(flatten)]

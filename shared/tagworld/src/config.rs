@@ -103,7 +103,7 @@ impl WorldConfig {
             max_accel_mm_s2: 2000.0,
             max_turn_rate_rad_s: 4.0,
             max_angular_accel_rad_s2: 20.0,
-            rate_hz: 60.0,
+            rate_hz: seeker_frames::FrameRate::SIMULATOR.hz(),
             dynamics: Dynamics::Ideal,
         }
     }

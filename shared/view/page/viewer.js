@@ -232,6 +232,11 @@ function drawTimeline() {
   });
 }
 
+// The run's deadline (one period of its rate, from /stats), ms to a tenth: 16.7 at 60 Hz.
+function deadlineMs(s) {
+  return String(Number((s.deadline_us / 1000).toFixed(1)));
+}
+
 function drawHistogram() {
   const canvas = $("histogram");
   const g = canvas.getContext("2d");
@@ -246,14 +251,14 @@ function drawHistogram() {
   g.textAlign = "center";
   counts.forEach((c, i) => {
     const h = (c / top) * (bottom - 10);
-    g.fillStyle = edges_us[i] >= 16667 ? COLORS.wrong : COLORS.other;
+    g.fillStyle = edges_us[i] >= s.deadline_us ? COLORS.wrong : COLORS.other;
     g.fillRect(i * w + 2, bottom - h, w - 4, h);
     g.fillStyle = COLORS.dim;
     const ms = edges_us[i] / 1000;
     g.fillText(ms >= 10 ? ms.toFixed(0) : String(Number(ms.toFixed(2))), i * w + w / 2, bottom + 14);
   });
   g.textAlign = "left";
-  g.fillText("each bin from (ms) · red: past the 16.7 ms deadline · the run so far", 4, canvas.height - 4);
+  g.fillText(`each bin from (ms) · red: past the ${deadlineMs(s)} ms deadline · the run so far`, 4, canvas.height - 4);
 }
 
 function drawCounters(fps) {
@@ -266,7 +271,7 @@ function drawCounters(fps) {
     rows.push(
       ["frames missed (gaps)", s.frames_missed],
       ["dropped by the viewer", s.view_dropped],
-      ["deadline misses (> 16.7 ms)", s.deadline_misses],
+      [`deadline misses (> ${deadlineMs(s)} ms)`, s.deadline_misses],
       ["online error", s.online_error === null ? "–" : `${(100 * s.online_error).toFixed(2)} %`],
       ["end to end p50 / p99", `${us(s.end_to_end_us.p50)} / ${us(s.end_to_end_us.p99)}`],
       ["end to end max", us(s.end_to_end_us.max)],

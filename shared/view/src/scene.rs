@@ -70,15 +70,33 @@ pub const STATS: usize = 5;
 
 /// The scene's one coordinate frame: the field, metres, origin at its centre.
 pub const FRAME_ID: &str = "field";
-/// The field is sent again this often (frames), for clients that join late.
-const FIELD_EVERY: u64 = 60;
-/// The run's counters, four times a second at 60 Hz.
-const STATS_EVERY: u64 = 15;
-/// The latency histogram's bin edges, µs: fine where the pipeline lives, up to the deadline.
-pub const HISTOGRAM_EDGES_US: [f64; 16] = [
+/// The field is sent again this often, for clients that join late.
+const FIELD_EVERY_S: f64 = 1.0;
+/// The run's counters are sent this often.
+const STATS_EVERY_S: f64 = 0.25;
+
+/// Frames of `rate` in `seconds`, at least one.
+fn every(rate: FrameRate, seconds: f64) -> u64 {
+    rate.frames_in(seconds).max(1)
+}
+/// The latency histogram's fine bin edges, µs, where the pipeline lives; those below the
+/// run's deadline are kept, then the deadline and twice it ([`histogram_edges_us`]).
+const FINE_EDGES_US: [f64; 14] = [
     0.0, 100.0, 150.0, 200.0, 250.0, 300.0, 400.0, 500.0, 750.0, 1000.0, 1500.0, 2000.0, 5000.0,
-    10000.0, 16667.0, 33333.0,
+    10000.0,
 ];
+
+/// The latency histogram's bin edges at `rate`, µs: the fine edges below its deadline, the
+/// deadline (a bin from it is late), and twice the deadline.
+pub fn histogram_edges_us(rate: FrameRate) -> Vec<f64> {
+    let deadline_us = rate.deadline_ns() as f64 / 1e3;
+    FINE_EDGES_US
+        .iter()
+        .copied()
+        .filter(|&e| e < deadline_us)
+        .chain([deadline_us, 2.0 * deadline_us])
+        .collect()
+}
 
 const ROBOT_DIAMETER_M: f64 = 0.18;
 /// The league's ball (43 mm); the page draws it no smaller than a few pixels on any field.
@@ -147,7 +165,9 @@ pub struct View {
     task: AgentCatalog,
     rate: FrameRate,
     stats: ClassifierStats,
-    histogram: [u64; HISTOGRAM_EDGES_US.len()],
+    /// The latency histogram's edges at the run's rate, and its counts.
+    edges_us: Vec<f64>,
+    histogram: Vec<u64>,
     frames: u64,
     dropped: u64,
     /// The first frame this view saw: frames before it were not missed, only not watched (a
@@ -168,7 +188,8 @@ impl View {
             task: AgentCatalog::Tag,
             rate,
             stats: ClassifierStats::new(rate),
-            histogram: [0; HISTOGRAM_EDGES_US.len()],
+            edges_us: histogram_edges_us(rate),
+            histogram: vec![0; histogram_edges_us(rate).len()],
             frames: 0,
             dropped: 0,
             first_seq: None,
@@ -222,7 +243,7 @@ impl View {
             })
         };
         let refresh = std::mem::take(&mut self.refresh);
-        if refresh || self.frames.is_multiple_of(FIELD_EVERY) {
+        if refresh || self.frames.is_multiple_of(every(self.rate, FIELD_EVERY_S)) {
             push(FIELD, &self.field_update(t));
         }
         self.skip(label);
@@ -273,7 +294,10 @@ impl View {
                 "deadline_missed": e2e.is_some_and(|ns| ns > self.stats.deadline_ns),
             }),
         );
-        if refresh || self.frames.is_multiple_of(STATS_EVERY) || label.header.end_of_stream() {
+        if refresh
+            || self.frames.is_multiple_of(every(self.rate, STATS_EVERY_S))
+            || label.header.end_of_stream()
+        {
             push(STATS, &self.stats_message());
         }
         out
@@ -286,7 +310,7 @@ impl View {
         self.stats.record(label);
         if let Some(ns) = end_to_end_ns(label) {
             let us = ns as f64 / 1e3;
-            let bin = HISTOGRAM_EDGES_US.partition_point(|&edge| edge <= us) - 1;
+            let bin = self.edges_us.partition_point(|&edge| edge <= us) - 1;
             self.histogram[bin] += 1;
         }
     }
@@ -303,10 +327,11 @@ impl View {
             "frames": self.stats.classified,
             "frames_missed": self.frames_missed(),
             "view_dropped": self.dropped,
+            "deadline_us": self.stats.deadline_ns as f64 / 1e3,
             "deadline_misses": self.stats.deadline_misses,
             "online_error": self.stats.online_error_rate(),
             "end_to_end_us": summary.end_to_end,
-            "histogram": { "edges_us": HISTOGRAM_EDGES_US, "counts": self.histogram },
+            "histogram": { "edges_us": self.edges_us, "counts": self.histogram },
             "hop_p99_us": hop_p99,
         })
     }
@@ -778,6 +803,48 @@ mod tests {
         // Predicted seq % 3 against truth 0: wrong on 10 of the 15 frames received.
         let error = stats["online_error"].as_f64().unwrap();
         assert!((error - 10.0 / 15.0).abs() < 1e-12, "{error}");
+    }
+
+    #[test]
+    fn the_histogram_and_the_stats_take_the_deadline_from_the_runs_rate() {
+        let at = |hz: f64| histogram_edges_us(FrameRate::new(hz).unwrap());
+        let last_two = |e: &[f64]| [e[e.len() - 2], e[e.len() - 1]];
+        // 60 Hz: every fine edge, then 16.667 ms and twice it.
+        let sixty = at(60.0);
+        assert_eq!(sixty.len(), FINE_EDGES_US.len() + 2);
+        assert!((last_two(&sixty)[0] - 16_666.667).abs() < 1e-3, "{sixty:?}");
+        assert!((last_two(&sixty)[1] - 33_333.334).abs() < 1e-2, "{sixty:?}");
+        // 25 Hz: a 40 ms deadline; 120 Hz: 8.333 ms, the 10 ms fine edge dropped.
+        assert_eq!(last_two(&at(25.0)), [40_000.0, 80_000.0]);
+        let fast = at(120.0);
+        assert!(fast.iter().all(|&e| e != 10_000.0), "{fast:?}");
+        assert!(fast.windows(2).all(|w| w[0] < w[1]), "{fast:?}");
+
+        // A 20 ms label is late at 60 Hz but not at 30: the bin and the count agree.
+        let mut view = View::new(
+            Field::parse("4000x3500").unwrap(),
+            FrameRate::new(30.0).unwrap(),
+        );
+        let (track, mut label) = frames(0, 0, 0);
+        label.stamps.published_ns[Stage::Classifier as usize] += 20_000_000;
+        let stats = view
+            .frame(Some(&track), &label)
+            .iter()
+            .find(|m| m.channel == STATS)
+            .map(decode)
+            .expect("the first frame sends the counters");
+        assert!(
+            (stats["deadline_us"].as_f64().unwrap() - 33_333.333).abs() < 1e-2,
+            "{stats}"
+        );
+        assert_eq!(stats["deadline_misses"], 0, "{stats}");
+        let edges = stats["histogram"]["edges_us"].as_array().unwrap();
+        let counts = stats["histogram"]["counts"].as_array().unwrap();
+        let bin = counts
+            .iter()
+            .position(|c| c == 1)
+            .expect("the frame is counted");
+        assert!(edges[bin].as_f64().unwrap() < stats["deadline_us"].as_f64().unwrap());
     }
 
     #[test]

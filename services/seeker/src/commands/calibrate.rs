@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 
+use seeker_frames::FrameRate;
 use seeker_vision::ssl_stream::CameraFrames;
 use seeker_vision::{Calibration, SslLog, VisionConfig, calibrate, ssl_log};
 
@@ -137,7 +138,11 @@ pub fn run(args: Args) -> Result<()> {
                 1e3 * m.frame_period_sigma_s,
                 1.0 / m.frame_period_s
             ),
-            "16.67 (60 Hz, the paper's rate)".to_string(),
+            format!(
+                "{:.2} ({} Hz, the paper's rate)",
+                1e3 * FrameRate::SIMULATOR.period_s(),
+                FrameRate::SIMULATOR
+            ),
         ),
         (
             "dropout rate".to_string(),

@@ -36,7 +36,7 @@ pub fn ball_game(players: usize, frames: usize, seed: u64) -> Vec<TrackFrame> {
     let mut holder = 0usize;
     let mut ball = pos[0];
     let mut out = Vec::with_capacity(frames);
-    let dt = 1.0 / 60.0;
+    let dt = seeker_frames::FrameRate::SIMULATOR.period_s();
     for t in 0..frames {
         for p in 0..players {
             for k in 0..2 {
