@@ -873,7 +873,7 @@ fn an_agent_model_is_trained_shown_and_evaluated_on_five_robots() {
     assert_eq!(path["space"], "generated", "{path}");
     assert_eq!(path["penalty"], "l1", "{path}");
     // Without --objective the agent model trains for what the live classifier runs.
-    assert_eq!(path["objective"], "filter", "{path}");
+    assert_eq!(path["likelihood"], "filter", "{path}");
     assert_eq!(path["select_by"], "filter", "{path}");
     let selected = path["best_active"].as_u64().unwrap();
     assert!(
