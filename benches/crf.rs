@@ -10,7 +10,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use seeker_crf::inference::Filter;
+use seeker_crf::inference::PaperFilter;
 use seeker_crf::{CrfModel, Likelihood, Objective, file};
 use seeker_features::{
     FeatureExtractor, FeatureSpace, Layout, ObservationPlan, ObservationTable, Standardization,
@@ -111,7 +111,7 @@ fn per_frame(c: &mut Criterion) {
                 out
             })
             .collect();
-        let mut filter = Filter::new();
+        let mut filter = PaperFilter::new();
         c.bench_function(&format!("classifier/one filter step/{name}"), |b| {
             b.iter(|| {
                 k = (k + 1) % values.len();

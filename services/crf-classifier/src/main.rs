@@ -14,6 +14,7 @@ use seeker_crf::file;
 use seeker_frames::{FeatureFrame, Frame, LabelFrame};
 use seeker_protocol::settings::ClassifierSettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
+use seeker_report::ClassifierReport;
 use seeker_report::ledger::LedgerWriter;
 use seeker_stages::ClassifierStage;
 
@@ -111,12 +112,14 @@ fn run(args: Args) -> Result<()> {
     let stage = stage.into_inner();
     let stats = stage.stats.summary();
     if let Some(path) = &settings.report {
-        let mut report = serde_json::to_value(&stats)?;
-        report["end_of_stream_seq"] = serde_json::json!(eos);
-        report["malformed"] = serde_json::json!(input.malformed());
-        report["repeated"] = serde_json::json!(stage.repeated);
-        report["wake"] = serde_json::json!(input.wake_stats());
-        report["decoder"] = serde_json::json!(settings.decoder);
+        let report = ClassifierReport {
+            stats: stats.clone(),
+            end_of_stream_seq: eos,
+            malformed: input.malformed(),
+            repeated: stage.repeated,
+            wake: input.wake_stats(),
+            decoder: settings.decoder.clone(),
+        };
         std::fs::write(path, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }

@@ -2,7 +2,7 @@
 
 use seeker_frames::{MAX_LAG, TrackFrame};
 
-use crate::inference::{Filter, FixedLag, ForwardBackward, Pair, Unary, viterbi};
+use crate::inference::{Pair, PaperFilter, PaperFixedLag, PaperForwardBackward, Unary, viterbi};
 use crate::model::{CrfModel, ModelError};
 
 /// How labels are decided.
@@ -82,12 +82,12 @@ pub fn decode_potentials(unary: &[Unary], pair: &[Pair], decoder: Decoder) -> Ve
 pub fn marginals_of_potentials(unary: &[Unary], pair: &[Pair], decoder: Decoder) -> Vec<Unary> {
     match decoder {
         Decoder::Viterbi => {
-            let mut fb = ForwardBackward::default();
+            let mut fb = PaperForwardBackward::default();
             fb.run(unary, pair);
             (0..unary.len()).map(|t| fb.marginal(t)).collect()
         }
         Decoder::Filter => {
-            let mut filter = Filter::new();
+            let mut filter = PaperFilter::new();
             unary
                 .iter()
                 .zip(pair)
@@ -95,7 +95,7 @@ pub fn marginals_of_potentials(unary: &[Unary], pair: &[Pair], decoder: Decoder)
                 .collect()
         }
         Decoder::Lag(n) => {
-            let mut smoother = FixedLag::new(n);
+            let mut smoother = PaperFixedLag::new(n);
             let mut out: Vec<Unary> = unary
                 .iter()
                 .zip(pair)

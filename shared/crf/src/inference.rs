@@ -28,15 +28,16 @@ fn log_sum_exp(v: &[f64]) -> f64 {
     chain::log_sum_exp(v)
 }
 
-/// Reusable buffers for forward–backward on one sequence.
+/// Reusable buffers for forward–backward on one sequence of the paper's three labels
+/// ([`chain::ForwardBackward`] for any number).
 #[derive(Debug, Default, Clone)]
-pub struct ForwardBackward {
+pub struct PaperForwardBackward {
     chain: chain::ForwardBackward,
     /// log Z of the last run.
     pub log_z: f64,
 }
 
-impl ForwardBackward {
+impl PaperForwardBackward {
     /// Runs forward–backward; afterwards [`Self::marginal`] and [`Self::pair_marginal`] hold.
     pub fn run(&mut self, unary: &[Unary], pair: &[Pair]) {
         self.chain.run(L, flat_unary(unary), flat_pair(pair));
@@ -61,13 +62,13 @@ impl ForwardBackward {
 /// The causal filter's conditional likelihood −Σₜ log P(yₜ | x₁..ₜ) of one labelled sequence
 /// and its gradient with respect to the potentials ([`chain::FilterLikelihood`]).
 #[derive(Debug, Default, Clone)]
-pub struct FilterLikelihood {
+pub struct PaperFilterLikelihood {
     chain: chain::FilterLikelihood,
     /// −Σₜ log P(yₜ | x₁..ₜ) of the last run.
     pub nll: f64,
 }
 
-impl FilterLikelihood {
+impl PaperFilterLikelihood {
     /// Runs the forward pass and the reverse-mode backward pass.
     pub fn run(&mut self, unary: &[Unary], pair: &[Pair], labels: &[u8]) {
         self.chain
@@ -103,17 +104,18 @@ pub fn viterbi(unary: &[Unary], pair: &[Pair]) -> (Vec<u8>, f64) {
     chain::viterbi(L, flat_unary(unary), flat_pair(pair))
 }
 
-/// The causal forward filter: P(yₜ | x₁..ₜ), one frame at a time, allocation-free.
+/// The causal forward filter over the paper's three labels: P(yₜ | x₁..ₜ), one frame at a time,
+/// allocation-free ([`chain::Filter`] for any number).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Filter(chain::Filter);
+pub struct PaperFilter(chain::Filter);
 
-impl Default for Filter {
+impl Default for PaperFilter {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl Filter {
+impl PaperFilter {
     pub fn new() -> Self {
         Self(chain::Filter::new(L))
     }
@@ -136,11 +138,12 @@ impl Filter {
     }
 }
 
-/// The fixed-lag smoother: after frame t, P(yₜ₋ₗₐ₉ | x₁..ₜ) ([`chain::FixedLag`]).
+/// The fixed-lag smoother over the paper's three labels: after frame t, P(yₜ₋ₗₐ₉ | x₁..ₜ)
+/// ([`chain::FixedLag`] for any number).
 #[derive(Debug, Clone)]
-pub struct FixedLag(chain::FixedLag);
+pub struct PaperFixedLag(chain::FixedLag);
 
-impl FixedLag {
+impl PaperFixedLag {
     pub fn new(lag: usize) -> Self {
         Self(chain::FixedLag::new(L, lag))
     }
@@ -207,7 +210,7 @@ mod tests {
         for n in 1..=6 {
             for seed in 0..5 {
                 let (u, p) = random(n, seed * 10 + n as u64, 3.0);
-                let mut fb = ForwardBackward::default();
+                let mut fb = PaperForwardBackward::default();
                 fb.run(&u, &p);
                 let paths = all_labellings(n);
                 let scores: Vec<f64> = paths.iter().map(|y| score(&u, &p, y)).collect();
@@ -272,12 +275,12 @@ mod tests {
             for seed in 0..5 {
                 let (u, p) = random(n, 200 + seed * 10 + n as u64, 3.0);
                 let labels: Vec<u8> = (0..n).map(|_| rng.random_range(0..L as u8)).collect();
-                let mut f = FilterLikelihood::default();
+                let mut f = PaperFilterLikelihood::default();
                 f.run(&u, &p, &labels);
                 let brute = brute_force_filter_nll(&u, &p, &labels);
                 assert!((f.nll - brute).abs() < 1e-10, "n {n}: {} vs {brute}", f.nll);
                 // Its beliefs are the live filter's.
-                let mut filter = Filter::new();
+                let mut filter = PaperFilter::new();
                 for t in 0..n {
                     let b = filter.step(&u[t], &p[t]);
                     let mine = f.belief(t);
@@ -295,11 +298,11 @@ mod tests {
         for (n, seed) in [(1, 0), (2, 1), (5, 2), (40, 3)] {
             let (mut u, mut p) = random(n, 300 + seed, 2.0);
             let labels: Vec<u8> = (0..n).map(|_| rng.random_range(0..L as u8)).collect();
-            let mut f = FilterLikelihood::default();
+            let mut f = PaperFilterLikelihood::default();
             f.run(&u, &p, &labels);
             let (gu, gp) = (f.unary_gradient().to_vec(), f.pair_gradient().to_vec());
             let h = 1e-6;
-            let mut probe = FilterLikelihood::default();
+            let mut probe = PaperFilterLikelihood::default();
             let mut nll_at = |u: &[Unary], p: &[Pair]| {
                 probe.run(u, p, &labels);
                 probe.nll
@@ -338,7 +341,7 @@ mod tests {
         for (t, ut) in u.iter_mut().enumerate() {
             ut[t % L] += 1e6;
         }
-        let mut fb = ForwardBackward::default();
+        let mut fb = PaperForwardBackward::default();
         fb.run(&u, &p);
         assert!(fb.log_z.is_finite() && fb.log_z > 1e8);
         let m = fb.marginal(100);
@@ -364,8 +367,8 @@ mod tests {
     #[test]
     fn the_filters_last_marginal_is_forward_backwards_last_marginal() {
         let (u, p) = random(500, 7, 2.0);
-        let mut fb = ForwardBackward::default();
-        let mut filter = Filter::new();
+        let mut fb = PaperForwardBackward::default();
+        let mut filter = PaperFilter::new();
         for t in 0..u.len() {
             let belief = filter.step(&u[t], &p[t]);
             // Forward–backward on the prefix ending at t.
@@ -381,8 +384,8 @@ mod tests {
     fn the_fixed_lag_smoother_equals_forward_backward_on_the_window() {
         let (u, p) = random(300, 9, 2.0);
         for lag in [0, 1, 5, 30] {
-            let mut smoother = FixedLag::new(lag);
-            let mut fb = ForwardBackward::default();
+            let mut smoother = PaperFixedLag::new(lag);
+            let mut fb = PaperForwardBackward::default();
             let mut answers = Vec::new();
             for t in 0..u.len() {
                 if let Some(m) = smoother.step(&u[t], &p[t]) {

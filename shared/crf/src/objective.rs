@@ -1,7 +1,7 @@
 //! The training objective: the negative conditional log-likelihood −Σ log P(Y | X; w) (the
 //! negation of equation 3, summed over sequences) and its gradient (equation 4), evaluated in
 //! batch over an [`ObservationTable`]; or, with [`Likelihood::Filter`], the causal filter's
-//! −Σₜ log P(yₜ | x₁..ₜ; w) (see [`crate::inference::FilterLikelihood`]). Either way the
+//! −Σₜ log P(yₜ | x₁..ₜ; w) (see [`crate::inference::PaperFilterLikelihood`]). Either way the
 //! likelihood yields a gradient per potential, and the rest below is shared.
 //!
 //! Per evaluation the weights become raw-value tables (w/σ per column, and for each threshold
@@ -19,7 +19,7 @@ use seeker_features::{
     Conditioning, FeatureSpace, ObservationTable, Standardization, ThresholdGroup,
 };
 
-use crate::inference::{FilterLikelihood, ForwardBackward, L, Pair, Unary, score};
+use crate::inference::{L, Pair, PaperFilterLikelihood, PaperForwardBackward, Unary, score};
 
 /// Cuts `frames` into consecutive sequences of `length` (the last may be shorter).
 pub fn split_sequences(frames: usize, length: usize) -> Vec<Range<usize>> {
@@ -174,8 +174,8 @@ impl Sums {
 struct Scratch {
     unary: Vec<Unary>,
     pair: Vec<Pair>,
-    fb: ForwardBackward,
-    filter: FilterLikelihood,
+    fb: PaperForwardBackward,
+    filter: PaperFilterLikelihood,
     /// ∂/∂pair per frame, row-major.
     pair_residual: Vec<[f64; L * L]>,
     /// One label's values along the sequence (unary scores, then residuals).

@@ -2,7 +2,7 @@
 //! live path's.
 
 use rand::{Rng, SeedableRng};
-use seeker_crf::inference::Filter;
+use seeker_crf::inference::PaperFilter;
 use seeker_crf::{CrfModel, Likelihood, Objective, TrainingInfo};
 use seeker_features::{FeatureSpace, Layout, ObservationTable, Standardization};
 use seeker_frontend::{SourceConfig, SourceKind, dataset};
@@ -148,7 +148,7 @@ fn the_filter_objective_is_the_live_filters_log_loss() {
     let mut want = 0.0;
     for r in objective.sequences() {
         let (u, p) = objective.potentials(&w, r.clone());
-        let mut filter = Filter::new();
+        let mut filter = PaperFilter::new();
         for (k, t) in r.clone().enumerate() {
             let belief = filter.step(&u[k], &p[k]);
             want -= belief[table.labels[t] as usize].ln();

@@ -360,6 +360,23 @@ pub struct ClassifierSummary {
     pub outcomes: Vec<(u8, u8, u64)>,
 }
 
+/// What `crf-classifier --report` writes when its run ends: its statistics, and how the run
+/// went from where it stood.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClassifierReport {
+    #[serde(flatten)]
+    pub stats: ClassifierSummary,
+    /// The end-of-stream frame's sequence number, where the stream ended with one.
+    pub end_of_stream_seq: Option<u64>,
+    /// Frames refused as malformed on arrival.
+    pub malformed: u64,
+    /// Frames that came again (a restarted upstream's replay), labelled once.
+    pub repeated: u64,
+    pub wake: WakeStats,
+    /// The decoder it ran (`filter`, `lag:N`).
+    pub decoder: String,
+}
+
 /// Latencies, microseconds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Latencies {
@@ -935,6 +952,30 @@ mod tests {
         assert!(latency_windows(&[], &[], 1, 1).is_empty());
     }
     use seeker_frames::Header;
+
+    #[test]
+    fn the_classifiers_report_keeps_its_statistics_at_the_top_and_reads_back() {
+        let mut s = ClassifierStats::new(FrameRate::SIMULATOR);
+        for seq in [0, 1, 3] {
+            s.saw_seq(seq);
+        }
+        let report = ClassifierReport {
+            stats: s.summary(),
+            end_of_stream_seq: Some(3),
+            malformed: 2,
+            repeated: 1,
+            wake: WakeStats::default(),
+            decoder: "lag:30".into(),
+        };
+        let v = serde_json::to_value(&report).unwrap();
+        // One level: the summary's keys beside how the run went, as readers take them.
+        assert_eq!(v["frames_lost_in_gaps"], 1, "{v}");
+        assert_eq!(v["end_of_stream_seq"], 3, "{v}");
+        assert_eq!(v["decoder"], "lag:30", "{v}");
+        assert!(v.get("stats").is_none(), "{v}");
+        let back: ClassifierReport = serde_json::from_value(v).unwrap();
+        assert_eq!(back, report);
+    }
 
     #[test]
     fn gaps_in_sequence_numbers_are_lost_frames() {
