@@ -4,9 +4,11 @@
 //! [`VisionSource`] turns the tag world into one [`VisionFrame`](seeker_frames::VisionFrame) per
 //! tick; [`TrackerStage`] turns each into a [`TrackFrame`](seeker_frames::TrackFrame). The live
 //! `vision-sim` and `ekf-tracker` call exactly these; [`dataset::generate`] chains them to
-//! write training data. The features and the CRF (`seeker-stages`) sit above.
+//! write training data; [`league`] makes them of a league feed off the network instead. The
+//! features and the CRF (`seeker-stages`) sit above.
 
 pub mod dataset;
+pub mod league;
 mod source;
 mod track;
 pub mod tracked;
