@@ -13,6 +13,43 @@
 //! Delivery is either [`Delivery::Realtime`] (a full subscriber buffer drops its oldest frame:
 //! never hold up the camera) or [`Delivery::Lossless`] (the publisher waits: replay at maximum
 //! rate without losing a frame).
+//!
+//! Three frames through shared memory, in one process (a run's services each open their own
+//! [`Bus`] with the run's prefix):
+//!
+//! ```
+//! use clap::Parser;
+//! use seeker_bus::{Bus, BusArgs, Flow, Patience};
+//! use seeker_frames::{FLAG_END_OF_STREAM, Header, TrackFrame};
+//! #[derive(Parser)]
+//! struct Run {
+//!     #[command(flatten)]
+//!     bus: BusArgs,
+//! }
+//! let root = std::env::temp_dir().join(format!("seeker-doc-bus-{}", std::process::id()));
+//! let prefix = format!("seeker_doc_{}_", std::process::id());
+//! let args = Run::parse_from(["run", "--bus-prefix", &prefix, "--bus-root", root.to_str().unwrap()]).bus;
+//! let bus = Bus::open(&args, "doc")?;
+//! let (input, output) = (bus.subscriber::<TrackFrame>()?, bus.publisher::<TrackFrame>()?);
+//! for seq in 0..3 {
+//!     let mut frame: TrackFrame = bytemuck::Zeroable::zeroed();
+//!     frame.header = Header::new(seq, 1_000 * seq, 0);
+//!     if seq == 2 {
+//!         frame.header.flags |= FLAG_END_OF_STREAM;
+//!     }
+//!     output.send(&frame)?;
+//! }
+//! let mut seen = Vec::new();
+//! input.run(Patience::giving_up_after(std::time::Duration::from_secs(10)), |frame, _arrived_ns| {
+//!     seen.push(frame.header.seq);
+//!     if frame.header.end_of_stream() { Flow::Stop } else { Flow::Continue }
+//! })?;
+//! assert_eq!(seen, [0, 1, 2]);
+//! drop((input, output, bus));
+//! seeker_bus::cleanup_run(&args)?;
+//! assert!(seeker_bus::leftover_files(&args).is_empty());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod source;
 

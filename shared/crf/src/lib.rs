@@ -13,6 +13,23 @@
 //! - [`path`]: the warm-started ℓ1 regularization path and λ* by hold-out error.
 //! - [`decode`]: labelling a recording — Viterbi, the causal filter, a fixed lag.
 //! - [`file`]: model files (magic number, format version, bincode).
+//!
+//! Forward–backward and the live filter on a two-label chain whose potentials favour staying:
+//!
+//! ```
+//! use seeker_crf::chain::{Filter, ForwardBackward};
+//! let (labels, unary) = (2, [3.0, 0.0, 0.0, 0.0, 3.0, 0.0]); // three frames: A, then no say, then A
+//! let stay = [2.0, 0.0, 0.0, 2.0]; // pair[i·labels + j] for i → j, every frame
+//! let pair: Vec<f64> = stay.repeat(3);
+//! let mut fb = ForwardBackward::default();
+//! fb.run(labels, &unary, &pair);
+//! let mut middle = [0.0; 2];
+//! fb.marginal(1, &mut middle);
+//! assert!(middle[0] > 0.8, "the smoothed middle frame is A: {middle:?}");
+//! let mut filter = Filter::new(labels);
+//! let live: Vec<Vec<f64>> = (0..3).map(|t| filter.step(&unary[2 * t..2 * t + 2], &stay).to_vec()).collect();
+//! assert!(live[1][0] > 0.8 && (live[2][0] + live[2][1] - 1.0).abs() < 1e-12);
+//! ```
 
 // Label maths over 3 × 3 arrays reads clearest with explicit indices.
 #![allow(clippy::needless_range_loop)]

@@ -6,6 +6,23 @@
 //! - [`cost`]: measured costs per function and shared part, and what a set costs.
 //! - [`plan`]: the functions a model needs, computed alone (the feature server's job).
 //! - [`table`]: a whole recording's observations for training, and their standardization.
+//!
+//! ```
+//! use seeker_features::{AllObservations, FeatureSpace, Layout};
+//! use seeker_frames::{Header, TrackFrame};
+//! let space = FeatureSpace::new(Layout::Full); // the paper's candidates for three robots
+//! let mut all = AllObservations::new(Layout::Full)?;
+//! let mut track: TrackFrame = bytemuck::Zeroable::zeroed();
+//! track.header = Header::new(0, 0, 0);
+//! track.num_agents = 3;
+//! for (i, robot) in track.agents[..3].iter_mut().enumerate() {
+//!     (robot.x, robot.status) = (1000.0 * i as f32, seeker_frames::TRACK_UPDATED);
+//! }
+//! let values = all.values(&track).to_vec();
+//! assert_eq!(values.len(), all.names().len());
+//! assert!(values.len() < space.observations().len(), "the constants are not observed");
+//! # Ok::<(), seeker_features::PlanError>(())
+//! ```
 
 pub mod catalog;
 pub mod compute;

@@ -5,6 +5,15 @@
 //! kernel's stamp, `SO_TIMESTAMPNS`, where the system gives it) and the socket's running drop
 //! count (`SO_RXQ_OVFL`: datagrams the kernel dropped because the buffer was full). [`Sender`]
 //! sends to a group, for `seeker play` and the tests. Nothing here knows protobuf.
+//!
+//! ```
+//! use seeker_feed::{Endpoint, interface_index};
+//! let vision = Endpoint::new("224.5.23.2:10006".parse()?, Some("lo".into())); // ssl-vision's group
+//! assert_eq!((vision.group.port(), vision.interface.as_deref()), (10006, Some("lo")));
+//! assert!(interface_index("lo")? > 0);
+//! assert!(interface_index("no-such-link").is_err());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::io;
 use std::net::{Ipv4Addr, SocketAddrV4};

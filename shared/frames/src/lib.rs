@@ -10,6 +10,18 @@
 //! functions) → [`LabelFrame`] (which agent holds the role: in tag, who is seeker). Every frame carries a [`Header`] (sequence number, capture
 //! time, ground-truth label where known) and ends with a [`StageStamps`] trailer that each
 //! stage stamps on receipt and on publication.
+//!
+//! ```
+//! use seeker_frames::{Frame, FrameRate, Header, TrackFrame};
+//! let rate = FrameRate::new(30.0)?; // a run's rate gives its deadline: one period
+//! assert_eq!(rate.deadline_ns(), 33_333_333);
+//! let mut track: TrackFrame = bytemuck::Zeroable::zeroed();
+//! track.header = Header::new(7, rate.period_ns(), 0);
+//! track.num_agents = 3;
+//! let copy: TrackFrame = bytemuck::pod_read_unaligned(track.as_bytes()); // as a recording reads it
+//! assert!(copy.validate().is_ok() && copy.header.seq == 7 && copy.agents().len() == 3);
+//! # Ok::<(), String>(())
+//! ```
 
 use bytemuck::{Pod, Zeroable};
 use iceoryx2_bb_derive_macros::ZeroCopySend;

@@ -6,6 +6,17 @@
 //! `vision-sim` and `ekf-tracker` call exactly these; [`dataset::generate`] chains them to
 //! write training data; [`league`] makes them of a league feed off the network instead. The
 //! features and the CRF (`seeker-stages`) sit above.
+//!
+//! ```
+//! use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, VisionSource};
+//! let source = SourceConfig::new(SourceKind::Vision).with_robots(5);
+//! let mut camera = VisionSource::new(&source, 42)?;
+//! let mut tracker = TrackerStage::for_source(&source);
+//! let (seen, _truth) = camera.next_frame(None);
+//! let track = tracker.process(&seen);
+//! assert_eq!(track.agents().len(), 5);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod dataset;
 pub mod league;

@@ -9,6 +9,17 @@
 //! keeps only the newest it has not taken); lossless runs block the sender instead. The clocks
 //! of the two hosts are related by pings ([`clock`]): the receiving side asks, the sending side
 //! answers.
+//!
+//! ```
+//! use seeker_net::{ClockEstimate, Exchange};
+//! // The other host's clock runs 5 ms ahead; two pings, the quicker one's estimate is kept.
+//! let mut clock = ClockEstimate::new(32);
+//! clock.add(Exchange { sent: 0, received: 5_000_300, replied: 5_000_400, back: 700 }); // 300 µs wait there…
+//! clock.add(Exchange { sent: 1_000_000, received: 6_000_100, replied: 6_000_150, back: 1_000_250 });
+//! assert_eq!(clock.round_trip_ns(), Some(200));
+//! assert_eq!(clock.offset_ns(), Some(5_000_000));
+//! assert_eq!(clock.to_local(7_000_000), Some(2_000_000)); // a frame stamped there, on this clock
+//! ```
 
 pub mod clock;
 

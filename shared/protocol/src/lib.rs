@@ -6,6 +6,21 @@
 //! - [`lines`]: the ready and summary lines a service prints for its supervisor.
 //!
 //! No flag is spelled as a string anywhere else: a flag is a settings field's name.
+//!
+//! ```
+//! use clap::Parser;
+//! use seeker_protocol::{settings::ClassifierSettings, to_args};
+//! #[derive(Parser)]
+//! struct Classifier {
+//!     #[command(flatten)]
+//!     settings: ClassifierSettings,
+//! }
+//! let parse = |argv: Vec<String>| Classifier::try_parse_from(["crf-classifier".to_string()].into_iter().chain(argv));
+//! let given = parse(vec!["--model".into(), "m.model".into(), "--decoder".into(), "lag:30".into()])?.settings;
+//! let rendered = to_args(&given); // the supervisor's argv for the service
+//! assert_eq!(parse(rendered)?.settings, given); // the service parses what it was given
+//! # Ok::<(), clap::Error>(())
+//! ```
 
 pub mod lines;
 mod render;

@@ -5,6 +5,22 @@
 //! version and size as JSON; a metadata record named [`METADATA_NAME`] holds the source, seed
 //! and parameters. Readers check type, version and size before they trust a byte, and fail
 //! with an error that names what was expected and what was found.
+//!
+//! ```
+//! use seeker_frames::{Header, TrackFrame};
+//! use seeker_record::{Metadata, Recording, write_frames};
+//! let path = std::env::temp_dir().join(format!("seeker-doc-{}.mcap", std::process::id()));
+//! let mut frames = vec![bytemuck::Zeroable::zeroed(); 3];
+//! for (k, f) in frames.iter_mut().enumerate() {
+//!     let f: &mut TrackFrame = f;
+//!     f.header = Header::new(k as u64, 16_666_667 * k as u64, 0);
+//! }
+//! write_frames(&path, &Metadata::from([("source".into(), "doc".into())]), &frames)?;
+//! let read: Vec<TrackFrame> = Recording::open(&path)?.frames()?;
+//! assert_eq!(read.iter().map(|f| f.header.seq).collect::<Vec<_>>(), [0, 1, 2]);
+//! # std::fs::remove_file(&path).ok();
+//! # Ok::<(), seeker_record::RecordError>(())
+//! ```
 
 use std::collections::BTreeMap;
 use std::fs::File;

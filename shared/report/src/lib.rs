@@ -1,6 +1,22 @@
-//! What a run measured: latency histograms per hop and end to end, the 16.67 ms deadline,
-//! frames lost, the online error, feature cost — and the JSON report whose field names tools
-//! may rely on.
+//! What a run measured: latency histograms per hop and end to end, the deadline (one period of
+//! the run's rate), frames lost, the online error, feature cost — and the JSON report whose
+//! field names tools may rely on.
+//!
+//! ```
+//! use seeker_frames::{FrameRate, Header, LabelFrame, Stage};
+//! let mut stats = seeker_report::ClassifierStats::new(FrameRate::new(30.0)?);
+//! for seq in [0, 1, 3] {
+//!     let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
+//!     label.header = Header::new(seq, 1_000_000, 0); // truth: agent 0
+//!     label.label = u8::from(seq == 3); // wrong on the last
+//!     label.stamps.published_ns[Stage::Classifier as usize] = 1_000_000 + 20_000_000; // 20 ms
+//!     stats.record(&label);
+//! }
+//! let summary = stats.summary();
+//! assert_eq!((summary.frames_lost_in_gaps, summary.deadline_misses), (1, 0)); // 33.3 ms at 30 Hz
+//! assert!((stats.online_error_rate().unwrap() - 1.0 / 3.0).abs() < 1e-12);
+//! # Ok::<(), String>(())
+//! ```
 
 use std::collections::BTreeMap;
 

@@ -1,6 +1,23 @@
 //! What every Seeker process shares: its `main` ([`main`]: logging to stderr under `RUST_LOG`,
 //! an error as `NAME: error: …` and exit code 1), rates, checked numbers, wake strategies and
 //! real-time scheduling. What a service tells its supervisor is `seeker_protocol`'s.
+//!
+//! A service's `main` is one line over its `run`; a source's `--rate` is a rate or "max":
+//!
+//! ```no_run
+//! fn main() -> std::process::ExitCode {
+//!     seeker_service::main("my-stage", || Ok(())) // logs under RUST_LOG; an error exits 1
+//! }
+//! ```
+//!
+//! ```
+//! use seeker_service::Rate;
+//! let rate: Rate = "30".parse()?;
+//! assert_eq!(rate.period(), Some(std::time::Duration::from_secs_f64(1.0 / 30.0)));
+//! assert_eq!("max".parse::<Rate>()?.period(), None); // as fast as the pipeline takes frames
+//! assert!("fast".parse::<Rate>().unwrap_err().contains("or \"max\""));
+//! # Ok::<(), String>(())
+//! ```
 
 use std::process::ExitCode;
 

@@ -13,6 +13,15 @@
 //! - [`run_id`]: the names a run's files carry, so a dead run's can be found.
 //!
 //! `services/supervisor` is the thin shell that spawns, watches and stops the processes.
+//!
+//! ```
+//! use seeker_supervise::source::{Source, SourceError, resolve};
+//! assert_eq!(resolve("live", "vision")?, Source::Live { world: "vision".into() });
+//! assert_eq!(resolve("bridge:track", "vision")?, Source::Bridge); // the run's second half
+//! assert!(matches!(resolve("live", "mars"), Err(SourceError::BadWorld(_))));
+//! assert!(resolve("replay:no-such.mcap", "vision").is_err()); // the file is read to decide
+//! # Ok::<(), SourceError>(())
+//! ```
 
 pub mod account;
 pub mod config;

@@ -14,6 +14,16 @@
 //! [`Dynamics::Real`] adds command latency, weaker and noisier motors (standing in for the
 //! paper's real robots). Everything is drawn from one seeded PRNG: a seed gives a bit-identical
 //! game.
+//!
+//! ```
+//! use seeker_tagworld::{World, WorldConfig};
+//! let mut world = World::new(WorldConfig::ideal(), 3)?;
+//! let seconds = world.run(600); // ten seconds at the simulator's 60 Hz
+//! assert_eq!(seconds.len(), 600);
+//! assert!(seconds.iter().all(|s| s.seeker < s.robots.len()), "one robot is \"it\" on every frame");
+//! assert_eq!(World::new(WorldConfig::ideal(), 3)?.run(600), seconds, "a seed gives the same game");
+//! # Ok::<(), seeker_tagworld::ConfigError>(())
+//! ```
 
 mod config;
 mod physics;

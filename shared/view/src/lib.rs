@@ -10,6 +10,18 @@
 //! ([`playback`]), and `seeker export --format foxglove` writes the same messages to MCAP
 //! ([`export`]).
 //!
+//! ```
+//! use seeker_frames::{FrameRate, LabelFrame, TrackFrame};
+//! use seeker_view::{CHANNELS, Field, View};
+//! let mut view = View::new(Field::parse("9000x6000")?, FrameRate::new(25.0)?);
+//! let (track, label): (TrackFrame, LabelFrame) = (bytemuck::Zeroable::zeroed(), bytemuck::Zeroable::zeroed());
+//! let messages = view.frame(Some(&track), &label);
+//! let stats = messages.iter().find(|m| CHANNELS[m.channel].topic == "/stats").expect("the first frame sends the counters");
+//! let stats: serde_json::Value = serde_json::from_slice(&stats.payload).unwrap();
+//! assert_eq!(stats["deadline_us"], 40_000.0); // one period at 25 Hz
+//! # Ok::<(), String>(())
+//! ```
+//!
 //! [`LabelFrame`]: seeker_frames::LabelFrame
 //! [`TrackFrame`]: seeker_frames::TrackFrame
 
