@@ -34,50 +34,42 @@ enum Item {
     Features(Box<FeatureFrame>),
     Labels(Box<LabelFrame>),
     Referee(Box<RefereeFrame>),
-    /// A topic's stream ended.
-    Done,
 }
 
 fn main() -> ExitCode {
     seeker_service::main(KIND.binary(), || run(Args::parse()))
 }
 
-/// Follows one topic on its own node and thread.
+/// Follows one topic on its own node and thread, each frame to `tx` with its arrival stamp
+/// (the recording's log time is where it was received); the thread's `tx` goes with it.
 fn follow<F: Frame + Send>(
-    bus_args: BusArgs,
+    bus_args: &BusArgs,
     wrap: fn(&F) -> Item,
     tx: Sender<(Item, u64)>,
-    ready: Sender<Result<(), String>>,
     give_up: Duration,
-) {
-    let patience = Patience::giving_up_after(give_up);
+) -> Result<Follower> {
     let name = format!("{}-{}", KIND.binary(), F::TOPIC);
-    let ready = move |r| {
-        let _ = ready.send(r);
-    };
-    let end = seeker_bus::follow::<F>(
-        &bus_args,
-        &name,
+    let thread = seeker_bus::follow_on_thread::<F>(
+        bus_args,
+        name,
         true,
-        patience,
-        ready,
-        |frame, arrived_ns| {
-            // Stamped as it arrives: the recording's log time is where the label was received.
+        Patience::giving_up_after(give_up),
+        move |frame, arrived_ns| {
             if tx.send((wrap(frame), arrived_ns)).is_err() {
                 return Flow::Stop;
             }
-            if frame.header().end_of_stream() {
-                Flow::Stop
-            } else {
-                Flow::Continue
-            }
+            Flow::until_the_end(frame.header())
         },
-    );
-    if let Some(Ok(RunEnd::UpstreamSilent(d))) = end {
-        tracing::warn!("{}: no frame for {d:?}", F::TOPIC);
-    }
-    let _ = tx.send((Item::Done, 0));
+    )
+    .map_err(|e| anyhow::anyhow!("cannot subscribe: {e}"))?;
+    Ok((F::TOPIC, thread))
 }
+
+/// A topic's thread, which ends with its stream.
+type Follower = (
+    &'static str,
+    std::thread::JoinHandle<Option<Result<RunEnd, seeker_bus::BusError>>>,
+);
 
 fn run(args: Args) -> Result<()> {
     let settings = args.settings;
@@ -99,55 +91,37 @@ fn run(args: Args) -> Result<()> {
     }
     let mut writer = RecordingWriter::create_live(&out, &metadata)?;
     let (tx, rx) = crossbeam_channel::bounded::<(Item, u64)>(4096);
-    let (ready_tx, ready_rx) = crossbeam_channel::unbounded();
     let give_up = settings.upstream.give_up_after();
     let mut threads = Vec::new();
     for topic in settings.topics.iter() {
-        let (b, tx, r) = (args.bus.clone(), tx.clone(), ready_tx.clone());
+        let (b, tx) = (&args.bus, tx.clone());
         threads.push(match topic {
-            Topic::Vision => std::thread::spawn(move || {
-                follow::<VisionFrame>(b, |f| Item::Vision(Box::new(*f)), tx, r, give_up)
-            }),
-            Topic::Track => std::thread::spawn(move || {
-                follow::<TrackFrame>(b, |f| Item::Track(Box::new(*f)), tx, r, give_up)
-            }),
-            Topic::Features => std::thread::spawn(move || {
-                follow::<FeatureFrame>(b, |f| Item::Features(Box::new(*f)), tx, r, give_up)
-            }),
-            Topic::Labels => std::thread::spawn(move || {
-                follow::<LabelFrame>(b, |f| Item::Labels(Box::new(*f)), tx, r, give_up)
-            }),
-            Topic::Referee => std::thread::spawn(move || {
-                follow::<RefereeFrame>(b, |f| Item::Referee(Box::new(*f)), tx, r, give_up)
-            }),
-        });
+            Topic::Vision => follow::<VisionFrame>(b, |f| Item::Vision(Box::new(*f)), tx, give_up),
+            Topic::Track => follow::<TrackFrame>(b, |f| Item::Track(Box::new(*f)), tx, give_up),
+            Topic::Features => {
+                follow::<FeatureFrame>(b, |f| Item::Features(Box::new(*f)), tx, give_up)
+            }
+            Topic::Labels => follow::<LabelFrame>(b, |f| Item::Labels(Box::new(*f)), tx, give_up),
+            Topic::Referee => {
+                follow::<RefereeFrame>(b, |f| Item::Referee(Box::new(*f)), tx, give_up)
+            }
+        }?);
     }
+    // Every topic's thread holds a sender: the channel closes when the last stream ends.
     drop(tx);
-    for _ in settings.topics.iter() {
-        if let Ok(Err(e)) = ready_rx.recv() {
-            bail!("cannot subscribe: {e}");
-        }
-    }
     // It paces nothing: it blocks on each topic, at the normal priority.
     say_ready(&Ready {
         scheduling: None,
         clock: None,
     });
-    let (mut done, mut written) = (0, 0u64);
-    while done < settings.topics.len() {
-        let Ok((item, arrived_ns)) = rx.recv() else {
-            break;
-        };
+    let mut written = 0u64;
+    while let Ok((item, arrived_ns)) = rx.recv() {
         match item {
             Item::Vision(f) => writer.write_logged(&*f, arrived_ns)?,
             Item::Track(f) => writer.write_logged(&*f, arrived_ns)?,
             Item::Features(f) => writer.write_logged(&*f, arrived_ns)?,
             Item::Labels(f) => writer.write_logged(&*f, arrived_ns)?,
             Item::Referee(f) => writer.write_logged(&*f, arrived_ns)?,
-            Item::Done => {
-                done += 1;
-                continue;
-            }
         }
         written += 1;
         // Batches only what is already waiting: at 60 Hz every frame is flushed as it comes.
@@ -156,8 +130,10 @@ fn run(args: Args) -> Result<()> {
         }
     }
     writer.finish()?;
-    for t in threads {
-        let _ = t.join();
+    for (topic, thread) in threads {
+        if let Ok(Some(Ok(RunEnd::UpstreamSilent(d)))) = thread.join() {
+            tracing::warn!("{topic}: no frame for {d:?}");
+        }
     }
     say_summary(&Summary::new(written, 0, None));
     Ok(())

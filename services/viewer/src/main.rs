@@ -44,60 +44,6 @@ fn main() -> ExitCode {
     seeker_service::main(KIND.binary(), || run(Args::parse()))
 }
 
-/// Keeps the newest tracks by sequence number, on the thread that owns the track subscriber.
-fn follow_tracks(
-    bus_args: BusArgs,
-    tracks: Arc<RecentTracks>,
-    patience: Patience,
-    ready: crossbeam_channel::Sender<Result<(), String>>,
-) {
-    let ready = move |r| {
-        let _ = ready.send(r);
-    };
-    seeker_bus::follow::<TrackFrame>(
-        &bus_args,
-        &format!("{}-track", KIND.binary()),
-        false,
-        patience,
-        ready,
-        |frame, _| {
-            tracks.put(frame);
-            if frame.header().end_of_stream() {
-                Flow::Stop
-            } else {
-                Flow::Continue
-            }
-        },
-    );
-}
-
-/// Keeps what the game controller said last, on the thread that owns the referee subscriber.
-fn follow_referee(
-    bus_args: BusArgs,
-    latest: Arc<Mutex<Option<RefereeFrame>>>,
-    patience: Patience,
-    ready: crossbeam_channel::Sender<Result<(), String>>,
-) {
-    let ready = move |r| {
-        let _ = ready.send(r);
-    };
-    seeker_bus::follow::<RefereeFrame>(
-        &bus_args,
-        &format!("{}-referee", KIND.binary()),
-        false,
-        patience,
-        ready,
-        |frame, _| {
-            *latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(*frame);
-            if frame.header().end_of_stream() {
-                Flow::Stop
-            } else {
-                Flow::Continue
-            }
-        },
-    );
-}
-
 fn run(args: Args) -> Result<()> {
     if args.bus.delivery == Delivery::Lossless {
         bail!(
@@ -107,24 +53,39 @@ fn run(args: Args) -> Result<()> {
     }
     let settings = args.settings;
     let patience = Patience::giving_up_after(settings.upstream.give_up_after());
+    // The newest tracks by sequence number, and what the game controller said last: each kept
+    // by the thread that owns its subscriber.
     let tracks = Arc::new(RecentTracks::default());
-    let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
     let track_thread = {
-        let (b, t) = (args.bus.clone(), tracks.clone());
-        std::thread::spawn(move || follow_tracks(b, t, patience, ready_tx))
+        let tracks = tracks.clone();
+        seeker_bus::follow_on_thread::<TrackFrame>(
+            &args.bus,
+            format!("{}-track", KIND.binary()),
+            false,
+            patience,
+            move |frame, _| {
+                tracks.put(frame);
+                Flow::until_the_end(frame.header())
+            },
+        )
+        .map_err(|e| anyhow::anyhow!("cannot subscribe to the tracks: {e}"))?
     };
-    if let Ok(Err(e)) = ready_rx.recv() {
-        bail!("cannot subscribe to the tracks: {e}");
-    }
     let referee = Arc::new(Mutex::new(None));
     let referee_thread = if settings.referee {
-        let (tx, rx) = crossbeam_channel::bounded(1);
-        let (b, r) = (args.bus.clone(), referee.clone());
-        let thread = std::thread::spawn(move || follow_referee(b, r, patience, tx));
-        if let Ok(Err(e)) = rx.recv() {
-            bail!("cannot subscribe to the referee's frames: {e}");
-        }
-        Some(thread)
+        let latest = referee.clone();
+        Some(
+            seeker_bus::follow_on_thread::<RefereeFrame>(
+                &args.bus,
+                format!("{}-referee", KIND.binary()),
+                false,
+                patience,
+                move |frame, _| {
+                    *latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(*frame);
+                    Flow::until_the_end(frame.header())
+                },
+            )
+            .map_err(|e| anyhow::anyhow!("cannot subscribe to the referee's frames: {e}"))?,
+        )
     } else {
         None
     };
@@ -165,11 +126,7 @@ fn run(args: Args) -> Result<()> {
         client_drops = dropped;
         server.hub.publish(view.frame(track.as_ref(), label));
         shown += 1;
-        if label.header.end_of_stream() {
-            Flow::Stop
-        } else {
-            Flow::Continue
-        }
+        Flow::until_the_end(&label.header)
     })?;
     if let RunEnd::UpstreamSilent(d) = end {
         tracing::warn!("no label for {d:?}");

@@ -446,6 +446,17 @@ pub enum Flow {
     Stop,
 }
 
+impl Flow {
+    /// On to the stream's end: stop at the frame that ends it.
+    pub fn until_the_end(header: &seeker_frames::Header) -> Self {
+        if header.end_of_stream() {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
+}
+
 /// Why [`FrameSubscriber::run`] returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RunEnd {
@@ -817,6 +828,40 @@ pub fn follow<F: Frame>(
     };
     ready(Ok(()));
     Some(input.run(patience, on_frame))
+}
+
+/// [`follow`] on a thread of its own (a process that follows several services: the viewer, the
+/// recorder). Returns once the thread has subscribed, with its handle, which gives how the
+/// stream ended; or why it could not subscribe.
+pub fn follow_on_thread<F: Frame + Send>(
+    args: &BusArgs,
+    name: String,
+    recording: bool,
+    patience: Patience,
+    on_frame: impl FnMut(&F, u64) -> Flow + Send + 'static,
+) -> Result<std::thread::JoinHandle<Option<Result<RunEnd, BusError>>>, String> {
+    let (ready, subscribed) = std::sync::mpsc::sync_channel(1);
+    let args = args.clone();
+    let thread = std::thread::spawn(move || {
+        follow::<F>(
+            &args,
+            &name,
+            recording,
+            patience,
+            |r| {
+                let _ = ready.send(r);
+            },
+            on_frame,
+        )
+    });
+    match subscribed.recv() {
+        Ok(Ok(())) => Ok(thread),
+        Ok(Err(e)) => Err(e),
+        Err(_) => Err(format!(
+            "the thread following {} ended before it subscribed",
+            F::TOPIC
+        )),
+    }
 }
 
 /// Removes what a run left behind: its root directory and its shared-memory files (which all
