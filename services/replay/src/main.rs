@@ -1,7 +1,7 @@
 //! `replay`: publishes a recording on the service of the process it stands in for — the
 //! VisionFrames of an MCAP recording or a real SSL_LOG_FILE (in place of `vision-sim`), or the
 //! TrackFrames of a dataset (in place of `vision-sim` and `ekf-tracker`) — at the recorded
-//! pace, a fixed rate, or as fast as the pipeline takes them (`seeker_bus::source`). Frames are
+//! pace, a fixed rate, or as fast as the pipeline takes them (`seeker_bus::sending`). Frames are
 //! restamped on the monotonic clock as they leave; the last is marked end-of-stream.
 
 use std::path::Path;
@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 
-use seeker_bus::source::{Due, Published, Schedule, offset_ns, publish};
+use seeker_bus::sending::{Due, Published, Schedule, offset_ns, publish};
 use seeker_bus::{Bus, BusArgs};
 use seeker_frames::{Frame, TrackFrame, VisionFrame, monotonic_ns};
 use seeker_protocol::ServiceKind;

@@ -11,7 +11,7 @@ use std::process::ExitCode;
 use anyhow::{Result, bail};
 use clap::Parser;
 
-use seeker_bus::source::{Arrived, publish_live};
+use seeker_bus::sending::{Arrived, publish_live};
 use seeker_bus::{Bus, BusArgs};
 use seeker_feed::{Endpoint, Receiver};
 use seeker_frames::RefereeFrame;

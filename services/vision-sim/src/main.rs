@@ -1,6 +1,6 @@
 //! `vision-sim`: the tag world seen by the two cameras, one VisionFrame per tick, paced on
 //! absolute deadlines of the monotonic clock, or as fast as the pipeline takes them
-//! (`seeker_bus::source`). A restarted vision-sim given the run's epoch resumes on the same
+//! (`seeker_bus::sending`). A restarted vision-sim given the run's epoch resumes on the same
 //! clock: the frames of its outage are the ones lost (simulated, never sent).
 
 use std::convert::Infallible;
@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::Parser;
 
-use seeker_bus::source::{Due, Schedule, publish};
+use seeker_bus::sending::{Due, Schedule, publish};
 use seeker_bus::{Bus, BusArgs};
 use seeker_frames::{FrameRate, VisionFrame, monotonic_ns};
 use seeker_frontend::{SourceConfig, SourceKind, VisionSource};

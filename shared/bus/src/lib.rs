@@ -51,7 +51,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod source;
+pub mod sending;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

@@ -20,10 +20,10 @@
 
 pub mod dataset;
 pub mod league;
-mod source;
+mod simulated;
 mod track;
 pub mod tracked;
 
-pub use source::{SourceConfig, SourceKind, VisionSource};
+pub use simulated::{SourceConfig, SourceKind, VisionSource};
 pub use track::TrackerStage;
 pub use tracked::TrackedFeedStage;

@@ -5,8 +5,8 @@ use seeker_frames::{
 };
 use seeker_tracker::{Slots, Tracker, TrackerConfig, TrackerStats};
 
-use crate::source::SourceConfig;
-use crate::source::SourceKind;
+use crate::simulated::SourceConfig;
+use crate::simulated::SourceKind;
 
 /// Turns detections into every slot's agent state.
 #[derive(Debug, Clone)]
