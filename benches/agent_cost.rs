@@ -28,7 +28,7 @@ use seeker_crf::Recognizer;
 use seeker_experiments::agent_cost::{CostReport, CostRow};
 use seeker_frames::{FeatureFrame, FrameRate, TrackFrame, VisionFrame};
 use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, VisionSource};
-use seeker_stages::{ClassifierStage, FeatureStage};
+use seeker_stages::{ClassifierStage, FeatureStage, PipelineStage};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -103,7 +103,7 @@ impl Game {
         let mut source = VisionSource::new(&cfg, 301).expect("a valid game");
         let vision: Vec<VisionFrame> = (0..frames).map(|_| source.next_frame(None).0).collect();
         let mut tracker = TrackerStage::for_source(&cfg);
-        let tracks: Vec<TrackFrame> = vision.iter().map(|v| tracker.process(v)).collect();
+        let tracks: Vec<TrackFrame> = vision.iter().map(|v| tracker.track(v)).collect();
         Self::of_tracks(cfg, vision, tracks)
     }
 
@@ -132,7 +132,7 @@ impl Game {
             .iter()
             .map(|t| {
                 let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
-                stage.process(t, &mut out);
+                stage.compute(t, &mut out);
                 out
             })
             .collect();
@@ -170,14 +170,14 @@ fn measured(stage: &str, game: &Game) -> f64 {
         "tracker" => {
             let mut tracker = TrackerStage::for_source(&game.cfg);
             for v in &game.vision {
-                sum += f64::from(black_box(tracker.process(black_box(v))).agents[0].x);
+                sum += f64::from(black_box(tracker.track(black_box(v))).agents[0].x);
             }
         }
         "features" => {
             let mut stage = FeatureStage::for_model(&game.model);
             let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
             for t in &game.tracks {
-                stage.process(black_box(t), &mut out);
+                stage.compute(black_box(t), &mut out);
                 sum += black_box(&out).agent.unary[0] as f64;
             }
         }
@@ -202,7 +202,7 @@ enum Pace {
     /// A frame period asleep before each frame.
     Asleep,
     /// Asleep, then a rehearsal of the previous frame, as the live stages rehearse in their
-    /// wait (`seeker_bus::Pass::Rehearsal`), so the real call finds its code and data in the
+    /// wait (`PipelineStage::rehearse`), so the real call finds its code and data in the
     /// caches.
     Rehearsed,
 }
@@ -225,21 +225,20 @@ fn per_frame_ns(stage: &str, game: &Game, pace: Pace) -> Vec<f64> {
                     tracker.rehearse(&game.vision[k - 1]);
                 }
                 let start = Instant::now();
-                black_box(tracker.process(black_box(v)));
+                black_box(tracker.track(black_box(v)));
                 ns.push(start.elapsed().as_nanos() as f64);
             }
         }
         "features" => {
             let mut stage = FeatureStage::for_model(&game.model);
             let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
-            let mut scratch = out;
             for (k, t) in game.tracks.iter().enumerate() {
                 rest();
                 if rehearse && k > 0 {
-                    stage.rehearse(&game.tracks[k - 1], &mut scratch);
+                    stage.rehearse(&game.tracks[k - 1]);
                 }
                 let start = Instant::now();
-                stage.process(black_box(t), &mut out);
+                stage.compute(black_box(t), &mut out);
                 ns.push(start.elapsed().as_nanos() as f64);
             }
         }

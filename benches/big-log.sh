@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Memory on a real-size match log: builds a ≥ 1 GiB SSL log by repeating the shipped 5 s log
-# (shifted in time and frame numbers: shared/vision/examples/repeat_log.rs) and its gzipped
+# (shifted in time and frame numbers: shared/camera/examples/repeat_log.rs) and its gzipped
 # copy, then measures the peak resident set of `seeker info`, `seeker calibrate-vision` and a
 # replay through the whole pipeline at maximum rate (each service's peak, from the report).
 # Nothing this large is committed; it lives in OUT_DIR.
@@ -12,7 +12,7 @@ mb=${2:-1024}
 mkdir -p "$out"
 [ -x /usr/bin/time ] || { apt-get update -qq && apt-get install -y -qq time >/dev/null; }
 cargo build --release -q --bins --workspace
-cargo build --release -q -p seeker-vision --example repeat_log
+cargo build --release -q -p seeker-league --example repeat_log
 log=$out/match.log
 [ -f "$log" ] || target/release/examples/repeat_log tests/data/ssl/robocup2022-kiks-vs-erforce-5s.log "$log" "$mb"
 [ -f "$log.gz" ] || gzip -1 -k "$log"

@@ -13,7 +13,7 @@ use std::io::Write;
 use std::time::{Duration, Instant};
 
 use prost::Message;
-use seeker_vision::league::proto;
+use seeker_league::messages::proto;
 
 fn packet(camera: u32, cameras: u32, number: u32, t: f64, robots: u32) -> Vec<u8> {
     let seen = (0..robots).filter(|r| r % cameras == camera);
@@ -109,7 +109,7 @@ fn main() {
             if let Some(f) = file.as_mut() {
                 let ns = (due - start).as_nanos() as i64;
                 f.write_all(&ns.to_be_bytes()).unwrap();
-                f.write_all(&seeker_vision::ssl_log::TYPE_VISION_2014.to_be_bytes())
+                f.write_all(&seeker_league::ssl_log::TYPE_VISION_2014.to_be_bytes())
                     .unwrap();
                 f.write_all(&(bytes.len() as i32).to_be_bytes()).unwrap();
                 f.write_all(&bytes).unwrap();

@@ -1,9 +1,10 @@
 //! The SSL log reader, the camera model's calibration and the tracker on the real RoboCup 2022
 //! log in `tests/data/ssl/` (a missing log fails these tests).
 
+use seeker_camera::{VisionConfig, calibrate};
 use seeker_frames::TEAM_BLUE;
+use seeker_league::ssl_log;
 use seeker_tracker::{Tracker, TrackerConfig};
-use seeker_vision::{VisionConfig, calibrate, ssl_log};
 
 fn parsed_real_log() -> ssl_log::SslLog {
     let bytes = std::fs::read(seeker_system::real_log()).expect("real log readable");
@@ -146,7 +147,7 @@ fn every_real_robot_is_tracked_and_the_gate_keeps_99_percent() {
 /// plain and the gzipped log.
 #[test]
 fn the_stream_gives_the_whole_logs_frames_plain_or_gzipped() {
-    use seeker_vision::ssl_stream::{SummaryBuilder, VisionFrames};
+    use seeker_league::ssl_stream::{SummaryBuilder, VisionFrames};
     use std::io::Write;
     let log = parsed_real_log();
     let (whole, _) = log.vision_frames();
@@ -163,7 +164,7 @@ fn the_stream_gives_the_whole_logs_frames_plain_or_gzipped() {
         assert!(streamed == whole, "{}: frames differ", path.display());
         assert_eq!(stream.frames.counts.duplicates, log.duplicates);
         let mut frames =
-            seeker_vision::ssl_stream::CameraFrames::new(ssl_log::open(&path).unwrap()).unwrap();
+            seeker_league::ssl_stream::CameraFrames::new(ssl_log::open(&path).unwrap()).unwrap();
         let mut builder = SummaryBuilder::new();
         for f in frames.by_ref() {
             builder.add(&f.unwrap());

@@ -9,9 +9,9 @@ use std::net::Ipv4Addr;
 use std::process::Child;
 
 use seeker_frames::{TrackFrame, VisionFrame};
+use seeker_league::ssl_log::{self, Records, TYPE_TRACKER_2020, TYPE_VISION_2014};
 use seeker_system::netns::Hosts;
 use seeker_system::{await_condition, bin, count as u, ok, real_log, workspace};
-use seeker_vision::ssl_log::{self, Records, TYPE_TRACKER_2020, TYPE_VISION_2014};
 
 fn config() -> std::path::PathBuf {
     workspace().join("deploy/pipeline.toml")
@@ -148,7 +148,7 @@ fn the_real_log_played_onto_the_network_is_received_frame_for_frame() {
     assert!(end.header.end_of_stream() && end.cameras().is_empty());
     let in_record_order: Vec<f64> = records(TYPE_VISION_2014)
         .iter()
-        .filter_map(|r| seeker_vision::ssl_log::decode_packet(&r.body).unwrap())
+        .filter_map(|r| seeker_league::ssl_log::decode_packet(&r.body).unwrap())
         .map(|f| f.t_capture)
         .collect();
     let mut latest = f64::NEG_INFINITY;
@@ -188,7 +188,7 @@ fn the_real_log_played_onto_the_network_is_received_frame_for_frame() {
     assert_eq!(labels.len() as u64, u(&report, "frames_classified"));
 
     // The game controller's messages, beside: each newer one once, as the feed reads the log.
-    let mut referee = seeker_vision::feed::RefereeFeed::default();
+    let mut referee = seeker_league::live::RefereeFeed::default();
     let expected: Vec<seeker_frames::RefereeFrame> = records(ssl_log::TYPE_REFEREE_2013)
         .iter()
         .filter_map(|r| referee.take(&r.body, false))
@@ -258,7 +258,7 @@ fn a_trackers_feed_runs_the_pipeline_in_place_of_the_ekf() {
         seeker_frames::TEAM_BLUE,
         3,
     ));
-    let mut feed = seeker_vision::feed::TrackerFeed::new(Some("TIGERs".into()));
+    let mut feed = seeker_league::live::TrackerFeed::new(Some("TIGERs".into()));
     let expected: Vec<TrackFrame> = records(TYPE_TRACKER_2020)
         .iter()
         .filter_map(|r| feed.take(&r.body, false, 0))
@@ -283,7 +283,7 @@ fn a_trackers_feed_runs_the_pipeline_in_place_of_the_ekf() {
     );
     assert_eq!(u(c, "frames"), expected.len() as u64);
     assert_eq!(u(c, "datagrams"), records(TYPE_TRACKER_2020).len() as u64);
-    let uuid = seeker_vision::league::decode_tracker(&records(TYPE_TRACKER_2020)[0].body)
+    let uuid = seeker_league::messages::decode_tracker(&records(TYPE_TRACKER_2020)[0].body)
         .unwrap()
         .uuid;
     assert_eq!(report["live_feed"]["followed"], uuid.as_str());
@@ -293,7 +293,7 @@ fn a_trackers_feed_runs_the_pipeline_in_place_of_the_ekf() {
 /// One camera frame of the fault test's game: robot blue 1 moving along x.
 fn camera_packet(camera: u32, number: u32, t_capture: f64) -> Vec<u8> {
     use prost::Message;
-    use seeker_vision::league::proto;
+    use seeker_league::messages::proto;
     proto::SslWrapperPacket {
         detection: Some(proto::SslDetectionFrame {
             frame_number: number,
@@ -334,7 +334,7 @@ struct Sent {
 /// back in the middle.
 fn send_faults(hosts: &Hosts, second_sender: Ipv4Addr) -> Sent {
     use prost::Message;
-    use seeker_vision::league::proto;
+    use seeker_league::messages::proto;
     hosts.enter(&hosts.a);
     let group = seeker_feed::VISION;
     let vision = seeker_feed::Sender::new(Some(&hosts.link_a)).unwrap();

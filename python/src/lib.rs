@@ -29,10 +29,10 @@ use seeker_frames::{
     LABEL_NONE, LABEL_UNKNOWN, MAX_AGENTS, TRACK_UNTRACKED, TrackFrame, TrackedAgent, TrackedBall,
 };
 use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, dataset};
+use seeker_imports::tracks::{Units, read_tracks};
+use seeker_league::ssl_log::{self, SslLogError};
+use seeker_league::ssl_stream::VisionFrames;
 use seeker_record::Recording;
-use seeker_vision::ssl_log::{self, SslLogError};
-use seeker_vision::ssl_stream::VisionFrames;
-use seeker_vision::tracks::{Units, read_tracks};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -173,7 +173,7 @@ fn read(
         let stream = VisionFrames::new(ssl_log::open(&path).map_err(io)?).map_err(log)?;
         let tracked: Result<Vec<TrackFrame>, SslLogError> = py.detach(|| {
             let mut stage = TrackerStage::for_ssl(length, width, robots);
-            stream.map(|f| f.map(|f| stage.process(&f))).collect()
+            stream.map(|f| f.map(|f| stage.track(&f))).collect()
         });
         let frames = tracked.map_err(log)?;
         if frames.is_empty() {

@@ -6,7 +6,8 @@
 use std::io::Read;
 use std::path::Path;
 
-use seeker_vision::{import, ssl_log};
+use seeker_imports::detections as import;
+use seeker_league::ssl_log;
 
 /// A target's body: any bytes in, an answer or an error out, never a panic.
 pub type Target = fn(&[u8]);
@@ -87,7 +88,7 @@ fn datagrams(mut data: &[u8]) -> Vec<&[u8]> {
 /// the feed's account, and every frame it lets go is a valid VisionFrame.
 pub fn vision_feed(data: &[u8]) {
     use seeker_frames::Frame;
-    let mut feed = seeker_vision::feed::VisionFeed::new(2, 0);
+    let mut feed = seeker_league::live::VisionFeed::new(2, 0);
     let mut frames = 0;
     let datagrams = datagrams(data);
     for (k, datagram) in datagrams.iter().enumerate() {
@@ -112,7 +113,7 @@ pub fn vision_feed(data: &[u8]) {
 /// that stands in for the EKF, and the referee's decoder: no panic, every TrackFrame valid.
 pub fn tracker_feed(data: &[u8]) {
     use seeker_frames::Frame;
-    let mut feed = seeker_vision::feed::TrackerFeed::new(None);
+    let mut feed = seeker_league::live::TrackerFeed::new(None);
     let mut stage = seeker_frontend::TrackedFeedStage::new(seeker_tracker::Slots::team(0, 3));
     for (k, datagram) in datagrams(data).into_iter().enumerate() {
         if let Some(packet) = feed.take(datagram, false, k as u64) {
@@ -121,7 +122,7 @@ pub fn tracker_feed(data: &[u8]) {
                 panic!("{e}: {packet:?}");
             }
         }
-        let _ = seeker_vision::league::decode_referee(datagram);
+        let _ = seeker_league::messages::decode_referee(datagram);
     }
 }
 

@@ -6,9 +6,9 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Parser;
 
-use seeker_bus::{Bus, BusArgs, Pass, Patience};
+use seeker_bus::{Bus, BusArgs, Patience};
 use seeker_frames::TEAM_BLUE;
-use seeker_frames::{Stage, TrackFrame, VisionFrame};
+use seeker_frames::{TrackFrame, VisionFrame};
 use seeker_frontend::{SourceConfig, SourceKind, TrackerStage};
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::TrackerSettings;
@@ -52,16 +52,6 @@ fn run(args: Args) -> Result<()> {
     let output = bus.publisher::<TrackFrame>()?;
     bus.ready(None);
     let patience = Patience::giving_up_after(settings.upstream.give_up_after());
-    input
-        .relay(
-            patience,
-            Stage::Tracker,
-            &output,
-            |vision, track, pass| match pass {
-                Pass::Live => *track = stage.process(vision),
-                Pass::Rehearsal => stage.rehearse(vision),
-            },
-        )?
-        .finish(&output)?;
+    input.serve(patience, &mut stage, &output)?;
     Ok(())
 }

@@ -6,9 +6,9 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Parser;
 
-use seeker_bus::{Bus, BusArgs, Pass, Patience};
+use seeker_bus::{Bus, BusArgs, Patience};
 use seeker_crf::file;
-use seeker_frames::{FeatureFrame, Stage, TrackFrame};
+use seeker_frames::{FeatureFrame, TrackFrame};
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::FeatureSettings;
 use seeker_stages::FeatureStage;
@@ -44,16 +44,6 @@ fn run(args: Args) -> Result<()> {
     }
     bus.ready(None);
     let patience = Patience::giving_up_after(args.settings.upstream.give_up_after());
-    input
-        .relay(
-            patience,
-            Stage::Features,
-            &output,
-            |track, out, pass| match pass {
-                Pass::Live => stage.process(track, out),
-                Pass::Rehearsal => stage.rehearse(track, out),
-            },
-        )?
-        .finish(&output)?;
+    input.serve(patience, &mut stage, &output)?;
     Ok(())
 }

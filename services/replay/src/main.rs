@@ -13,12 +13,12 @@ use clap::Parser;
 use seeker_bus::sending::{Due, Published, Schedule, offset_ns, publish};
 use seeker_bus::{Bus, BusArgs};
 use seeker_frames::{Frame, TrackFrame, VisionFrame, monotonic_ns};
+use seeker_league::ssl_log;
+use seeker_league::ssl_stream::VisionFrames;
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::ReplaySettings;
 use seeker_record::Recording;
 use seeker_supervise::source::{self, Source, VisionFile};
-use seeker_vision::ssl_log;
-use seeker_vision::ssl_stream::VisionFrames;
 
 const KIND: ServiceKind = ServiceKind::Replay;
 

@@ -2,7 +2,7 @@
 //! for. `--feed vision` joins ssl-vision's group and publishes each camera frame as a
 //! VisionFrame (the EKF tracks it); `--feed tracker` follows one league tracker and publishes
 //! its frames as TrackFrames (in place of the EKF). The feed's work is
-//! `seeker_frontend::league`; each frame goes out the moment its datagram arrives, stamped with
+//! `seeker_frontend::live_feed`; each frame goes out the moment its datagram arrives, stamped with
 //! that arrival, so the run's latency starts at the network.
 
 use std::cell::RefCell;
@@ -15,7 +15,7 @@ use seeker_bus::sending::{Arrived, publish_live};
 use seeker_bus::{Bus, BusArgs};
 use seeker_feed::{Endpoint, Receiver};
 use seeker_frames::RefereeFrame;
-use seeker_frontend::league::{
+use seeker_frontend::live_feed::{
     Arrivals, LeagueFeed, POLL, RefereeStream, TrackerLeague, VisionLeague,
 };
 use seeker_protocol::settings::{FeedKind, SslReceiveSettings};

@@ -62,10 +62,11 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event as event_factory, publish_subscribe};
 use iceoryx2::waitset::WaitSetRunResult;
 
-use seeker_frames::{Frame, Stage};
+use seeker_frames::Frame;
 use seeker_protocol::lines::{Scheduling, SourceClock};
 use seeker_protocol::{Ready, Summary, say_summary};
 use seeker_service::realtime;
+use seeker_service::stage::{PipelineStage, StageRun};
 use seeker_service::wake::{Pacer, Waiter, Wake, WakeInEffect, WakeStats};
 
 /// How many frames a subscriber buffers: at 60 Hz, 16 covers a quarter-second stall.
@@ -108,6 +109,9 @@ pub enum BusError {
         topic: &'static str,
         silent: Duration,
     },
+    /// The stage's own work failed (its message unchanged).
+    #[error(transparent)]
+    Stage(Box<dyn std::error::Error + Send + Sync>),
 }
 
 fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> BusError {
@@ -426,19 +430,6 @@ impl<F: Frame> FramePublisher<F> {
     }
 }
 
-/// Which pass of a relaying stage's work: the frame that came, or a rehearsal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Pass {
-    /// The frame that came: its result is sent.
-    Live,
-    /// The previous frame once more, while the stage waits for its next (in a predictive
-    /// wait's window): the stage must change nothing it keeps, and its result is dropped. It
-    /// brings the work's code and data back into the caches that 16 ms asleep emptied: the
-    /// tracker's EKF took 17 µs after a sleep and 3 µs after a rehearsal (`benches/agents.sh`'s
-    /// `agent_cost paced`).
-    Rehearsal,
-}
-
 /// What the subscriber's callback wants next.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flow {
@@ -466,32 +457,6 @@ pub enum RunEnd {
     Terminated,
     /// No frame for longer than the give-up time.
     UpstreamSilent(Duration),
-}
-
-/// What [`FrameSubscriber::relay`] did: how it ended, how many frames went through (and how
-/// many were dropped as malformed), and the send that failed, if one did (the caller reports
-/// its frames before the error).
-#[derive(Debug)]
-pub struct Relayed {
-    pub end: RunEnd,
-    pub frames: u64,
-    pub malformed: u64,
-    pub wake: WakeStats,
-    pub send_failure: Option<BusError>,
-    /// The frame service it read.
-    pub upstream: &'static str,
-}
-
-impl Relayed {
-    /// How a relaying stage ends: it says what it did, then ends as [`end_of_stage`] says (a
-    /// failed send first).
-    pub fn finish<O: Frame>(self, output: &FramePublisher<O>) -> Result<(), BusError> {
-        say_summary(&Summary::new(self.frames, self.malformed, Some(self.wake)));
-        if let Some(e) = self.send_failure {
-            return Err(e);
-        }
-        end_of_stage(self.upstream, self.end, output)
-    }
 }
 
 /// How long a stage's publisher waits, after the end of stream, for downstream to take what
@@ -742,60 +707,80 @@ impl<F: Frame> FrameSubscriber<F> {
         }
     }
 
-    /// The loop of a stage with one frame out for every frame in (tracker, feature server):
-    /// stamps each frame's arrival at `stage`, lets `process` fill the outgoing frame, stamps
-    /// that published and sends it, until end of stream or what ends [`Self::run`]. In each
-    /// predictive wait's window `process` rehearses the previous frame ([`Pass::Rehearsal`]).
-    pub fn relay<O: Frame>(
+    /// The loop of a live stage, the one every stage runs: each frame to
+    /// [`PipelineStage::process`], what it emits sent on `output`; in each predictive wait's
+    /// window the output's next sample prepared and the previous frame rehearsed
+    /// ([`PipelineStage::rehearse`], unless `--no-rehearsal`). At the end of stream, a
+    /// termination, a silent upstream or a failure, [`PipelineStage::end`] is told what was
+    /// counted, the summary line says it, and the stage ends as [`end_of_stage`] says (a failure
+    /// first).
+    pub fn serve<S: PipelineStage<Input = F>>(
         &self,
         patience: Patience,
-        stage: Stage,
-        output: &FramePublisher<O>,
-        process: impl FnMut(&F, &mut O, Pass),
-    ) -> Result<Relayed, BusError> {
-        let mut out: O = bytemuck::Zeroable::zeroed();
-        let mut frames = 0;
-        let mut send_failure = None;
-        // Both the rehearsal (in the wait) and the frame's pass use the stage, one at a time.
-        let process = std::cell::RefCell::new(process);
-        let previous: std::cell::RefCell<Option<F>> = std::cell::RefCell::new(None);
-        let mut scratch: O = bytemuck::Zeroable::zeroed();
+        stage: &mut S,
+        output: &FramePublisher<S::Output>,
+    ) -> Result<(), BusError> {
+        let (mut frames_in, mut frames_out) = (0, 0);
+        let mut end_of_stream_seq = None;
+        let mut failure: Option<BusError> = None;
+        // The rehearsal (in the wait) and the frame's pass share the stage, one at a time; the
+        // rehearsal replays the frame before, kept after its output has left.
+        let stage = std::cell::RefCell::new(stage);
+        let previous: std::cell::RefCell<Option<Box<F>>> = std::cell::RefCell::new(None);
         let end = self.run_prepared(
             patience,
             || {
                 output.prepare();
-                if let Some(frame) = previous.borrow().as_ref()
+                if let Some(frame) = previous.borrow().as_deref()
                     && self.rehearse
                 {
-                    (process.borrow_mut())(frame, &mut scratch, Pass::Rehearsal);
+                    stage.borrow_mut().rehearse(frame);
                 }
             },
             |frame, arrived| {
-                let mut previous = previous.borrow_mut();
-                let input = previous.insert(*frame);
-                input.stamps_mut().received_ns[stage as usize] = arrived;
-                (process.borrow_mut())(input, &mut out, Pass::Live);
-                out.stamps_mut().mark_published(stage);
-                if let Err(e) = output.send(&out) {
-                    send_failure = Some(e);
+                frames_in += 1;
+                let mut send_failure = None;
+                let processed = stage
+                    .borrow_mut()
+                    .process(frame, arrived, &mut |out| match output.send(out) {
+                        Ok(_) => frames_out += 1,
+                        Err(e) => send_failure = Some(e),
+                    });
+                if let Err(e) = processed {
+                    failure = Some(BusError::Stage(Box::new(e)));
                     return Flow::Stop;
                 }
-                frames += 1;
+                if let Some(e) = send_failure {
+                    failure = Some(e);
+                    return Flow::Stop;
+                }
+                // Off the frame's path: its outputs have left.
+                let mut kept = previous.borrow_mut();
+                **kept.get_or_insert_with(|| Box::new(*frame)) = *frame;
                 if frame.header().end_of_stream() {
+                    end_of_stream_seq = Some(frame.header().seq);
                     Flow::Stop
                 } else {
                     Flow::Continue
                 }
             },
         )?;
-        Ok(Relayed {
-            end,
-            frames,
+        let run = StageRun {
+            frames_in,
+            frames_out,
             malformed: self.malformed(),
             wake: self.wake_stats(),
-            send_failure,
-            upstream: F::TOPIC,
-        })
+            end_of_stream_seq,
+        };
+        let said = stage
+            .into_inner()
+            .end(&run)
+            .map_err(|e| BusError::Stage(Box::new(e)))?;
+        say_summary(&Summary::new(said, run.malformed, Some(run.wake)));
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        end_of_stage(F::TOPIC, end, output)
     }
 }
 

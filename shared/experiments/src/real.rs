@@ -24,7 +24,7 @@ use crate::learning::select_agent_on;
 mod crfsuite;
 pub use crfsuite::Peer;
 use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN, TRACK_UNTRACKED, TrackFrame};
-use seeker_vision::tracks::{Units, read_tracks};
+use seeker_imports::tracks::{Units, read_tracks};
 
 /// What a frame's label says.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -76,7 +76,7 @@ impl Stream {
     pub fn read(dir: &Path, name: &str, task: Task, frames: Option<usize>) -> Result<Self> {
         let open = |kind: &str| {
             let path = dir.join(format!("{name}.{kind}.csv.gz"));
-            seeker_vision::ssl_log::open(&path)
+            seeker_league::ssl_log::open(&path)
                 .map(std::io::BufReader::new)
                 .with_context(|| format!("cannot open {}", path.display()))
         };

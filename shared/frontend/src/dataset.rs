@@ -160,7 +160,7 @@ pub fn generate_into<E>(
     let mut label_counts = vec![0u64; cfg.world.robots];
     for _ in 0..frames {
         let (vision, truth) = source.next_frame(None);
-        let track = tracker.process(&vision);
+        let track = tracker.track(&vision);
         acc.add_detections(&vision, truth);
         acc.add_track(&track, truth);
         label_counts[truth.seeker] += 1;

@@ -4,7 +4,7 @@
 //! [`VisionSource`] turns the tag world into one [`VisionFrame`](seeker_frames::VisionFrame) per
 //! tick; [`TrackerStage`] turns each into a [`TrackFrame`](seeker_frames::TrackFrame). The live
 //! `vision-sim` and `ekf-tracker` call exactly these; [`dataset::generate`] chains them to
-//! write training data; [`league`] makes them of a league feed off the network instead. The
+//! write training data; [`live_feed`] makes them of a league feed off the network instead. The
 //! features and the CRF (`seeker-stages`) sit above.
 //!
 //! ```
@@ -13,13 +13,13 @@
 //! let mut camera = VisionSource::new(&source, 42)?;
 //! let mut tracker = TrackerStage::for_source(&source);
 //! let (seen, _truth) = camera.next_frame(None);
-//! let track = tracker.process(&seen);
+//! let track = tracker.track(&seen);
 //! assert_eq!(track.agents().len(), 5);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 pub mod dataset;
-pub mod league;
+pub mod live_feed;
 mod simulated;
 mod track;
 pub mod tracked;

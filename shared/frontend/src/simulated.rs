@@ -2,10 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use seeker_camera::{CameraModel, VisionConfig};
 use seeker_frames::{FrameRate, VisionFrame};
 use seeker_tagworld::{ConfigError, Snapshot, World, WorldConfig};
 use seeker_tracker::TrackerConfig;
-use seeker_vision::{CameraModel, VisionConfig};
 
 /// The two data sources, standing in for the paper's two.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -1,8 +1,10 @@
 //! The tracker stage: [`VisionFrame`] in, [`TrackFrame`] out.
 
 use seeker_frames::{
-    MAX_AGENTS, TEAM_BLUE, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame, TrackedAgent, VisionFrame,
+    MAX_AGENTS, Stage, TEAM_BLUE, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame, TrackedAgent,
+    VisionFrame,
 };
+use seeker_service::stage::{PipelineStage, stamp_arrival};
 use seeker_tracker::{Slots, Tracker, TrackerConfig, TrackerStats};
 
 use crate::simulated::SourceConfig;
@@ -55,8 +57,9 @@ impl TrackerStage {
         }
     }
 
-    /// The one per-frame function of the tracker stage.
-    pub fn process(&mut self, frame: &VisionFrame) -> TrackFrame {
+    /// The one per-frame function of the tracker stage: the frame's tracks, its stamps as they
+    /// came (the live stage marks its own on them: [`PipelineStage::process`]).
+    pub fn track(&mut self, frame: &VisionFrame) -> TrackFrame {
         match self {
             Self::Ekf { tracker, slots } => {
                 tracker.process(frame);
@@ -66,19 +69,38 @@ impl TrackerStage {
         }
     }
 
-    /// [`Self::process`] on a copy, its result dropped: the stage's state is small, so the copy
-    /// reads all of it and the pass runs all of its code, bringing both back into the caches
-    /// before the next frame, and changes nothing.
-    pub fn rehearse(&self, frame: &VisionFrame) {
-        std::hint::black_box(self.clone().process(frame));
-    }
-
     /// The EKF's counts (`None` for the truth stage).
     pub fn stats(&self) -> Option<&TrackerStats> {
         match self {
             Self::Ekf { tracker, .. } => Some(tracker.stats()),
             Self::Truth { .. } => None,
         }
+    }
+}
+
+impl PipelineStage for TrackerStage {
+    type Input = VisionFrame;
+    type Output = TrackFrame;
+    type Error = std::convert::Infallible;
+    const STAGE: Stage = Stage::Tracker;
+
+    fn process(
+        &mut self,
+        frame: &VisionFrame,
+        arrived_ns: u64,
+        emit: &mut dyn FnMut(&TrackFrame),
+    ) -> Result<(), Self::Error> {
+        let mut out = self.track(frame);
+        out.stamps = stamp_arrival(frame.stamps, Stage::Tracker, arrived_ns);
+        out.stamps.mark_published(Stage::Tracker);
+        emit(&out);
+        Ok(())
+    }
+
+    /// [`Self::track`] on a copy, its result dropped: the stage's state is small, so the copy
+    /// reads all of it and the pass runs all of its code, and changes nothing.
+    fn rehearse(&mut self, frame: &VisionFrame) {
+        std::hint::black_box(self.clone().track(frame));
     }
 }
 

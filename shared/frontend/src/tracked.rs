@@ -6,8 +6,8 @@ use seeker_frames::{
     GroundTruth, Header, LABEL_UNKNOWN, MAX_AGENTS, StageStamps, TRACK_UNTRACKED, TRACK_UPDATED,
     TrackFrame, TrackedAgent, TrackedBall,
 };
+use seeker_league::messages::TrackerPacket;
 use seeker_tracker::{RobotKey, Slots};
-use seeker_vision::league::TrackerPacket;
 
 /// Metres to the frames' millimetres.
 const MM: f32 = 1000.0;
@@ -118,7 +118,7 @@ fn wrap(theta: f32) -> f32 {
 mod tests {
     use super::*;
     use seeker_frames::{TEAM_BLUE, TEAM_YELLOW};
-    use seeker_vision::league::{TrackedBallState, TrackedRobotState};
+    use seeker_league::messages::{TrackedBallState, TrackedRobotState};
 
     fn robot(team: u8, id: u8, x: f32) -> TrackedRobotState {
         TrackedRobotState {

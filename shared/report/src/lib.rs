@@ -594,9 +594,9 @@ pub struct FeedReport {
     pub socket_drops: u64,
     /// Whether arrivals were stamped by the kernel (`SO_TIMESTAMPNS`) or at `recv`.
     pub kernel_stamps: bool,
-    pub counts: seeker_vision::feed::FeedCounts,
+    pub counts: seeker_league::live::FeedCounts,
     /// The game controller's messages, where the feed took them.
-    pub referee: Option<seeker_vision::feed::FeedCounts>,
+    pub referee: Option<seeker_league::live::FeedCounts>,
 }
 
 impl FeedReport {

@@ -24,6 +24,7 @@ use std::process::ExitCode;
 pub mod bounds;
 mod rate;
 pub mod realtime;
+pub mod stage;
 pub mod wake;
 pub use rate::Rate;
 

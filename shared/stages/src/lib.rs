@@ -12,7 +12,7 @@
 //! use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, VisionSource};
 //! let source = SourceConfig::new(SourceKind::Vision);
 //! let (mut camera, mut tracker) = (VisionSource::new(&source, 7)?, TrackerStage::for_source(&source));
-//! let tracks: Vec<_> = (0..120).map(|_| tracker.process(&camera.next_frame(None).0)).collect();
+//! let tracks: Vec<_> = (0..120).map(|_| tracker.track(&camera.next_frame(None).0)).collect();
 //! let model = seeker_crf::file::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/default.model").as_ref())?;
 //! let labels = seeker_stages::label_tracks(&model, 0, &tracks)?;
 //! assert_eq!(labels.len(), 120);
@@ -20,7 +20,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-mod classify;
+mod classifier;
+mod features;
 pub mod twin;
 
-pub use classify::{ClassifierStage, FeatureStage, label_tracks};
+pub use classifier::{ClassifierError, ClassifierStage, label_tracks};
+pub use features::FeatureStage;
+/// The one shape of the three stages (re-exported: what a user of the stages calls).
+pub use seeker_service::stage::{PipelineStage, StageRun};

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use crossbeam_channel::{Receiver, Sender, bounded};
 
-use seeker_crf::{ModelError, Recognizer};
+use seeker_crf::Recognizer;
 use seeker_frames::{
     FLAG_END_OF_STREAM, FeatureFrame, Frame, FrameRate, LabelFrame, Stage, StageStamps, TrackFrame,
     VisionFrame, monotonic_ns,
@@ -17,9 +17,10 @@ use seeker_frames::{
 use seeker_report::ClassifierSummary;
 use seeker_service::Rate;
 use seeker_service::realtime::RealtimeStatus;
+use seeker_service::stage::PipelineStage;
 use seeker_service::wake::{Pacer, Waiter, Wake, WakeArgs, WakeInEffect, WakeStats};
 
-use crate::{ClassifierStage, FeatureStage};
+use crate::{ClassifierError, ClassifierStage, FeatureStage};
 use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, VisionSource};
 
 /// What feeds the twin.
@@ -127,24 +128,24 @@ fn observe<I: Frame>(waiter: &mut Waiter, frame: &I) {
     waiter.observe(frame.header().seq, published.unwrap_or(0));
 }
 
-/// One stage's thread: receive, mark, process, mark, send, until the end of stream.
-fn stage<I: Frame + Send, O: Frame + Send>(
-    rx: Receiver<I>,
-    tx: Sender<O>,
-    stage: Stage,
+/// One stage's thread, as the live runtime runs a stage: each frame to
+/// [`PipelineStage::process`], what it emits to `send`, until the end of stream or a `send`
+/// whose receiver is gone.
+fn serve<S: PipelineStage>(
+    stage: &mut S,
+    rx: Receiver<S::Input>,
     mut waiter: Waiter,
-    mut process: impl FnMut(&I) -> O,
-) -> WakeStats {
-    while let Some(mut frame) = receive(&rx, &mut waiter) {
-        frame.stamps_mut().received_ns[stage as usize] = monotonic_ns();
-        let mut out = process(&frame);
-        out.stamps_mut().mark_published(stage);
-        if tx.send(out).is_err() || frame.header().end_of_stream() {
+    mut send: impl FnMut(&S::Output) -> bool,
+) -> Result<WakeStats, S::Error> {
+    while let Some(frame) = receive(&rx, &mut waiter) {
+        let mut open = true;
+        stage.process(&frame, monotonic_ns(), &mut |out| open &= send(out))?;
+        if !open || frame.header().end_of_stream() {
             break;
         }
         observe(&mut waiter, &frame);
     }
-    waiter.stats()
+    Ok(waiter.stats())
 }
 
 /// Runs the twin to the end of its source. `tracker` turns vision frames into tracks (unused
@@ -157,7 +158,7 @@ pub fn run(
     rate: Rate,
     frame_rate: FrameRate,
     latency: &TwinLatency,
-) -> Result<TwinRun, ModelError> {
+) -> Result<TwinRun, ClassifierError> {
     let mut latency = latency.clone();
     if rate == Rate::Max && latency.wake.wake == Wake::Predictive {
         latency.wake.wake = Wake::Block;
@@ -189,10 +190,9 @@ pub fn run(
                     std::thread::scope(|inner| {
                         let tracking = inner.spawn(move || {
                             let me = latency.enter("tracker", 2);
-                            let stats =
-                                stage(vision_rx, track_tx, Stage::Tracker, Waiter::new(&me), |f| {
-                                    tracker.process(f)
-                                });
+                            let Ok(stats) = serve(tracker, vision_rx, Waiter::new(&me), |t| {
+                                track_tx.send(*t).is_ok()
+                            });
                             report("tracker", &me, stats)
                         });
                         let sent = match vision_source {
@@ -220,37 +220,23 @@ pub fn run(
         });
         let featuring = s.spawn(move || {
             let me = latency.enter("features", 1);
-            let mut out: FeatureFrame = bytemuck::Zeroable::zeroed();
-            let stats = stage(
-                track_rx,
-                feature_tx,
-                Stage::Features,
-                Waiter::new(&me),
-                |f| {
-                    features.process(f, &mut out);
-                    out
-                },
-            );
+            let Ok(stats) = serve(&mut features, track_rx, Waiter::new(&me), |f| {
+                feature_tx.send(*f).is_ok()
+            });
             report("features", &me, stats)
         });
         let classifying = s.spawn(|| {
             let me = latency.enter("classifier", 0);
-            let mut waiter = Waiter::new(&me);
-            while let Some(frame) = receive(&feature_rx, &mut waiter) {
-                let arrived = monotonic_ns();
-                if let Err(e) =
-                    classifier.process(&frame, arrived, &mut |label| labels.push(*label))
-                {
-                    failure = Some(e);
-                    break;
-                }
-                if frame.header.end_of_stream() {
-                    break;
-                }
-                observe(&mut waiter, &frame);
-            }
-            drop(feature_rx);
-            report("classifier", &me, waiter.stats())
+            let waiter = Waiter::new(&me);
+            let stats = serve(&mut classifier, feature_rx, waiter, |label| {
+                labels.push(*label);
+                true
+            })
+            .unwrap_or_else(|e| {
+                failure = Some(e);
+                WakeStats::default()
+            });
+            report("classifier", &me, stats)
         });
         let classified = classifying
             .join()

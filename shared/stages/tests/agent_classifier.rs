@@ -10,7 +10,7 @@ use seeker_crf::agent::{AgentDecoder, AgentModel, WEIGHTS};
 use seeker_crf::{Recognizer, TrainingInfo};
 use seeker_frames::{FeatureFrame, FrameRate, LabelFrame, TrackFrame};
 use seeker_frontend::{SourceConfig, SourceKind, dataset};
-use seeker_stages::{ClassifierStage, FeatureStage, label_tracks};
+use seeker_stages::{ClassifierStage, FeatureStage, PipelineStage, label_tracks};
 
 fn game(robots: usize, seed: u64, frames: u64) -> Vec<TrackFrame> {
     let cfg = SourceConfig::new(SourceKind::Vision).with_robots(robots);
@@ -109,7 +109,7 @@ fn a_classifier_refuses_the_other_kinds_features_by_name() {
         .expect("the committed paper model"),
     );
     let mut out = FeatureFrame::zeroed();
-    FeatureStage::for_model(&paper).process(&frames[0], &mut out);
+    FeatureStage::for_model(&paper).compute(&frames[0], &mut out);
     let mut classifier = ClassifierStage::new(&agent, 0, FrameRate::SIMULATOR).unwrap();
     let err = classifier.process(&out, 0, &mut |_| {}).unwrap_err();
     assert!(
@@ -117,7 +117,7 @@ fn a_classifier_refuses_the_other_kinds_features_by_name() {
             .contains("without the agent model's features"),
         "{err}"
     );
-    FeatureStage::for_model(&agent).process(&frames[0], &mut out);
+    FeatureStage::for_model(&agent).compute(&frames[0], &mut out);
     assert_eq!(out.num_values, 0);
     assert_eq!(out.functions as usize, seeker_features::agent::functions(3));
     let mut classifier = ClassifierStage::new(&paper, 0, FrameRate::SIMULATOR).unwrap();
@@ -203,7 +203,7 @@ fn a_classifier_refuses_another_catalogs_features_by_name() {
     };
     let (team, holder) = (model(AgentCatalog::Team), model(AgentCatalog::Holder));
     let mut out = FeatureFrame::zeroed();
-    FeatureStage::for_model(&holder).process(&frames[0], &mut out);
+    FeatureStage::for_model(&holder).compute(&frames[0], &mut out);
     assert_eq!(out.plan_id, AgentCatalog::Holder.fingerprint());
     let mut classifier = ClassifierStage::new(&team, 0, FrameRate::SIMULATOR).unwrap();
     let err = classifier.process(&out, 0, &mut |_| {}).unwrap_err();
@@ -219,7 +219,7 @@ fn a_classifier_refuses_another_catalogs_features_by_name() {
     assert!(err.to_string().contains("holder catalog"), "{err}");
 }
 
-/// A rehearsal (`seeker_bus::Pass::Rehearsal`: the previous frame, or any other, run again while
+/// A rehearsal (`PipelineStage::rehearse`: the previous frame, or any other, run again while
 /// the stage waits) changes nothing a stage decides or counts: with one before every frame, of
 /// the frame before and of a wider one from later in the stream (which the classifier must
 /// skip, since it cannot widen in a rehearsal), the labels are those of the plain run, for the
@@ -249,9 +249,9 @@ fn a_rehearsal_between_frames_changes_no_label() {
         let plain = label_tracks(&recognizer, lag, frames).unwrap();
         let mut features = FeatureStage::for_model(&recognizer);
         let mut classifier = ClassifierStage::new(&recognizer, lag, FrameRate::SIMULATOR).unwrap();
-        let (mut out, mut scratch) = (FeatureFrame::zeroed(), FeatureFrame::zeroed());
+        let mut out = FeatureFrame::zeroed();
         let mut wide = FeatureFrame::zeroed();
-        FeatureStage::for_model(&recognizer).process(&frames[frames.len() - 1], &mut wide);
+        FeatureStage::for_model(&recognizer).compute(&frames[frames.len() - 1], &mut wide);
         let mut rehearsed = Vec::new();
         let mut before: Option<FeatureFrame> = None;
         for (i, track) in frames.iter().enumerate() {
@@ -260,13 +260,13 @@ fn a_rehearsal_between_frames_changes_no_label() {
                 track.header.flags |= seeker_frames::FLAG_END_OF_STREAM;
             }
             if i > 0 {
-                features.rehearse(&frames[i - 1], &mut scratch);
+                features.rehearse(&frames[i - 1]);
             }
             if let Some(f) = &before {
                 classifier.rehearse(f);
                 classifier.rehearse(&wide);
             }
-            features.process(&track, &mut out);
+            features.compute(&track, &mut out);
             classifier
                 .process(&out, 0, &mut |label| rehearsed.push(*label))
                 .unwrap();

@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 
 use seeker_feed::Endpoint;
 use seeker_frames::{FrameRate, TrackFrame, VisionFrame};
+use seeker_league::ssl_log;
+use seeker_league::ssl_stream::VisionFrames;
 use seeker_protocol::settings::FeedKind;
 use seeker_record::Recording;
-use seeker_vision::ssl_log;
-use seeker_vision::ssl_stream::VisionFrames;
 
-pub use seeker_vision::ssl_log::DEFAULT_FIELD_MM as DEFAULT_SSL_FIELD_MM;
+pub use seeker_league::ssl_log::DEFAULT_FIELD_MM as DEFAULT_SSL_FIELD_MM;
 
 /// What feeds the pipeline.
 #[derive(Debug, Clone, PartialEq)]
@@ -267,7 +267,7 @@ pub fn feed_spec(spec: &str) -> Result<Option<LiveFeed>, SourceError> {
 /// the field from its geometry, by the same code the live source runs. Nothing heard is not an
 /// error here: the run's plan says what it needs that the feed did not say.
 pub fn listen(feed: &LiveFeed, wait: std::time::Duration) -> Result<Heard, SourceError> {
-    use seeker_vision::feed::{TrackerFeed, VisionFeed};
+    use seeker_league::live::{TrackerFeed, VisionFeed};
     let mut receiver =
         seeker_feed::Receiver::join(&feed.endpoint, std::time::Duration::from_millis(20))?;
     let mut vision = VisionFeed::new(0, 0);

@@ -380,8 +380,8 @@ fn referee_json(r: &RefereeFrame) -> serde_json::Value {
     };
     let placement = (!r.designated_x.is_nan()).then_some([r.designated_x, r.designated_y]);
     json!({
-        "stage": seeker_vision::league::stage_name(r.stage),
-        "command": seeker_vision::league::command_name(r.command),
+        "stage": seeker_league::messages::stage_name(r.stage),
+        "command": seeker_league::messages::command_name(r.command),
         "team": team,
         "command_counter": r.command_counter,
         "designated_mm": placement,
@@ -670,7 +670,7 @@ mod tests {
                 .is_none()
         );
         let mut referee: RefereeFrame = bytemuck::Zeroable::zeroed();
-        use seeker_vision::league::proto::referee::{Command, Stage};
+        use seeker_league::messages::proto::referee::{Command, Stage};
         referee.stage = Stage::NormalFirstHalf as i32;
         referee.command = Command::DirectFreeBlue as i32;
         referee.team = TEAM_BLUE;

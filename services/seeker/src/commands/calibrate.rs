@@ -5,9 +5,10 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 
+use seeker_camera::{Calibration, VisionConfig, calibrate};
 use seeker_frames::FrameRate;
-use seeker_vision::ssl_stream::CameraFrames;
-use seeker_vision::{Calibration, SslLog, VisionConfig, calibrate, ssl_log};
+use seeker_league::ssl_stream::CameraFrames;
+use seeker_league::{SslLog, ssl_log};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -58,7 +59,7 @@ pub fn run(args: Args) -> Result<()> {
         return super::print_json(&Report { measured, model });
     }
     let m = &measured;
-    let spread = |s: &Option<seeker_vision::calibrate::Spread>, scale: f64| match s {
+    let spread = |s: &Option<seeker_camera::calibrate::Spread>, scale: f64| match s {
         Some(s) => format!(
             "{:.2} (range {:.2}–{:.2}, {} windows)",
             s.median * scale,
@@ -173,7 +174,7 @@ pub fn run(args: Args) -> Result<()> {
         println!(
             "  {:>5.0}–{:<5.0} mm/s: σ {:.2} mm ({} samples); model {:.2}",
             b.speed_mm_s,
-            b.speed_mm_s + seeker_vision::calibrate::SPEED_BIN_MM_S,
+            b.speed_mm_s + seeker_camera::calibrate::SPEED_BIN_MM_S,
             b.sigma_mm,
             b.samples,
             model.position_sigma_mm(b.speed_mm_s + 125.0)

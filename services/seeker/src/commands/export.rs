@@ -100,7 +100,7 @@ fn export_detections(args: &Args) -> Result<()> {
     let file = std::fs::File::create(&partial)
         .with_context(|| format!("cannot create {}", partial.display()))?;
     let mut out = std::io::BufWriter::new(file);
-    let rows = seeker_vision::import::write_csv(&mut out, &frames)?;
+    let rows = seeker_imports::detections::write_csv(&mut out, &frames)?;
     out.flush()?;
     drop(out);
     std::fs::rename(&partial, &args.out)

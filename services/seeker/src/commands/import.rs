@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
+use seeker_imports::detections::read_csv;
+use seeker_imports::tracks::{Units, read_tracks};
 use seeker_record::write_frames;
-use seeker_vision::import::read_csv;
-use seeker_vision::tracks::{Units, read_tracks};
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Format {
@@ -63,7 +63,7 @@ pub struct Args {
 
 /// A file as lines, gunzipped where it starts with gzip's magic bytes.
 fn open_text(path: &Path) -> Result<Box<dyn BufRead>> {
-    let stream = seeker_vision::ssl_log::open(path)
+    let stream = seeker_league::ssl_log::open(path)
         .with_context(|| format!("cannot open {}", path.display()))?;
     Ok(Box::new(BufReader::new(stream)))
 }

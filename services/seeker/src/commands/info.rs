@@ -7,11 +7,11 @@ use serde::Serialize;
 
 use seeker_frames::{TrackFrame, VisionFrame};
 use seeker_frontend::dataset::{TrackSummary, summarize_tracks};
+use seeker_league::ssl_log::{self, LogSummary};
+use seeker_league::ssl_stream::{CameraFrames, SummaryBuilder, to_vision_frame};
 use seeker_record::{ChannelInfo, Metadata, Recording, Recovery};
 use seeker_supervise::source::DEFAULT_SSL_FIELD_MM;
 use seeker_tracker::{Tracker, TrackerConfig, TrackerStats, parse_field_mm};
-use seeker_vision::ssl_log::{self, LogSummary};
-use seeker_vision::ssl_stream::{CameraFrames, SummaryBuilder, to_vision_frame};
 
 use super::FileKind;
 

@@ -41,7 +41,7 @@ pub fn sniff(path: &Path) -> Result<FileKind> {
     let head = &head[..n];
     if head.starts_with(&seeker_record::MCAP_MAGIC[..n.min(8)]) && n >= 8 {
         Ok(FileKind::Mcap)
-    } else if seeker_vision::ssl_log::is_ssl_log(path)
+    } else if seeker_league::ssl_log::is_ssl_log(path)
         .with_context(|| format!("cannot read {}", path.display()))?
     {
         Ok(FileKind::SslLog)

@@ -11,8 +11,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 
-use seeker_vision::league::{self, Channel};
-use seeker_vision::ssl_log::{self, Records, TYPE_VISION_2014};
+use seeker_league::messages::{self as league, Channel};
+use seeker_league::ssl_log::{self, Records, TYPE_VISION_2014};
 
 #[derive(clap::Args)]
 pub struct Args {

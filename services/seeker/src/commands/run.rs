@@ -10,6 +10,7 @@ use anyhow::{Result, bail};
 use seeker_features::PAPER_ROBOTS;
 use seeker_frames::{TEAM_BLUE, TrackFrame};
 use seeker_frontend::{SourceKind, TrackerStage};
+use seeker_league::ssl_log;
 use seeker_protocol::settings::Pace;
 use seeker_record::Recording;
 use seeker_report::{PipelineReport, ReportContext, ServiceWake};
@@ -18,7 +19,6 @@ use seeker_stages::twin::{self, TwinLatency, TwinSource};
 use seeker_supervise::plan::{self, RUN_SECONDS};
 use seeker_supervise::source::{self, Source, VisionFile};
 use seeker_tracker::{Slots, TrackerConfig};
-use seeker_vision::ssl_log;
 
 #[derive(clap::Args)]
 pub struct Args {

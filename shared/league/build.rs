@@ -27,11 +27,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .out_dir(&legacy_out)
         .extern_path(
             ".SSL_DetectionFrame",
-            "crate::league::proto::SslDetectionFrame",
+            "crate::messages::proto::SslDetectionFrame",
         )
         .extern_path(
             ".SSL_GeometryCameraCalibration",
-            "crate::league::proto::SslGeometryCameraCalibration",
+            "crate::messages::proto::SslGeometryCameraCalibration",
         )
         .compile_fds(legacy)?;
     Ok(())

@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::ssl_log::SslLog;
+use seeker_league::ssl_log::SslLog;
 
 /// Detections per noise window (the notes' 60-frame windows).
 pub const WINDOW: usize = 60;
@@ -428,9 +428,9 @@ fn robust_sigma(sorted: &[f64], median: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ssl_log::{CameraFrame, RobotDetection};
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
+    use seeker_league::ssl_log::{CameraFrame, RobotDetection};
 
     #[test]
     fn recovers_the_noise_of_a_synthetic_stationary_robot() {

@@ -1,7 +1,7 @@
 //! A league feed off the network as the pipeline's source (`ssl-receive`): ssl-vision's camera
 //! frames (the EKF tracks them) or one league tracker's frames (in place of the EKF), each
 //! made the moment its datagram arrives, with the game controller's messages beside. Every
-//! datagram is counted by what it was (`seeker_vision::feed`); the sockets are `seeker_feed`'s.
+//! datagram is counted by what it was (`seeker_league::live`); the sockets are `seeker_feed`'s.
 
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
@@ -11,8 +11,8 @@ use seeker_frames::{
     FLAG_END_OF_STREAM, Frame, GroundTruth, Header, LABEL_UNKNOWN, RefereeFrame, Stage,
     StageStamps, TEAM_NONE, TrackFrame, VisionFrame, monotonic_ns,
 };
+use seeker_league::live::{FeedCounts, RefereeFeed, TrackerFeed, VisionFeed};
 use seeker_tracker::Slots;
-use seeker_vision::feed::{FeedCounts, RefereeFeed, TrackerFeed, VisionFeed};
 
 use crate::TrackedFeedStage;
 

@@ -9,7 +9,7 @@ use std::net::Ipv4Addr;
 
 use seeker_frames::VisionFrame;
 
-use crate::league::{self, TrackerPacket};
+use crate::messages::{self as league, TrackerPacket};
 use crate::ssl_log::{CameraFrame, ConversionStats};
 use crate::ssl_stream::{CameraSequencer, to_vision_frame};
 
@@ -439,7 +439,7 @@ impl TrackerFeed {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::league::proto;
+    use crate::messages::proto;
     use crate::ssl_log::{self, TYPE_VISION_2014};
     use prost::Message;
 

@@ -4,7 +4,7 @@
 //! mistaken for a repeat of the last. Patches the protobuf in place (fixed64 times, 3-byte
 //! varint frame numbers), so every record keeps its size.
 //!
-//! `cargo run --release -p seeker-vision --example repeat_log -- IN OUT MEGABYTES`
+//! `cargo run --release -p seeker-league --example repeat_log -- IN OUT MEGABYTES`
 
 use std::io::{BufWriter, Write};
 

@@ -17,8 +17,8 @@ use std::io::BufRead;
 
 use seeker_frames::{MAX_DETECTIONS, TEAM_BLUE, TEAM_YELLOW, VisionFrame};
 
-use crate::ssl_log::{CameraFrame, ConversionStats, RobotDetection};
-use crate::ssl_stream::to_vision_frame;
+use seeker_league::ssl_log::{CameraFrame, ConversionStats, RobotDetection};
+use seeker_league::ssl_stream::to_vision_frame;
 
 /// The columns, in order.
 pub const COLUMNS: [&str; 8] = [
@@ -284,7 +284,7 @@ mod tests {
     /// What `write_csv` writes, `read_csv` reads back as the same frames: the real log's.
     #[test]
     fn written_detections_read_back_as_the_same_frames() {
-        let frames = crate::ssl_log::read_path(std::path::Path::new(crate::real_log::PATH))
+        let frames = seeker_league::ssl_log::read_path(std::path::Path::new(crate::REAL_LOG))
             .unwrap()
             .vision_frames()
             .0;

@@ -1,93 +1,37 @@
-//! The feature server's and the classifier's per-frame functions, for either kind of model
-//! ([`Recognizer`]): the paper's three labels, or the agent model over the frame's slots.
+//! The classifier's stage: [`FeatureFrame`] in, [`LabelFrame`] out, for either kind of model
+//! ([`Recognizer`]): the paper's three labels, or the agent model over the frame's slots. It
+//! counts every label as it leaves ([`ClassifierStats`]), appends it to a ledger if it keeps
+//! one, and writes its report at the end.
+
+use std::path::{Path, PathBuf};
 
 use seeker_crf::agent::{self, AgentModel};
 use seeker_crf::chain::{self, MAX_LABELS};
 use seeker_crf::{ModelError, Recognizer, Scorer};
-use seeker_features::agent_catalog::{AgentCatalog, CatalogExtractor};
-use seeker_features::{FeatureExtractor, ObservationPlan, PAPER_LABELS, PAPER_ROBOTS};
+use seeker_features::PAPER_LABELS;
+use seeker_features::agent_catalog::AgentCatalog;
 use seeker_frames::{
     FLAG_END_OF_STREAM, FeatureFrame, FrameRate, Header, LabelFrame, MAX_AGENTS, Stage,
     StageStamps, TrackFrame, monotonic_ns,
 };
-use seeker_report::ClassifierStats;
+use seeker_report::ledger::{LedgerError, LedgerWriter};
+use seeker_report::{ClassifierReport, ClassifierStats};
+use seeker_service::stage::{PipelineStage, StageRun, stamp_arrival};
 
-/// Computes a model's observation functions, and only those.
-#[derive(Debug, Clone)]
-pub struct FeatureStage {
-    kind: Features,
-}
+use crate::FeatureStage;
 
-#[derive(Debug, Clone)]
-enum Features {
-    Paper {
-        /// Boxed, as the agent's is: the plan's history is kilobytes, the agent's state
-        /// hundreds of bytes.
-        extractor: Box<FeatureExtractor>,
-        /// The most slots a frame has had: the paper's model weighs the first three, and a
-        /// wider stream is said once, when it first widens.
-        widest: usize,
+/// Why the classifier stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum ClassifierError {
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error(transparent)]
+    Ledger(#[from] LedgerError),
+    #[error("cannot write the report {path}: {source}")]
+    Report {
+        path: PathBuf,
+        source: std::io::Error,
     },
-    Agent(CatalogExtractor),
-}
-
-impl FeatureStage {
-    /// The paper model's plan.
-    pub fn new(plan: ObservationPlan) -> Self {
-        Self {
-            kind: Features::Paper {
-                extractor: Box::new(FeatureExtractor::new(plan)),
-                widest: PAPER_ROBOTS,
-            },
-        }
-    }
-
-    pub fn for_model(model: &Recognizer) -> Self {
-        match model {
-            Recognizer::Paper(m) => Self::new(m.plan()),
-            Recognizer::Agent(m) => Self {
-                kind: Features::Agent(m.extractor()),
-            },
-        }
-    }
-
-    /// The paper model's plan (`None` for the agent model, which computes its whole catalog).
-    pub fn plan(&self) -> Option<&ObservationPlan> {
-        match &self.kind {
-            Features::Paper { extractor, .. } => Some(extractor.plan()),
-            Features::Agent(_) => None,
-        }
-    }
-
-    /// [`Self::process`] on a copy into `scratch`: the stage's state is small, so the copy
-    /// reads all of it and the pass runs all of its code, bringing both back into the caches
-    /// before the next frame, and changes nothing.
-    pub fn rehearse(&self, frame: &TrackFrame, scratch: &mut FeatureFrame) {
-        self.clone().process(frame, scratch);
-        std::hint::black_box(scratch);
-    }
-
-    /// The feature server's per-frame function: `out` gets the values (or the agent masks),
-    /// the frame's header and stamps, and the nanoseconds they took. A gap in the frames needs
-    /// no care: velocities and stillness divide by the frames' time difference.
-    pub fn process(&mut self, frame: &TrackFrame, out: &mut FeatureFrame) {
-        match &mut self.kind {
-            Features::Paper { extractor, widest } => {
-                let agents = frame.agents().len();
-                if agents > *widest {
-                    *widest = agents;
-                    tracing::warn!(
-                        "frames carry {agents} agents; the paper's model weighs the first \
-                         {PAPER_ROBOTS} slots only (labels name slots 0..{PAPER_ROBOTS})"
-                    );
-                }
-                extractor.process(frame, out);
-            }
-            Features::Agent(extractor) => {
-                extractor.process_frame(frame, out);
-            }
-        }
-    }
 }
 
 /// Turns a feature frame into one frame's potentials over `labels` labels, flat as
@@ -196,7 +140,6 @@ impl Decider {
 
 /// Turns feature frames into labels: the potentials, then the causal filter or the fixed-lag
 /// smoother; and the run's accounting as labels leave. Allocation-free per frame.
-#[derive(Debug, Clone)]
 pub struct ClassifierStage {
     potentials: Potentials,
     /// What the model's slots stand for: a label frame names agents (or classes) and none.
@@ -210,6 +153,11 @@ pub struct ClassifierStage {
     newest_seq: Option<u64>,
     pub repeated: u64,
     pub stats: ClassifierStats,
+    /// Where every label is appended as it leaves, and the append that failed.
+    ledger: Option<LedgerWriter>,
+    /// Where its report goes at the end, and the decoder the report names (`filter`, `lag:N`).
+    report: Option<PathBuf>,
+    decoder: String,
 }
 
 impl ClassifierStage {
@@ -259,7 +207,26 @@ impl ClassifierStage {
             newest_seq: None,
             repeated: 0,
             stats: ClassifierStats::new(rate),
+            ledger: None,
+            report: None,
+            decoder: String::new(),
         })
+    }
+
+    /// Appends every label to the ledger at `dir` as it leaves (`per_segment` labels to a
+    /// segment), after resuming after the labels already there: a restarted classifier goes on
+    /// counting where its killed incarnation stopped. Returns how many labels were there.
+    pub fn keep_ledger(&mut self, dir: &Path, per_segment: u64) -> Result<usize, LedgerError> {
+        let (writer, earlier) = LedgerWriter::resume(dir, per_segment, |l| self.resume_after(l))?;
+        self.ledger = Some(writer);
+        Ok(earlier)
+    }
+
+    /// Writes the run's report ([`ClassifierReport`]) to `path` when it ends, naming the
+    /// decoder as the run's settings did (`filter`, `lag:N`).
+    pub fn report_to(&mut self, path: &Path, decoder: &str) {
+        self.report = Some(path.to_path_buf());
+        self.decoder = decoder.to_string();
     }
 
     /// Continues a run after a restart, one label published before at a time: its
@@ -282,7 +249,7 @@ impl ClassifierStage {
     /// caches when the frame comes, and a read of the histograms' buckets the next label's
     /// counting will likely write. What the stage has decided and counted is untouched (its
     /// statistics are not copied: a copy of their histograms would crowd out the rest).
-    pub fn rehearse(&mut self, frame: &FeatureFrame) {
+    fn rehearse_on(&mut self, frame: &FeatureFrame) {
         self.stats.touch();
         let l = self.decider.labels();
         if self.potentials.check_frame(frame).is_err() || self.potentials.labels(frame) > l {
@@ -315,11 +282,73 @@ impl ClassifierStage {
             }
         }
     }
+}
+
+impl PipelineStage for ClassifierStage {
+    type Input = FeatureFrame;
+    type Output = LabelFrame;
+    type Error = ClassifierError;
+    const STAGE: Stage = Stage::Classifier;
 
     /// The classifier's per-frame function. `frame` arrived at `arrived_ns`; `emit` is called
-    /// with every label decided now (none while a lag fills), stamped and counted just before
-    /// it leaves. At the end of stream the lag's window is flushed.
-    pub fn process(
+    /// with every label decided now (none while a lag fills), stamped, counted and in the
+    /// ledger just before it leaves. At the end of stream the lag's window is flushed.
+    fn process(
+        &mut self,
+        frame: &FeatureFrame,
+        arrived_ns: u64,
+        emit: &mut dyn FnMut(&LabelFrame),
+    ) -> Result<(), ClassifierError> {
+        let Some(mut ledger) = self.ledger.take() else {
+            return Ok(self.decide(frame, arrived_ns, emit)?);
+        };
+        let mut failure = None;
+        // The ledger first: a kill between the two then leaves a label the ledger counts and no
+        // reader got (as a label still in a reader's buffer does), never a label a reader got
+        // and the report counts lost.
+        let decided = self.decide(frame, arrived_ns, &mut |label| {
+            if let Err(e) = ledger.append(label) {
+                failure = Some(e);
+            }
+            emit(label);
+        });
+        self.ledger = Some(ledger);
+        decided?;
+        match failure {
+            Some(e) => Err(e.into()),
+            None => Ok(()),
+        }
+    }
+
+    fn rehearse(&mut self, frame: &FeatureFrame) {
+        self.rehearse_on(frame);
+    }
+
+    fn end(&mut self, run: &StageRun) -> Result<u64, ClassifierError> {
+        let stats = self.stats.summary();
+        let said = stats.frames_classified;
+        if let Some(path) = &self.report {
+            let report = ClassifierReport {
+                stats,
+                end_of_stream_seq: run.end_of_stream_seq,
+                malformed: run.malformed,
+                repeated: self.repeated,
+                wake: run.wake,
+                decoder: self.decoder.clone(),
+            };
+            let json = serde_json::to_string_pretty(&report).expect("a report serializes");
+            std::fs::write(path, json).map_err(|source| ClassifierError::Report {
+                path: path.clone(),
+                source,
+            })?;
+        }
+        Ok(said)
+    }
+}
+
+impl ClassifierStage {
+    /// The classifier's per-frame work, [`PipelineStage::process`] without the ledger.
+    fn decide(
         &mut self,
         frame: &FeatureFrame,
         arrived_ns: u64,
@@ -331,8 +360,7 @@ impl ClassifierStage {
             return Ok(());
         }
         self.newest_seq = Some(frame.header.seq);
-        let mut stamps = frame.stamps;
-        stamps.received_ns[Stage::Classifier as usize] = arrived_ns;
+        let stamps = stamp_arrival(frame.stamps, Stage::Classifier, arrived_ns);
         // A stream's slots only grow (the tracker gives a newcomer the next slot): a frame
         // narrower than the decider has its missing slots absent.
         let needed = self.potentials.labels(frame);
@@ -457,36 +485,6 @@ fn emit_pending(
     publish(stats, label, emit);
 }
 
-/// Labels recorded tracks offline, frame by frame through the feature server's and the
-/// classifier's own functions (what the live pipeline would have published, without its
-/// stamps); the last track is taken as the end of the stream, so a lag's window is flushed.
-pub fn label_tracks(
-    model: &Recognizer,
-    lag: usize,
-    tracks: &[TrackFrame],
-) -> Result<Vec<LabelFrame>, ModelError> {
-    let mut features = FeatureStage::for_model(model);
-    // Offline there is no deadline: the stamps are not kept.
-    let mut classifier = ClassifierStage::new(model, lag, FrameRate::SIMULATOR)?;
-    let mut out = <FeatureFrame as bytemuck::Zeroable>::zeroed();
-    let mut labels = Vec::with_capacity(tracks.len());
-    for (i, track) in tracks.iter().enumerate() {
-        let mut track = *track;
-        if i + 1 == tracks.len() {
-            track.header.flags |= FLAG_END_OF_STREAM;
-        }
-        features.process(&track, &mut out);
-        // Offline there is no run to time: the stamps would mix this clock with the recording's.
-        classifier.process(&out, 0, &mut |label| {
-            labels.push(LabelFrame {
-                stamps: StageStamps::default(),
-                ..*label
-            })
-        })?;
-    }
-    Ok(labels)
-}
-
 #[allow(clippy::too_many_arguments)]
 fn make_label(
     catalog: AgentCatalog,
@@ -518,4 +516,34 @@ fn publish(stats: &mut ClassifierStats, mut label: LabelFrame, emit: &mut dyn Fn
     label.stamps.published_ns[Stage::Classifier as usize] = monotonic_ns();
     stats.record(&label);
     emit(&label);
+}
+
+/// Labels recorded tracks offline, frame by frame through the feature server's and the
+/// classifier's own functions (what the live pipeline would have published, without its
+/// stamps); the last track is taken as the end of the stream, so a lag's window is flushed.
+pub fn label_tracks(
+    model: &Recognizer,
+    lag: usize,
+    tracks: &[TrackFrame],
+) -> Result<Vec<LabelFrame>, ModelError> {
+    let mut features = FeatureStage::for_model(model);
+    // Offline there is no deadline: the stamps are not kept.
+    let mut classifier = ClassifierStage::new(model, lag, FrameRate::SIMULATOR)?;
+    let mut out = <FeatureFrame as bytemuck::Zeroable>::zeroed();
+    let mut labels = Vec::with_capacity(tracks.len());
+    for (i, track) in tracks.iter().enumerate() {
+        let mut track = *track;
+        if i + 1 == tracks.len() {
+            track.header.flags |= FLAG_END_OF_STREAM;
+        }
+        features.compute(&track, &mut out);
+        // Offline there is no run to time: the stamps would mix this clock with the recording's.
+        classifier.decide(&out, 0, &mut |label| {
+            labels.push(LabelFrame {
+                stamps: StageStamps::default(),
+                ..*label
+            })
+        })?;
+    }
+    Ok(labels)
 }

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 
 use seeker_frames::{CameraDetections, Detection, MAX_DETECTIONS, TEAM_YELLOW, VisionFrame};
 
-use crate::league::{self, DecodeError};
+use crate::messages::{self as league, DecodeError};
 
 pub const MAGIC: &[u8; 12] = b"SSL_LOG_FILE";
 pub const SUPPORTED_VERSION: i32 = 1;
@@ -515,7 +515,7 @@ impl SslLog {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::league::proto;
+    use crate::messages::proto;
     use prost::Message;
     use seeker_frames::TEAM_BLUE;
 
@@ -699,10 +699,10 @@ mod tests {
     #[test]
     fn a_legacy_record_reads_its_own_geometry_numbering() {
         // The 2010 geometry puts line_width first: field 1 is not the length there.
-        let legacy = crate::league::legacy::wrapper::SslWrapperPacket {
+        let legacy = crate::messages::legacy::wrapper::SslWrapperPacket {
             detection: Some(detection(0, 1, 1.0, &[robot(3, 1.0)])),
-            geometry: Some(crate::league::legacy::geometry::SslGeometryData {
-                field: crate::league::legacy::geometry::SslGeometryFieldSize {
+            geometry: Some(crate::messages::legacy::geometry::SslGeometryData {
+                field: crate::messages::legacy::geometry::SslGeometryFieldSize {
                     line_width: 10,
                     field_length: 4000,
                     field_width: 3500,
