@@ -2,6 +2,8 @@
 //! time per frame, the live pipeline's latency at 60 Hz and its frames per second at full
 //! rate, for each team size; each stage's growth exponent; a table and a figure.
 
+mod figure;
+
 use std::path::Path;
 
 use anyhow::Result;
@@ -121,7 +123,7 @@ impl CostReport {
             serde_json::to_string_pretty(self)? + "\n",
         )?;
         std::fs::write(crate::with_ext(stem, "md"), self.markdown())?;
-        crate::figures::cost_against_agents(stem, self)
+        figure::cost_against_agents(stem, self)
     }
 }
 

@@ -4,6 +4,8 @@
 //! committed cost table, shared parts charged once) and a test error by the filter (live),
 //! a fixed lag and Viterbi, on games no training saw.
 
+mod figure;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
@@ -326,7 +328,7 @@ pub fn redraw(out: &Path) -> Result<Front> {
 }
 
 fn write(front: &Front, out: &Path) -> Result<()> {
-    crate::write_result(out, "front", front, markdown(front), crate::figures::front)
+    crate::write_result(out, "front", front, markdown(front), figure::front)
 }
 
 /// The points of `source` no other point beats on both cost and live error, by cost.

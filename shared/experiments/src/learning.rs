@@ -8,6 +8,8 @@
 //! The training games are nested: the 30-minute set is the 10-minute set and two more games,
 //! so the curve measures data and not a reshuffle of it.
 
+mod figure;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
@@ -582,7 +584,7 @@ fn write(curve: &Curve, out: &Path) -> Result<()> {
         "learning-curve",
         curve,
         markdown(curve),
-        crate::figures::learning_curve,
+        figure::learning_curve,
     )
 }
 

@@ -7,6 +7,8 @@
 //! The labels are the providers' automatic pipelines', not a human's, and the broadcast hides
 //! players (`tests/data/real/README.md`).
 
+mod figure;
+
 use std::path::Path;
 use std::time::Instant;
 
@@ -812,7 +814,7 @@ impl RealReport {
             "real-data",
             self,
             self.markdown(),
-            crate::figures::real_agreement,
+            figure::real_agreement,
         )
     }
 
