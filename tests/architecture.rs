@@ -326,3 +326,171 @@ fn the_check_names_an_edge_up_a_floor_and_a_crate_on_no_floor() {
             .contains("seeker-a is on two floors")
     );
 }
+
+/// A library crate's top-level modules and which others each one's code names (`crate::m`, or
+/// an item the crate root re-exports from `m`), its test modules left out. `files` are
+/// (path inside `src/`, text).
+fn module_uses(files: &[(String, String)]) -> BTreeMap<String, Vec<String>> {
+    let module_of = |path: &str| -> Option<String> {
+        let top = path.split('/').next()?.trim_end_matches(".rs");
+        (top != "lib" && top != "main").then(|| top.to_string())
+    };
+    let modules: Vec<String> = files.iter().filter_map(|(p, _)| module_of(p)).collect();
+    // `pub use m::{a, b};` at the root: `crate::a` is m's.
+    let mut exported = BTreeMap::new();
+    if let Some((_, root)) = files.iter().find(|(p, _)| p == "lib.rs") {
+        let flat = root.replace('\n', " ");
+        for statement in flat.split(';') {
+            let Some(rest) = statement.trim().split("use ").nth(1) else {
+                continue;
+            };
+            let Some((m, items)) = rest.split_once("::") else {
+                continue;
+            };
+            if modules.iter().any(|x| x == m) {
+                for item in items
+                    .trim_matches(|c| c == '{' || c == '}' || c == ' ')
+                    .split(',')
+                {
+                    exported.insert(item.trim().to_string(), m.to_string());
+                }
+            }
+        }
+    }
+    let mut uses: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (path, text) in files {
+        let Some(me) = module_of(path) else { continue };
+        let named = uses.entry(me.clone()).or_default();
+        for (_, line) in code_lines(path, text) {
+            for piece in line.split("crate::").skip(1) {
+                let first: String = piece
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                    .collect();
+                let target = if modules.contains(&first) {
+                    Some(first)
+                } else {
+                    exported.get(&first).cloned()
+                };
+                if let Some(t) = target.filter(|t| *t != me && !named.contains(t)) {
+                    named.push(t);
+                }
+            }
+        }
+    }
+    uses
+}
+
+/// The circles among a crate's modules: each strongly connected set of two or more, sorted.
+fn circles(uses: &BTreeMap<String, Vec<String>>) -> Vec<Vec<String>> {
+    let reaches = |from: &str, to: &str| {
+        let (mut seen, mut todo) = (vec![from.to_string()], vec![from.to_string()]);
+        while let Some(m) = todo.pop() {
+            for next in uses.get(&m).into_iter().flatten() {
+                if next == to {
+                    return true;
+                }
+                if !seen.contains(next) {
+                    seen.push(next.clone());
+                    todo.push(next.clone());
+                }
+            }
+        }
+        false
+    };
+    let mut found: Vec<Vec<String>> = Vec::new();
+    for m in uses.keys() {
+        let mut circle: Vec<String> = uses
+            .keys()
+            .filter(|o| *o == m || (reaches(m, o) && reaches(o, m)))
+            .cloned()
+            .collect();
+        circle.sort();
+        if circle.len() > 1 && !found.contains(&circle) {
+            found.push(circle);
+        }
+    }
+    found
+}
+
+fn crate_sources(src: &std::path::Path) -> Vec<(String, String)> {
+    let mut paths = Vec::new();
+    sources_under(src, &mut paths);
+    paths
+        .into_iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "rs"))
+        .map(|p| {
+            let inside = p
+                .strip_prefix(src)
+                .expect("under src")
+                .to_string_lossy()
+                .into_owned();
+            let text = std::fs::read_to_string(&p).expect("a readable source");
+            (inside, text)
+        })
+        .collect()
+}
+
+/// ARCHITECTURE's "Circles left" table: `| crate dir | modules, ↔ between |` rows.
+fn circles_left(architecture: &str) -> Vec<String> {
+    let section = architecture
+        .split("## Circles left")
+        .nth(1)
+        .expect("ARCHITECTURE.md has a \"Circles left\" section");
+    section
+        .lines()
+        .take_while(|l| !l.starts_with("## "))
+        .filter(|l| l.starts_with("| `"))
+        .map(|l| {
+            let cells: Vec<&str> = l.split('|').map(|c| c.trim().trim_matches('`')).collect();
+            format!("{}: {}", cells[1], cells[2].replace('`', ""))
+        })
+        .collect()
+}
+
+#[test]
+fn no_crate_has_a_circle_among_its_modules_but_those_architecture_lists() {
+    let mut found = Vec::new();
+    for dir in ["shared", "services"] {
+        for entry in std::fs::read_dir(workspace().join(dir)).expect("the workspace's crates") {
+            let krate = entry.expect("a crate directory").path();
+            let name = format!("{dir}/{}", krate.file_name().unwrap().to_string_lossy());
+            for circle in circles(&module_uses(&crate_sources(&krate.join("src")))) {
+                found.push(format!("{name}: {}", circle.join(" ↔ ")));
+            }
+        }
+    }
+    found.sort();
+    let architecture = std::fs::read_to_string(workspace().join("ARCHITECTURE.md")).unwrap();
+    let mut listed = circles_left(&architecture);
+    listed.sort();
+    let new: Vec<_> = found.iter().filter(|c| !listed.contains(c)).collect();
+    let gone: Vec<_> = listed.iter().filter(|c| !found.contains(c)).collect();
+    assert!(
+        new.is_empty() && gone.is_empty(),
+        "modules that use each other, not in ARCHITECTURE's \"Circles left\": {new:#?}\n\
+         listed there and gone (take them out of the table): {gone:#?}"
+    );
+}
+
+#[test]
+fn the_circle_check_finds_a_circle_through_a_re_export_and_not_a_one_way_use() {
+    let file = |p: &str, t: &str| (p.to_string(), t.to_string());
+    let files = [
+        file(
+            "lib.rs",
+            "mod a;\nmod b;\nmod c;\npub use c::{Helper, other};\n",
+        ),
+        file("a.rs", "use crate::b::thing;\n"),
+        file("b/mod.rs", "fn f() { crate::Helper::new(); }\n"),
+        file(
+            "b/inner.rs",
+            "use crate::a;\n#[cfg(test)]\nmod tests { use crate::c; }\n",
+        ),
+        file("c.rs", "// crate::a in a comment\n"),
+    ];
+    let uses = module_uses(&files);
+    assert_eq!(uses["b"], ["c", "a"], "{uses:?}");
+    assert!(uses["c"].is_empty(), "comments are not code: {uses:?}");
+    assert_eq!(circles(&uses), [vec!["a".to_string(), "b".to_string()]]);
+}

@@ -273,9 +273,9 @@ impl<'a> Objective<'a> {
     }
 
     /// Moves weights off the (d > k) features onto their exact negatives (d ≤ k): see
-    /// [`crate::train::merge_negated_twins`]. The likelihood and its gradient are unchanged.
+    /// [`merge_negated_twins`]. The likelihood and its gradient are unchanged.
     pub fn merge_negated_twins(&self, w: &mut [f64]) {
-        crate::train::merge_negated_twins(&self.negated_pairs, w);
+        merge_negated_twins(&self.negated_pairs, w);
     }
 
     /// The (d > k, d ≤ k) feature pairs that are exact negatives once standardized.
@@ -567,5 +567,18 @@ impl<'a> Objective<'a> {
     pub fn value(&self, w: &[f64]) -> f64 {
         let mut g = vec![0.0; self.features];
         self.value_and_gradient(w, &mut g)
+    }
+}
+
+/// Moves every weight of a (d > k) feature onto its (d ≤ k) twin, negated (see
+/// [`FeatureSpace::negated_pairs`](seeker_features::FeatureSpace::negated_pairs)): the same
+/// predictions and an ℓ1 penalty no larger, with half the distance functions to compute. An ℓ1
+/// fit splits the weight between the two, as the pair is exactly collinear.
+pub fn merge_negated_twins(pairs: &[(usize, usize)], w: &mut [f64]) {
+    for &(above, at_most) in pairs {
+        if w[above] != 0.0 {
+            w[at_most] -= w[above];
+            w[above] = 0.0;
+        }
     }
 }

@@ -7,6 +7,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::objective::Objective;
+pub use crate::objective::merge_negated_twins;
 use crate::optim::{self, Outcome, Smooth, StopReason, Termination};
 
 /// The penalty.
@@ -262,19 +263,6 @@ pub fn fit_group(
         seconds: began.elapsed().as_secs_f64(),
         optimizer: "proximal_bb",
         weights: outcome.x,
-    }
-}
-
-/// Moves every weight of a (d > k) feature onto its (d ≤ k) twin, negated (see
-/// [`FeatureSpace::negated_pairs`](seeker_features::FeatureSpace::negated_pairs)): the same
-/// predictions and an ℓ1 penalty no larger, with half the distance functions to compute. An ℓ1
-/// fit splits the weight between the two, as the pair is exactly collinear.
-pub fn merge_negated_twins(pairs: &[(usize, usize)], w: &mut [f64]) {
-    for &(above, at_most) in pairs {
-        if w[above] != 0.0 {
-            w[at_most] -= w[above];
-            w[above] = 0.0;
-        }
     }
 }
 

@@ -30,4 +30,5 @@ mod physics;
 mod world;
 
 pub use config::{ConfigError, Dynamics, MAX_ROBOTS, PAPER_ROBOTS, RealDynamics, WorldConfig};
-pub use world::{RobotState, Snapshot, Tag, World};
+pub use physics::RobotState;
+pub use world::{Snapshot, Tag, World};

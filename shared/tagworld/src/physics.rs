@@ -3,7 +3,19 @@
 use glam::DVec2;
 
 use crate::config::WorldConfig;
-use crate::world::RobotState;
+
+/// One robot's true state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotState {
+    /// mm, field frame.
+    pub pos: DVec2,
+    /// mm/s.
+    pub vel: DVec2,
+    /// rad, in (−π, π].
+    pub theta: f64,
+    /// rad/s.
+    pub omega: f64,
+}
 
 pub(crate) fn integrate(states: &mut [RobotState], dt: f64) {
     for s in states.iter_mut() {

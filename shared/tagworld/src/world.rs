@@ -8,20 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::config::{ConfigError, Dynamics, WorldConfig};
-use crate::physics;
-
-/// One robot's true state.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RobotState {
-    /// mm, field frame.
-    pub pos: DVec2,
-    /// mm/s.
-    pub vel: DVec2,
-    /// rad, in (−π, π].
-    pub theta: f64,
-    /// rad/s.
-    pub omega: f64,
-}
+use crate::physics::{self, RobotState};
 
 /// A tag that happened in a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

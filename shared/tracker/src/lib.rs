@@ -31,5 +31,5 @@ pub mod ekf;
 mod slots;
 mod tracker;
 
-pub use slots::Slots;
-pub use tracker::{RobotKey, Tracker, TrackerConfig, TrackerStats, parse_field_mm};
+pub use slots::{RobotKey, Slots};
+pub use tracker::{Tracker, TrackerConfig, TrackerStats, parse_field_mm};

@@ -6,9 +6,16 @@
 //! slot the first time it is tracked, in (team, id) order among those first tracked together:
 //! a real log's robots all travel, the declared ones where a simulated game has them.
 
+use serde::{Deserialize, Serialize};
+
 use seeker_frames::MAX_AGENTS;
 
-use crate::RobotKey;
+/// A robot's identity as ssl-vision reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct RobotKey {
+    pub team: u8,
+    pub id: u8,
+}
 
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Slots {

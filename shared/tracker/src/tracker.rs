@@ -10,11 +10,11 @@ use seeker_frames::{
     VisionFrame,
 };
 
-use crate::Slots;
 use crate::ekf::{
     Measurement, MeasurementCovariance, OMEGA, RobotFilter, THETA, UpdateOutcome, VX, VY, X, Y,
     wrap_angle,
 };
+use crate::{RobotKey, Slots};
 
 /// The tracker's tuning. Defaults are matched to the camera model's defaults (themselves the
 /// real log's figures) and to the robots' motion.
@@ -110,13 +110,6 @@ pub fn parse_field_mm(text: &str) -> Option<(f64, f64)> {
     let (l, w) = text.split_once('x')?;
     let (l, w): (f64, f64) = (l.trim().parse().ok()?, w.trim().parse().ok()?);
     (l.is_finite() && w.is_finite() && l > 0.0 && w > 0.0 && l <= 1e6 && w <= 1e6).then_some((l, w))
-}
-
-/// A robot's identity as ssl-vision reports it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-pub struct RobotKey {
-    pub team: u8,
-    pub id: u8,
 }
 
 /// Counts over all detections (and per robot in [`Tracker::robot_stats`]).
