@@ -40,7 +40,7 @@ pub const FIRST_PINGS: Duration = Duration::from_millis(200);
 pub const PINGS: Duration = Duration::from_secs(1);
 
 fn main() -> ExitCode {
-    seeker_service::main(ServiceKind::BridgeSend.binary(), || run(Args::parse()))
+    seeker_process::main(ServiceKind::BridgeSend.binary(), || run(Args::parse()))
 }
 
 fn run(args: Args) -> Result<()> {

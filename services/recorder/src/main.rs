@@ -37,7 +37,7 @@ enum Item {
 }
 
 fn main() -> ExitCode {
-    seeker_service::main(KIND.binary(), || run(Args::parse()))
+    seeker_process::main(KIND.binary(), || run(Args::parse()))
 }
 
 /// Follows one topic on its own node and thread, each frame to `tx` with its arrival stamp

@@ -36,7 +36,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    seeker_service::main(KIND.binary(), || run(Args::parse()))
+    seeker_process::main(KIND.binary(), || run(Args::parse()))
 }
 
 /// A stream of frames: a recording's, checked whole on the way in, or a real log's, read

@@ -38,7 +38,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    seeker_service::main(KIND.binary(), || run(Args::parse()))
+    seeker_process::main(KIND.binary(), || run(Args::parse()))
 }
 
 fn serve<F: LeagueFeed>(

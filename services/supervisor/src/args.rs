@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 
-use seeker_service::wake::Wake;
+use seeker_process::wake::Wake;
 use seeker_supervise::{NetOverrides, Overrides};
 
 #[derive(Parser)]

@@ -25,7 +25,7 @@ use pipeline::{Launcher, Pipeline};
 use run_files::{bin_dir, bus_of, clean_dead_runs};
 
 fn main() -> std::process::ExitCode {
-    seeker_service::main("pipeline", || run(Args::parse()))
+    seeker_process::main("pipeline", || run(Args::parse()))
 }
 
 fn run(args: Args) -> Result<()> {

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 
 use seeker_bus::{BusArgs, Delivery, cleanup_run};
-use seeker_service::wake::WakeArgs;
+use seeker_process::wake::WakeArgs;
 use seeker_supervise::{RunId, run_id};
 
 use crate::args::Args;

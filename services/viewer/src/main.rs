@@ -41,7 +41,7 @@ struct Args {
 const TRACK_WAIT: Duration = Duration::from_millis(5);
 
 fn main() -> ExitCode {
-    seeker_service::main(KIND.binary(), || run(Args::parse()))
+    seeker_process::main(KIND.binary(), || run(Args::parse()))
 }
 
 fn run(args: Args) -> Result<()> {

@@ -13,9 +13,9 @@ use seeker_bus::sending::{Due, Schedule, publish};
 use seeker_bus::{Bus, BusArgs};
 use seeker_frames::{FrameRate, VisionFrame, monotonic_ns};
 use seeker_frontend::{SourceConfig, SourceKind, VisionSource};
+use seeker_process::SendingRate;
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::SimSettings;
-use seeker_service::Rate;
 
 const KIND: ServiceKind = ServiceKind::VisionSim;
 
@@ -33,7 +33,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    seeker_service::main(KIND.binary(), || run(Args::parse()))
+    seeker_process::main(KIND.binary(), || run(Args::parse()))
 }
 
 fn run(args: Args) -> Result<()> {
@@ -41,8 +41,8 @@ fn run(args: Args) -> Result<()> {
     let kind: SourceKind = settings.world.parse().map_err(anyhow::Error::msg)?;
     // At maximum rate the frames still hold the simulator's time.
     let frame_rate = match settings.rate {
-        Rate::Hz(rate) => rate,
-        Rate::Max => FrameRate::SIMULATOR,
+        SendingRate::Hz(rate) => rate,
+        SendingRate::Max => FrameRate::SIMULATOR,
     };
     let config = SourceConfig::at(kind, frame_rate).with_robots(settings.robots);
     let mut world = VisionSource::new(&config, settings.seed).context("world configuration")?;

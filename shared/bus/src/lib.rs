@@ -7,7 +7,7 @@
 //! - [`FramePublisher`] sends a frame and rings the service's doorbell (an event);
 //!   [`FrameSubscriber::run`] hands over every frame in order, and reports a silent or dead
 //!   upstream instead of waiting forever. How it waits is the process's wake strategy
-//!   ([`seeker_service::wake`]): block on the doorbell in a WaitSet, or sleep until just before
+//!   ([`seeker_process::wake`]): block on the doorbell in a WaitSet, or sleep until just before
 //!   the next frame is due and spin, falling back to the WaitSet.
 //!
 //! Delivery is either [`Delivery::Realtime`] (a full subscriber buffer drops its oldest frame:
@@ -63,11 +63,11 @@ use iceoryx2::service::port_factory::{event as event_factory, publish_subscribe}
 use iceoryx2::waitset::WaitSetRunResult;
 
 use seeker_frames::Frame;
+use seeker_process::realtime;
+use seeker_process::stage::{PipelineStage, StageRun};
+use seeker_process::wake::{Pacer, Waiter, Wake, WakeInEffect, WakeStats};
 use seeker_protocol::lines::{Scheduling, SourceClock};
 use seeker_protocol::{Ready, Summary, say_summary};
-use seeker_service::realtime;
-use seeker_service::stage::{PipelineStage, StageRun};
-use seeker_service::wake::{Pacer, Waiter, Wake, WakeInEffect, WakeStats};
 
 /// How many frames a subscriber buffers: at 60 Hz, 16 covers a quarter-second stall.
 pub const REALTIME_BUFFER: usize = 16;

@@ -9,11 +9,11 @@
 use std::time::Duration;
 
 use seeker_frames::{FLAG_END_OF_STREAM, Frame, Stage, StageStamps, monotonic_ns};
+use seeker_process::SendingRate;
+use seeker_process::wake::WakeStats;
 use seeker_protocol::lines::SourceClock;
 use seeker_protocol::settings::Pace;
 use seeker_protocol::{Summary, say_summary};
-use seeker_service::Rate;
-use seeker_service::wake::WakeStats;
 
 use crate::{Bus, BusError, FramePublisher, LINGER};
 
@@ -302,8 +302,8 @@ fn linger<F: Frame>(out: &FramePublisher<F>) {
 pub fn offset_ns(pace: Pace, k: u64, t_frame_s: f64, t0_s: f64) -> Option<u64> {
     match pace {
         Pace::Source => Some(((t_frame_s - t0_s).max(0.0) * 1e9) as u64),
-        Pace::Rate(Rate::Hz(rate)) => Some((k as f64 * 1e9 / rate.hz()) as u64),
-        Pace::Rate(Rate::Max) => None,
+        Pace::Rate(SendingRate::Hz(rate)) => Some((k as f64 * 1e9 / rate.hz()) as u64),
+        Pace::Rate(SendingRate::Max) => None,
     }
 }
 
@@ -318,9 +318,9 @@ mod tests {
         assert_eq!(offset_ns(Pace::Source, 99, 12.5, 10.0), Some(2_500_000_000));
         // A time before the first (a log's clock stepping back) is due at once, not before.
         assert_eq!(offset_ns(Pace::Source, 3, 9.0, 10.0), Some(0));
-        let thirty = Pace::Rate(Rate::Hz(FrameRate::new(30.0).unwrap()));
+        let thirty = Pace::Rate(SendingRate::Hz(FrameRate::new(30.0).unwrap()));
         assert_eq!(offset_ns(thirty, 3, 99.0, 0.0), Some(100_000_000));
-        assert_eq!(offset_ns(Pace::Rate(Rate::Max), 3, 1.0, 0.0), None);
+        assert_eq!(offset_ns(Pace::Rate(SendingRate::Max), 3, 1.0, 0.0), None);
     }
 
     fn frames(n: u64, period: Option<u64>) -> impl Iterator<Item = Result<Due<u64>, String>> {

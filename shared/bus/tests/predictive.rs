@@ -3,14 +3,14 @@
 //! (Its latency is the benchmarks'; here only what it must never do: lose or reorder a frame.
 //! The source stamps each steady frame with its deadline, so what the predictor learns does not
 //! depend on how late a loaded machine wakes the source; whether a window catches its frame
-//! does, and is the unit tests' (`seeker_service::wake`), on a frame that comes when told.)
+//! does, and is the unit tests' (`seeker_process::wake`), on a frame that comes when told.)
 
 use std::time::Duration;
 
 use bytemuck::Zeroable;
 use seeker_bus::{Bus, BusArgs, Delivery, Flow, FrameSubscriber, Patience, RunEnd, cleanup_run};
 use seeker_frames::{FLAG_END_OF_STREAM, Header, Stage, TrackFrame, monotonic_ns};
-use seeker_service::wake::{Wake, WakeArgs, sleep_until_ns};
+use seeker_process::wake::{Wake, WakeArgs, sleep_until_ns};
 
 fn args(tag: &str, wake: Wake) -> BusArgs {
     let unique = format!("skpred_{tag}_{}_", std::process::id());

@@ -4,7 +4,7 @@ use seeker_frames::{
     MAX_AGENTS, Stage, TEAM_BLUE, TRACK_UNTRACKED, TRACK_UPDATED, TrackFrame, TrackedAgent,
     VisionFrame,
 };
-use seeker_service::stage::{PipelineStage, stamp_arrival};
+use seeker_process::stage::{PipelineStage, stamp_arrival};
 use seeker_tracker::{Slots, Tracker, TrackerConfig, TrackerStats};
 
 use crate::simulated::SourceConfig;

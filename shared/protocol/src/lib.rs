@@ -47,7 +47,7 @@ pub fn service_flags() -> std::collections::BTreeSet<String> {
         RecorderSettings::augment_args(clap::Command::new("s")),
         ViewerSettings::augment_args(clap::Command::new("s")),
         BridgeSettings::augment_args(clap::Command::new("s")),
-        seeker_service::wake::WakeArgs::augment_args(clap::Command::new("s")),
+        seeker_process::wake::WakeArgs::augment_args(clap::Command::new("s")),
     ];
     commands
         .iter()

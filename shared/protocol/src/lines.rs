@@ -7,9 +7,9 @@ use std::io::Write;
 
 use serde::{Deserialize, Deserializer, Serialize};
 
+use seeker_process::realtime::RealtimeStatus;
+use seeker_process::wake::{Wake, WakeStats};
 use seeker_report::{NetworkHop, ViewSummary};
-use seeker_service::realtime::RealtimeStatus;
-use seeker_service::wake::{Wake, WakeStats};
 
 pub const READY: &str = "seeker:ready";
 pub const SUMMARY: &str = "seeker:summary";

@@ -11,9 +11,9 @@ use serde::{Serialize, Serializer};
 use seeker_frames::{
     FeatureFrame, Frame, FrameRate, LabelFrame, MAX_AGENTS, RefereeFrame, TrackFrame, VisionFrame,
 };
-use seeker_service::Rate;
-use seeker_service::bounds::give_up_seconds;
-use seeker_service::wake::WakeArgs;
+use seeker_process::SendingRate;
+use seeker_process::bounds::give_up_seconds;
+use seeker_process::wake::WakeArgs;
 
 use crate::render::to_args;
 use crate::services::ServiceKind;
@@ -175,13 +175,13 @@ impl Serialize for WebOrigin {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Pace {
     Source,
-    Rate(Rate),
+    Rate(SendingRate),
 }
 
 impl Pace {
     /// Nothing keeps time: every subscriber holds up the publishers.
     pub fn is_max(self) -> bool {
-        self == Pace::Rate(Rate::Max)
+        self == Pace::Rate(SendingRate::Max)
     }
 }
 
@@ -286,8 +286,8 @@ pub struct SimSettings {
     #[arg(long, default_value_t = 0)]
     pub frames: u64,
     /// Frames per second, or "max".
-    #[arg(long, default_value_t = Rate::Hz(FrameRate::SIMULATOR))]
-    pub rate: Rate,
+    #[arg(long, default_value_t = SendingRate::Hz(FrameRate::SIMULATOR))]
+    pub rate: SendingRate,
     #[command(flatten)]
     #[serde(flatten)]
     pub start: SourceStart,

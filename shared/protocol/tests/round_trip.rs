@@ -9,14 +9,14 @@ use std::path::PathBuf;
 use clap::{Args, CommandFactory, FromArgMatches, Parser};
 
 use seeker_frames::FrameRate;
+use seeker_process::SendingRate;
 use seeker_protocol::settings::*;
 use seeker_protocol::{BusArgs, Launch, ServiceKind, Settings};
-use seeker_service::Rate;
 
 fn hz(hz: f64) -> FrameRate {
     FrameRate::new(hz).unwrap()
 }
-use seeker_service::wake::{Wake, WakeArgs};
+use seeker_process::wake::{Wake, WakeArgs};
 
 /// What a service's main parses: its bus (from the environment, with its wake flags) and its
 /// settings.
@@ -114,12 +114,12 @@ fn sample(kind: ServiceKind) -> Settings {
             robots: 11,
             seed: 7,
             frames: 600,
-            rate: Rate::Hz(hz(30.0)),
+            rate: SendingRate::Hz(hz(30.0)),
             start: start(),
         }),
         ServiceKind::Replay => Settings::Replay(ReplaySettings {
             file: PathBuf::from("/data/a game.mcap"),
-            rate: Pace::Rate(Rate::Hz(hz(25.0))),
+            rate: Pace::Rate(SendingRate::Hz(hz(25.0))),
             tracks: true,
             start: start(),
             from_seq: 41,
@@ -199,7 +199,7 @@ fn every_kind_comes_back_as_it_went() {
 
 #[test]
 fn a_replay_at_maximum_rate_and_at_its_recorded_pace() {
-    for rate in [Pace::Rate(Rate::Max), Pace::Source] {
+    for rate in [Pace::Rate(SendingRate::Max), Pace::Source] {
         let Settings::Replay(mut s) = sample(ServiceKind::Replay) else {
             unreachable!()
         };

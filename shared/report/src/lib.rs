@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use seeker_features::agent_catalog::AgentCatalog;
 use seeker_features::metrics::Scores;
 use seeker_frames::{FrameRate, LABEL_UNKNOWN, LabelFrame, NUM_STAGES, Stage, StageStamps};
-use seeker_service::wake::{Wake, WakeStats};
+use seeker_process::wake::{Wake, WakeStats};
 
 /// The pipeline's hops, in order: transport between stages and each stage's own work.
 pub const HOPS: [&str; 6] = [

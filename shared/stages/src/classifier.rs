@@ -14,9 +14,9 @@ use seeker_frames::{
     FLAG_END_OF_STREAM, FeatureFrame, FrameRate, Header, LabelFrame, MAX_AGENTS, Stage,
     StageStamps, TrackFrame, monotonic_ns,
 };
+use seeker_process::stage::{PipelineStage, StageRun, stamp_arrival};
 use seeker_report::ledger::{LedgerError, LedgerWriter};
 use seeker_report::{ClassifierReport, ClassifierStats};
-use seeker_service::stage::{PipelineStage, StageRun, stamp_arrival};
 
 use crate::FeatureStage;
 

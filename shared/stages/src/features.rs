@@ -5,7 +5,7 @@ use seeker_crf::Recognizer;
 use seeker_features::agent_catalog::CatalogExtractor;
 use seeker_features::{FeatureExtractor, ObservationPlan, PAPER_ROBOTS};
 use seeker_frames::{FeatureFrame, Stage, TrackFrame};
-use seeker_service::stage::{PipelineStage, stamp_arrival};
+use seeker_process::stage::{PipelineStage, stamp_arrival};
 
 /// Computes a model's observation functions, and only those.
 #[derive(Debug, Clone)]

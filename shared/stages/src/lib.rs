@@ -27,4 +27,4 @@ pub mod twin;
 pub use classifier::{ClassifierError, ClassifierStage, label_tracks};
 pub use features::FeatureStage;
 /// The one shape of the three stages (re-exported: what a user of the stages calls).
-pub use seeker_service::stage::{PipelineStage, StageRun};
+pub use seeker_process::stage::{PipelineStage, StageRun};

@@ -2,7 +2,7 @@
 //! joined by crossbeam channels instead of shared memory. The baseline that isolates what the
 //! process boundary costs, and a determinism check: fed the same frames, it labels them as the
 //! four processes do, frame for frame. Its threads wait by the same wake strategies as the
-//! processes ([`seeker_service::wake`]), and under `--realtime` take the same priorities.
+//! processes ([`seeker_process::wake`]), and under `--realtime` take the same priorities.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -14,11 +14,11 @@ use seeker_frames::{
     FLAG_END_OF_STREAM, FeatureFrame, Frame, FrameRate, LabelFrame, Stage, StageStamps, TrackFrame,
     VisionFrame, monotonic_ns,
 };
+use seeker_process::SendingRate;
+use seeker_process::realtime::RealtimeStatus;
+use seeker_process::stage::PipelineStage;
+use seeker_process::wake::{Pacer, Waiter, Wake, WakeArgs, WakeInEffect, WakeStats};
 use seeker_report::ClassifierSummary;
-use seeker_service::Rate;
-use seeker_service::realtime::RealtimeStatus;
-use seeker_service::stage::PipelineStage;
-use seeker_service::wake::{Pacer, Waiter, Wake, WakeArgs, WakeInEffect, WakeStats};
 
 use crate::{ClassifierError, ClassifierStage, FeatureStage};
 use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, VisionSource};
@@ -94,7 +94,7 @@ fn stamp_source<F: Frame>(frame: &mut F, seq: u64, last: bool) {
 /// Sends `frames` (made on demand by `next`) paced by `rate`; returns how many were sent.
 fn feed<F: Frame + Send>(
     frames: u64,
-    rate: Rate,
+    rate: SendingRate,
     tx: Sender<F>,
     pacer: &mut Pacer,
     mut next: impl FnMut(u64) -> F,
@@ -155,12 +155,12 @@ pub fn run(
     mut tracker: TrackerStage,
     model: &Recognizer,
     lag: usize,
-    rate: Rate,
+    rate: SendingRate,
     frame_rate: FrameRate,
     latency: &TwinLatency,
 ) -> Result<TwinRun, ClassifierError> {
     let mut latency = latency.clone();
-    if rate == Rate::Max && latency.wake.wake == Wake::Predictive {
+    if rate == SendingRate::Max && latency.wake.wake == Wake::Predictive {
         latency.wake.wake = Wake::Block;
     }
     let latency = &latency;

@@ -127,10 +127,10 @@ mod tests {
 
     use bytemuck::Zeroable;
     use seeker_frames::{FLAG_END_OF_STREAM, Header, LabelFrame, Stage};
+    use seeker_process::realtime::RealtimeStatus;
+    use seeker_process::wake::Wake;
     use seeker_protocol::lines::Scheduling;
     use seeker_report::RunStatus;
-    use seeker_service::realtime::RealtimeStatus;
-    use seeker_service::wake::Wake;
 
     use crate::config;
     use crate::plan::Overrides;

@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use serde::Deserialize;
 
-use seeker_service::bounds::{DAY_S, OutOfRange, Range};
-use seeker_service::wake::{MAX_LEAD_US, Wake};
+use seeker_process::bounds::{DAY_S, OutOfRange, Range};
+use seeker_process::wake::{MAX_LEAD_US, Wake};
 
 use crate::hosts::{HostConfig, NetConfig};
 use crate::policy::RestartPolicy;

@@ -8,6 +8,9 @@ use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
 use seeker_frames::{Frame, FrameRate, TrackFrame};
+use seeker_process::SendingRate;
+use seeker_process::bounds::{OutOfRange, Range, YEAR_S};
+use seeker_process::wake::{Wake, WakeArgs};
 use seeker_protocol::settings::{
     BridgeSettings, ClassifierSettings, Direction, FeatureSettings, FeedKind, FieldMm, NetArgs,
     PAPER_ROBOTS, Pace, RecorderSettings, ReplaySettings, SimSettings, SourceStart,
@@ -15,9 +18,6 @@ use seeker_protocol::settings::{
 };
 pub use seeker_protocol::settings::{Launch, Resume};
 use seeker_protocol::{Role, ServiceKind, Settings};
-use seeker_service::Rate;
-use seeker_service::bounds::{OutOfRange, Range, YEAR_S};
-use seeker_service::wake::{Wake, WakeArgs};
 
 use crate::config::{FileConfig, LEAD_US, LatencyConfig, Supervision};
 use crate::hosts::{PlacementError, Share, place};
@@ -334,8 +334,8 @@ impl RunSettings {
 /// see, the simulator's unless `--rate` says).
 pub fn frame_rate(source: &Source, pace: Pace) -> Result<FrameRate, PlanError> {
     Ok(match pace {
-        Pace::Rate(Rate::Hz(rate)) => rate,
-        Pace::Source | Pace::Rate(Rate::Max) => match source.own_rate()? {
+        Pace::Rate(SendingRate::Hz(rate)) => rate,
+        Pace::Source | Pace::Rate(SendingRate::Max) => match source.own_rate()? {
             Some(rate) => rate,
             None if *source == Source::Bridge => FrameRate::SIMULATOR,
             None => {
@@ -352,9 +352,9 @@ pub fn frame_rate(source: &Source, pace: Pace) -> Result<FrameRate, PlanError> {
 }
 
 /// How fast the source sends: at its own pace, frames at the run's frame rate.
-pub fn source_rate(pace: Pace, frame_rate: FrameRate) -> Rate {
+pub fn source_rate(pace: Pace, frame_rate: FrameRate) -> SendingRate {
     match pace {
-        Pace::Source => Rate::Hz(frame_rate),
+        Pace::Source => SendingRate::Hz(frame_rate),
         Pace::Rate(rate) => rate,
     }
 }
@@ -560,7 +560,7 @@ fn on_host(
 /// the classifier `latency.priority`, each service upstream of it one higher, the source
 /// highest. A predictive stage spins while it waits; with its upstream at a higher priority,
 /// the stage holding the frame always preempts the stages spinning for it, and never the other
-/// way round (`seeker_service::realtime`). The recorder and the viewer block at the normal
+/// way round (`seeker_process::realtime`). The recorder and the viewer block at the normal
 /// priority: they are sinks, and nothing waits for them.
 fn with_wake(
     services: Vec<Settings>,
@@ -778,7 +778,7 @@ mod tests {
             unreachable!()
         };
         assert_eq!((r.from_seq, r.start.epoch_ns), (100, None));
-        assert_eq!(r.rate, Pace::Rate(Rate::Max));
+        assert_eq!(r.rate, Pace::Rate(SendingRate::Max));
     }
 
     /// One row per class of bad value of each checked flag; the error names the flag.

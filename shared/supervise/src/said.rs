@@ -3,10 +3,10 @@
 
 use std::collections::BTreeMap;
 
+use seeker_process::wake::WakeStats;
 use seeker_protocol::lines::Scheduling;
 use seeker_protocol::{Line, Role, ServiceKind};
 use seeker_report::{FeedReport, NetworkHop, ViewSummary};
-use seeker_service::wake::WakeStats;
 
 use crate::plan::Resume;
 
@@ -93,10 +93,10 @@ impl Said {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use seeker_process::realtime::RealtimeStatus;
+    use seeker_process::wake::Wake;
     use seeker_protocol::lines::{NetworkSummary, SourceClock};
     use seeker_protocol::{Ready, Summary};
-    use seeker_service::realtime::RealtimeStatus;
-    use seeker_service::wake::Wake;
 
     fn ready(clock: Option<SourceClock>) -> Line {
         Line::Ready(Ready {

@@ -24,7 +24,7 @@ pub struct Args {
 }
 
 fn calibration_seconds(text: &str) -> Result<f64, String> {
-    seeker_service::bounds::Range::non_negative(seeker_service::bounds::YEAR_S, "s").parse(text)
+    seeker_process::bounds::Range::non_negative(seeker_process::bounds::YEAR_S, "s").parse(text)
 }
 
 #[derive(Serialize)]

@@ -50,7 +50,7 @@ pub struct Args {
     standardize_with: Option<PathBuf>,
     /// CRFsuite: frames per sequence (a blank line between sequences), as `seeker train`
     /// cuts its chains.
-    #[arg(long, default_value_t = 1000, value_parser = seeker_service::bounds::count)]
+    #[arg(long, default_value_t = 1000, value_parser = seeker_process::bounds::count)]
     sequence_length: usize,
     /// Foxglove: labels a recording without LabelFrames (the causal filter).
     #[arg(long, default_value = "models/default.model")]

@@ -21,7 +21,7 @@ pub struct Args {
     #[arg(long, conflicts_with_all = ["quick", "games"])]
     redraw: bool,
     /// Training games of 10 minutes each (1 minute with --quick); default 3.
-    #[arg(long, value_parser = seeker_service::bounds::count)]
+    #[arg(long, value_parser = seeker_process::bounds::count)]
     games: Option<usize>,
     /// Run only these penalties again and replace their runs in `<out>/front.json`, e.g.
     /// `--replace cost-group-l1`.

@@ -54,7 +54,7 @@ pub struct Args {
     /// An agent's radius, in --units (tracks only): the smallest distance the agent model's
     /// generated candidates threshold (its grids run from it to the field's length). Without
     /// it they take a 250th of the field's length.
-    #[arg(long, value_parser = seeker_service::bounds::length)]
+    #[arg(long, value_parser = seeker_process::bounds::length)]
     agent_radius: Option<f64>,
     /// Print the summary as one JSON object.
     #[arg(long)]

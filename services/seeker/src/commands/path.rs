@@ -79,14 +79,14 @@ pub struct Args {
     select_by: Option<super::training::SelectBy>,
     /// Most λ values to try (stops earlier once 95 % of the live features are active);
     /// default 150 for the paper's model, 100 for the agent model's.
-    #[arg(long, value_parser = seeker_service::bounds::count)]
+    #[arg(long, value_parser = seeker_process::bounds::count)]
     steps: Option<usize>,
     /// λₖ₊₁ = ratio · λₖ.
     #[arg(long, default_value_t = 0.9)]
     ratio: f64,
     /// Stop once this many λ values in a row have not bettered the best hold-out figure
     /// (default: walk on, for the paper's model; 8, for the agent model's).
-    #[arg(long, value_parser = seeker_service::bounds::count)]
+    #[arg(long, value_parser = seeker_process::bounds::count)]
     patience: Option<usize>,
     /// The ℓ1 optimizer (default pcg for the paper's model, proxqn for the agent model's).
     #[arg(long, value_enum)]
@@ -96,7 +96,7 @@ pub struct Args {
     /// The catalog of observation functions.
     #[arg(long, value_enum, default_value = "paper")]
     catalog: super::training::CatalogArg,
-    #[arg(long, default_value_t = 1000, value_parser = seeker_service::bounds::count)]
+    #[arg(long, default_value_t = 1000, value_parser = seeker_process::bounds::count)]
     sequence_length: usize,
     /// Fit every feature at every λ (no sequential strong rule).
     #[arg(long)]
@@ -106,7 +106,7 @@ pub struct Args {
     l2: bool,
     /// Stop a fit when the objective falls by less than this fraction over 10 iterations
     /// (default 1e-5 for the paper's model, 1e-4 for the agent model's).
-    #[arg(long, value_parser = seeker_service::bounds::fraction)]
+    #[arg(long, value_parser = seeker_process::bounds::fraction)]
     relative_decrease: Option<f64>,
     /// Print path.json's summary as JSON on stdout.
     #[arg(long)]

@@ -42,12 +42,12 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "paper")]
     catalog: super::training::CatalogArg,
     /// Frames per training sequence (the recording is cut into chains this long).
-    #[arg(long, default_value_t = 1000, value_parser = seeker_service::bounds::count)]
+    #[arg(long, default_value_t = 1000, value_parser = seeker_process::bounds::count)]
     sequence_length: usize,
     /// Stop when the objective falls by less than this fraction over 10 iterations.
-    #[arg(long, default_value_t = 1e-5, value_parser = seeker_service::bounds::fraction)]
+    #[arg(long, default_value_t = 1e-5, value_parser = seeker_process::bounds::fraction)]
     relative_decrease: f64,
-    #[arg(long, default_value_t = 5000, value_parser = seeker_service::bounds::count)]
+    #[arg(long, default_value_t = 5000, value_parser = seeker_process::bounds::count)]
     max_iterations: usize,
     /// The model file to write.
     #[arg(long)]

@@ -6,27 +6,27 @@
 //!
 //! ```no_run
 //! fn main() -> std::process::ExitCode {
-//!     seeker_service::main("my-stage", || Ok(())) // logs under RUST_LOG; an error exits 1
+//!     seeker_process::main("my-stage", || Ok(())) // logs under RUST_LOG; an error exits 1
 //! }
 //! ```
 //!
 //! ```
-//! use seeker_service::Rate;
-//! let rate: Rate = "30".parse()?;
+//! use seeker_process::SendingRate;
+//! let rate: SendingRate = "30".parse()?;
 //! assert_eq!(rate.period(), Some(std::time::Duration::from_secs_f64(1.0 / 30.0)));
-//! assert_eq!("max".parse::<Rate>()?.period(), None); // as fast as the pipeline takes frames
-//! assert!("fast".parse::<Rate>().unwrap_err().contains("or \"max\""));
+//! assert_eq!("max".parse::<SendingRate>()?.period(), None); // as fast as the pipeline takes frames
+//! assert!("fast".parse::<SendingRate>().unwrap_err().contains("or \"max\""));
 //! # Ok::<(), String>(())
 //! ```
 
 use std::process::ExitCode;
 
 pub mod bounds;
-mod rate;
 pub mod realtime;
+mod sending_rate;
 pub mod stage;
 pub mod wake;
-pub use rate::Rate;
+pub use sending_rate::SendingRate;
 
 /// Logs to stderr, filtered by `RUST_LOG` (default: warnings), each line starting with the
 /// process's name (its services share the supervisor's stderr).
