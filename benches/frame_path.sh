@@ -1,24 +1,32 @@
 #!/usr/bin/env bash
 # Which of the project's files a frame's way from the camera to its label runs through: the
 # in-process twin (`seeker run --in-process`, the same source and stages as the live services)
-# under callgrind, counting only inside the source's `next_frame` and the stages'
-# `PipelineStage::process`; every file of shared/ or services/ with an instruction there is
-# listed with its instructions. The transport (shared/bus) is not in the twin: the live stages
-# add `shared/bus/src/lib.rs` (`FrameSubscriber::serve`, `FramePublisher::send`) and the
-# source `shared/bus/src/sending.rs`.
-#   benches/frame_path.sh [SECONDS]   → a table on stdout (default 2 s of the default game)
+# under callgrind, at 60 and 180 frames; every file of shared/ or services/ whose instructions
+# grow with the frames is listed with its instructions a frame (setup and the end's report
+# cancel). The transport (shared/bus) is not in the twin: the live stages add
+# `shared/bus/src/lib.rs` (`FrameSubscriber::serve`, `FramePublisher::send`) and the source
+# `shared/bus/src/sending.rs`.
+#   benches/frame_path.sh [SEEKER]   → a table on stdout (default: this tree's release build)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds=${1:-2}
 command -v valgrind >/dev/null || { apt-get update -qq && apt-get install -y -qq valgrind >/dev/null; }
-cargo build --release -q -p seeker
-out=$(mktemp)
-trap 'rm -f "$out"' EXIT
-valgrind --tool=callgrind --callgrind-out-file="$out" --collect-atstart=no \
-  --toggle-collect='*next_frame*' --toggle-collect='*PipelineStage*process*' \
-  target/release/seeker run --in-process --seconds "$seconds" --rate max \
-  >/dev/null 2>&1
-# callgrind_annotate's lines: "Ir (share)  FILE:FUNCTION [OBJECT]"; the project's files only.
-callgrind_annotate --auto=no --threshold=100 "$out" 2>/dev/null |
-  awk '$3 ~ /^(shared|services)\// { split($3, f, ":"); gsub(",", "", $1); ir[f[1]] += $1 }
-       END { for (k in ir) printf "%12d  %s\n", ir[k], k }' | sort -rn
+seeker=${1:-}
+if [ -z "$seeker" ]; then
+  cargo build --release -q -p seeker
+  seeker=target/release/seeker
+fi
+# The project's instructions per file in a run of SECONDS s (60 frames a second, at max rate).
+per_file() {
+  local out
+  out=$(mktemp)
+  valgrind --tool=callgrind --callgrind-out-file="$out" "$seeker" run --in-process \
+    --seconds "$1" --rate max >/dev/null 2>&1
+  # callgrind_annotate's lines: "Ir (share)  FILE:FUNCTION [OBJECT]".
+  callgrind_annotate --auto=no --threshold=100 "$out" 2>/dev/null |
+    awk '{ for (i = 2; i <= NF; i++) if ($i ~ /^(shared|services)\//) {
+             split($i, f, ":"); gsub(",", "", $1); ir[f[1]] += $1 } }
+         END { for (k in ir) print k, ir[k] }' | sort
+  rm -f "$out"
+}
+join -a2 -e 0 -o 0,1.2,2.2 <(per_file 1) <(per_file 3) |
+  awk '{ d = $3 - $2; if (d > 0) printf "%10d  %s\n", d / 120, $1 }' | sort -rn
