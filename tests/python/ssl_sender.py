@@ -18,7 +18,7 @@ import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-PROTOS = ROOT / "shared" / "vision" / "proto"
+PROTOS = ROOT / "shared" / "league" / "proto"
 
 
 def compile_protos(out):
