@@ -4,8 +4,8 @@
 # under callgrind, at 60 and 180 frames; every file of shared/ or services/ whose instructions
 # grow with the frames is listed with its instructions a frame (setup and the end's report
 # cancel). The transport (shared/bus) is not in the twin: the live stages add
-# `shared/bus/src/lib.rs` (`FrameSubscriber::serve`, `FramePublisher::send`) and the source
-# `shared/bus/src/sending.rs`.
+# `shared/bus/src/subscriber.rs` (`FrameSubscriber::serve`), `shared/bus/src/publisher.rs`
+# (`FramePublisher::send`) and the source `shared/bus/src/sending.rs`.
 #   benches/frame_path.sh [SEEKER]   → a table on stdout (default: this tree's release build)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -15,24 +15,22 @@ use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedBytes;
 use pyo3::types::{PyBytes, PyDict};
 
-use seeker_crf::agent::{AgentData, WEIGHTS};
-use seeker_crf::optim::Termination;
 use seeker_crf::path::PathOptions;
 use seeker_crf::{Decoder, L1Optimizer, Likelihood, Recognizer, Regularizer, file};
-use seeker_experiments::learning::fit_agent_at;
 use seeker_experiments::training::{
     FitSettings, Holdout, Penalty, Recordings, Setup, TrainingSet, select_on_path, train_at,
 };
-use seeker_features::agent_catalog::AgentCatalog;
 use seeker_features::{AllObservations, Layout, PAPER_LABELS};
 use seeker_frames::{
     LABEL_NONE, LABEL_UNKNOWN, MAX_AGENTS, TRACK_UNTRACKED, TrackFrame, TrackedAgent, TrackedBall,
 };
-use seeker_frontend::{SourceConfig, SourceKind, TrackerStage, dataset};
-use seeker_imports::tracks::{Units, read_tracks};
-use seeker_league::ssl_log::{self, SslLogError};
-use seeker_league::ssl_stream::VisionFrames;
-use seeker_record::Recording;
+use seeker_frontend::{SourceConfig, SourceKind, dataset};
+
+mod agent;
+use agent::{agent_path, fit_agent, fit_agent_space};
+
+mod input;
+use input::{import_tracks, read};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -152,123 +150,6 @@ fn layout(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("ball_sigma_xy", offset_of!(TrackedBall, sigma_xy))?;
     d.set_item("ball_status", offset_of!(TrackedBall, status))?;
     Ok(d)
-}
-
-/// A recording's TrackFrames and metadata; or a league log's camera frames through the EKF
-/// the pipeline runs on a replay of it (`robots`: the blue robots given the first slots).
-#[pyfunction]
-#[pyo3(signature = (path, robots = seeker_protocol::settings::PAPER_ROBOTS))]
-fn read(
-    py: Python<'_>,
-    path: PathBuf,
-    robots: usize,
-) -> PyResult<(Bound<'_, PyBytes>, BTreeMap<String, String>)> {
-    let io = |e: std::io::Error| PyOSError::new_err(format!("cannot read {}: {e}", path.display()));
-    if ssl_log::is_ssl_log(&path).map_err(io)? {
-        check_robots(robots)?;
-        let log = |e: SslLogError| value_error(format!("{}: {e}", path.display()));
-        let (length, width) = ssl_log::field_size(ssl_log::open(&path).map_err(io)?)
-            .map_err(log)?
-            .unwrap_or(ssl_log::DEFAULT_FIELD_MM);
-        let stream = VisionFrames::new(ssl_log::open(&path).map_err(io)?).map_err(log)?;
-        let tracked: Result<Vec<TrackFrame>, SslLogError> = py.detach(|| {
-            let mut stage = TrackerStage::for_ssl(length, width, robots);
-            stream.map(|f| f.map(|f| stage.track(&f))).collect()
-        });
-        let frames = tracked.map_err(log)?;
-        if frames.is_empty() {
-            return Err(value_error(format!(
-                "{}: the log holds no camera frames",
-                path.display()
-            )));
-        }
-        let metadata = BTreeMap::from([
-            ("kind".to_string(), "ssl_log".to_string()),
-            ("source".to_string(), path.display().to_string()),
-            ("field_mm".to_string(), format!("{length}x{width}")),
-            ("robots".to_string(), robots.to_string()),
-            ("frames".to_string(), frames.len().to_string()),
-        ]);
-        return Ok((frames_bytes(py, &frames), metadata));
-    }
-    let recording = Recording::open(&path).map_err(|e| PyOSError::new_err(e.to_string()))?;
-    let frames = recording
-        .frames::<TrackFrame>()
-        .map_err(|e| value_error(format!("{}: {e}", path.display())))?;
-    if frames.is_empty() {
-        return Err(value_error(format!(
-            "{}: the recording holds no TrackFrames (a recording of camera frames is tracked by \
-             the pipeline first: `seeker run --source replay:FILE --record …`)",
-            path.display()
-        )));
-    }
-    Ok((frames_bytes(py, &frames), recording.metadata.clone()))
-}
-
-/// A table given from Python: a CSV file's path (plain or gzipped), or its text.
-#[derive(FromPyObject)]
-enum Table {
-    Text(PyBackedBytes),
-    File(PathBuf),
-}
-
-impl Table {
-    /// The lines, and the name errors carry: the file's path, or `what`.
-    fn open(&self, what: &str) -> PyResult<(Box<dyn std::io::BufRead + Send>, String)> {
-        match self {
-            Table::Text(text) => Ok((
-                Box::new(std::io::Cursor::new(text.to_vec())),
-                what.to_string(),
-            )),
-            Table::File(path) => {
-                let stream = ssl_log::open(path).map_err(|e| {
-                    PyOSError::new_err(format!("cannot open {}: {e}", path.display()))
-                })?;
-                Ok((
-                    Box::new(std::io::BufReader::new(stream)),
-                    path.display().to_string(),
-                ))
-            }
-        }
-    }
-}
-
-/// Another system's tracks (and labels) as labelled TrackFrames: `seeker import --format
-/// tracks`, whose reader this is.
-#[pyfunction]
-#[pyo3(signature = (tracks, units, labels = None, classes = None))]
-fn import_tracks<'py>(
-    py: Python<'py>,
-    tracks: Table,
-    units: &str,
-    labels: Option<Table>,
-    classes: Option<Vec<String>>,
-) -> PyResult<(Bound<'py, PyBytes>, BTreeMap<String, String>)> {
-    let units: Units = units.parse().map_err(value_error)?;
-    let (input, name) = tracks.open("the tracks table")?;
-    let mut imported = py
-        .detach(|| read_tracks(input, units))
-        .map_err(|e| value_error(format!("{name}: {e}")))?;
-    let summary = match labels {
-        Some(labels) => {
-            let (input, name) = labels.open("the labels table")?;
-            Some(
-                imported
-                    .apply_labels(input, classes.as_deref())
-                    .map_err(|e| value_error(format!("{name}: {e}")))?,
-            )
-        }
-        None if classes.is_some() => {
-            return Err(value_error("classes names the classes of labels"));
-        }
-        None => None,
-    };
-    let source = match &tracks {
-        Table::Text(_) => "tracks:python".to_string(),
-        Table::File(path) => format!("tracks:{}", path.display()),
-    };
-    let metadata = imported.metadata(&source, summary.as_ref());
-    Ok((frames_bytes(py, &imported.frames), metadata))
 }
 
 fn check_robots(robots: usize) -> PyResult<()> {
@@ -417,77 +298,6 @@ fn fit<'py>(
     ))
 }
 
-/// One fit of the agent model (one weight vector tied across agents, any team size) at one
-/// λ, for the task `catalog` ("tag", "team" or "holder"). `penalty`: "l2" (what `seeker path
-/// --model agent` fits along its grid), "l1" or "none".
-#[pyfunction]
-#[pyo3(signature = (sequences, catalog, penalty, lam, objective, sequence_length, relative_decrease, max_iterations))]
-#[allow(clippy::too_many_arguments)]
-fn fit_agent<'py>(
-    py: Python<'py>,
-    sequences: Vec<PyBackedBytes>,
-    catalog: &str,
-    penalty: &str,
-    lam: f64,
-    objective: &str,
-    sequence_length: usize,
-    relative_decrease: f64,
-    max_iterations: usize,
-) -> PyResult<(Bound<'py, PyBytes>, String)> {
-    check_fit_numbers(lam, sequence_length, relative_decrease)?;
-    let catalog: AgentCatalog = catalog
-        .parse()
-        .map_err(|e| value_error(format!("unknown agent catalog: {e}")))?;
-    let regularizer = match penalty {
-        "none" => Regularizer::None,
-        "l1" => Regularizer::L1 { lambda: lam },
-        "l2" => Regularizer::L2 { lambda: lam },
-        _ => {
-            return Err(value_error(format!(
-                "unknown penalty {penalty:?} for the agent model: expected \"l2\", \"l1\" or \"none\" (group-ℓ1 is the paper model's)"
-            )));
-        }
-    };
-    let likelihood = likelihood_of(objective)?;
-    let recordings = recordings_of(&sequences, "fit")?;
-    let trained = py.detach(|| {
-        let games: Vec<&[TrackFrame]> = recordings.frames.iter().map(Vec::as_slice).collect();
-        let data = AgentData::for_catalog(catalog, &games, sequence_length)?;
-        let termination = Termination {
-            relative_decrease,
-            max_iterations,
-            ..Termination::for_frames(data.frames())
-        };
-        let note = format!(
-            "seeker.CRF.fit (Python) --model agent --agent-catalog {catalog} --objective {likelihood} --reg {penalty} on {} sequence(s)",
-            games.len()
-        );
-        anyhow::Ok(fit_agent_at(
-            catalog,
-            &data,
-            likelihood,
-            regularizer,
-            &vec![0.0; WEIGHTS],
-            &termination,
-            sequence_length,
-            &note,
-        ))
-    });
-    let (model, fit) = trained.map_err(chain_error)?;
-    let report = serde_json::json!({
-        "iterations": fit.iterations,
-        "evaluations": fit.evaluations,
-        "objective": fit.objective,
-        "nll": fit.nll,
-        "seconds": fit.seconds,
-        "stop": fit.stop,
-    });
-    Ok((
-        PyBytes::new(py, &file::to_bytes(&model)),
-        report.to_string(),
-    ))
-}
-
 /// The labels a model gives a sequence, through the live path (`seeker eval`'s decode).
 #[pyfunction]
 fn decode<'py>(
@@ -615,201 +425,6 @@ fn path<'py>(
     let selected = selected.map_err(chain_error)?;
     let json = serde_json::to_string(&selected.path).map_err(value_error)?;
     Ok((PyBytes::new(py, &file::to_bytes(&selected.model)), json))
-}
-
-/// A recording's sizes from its metadata (a JSON object, as `seeker.read` gives it), as
-/// `seeker path --model agent` reads them.
-fn sizes_of_metadata(
-    metadata: &str,
-    frames: &[TrackFrame],
-    what: &str,
-) -> PyResult<seeker_features::space::Sizes> {
-    let metadata: seeker_record::Metadata = serde_json::from_str(metadata).map_err(|e| {
-        value_error(format!(
-            "{what}: the metadata must be a JSON object of strings: {e}"
-        ))
-    })?;
-    seeker_experiments::agent_path::sizes_of(&metadata, frames, what).map_err(chain_error)
-}
-
-/// One ℓ1 fit of the agent model over the candidates generated from the training data's
-/// sizes (`metadata`, the first sequence's) at λ: the model of what it selects.
-#[pyfunction]
-#[pyo3(signature = (sequences, metadata, catalog, lam, objective, sequence_length, relative_decrease, max_iterations))]
-#[allow(clippy::too_many_arguments)]
-fn fit_agent_space<'py>(
-    py: Python<'py>,
-    sequences: Vec<PyBackedBytes>,
-    metadata: &str,
-    catalog: &str,
-    lam: f64,
-    objective: &str,
-    sequence_length: usize,
-    relative_decrease: f64,
-    max_iterations: usize,
-) -> PyResult<(Bound<'py, PyBytes>, String)> {
-    check_fit_numbers(lam, sequence_length, relative_decrease)?;
-    if lam <= 0.0 {
-        return Err(value_error(
-            "ℓ1 over a generated space needs λ > 0 (a finite C): it selects by it",
-        ));
-    }
-    let task: AgentCatalog = catalog
-        .parse()
-        .map_err(|e| value_error(format!("unknown agent catalog: {e}")))?;
-    let likelihood = likelihood_of(objective)?;
-    let recordings = recordings_of(&sequences, "fit")?;
-    let sizes = sizes_of_metadata(metadata, &recordings.frames[0], "fit")?;
-    let trained = py.detach(|| {
-        let games: Vec<&[TrackFrame]> = recordings.frames.iter().map(Vec::as_slice).collect();
-        let spec = seeker_features::space::SpaceSpec::of_data(task, sizes, &games)?;
-        let space = seeker_features::space::CandidateSpace::new(spec)?;
-        let data = seeker_crf::space::SpaceData::new(space, &games, sequence_length)?;
-        let termination = Termination {
-            relative_decrease,
-            max_iterations,
-            ..Termination::for_frames(data.frames())
-        };
-        let note = format!(
-            "seeker.CRF.fit (Python) --model agent --space generated --agent-catalog {task} --objective {likelihood} --reg l1 on {} sequence(s)",
-            games.len()
-        );
-        let (mut model, fit) = seeker_experiments::agent_path::fit_space_at(
-            &data,
-            likelihood,
-            lam,
-            &termination,
-            &note,
-        )?;
-        model.training.sequence_length = sequence_length;
-        anyhow::Ok((model, fit, data.space.len()))
-    });
-    let (model, fit, candidates) = trained.map_err(chain_error)?;
-    let report = serde_json::json!({
-        "iterations": fit.iterations,
-        "evaluations": fit.evaluations,
-        "objective": fit.objective,
-        "nll": fit.nll,
-        "seconds": fit.seconds,
-        "stop": fit.stop,
-        "candidates": candidates,
-    });
-    Ok((
-        PyBytes::new(py, &file::to_bytes(&model)),
-        report.to_string(),
-    ))
-}
-
-/// The agent model's ℓ1 path over a generated space (`seeker path --model agent`): λ* by the
-/// hold-out's error or macro-F1. Returns λ*'s model and the path as JSON.
-#[pyfunction]
-#[pyo3(signature = (train, metadata, holdout, catalog, penalty, objective, select_by, sequence_length, max_steps, ratio, patience, optimizer))]
-#[allow(clippy::too_many_arguments)]
-fn agent_path<'py>(
-    py: Python<'py>,
-    train: Vec<PyBackedBytes>,
-    metadata: &str,
-    holdout: Vec<PyBackedBytes>,
-    catalog: &str,
-    penalty: &str,
-    objective: &str,
-    select_by: Option<&str>,
-    sequence_length: usize,
-    max_steps: usize,
-    ratio: f64,
-    patience: Option<usize>,
-    optimizer: &str,
-) -> PyResult<(Bound<'py, PyBytes>, String)> {
-    use seeker_experiments::agent_path::{
-        AgentDecoderName, AgentPathSetup, AgentPenalty, Selector, prepare, walk,
-    };
-    let task: AgentCatalog = catalog
-        .parse()
-        .map_err(|e| value_error(format!("unknown agent catalog: {e}")))?;
-    let penalty = match penalty {
-        "l1" => AgentPenalty::L1,
-        "group_l1" => AgentPenalty::GroupL1,
-        "cost_group_l1" => AgentPenalty::CostGroupL1,
-        "cost_l1" => AgentPenalty::CostL1,
-        _ => {
-            return Err(value_error(format!(
-                "unknown path penalty {penalty:?}: expected \"l1\", \"group_l1\", \"cost_group_l1\" or \"cost_l1\""
-            )));
-        }
-    };
-    if !(ratio > 0.0 && ratio < 1.0) {
-        return Err(value_error(format!(
-            "ratio must be in (0, 1), found {ratio}"
-        )));
-    }
-    if max_steps == 0 || sequence_length == 0 {
-        return Err(value_error(
-            "max_steps and sequence_length must be at least 1",
-        ));
-    }
-    let likelihood = likelihood_of(objective)?;
-    let default = Selector::default_for(task, likelihood);
-    let select = match select_by {
-        None => default,
-        Some(spec) => {
-            let (criterion, decoder) = match spec.split_once(':') {
-                Some(("macro-f1", d)) => (seeker_crf::metrics::Criterion::MacroF1, Some(d)),
-                Some(("error", d)) => (seeker_crf::metrics::Criterion::Error, Some(d)),
-                _ if spec == "macro-f1" => (seeker_crf::metrics::Criterion::MacroF1, None),
-                _ if spec == "error" => (seeker_crf::metrics::Criterion::Error, None),
-                _ => (seeker_crf::metrics::Criterion::Error, Some(spec)),
-            };
-            let decoder = match decoder.map(decoder_of).transpose()? {
-                None => default.decoder,
-                Some(seeker_crf::Decoder::Filter) => AgentDecoderName::Filter,
-                Some(seeker_crf::Decoder::Viterbi) => AgentDecoderName::Viterbi,
-                Some(seeker_crf::Decoder::Lag(n)) => AgentDecoderName::Lag(n),
-            };
-            Selector { criterion, decoder }
-        }
-    };
-    let optimizer = optimizer_of(optimizer)?;
-    let train = recordings_of(&train, "path training data")?;
-    let holdout = recordings_of(&holdout, "path hold-out data")?;
-    let sizes = sizes_of_metadata(metadata, &train.frames[0], "path training data")?;
-    let walked = py.detach(|| {
-        let games: Vec<&[TrackFrame]> = train.frames.iter().map(Vec::as_slice).collect();
-        let held: Vec<&[TrackFrame]> = holdout.frames.iter().map(Vec::as_slice).collect();
-        let (data, held) = prepare(task, sizes, &games, &held, sequence_length)?;
-        let mut setup = AgentPathSetup::new(task, data.frames());
-        setup.likelihood = likelihood;
-        setup.penalty = penalty;
-        setup.select = select;
-        setup.sequence_length = sequence_length;
-        setup.path.max_steps = max_steps;
-        setup.path.ratio = ratio;
-        setup.path.patience = patience;
-        setup.path.optimizer = optimizer;
-        let walked = walk(
-            &data,
-            &held,
-            &setup,
-            "seeker.path (Python) --model agent",
-            &mut |_, _| {},
-        )?;
-        anyhow::Ok((walked, data.space.names()))
-    });
-    let (walked, names) = walked.map_err(chain_error)?;
-    let json = serde_json::json!({
-        "lambda_max": walked.path.lambda_max,
-        "live_features": walked.live,
-        "features": walked.candidates,
-        "names": names,
-        "best": walked.best,
-        "seconds": walked.seconds,
-        "select_by": select.name(),
-        "steps": walked.path.steps,
-        "holdout": walked.holdout,
-    });
-    Ok((
-        PyBytes::new(py, &file::to_bytes(&walked.model)),
-        json.to_string(),
-    ))
 }
 
 /// Writes a model file (`seeker train --out`'s format), checked first.

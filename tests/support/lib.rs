@@ -25,10 +25,11 @@ fn profile_dir() -> PathBuf {
         .to_owned()
 }
 
-/// Builds every binary of the workspace once per test process, in the tests' profile. With the
-/// examples: building a target that needs dev-dependencies resolves features as `cargo test`
-/// does, so the dependencies it built serve the binaries too (without it, a clean clone's first
-/// test rebuilt a third of them with other features).
+/// Builds every binary of the workspace once per test process, in the tests' profile. With every
+/// package's tests and examples, so that features resolve as `cargo test` (and CI's
+/// `--all-targets` lint build) resolved them, and the binaries reuse the dependencies already
+/// built: with the examples alone, only packages that have examples brought their
+/// dev-dependencies' features, and the first test rebuilt rustls, ring and zenoh.
 fn ensure_built() {
     static BUILT: OnceLock<()> = OnceLock::new();
     BUILT.get_or_init(|| {
@@ -49,6 +50,7 @@ fn ensure_built() {
                 "build",
                 "--workspace",
                 "--bins",
+                "--tests",
                 "--examples",
                 "--profile",
                 &profile,

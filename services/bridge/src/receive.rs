@@ -7,7 +7,7 @@ use anyhow::{Result, bail};
 
 use seeker_bus::{Bus, Delivery, Patience};
 use seeker_frames::Frame;
-use seeker_net::clock::{shift, to_local};
+use seeker_net::peer_clock::{shift, to_local};
 use seeker_net::{Link, NetError};
 use seeker_protocol::lines::NetworkSummary;
 use seeker_protocol::{Summary, say_summary};

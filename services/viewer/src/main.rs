@@ -18,7 +18,7 @@ use seeker_frames::{Frame, LabelFrame, RefereeFrame, TrackFrame};
 use seeker_protocol::settings::ViewerSettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_report::ViewSummary;
-use seeker_view::tracks::RecentTracks;
+use seeker_view::recent_tracks::RecentTracks;
 use seeker_view::{Field, ServerConfig, View};
 
 const KIND: ServiceKind = ServiceKind::Viewer;

@@ -1,7 +1,7 @@
 //! SCHED_FIFO and locked memory for a process of the live pipeline, asked for and reported,
 //! never required: where the system refuses, the process runs on under the normal scheduler.
 //!
-//! The priorities are the plan's (`seeker_supervise::plan`): the source highest, each stage one
+//! The priorities are the plan's (`seeker_supervise::run_plan`): the source highest, each stage one
 //! below the stage it waits for. A predictive stage spins while it waits; under SCHED_FIFO a
 //! spinning task keeps its CPU until a higher-priority task wants it. With upstream higher, the
 //! stage that holds the frame is always the highest-priority runnable task (every stage above

@@ -6,8 +6,8 @@ use std::collections::BTreeMap;
 
 use seeker_report::{ClassifierStats, PipelineReport, ReceiptLatency, ReportContext, ServiceWake};
 
-use crate::plan::RunPlan;
 use crate::restarts::{Recorded, RestartLog};
+use crate::run_plan::RunPlan;
 use crate::said::Said;
 use crate::source::Source;
 
@@ -70,7 +70,7 @@ pub fn report(i: Ingredients) -> PipelineReport {
             rate: plan.run.pace.to_string(),
             frame_rate: plan.run.frame_rate,
             wall_seconds: wall,
-            task: crate::plan::model_task(&plan.run.model),
+            task: crate::run_plan::model_task(&plan.run.model),
         },
     );
     report.restart_log = i.restarts.finish(published, i.segments);
@@ -133,8 +133,8 @@ mod tests {
     use seeker_report::RunStatus;
 
     use crate::config;
-    use crate::plan::Overrides;
     use crate::restarts::Crash;
+    use crate::run_plan::Overrides;
     use crate::{Ending, Role};
 
     fn plan(over: Overrides) -> RunPlan {

@@ -26,17 +26,17 @@
 pub mod account;
 pub mod config;
 pub mod hosts;
-pub mod plan;
 pub mod policy;
 pub mod restarts;
+pub mod run_plan;
 pub mod said;
 pub mod source;
 pub mod state;
 pub mod tally;
 
 pub use config::{FileConfig, Supervision};
-pub use plan::{NetOverrides, Overrides, RunPlan, RunSettings};
 pub use policy::{Ending, RestartPolicy, Verdict};
+pub use run_plan::{NetOverrides, Overrides, RunPlan, RunSettings};
 pub use seeker_protocol::settings::{Launch, Resume};
 pub use seeker_protocol::{Role, ServiceKind};
 pub use source::{Source, VisionFile};

@@ -8,7 +8,7 @@ use seeker_protocol::lines::Scheduling;
 use seeker_protocol::{Line, Role, ServiceKind};
 use seeker_report::{FeedReport, NetworkHop, ViewSummary};
 
-use crate::plan::Resume;
+use crate::run_plan::Resume;
 
 /// Everything the services said that the run needs.
 #[derive(Debug, Default, Clone, PartialEq)]

@@ -8,8 +8,8 @@ use seeker_frames::FrameRate;
 use seeker_report::ClassifierStats;
 use seeker_report::ledger::{self, LedgerError};
 
-use crate::plan::RunPlan;
 use crate::restarts::{Crash, RestartLog};
+use crate::run_plan::RunPlan;
 
 pub struct Tally {
     pub labels: ClassifierStats,

@@ -25,10 +25,12 @@
 //! # Ok::<(), seeker_tagworld::ConfigError>(())
 //! ```
 
-mod config;
 mod physics;
 mod world;
+mod world_config;
 
-pub use config::{ConfigError, Dynamics, MAX_ROBOTS, PAPER_ROBOTS, RealDynamics, WorldConfig};
 pub use physics::RobotState;
 pub use world::{Snapshot, Tag, World};
+pub use world_config::{
+    ConfigError, Dynamics, MAX_ROBOTS, PAPER_ROBOTS, RealDynamics, WorldConfig,
+};

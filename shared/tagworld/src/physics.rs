@@ -2,7 +2,7 @@
 
 use glam::DVec2;
 
-use crate::config::WorldConfig;
+use crate::world_config::WorldConfig;
 
 /// One robot's true state.
 #[derive(Debug, Clone, Copy, PartialEq)]

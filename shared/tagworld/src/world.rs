@@ -7,8 +7,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use crate::config::{ConfigError, Dynamics, WorldConfig};
 use crate::physics::{self, RobotState};
+use crate::world_config::{ConfigError, Dynamics, WorldConfig};
 
 /// A tag that happened in a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -28,9 +28,9 @@
 pub mod export;
 pub mod foxglove;
 pub mod playback;
+pub mod recent_tracks;
 pub mod scene;
 pub mod server;
-pub mod tracks;
 
 pub use scene::{CHANNELS, Field, Message, View};
 pub use server::{Control, Hub, Server, ServerConfig};

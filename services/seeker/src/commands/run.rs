@@ -16,7 +16,7 @@ use seeker_protocol::settings::Pace;
 use seeker_record::Recording;
 use seeker_report::{PipelineReport, ReportContext, ServiceWake};
 use seeker_stages::twin::{self, TwinLatency, TwinSource};
-use seeker_supervise::plan::{self, RUN_SECONDS};
+use seeker_supervise::run_plan::{self, RUN_SECONDS};
 use seeker_supervise::source::{self, Source, VisionFile};
 use seeker_tracker::{Slots, TrackerConfig};
 
@@ -73,8 +73,8 @@ pub fn run(args: Args) -> Result<()> {
     let model = seeker_crf::file::load(&args.model)?;
     let kind: SourceKind = args.world.parse().map_err(anyhow::Error::msg)?;
     let resolved = source::resolve(&args.source, &args.world)?;
-    let frame_rate = plan::frame_rate(&resolved, args.rate)?;
-    let rate = plan::source_rate(args.rate, frame_rate);
+    let frame_rate = run_plan::frame_rate(&resolved, args.rate)?;
+    let rate = run_plan::source_rate(args.rate, frame_rate);
     let (source, tracker) = match resolved {
         Source::Live { .. } => {
             let seconds = RUN_SECONDS.check("--seconds", args.seconds)?;
@@ -130,7 +130,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let latency = TwinLatency {
         realtime_priority: match (args.realtime, args.wake.realtime_priority) {
-            _ if !plan::realtime_allowed(args.rate) => None,
+            _ if !run_plan::realtime_allowed(args.rate) => None,
             (_, Some(p)) => Some(p.min(96)),
             (true, None) => Some(50),
             (false, None) => None,
