@@ -272,7 +272,7 @@ fn imported_detections_are_tracked_like_the_real_log_they_came_from() {
     use std::fmt::Write;
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let log = seeker_league::ssl_log::read_path(&real_log()).unwrap();
+    let log = seeker_league::ssl_stream::read_path(&real_log()).unwrap();
     let mut csv = String::from("t_capture_s,camera,team,robot_id,x_mm,y_mm,theta_rad,confidence\n");
     for f in &log.frames {
         for r in &f.robots {

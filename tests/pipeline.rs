@@ -373,7 +373,7 @@ fn a_real_ssl_log_replays_through_the_tracker_and_classifier_with_all_16_robots(
     robots.dedup();
     assert_eq!(robots.len(), 16, "each robot once: {robots:?}");
     // The very robots the log's cameras detected.
-    let (vision, _) = seeker_league::ssl_log::read_path(&seeker_system::real_log())
+    let (vision, _) = seeker_league::ssl_stream::read_path(&seeker_system::real_log())
         .unwrap()
         .vision_frames();
     let mut detected: Vec<(u8, u8)> = vision

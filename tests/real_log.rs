@@ -4,11 +4,12 @@
 use seeker_camera::{VisionConfig, calibrate};
 use seeker_frames::TEAM_BLUE;
 use seeker_league::ssl_log;
+use seeker_league::ssl_stream;
 use seeker_tracker::{Tracker, TrackerConfig};
 
-fn parsed_real_log() -> ssl_log::SslLog {
+fn parsed_real_log() -> ssl_stream::SslLog {
     let bytes = std::fs::read(seeker_system::real_log()).expect("real log readable");
-    ssl_log::parse(&bytes).expect("real log parses")
+    ssl_stream::parse(&bytes).expect("real log parses")
 }
 
 #[test]

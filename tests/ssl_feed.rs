@@ -10,6 +10,7 @@ use std::process::Child;
 
 use seeker_frames::{TrackFrame, VisionFrame};
 use seeker_league::ssl_log::{self, Records, TYPE_TRACKER_2020, TYPE_VISION_2014};
+use seeker_league::ssl_stream;
 use seeker_system::netns::Hosts;
 use seeker_system::{await_condition, bin, count as u, ok, real_log, workspace};
 
@@ -126,7 +127,10 @@ fn the_real_log_played_onto_the_network_is_received_frame_for_frame() {
     let c = assert_accounted(&report);
 
     // What the file path reads from the same log.
-    let file = ssl_log::read_path(&real_log()).unwrap().vision_frames().0;
+    let file = ssl_stream::read_path(&real_log())
+        .unwrap()
+        .vision_frames()
+        .0;
     let recording = seeker_record::Recording::open(&rec).unwrap();
     let live: Vec<VisionFrame> = recording.frames().unwrap();
     assert_eq!(live.len(), file.len() + 1, "{played}\n{stderr}");

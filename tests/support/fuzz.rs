@@ -8,6 +8,7 @@ use std::path::Path;
 
 use seeker_imports::detections as import;
 use seeker_league::ssl_log;
+use seeker_league::ssl_stream;
 
 /// A target's body: any bytes in, an answer or an error out, never a panic.
 pub type Target = fn(&[u8]);
@@ -27,7 +28,7 @@ pub const TARGETS: [(&str, Target); 9] = [
 
 /// A log: every camera frame read becomes one VisionFrame, numbered in order.
 pub fn ssl_log_plain(data: &[u8]) {
-    if let Ok(log) = ssl_log::parse(data) {
+    if let Ok(log) = ssl_stream::parse(data) {
         let (frames, _) = log.vision_frames();
         assert_eq!(frames.len(), log.frames.len());
         assert!(
@@ -46,7 +47,7 @@ pub fn ssl_log_gz(data: &[u8]) {
     let mut plain = Vec::new();
     // Cap what a tiny input may inflate to.
     let _ = decoder.by_ref().take(1 << 22).read_to_end(&mut plain);
-    let _ = ssl_log::read(flate2::read::MultiGzDecoder::new(data).take(1 << 22));
+    let _ = ssl_stream::read(flate2::read::MultiGzDecoder::new(data).take(1 << 22));
     ssl_log_plain(&plain);
 }
 
@@ -60,7 +61,7 @@ pub fn protobuf(data: &[u8]) {
     log.extend_from_slice(&ssl_log::TYPE_VISION_2014.to_be_bytes());
     log.extend_from_slice(&(data.len() as i32).to_be_bytes());
     log.extend_from_slice(data);
-    match (alone, ssl_log::parse(&log)) {
+    match (alone, ssl_stream::parse(&log)) {
         // Compared as printed: a detection without orientation holds NaN.
         (Ok(Some(frame)), Ok(parsed)) => {
             assert_eq!(format!("{:?}", parsed.frames), format!("{:?}", [frame]))

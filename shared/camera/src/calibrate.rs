@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use seeker_league::ssl_log::SslLog;
+use seeker_league::ssl_stream::SslLog;
 
 /// Detections per noise window (the notes' 60-frame windows).
 pub const WINDOW: usize = 60;
@@ -430,7 +430,7 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
-    use seeker_league::ssl_log::{CameraFrame, RobotDetection};
+    use seeker_league::messages::{CameraFrame, RobotDetection};
 
     #[test]
     fn recovers_the_noise_of_a_synthetic_stationary_robot() {

@@ -17,7 +17,8 @@ use std::io::BufRead;
 
 use seeker_frames::{MAX_DETECTIONS, TEAM_BLUE, TEAM_YELLOW, VisionFrame};
 
-use seeker_league::ssl_log::{CameraFrame, ConversionStats, RobotDetection};
+use seeker_league::messages::{CameraFrame, RobotDetection};
+use seeker_league::ssl_stream::ConversionStats;
 use seeker_league::ssl_stream::to_vision_frame;
 
 /// The columns, in order.
@@ -284,7 +285,7 @@ mod tests {
     /// What `write_csv` writes, `read_csv` reads back as the same frames: the real log's.
     #[test]
     fn written_detections_read_back_as_the_same_frames() {
-        let frames = seeker_league::ssl_log::read_path(std::path::Path::new(crate::REAL_LOG))
+        let frames = seeker_league::ssl_stream::read_path(std::path::Path::new(crate::REAL_LOG))
             .unwrap()
             .vision_frames()
             .0;

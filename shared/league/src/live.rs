@@ -9,9 +9,9 @@ use std::net::Ipv4Addr;
 
 use seeker_frames::VisionFrame;
 
+use crate::messages::CameraFrame;
 use crate::messages::{self as league, TrackerPacket};
-use crate::ssl_log::{CameraFrame, ConversionStats};
-use crate::ssl_stream::{CameraSequencer, to_vision_frame};
+use crate::ssl_stream::{CameraSequencer, ConversionStats, to_vision_frame};
 
 /// One camera as the feed saw it.
 #[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -440,13 +440,13 @@ impl TrackerFeed {
 mod tests {
     use super::*;
     use crate::messages::proto;
-    use crate::ssl_log::{self, TYPE_VISION_2014};
+    use crate::ssl_log::TYPE_VISION_2014;
     use prost::Message;
 
     #[test]
     fn the_real_logs_datagrams_give_the_logs_own_frames() {
         let records = crate::real_log::records(None);
-        let file = ssl_log::read_path(std::path::Path::new(crate::real_log::PATH))
+        let file = crate::ssl_stream::read_path(std::path::Path::new(crate::real_log::PATH))
             .unwrap()
             .vision_frames()
             .0;

@@ -12,8 +12,6 @@ use prost::Message;
 
 use seeker_frames::{TEAM_BLUE, TEAM_YELLOW};
 
-use crate::ssl_log::{CameraFrame, RobotDetection};
-
 /// The generated types (prost's naming: `SSL_WrapperPacket` is [`proto::SslWrapperPacket`]).
 #[allow(clippy::all, clippy::pedantic, missing_docs)]
 pub mod proto {
@@ -312,44 +310,28 @@ pub enum Channel {
 /// A datagram of one of the league's feeds: borrowed from a log's record, or re-encoded.
 pub type Datagram<'a> = (Channel, std::borrow::Cow<'a, [u8]>);
 
-/// What a log's record is on the network, as the league's log player sends it: a vision-2014
-/// record as it is; a legacy vision record only in a log without 2014 records (ssl-vision sends
-/// one current wrapper per camera frame; a log holds the legacy copy beside it), re-encoded as
-/// the current wrapper; tracker and referee records as they are. `None`: not sent.
-pub fn datagram(
-    record: &crate::ssl_log::Record,
-    log_has_current: bool,
-) -> Result<Option<Datagram<'_>>, DecodeError> {
-    use crate::ssl_log::{
-        TYPE_REFEREE_2013, TYPE_TRACKER_2020, TYPE_VISION_2010, TYPE_VISION_2014,
-    };
-    use std::borrow::Cow;
-    Ok(match record.message_type {
-        TYPE_VISION_2014 => Some((Channel::Vision, Cow::Borrowed(&record.body[..]))),
-        TYPE_VISION_2010 if !log_has_current => {
-            let old = legacy::wrapper::SslWrapperPacket::decode(&record.body[..])?;
-            let current = proto::SslWrapperPacket {
-                detection: old.detection,
-                geometry: old.geometry.map(|g| proto::SslGeometryData {
-                    field: proto::SslGeometryFieldSize {
-                        field_length: g.field.field_length,
-                        field_width: g.field.field_width,
-                        goal_width: g.field.goal_width,
-                        goal_depth: g.field.goal_depth,
-                        boundary_width: g.field.boundary_width,
-                        ..Default::default()
-                    },
-                    calib: g.calib,
-                    models: None,
-                }),
-                source: None,
-            };
-            Some((Channel::Vision, Cow::Owned(current.encode_to_vec())))
-        }
-        TYPE_TRACKER_2020 => Some((Channel::Tracker, Cow::Borrowed(&record.body[..]))),
-        TYPE_REFEREE_2013 => Some((Channel::Referee, Cow::Borrowed(&record.body[..]))),
-        _ => None,
-    })
+/// One detected robot as decoded, before it is fitted into a fixed-size frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotDetection {
+    pub team: u8,
+    pub robot_id: u8,
+    pub confidence: f32,
+    pub x: f32,
+    pub y: f32,
+    /// NaN where the detection carried no orientation.
+    pub orientation: f32,
+}
+
+/// One camera's detection frame from the log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraFrame {
+    pub camera_id: u32,
+    pub frame_number: u32,
+    pub t_capture: f64,
+    pub t_sent: f64,
+    /// The logger's receive time, ns.
+    pub receive_ns: i64,
+    pub robots: Vec<RobotDetection>,
 }
 
 #[cfg(test)]

@@ -6,11 +6,9 @@
 //! an `SSL_WrapperPacket` and repeat the same camera frames: we keep the first record of each
 //! (camera id, frame number).
 
-use std::collections::BTreeMap;
+use prost::Message;
 
-use seeker_frames::{CameraDetections, Detection, MAX_DETECTIONS, TEAM_YELLOW, VisionFrame};
-
-use crate::messages::{self as league, DecodeError};
+use crate::messages::{self as league, CameraFrame, Channel, Datagram, DecodeError, legacy, proto};
 
 pub const MAGIC: &[u8; 12] = b"SSL_LOG_FILE";
 pub const SUPPORTED_VERSION: i32 = 1;
@@ -67,47 +65,6 @@ pub enum SslLogError {
         message_type: i32,
         source: DecodeError,
     },
-}
-
-/// One detected robot as decoded, before it is fitted into a fixed-size frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RobotDetection {
-    pub team: u8,
-    pub robot_id: u8,
-    pub confidence: f32,
-    pub x: f32,
-    pub y: f32,
-    /// NaN where the detection carried no orientation.
-    pub orientation: f32,
-}
-
-/// One camera's detection frame from the log.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CameraFrame {
-    pub camera_id: u32,
-    pub frame_number: u32,
-    pub t_capture: f64,
-    pub t_sent: f64,
-    /// The logger's receive time, ns.
-    pub receive_ns: i64,
-    pub robots: Vec<RobotDetection>,
-}
-
-/// A decoded log.
-#[derive(Debug, Clone, Default)]
-pub struct SslLog {
-    /// Camera frames, deduplicated, in capture-time order (as [`crate::ssl_stream`] reads them).
-    pub frames: Vec<CameraFrame>,
-    /// Records by message type.
-    pub records_by_type: BTreeMap<i32, usize>,
-    /// Vision records dropped as repeats of a (camera, frame number) already read.
-    pub duplicates: usize,
-    /// Robot detections without a robot id (they cannot be tracked).
-    pub detections_without_id: usize,
-    /// Detection frames with no detection message inside (geometry-only wrappers).
-    pub wrappers_without_detection: usize,
-    /// Field length and width from the last geometry message, mm.
-    pub field_size_mm: Option<(f64, f64)>,
 }
 
 /// One record of a log: where it starts, its type, receive time and protobuf body.
@@ -278,36 +235,6 @@ pub fn is_ssl_log(path: &std::path::Path) -> std::io::Result<bool> {
     Ok(head[..n] == MAGIC[..])
 }
 
-/// Decodes a whole log file, plain or gzipped, reading it as a stream.
-pub fn read_path(path: &std::path::Path) -> Result<SslLog, SslLogError> {
-    let stream = open(path).map_err(|e| SslLogError::Open {
-        path: path.display().to_string(),
-        detail: e.to_string(),
-    })?;
-    read(stream)
-}
-
-/// Decodes a whole log held in memory.
-pub fn parse(bytes: &[u8]) -> Result<SslLog, SslLogError> {
-    read(bytes)
-}
-
-/// Decodes a whole log from a stream (the records are read one at a time; the camera frames
-/// are kept).
-pub fn read(reader: impl std::io::Read) -> Result<SslLog, SslLogError> {
-    let mut stream = crate::ssl_stream::CameraFrames::new(reader)?;
-    let frames = stream.by_ref().collect::<Result<Vec<_>, _>>()?;
-    let counts = stream.counts;
-    Ok(SslLog {
-        frames,
-        records_by_type: counts.records_by_type,
-        duplicates: counts.duplicates,
-        detections_without_id: counts.detections_without_id,
-        wrappers_without_detection: counts.wrappers_without_detection,
-        field_size_mm: counts.field_size_mm,
-    })
-}
-
 /// The field size of the first geometry message, reading no further than it (the supervisor
 /// tunes the tracker with it before the replay reads the whole log).
 pub fn field_size(reader: impl std::io::Read) -> Result<Option<(f64, f64)>, SslLogError> {
@@ -383,141 +310,49 @@ fn decode_wrapper(
     })
 }
 
-/// How the log's camera frames became [`VisionFrame`]s.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct ConversionStats {
-    /// Detections beyond a frame's capacity, dropped lowest confidence first.
-    pub detections_dropped: usize,
-}
-
-impl SslLog {
-    /// One [`VisionFrame`] per camera frame, in capture-time order (the cameras run
-    /// unsynchronised, and the tracker must see time move forward). `seq` counts from 0;
-    /// `t_capture_ns` is the capture time since the first frame; the label is unknown.
-    pub fn vision_frames(&self) -> (Vec<VisionFrame>, ConversionStats) {
-        let mut order: Vec<&CameraFrame> = self.frames.iter().collect();
-        order.sort_by(|a, b| {
-            a.t_capture
-                .total_cmp(&b.t_capture)
-                .then(a.camera_id.cmp(&b.camera_id))
-        });
-        let t0 = order.first().map_or(0.0, |f| f.t_capture);
-        let mut stats = ConversionStats::default();
-        let frames = order
-            .iter()
-            .enumerate()
-            .map(|(seq, cam)| crate::ssl_stream::to_vision_frame(cam, seq as u64, t0, &mut stats))
-            .collect();
-        (frames, stats)
-    }
-
-    /// Capture-time span of the log, seconds.
-    pub fn duration_s(&self) -> f64 {
-        let (lo, hi) = self
-            .frames
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), f| {
-                (lo.min(f.t_capture), hi.max(f.t_capture))
-            });
-        if hi >= lo { hi - lo } else { 0.0 }
-    }
-}
-
-pub(crate) fn fill_camera(
-    block: &mut CameraDetections,
-    cam: &CameraFrame,
-    stats: &mut ConversionStats,
-) {
-    block.camera_id = cam.camera_id;
-    block.frame_number = cam.frame_number;
-    block.t_capture = cam.t_capture;
-    block.t_sent = cam.t_sent;
-    let mut robots = cam.robots.clone();
-    if robots.len() > MAX_DETECTIONS {
-        robots.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
-        stats.detections_dropped += robots.len() - MAX_DETECTIONS;
-        robots.truncate(MAX_DETECTIONS);
-    }
-    for r in robots {
-        block.push(Detection {
-            confidence: r.confidence,
-            x: r.x,
-            y: r.y,
-            orientation: r.orientation,
-            robot_id: r.robot_id,
-            team: r.team,
-            _reserved: [0; 2],
-        });
-    }
-}
-
-/// One camera as seen in a log.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct CameraSummary {
-    pub camera_id: u32,
-    pub frames: usize,
-    pub first_frame_number: u32,
-    pub last_frame_number: u32,
-    /// Frame numbers between the first and last that never arrived.
-    pub missing_frame_numbers: u64,
-    /// Median t_capture spacing, seconds, and the rate it implies.
-    pub median_period_s: f64,
-    pub rate_hz: f64,
-}
-
-/// One robot id as seen in a log.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct RobotSummary {
-    pub team: &'static str,
-    pub robot_id: u8,
-    pub detections: usize,
-    pub cameras: Vec<u32>,
-}
-
-/// What `seeker info` prints about a real log.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct LogSummary {
-    pub records_by_type: BTreeMap<i32, usize>,
-    pub camera_frames: usize,
-    pub duplicates_dropped: usize,
-    pub duration_s: f64,
-    pub cameras: Vec<CameraSummary>,
-    pub robots: Vec<RobotSummary>,
-    pub mean_robots_per_camera_frame: f64,
-    pub mean_latency_s: f64,
-    pub field_size_mm: Option<(f64, f64)>,
-}
-
-pub fn team_name(team: u8) -> &'static str {
-    if team == TEAM_YELLOW {
-        "yellow"
-    } else {
-        "blue"
-    }
-}
-
-impl SslLog {
-    pub fn summary(&self) -> LogSummary {
-        let mut builder = crate::ssl_stream::SummaryBuilder::new();
-        for f in &self.frames {
-            builder.add(f);
+/// What a log's record is on the network, as the league's log player sends it: a vision-2014
+/// record as it is; a legacy vision record only in a log without 2014 records (ssl-vision sends
+/// one current wrapper per camera frame; a log holds the legacy copy beside it), re-encoded as
+/// the current wrapper; tracker and referee records as they are. `None`: not sent.
+pub fn datagram(
+    record: &Record,
+    log_has_current: bool,
+) -> Result<Option<Datagram<'_>>, DecodeError> {
+    use std::borrow::Cow;
+    Ok(match record.message_type {
+        TYPE_VISION_2014 => Some((Channel::Vision, Cow::Borrowed(&record.body[..]))),
+        TYPE_VISION_2010 if !log_has_current => {
+            let old = legacy::wrapper::SslWrapperPacket::decode(&record.body[..])?;
+            let current = proto::SslWrapperPacket {
+                detection: old.detection,
+                geometry: old.geometry.map(|g| proto::SslGeometryData {
+                    field: proto::SslGeometryFieldSize {
+                        field_length: g.field.field_length,
+                        field_width: g.field.field_width,
+                        goal_width: g.field.goal_width,
+                        goal_depth: g.field.goal_depth,
+                        boundary_width: g.field.boundary_width,
+                        ..Default::default()
+                    },
+                    calib: g.calib,
+                    models: None,
+                }),
+                source: None,
+            };
+            Some((Channel::Vision, Cow::Owned(current.encode_to_vec())))
         }
-        builder.finish(&crate::ssl_stream::StreamCounts {
-            records_by_type: self.records_by_type.clone(),
-            duplicates: self.duplicates,
-            detections_without_id: self.detections_without_id,
-            wrappers_without_detection: self.wrappers_without_detection,
-            field_size_mm: self.field_size_mm,
-        })
-    }
+        TYPE_TRACKER_2020 => Some((Channel::Tracker, Cow::Borrowed(&record.body[..]))),
+        TYPE_REFEREE_2013 => Some((Channel::Referee, Cow::Borrowed(&record.body[..]))),
+        _ => None,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::messages::proto;
-    use prost::Message;
-    use seeker_frames::TEAM_BLUE;
+    use crate::ssl_stream::{parse, read};
+    use seeker_frames::{MAX_DETECTIONS, TEAM_BLUE, TEAM_YELLOW};
+    use std::io::Write;
 
     fn robot(id: u32, x: f32) -> proto::SslDetectionRobot {
         proto::SslDetectionRobot {
@@ -652,7 +487,6 @@ mod tests {
 
     #[test]
     fn a_gzipped_log_reads_as_the_plain_one() {
-        use std::io::Write;
         let bytes = log_file(&[(TYPE_VISION_2014, wrapper(0, 1, 1.0, &[robot(3, 1.0)]))]);
         let dir = tempfile::tempdir().unwrap();
         let (plain, gz) = (dir.path().join("a.log"), dir.path().join("a.log.gz"));

@@ -6,16 +6,20 @@
 //! numbers per camera finds the repeat), and the cameras run unsynchronised, so their frames
 //! interleave slightly out of capture order (a heap of the next [`REORDER`] frames puts them
 //! back). `tests` check the stream gives exactly the frames the whole-log reader does.
+//!
+//! The whole-log reader ([`read_path`], [`SslLog`]) is the stream collected, with the log's
+//! summary and the conversion of its camera frames to [`VisionFrame`]s.
 
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap, HashMap, VecDeque};
 
-use seeker_frames::{GroundTruth, Header, LABEL_UNKNOWN, StageStamps, VisionFrame};
-
-use crate::ssl_log::{
-    CameraFrame, CameraSummary, ConversionStats, LogSummary, Records, RobotSummary, SslLogError,
-    decode_vision_record, fill_camera, team_name,
+use seeker_frames::{
+    CameraDetections, Detection, GroundTruth, Header, LABEL_UNKNOWN, MAX_DETECTIONS, StageStamps,
+    TEAM_YELLOW, VisionFrame,
 };
+
+use crate::messages::CameraFrame;
+use crate::ssl_log::{Records, SslLogError, TYPE_VISION_2010, decode_vision_record, open};
 
 /// Frames held back to put the cameras' frames in capture order.
 pub const REORDER: usize = 64;
@@ -186,7 +190,7 @@ impl<R: std::io::Read> CameraFrames<R> {
                 self.counts.wrappers_without_detection += 1;
                 continue;
             };
-            let legacy = record.message_type == crate::ssl_log::TYPE_VISION_2010;
+            let legacy = record.message_type == TYPE_VISION_2010;
             if !self.sequencer.offer(frame, legacy) {
                 self.counts.duplicates += 1;
             }
@@ -380,5 +384,181 @@ impl SummaryBuilder {
             mean_latency_s: self.latency / n,
             field_size_mm: counts.field_size_mm,
         }
+    }
+}
+
+/// A decoded log.
+#[derive(Debug, Clone, Default)]
+pub struct SslLog {
+    /// Camera frames, deduplicated, in capture-time order (as [`CameraFrames`] reads them).
+    pub frames: Vec<CameraFrame>,
+    /// Records by message type.
+    pub records_by_type: BTreeMap<i32, usize>,
+    /// Vision records dropped as repeats of a (camera, frame number) already read.
+    pub duplicates: usize,
+    /// Robot detections without a robot id (they cannot be tracked).
+    pub detections_without_id: usize,
+    /// Detection frames with no detection message inside (geometry-only wrappers).
+    pub wrappers_without_detection: usize,
+    /// Field length and width from the last geometry message, mm.
+    pub field_size_mm: Option<(f64, f64)>,
+}
+
+/// Decodes a whole log file, plain or gzipped, reading it as a stream.
+pub fn read_path(path: &std::path::Path) -> Result<SslLog, SslLogError> {
+    let stream = open(path).map_err(|e| SslLogError::Open {
+        path: path.display().to_string(),
+        detail: e.to_string(),
+    })?;
+    read(stream)
+}
+
+/// Decodes a whole log held in memory.
+pub fn parse(bytes: &[u8]) -> Result<SslLog, SslLogError> {
+    read(bytes)
+}
+
+/// Decodes a whole log from a stream (the records are read one at a time; the camera frames
+/// are kept).
+pub fn read(reader: impl std::io::Read) -> Result<SslLog, SslLogError> {
+    let mut stream = CameraFrames::new(reader)?;
+    let frames = stream.by_ref().collect::<Result<Vec<_>, _>>()?;
+    let counts = stream.counts;
+    Ok(SslLog {
+        frames,
+        records_by_type: counts.records_by_type,
+        duplicates: counts.duplicates,
+        detections_without_id: counts.detections_without_id,
+        wrappers_without_detection: counts.wrappers_without_detection,
+        field_size_mm: counts.field_size_mm,
+    })
+}
+
+/// How the log's camera frames became [`VisionFrame`]s.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ConversionStats {
+    /// Detections beyond a frame's capacity, dropped lowest confidence first.
+    pub detections_dropped: usize,
+}
+
+impl SslLog {
+    /// One [`VisionFrame`] per camera frame, in capture-time order (the cameras run
+    /// unsynchronised, and the tracker must see time move forward). `seq` counts from 0;
+    /// `t_capture_ns` is the capture time since the first frame; the label is unknown.
+    pub fn vision_frames(&self) -> (Vec<VisionFrame>, ConversionStats) {
+        let mut order: Vec<&CameraFrame> = self.frames.iter().collect();
+        order.sort_by(|a, b| {
+            a.t_capture
+                .total_cmp(&b.t_capture)
+                .then(a.camera_id.cmp(&b.camera_id))
+        });
+        let t0 = order.first().map_or(0.0, |f| f.t_capture);
+        let mut stats = ConversionStats::default();
+        let frames = order
+            .iter()
+            .enumerate()
+            .map(|(seq, cam)| to_vision_frame(cam, seq as u64, t0, &mut stats))
+            .collect();
+        (frames, stats)
+    }
+
+    /// Capture-time span of the log, seconds.
+    pub fn duration_s(&self) -> f64 {
+        let (lo, hi) = self
+            .frames
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), f| {
+                (lo.min(f.t_capture), hi.max(f.t_capture))
+            });
+        if hi >= lo { hi - lo } else { 0.0 }
+    }
+}
+
+pub(crate) fn fill_camera(
+    block: &mut CameraDetections,
+    cam: &CameraFrame,
+    stats: &mut ConversionStats,
+) {
+    block.camera_id = cam.camera_id;
+    block.frame_number = cam.frame_number;
+    block.t_capture = cam.t_capture;
+    block.t_sent = cam.t_sent;
+    let mut robots = cam.robots.clone();
+    if robots.len() > MAX_DETECTIONS {
+        robots.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
+        stats.detections_dropped += robots.len() - MAX_DETECTIONS;
+        robots.truncate(MAX_DETECTIONS);
+    }
+    for r in robots {
+        block.push(Detection {
+            confidence: r.confidence,
+            x: r.x,
+            y: r.y,
+            orientation: r.orientation,
+            robot_id: r.robot_id,
+            team: r.team,
+            _reserved: [0; 2],
+        });
+    }
+}
+
+/// One camera as seen in a log.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CameraSummary {
+    pub camera_id: u32,
+    pub frames: usize,
+    pub first_frame_number: u32,
+    pub last_frame_number: u32,
+    /// Frame numbers between the first and last that never arrived.
+    pub missing_frame_numbers: u64,
+    /// Median t_capture spacing, seconds, and the rate it implies.
+    pub median_period_s: f64,
+    pub rate_hz: f64,
+}
+
+/// One robot id as seen in a log.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RobotSummary {
+    pub team: &'static str,
+    pub robot_id: u8,
+    pub detections: usize,
+    pub cameras: Vec<u32>,
+}
+
+/// What `seeker info` prints about a real log.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LogSummary {
+    pub records_by_type: BTreeMap<i32, usize>,
+    pub camera_frames: usize,
+    pub duplicates_dropped: usize,
+    pub duration_s: f64,
+    pub cameras: Vec<CameraSummary>,
+    pub robots: Vec<RobotSummary>,
+    pub mean_robots_per_camera_frame: f64,
+    pub mean_latency_s: f64,
+    pub field_size_mm: Option<(f64, f64)>,
+}
+
+pub fn team_name(team: u8) -> &'static str {
+    if team == TEAM_YELLOW {
+        "yellow"
+    } else {
+        "blue"
+    }
+}
+
+impl SslLog {
+    pub fn summary(&self) -> LogSummary {
+        let mut builder = SummaryBuilder::new();
+        for f in &self.frames {
+            builder.add(f);
+        }
+        builder.finish(&StreamCounts {
+            records_by_type: self.records_by_type.clone(),
+            duplicates: self.duplicates,
+            detections_without_id: self.detections_without_id,
+            wrappers_without_detection: self.wrappers_without_detection,
+            field_size_mm: self.field_size_mm,
+        })
     }
 }

@@ -7,7 +7,8 @@ use serde::Serialize;
 
 use seeker_frames::{TrackFrame, VisionFrame};
 use seeker_frontend::dataset::{TrackSummary, summarize_tracks};
-use seeker_league::ssl_log::{self, LogSummary};
+use seeker_league::ssl_log;
+use seeker_league::ssl_stream::LogSummary;
 use seeker_league::ssl_stream::{CameraFrames, SummaryBuilder, to_vision_frame};
 use seeker_record::{ChannelInfo, Metadata, Recording, Recovery};
 use seeker_supervise::source::DEFAULT_SSL_FIELD_MM;

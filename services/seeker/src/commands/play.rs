@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 
-use seeker_league::messages::{self as league, Channel};
+use seeker_league::messages::Channel;
 use seeker_league::ssl_log::{self, Records, TYPE_VISION_2014};
 
 #[derive(clap::Args)]
@@ -131,7 +131,7 @@ pub fn run(args: Args) -> Result<()> {
                 break 'passes;
             }
             let record = record.with_context(|| name.clone())?;
-            let Some((channel, bytes)) = league::datagram(&record, current)
+            let Some((channel, bytes)) = ssl_log::datagram(&record, current)
                 .with_context(|| format!("{name}: record {}", record.index))?
             else {
                 played.skipped += 1;

@@ -10,7 +10,8 @@ use anyhow::{Result, bail};
 use seeker_features::PAPER_ROBOTS;
 use seeker_frames::{TEAM_BLUE, TrackFrame};
 use seeker_frontend::{SourceKind, TrackerStage};
-use seeker_league::ssl_log;
+
+use seeker_league::ssl_stream;
 use seeker_process::wake::WakeArgs;
 use seeker_protocol::settings::Pace;
 use seeker_record::Recording;
@@ -95,7 +96,7 @@ pub fn run(args: Args) -> Result<()> {
             file,
             kind: VisionFile::SslLog { field_mm: (l, w) },
         } => (
-            TwinSource::Vision(ssl_log::read_path(&file)?.vision_frames().0),
+            TwinSource::Vision(ssl_stream::read_path(&file)?.vision_frames().0),
             TrackerStage::ekf(
                 TrackerConfig::for_ssl_log(l, w),
                 Slots::team(TEAM_BLUE, PAPER_ROBOTS),
