@@ -25,11 +25,27 @@ fn profile_dir() -> PathBuf {
         .to_owned()
 }
 
-/// Builds every binary of the workspace once per test process, in the tests' profile. With every
+/// What `cargo test` sets for the package whose test runs (besides `CARGO`, which is kept).
+const PACKAGE_VARIABLE_PREFIXES: [&str; 4] = [
+    "CARGO_PKG_",
+    "CARGO_MANIFEST_",
+    "CARGO_CRATE_",
+    "CARGO_BIN_",
+];
+const PACKAGE_VARIABLES: [&str; 4] = [
+    "CARGO_PRIMARY_PACKAGE",
+    "CARGO_TARGET_TMPDIR",
+    "CARGO_RUSTC_CURRENT_DIR",
+    "OUT_DIR",
+];
+
+/// Builds every binary of the workspace once per test process, in the tests' profile, with every
 /// package's tests and examples, so that features resolve as `cargo test` (and CI's
-/// `--all-targets` lint build) resolved them, and the binaries reuse the dependencies already
-/// built: with the examples alone, only packages that have examples brought their
-/// dev-dependencies' features, and the first test rebuilt rustls, ring and zenoh.
+/// `--all-targets` lint build) resolved them and the binaries reuse the dependencies already
+/// built. The package variables `cargo test` gave this process are taken out of the build's
+/// environment: ring's build script reruns when `CARGO_PKG_NAME` or `CARGO_MANIFEST_DIR`
+/// changes, so with them a clean clone's first test rebuilt ring, rustls, zenoh and 12 of the
+/// workspace's crates.
 fn ensure_built() {
     static BUILT: OnceLock<()> = OnceLock::new();
     BUILT.get_or_init(|| {
@@ -44,7 +60,18 @@ fn ensure_built() {
             profile
         };
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-        let status = Command::new(cargo)
+        let mut build = Command::new(cargo);
+        for (name, _) in std::env::vars_os() {
+            let name = name.to_string_lossy();
+            let given_by_cargo_test = PACKAGE_VARIABLE_PREFIXES
+                .iter()
+                .any(|prefix| name.starts_with(prefix))
+                || PACKAGE_VARIABLES.contains(&name.as_ref());
+            if given_by_cargo_test {
+                build.env_remove(name.as_ref());
+            }
+        }
+        let status = build
             .current_dir(workspace())
             .args([
                 "build",
