@@ -25,11 +25,11 @@
 //! # Ok::<(), seeker_tagworld::ConfigError>(())
 //! ```
 
-mod physics;
+pub mod physics;
 mod world;
 mod world_config;
 
-pub use physics::RobotState;
+pub use physics::{Bounds, MotionLimits, Motors, RobotState};
 pub use world::{Snapshot, Tag, World};
 pub use world_config::{
     ConfigError, Dynamics, MAX_ROBOTS, PAPER_ROBOTS, RealDynamics, WorldConfig,

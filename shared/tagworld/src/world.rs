@@ -1,13 +1,11 @@
 //! The game state and its one-frame step.
 
-use std::collections::VecDeque;
-
 use glam::DVec2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use crate::physics::{self, RobotState};
+use crate::physics::{self, Motors, RobotState, wrap_angle};
 use crate::world_config::{ConfigError, Dynamics, WorldConfig};
 
 /// A tag that happened in a frame.
@@ -43,12 +41,7 @@ pub struct Snapshot {
 #[derive(Debug, Clone)]
 struct Robot {
     state: RobotState,
-    /// The planner's own velocity command (acceleration-limited), mm/s.
-    command: DVec2,
-    /// Commands in flight to the robot ([`Dynamics::Real`] only).
-    in_flight: VecDeque<DVec2>,
-    /// Constant speed gain of this robot's motors ([`Dynamics::Real`] only).
-    gain: f64,
+    motors: Motors,
     target: DVec2,
     frames_on_target: u32,
 }
@@ -88,9 +81,7 @@ impl World {
                         theta,
                         omega: 0.0,
                     },
-                    command: DVec2::ZERO,
-                    in_flight: VecDeque::new(),
-                    gain,
+                    motors: Motors::new(gain),
                     target: positions[i],
                     frames_on_target: 0,
                 }
@@ -142,6 +133,7 @@ impl World {
     /// Advances the game by one frame.
     pub fn step(&mut self) -> &Snapshot {
         let dt = self.cfg.dt();
+        let limits = self.cfg.motion();
         let paused = self.pause_left > 0;
         let n = self.robots.len();
         let mut drew = vec![None; n];
@@ -167,31 +159,35 @@ impl World {
                 let robot = &self.robots[i];
                 let to_target = robot.target - robot.state.pos;
                 let distance = to_target.length();
-                // Brake so as to stop at the target: v = √(2·a·d).
-                let speed = (2.0 * self.cfg.max_accel_mm_s2 * distance)
-                    .sqrt()
-                    .min(self.cfg.max_speed_mm_s);
-                to_target.normalize_or_zero() * speed
+                // Brake so as to stop at the target.
+                to_target.normalize_or_zero() * physics::braking_speed(distance, &limits)
             };
             let robot = &mut self.robots[i];
-            let max_dv = self.cfg.max_accel_mm_s2 * dt;
-            robot.command += (desired - robot.command).clamp_length_max(max_dv);
+            robot.motors.steer(desired, &limits);
             if i == self.seeker && paused {
                 // Pausing means stopping: the planner does not ramp down.
-                robot.command = DVec2::ZERO;
+                robot.motors.command = DVec2::ZERO;
             }
             robot.frames_on_target += 1;
         }
 
-        for i in 0..n {
+        for (i, robot) in self.robots.iter_mut().enumerate() {
             let hold = i == self.seeker && paused;
-            self.actuate(i, hold);
+            physics::actuate(
+                &mut robot.state,
+                &mut robot.motors,
+                hold,
+                None,
+                &limits,
+                &mut self.rng,
+            );
         }
 
         let mut states: Vec<RobotState> = self.robots.iter().map(|r| r.state).collect();
         let immovable = paused.then_some(self.seeker);
         physics::integrate(&mut states, dt);
-        physics::resolve_contacts(&mut states, &self.cfg, immovable);
+        let contact = 2.0 * self.cfg.robot_radius_mm;
+        physics::resolve_contacts(&mut states, contact, self.cfg.bounds(), immovable);
         for (robot, state) in self.robots.iter_mut().zip(states) {
             robot.state = state;
         }
@@ -213,7 +209,7 @@ impl World {
                 self.seeker = prey;
                 self.pause_left = self.cfg.pause_frames;
                 let new_seeker = &mut self.robots[prey];
-                new_seeker.command = DVec2::ZERO;
+                new_seeker.motors.command = DVec2::ZERO;
                 if self.cfg.dynamics == Dynamics::Ideal {
                     new_seeker.state.vel = DVec2::ZERO;
                     new_seeker.state.omega = 0.0;
@@ -226,61 +222,6 @@ impl World {
         self.frame += 1;
         self.last = self.snapshot(tag, drew);
         &self.last
-    }
-
-    /// Applies this frame's command to robot `i`'s velocity and turning.
-    fn actuate(&mut self, i: usize, hold: bool) {
-        let dt = self.cfg.dt();
-        let max_turn = self.cfg.max_turn_rate_rad_s;
-        let dynamics = self.cfg.dynamics;
-        let noise = match dynamics {
-            Dynamics::Real(real) if real.velocity_noise_mm_s > 0.0 => {
-                Normal::new(0.0, real.velocity_noise_mm_s).ok()
-            }
-            _ => None,
-        };
-        let (nx, ny) = match noise {
-            Some(n) => (n.sample(&mut self.rng), n.sample(&mut self.rng)),
-            None => (0.0, 0.0),
-        };
-        let robot = &mut self.robots[i];
-        match dynamics {
-            Dynamics::Ideal => {
-                robot.state.vel = robot.command;
-            }
-            Dynamics::Real(real) => {
-                robot.in_flight.push_back(robot.command);
-                let applied = if robot.in_flight.len() > real.command_latency_frames as usize {
-                    robot.in_flight.pop_front().unwrap_or(DVec2::ZERO)
-                } else {
-                    DVec2::ZERO
-                };
-                let wanted = applied * robot.gain;
-                let max_dv = real.motor_accel_mm_s2 * dt;
-                robot.state.vel += (wanted - robot.state.vel).clamp_length_max(max_dv);
-                // Motors on a stopped robot do not jitter it.
-                if wanted != DVec2::ZERO || robot.state.vel.length() > 1.0 {
-                    robot.state.vel += DVec2::new(nx, ny);
-                } else if hold {
-                    robot.state.vel = DVec2::ZERO;
-                }
-            }
-        }
-        // Turn to face the direction of travel, as fast as the turn limits allow and braking
-        // so as to stop on the heading: ω = √(2·α·|error|).
-        let max_alpha = self.cfg.max_angular_accel_rad_s2;
-        let wanted_omega = if hold || robot.state.vel.length() < 50.0 {
-            0.0
-        } else {
-            let heading = robot.state.vel.y.atan2(robot.state.vel.x);
-            let error = wrap_angle(heading - robot.state.theta);
-            error.signum() * (2.0 * max_alpha * error.abs()).sqrt().min(max_turn)
-        };
-        robot.state.omega +=
-            (wanted_omega - robot.state.omega).clamp(-max_alpha * dt, max_alpha * dt);
-        if hold && dynamics == Dynamics::Ideal {
-            robot.state.omega = 0.0;
-        }
     }
 
     fn closest_other(&self, i: usize) -> usize {
@@ -361,13 +302,6 @@ fn initial_positions(cfg: &WorldConfig, rng: &mut ChaCha8Rng, seeker: usize) -> 
             return p;
         }
     }
-}
-
-/// Angle in (−π, π].
-pub(crate) fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    let w = (a + PI).rem_euclid(TAU) - PI;
-    if w <= -PI { w + TAU } else { w }
 }
 
 impl World {
