@@ -7,11 +7,12 @@ use std::collections::VecDeque;
 use glam::DVec2;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
 
 use crate::world_config::{Dynamics, WorldConfig};
 
 /// One robot's true state.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RobotState {
     /// mm, field frame.
     pub pos: DVec2,
@@ -25,7 +26,7 @@ pub struct RobotState {
 
 /// The limits of a robot's motion: the tag game's, and any world's that moves robots as it
 /// does ([`WorldConfig::motion`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MotionLimits {
     /// mm/s.
     pub max_speed_mm_s: f64,
@@ -41,7 +42,7 @@ pub struct MotionLimits {
 }
 
 /// The rectangle a robot's centre stays in, mm about the origin.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Bounds {
     /// Largest |x| of a centre.
     pub x_limit: f64,
