@@ -575,3 +575,45 @@ fn unplayable_parameters_are_refused_with_the_name_of_the_parameter() {
         SoccerConfigError::Restitution(1.5)
     );
 }
+
+#[test]
+fn a_robot_that_carries_the_ball_too_far_gives_the_other_team_a_free_kick() {
+    // Under a 0.3 m limit the plays (which carry the ball up to 0.55 m) break the rule.
+    let mut cfg = SoccerConfig::division_b();
+    cfg.max_dribble_mm = 300.0;
+    let mut world = SoccerWorld::new(cfg, 5).expect("valid");
+    let game = world.run(60 * 60);
+    let mut fouls = 0;
+    let mut caught_at: Option<(usize, DVec2)> = None;
+    for w in game.windows(2) {
+        let (before, after) = (&w[0], &w[1]);
+        if let Some(h) = after.ball_holder {
+            if caught_at.is_none_or(|(k, _)| k != h) {
+                caught_at = Some((h, after.ball.pos));
+            }
+            let (_, at) = caught_at.expect("set above");
+            assert!(
+                after.ball.pos.distance(at) <= cfg.max_dribble_mm,
+                "frame {}",
+                after.frame
+            );
+        } else {
+            caught_at = None;
+        }
+        for e in &after.events {
+            let GameEvent::ExcessiveDribbling { robot } = *e else {
+                continue;
+            };
+            fouls += 1;
+            assert_eq!(before.ball_holder, Some(robot));
+            let other = 1 - after.team_of(robot);
+            assert!(
+                matches!(after.phase, Phase::Stop { restart: Restart::FreeKick, team: Some(t), .. } if t == other),
+                "{:?}",
+                after.phase
+            );
+            assert_eq!(after.ball_holder, None);
+        }
+    }
+    assert!(fouls >= 3, "only {fouls} fouls in a minute");
+}
