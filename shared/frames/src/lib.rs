@@ -27,9 +27,12 @@ use bytemuck::{Pod, Zeroable};
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
+mod activity;
 mod clock;
 pub mod rate;
 mod validate;
+
+pub use activity::{ActivityFrame, MAX_ACTIVITY_CLASSES};
 
 pub use clock::monotonic_ns;
 pub use rate::{FrameRate, format_hz};
@@ -572,6 +575,13 @@ impl_frame!(
     validate::label_frame
 );
 impl_frame!(
+    ActivityFrame,
+    "seeker.ActivityFrame.v1",
+    1,
+    "activity",
+    activity::activity_frame
+);
+impl_frame!(
     RefereeFrame,
     "seeker.RefereeFrame.v1",
     1,
@@ -591,6 +601,7 @@ const _: () = assert!(std::mem::size_of::<FeatureFrame>() == 8320);
 const _: () = assert!(std::mem::size_of::<LabelFrame>() == 376);
 const _: () = assert!(std::mem::size_of::<AgentMasks>() == 5128);
 const _: () = assert!(std::mem::size_of::<RefereeFrame>() == 136);
+const _: () = assert!(std::mem::size_of::<ActivityFrame>() == 168);
 
 #[cfg(test)]
 mod tests {
@@ -608,6 +619,7 @@ mod tests {
         assert_eq!(iceoryx_name::<FeatureFrame>(), FeatureFrame::TYPE_NAME);
         assert_eq!(iceoryx_name::<LabelFrame>(), LabelFrame::TYPE_NAME);
         assert_eq!(iceoryx_name::<RefereeFrame>(), RefereeFrame::TYPE_NAME);
+        assert_eq!(iceoryx_name::<ActivityFrame>(), ActivityFrame::TYPE_NAME);
     }
 
     #[test]

@@ -32,6 +32,20 @@ pub enum FrameError {
         found: u8,
         slots: usize,
     },
+    #[error("ActivityFrame seq {seq}: slot {slot}'s activity is {found}, expected a class 0..{classes} or {unknown} (unknown)", unknown = LABEL_UNKNOWN)]
+    BadActivity {
+        seq: u64,
+        slot: usize,
+        found: u8,
+        classes: u32,
+    },
+    #[error("ActivityFrame seq {seq}: slot {slot}'s target is {found}, expected another slot 0..{slots} or {none} (none)", none = LABEL_NONE)]
+    BadTarget {
+        seq: u64,
+        slot: usize,
+        found: u8,
+        slots: usize,
+    },
 }
 
 /// A label names one of `slots` slots, or none, or is unknown.
@@ -55,7 +69,7 @@ fn check_label(
     }
 }
 
-fn check_finite(
+pub(crate) fn check_finite(
     frame: &'static str,
     seq: u64,
     field: &'static str,
@@ -72,7 +86,7 @@ fn check_finite(
     }
 }
 
-fn check_count(
+pub(crate) fn check_count(
     frame: &'static str,
     seq: u64,
     field: &'static str,

@@ -7,6 +7,8 @@ use seeker_tagworld::{ConfigError, Snapshot};
 
 use crate::{SourceConfig, TrackerStage, VisionSource};
 
+pub mod soccer;
+
 /// Detections further than this from the truth are the camera model's outliers (displaced
 /// 100–500 mm); the raw-detection RMSE is quoted without them, as the tracker's gate is.
 pub const OUTLIER_MM: f64 = 50.0;

@@ -4,7 +4,8 @@
 //! [`VisionSource`] turns the tag world into one [`VisionFrame`](seeker_frames::VisionFrame) per
 //! tick; [`TrackerStage`] turns each into a [`TrackFrame`](seeker_frames::TrackFrame). The live
 //! `vision-sim` and `ekf-tracker` call exactly these; [`dataset::generate`] chains them to
-//! write training data; [`live_feed`] makes them of a league feed off the network instead. The
+//! write training data; [`SoccerSource`] makes them of the robot-soccer world, with every
+//! robot's activity; [`live_feed`] makes them of a league feed off the network instead. The
 //! features and the CRF (`seeker-stages`) sit above.
 //!
 //! ```
@@ -21,9 +22,11 @@
 pub mod dataset;
 pub mod live_feed;
 mod simulated;
+pub mod soccer_source;
 mod track;
 pub mod tracked;
 
 pub use simulated::{SourceConfig, SourceKind, VisionSource};
+pub use soccer_source::SoccerSource;
 pub use track::TrackerStage;
 pub use tracked::TrackedFeedStage;

@@ -31,8 +31,12 @@ use seeker_frames::{
     TrackFrame,
 };
 
+pub mod activities;
 mod labels;
+mod writer;
+pub use activities::{ActivitySummary, write_activities};
 pub use labels::LabelSummary;
+pub use writer::write_tracks;
 
 /// The tracks' columns, without and with velocities.
 pub const TRACK_COLUMNS: [&str; 5] = ["t_s", "team", "agent_id", "x", "y"];

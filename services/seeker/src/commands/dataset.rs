@@ -1,4 +1,5 @@
-//! `seeker dataset`: the tag world through the cameras and tracker into a recording.
+//! `seeker dataset`: the tag world through the cameras and tracker, or the robot-soccer world
+//! with every robot's activity, into a recording.
 
 use std::path::PathBuf;
 
@@ -25,18 +26,40 @@ impl From<Source> for SourceKind {
     }
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WorldName {
+    /// The paper's tag game.
+    Tag,
+    /// Robot soccer at SSL scale, every robot's activity and target labelled.
+    Soccer,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum DivisionName {
+    /// 6 against 6 on 9 × 6 m.
+    B,
+    /// 11 against 11 on 12 × 9 m.
+    A,
+}
+
 #[derive(clap::Args)]
 pub struct Args {
+    /// The game.
+    #[arg(long, value_enum, default_value = "tag")]
+    world: WorldName,
+    /// The soccer world's division (soccer only).
+    #[arg(long, value_enum)]
+    division: Option<DivisionName>,
     /// Where the observations come from.
     #[arg(long, value_enum)]
     source: Source,
     /// Seed of the game and of the cameras: the same seed gives a bit-identical recording.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Robots in the game, 2 to 32 (the paper's 3); the field grows to keep the paper's area
-    /// per robot.
-    #[arg(long, default_value_t = seeker_protocol::settings::PAPER_ROBOTS, value_parser = seeker_protocol::settings::robots)]
-    robots: usize,
+    /// Robots in the tag game, 2 to 32 (the paper's 3); the field grows to keep the paper's
+    /// area per robot. A soccer game's division sets its robots.
+    #[arg(long, value_parser = seeker_protocol::settings::robots)]
+    robots: Option<usize>,
     /// Length in seconds at 60 Hz (600 s = the paper's 36,000 steps).
     #[arg(long, default_value_t = 600.0)]
     seconds: f64,
@@ -58,7 +81,16 @@ pub fn run(args: Args) -> Result<()> {
             args.seconds
         );
     }
-    let cfg = SourceConfig::new(args.source.into()).with_robots(args.robots);
+    if args.world == WorldName::Soccer {
+        return soccer(args);
+    }
+    if args.division.is_some() {
+        bail!("--division is the soccer world's: add --world soccer, or leave --division out");
+    }
+    let robots = args
+        .robots
+        .unwrap_or(seeker_protocol::settings::PAPER_ROBOTS);
+    let cfg = SourceConfig::new(args.source.into()).with_robots(robots);
     let frames = cfg.frames_in(args.seconds);
     let metadata = dataset::metadata(&cfg, args.seed, frames);
     // Write beside the target and rename at the end: a failed run leaves no half file behind.
@@ -121,5 +153,82 @@ pub fn run(args: Args) -> Result<()> {
             t.detections
         );
     }
+    Ok(())
+}
+
+/// `--world soccer`: the game's frame pairs, every robot's activity on its own channel.
+fn soccer(args: Args) -> Result<()> {
+    use seeker_frontend::dataset::soccer::{self, SoccerGenerateError};
+    use seeker_soccerworld::SoccerConfig;
+    if let Some(robots) = args.robots {
+        bail!(
+            "--robots is the tag game's, found --robots {robots}: a soccer game's division sets its robots (--division b: 12, a: 22)"
+        );
+    }
+    if matches!(args.source, Source::Vision) {
+        bail!(
+            "--source vision: the soccer world has no camera model of the ball yet; use --source sim (the true states)"
+        );
+    }
+    if args.with_vision {
+        bail!("--with-vision: the soccer world's sim source makes no VisionFrames");
+    }
+    let cfg = match args.division.unwrap_or(DivisionName::B) {
+        DivisionName::B => SoccerConfig::division_b(),
+        DivisionName::A => SoccerConfig::division_a(),
+    };
+    let frames = (args.seconds * cfg.rate_hz).round() as u64;
+    let metadata = soccer::metadata(&cfg, args.seed, frames);
+    let partial = args.out.with_extension("mcap.partial");
+    let mut writer = RecordingWriter::create(&partial, &metadata)?;
+    let bar = crate::progress::bar(frames, "playing");
+    let mut done = 0u64;
+    let summary = soccer::generate_into(&cfg, args.seed, frames, |track, activity| {
+        writer.write(track)?;
+        writer.write(activity)?;
+        done += 1;
+        if done.is_multiple_of(600) {
+            bar.set_position(done);
+        }
+        Ok::<(), seeker_record::RecordError>(())
+    });
+    bar.finish_and_clear();
+    let summary = match summary {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = std::fs::remove_file(&partial);
+            return Err(match e {
+                SoccerGenerateError::Config(c) => {
+                    anyhow::Error::new(c).context("invalid soccer configuration")
+                }
+                SoccerGenerateError::Sink(w) => anyhow::Error::new(w),
+            });
+        }
+    };
+    writer.finish()?;
+    std::fs::rename(&partial, &args.out)
+        .with_context(|| format!("cannot move the recording to {}", args.out.display()))?;
+    if args.json {
+        return super::print_json(&summary);
+    }
+    println!(
+        "wrote {} ({} frames, {:.0} s, soccer division {}, {} robots, seed {})",
+        args.out.display(),
+        summary.frames,
+        summary.seconds,
+        summary.division,
+        summary.robots,
+        summary.seed
+    );
+    println!(
+        "score {}:{} (blue:yellow); {} passes, {} shots, {} restarts",
+        summary.score[0], summary.score[1], summary.passes, summary.shots, summary.restarts
+    );
+    let classes: Vec<String> = summary
+        .activity_frames
+        .iter()
+        .map(|(name, n)| format!("{name} {n}"))
+        .collect();
+    println!("robot-frames by activity: {}", classes.join(", "));
     Ok(())
 }

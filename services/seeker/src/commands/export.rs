@@ -28,6 +28,13 @@ pub enum Format {
     /// --format detections` reads (t_capture_s, camera, team, robot_id, x_mm, y_mm,
     /// theta_rad, confidence): one row per detection, every number as it was.
     Detections,
+    /// The recording's tracks in the format `seeker import --format tracks --units mm` reads
+    /// (t_s, team, agent_id, x, y, vx, vy): one row per agent and per ball, every number as
+    /// it was.
+    Tracks,
+    /// A recording's per-agent activities in the format `seeker import --activities` reads
+    /// (t_s, agent, activity, target; agents as team:agent_id).
+    Activities,
 }
 
 #[derive(clap::Args)]
@@ -65,6 +72,7 @@ pub fn run(args: Args) -> Result<()> {
         Format::Foxglove => export_foxglove(&args),
         Format::Csv | Format::Crfsuite => export_rows(&args),
         Format::Detections => export_detections(&args),
+        Format::Tracks | Format::Activities => export_agents(&args),
     }
 }
 
@@ -91,6 +99,61 @@ fn export_rows(args: &Args) -> Result<()> {
     std::fs::rename(&partial, &args.out)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     eprintln!("wrote {} rows to {}", frames.len(), args.out.display());
+    Ok(())
+}
+
+/// Tracks or activities, agents named by the recording's teams.
+fn export_agents(args: &Args) -> Result<()> {
+    let recording = Recording::open(&args.data)?;
+    let tracks = recording.frames::<TrackFrame>()?;
+    let teams: Vec<&str> = recording
+        .metadata
+        .get("teams")
+        .map(|t| t.split(',').collect())
+        .unwrap_or_default();
+    let partial = args.out.with_extension("partial");
+    let file = std::fs::File::create(&partial)
+        .with_context(|| format!("cannot create {}", partial.display()))?;
+    let mut out = std::io::BufWriter::new(file);
+    match args.format {
+        Format::Activities => {
+            if !recording.has::<seeker_frames::ActivityFrame>() {
+                anyhow::bail!(
+                    "{}: no activity channel: expected a recording with per-agent activities (`seeker dataset --world soccer`, or an import with --activities)",
+                    args.data.display()
+                );
+            }
+            let activities = recording.frames::<seeker_frames::ActivityFrame>()?;
+            if activities.len() != tracks.len() {
+                anyhow::bail!(
+                    "{}: {} activity frames for {} track frames: expected one each",
+                    args.data.display(),
+                    activities.len(),
+                    tracks.len()
+                );
+            }
+            let classes: Vec<&str> = recording
+                .metadata
+                .get("activity_classes")
+                .map(|c| c.split(',').collect())
+                .unwrap_or_default();
+            seeker_imports::tracks::write_activities(
+                &mut out,
+                &tracks,
+                &activities,
+                &teams,
+                &classes,
+            )?;
+        }
+        _ => {
+            seeker_imports::tracks::write_tracks(&mut out, &tracks, &teams)?;
+        }
+    }
+    out.flush()?;
+    drop(out);
+    std::fs::rename(&partial, &args.out)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    eprintln!("wrote {} frames to {}", tracks.len(), args.out.display());
     Ok(())
 }
 

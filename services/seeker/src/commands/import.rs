@@ -51,6 +51,13 @@ pub struct Args {
     /// task number their classes alike.
     #[arg(long, value_delimiter = ',')]
     classes: Option<Vec<String>>,
+    /// Per agent and frame, its activity and the agent it concerns: t_s, agent, activity
+    /// [, target] (agents as team:agent_id; an empty activity is unknown). Tracks only.
+    #[arg(long)]
+    activities: Option<PathBuf>,
+    /// The activity classes in the order of their values (default: sorted).
+    #[arg(long, value_delimiter = ',')]
+    activity_classes: Option<Vec<String>>,
     /// An agent's radius, in --units (tracks only): the smallest distance the agent model's
     /// generated candidates threshold (its grids run from it to the field's length). Without
     /// it they take a 250th of the field's length.
@@ -86,9 +93,11 @@ pub fn run(args: Args) -> Result<()> {
                 || args.labels.is_some()
                 || args.classes.is_some()
                 || args.agent_radius.is_some()
+                || args.activities.is_some()
+                || args.activity_classes.is_some()
             {
                 bail!(
-                    "--units, --labels, --classes and --agent-radius are for --format tracks; detections are in mm and unlabelled"
+                    "--units, --labels, --classes, --activities, --activity-classes and --agent-radius are for --format tracks; detections are in mm and unlabelled"
                 );
             }
             detections(&args)
@@ -168,9 +177,36 @@ fn tracks(args: &Args) -> Result<()> {
         }
         metadata.insert("agent_radius_mm".to_string(), mm.to_string());
     }
-    write_recording(&args.out, &metadata, &imported.frames)?;
+    let activities = match &args.activities {
+        Some(path) => Some(
+            imported
+                .read_activities(open_text(path)?, args.activity_classes.as_deref())
+                .with_context(|| format!("{}", path.display()))?,
+        ),
+        None if args.activity_classes.is_some() => {
+            bail!("--activity-classes names the classes of --activities")
+        }
+        None => None,
+    };
+    match &activities {
+        Some((frames, summary)) => {
+            metadata.insert("activity_classes".to_string(), summary.classes.join(","));
+            let partial = args.out.with_extension("mcap.partial");
+            let mut writer = seeker_record::RecordingWriter::create(&partial, &metadata)?;
+            for (track, activity) in imported.frames.iter().zip(frames) {
+                writer.write(track)?;
+                writer.write(activity)?;
+            }
+            writer.finish()?;
+            std::fs::rename(&partial, &args.out)
+                .with_context(|| format!("cannot write {}", args.out.display()))?;
+        }
+        None => write_recording(&args.out, &metadata, &imported.frames)?,
+    }
+    let activity_summary = activities.as_ref().map(|(_, s)| s);
     let summary = serde_json::json!({
         "out": args.out.display().to_string(),
+        "activities": activity_summary,
         "frames": imported.frames.len(),
         "rows": imported.rows,
         "agents": imported.agents,
@@ -206,6 +242,15 @@ fn tracks(args: &Args) -> Result<()> {
             } else {
                 format!("; classes {}", l.classes.join(", "))
             }
+        );
+    }
+    if let Some(a) = activity_summary {
+        println!(
+            "activities: {} agent-frames labelled ({} with a target), {} unknown; classes {}",
+            a.labelled,
+            a.with_target,
+            a.unknown,
+            a.classes.join(", ")
         );
     }
     Ok(())

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use serde::Serialize;
 
-use seeker_frames::{TrackFrame, VisionFrame};
+use seeker_frames::{ActivityFrame, TrackFrame, VisionFrame};
 use seeker_frontend::dataset::{TrackSummary, summarize_tracks};
 use seeker_league::ssl_log;
 use seeker_league::ssl_stream::LogSummary;
@@ -35,6 +35,51 @@ struct RecordingInfo<'a> {
     tracks: Option<TrackSummary>,
     /// For a recording of camera frames only (an import, say): the EKF's figures on them.
     tracked: Option<TrackedInfo>,
+    /// For a recording with per-agent activities: agent-frames by class.
+    activities: Option<ActivityInfo>,
+}
+
+#[derive(Serialize)]
+struct ActivityInfo {
+    frames: usize,
+    /// Agent-frames of each class, by the recording's class names (`class <k>` where it has
+    /// none), in class order.
+    by_class: Vec<(String, u64)>,
+    unknown: u64,
+    with_target: u64,
+}
+
+/// Counts a recording's activities by class.
+fn summarize_activities(frames: &[ActivityFrame], names: Option<&String>) -> ActivityInfo {
+    let names: Vec<String> = names
+        .map(|n| n.split(',').map(str::to_string).collect())
+        .unwrap_or_default();
+    let classes = frames
+        .iter()
+        .map(|f| f.num_classes as usize)
+        .max()
+        .unwrap_or(0);
+    let mut counts = vec![0u64; classes];
+    let (mut unknown, mut with_target) = (0, 0);
+    for f in frames {
+        for i in 0..f.num_agents as usize {
+            match f.activity_of(i) {
+                Some(c) => counts[c] += 1,
+                None => unknown += 1,
+            }
+            with_target += u64::from(f.target_of(i).is_some());
+        }
+    }
+    ActivityInfo {
+        frames: frames.len(),
+        by_class: counts
+            .into_iter()
+            .enumerate()
+            .map(|(k, n)| (names.get(k).cloned().unwrap_or(format!("class {k}")), n))
+            .collect(),
+        unknown,
+        with_target,
+    }
 }
 
 #[derive(Serialize)]
@@ -89,9 +134,19 @@ fn recording(args: &Args) -> Result<()> {
     } else {
         None
     };
+    let activities = if rec.has::<ActivityFrame>() {
+        let frames = rec.frames::<ActivityFrame>()?;
+        Some(summarize_activities(
+            &frames,
+            rec.metadata.get("activity_classes"),
+        ))
+    } else {
+        None
+    };
     let info = RecordingInfo {
         kind: "mcap",
         tracked,
+        activities,
         recovery: &recovery,
         metadata: &rec.metadata,
         channels: rec.channels(),
@@ -110,8 +165,11 @@ fn recording(args: &Args) -> Result<()> {
     }
     for key in [
         "kind",
+        "world",
+        "division",
         "source",
         "seed",
+        "robots",
         "frames",
         "rate_hz",
         "field_mm",
@@ -167,6 +225,14 @@ fn recording(args: &Args) -> Result<()> {
         if let Some(rmse) = t.position_rmse_mm {
             println!("  tracked position RMSE against the truth: {rmse:.3} mm");
         }
+    }
+    if let Some(a) = &info.activities {
+        let classes: Vec<String> = a.by_class.iter().map(|(c, n)| format!("{c} {n}")).collect();
+        println!("  agent-frames by activity: {}", classes.join(", "));
+        println!(
+            "  agent-frames unknown: {}; with a target: {}",
+            a.unknown, a.with_target
+        );
     }
     Ok(())
 }

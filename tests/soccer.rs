@@ -1,0 +1,230 @@
+//! The robot-soccer world through the `seeker` tool: a dataset's per-agent activities are the
+//! world's labels frame for frame, they leave and come back as CSV unchanged, bad rows are
+//! refused by line, column and value, and recordings without activities read as before.
+
+use seeker_frames::{ActivityFrame, TrackFrame};
+use seeker_frontend::SoccerSource;
+use seeker_record::Recording;
+use seeker_soccerworld::SoccerConfig;
+use seeker_system::{dataset, failed, ok, seeker};
+
+const CLASSES: &str =
+    "goalie,defending,marking,going_for_ball,dribbling,passing,shooting,receiving,getting_open";
+
+fn soccer_dataset(
+    dir: &std::path::Path,
+    division: &str,
+    seed: &str,
+    name: &str,
+) -> serde_json::Value {
+    let out = ok(&seeker(
+        dir,
+        &[
+            "dataset",
+            "--world",
+            "soccer",
+            "--division",
+            division,
+            "--source",
+            "sim",
+            "--seed",
+            seed,
+            "--seconds",
+            "40",
+            "--out",
+            name,
+            "--json",
+        ],
+    ));
+    serde_json::from_str(&out).expect("the summary is JSON")
+}
+
+#[test]
+fn a_soccer_dataset_holds_every_robots_activity_as_the_world_gave_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = soccer_dataset(dir.path(), "b", "6", "b.mcap");
+    assert_eq!(
+        (summary["frames"].as_u64(), summary["robots"].as_u64()),
+        (Some(2400), Some(12))
+    );
+    let by_class: u64 = summary["activity_frames"]
+        .as_object()
+        .expect("counts by class")
+        .values()
+        .map(|v| v.as_u64().expect("a count"))
+        .sum();
+    assert_eq!(by_class, 12 * 2400, "one activity per robot and frame");
+    assert!(
+        summary["passes"].as_u64().expect("passes") > 0,
+        "{summary:#}"
+    );
+
+    let recording = Recording::open(&dir.path().join("b.mcap")).expect("a recording");
+    assert_eq!(
+        recording
+            .metadata
+            .get("activity_classes")
+            .map(String::as_str),
+        Some(CLASSES)
+    );
+    let tracks = recording.frames::<TrackFrame>().expect("tracks");
+    let activities = recording.frames::<ActivityFrame>().expect("activities");
+    let mut world = SoccerSource::new(SoccerConfig::division_b(), 6).expect("valid");
+    assert_eq!((tracks.len(), activities.len()), (2400, 2400));
+    for (track, activity) in tracks.iter().zip(&activities) {
+        let (want_track, want_activity, _) = world.next_frame(None);
+        assert_eq!(*track, want_track);
+        assert_eq!(*activity, want_activity);
+    }
+}
+
+#[test]
+fn tracks_and_activities_exported_as_csv_import_back_unchanged() {
+    let dir = tempfile::tempdir().unwrap();
+    soccer_dataset(dir.path(), "a", "2", "a.mcap");
+    for (format, out) in [("tracks", "tracks.csv"), ("activities", "activities.csv")] {
+        ok(&seeker(
+            dir.path(),
+            &[
+                "export", "--data", "a.mcap", "--format", format, "--out", out,
+            ],
+        ));
+    }
+    let summary = ok(&seeker(
+        dir.path(),
+        &[
+            "import",
+            "--format",
+            "tracks",
+            "--units",
+            "mm",
+            "tracks.csv",
+            "--activities",
+            "activities.csv",
+            "--activity-classes",
+            CLASSES,
+            "--out",
+            "back.mcap",
+            "--json",
+        ],
+    ));
+    let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert_eq!(summary["activities"]["labelled"].as_u64(), Some(22 * 2400));
+    let original = Recording::open(&dir.path().join("a.mcap")).unwrap();
+    let back = Recording::open(&dir.path().join("back.mcap")).unwrap();
+    assert_eq!(
+        back.metadata.get("activity_classes").map(String::as_str),
+        Some(CLASSES)
+    );
+    let (a, b) = (
+        original.frames::<ActivityFrame>().unwrap(),
+        back.frames::<ActivityFrame>().unwrap(),
+    );
+    let (ta, tb) = (
+        original.frames::<TrackFrame>().unwrap(),
+        back.frames::<TrackFrame>().unwrap(),
+    );
+    assert_eq!((a.len(), b.len(), tb.len()), (2400, 2400, 2400));
+    for ((x, y), (s, t)) in a.iter().zip(&b).zip(ta.iter().zip(&tb)) {
+        assert_eq!(
+            (x.t_frame, x.num_agents, x.num_classes),
+            (y.t_frame, y.num_agents, y.num_classes)
+        );
+        assert_eq!(
+            (x.activity, x.target),
+            (y.activity, y.target),
+            "t = {}",
+            x.t_frame
+        );
+        for (p, q) in s.agents().iter().zip(t.agents()) {
+            assert_eq!(
+                (p.x, p.y, p.vx, p.vy, p.team, p.robot_id),
+                (q.x, q.y, q.vx, q.vy, q.team, q.robot_id)
+            );
+        }
+        assert_eq!((s.ball.x, s.ball.y), (t.ball.x, t.ball.y));
+    }
+}
+
+#[test]
+fn a_bad_activity_row_is_refused_by_line_column_and_value_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("tracks.csv"),
+        "t_s,team,agent_id,x,y\n0,blue,0,0,0\n0,yellow,0,500,0\n",
+    )
+    .unwrap();
+    let cases = [
+        (
+            "0,blue:0,marking,yellow:0\n0,blue:0,goalie,\n",
+            "line 3: agent blue:0 is in the frame at t = 0 s twice (first on line 2)",
+        ),
+        (
+            "0,blue:0,tackling,\n",
+            "line 2, column activity: expected one of the classes",
+        ),
+        (
+            "0,blue:0,marking,yellow:7\n",
+            "line 2, column target: expected an agent in the tracks' frame at t = 0 s, found \"yellow:7\"",
+        ),
+    ];
+    for (rows, expected) in cases {
+        std::fs::write(
+            dir.path().join("act.csv"),
+            format!("t_s,agent,activity,target\n{rows}"),
+        )
+        .unwrap();
+        let err = failed(&seeker(
+            dir.path(),
+            &[
+                "import",
+                "--format",
+                "tracks",
+                "--units",
+                "mm",
+                "tracks.csv",
+                "--activities",
+                "act.csv",
+                "--activity-classes",
+                CLASSES,
+                "--out",
+                "x.mcap",
+            ],
+        ));
+        assert!(err.contains(expected), "{rows}: {err}");
+        assert!(
+            !dir.path().join("x.mcap").exists(),
+            "a refused import writes no recording"
+        );
+    }
+}
+
+#[test]
+fn a_recording_without_activities_reads_as_before_and_says_it_has_none() {
+    let dir = tempfile::tempdir().unwrap();
+    dataset(dir.path(), "sim", 1, 5, "tag.mcap");
+    let info: serde_json::Value =
+        serde_json::from_str(&ok(&seeker(dir.path(), &["info", "tag.mcap", "--json"]))).unwrap();
+    assert!(info["activities"].is_null(), "{info:#}");
+    assert_eq!(info["tracks"]["frames"].as_u64(), Some(300));
+    let err = failed(&seeker(
+        dir.path(),
+        &[
+            "export",
+            "--data",
+            "tag.mcap",
+            "--format",
+            "activities",
+            "--out",
+            "a.csv",
+        ],
+    ));
+    assert!(err.contains("no activity channel"), "{err}");
+    let err = failed(&seeker(
+        dir.path(),
+        &[
+            "dataset", "--world", "soccer", "--source", "vision", "--out", "v.mcap",
+        ],
+    ));
+    assert!(err.contains("no camera model of the ball"), "{err}");
+}
