@@ -24,6 +24,9 @@ TRACK_FIELDS = ("x", "y", "theta", "vx", "vy", "omega", "sigma_xy", "sigma_theta
 #: The fields of :attr:`Tracks.ball`: millimetres and millimetres per second.
 BALL_FIELDS = ("x", "y", "z", "vx", "vy", "sigma_xy")
 
+_ACTIVITY_LAYOUT = _seeker.activity_layout()
+ACTIVITY_FRAME_BYTES: int = _ACTIVITY_LAYOUT["frame_bytes"]
+
 
 class Tracks:
     """A sequence of TrackFrames: `len(tracks)` frames of up to :attr:`agents` agents.
@@ -31,9 +34,9 @@ class Tracks:
     Made by :func:`read` and :func:`simulate`; the arrays are read-only views over its bytes.
     """
 
-    __slots__ = ("_raw", "metadata")
+    __slots__ = ("_raw", "metadata", "_activities")
 
-    def __init__(self, raw: bytes, metadata: Optional[dict] = None):
+    def __init__(self, raw: bytes, metadata: Optional[dict] = None, activities: Optional[bytes] = None):
         if not isinstance(raw, bytes):
             raise TypeError(f"Tracks takes the bytes of TrackFrame records, found {type(raw).__name__}")
         if len(raw) % FRAME_BYTES:
@@ -42,6 +45,12 @@ class Tracks:
             )
         self._raw = raw
         self.metadata = dict(metadata or {})
+        if activities is not None and len(activities) != len(self) * ACTIVITY_FRAME_BYTES:
+            raise ValueError(
+                f"{len(activities)} bytes of activities for {len(self)} frames: expected one "
+                f"{ACTIVITY_FRAME_BYTES}-byte ActivityFrame record per frame"
+            )
+        self._activities = activities
 
     # -- views -------------------------------------------------------------------------------
     def _view(self, offset: int, dtype, tail_shape=(), tail_strides=()) -> np.ndarray:
@@ -135,6 +144,47 @@ class Tracks:
     def ball_present(self) -> np.ndarray:
         return self._view(_LAYOUT["ball"] + _LAYOUT["ball_status"], np.uint8) != _LAYOUT["untracked"]
 
+    # -- per-agent activities ----------------------------------------------------------------
+    @property
+    def has_activities(self) -> bool:
+        """Whether every agent's activity is known per frame (a soccer game's tracks)."""
+        return self._activities is not None
+
+    @property
+    def activity_classes(self) -> list:
+        """The activity classes' names, in the order of their values in :attr:`activities`."""
+        names = self.metadata.get("activity_classes", "")
+        return names.split(",") if names else []
+
+    def _activity_view(self, field: str) -> np.ndarray:
+        if self._activities is None:
+            raise ValueError(
+                "these tracks carry no per-agent activities (from seeker.simulate(world=\"soccer\"))"
+            )
+        view = np.ndarray(
+            shape=(len(self), self.agents),
+            dtype=np.uint8,
+            buffer=self._activities,
+            offset=_ACTIVITY_LAYOUT[field],
+            strides=(ACTIVITY_FRAME_BYTES, 1),
+        )
+        # 254 (none) and 255 (unknown) both read as -1: no class, no target.
+        out = view.astype(np.int16)
+        out[view >= LABEL_NONE] = -1
+        return out
+
+    @property
+    def activities(self) -> np.ndarray:
+        """frames × agents (int16): each agent's class (an index into :attr:`activity_classes`),
+        -1 where unknown."""
+        return self._activity_view("activity")
+
+    @property
+    def targets(self) -> np.ndarray:
+        """frames × agents (int16): the slot an agent's activity concerns (whom it marks, to whom
+        it passes), -1 where it has none."""
+        return self._activity_view("target")
+
     # -- slicing and labels ------------------------------------------------------------------
     def __getitem__(self, index) -> "Tracks":
         if not isinstance(index, slice):
@@ -142,7 +192,10 @@ class Tracks:
         start, stop, step = index.indices(len(self))
         if step != 1:
             raise ValueError("Tracks take contiguous slices only (a step of 1)")
-        return Tracks(self._raw[start * FRAME_BYTES : max(start, stop) * FRAME_BYTES], self.metadata)
+        activities = None
+        if self._activities is not None:
+            activities = self._activities[start * ACTIVITY_FRAME_BYTES : max(start, stop) * ACTIVITY_FRAME_BYTES]
+        return Tracks(self._raw[start * FRAME_BYTES : max(start, stop) * FRAME_BYTES], self.metadata, activities)
 
     def split(self, lengths: Sequence[int]) -> list:
         """Consecutive sequences of these lengths, which must sum to len(self)."""
@@ -169,7 +222,7 @@ class Tracks:
         raw = bytearray(self._raw)
         view = np.ndarray((len(self),), np.uint8, raw, _LAYOUT["truth_label"], (FRAME_BYTES,))
         view[:] = y
-        return Tracks(bytes(raw), self.metadata)
+        return Tracks(bytes(raw), self.metadata, self._activities)
 
     def to_pandas(self):
         """One row per frame and present agent: frame, t, label, agent, team, robot_id and the
@@ -284,9 +337,33 @@ def _cells(column: np.ndarray, what: str, is_id: bool) -> list:
     return ["" if v is None or (isinstance(v, float) and v != v) else str(v) for v in column.tolist()]
 
 
-def simulate(source: str = "vision", seed: int = 1, seconds: float = 600.0, robots: int = 3) -> Tracks:
-    """A simulated game of tag, as `seeker dataset --source SOURCE --seed SEED` makes it:
-    "sim" (ideal observations) or "vision" (cameras and the EKF)."""
+def simulate(
+    source: Optional[str] = None,
+    seed: int = 1,
+    seconds: float = 600.0,
+    robots: Optional[int] = None,
+    world: str = "tag",
+    division: str = "b",
+) -> Tracks:
+    """A simulated game, as `seeker dataset` makes it. `world` "tag" (the paper's game, of
+    `robots` robots, 3 by default): `source` "sim" (ideal observations) or "vision" (cameras and
+    the EKF, the default).
+    `world` "soccer": a robot-soccer game of `division` "b" (6 against 6) or "a" (11 against
+    11), source "sim" only, whose tracks carry every robot's :attr:`Tracks.activities` and
+    :attr:`Tracks.targets`; the frame's label is the ball's holder."""
+    if world == "soccer":
+        if source not in (None, "sim"):
+            raise ValueError(
+                f"source {source!r}: the soccer world has no camera model of the ball yet; use source=\"sim\""
+            )
+        if robots is not None:
+            raise ValueError(f"robots={robots} is the tag game's: a soccer game's division sets its robots")
+        raw, activities, metadata = _seeker.simulate_soccer(str(division), int(seed), float(seconds))
+        return Tracks(raw, metadata, activities)
+    if world != "tag":
+        raise ValueError(f"unknown world {world!r}: expected \"tag\" or \"soccer\"")
+    source = "vision" if source is None else source
+    robots = 3 if robots is None else robots
     raw, metadata = _seeker.simulate(source, int(seed), float(seconds), int(robots))
     return Tracks(raw, metadata)
 

@@ -191,6 +191,66 @@ fn simulate<'py>(
     Ok((frames_bytes(py, &frames), dataset::metadata(&cfg, seed, n)))
 }
 
+/// A simulated robot-soccer game, as `seeker dataset --world soccer` makes it: its TrackFrames'
+/// bytes, its ActivityFrames' (every robot's activity and target), and its metadata.
+#[pyfunction]
+fn simulate_soccer<'py>(
+    py: Python<'py>,
+    division: &str,
+    seed: u64,
+    seconds: f64,
+) -> PyResult<(
+    Bound<'py, PyBytes>,
+    Bound<'py, PyBytes>,
+    BTreeMap<String, String>,
+)> {
+    use seeker_frontend::dataset::soccer;
+    let cfg = match division {
+        "b" => seeker_soccerworld::SoccerConfig::division_b(),
+        "a" => seeker_soccerworld::SoccerConfig::division_a(),
+        _ => {
+            return Err(value_error(format!(
+                "unknown division {division:?}: expected \"b\" (6 against 6) or \"a\" (11 against 11)"
+            )));
+        }
+    };
+    if !(seconds.is_finite() && seconds > 0.0 && seconds <= 86_400.0) {
+        return Err(value_error(format!(
+            "seconds must be a number of seconds in (0, 86400], found {seconds}"
+        )));
+    }
+    let n = (seconds * cfg.rate_hz).round() as u64;
+    let (tracks, activities) = py
+        .detach(|| {
+            let mut tracks = Vec::with_capacity(n as usize);
+            let mut activities = Vec::with_capacity(n as usize);
+            soccer::generate_into(&cfg, seed, n, |t, a| {
+                tracks.push(*t);
+                activities.push(*a);
+                Ok::<(), std::convert::Infallible>(())
+            })
+            .map(|_| (tracks, activities))
+        })
+        .map_err(|e| value_error(format!("invalid soccer configuration: {e}")))?;
+    Ok((
+        frames_bytes(py, &tracks),
+        PyBytes::new(py, bytemuck::cast_slice(&activities)),
+        soccer::metadata(&cfg, seed, n),
+    ))
+}
+
+/// Where an ActivityFrame's fields lie, for numpy views over its records.
+#[pyfunction]
+fn activity_layout(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    use seeker_frames::ActivityFrame;
+    let d = PyDict::new(py);
+    d.set_item("frame_bytes", size_of::<ActivityFrame>())?;
+    d.set_item("num_agents", offset_of!(ActivityFrame, num_agents))?;
+    d.set_item("activity", offset_of!(ActivityFrame, activity))?;
+    d.set_item("target", offset_of!(ActivityFrame, target))?;
+    Ok(d)
+}
+
 /// Every observation function of `catalog` but the constants, per frame: the feature server's
 /// values. Returns the values (f64, frame-major) and the functions' names.
 #[pyfunction]
@@ -481,6 +541,8 @@ fn _seeker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(layout, m)?)?;
     m.add_function(wrap_pyfunction!(read, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_soccer, m)?)?;
+    m.add_function(wrap_pyfunction!(activity_layout, m)?)?;
     m.add_function(wrap_pyfunction!(import_tracks, m)?)?;
     m.add_function(wrap_pyfunction!(features, m)?)?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;

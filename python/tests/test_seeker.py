@@ -505,3 +505,40 @@ def test_the_example_trains_a_model_the_live_pipeline_runs(games, tmp_path):
     assert report["frames_classified"] == len(test) and report["frames_lost"] == 0, report
     offline = np.count_nonzero(crf.decode(test, "filter") != test.labels) / len(test)
     assert abs(report["online_error_rate"] - offline) < 1e-12
+
+
+def test_a_soccer_game_carries_every_robots_activity_and_target():
+    game = seeker.simulate(world="soccer", division="b", seed=4, seconds=30)
+    assert len(game) == 1800 and game.agents == 12 and game.has_activities
+    assert game.activity_classes == [
+        "goalie", "defending", "marking", "going_for_ball", "dribbling",
+        "passing", "shooting", "receiving", "getting_open",
+    ]
+    activities, targets = game.activities, game.targets
+    assert activities.shape == targets.shape == (1800, 12)
+    goalie = game.activity_classes.index("goalie")
+    # Each team's first robot keeps the goal, and only it.
+    assert (activities[:, [0, 6]] == goalie).all() and (activities[:, [1, 2, 3, 4, 5, 7]] != goalie).all()
+    marking = game.activity_classes.index("marking")
+    frame, agent = np.nonzero(activities == marking)
+    assert len(frame) > 0
+    marked = targets[frame, agent]
+    assert ((marked // 6) != (agent // 6)).all(), "a marker marks an opponent"
+    # Targets only where the class has one; slicing keeps the activities with their frames.
+    assert (targets[activities == goalie] == -1).all()
+    part = game[100:200]
+    assert (part.activities == activities[100:200]).all() and (part.targets == targets[100:200]).all()
+    # The same seed, the same game, as the CLI's dataset.
+    again = seeker.simulate(world="soccer", division="b", seed=4, seconds=30)
+    assert again.raw == game.raw and (again.activities == activities).all()
+
+
+def test_a_soccer_game_refuses_what_it_cannot_make():
+    with pytest.raises(ValueError, match="no camera model of the ball"):
+        seeker.simulate(world="soccer", source="vision", seconds=1)
+    with pytest.raises(ValueError, match="division"):
+        seeker.simulate(world="soccer", division="c", seconds=1)
+    with pytest.raises(ValueError, match="tag game's"):
+        seeker.simulate(world="soccer", robots=5, seconds=1)
+    with pytest.raises(ValueError, match="carry no per-agent activities"):
+        seeker.simulate(source="sim", seconds=1).activities

@@ -9,7 +9,8 @@
 //! (EKF state of up to [`MAX_AGENTS`] agents and a ball) → [`FeatureFrame`] (observation
 //! functions) → [`LabelFrame`] (which agent holds the role: in tag, who is seeker). Every frame carries a [`Header`] (sequence number, capture
 //! time, ground-truth label where known) and ends with a [`StageStamps`] trailer that each
-//! stage stamps on receipt and on publication.
+//! stage stamps on receipt and on publication. Beside a dataset's TrackFrames, an
+//! [`ActivityFrame`] carries every agent's activity and the agent it concerns.
 //!
 //! ```
 //! use seeker_frames::{Frame, FrameRate, Header, TrackFrame};
