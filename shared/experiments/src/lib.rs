@@ -30,6 +30,7 @@ pub mod learning;
 mod output;
 pub mod real;
 pub mod reproduce;
+pub mod soccer;
 pub mod teams;
 pub mod training;
 

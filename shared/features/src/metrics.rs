@@ -63,8 +63,38 @@ fn class_name(task: AgentCatalog, class: usize) -> String {
 }
 
 /// `predicted` against `truth` (frame labels: agents, classes, [`LABEL_NONE`]); frames whose
-/// truth is unknown are not scored.
+/// truth is unknown are not scored. A hit is the exact label (in the holder task, naming
+/// another agent is "an agent", but not a hit).
 pub fn score(task: AgentCatalog, truth: &[u8], predicted: &[u8]) -> Scores {
+    let rows = truth.iter().zip(predicted).filter_map(|(&t, &p)| {
+        let tc = class_of(task, t)?;
+        Some((tc, class_of(task, p), t == p))
+    });
+    tally(rows, |c| class_name(task, c))
+}
+
+/// Classes against classes: `truth[k]` (`None`: unknown, not scored) and `predicted[k]`
+/// (`None`: no class said), named by `names`. What a per-agent activity recognizer is judged
+/// by, every agent-frame a row.
+pub fn score_classes(
+    names: &[String],
+    truth: &[Option<usize>],
+    predicted: &[Option<usize>],
+) -> Scores {
+    let rows = truth.iter().zip(predicted).filter_map(|(&t, &p)| {
+        let tc = t?;
+        Some((tc, p, p == Some(tc)))
+    });
+    tally(rows, |c| {
+        names.get(c).cloned().unwrap_or(format!("class {c}"))
+    })
+}
+
+/// The figures of scored rows: (true class, predicted class, whether it is a hit).
+fn tally(
+    rows: impl Iterator<Item = (usize, Option<usize>, bool)>,
+    name: impl Fn(usize) -> String,
+) -> Scores {
     let mut support: Vec<usize> = Vec::new();
     let mut said: Vec<usize> = Vec::new();
     let mut hits: Vec<usize> = Vec::new();
@@ -74,19 +104,16 @@ pub fn score(task: AgentCatalog, truth: &[u8], predicted: &[u8]) -> Scores {
         }
     };
     let (mut frames, mut errors) = (0, 0);
-    for (&t, &p) in truth.iter().zip(predicted) {
-        let Some(tc) = class_of(task, t) else {
-            continue;
-        };
+    for (tc, pc, hit) in rows {
         frames += 1;
-        errors += usize::from(t != p);
+        errors += usize::from(!hit);
         grow(&mut support, tc);
         support[tc] += 1;
-        if let Some(pc) = class_of(task, p) {
+        if let Some(pc) = pc {
             grow(&mut said, pc);
             said[pc] += 1;
         }
-        if t == p {
+        if hit {
             grow(&mut hits, tc);
             hits[tc] += 1;
         }
@@ -105,7 +132,7 @@ pub fn score(task: AgentCatalog, truth: &[u8], predicted: &[u8]) -> Scores {
                 0.0
             };
             ClassScore {
-                class: class_name(task, c),
+                class: name(c),
                 support: s,
                 predicted: p,
                 hits: h,
@@ -230,6 +257,30 @@ mod tests {
         assert!((agent.f1 - 0.5).abs() < 1e-12);
         assert!((s.macro_f1 - 0.65).abs() < 1e-12);
         assert!((s.error_rate - 3.0 / 9.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn classes_against_classes_count_unknown_truth_out_and_no_prediction_as_a_miss() {
+        let names: Vec<String> = ["goalie", "marking", "shooting"].map(String::from).to_vec();
+        let truth = [Some(0), Some(1), Some(1), Some(2), None, Some(1)];
+        let predicted = [Some(0), Some(1), Some(2), None, Some(2), Some(1)];
+        let s = score_classes(&names, &truth, &predicted);
+        assert_eq!((s.frames, s.errors), (5, 2));
+        let by: Vec<(&str, usize, usize, usize)> = s
+            .classes
+            .iter()
+            .map(|c| (c.class.as_str(), c.support, c.predicted, c.hits))
+            .collect();
+        assert_eq!(
+            by,
+            [
+                ("goalie", 1, 1, 1),
+                ("marking", 3, 2, 2),
+                ("shooting", 1, 1, 0)
+            ]
+        );
+        // F1: goalie 1, marking 2·1·⅔/(1 + ⅔) = 0.8, shooting 0.
+        assert!((s.macro_f1 - 1.8 / 3.0).abs() < 1e-12, "{}", s.macro_f1);
     }
 
     #[test]

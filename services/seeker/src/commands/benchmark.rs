@@ -10,6 +10,28 @@ pub enum Command {
     /// Real labelled football (tests/data/real): the ball holder and the team in possession,
     /// trained on one half and tested on the other; writes <out>/real-data.{json,md,png,svg}.
     Real(RealArgs),
+    /// Simulated robot soccer: every robot's activity and target on unseen games, judged per
+    /// class; writes <out>/soccer-activities-<division>.{json,md}.
+    Soccer(SoccerArgs),
+}
+
+#[derive(clap::Args)]
+pub struct SoccerArgs {
+    /// The division: b (6 against 6) or a (11 against 11).
+    #[arg(long, default_value = "b", value_parser = ["b", "a"])]
+    division: String,
+    /// The games' seeds (unseen by any model trained on other seeds).
+    #[arg(long, value_delimiter = ',', default_value = "101,102,103")]
+    seeds: Vec<u64>,
+    /// Seconds of each game.
+    #[arg(long, default_value_t = 300.0, value_parser = seeker_process::bounds::give_up_seconds)]
+    seconds: f64,
+    /// Directory for the report.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Print the report as JSON instead of the table.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args)]
@@ -58,6 +80,7 @@ pub enum SpacesArg {
 
 pub fn run(command: Command) -> Result<()> {
     match command {
+        Command::Soccer(args) => soccer(args),
         Command::Real(args) => {
             // The peer's data files live only as long as the run.
             let work = tempfile::Builder::new()
@@ -104,4 +127,37 @@ pub fn run(command: Command) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn soccer(args: SoccerArgs) -> Result<()> {
+    use seeker_experiments::soccer;
+    let config = match args.division.as_str() {
+        "a" => seeker_soccerworld::SoccerConfig::division_a(),
+        _ => seeker_soccerworld::SoccerConfig::division_b(),
+    };
+    if args.seeds.is_empty() {
+        anyhow::bail!("--seeds: expected at least one seed");
+    }
+    let games = soccer::SoccerGames {
+        config,
+        seeds: args.seeds.clone(),
+        seconds: args.seconds,
+    };
+    let report = soccer::benchmark(&games).context("invalid soccer configuration")?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let stem = args
+        .out
+        .join(format!("soccer-activities-{}", args.division));
+    let json = serde_json::to_string_pretty(&report)?;
+    std::fs::write(stem.with_extension("json"), json + "\n")
+        .with_context(|| format!("cannot write {}.json", stem.display()))?;
+    let md = soccer::markdown(&report);
+    std::fs::write(stem.with_extension("md"), &md)
+        .with_context(|| format!("cannot write {}.md", stem.display()))?;
+    if args.json {
+        return super::print_json(&report);
+    }
+    print!("{md}");
+    Ok(())
 }
