@@ -39,6 +39,31 @@ fn soccer_dataset(
     serde_json::from_str(&out).expect("the summary is JSON")
 }
 
+/// `seeker import` of `dir/tracks.csv` (mm) with the activities file `activities`.
+fn import_activities(
+    dir: &std::path::Path,
+    activities: &str,
+    out: &str,
+    more: &[&str],
+) -> std::process::Output {
+    let mut args = vec![
+        "import",
+        "--format",
+        "tracks",
+        "--units",
+        "mm",
+        "tracks.csv",
+        "--activities",
+        activities,
+        "--activity-classes",
+        CLASSES,
+        "--out",
+        out,
+    ];
+    args.extend_from_slice(more);
+    seeker(dir, &args)
+}
+
 #[test]
 fn a_soccer_dataset_holds_every_robots_activity_as_the_world_gave_it() {
     let dir = tempfile::tempdir().unwrap();
@@ -90,23 +115,11 @@ fn tracks_and_activities_exported_as_csv_import_back_unchanged() {
             ],
         ));
     }
-    let summary = ok(&seeker(
+    let summary = ok(&import_activities(
         dir.path(),
-        &[
-            "import",
-            "--format",
-            "tracks",
-            "--units",
-            "mm",
-            "tracks.csv",
-            "--activities",
-            "activities.csv",
-            "--activity-classes",
-            CLASSES,
-            "--out",
-            "back.mcap",
-            "--json",
-        ],
+        "activities.csv",
+        "back.mcap",
+        &["--json"],
     ));
     let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
     assert_eq!(summary["activities"]["labelled"].as_u64(), Some(22 * 2400));
@@ -174,23 +187,7 @@ fn a_bad_activity_row_is_refused_by_line_column_and_value_and_writes_nothing() {
             format!("t_s,agent,activity,target\n{rows}"),
         )
         .unwrap();
-        let err = failed(&seeker(
-            dir.path(),
-            &[
-                "import",
-                "--format",
-                "tracks",
-                "--units",
-                "mm",
-                "tracks.csv",
-                "--activities",
-                "act.csv",
-                "--activity-classes",
-                CLASSES,
-                "--out",
-                "x.mcap",
-            ],
-        ));
+        let err = failed(&import_activities(dir.path(), "act.csv", "x.mcap", &[]));
         assert!(err.contains(expected), "{rows}: {err}");
         assert!(
             !dir.path().join("x.mcap").exists(),

@@ -139,11 +139,12 @@ pub fn generate(
     Ok((out, summary))
 }
 
-/// Why [`generate_into`] stopped.
+/// Why [`generate_into`] (or the soccer world's) stopped: the world's configuration `C`, or
+/// the sink's error `E`.
 #[derive(Debug, thiserror::Error)]
-pub enum GenerateError<E> {
+pub enum GenerateError<E, C = ConfigError> {
     #[error(transparent)]
-    Config(#[from] ConfigError),
+    Config(#[from] C),
     #[error(transparent)]
     Sink(E),
 }

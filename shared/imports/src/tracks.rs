@@ -175,7 +175,7 @@ struct Cells<'a> {
     cells: Vec<&'a str>,
 }
 
-impl Cells<'_> {
+impl<'a> Cells<'a> {
     fn number(
         &self,
         k: usize,
@@ -197,6 +197,35 @@ impl Cells<'_> {
             column,
             expected: expected.to_string(),
             value: self.cells[k].to_string(),
+        }
+    }
+
+    /// A row of a file that has `columns` columns, or the error naming its line.
+    fn row(
+        file: &'static str,
+        line: usize,
+        text: &'a str,
+        columns: usize,
+    ) -> Result<Self, TracksError> {
+        let cells: Vec<&str> = text.split(',').collect();
+        if cells.len() != columns {
+            return Err(TracksError::Columns {
+                file,
+                line,
+                expected: columns,
+                found: cells.len(),
+            });
+        }
+        Ok(Self { file, line, cells })
+    }
+
+    /// The row's time (its first cell) and the tracks' frame at it, by `index`
+    /// ([`ImportedTracks::frame_index`]).
+    fn frame(&self, index: &HashMap<u64, usize>) -> Result<(f64, usize), TracksError> {
+        let t_s = self.time()?;
+        match index.get(&time_key(t_s)) {
+            Some(&frame) => Ok((t_s, frame)),
+            None => Err(self.bad(0, "t_s", "the time of a frame in the tracks")),
         }
     }
 
@@ -514,6 +543,15 @@ fn build(
 impl ImportedTracks {
     /// The recording's metadata, as `seeker import --format tracks` writes it: where the
     /// tracks came from (`source`), the field, teams, agents, the rate and what the labels said.
+    /// The frames by their time, as a labels or activities row names them.
+    fn frame_index(&self) -> HashMap<u64, usize> {
+        self.frames
+            .iter()
+            .enumerate()
+            .map(|(k, f)| (time_key(f.t_frame), k))
+            .collect()
+    }
+
     pub fn metadata(
         &self,
         source: &str,

@@ -90,34 +90,40 @@ pub fn goalie(cfg: &SoccerConfig, team: usize, me: &RobotState, ball: &BallState
 /// Going for a loose ball: to where it can be met first, the front towards it. A held ball is
 /// pressed: the front on the ball from this robot's side.
 pub fn chase(cfg: &SoccerConfig, me: &RobotState, ball: &BallState) -> Drive {
-    let top = cfg.motion.max_speed_mm_s;
-    let reach = cfg.robot_radius_mm + cfg.ball_radius_mm;
-    let meet = interception(
-        me.pos,
-        top,
-        ball.pos,
-        ball.vel,
-        cfg.ball_deceleration_mm_s2,
-        reach,
-    );
+    let meet = meeting_point(cfg, me, ball);
     let back = (me.pos - meet).normalize_or(DVec2::X);
-    Drive::to(stand_behind(cfg, meet, back), meet, me.pos, top)
+    Drive::to(
+        stand_behind(cfg, meet, back),
+        meet,
+        me.pos,
+        cfg.motion.max_speed_mm_s,
+    )
 }
 
 /// Meeting a pass: on the ball's way, the front against it.
 pub fn receive(cfg: &SoccerConfig, me: &RobotState, ball: &BallState) -> Drive {
-    let top = cfg.motion.max_speed_mm_s;
+    let meet = meeting_point(cfg, me, ball);
+    let back = (-ball.vel).normalize_or((ball.pos - meet).normalize_or(DVec2::X));
+    Drive::to(
+        stand_behind(cfg, meet, back),
+        ball.pos,
+        me.pos,
+        cfg.motion.max_speed_mm_s,
+    )
+}
+
+/// Where a robot at its top speed first meets the rolling ball with its front.
+fn meeting_point(cfg: &SoccerConfig, me: &RobotState, ball: &BallState) -> DVec2 {
     let reach = cfg.robot_radius_mm + cfg.ball_radius_mm;
-    let meet = interception(
+    let top = cfg.motion.max_speed_mm_s;
+    interception(
         me.pos,
         top,
         ball.pos,
         ball.vel,
         cfg.ball_deceleration_mm_s2,
         reach,
-    );
-    let back = (-ball.vel).normalize_or((ball.pos - meet).normalize_or(DVec2::X));
-    Drive::to(stand_behind(cfg, meet, back), ball.pos, me.pos, top)
+    )
 }
 
 /// Marking: goal-side of the opponent, facing the ball.

@@ -93,38 +93,16 @@ pub fn run(args: Args) -> Result<()> {
     let cfg = SourceConfig::new(args.source.into()).with_robots(robots);
     let frames = cfg.frames_in(args.seconds);
     let metadata = dataset::metadata(&cfg, args.seed, frames);
-    // Write beside the target and rename at the end: a failed run leaves no half file behind.
-    let partial = args.out.with_extension("mcap.partial");
-    let mut writer = RecordingWriter::create(&partial, &metadata)?;
-    let bar = crate::progress::bar(frames, "generating");
-    let mut done = 0u64;
+    let mut file = DatasetFile::create(&args.out, &metadata, frames, "generating")?;
     let summary = dataset::generate_into(&cfg, args.seed, frames, |vision, track| {
         if args.with_vision {
-            writer.write(vision)?;
+            file.writer.write(vision)?;
         }
-        writer.write(track)?;
-        done += 1;
-        if done.is_multiple_of(600) {
-            bar.set_position(done);
-        }
+        file.writer.write(track)?;
+        file.frame_written();
         Ok::<(), seeker_record::RecordError>(())
     });
-    bar.finish_and_clear();
-    let summary = match summary {
-        Ok(s) => s,
-        Err(e) => {
-            let _ = std::fs::remove_file(&partial);
-            return Err(match e {
-                GenerateError::Config(c) => {
-                    anyhow::Error::new(c).context("invalid source configuration")
-                }
-                GenerateError::Sink(w) => anyhow::Error::new(w),
-            });
-        }
-    };
-    writer.finish()?;
-    std::fs::rename(&partial, &args.out)
-        .with_context(|| format!("cannot move the recording to {}", args.out.display()))?;
+    let summary = file.close(&args.out, summary, "invalid source configuration")?;
 
     if args.json {
         return super::print_json(&summary);
@@ -158,7 +136,7 @@ pub fn run(args: Args) -> Result<()> {
 
 /// `--world soccer`: the game's frame pairs, every robot's activity on its own channel.
 fn soccer(args: Args) -> Result<()> {
-    use seeker_frontend::dataset::soccer::{self, SoccerGenerateError};
+    use seeker_frontend::dataset::soccer;
     use seeker_soccerworld::SoccerConfig;
     if let Some(robots) = args.robots {
         bail!(
@@ -179,35 +157,14 @@ fn soccer(args: Args) -> Result<()> {
     };
     let frames = (args.seconds * cfg.rate_hz).round() as u64;
     let metadata = soccer::metadata(&cfg, args.seed, frames);
-    let partial = args.out.with_extension("mcap.partial");
-    let mut writer = RecordingWriter::create(&partial, &metadata)?;
-    let bar = crate::progress::bar(frames, "playing");
-    let mut done = 0u64;
+    let mut file = DatasetFile::create(&args.out, &metadata, frames, "playing")?;
     let summary = soccer::generate_into(&cfg, args.seed, frames, |track, activity| {
-        writer.write(track)?;
-        writer.write(activity)?;
-        done += 1;
-        if done.is_multiple_of(600) {
-            bar.set_position(done);
-        }
+        file.writer.write(track)?;
+        file.writer.write(activity)?;
+        file.frame_written();
         Ok::<(), seeker_record::RecordError>(())
     });
-    bar.finish_and_clear();
-    let summary = match summary {
-        Ok(s) => s,
-        Err(e) => {
-            let _ = std::fs::remove_file(&partial);
-            return Err(match e {
-                SoccerGenerateError::Config(c) => {
-                    anyhow::Error::new(c).context("invalid soccer configuration")
-                }
-                SoccerGenerateError::Sink(w) => anyhow::Error::new(w),
-            });
-        }
-    };
-    writer.finish()?;
-    std::fs::rename(&partial, &args.out)
-        .with_context(|| format!("cannot move the recording to {}", args.out.display()))?;
+    let summary = file.close(&args.out, summary, "invalid soccer configuration")?;
     if args.json {
         return super::print_json(&summary);
     }
@@ -231,4 +188,66 @@ fn soccer(args: Args) -> Result<()> {
         .collect();
     println!("robot-frames by activity: {}", classes.join(", "));
     Ok(())
+}
+
+/// A dataset's recording, written beside its target and renamed at the end, with a progress
+/// bar: a failed run leaves no half file behind.
+struct DatasetFile {
+    partial: PathBuf,
+    writer: RecordingWriter,
+    bar: indicatif::ProgressBar,
+    done: u64,
+}
+
+impl DatasetFile {
+    fn create(
+        out: &std::path::Path,
+        metadata: &seeker_record::Metadata,
+        frames: u64,
+        what: &str,
+    ) -> Result<Self> {
+        let partial = out.with_extension("mcap.partial");
+        let writer = RecordingWriter::create(&partial, metadata)?;
+        Ok(Self {
+            partial,
+            writer,
+            bar: crate::progress::bar(frames, what),
+            done: 0,
+        })
+    }
+
+    fn frame_written(&mut self) {
+        self.done += 1;
+        if self.done.is_multiple_of(600) {
+            self.bar.set_position(self.done);
+        }
+    }
+
+    /// Moves the recording to `out` after a run that ended well; removes it after one that
+    /// did not, and says why (`invalid` heads a configuration's error).
+    fn close<S, C>(
+        self,
+        out: &std::path::Path,
+        run: Result<S, GenerateError<seeker_record::RecordError, C>>,
+        invalid: &'static str,
+    ) -> Result<S>
+    where
+        C: std::error::Error + Send + Sync + 'static,
+    {
+        self.bar.finish_and_clear();
+        let summary = match run {
+            Ok(summary) => summary,
+            Err(e) => {
+                let _ = std::fs::remove_file(&self.partial);
+                return Err(match e {
+                    GenerateError::Config(c) => anyhow::Error::new(c).context(invalid),
+                    GenerateError::Sink(w) => anyhow::Error::new(w),
+                });
+            }
+        };
+        self.writer.finish()?;
+        std::fs::rename(&self.partial, out)
+            .with_context(|| format!("cannot move the recording to {}", out.display()))?;
+        Ok(summary)
+    }
 }

@@ -8,6 +8,7 @@ use serde::Serialize;
 use seeker_frames::{ActivityFrame, TrackFrame};
 use seeker_soccerworld::{Activity, GameEvent, KickKind, SoccerConfig, SoccerConfigError};
 
+use super::GenerateError;
 use crate::soccer_source::{SOCCER_TEAMS, SoccerSource, activity_classes};
 
 /// What a generated soccer dataset holds.
@@ -52,22 +53,13 @@ pub fn metadata(cfg: &SoccerConfig, seed: u64, frames: u64) -> BTreeMap<String, 
     ])
 }
 
-/// Why [`generate_into`] stopped.
-#[derive(Debug, thiserror::Error)]
-pub enum SoccerGenerateError<E> {
-    #[error(transparent)]
-    Config(#[from] SoccerConfigError),
-    #[error(transparent)]
-    Sink(E),
-}
-
 /// Plays `frames` ticks of `cfg`'s game from `seed`, handing each frame pair to `sink`.
 pub fn generate_into<E>(
     cfg: &SoccerConfig,
     seed: u64,
     frames: u64,
     mut sink: impl FnMut(&TrackFrame, &ActivityFrame) -> Result<(), E>,
-) -> Result<SoccerSummary, SoccerGenerateError<E>> {
+) -> Result<SoccerSummary, GenerateError<E, SoccerConfigError>> {
     let mut source = SoccerSource::new(*cfg, seed)?;
     let mut activity_frames: BTreeMap<String, u64> = Activity::ALL
         .iter()
@@ -97,7 +89,7 @@ pub fn generate_into<E>(
             }
         }
         score = truth.score;
-        sink(&track, &activity).map_err(SoccerGenerateError::Sink)?;
+        sink(&track, &activity).map_err(GenerateError::Sink)?;
     }
     Ok(SoccerSummary {
         division: cfg.division.name().to_string(),

@@ -51,35 +51,15 @@ impl ImportedTracks {
             &[&ACTIVITY_COLUMNS, &ACTIVITY_COLUMNS_WITHOUT_TARGET],
         )?;
         let columns = if which == 0 { 4 } else { 3 };
-        let index: HashMap<u64, usize> = self
-            .frames
-            .iter()
-            .enumerate()
-            .map(|(k, f)| (time_key(f.t_frame), k))
-            .collect();
+        let index = self.frame_index();
         // (frame, slot, class name, target slot, line), read first so classes can be sorted.
         let mut read: Vec<(usize, u8, String, Option<u8>, usize)> = Vec::with_capacity(lines.len());
         let mut seen: HashMap<(usize, u8), usize> = HashMap::new();
         let mut names: Vec<String> = Vec::new();
         for (line, text) in &lines {
             let line = *line;
-            let cells = Cells {
-                file: FILE,
-                line,
-                cells: text.split(',').collect(),
-            };
-            if cells.cells.len() != columns {
-                return Err(TracksError::Columns {
-                    file: FILE,
-                    line,
-                    expected: columns,
-                    found: cells.cells.len(),
-                });
-            }
-            let t_s = cells.time()?;
-            let Some(&frame) = index.get(&time_key(t_s)) else {
-                return Err(cells.bad(0, "t_s", "the time of a frame in the tracks"));
-            };
+            let cells = Cells::row(FILE, line, text, columns)?;
+            let (t_s, frame) = cells.frame(&index)?;
             let slot = self.agent_slot(&cells, 1, "agent", frame, t_s)?;
             if let Some(first) = seen.insert((frame, slot), line) {
                 return Err(TracksError::Twice {

@@ -26,12 +26,7 @@ impl ImportedTracks {
         classes: Option<&[String]>,
     ) -> Result<LabelSummary, TracksError> {
         let (_, lines) = csv_rows("labels", input, &[&LABEL_COLUMNS])?;
-        let index: HashMap<u64, usize> = self
-            .frames
-            .iter()
-            .enumerate()
-            .map(|(k, f)| (time_key(f.t_frame), k))
-            .collect();
+        let index = self.frame_index();
         // (frame, line, label text): read first, so classes can be sorted before they are given.
         let mut read: Vec<(usize, usize, String)> = Vec::with_capacity(lines.len());
         let mut labelled_line: HashMap<usize, usize> = HashMap::new();
@@ -39,23 +34,8 @@ impl ImportedTracks {
         let mut names: Vec<String> = Vec::new();
         for (line, text) in &lines {
             let line = *line;
-            let cells = Cells {
-                file: "labels",
-                line,
-                cells: text.split(',').collect(),
-            };
-            if cells.cells.len() != 2 {
-                return Err(TracksError::Columns {
-                    file: "labels",
-                    line,
-                    expected: 2,
-                    found: cells.cells.len(),
-                });
-            }
-            let t_s = cells.time()?;
-            let Some(&frame) = index.get(&time_key(t_s)) else {
-                return Err(cells.bad(0, "t_s", "the time of a frame in the tracks"));
-            };
+            let cells = Cells::row("labels", line, text, 2)?;
+            let (t_s, frame) = cells.frame(&index)?;
             if let Some(first) = labelled_line.insert(frame, line) {
                 return Err(TracksError::Twice {
                     file: "labels",
