@@ -191,6 +191,13 @@ fn simulate<'py>(
     Ok((frames_bytes(py, &frames), dataset::metadata(&cfg, seed, n)))
 }
 
+/// A recording as Python receives it: its TrackFrames' bytes, its ActivityFrames', its metadata.
+type ActivityRecording<'py> = (
+    Bound<'py, PyBytes>,
+    Bound<'py, PyBytes>,
+    BTreeMap<String, String>,
+);
+
 /// A simulated robot-soccer game, as `seeker dataset --world soccer` makes it: its TrackFrames'
 /// bytes, its ActivityFrames' (every robot's activity and target), and its metadata.
 #[pyfunction]
@@ -199,11 +206,7 @@ fn simulate_soccer<'py>(
     division: &str,
     seed: u64,
     seconds: f64,
-) -> PyResult<(
-    Bound<'py, PyBytes>,
-    Bound<'py, PyBytes>,
-    BTreeMap<String, String>,
-)> {
+) -> PyResult<ActivityRecording<'py>> {
     use seeker_frontend::dataset::soccer;
     let cfg = match division {
         "b" => seeker_soccerworld::SoccerConfig::division_b(),
