@@ -225,3 +225,126 @@ fn a_recording_without_activities_reads_as_before_and_says_it_has_none() {
     ));
     assert!(err.contains("no camera model of the ball"), "{err}");
 }
+
+#[test]
+fn the_activity_model_trains_on_recordings_and_is_scored_per_class_and_by_relation() {
+    let dir = tempfile::tempdir().unwrap();
+    for (seed, name) in [
+        ("11", "train.mcap"),
+        ("12", "holdout.mcap"),
+        ("13", "test.mcap"),
+    ] {
+        soccer_dataset(dir.path(), "b", seed, name);
+    }
+    let summary: serde_json::Value = serde_json::from_str(&ok(&seeker(
+        dir.path(),
+        &[
+            "activities",
+            "train",
+            "--data",
+            "train.mcap",
+            "--holdout",
+            "holdout.mcap",
+            "--out",
+            "model.json",
+            "--json",
+        ],
+    )))
+    .expect("the training summary is JSON");
+    assert_eq!(summary["agent_frames"].as_u64(), Some(2400 * 12));
+    let active = summary["active_weights"].as_u64().expect("a count");
+    let total = summary["class_weights"].as_u64().expect("a count");
+    assert!(
+        active > 0 && active < total,
+        "ℓ1 selects: {active} of {total}"
+    );
+    // The model names what it selected.
+    let model: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("model.json")).expect("the model file"),
+    )
+    .expect("the model is JSON");
+    assert_eq!(model["format"], "seeker.activity-model.v1");
+    assert_eq!(
+        model["relational"],
+        serde_json::json!([false, false, true, false, false, true, false, true, false])
+    );
+    let eval = |decoder: &str| -> serde_json::Value {
+        serde_json::from_str(&ok(&seeker(
+            dir.path(),
+            &[
+                "activities",
+                "eval",
+                "--model",
+                "model.json",
+                "--data",
+                "test.mcap",
+                "--decoder",
+                decoder,
+                "--json",
+            ],
+        )))
+        .expect("the scores are JSON")
+    };
+    let live = eval("filter");
+    assert_eq!(live["scores"]["frames"].as_u64(), Some(2400 * 12));
+    let goalie = live["scores"]["classes"]
+        .as_array()
+        .expect("per class")
+        .iter()
+        .find(|c| c["class"] == "goalie")
+        .expect("goalies");
+    assert!(goalie["f1"].as_f64().expect("an F1") > 0.9, "{goalie}");
+    let relations: Vec<&str> = live["relations"]
+        .as_array()
+        .expect("relations")
+        .iter()
+        .map(|r| r["class"].as_str().expect("a name"))
+        .collect();
+    assert_eq!(relations, ["marking", "passing", "receiving"]);
+    let viterbi = eval("viterbi");
+    assert_eq!(viterbi["scores"]["frames"], live["scores"]["frames"]);
+    assert!(viterbi["relations"].as_array().expect("a list").is_empty());
+
+    // A recording without activities, and a file that is no model, are refused by name.
+    ok(&seeker(
+        dir.path(),
+        &[
+            "dataset",
+            "--source",
+            "sim",
+            "--seed",
+            "1",
+            "--seconds",
+            "5",
+            "--out",
+            "tag.mcap",
+        ],
+    ));
+    let e = failed(&seeker(
+        dir.path(),
+        &[
+            "activities",
+            "eval",
+            "--model",
+            "model.json",
+            "--data",
+            "tag.mcap",
+        ],
+    ));
+    assert!(
+        e.contains("tag.mcap") && e.contains("no activity channel"),
+        "{e}"
+    );
+    let e = failed(&seeker(
+        dir.path(),
+        &[
+            "activities",
+            "eval",
+            "--model",
+            "train.mcap",
+            "--data",
+            "test.mcap",
+        ],
+    ));
+    assert!(e.contains("train.mcap"), "{e}");
+}

@@ -63,6 +63,10 @@ enum Command {
     /// Benchmarks against the methods a user would otherwise pick, on the same frames.
     #[command(subcommand)]
     Benchmark(commands::benchmark::Command),
+    /// Every agent's activity and the agent it concerns: train the activity model on
+    /// recordings with activities, or score one.
+    #[command(subcommand)]
+    Activities(commands::activities::Command),
     /// Play a league log onto the network (ssl-vision, tracker and referee feeds) at its
     /// recorded pace, as the league's ssl-log-player does: rehearse a live setup from a file.
     Play(commands::play::Args),
@@ -95,6 +99,7 @@ fn main() -> std::process::ExitCode {
         Command::Import(a) => commands::import::run(a),
         Command::Latency(a) => commands::latency::run(a),
         Command::Benchmark(c) => commands::benchmark::run(c),
+        Command::Activities(c) => commands::activities::run(c),
         Command::CalibrateVision(a) => commands::calibrate::run(a),
         Command::Features(a) => commands::features::run(a),
         Command::Train(a) => commands::train::run(a),

@@ -34,6 +34,7 @@
 // Label maths over 3 × 3 arrays reads clearest with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
+pub mod activity;
 pub mod agent;
 pub mod chain;
 pub mod inference;

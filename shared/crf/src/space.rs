@@ -148,7 +148,7 @@ impl SpaceData {
     }
 }
 
-fn cut(run: Range<usize>, length: usize) -> Vec<Range<usize>> {
+pub(crate) fn cut(run: Range<usize>, length: usize) -> Vec<Range<usize>> {
     crate::split_sequences(run.len(), length)
         .into_iter()
         .map(|r| run.start + r.start..run.start + r.end)
@@ -444,7 +444,7 @@ impl<'a> SpaceObjective<'a> {
 }
 
 /// Marginals of flat potentials by `decoder`.
-fn decode_potentials(
+pub(crate) fn decode_potentials(
     l: usize,
     unary: &[f64],
     pair: &[f64],

@@ -163,7 +163,8 @@ impl AgentPathSetup {
     }
 }
 
-/// What a recording says of its sizes: a dataset's world, an import's field and rate (and the
+/// What a recording says of its sizes: a dataset's world (the tag game's or the soccer
+/// world's), an import's field and rate (and the
 /// agent's radius where the import was told it: otherwise a 250th of the field's length).
 pub fn sizes_of(metadata: &Metadata, frames: &[TrackFrame], what: &str) -> Result<Sizes> {
     let rate = |stated: Option<&String>| -> Result<f64> {
@@ -176,6 +177,13 @@ pub fn sizes_of(metadata: &Metadata, frames: &[TrackFrame], what: &str) -> Resul
                 .with_context(|| format!("{what}: no rate_hz, and its frames' times give none")),
         }
     };
+    if metadata.get("world").map(String::as_str) == Some("soccer")
+        && let Some(config) = metadata.get("config")
+    {
+        let cfg: seeker_soccerworld::SoccerConfig = serde_json::from_str(config)
+            .with_context(|| format!("{what}: its soccer config is not a SoccerConfig"))?;
+        return Ok(crate::soccer::activity_model::sizes(&cfg));
+    }
     if let Some(config) = metadata.get("config") {
         let v: serde_json::Value = serde_json::from_str(config)
             .with_context(|| format!("{what}: its config is not JSON"))?;

@@ -5,12 +5,20 @@
 
 use serde::Serialize;
 
+use seeker_crf::activity::training::class_scores;
+use seeker_crf::activity::{ActivityRecognizer, CompiledActivity};
+use seeker_crf::agent::AgentDecoder;
 use seeker_features::metrics::{Scores, score_classes};
 use seeker_frames::ActivityFrame;
-use seeker_frontend::SoccerSource;
-use seeker_soccerworld::{Activity, SoccerConfig, SoccerConfigError};
+use seeker_soccerworld::SoccerConfig;
 
+pub mod activity_model;
+pub mod figure;
 pub mod rules;
+pub use activity_model::{TrainGames, TrainingSummary};
+
+/// The fixed lag the offline smoother is scored at: half a second at 60 Hz.
+pub const LAG_FRAMES: usize = 30;
 
 /// The games a benchmark plays.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -47,21 +55,41 @@ pub struct SoccerReport {
     pub seconds_per_game: f64,
     pub agent_frames: usize,
     pub methods: Vec<MethodScores>,
+    /// How the activity model was trained, where one was.
+    pub training: Option<TrainingSummary>,
 }
 
-/// Scores answers against the truth, agent-frame by agent-frame.
+/// Scores answers against the truth, agent-frame by agent-frame, in the soccer world's classes.
 pub fn judge(
     method: &str,
     truth: &[ActivityFrame],
     answers: &[Vec<rules::Answer>],
 ) -> MethodScores {
-    let names: Vec<String> = Activity::ALL.iter().map(|a| a.name().to_string()).collect();
+    judge_with(
+        method,
+        &activity_model::class_names(),
+        &activity_model::relational(),
+        truth,
+        answers,
+    )
+}
+
+/// Scores answers against the truth, agent-frame by agent-frame: per class, and for each
+/// relational class whether the right agent is named.
+pub fn judge_with(
+    method: &str,
+    names: &[String],
+    relational: &[bool],
+    truth: &[ActivityFrame],
+    answers: &[Vec<rules::Answer>],
+) -> MethodScores {
     let (mut t, mut p) = (Vec::new(), Vec::new());
-    let mut relations: Vec<RelationScore> = Activity::ALL
+    let mut relations: Vec<RelationScore> = names
         .iter()
-        .filter(|a| a.has_target())
-        .map(|a| RelationScore {
-            class: a.name().to_string(),
+        .zip(relational)
+        .filter(|(_, r)| **r)
+        .map(|(name, _)| RelationScore {
+            class: name.clone(),
             support: 0,
             right_target: 0,
             accuracy: 0.0,
@@ -73,10 +101,8 @@ pub fn judge(
             t.push(true_class);
             p.push(class);
             if let Some(c) = true_class
-                && Activity::ALL[c].has_target()
-                && let Some(r) = relations
-                    .iter_mut()
-                    .find(|r| r.class == Activity::ALL[c].name())
+                && relational.get(c).copied().unwrap_or(false)
+                && let Some(r) = relations.iter_mut().find(|r| r.class == names[c])
             {
                 r.support += 1;
                 r.right_target += usize::from(class == Some(c) && target == frame.target_of(i));
@@ -92,24 +118,79 @@ pub fn judge(
     }
     MethodScores {
         method: method.to_string(),
-        scores: score_classes(&names, &t, &p),
+        scores: score_classes(names, &t, &p),
         relations,
     }
 }
 
-/// Plays the games and scores the rules on them.
-pub fn benchmark(games: &SoccerGames) -> Result<SoccerReport, SoccerConfigError> {
+/// A model's figures on recordings: live (the filter, frame by frame as the recognizer runs,
+/// with its targets), or offline by a fixed lag or Viterbi (classes only).
+pub fn evaluate(
+    method: &str,
+    model: &CompiledActivity,
+    names: &[String],
+    recordings: &[(Vec<seeker_frames::TrackFrame>, Vec<ActivityFrame>)],
+    decoder: AgentDecoder,
+) -> Result<MethodScores, seeker_crf::activity::ActivityDataError> {
+    let relational = &model.layout.relational;
+    if decoder == AgentDecoder::Filter {
+        let (mut truth, mut answers) = (Vec::new(), Vec::new());
+        for (frames, activities) in recordings {
+            let mut recognizer = ActivityRecognizer::new(model.clone());
+            let mut out = Vec::new();
+            for (track, activity) in frames.iter().zip(activities) {
+                recognizer.process(track, &mut out);
+                answers.push(out.iter().map(|a| (a.class, a.target)).collect());
+                truth.push(*activity);
+            }
+        }
+        return Ok(judge_with(method, names, relational, &truth, &answers));
+    }
+    // The recordings' tables once, for the offline decoders; no relation items.
+    let data = activity_model::data_with(&model.space, names, relational, recordings, usize::MAX)?;
+    Ok(MethodScores {
+        method: method.to_string(),
+        scores: class_scores(&data, model, decoder),
+        relations: Vec::new(),
+    })
+}
+
+/// Plays the games and scores the rules on them, and `model` where one is given: live (the
+/// filter, with its targets) and offline (a fixed lag and Viterbi, classes only).
+pub fn benchmark(
+    games: &SoccerGames,
+    model: Option<&CompiledActivity>,
+) -> Result<SoccerReport, activity_model::SoccerModelError> {
     let cfg = games.config;
-    let frames = (games.seconds * cfg.rate_hz).round() as usize;
     let mut truth = Vec::new();
     let mut answers = Vec::new();
+    let mut played = Vec::new();
     for &seed in &games.seeds {
-        let mut source = SoccerSource::new(cfg, seed)?;
+        let (frames, activities) = activity_model::play(&cfg, seed, games.seconds)?;
         let mut rules = rules::SoccerRules::new(&cfg);
-        for _ in 0..frames {
-            let (track, activity, _) = source.next_frame(None);
-            answers.push(rules.label(&track));
-            truth.push(activity);
+        for (track, activity) in frames.iter().zip(&activities) {
+            answers.push(rules.label(track));
+            truth.push(*activity);
+        }
+        if model.is_some() {
+            played.push((frames, activities));
+        }
+    }
+    let mut methods = vec![judge("rules", &truth, &answers)];
+    if let Some(model) = model {
+        let names = activity_model::class_names();
+        for (name, decoder) in [
+            (
+                "activity CRF (filter, live)".to_string(),
+                AgentDecoder::Filter,
+            ),
+            (
+                format!("activity CRF (fixed lag {LAG_FRAMES})"),
+                AgentDecoder::Lag(LAG_FRAMES),
+            ),
+            ("activity CRF (Viterbi)".to_string(), AgentDecoder::Viterbi),
+        ] {
+            methods.push(evaluate(&name, model, &names, &played, decoder)?);
         }
     }
     Ok(SoccerReport {
@@ -118,8 +199,18 @@ pub fn benchmark(games: &SoccerGames) -> Result<SoccerReport, SoccerConfigError>
         seeds: games.seeds.clone(),
         seconds_per_game: games.seconds,
         agent_frames: truth.iter().map(|f| f.num_agents as usize).sum(),
-        methods: vec![judge("rules", &truth, &answers)],
+        methods,
+        training: None,
     })
+}
+
+/// Writes `<out>/<stem>.{json,md,png,svg}`: the report, its tables and its figure.
+pub fn write_report(
+    out: &std::path::Path,
+    stem: &str,
+    report: &SoccerReport,
+) -> anyhow::Result<()> {
+    crate::output::write_result(out, stem, report, markdown(report), figure::per_class_f1)
 }
 
 /// The report as Markdown: per method, the per-class table and the relations.
@@ -132,8 +223,58 @@ pub fn markdown(report: &SoccerReport) -> String {
         report.seconds_per_game,
         report.agent_frames
     );
+    s += "| method | macro-F1 | error | marking: right target | passing: right target | receiving: right target |\n|---|---:|---:|---:|---:|---:|\n";
+    for m in &report.methods {
+        let relation = |class: &str| {
+            m.relations
+                .iter()
+                .find(|r| r.class == class)
+                .map_or("—".to_string(), |r| format!("{:.3}", r.accuracy))
+        };
+        s += &format!(
+            "| {} | {:.3} | {:.2} % | {} | {} | {} |\n",
+            m.method,
+            m.scores.macro_f1,
+            100.0 * m.scores.error_rate,
+            relation("marking"),
+            relation("passing"),
+            relation("receiving")
+        );
+    }
+    s += "\n";
+    if let Some(t) = &report.training
+        && let Some(games) = &t.games
+    {
+        s += &format!(
+            "The activity CRF was trained on seeds {:?} and both λ* chosen on seeds {:?} ({} s each: {} agent-frames, {} relation items), in {:.0} s. The class path took {} steps over {} weights ({} row quantities × 9 classes, and the transitions); at λ* = {:.4} it keeps {} weights on {} quantities (hold-out macro-F1 {:.3}). The target path took {} steps over {} weights; at λ* = {:.4} it keeps {} on {} pair quantities (hold-out right target {:.3}).\n\nSelected quantities: {}.\n\nSelected pair quantities: {}.\n\n",
+            games.train_seeds,
+            games.holdout_seeds,
+            games.seconds,
+            t.agent_frames,
+            t.relation_items,
+            t.seconds,
+            t.class_steps,
+            t.class_weights,
+            t.row_quantities,
+            t.lambda_star,
+            t.active_weights,
+            t.selected_quantities.len(),
+            t.holdout_macro_f1,
+            t.target_steps,
+            t.pair_weights,
+            t.target_lambda_star,
+            t.active_target_weights,
+            t.selected_pair_quantities.len(),
+            t.holdout_target_accuracy,
+            t.selected_quantities.join(", "),
+            t.selected_pair_quantities.join(", "),
+        );
+    }
     for m in &report.methods {
         s += &format!("### {}\n\n{}\n", m.method, m.scores.table());
+        if m.relations.is_empty() {
+            continue;
+        }
         s += "| relation | support | right target | accuracy |\n|---|---:|---:|---:|\n";
         for r in &m.relations {
             s += &format!(
@@ -150,6 +291,7 @@ pub fn markdown(report: &SoccerReport) -> String {
 mod tests {
     use super::*;
     use seeker_frames::{Header, LABEL_UNKNOWN};
+    use seeker_soccerworld::Activity;
 
     #[test]
     fn a_relation_counts_only_the_right_class_with_the_right_target() {
@@ -187,7 +329,7 @@ mod tests {
             seeds: vec![9],
             seconds: 20.0,
         };
-        let report = benchmark(&games).expect("valid");
+        let report = benchmark(&games, None).expect("valid");
         let rules = &report.methods[0];
         let goalie = rules
             .scores

@@ -26,6 +26,25 @@ pub struct SoccerArgs {
     /// Seconds of each game.
     #[arg(long, default_value_t = 300.0, value_parser = seeker_process::bounds::give_up_seconds)]
     seconds: f64,
+    /// The activity CRF's training games' seeds.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
+    train_seeds: Vec<u64>,
+    /// The games both λ* are chosen on (macro-F1 for the classes, right targets for the
+    /// relations).
+    #[arg(long, value_delimiter = ',', default_value = "4,5")]
+    holdout_seeds: Vec<u64>,
+    /// Seconds of each training and hold-out game.
+    #[arg(long, default_value_t = 300.0, value_parser = seeker_process::bounds::give_up_seconds)]
+    train_seconds: f64,
+    /// Score this trained activity model (a `--save-model` file) instead of training one.
+    #[arg(long, value_name = "FILE", conflicts_with = "rules_only")]
+    model: Option<PathBuf>,
+    /// Write the trained activity model here (JSON).
+    #[arg(long, value_name = "FILE")]
+    save_model: Option<PathBuf>,
+    /// Score the rules alone (no activity CRF).
+    #[arg(long)]
+    rules_only: bool,
     /// Directory for the report.
     #[arg(long, default_value = "results")]
     out: PathBuf,
@@ -129,6 +148,70 @@ pub fn run(command: Command) -> Result<()> {
     }
 }
 
+/// The activity model the benchmark scores: a saved one, one trained now (and saved where
+/// asked), or none.
+fn soccer_model(
+    args: &SoccerArgs,
+    config: &seeker_soccerworld::SoccerConfig,
+) -> Result<(
+    Option<seeker_crf::activity::CompiledActivity>,
+    Option<seeker_experiments::soccer::TrainingSummary>,
+)> {
+    use seeker_crf::activity::ActivityModel;
+    use seeker_experiments::soccer::{TrainGames, activity_model};
+    if args.rules_only {
+        return Ok((None, None));
+    }
+    if let Some(path) = &args.model {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let file: ActivityModel = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not an activity model file", path.display()))?;
+        let model = file
+            .compile()
+            .with_context(|| format!("{}: cannot load the model", path.display()))?;
+        return Ok((Some(model), None));
+    }
+    let games = TrainGames {
+        train_seeds: args.train_seeds.clone(),
+        holdout_seeds: args.holdout_seeds.clone(),
+        seconds: args.train_seconds,
+    };
+    if let Some(seed) = games
+        .train_seeds
+        .iter()
+        .chain(&games.holdout_seeds)
+        .find(|s| args.seeds.contains(s))
+    {
+        anyhow::bail!(
+            "seed {seed} is both a test game and a training or hold-out game: the test games must be unseen"
+        );
+    }
+    let bar = crate::progress::bar(
+        2 * seeker_crf::activity::training::MAX_STEPS as u64,
+        "activity path",
+    );
+    let (fit, summary) = activity_model::train(config, &games, &mut |what, step| {
+        bar.inc(1);
+        bar.set_message(format!(
+            "{what}: λ {:.3e}, {} active, hold-out error {:.3}",
+            step.lambda, step.active, step.holdout_error
+        ));
+    })
+    .context("training the activity model")?;
+    bar.finish_and_clear();
+    if let Some(path) = &args.save_model {
+        let file = ActivityModel::of_compiled(
+            &fit.model,
+            &activity_model::class_names(),
+            serde_json::to_value(&summary)?,
+        );
+        std::fs::write(path, serde_json::to_string_pretty(&file)? + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok((Some(fit.model), Some(summary)))
+}
+
 fn soccer(args: SoccerArgs) -> Result<()> {
     use seeker_experiments::soccer;
     let config = match args.division.as_str() {
@@ -143,18 +226,17 @@ fn soccer(args: SoccerArgs) -> Result<()> {
         seeds: args.seeds.clone(),
         seconds: args.seconds,
     };
-    let report = soccer::benchmark(&games).context("invalid soccer configuration")?;
+    let (model, training) = soccer_model(&args, &config)?;
+    let mut report = soccer::benchmark(&games, model.as_ref()).context("the test games")?;
+    report.training = training;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let stem = args
-        .out
-        .join(format!("soccer-activities-{}", args.division));
-    let json = serde_json::to_string_pretty(&report)?;
-    std::fs::write(stem.with_extension("json"), json + "\n")
-        .with_context(|| format!("cannot write {}.json", stem.display()))?;
+    soccer::write_report(
+        &args.out,
+        &format!("soccer-activities-{}", args.division),
+        &report,
+    )?;
     let md = soccer::markdown(&report);
-    std::fs::write(stem.with_extension("md"), &md)
-        .with_context(|| format!("cannot write {}.md", stem.display()))?;
     if args.json {
         return super::print_json(&report);
     }

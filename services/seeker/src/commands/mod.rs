@@ -1,3 +1,4 @@
+pub mod activities;
 pub mod benchmark;
 pub mod calibrate;
 pub mod dataset;

@@ -91,6 +91,8 @@ pub struct Geometry {
     pub pos: [[f64; 2]; MAX_AGENTS],
     pub vel: [[f64; 2]; MAX_AGENTS],
     pub speed: [f64; MAX_AGENTS],
+    /// The way each agent faces, rad (the activity space's facing quantities).
+    pub theta: [f64; MAX_AGENTS],
     /// `distance[i·MAX_AGENTS + j]` (DISTANCES).
     distance: Box<[f64; MAX_AGENTS * MAX_AGENTS]>,
     /// Each agent's three nearest present others, nearest first (NEIGHBOURS).
@@ -141,6 +143,7 @@ impl Geometry {
             pos: [[0.0; 2]; MAX_AGENTS],
             vel: [[0.0; 2]; MAX_AGENTS],
             speed: [0.0; MAX_AGENTS],
+            theta: [0.0; MAX_AGENTS],
             distance: Box::new([f64::NAN; MAX_AGENTS * MAX_AGENTS]),
             neighbours: [[NO_SLOT; 3]; MAX_AGENTS],
             nearest_mate: [f64::NAN; MAX_AGENTS],
@@ -180,6 +183,7 @@ impl Geometry {
             self.pos[i] = [f64::from(a.x), f64::from(a.y)];
             self.vel[i] = [f64::from(a.vx), f64::from(a.vy)];
             self.speed[i] = norm(self.vel[i][0], self.vel[i][1]);
+            self.theta[i] = f64::from(a.theta);
         }
         if parts.contains(Parts::DISTANCES) {
             for i in 0..n {

@@ -20,6 +20,7 @@
 //! quantity and slot ([`table::SpaceTable`]); a model keeps the candidates it selected
 //! ([`plan::Selection`]), and the feature server computes only those ([`plan::PlanExtractor`]).
 
+pub mod activity;
 pub mod cost;
 pub mod grid;
 pub mod measure;
@@ -32,7 +33,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::agent_catalog::AgentCatalog;
 pub use grid::{Direction, Grid, Ladder, Scale, ScaleError};
-pub use quantity::{AgentQ, GlobalQ, Parts, Quantity, RelQ, Requires, TeamQ};
+pub use quantity::{ActorQ, AgentQ, GlobalQ, PairQ, Parts, Quantity, RelQ, Requires, TeamQ};
 
 /// Bumped whenever a quantity, a grid or a name changes: a model of another version is
 /// refused by its fingerprint.
@@ -72,45 +73,54 @@ impl SpaceSpec {
         sizes: Sizes,
         recordings: &[&[seeker_frames::TrackFrame]],
     ) -> Result<Self, SpaceError> {
-        let mut agent_speeds = Vec::new();
-        let mut ball_speeds = Vec::new();
-        let mut teams = [false; 256];
-        for frames in recordings {
-            for f in frames.iter() {
-                for a in f.agents().iter().filter(|a| a.present()) {
-                    agent_speeds.push(f64::from(a.vx).hypot(f64::from(a.vy)));
-                    teams[usize::from(a.team)] = true;
-                }
-                if f.ball.status != seeker_frames::TRACK_UNTRACKED {
-                    ball_speeds.push(f64::from(f.ball.vx).hypot(f64::from(f.ball.vy)));
-                }
-            }
-        }
-        let quantile = |v: &mut Vec<f64>| {
-            v.retain(|x| x.is_finite());
-            if v.is_empty() {
-                return 0.0;
-            }
-            v.sort_by(f64::total_cmp);
-            v[((v.len() - 1) as f64 * TOP_SPEED_QUANTILE).round() as usize]
-        };
+        let (scale, teams, ball) = scan(sizes, recordings);
         let spec = SpaceSpec {
             task,
-            scale: Scale {
-                field_length_mm: sizes.field_length_mm,
-                field_width_mm: sizes.field_width_mm,
-                agent_radius_mm: sizes.agent_radius_mm,
-                rate_hz: sizes.rate_hz,
-                top_speed_mm_s: quantile(&mut agent_speeds),
-                ball_top_speed_mm_s: quantile(&mut ball_speeds),
-            },
-            // The crossings and the team quantities read teams 0 and 1.
-            teams: u8::from(teams[0]) + u8::from(teams[1]),
-            ball: !ball_speeds.is_empty(),
+            scale,
+            teams,
+            ball,
         };
         CandidateSpace::new(spec)?;
         Ok(spec)
     }
+}
+
+/// What recordings say of their scale (the sizes as given, the top speeds from the frames),
+/// how many of teams 0 and 1 they have, and whether a ball is ever tracked.
+pub(crate) fn scan(sizes: Sizes, recordings: &[&[seeker_frames::TrackFrame]]) -> (Scale, u8, bool) {
+    let mut agent_speeds = Vec::new();
+    let mut ball_speeds = Vec::new();
+    let mut teams = [false; 256];
+    for frames in recordings {
+        for f in frames.iter() {
+            for a in f.agents().iter().filter(|a| a.present()) {
+                agent_speeds.push(f64::from(a.vx).hypot(f64::from(a.vy)));
+                teams[usize::from(a.team)] = true;
+            }
+            if f.ball.status != seeker_frames::TRACK_UNTRACKED {
+                ball_speeds.push(f64::from(f.ball.vx).hypot(f64::from(f.ball.vy)));
+            }
+        }
+    }
+    let quantile = |v: &mut Vec<f64>| {
+        v.retain(|x| x.is_finite());
+        if v.is_empty() {
+            return 0.0;
+        }
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * TOP_SPEED_QUANTILE).round() as usize]
+    };
+    let scale = Scale {
+        field_length_mm: sizes.field_length_mm,
+        field_width_mm: sizes.field_width_mm,
+        agent_radius_mm: sizes.agent_radius_mm,
+        rate_hz: sizes.rate_hz,
+        top_speed_mm_s: quantile(&mut agent_speeds),
+        ball_top_speed_mm_s: quantile(&mut ball_speeds),
+    };
+    // The crossings and the team quantities read teams 0 and 1.
+    let teams = u8::from(teams[0]) + u8::from(teams[1]);
+    (scale, teams, !ball_speeds.is_empty())
 }
 
 /// The weight families.

@@ -244,6 +244,38 @@ quantities! {
     }
 }
 
+quantities! {
+    /// A quantity of one agent that only the activity space reads (the way it faces).
+    ActorQ {
+        FacesBall => ("faces_ball", Cosine, Above, Ball, Parts::BALL, "cosine of the way the agent faces and the way to the ball"),
+        FacesOpponentGoal => ("faces_opponent_goal", Cosine, Above, Sides, NONE, "cosine of the way the agent faces and the way to the goal it attacks"),
+        FacesMate => ("faces_mate", Cosine, Above, Teams, Parts::DISTANCES, "the best cosine of the way the agent faces and the way to a teammate beyond contact"),
+    }
+}
+
+quantities! {
+    /// A quantity of an ordered pair: an agent i and another j it may concern (whom it marks,
+    /// to whom it passes, from whom it receives): the activity space's relations.
+    PairQ {
+        Distance => ("distance", Distance, AtMost, Nothing, Parts::DISTANCES, "distance between the two"),
+        SameTeam => ("same_team", Binary, Above, Teams, NONE, "the two are teammates"),
+        GoalSide => ("goal_side", Cosine, Above, Sides, Parts::DISTANCES, "cosine of the way from the other to the agent and from the other to the agent's own goal: the agent stands between them"),
+        OtherToOwnGoal => ("other_to_own_goal", Distance, AtMost, Sides, NONE, "the other's distance to the agent's own goal"),
+        ThreatRank => ("threat_rank", Rank, AtMost, Sides, NONE, "the other's place among its team by distance to the agent's own goal (0: the nearest)"),
+        OtherRank => ("other_rank", Rank, AtMost, Nothing, Parts::DISTANCES, "the other's place among its team by distance to the agent (0: the nearest)"),
+        AgentRank => ("agent_rank", Rank, AtMost, Nothing, Parts::DISTANCES, "the agent's place among its team by distance to the other"),
+        Closing => ("closing", SignedSpeed, Above, Nothing, Parts::DISTANCES, "how fast the two close in"),
+        HeadsToOther => ("heads_to_other", Cosine, Above, Nothing, Parts::DISTANCES, "cosine of the agent's heading and the way to the other (while it moves)"),
+        FacesOther => ("faces_other", Cosine, Above, Nothing, Parts::DISTANCES, "cosine of the way the agent faces and the way to the other"),
+        OtherFacesAgent => ("other_faces_agent", Cosine, Above, Nothing, Parts::DISTANCES, "cosine of the way the other faces and the way to the agent"),
+        BallToOther => ("ball_to_other", Cosine, Above, Ball, Parts::BALL, "cosine of the ball's heading and the way from the ball to the other (while the ball moves)"),
+        BallFromOther => ("ball_from_other", Cosine, Above, Ball, Parts::BALL, "cosine of the ball's heading and the way from the other to the ball (while the ball moves)"),
+        OtherBallDistance => ("other_ball_distance", Distance, AtMost, Ball, Parts::BALL, "the other's distance to the ball"),
+        OtherBallRank => ("other_ball_rank", Rank, AtMost, Ball, Parts::BALL_RANKS, "the other's place in the order of distance to the ball"),
+        NearestShare => ("nearest_share", Share, Above, Nothing, Parts::DISTANCES, "the share of frames the other was the nearest of its team to the agent, decayed over a quarter of a field crossing"),
+    }
+}
+
 /// A quantity of any kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

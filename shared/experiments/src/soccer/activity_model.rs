@@ -1,0 +1,228 @@
+//! The activity CRF on simulated robot soccer: trained on some seeds' games, both λ* chosen on
+//! other seeds' games, then tested beside the rules on unseen ones.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use seeker_crf::activity::training::{self, ActivityFit, ActivityTrainOptions};
+use seeker_crf::activity::{ActivityData, ActivityDataError, Labelled};
+use seeker_crf::path::PathStep;
+use seeker_features::space::activity::{ActivitySpace, ActivitySpec};
+use seeker_features::space::{Sizes, SpaceError};
+use seeker_frames::{ActivityFrame, TrackFrame};
+use seeker_frontend::SoccerSource;
+use seeker_soccerworld::{Activity, SoccerConfig, SoccerConfigError};
+
+/// Chains are cut into sequences of this many frames (10 s at 60 Hz) for the fits' threads.
+const SEQUENCE_FRAMES: usize = 600;
+/// Every this many frames of a relational agent-frame is a training item for its target
+/// (neighbouring frames say almost the same).
+const PAIR_STRIDE: usize = 6;
+
+/// The games a model is trained on and chosen on.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrainGames {
+    pub train_seeds: Vec<u64>,
+    pub holdout_seeds: Vec<u64>,
+    pub seconds: f64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SoccerModelError {
+    #[error(transparent)]
+    Config(#[from] SoccerConfigError),
+    #[error(transparent)]
+    Space(#[from] SpaceError),
+    #[error(transparent)]
+    Data(#[from] ActivityDataError),
+    #[error("{what}: expected at least one seed")]
+    NoSeeds { what: &'static str },
+}
+
+/// A game's tracks and every robot's activity, `seconds` long.
+pub fn play(
+    cfg: &SoccerConfig,
+    seed: u64,
+    seconds: f64,
+) -> Result<(Vec<TrackFrame>, Vec<ActivityFrame>), SoccerConfigError> {
+    let frames = (seconds * cfg.rate_hz).round() as usize;
+    let mut source = SoccerSource::new(*cfg, seed)?;
+    Ok((0..frames)
+        .map(|_| {
+            let (t, a, _) = source.next_frame(None);
+            (t, a)
+        })
+        .unzip())
+}
+
+/// The sizes a soccer recording's metadata states.
+pub fn sizes(cfg: &SoccerConfig) -> Sizes {
+    Sizes {
+        field_length_mm: cfg.field.length_mm,
+        field_width_mm: cfg.field.width_mm,
+        agent_radius_mm: cfg.robot_radius_mm,
+        rate_hz: cfg.rate_hz,
+    }
+}
+
+pub fn class_names() -> Vec<String> {
+    Activity::ALL.iter().map(|a| a.name().to_string()).collect()
+}
+
+pub fn relational() -> Vec<bool> {
+    Activity::ALL.iter().map(|a| a.has_target()).collect()
+}
+
+/// Per class: whether its labels ever name a target (a relational class).
+pub fn relational_of(
+    classes: &[String],
+    recordings: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
+) -> Vec<bool> {
+    let mut relational = vec![false; classes.len()];
+    for (_, activities) in recordings {
+        for a in activities {
+            for i in 0..a.num_agents as usize {
+                if let (Some(c), Some(_)) = (a.activity_of(i), a.target_of(i))
+                    && c < relational.len()
+                {
+                    relational[c] = true;
+                }
+            }
+        }
+    }
+    relational
+}
+
+/// Games as the activity model reads them, in `space`, with the soccer world's classes.
+pub fn data_of(
+    space: &ActivitySpace,
+    games: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
+    pair_stride: usize,
+) -> Result<ActivityData, ActivityDataError> {
+    data_with(space, &class_names(), &relational(), games, pair_stride)
+}
+
+/// Recordings as the activity model reads them, in `space`, with these classes.
+pub fn data_with(
+    space: &ActivitySpace,
+    classes: &[String],
+    relational: &[bool],
+    recordings: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
+    pair_stride: usize,
+) -> Result<ActivityData, ActivityDataError> {
+    let labelled: Vec<Labelled> = recordings
+        .iter()
+        .map(|(frames, activities)| Labelled { frames, activities })
+        .collect();
+    ActivityData::new(
+        space.clone(),
+        classes.to_vec(),
+        relational.to_vec(),
+        &labelled,
+        SEQUENCE_FRAMES,
+        pair_stride,
+    )
+}
+
+/// What a training run says of itself.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrainingSummary {
+    /// The soccer world's games, where the model was trained on them.
+    pub games: Option<TrainGames>,
+    pub agent_frames: usize,
+    pub relation_items: usize,
+    /// Weights the class path chose among: classes × row candidates, plus the transitions.
+    pub class_weights: usize,
+    pub row_quantities: usize,
+    pub pair_weights: usize,
+    pub class_steps: usize,
+    pub lambda_star: f64,
+    pub active_weights: usize,
+    /// The row quantities with a nonzero weight (what the feature server would measure).
+    pub selected_quantities: Vec<String>,
+    pub holdout_macro_f1: f64,
+    pub target_steps: usize,
+    pub target_lambda_star: f64,
+    pub active_target_weights: usize,
+    pub selected_pair_quantities: Vec<String>,
+    pub holdout_target_accuracy: f64,
+    pub seconds: f64,
+}
+
+/// Trains the activity model on `games` of the soccer world; `progress` sees every path step.
+pub fn train(
+    cfg: &SoccerConfig,
+    games: &TrainGames,
+    progress: &mut dyn FnMut(&str, &PathStep),
+) -> Result<(ActivityFit, TrainingSummary), SoccerModelError> {
+    if games.train_seeds.is_empty() {
+        return Err(SoccerModelError::NoSeeds {
+            what: "training games",
+        });
+    }
+    if games.holdout_seeds.is_empty() {
+        return Err(SoccerModelError::NoSeeds {
+            what: "hold-out games",
+        });
+    }
+    let play_all = |seeds: &[u64]| -> Result<Vec<_>, SoccerConfigError> {
+        seeds.iter().map(|&s| play(cfg, s, games.seconds)).collect()
+    };
+    let began = Instant::now();
+    let train_games = play_all(&games.train_seeds)?;
+    let holdout_games = play_all(&games.holdout_seeds)?;
+    let (fit, mut summary) = train_on(
+        sizes(cfg),
+        &class_names(),
+        &relational(),
+        &train_games,
+        &holdout_games,
+        progress,
+    )?;
+    summary.games = Some(games.clone());
+    summary.seconds = began.elapsed().as_secs_f64();
+    Ok((fit, summary))
+}
+
+/// Trains the activity model on any recordings with activities: the space from the training
+/// recordings' `sizes` and frames, both λ* on the hold-out's.
+pub fn train_on(
+    sizes: Sizes,
+    classes: &[String],
+    relational: &[bool],
+    train: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
+    holdout: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
+    progress: &mut dyn FnMut(&str, &PathStep),
+) -> Result<(ActivityFit, TrainingSummary), SoccerModelError> {
+    let began = Instant::now();
+    let frames: Vec<&[TrackFrame]> = train.iter().map(|(f, _)| f.as_slice()).collect();
+    let space = ActivitySpace::new(ActivitySpec::of_data(sizes, &frames)?)?;
+    let train_data = data_with(&space, classes, relational, train, PAIR_STRIDE)?;
+    let holdout_data = data_with(&space, classes, relational, holdout, PAIR_STRIDE)?;
+    let opts = ActivityTrainOptions::new(&train_data);
+    let fit = training::train(&train_data, &holdout_data, &opts, progress);
+    let model = &fit.model;
+    let class_step = &fit.class_path.steps[fit.class_path.best];
+    let target_step = &fit.target_path.steps[fit.target_path.best];
+    let summary = TrainingSummary {
+        games: None,
+        agent_frames: train_data.labelled(),
+        relation_items: train_data.items(),
+        class_weights: model.layout.len(),
+        row_quantities: space.rows.len(),
+        pair_weights: model.layout.target_len(),
+        class_steps: fit.class_path.steps.len(),
+        lambda_star: class_step.lambda,
+        active_weights: class_step.active,
+        selected_quantities: model.selected_row_names(),
+        holdout_macro_f1: fit.holdout_macro_f1,
+        target_steps: fit.target_path.steps.len(),
+        target_lambda_star: target_step.lambda,
+        active_target_weights: target_step.active,
+        selected_pair_quantities: model.selected_pair_names(),
+        holdout_target_accuracy: fit.holdout_target_accuracy,
+        seconds: began.elapsed().as_secs_f64(),
+    };
+    Ok((fit, summary))
+}
