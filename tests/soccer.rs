@@ -17,6 +17,16 @@ fn soccer_dataset(
     seed: &str,
     name: &str,
 ) -> serde_json::Value {
+    soccer_game(dir, division, seed, "40", name)
+}
+
+fn soccer_game(
+    dir: &std::path::Path,
+    division: &str,
+    seed: &str,
+    seconds: &str,
+    name: &str,
+) -> serde_json::Value {
     let out = ok(&seeker(
         dir,
         &[
@@ -30,7 +40,7 @@ fn soccer_dataset(
             "--seed",
             seed,
             "--seconds",
-            "40",
+            seconds,
             "--out",
             name,
             "--json",
@@ -229,12 +239,14 @@ fn a_recording_without_activities_reads_as_before_and_says_it_has_none() {
 #[test]
 fn the_activity_model_trains_on_recordings_and_is_scored_per_class_and_by_relation() {
     let dir = tempfile::tempdir().unwrap();
+    // Short games: the test is of the tool's plumbing and the model's selection, not of its
+    // figures (`seeker benchmark soccer` gives those).
     for (seed, name) in [
         ("11", "train.mcap"),
         ("12", "holdout.mcap"),
         ("13", "test.mcap"),
     ] {
-        soccer_dataset(dir.path(), "b", seed, name);
+        soccer_game(dir.path(), "b", seed, "15", name);
     }
     let summary: serde_json::Value = serde_json::from_str(&ok(&seeker(
         dir.path(),
@@ -245,13 +257,16 @@ fn the_activity_model_trains_on_recordings_and_is_scored_per_class_and_by_relati
             "train.mcap",
             "--holdout",
             "holdout.mcap",
+            "--max-steps",
+            "12",
             "--out",
             "model.json",
             "--json",
         ],
     )))
     .expect("the training summary is JSON");
-    assert_eq!(summary["agent_frames"].as_u64(), Some(2400 * 12));
+    assert_eq!(summary["agent_frames"].as_u64(), Some(900 * 12));
+    assert!(summary["class_steps"].as_u64().expect("a count") <= 12);
     let active = summary["active_weights"].as_u64().expect("a count");
     let total = summary["class_weights"].as_u64().expect("a count");
     assert!(
@@ -286,7 +301,7 @@ fn the_activity_model_trains_on_recordings_and_is_scored_per_class_and_by_relati
         .expect("the scores are JSON")
     };
     let live = eval("filter");
-    assert_eq!(live["scores"]["frames"].as_u64(), Some(2400 * 12));
+    assert_eq!(live["scores"]["frames"].as_u64(), Some(900 * 12));
     let goalie = live["scores"]["classes"]
         .as_array()
         .expect("per class")

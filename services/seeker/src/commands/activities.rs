@@ -31,6 +31,10 @@ pub struct TrainArgs {
     /// Recordings both λ* are chosen on (not trained on).
     #[arg(long, num_args = 1.., required = true)]
     holdout: Vec<PathBuf>,
+    /// The most λ each path walks (λ falls by 0.8 a step from the first that keeps nothing;
+    /// a path also stops after 4 steps without a better hold-out).
+    #[arg(long, default_value_t = seeker_crf::activity::training::MAX_STEPS, value_parser = seeker_process::bounds::count)]
+    max_steps: usize,
     /// The model file to write.
     #[arg(long)]
     out: PathBuf,
@@ -123,22 +127,16 @@ fn train(args: TrainArgs) -> Result<()> {
     let (train, holdout) = (pairs(train), pairs(holdout));
     // A class names a target where its labels ever do.
     let relational = activity_model::relational_of(&classes, &train);
-    let bar = crate::progress::bar(
-        2 * seeker_crf::activity::training::MAX_STEPS as u64,
-        "activity path",
-    );
+    let bar = crate::progress::bar(2 * args.max_steps as u64, "activity path");
     let (fit, summary) = activity_model::train_on(
         sizes,
         &classes,
         &relational,
         &train,
         &holdout,
+        args.max_steps,
         &mut |what, step| {
-            bar.inc(1);
-            bar.set_message(format!(
-                "{what}: λ {:.3e}, {} active, hold-out error {:.3}",
-                step.lambda, step.active, step.holdout_error
-            ));
+            crate::progress::activity_step(&bar, what, step);
         },
     )
     .context("training the activity model")?;

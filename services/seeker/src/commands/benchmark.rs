@@ -192,11 +192,7 @@ fn soccer_model(
         "activity path",
     );
     let (fit, summary) = activity_model::train(config, &games, &mut |what, step| {
-        bar.inc(1);
-        bar.set_message(format!(
-            "{what}: λ {:.3e}, {} active, hold-out error {:.3}",
-            step.lambda, step.active, step.holdout_error
-        ));
+        crate::progress::activity_step(&bar, what, step);
     })
     .context("training the activity model")?;
     bar.finish_and_clear();

@@ -178,6 +178,7 @@ pub fn train(
         &relational(),
         &train_games,
         &holdout_games,
+        training::MAX_STEPS,
         progress,
     )?;
     summary.games = Some(games.clone());
@@ -186,13 +187,15 @@ pub fn train(
 }
 
 /// Trains the activity model on any recordings with activities: the space from the training
-/// recordings' `sizes` and frames, both λ* on the hold-out's.
+/// recordings' `sizes` and frames, both λ* on the hold-out's, each path at most `max_steps`
+/// long.
 pub fn train_on(
     sizes: Sizes,
     classes: &[String],
     relational: &[bool],
     train: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
     holdout: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
+    max_steps: usize,
     progress: &mut dyn FnMut(&str, &PathStep),
 ) -> Result<(ActivityFit, TrainingSummary), SoccerModelError> {
     let began = Instant::now();
@@ -200,7 +203,9 @@ pub fn train_on(
     let space = ActivitySpace::new(ActivitySpec::of_data(sizes, &frames)?)?;
     let train_data = data_with(&space, classes, relational, train, PAIR_STRIDE)?;
     let holdout_data = data_with(&space, classes, relational, holdout, PAIR_STRIDE)?;
-    let opts = ActivityTrainOptions::new(&train_data);
+    let mut opts = ActivityTrainOptions::new(&train_data);
+    opts.classes.max_steps = max_steps;
+    opts.targets.max_steps = max_steps;
     let fit = training::train(&train_data, &holdout_data, &opts, progress);
     let model = &fit.model;
     let class_step = &fit.class_path.steps[fit.class_path.best];

@@ -374,6 +374,8 @@ impl ActivityMeasurer {
                 r => f64::from(r),
             },
             PairQ::NearestShare => self.nearest_share[i * MAX_AGENTS + j],
+            PairQ::OtherSinceAtBall => self.measurer.value(Quantity::Agent(AgentQ::SinceAtBall), j),
+            PairQ::OtherNearestOpponent => g.nearest_opponent[j],
         }
     }
 

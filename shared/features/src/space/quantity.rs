@@ -273,6 +273,8 @@ quantities! {
         OtherBallDistance => ("other_ball_distance", Distance, AtMost, Ball, Parts::BALL, "the other's distance to the ball"),
         OtherBallRank => ("other_ball_rank", Rank, AtMost, Ball, Parts::BALL_RANKS, "the other's place in the order of distance to the ball"),
         NearestShare => ("nearest_share", Share, Above, Nothing, Parts::DISTANCES, "the share of frames the other was the nearest of its team to the agent, decayed over a quarter of a field crossing"),
+        OtherSinceAtBall => ("other_since_at_ball", Time, AtMost, Ball, Parts::BALL_MEMORY, "time since the other was within three radii of the ball (who last had it)"),
+        OtherNearestOpponent => ("other_nearest_opponent", Distance, AtMost, Teams, Parts::MATES, "the other's distance to its nearest opponent (how open it is)"),
     }
 }
 

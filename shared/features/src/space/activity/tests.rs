@@ -121,6 +121,16 @@ fn the_pair_quantities_are_the_geometry() {
         200f64.hypot(100.0)
     ));
     assert_eq!(v(PairQ::OtherBallRank, 0, 3), 0.0);
+    // Opponent 3 is at the ball now; its nearest opponent is agent 0.
+    assert_eq!(v(PairQ::OtherSinceAtBall, 0, 3), 0.0);
+    assert!(
+        v(PairQ::OtherSinceAtBall, 0, 2).is_nan(),
+        "never at the ball"
+    );
+    assert!(close(
+        v(PairQ::OtherNearestOpponent, 0, 3),
+        2400f64.hypot(500.0)
+    ));
     // An agent is not its own other; an absent one is unknown.
     assert!(v(PairQ::Distance, 0, 0).is_nan());
     assert!(v(PairQ::Distance, 0, 7).is_nan());
