@@ -16,6 +16,34 @@ use crate::with_ext;
 pub(crate) const SIZE: (u32, u32) = (1000, 650);
 pub(crate) const FONT: &str = "sans-serif";
 
+/// The bar charts' colours, one per method.
+pub(crate) const PALETTE: [RGBColor; 13] = [
+    RGBColor(140, 140, 140),
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+    RGBColor(0, 0, 0),
+    RGBColor(255, 187, 120),
+    RGBColor(152, 223, 138),
+];
+
+/// A bar chart's x label: category k's name under the middle of its slot [k, k + 1), nothing
+/// elsewhere.
+pub(crate) fn category_label(x: f64, names: &[String]) -> String {
+    let k = (x - 0.5).round();
+    if (x - 0.5 - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < names.len() {
+        names[k as usize].clone()
+    } else {
+        String::new()
+    }
+}
+
 pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {

@@ -6,7 +6,7 @@ use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::figures::{FONT, Figure, SIZE, both, err};
+use crate::figures::{FONT, Figure, PALETTE, SIZE, both, category_label, err};
 
 /// Real data: agreement per method (bars) by kind of frame, pooled over both halves' tests;
 /// one panel per task.
@@ -31,21 +31,8 @@ impl Figure for RealAgreement<'_> {
             ("held, unseen", |b| b.held_ball_unseen),
             ("1 s after", |b| b.after_change),
         ];
-        let palette = [
-            RGBColor(140, 140, 140),
-            RGBColor(31, 119, 180),
-            RGBColor(255, 127, 14),
-            RGBColor(44, 160, 44),
-            RGBColor(214, 39, 40),
-            RGBColor(148, 103, 189),
-            RGBColor(140, 86, 75),
-            RGBColor(227, 119, 194),
-            RGBColor(188, 189, 34),
-            RGBColor(23, 190, 207),
-            RGBColor(0, 0, 0),
-            RGBColor(255, 187, 120),
-            RGBColor(152, 223, 138),
-        ];
+        let palette = PALETTE;
+        let kind_names: Vec<String> = kinds.iter().map(|(n, _)| n.to_string()).collect();
         for (area, task) in [(left, Task::Holder), (right, Task::Team)] {
             // SkillCorner's two tests (each half once), pooled per method.
             let mut methods: Vec<&str> = Vec::new();
@@ -80,14 +67,7 @@ impl Figure for RealAgreement<'_> {
                 .configure_mesh()
                 .disable_x_mesh()
                 .x_labels(kinds.len() * 2 + 1)
-                .x_label_formatter(&|x| {
-                    let k = (x - 0.5).round();
-                    if (x - 0.5 - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < kinds.len() {
-                        kinds[k as usize].0.to_string()
-                    } else {
-                        String::new()
-                    }
-                })
+                .x_label_formatter(&|x| category_label(*x, &kind_names))
                 .y_labels(6)
                 .y_label_formatter(&|y| {
                     if *y <= 100.0 {

@@ -7,7 +7,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::SoccerReport;
-use crate::figures::{FONT, Figure, both, err};
+use crate::figures::{FONT, Figure, PALETTE, both, category_label, err};
 
 /// F1 per class (bars), one colour per method.
 pub fn per_class_f1(stem: &Path, report: &SoccerReport) -> Result<()> {
@@ -22,13 +22,8 @@ impl Figure for PerClass<'_> {
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<()> {
         root.fill(&WHITE).map_err(err)?;
         let classes: Vec<String> = super::activity_model::class_names();
-        let palette = [
-            RGBColor(140, 140, 140),
-            RGBColor(31, 119, 180),
-            RGBColor(255, 127, 14),
-            RGBColor(44, 160, 44),
-            RGBColor(214, 39, 40),
-        ];
+        let palette = PALETTE;
+        let labels: Vec<String> = classes.iter().map(|c| c.replace('_', " ")).collect();
         let mut chart = ChartBuilder::on(&root)
             .caption(
                 format!(
@@ -48,14 +43,7 @@ impl Figure for PerClass<'_> {
             .configure_mesh()
             .disable_x_mesh()
             .x_labels(classes.len() * 2 + 1)
-            .x_label_formatter(&|x| {
-                let k = (x - 0.5).round();
-                if (x - 0.5 - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < classes.len() {
-                    classes[k as usize].replace('_', " ")
-                } else {
-                    String::new()
-                }
-            })
+            .x_label_formatter(&|x| category_label(*x, &labels))
             .y_labels(8)
             .y_label_formatter(&|y| {
                 if *y <= 1.0 {
