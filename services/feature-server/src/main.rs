@@ -1,5 +1,6 @@
 //! `feature-server`: TrackFrames in, FeatureFrames out. Computes only the observation
-//! functions its model uses, and stamps the nanoseconds they took.
+//! functions its model uses, and stamps the nanoseconds they took. For an activity model,
+//! ActivityFeatureFrames: the quantities it selected, of every agent and pair.
 
 use std::process::ExitCode;
 
@@ -7,11 +8,11 @@ use anyhow::Result;
 use clap::Parser;
 
 use seeker_bus::{Bus, BusArgs, Patience};
-use seeker_crf::file;
-use seeker_frames::{FeatureFrame, TrackFrame};
+use seeker_crf::file::{self, LiveModel};
+use seeker_frames::{ActivityFeatureFrame, FeatureFrame, TrackFrame};
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::FeatureSettings;
-use seeker_stages::FeatureStage;
+use seeker_stages::{ActivityFeatureStage, FeatureStage};
 
 const KIND: ServiceKind = ServiceKind::Features;
 
@@ -33,17 +34,30 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Args) -> Result<()> {
-    let model = file::load(&args.settings.model)?;
-    let mut stage = FeatureStage::for_model(&model);
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let input = bus.subscriber::<TrackFrame>()?;
-    let output = bus.publisher::<FeatureFrame>()?;
-    match stage.plan() {
-        Some(plan) => tracing::info!("paper model: {} observation functions", plan.len()),
-        None => tracing::info!("agent model: its whole catalog, for every agent and pair"),
-    }
-    bus.ready(None);
     let patience = Patience::giving_up_after(args.settings.upstream.give_up_after());
-    input.serve(patience, &mut stage, &output)?;
+    match file::load_live(&args.settings.model)? {
+        LiveModel::Recognizer(model) => {
+            let mut stage = FeatureStage::for_model(&model);
+            let output = bus.publisher::<FeatureFrame>()?;
+            match stage.plan() {
+                Some(plan) => tracing::info!("paper model: {} observation functions", plan.len()),
+                None => tracing::info!("agent model: its whole catalog, for every agent and pair"),
+            }
+            bus.ready(None);
+            input.serve(patience, &mut stage, &output)?;
+        }
+        LiveModel::Activity(model) => {
+            let mut stage = ActivityFeatureStage::new(&model)?;
+            let output = bus.publisher::<ActivityFeatureFrame>()?;
+            let (rows, pairs) = stage.selected();
+            tracing::info!(
+                "activity model: {rows} quantities per agent and {pairs} per pair of agents"
+            );
+            bus.ready(None);
+            input.serve(patience, &mut stage, &output)?;
+        }
+    }
     Ok(())
 }

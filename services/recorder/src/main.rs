@@ -12,7 +12,9 @@ use clap::Parser;
 use crossbeam_channel::Sender;
 
 use seeker_bus::{BusArgs, Flow, Patience, RunEnd};
-use seeker_frames::{FeatureFrame, Frame, LabelFrame, RefereeFrame, TrackFrame, VisionFrame};
+use seeker_frames::{
+    ActivityLabelFrame, FeatureFrame, Frame, LabelFrame, RefereeFrame, TrackFrame, VisionFrame,
+};
 use seeker_protocol::settings::{RecorderSettings, Topic};
 use seeker_protocol::{Ready, ServiceKind, Summary, say_ready, say_summary};
 use seeker_record::{Metadata, RecordingWriter, segment_path};
@@ -34,6 +36,7 @@ enum Item {
     Features(Box<FeatureFrame>),
     Labels(Box<LabelFrame>),
     Referee(Box<RefereeFrame>),
+    Activities(Box<ActivityLabelFrame>),
 }
 
 fn main() -> ExitCode {
@@ -105,6 +108,9 @@ fn run(args: Args) -> Result<()> {
             Topic::Referee => {
                 follow::<RefereeFrame>(b, |f| Item::Referee(Box::new(*f)), tx, give_up)
             }
+            Topic::Activities => {
+                follow::<ActivityLabelFrame>(b, |f| Item::Activities(Box::new(*f)), tx, give_up)
+            }
         }?);
     }
     // Every topic's thread holds a sender: the channel closes when the last stream ends.
@@ -122,6 +128,7 @@ fn run(args: Args) -> Result<()> {
             Item::Features(f) => writer.write_logged(&*f, arrived_ns)?,
             Item::Labels(f) => writer.write_logged(&*f, arrived_ns)?,
             Item::Referee(f) => writer.write_logged(&*f, arrived_ns)?,
+            Item::Activities(f) => writer.write_logged(&*f, arrived_ns)?,
         }
         written += 1;
         // Batches only what is already waiting: at 60 Hz every frame is flushed as it comes.

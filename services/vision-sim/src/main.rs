@@ -1,4 +1,5 @@
-//! `vision-sim`: the tag world seen by the two cameras, one VisionFrame per tick, paced on
+//! `vision-sim`: the tag world seen by the two cameras, one VisionFrame per tick (or, with
+//! `--world soccer`, the robot-soccer game's true tracks, one TrackFrame per tick), paced on
 //! absolute deadlines of the monotonic clock, or as fast as the pipeline takes them
 //! (`seeker_bus::sending`). A restarted vision-sim given the run's epoch resumes on the same
 //! clock: the frames of its outage are the ones lost (simulated, never sent).
@@ -10,12 +11,13 @@ use anyhow::{Context, Result};
 use clap::Parser;
 
 use seeker_bus::sending::{Due, Schedule, publish};
-use seeker_bus::{Bus, BusArgs};
-use seeker_frames::{FrameRate, VisionFrame, monotonic_ns};
-use seeker_frontend::{SourceConfig, SourceKind, VisionSource};
+use seeker_bus::{Bus, BusArgs, FramePublisher};
+use seeker_frames::{Frame, FrameRate, TrackFrame, VisionFrame, monotonic_ns};
+use seeker_frontend::{SoccerSource, SourceConfig, SourceKind, VisionSource};
 use seeker_process::SendingRate;
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::SimSettings;
+use seeker_soccerworld::SoccerConfig;
 
 const KIND: ServiceKind = ServiceKind::VisionSim;
 
@@ -38,16 +40,46 @@ fn main() -> ExitCode {
 
 fn run(args: Args) -> Result<()> {
     let settings = args.settings;
-    let kind: SourceKind = settings.world.parse().map_err(anyhow::Error::msg)?;
     // At maximum rate the frames still hold the simulator's time.
     let frame_rate = match settings.rate {
         SendingRate::Hz(rate) => rate,
         SendingRate::Max => FrameRate::SIMULATOR,
     };
+    if settings.world == "soccer" {
+        return run_soccer(&args.bus, &settings, frame_rate);
+    }
+    let kind: SourceKind = settings.world.parse().map_err(anyhow::Error::msg)?;
     let config = SourceConfig::at(kind, frame_rate).with_robots(settings.robots);
     let mut world = VisionSource::new(&config, settings.seed).context("world configuration")?;
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let out = bus.publisher::<VisionFrame>()?;
+    paced(&bus, &out, &settings, || world.next_frame(None).0)
+}
+
+/// The robot-soccer game: its robots' and ball's true states as TrackFrames (no camera or
+/// tracker between: the camera model does not see a ball yet).
+fn run_soccer(bus: &BusArgs, settings: &SimSettings, frame_rate: FrameRate) -> Result<()> {
+    let mut config = SoccerConfig::for_robots(settings.robots).with_context(|| {
+        format!(
+            "the soccer world fields 12 robots (division B) or 22 (division A), not {}",
+            settings.robots
+        )
+    })?;
+    config.rate_hz = frame_rate.hz();
+    let mut world = SoccerSource::new(config, settings.seed).context("soccer configuration")?;
+    let bus = Bus::open(bus, KIND.binary())?;
+    let out = bus.publisher::<TrackFrame>()?;
+    paced(&bus, &out, settings, || world.next_frame(None).0)
+}
+
+/// Publishes `next`'s frames on the run's schedule: `settings.frames` of them (0: until
+/// SIGTERM), each on its deadline, or as fast as the readers take them.
+fn paced<F: Frame>(
+    bus: &Bus,
+    out: &FramePublisher<F>,
+    settings: &SimSettings,
+    mut next: impl FnMut() -> F,
+) -> Result<()> {
     let period = settings.rate.period().map(|p| p.as_nanos() as u64);
     let schedule = Schedule::new(
         settings.start.epoch_ns,
@@ -61,15 +93,9 @@ fn run(args: Args) -> Result<()> {
             Ok::<_, Infallible>(Due {
                 seq,
                 offset_ns: period.map(|p| seq * p),
-                frame: world.next_frame(None).0,
+                frame: next(),
             })
         });
-    publish(
-        &bus,
-        &out,
-        settings.start.wait_subscribers,
-        schedule,
-        frames,
-    )?;
+    publish(bus, out, settings.start.wait_subscribers, schedule, frames)?;
     Ok(())
 }

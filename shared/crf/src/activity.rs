@@ -18,19 +18,18 @@ use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
 
-use seeker_features::space::activity::{
-    ActivityMeasurer, ActivitySpace, ActivitySpec, ActivityTable,
-};
-use seeker_frames::TrackFrame;
+use seeker_features::space::activity::{ActivitySpace, ActivitySpec, ActivityTable};
+use seeker_frames::{ActivityFeatureFrame, ActivityLabelFrame, TrackFrame};
 
-use crate::agent::{AgentDecoder, argmax};
-use crate::chain::Filter;
+use crate::agent::AgentDecoder;
 
 mod data;
 mod file;
+pub mod live;
 mod objective;
 pub mod training;
 pub use data::{ActivityData, ActivityDataError, Labelled};
+pub use live::{ActivityDecider, ActivityFeatures, LiveActivityError};
 pub use objective::{ActivityObjective, TargetObjective};
 
 /// Where each quantity's ladder sits among the weights of a group (a class, or a relational
@@ -384,95 +383,50 @@ pub struct AgentAnswer {
     pub marginals: Vec<f64>,
 }
 
-/// The live recognizer: every agent's filter over its chain, and each relational decision's
-/// target, one frame at a time. Offline evaluation runs the same.
+/// The recognizer offline: the feature server's half and the classifier's half
+/// ([`live`]) chained in one process, one frame at a time, so offline evaluation answers as
+/// the live pipeline does.
 #[derive(Debug, Clone)]
 pub struct ActivityRecognizer {
-    model: CompiledActivity,
-    measurer: ActivityMeasurer,
-    filters: Vec<Filter>,
-    row: Vec<u8>,
-    pair: Vec<u8>,
-    unary: Vec<f64>,
+    features: ActivityFeatures,
+    decider: ActivityDecider,
+    /// Boxed: the frames are kilobytes.
+    measured: Box<ActivityFeatureFrame>,
+    decided: Box<ActivityLabelFrame>,
 }
 
 impl ActivityRecognizer {
-    pub fn new(model: CompiledActivity) -> Self {
-        let measurer = ActivityMeasurer::new(&model.space);
-        Self {
-            row: vec![0; model.space.rows.len()],
-            pair: vec![0; model.space.pairs.len()],
-            unary: vec![0.0; model.layout.classes],
-            filters: Vec::new(),
-            measurer,
-            model,
-        }
+    pub fn new(model: &CompiledActivity) -> Result<Self, LiveActivityError> {
+        Ok(Self {
+            features: ActivityFeatures::new(model)?,
+            decider: ActivityDecider::new(model)?,
+            measured: Box::new(bytemuck::Zeroable::zeroed()),
+            decided: Box::new(bytemuck::Zeroable::zeroed()),
+        })
     }
 
-    pub fn model(&self) -> &CompiledActivity {
-        &self.model
+    /// Takes the next frame and returns every agent's answer, as the live classifier
+    /// publishes it.
+    pub fn label(&mut self, frame: &TrackFrame) -> &ActivityLabelFrame {
+        self.features.measure(frame, &mut self.measured);
+        self.decider
+            .decide(&self.measured, &mut self.decided)
+            .expect("the two halves of one model share its space");
+        &self.decided
     }
 
     /// Takes the next frame; `out[i]` is agent i's answer. An agent absent for a frame starts
     /// its chain again when it returns; a frame earlier than the last starts a new stream.
     pub fn process(&mut self, frame: &TrackFrame, out: &mut Vec<AgentAnswer>) {
-        let new_stream = self
-            .measurer
-            .geometry()
-            .t
-            .partial_cmp(&frame.t_frame)
-            .is_some_and(|o| o == std::cmp::Ordering::Greater);
-        if new_stream {
-            self.filters.iter_mut().for_each(Filter::reset);
-        }
-        self.measurer.take(frame);
-        let n = self.measurer.agents();
-        let k = self.model.layout.classes;
-        if self.filters.len() < n {
-            self.filters.resize(n, Filter::new(k));
-        }
+        let decided = self.label(frame);
         out.clear();
-        for i in 0..n {
-            if !self.measurer.present(i) {
-                self.filters[i].reset();
-                out.push(AgentAnswer {
-                    class: None,
-                    target: None,
-                    marginals: vec![0.0; k],
-                });
-                continue;
-            }
-            self.measurer
-                .row_counts(&self.model.space, i, &mut self.row);
-            self.model.unary(&self.row, &mut self.unary);
-            let belief = self.filters[i].step(&self.unary, self.model.transitions());
-            let class = argmax(belief);
-            let marginals = belief.to_vec();
-            let target = self
-                .model
-                .layout
-                .relational_index(class)
-                .and_then(|r| self.target(r, i, n));
+        for i in 0..decided.num_agents as usize {
             out.push(AgentAnswer {
-                class: Some(class),
-                target,
-                marginals,
+                class: decided.activity_of(i),
+                target: decided.target_of(i),
+                marginals: decided.marginals_of(i).to_vec(),
             });
         }
-    }
-
-    /// The most likely target of agent i under relational class index r, or none.
-    fn target(&mut self, r: usize, i: usize, n: usize) -> Option<usize> {
-        let mut best = (self.model.none_score(r), None);
-        for j in (0..n).filter(|&j| j != i && self.measurer.present(j)) {
-            self.measurer
-                .pair_counts(&self.model.space, i, j, &mut self.pair);
-            let s = self.model.target_score(r, &self.pair);
-            if s > best.0 {
-                best = (s, Some(j));
-            }
-        }
-        best.1
     }
 }
 

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use crate::activity::{ActivityModel, ActivityModelError, CompiledActivity};
 use crate::model::{CrfModel, ModelError};
 use crate::recognizer::{AsRecognizer, Recognizer};
 
@@ -34,6 +35,13 @@ pub enum ModelFileError {
         "{path}: an agent model (weights tied across agents); {what} takes the paper's three-label models only"
     )]
     NotPaper { path: String, what: &'static str },
+    #[error("{path}: not an activity model file: {detail}")]
+    NotActivity { path: String, detail: String },
+    #[error("{path}: cannot load the activity model: {source}")]
+    Activity {
+        path: String,
+        source: ActivityModelError,
+    },
 }
 
 pub fn to_bytes(model: &impl AsRecognizer) -> Vec<u8> {
@@ -143,6 +151,49 @@ pub fn load(path: &Path) -> Result<Recognizer, ModelFileError> {
         source,
     })?;
     from_bytes(&bytes, &path.display().to_string())
+}
+
+/// An activity model's file (JSON, `seeker activities train`'s), with the model compiled.
+pub fn load_activity(path: &Path) -> Result<(ActivityModel, CompiledActivity), ModelFileError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    let file: ActivityModel =
+        serde_json::from_str(&text).map_err(|e| ModelFileError::NotActivity {
+            path: name.clone(),
+            detail: e.to_string(),
+        })?;
+    let compiled = file
+        .compile()
+        .map_err(|source| ModelFileError::Activity { path: name, source })?;
+    Ok((file, compiled))
+}
+
+/// What the live pipeline runs: a recognizer of one role (a binary model file), or every
+/// agent's activity (an activity model's JSON file).
+#[derive(Debug, Clone)]
+pub enum LiveModel {
+    Recognizer(Recognizer),
+    /// Not boxed, as the recognizer is not: one is loaded per process.
+    Activity(CompiledActivity),
+}
+
+/// A model file of any kind, told apart by its first byte: an activity model is JSON.
+pub fn load_live(path: &Path) -> Result<LiveModel, ModelFileError> {
+    let bytes = std::fs::read(path).map_err(|source| ModelFileError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    if bytes.trim_ascii_start().first() == Some(&b'{') {
+        let (_, model) = load_activity(path)?;
+        return Ok(LiveModel::Activity(model));
+    }
+    Ok(LiveModel::Recognizer(from_bytes(
+        &bytes,
+        &path.display().to_string(),
+    )?))
 }
 
 /// A paper model file; an agent model is refused, naming `what` takes paper models only.

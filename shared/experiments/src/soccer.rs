@@ -136,7 +136,7 @@ pub fn evaluate(
     if decoder == AgentDecoder::Filter {
         let (mut truth, mut answers) = (Vec::new(), Vec::new());
         for (frames, activities) in recordings {
-            let mut recognizer = ActivityRecognizer::new(model.clone());
+            let mut recognizer = ActivityRecognizer::new(model)?;
             let mut out = Vec::new();
             for (track, activity) in frames.iter().zip(activities) {
                 recognizer.process(track, &mut out);

@@ -60,6 +60,173 @@ impl ActivityFrame {
     }
 }
 
+/// Row quantities of an activity space a live frame carries per agent.
+pub const MAX_ACTIVITY_ROWS: usize = 96;
+/// Pair quantities a live frame carries per ordered pair of agents.
+pub const MAX_ACTIVITY_PAIRS: usize = 24;
+/// Classes a live activity label carries marginals of.
+pub const MAX_LIVE_CLASSES: usize = 16;
+
+/// The activity model's features of one frame, the feature server's output for it: for each
+/// agent, how many of each row quantity's threshold features fire (a quantity's features fire
+/// as a prefix of its ladder, so a count says which), and the same for each ordered pair's
+/// quantities. Only the model's selected quantities are measured; the others stay 0.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.ActivityFeatureFrame.v1")]
+pub struct ActivityFeatureFrame {
+    pub header: Header,
+    pub t_frame: f64,
+    /// Nanoseconds the feature server spent measuring.
+    pub compute_ns: u64,
+    /// The activity space's fingerprint: which quantities, in which order, on which ladders.
+    pub space_id: u64,
+    /// Slots described, as the TrackFrame's.
+    pub num_agents: u32,
+    /// Bit i: slot i is present (an absent agent has no features and no answer).
+    pub present: u32,
+    /// Row quantities of the space (the stride of `rows`' agents is [`MAX_ACTIVITY_ROWS`]).
+    pub num_rows: u32,
+    /// Pair quantities of the space.
+    pub num_pairs: u32,
+    /// Quantities measured for this frame (the selected rows, and the selected pairs' per pair).
+    pub functions: u32,
+    pub _reserved: u32,
+    /// `rows[i·MAX_ACTIVITY_ROWS + q]`: agent i's count of quantity q.
+    pub rows: [u8; MAX_AGENTS * MAX_ACTIVITY_ROWS],
+    /// `pairs[(i·MAX_AGENTS + j)·MAX_ACTIVITY_PAIRS + q]`: what agent j is to agent i.
+    pub pairs: [u8; MAX_AGENTS * MAX_AGENTS * MAX_ACTIVITY_PAIRS],
+    pub stamps: StageStamps,
+}
+
+impl ActivityFeatureFrame {
+    pub fn present(&self, i: usize) -> bool {
+        i < (self.num_agents as usize).min(MAX_AGENTS) && self.present >> i & 1 == 1
+    }
+
+    /// Agent i's row of counts, one per row quantity of the space.
+    pub fn row(&self, i: usize) -> &[u8] {
+        let at = i * MAX_ACTIVITY_ROWS;
+        &self.rows[at..at + (self.num_rows as usize).min(MAX_ACTIVITY_ROWS)]
+    }
+
+    pub fn row_mut(&mut self, i: usize) -> &mut [u8] {
+        let at = i * MAX_ACTIVITY_ROWS;
+        &mut self.rows[at..at + (self.num_rows as usize).min(MAX_ACTIVITY_ROWS)]
+    }
+
+    /// What agent j is to agent i, one count per pair quantity.
+    pub fn pair(&self, i: usize, j: usize) -> &[u8] {
+        let at = (i * MAX_AGENTS + j) * MAX_ACTIVITY_PAIRS;
+        &self.pairs[at..at + (self.num_pairs as usize).min(MAX_ACTIVITY_PAIRS)]
+    }
+
+    pub fn pair_mut(&mut self, i: usize, j: usize) -> &mut [u8] {
+        let at = (i * MAX_AGENTS + j) * MAX_ACTIVITY_PAIRS;
+        &mut self.pairs[at..at + (self.num_pairs as usize).min(MAX_ACTIVITY_PAIRS)]
+    }
+}
+
+/// Every agent's activity as the classifier decided it, live: per agent the class marginals
+/// P(class | the frames so far), the class decided, and the agent it concerns.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.ActivityLabelFrame.v1")]
+pub struct ActivityLabelFrame {
+    pub header: Header,
+    pub t_frame: f64,
+    /// Nanoseconds the feature server spent on this frame (copied for the report).
+    pub feature_compute_ns: u64,
+    /// Quantities the feature server measured for this frame.
+    pub functions: u32,
+    pub num_agents: u32,
+    pub num_classes: u32,
+    pub _reserved: u32,
+    /// `marginals[i·MAX_LIVE_CLASSES + c]`; all 0 for an absent agent.
+    pub marginals: [f64; MAX_AGENTS * MAX_LIVE_CLASSES],
+    /// Slot i's class decided (the filter's argmax), or [`LABEL_UNKNOWN`] while it is absent.
+    pub activity: [u8; MAX_AGENTS],
+    /// The slot slot i's activity concerns, or [`LABEL_NONE`].
+    pub target: [u8; MAX_AGENTS],
+    pub stamps: StageStamps,
+}
+
+impl ActivityLabelFrame {
+    /// Slot i's marginals over the classes.
+    pub fn marginals_of(&self, i: usize) -> &[f64] {
+        let at = i * MAX_LIVE_CLASSES;
+        &self.marginals[at..at + (self.num_classes as usize).min(MAX_LIVE_CLASSES)]
+    }
+
+    pub fn marginals_of_mut(&mut self, i: usize) -> &mut [f64] {
+        let at = i * MAX_LIVE_CLASSES;
+        &mut self.marginals[at..at + (self.num_classes as usize).min(MAX_LIVE_CLASSES)]
+    }
+
+    /// Slot i's class, where it is present.
+    pub fn activity_of(&self, i: usize) -> Option<usize> {
+        let a = *self.activity.get(i)?;
+        (i < self.num_agents as usize && a != LABEL_UNKNOWN).then_some(a as usize)
+    }
+
+    /// The slot slot i's activity concerns, where it has one.
+    pub fn target_of(&self, i: usize) -> Option<usize> {
+        let t = *self.target.get(i)?;
+        (i < self.num_agents as usize && t != LABEL_NONE).then_some(t as usize)
+    }
+}
+
+pub(crate) fn activity_feature_frame(f: &ActivityFeatureFrame) -> Result<(), FrameError> {
+    const NAME: &str = "ActivityFeatureFrame";
+    let seq = f.header.seq;
+    check_count(NAME, seq, "num_agents", f.num_agents as u64, MAX_AGENTS)?;
+    check_count(NAME, seq, "num_rows", f.num_rows as u64, MAX_ACTIVITY_ROWS)?;
+    check_count(
+        NAME,
+        seq,
+        "num_pairs",
+        f.num_pairs as u64,
+        MAX_ACTIVITY_PAIRS,
+    )?;
+    check_finite(NAME, seq, "t_frame", [f.t_frame])
+}
+
+pub(crate) fn activity_label_frame(f: &ActivityLabelFrame) -> Result<(), FrameError> {
+    const NAME: &str = "ActivityLabelFrame";
+    let seq = f.header.seq;
+    check_count(NAME, seq, "num_agents", f.num_agents as u64, MAX_AGENTS)?;
+    check_count(
+        NAME,
+        seq,
+        "num_classes",
+        f.num_classes as u64,
+        MAX_LIVE_CLASSES,
+    )?;
+    let n = f.num_agents as usize;
+    for i in 0..n {
+        let a = f.activity[i];
+        if a != LABEL_UNKNOWN && a as u32 >= f.num_classes {
+            return Err(FrameError::BadActivity {
+                seq,
+                slot: i,
+                found: a,
+                classes: f.num_classes,
+            });
+        }
+        let t = f.target[i];
+        if t != LABEL_NONE && (t as usize >= n || t as usize == i) {
+            return Err(FrameError::BadTarget {
+                seq,
+                slot: i,
+                found: t,
+                slots: n,
+            });
+        }
+        check_finite(NAME, seq, "marginals", f.marginals_of(i).iter().copied())?;
+    }
+    check_finite(NAME, seq, "t_frame", [f.t_frame])
+}
+
 pub(crate) fn activity_frame(f: &ActivityFrame) -> Result<(), FrameError> {
     const NAME: &str = "ActivityFrame";
     let seq = f.header.seq;

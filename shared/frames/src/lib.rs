@@ -10,7 +10,8 @@
 //! functions) → [`LabelFrame`] (which agent holds the role: in tag, who is seeker). Every frame carries a [`Header`] (sequence number, capture
 //! time, ground-truth label where known) and ends with a [`StageStamps`] trailer that each
 //! stage stamps on receipt and on publication. Beside a dataset's TrackFrames, an
-//! [`ActivityFrame`] carries every agent's activity and the agent it concerns.
+//! [`ActivityFrame`] carries every agent's activity and the agent it concerns (the truth);
+//! [`ActivityFeatureFrame`] and [`ActivityLabelFrame`] the activity model's features and answers, live.
 //!
 //! ```
 //! use seeker_frames::{Frame, FrameRate, Header, TrackFrame};
@@ -33,7 +34,10 @@ mod clock;
 pub mod rate;
 mod validate;
 
-pub use activity::{ActivityFrame, MAX_ACTIVITY_CLASSES};
+pub use activity::{
+    ActivityFeatureFrame, ActivityFrame, ActivityLabelFrame, MAX_ACTIVITY_CLASSES,
+    MAX_ACTIVITY_PAIRS, MAX_ACTIVITY_ROWS, MAX_LIVE_CLASSES,
+};
 
 pub use clock::monotonic_ns;
 pub use rate::{FrameRate, format_hz};
@@ -583,6 +587,20 @@ impl_frame!(
     activity::activity_frame
 );
 impl_frame!(
+    ActivityFeatureFrame,
+    "seeker.ActivityFeatureFrame.v1",
+    1,
+    "activity-features",
+    activity::activity_feature_frame
+);
+impl_frame!(
+    ActivityLabelFrame,
+    "seeker.ActivityLabelFrame.v1",
+    1,
+    "activities",
+    activity::activity_label_frame
+);
+impl_frame!(
     RefereeFrame,
     "seeker.RefereeFrame.v1",
     1,
@@ -603,6 +621,8 @@ const _: () = assert!(std::mem::size_of::<LabelFrame>() == 376);
 const _: () = assert!(std::mem::size_of::<AgentMasks>() == 5128);
 const _: () = assert!(std::mem::size_of::<RefereeFrame>() == 136);
 const _: () = assert!(std::mem::size_of::<ActivityFrame>() == 168);
+const _: () = assert!(std::mem::size_of::<ActivityFeatureFrame>() == 27784);
+const _: () = assert!(std::mem::size_of::<ActivityLabelFrame>() == 4280);
 
 #[cfg(test)]
 mod tests {
@@ -621,6 +641,14 @@ mod tests {
         assert_eq!(iceoryx_name::<LabelFrame>(), LabelFrame::TYPE_NAME);
         assert_eq!(iceoryx_name::<RefereeFrame>(), RefereeFrame::TYPE_NAME);
         assert_eq!(iceoryx_name::<ActivityFrame>(), ActivityFrame::TYPE_NAME);
+        assert_eq!(
+            iceoryx_name::<ActivityFeatureFrame>(),
+            ActivityFeatureFrame::TYPE_NAME
+        );
+        assert_eq!(
+            iceoryx_name::<ActivityLabelFrame>(),
+            ActivityLabelFrame::TYPE_NAME
+        );
     }
 
     #[test]

@@ -9,7 +9,8 @@ use std::path::PathBuf;
 use serde::{Serialize, Serializer};
 
 use seeker_frames::{
-    FeatureFrame, Frame, FrameRate, LabelFrame, MAX_AGENTS, RefereeFrame, TrackFrame, VisionFrame,
+    ActivityLabelFrame, FeatureFrame, Frame, FrameRate, LabelFrame, MAX_AGENTS, RefereeFrame,
+    TrackFrame, VisionFrame,
 };
 use seeker_process::SendingRate;
 use seeker_process::bounds::give_up_seconds;
@@ -138,8 +139,9 @@ pub const PAPER_ROBOTS: usize = 3;
 #[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
 #[serde(rename_all = "kebab-case")]
 pub struct SimSettings {
-    /// sim: ideal robots, perfect cameras; vision: real dynamics, calibrated cameras.
-    #[arg(long, default_value = "vision", value_parser = ["sim", "vision"])]
+    /// sim: ideal robots, perfect cameras; vision: real dynamics, calibrated cameras; soccer:
+    /// the robot-soccer game (12 robots: division B, or 22: division A), its true tracks.
+    #[arg(long, default_value = "vision", value_parser = ["sim", "vision", "soccer"])]
     pub world: String,
     /// Robots in the game (its field grows to keep the paper's area per robot).
     #[arg(long, default_value_t = PAPER_ROBOTS, value_parser = robots)]

@@ -145,6 +145,13 @@ impl SoccerConfig {
         )
     }
 
+    /// The division that fields `robots` robots in all: B's 12 or A's 22.
+    pub fn for_robots(robots: usize) -> Option<Self> {
+        [Self::division_b(), Self::division_a()]
+            .into_iter()
+            .find(|c| c.robots() == robots)
+    }
+
     /// The division's game on robots with the tag game's real dynamics (latency, weaker and
     /// noisier motors).
     pub fn real(self) -> Self {

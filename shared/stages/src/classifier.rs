@@ -27,6 +27,8 @@ pub enum ClassifierError {
     Model(#[from] ModelError),
     #[error(transparent)]
     Ledger(#[from] LedgerError),
+    #[error(transparent)]
+    Activity(#[from] seeker_crf::activity::LiveActivityError),
     #[error("cannot write the report {path}: {source}")]
     Report {
         path: PathBuf,
@@ -325,25 +327,43 @@ impl PipelineStage for ClassifierStage {
     }
 
     fn end(&mut self, run: &StageRun) -> Result<u64, ClassifierError> {
-        let stats = self.stats.summary();
-        let said = stats.frames_classified;
-        if let Some(path) = &self.report {
-            let report = ClassifierReport {
-                stats,
-                end_of_stream_seq: run.end_of_stream_seq,
-                malformed: run.malformed,
-                repeated: self.repeated,
-                wake: run.wake,
-                decoder: self.decoder.clone(),
-            };
-            let json = serde_json::to_string_pretty(&report).expect("a report serializes");
-            std::fs::write(path, json).map_err(|source| ClassifierError::Report {
-                path: path.clone(),
-                source,
-            })?;
-        }
-        Ok(said)
+        write_report(
+            self.report.as_deref(),
+            &self.stats,
+            run,
+            self.repeated,
+            &self.decoder,
+        )
     }
+}
+
+/// Writes a classifier's report ([`ClassifierReport`]) to `path`, where it has one; returns the
+/// frames its summary line says it classified.
+pub(crate) fn write_report(
+    path: Option<&Path>,
+    stats: &ClassifierStats,
+    run: &StageRun,
+    repeated: u64,
+    decoder: &str,
+) -> Result<u64, ClassifierError> {
+    let stats = stats.summary();
+    let said = stats.frames_classified;
+    if let Some(path) = path {
+        let report = ClassifierReport {
+            stats,
+            end_of_stream_seq: run.end_of_stream_seq,
+            malformed: run.malformed,
+            repeated,
+            wake: run.wake,
+            decoder: decoder.to_string(),
+        };
+        let json = serde_json::to_string_pretty(&report).expect("a report serializes");
+        std::fs::write(path, json).map_err(|source| ClassifierError::Report {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    }
+    Ok(said)
 }
 
 impl ClassifierStage {

@@ -3,7 +3,8 @@
 //! [`FeatureStage`] computes a model's observation functions into a
 //! [`FeatureFrame`](seeker_frames::FeatureFrame); [`ClassifierStage`] decides the
 //! [`LabelFrame`](seeker_frames::LabelFrame). The live `feature-server` and `crf-classifier`
-//! call exactly these. [`twin`] runs the front end (`seeker-frontend`) and these stages on
+//! call exactly these; for an activity model (every agent's activity and target) they run
+//! [`ActivityFeatureStage`] and [`ActivityClassifierStage`] instead. [`twin`] runs the front end (`seeker-frontend`) and these stages on
 //! threads, the in-process baseline of the live pipeline.
 //!
 //! Two seconds of a simulated game, camera to label, through the functions the services call:
@@ -20,10 +21,12 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod activity;
 mod classifier;
 mod features;
 pub mod twin;
 
+pub use activity::{ActivityClassifierStage, ActivityFeatureStage, label_activities};
 pub use classifier::{ClassifierError, ClassifierStage, label_tracks};
 pub use features::FeatureStage;
 /// The one shape of the three stages (re-exported: what a user of the stages calls).

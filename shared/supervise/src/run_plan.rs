@@ -21,11 +21,14 @@ use seeker_protocol::{Role, ServiceKind, Settings};
 
 use crate::config::{FileConfig, LEAD_US, LatencyConfig, Supervision};
 use crate::hosts::{PlacementError, Share, place};
-use crate::source::{DEFAULT_SSL_FIELD_MM, Source, SourceError, VisionFile, resolve};
+use crate::source::{DEFAULT_SSL_FIELD_MM, SOCCER, Source, SourceError, VisionFile, resolve};
 
 mod run_settings;
 use run_settings::invalid;
-pub use run_settings::{RunSettings, ViewAddresses, frame_rate, realtime_allowed, source_rate};
+pub use run_settings::{
+    RunSettings, SOCCER_MODEL, SOCCER_ROBOTS, ViewAddresses, frame_rate, realtime_allowed,
+    source_rate,
+};
 
 /// The command line's overrides of the config file (`None`: the file's value).
 #[derive(Debug, Clone, Default)]
@@ -170,6 +173,8 @@ impl RunPlan {
             })
         };
         match &run.source {
+            // The soccer world's source publishes its tracks itself.
+            Source::Live { world } if world == SOCCER => {}
             Source::Live { world } => {
                 services.push(tracker(if world == "sim" { "truth" } else { "ekf" }, None))
             }

@@ -83,7 +83,7 @@ pub enum SourceError {
     BadFeed { spec: String, message: String },
     #[error(transparent)]
     Feed(#[from] seeker_feed::FeedError),
-    #[error("world must be \"sim\" or \"vision\", found {0:?}")]
+    #[error("world must be \"sim\", \"vision\" or \"soccer\", found {0:?}")]
     BadWorld(String),
     #[error("cannot read the replay file {path}: {source}")]
     Read {
@@ -180,11 +180,19 @@ impl Source {
     }
 }
 
+/// The live worlds: the tag game on ideal robots and perfect cameras (`sim`), on real
+/// dynamics, cameras and the EKF (`vision`), and the robot-soccer game, whose source publishes
+/// its true tracks (`soccer`: the camera model does not see a ball yet).
+pub const LIVE_WORLDS: [&str; 3] = ["sim", "vision", "soccer"];
+
+/// The robot-soccer world's name among [`LIVE_WORLDS`].
+pub const SOCCER: &str = "soccer";
+
 /// Decides what `--source` names. For a real log this reads only up to its first geometry
 /// message (the tracker needs the field size); for a recording, its channels are checked.
 pub fn resolve(spec: &str, world: &str) -> Result<Source, SourceError> {
     if spec == "live" {
-        if world != "sim" && world != "vision" {
+        if !LIVE_WORLDS.contains(&world) {
             return Err(SourceError::BadWorld(world.to_string()));
         }
         return Ok(Source::Live {

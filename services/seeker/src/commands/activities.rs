@@ -165,13 +165,7 @@ fn train(args: TrainArgs) -> Result<()> {
 }
 
 fn eval(args: EvalArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&args.model)
-        .with_context(|| format!("cannot read {}", args.model.display()))?;
-    let file: ActivityModel = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not an activity model file", args.model.display()))?;
-    let model = file
-        .compile()
-        .with_context(|| format!("{}: cannot load the model", args.model.display()))?;
+    let (file, model) = seeker_crf::file::load_activity(&args.model)?;
     let data = pairs(read_all(&args.data, Some(&file.classes))?);
     let decoder = match args.decoder {
         Decoder::Filter => AgentDecoder::Filter,

@@ -16,6 +16,8 @@ pub struct Labelled<'a> {
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ActivityDataError {
+    #[error(transparent)]
+    Live(#[from] super::LiveActivityError),
     #[error("recording {recording}: {frames} track frames but {activities} activity frames")]
     Lengths {
         recording: usize,

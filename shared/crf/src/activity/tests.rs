@@ -11,6 +11,7 @@ use seeker_frontend::SoccerSource;
 use seeker_soccerworld::{Activity, SoccerConfig};
 
 use super::*;
+use crate::agent::argmax;
 use crate::chain::ForwardBackward;
 use crate::objective::Likelihood;
 use crate::path::PathLoss;
@@ -381,7 +382,7 @@ fn the_live_recognizer_gives_the_offline_filter_and_targets_frame_for_frame() {
         .iter()
         .map(|s| model.marginals(&d.table, s.rows.clone(), AgentDecoder::Filter))
         .collect();
-    let mut live = ActivityRecognizer::new(model.clone());
+    let mut live = ActivityRecognizer::new(&model).expect("a live model");
     let mut measurer = ActivityMeasurer::new(&d.space);
     let mut answers = Vec::new();
     let mut pair = vec![0u8; d.space.pairs.len()];

@@ -392,6 +392,34 @@ impl ActivityMeasurer {
             *o = ladder.count(self.pair_value(q, i, j));
         }
     }
+
+    /// Agent i's counts of the row quantities `selected` only (indices into the space's
+    /// rows): what a model that weighs only those needs measured. The others are left alone.
+    pub fn selected_row_counts(
+        &self,
+        space: &ActivitySpace,
+        selected: &[usize],
+        i: usize,
+        out: &mut [u8],
+    ) {
+        for &q in selected {
+            out[q] = space.ladders[q].count(self.value(space.rows[q], i));
+        }
+    }
+
+    /// The pair (i, j)'s counts of the pair quantities `selected` only.
+    pub fn selected_pair_counts(
+        &self,
+        space: &ActivitySpace,
+        selected: &[usize],
+        i: usize,
+        j: usize,
+        out: &mut [u8],
+    ) {
+        for &q in selected {
+            out[q] = space.pair_ladders[q].count(self.pair_value(space.pairs[q], i, j));
+        }
+    }
 }
 
 /// Per team (0, 1), its present agent nearest i, other than i.

@@ -153,15 +153,18 @@ pub enum Topic {
     Labels,
     /// A live league feed's game controller messages.
     Referee,
+    /// An activity model's answers: every agent's class marginals, class and target.
+    Activities,
 }
 
 impl Topic {
-    pub const ALL: [Topic; 5] = [
+    pub const ALL: [Topic; 6] = [
         Topic::Vision,
         Topic::Track,
         Topic::Features,
         Topic::Labels,
         Topic::Referee,
+        Topic::Activities,
     ];
 
     /// Its frames' service name.
@@ -172,6 +175,7 @@ impl Topic {
             Topic::Features => FeatureFrame::TOPIC,
             Topic::Labels => LabelFrame::TOPIC,
             Topic::Referee => RefereeFrame::TOPIC,
+            Topic::Activities => ActivityLabelFrame::TOPIC,
         }
     }
 }
@@ -188,6 +192,23 @@ impl Topics {
 
     pub fn len(&self) -> usize {
         self.0.len()
+    }
+
+    /// The same topics with the one-role classifier's labels replaced by an activity model's
+    /// answers.
+    pub fn with_labels_as_activities(self) -> Self {
+        let mut topics: Vec<Topic> = Vec::new();
+        for t in self.0 {
+            let t = if t == Topic::Labels {
+                Topic::Activities
+            } else {
+                t
+            };
+            if !topics.contains(&t) {
+                topics.push(t);
+            }
+        }
+        Self(topics)
     }
 
     /// Never: a `Topics` names at least one.

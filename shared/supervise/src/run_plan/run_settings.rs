@@ -2,6 +2,12 @@
 
 use super::*;
 
+/// The soccer world's robots: division B's (the default), division A's.
+pub const SOCCER_ROBOTS: [usize; 2] = [12, 22];
+
+/// The soccer world's model, beside the default model: every robot's activity and target.
+pub const SOCCER_MODEL: &str = "soccer.activity.json";
+
 /// Where the viewer listens, and which other pages it lets in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewAddresses {
@@ -81,18 +87,47 @@ impl RunSettings {
             } => robots,
             _ => None,
         };
+        let soccer = matches!(&source, Source::Live { world } if world == SOCCER);
         let (robots, name) = match recorded {
             Some(n) if over.robots.is_none() => (n, "the recording's robots".to_string()),
+            // The file's robots are the tag game's; the soccer game fields its division's.
+            None if soccer && over.robots.is_none() => {
+                (SOCCER_ROBOTS[0], "the soccer world's default".to_string())
+            }
             _ => pick(over.robots, run.robots, "--robots", "run.robots"),
         };
         let robots = seeker_protocol::settings::robots(&robots.to_string())
             .map_err(|message| invalid(&name, message))?;
-        let (model, _) = pick(over.model, run.model, "--model", "run.model");
+        if soccer && !SOCCER_ROBOTS.contains(&robots) {
+            return Err(invalid(
+                &name,
+                format!(
+                    "the soccer world plays 6 against 6 (12 robots, division B) or 11 against \
+                     11 (22, division A), found {robots}"
+                ),
+            ));
+        }
+        let (model, _) = match over.model {
+            // Beside the default model, the soccer world's: every robot's activity.
+            None if soccer => (run.model.with_file_name(SOCCER_MODEL), String::new()),
+            flag => pick(flag, run.model, "--model", "run.model"),
+        };
         if !model.is_file() {
             return Err(PlanError::NoModel(model));
         }
+        let activity_model = matches!(
+            seeker_crf::file::load_live(&model),
+            Ok(seeker_crf::file::LiveModel::Activity(_))
+        );
         let (decoder, name) = pick(over.decoder, run.decoder, "--decoder", "run.decoder");
-        seeker_crf::decode::live_lag(&decoder).map_err(|message| invalid(&name, message))?;
+        let lag =
+            seeker_crf::decode::live_lag(&decoder).map_err(|message| invalid(&name, message))?;
+        if activity_model && lag > 0 {
+            return Err(invalid(
+                &name,
+                format!("an activity model runs live by the causal filter only, found {decoder:?}"),
+            ));
+        }
         let non_empty = |s: String| (!s.is_empty()).then(|| PathBuf::from(s));
         let forward = match over.forward.as_deref() {
             None => false,
@@ -111,6 +146,13 @@ impl RunSettings {
             ));
         }
         let view = if over.view.unwrap_or(file.view.enabled) {
+            if activity_model {
+                return Err(invalid(
+                    "--view",
+                    "the view draws one role's labels; an activity model's answers are not drawn \
+                     yet (record them: --record FILE --record-topics track,activities)",
+                ));
+            }
             if forward {
                 return Err(invalid(
                     "--view",
@@ -174,9 +216,29 @@ impl RunSettings {
             "--record-topics",
             "run.record_topics",
         );
-        let record_topics: Topics = topics_text
+        let mut record_topics: Topics = topics_text
             .parse()
             .map_err(|message: String| invalid(&name, message))?;
+        if activity_model && name == "run.record_topics" {
+            // The file's default is the one-role classifier's labels: an activity model's
+            // classifier publishes its answers instead.
+            record_topics = record_topics.with_labels_as_activities();
+        }
+        let (published, absent) = if activity_model {
+            (Topic::Activities, [Topic::Labels, Topic::Features])
+        } else {
+            (Topic::Labels, [Topic::Activities, Topic::Activities])
+        };
+        if let Some(t) = record_topics.iter().find(|t| absent.contains(t)) {
+            return Err(invalid(
+                &name,
+                format!(
+                    "this run's model publishes {:?}, not {:?}",
+                    published.name(),
+                    t.name()
+                ),
+            ));
+        }
         if record_topics.iter().any(|t| t == Topic::Referee) && !matches!(source, Source::Feed(_)) {
             return Err(invalid(
                 &name,

@@ -1,0 +1,185 @@
+//! The activity model split where the live pipeline splits it: [`ActivityFeatures`] is the
+//! feature server's half (the model's selected quantities of every agent and pair, as counts in
+//! an [`ActivityFeatureFrame`]), [`ActivityDecider`] the classifier's (every agent's filter, and
+//! the target of each relational decision, into an [`ActivityLabelFrame`]). The offline
+//! [`ActivityRecognizer`](super::ActivityRecognizer) chains the same two, so live and offline
+//! answers are the same by construction.
+
+use seeker_features::space::activity::ActivityMeasurer;
+use seeker_frames::{
+    ActivityFeatureFrame, ActivityLabelFrame, LABEL_NONE, LABEL_UNKNOWN, MAX_ACTIVITY_PAIRS,
+    MAX_ACTIVITY_ROWS, MAX_AGENTS, MAX_LIVE_CLASSES, TrackFrame,
+};
+
+use super::CompiledActivity;
+use crate::agent::argmax;
+use crate::chain::Filter;
+
+/// Why a model or a frame cannot go live.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LiveActivityError {
+    #[error(
+        "the model's activity space has {rows} row and {pairs} pair quantities; a live frame \
+         carries at most {MAX_ACTIVITY_ROWS} and {MAX_ACTIVITY_PAIRS}"
+    )]
+    SpaceTooWide { rows: usize, pairs: usize },
+    #[error("the model has {0} classes; a live label carries at most {MAX_LIVE_CLASSES}")]
+    TooManyClasses(usize),
+    #[error(
+        "the features were measured in activity space {found:016x}, the model's is {model:016x}: \
+         the feature server and the classifier must load the same model"
+    )]
+    OtherSpace { found: u64, model: u64 },
+}
+
+/// The feature server's half: measures what the model weighs, and only that.
+#[derive(Debug, Clone)]
+pub struct ActivityFeatures {
+    model: CompiledActivity,
+    measurer: ActivityMeasurer,
+    space_id: u64,
+}
+
+impl ActivityFeatures {
+    pub fn new(model: &CompiledActivity) -> Result<Self, LiveActivityError> {
+        let (rows, pairs) = (model.space.rows.len(), model.space.pairs.len());
+        if rows > MAX_ACTIVITY_ROWS || pairs > MAX_ACTIVITY_PAIRS {
+            return Err(LiveActivityError::SpaceTooWide { rows, pairs });
+        }
+        Ok(Self {
+            measurer: ActivityMeasurer::new(&model.space),
+            space_id: model.space.fingerprint(),
+            model: model.clone(),
+        })
+    }
+
+    /// The quantities measured per agent and per ordered pair.
+    pub fn selected(&self) -> (usize, usize) {
+        (self.model.active.len(), self.model.target_active.len())
+    }
+
+    /// Takes the stream's next frame and writes its counts (every count of an absent agent,
+    /// and every unselected quantity's, is 0). An earlier frame starts a new stream.
+    pub fn measure(&mut self, frame: &TrackFrame, out: &mut ActivityFeatureFrame) {
+        self.measurer.take(frame);
+        let n = self.measurer.agents().min(MAX_AGENTS);
+        let space = &self.model.space;
+        out.header = frame.header;
+        out.t_frame = frame.t_frame;
+        out.space_id = self.space_id;
+        out.num_agents = n as u32;
+        out.num_rows = space.rows.len() as u32;
+        out.num_pairs = space.pairs.len() as u32;
+        out.rows[..n * MAX_ACTIVITY_ROWS].fill(0);
+        out.pairs[..n * MAX_AGENTS * MAX_ACTIVITY_PAIRS].fill(0);
+        out.present = 0;
+        let (rows, pairs) = (&self.model.active, &self.model.target_active);
+        let mut functions = 0;
+        for i in (0..n).filter(|&i| self.measurer.present(i)) {
+            out.present |= 1 << i;
+            self.measurer
+                .selected_row_counts(space, rows, i, out.row_mut(i));
+            functions += rows.len();
+            for j in (0..n).filter(|&j| j != i && self.measurer.present(j)) {
+                self.measurer
+                    .selected_pair_counts(space, pairs, i, j, out.pair_mut(i, j));
+                functions += pairs.len();
+            }
+        }
+        out.functions = functions as u32;
+    }
+}
+
+/// The classifier's half: every agent's causal filter over its chain, and the target of each
+/// relational class decided.
+#[derive(Debug, Clone)]
+pub struct ActivityDecider {
+    model: CompiledActivity,
+    space_id: u64,
+    filters: Vec<Filter>,
+    unary: Vec<f64>,
+    last_t: Option<f64>,
+}
+
+impl ActivityDecider {
+    pub fn new(model: &CompiledActivity) -> Result<Self, LiveActivityError> {
+        let k = model.classes();
+        if k > MAX_LIVE_CLASSES {
+            return Err(LiveActivityError::TooManyClasses(k));
+        }
+        Ok(Self {
+            space_id: model.space.fingerprint(),
+            filters: vec![Filter::new(k); MAX_AGENTS],
+            unary: vec![0.0; k],
+            last_t: None,
+            model: model.clone(),
+        })
+    }
+
+    pub fn classes(&self) -> usize {
+        self.model.classes()
+    }
+
+    /// Refuses features of another space (a feature server on another model).
+    pub fn check(&self, frame: &ActivityFeatureFrame) -> Result<(), LiveActivityError> {
+        if frame.space_id != self.space_id {
+            return Err(LiveActivityError::OtherSpace {
+                found: frame.space_id,
+                model: self.space_id,
+            });
+        }
+        Ok(())
+    }
+
+    /// Every agent's answer to the frame's features. An agent absent for a frame starts its
+    /// chain again when it returns; a frame earlier than the last starts a new stream.
+    pub fn decide(
+        &mut self,
+        frame: &ActivityFeatureFrame,
+        out: &mut ActivityLabelFrame,
+    ) -> Result<(), LiveActivityError> {
+        self.check(frame)?;
+        if self.last_t.is_some_and(|t| frame.t_frame < t) {
+            self.filters.iter_mut().for_each(Filter::reset);
+        }
+        self.last_t = Some(frame.t_frame);
+        let n = (frame.num_agents as usize).min(MAX_AGENTS);
+        let k = self.model.classes();
+        out.header = frame.header;
+        out.t_frame = frame.t_frame;
+        out.feature_compute_ns = frame.compute_ns;
+        out.functions = frame.functions;
+        out.num_agents = n as u32;
+        out.num_classes = k as u32;
+        out.marginals[..n * MAX_LIVE_CLASSES].fill(0.0);
+        out.activity = [LABEL_UNKNOWN; MAX_AGENTS];
+        out.target = [LABEL_NONE; MAX_AGENTS];
+        for i in 0..n {
+            if !frame.present(i) {
+                self.filters[i].reset();
+                continue;
+            }
+            self.model.unary(frame.row(i), &mut self.unary);
+            let belief = self.filters[i].step(&self.unary, self.model.transitions());
+            let class = argmax(belief);
+            out.marginals_of_mut(i).copy_from_slice(belief);
+            out.activity[i] = class as u8;
+            if let Some(r) = self.model.layout.relational_index(class) {
+                out.target[i] = self.target(frame, r, i, n).map_or(LABEL_NONE, |j| j as u8);
+            }
+        }
+        Ok(())
+    }
+
+    /// The most likely target of agent i under relational class index r, or none.
+    fn target(&self, frame: &ActivityFeatureFrame, r: usize, i: usize, n: usize) -> Option<usize> {
+        let mut best = (self.model.none_score(r), None);
+        for j in (0..n).filter(|&j| j != i && frame.present(j)) {
+            let s = self.model.target_score(r, frame.pair(i, j));
+            if s > best.0 {
+                best = (s, Some(j));
+            }
+        }
+        best.1
+    }
+}

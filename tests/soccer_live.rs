@@ -1,0 +1,152 @@
+//! The robot-soccer game live: `vision-sim --world soccer` publishes its tracks, the feature
+//! server measures the committed activity model's quantities of every robot and pair, and the
+//! classifier publishes every robot's marginals, class and target. What it says live is what
+//! the same model says offline on the recorded tracks, frame for frame; bad requests are
+//! refused before anything starts.
+
+use std::path::Path;
+
+use seeker_frames::{ActivityLabelFrame, TrackFrame};
+use seeker_frontend::SoccerSource;
+use seeker_record::Recording;
+use seeker_soccerworld::SoccerConfig;
+use seeker_system::{failed, report, supervisor, workspace};
+
+const MODEL: &str = "models/soccer.activity.json";
+
+fn u(v: &serde_json::Value, key: &str) -> u64 {
+    v[key]
+        .as_u64()
+        .unwrap_or_else(|| panic!("{key} missing: {v}"))
+}
+
+/// A live soccer run of `seconds` with `robots`, recorded; its report, tracks and answers.
+fn live_run(
+    dir: &Path,
+    robots: &str,
+    seconds: &str,
+) -> (serde_json::Value, Vec<TrackFrame>, Vec<ActivityLabelFrame>) {
+    let out = dir.join("live.mcap").display().to_string();
+    let r = report(supervisor(&[
+        "--world",
+        "soccer",
+        "--robots",
+        robots,
+        "--seconds",
+        seconds,
+        "--seed",
+        "5",
+        "--record",
+        &out,
+        "--record-topics",
+        "track,activities",
+        "--json",
+    ]));
+    let recording = Recording::open(Path::new(&out)).expect("the run's recording opens");
+    let tracks = recording.frames::<TrackFrame>().expect("tracks recorded");
+    let answers = recording
+        .frames::<ActivityLabelFrame>()
+        .expect("answers recorded");
+    (r, tracks, answers)
+}
+
+#[test]
+fn every_robots_live_activity_and_target_are_the_offline_models_frame_for_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let (r, tracks, answers) = live_run(dir.path(), "12", "10");
+    assert_eq!(u(&r, "frames_classified"), 600, "{r}");
+    assert_eq!(u(&r, "frames_lost"), 0, "{r}");
+    assert_eq!((tracks.len(), answers.len()), (600, 600));
+
+    // The source is the soccer world itself, seed for seed.
+    let mut world = SoccerSource::new(SoccerConfig::division_b(), 5).unwrap();
+    for track in &tracks {
+        let (want, _, _) = world.next_frame(None);
+        assert_eq!(track.agents(), want.agents(), "frame {}", track.header.seq);
+        assert_eq!(track.ball, want.ball, "frame {}", track.header.seq);
+    }
+
+    // Offline, the same model through the same two halves, on the recorded tracks.
+    let (_, model) = seeker_crf::file::load_activity(&workspace().join(MODEL)).unwrap();
+    let offline = seeker_stages::label_activities(&model, &tracks).unwrap();
+    let (mut classes, mut targets) = (std::collections::BTreeSet::new(), 0);
+    for (live, want) in answers.iter().zip(&offline) {
+        let seq = live.header.seq;
+        assert_eq!(live.header.seq, want.header.seq);
+        assert_eq!(live.num_agents, 12, "frame {seq}");
+        for i in 0..12 {
+            assert_eq!(
+                live.activity_of(i),
+                want.activity_of(i),
+                "frame {seq} robot {i}"
+            );
+            assert_eq!(
+                live.target_of(i),
+                want.target_of(i),
+                "frame {seq} robot {i}"
+            );
+            assert_eq!(
+                live.marginals_of(i),
+                want.marginals_of(i),
+                "frame {seq} robot {i}"
+            );
+            let total: f64 = live.marginals_of(i).iter().sum();
+            assert!((total - 1.0).abs() < 1e-9, "frame {seq} robot {i}: {total}");
+            classes.insert(live.activity_of(i).expect("every robot is on the field"));
+            targets += usize::from(live.target_of(i).is_some());
+        }
+    }
+    // Not a constant answer: the run names several activities and someone's target.
+    assert!(classes.len() >= 4, "classes decided: {classes:?}");
+    assert!(targets > 0, "no target named in 600 frames");
+}
+
+#[test]
+fn eleven_against_eleven_runs_live_with_every_robot_answered() {
+    let dir = tempfile::tempdir().unwrap();
+    let (r, tracks, answers) = live_run(dir.path(), "22", "4");
+    assert_eq!(u(&r, "frames_classified"), 240, "{r}");
+    assert_eq!(u(&r, "frames_lost"), 0, "{r}");
+    assert_eq!((tracks.len(), answers.len()), (240, 240));
+    for a in &answers {
+        assert_eq!(a.num_agents, 22);
+        assert!(
+            (0..22).all(|i| a.activity_of(i).is_some()),
+            "frame {}",
+            a.header.seq
+        );
+    }
+}
+
+#[test]
+fn a_soccer_run_that_cannot_be_is_refused_before_anything_starts() {
+    let refused = |args: &[&str]| {
+        let out = supervisor(args)
+            .wait_with_output()
+            .expect("supervisor ends");
+        failed(&out)
+    };
+    let e = refused(&["--world", "soccer", "--robots", "7", "--seconds", "1"]);
+    assert!(
+        e.contains("12") && e.contains("22") && e.contains('7'),
+        "{e}"
+    );
+    let e = refused(&["--world", "soccer", "--seconds", "1", "--view"]);
+    assert!(e.contains("--view") && e.contains("activit"), "{e}");
+    let e = refused(&[
+        "--world",
+        "soccer",
+        "--seconds",
+        "1",
+        "--record",
+        "never.mcap",
+        "--record-topics",
+        "labels",
+    ]);
+    assert!(
+        e.contains("\"activities\"") && e.contains("\"labels\""),
+        "{e}"
+    );
+    let e = refused(&["--world", "soccer", "--seconds", "1", "--decoder", "lag:5"]);
+    assert!(e.contains("filter"), "{e}");
+}
