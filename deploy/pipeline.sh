@@ -8,7 +8,8 @@
 #   --source live|replay:FILE   replay an MCAP recording or a real SSL_LOG_FILE instead
 #   --source ssl-vision[:GROUP:PORT][@IF] | ssl-tracker[:GROUP:PORT][#NAME][@IF]   a league's
 #                        live feed on the network (README, "On a real Small Size League network")
-#   --world sim|vision   the live world
+#   --world sim|vision|soccer   the live world: the tag game (ideal, or cameras and the EKF),
+#                        or the robot-soccer game (--robots 12 or 22) on its activity model
 #   --robots N           robots in the live game, 2 to 32 (default 3, the paper's); the field
 #                        grows to keep the paper's area per robot
 #   --rate source|HZ|max the source's own rate (the simulator's 60 Hz, a recording's), a
@@ -34,7 +35,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then
-  sed -n '2,33p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,34p' "$0" | sed 's/^# \{0,1\}//'
   exit 0
 fi
 profile=${SEEKER_PROFILE:-release}

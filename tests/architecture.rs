@@ -352,7 +352,10 @@ fn module_uses(files: &[(String, String)]) -> BTreeMap<String, Vec<String>> {
                     .trim_matches(|c| c == '{' || c == '}' || c == ' ')
                     .split(',')
                 {
-                    exported.insert(item.trim().to_string(), m.to_string());
+                    // A list's trailing comma leaves an empty item: no name.
+                    if !item.trim().is_empty() {
+                        exported.insert(item.trim().to_string(), m.to_string());
+                    }
                 }
             }
         }

@@ -25,7 +25,7 @@ pub struct Args {
     /// "ssl-tracker[:GROUP:PORT][#NAME-OR-UUID][@INTERFACE]".
     #[arg(long)]
     source: Option<String>,
-    /// The live world: "sim" or "vision".
+    /// The live world: "sim", "vision" or "soccer" (the robot-soccer game, 12 or 22 robots).
     #[arg(long)]
     world: Option<String>,
     /// Robots in the live game, 2 to 32 (its field grows to keep the paper's area per robot).

@@ -257,6 +257,16 @@ pub struct ActivityMeasurer {
     last_t: Option<f64>,
     /// The shares' decay time, s.
     tau_s: f64,
+    /// This frame's places, computed once for every pair: `other_rank[i·MAX_AGENTS + j]` is
+    /// j's among its team (i left out) by distance to i; `threat_rank[t·MAX_AGENTS + j]` is
+    /// j's among its team by distance to the goal team t (0 or 1) defends.
+    other_rank: Vec<u8>,
+    threat_rank: Vec<u8>,
+    /// Each agent's unit heading, [cos θ, sin θ].
+    facing: Vec<[f64; 2]>,
+    /// The goal each team (0, 1) defends, and whether the ball rolls, this frame.
+    own_goal: [[f64; 2]; 2],
+    ball_moves: bool,
 }
 
 impl ActivityMeasurer {
@@ -268,6 +278,11 @@ impl ActivityMeasurer {
             nearest_share: vec![0.0; MAX_AGENTS * MAX_AGENTS],
             last_t: None,
             tau_s,
+            other_rank: vec![0; MAX_AGENTS * MAX_AGENTS],
+            threat_rank: vec![0; 2 * MAX_AGENTS],
+            facing: vec![[0.0; 2]; MAX_AGENTS],
+            own_goal: [[0.0; 2]; 2],
+            ball_moves: false,
         }
     }
 
@@ -304,6 +319,61 @@ impl ActivityMeasurer {
                 *s = *s * a + (1.0 - a) * f64::from(u8::from(is));
             }
         }
+        self.rank_pairs();
+    }
+
+    /// The places every pair reads, once a frame: each agent's others sorted by (distance,
+    /// index), so a place is the count of its teammates before it, ties to the lower index.
+    fn rank_pairs(&mut self) {
+        let g = &self.measurer.geometry;
+        let n = g.n.min(MAX_AGENTS);
+        for (f, &theta) in self.facing.iter_mut().zip(&g.theta[..n]) {
+            *f = facing(theta);
+        }
+        let (mut present, mut m) = ([0usize; MAX_AGENTS], 0);
+        for k in (0..n).filter(|&k| g.present[k]) {
+            present[m] = k;
+            m += 1;
+        }
+        let present = &present[..m];
+        let sorted = |key: &dyn Fn(usize) -> f64, order: &mut [usize]| {
+            order.sort_unstable_by(|&a, &b| {
+                key(a)
+                    .partial_cmp(&key(b))
+                    .unwrap_or(std::cmp::Ordering::Equal)
+                    .then(a.cmp(&b))
+            });
+        };
+        let place = |order: &[usize], out: &mut [u8]| {
+            let mut next = [0u8; 256];
+            for &k in order {
+                let t = usize::from(g.team[k]);
+                out[k] = next[t];
+                next[t] += 1;
+            }
+        };
+        let mut order = [0usize; MAX_AGENTS];
+        for &i in present {
+            let mut len = 0;
+            for &k in present.iter().filter(|&&k| k != i) {
+                order[len] = k;
+                len += 1;
+            }
+            sorted(&|k| g.distance(i, k), &mut order[..len]);
+            place(
+                &order[..len],
+                &mut self.other_rank[i * MAX_AGENTS..(i + 1) * MAX_AGENTS],
+            );
+        }
+        self.ball_moves = g.ball_seen && g.ball_speed > g.derived.ball_still_mm_s;
+        for team in 0..2u8 {
+            let goal = [-attack_sign(team) * g.derived.half_length_mm, 0.0];
+            self.own_goal[usize::from(team)] = goal;
+            order[..m].copy_from_slice(present);
+            sorted(&|k| length(sub(goal, g.pos[k])), &mut order[..m]);
+            let at = usize::from(team) * MAX_AGENTS;
+            place(&order[..m], &mut self.threat_rank[at..at + MAX_AGENTS]);
+        }
     }
 
     /// Agents in the last frame.
@@ -338,33 +408,28 @@ impl ActivityMeasurer {
         if !(g.present[i] && g.present[j]) || i == j {
             return f64::NAN;
         }
-        let own_goal = [-attack_sign(g.team[i]) * g.derived.half_length_mm, 0.0];
-        let ball_moves = g.ball_seen && g.ball_speed > g.derived.ball_still_mm_s;
-        let rank_in_team_of = |of: usize, by: &dyn Fn(usize) -> f64, except: usize| {
-            let d = by(of);
-            (0..g.n)
-                .filter(|&k| {
-                    k != of && k != except && g.present[k] && g.team[k] == g.team[of] && {
-                        let dk = by(k);
-                        dk < d || (dk == d && k < of)
-                    }
-                })
-                .count() as f64
+        let own_goal = match g.team[i] {
+            team @ 0..=1 => self.own_goal[usize::from(team)],
+            team => [-attack_sign(team) * g.derived.half_length_mm, 0.0],
         };
+        let ball_moves = self.ball_moves;
         match q {
             PairQ::Distance => g.distance(i, j),
             PairQ::SameTeam => f64::from(u8::from(g.team[i] == g.team[j])),
             PairQ::GoalSide => cosine(sub(g.pos[i], g.pos[j]), sub(own_goal, g.pos[j])),
             PairQ::OtherToOwnGoal => length(sub(own_goal, g.pos[j])),
+            // A team other than the two defends no goal: nobody is nearer it.
+            PairQ::ThreatRank if g.team[i] > 1 => 0.0,
             PairQ::ThreatRank => {
-                rank_in_team_of(j, &|k| length(sub(own_goal, g.pos[k])), usize::MAX)
+                f64::from(self.threat_rank[usize::from(g.team[i]) * MAX_AGENTS + j])
             }
-            PairQ::OtherRank => rank_in_team_of(j, &|k| g.distance(i, k), i),
-            PairQ::AgentRank => rank_in_team_of(i, &|k| g.distance(j, k), j),
+            PairQ::OtherRank => f64::from(self.other_rank[i * MAX_AGENTS + j]),
+            // i's place among its team seen from j is j's view of i.
+            PairQ::AgentRank => f64::from(self.other_rank[j * MAX_AGENTS + i]),
             PairQ::Closing => g.closing(i, j),
             PairQ::HeadsToOther => g.heading(i, j),
-            PairQ::FacesOther => cosine(facing(g.theta[i]), sub(g.pos[j], g.pos[i])),
-            PairQ::OtherFacesAgent => cosine(facing(g.theta[j]), sub(g.pos[i], g.pos[j])),
+            PairQ::FacesOther => cosine(self.facing[i], sub(g.pos[j], g.pos[i])),
+            PairQ::OtherFacesAgent => cosine(self.facing[j], sub(g.pos[i], g.pos[j])),
             PairQ::BallToOther if ball_moves => cosine(g.ball_vel, sub(g.pos[j], g.ball_pos)),
             PairQ::BallFromOther if ball_moves => cosine(g.ball_vel, sub(g.ball_pos, g.pos[j])),
             PairQ::BallToOther | PairQ::BallFromOther => f64::NAN,

@@ -193,12 +193,12 @@ impl Ladder {
     /// How many features fire at `value`: they are the first that many.
     #[inline]
     pub fn count(&self, value: f64) -> u8 {
-        // The ladders are short (at most a few dozen): a scan, stopping at the first that
-        // does not fire, is as fast as a search and plainly the same comparison as `fires`.
+        // In firing order the comparison `fires` makes holds for a prefix (NaN: for none), so
+        // a binary search finds its end: fewer branches than a scan of a few dozen.
         let t = &self.thresholds;
         let n = match self.direction {
-            Direction::AtMost => t.iter().take_while(|&&x| value <= x).count(),
-            Direction::Above => t.iter().take_while(|&&x| value > x).count(),
+            Direction::AtMost => t.partition_point(|&x| value <= x),
+            Direction::Above => t.partition_point(|&x| value > x),
         };
         n as u8
     }

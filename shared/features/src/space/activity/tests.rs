@@ -218,3 +218,64 @@ fn the_table_holds_each_agent_as_one_run_and_the_pairs_asked_for() {
         assert_eq!(table.pair_row(k), &pair[..]);
     }
 }
+
+/// The places as their definitions say, by brute force: j's place among its team (`except`
+/// left out) by `by`, ties to the lower index.
+fn place_by_definition(g: &Geometry, of: usize, by: &dyn Fn(usize) -> f64, except: usize) -> f64 {
+    let d = by(of);
+    (0..g.n)
+        .filter(|&k| {
+            k != of && k != except && g.present[k] && g.team[k] == g.team[of] && {
+                let dk = by(k);
+                dk < d || (dk == d && k < of)
+            }
+        })
+        .count() as f64
+}
+
+#[test]
+fn the_pairs_places_computed_once_a_frame_are_their_definitions() {
+    use seeker_frontend::SoccerSource;
+    use seeker_soccerworld::SoccerConfig;
+    let mut checked = 0;
+    for (config, seed) in [
+        (SoccerConfig::division_b(), 3),
+        (SoccerConfig::division_a(), 4),
+    ] {
+        let mut source = SoccerSource::new(config, seed).unwrap();
+        let mut m = ActivityMeasurer::new(&ActivitySpace::new(spec()).unwrap());
+        for t in 0..900 {
+            let (frame, _, _) = source.next_frame(None);
+            m.take(&frame);
+            if t % 15 != 0 {
+                continue;
+            }
+            let g = m.geometry().clone();
+            for i in 0..g.n {
+                let own_goal = [-attack_sign(g.team[i]) * g.derived.half_length_mm, 0.0];
+                let to_goal = |k: usize| {
+                    let (dx, dy) = (own_goal[0] - g.pos[k][0], own_goal[1] - g.pos[k][1]);
+                    (dx * dx + dy * dy).sqrt()
+                };
+                for j in (0..g.n).filter(|&j| j != i) {
+                    let want = [
+                        place_by_definition(&g, j, &to_goal, usize::MAX),
+                        place_by_definition(&g, j, &|k| g.distance(i, k), i),
+                        place_by_definition(&g, i, &|k| g.distance(j, k), j),
+                    ];
+                    let got = [PairQ::ThreatRank, PairQ::OtherRank, PairQ::AgentRank]
+                        .map(|q| m.pair_value(q, i, j));
+                    assert_eq!(got, want, "frame {t}, pair ({i}, {j})");
+                    let faces = [g.theta[i].cos(), g.theta[i].sin()];
+                    let to = [g.pos[j][0] - g.pos[i][0], g.pos[j][1] - g.pos[i][1]];
+                    let cos = (faces[0] * to[0] + faces[1] * to[1])
+                        / ((faces[0] * faces[0] + faces[1] * faces[1]).sqrt()
+                            * (to[0] * to[0] + to[1] * to[1]).sqrt());
+                    assert_eq!(m.pair_value(PairQ::FacesOther, i, j), cos);
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 20_000, "{checked} pairs checked");
+}
