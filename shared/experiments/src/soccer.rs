@@ -13,6 +13,7 @@ use seeker_frames::ActivityFrame;
 use seeker_soccerworld::SoccerConfig;
 
 pub mod activity_model;
+pub mod crfsuite;
 pub mod figure;
 pub mod rules;
 pub use activity_model::{TrainGames, TrainingSummary};

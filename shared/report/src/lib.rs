@@ -352,7 +352,9 @@ impl PipelineReport {
             row(&mut s, "classifier→recorder", hop);
         }
         for hop in HOPS {
-            if let Some(q) = self.latency_us.per_hop.get(hop) {
+            // A hop no frame crossed (no tracker between a source of tracks and the features)
+            // has no row: its zeros would read as a free stage.
+            if let Some(q) = self.latency_us.per_hop.get(hop).filter(|q| q.max > 0.0) {
                 row(&mut s, hop, q);
             }
         }

@@ -45,6 +45,11 @@ pub struct SoccerArgs {
     /// Score the rules alone (no activity CRF).
     #[arg(long)]
     rules_only: bool,
+    /// A Python with python-crfsuite (`pip install -r tools/real-data/requirements.txt`): adds
+    /// its rows, one sequence per robot in the activity model's space, fitted on the training
+    /// games (c1 chosen on the hold-out games) by benches/crfsuite_real.py.
+    #[arg(long, value_name = "PYTHON", conflicts_with = "rules_only")]
+    crfsuite: Option<PathBuf>,
     /// Directory for the report.
     #[arg(long, default_value = "results")]
     out: PathBuf,
@@ -163,13 +168,7 @@ fn soccer_model(
         return Ok((None, None));
     }
     if let Some(path) = &args.model {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        let file: ActivityModel = serde_json::from_str(&text)
-            .with_context(|| format!("{}: not an activity model file", path.display()))?;
-        let model = file
-            .compile()
-            .with_context(|| format!("{}: cannot load the model", path.display()))?;
+        let (_, model) = seeker_crf::file::load_activity(path)?;
         return Ok((Some(model), None));
     }
     let games = TrainGames {
@@ -225,6 +224,33 @@ fn soccer(args: SoccerArgs) -> Result<()> {
     let (model, training) = soccer_model(&args, &config)?;
     let mut report = soccer::benchmark(&games, model.as_ref()).context("the test games")?;
     report.training = training;
+    if let (Some(python), Some(model)) = (&args.crfsuite, &model) {
+        // The peer's data files live only as long as the run.
+        let work = tempfile::Builder::new()
+            .prefix("seeker-crfsuite-")
+            .tempdir()
+            .context("cannot make a directory for python-crfsuite's files")?;
+        let peer = seeker_experiments::real::Peer {
+            python: python.clone(),
+            work: work.path().to_path_buf(),
+        };
+        let play = |seeds: &[u64], seconds: f64| {
+            seeds
+                .iter()
+                .map(|&seed| soccer::activity_model::play(&config, seed, seconds))
+                .collect::<Result<Vec<_>, _>>()
+                .context("playing the games")
+        };
+        let rows = soccer::crfsuite::scores(
+            &peer,
+            &model.space,
+            &play(&args.train_seeds, args.train_seconds)?,
+            &play(&args.holdout_seeds, args.train_seconds)?,
+            &play(&args.seeds, args.seconds)?,
+        )
+        .context("python-crfsuite")?;
+        report.methods.extend(rows);
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     soccer::write_report(

@@ -38,6 +38,12 @@ pub struct ActivityFeatures {
     model: CompiledActivity,
     measurer: ActivityMeasurer,
     space_id: u64,
+    /// The selected pair quantities split by what they read: i's team and j only (measured
+    /// once per team and other), or the pair itself.
+    of_other: Vec<usize>,
+    of_pair: Vec<usize>,
+    /// This frame's counts of `of_other`, per team (0, 1) and other.
+    other_counts: Vec<u8>,
 }
 
 impl ActivityFeatures {
@@ -46,9 +52,16 @@ impl ActivityFeatures {
         if rows > MAX_ACTIVITY_ROWS || pairs > MAX_ACTIVITY_PAIRS {
             return Err(LiveActivityError::SpaceTooWide { rows, pairs });
         }
+        let (of_other, of_pair) = model
+            .target_active
+            .iter()
+            .partition(|&&q| model.space.pairs[q].of_team_and_other());
         Ok(Self {
             measurer: ActivityMeasurer::new(&model.space),
             space_id: model.space.fingerprint(),
+            of_other,
+            of_pair,
+            other_counts: vec![0; 2 * MAX_AGENTS * MAX_ACTIVITY_PAIRS],
             model: model.clone(),
         })
     }
@@ -73,17 +86,45 @@ impl ActivityFeatures {
         out.rows[..n * MAX_ACTIVITY_ROWS].fill(0);
         out.pairs[..n * MAX_AGENTS * MAX_ACTIVITY_PAIRS].fill(0);
         out.present = 0;
-        let (rows, pairs) = (&self.model.active, &self.model.target_active);
+        let rows = &self.model.active;
         let mut functions = 0;
+        let team = |i: usize| self.measurer.geometry().team[i];
+        // What j is to any agent of team t, once: from a present agent of t other than j.
+        for t in 0..2u8 {
+            for j in (0..n).filter(|&j| self.measurer.present(j)) {
+                let Some(i) = (0..n).find(|&i| i != j && self.measurer.present(i) && team(i) == t)
+                else {
+                    continue;
+                };
+                let at = (usize::from(t) * MAX_AGENTS + j) * MAX_ACTIVITY_PAIRS;
+                let cache = &mut self.other_counts[at..at + MAX_ACTIVITY_PAIRS];
+                self.measurer
+                    .selected_pair_counts(space, &self.of_other, i, j, cache);
+                functions += self.of_other.len();
+            }
+        }
         for i in (0..n).filter(|&i| self.measurer.present(i)) {
             out.present |= 1 << i;
             self.measurer
                 .selected_row_counts(space, rows, i, out.row_mut(i));
             functions += rows.len();
+            let t = team(i);
             for j in (0..n).filter(|&j| j != i && self.measurer.present(j)) {
-                self.measurer
-                    .selected_pair_counts(space, pairs, i, j, out.pair_mut(i, j));
-                functions += pairs.len();
+                let counts = out.pair_mut(i, j);
+                if t < 2 {
+                    let at = (usize::from(t) * MAX_AGENTS + j) * MAX_ACTIVITY_PAIRS;
+                    for &q in &self.of_other {
+                        counts[q] = self.other_counts[at + q];
+                    }
+                    self.measurer
+                        .selected_pair_counts(space, &self.of_pair, i, j, counts);
+                    functions += self.of_pair.len();
+                } else {
+                    let pairs = &self.model.target_active;
+                    self.measurer
+                        .selected_pair_counts(space, pairs, i, j, counts);
+                    functions += pairs.len();
+                }
             }
         }
         out.functions = functions as u32;

@@ -474,3 +474,43 @@ fn bad_recordings_are_refused_with_where_and_what() {
     }
     assert_eq!(make(&acts).unwrap_err(), ActivityDataError::NoLabels);
 }
+
+#[test]
+fn the_feature_servers_counts_are_the_measurers_for_every_agent_and_pair() {
+    let (tracks, acts) = game(6, 50, 300, &[]);
+    let d = data(&tracks, &acts, 300);
+    let layout = ActivityLayout::new(&d.space, &d.relational);
+    // Every target weight set: every pair quantity selected, those of a team and the other
+    // (measured once per team) among them.
+    let model = CompiledActivity::new(
+        d.space.clone(),
+        &d.relational,
+        random_weights(layout.len(), 0.5, 31),
+        vec![0.1; layout.target_len()],
+    );
+    assert_eq!(model.selected_pairs(), d.space.pairs.len());
+    assert!(d.space.pairs.iter().any(|q| q.of_team_and_other()));
+    let mut features = ActivityFeatures::new(&model).unwrap();
+    let mut measurer = ActivityMeasurer::new(&d.space);
+    let mut out: Box<ActivityFeatureFrame> = Box::new(bytemuck::Zeroable::zeroed());
+    let (mut row, mut pair) = (
+        vec![0u8; d.space.rows.len()],
+        vec![0u8; d.space.pairs.len()],
+    );
+    for (t, f) in tracks.iter().enumerate() {
+        features.measure(f, &mut out);
+        measurer.take(f);
+        assert_eq!(out.num_agents, 12);
+        for i in 0..12 {
+            assert!(out.present(i));
+            measurer.row_counts(&d.space, i, &mut row);
+            for &q in &model.active {
+                assert_eq!(out.row(i)[q], row[q], "frame {t} agent {i} row {q}");
+            }
+            for j in (0..12).filter(|&j| j != i) {
+                measurer.pair_counts(&d.space, i, j, &mut pair);
+                assert_eq!(out.pair(i, j), &pair[..], "frame {t} pair ({i}, {j})");
+            }
+        }
+    }
+}

@@ -122,12 +122,53 @@ fn write_sequences<'a>(
 
 /// What the script says of one fit.
 #[derive(Debug, Deserialize)]
-struct Fitted {
-    method: String,
-    fit_s: f64,
-    fitted: String,
+pub(crate) struct Fitted {
+    pub method: String,
+    pub fit_s: f64,
+    pub fitted: String,
     /// Per predicted file (by name), one CRFsuite label per item.
-    predictions: std::collections::BTreeMap<String, Vec<String>>,
+    pub predictions: std::collections::BTreeMap<String, Vec<String>>,
+}
+
+/// Runs `benches/crfsuite_real.py` (written by [`Peer::check`]): its two fits on `fit`, c1
+/// chosen on `holdout`, each tagging every `(name, file)` of `tags`.
+pub(crate) fn run_peer(
+    peer: &Peer,
+    fit: &Path,
+    holdout: &Path,
+    tags: &[(String, std::path::PathBuf)],
+    quick: bool,
+) -> Result<Vec<Fitted>> {
+    let script = peer.work.join(SCRIPTS[0].0);
+    let mut command = Command::new(&peer.python);
+    command
+        .arg(&script)
+        .arg("--fit")
+        .arg(fit)
+        .arg("--holdout")
+        .arg(holdout);
+    if quick {
+        command.args(["--c1", QUICK_C1]);
+    }
+    for (name, path) in tags {
+        command
+            .arg("--tag")
+            .arg(format!("{name}={}", path.display()));
+    }
+    let output = command
+        .output()
+        .with_context(|| format!("cannot run {} {}", peer.python.display(), script.display()))?;
+    if !output.status.success() {
+        bail!(
+            "{} failed ({}): {}",
+            SCRIPTS[0].0,
+            output.status,
+            String::from_utf8_lossy(&output.stderr).trim()
+        );
+    }
+    let out: Output = serde_json::from_slice(&output.stdout)
+        .with_context(|| format!("{} printed no report", SCRIPTS[0].0))?;
+    Ok(out.fits)
 }
 
 #[derive(Debug, Deserialize)]
@@ -188,38 +229,14 @@ pub(super) fn rows(
         predicted.push((stream, path));
     }
 
-    let script = peer.work.join(SCRIPTS[0].0);
-    let mut command = Command::new(&peer.python);
-    command
-        .arg(&script)
-        .arg("--fit")
-        .arg(&fit)
-        .arg("--holdout")
-        .arg(&holdout);
-    if quick {
-        command.args(["--c1", QUICK_C1]);
-    }
-    for (stream, path) in &predicted {
-        command
-            .arg("--tag")
-            .arg(format!("{}={}", stream.name, path.display()));
-    }
-    let output = command
-        .output()
-        .with_context(|| format!("cannot run {} {}", peer.python.display(), script.display()))?;
-    if !output.status.success() {
-        bail!(
-            "{} failed ({}): {}",
-            SCRIPTS[0].0,
-            output.status,
-            String::from_utf8_lossy(&output.stderr).trim()
-        );
-    }
-    let out: Output = serde_json::from_slice(&output.stdout)
-        .with_context(|| format!("{} printed no report", SCRIPTS[0].0))?;
+    let tags: Vec<(String, std::path::PathBuf)> = predicted
+        .iter()
+        .map(|(stream, path)| (stream.name.clone(), path.clone()))
+        .collect();
+    let fits = run_peer(peer, &fit, &holdout, &tags, quick)?;
 
     let mut rows = Vec::new();
-    for fitted in out.fits {
+    for fitted in fits {
         let labels_of = |stream: &Stream| -> Result<Vec<u8>> {
             let tagged = fitted
                 .predictions

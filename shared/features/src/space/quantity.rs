@@ -278,6 +278,23 @@ quantities! {
     }
 }
 
+impl PairQ {
+    /// Whether its value for present i ≠ j is a function of i's team and j alone (not of i
+    /// itself): the live feature server measures it once per team and other, not per pair.
+    pub fn of_team_and_other(self) -> bool {
+        matches!(
+            self,
+            PairQ::SameTeam
+                | PairQ::OtherToOwnGoal
+                | PairQ::ThreatRank
+                | PairQ::OtherBallDistance
+                | PairQ::OtherBallRank
+                | PairQ::OtherSinceAtBall
+                | PairQ::OtherNearestOpponent
+        )
+    }
+}
+
 /// A quantity of any kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
