@@ -203,17 +203,33 @@ pub(crate) fn activity_label_frame(f: &ActivityLabelFrame) -> Result<(), FrameEr
         MAX_LIVE_CLASSES,
     )?;
     let n = f.num_agents as usize;
+    check_slots(seq, n, f.num_classes, &f.activity, &f.target)?;
     for i in 0..n {
-        let a = f.activity[i];
-        if a != LABEL_UNKNOWN && a as u32 >= f.num_classes {
+        check_finite(NAME, seq, "marginals", f.marginals_of(i).iter().copied())?;
+    }
+    check_finite(NAME, seq, "t_frame", [f.t_frame])
+}
+
+/// Each of the first `n` slots names a class below `classes` (or unknown) and a target among
+/// the other slots (or none).
+fn check_slots(
+    seq: u64,
+    n: usize,
+    classes: u32,
+    activity: &[u8],
+    target: &[u8],
+) -> Result<(), FrameError> {
+    for i in 0..n {
+        let a = activity[i];
+        if a != LABEL_UNKNOWN && a as u32 >= classes {
             return Err(FrameError::BadActivity {
                 seq,
                 slot: i,
                 found: a,
-                classes: f.num_classes,
+                classes,
             });
         }
-        let t = f.target[i];
+        let t = target[i];
         if t != LABEL_NONE && (t as usize >= n || t as usize == i) {
             return Err(FrameError::BadTarget {
                 seq,
@@ -222,9 +238,8 @@ pub(crate) fn activity_label_frame(f: &ActivityLabelFrame) -> Result<(), FrameEr
                 slots: n,
             });
         }
-        check_finite(NAME, seq, "marginals", f.marginals_of(i).iter().copied())?;
     }
-    check_finite(NAME, seq, "t_frame", [f.t_frame])
+    Ok(())
 }
 
 pub(crate) fn activity_frame(f: &ActivityFrame) -> Result<(), FrameError> {
@@ -239,26 +254,7 @@ pub(crate) fn activity_frame(f: &ActivityFrame) -> Result<(), FrameError> {
         MAX_ACTIVITY_CLASSES,
     )?;
     let n = f.num_agents as usize;
-    for i in 0..n {
-        let a = f.activity[i];
-        if a != LABEL_UNKNOWN && a as u32 >= f.num_classes {
-            return Err(FrameError::BadActivity {
-                seq,
-                slot: i,
-                found: a,
-                classes: f.num_classes,
-            });
-        }
-        let t = f.target[i];
-        if t != LABEL_NONE && (t as usize >= n || t as usize == i) {
-            return Err(FrameError::BadTarget {
-                seq,
-                slot: i,
-                found: t,
-                slots: n,
-            });
-        }
-    }
+    check_slots(seq, n, f.num_classes, &f.activity, &f.target)?;
     check_finite(NAME, seq, "t_frame", [f.t_frame])
 }
 

@@ -2,11 +2,12 @@
 //! would otherwise pick, given the activity model's own space.
 //!
 //! Each agent-frame goes out as one item whose attributes are its row quantities' counts, one
-//! attribute a quantity (`ball_distance=3`: the bin between two of the ladder's thresholds,
+//! attribute a quantity (`17=3`: quantity 17's bin between two of its ladder's thresholds,
 //! one-hot), and a bias; the label is the class. CRFsuite has no relations (it names no
 //! target) and its tagger is Viterbi over each whole sequence, so its rows are scored on the
 //! classes, offline. The fitting is `benches/crfsuite_real.py`, as in `seeker benchmark real`:
-//! CRFsuite's defaults, and ℓ1 (OWL-QN) with c1 chosen by agreement on the hold-out games.
+//! CRFsuite's defaults, and ℓ1 (OWL-QN) with c1 ∈ {1, 10} chosen by agreement on the hold-out
+//! games.
 
 use std::io::Write;
 use std::path::Path;
@@ -14,7 +15,6 @@ use std::path::Path;
 use anyhow::{Context, Result, ensure};
 
 use seeker_crf::activity::ActivityData;
-use seeker_features::catalog::crfsuite_attribute;
 use seeker_features::space::activity::ActivitySpace;
 use seeker_frames::{ActivityFrame, LABEL_UNKNOWN, TrackFrame};
 
@@ -27,11 +27,12 @@ const FIT_SEQUENCE: usize = 1000;
 
 type Games = [(Vec<TrackFrame>, Vec<ActivityFrame>)];
 
-/// The attributes of one agent-frame's row of counts.
-fn attributes(names: &[String], counts: &[u8]) -> String {
+/// The attributes of one agent-frame's row of counts: quantity q's bin as `q=count` (by its
+/// index, not its name: the files are hundreds of megabytes, and Python reads them whole).
+fn attributes(counts: &[u8]) -> String {
     let mut out = String::from("bias:1");
-    for (name, c) in names.iter().zip(counts) {
-        out += &format!("\t{}:1", crfsuite_attribute(&format!("{name}={c}")));
+    for (q, c) in counts.iter().enumerate() {
+        out += &format!("\t{q}={c}:1");
     }
     out
 }
@@ -39,7 +40,6 @@ fn attributes(names: &[String], counts: &[u8]) -> String {
 /// Writes every robot's chain of `data` as sequences (cut at `longest` frames): with its
 /// known labels (unknown frames left out), or every frame with `?`.
 fn write_chains(path: &Path, data: &ActivityData, labelled: bool, longest: usize) -> Result<()> {
-    let names: Vec<String> = data.space.rows.iter().map(|q| q.name()).collect();
     let file =
         std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let mut out = std::io::BufWriter::new(file);
@@ -63,7 +63,7 @@ fn write_chains(path: &Path, data: &ActivityData, labelled: bool, longest: usize
                 c if labelled => write!(out, "{c}")?,
                 _ => write!(out, "?")?,
             }
-            writeln!(out, "\t{}", attributes(&names, data.table.row(r)))?;
+            writeln!(out, "\t{}", attributes(data.table.row(r)))?;
             run += 1;
         }
         writeln!(out)?;
@@ -200,8 +200,7 @@ mod tests {
                     "a label, the bias, a quantity each"
                 );
                 let count = data.table.row(r)[0];
-                let first = crfsuite_attribute(&format!("{}={count}", space.rows[0].name()));
-                assert_eq!(fields[2], format!("{first}:1"));
+                assert_eq!(fields[2], format!("0={count}:1"));
                 let fit_line = &fit[s * 3 + t / 25][t % 25];
                 let label: u8 = fit_line.split('\t').next().unwrap().parse().unwrap();
                 assert_eq!(label, data.labels[r], "robot {s} frame {t}");
