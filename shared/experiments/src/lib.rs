@@ -24,6 +24,7 @@
 pub mod agent_cost;
 pub mod agent_path;
 pub mod breakdown;
+mod crfsuite_peer;
 mod figures;
 pub mod frontier;
 pub mod learning;

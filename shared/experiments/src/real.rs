@@ -23,7 +23,7 @@ use seeker_features::ball::ball_relative;
 
 use crate::learning::select_agent_on;
 
-pub(crate) mod crfsuite;
+mod crfsuite;
 pub use crfsuite::Peer;
 use seeker_frames::{LABEL_NONE, LABEL_UNKNOWN, TRACK_UNTRACKED, TrackFrame};
 use seeker_imports::tracks::{Units, read_tracks};

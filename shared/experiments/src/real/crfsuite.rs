@@ -18,10 +18,8 @@
 
 use std::io::Write;
 use std::path::Path;
-use std::process::Command;
 
-use anyhow::{Context, Result, bail, ensure};
-use serde::Deserialize;
+use anyhow::{Context, Result, ensure};
 
 use super::{Row, Stream, Task, features_of, score};
 use seeker_crf::agent::labelled_runs;
@@ -29,48 +27,8 @@ use seeker_features::agent::AgentFeatures;
 use seeker_features::agent_catalog::AgentCatalog;
 use seeker_features::catalog::crfsuite_attribute;
 
-/// Where to run the peer.
-#[derive(Debug, Clone)]
-pub struct Peer {
-    /// A Python with `pycrfsuite` (`pip install -r tools/real-data/requirements.txt`).
-    pub python: std::path::PathBuf,
-    /// Scratch directory for the scripts and the CRFsuite files.
-    pub work: std::path::PathBuf,
-}
-
-/// The scripts, carried in the binary so that the benchmark runs from anywhere.
-const SCRIPTS: [(&str, &str); 2] = [
-    (
-        "crfsuite_real.py",
-        include_str!("../../../../benches/crfsuite_real.py"),
-    ),
-    (
-        "crfsuite_compare.py",
-        include_str!("../../../../benches/crfsuite_compare.py"),
-    ),
-];
-
-impl Peer {
-    /// Fails, before an hour's benchmark, if `pycrfsuite` is missing; writes the scripts.
-    pub fn check(&self) -> Result<()> {
-        for (name, text) in SCRIPTS {
-            let path = self.work.join(name);
-            std::fs::write(&path, text)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-        }
-        let output = Command::new(&self.python)
-            .args(["-c", "import pycrfsuite"])
-            .output()
-            .with_context(|| format!("cannot run {}", self.python.display()))?;
-        ensure!(
-            output.status.success(),
-            "{} cannot import pycrfsuite (pip install -r tools/real-data/requirements.txt): {}",
-            self.python.display(),
-            String::from_utf8_lossy(&output.stderr).trim()
-        );
-        Ok(())
-    }
-}
+pub use crate::crfsuite_peer::Peer;
+use crate::crfsuite_peer::run_peer;
 
 /// The attributes of one frame, as CRFsuite's data format writes them (tab-separated
 /// `name:1`, the names escaped).
@@ -120,67 +78,9 @@ fn write_sequences<'a>(
     Ok(())
 }
 
-/// What the script says of one fit.
-#[derive(Debug, Deserialize)]
-pub(crate) struct Fitted {
-    pub method: String,
-    pub fit_s: f64,
-    pub fitted: String,
-    /// Per predicted file (by name), one CRFsuite label per item.
-    pub predictions: std::collections::BTreeMap<String, Vec<String>>,
-}
-
-/// Runs `benches/crfsuite_real.py` (written by [`Peer::check`]): its two fits on `fit`, c1
-/// chosen on `holdout`, each tagging every `(name, file)` of `tags`.
-pub(crate) fn run_peer(
-    peer: &Peer,
-    fit: &Path,
-    holdout: &Path,
-    tags: &[(String, std::path::PathBuf)],
-    quick: bool,
-) -> Result<Vec<Fitted>> {
-    let script = peer.work.join(SCRIPTS[0].0);
-    let mut command = Command::new(&peer.python);
-    command
-        .arg(&script)
-        .arg("--fit")
-        .arg(fit)
-        .arg("--holdout")
-        .arg(holdout);
-    if quick {
-        command.args(["--c1", QUICK_C1]);
-    }
-    for (name, path) in tags {
-        command
-            .arg("--tag")
-            .arg(format!("{name}={}", path.display()));
-    }
-    let output = command
-        .output()
-        .with_context(|| format!("cannot run {} {}", peer.python.display(), script.display()))?;
-    if !output.status.success() {
-        bail!(
-            "{} failed ({}): {}",
-            SCRIPTS[0].0,
-            output.status,
-            String::from_utf8_lossy(&output.stderr).trim()
-        );
-    }
-    let out: Output = serde_json::from_slice(&output.stdout)
-        .with_context(|| format!("{} printed no report", SCRIPTS[0].0))?;
-    Ok(out.fits)
-}
-
-#[derive(Debug, Deserialize)]
-struct Output {
-    fits: Vec<Fitted>,
-}
-
 /// The peer on one task and split: fitted on the first 80 % of `train`'s labelled runs (in
 /// sequences of 1,000 frames, as Seeker's), c1 chosen on the rest, then tagging `train` and
 /// each of `tests` whole.
-/// The c1 a quick run's tuned fit tries (the script's grid has six).
-const QUICK_C1: &str = "1,10";
 
 pub(super) fn rows(
     peer: &Peer,

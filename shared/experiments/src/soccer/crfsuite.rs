@@ -19,8 +19,7 @@ use seeker_features::space::activity::ActivitySpace;
 use seeker_frames::{ActivityFrame, LABEL_UNKNOWN, TrackFrame};
 
 use super::{MethodScores, activity_model, judge_with, rules};
-use crate::real::Peer;
-use crate::real::crfsuite::run_peer;
+use crate::crfsuite_peer::{Peer, run_peer};
 
 /// Fit sequences' longest run, as the real benchmark's.
 const FIT_SEQUENCE: usize = 1000;
