@@ -81,7 +81,6 @@ fn write_sequences<'a>(
 /// The peer on one task and split: fitted on the first 80 % of `train`'s labelled runs (in
 /// sequences of 1,000 frames, as Seeker's), c1 chosen on the rest, then tagging `train` and
 /// each of `tests` whole.
-
 pub(super) fn rows(
     peer: &Peer,
     train: &Stream,
