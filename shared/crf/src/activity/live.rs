@@ -5,6 +5,8 @@
 //! [`ActivityRecognizer`](super::ActivityRecognizer) chains the same two, so live and offline
 //! answers are the same by construction.
 
+use std::sync::Arc;
+
 use seeker_features::space::activity::ActivityMeasurer;
 use seeker_frames::{
     ActivityFeatureFrame, ActivityLabelFrame, LABEL_NONE, LABEL_UNKNOWN, MAX_ACTIVITY_PAIRS,
@@ -35,7 +37,8 @@ pub enum LiveActivityError {
 /// The feature server's half: measures what the model weighs, and only that.
 #[derive(Debug, Clone)]
 pub struct ActivityFeatures {
-    model: CompiledActivity,
+    /// Shared: a stage's rehearsal copies its state, not the model.
+    model: Arc<CompiledActivity>,
     measurer: ActivityMeasurer,
     space_id: u64,
     /// The selected pair quantities split by what they read: i's team and j only (measured
@@ -62,7 +65,7 @@ impl ActivityFeatures {
             of_other,
             of_pair,
             other_counts: vec![0; 2 * MAX_AGENTS * MAX_ACTIVITY_PAIRS],
-            model: model.clone(),
+            model: Arc::new(model.clone()),
         })
     }
 
@@ -135,7 +138,8 @@ impl ActivityFeatures {
 /// relational class decided.
 #[derive(Debug, Clone)]
 pub struct ActivityDecider {
-    model: CompiledActivity,
+    /// Shared, as the feature server's.
+    model: Arc<CompiledActivity>,
     space_id: u64,
     filters: Vec<Filter>,
     unary: Vec<f64>,
@@ -153,7 +157,7 @@ impl ActivityDecider {
             filters: vec![Filter::new(k); MAX_AGENTS],
             unary: vec![0.0; k],
             last_t: None,
-            model: model.clone(),
+            model: Arc::new(model.clone()),
         })
     }
 
