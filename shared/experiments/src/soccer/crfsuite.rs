@@ -97,12 +97,13 @@ pub fn scores(
     write_chains(&hold, &data(holdout)?, true, usize::MAX)?;
     let test = data(tests)?;
     write_chains(&tag, &test, false, usize::MAX)?;
+    // The quick grid of c1 (two fits): one fit on 216,000 agent-frames takes 15–30 min here.
     let fits = run_peer(
         peer,
         &fit,
         &hold,
         &[("test".to_string(), tag.clone())],
-        false,
+        true,
     )?;
 
     let truth: Vec<ActivityFrame> = tests.iter().flat_map(|(_, a)| a.iter().copied()).collect();
