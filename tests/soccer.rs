@@ -283,6 +283,16 @@ fn the_activity_model_trains_on_recordings_and_is_scored_per_class_and_by_relati
         model["relational"],
         serde_json::json!([false, false, true, false, false, true, false, true, false])
     );
+    // Coupling is kept only on classes that name targets, and the summary says which.
+    let exclusive = model["exclusive"].as_array().expect("per class");
+    assert_eq!(exclusive.len(), 9);
+    for (e, r) in exclusive
+        .iter()
+        .zip(model["relational"].as_array().unwrap())
+    {
+        assert!(e == false || r == true, "{exclusive:?}");
+    }
+    assert!(summary["coupled_classes"].is_array(), "{summary}");
     let eval = |decoder: &str| -> serde_json::Value {
         serde_json::from_str(&ok(&seeker(
             dir.path(),
@@ -362,4 +372,39 @@ fn the_activity_model_trains_on_recordings_and_is_scored_per_class_and_by_relati
         ],
     ));
     assert!(e.contains("train.mcap"), "{e}");
+
+    // A model reads another field's goals where they are, but one field at a time; it is
+    // trained and chosen on one field.
+    soccer_game(dir.path(), "a", "14", "5", "a.mcap");
+    let e = failed(&seeker(
+        dir.path(),
+        &[
+            "activities",
+            "eval",
+            "--model",
+            "model.json",
+            "--data",
+            "test.mcap",
+            "a.mcap",
+        ],
+    ));
+    assert!(
+        e.contains("a.mcap") && e.contains("12000 x 9000") && e.contains("one field"),
+        "{e}"
+    );
+    let e = failed(&seeker(
+        dir.path(),
+        &[
+            "activities",
+            "train",
+            "--data",
+            "train.mcap",
+            "--holdout",
+            "a.mcap",
+            "--out",
+            "never.json",
+        ],
+    ));
+    assert!(e.contains("a.mcap") && e.contains("one field"), "{e}");
+    assert!(!dir.path().join("never.json").exists());
 }

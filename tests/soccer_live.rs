@@ -10,7 +10,7 @@ use seeker_frames::{ActivityLabelFrame, TrackFrame};
 use seeker_frontend::SoccerSource;
 use seeker_record::Recording;
 use seeker_soccerworld::SoccerConfig;
-use seeker_system::{failed, report, supervisor, workspace};
+use seeker_system::{bin, failed, report, supervisor, workspace};
 
 const MODEL: &str = "models/soccer.activity.json";
 
@@ -68,7 +68,9 @@ fn every_robots_live_activity_and_target_are_the_offline_models_frame_for_frame(
 
     // Offline, the same model through the same two halves, on the recorded tracks.
     let (_, model) = seeker_crf::file::load_activity(&workspace().join(MODEL)).unwrap();
-    let offline = seeker_stages::label_activities(&model, &tracks).unwrap();
+    let b = SoccerConfig::division_b().field;
+    let field = seeker_stages::Field::new(b.length_mm, b.width_mm).unwrap();
+    let offline = seeker_stages::label_activities(&model, field, &tracks).unwrap();
     let (mut classes, mut targets) = (std::collections::BTreeSet::new(), 0);
     for (live, want) in answers.iter().zip(&offline) {
         let seq = live.header.seq;
@@ -116,6 +118,27 @@ fn eleven_against_eleven_runs_live_with_every_robot_answered() {
             a.header.seq
         );
     }
+    // The division B model, measured live on division A's field: the offline recognizer on
+    // that field answers the same, and on B's own field it would not.
+    let (_, model) = seeker_crf::file::load_activity(&workspace().join(MODEL)).unwrap();
+    let a = SoccerConfig::division_a().field;
+    let field = seeker_stages::Field::new(a.length_mm, a.width_mm).unwrap();
+    let offline = seeker_stages::label_activities(&model, field, &tracks).unwrap();
+    for (live, want) in answers.iter().zip(&offline) {
+        let seq = live.header.seq;
+        assert_eq!(live.activity, want.activity, "frame {seq}");
+        assert_eq!(live.target, want.target, "frame {seq}");
+    }
+    let b = SoccerConfig::division_b().field;
+    let own = seeker_stages::Field::new(b.length_mm, b.width_mm).unwrap();
+    let on_b = seeker_stages::label_activities(&model, own, &tracks).unwrap();
+    assert!(
+        answers
+            .iter()
+            .zip(&on_b)
+            .any(|(l, w)| l.activity != w.activity),
+        "the field changed no answer in 240 frames"
+    );
 }
 
 #[test]
@@ -149,4 +172,16 @@ fn a_soccer_run_that_cannot_be_is_refused_before_anything_starts() {
     );
     let e = refused(&["--world", "soccer", "--seconds", "1", "--decoder", "lag:5"]);
     assert!(e.contains("filter"), "{e}");
+    // A field is an activity model's; the feature server refuses it for a one-role model.
+    let out = std::process::Command::new(bin("feature-server"))
+        .arg("--model")
+        .arg(workspace().join("models/default.model"))
+        .args(["--field-mm", "9000x6000"])
+        .output()
+        .expect("feature-server runs");
+    let e = failed(&out);
+    assert!(
+        e.contains("--field-mm") && e.contains("activity models only"),
+        "{e}"
+    );
 }

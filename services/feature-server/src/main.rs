@@ -12,7 +12,7 @@ use seeker_crf::file::{self, LiveModel};
 use seeker_frames::{ActivityFeatureFrame, FeatureFrame, TrackFrame};
 use seeker_protocol::ServiceKind;
 use seeker_protocol::settings::FeatureSettings;
-use seeker_stages::{ActivityFeatureStage, FeatureStage};
+use seeker_stages::{ActivityFeatureStage, FeatureStage, Field};
 
 const KIND: ServiceKind = ServiceKind::Features;
 
@@ -34,10 +34,18 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Args) -> Result<()> {
+    // The model and its settings first: a bad request fails before the bus is touched.
+    let model = file::load_live(&args.settings.model)?;
+    if let (LiveModel::Recognizer(_), Some(field)) = (&model, args.settings.field_mm) {
+        anyhow::bail!(
+            "--field-mm {field} is read by activity models only; {} is not one",
+            args.settings.model.display()
+        );
+    }
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let input = bus.subscriber::<TrackFrame>()?;
     let patience = Patience::giving_up_after(args.settings.upstream.give_up_after());
-    match file::load_live(&args.settings.model)? {
+    match model {
         LiveModel::Recognizer(model) => {
             let mut stage = FeatureStage::for_model(&model);
             let output = bus.publisher::<FeatureFrame>()?;
@@ -49,7 +57,12 @@ fn run(args: Args) -> Result<()> {
             input.serve(patience, &mut stage, &output)?;
         }
         LiveModel::Activity(model) => {
-            let mut stage = ActivityFeatureStage::new(&model)?;
+            let field = args
+                .settings
+                .field_mm
+                .map(|f| Field::new(f.length_mm, f.width_mm))
+                .transpose()?;
+            let mut stage = ActivityFeatureStage::new(&model, field)?;
             let output = bus.publisher::<ActivityFeatureFrame>()?;
             let (rows, pairs) = stage.selected();
             tracing::info!(

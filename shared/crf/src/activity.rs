@@ -18,17 +18,19 @@ use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
 
+use seeker_features::space::Field;
 use seeker_features::space::activity::{ActivitySpace, ActivitySpec, ActivityTable};
 use seeker_frames::{ActivityFeatureFrame, ActivityLabelFrame, TrackFrame};
 
 use crate::agent::AgentDecoder;
 
+mod assign;
 mod data;
 mod file;
 pub mod live;
 mod objective;
 pub mod training;
-pub use data::{ActivityData, ActivityDataError, Labelled};
+pub use data::{ActivityData, ActivityDataError, Labelled, exclusive_of};
 pub use live::{ActivityDecider, ActivityFeatures, LiveActivityError};
 pub use objective::{ActivityObjective, TargetObjective};
 
@@ -224,6 +226,10 @@ pub struct ActivityModel {
     pub fingerprint: u64,
     pub classes: Vec<String>,
     pub relational: Vec<bool>,
+    /// Per class: its targets are exclusive (see [`CompiledActivity::exclusive`]). Files
+    /// before it say nothing: no class is.
+    #[serde(default)]
+    pub exclusive: Vec<bool>,
     /// (class, candidate name, weight), nonzero only.
     pub weights: Vec<(String, String, f64)>,
     /// transitions[a][b]: from class a to class b.
@@ -247,6 +253,11 @@ pub enum ActivityModelError {
     Unknown { what: &'static str, name: String },
     #[error("the model's transitions are {found}, expected {classes} × {classes}")]
     Transitions { classes: usize, found: String },
+    #[error(
+        "the model's exclusive flags are {found:?}: expected none or one per class ({classes}), \
+         each only on a class that names a target"
+    )]
+    Exclusive { classes: usize, found: Vec<bool> },
     #[error(transparent)]
     Space(#[from] seeker_features::space::SpaceError),
 }
@@ -258,6 +269,10 @@ pub struct CompiledActivity {
     pub layout: ActivityLayout,
     pub weights: Vec<f64>,
     pub target_weights: Vec<f64>,
+    /// Per class: its targets are exclusive (no two agents name the same one at once, as two
+    /// markers never mark one opponent), so a frame's are decided together. All false by
+    /// [`CompiledActivity::new`]; training reads it off the labels ([`ActivityData`]).
+    pub exclusive: Vec<bool>,
     active: Vec<usize>,
     prefix: Vec<f64>,
     target_active: Vec<usize>,
@@ -286,6 +301,7 @@ impl CompiledActivity {
             .map(|x| weights[layout.transition(x / k, x % k)])
             .collect();
         Self {
+            exclusive: vec![false; k],
             space,
             layout,
             weights,
@@ -403,6 +419,12 @@ impl ActivityRecognizer {
             measured: Box::new(bytemuck::Zeroable::zeroed()),
             decided: Box::new(bytemuck::Zeroable::zeroed()),
         })
+    }
+
+    /// Measures on `field` (see [`ActivityFeatures::on_field`]).
+    pub fn on_field(mut self, field: Field) -> Self {
+        self.features = self.features.on_field(field);
+        self
     }
 
     /// Takes the next frame and returns every agent's answer, as the live classifier

@@ -9,6 +9,7 @@ use seeker_crf::activity::training::class_scores;
 use seeker_crf::activity::{ActivityRecognizer, CompiledActivity};
 use seeker_crf::agent::AgentDecoder;
 use seeker_features::metrics::{Scores, score_classes};
+use seeker_features::space::Field;
 use seeker_frames::ActivityFrame;
 use seeker_soccerworld::SoccerConfig;
 
@@ -130,6 +131,7 @@ pub fn evaluate(
     method: &str,
     model: &CompiledActivity,
     names: &[String],
+    field: Field,
     recordings: &[(Vec<seeker_frames::TrackFrame>, Vec<ActivityFrame>)],
     decoder: AgentDecoder,
 ) -> Result<MethodScores, seeker_crf::activity::ActivityDataError> {
@@ -137,7 +139,7 @@ pub fn evaluate(
     if decoder == AgentDecoder::Filter {
         let (mut truth, mut answers) = (Vec::new(), Vec::new());
         for (frames, activities) in recordings {
-            let mut recognizer = ActivityRecognizer::new(model)?;
+            let mut recognizer = ActivityRecognizer::new(model)?.on_field(field);
             let mut out = Vec::new();
             for (track, activity) in frames.iter().zip(activities) {
                 recognizer.process(track, &mut out);
@@ -148,7 +150,14 @@ pub fn evaluate(
         return Ok(judge_with(method, names, relational, &truth, &answers));
     }
     // The recordings' tables once, for the offline decoders; no relation items.
-    let data = activity_model::data_with(&model.space, names, relational, recordings, usize::MAX)?;
+    let data = activity_model::data_with(
+        &model.space,
+        field,
+        names,
+        relational,
+        recordings,
+        usize::MAX,
+    )?;
     Ok(MethodScores {
         method: method.to_string(),
         scores: class_scores(&data, model, decoder),
@@ -191,7 +200,15 @@ pub fn benchmark(
             ),
             ("activity CRF (Viterbi)".to_string(), AgentDecoder::Viterbi),
         ] {
-            methods.push(evaluate(&name, model, &names, &played, decoder)?);
+            let field = activity_model::field(&cfg);
+            methods.push(evaluate(&name, model, &names, field, &played, decoder)?);
+            if decoder == AgentDecoder::Filter && model.exclusive.contains(&true) {
+                // What deciding a frame's exclusive targets together is worth.
+                let mut uncoupled = model.clone();
+                uncoupled.exclusive.fill(false);
+                let name = "activity CRF (filter, each target alone)";
+                methods.push(evaluate(name, &uncoupled, &names, field, &played, decoder)?);
+            }
         }
     }
     Ok(SoccerReport {
@@ -247,7 +264,7 @@ pub fn markdown(report: &SoccerReport) -> String {
         && let Some(games) = &t.games
     {
         s += &format!(
-            "The activity CRF was trained on seeds {:?} and both λ* chosen on seeds {:?} ({} s each: {} agent-frames, {} relation items), in {:.0} s. The class path took {} steps over {} weights ({} row quantities × 9 classes, and the transitions); at λ* = {:.4} it keeps {} weights on {} quantities (hold-out macro-F1 {:.3}). The target path took {} steps over {} weights; at λ* = {:.4} it keeps {} on {} pair quantities (hold-out right target {:.3}).\n\nSelected quantities: {}.\n\nSelected pair quantities: {}.\n\n",
+            "The activity CRF was trained on seeds {:?} and both λ* chosen on seeds {:?} ({} s each: {} agent-frames, {} relation items), in {:.0} s. The class path took {} steps over {} weights ({} row quantities × 9 classes, and the transitions); at λ* = {:.4} it keeps {} weights on {} quantities (hold-out macro-F1 {:.3}). The target path took {} steps over {} weights; at λ* = {:.4} it keeps {} on {} pair quantities (hold-out right target {:.3}). A frame's targets are decided together (distinct) for {}.\n\nSelected quantities: {}.\n\nSelected pair quantities: {}.\n\n",
             games.train_seeds,
             games.holdout_seeds,
             games.seconds,
@@ -267,6 +284,11 @@ pub fn markdown(report: &SoccerReport) -> String {
             t.active_target_weights,
             t.selected_pair_quantities.len(),
             t.holdout_target_accuracy,
+            if t.coupled_classes.is_empty() {
+                "no class".to_string()
+            } else {
+                t.coupled_classes.join(" and ")
+            },
             t.selected_quantities.join(", "),
             t.selected_pair_quantities.join(", "),
         );

@@ -266,6 +266,10 @@ pub struct FeatureSettings {
     /// The model whose observation functions to compute.
     #[arg(long)]
     pub model: PathBuf,
+    /// The field the game is played on, LENGTHxWIDTH mm: an activity model reads its goals
+    /// and lines there (default: the field the model was trained on).
+    #[arg(long)]
+    pub field_mm: Option<FieldMm>,
     #[command(flatten)]
     #[serde(flatten)]
     pub upstream: Upstream,

@@ -145,6 +145,7 @@ fn sample(kind: ServiceKind) -> Settings {
         }),
         ServiceKind::Features => Settings::Features(FeatureSettings {
             model: PathBuf::from("models/other.model"),
+            field_mm: Some("12000x9000".parse().unwrap()),
             upstream: upstream(),
         }),
         ServiceKind::Classifier => Settings::Classifier(ClassifierSettings {

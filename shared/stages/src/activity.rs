@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use seeker_crf::activity::{
     ActivityDecider, ActivityFeatures, ActivityRecognizer, CompiledActivity, LiveActivityError,
 };
+use seeker_features::space::Field;
 use seeker_frames::{
     ActivityFeatureFrame, ActivityLabelFrame, FrameRate, LABEL_NONE, LABEL_UNKNOWN, LabelFrame,
     Stage, TrackFrame, monotonic_ns,
@@ -29,9 +30,14 @@ pub struct ActivityFeatureStage {
 }
 
 impl ActivityFeatureStage {
-    pub fn new(model: &CompiledActivity) -> Result<Self, LiveActivityError> {
+    /// Measures on `field`, or on the field the model was trained on.
+    pub fn new(model: &CompiledActivity, field: Option<Field>) -> Result<Self, LiveActivityError> {
+        let features = ActivityFeatures::new(model)?;
         Ok(Self {
-            features: ActivityFeatures::new(model)?,
+            features: match field {
+                Some(field) => features.on_field(field),
+                None => features,
+            },
             out: Box::new(bytemuck::Zeroable::zeroed()),
             scratch: Box::new(bytemuck::Zeroable::zeroed()),
         })
@@ -189,8 +195,9 @@ impl PipelineStage for ActivityClassifierStage {
 /// ([`ActivityRecognizer`]): what the live pipeline would have published, without its stamps.
 pub fn label_activities(
     model: &CompiledActivity,
+    field: Field,
     tracks: &[TrackFrame],
 ) -> Result<Vec<ActivityLabelFrame>, LiveActivityError> {
-    let mut recognizer = ActivityRecognizer::new(model)?;
+    let mut recognizer = ActivityRecognizer::new(model)?.on_field(field);
     Ok(tracks.iter().map(|t| *recognizer.label(t)).collect())
 }

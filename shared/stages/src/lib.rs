@@ -29,5 +29,7 @@ pub mod twin;
 pub use activity::{ActivityClassifierStage, ActivityFeatureStage, label_activities};
 pub use classifier::{ClassifierError, ClassifierStage, label_tracks};
 pub use features::FeatureStage;
+/// The field an activity model measures on (the feature server's `--field-mm`).
+pub use seeker_features::space::Field;
 /// The one shape of the three stages (re-exported: what a user of the stages calls).
 pub use seeker_process::stage::{PipelineStage, StageRun};

@@ -139,6 +139,7 @@ impl RunPlan {
             give_up_s: run.supervision.upstream_give_up_s,
         };
         let mut services = Vec::new();
+        let field = replay_field(&run.source).or_else(|| live_field(&run));
         if run.forward {
             services.push(Settings::Bridge(BridgeSettings {
                 direction: Direction::Send,
@@ -160,10 +161,12 @@ impl RunPlan {
             }));
             services.push(Settings::Features(FeatureSettings {
                 model: run.model.clone(),
+                // An activity model reads the goals and lines of the field the game is on.
+                field_mm: field.filter(|_| run.activity_model),
                 upstream,
             }));
         }
-        let field = replay_field(&run.source);
+        let ssl_field = replay_field(&run.source);
         let tracker = |tracker: &str, ssl_field| {
             Settings::Tracker(TrackerSettings {
                 tracker: tracker.into(),
@@ -178,9 +181,9 @@ impl RunPlan {
             Source::Live { world } => {
                 services.push(tracker(if world == "sim" { "truth" } else { "ekf" }, None))
             }
-            Source::ReplayVision { .. } => services.push(tracker("ekf", field)),
+            Source::ReplayVision { .. } => services.push(tracker("ekf", ssl_field)),
             Source::Feed(feed) if feed.kind == FeedKind::Vision => {
-                services.push(tracker("ekf", field))
+                services.push(tracker("ekf", ssl_field))
             }
             Source::ReplayTracks { .. } | Source::Bridge | Source::Feed(_) => {}
         }
@@ -189,7 +192,7 @@ impl RunPlan {
                 ws: view.ws,
                 http: view.http,
                 allow_origin: view.allowed_origins.clone(),
-                field_mm: field.or_else(|| live_field(&run)),
+                field_mm: field,
                 frame_rate: run.frame_rate,
                 task: model_task(&run.model),
                 referee: matches!(run.source, Source::Feed(_)),
@@ -409,9 +412,20 @@ fn replay_field(source: &Source) -> Option<FieldMm> {
     })
 }
 
-/// A live game's field, where it is not the paper's (more robots play on a larger one).
+/// A live game's field, where it is not the paper's (more robots play on a larger one; the
+/// soccer world on its division's).
 fn live_field(run: &RunSettings) -> Option<FieldMm> {
-    if !matches!(run.source, Source::Live { .. }) || run.robots == PAPER_ROBOTS {
+    let Source::Live { world } = &run.source else {
+        return None;
+    };
+    if world == SOCCER {
+        let cfg = seeker_soccerworld::SoccerConfig::for_robots(run.robots)?;
+        return Some(FieldMm {
+            length_mm: cfg.field.length_mm,
+            width_mm: cfg.field.width_mm,
+        });
+    }
+    if run.robots == PAPER_ROBOTS {
         return None;
     }
     let world = seeker_tagworld::WorldConfig::ideal().with_robots(run.robots);
@@ -1042,6 +1056,38 @@ mod tests {
         };
         assert_eq!(tracker.ssl_field, Some("12040x9020".parse().unwrap()));
         assert_eq!(p.services.last().unwrap().kind(), ServiceKind::Replay);
+    }
+
+    /// The soccer world's feature server reads the goals and lines of its division's field;
+    /// a model of one role is given no field.
+    #[test]
+    fn an_activity_model_is_given_the_field_its_game_is_on() {
+        let soccer_model =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/soccer.activity.json");
+        let field_of = |robots: usize| {
+            let p = RunPlan::new(
+                file(),
+                Overrides {
+                    world: Some("soccer".into()),
+                    robots: Some(robots),
+                    model: Some(soccer_model.clone()),
+                    ..Overrides::default()
+                },
+                PathBuf::from("/tmp/run"),
+            )
+            .unwrap();
+            let Settings::Features(f) = &service(&p, ServiceKind::Features).settings else {
+                unreachable!()
+            };
+            f.field_mm.map(|f| (f.length_mm, f.width_mm))
+        };
+        assert_eq!(field_of(12), Some((9000.0, 6000.0)));
+        assert_eq!(field_of(22), Some((12_000.0, 9000.0)));
+        let p = plan(Overrides::default()).unwrap();
+        let Settings::Features(f) = &service(&p, ServiceKind::Features).settings else {
+            unreachable!()
+        };
+        assert_eq!(f.field_mm, None);
     }
 
     /// An import of tracks says its field; the viewer draws that field, not the live world's.

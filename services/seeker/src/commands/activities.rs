@@ -9,6 +9,7 @@ use seeker_crf::Decoder;
 use seeker_crf::activity::ActivityModel;
 use seeker_crf::agent::AgentDecoder;
 use seeker_experiments::soccer::{self, activity_model};
+use seeker_features::space::Field;
 use seeker_frames::{ActivityFrame, TrackFrame};
 use seeker_record::Recording;
 
@@ -71,6 +72,15 @@ struct Labelled {
     sizes: seeker_features::space::Sizes,
 }
 
+impl Labelled {
+    fn field(&self) -> Field {
+        Field {
+            length_mm: self.sizes.field_length_mm,
+            width_mm: self.sizes.field_width_mm,
+        }
+    }
+}
+
 fn read(path: &Path) -> Result<Labelled> {
     let what = path.display().to_string();
     let rec = Recording::open(path).with_context(|| format!("cannot read {what}"))?;
@@ -124,6 +134,23 @@ fn train(args: TrainArgs) -> Result<()> {
     let classes = train[0].classes.clone();
     let holdout = read_all(&args.holdout, Some(&classes))?;
     let sizes = train[0].sizes;
+    // The space's thresholds come from one recording's sizes; the others must share them.
+    for (l, path) in train
+        .iter()
+        .zip(&args.data)
+        .chain(holdout.iter().zip(&args.holdout))
+    {
+        if l.sizes != sizes {
+            bail!(
+                "{}: its sizes are {:?}, {}'s {:?}: train and choose on recordings of one field, \
+                 robot size and rate (score another field with `seeker activities eval`)",
+                path.display(),
+                l.sizes,
+                args.data[0].display(),
+                sizes
+            );
+        }
+    }
     let (train, holdout) = (pairs(train), pairs(holdout));
     // A class names a target where its labels ever do.
     let relational = activity_model::relational_of(&classes, &train);
@@ -166,13 +193,29 @@ fn train(args: TrainArgs) -> Result<()> {
 
 fn eval(args: EvalArgs) -> Result<()> {
     let (file, model) = seeker_crf::file::load_activity(&args.model)?;
-    let data = pairs(read_all(&args.data, Some(&file.classes))?);
+    let all = read_all(&args.data, Some(&file.classes))?;
+    // Read on the recordings' own field, with the model's thresholds.
+    let field = all[0].field();
+    for (l, path) in all.iter().zip(&args.data) {
+        if l.field() != field {
+            bail!(
+                "{}: its field is {} x {} mm, {}'s {} x {} mm: score recordings of one field at a time",
+                path.display(),
+                l.sizes.field_length_mm,
+                l.sizes.field_width_mm,
+                args.data[0].display(),
+                field.length_mm,
+                field.width_mm
+            );
+        }
+    }
+    let data = pairs(all);
     let decoder = match args.decoder {
         Decoder::Filter => AgentDecoder::Filter,
         Decoder::Lag(n) => AgentDecoder::Lag(n),
         Decoder::Viterbi => AgentDecoder::Viterbi,
     };
-    let scores = soccer::evaluate("activity CRF", &model, &file.classes, &data, decoder)?;
+    let scores = soccer::evaluate("activity CRF", &model, &file.classes, field, &data, decoder)?;
     if args.json {
         return super::print_json(&scores);
     }

@@ -167,25 +167,33 @@ fn soccer_model(
     if args.rules_only {
         return Ok((None, None));
     }
+    let unseen = |games: &TrainGames| match games
+        .train_seeds
+        .iter()
+        .chain(&games.holdout_seeds)
+        .find(|s| args.seeds.contains(s))
+    {
+        Some(seed) => anyhow::bail!(
+            "seed {seed} is both a test game and a training or hold-out game: the test games must be unseen"
+        ),
+        None => Ok(()),
+    };
     if let Some(path) = &args.model {
-        let (_, model) = seeker_crf::file::load_activity(path)?;
-        return Ok((Some(model), None));
+        let (file, model) = seeker_crf::file::load_activity(path)?;
+        // What the file says of its training, where it is the soccer world's.
+        let summary: Option<activity_model::TrainingSummary> =
+            serde_json::from_value(file.training).ok();
+        if let Some(games) = summary.as_ref().and_then(|s| s.games.as_ref()) {
+            unseen(games)?;
+        }
+        return Ok((Some(model), summary));
     }
     let games = TrainGames {
         train_seeds: args.train_seeds.clone(),
         holdout_seeds: args.holdout_seeds.clone(),
         seconds: args.train_seconds,
     };
-    if let Some(seed) = games
-        .train_seeds
-        .iter()
-        .chain(&games.holdout_seeds)
-        .find(|s| args.seeds.contains(s))
-    {
-        anyhow::bail!(
-            "seed {seed} is both a test game and a training or hold-out game: the test games must be unseen"
-        );
-    }
+    unseen(&games)?;
     let bar = crate::progress::bar(
         2 * seeker_crf::activity::training::MAX_STEPS as u64,
         "activity path",
@@ -244,6 +252,7 @@ fn soccer(args: SoccerArgs) -> Result<()> {
         let rows = soccer::crfsuite::scores(
             &peer,
             &model.space,
+            soccer::activity_model::field(&config),
             &play(&args.train_seeds, args.train_seconds)?,
             &play(&args.holdout_seeds, args.train_seconds)?,
             &play(&args.seeds, args.seconds)?,

@@ -4,12 +4,15 @@
 
 use std::ops::Range;
 
+use seeker_features::space::Field;
 use seeker_features::space::activity::{ActivitySpace, ActivityTable};
 use seeker_frames::{ActivityFrame, LABEL_UNKNOWN, TrackFrame};
 
-/// One recording: its tracks and, frame for frame, every agent's activity.
+/// One recording: the field it was played on, its tracks and, frame for frame, every agent's
+/// activity.
 #[derive(Debug, Clone, Copy)]
 pub struct Labelled<'a> {
+    pub field: Field,
     pub frames: &'a [TrackFrame],
     pub activities: &'a [ActivityFrame],
 }
@@ -67,6 +70,9 @@ pub struct ActivityData {
     pub item_target: Vec<Option<usize>>,
     /// Relation items whose true target was not tracked at that frame (left out).
     pub unseen_targets: usize,
+    /// Per class: it names targets, and no frame of the recordings has two agents of it name
+    /// the same one (the decoder then decides a frame's targets together).
+    pub exclusive: Vec<bool>,
     /// The runs of labelled frames, cut into sequences of at most the training length.
     pub sequences: Vec<Range<usize>>,
 }
@@ -99,7 +105,7 @@ impl ActivityData {
             check(recording, rec, classes.len())?;
             let stride = pair_stride.max(1);
             let items_before = table.items.len();
-            let streams = table.append_recording(&space, rec.frames, &mut |t, i| {
+            let streams = table.append_recording(&space, rec.field, rec.frames, &mut |t, i| {
                 t % stride == 0
                     && rec.activities[t]
                         .activity_of(i)
@@ -153,7 +159,9 @@ impl ActivityData {
         if sequences.is_empty() {
             return Err(ActivityDataError::NoLabels);
         }
+        let exclusive = exclusive_of(&relational, recordings);
         Ok(Self {
+            exclusive,
             space,
             classes,
             relational,
@@ -175,6 +183,26 @@ impl ActivityData {
     pub fn items(&self) -> usize {
         self.item_class.iter().filter(|c| **c != u8::MAX).count()
     }
+}
+
+/// Per class: relational, and never two agents of it naming one target in a frame.
+pub fn exclusive_of(relational: &[bool], recordings: &[Labelled]) -> Vec<bool> {
+    let mut exclusive = relational.to_vec();
+    let mut named = Vec::new();
+    for a in recordings.iter().flat_map(|r| r.activities) {
+        named.clear();
+        for i in 0..a.num_agents as usize {
+            if let (Some(c), Some(t)) = (a.activity_of(i), a.target_of(i))
+                && c < exclusive.len()
+            {
+                if named.contains(&(c, t)) {
+                    exclusive[c] = false;
+                }
+                named.push((c, t));
+            }
+        }
+    }
+    exclusive
 }
 
 fn check(recording: usize, rec: &Labelled, classes: usize) -> Result<(), ActivityDataError> {

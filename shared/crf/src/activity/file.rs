@@ -62,6 +62,7 @@ impl ActivityModel {
             fingerprint: space.fingerprint(),
             classes: classes.to_vec(),
             relational: layout.relational.clone(),
+            exclusive: model.exclusive.clone(),
             weights,
             transitions,
             target_weights,
@@ -161,11 +162,22 @@ impl ActivityModel {
             })?;
             target_weights[r * stride + id] = *v;
         }
-        Ok(CompiledActivity::new(
-            space,
-            &self.relational,
-            weights,
-            target_weights,
-        ))
+        let mut model = CompiledActivity::new(space, &self.relational, weights, target_weights);
+        if !self.exclusive.is_empty() {
+            if self.exclusive.len() != k
+                || self
+                    .exclusive
+                    .iter()
+                    .zip(&self.relational)
+                    .any(|(e, r)| *e && !r)
+            {
+                return Err(ActivityModelError::Exclusive {
+                    classes: k,
+                    found: self.exclusive.clone(),
+                });
+            }
+            model.exclusive = self.exclusive.clone();
+        }
+        Ok(model)
     }
 }

@@ -7,6 +7,7 @@
 
 use std::sync::Arc;
 
+use seeker_features::space::Field;
 use seeker_features::space::activity::ActivityMeasurer;
 use seeker_frames::{
     ActivityFeatureFrame, ActivityLabelFrame, LABEL_NONE, LABEL_UNKNOWN, MAX_ACTIVITY_PAIRS,
@@ -14,6 +15,7 @@ use seeker_frames::{
 };
 
 use super::CompiledActivity;
+use super::assign::{Assignment, best_assignment};
 use crate::agent::argmax;
 use crate::chain::Filter;
 
@@ -67,6 +69,13 @@ impl ActivityFeatures {
             other_counts: vec![0; 2 * MAX_AGENTS * MAX_ACTIVITY_PAIRS],
             model: Arc::new(model.clone()),
         })
+    }
+
+    /// Measures on `field` (its goals and lines), with the model's thresholds: a model trained
+    /// on one division's field serves another's.
+    pub fn on_field(mut self, field: Field) -> Self {
+        self.measurer = self.measurer.on_field(field);
+        self
     }
 
     /// The quantities measured per agent and per ordered pair.
@@ -144,6 +153,11 @@ pub struct ActivityDecider {
     filters: Vec<Filter>,
     unary: Vec<f64>,
     last_t: Option<f64>,
+    /// This frame's target scores: `scores[i·(MAX_AGENTS + 1) + j]` of agent i naming j, its
+    /// last entry none.
+    scores: Vec<f64>,
+    deciders: Vec<usize>,
+    assignment: Assignment,
 }
 
 impl ActivityDecider {
@@ -157,6 +171,9 @@ impl ActivityDecider {
             filters: vec![Filter::new(k); MAX_AGENTS],
             unary: vec![0.0; k],
             last_t: None,
+            scores: vec![f64::NEG_INFINITY; MAX_AGENTS * (MAX_AGENTS + 1)],
+            deciders: Vec::with_capacity(MAX_AGENTS),
+            assignment: Assignment::default(),
             model: Arc::new(model.clone()),
         })
     }
@@ -209,22 +226,66 @@ impl ActivityDecider {
             let class = argmax(belief);
             out.marginals_of_mut(i).copy_from_slice(belief);
             out.activity[i] = class as u8;
-            if let Some(r) = self.model.layout.relational_index(class) {
-                out.target[i] = self.target(frame, r, i, n).map_or(LABEL_NONE, |j| j as u8);
-            }
         }
+        self.decide_targets(frame, n, out);
         Ok(())
     }
 
-    /// The most likely target of agent i under relational class index r, or none.
-    fn target(&self, frame: &ActivityFeatureFrame, r: usize, i: usize, n: usize) -> Option<usize> {
-        let mut best = (self.model.none_score(r), None);
-        for j in (0..n).filter(|&j| j != i && frame.present(j)) {
-            let s = self.model.target_score(r, frame.pair(i, j));
-            if s > best.0 {
-                best = (s, Some(j));
+    /// The targets of the agents whose class names one: each agent's most likely alone, or,
+    /// for an exclusive class, the frame's most likely set of distinct targets (none may be
+    /// shared).
+    fn decide_targets(
+        &mut self,
+        frame: &ActivityFeatureFrame,
+        n: usize,
+        out: &mut ActivityLabelFrame,
+    ) {
+        const W: usize = MAX_AGENTS + 1;
+        for class in 0..self.model.classes() {
+            let Some(r) = self.model.layout.relational_index(class) else {
+                continue;
+            };
+            self.deciders.clear();
+            self.deciders
+                .extend((0..n).filter(|&i| out.activity[i] == class as u8));
+            for &i in &self.deciders {
+                let row = &mut self.scores[i * W..(i + 1) * W];
+                row.fill(f64::NEG_INFINITY);
+                for j in (0..n).filter(|&j| j != i && frame.present(j)) {
+                    row[j] = self.model.target_score(r, frame.pair(i, j));
+                }
+                row[MAX_AGENTS] = self.model.none_score(r);
+            }
+            let together = self.model.exclusive[class] && self.deciders.len() > 1;
+            if !together {
+                for &i in &self.deciders {
+                    let row = &self.scores[i * W..(i + 1) * W];
+                    // Ties to none, then to the lower slot.
+                    let mut best = (row[MAX_AGENTS], LABEL_NONE);
+                    for (j, &s) in row[..n].iter().enumerate() {
+                        if s > best.0 {
+                            best = (s, j as u8);
+                        }
+                    }
+                    out.target[i] = best.1;
+                }
+                continue;
+            }
+            // Columns: the n slots, then one none per decider (none is never exclusive).
+            let (deciders, scores) = (&self.deciders, &self.scores);
+            let rows = deciders.len();
+            let score = |row: usize, column: usize| {
+                let i = deciders[row];
+                if column < n {
+                    scores[i * W + column]
+                } else {
+                    scores[i * W + MAX_AGENTS]
+                }
+            };
+            let answer = best_assignment(rows, n + rows, &score, &mut self.assignment);
+            for (&i, &column) in deciders.iter().zip(answer) {
+                out.target[i] = if column < n { column as u8 } else { LABEL_NONE };
             }
         }
-        best.1
     }
 }

@@ -78,11 +78,14 @@ fn space_of(_tracks: &[TrackFrame]) -> ActivitySpace {
 
 fn data(tracks: &[TrackFrame], acts: &[ActivityFrame], length: usize) -> ActivityData {
     let (names, relational) = classes();
+    let space = space_of(tracks);
+    let field = space.spec.scale.field();
     ActivityData::new(
-        space_of(tracks),
+        space,
         names,
         relational,
         &[Labelled {
+            field,
             frames: tracks,
             activities: acts,
         }],
@@ -335,18 +338,39 @@ fn the_file_round_trips_and_refuses_another_space() {
     let (tracks, acts) = game(5, 300, 10, &[]);
     let d = data(&tracks, &acts, 15);
     let layout = ActivityLayout::new(&d.space, &d.relational);
-    let model = CompiledActivity::new(
+    let mut model = CompiledActivity::new(
         d.space.clone(),
         &d.relational,
         random_weights(layout.len(), 1.0, 1),
         random_weights(layout.target_len(), 1.0, 2),
     );
+    model.exclusive = d.relational.clone();
     let file = ActivityModel::of_compiled(&model, &d.classes, serde_json::json!({"test": 1}));
     let text = serde_json::to_string(&file).unwrap();
     let back: ActivityModel = serde_json::from_str(&text).unwrap();
     let again = back.compile().unwrap();
     assert_eq!(again.weights, model.weights);
     assert_eq!(again.target_weights, model.target_weights);
+    assert_eq!(again.exclusive, model.exclusive);
+    // A file from before the flags couples nothing; flags that do not fit are refused.
+    let mut old: serde_json::Value = serde_json::from_str(&text).unwrap();
+    old.as_object_mut().unwrap().remove("exclusive");
+    let old: ActivityModel = serde_json::from_value(old).unwrap();
+    assert_eq!(
+        old.compile().unwrap().exclusive,
+        vec![false; d.classes.len()]
+    );
+    let mut other = back.clone();
+    other.exclusive.pop();
+    assert!(matches!(
+        other.compile(),
+        Err(ActivityModelError::Exclusive { .. })
+    ));
+    let mut other = back.clone();
+    let plain = d.relational.iter().position(|r| !r).unwrap();
+    other.exclusive[plain] = true;
+    let e = other.compile().unwrap_err().to_string();
+    assert!(e.contains("names a target"), "{e}");
     let mut other = back.clone();
     other.fingerprint ^= 1;
     assert!(matches!(
@@ -419,6 +443,149 @@ fn the_live_recognizer_gives_the_offline_filter_and_targets_frame_for_frame() {
     assert!(named > 0, "some targets are named");
 }
 
+/// An exclusive class's targets, decided together: distinct, and the best set of distinct
+/// targets by brute force over every injective choice (none may be shared).
+#[test]
+fn coupled_targets_are_the_best_distinct_set_by_brute_force() {
+    let (tracks, acts) = game(4, 100, 120, &[]);
+    let d = data(&tracks, &acts, 200);
+    let layout = ActivityLayout::new(&d.space, &d.relational);
+    // Flat class weights but the biases put several agents in each relational class at once,
+    // and the target weights make them want the same others.
+    let mut model = CompiledActivity::new(
+        d.space.clone(),
+        &d.relational,
+        random_weights(layout.len(), 0.05, 41),
+        random_weights(layout.target_len(), 0.5, 42),
+    );
+    model.exclusive = d.relational.clone();
+    let mut alone_model = model.clone();
+    alone_model.exclusive.fill(false);
+    let mut live = ActivityRecognizer::new(&model).unwrap();
+    let mut alone = ActivityRecognizer::new(&alone_model).unwrap();
+    let mut measurer = ActivityMeasurer::new(&d.space);
+    let (mut answers, mut alone_answers) = (Vec::new(), Vec::new());
+    let mut pair = vec![0u8; d.space.pairs.len()];
+    let (mut checked, mut conflicts) = (0, 0);
+    for f in &tracks {
+        live.process(f, &mut answers);
+        alone.process(f, &mut alone_answers);
+        measurer.take(f);
+        for class in 0..layout.classes {
+            let Some(r) = layout.relational_index(class) else {
+                continue;
+            };
+            let deciders: Vec<usize> = (0..12)
+                .filter(|&i| answers[i].class == Some(class))
+                .collect();
+            // score[a][j]: decider a naming j (12 is none).
+            let score: Vec<Vec<f64>> = deciders
+                .iter()
+                .map(|&i| {
+                    (0..=12)
+                        .map(|j| {
+                            if j == 12 {
+                                return model.none_score(r);
+                            }
+                            if j == i {
+                                return f64::NEG_INFINITY;
+                            }
+                            measurer.pair_counts(&d.space, i, j, &mut pair);
+                            model.target_score(r, &pair)
+                        })
+                        .collect()
+                })
+                .collect();
+            let named: Vec<Option<usize>> = deciders.iter().map(|&i| answers[i].target).collect();
+            let mut seen = std::collections::HashSet::new();
+            for t in named.iter().flatten() {
+                assert!(
+                    seen.insert(*t),
+                    "class {class}: {t} named twice in {named:?}"
+                );
+            }
+            let got: f64 = named
+                .iter()
+                .zip(&score)
+                .map(|(t, s)| s[t.unwrap_or(12)])
+                .sum();
+            let alone_named: Vec<Option<usize>> =
+                deciders.iter().map(|&i| alone_answers[i].target).collect();
+            let mut distinct = std::collections::HashSet::new();
+            if alone_named.iter().flatten().any(|t| !distinct.insert(*t)) {
+                conflicts += 1;
+            } else {
+                // Without a conflict, deciding together changes nothing.
+                assert_eq!(named, alone_named);
+            }
+            if deciders.len() > 5 {
+                continue;
+            }
+            fn best(a: usize, score: &[Vec<f64>], used: &mut [bool; 12]) -> f64 {
+                if a == score.len() {
+                    return 0.0;
+                }
+                let mut b = score[a][12] + best(a + 1, score, used);
+                for j in 0..12 {
+                    if !used[j] && score[a][j].is_finite() {
+                        used[j] = true;
+                        b = b.max(score[a][j] + best(a + 1, score, used));
+                        used[j] = false;
+                    }
+                }
+                b
+            }
+            let want = best(0, &score, &mut [false; 12]);
+            assert!(
+                (got - want).abs() < 1e-9,
+                "class {class}: {got} against the best {want}"
+            );
+            checked += usize::from(deciders.len() > 1);
+        }
+    }
+    assert!(
+        checked > 20,
+        "only {checked} frames had two or more deciders to check"
+    );
+    assert!(
+        conflicts > 0,
+        "no frame had two agents wanting one target: the test tests nothing"
+    );
+}
+
+#[test]
+fn a_class_is_exclusive_until_two_agents_name_one_target_in_a_frame() {
+    let (tracks, mut acts) = game(4, 100, 120, &[]);
+    let (_, relational) = classes();
+    let marking = Activity::ALL
+        .iter()
+        .position(|a| *a == Activity::Marking)
+        .unwrap();
+    let field = space_of(&tracks).spec.scale.field();
+    let of = |acts: &[ActivityFrame]| {
+        exclusive_of(
+            &relational,
+            &[Labelled {
+                field,
+                frames: &tracks,
+                activities: acts,
+            }],
+        )
+    };
+    // The plays never put two markers on one opponent; classes without targets never are.
+    let exclusive = of(&acts);
+    assert!(exclusive[marking]);
+    assert!(exclusive.iter().zip(&relational).all(|(e, r)| !e || *r));
+    // One frame where two robots mark one opponent.
+    let frame = &mut acts[60];
+    let markers: Vec<usize> = (0..frame.num_agents as usize)
+        .filter(|&i| frame.activity_of(i) == Some(marking))
+        .collect();
+    assert!(markers.len() >= 2, "frame 60 has {} markers", markers.len());
+    frame.target[markers[1]] = frame.target[markers[0]];
+    assert!(!of(&acts)[marking]);
+}
+
 #[test]
 fn bad_recordings_are_refused_with_where_and_what() {
     let (tracks, mut acts) = game(5, 0, 10, &[]);
@@ -430,6 +597,7 @@ fn bad_recordings_are_refused_with_where_and_what() {
             names.clone(),
             relational.clone(),
             &[Labelled {
+                field: space.spec.scale.field(),
                 frames: &tracks,
                 activities: acts,
             }],

@@ -116,13 +116,15 @@ pub fn train(
     let target_weights = target_path.steps[target_path.best].dense_weights(m);
     let holdout_macro_f1 = 1.0 - class_path.steps[class_path.best].holdout_error;
     let holdout_target_accuracy = 1.0 - target_path.steps[target_path.best].holdout_error;
+    let mut model = CompiledActivity::new(
+        train.space.clone(),
+        &train.relational,
+        weights,
+        target_weights,
+    );
+    model.exclusive = train.exclusive.clone();
     ActivityFit {
-        model: CompiledActivity::new(
-            train.space.clone(),
-            &train.relational,
-            weights,
-            target_weights,
-        ),
+        model,
         class_path,
         target_path,
         holdout_macro_f1,

@@ -3,13 +3,14 @@
 
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use seeker_crf::activity::training::{self, ActivityFit, ActivityTrainOptions};
-use seeker_crf::activity::{ActivityData, ActivityDataError, Labelled};
+use seeker_crf::activity::{ActivityData, ActivityDataError, CompiledActivity, Labelled};
+use seeker_crf::agent::AgentDecoder;
 use seeker_crf::path::PathStep;
 use seeker_features::space::activity::{ActivitySpace, ActivitySpec};
-use seeker_features::space::{Sizes, SpaceError};
+use seeker_features::space::{Field, Sizes, SpaceError};
 use seeker_frames::{ActivityFrame, TrackFrame};
 use seeker_frontend::SoccerSource;
 use seeker_soccerworld::{Activity, SoccerConfig, SoccerConfigError};
@@ -21,7 +22,7 @@ const SEQUENCE_FRAMES: usize = 600;
 const PAIR_STRIDE: usize = 6;
 
 /// The games a model is trained on and chosen on.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainGames {
     pub train_seeds: Vec<u64>,
     pub holdout_seeds: Vec<u64>,
@@ -54,6 +55,14 @@ pub fn play(
             (t, a)
         })
         .unzip())
+}
+
+/// The field a soccer game is played on.
+pub fn field(cfg: &SoccerConfig) -> Field {
+    Field {
+        length_mm: cfg.field.length_mm,
+        width_mm: cfg.field.width_mm,
+    }
 }
 
 /// The sizes a soccer recording's metadata states.
@@ -94,18 +103,10 @@ pub fn relational_of(
     relational
 }
 
-/// Games as the activity model reads them, in `space`, with the soccer world's classes.
-pub fn data_of(
-    space: &ActivitySpace,
-    games: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
-    pair_stride: usize,
-) -> Result<ActivityData, ActivityDataError> {
-    data_with(space, &class_names(), &relational(), games, pair_stride)
-}
-
 /// Recordings as the activity model reads them, in `space`, with these classes.
 pub fn data_with(
     space: &ActivitySpace,
+    field: Field,
     classes: &[String],
     relational: &[bool],
     recordings: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
@@ -113,7 +114,11 @@ pub fn data_with(
 ) -> Result<ActivityData, ActivityDataError> {
     let labelled: Vec<Labelled> = recordings
         .iter()
-        .map(|(frames, activities)| Labelled { frames, activities })
+        .map(|(frames, activities)| Labelled {
+            field,
+            frames,
+            activities,
+        })
         .collect();
     ActivityData::new(
         space.clone(),
@@ -125,8 +130,8 @@ pub fn data_with(
     )
 }
 
-/// What a training run says of itself.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// What a training run says of itself (a model file's `training`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainingSummary {
     /// The soccer world's games, where the model was trained on them.
     pub games: Option<TrainGames>,
@@ -147,6 +152,10 @@ pub struct TrainingSummary {
     pub active_target_weights: usize,
     pub selected_pair_quantities: Vec<String>,
     pub holdout_target_accuracy: f64,
+    /// The classes whose frame's targets are decided together (exclusive in the training
+    /// labels, and naming more right targets so on the hold-out games); none in files before.
+    #[serde(default)]
+    pub coupled_classes: Vec<String>,
     pub seconds: f64,
 }
 
@@ -201,12 +210,14 @@ pub fn train_on(
     let began = Instant::now();
     let frames: Vec<&[TrackFrame]> = train.iter().map(|(f, _)| f.as_slice()).collect();
     let space = ActivitySpace::new(ActivitySpec::of_data(sizes, &frames)?)?;
-    let train_data = data_with(&space, classes, relational, train, PAIR_STRIDE)?;
-    let holdout_data = data_with(&space, classes, relational, holdout, PAIR_STRIDE)?;
+    let field = space.spec.scale.field();
+    let train_data = data_with(&space, field, classes, relational, train, PAIR_STRIDE)?;
+    let holdout_data = data_with(&space, field, classes, relational, holdout, PAIR_STRIDE)?;
     let mut opts = ActivityTrainOptions::new(&train_data);
     opts.classes.max_steps = max_steps;
     opts.targets.max_steps = max_steps;
-    let fit = training::train(&train_data, &holdout_data, &opts, progress);
+    let mut fit = training::train(&train_data, &holdout_data, &opts, progress);
+    let coupled_classes = choose_coupling(&mut fit.model, field, classes, holdout)?;
     let model = &fit.model;
     let class_step = &fit.class_path.steps[fit.class_path.best];
     let target_step = &fit.target_path.steps[fit.target_path.best];
@@ -227,7 +238,48 @@ pub fn train_on(
         active_target_weights: target_step.active,
         selected_pair_quantities: model.selected_pair_names(),
         holdout_target_accuracy: fit.holdout_target_accuracy,
+        coupled_classes,
         seconds: began.elapsed().as_secs_f64(),
     };
     Ok((fit, summary))
+}
+
+/// Keeps an exclusive class coupled (its frame's targets decided together, none shared) only
+/// where that names the right target at least as often on `holdout` as deciding each alone,
+/// live: a class the model confuses (two robots taken for the receiver) can lose a right
+/// target to a wrong claimant. Returns the classes kept coupled.
+pub fn choose_coupling(
+    model: &mut CompiledActivity,
+    field: Field,
+    classes: &[String],
+    holdout: &[(Vec<TrackFrame>, Vec<ActivityFrame>)],
+) -> Result<Vec<String>, ActivityDataError> {
+    if !model.exclusive.contains(&true) {
+        return Ok(Vec::new());
+    }
+    let right = |m: &CompiledActivity| -> Result<Vec<(String, usize)>, ActivityDataError> {
+        let scores = super::evaluate("", m, classes, field, holdout, AgentDecoder::Filter)?;
+        Ok(scores
+            .relations
+            .into_iter()
+            .map(|r| (r.class, r.right_target))
+            .collect())
+    };
+    let coupled = right(model)?;
+    let mut alone_model = model.clone();
+    alone_model.exclusive.fill(false);
+    let alone = right(&alone_model)?;
+    let mut kept = Vec::new();
+    for (c, name) in classes.iter().enumerate() {
+        if !model.exclusive[c] {
+            continue;
+        }
+        let of = |v: &[(String, usize)]| v.iter().find(|(n, _)| n == name).map_or(0, |x| x.1);
+        if of(&coupled) >= of(&alone) {
+            kept.push(name.clone());
+        } else {
+            model.exclusive[c] = false;
+        }
+    }
+    Ok(kept)
 }

@@ -15,6 +15,7 @@ use std::path::Path;
 use anyhow::{Context, Result, ensure};
 
 use seeker_crf::activity::ActivityData;
+use seeker_features::space::Field;
 use seeker_features::space::activity::ActivitySpace;
 use seeker_frames::{ActivityFrame, LABEL_UNKNOWN, TrackFrame};
 
@@ -76,6 +77,7 @@ fn write_chains(path: &Path, data: &ActivityData, labelled: bool, longest: usize
 pub fn scores(
     peer: &Peer,
     space: &ActivitySpace,
+    field: Field,
     train: &Games,
     holdout: &Games,
     tests: &Games,
@@ -83,7 +85,7 @@ pub fn scores(
     peer.check()?;
     let (names, relational) = (activity_model::class_names(), activity_model::relational());
     let data = |games: &Games| {
-        activity_model::data_with(space, &names, &relational, games, usize::MAX)
+        activity_model::data_with(space, field, &names, &relational, games, usize::MAX)
             .context("the games in the activity space")
     };
     let dir = peer.work.join("soccer");
@@ -170,8 +172,15 @@ mod tests {
         let spec = ActivitySpec::of_data(activity_model::sizes(&cfg), &frames).unwrap();
         let space = ActivitySpace::new(spec).unwrap();
         let (names, relational) = (activity_model::class_names(), activity_model::relational());
-        let data =
-            activity_model::data_with(&space, &names, &relational, &games, usize::MAX).unwrap();
+        let data = activity_model::data_with(
+            &space,
+            activity_model::field(&cfg),
+            &names,
+            &relational,
+            &games,
+            usize::MAX,
+        )
+        .unwrap();
         let dir = std::env::temp_dir().join(format!("seeker-crfsuite-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let (fit, tag) = (dir.join("fit"), dir.join("tag"));

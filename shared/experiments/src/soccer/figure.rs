@@ -56,7 +56,15 @@ impl Figure for PerClass<'_> {
             .label_style((FONT, 11))
             .draw()
             .map_err(err)?;
-        let methods = &self.report.methods;
+        // A method whose classes are an earlier one's (the same filter, its targets decided
+        // otherwise) draws no bars of its own.
+        let all = &self.report.methods;
+        let methods: Vec<_> = all
+            .iter()
+            .enumerate()
+            .filter(|(m, method)| all[..*m].iter().all(|e| e.scores != method.scores))
+            .map(|(_, method)| method)
+            .collect();
         let width = 0.8 / methods.len().max(1) as f64;
         for (m, method) in methods.iter().enumerate() {
             let color = palette[m % palette.len()];

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use seeker_frames::{MAX_AGENTS, TrackFrame};
 
-use super::grid::{Direction, Grid, Ladder, Scale, format_threshold};
+use super::grid::{Direction, Field, Grid, Ladder, Scale, format_threshold};
 use super::measure::{Geometry, Measurer, attack_sign};
 use super::quantity::{ActorQ, AgentQ, GlobalQ, PairQ, Parts, Quantity, Requires, Spec, TeamQ};
 use super::{Fnv, Sizes, SpaceError};
@@ -284,6 +284,13 @@ impl ActivityMeasurer {
             own_goal: [[0.0; 2]; 2],
             ball_moves: false,
         }
+    }
+
+    /// Measures on `field`, not the space's own: a model trained on one field size reads
+    /// another's goals and lines where they are.
+    pub fn on_field(mut self, field: Field) -> Self {
+        self.measurer = self.measurer.on_field(field);
+        self
     }
 
     /// Forgets the stream.

@@ -74,7 +74,39 @@ pub enum ScaleError {
     RadiusTooLarge { radius: f64, width: f64 },
 }
 
+/// The field a game is played on, mm: where its goals and lines are. A model's [`Scale`] keeps
+/// the field it was trained on (its distance ladders and decay times are tied to its weights);
+/// a measurement on another field reads that field's geometry with the model's thresholds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Field {
+    pub length_mm: f64,
+    pub width_mm: f64,
+}
+
+impl Field {
+    /// A field of positive, finite sides.
+    pub fn new(length_mm: f64, width_mm: f64) -> Result<Self, ScaleError> {
+        for (name, value) in [("field length", length_mm), ("field width", width_mm)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ScaleError::NotPositive { name, value });
+            }
+        }
+        Ok(Self {
+            length_mm,
+            width_mm,
+        })
+    }
+}
+
 impl Scale {
+    /// The field the scale was read from.
+    pub fn field(&self) -> Field {
+        Field {
+            length_mm: self.field_length_mm,
+            width_mm: self.field_width_mm,
+        }
+    }
+
     /// Refuses a scale no grid can be built on.
     pub fn validate(&self) -> Result<(), ScaleError> {
         for (name, value) in [

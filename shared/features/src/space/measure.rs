@@ -8,7 +8,7 @@
 
 use seeker_frames::{MAX_AGENTS, TRACK_UNTRACKED, TrackFrame};
 
-use super::grid::Scale;
+use super::grid::{Field, Scale};
 use super::quantity::{AgentQ, GlobalQ, Parts, RelQ, TeamQ};
 
 mod memory;
@@ -46,6 +46,16 @@ impl Derived {
             tau_s: [crossing / 16.0, crossing / 4.0, crossing],
             half_length_mm: scale.field_length_mm / 2.0,
             half_width_mm: scale.field_width_mm / 2.0,
+        }
+    }
+
+    /// The same constants on `field`: the goals and lines move, the thresholds' scale (the
+    /// speeds, the contact, the decay times) does not.
+    pub fn on_field(self, field: Field) -> Self {
+        Self {
+            half_length_mm: field.length_mm / 2.0,
+            half_width_mm: field.width_mm / 2.0,
+            ..self
         }
     }
 }
@@ -408,6 +418,12 @@ impl Measurer {
             memory: Memory::default(),
             parts: parts.closed(),
         }
+    }
+
+    /// Measures on `field` (where its goals and lines are) with the scale's thresholds.
+    pub fn on_field(mut self, field: Field) -> Self {
+        self.geometry.derived = self.geometry.derived.on_field(field);
+        self
     }
 
     /// Takes in the stream's next frame.

@@ -32,7 +32,7 @@ pub mod table;
 use serde::{Deserialize, Serialize};
 
 use crate::agent_catalog::AgentCatalog;
-pub use grid::{Direction, Grid, Ladder, Scale, ScaleError};
+pub use grid::{Direction, Field, Grid, Ladder, Scale, ScaleError};
 pub use quantity::{ActorQ, AgentQ, GlobalQ, PairQ, Parts, Quantity, RelQ, Requires, TeamQ};
 
 /// Bumped whenever a quantity, a grid or a name changes: a model of another version is

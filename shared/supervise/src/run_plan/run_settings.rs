@@ -30,6 +30,8 @@ pub struct RunSettings {
     pub robots: usize,
     pub seed: u64,
     pub model: PathBuf,
+    /// The model is an activity model (every agent's activity and target).
+    pub activity_model: bool,
     pub decoder: String,
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,
@@ -269,6 +271,7 @@ impl RunSettings {
             robots,
             seed: over.seed.unwrap_or(run.seed),
             model,
+            activity_model,
             decoder,
             report: over.report.or_else(|| non_empty(run.report)),
             record: over.record.or_else(|| non_empty(run.record)),

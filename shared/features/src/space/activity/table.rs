@@ -8,6 +8,7 @@ use std::ops::Range;
 use seeker_frames::TrackFrame;
 
 use super::{ActivityMeasurer, ActivitySpace};
+use crate::space::Field;
 
 /// One agent's frames of one recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,6 +68,7 @@ impl ActivityTable {
     pub fn append_recording(
         &mut self,
         space: &ActivitySpace,
+        field: Field,
         frames: &[TrackFrame],
         wants_pairs: &mut dyn FnMut(usize, usize) -> bool,
     ) -> Range<usize> {
@@ -77,7 +79,7 @@ impl ActivityTable {
         let mut per_agent = vec![vec![0u8; frames.len() * w]; agents];
         let mut present = vec![vec![false; frames.len()]; agents];
         let first_row = self.counts.len() / w.max(1);
-        let mut measurer = ActivityMeasurer::new(space);
+        let mut measurer = ActivityMeasurer::new(space).on_field(field);
         let mut pair = vec![0u8; self.pair_width];
         for (t, frame) in frames.iter().enumerate() {
             measurer.take(frame);

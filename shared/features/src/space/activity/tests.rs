@@ -148,6 +148,43 @@ fn the_pair_quantities_are_the_geometry() {
     assert_eq!(has(ActivityQ::Team(TeamQ::HasNearest), 0), 0.0);
 }
 
+/// A model trained on one field measures a game on another: the goals and the lines are the
+/// game's, the thresholds and decay times the model's.
+#[test]
+fn on_another_field_the_goals_and_lines_move_and_the_thresholds_do_not() {
+    let space = ActivitySpace::new(spec()).unwrap();
+    assert_eq!(
+        space.spec.scale.field(),
+        Field::new(12_000.0, 9000.0).unwrap()
+    );
+    let mut own = ActivityMeasurer::new(&space);
+    let mut other = ActivityMeasurer::new(&space).on_field(Field::new(9000.0, 6000.0).unwrap());
+    let frame = marking_frame(0.0);
+    own.take(&frame);
+    other.take(&frame);
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-6;
+    // Team 0's goal is at x = −6 m on the space's field, at −4.5 m on the other.
+    assert!(close(own.pair_value(PairQ::OtherToOwnGoal, 0, 2), 3000.0));
+    assert!(close(other.pair_value(PairQ::OtherToOwnGoal, 0, 2), 1500.0));
+    let agent = |m: &ActivityMeasurer, q: AgentQ, i: usize| m.value(ActivityQ::Agent(q), i);
+    assert!(close(agent(&own, AgentQ::OwnGoal, 0), 2600.0));
+    assert!(close(agent(&other, AgentQ::OwnGoal, 0), 1100.0));
+    // Agent 1 at (1 m, 2 m): 2.5 m from the side line of a 9 m wide field, 1 m of a 6 m one.
+    assert!(close(agent(&own, AgentQ::LineDistance, 1), 2500.0));
+    assert!(close(agent(&other, AgentQ::LineDistance, 1), 1000.0));
+    // What does not read the field is the same.
+    assert!(close(
+        own.pair_value(PairQ::Distance, 0, 3),
+        other.pair_value(PairQ::Distance, 0, 3)
+    ));
+    let (a, b) = (own.geometry().derived, other.geometry().derived);
+    assert_eq!((a.tau_s, a.contact_mm), (b.tau_s, b.contact_mm));
+    // A field must have sides.
+    let e = Field::new(0.0, 6000.0).unwrap_err().to_string();
+    assert!(e.contains("field length") && e.contains('0'), "{e}");
+    assert!(Field::new(9000.0, f64::NAN).is_err());
+}
+
 #[test]
 fn the_nearest_share_remembers_and_decays_as_its_recurrence_says() {
     let space = ActivitySpace::new(spec()).unwrap();
@@ -187,7 +224,9 @@ fn the_table_holds_each_agent_as_one_run_and_the_pairs_asked_for() {
         })
         .collect();
     let mut table = ActivityTable::new(&space);
-    let streams = table.append_recording(&space, &frames, &mut |t, i| i == 0 && t % 7 == 0);
+    let streams = table.append_recording(&space, space.spec.scale.field(), &frames, &mut |t, i| {
+        i == 0 && t % 7 == 0
+    });
     assert_eq!(streams, 0..4);
     let mut m = ActivityMeasurer::new(&space);
     let mut row = vec![0u8; table.width];
