@@ -18,6 +18,7 @@ use seeker_crf::activity::{ActivityDecider, ActivityFeatures, CompiledActivity};
 use seeker_frames::{ActivityFeatureFrame, ActivityLabelFrame, TrackFrame};
 use seeker_frontend::SoccerSource;
 use seeker_soccerworld::SoccerConfig;
+use seeker_stages::Field;
 
 fn model() -> CompiledActivity {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/soccer.activity.json");
@@ -32,10 +33,21 @@ fn game(robots: usize, frames: usize) -> Vec<TrackFrame> {
     (0..frames).map(|_| source.next_frame(None).0).collect()
 }
 
+/// The feature server as live: measuring on the field of the game it watches.
+fn live_features(model: &CompiledActivity, robots: usize) -> ActivityFeatures {
+    let field = SoccerConfig::for_robots(robots)
+        .expect("12 or 22 robots")
+        .field;
+    let field = Field::new(field.length_mm, field.width_mm).expect("a field");
+    ActivityFeatures::new(model)
+        .expect("a live model")
+        .on_field(field)
+}
+
 /// The feature server's work on every frame, into one frame as live.
 #[inline(never)]
-fn features(model: &CompiledActivity, tracks: &[TrackFrame]) -> u64 {
-    let mut f = ActivityFeatures::new(model).expect("a live model");
+fn features(model: &CompiledActivity, robots: usize, tracks: &[TrackFrame]) -> u64 {
+    let mut f = live_features(model, robots);
     let mut out: Box<ActivityFeatureFrame> = Box::new(bytemuck::Zeroable::zeroed());
     let mut sum = 0;
     for t in tracks {
@@ -46,8 +58,12 @@ fn features(model: &CompiledActivity, tracks: &[TrackFrame]) -> u64 {
 }
 
 /// The features of every frame: the classifier's input, made before it is counted.
-fn measure_all(model: &CompiledActivity, tracks: &[TrackFrame]) -> Vec<Box<ActivityFeatureFrame>> {
-    let mut f = ActivityFeatures::new(model).expect("a live model");
+fn measure_all(
+    model: &CompiledActivity,
+    robots: usize,
+    tracks: &[TrackFrame],
+) -> Vec<Box<ActivityFeatureFrame>> {
+    let mut f = live_features(model, robots);
     tracks
         .iter()
         .map(|t| {
@@ -84,13 +100,14 @@ fn main() {
     let model = model();
     match args.first().map(String::as_str) {
         Some("count") => {
-            let tracks = game(number(2), number(3));
+            let robots = number(2);
+            let tracks = game(robots, number(3));
             match args.get(1).map(String::as_str) {
                 Some("features") => {
-                    black_box(features(&model, &tracks));
+                    black_box(features(&model, robots, &tracks));
                 }
                 Some("classifier") => {
-                    let measured = measure_all(&model, &tracks);
+                    let measured = measure_all(&model, robots, &tracks);
                     black_box(classifier(&model, &measured));
                 }
                 other => panic!("expected features or classifier, found {other:?}"),
@@ -99,7 +116,7 @@ fn main() {
         Some("time") => {
             let robots = number(1);
             let tracks = game(robots, number(2));
-            let mut f = ActivityFeatures::new(&model).expect("a live model");
+            let mut f = live_features(&model, robots);
             let mut d = ActivityDecider::new(&model).expect("a live model");
             let mut measured: Box<ActivityFeatureFrame> = Box::new(bytemuck::Zeroable::zeroed());
             let mut out: Box<ActivityLabelFrame> = Box::new(bytemuck::Zeroable::zeroed());
