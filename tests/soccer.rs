@@ -345,49 +345,24 @@ fn the_activity_model_trains_on_recordings_and_is_scored_per_class_and_by_relati
             "tag.mcap",
         ],
     ));
-    let e = failed(&seeker(
-        dir.path(),
-        &[
-            "activities",
-            "eval",
-            "--model",
-            "model.json",
-            "--data",
-            "tag.mcap",
-        ],
-    ));
+    // `seeker activities eval --model MODEL --data DATA…`, which must fail.
+    let eval_refused = |model: &str, data: &[&str]| {
+        let mut args = vec!["activities", "eval", "--model", model, "--data"];
+        args.extend_from_slice(data);
+        failed(&seeker(dir.path(), &args))
+    };
+    let e = eval_refused("model.json", &["tag.mcap"]);
     assert!(
         e.contains("tag.mcap") && e.contains("no activity channel"),
         "{e}"
     );
-    let e = failed(&seeker(
-        dir.path(),
-        &[
-            "activities",
-            "eval",
-            "--model",
-            "train.mcap",
-            "--data",
-            "test.mcap",
-        ],
-    ));
+    let e = eval_refused("train.mcap", &["test.mcap"]);
     assert!(e.contains("train.mcap"), "{e}");
 
     // A model reads another field's goals where they are, but one field at a time; it is
     // trained and chosen on one field.
     soccer_game(dir.path(), "a", "14", "5", "a.mcap");
-    let e = failed(&seeker(
-        dir.path(),
-        &[
-            "activities",
-            "eval",
-            "--model",
-            "model.json",
-            "--data",
-            "test.mcap",
-            "a.mcap",
-        ],
-    ));
+    let e = eval_refused("model.json", &["test.mcap", "a.mcap"]);
     assert!(
         e.contains("a.mcap") && e.contains("12000 x 9000") && e.contains("one field"),
         "{e}"
