@@ -154,8 +154,6 @@ fn a_soccer_run_that_cannot_be_is_refused_before_anything_starts() {
         e.contains("12") && e.contains("22") && e.contains('7'),
         "{e}"
     );
-    let e = refused(&["--world", "soccer", "--seconds", "1", "--view"]);
-    assert!(e.contains("--view") && e.contains("activit"), "{e}");
     let e = refused(&[
         "--world",
         "soccer",

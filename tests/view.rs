@@ -671,3 +671,187 @@ fn the_foxglove_export_reads_back_with_foxglove_schemas_and_valid_messages() {
         }
     }
 }
+
+/// What the page showed of one frame of an activity model's run, against what the model
+/// answered for that frame: every robot's class and target, each relation named by team and
+/// id, and (where the truth is known) how many robots the model had right.
+fn assert_page_shows_the_answers(
+    frame: &serde_json::Value,
+    tracks: &[TrackFrame],
+    answers: &[seeker_frames::ActivityLabelFrame],
+    truth: Option<&[seeker_frames::ActivityFrame]>,
+    classes: &[String],
+    robots: usize,
+) -> u64 {
+    let seq: u64 = frame["seq"].as_str().unwrap().parse().unwrap();
+    let find = |seq: u64| {
+        answers
+            .iter()
+            .find(|a| a.header.seq == seq)
+            .unwrap_or_else(|| panic!("the page showed frame {seq}, which was never answered"))
+    };
+    let answer = find(seq);
+    let track = tracks
+        .iter()
+        .find(|t| t.header.seq == seq)
+        .expect("the frame's track");
+    let name = |slot: usize| {
+        let a = track.agents()[slot];
+        let team = if a.team == seeker_frames::TEAM_BLUE {
+            "blue"
+        } else {
+            "yellow"
+        };
+        format!("{team} {}", a.robot_id)
+    };
+    let shown: Vec<(usize, Option<String>, Option<usize>)> =
+        serde_json::from_str(frame["activities"].as_str().unwrap()).unwrap();
+    let want: Vec<(usize, Option<String>, Option<usize>)> = (0..robots)
+        .map(|i| {
+            (
+                i,
+                answer.activity_of(i).map(|c| classes[c].clone()),
+                answer.target_of(i),
+            )
+        })
+        .collect();
+    assert_eq!(shown, want, "frame {seq}");
+    let relations: Vec<String> =
+        serde_json::from_str(frame["relations"].as_str().unwrap()).unwrap();
+    let named: Vec<String> = (0..robots)
+        .filter_map(|i| {
+            let to = answer.target_of(i)?;
+            Some(format!(
+                "{} {} {}",
+                name(i),
+                classes[answer.activity_of(i)?],
+                name(to)
+            ))
+        })
+        .collect();
+    assert_eq!(relations, named, "frame {seq}");
+    assert!(relations.iter().any(|r| r.contains(" marking ")));
+    // The side panel lists the same relations, in place of one role's bars.
+    let panel = frame["panel"].as_array().unwrap();
+    assert_eq!(panel.len(), relations.len(), "{frame:#}");
+    for (row, relation) in panel.iter().zip(&relations) {
+        let row = row.as_str().unwrap().replace('\t', " ");
+        assert!(
+            row.starts_with(relation.as_str()),
+            "{row:?} for {relation:?}"
+        );
+    }
+    assert_eq!(frame["rolesHidden"], true, "{frame:#}");
+    let scored = match truth {
+        Some(truth) => {
+            let t = truth.iter().find(|t| t.header.seq == seq).unwrap();
+            let right = (0..robots)
+                .filter(|&i| {
+                    t.activity_of(i) == answer.activity_of(i)
+                        && t.target_of(i) == answer.target_of(i)
+                })
+                .count();
+            format!("{right}/{robots}")
+        }
+        None => "0/0".to_string(),
+    };
+    assert_eq!(frame["correct"], scored.as_str(), "frame {seq}");
+    seq
+}
+
+#[test]
+fn seeker_view_shows_every_robots_activity_and_whom_it_marks() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("soccer.mcap");
+    ok(&seeker(
+        &workspace(),
+        &[
+            "dataset",
+            "--world",
+            "soccer",
+            "--source",
+            "sim",
+            "--seconds",
+            "30",
+            "--seed",
+            "3",
+            "--out",
+            data.to_str().unwrap(),
+        ],
+    ));
+    let (http, ws) = (free_port(), free_port());
+    // A soccer dataset holds tracks and the truth: the view answers with the soccer model.
+    let _player = play(&data, http, ws, &[]);
+    await_listening(http, "seeker view's page");
+    let out = shots("activities-playback");
+    let url = format!("http://127.0.0.1:{http}/");
+    let page = node(
+        "page.mjs",
+        &["activities", &url, out.to_str().unwrap(), "12"],
+    );
+    saw_all(&page);
+    let recording = Recording::open(&data).unwrap();
+    let tracks = recording.frames::<TrackFrame>().unwrap();
+    let truth = recording.frames::<seeker_frames::ActivityFrame>().unwrap();
+    let (file, model) =
+        seeker_crf::file::load_activity(&workspace().join("models/soccer.activity.json")).unwrap();
+    let b = seeker_soccerworld::SoccerConfig::division_b().field;
+    let field = seeker_stages::Field::new(b.length_mm, b.width_mm).unwrap();
+    let answers = seeker_stages::label_activities(&model, field, &tracks).unwrap();
+    assert_page_shows_the_answers(
+        &page["frame"],
+        &tracks,
+        &answers,
+        Some(&truth),
+        &file.classes,
+        12,
+    );
+    let shot = std::fs::read(out.join("activities.png")).expect("screenshot saved");
+    assert!(shot.starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn the_live_page_names_whom_each_defender_marks_as_the_classifier_says() {
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("run.mcap");
+    let (http, ws) = (free_port(), free_port());
+    let (http_addr, ws_addr) = (format!("127.0.0.1:{http}"), format!("127.0.0.1:{ws}"));
+    let run = Run::start(
+        &[
+            "--world",
+            "soccer",
+            "--seconds",
+            "0",
+            "--view",
+            "--view-http",
+            &http_addr,
+            "--view-ws",
+            &ws_addr,
+            "--record",
+            record.to_str().unwrap(),
+            "--record-topics",
+            "track,activities",
+        ],
+        &["viewer", "crf-classifier"],
+    );
+    await_listening(http, "the page");
+    let out = shots("activities-live");
+    let url = format!("http://127.0.0.1:{http}/");
+    let page = node(
+        "page.mjs",
+        &["activities", &url, out.to_str().unwrap(), "12"],
+    );
+    let (report, stderr) = run.interrupt();
+    saw_all(&page);
+    assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
+    assert_eq!(u(&report, "frames_lost"), 0, "{report:#}");
+    let recording = Recording::open(&record).unwrap();
+    let tracks = recording.frames::<TrackFrame>().unwrap();
+    let answers = recording
+        .frames::<seeker_frames::ActivityLabelFrame>()
+        .unwrap();
+    let (file, _) =
+        seeker_crf::file::load_activity(&workspace().join("models/soccer.activity.json")).unwrap();
+    // No truth travels live: the page scores nothing.
+    assert_page_shows_the_answers(&page["frame"], &tracks, &answers, None, &file.classes, 12);
+}

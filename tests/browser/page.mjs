@@ -8,6 +8,9 @@
 //     pause, seek, play through the page's own controls, with what the page showed after each
 //   node page.mjs counters URL OUT_DIR
 //     once the run's counters are shown, their rows as the page prints them
+//   node page.mjs activities URL OUT_DIR ROBOTS
+//     once every one of ROBOTS robots has an activity and someone marks someone, what the page
+//     shows of that one frame: its dataset and its panel of relations, and a screenshot
 //   node page.mjs watch URL OUT_DIR SECONDS
 //     keeps the page open SECONDS (a user watching; benches/viewer.sh), then its redraw rate
 // Every wait is for a condition, under PATIENCE_MS: a slow machine only takes longer. Past it,
@@ -17,8 +20,8 @@ import { chromium } from "playwright-core";
 
 const [mode, url, outDir, ...rest] = process.argv.slice(2);
 const PATIENCE_MS = 60000;
-if (!["live", "playback", "counters", "watch"].includes(mode) || !url || !outDir) {
-  console.error("usage: node page.mjs live|playback|counters|watch URL OUT_DIR [SECONDS]");
+if (!["live", "playback", "counters", "activities", "watch"].includes(mode) || !url || !outDir) {
+  console.error("usage: node page.mjs live|playback|counters|activities|watch URL OUT_DIR [N]");
   process.exit(2);
 }
 const executablePath = process.env.CHROMIUM || "/usr/bin/chromium";
@@ -83,6 +86,21 @@ try {
       document.getElementById("counters").innerText.includes("deadline misses"));
     result.counters = await page.locator("#counters tr").evaluateAll((rows) =>
       rows.map((r) => [...r.cells].map((c) => c.innerText)));
+  } else if (mode === "activities") {
+    const robots = Number(rest[0]);
+    await awaitPage(`${robots} robots' activities and a mark`, (n) => {
+      const d = document.getElementById("view").dataset;
+      return d.activities && d.relations && JSON.parse(d.activities).length === n
+        && JSON.parse(d.relations).some((r) => r.includes(" marking "));
+    }, robots);
+    // The dataset and the panel of one drawn frame, read together.
+    result.frame = await page.evaluate(() => ({
+      ...document.getElementById("view").dataset,
+      panel: [...document.querySelectorAll("#relations tr")].map((r) => r.innerText),
+      counts: document.getElementById("activity-counts").innerText,
+      rolesHidden: document.getElementById("roles").hidden,
+    }));
+    await page.screenshot({ path: `${outDir}/activities.png` });
   } else if (mode === "watch") {
     await page.waitForTimeout(Number(rest[0] || "10") * 1000);
     result.last = await shown();

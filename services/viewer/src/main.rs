@@ -1,4 +1,5 @@
-//! `viewer`: watches a run. It subscribes to the TrackFrames and LabelFrames on the bus with
+//! `viewer`: watches a run. It subscribes to the TrackFrames and LabelFrames (an activity
+//! model's run: ActivityLabelFrames) on the bus with
 //! buffers of its own, turns each labelled frame into the view's messages (`seeker_view`),
 //! and serves them over the Foxglove WebSocket and on its page. It never holds up the
 //! pipeline: the bus drops the oldest frames of a viewer that falls behind (counted as gaps
@@ -7,17 +8,17 @@
 
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
 
 use anyhow::{Result, bail};
 use clap::Parser;
 use serde_json::json;
 
 use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd};
-use seeker_frames::{Frame, LabelFrame, RefereeFrame, TrackFrame};
+use seeker_frames::{ActivityLabelFrame, Frame, LabelFrame, RefereeFrame, TrackFrame};
 use seeker_protocol::settings::ViewerSettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_report::ViewSummary;
+use seeker_view::live::LiveView;
 use seeker_view::recent_tracks::RecentTracks;
 use seeker_view::{Field, ServerConfig, View};
 
@@ -35,10 +36,6 @@ struct Args {
     #[command(flatten)]
     settings: ViewerSettings,
 }
-
-/// A label's track was published before it, but the track thread may not have taken it yet:
-/// the label waits this long for it (the viewer's time, never the pipeline's).
-const TRACK_WAIT: Duration = Duration::from_millis(5);
 
 fn main() -> ExitCode {
     seeker_process::main(KIND.binary(), || run(Args::parse()))
@@ -90,7 +87,6 @@ fn run(args: Args) -> Result<()> {
         None
     };
     let bus = Bus::open(&args.bus, KIND.binary())?;
-    let labels = bus.subscriber::<LabelFrame>()?;
     let server = seeker_view::server::start(ServerConfig {
         ws: settings.ws,
         http: Some(settings.http),
@@ -109,27 +105,44 @@ fn run(args: Args) -> Result<()> {
             length_mm: f.length_mm,
             width_mm: f.width_mm,
         });
-    let mut view = View::new(field, settings.frame_rate).for_task(settings.task);
-    bus.ready(None);
-    eprintln!(
-        "viewer: Foxglove WebSocket ws://{}, page http://{}/",
-        server.ws_addr,
-        server.http_addr.unwrap_or(settings.http)
+    let mut watch = LiveView::new(
+        View::new(field, settings.frame_rate)
+            .for_task(settings.task)
+            .for_activities(settings.activity_class.clone()),
+        &tracks,
+        &referee,
+        &server,
     );
-    let (mut shown, mut without_track, mut client_drops) = (0u64, 0u64, 0u64);
-    let end = labels.run(patience, |label, _| {
-        let track = tracks.take(label.header.seq, TRACK_WAIT);
-        view.set_referee(*referee.lock().unwrap_or_else(|e| e.into_inner()));
-        without_track += u64::from(track.is_none());
-        let dropped = server.hub.dropped();
-        view.dropped(dropped - client_drops);
-        client_drops = dropped;
-        server.hub.publish(view.frame(track.as_ref(), label));
-        shown += 1;
-        Flow::until_the_end(&label.header)
-    })?;
+    let say_ready = || {
+        bus.ready(None);
+        eprintln!(
+            "viewer: Foxglove WebSocket ws://{}, page http://{}/",
+            server.ws_addr,
+            server.http_addr.unwrap_or(settings.http)
+        );
+    };
+    // An activity model's classifier publishes every agent's answers; any other, one label.
+    let (end, malformed, wake) = if settings.activity_class.is_empty() {
+        let labels = bus.subscriber::<LabelFrame>()?;
+        say_ready();
+        let end = labels.run(patience, |label, _| {
+            watch.show(label.header.seq, |view, track| view.frame(track, label));
+            Flow::until_the_end(&label.header)
+        })?;
+        (end, labels.malformed(), labels.wake_stats())
+    } else {
+        let answers = bus.subscriber::<ActivityLabelFrame>()?;
+        say_ready();
+        let end = answers.run(patience, |answer, _| {
+            watch.show(answer.header.seq, |view, track| {
+                view.activity_frame(track, answer, None)
+            });
+            Flow::until_the_end(&answer.header)
+        })?;
+        (end, answers.malformed(), answers.wake_stats())
+    };
     if let RunEnd::UpstreamSilent(d) = end {
-        tracing::warn!("no label for {d:?}");
+        tracing::warn!("no answer for {d:?}");
     }
     let _ = track_thread.join();
     if let Some(t) = referee_thread {
@@ -137,12 +150,12 @@ fn run(args: Args) -> Result<()> {
     }
     say_summary(&Summary {
         view: Some(ViewSummary {
-            frames_shown: shown,
-            frames_missed: view.frames_missed(),
-            frames_without_track: without_track,
+            frames_shown: watch.shown,
+            frames_missed: watch.view.frames_missed(),
+            frames_without_track: watch.without_track,
             messages_dropped_for_clients: server.hub.dropped(),
         }),
-        ..Summary::new(shown, labels.malformed(), Some(labels.wake_stats()))
+        ..Summary::new(watch.shown, malformed, Some(wake))
     });
     Ok(())
 }

@@ -39,6 +39,125 @@ pub struct RelationScore {
     pub right_target: usize,
     /// right_target / support.
     pub accuracy: f64,
+    /// How soon a relation is named once it starts (the paper's example: a defender marking
+    /// a particular attacker).
+    pub onset: Onset,
+}
+
+/// The relations that start and last at least [`ONSET_EPISODE_S`] (one agent of the class
+/// with one target, frame after frame of one game), and how soon after its start the method
+/// first names each (that class, that target).
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Onset {
+    pub episodes: usize,
+    /// Named within [`ONSET_WITHIN_S`] of the start.
+    pub named_within: usize,
+    /// named_within / episodes.
+    pub named_within_rate: f64,
+    /// Named at some point of the episode.
+    pub named: usize,
+    /// The median delay to the first naming, of the episodes named.
+    pub median_delay_s: Option<f64>,
+}
+
+/// The aim's window: a relation named within half a second of its start.
+pub const ONSET_WITHIN_S: f64 = 0.5;
+/// Episodes shorter than the window cannot be named within it and are not counted.
+pub const ONSET_EPISODE_S: f64 = 0.5;
+
+/// One agent's current relation in the truth: its class and target, when it started and
+/// ended (the frame's times), and when the method first named it.
+#[derive(Debug, Clone, Copy)]
+struct Episode {
+    class: usize,
+    target: usize,
+    start_s: f64,
+    last_s: f64,
+    last_seq: u64,
+    frames: usize,
+    named_after_s: Option<f64>,
+}
+
+/// Every relational class's [`Onset`], in the order of `relational`'s true entries.
+fn onsets(
+    relational: &[bool],
+    truth: &[ActivityFrame],
+    answers: &[Vec<rules::Answer>],
+) -> Vec<Onset> {
+    let classes: Vec<usize> = (0..relational.len()).filter(|&c| relational[c]).collect();
+    let mut delays: Vec<Vec<f64>> = vec![Vec::new(); classes.len()];
+    let mut out = vec![Onset::default(); classes.len()];
+    let close = |e: Episode, out: &mut Vec<Onset>, delays: &mut Vec<Vec<f64>>| {
+        let Some(k) = classes.iter().position(|&c| c == e.class) else {
+            return;
+        };
+        // Each frame stands for one period, the last one too.
+        let lasted_s = if e.frames > 1 {
+            (e.last_s - e.start_s) * e.frames as f64 / (e.frames - 1) as f64
+        } else {
+            0.0
+        };
+        if lasted_s < ONSET_EPISODE_S - 1e-9 {
+            return;
+        }
+        out[k].episodes += 1;
+        if let Some(d) = e.named_after_s {
+            out[k].named += 1;
+            out[k].named_within += usize::from(d <= ONSET_WITHIN_S + 1e-9);
+            delays[k].push(d);
+        }
+    };
+    let mut current: Vec<Option<Episode>> = Vec::new();
+    for (frame, answer) in truth.iter().zip(answers) {
+        let n = frame.num_agents as usize;
+        current.resize(n.max(current.len()), None);
+        let (seq, t) = (frame.header.seq, frame.t_frame);
+        for (i, slot) in current.iter_mut().enumerate().take(n) {
+            let now = match (frame.activity_of(i), frame.target_of(i)) {
+                (Some(c), Some(j)) if relational.get(c).copied().unwrap_or(false) => Some((c, j)),
+                _ => None,
+            };
+            // The same relation goes on in the next frame of the same game.
+            let goes_on =
+                slot.is_some_and(|e| now == Some((e.class, e.target)) && seq == e.last_seq + 1);
+            if !goes_on {
+                if let Some(e) = slot.take() {
+                    close(e, &mut out, &mut delays);
+                }
+                *slot = now.map(|(class, target)| Episode {
+                    class,
+                    target,
+                    start_s: t,
+                    last_s: t,
+                    last_seq: seq,
+                    frames: 0,
+                    named_after_s: None,
+                });
+            }
+            if let Some(e) = slot.as_mut() {
+                e.last_s = t;
+                e.last_seq = seq;
+                e.frames += 1;
+                let said = answer.get(i).copied().unwrap_or((None, None));
+                if e.named_after_s.is_none() && said == (Some(e.class), Some(e.target)) {
+                    e.named_after_s = Some(t - e.start_s);
+                }
+            }
+        }
+    }
+    for e in current.into_iter().flatten() {
+        close(e, &mut out, &mut delays);
+    }
+    for (o, mut d) in out.iter_mut().zip(delays) {
+        o.named_within_rate = if o.episodes == 0 {
+            0.0
+        } else {
+            o.named_within as f64 / o.episodes as f64
+        };
+        d.sort_by(f64::total_cmp);
+        o.median_delay_s = (!d.is_empty()).then(|| d[d.len() / 2]);
+    }
+    out
 }
 
 /// One method's figures.
@@ -95,6 +214,7 @@ pub fn judge_with(
             support: 0,
             right_target: 0,
             accuracy: 0.0,
+            onset: Onset::default(),
         })
         .collect();
     for (frame, answer) in truth.iter().zip(answers) {
@@ -111,7 +231,8 @@ pub fn judge_with(
             }
         }
     }
-    for r in &mut relations {
+    for (r, onset) in relations.iter_mut().zip(onsets(relational, truth, answers)) {
+        r.onset = onset;
         r.accuracy = if r.support == 0 {
             0.0
         } else {
@@ -298,11 +419,23 @@ pub fn markdown(report: &SoccerReport) -> String {
         if m.relations.is_empty() {
             continue;
         }
-        s += "| relation | support | right target | accuracy |\n|---|---:|---:|---:|\n";
+        s += &format!(
+            "| relation | support | right target | accuracy | episodes ≥ {ONSET_EPISODE_S} s | named within {ONSET_WITHIN_S} s | named at all | median delay |\n|---|---:|---:|---:|---:|---:|---:|---:|\n"
+        );
         for r in &m.relations {
+            let o = &r.onset;
             s += &format!(
-                "| {} | {} | {} | {:.3} |\n",
-                r.class, r.support, r.right_target, r.accuracy
+                "| {} | {} | {} | {:.3} | {} | {} ({:.1} %) | {} | {} |\n",
+                r.class,
+                r.support,
+                r.right_target,
+                r.accuracy,
+                o.episodes,
+                o.named_within,
+                100.0 * o.named_within_rate,
+                o.named,
+                o.median_delay_s
+                    .map_or("—".to_string(), |d| format!("{d:.2} s"))
             );
         }
         s += "\n";
@@ -343,6 +476,52 @@ mod tests {
             m.scores.errors, 0,
             "both markers are marking: the class is right"
         );
+    }
+
+    /// Two games at 60 Hz. Game 1: robot 0 marks robot 2 for 1 s (named from 0.2 s on), then
+    /// robot 1 for 1 s (never named); robot 1 marks robot 2 for 0.35 s (too short to count).
+    /// Game 2: robot 0 marks robot 1 again for 1 s (named at 0.667 s): a new episode, not the
+    /// first game's going on.
+    #[test]
+    fn a_relation_is_timed_from_its_start_to_its_first_naming_within_one_game() {
+        let marking = Activity::Marking.index();
+        let (mut truth, mut answers) = (Vec::new(), Vec::new());
+        let mut frame = |seq: u64, marks: [Option<u8>; 2], said: [Option<usize>; 2]| {
+            let mut f =
+                ActivityFrame::unknown(Header::new(seq, 0, LABEL_UNKNOWN), seq as f64 / 60.0, 3, 9);
+            let mut answer = vec![(Some(0), None); 3];
+            for i in 0..2 {
+                if let Some(j) = marks[i] {
+                    f.activity[i] = marking as u8;
+                    f.target[i] = j;
+                }
+                if let Some(j) = said[i] {
+                    answer[i] = (Some(marking), Some(j));
+                }
+            }
+            truth.push(f);
+            answers.push(answer);
+        };
+        for seq in 0..120u64 {
+            let target = if seq < 60 { 2 } else { 1 };
+            let said = (seq >= 12 && seq < 60).then_some(2);
+            frame(seq, [Some(target), (seq < 21).then_some(2)], [said, None]);
+        }
+        for seq in 0..60u64 {
+            frame(seq, [Some(1), None], [(seq >= 40).then_some(1), None]);
+        }
+        let m = judge("test", &truth, &answers);
+        let onset = &m
+            .relations
+            .iter()
+            .find(|r| r.class == "marking")
+            .unwrap()
+            .onset;
+        assert_eq!((onset.episodes, onset.named, onset.named_within), (3, 2, 1));
+        assert!((onset.named_within_rate - 1.0 / 3.0).abs() < 1e-12);
+        // The delays are 0.2 s and 0.667 s; the median of two is the later.
+        let median = onset.median_delay_s.unwrap();
+        assert!((median - 40.0 / 60.0).abs() < 1e-9, "{median}");
     }
 
     #[test]

@@ -7,7 +7,7 @@ use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 use crate::validate::{FrameError, check_count, check_finite};
-use crate::{Header, LABEL_NONE, LABEL_UNKNOWN, MAX_AGENTS, StageStamps};
+use crate::{Header, LABEL_NONE, LABEL_UNKNOWN, LabelFrame, MAX_AGENTS, StageStamps};
 
 /// Classes an activity vocabulary may have: a byte's values less none and unknown.
 pub const MAX_ACTIVITY_CLASSES: usize = LABEL_NONE as usize;
@@ -161,6 +161,20 @@ impl ActivityLabelFrame {
     pub fn marginals_of_mut(&mut self, i: usize) -> &mut [f64] {
         let at = i * MAX_LIVE_CLASSES;
         &mut self.marginals[at..at + (self.num_classes as usize).min(MAX_LIVE_CLASSES)]
+    }
+
+    /// What a ledger, a report and a view count of an answer, as a [`LabelFrame`]: its frame,
+    /// its times and its cost. No one slot holds a role, so it has no label to score.
+    pub fn summary(&self) -> LabelFrame {
+        let mut label: LabelFrame = Zeroable::zeroed();
+        label.header = self.header;
+        label.header.truth_label = LABEL_UNKNOWN;
+        label.t_frame = self.t_frame;
+        label.feature_compute_ns = self.feature_compute_ns;
+        label.observation_functions = self.functions;
+        label.label = LABEL_NONE;
+        label.stamps = self.stamps;
+        label
     }
 
     /// Slot i's class, where it is present.

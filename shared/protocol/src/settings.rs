@@ -344,6 +344,11 @@ pub struct ViewerSettings {
     /// player of it is marked).
     #[arg(long, default_value_t = AgentCatalog::Tag)]
     pub task: AgentCatalog,
+    /// An activity model's class, once per class in class order: the viewer then shows every
+    /// agent's activity and target (the classifier's ActivityLabelFrames) instead of one
+    /// role's labels.
+    #[arg(long)]
+    pub activity_class: Vec<String>,
     /// Show what the game controller says (a live league feed publishes its RefereeFrames).
     #[arg(long)]
     pub referee: bool,

@@ -170,6 +170,7 @@ fn sample(kind: ServiceKind) -> Settings {
             field_mm: Some("4000x3500.5".parse().unwrap()),
             frame_rate: hz(100.0),
             task: seeker_features::agent_catalog::AgentCatalog::Holder,
+            activity_class: vec!["goalie".into(), "marking".into()],
             referee: true,
             allow_origin: vec![
                 "https://app.foxglove.dev".parse().unwrap(),

@@ -1,8 +1,8 @@
 //! The activity model's two stages: [`ActivityFeatureStage`] (the feature server: TrackFrame
 //! in, [`ActivityFeatureFrame`] out) and [`ActivityClassifierStage`] (the classifier:
 //! [`ActivityFeatureFrame`] in, every agent's [`ActivityLabelFrame`] out). The classifier
-//! accounts for each frame as the paper's does, by a [`LabelFrame`] summary in its ledger and
-//! statistics (latency, deadline misses, lost frames); a summary has no single label to score.
+//! accounts for each frame as the paper's does, by a [`LabelFrame`](seeker_frames::LabelFrame) summary in its ledger and
+//! statistics (latency, deadline misses, lost frames): [`ActivityLabelFrame::summary`].
 
 use std::path::{Path, PathBuf};
 
@@ -11,8 +11,7 @@ use seeker_crf::activity::{
 };
 use seeker_features::space::Field;
 use seeker_frames::{
-    ActivityFeatureFrame, ActivityLabelFrame, FrameRate, LABEL_NONE, LABEL_UNKNOWN, LabelFrame,
-    Stage, TrackFrame, monotonic_ns,
+    ActivityFeatureFrame, ActivityLabelFrame, FrameRate, Stage, TrackFrame, monotonic_ns,
 };
 use seeker_process::stage::{PipelineStage, StageRun, stamp_arrival};
 use seeker_report::ClassifierStats;
@@ -125,20 +124,6 @@ impl ActivityClassifierStage {
     }
 }
 
-/// What the ledger and the statistics keep of an answer: its frame, its times and its cost.
-fn summary(answer: &ActivityLabelFrame) -> LabelFrame {
-    let mut label: LabelFrame = bytemuck::Zeroable::zeroed();
-    label.header = answer.header;
-    // No one slot holds a role: there is no single label to score.
-    label.header.truth_label = LABEL_UNKNOWN;
-    label.t_frame = answer.t_frame;
-    label.feature_compute_ns = answer.feature_compute_ns;
-    label.observation_functions = answer.functions;
-    label.label = LABEL_NONE;
-    label.stamps = answer.stamps;
-    label
-}
-
 impl PipelineStage for ActivityClassifierStage {
     type Input = ActivityFeatureFrame;
     type Output = ActivityLabelFrame;
@@ -160,7 +145,7 @@ impl PipelineStage for ActivityClassifierStage {
         self.decider.decide(frame, &mut self.out)?;
         self.out.stamps = stamp_arrival(frame.stamps, Stage::Classifier, arrived_ns);
         self.out.stamps.published_ns[Stage::Classifier as usize] = monotonic_ns();
-        let summary = summary(&self.out);
+        let summary = self.out.summary();
         self.stats.record(&summary);
         // The ledger first, as the paper's classifier does: a kill between the two leaves an
         // answer counted that no reader got, never one a reader got and the report lost.

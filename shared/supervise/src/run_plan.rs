@@ -117,6 +117,14 @@ pub(crate) fn model_task(path: &Path) -> AgentCatalog {
     }
 }
 
+/// The classes of the activity model at `path`, in class order, for the viewer; none for a
+/// model of one role (or a file the classifier will refuse).
+pub(crate) fn activity_classes(path: &Path) -> Vec<String> {
+    seeker_crf::file::load_activity(path)
+        .map(|(file, _)| file.classes)
+        .unwrap_or_default()
+}
+
 /// The whole run, decided before anything starts.
 #[derive(Debug, Clone)]
 pub struct RunPlan {
@@ -195,6 +203,7 @@ impl RunPlan {
                 field_mm: field,
                 frame_rate: run.frame_rate,
                 task: model_task(&run.model),
+                activity_class: activity_classes(&run.model),
                 referee: matches!(run.source, Source::Feed(_)),
                 upstream,
             }));

@@ -6,7 +6,10 @@
 // What it shows is also in the DOM, on #view, for tests and scripts: data-seq and
 // data-predicted-seeker (the labelled frame drawn), data-true-seeker, data-scene-seq,
 // data-robots (positions in mm, JSON), data-ball (its position in mm, JSON, or empty),
-// data-bars (marginal bars: one per slot weighed), data-fps, data-connected.
+// data-bars (marginal bars: one per slot weighed), data-fps, data-connected. An activity
+// model's run (/activities) sets data-seq from it, data-activities ([slot, activity, target
+// slot or null] per agent, JSON), data-relations (["yellow 2 marking blue 4", ...], JSON) and
+// data-correct ("right/scored" where the truth is known).
 "use strict";
 
 const SUBPROTOCOL = "foxglove.websocket.v1";
@@ -20,7 +23,7 @@ const robotColor = (i) =>
   i < ROBOT_COLORS.length ? ROBOT_COLORS[i] : `hsl(${(i * 137.5) % 360}, 60%, 58%)`;
 const COLORS = {
   seeker: "#ee5420", other: "#4080d9", otherTeam: "#d9d9cc", ball: "#ffffff",
-  truth: "#33d94d", arrow: "#ffd933",
+  truth: "#33d94d", arrow: "#ffd933", yellowTeam: "#e9c46a", marking: "#e64040",
   line: "#d8dde3", dim: "#8b949e", grass: "#1f3a26", wrong: "#8a2f2f",
 };
 
@@ -31,6 +34,7 @@ const state = {
   ball: null,          // { x, y } in metres, from /scene, where the ball is seen
   sceneSeq: null,
   marginals: null,     // the latest /marginals message
+  activities: null,    // the latest /activities message (an activity model's run)
   stats: null,         // the latest /stats message
   statsChanged: false,
   timeline: [],        // [predicted, truth] of the newest frames
@@ -99,6 +103,8 @@ function receive(topic, msg) {
           vx: Number(meta(e, "vx_m_s")), vy: Number(meta(e, "vy_m_s")),
           predicted: meta(e, "predicted_seeker") === "true", truth: meta(e, "true_seeker") === "true",
           p: meta(e, "p") || "",
+          activity: meta(e, "activity"), target: meta(e, "target") ? Number(meta(e, "target")) : null,
+          slot: Number(meta(e, "slot") ?? -1),
         };
       });
       if (msg.entities.length) state.sceneSeq = Number(meta(msg.entities[0], "seq"));
@@ -113,6 +119,11 @@ function receive(topic, msg) {
       state.frames += 1;
       state.timeline.push([msg.predicted, msg.truth]);
       if (state.timeline.length > TIMELINE_FRAMES) state.timeline.shift();
+      break;
+    case "/activities":
+      if (!state.activities) showActivityPanels();
+      state.activities = msg;
+      state.frames += 1;
       break;
     case "/stats":
       state.stats = msg;
@@ -146,6 +157,11 @@ function drawField() {
 
   // A robot's size, but never smaller than a mark one sees (a football pitch is 100 m).
   const r = Math.max(0.09 * scale, 5);
+  if (state.activities) {
+    drawActivities(g, X, Y, r);
+    drawBall(g, X, Y, scale);
+    return;
+  }
   for (const robot of state.robots) {
     const x = X(robot.x), y = Y(robot.y);
     const predicted = robot.predicted;
@@ -182,15 +198,88 @@ function drawField() {
     const p = robot.p ? ` ${robot.p}` : "";
     g.fillText(`${robot.id}${p}`, x + r * 1.8, y - r * 0.9);
   }
-  if (state.ball) {
-    g.fillStyle = COLORS.ball;
-    g.strokeStyle = "#000000";
-    g.lineWidth = 1;
-    g.beginPath();
-    g.arc(X(state.ball.x), Y(state.ball.y), Math.max(0.0215 * scale, 4), 0, 2 * Math.PI);
-    g.fill();
-    g.stroke();
+  drawBall(g, X, Y, scale);
+}
+
+function drawBall(g, X, Y, scale) {
+  if (!state.ball) return;
+  g.fillStyle = COLORS.ball;
+  g.strokeStyle = "#000000";
+  g.lineWidth = 1;
+  g.beginPath();
+  g.arc(X(state.ball.x), Y(state.ball.y), Math.max(0.0215 * scale, 4), 0, 2 * Math.PI);
+  g.fill();
+  g.stroke();
+}
+
+function arrow(g, x, y, ex, ey, color, head) {
+  const a = Math.atan2(ey - y, ex - x);
+  g.strokeStyle = g.fillStyle = color;
+  g.lineWidth = 3;
+  g.beginPath();
+  g.moveTo(x, y);
+  g.lineTo(ex, ey);
+  g.stroke();
+  g.beginPath();
+  g.moveTo(ex, ey);
+  g.lineTo(ex - head * Math.cos(a - 0.4), ey - head * Math.sin(a - 0.4));
+  g.lineTo(ex - head * Math.cos(a + 0.4), ey - head * Math.sin(a + 0.4));
+  g.fill();
+}
+
+// An activity model's frame: the teams in their colours, each robot's activity beside it, and
+// an arrow from each relation to its target (a mark in red, a pass in yellow).
+function drawActivities(g, X, Y, r) {
+  const bySlot = new Map(state.robots.map((robot) => [robot.slot, robot]));
+  for (const robot of state.robots) {
+    const target = robot.target === null ? null : bySlot.get(robot.target);
+    if (!target) continue;
+    const x = X(robot.x), y = Y(robot.y), tx = X(target.x), ty = Y(target.y);
+    const d = Math.hypot(tx - x, ty - y);
+    if (d < 2 * r) continue;
+    const k = (d - 1.3 * r) / d;
+    arrow(g, x, y, x + (tx - x) * k, y + (ty - y) * k,
+      robot.activity === "marking" ? COLORS.marking : COLORS.arrow, 10);
   }
+  g.font = "bold 13px system-ui, sans-serif";
+  g.textAlign = "left";
+  for (const robot of state.robots) {
+    const x = X(robot.x), y = Y(robot.y);
+    g.fillStyle = robot.team === 1 ? COLORS.yellowTeam : COLORS.other;
+    g.beginPath();
+    g.arc(x, y, r, 0, 2 * Math.PI);
+    g.fill();
+    g.fillStyle = COLORS.line;
+    g.fillText(`${robot.id} ${robot.activity || ""}`, x + r * 1.3, y - r * 0.9);
+  }
+}
+
+// The side panels of an activity model's run: who is doing what, in place of one role's bars.
+function showActivityPanels() {
+  $("roles").hidden = true;
+  $("activities").hidden = false;
+  $("legend").innerHTML = `<b style="color:var(--other)">●</b> blue
+    <b style="color:#e9c46a">●</b> yellow
+    <b style="color:#e64040">→</b> marks
+    <b style="color:var(--arrow)">→</b> passes to`;
+}
+
+function drawActivityTable() {
+  const a = state.activities;
+  if (!a) return;
+  const relations = a.relations.map((rel) => {
+    const mark = rel.in_truth === null ? "" : rel.in_truth ? " ✓" : " ✗";
+    const p = rel.p === null ? "" : ` ${rel.p.toFixed(2)}`;
+    return `<tr><td>${rel.from} <b>${rel.activity}</b> ${rel.to}</td><td>${p}${mark}</td></tr>`;
+  });
+  $("relations").innerHTML = relations.join("") || "<tr><td>no relation this frame</td></tr>";
+  const counts = new Map();
+  for (const agent of a.agents) {
+    if (agent.activity) counts.set(agent.activity, (counts.get(agent.activity) || 0) + 1);
+  }
+  const right = a.scored ? ` · right ${a.correct} of ${a.scored}` : "";
+  $("activity-counts").textContent =
+    [...counts].map(([name, n]) => `${name} ${n}`).join(" · ") + right;
 }
 
 function drawBars() {
@@ -294,8 +383,12 @@ let fps = 0, drawn = 0, since = performance.now(), lastCounters = 0;
 
 function frame(now) {
   drawField();
-  drawBars();
-  drawTimeline();
+  if (state.activities) {
+    drawActivityTable();
+  } else {
+    drawBars();
+    drawTimeline();
+  }
   // The histogram changes four times a second: drawn when it does.
   if (state.statsChanged) {
     drawHistogram();
@@ -312,7 +405,7 @@ function frame(now) {
     drawCounters(fps);
     lastCounters = now;
   }
-  const m = state.marginals;
+  const m = state.marginals || state.activities;
   const status = $("status");
   status.textContent = state.connected
     ? `${state.info && state.info.mode === "playback"
@@ -323,10 +416,17 @@ function frame(now) {
   set("connected", state.connected);
   set("fps", fps.toFixed(1));
   set("bars", $("bars").children.length);
-  if (m) {
+  if (state.marginals) {
     set("seq", m.seq);
     set("predictedSeeker", m.predicted);
     set("trueSeeker", m.truth === null ? "unknown" : m.truth);
+  }
+  const a = state.activities;
+  if (a) {
+    set("seq", a.seq);
+    set("activities", JSON.stringify(a.agents.map((x) => [x.slot, x.activity, x.target])));
+    set("relations", JSON.stringify(a.relations.map((rel) => `${rel.from} ${rel.activity} ${rel.to}`)));
+    set("correct", `${a.correct}/${a.scored}`);
   }
   if (state.sceneSeq !== null) {
     set("sceneSeq", state.sceneSeq);

@@ -25,8 +25,10 @@
 //! [`LabelFrame`]: seeker_frames::LabelFrame
 //! [`TrackFrame`]: seeker_frames::TrackFrame
 
+pub mod activities;
 pub mod export;
 pub mod foxglove;
+pub mod live;
 pub mod playback;
 pub mod recent_tracks;
 pub mod scene;

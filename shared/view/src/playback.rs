@@ -8,14 +8,25 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, RecvTimeoutError};
 use serde::Serialize;
 
-use seeker_frames::{FrameRate, LabelFrame, TrackFrame};
+use seeker_frames::{ActivityFrame, ActivityLabelFrame, FrameRate, Header, LabelFrame, TrackFrame};
 
-use crate::scene::{Field, View, recorded_rate};
+use crate::scene::{Field, Message, View, rate_of};
 use crate::server::{Control, Hub};
 
-/// A recording's frames, ready to play: its labels in order, and its tracks by sequence number.
+/// What a tape's frames answer, in order: one role's labels, or every agent's activity (with
+/// the truth by sequence number where the recording has it, and the classes' names).
+enum Answers {
+    Roles(Vec<LabelFrame>),
+    Activities {
+        answers: Vec<ActivityLabelFrame>,
+        truth: Vec<ActivityFrame>,
+        classes: Vec<String>,
+    },
+}
+
+/// A recording's frames, ready to play: its answers in order, and its tracks by sequence number.
 pub struct Tape {
-    labels: Vec<LabelFrame>,
+    answers: Answers,
     tracks: Vec<TrackFrame>,
     /// Seconds from the first label, per label.
     times: Vec<f64>,
@@ -33,29 +44,54 @@ pub enum TapeError {
 
 impl Tape {
     /// `tracks` may be empty (a labels-only recording: the page shows the marginals, no robots).
-    pub fn new(labels: Vec<LabelFrame>, mut tracks: Vec<TrackFrame>) -> Result<Self, TapeError> {
-        if labels.is_empty() {
+    pub fn new(labels: Vec<LabelFrame>, tracks: Vec<TrackFrame>) -> Result<Self, TapeError> {
+        let headers: Vec<Header> = labels.iter().map(|l| l.header).collect();
+        Self::timed(Answers::Roles(labels), &headers, tracks)
+    }
+
+    /// A tape of an activity model's answers, whose classes are `classes`; `truth` may be
+    /// empty (a live recording: no truth to show beside them).
+    pub fn of_activities(
+        answers: Vec<ActivityLabelFrame>,
+        mut truth: Vec<ActivityFrame>,
+        classes: Vec<String>,
+        tracks: Vec<TrackFrame>,
+    ) -> Result<Self, TapeError> {
+        let headers: Vec<Header> = answers.iter().map(|a| a.header).collect();
+        truth.sort_by_key(|t| t.header.seq);
+        let answers = Answers::Activities {
+            answers,
+            truth,
+            classes,
+        };
+        Self::timed(answers, &headers, tracks)
+    }
+
+    fn timed(
+        answers: Answers,
+        headers: &[Header],
+        mut tracks: Vec<TrackFrame>,
+    ) -> Result<Self, TapeError> {
+        let (Some(first), Some(last)) = (headers.first(), headers.last()) else {
             return Err(TapeError::NoLabels);
-        }
+        };
         tracks.sort_by_key(|t| t.header.seq);
-        let t0 = labels[0].header.t_capture_ns;
-        let last = labels[labels.len() - 1].header.t_capture_ns;
-        let rate = recorded_rate(&labels);
+        let (t0, s0) = (first.t_capture_ns, first.seq);
+        let rate = rate_of(headers);
         // Capture times where they increase; the rate by sequence number where they do not.
-        let timed = last > t0;
-        let s0 = labels[0].header.seq;
-        let times = labels
+        let timed = last.t_capture_ns > t0;
+        let times = headers
             .iter()
-            .map(|l| {
+            .map(|h| {
                 if timed {
-                    l.header.t_capture_ns.saturating_sub(t0) as f64 / 1e9
+                    h.t_capture_ns.saturating_sub(t0) as f64 / 1e9
                 } else {
-                    rate.seconds_at(l.header.seq.saturating_sub(s0))
+                    rate.seconds_at(h.seq.saturating_sub(s0))
                 }
             })
             .collect();
         Ok(Self {
-            labels,
+            answers,
             tracks,
             times,
             rate,
@@ -74,11 +110,11 @@ impl Tape {
     }
 
     pub fn len(&self) -> usize {
-        self.labels.len()
+        self.times.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.labels.is_empty()
+        self.times.is_empty()
     }
 
     fn track(&self, seq: u64) -> Option<&TrackFrame> {
@@ -86,6 +122,42 @@ impl Tape {
             .binary_search_by_key(&seq, |t| t.header.seq)
             .ok()
             .map(|i| &self.tracks[i])
+    }
+
+    /// A view of this tape's answers on `field`.
+    fn view(&self, field: Field) -> View {
+        let view = View::new(field, self.rate).for_task(self.task);
+        match &self.answers {
+            Answers::Roles(_) => view,
+            Answers::Activities { classes, .. } => view.for_activities(classes.clone()),
+        }
+    }
+
+    /// Frame `index`'s messages.
+    fn show(&self, view: &mut View, index: usize) -> Vec<Message> {
+        match &self.answers {
+            Answers::Roles(labels) => {
+                let label = &labels[index];
+                view.frame(self.track(label.header.seq), label)
+            }
+            Answers::Activities { answers, truth, .. } => {
+                let answer = &answers[index];
+                let seq = answer.header.seq;
+                let truth = truth
+                    .binary_search_by_key(&seq, |t| t.header.seq)
+                    .ok()
+                    .map(|i| &truth[i]);
+                view.activity_frame(self.track(seq), answer, truth)
+            }
+        }
+    }
+
+    /// Counts frame `index` without showing it.
+    fn skip(&self, view: &mut View, index: usize) {
+        match &self.answers {
+            Answers::Roles(labels) => view.skip(&labels[index]),
+            Answers::Activities { answers, .. } => view.skip(&answers[index].summary()),
+        }
     }
 
     /// The first label at or after `seconds`.
@@ -114,15 +186,12 @@ pub fn play(
     control: &Receiver<Control>,
     state: &Arc<Mutex<PlayState>>,
 ) {
-    let mut view = View::new(field, tape.rate).for_task(tape.task);
+    let mut view = tape.view(field);
     let mut index = 0;
     let mut playing = true;
     // The wall-clock instant at which the tape's time `anchor_s` is shown.
     let mut anchor = (Instant::now(), 0.0);
-    let show = |view: &mut View, index: usize| {
-        let label = &tape.labels[index];
-        hub.publish(view.frame(tape.track(label.header.seq), label));
-    };
+    let show = |view: &mut View, index: usize| hub.publish(tape.show(view, index));
     loop {
         {
             let mut s = state.lock().unwrap_or_else(|p| p.into_inner());
@@ -154,8 +223,8 @@ pub fn play(
                 let target = tape.index_at(seconds);
                 // The counters are the run's up to the frame shown.
                 view.reset();
-                for label in &tape.labels[..target] {
-                    view.skip(label);
+                for i in 0..target {
+                    tape.skip(&mut view, i);
                 }
                 show(&mut view, target);
                 index = target + 1;

@@ -6,11 +6,12 @@ use serde_json::json;
 
 use seeker_features::agent_catalog::AgentCatalog;
 use seeker_frames::{
-    FrameRate, LABEL_NONE, LABEL_UNKNOWN, LabelFrame, RefereeFrame, Stage, TEAM_BLUE, TEAM_YELLOW,
-    TRACK_UNTRACKED, TrackFrame,
+    ActivityFrame, ActivityLabelFrame, FrameRate, Header, LABEL_NONE, LABEL_UNKNOWN, LabelFrame,
+    RefereeFrame, Stage, TEAM_BLUE, TEAM_YELLOW, TRACK_UNTRACKED, TrackFrame,
 };
 use seeker_report::{ClassifierStats, HOPS, hop_ns};
 
+use crate::activities;
 use crate::foxglove::{
     ArrowPrimitive, Color, CylinderPrimitive, KeyValuePair, LINE_LIST, LINE_LOOP, LinePrimitive,
     Pose, Quaternion, SCENE_UPDATE_SCHEMA, SceneEntity, SceneUpdate, TextPrimitive, Time, Vector3,
@@ -29,7 +30,7 @@ pub const MESSAGE_ENCODING: &str = "json";
 pub const SCHEMA_ENCODING: &str = "jsonschema";
 
 /// The channels, in the order of their ids (a message's `channel` indexes this).
-pub const CHANNELS: [Channel; 6] = [
+pub const CHANNELS: [Channel; 7] = [
     Channel {
         topic: "/field",
         schema_name: "foxglove.SceneUpdate",
@@ -60,6 +61,11 @@ pub const CHANNELS: [Channel; 6] = [
         schema_name: "seeker.view.Stats",
         schema: include_str!("../schemas/seeker.view.Stats.json"),
     },
+    Channel {
+        topic: "/activities",
+        schema_name: "seeker.view.Activities",
+        schema: include_str!("../schemas/seeker.view.Activities.json"),
+    },
 ];
 pub const FIELD: usize = 0;
 pub const SCENE: usize = 1;
@@ -67,6 +73,7 @@ pub const MARGINALS: usize = 2;
 pub const LABELS: usize = 3;
 pub const LATENCY: usize = 4;
 pub const STATS: usize = 5;
+pub const ACTIVITIES: usize = 6;
 
 /// The scene's one coordinate frame: the field, metres, origin at its centre.
 pub const FRAME_ID: &str = "field";
@@ -101,7 +108,7 @@ pub fn histogram_edges_us(rate: FrameRate) -> Vec<f64> {
 const ROBOT_DIAMETER_M: f64 = 0.18;
 /// The league's ball (43 mm); the page draws it no smaller than a few pixels on any field.
 const BALL_DIAMETER_M: f64 = 0.043;
-const ROBOT_HEIGHT_M: f64 = 0.15;
+pub(crate) const ROBOT_HEIGHT_M: f64 = 0.15;
 /// A velocity arrow is as long as the distance covered in this time.
 const ARROW_SECONDS: f64 = 0.5;
 
@@ -154,7 +161,12 @@ impl Field {
 /// The rate of recorded labels, from their capture times; the simulator's where they carry
 /// none (a run at maximum rate stamps none that increase).
 pub fn recorded_rate(labels: &[LabelFrame]) -> FrameRate {
-    FrameRate::of_times(labels.iter().map(|l| l.header.t_capture_ns as f64 / 1e9))
+    rate_of(labels.iter().map(|l| &l.header))
+}
+
+/// The rate of recorded frames, from their headers' capture times (as [`recorded_rate`]).
+pub fn rate_of<'a>(headers: impl IntoIterator<Item = &'a Header>) -> FrameRate {
+    FrameRate::of_times(headers.into_iter().map(|h| h.t_capture_ns as f64 / 1e9))
         .unwrap_or(FrameRate::SIMULATOR)
 }
 
@@ -176,6 +188,10 @@ pub struct View {
     /// The next frame sends the field and the counters whatever the frame count (the first
     /// frame, and the first after a seek).
     refresh: bool,
+    /// This frame is a refresh's: its counters are sent too.
+    refresh_now: bool,
+    /// An activity model's classes, in class order (empty for a model of one role).
+    classes: Vec<String>,
     /// What the game controller said last, where the run has one (a live league feed).
     referee: Option<RefereeFrame>,
 }
@@ -194,6 +210,8 @@ impl View {
             dropped: 0,
             first_seq: None,
             refresh: true,
+            refresh_now: false,
+            classes: Vec::new(),
             referee: None,
         }
     }
@@ -210,6 +228,13 @@ impl View {
         self
     }
 
+    /// The view of an activity model whose classes are `classes`, in class order: its frames
+    /// come by [`View::activity_frame`].
+    pub fn for_activities(mut self, classes: Vec<String>) -> Self {
+        self.classes = classes;
+        self
+    }
+
     /// Counts frames or messages the viewer dropped for itself (shown in `/stats`).
     pub fn dropped(&mut self, n: u64) {
         self.dropped += n;
@@ -217,7 +242,10 @@ impl View {
 
     /// Starts the counters again (a player seeking back).
     pub fn reset(&mut self) {
-        *self = Self::new(self.field, self.rate).for_task(self.task);
+        let classes = std::mem::take(&mut self.classes);
+        *self = Self::new(self.field, self.rate)
+            .for_task(self.task)
+            .for_activities(classes);
     }
 
     pub fn stats(&self) -> &ClassifierStats {
@@ -233,8 +261,8 @@ impl View {
     /// The messages of one labelled frame; `track` is the same frame's track, where the view
     /// has it (the robots are drawn from it).
     pub fn frame(&mut self, track: Option<&TrackFrame>, label: &LabelFrame) -> Vec<Message> {
+        let mut out = self.begin(label);
         let t = label.header.t_capture_ns;
-        let mut out = Vec::with_capacity(6);
         let mut push = |channel: usize, value: &dyn erased::Json| {
             out.push(Message {
                 channel,
@@ -242,11 +270,6 @@ impl View {
                 payload: value.to_vec(),
             })
         };
-        let refresh = std::mem::take(&mut self.refresh);
-        if refresh || self.frames.is_multiple_of(every(self.rate, FIELD_EVERY_S)) {
-            push(FIELD, &self.field_update(t));
-        }
-        self.skip(label);
         if let Some(track) = track {
             push(SCENE, &scene(track, label, self.task));
         }
@@ -278,6 +301,74 @@ impl View {
                 "correct": truth.map(|t| t == label.label),
             }),
         );
+        self.finish(label, &mut out);
+        out
+    }
+
+    /// The messages of one frame of an activity model's answers: every agent's activity and
+    /// target drawn on the field (from `track`, where the view has it) and listed on
+    /// `/activities`, with the truth beside them where `truth` is known. The classes' names
+    /// are the view's ([`View::for_activities`]).
+    pub fn activity_frame(
+        &mut self,
+        track: Option<&TrackFrame>,
+        answer: &ActivityLabelFrame,
+        truth: Option<&ActivityFrame>,
+    ) -> Vec<Message> {
+        let summary = answer.summary();
+        let mut out = self.begin(&summary);
+        let t = summary.header.t_capture_ns;
+        let agents = activities::agents(answer, truth, track, &self.classes);
+        if let Some(track) = track {
+            out.push(Message {
+                channel: SCENE,
+                log_time_ns: t,
+                payload: erased::Json::to_vec(&activities::scene(
+                    track,
+                    answer.header.seq,
+                    &agents,
+                )),
+            });
+        }
+        out.push(Message {
+            channel: ACTIVITIES,
+            log_time_ns: t,
+            payload: erased::Json::to_vec(&activities::message(
+                answer.header.seq,
+                &self.classes,
+                &agents,
+            )),
+        });
+        self.finish(&summary, &mut out);
+        out
+    }
+
+    /// The field (now and then) and the frame counted.
+    fn begin(&mut self, label: &LabelFrame) -> Vec<Message> {
+        let t = label.header.t_capture_ns;
+        let mut out = Vec::with_capacity(6);
+        self.refresh_now = std::mem::take(&mut self.refresh);
+        if self.refresh_now || self.frames.is_multiple_of(every(self.rate, FIELD_EVERY_S)) {
+            out.push(Message {
+                channel: FIELD,
+                log_time_ns: t,
+                payload: erased::Json::to_vec(&self.field_update(t)),
+            });
+        }
+        self.skip(label);
+        out
+    }
+
+    /// The frame's latency, and the run's counters (now and then, and at the end).
+    fn finish(&mut self, label: &LabelFrame, out: &mut Vec<Message>) {
+        let t = label.header.t_capture_ns;
+        let mut push = |channel: usize, value: &dyn erased::Json| {
+            out.push(Message {
+                channel,
+                log_time_ns: t,
+                payload: value.to_vec(),
+            })
+        };
         let e2e = end_to_end_ns(label);
         let hops: serde_json::Map<String, serde_json::Value> = HOPS
             .iter()
@@ -294,13 +385,12 @@ impl View {
                 "deadline_missed": e2e.is_some_and(|ns| ns > self.stats.deadline_ns),
             }),
         );
-        if refresh
+        if std::mem::take(&mut self.refresh_now)
             || self.frames.is_multiple_of(every(self.rate, STATS_EVERY_S))
             || label.header.end_of_stream()
         {
             push(STATS, &self.stats_message());
         }
-        out
     }
 
     /// Counts a frame without showing it (a player seeking forward).
@@ -438,21 +528,15 @@ fn scene(track: &TrackFrame, label: &LabelFrame, task: AgentCatalog) -> SceneUpd
         let truth = label.header.truth_label != LABEL_UNKNOWN
             && marks(label.header.truth_label, i, robot.team);
         let mut entity = SceneEntity::new(t, FRAME_ID, format!("robot/{i}"));
-        entity.cylinders.push(CylinderPrimitive {
-            pose: Pose::at(x, y, ROBOT_HEIGHT_M / 2.0),
-            size: Vector3 {
-                x: ROBOT_DIAMETER_M,
-                y: ROBOT_DIAMETER_M,
-                z: ROBOT_HEIGHT_M,
-            },
-            bottom_scale: 1.0,
-            top_scale: 1.0,
-            color: match (predicted, robot.team) {
+        entity.cylinders.push(robot_cylinder(
+            x,
+            y,
+            match (predicted, robot.team) {
                 (true, _) => SEEKER,
                 (false, 0) => OTHER,
                 _ => OTHER_TEAM,
             },
-        });
+        ));
         if truth {
             let r = ROBOT_DIAMETER_M * 0.85;
             entity.lines.push(line(
@@ -530,30 +614,51 @@ fn scene(track: &TrackFrame, label: &LabelFrame, task: AgentCatalog) -> SceneUpd
         }
         entities.push(entity);
     }
-    if track.ball.status != TRACK_UNTRACKED {
-        let (x, y) = (track.ball.x as f64 / 1e3, track.ball.y as f64 / 1e3);
-        let mut entity = SceneEntity::new(t, FRAME_ID, "ball".to_string());
-        entity.cylinders.push(CylinderPrimitive {
-            pose: Pose::at(x, y, BALL_DIAMETER_M / 2.0),
-            size: Vector3 {
-                x: BALL_DIAMETER_M,
-                y: BALL_DIAMETER_M,
-                z: BALL_DIAMETER_M,
-            },
-            bottom_scale: 1.0,
-            top_scale: 1.0,
-            color: BALL,
-        });
-        entity.metadata.push(KeyValuePair {
-            key: "seq".into(),
-            value: label.header.seq.to_string(),
-        });
-        entities.push(entity);
-    }
+    entities.extend(ball_entity(track, t, label.header.seq));
     SceneUpdate {
         deletions: Vec::new(),
         entities,
     }
+}
+
+/// A robot's body at (x, y), metres.
+pub(crate) fn robot_cylinder(x: f64, y: f64, color: Color) -> CylinderPrimitive {
+    CylinderPrimitive {
+        pose: Pose::at(x, y, ROBOT_HEIGHT_M / 2.0),
+        size: Vector3 {
+            x: ROBOT_DIAMETER_M,
+            y: ROBOT_DIAMETER_M,
+            z: ROBOT_HEIGHT_M,
+        },
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color,
+    }
+}
+
+/// The ball, where the frame sees it.
+pub(crate) fn ball_entity(track: &TrackFrame, t: Time, seq: u64) -> Option<SceneEntity> {
+    if track.ball.status == TRACK_UNTRACKED {
+        return None;
+    }
+    let (x, y) = (track.ball.x as f64 / 1e3, track.ball.y as f64 / 1e3);
+    let mut entity = SceneEntity::new(t, FRAME_ID, "ball".to_string());
+    entity.cylinders.push(CylinderPrimitive {
+        pose: Pose::at(x, y, BALL_DIAMETER_M / 2.0),
+        size: Vector3 {
+            x: BALL_DIAMETER_M,
+            y: BALL_DIAMETER_M,
+            z: BALL_DIAMETER_M,
+        },
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color: BALL,
+    });
+    entity.metadata.push(KeyValuePair {
+        key: "seq".into(),
+        value: seq.to_string(),
+    });
+    Some(entity)
 }
 
 /// Serialising either a typed message or a `json!` value through one closure.

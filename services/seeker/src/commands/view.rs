@@ -1,16 +1,17 @@
 //! `seeker view FILE.mcap`: plays a recording in the live view's page (and to Foxglove over
 //! its WebSocket), with play, pause and seek; its labels are the recording's own, or made with
-//! `--model` where it has none.
+//! `--model` where it has none. A recording of activities (a soccer dataset's truth, or a live
+//! run's answers) shows every agent's activity and target, the truth beside them where known.
 
 use seeker_features::agent_catalog::AgentCatalog;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use serde_json::json;
 
-use seeker_frames::{LabelFrame, TrackFrame};
+use seeker_frames::{ActivityFrame, ActivityLabelFrame, LabelFrame, TrackFrame};
 use seeker_record::Recording;
 use seeker_view::playback::{PlayState, Tape, play};
 use seeker_view::{Field, ServerConfig};
@@ -23,9 +24,11 @@ pub struct Args {
     /// --record-topics track,labels), or TrackFrames only (`seeker dataset`: labelled here
     /// with --model).
     file: PathBuf,
-    /// Labels a recording without LabelFrames (the causal filter, as the live classifier).
-    #[arg(long, default_value = "models/default.model")]
-    model: PathBuf,
+    /// Labels a recording without LabelFrames (the causal filter, as the live classifier), or
+    /// one of activities without answers; names the classes of recorded answers (default:
+    /// models/default.model, or models/soccer.activity.json for a recording of activities).
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// The page: http://ADDR/.
     #[arg(long, default_value = "127.0.0.1:8080")]
     http: SocketAddr,
@@ -78,15 +81,96 @@ pub fn labels_of(
     ))
 }
 
+/// A recording of activities as a tape: its recorded answers, or the activity model's on its
+/// tracks, with its truth where it has one; `None` for a recording of neither.
+fn activity_tape(
+    recording: &Recording,
+    file: &Path,
+    model: &Path,
+    tracks: &[TrackFrame],
+) -> Result<Option<(Tape, String, Option<Field>)>> {
+    let (recorded, truth) = (
+        recording.has::<ActivityLabelFrame>(),
+        recording.has::<ActivityFrame>(),
+    );
+    if !recorded && !truth {
+        return Ok(None);
+    }
+    let what = file.display().to_string();
+    let (model_file, compiled) = seeker_crf::file::load_activity(model)
+        .with_context(|| format!("{what} holds activities: --model must be an activity model"))?;
+    let truth = if truth {
+        recording.frames::<ActivityFrame>()?
+    } else {
+        Vec::new()
+    };
+    // A dataset states its field; a live recording's is its division's, by its robots.
+    let stated =
+        seeker_experiments::agent_path::sizes_of(&recording.metadata, tracks, &what).map(|s| {
+            Field {
+                length_mm: s.field_length_mm,
+                width_mm: s.field_width_mm,
+            }
+        });
+    let (answers, made_by) = if recorded {
+        (
+            recording.frames::<ActivityLabelFrame>()?,
+            "recorded".to_string(),
+        )
+    } else {
+        let field = stated.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
+        let field = seeker_stages::Field::new(field.length_mm, field.width_mm)
+            .map_err(anyhow::Error::msg)?;
+        (
+            seeker_stages::label_activities(&compiled, field, tracks)?,
+            format!("labelled with {} (filter)", model.display()),
+        )
+    };
+    if let Some(a) = answers.first()
+        && a.num_classes as usize != model_file.classes.len()
+    {
+        bail!(
+            "{what}: its answers have {} classes, {} names {}: pass the model that made them (--model)",
+            a.num_classes,
+            model.display(),
+            model_file.classes.len()
+        );
+    }
+    let field = stated.ok().or_else(|| {
+        let robots = answers.first()?.num_agents as usize;
+        let cfg = seeker_soccerworld::SoccerConfig::for_robots(robots)?;
+        Some(Field {
+            length_mm: cfg.field.length_mm,
+            width_mm: cfg.field.width_mm,
+        })
+    });
+    let tape = Tape::of_activities(answers, truth, model_file.classes, tracks.to_vec())?;
+    Ok(Some((tape, made_by, field)))
+}
+
 pub fn run(args: Args) -> Result<()> {
     let recording = Recording::open(&args.file)?;
-    let (labels, made_by, task) = labels_of(&recording, &args.file, &args.model)?;
     let tracks = if recording.has::<TrackFrame>() {
         recording.frames::<TrackFrame>()?
     } else {
         Vec::new()
     };
-    let tape = Tape::new(labels, tracks)?.for_task(task);
+    let activities = recording.has::<ActivityLabelFrame>() || recording.has::<ActivityFrame>();
+    let model = args.model.clone().unwrap_or_else(|| {
+        PathBuf::from(if activities {
+            "models/soccer.activity.json"
+        } else {
+            "models/default.model"
+        })
+    });
+    let (tape, made_by, activity_field) =
+        match activity_tape(&recording, &args.file, &model, &tracks)? {
+            Some(found) => found,
+            None => {
+                let (labels, made_by, task) = labels_of(&recording, &args.file, &model)?;
+                (Tape::new(labels, tracks)?.for_task(task), made_by, None)
+            }
+        };
     let state = Arc::new(Mutex::new(PlayState::default()));
     let (control_tx, control_rx) = crossbeam_channel::unbounded();
     let name = args
@@ -131,6 +215,7 @@ pub fn run(args: Args) -> Result<()> {
     let field = args
         .field_mm
         .or(recorded_field)
+        .or(activity_field)
         .unwrap_or_else(seeker_view::default_field);
     // The control sender lives in the page server, which lives as long as the process.
     play(&tape, field, &server.hub, &control_rx, &state);

@@ -148,13 +148,6 @@ impl RunSettings {
             ));
         }
         let view = if over.view.unwrap_or(file.view.enabled) {
-            if activity_model {
-                return Err(invalid(
-                    "--view",
-                    "the view draws one role's labels; an activity model's answers are not drawn \
-                     yet (record them: --record FILE --record-topics track,activities)",
-                ));
-            }
             if forward {
                 return Err(invalid(
                     "--view",
