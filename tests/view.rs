@@ -808,6 +808,21 @@ fn seeker_view_shows_every_robots_activity_and_whom_it_marks() {
     );
     let shot = std::fs::read(out.join("activities.png")).expect("screenshot saved");
     assert!(shot.starts_with(b"\x89PNG"));
+    // A model of one role cannot answer a recording of activities: refused, by name.
+    let out = seeker(
+        &workspace(),
+        &[
+            "view",
+            data.to_str().unwrap(),
+            "--model",
+            "models/default.model",
+        ],
+    );
+    let e = seeker_system::failed(&out);
+    assert!(
+        e.contains("soccer.mcap") && e.contains("activity model"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -841,8 +856,29 @@ fn the_live_page_names_whom_each_defender_marks_as_the_classifier_says() {
         "page.mjs",
         &["activities", &url, out.to_str().unwrap(), "12"],
     );
+    // A Foxglove client is offered the channels an activity model's run sends, and every
+    // message fits its schema.
+    let seen = node(
+        "protocol.mjs",
+        &[&format!("ws://{ws_addr}"), "scenes", "30"],
+    );
     let (report, stderr) = run.interrupt();
     saw_all(&page);
+    saw_all(&seen);
+    let channels = seen["channels"].as_array().unwrap();
+    let topics: Vec<&str> = channels
+        .iter()
+        .map(|c| c["topic"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        topics,
+        ["/field", "/scene", "/latency", "/stats", "/activities"]
+    );
+    for c in channels {
+        assert!(u(c, "received") >= 1, "nothing on {c:#}");
+        assert_eq!(u(c, "invalid"), 0, "{c:#}");
+        assert_eq!(u(c, "invalidSdk"), 0, "{c:#}");
+    }
     assert_eq!(report["status"], "ok", "{report:#}\n{stderr}");
     assert_eq!(u(&report, "frames_lost"), 0, "{report:#}");
     let recording = Recording::open(&record).unwrap();

@@ -87,6 +87,15 @@ fn run(args: Args) -> Result<()> {
         None
     };
     let bus = Bus::open(&args.bus, KIND.binary())?;
+    let field = settings
+        .field_mm
+        .map_or_else(seeker_view::default_field, |f| Field {
+            length_mm: f.length_mm,
+            width_mm: f.width_mm,
+        });
+    let view = View::new(field, settings.frame_rate)
+        .for_task(settings.task)
+        .for_activities(settings.activity_class.clone());
     let server = seeker_view::server::start(ServerConfig {
         ws: settings.ws,
         http: Some(settings.http),
@@ -98,21 +107,9 @@ fn run(args: Args) -> Result<()> {
             .iter()
             .map(ToString::to_string)
             .collect(),
+        channels: view.channels(),
     })?;
-    let field = settings
-        .field_mm
-        .map_or_else(seeker_view::default_field, |f| Field {
-            length_mm: f.length_mm,
-            width_mm: f.width_mm,
-        });
-    let mut watch = LiveView::new(
-        View::new(field, settings.frame_rate)
-            .for_task(settings.task)
-            .for_activities(settings.activity_class.clone()),
-        &tracks,
-        &referee,
-        &server,
-    );
+    let mut watch = LiveView::new(view, &tracks, &referee, &server);
     let say_ready = || {
         bus.ready(None);
         eprintln!(

@@ -268,7 +268,7 @@ function drawActivityTable() {
   const a = state.activities;
   if (!a) return;
   const relations = a.relations.map((rel) => {
-    const mark = rel.in_truth === null ? "" : rel.in_truth ? " ✓" : " ✗";
+    const mark = rel.in_truth === null ? "" : rel.in_truth ? " ✓" : ` ✗ (truth: ${rel.truth_instead})`;
     const p = rel.p === null ? "" : ` ${rel.p.toFixed(2)}`;
     return `<tr><td>${rel.from} <b>${rel.activity}</b> ${rel.to}</td><td>${p}${mark}</td></tr>`;
   });

@@ -62,6 +62,9 @@ pub struct Relation {
     pub p: Option<f64>,
     /// The truth has this relation too (`None` where the truth is unknown).
     pub in_truth: Option<bool>,
+    /// What the truth says this agent does instead, where it does not ("marking blue 5",
+    /// "getting_open").
+    pub truth_instead: Option<String>,
 }
 
 /// A slot's name from its track.
@@ -120,14 +123,27 @@ pub fn relations(agents: &[AgentActivity]) -> Vec<Relation> {
         .iter()
         .filter_map(|a| {
             let (activity, to) = (a.activity.as_ref()?, a.target_name.as_ref()?);
+            let in_truth = a.truth.as_ref().map(|t| {
+                t.activity.as_ref() == Some(activity) && t.target_name.as_ref() == Some(to)
+            });
+            let truth_instead = a
+                .truth
+                .as_ref()
+                .filter(|_| in_truth == Some(false))
+                .map(|t| {
+                    let doing = t.activity.as_deref().unwrap_or("unknown");
+                    match &t.target_name {
+                        Some(to) => format!("{doing} {to}"),
+                        None => doing.to_string(),
+                    }
+                });
             Some(Relation {
                 from: a.name.clone(),
                 activity: activity.clone(),
                 to: to.clone(),
                 p: a.p,
-                in_truth: a.truth.as_ref().map(|t| {
-                    t.activity.as_ref() == Some(activity) && t.target_name.as_ref() == Some(to)
-                }),
+                in_truth,
+                truth_instead,
             })
         })
         .collect()
@@ -306,6 +322,11 @@ mod tests {
             ("yellow 0", "blue 1")
         );
         assert_eq!(relations[1].in_truth, Some(false), "the truth marks blue 0");
+        assert_eq!(
+            relations[1].truth_instead.as_deref(),
+            Some("marking blue 0")
+        );
+        assert_eq!(relations[0].truth_instead, None);
         // Per agent: the class right and the target wrong is not correct.
         let correct: Vec<bool> = agents
             .iter()

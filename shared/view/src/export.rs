@@ -51,19 +51,23 @@ pub fn foxglove(
         Vec::new()
     };
     tracks.sort_by_key(|t| t.header.seq);
-    let ids = CHANNELS
-        .iter()
-        .map(|c| writer.json_channel(c.topic, c.schema_name, c.schema))
-        .collect::<Result<Vec<u16>, _>>()?;
     let mut view = View::new(field, crate::scene::recorded_rate(labels)).for_task(task);
+    // Channel index → its id in the file, for the channels the view sends.
+    let mut ids = vec![None; CHANNELS.len()];
+    for c in view.channels() {
+        let ch = &CHANNELS[c];
+        ids[c] = Some(writer.json_channel(ch.topic, ch.schema_name, ch.schema)?);
+    }
     for label in labels {
         let track = tracks
             .binary_search_by_key(&label.header.seq, |t| t.header.seq)
             .ok()
             .map(|i| &tracks[i]);
         for m in view.frame(track, label) {
-            writer.write_json(ids[m.channel], m.log_time_ns, &m.payload)?;
-            exported.view_messages += 1;
+            if let Some(id) = ids[m.channel] {
+                writer.write_json(id, m.log_time_ns, &m.payload)?;
+                exported.view_messages += 1;
+            }
         }
     }
     writer.finish()?;

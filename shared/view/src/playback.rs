@@ -124,6 +124,11 @@ impl Tape {
             .map(|i| &self.tracks[i])
     }
 
+    /// The channels its view sends.
+    pub fn channels(&self) -> Vec<usize> {
+        crate::scene::channels_of(matches!(self.answers, Answers::Activities { .. }))
+    }
+
     /// A view of this tape's answers on `field`.
     fn view(&self, field: Field) -> View {
         let view = View::new(field, self.rate).for_task(self.task);

@@ -75,6 +75,19 @@ pub const LATENCY: usize = 4;
 pub const STATS: usize = 5;
 pub const ACTIVITIES: usize = 6;
 
+/// The channels a view sends, by index into [`CHANNELS`]: a model of one role's marginals and
+/// labels, or an activity model's `/activities` (`activities`), beside the rest.
+pub fn channels_of(activities: bool) -> Vec<usize> {
+    let others: &[usize] = if activities {
+        &[MARGINALS, LABELS]
+    } else {
+        &[ACTIVITIES]
+    };
+    (0..CHANNELS.len())
+        .filter(|c| !others.contains(c))
+        .collect()
+}
+
 /// The scene's one coordinate frame: the field, metres, origin at its centre.
 pub const FRAME_ID: &str = "field";
 /// The field is sent again this often, for clients that join late.
@@ -233,6 +246,11 @@ impl View {
     pub fn for_activities(mut self, classes: Vec<String>) -> Self {
         self.classes = classes;
         self
+    }
+
+    /// The channels this view sends ([`channels_of`]).
+    pub fn channels(&self) -> Vec<usize> {
+        channels_of(!self.classes.is_empty())
     }
 
     /// Counts frames or messages the viewer dropped for itself (shown in `/stats`).
@@ -715,6 +733,48 @@ mod tests {
 
     fn decode(m: &Message) -> serde_json::Value {
         serde_json::from_slice(&m.payload).unwrap()
+    }
+
+    #[test]
+    fn an_activity_frame_sends_the_field_scene_activities_and_counters_not_one_roles() {
+        let classes: Vec<String> = vec!["goalie".into(), "marking".into()];
+        let mut view = View::new(Field::parse("9000x6000").unwrap(), FrameRate::SIMULATOR)
+            .for_activities(classes);
+        let (mut track, _) = frames(4, 0, 0);
+        for (i, r) in track.agents[..3].iter_mut().enumerate() {
+            r.robot_id = i as u8;
+        }
+        let mut answer = ActivityLabelFrame::zeroed();
+        answer.header = track.header;
+        answer.num_agents = 3;
+        answer.num_classes = 2;
+        answer.activity[..3].copy_from_slice(&[0, 1, 1]);
+        answer.target[..3].copy_from_slice(&[LABEL_NONE, 0, LABEL_NONE]);
+        answer.stamps.published_ns[Stage::Classifier as usize] =
+            answer.header.t_capture_ns + 250_000;
+        let sent = |view: &mut View| {
+            let messages = view.activity_frame(Some(&track), &answer, None);
+            let channels: Vec<usize> = messages.iter().map(|m| m.channel).collect();
+            (messages, channels)
+        };
+        let (messages, channels) = sent(&mut view);
+        assert_eq!(channels, [FIELD, SCENE, ACTIVITIES, LATENCY, STATS]);
+        let activities = decode(&messages[2]);
+        assert_eq!(activities["relations"][0]["from"], "blue 1");
+        assert_eq!(activities["relations"][0]["activity"], "marking");
+        assert_eq!(activities["relations"][0]["to"], "blue 0");
+        assert_eq!(activities["relations"].as_array().unwrap().len(), 1);
+        let latency = decode(&messages[3]);
+        assert_eq!(latency["end_to_end_us"], 250.0);
+        // The counters count it as one frame; a reset keeps the classes' names.
+        assert_eq!(decode(&messages[4])["frames"], 1);
+        view.reset();
+        let (messages, _) = sent(&mut view);
+        let activities = decode(messages.iter().find(|m| m.channel == ACTIVITIES).unwrap());
+        assert_eq!(
+            activities["classes"],
+            serde_json::json!(["goalie", "marking"])
+        );
     }
 
     #[test]

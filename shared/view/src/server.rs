@@ -133,6 +133,9 @@ pub struct ServerConfig {
     /// Web origins (`scheme://host[:port]`, lower-case) whose pages may connect and send
     /// controls besides the view's own page.
     pub allowed_origins: Vec<String>,
+    /// The channels advertised, by index into [`CHANNELS`]: those the view sends
+    /// ([`crate::View::channels`]).
+    pub channels: Vec<usize>,
 }
 
 /// Which web pages may use the servers. A browser says which page a request comes from in
@@ -243,17 +246,18 @@ pub fn start(config: ServerConfig) -> Result<Server, ServeError> {
     // The page's origins are known once it is bound.
     let origins = Origins::new(http_addr, &config.allowed_origins);
     let (name, accepting) = (config.name, hub.clone());
+    let channels: Arc<[usize]> = config.channels.into();
     std::thread::Builder::new()
         .name("view-ws".into())
         .spawn(move || {
             for stream in listener.incoming().flatten() {
                 let (hub, name) = (accepting.clone(), name.clone());
-                let origins = origins.clone();
+                let (origins, channels) = (origins.clone(), channels.clone());
                 let _ = std::thread::Builder::new()
                     .name("view-client".into())
                     .spawn(move || {
                         let peer = stream.peer_addr().ok();
-                        if let Err(e) = serve_client(stream, &hub, &name, &origins) {
+                        if let Err(e) = serve_client(stream, &hub, &name, &origins, &channels) {
                             tracing::debug!("client {peer:?}: {e}");
                         }
                     });
@@ -306,7 +310,13 @@ fn negotiate(
     Ok(response)
 }
 
-fn serve_client(stream: TcpStream, hub: &Hub, name: &str, origins: &Origins) -> Result<(), String> {
+fn serve_client(
+    stream: TcpStream,
+    hub: &Hub,
+    name: &str,
+    origins: &Origins,
+    advertised: &[usize],
+) -> Result<(), String> {
     stream.set_nodelay(true).map_err(|e| e.to_string())?;
     stream
         .set_write_timeout(Some(WRITE_TIMEOUT))
@@ -331,6 +341,7 @@ fn serve_client(stream: TcpStream, hub: &Hub, name: &str, origins: &Origins) -> 
     let channels: Vec<_> = CHANNELS
         .iter()
         .enumerate()
+        .filter(|(i, _)| advertised.contains(i))
         .map(|(i, c)| {
             json!({
                 "id": channel_id(i),
@@ -366,7 +377,7 @@ fn serve_client(stream: TcpStream, hub: &Hub, name: &str, origins: &Origins) -> 
         }
         loop {
             match socket.read() {
-                Ok(WsMessage::Text(text)) => client_op(&text, &mut subscriptions),
+                Ok(WsMessage::Text(text)) => client_op(&text, advertised, &mut subscriptions),
                 Ok(WsMessage::Close(_)) => return Ok(()),
                 Ok(_) => {}
                 Err(tungstenite::Error::Io(e))
@@ -392,7 +403,7 @@ pub fn message_data(subscription: u32, message: &Message) -> Vec<u8> {
 
 /// Takes in a client's `subscribe` or `unsubscribe`; anything else is ignored, as the
 /// protocol allows a server that offers no other capability.
-fn client_op(text: &str, subscriptions: &mut BTreeMap<usize, u32>) {
+fn client_op(text: &str, advertised: &[usize], subscriptions: &mut BTreeMap<usize, u32>) {
     let Ok(v) = serde_json::from_str::<serde_json::Value>(text) else {
         tracing::debug!("a client sent text that is not JSON");
         return;
@@ -404,7 +415,7 @@ fn client_op(text: &str, subscriptions: &mut BTreeMap<usize, u32>) {
                     continue;
                 };
                 let index = (channel as usize).wrapping_sub(1);
-                if index < CHANNELS.len() {
+                if advertised.contains(&index) {
                     subscriptions.insert(index, id as u32);
                 }
             }
@@ -611,13 +622,20 @@ mod tests {
     #[test]
     fn subscriptions_follow_the_clients_ops() {
         let mut subs = BTreeMap::new();
+        // Channel 7 (/activities) exists, but a role's view does not advertise it.
+        let advertised = crate::scene::channels_of(false);
         client_op(
-            r#"{"op":"subscribe","subscriptions":[{"id":4,"channelId":2},{"id":5,"channelId":99}]}"#,
+            r#"{"op":"subscribe","subscriptions":[{"id":4,"channelId":2},{"id":5,"channelId":99},{"id":6,"channelId":7}]}"#,
+            &advertised,
             &mut subs,
         );
         assert_eq!(subs, BTreeMap::from([(1, 4)]));
-        client_op(r#"{"op":"unsubscribe","subscriptionIds":[4]}"#, &mut subs);
+        client_op(
+            r#"{"op":"unsubscribe","subscriptionIds":[4]}"#,
+            &advertised,
+            &mut subs,
+        );
         assert!(subs.is_empty());
-        client_op("not json", &mut subs);
+        client_op("not json", &advertised, &mut subs);
     }
 }

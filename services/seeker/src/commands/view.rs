@@ -195,6 +195,7 @@ pub fn run(args: Args) -> Result<()> {
         info,
         control: Some(control_tx),
         allowed_origins: args.allow_origin.iter().map(ToString::to_string).collect(),
+        channels: tape.channels(),
     })?;
     eprintln!(
         "view: {} ({} frames, {:.1} s, labels {made_by}) · page http://{}/ · Foxglove ws://{} · Ctrl-C ends",
