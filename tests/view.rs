@@ -674,12 +674,12 @@ fn the_foxglove_export_reads_back_with_foxglove_schemas_and_valid_messages() {
 
 /// What the page showed of one frame of an activity model's run, against what the model
 /// answered for that frame: every robot's class and target, each relation named by team and
-/// id, and (where the truth is known) how many robots the model had right.
+/// id, and how many robots the model had right against the truth.
 fn assert_page_shows_the_answers(
     frame: &serde_json::Value,
     tracks: &[TrackFrame],
     answers: &[seeker_frames::ActivityLabelFrame],
-    truth: Option<&[seeker_frames::ActivityFrame]>,
+    truth: &[seeker_frames::ActivityFrame],
     classes: &[String],
     robots: usize,
 ) -> u64 {
@@ -742,20 +742,17 @@ fn assert_page_shows_the_answers(
         );
     }
     assert_eq!(frame["rolesHidden"], true, "{frame:#}");
-    let scored = match truth {
-        Some(truth) => {
-            let t = truth.iter().find(|t| t.header.seq == seq).unwrap();
-            let right = (0..robots)
-                .filter(|&i| {
-                    t.activity_of(i) == answer.activity_of(i)
-                        && t.target_of(i) == answer.target_of(i)
-                })
-                .count();
-            format!("{right}/{robots}")
-        }
-        None => "0/0".to_string(),
-    };
-    assert_eq!(frame["correct"], scored.as_str(), "frame {seq}");
+    let t = truth.iter().find(|t| t.header.seq == seq).unwrap();
+    let right = (0..robots)
+        .filter(|&i| {
+            t.activity_of(i) == answer.activity_of(i) && t.target_of(i) == answer.target_of(i)
+        })
+        .count();
+    assert_eq!(
+        frame["correct"],
+        format!("{right}/{robots}").as_str(),
+        "frame {seq}"
+    );
     seq
 }
 
@@ -798,14 +795,7 @@ fn seeker_view_shows_every_robots_activity_and_whom_it_marks() {
     let b = seeker_soccerworld::SoccerConfig::division_b().field;
     let field = seeker_stages::Field::new(b.length_mm, b.width_mm).unwrap();
     let answers = seeker_stages::label_activities(&model, field, &tracks).unwrap();
-    assert_page_shows_the_answers(
-        &page["frame"],
-        &tracks,
-        &answers,
-        Some(&truth),
-        &file.classes,
-        12,
-    );
+    assert_page_shows_the_answers(&page["frame"], &tracks, &answers, &truth, &file.classes, 12);
     let shot = std::fs::read(out.join("activities.png")).expect("screenshot saved");
     assert!(shot.starts_with(b"\x89PNG"));
     // A model of one role cannot answer a recording of activities: refused, by name.
@@ -837,6 +827,8 @@ fn the_live_page_names_whom_each_defender_marks_as_the_classifier_says() {
             "soccer",
             "--seconds",
             "0",
+            "--seed",
+            "5",
             "--view",
             "--view-http",
             &http_addr,
@@ -888,6 +880,11 @@ fn the_live_page_names_whom_each_defender_marks_as_the_classifier_says() {
         .unwrap();
     let (file, _) =
         seeker_crf::file::load_activity(&workspace().join("models/soccer.activity.json")).unwrap();
-    // No truth travels live: the page scores nothing.
-    assert_page_shows_the_answers(&page["frame"], &tracks, &answers, None, &file.classes, 12);
+    // The source publishes the truth beside the tracks: the soccer world's, seed for seed.
+    let mut world =
+        seeker_frontend::SoccerSource::new(seeker_soccerworld::SoccerConfig::division_b(), 5)
+            .unwrap();
+    let last = answers.iter().map(|a| a.header.seq).max().unwrap();
+    let truth: Vec<_> = (0..=last).map(|_| world.next_frame(None).1).collect();
+    assert_page_shows_the_answers(&page["frame"], &tracks, &answers, &truth, &file.classes, 12);
 }

@@ -9,8 +9,9 @@
 //   node page.mjs counters URL OUT_DIR
 //     once the run's counters are shown, their rows as the page prints them
 //   node page.mjs activities URL OUT_DIR ROBOTS
-//     once every one of ROBOTS robots has an activity and someone marks someone, what the page
-//     shows of that one frame: its dataset and its panel of relations, and a screenshot
+//     once every one of ROBOTS robots has an activity scored against the truth and someone
+//     marks someone, what the page shows of that one frame: its dataset and its panel of
+//     relations, and a screenshot
 //   node page.mjs watch URL OUT_DIR SECONDS
 //     keeps the page open SECONDS (a user watching; benches/viewer.sh), then its redraw rate
 // Every wait is for a condition, under PATIENCE_MS: a slow machine only takes longer. Past it,
@@ -90,8 +91,10 @@ try {
     const robots = Number(rest[0]);
     await awaitPage(`${robots} robots' activities and a mark`, (n) => {
       const d = document.getElementById("view").dataset;
+      // Every robot scored against the truth, too.
       return d.activities && d.relations && JSON.parse(d.activities).length === n
-        && JSON.parse(d.relations).some((r) => r.includes(" marking "));
+        && JSON.parse(d.relations).some((r) => r.includes(" marking "))
+        && d.correct && d.correct.endsWith(`/${n}`);
     }, robots);
     // The dataset and the panel of one drawn frame, read together.
     result.frame = await page.evaluate(() => ({

@@ -14,11 +14,14 @@ use clap::Parser;
 use serde_json::json;
 
 use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd};
-use seeker_frames::{ActivityLabelFrame, Frame, LabelFrame, RefereeFrame, TrackFrame};
+use seeker_frames::{
+    ActivityFrame, ActivityLabelFrame, Frame, LabelFrame, RefereeFrame, TrackFrame,
+};
 use seeker_protocol::settings::ViewerSettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_report::ViewSummary;
-use seeker_view::live::LiveView;
+use seeker_view::live::{LiveView, TRACK_WAIT};
+use seeker_view::recent_tracks::RecentFrames;
 use seeker_view::recent_tracks::RecentTracks;
 use seeker_view::{Field, ServerConfig, View};
 
@@ -86,6 +89,23 @@ fn run(args: Args) -> Result<()> {
     } else {
         None
     };
+    // The truth of an activity model's frames, where the source publishes it (the live soccer
+    // world): its thread is not joined, as that stream marks no end of its own.
+    let truth = Arc::new(RecentFrames::<ActivityFrame>::default());
+    if settings.activity_truth {
+        let truth = truth.clone();
+        seeker_bus::follow_on_thread::<ActivityFrame>(
+            &args.bus,
+            format!("{}-truth", KIND.binary()),
+            false,
+            patience,
+            move |frame, _| {
+                truth.put(frame);
+                Flow::Continue
+            },
+        )
+        .map_err(|e| anyhow::anyhow!("cannot subscribe to the truth: {e}"))?;
+    }
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let field = settings
         .field_mm
@@ -131,8 +151,13 @@ fn run(args: Args) -> Result<()> {
         let answers = bus.subscriber::<ActivityLabelFrame>()?;
         say_ready();
         let end = answers.run(patience, |answer, _| {
-            watch.show(answer.header.seq, |view, track| {
-                view.activity_frame(track, answer, None)
+            let seq = answer.header.seq;
+            let truth = settings
+                .activity_truth
+                .then(|| truth.take(seq, TRACK_WAIT))
+                .flatten();
+            watch.show(seq, |view, track| {
+                view.activity_frame(track, answer, truth.as_ref())
             });
             Flow::until_the_end(&answer.header)
         })?;

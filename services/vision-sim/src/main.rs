@@ -12,7 +12,7 @@ use clap::Parser;
 
 use seeker_bus::sending::{Due, Schedule, publish};
 use seeker_bus::{Bus, BusArgs, FramePublisher};
-use seeker_frames::{Frame, FrameRate, TrackFrame, VisionFrame, monotonic_ns};
+use seeker_frames::{ActivityFrame, Frame, FrameRate, TrackFrame, VisionFrame, monotonic_ns};
 use seeker_frontend::{SoccerSource, SourceConfig, SourceKind, VisionSource};
 use seeker_process::SendingRate;
 use seeker_protocol::ServiceKind;
@@ -69,7 +69,20 @@ fn run_soccer(bus: &BusArgs, settings: &SimSettings, frame_rate: FrameRate) -> R
     let mut world = SoccerSource::new(config, settings.seed).context("soccer configuration")?;
     let bus = Bus::open(bus, KIND.binary())?;
     let out = bus.publisher::<TrackFrame>()?;
-    paced(&bus, &out, settings, || world.next_frame(None).0)
+    // Every robot's true activity beside its tracks, for the view: published as its frame is
+    // made, a little before the track it goes with (it is no stage's input, and the view
+    // finds it by sequence number).
+    let truth = bus.publisher::<ActivityFrame>()?;
+    paced(&bus, &out, settings, || {
+        let (track, activity, _) = world.next_frame(None);
+        if let Err(e) = truth.send(&activity) {
+            tracing::warn!(
+                "cannot publish the truth of frame {}: {e}",
+                activity.header.seq
+            );
+        }
+        track
+    })
 }
 
 /// Publishes `next`'s frames on the run's schedule: `settings.frames` of them (0: until

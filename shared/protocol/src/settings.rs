@@ -349,6 +349,10 @@ pub struct ViewerSettings {
     /// role's labels.
     #[arg(long)]
     pub activity_class: Vec<String>,
+    /// Show the truth beside an activity model's answers: the source publishes every agent's
+    /// true activity and target (ActivityFrames; the live soccer world does).
+    #[arg(long)]
+    pub activity_truth: bool,
     /// Show what the game controller says (a live league feed publishes its RefereeFrames).
     #[arg(long)]
     pub referee: bool,

@@ -171,6 +171,7 @@ fn sample(kind: ServiceKind) -> Settings {
             frame_rate: hz(100.0),
             task: seeker_features::agent_catalog::AgentCatalog::Holder,
             activity_class: vec!["goalie".into(), "marking".into()],
+            activity_truth: true,
             referee: true,
             allow_origin: vec![
                 "https://app.foxglove.dev".parse().unwrap(),

@@ -204,6 +204,9 @@ impl RunPlan {
                 frame_rate: run.frame_rate,
                 task: model_task(&run.model),
                 activity_class: activity_classes(&run.model),
+                // The live soccer world publishes every robot's true activity beside its tracks.
+                activity_truth: run.activity_model
+                    && matches!(&run.source, Source::Live { world } if world == SOCCER),
                 referee: matches!(run.source, Source::Feed(_)),
                 upstream,
             }));
@@ -1097,6 +1100,40 @@ mod tests {
             unreachable!()
         };
         assert_eq!(f.field_mm, None);
+    }
+
+    /// The soccer world's viewer is told the activity model's classes, in class order, and
+    /// that the source publishes the truth; a one-role model's viewer is told neither.
+    #[test]
+    fn an_activity_models_viewer_knows_its_classes_and_where_the_truth_is() {
+        let soccer_model =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/soccer.activity.json");
+        let viewer_of = |over: Overrides| {
+            let over = Overrides {
+                view: Some(true),
+                ..over
+            };
+            let p = match over.model {
+                Some(_) => RunPlan::new(file(), over, PathBuf::from("/tmp/run")),
+                None => plan(over),
+            }
+            .unwrap();
+            let Settings::Viewer(v) = &service(&p, ServiceKind::Viewer).settings else {
+                unreachable!()
+            };
+            v.clone()
+        };
+        let v = viewer_of(Overrides {
+            world: Some("soccer".into()),
+            model: Some(soccer_model.clone()),
+            ..Overrides::default()
+        });
+        let (model, _) = seeker_crf::file::load_activity(&soccer_model).unwrap();
+        assert_eq!(v.activity_class, model.classes);
+        assert!(v.activity_class.contains(&"marking".to_string()));
+        assert!(v.activity_truth);
+        let v = viewer_of(Overrides::default());
+        assert!(v.activity_class.is_empty() && !v.activity_truth);
     }
 
     /// An import of tracks says its field; the viewer draws that field, not the live world's.

@@ -10,9 +10,9 @@ use crate::recent_tracks::RecentTracks;
 use crate::scene::{Message, View};
 use crate::server::Server;
 
-/// A frame's track was published before it, but the track thread may not have taken it yet:
-/// the frame waits this long for it (the viewer's time, never the pipeline's).
-const TRACK_WAIT: Duration = Duration::from_millis(5);
+/// A frame's track (or truth) was published before it, but its thread may not have taken it
+/// yet: the frame waits this long for it (the viewer's time, never the pipeline's).
+pub const TRACK_WAIT: Duration = Duration::from_millis(5);
 
 /// What the viewer shows and counts, frame by frame.
 pub struct LiveView<'a> {

@@ -1,21 +1,25 @@
-//! The newest tracks by sequence number, shared between the viewer's track thread and its
-//! label loop: a label's track was published before it, but the track thread may not have
-//! taken it yet, so the label waits a little for it (the viewer's time, never the pipeline's).
+//! The newest frames of a topic by sequence number, shared between one of the viewer's
+//! threads and its label loop: a label's track (or the truth of its frame) was published before
+//! it, but the thread may not have taken it yet, so the label waits a little for it (the
+//! viewer's time, never the pipeline's).
 
 use std::sync::{Condvar, Mutex};
 use std::time::Duration;
 
-use seeker_frames::TrackFrame;
+use seeker_frames::{Frame, TrackFrame};
 
-/// Tracks waiting for their labels: a lagged decoder labels a frame up to 600 frames later.
+/// Frames waiting for their labels: a lagged decoder labels a frame up to 600 frames later.
 pub const TRACK_SLOTS: usize = 1024;
 
-pub struct RecentTracks {
-    slots: Mutex<Vec<Option<TrackFrame>>>,
+pub struct RecentFrames<F> {
+    slots: Mutex<Vec<Option<F>>>,
     arrived: Condvar,
 }
 
-impl Default for RecentTracks {
+/// The tracks, for the labels.
+pub type RecentTracks = RecentFrames<TrackFrame>;
+
+impl<F: Frame> Default for RecentFrames<F> {
     fn default() -> Self {
         Self {
             slots: Mutex::new(vec![None; TRACK_SLOTS]),
@@ -24,18 +28,18 @@ impl Default for RecentTracks {
     }
 }
 
-impl RecentTracks {
-    pub fn put(&self, frame: &TrackFrame) {
+impl<F: Frame> RecentFrames<F> {
+    pub fn put(&self, frame: &F) {
         let mut slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
-        slots[frame.header.seq as usize % TRACK_SLOTS] = Some(*frame);
+        slots[frame.header().seq as usize % TRACK_SLOTS] = Some(*frame);
         self.arrived.notify_all();
     }
 
-    /// Frame `seq`'s track, waiting up to `wait` for it; `None` if it has not come, or was
+    /// Frame `seq`, waiting up to `wait` for it; `None` if it has not come, or was
     /// overwritten by one `TRACK_SLOTS` later.
-    pub fn take(&self, seq: u64, wait: Duration) -> Option<TrackFrame> {
-        let slot = |slots: &Vec<Option<TrackFrame>>| {
-            slots[seq as usize % TRACK_SLOTS].filter(|t| t.header.seq == seq)
+    pub fn take(&self, seq: u64, wait: Duration) -> Option<F> {
+        let slot = |slots: &Vec<Option<F>>| {
+            slots[seq as usize % TRACK_SLOTS].filter(|t| t.header().seq == seq)
         };
         let slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
         let (slots, _) = self
