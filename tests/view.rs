@@ -672,6 +672,87 @@ fn the_foxglove_export_reads_back_with_foxglove_schemas_and_valid_messages() {
     }
 }
 
+#[test]
+fn a_soccer_dataset_exports_every_robots_activity_for_foxglove() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("soccer.mcap");
+    ok(&seeker(
+        &workspace(),
+        &[
+            "dataset",
+            "--world",
+            "soccer",
+            "--source",
+            "sim",
+            "--seconds",
+            "10",
+            "--seed",
+            "4",
+            "--out",
+            data.to_str().unwrap(),
+        ],
+    ));
+    let exported = dir.path().join("soccer.foxglove.mcap");
+    // The recording of activities is answered by the soccer model, as `seeker view` does.
+    ok(&seeker(
+        &workspace(),
+        &[
+            "export",
+            "--format",
+            "foxglove",
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            exported.to_str().unwrap(),
+        ],
+    ));
+    let original = Recording::open(&data).unwrap();
+    let tracks = original.frames::<TrackFrame>().unwrap();
+    let back = Recording::open(&exported).unwrap();
+    assert_eq!(back.frames::<TrackFrame>().unwrap(), tracks);
+    assert_eq!(
+        back.frames::<seeker_frames::ActivityFrame>().unwrap(),
+        original.frames::<seeker_frames::ActivityFrame>().unwrap()
+    );
+    let (_, model) =
+        seeker_crf::file::load_activity(&workspace().join("models/soccer.activity.json")).unwrap();
+    let b = seeker_soccerworld::SoccerConfig::division_b().field;
+    let field = seeker_stages::Field::new(b.length_mm, b.width_mm).unwrap();
+    let answers = seeker_stages::label_activities(&model, field, &tracks).unwrap();
+    assert_eq!(
+        back.frames::<seeker_frames::ActivityLabelFrame>().unwrap(),
+        answers,
+        "the answers written are the model's, on the dataset's own field"
+    );
+    assert!(!back.has::<LabelFrame>(), "no one role is labelled");
+
+    let channels = json_channels(&exported);
+    let topics: Vec<&str> = channels.keys().map(String::as_str).collect();
+    assert_eq!(
+        topics,
+        ["/activities", "/field", "/latency", "/scene", "/stats"]
+    );
+    assert_eq!(channels["/activities"].4.len(), tracks.len());
+    // The field is the dataset's (division B), not the tag game's.
+    let size = channels["/field"].4[0]["entities"][0]["metadata"][0]["value"].clone();
+    assert_eq!(size, "9000x6000", "{size}");
+    let input: Vec<serde_json::Value> = channels
+        .iter()
+        .map(|(topic, (name, _, _, schema, messages))| {
+            serde_json::json!({ "topic": topic, "schemaName": name, "schema": schema, "messages": messages })
+        })
+        .collect();
+    let file = dir.path().join("messages.json");
+    std::fs::write(&file, serde_json::to_vec(&input).unwrap()).unwrap();
+    for c in node("validate.mjs", &[file.to_str().unwrap()])
+        .as_array()
+        .unwrap()
+    {
+        assert_eq!((u(c, "invalid"), u(c, "invalidSdk")), (0, 0), "{c:#}");
+        assert!(u(c, "checked") >= 1, "{c:#}");
+    }
+}
+
 /// What the page showed of one frame of an activity model's run, against what the model
 /// answered for that frame: every robot's class and target, each relation named by team and
 /// id, and how many robots the model had right against the truth.

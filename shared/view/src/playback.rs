@@ -130,7 +130,7 @@ impl Tape {
     }
 
     /// A view of this tape's answers on `field`.
-    fn view(&self, field: Field) -> View {
+    pub(crate) fn view(&self, field: Field) -> View {
         let view = View::new(field, self.rate).for_task(self.task);
         match &self.answers {
             Answers::Roles(_) => view,
@@ -138,8 +138,22 @@ impl Tape {
         }
     }
 
+    /// Writes its answers (labels, or an activity model's) to `writer`; how many.
+    pub(crate) fn write_answers(
+        &self,
+        writer: &mut seeker_record::RecordingWriter,
+    ) -> Result<u64, seeker_record::RecordError> {
+        match &self.answers {
+            Answers::Roles(labels) => labels.iter().try_for_each(|l| writer.write(l))?,
+            Answers::Activities { answers, .. } => {
+                answers.iter().try_for_each(|a| writer.write(a))?
+            }
+        }
+        Ok(self.len() as u64)
+    }
+
     /// Frame `index`'s messages.
-    fn show(&self, view: &mut View, index: usize) -> Vec<Message> {
+    pub(crate) fn show(&self, view: &mut View, index: usize) -> Vec<Message> {
         match &self.answers {
             Answers::Roles(labels) => {
                 let label = &labels[index];

@@ -59,10 +59,13 @@ pub struct Args {
     /// cuts its chains.
     #[arg(long, default_value_t = 1000, value_parser = seeker_process::bounds::count)]
     sequence_length: usize,
-    /// Foxglove: labels a recording without LabelFrames (the causal filter).
-    #[arg(long, default_value = "models/default.model")]
-    model: PathBuf,
-    /// Foxglove: the field's size, LENGTHxWIDTH in millimetres (default: the live world's).
+    /// Foxglove: labels a recording without LabelFrames (the causal filter), or one of
+    /// activities without answers (default: models/default.model, or
+    /// models/soccer.activity.json for a recording of activities), as `seeker view`.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Foxglove: the field's size, LENGTHxWIDTH in millimetres (default: the recording's own,
+    /// as `seeker view` finds it, else the live world's).
     #[arg(long, value_parser = seeker_view::Field::parse)]
     field_mm: Option<seeker_view::Field>,
 }
@@ -178,13 +181,16 @@ fn export_detections(args: &Args) -> Result<()> {
 
 fn export_foxglove(args: &Args) -> Result<()> {
     let recording = Recording::open(&args.data)?;
-    let (labels, made_by, task) = super::view::labels_of(&recording, &args.data, &args.model)?;
+    let found = super::view::tape_of(&recording, &args.data, args.model.as_deref())?;
     let mut metadata = recording.metadata.clone();
-    metadata.insert("foxglove_export_labels".into(), made_by);
-    let field = args.field_mm.unwrap_or_else(seeker_view::default_field);
+    metadata.insert("foxglove_export_labels".into(), found.made_by);
+    let field = args
+        .field_mm
+        .or(found.field)
+        .unwrap_or_else(seeker_view::default_field);
     let partial = args.out.with_extension("partial");
     let exported =
-        seeker_view::export::foxglove(&recording, &labels, task, field, &partial, &metadata)?;
+        seeker_view::export::foxglove(&recording, &found.tape, field, &partial, &metadata)?;
     std::fs::rename(&partial, &args.out)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     eprintln!(

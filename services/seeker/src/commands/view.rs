@@ -148,29 +148,65 @@ fn activity_tape(
     Ok(Some((tape, made_by, field)))
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let recording = Recording::open(&args.file)?;
+/// A recording ready to play or export: its tape, who made its answers, and its field where
+/// the recording says it (or, for a live recording of activities, its robots' division).
+pub struct TapeOf {
+    pub tape: Tape,
+    pub made_by: String,
+    pub field: Option<Field>,
+}
+
+/// The tape of `recording`: its activities (recorded answers, or the activity model's on its
+/// tracks, beside its truth), else its labels (recorded, or `model`'s on its tracks). `model`
+/// defaults by the recording: models/soccer.activity.json for activities, else
+/// models/default.model.
+pub fn tape_of(recording: &Recording, file: &Path, model: Option<&Path>) -> Result<TapeOf> {
     let tracks = if recording.has::<TrackFrame>() {
         recording.frames::<TrackFrame>()?
     } else {
         Vec::new()
     };
     let activities = recording.has::<ActivityLabelFrame>() || recording.has::<ActivityFrame>();
-    let model = args.model.clone().unwrap_or_else(|| {
-        PathBuf::from(if activities {
-            "models/soccer.activity.json"
-        } else {
-            "models/default.model"
-        })
-    });
-    let (tape, made_by, activity_field) =
-        match activity_tape(&recording, &args.file, &model, &tracks)? {
-            Some(found) => found,
-            None => {
-                let (labels, made_by, task) = labels_of(&recording, &args.file, &model)?;
-                (Tape::new(labels, tracks)?.for_task(task), made_by, None)
-            }
-        };
+    let model = model.map_or_else(
+        || {
+            PathBuf::from(if activities {
+                "models/soccer.activity.json"
+            } else {
+                "models/default.model"
+            })
+        },
+        Path::to_path_buf,
+    );
+    let recorded_field = recording
+        .metadata
+        .get("field_mm")
+        .and_then(|f| seeker_tracker::parse_field_mm(f))
+        .map(|(length_mm, width_mm)| Field {
+            length_mm,
+            width_mm,
+        });
+    if let Some((tape, made_by, field)) = activity_tape(recording, file, &model, &tracks)? {
+        return Ok(TapeOf {
+            tape,
+            made_by,
+            field: recorded_field.or(field),
+        });
+    }
+    let (labels, made_by, task) = labels_of(recording, file, &model)?;
+    Ok(TapeOf {
+        tape: Tape::new(labels, tracks)?.for_task(task),
+        made_by,
+        field: recorded_field,
+    })
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let recording = Recording::open(&args.file)?;
+    let TapeOf {
+        tape,
+        made_by,
+        field: recorded_field,
+    } = tape_of(&recording, &args.file, args.model.as_deref())?;
     let state = Arc::new(Mutex::new(PlayState::default()));
     let (control_tx, control_rx) = crossbeam_channel::unbounded();
     let name = args
@@ -205,18 +241,9 @@ pub fn run(args: Args) -> Result<()> {
         server.http_addr.unwrap_or(args.http),
         server.ws_addr,
     );
-    let recorded_field = recording
-        .metadata
-        .get("field_mm")
-        .and_then(|f| seeker_tracker::parse_field_mm(f))
-        .map(|(length_mm, width_mm)| Field {
-            length_mm,
-            width_mm,
-        });
     let field = args
         .field_mm
         .or(recorded_field)
-        .or(activity_field)
         .unwrap_or_else(seeker_view::default_field);
     // The control sender lives in the page server, which lives as long as the process.
     play(&tape, field, &server.hub, &control_rx, &state);
