@@ -19,7 +19,6 @@ use seeker_frames::{
 };
 use seeker_protocol::settings::ViewerSettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
-use seeker_report::ViewSummary;
 use seeker_view::live::{LiveView, TRACK_WAIT};
 use seeker_view::recent_tracks::RecentFrames;
 use seeker_view::recent_tracks::RecentTracks;
@@ -53,58 +52,38 @@ fn run(args: Args) -> Result<()> {
     }
     let settings = args.settings;
     let patience = Patience::giving_up_after(settings.upstream.give_up_after());
-    // The newest tracks by sequence number, and what the game controller said last: each kept
-    // by the thread that owns its subscriber.
+    // The newest tracks by sequence number, what the game controller said last, and the truth
+    // of an activity model's frames where the source publishes it (the live soccer world):
+    // each kept by the thread that owns its subscriber. The truth's thread is not joined, as
+    // that stream marks no end of its own.
     let tracks = Arc::new(RecentTracks::default());
     let track_thread = {
         let tracks = tracks.clone();
-        seeker_bus::follow_on_thread::<TrackFrame>(
-            &args.bus,
-            format!("{}-track", KIND.binary()),
-            false,
-            patience,
-            move |frame, _| {
-                tracks.put(frame);
-                Flow::until_the_end(frame.header())
-            },
-        )
-        .map_err(|e| anyhow::anyhow!("cannot subscribe to the tracks: {e}"))?
+        keep_following(&args.bus, patience, true, move |f: &TrackFrame| {
+            tracks.put(f)
+        })?
     };
     let referee = Arc::new(Mutex::new(None));
-    let referee_thread = if settings.referee {
-        let latest = referee.clone();
-        Some(
-            seeker_bus::follow_on_thread::<RefereeFrame>(
+    let referee_thread = match settings.referee {
+        true => {
+            let latest = referee.clone();
+            Some(keep_following(
                 &args.bus,
-                format!("{}-referee", KIND.binary()),
-                false,
                 patience,
-                move |frame, _| {
-                    *latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(*frame);
-                    Flow::until_the_end(frame.header())
+                true,
+                move |f: &RefereeFrame| {
+                    *latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(*f)
                 },
-            )
-            .map_err(|e| anyhow::anyhow!("cannot subscribe to the referee's frames: {e}"))?,
-        )
-    } else {
-        None
+            )?)
+        }
+        false => None,
     };
-    // The truth of an activity model's frames, where the source publishes it (the live soccer
-    // world): its thread is not joined, as that stream marks no end of its own.
     let truth = Arc::new(RecentFrames::<ActivityFrame>::default());
     if settings.activity_truth {
         let truth = truth.clone();
-        seeker_bus::follow_on_thread::<ActivityFrame>(
-            &args.bus,
-            format!("{}-truth", KIND.binary()),
-            false,
-            patience,
-            move |frame, _| {
-                truth.put(frame);
-                Flow::Continue
-            },
-        )
-        .map_err(|e| anyhow::anyhow!("cannot subscribe to the truth: {e}"))?;
+        keep_following(&args.bus, patience, false, move |f: &ActivityFrame| {
+            truth.put(f)
+        })?;
     }
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let field = settings
@@ -140,17 +119,11 @@ fn run(args: Args) -> Result<()> {
     };
     // An activity model's classifier publishes every agent's answers; any other, one label.
     let (end, malformed, wake) = if settings.activity_class.is_empty() {
-        let labels = bus.subscriber::<LabelFrame>()?;
-        say_ready();
-        let end = labels.run(patience, |label, _| {
-            watch.show(label.header.seq, |view, track| view.frame(track, label));
-            Flow::until_the_end(&label.header)
-        })?;
-        (end, labels.malformed(), labels.wake_stats())
+        watch_each(&bus, patience, say_ready, |label: &LabelFrame| {
+            watch.show(label.header.seq, |view, track| view.frame(track, label))
+        })?
     } else {
-        let answers = bus.subscriber::<ActivityLabelFrame>()?;
-        say_ready();
-        let end = answers.run(patience, |answer, _| {
+        watch_each(&bus, patience, say_ready, |answer: &ActivityLabelFrame| {
             let seq = answer.header.seq;
             let truth = settings
                 .activity_truth
@@ -158,10 +131,8 @@ fn run(args: Args) -> Result<()> {
                 .flatten();
             watch.show(seq, |view, track| {
                 view.activity_frame(track, answer, truth.as_ref())
-            });
-            Flow::until_the_end(&answer.header)
-        })?;
-        (end, answers.malformed(), answers.wake_stats())
+            })
+        })?
     };
     if let RunEnd::UpstreamSilent(d) = end {
         tracing::warn!("no answer for {d:?}");
@@ -171,13 +142,44 @@ fn run(args: Args) -> Result<()> {
         let _ = t.join();
     }
     say_summary(&Summary {
-        view: Some(ViewSummary {
-            frames_shown: watch.shown,
-            frames_missed: watch.view.frames_missed(),
-            frames_without_track: watch.without_track,
-            messages_dropped_for_clients: server.hub.dropped(),
-        }),
+        view: Some(watch.summary()),
         ..Summary::new(watch.shown, malformed, Some(wake))
     });
     Ok(())
+}
+
+/// Follows `F` on a thread of its own, handing each frame to `keep`, to its stream's end
+/// (`to_the_end`) or for as long as the viewer runs.
+fn keep_following<F: Frame + Send>(
+    bus: &BusArgs,
+    patience: Patience,
+    to_the_end: bool,
+    mut keep: impl FnMut(&F) + Send + 'static,
+) -> Result<std::thread::JoinHandle<Option<Result<RunEnd, seeker_bus::BusError>>>> {
+    let name = format!("{}-{}", KIND.binary(), F::TOPIC);
+    seeker_bus::follow_on_thread::<F>(bus, name, false, patience, move |frame, _| {
+        keep(frame);
+        match to_the_end {
+            true => Flow::until_the_end(frame.header()),
+            false => Flow::Continue,
+        }
+    })
+    .map_err(|e| anyhow::anyhow!("cannot subscribe to {}: {e}", F::TOPIC))
+}
+
+/// Shows each frame `F` of the run by `show`, once subscribed and ready, to the stream's end;
+/// how it ended, its malformed frames and the wake-ups.
+fn watch_each<F: Frame>(
+    bus: &Bus,
+    patience: Patience,
+    say_ready: impl FnOnce(),
+    mut show: impl FnMut(&F),
+) -> Result<(RunEnd, u64, seeker_process::wake::WakeStats)> {
+    let input = bus.subscriber::<F>()?;
+    say_ready();
+    let end = input.run(patience, |frame, _| {
+        show(frame);
+        Flow::until_the_end(frame.header())
+    })?;
+    Ok((end, input.malformed(), input.wake_stats()))
 }

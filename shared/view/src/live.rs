@@ -5,6 +5,7 @@ use std::sync::Mutex;
 use std::time::Duration;
 
 use seeker_frames::{RefereeFrame, TrackFrame};
+use seeker_report::ViewSummary;
 
 use crate::recent_tracks::RecentTracks;
 use crate::scene::{Message, View};
@@ -62,5 +63,15 @@ impl<'a> LiveView<'a> {
             .hub
             .publish(messages(&mut self.view, track.as_ref()));
         self.shown += 1;
+    }
+
+    /// What the viewer saw, for its summary.
+    pub fn summary(&self) -> ViewSummary {
+        ViewSummary {
+            frames_shown: self.shown,
+            frames_missed: self.view.frames_missed(),
+            frames_without_track: self.without_track,
+            messages_dropped_for_clients: self.server.hub.dropped(),
+        }
     }
 }
