@@ -504,7 +504,7 @@ mod tests {
         };
         for seq in 0..120u64 {
             let target = if seq < 60 { 2 } else { 1 };
-            let said = (seq >= 12 && seq < 60).then_some(2);
+            let said = (12..60).contains(&seq).then_some(2);
             frame(seq, [Some(target), (seq < 21).then_some(2)], [said, None]);
         }
         for seq in 0..60u64 {
