@@ -672,10 +672,10 @@ fn the_foxglove_export_reads_back_with_foxglove_schemas_and_valid_messages() {
     }
 }
 
-#[test]
-fn a_soccer_dataset_exports_every_robots_activity_for_foxglove() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("soccer.mcap");
+/// `seconds` of the soccer world's division B game from `seed`, with its truth, in `dir`.
+fn soccer_dataset(dir: &Path, seconds: u32, seed: u64) -> PathBuf {
+    let data = dir.join("soccer.mcap");
+    let (seconds, seed) = (seconds.to_string(), seed.to_string());
     ok(&seeker(
         &workspace(),
         &[
@@ -685,13 +685,20 @@ fn a_soccer_dataset_exports_every_robots_activity_for_foxglove() {
             "--source",
             "sim",
             "--seconds",
-            "10",
+            &seconds,
             "--seed",
-            "4",
+            &seed,
             "--out",
             data.to_str().unwrap(),
         ],
     ));
+    data
+}
+
+#[test]
+fn a_soccer_dataset_exports_every_robots_activity_for_foxglove() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = soccer_dataset(dir.path(), 10, 4);
     let exported = dir.path().join("soccer.foxglove.mcap");
     // The recording of activities is answered by the soccer model, as `seeker view` does.
     ok(&seeker(
@@ -840,23 +847,7 @@ fn assert_page_shows_the_answers(
 #[test]
 fn seeker_view_shows_every_robots_activity_and_whom_it_marks() {
     let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("soccer.mcap");
-    ok(&seeker(
-        &workspace(),
-        &[
-            "dataset",
-            "--world",
-            "soccer",
-            "--source",
-            "sim",
-            "--seconds",
-            "30",
-            "--seed",
-            "3",
-            "--out",
-            data.to_str().unwrap(),
-        ],
-    ));
+    let data = soccer_dataset(dir.path(), 30, 3);
     let (http, ws) = (free_port(), free_port());
     // A soccer dataset holds tracks and the truth: the view answers with the soccer model.
     let _player = play(&data, http, ws, &[]);

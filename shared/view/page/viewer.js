@@ -178,19 +178,7 @@ function drawField() {
     g.fill();
     const speed = Math.hypot(robot.vx, robot.vy);
     if (speed > 0.01) {
-      const ex = X(robot.x + robot.vx * 0.5), ey = Y(robot.y + robot.vy * 0.5);
-      const a = Math.atan2(ey - y, ex - x);
-      g.strokeStyle = g.fillStyle = COLORS.arrow;
-      g.lineWidth = 3;
-      g.beginPath();
-      g.moveTo(x, y);
-      g.lineTo(ex, ey);
-      g.stroke();
-      g.beginPath();
-      g.moveTo(ex, ey);
-      g.lineTo(ex - 12 * Math.cos(a - 0.4), ey - 12 * Math.sin(a - 0.4));
-      g.lineTo(ex - 12 * Math.cos(a + 0.4), ey - 12 * Math.sin(a + 0.4));
-      g.fill();
+      arrow(g, x, y, X(robot.x + robot.vx * 0.5), Y(robot.y + robot.vy * 0.5), COLORS.arrow, 12);
     }
     g.fillStyle = COLORS.line;
     g.font = "bold 15px system-ui, sans-serif";

@@ -281,13 +281,8 @@ impl View {
     pub fn frame(&mut self, track: Option<&TrackFrame>, label: &LabelFrame) -> Vec<Message> {
         let mut out = self.begin(label);
         let t = label.header.t_capture_ns;
-        let mut push = |channel: usize, value: &dyn erased::Json| {
-            out.push(Message {
-                channel,
-                log_time_ns: t,
-                payload: value.to_vec(),
-            })
-        };
+        let mut push =
+            |channel: usize, value: &dyn erased::Json| out.push(message(channel, t, value));
         if let Some(track) = track {
             push(SCENE, &scene(track, label, self.task));
         }
@@ -338,25 +333,11 @@ impl View {
         let t = summary.header.t_capture_ns;
         let agents = activities::agents(answer, truth, track, &self.classes);
         if let Some(track) = track {
-            out.push(Message {
-                channel: SCENE,
-                log_time_ns: t,
-                payload: erased::Json::to_vec(&activities::scene(
-                    track,
-                    answer.header.seq,
-                    &agents,
-                )),
-            });
+            let scene = activities::scene(track, answer.header.seq, &agents);
+            out.push(message(SCENE, t, &scene));
         }
-        out.push(Message {
-            channel: ACTIVITIES,
-            log_time_ns: t,
-            payload: erased::Json::to_vec(&activities::message(
-                answer.header.seq,
-                &self.classes,
-                &agents,
-            )),
-        });
+        let listed = activities::message(answer.header.seq, &self.classes, &agents);
+        out.push(message(ACTIVITIES, t, &listed));
         self.finish(&summary, &mut out);
         out
     }
@@ -367,11 +348,7 @@ impl View {
         let mut out = Vec::with_capacity(6);
         self.refresh_now = std::mem::take(&mut self.refresh);
         if self.refresh_now || self.frames.is_multiple_of(every(self.rate, FIELD_EVERY_S)) {
-            out.push(Message {
-                channel: FIELD,
-                log_time_ns: t,
-                payload: erased::Json::to_vec(&self.field_update(t)),
-            });
+            out.push(message(FIELD, t, &self.field_update(t)));
         }
         self.skip(label);
         out
@@ -380,13 +357,8 @@ impl View {
     /// The frame's latency, and the run's counters (now and then, and at the end).
     fn finish(&mut self, label: &LabelFrame, out: &mut Vec<Message>) {
         let t = label.header.t_capture_ns;
-        let mut push = |channel: usize, value: &dyn erased::Json| {
-            out.push(Message {
-                channel,
-                log_time_ns: t,
-                payload: value.to_vec(),
-            })
-        };
+        let mut push =
+            |channel: usize, value: &dyn erased::Json| out.push(message(channel, t, value));
         let e2e = end_to_end_ns(label);
         let hops: serde_json::Map<String, serde_json::Value> = HOPS
             .iter()
@@ -636,6 +608,15 @@ fn scene(track: &TrackFrame, label: &LabelFrame, task: AgentCatalog) -> SceneUpd
     SceneUpdate {
         deletions: Vec::new(),
         entities,
+    }
+}
+
+/// A message on `channel` at capture time `t` (ns).
+fn message(channel: usize, t: u64, value: &dyn erased::Json) -> Message {
+    Message {
+        channel,
+        log_time_ns: t,
+        payload: value.to_vec(),
     }
 }
 
