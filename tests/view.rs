@@ -104,6 +104,11 @@ fn viewed(seconds: u32, source: Option<&str>) -> Viewed {
 
 /// [`viewed`] with more of the supervisor's arguments.
 fn viewed_with(seconds: u32, source: Option<&str>, extra: &[&str]) -> Viewed {
+    viewed_recording(seconds, source, "track,labels", extra)
+}
+
+/// [`viewed_with`], recording `topics`.
+fn viewed_recording(seconds: u32, source: Option<&str>, topics: &str, extra: &[&str]) -> Viewed {
     let dir = tempfile::tempdir().unwrap();
     let record = dir.path().join("run.mcap");
     let (http, ws) = (free_port(), free_port());
@@ -120,7 +125,7 @@ fn viewed_with(seconds: u32, source: Option<&str>, extra: &[&str]) -> Viewed {
         "--record",
         record.to_str().unwrap(),
         "--record-topics",
-        "track,labels",
+        topics,
     ];
     if let Some(s) = source {
         args.extend(["--source", s]);
@@ -889,31 +894,13 @@ fn seeker_view_shows_every_robots_activity_and_whom_it_marks() {
 
 #[test]
 fn the_live_page_names_whom_each_defender_marks_as_the_classifier_says() {
-    let dir = tempfile::tempdir().unwrap();
-    let record = dir.path().join("run.mcap");
-    let (http, ws) = (free_port(), free_port());
-    let (http_addr, ws_addr) = (format!("127.0.0.1:{http}"), format!("127.0.0.1:{ws}"));
-    let run = Run::start(
-        &[
-            "--world",
-            "soccer",
-            "--seconds",
-            "0",
-            "--seed",
-            "5",
-            "--view",
-            "--view-http",
-            &http_addr,
-            "--view-ws",
-            &ws_addr,
-            "--record",
-            record.to_str().unwrap(),
-            "--record-topics",
-            "track,activities",
-        ],
-        &["viewer", "crf-classifier"],
+    let v = viewed_recording(
+        0,
+        None,
+        "track,activities",
+        &["--world", "soccer", "--seed", "5"],
     );
-    await_listening(http, "the page");
+    let (http, ws_addr, record, run) = (v.http, format!("127.0.0.1:{}", v.ws), v.record, v.run);
     let out = shots("activities-live");
     let url = format!("http://127.0.0.1:{http}/");
     let page = node(
