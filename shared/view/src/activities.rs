@@ -8,11 +8,11 @@ use seeker_frames::{
     ActivityFrame, ActivityLabelFrame, TEAM_BLUE, TEAM_YELLOW, TRACK_UNTRACKED, TrackFrame,
 };
 
+use crate::bodies::{FRAME_ID, ROBOT_HEIGHT_M, ball_entity, robot_cylinder};
 use crate::foxglove::{
     ArrowPrimitive, Color, KeyValuePair, Pose, Quaternion, SceneEntity, SceneUpdate, TextPrimitive,
     Time, Vector3,
 };
-use crate::scene::{FRAME_ID, ROBOT_HEIGHT_M, ball_entity, robot_cylinder};
 
 /// A relation's arrow, by its class's name: a mark in red, a pass in yellow, any other in white.
 fn relation_color(activity: &str) -> Color {

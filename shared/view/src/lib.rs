@@ -26,6 +26,7 @@
 //! [`TrackFrame`]: seeker_frames::TrackFrame
 
 pub mod activities;
+mod bodies;
 pub mod export;
 pub mod foxglove;
 pub mod live;

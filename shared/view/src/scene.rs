@@ -12,9 +12,11 @@ use seeker_frames::{
 use seeker_report::{ClassifierStats, HOPS, hop_ns};
 
 use crate::activities;
+pub use crate::bodies::FRAME_ID;
+use crate::bodies::{ROBOT_DIAMETER_M, ROBOT_HEIGHT_M, ball_entity, robot_cylinder};
 use crate::foxglove::{
-    ArrowPrimitive, Color, CylinderPrimitive, KeyValuePair, LINE_LIST, LINE_LOOP, LinePrimitive,
-    Pose, Quaternion, SCENE_UPDATE_SCHEMA, SceneEntity, SceneUpdate, TextPrimitive, Time, Vector3,
+    ArrowPrimitive, Color, KeyValuePair, LINE_LIST, LINE_LOOP, LinePrimitive, Pose, Quaternion,
+    SCENE_UPDATE_SCHEMA, SceneEntity, SceneUpdate, TextPrimitive, Time, Vector3,
 };
 
 /// One channel of the view: its topic and the JSON schema its messages follow.
@@ -88,8 +90,6 @@ pub fn channels_of(activities: bool) -> Vec<usize> {
         .collect()
 }
 
-/// The scene's one coordinate frame: the field, metres, origin at its centre.
-pub const FRAME_ID: &str = "field";
 /// The field is sent again this often, for clients that join late.
 const FIELD_EVERY_S: f64 = 1.0;
 /// The run's counters are sent this often.
@@ -118,10 +118,6 @@ pub fn histogram_edges_us(rate: FrameRate) -> Vec<f64> {
         .collect()
 }
 
-const ROBOT_DIAMETER_M: f64 = 0.18;
-/// The league's ball (43 mm); the page draws it no smaller than a few pixels on any field.
-const BALL_DIAMETER_M: f64 = 0.043;
-pub(crate) const ROBOT_HEIGHT_M: f64 = 0.15;
 /// A velocity arrow is as long as the distance covered in this time.
 const ARROW_SECONDS: f64 = 0.5;
 
@@ -129,7 +125,6 @@ const SEEKER: Color = Color::rgb(0.93, 0.33, 0.12);
 const OTHER: Color = Color::rgb(0.25, 0.5, 0.85);
 /// The others of the second team (a ball game's away side).
 const OTHER_TEAM: Color = Color::rgb(0.85, 0.85, 0.8);
-const BALL: Color = Color::rgb(1.0, 1.0, 1.0);
 const TRUTH: Color = Color::rgb(0.2, 0.85, 0.3);
 const LINE: Color = Color::rgb(0.9, 0.9, 0.9);
 const ARROW: Color = Color::rgb(1.0, 0.85, 0.2);
@@ -618,46 +613,6 @@ fn message(channel: usize, t: u64, value: &dyn erased::Json) -> Message {
         log_time_ns: t,
         payload: value.to_vec(),
     }
-}
-
-/// A robot's body at (x, y), metres.
-pub(crate) fn robot_cylinder(x: f64, y: f64, color: Color) -> CylinderPrimitive {
-    CylinderPrimitive {
-        pose: Pose::at(x, y, ROBOT_HEIGHT_M / 2.0),
-        size: Vector3 {
-            x: ROBOT_DIAMETER_M,
-            y: ROBOT_DIAMETER_M,
-            z: ROBOT_HEIGHT_M,
-        },
-        bottom_scale: 1.0,
-        top_scale: 1.0,
-        color,
-    }
-}
-
-/// The ball, where the frame sees it.
-pub(crate) fn ball_entity(track: &TrackFrame, t: Time, seq: u64) -> Option<SceneEntity> {
-    if track.ball.status == TRACK_UNTRACKED {
-        return None;
-    }
-    let (x, y) = (track.ball.x as f64 / 1e3, track.ball.y as f64 / 1e3);
-    let mut entity = SceneEntity::new(t, FRAME_ID, "ball".to_string());
-    entity.cylinders.push(CylinderPrimitive {
-        pose: Pose::at(x, y, BALL_DIAMETER_M / 2.0),
-        size: Vector3 {
-            x: BALL_DIAMETER_M,
-            y: BALL_DIAMETER_M,
-            z: BALL_DIAMETER_M,
-        },
-        bottom_scale: 1.0,
-        top_scale: 1.0,
-        color: BALL,
-    });
-    entity.metadata.push(KeyValuePair {
-        key: "seq".into(),
-        value: seq.to_string(),
-    });
-    Some(entity)
 }
 
 /// Serialising either a typed message or a `json!` value through one closure.
