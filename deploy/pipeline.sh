@@ -8,8 +8,10 @@
 #   --source live|replay:FILE   replay an MCAP recording or a real SSL_LOG_FILE instead
 #   --source ssl-vision[:GROUP:PORT][@IF] | ssl-tracker[:GROUP:PORT][#NAME][@IF]   a league's
 #                        live feed on the network (README, "On a real Small Size League network")
-#   --world sim|vision|soccer   the live world: the tag game (ideal, or cameras and the EKF),
-#                        or the robot-soccer game (--robots 12 or 22) on its activity model
+#   --world sim|vision|soccer|soccer-vision   the live world: the tag game (ideal, or cameras
+#                        and the EKF), or the robot-soccer game (--robots 12 or 22) on its
+#                        activity model, as its true tracks or through the cameras, the EKF
+#                        and the ball filter
 #   --robots N           robots in the live game, 2 to 32 (default 3, the paper's); the field
 #                        grows to keep the paper's area per robot
 #   --rate source|HZ|max the source's own rate (the simulator's 60 Hz, a recording's), a

@@ -188,7 +188,7 @@ fn a_recording_without_track_frames_cannot_be_exported() {
         &["export", "--data", "vision-only.mcap", "--out", "x.csv"],
     ));
     assert!(
-        err.contains("no seeker.TrackFrame.v3") && err.contains("seeker.VisionFrame.v3"),
+        err.contains("no seeker.TrackFrame.v3") && err.contains("seeker.VisionFrame.v4"),
         "{err}"
     );
 }

@@ -230,10 +230,90 @@ fn a_recording_without_activities_reads_as_before_and_says_it_has_none() {
     let err = failed(&seeker(
         dir.path(),
         &[
-            "dataset", "--world", "soccer", "--source", "vision", "--out", "v.mcap",
+            "dataset",
+            "--world",
+            "soccer",
+            "--source",
+            "sim",
+            "--with-vision",
+            "--out",
+            "v.mcap",
         ],
     ));
-    assert!(err.contains("no camera model of the ball"), "{err}");
+    assert!(err.contains("makes no VisionFrames"), "{err}");
+}
+
+/// The `vision` source: the cameras' frames (robots and balls), the tracker's tracks and the
+/// same activities as the `sim` source's game of the seed; the metadata says which cameras
+/// and tracker made them.
+#[test]
+fn a_soccer_dataset_seen_by_the_cameras_holds_their_frames_the_tracks_and_the_same_activities() {
+    use seeker_frames::{TRACK_UNTRACKED, VisionFrame};
+    let dir = tempfile::tempdir().unwrap();
+    ok(&seeker(
+        dir.path(),
+        &[
+            "dataset",
+            "--world",
+            "soccer",
+            "--source",
+            "vision",
+            "--with-vision",
+            "--seed",
+            "8",
+            "--seconds",
+            "10",
+            "--out",
+            "v.mcap",
+        ],
+    ));
+    let recording = Recording::open(&dir.path().join("v.mcap")).expect("a recording");
+    for key in ["vision", "tracker"] {
+        assert!(
+            recording.metadata.contains_key(key),
+            "no {key} in {:?}",
+            recording.metadata
+        );
+    }
+    assert_eq!(
+        recording.metadata.get("source").map(String::as_str),
+        Some("vision")
+    );
+    let cameras = recording
+        .frames::<VisionFrame>()
+        .expect("the cameras' frames");
+    let tracks = recording.frames::<TrackFrame>().expect("tracks");
+    let activities = recording.frames::<ActivityFrame>().expect("activities");
+    assert_eq!(
+        (cameras.len(), tracks.len(), activities.len()),
+        (600, 600, 600)
+    );
+    let balls_seen = cameras
+        .iter()
+        .filter(|f| f.cameras().iter().any(|c| !c.balls().is_empty()))
+        .count();
+    assert!(
+        balls_seen > 400,
+        "a ball in {balls_seen} of 600 camera frames"
+    );
+    let mut world = SoccerSource::new(SoccerConfig::division_b(), 8).expect("valid");
+    let mut far = Vec::new();
+    for ((track, activity), camera) in tracks.iter().zip(&activities).zip(&cameras) {
+        let (truth, want_activity, _) = world.next_frame(None);
+        assert_eq!(*activity, want_activity);
+        assert_eq!(camera.header, track.header);
+        assert_ne!(
+            track.ball.status, TRACK_UNTRACKED,
+            "frame {}",
+            track.header.seq
+        );
+        let ball_error = (truth.ball.x - track.ball.x).hypot(truth.ball.y - track.ball.y);
+        if ball_error > 200.0 {
+            far.push((track.header.seq, ball_error));
+        }
+    }
+    // A restart places the ball anew at once; the tracker takes its few frames to believe it.
+    assert!(far.len() <= 6, "the ball tracked far off on {far:?}");
 }
 
 #[test]

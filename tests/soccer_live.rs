@@ -26,10 +26,19 @@ fn live_run(
     robots: &str,
     seconds: &str,
 ) -> (serde_json::Value, Vec<TrackFrame>, Vec<ActivityLabelFrame>) {
+    live_run_of(dir, "soccer", robots, seconds)
+}
+
+fn live_run_of(
+    dir: &Path,
+    world: &str,
+    robots: &str,
+    seconds: &str,
+) -> (serde_json::Value, Vec<TrackFrame>, Vec<ActivityLabelFrame>) {
     let out = dir.join("live.mcap").display().to_string();
     let r = report(supervisor(&[
         "--world",
-        "soccer",
+        world,
         "--robots",
         robots,
         "--seconds",
@@ -101,6 +110,43 @@ fn every_robots_live_activity_and_target_are_the_offline_models_frame_for_frame(
     // Not a constant answer: the run names several activities and someone's target.
     assert!(classes.len() >= 4, "classes decided: {classes:?}");
     assert!(targets > 0, "no target named in 600 frames");
+}
+
+/// `--world soccer-vision`: the cameras' frames go through the tracker process (the EKF and
+/// the ball filter) before the model. Its tracks are the offline `vision` source's, frame for
+/// frame, and the answers the offline model's on them.
+#[test]
+fn the_soccer_game_through_the_cameras_and_the_tracker_is_the_offline_vision_source_live() {
+    let dir = tempfile::tempdir().unwrap();
+    let (r, tracks, answers) = live_run_of(dir.path(), "soccer-vision", "12", "10");
+    assert_eq!(u(&r, "frames_classified"), 600, "{r}");
+    assert_eq!(u(&r, "frames_lost"), 0, "{r}");
+    assert_eq!((tracks.len(), answers.len()), (600, 600));
+    let mut source = SoccerSource::of_kind(
+        SoccerConfig::division_b(),
+        seeker_frontend::SourceKind::Vision,
+        5,
+    )
+    .unwrap();
+    let mut truth = SoccerSource::new(SoccerConfig::division_b(), 5).unwrap();
+    for track in &tracks {
+        let want = source.next_frames(None).track;
+        let (true_track, _, _) = truth.next_frame(None);
+        let seq = track.header.seq;
+        assert_eq!(track.agents(), want.agents(), "frame {seq}");
+        assert_eq!(track.ball, want.ball, "frame {seq}");
+        // Tracked, not true: the ball is near where it is, not exactly there.
+        assert_ne!(track.ball, true_track.ball, "frame {seq}");
+    }
+    let (_, model) = seeker_crf::file::load_activity(&workspace().join(MODEL)).unwrap();
+    let b = SoccerConfig::division_b().field;
+    let field = seeker_stages::Field::new(b.length_mm, b.width_mm).unwrap();
+    let offline = seeker_stages::label_activities(&model, field, &tracks).unwrap();
+    for (live, want) in answers.iter().zip(&offline) {
+        let seq = live.header.seq;
+        assert_eq!(live.activity, want.activity, "frame {seq}");
+        assert_eq!(live.target, want.target, "frame {seq}");
+    }
 }
 
 #[test]

@@ -349,16 +349,14 @@ def simulate(
     `robots` robots, 3 by default): `source` "sim" (ideal observations) or "vision" (cameras and
     the EKF, the default).
     `world` "soccer": a robot-soccer game of `division` "b" (6 against 6) or "a" (11 against
-    11), source "sim" only, whose tracks carry every robot's :attr:`Tracks.activities` and
+    11), `source` "sim" (the true states, the default) or "vision" (the cameras, the EKF and
+    the ball filter), whose tracks carry every robot's :attr:`Tracks.activities` and
     :attr:`Tracks.targets`; the frame's label is the ball's holder."""
     if world == "soccer":
-        if source not in (None, "sim"):
-            raise ValueError(
-                f"source {source!r}: the soccer world has no camera model of the ball yet; use source=\"sim\""
-            )
         if robots is not None:
             raise ValueError(f"robots={robots} is the tag game's: a soccer game's division sets its robots")
-        raw, activities, metadata = _seeker.simulate_soccer(str(division), int(seed), float(seconds))
+        source = "sim" if source is None else str(source)
+        raw, activities, metadata = _seeker.simulate_soccer(str(division), source, int(seed), float(seconds))
         return Tracks(raw, metadata, activities)
     if world != "tag":
         raise ValueError(f"unknown world {world!r}: expected \"tag\" or \"soccer\"")

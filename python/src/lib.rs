@@ -199,14 +199,17 @@ type ActivityRecording<'py> = (
 );
 
 /// A simulated robot-soccer game, as `seeker dataset --world soccer` makes it: its TrackFrames'
-/// bytes, its ActivityFrames' (every robot's activity and target), and its metadata.
+/// bytes (the true states for source "sim", the tracker's for "vision"), its ActivityFrames'
+/// (every robot's activity and target), and its metadata.
 #[pyfunction]
 fn simulate_soccer<'py>(
     py: Python<'py>,
     division: &str,
+    source: &str,
     seed: u64,
     seconds: f64,
 ) -> PyResult<ActivityRecording<'py>> {
+    let kind: SourceKind = source.parse().map_err(value_error)?;
     use seeker_frontend::dataset::soccer;
     let cfg = match division {
         "b" => seeker_soccerworld::SoccerConfig::division_b(),
@@ -227,7 +230,7 @@ fn simulate_soccer<'py>(
         .detach(|| {
             let mut tracks = Vec::with_capacity(n as usize);
             let mut activities = Vec::with_capacity(n as usize);
-            soccer::generate_into(&cfg, seed, n, |t, a| {
+            soccer::generate_into(&cfg, kind, seed, n, |_, t, a| {
                 tracks.push(*t);
                 activities.push(*a);
                 Ok::<(), std::convert::Infallible>(())
@@ -238,7 +241,7 @@ fn simulate_soccer<'py>(
     Ok((
         frames_bytes(py, &tracks),
         PyBytes::new(py, bytemuck::cast_slice(&activities)),
-        soccer::metadata(&cfg, seed, n),
+        soccer::metadata(&cfg, kind, seed, n),
     ))
 }
 

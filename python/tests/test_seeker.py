@@ -533,9 +533,24 @@ def test_a_soccer_game_carries_every_robots_activity_and_target():
     assert again.raw == game.raw and (again.activities == activities).all()
 
 
+def test_a_soccer_game_seen_by_the_cameras_is_the_same_game_tracked():
+    truth = seeker.simulate(world="soccer", division="b", seed=4, seconds=20)
+    seen = seeker.simulate(world="soccer", division="b", source="vision", seed=4, seconds=20)
+    assert seen.metadata["source"] == "vision" and truth.metadata["source"] == "sim"
+    assert (seen.activities == truth.activities).all() and (seen.labels == truth.labels).all()
+    # The tracker's robots and ball: near the truth, never equal to it.
+    assert seen.raw != truth.raw
+    robot_error = np.hypot(*(seen.tracks[..., :2] - truth.tracks[..., :2]).transpose(2, 0, 1))
+    assert np.median(robot_error[seen.present]) < 5.0
+    assert seen.ball_present.mean() > 0.99
+    both = seen.ball_present & truth.ball_present
+    ball_error = np.hypot(*(seen.ball[both, :2] - truth.ball[both, :2]).T)
+    assert np.median(ball_error) < 10.0
+
+
 def test_a_soccer_game_refuses_what_it_cannot_make():
-    with pytest.raises(ValueError, match="no camera model of the ball"):
-        seeker.simulate(world="soccer", source="vision", seconds=1)
+    with pytest.raises(ValueError, match="unknown source"):
+        seeker.simulate(world="soccer", source="lidar", seconds=1)
     with pytest.raises(ValueError, match="division"):
         seeker.simulate(world="soccer", division="c", seconds=1)
     with pytest.raises(ValueError, match="tag game's"):

@@ -1,5 +1,6 @@
 //! `vision-sim`: the tag world seen by the two cameras, one VisionFrame per tick (or, with
-//! `--world soccer`, the robot-soccer game's true tracks, one TrackFrame per tick), paced on
+//! `--world soccer`, the robot-soccer game's true tracks, one TrackFrame per tick; with
+//! `--world soccer-vision`, its cameras' frames, robots and ball), paced on
 //! absolute deadlines of the monotonic clock, or as fast as the pipeline takes them
 //! (`seeker_bus::sending`). A restarted vision-sim given the run's epoch resumes on the same
 //! clock: the frames of its outage are the ones lost (simulated, never sent).
@@ -45,8 +46,10 @@ fn run(args: Args) -> Result<()> {
         SendingRate::Hz(rate) => rate,
         SendingRate::Max => FrameRate::SIMULATOR,
     };
-    if settings.world == "soccer" {
-        return run_soccer(&args.bus, &settings, frame_rate);
+    match settings.world.as_str() {
+        "soccer" => return run_soccer(&args.bus, &settings, frame_rate, SourceKind::Sim),
+        "soccer-vision" => return run_soccer(&args.bus, &settings, frame_rate, SourceKind::Vision),
+        _ => {}
     }
     let kind: SourceKind = settings.world.parse().map_err(anyhow::Error::msg)?;
     let config = SourceConfig::at(kind, frame_rate).with_robots(settings.robots);
@@ -56,9 +59,14 @@ fn run(args: Args) -> Result<()> {
     paced(&bus, &out, &settings, || world.next_frame(None).0)
 }
 
-/// The robot-soccer game: its robots' and ball's true states as TrackFrames (no camera or
-/// tracker between: the camera model does not see a ball yet).
-fn run_soccer(bus: &BusArgs, settings: &SimSettings, frame_rate: FrameRate) -> Result<()> {
+/// The robot-soccer game: its robots' and ball's true states as TrackFrames (`sim`), or what
+/// its cameras saw as VisionFrames for the tracker (`vision`).
+fn run_soccer(
+    bus: &BusArgs,
+    settings: &SimSettings,
+    frame_rate: FrameRate,
+    kind: SourceKind,
+) -> Result<()> {
     let mut config = SoccerConfig::for_robots(settings.robots).with_context(|| {
         format!(
             "the soccer world fields 12 robots (division B) or 22 (division A), not {}",
@@ -66,23 +74,37 @@ fn run_soccer(bus: &BusArgs, settings: &SimSettings, frame_rate: FrameRate) -> R
         )
     })?;
     config.rate_hz = frame_rate.hz();
-    let mut world = SoccerSource::new(config, settings.seed).context("soccer configuration")?;
+    let mut world =
+        SoccerSource::of_kind(config, kind, settings.seed).context("soccer configuration")?;
     let bus = Bus::open(bus, KIND.binary())?;
-    let out = bus.publisher::<TrackFrame>()?;
-    // Every robot's true activity beside its tracks, for the view: published as its frame is
-    // made, a little before the track it goes with (it is no stage's input, and the view
-    // finds it by sequence number).
+    // Every robot's true activity beside its frames, for the view: published as its frame is
+    // made, a little before the frame it goes with (it is no stage's input, and the view finds
+    // it by sequence number).
     let truth = bus.publisher::<ActivityFrame>()?;
-    paced(&bus, &out, settings, || {
-        let (track, activity, _) = world.next_frame(None);
-        if let Err(e) = truth.send(&activity) {
+    let mut next = move || {
+        let frames = world.next_frames(None);
+        if let Err(e) = truth.send(&frames.activity) {
             tracing::warn!(
                 "cannot publish the truth of frame {}: {e}",
-                activity.header.seq
+                frames.activity.header.seq
             );
         }
-        track
-    })
+        frames
+    };
+    match kind {
+        SourceKind::Sim => {
+            let out = bus.publisher::<TrackFrame>()?;
+            paced(&bus, &out, settings, || next().track)
+        }
+        SourceKind::Vision => {
+            let out = bus.publisher::<VisionFrame>()?;
+            paced(&bus, &out, settings, || {
+                next()
+                    .vision
+                    .expect("the vision source shows its cameras' frames")
+            })
+        }
+    }
 }
 
 /// Publishes `next`'s frames on the run's schedule: `settings.frames` of them (0: until

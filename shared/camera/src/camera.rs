@@ -13,10 +13,12 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+use glam::DVec2;
 use seeker_frames::{
-    Detection, GroundTruth, Header, MAX_AGENTS, RobotPose, StageStamps, TEAM_BLUE, VisionFrame,
+    BallDetection, Detection, GroundTruth, Header, MAX_AGENTS, RobotPose, StageStamps, TEAM_BLUE,
+    VisionFrame,
 };
-use seeker_tagworld::Snapshot;
+use seeker_tagworld::{RobotState, Snapshot};
 
 /// Mixed into the seed so the cameras draw from a stream of their own: the same seed gives the
 /// same game whether or not it is watched.
@@ -64,6 +66,79 @@ pub struct VisionConfig {
     pub outlier_rate: f64,
     /// Team colour of the tag robots; their ids are 0, 1, …
     pub team: u8,
+    /// How the cameras see a ball, where the world has one.
+    #[serde(default)]
+    pub ball: BallVision,
+}
+
+/// The cameras' view of the ball. ssl-vision finds the ball as an orange blob: its position is
+/// noisier than a robot's pattern and it is lost more often, above all when a robot's body
+/// hides it (a ball held at the dribbler sits half under the robot's hood).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BallVision {
+    /// Position noise σ of a ball at rest, mm per axis.
+    pub noise_at_rest_mm: f64,
+    /// Growth of σ with the ball's speed, mm per m/s (motion blur over the exposure).
+    pub noise_per_m_s_mm: f64,
+    /// Probability that a ball in view goes undetected in one frame.
+    pub dropout_rate: f64,
+    /// Probability that a ball held at a robot's dribbler is hidden in one frame.
+    pub hidden_when_held: f64,
+    pub confidence: f64,
+}
+
+impl Default for BallVision {
+    fn default() -> Self {
+        Self {
+            noise_at_rest_mm: 1.5,
+            noise_per_m_s_mm: 2.0,
+            dropout_rate: 0.01,
+            hidden_when_held: 0.3,
+            confidence: 0.9,
+        }
+    }
+}
+
+impl BallVision {
+    /// A ball seen exactly, every frame.
+    pub fn perfect() -> Self {
+        Self {
+            noise_at_rest_mm: 0.0,
+            noise_per_m_s_mm: 0.0,
+            dropout_rate: 0.0,
+            hidden_when_held: 0.0,
+            ..Self::default()
+        }
+    }
+}
+
+/// A robot in front of the cameras: its state and the pattern they read (team, id).
+#[derive(Debug, Clone, Copy)]
+pub struct SeenRobot<'a> {
+    pub state: &'a RobotState,
+    pub team: u8,
+    pub robot_id: u8,
+}
+
+/// The ball in front of the cameras.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeenBall {
+    /// mm and mm/s.
+    pub pos: DVec2,
+    pub vel: DVec2,
+    /// At a robot's dribbler, where the robot may hide it.
+    pub held: bool,
+}
+
+/// One instant of a world, as the cameras look at it.
+#[derive(Debug, Clone, Copy)]
+pub struct Scene<'a> {
+    /// The world's clock, s (the vision clock).
+    pub t: f64,
+    /// The header's truth label.
+    pub truth_label: u8,
+    pub robots: &'a [SeenRobot<'a>],
+    pub ball: Option<SeenBall>,
 }
 
 impl Default for VisionConfig {
@@ -96,6 +171,7 @@ impl Default for VisionConfig {
             frame_drop_rate: 0.001,
             outlier_rate: 0.001,
             team: TEAM_BLUE,
+            ball: BallVision::default(),
         }
     }
 }
@@ -117,6 +193,7 @@ impl VisionConfig {
             dropout_rate: 0.0,
             frame_drop_rate: 0.0,
             outlier_rate: 0.0,
+            ball: BallVision::perfect(),
             ..cfg
         }
     }
@@ -153,6 +230,9 @@ pub struct ObservationStats {
     pub outliers: u64,
     pub dropouts: u64,
     pub frames_dropped: u64,
+    pub ball_detections: u64,
+    /// Balls in view not reported: dropped, or hidden by the robot holding them.
+    pub balls_missed: u64,
 }
 
 /// The two cameras, seeded.
@@ -183,21 +263,43 @@ impl CameraModel {
         self.stats
     }
 
-    /// The cameras' view of `snapshot`, as frame `seq`. The vision clock is the game's time.
+    /// The cameras' view of the tag game's `snapshot`, as frame `seq`: its robots are
+    /// [`VisionConfig::team`]'s, ids 0, 1, …; the truth label is the seeker.
     pub fn observe(&mut self, snapshot: &Snapshot, seq: u64, t_capture_ns: u64) -> VisionFrame {
+        let robots: Vec<SeenRobot> = snapshot
+            .robots
+            .iter()
+            .enumerate()
+            .map(|(i, state)| SeenRobot {
+                state,
+                team: self.cfg.team,
+                robot_id: i as u8,
+            })
+            .collect();
+        let scene = Scene {
+            t: snapshot.t,
+            truth_label: snapshot.seeker as u8,
+            robots: &robots,
+            ball: None,
+        };
+        self.observe_scene(&scene, seq, t_capture_ns)
+    }
+
+    /// The cameras' view of `scene`, as frame `seq`. The vision clock is the world's time.
+    pub fn observe_scene(&mut self, scene: &Scene, seq: u64, t_capture_ns: u64) -> VisionFrame {
         let mut frame: VisionFrame = bytemuck::Zeroable::zeroed();
-        frame.header = Header::new(seq, t_capture_ns, snapshot.seeker as u8);
-        frame.t_frame = snapshot.t;
+        frame.header = Header::new(seq, t_capture_ns, scene.truth_label);
+        frame.t_frame = scene.t;
         frame.stamps = StageStamps::default();
         frame.truth = GroundTruth::known(&[]);
-        for (pose, r) in frame.truth.poses.iter_mut().zip(&snapshot.robots) {
+        for (pose, r) in frame.truth.poses.iter_mut().zip(scene.robots) {
             *pose = RobotPose {
-                x: r.pos.x as f32,
-                y: r.pos.y as f32,
-                theta: r.theta as f32,
+                x: r.state.pos.x as f32,
+                y: r.state.pos.y as f32,
+                theta: r.state.theta as f32,
             };
         }
-        frame.truth.count = snapshot.robots.len().min(MAX_AGENTS) as u32;
+        frame.truth.count = scene.robots.len().min(MAX_AGENTS) as u32;
 
         let cfg = &self.cfg;
         let normal = |sigma: f64| Normal::new(0.0, sigma.max(0.0)).expect("σ ≥ 0 is valid");
@@ -216,7 +318,7 @@ impl CameraModel {
             }
             let dt_capture = (jitter.sample(&mut self.rng))
                 .clamp(-3.0 * cfg.capture_jitter_s, 3.0 * cfg.capture_jitter_s);
-            let t_capture = snapshot.t + dt_capture;
+            let t_capture = scene.t + dt_capture;
             let t_sent = t_capture + (cfg.latency_mean_s + latency.sample(&mut self.rng)).max(0.0);
             let Some(block) = frame.push_camera() else {
                 break;
@@ -225,7 +327,8 @@ impl CameraModel {
             block.frame_number = frame_number;
             block.t_capture = t_capture;
             block.t_sent = t_sent;
-            for (i, robot) in snapshot.robots.iter().enumerate().take(MAX_AGENTS) {
+            for seen in scene.robots.iter().take(MAX_AGENTS) {
+                let robot = seen.state;
                 if robot.pos.x < layout.x_min_mm || robot.pos.x > layout.x_max_mm {
                     continue;
                 }
@@ -255,11 +358,36 @@ impl CameraModel {
                     x: x as f32,
                     y: y as f32,
                     orientation: wrap(theta) as f32,
-                    robot_id: i as u8,
-                    team: cfg.team,
+                    robot_id: seen.robot_id,
+                    team: seen.team,
                     _reserved: [0; 2],
                 });
             }
+            // The ball's draws come after the robots', so a world without a ball (the tag game)
+            // draws exactly what it drew before balls were seen.
+            let Some(ball) = scene.ball else {
+                continue;
+            };
+            if ball.pos.x < layout.x_min_mm || ball.pos.x > layout.x_max_mm {
+                continue;
+            }
+            let seen = &cfg.ball;
+            let hidden = ball.held && self.rng.random::<f64>() < seen.hidden_when_held;
+            if hidden || self.rng.random::<f64>() < seen.dropout_rate {
+                self.stats.balls_missed += 1;
+                continue;
+            }
+            let pos = ball.pos + ball.vel * dt_capture;
+            let sigma = seen.noise_at_rest_mm + seen.noise_per_m_s_mm * ball.vel.length() / 1000.0;
+            let x = pos.x + layout.offset_mm[0] + sigma * unit.sample(&mut self.rng);
+            let y = pos.y + layout.offset_mm[1] + sigma * unit.sample(&mut self.rng);
+            self.stats.ball_detections += 1;
+            block.push_ball(BallDetection {
+                confidence: seen.confidence as f32,
+                x: x as f32,
+                y: y as f32,
+                z: 0.0,
+            });
         }
         frame
     }

@@ -17,4 +17,7 @@ pub mod calibrate;
 pub mod camera;
 
 pub use calibrate::{Calibration, calibrate};
-pub use camera::{CameraLayout, CameraModel, ObservationStats, VisionConfig};
+pub use camera::{
+    BallVision, CameraLayout, CameraModel, ObservationStats, Scene, SeenBall, SeenRobot,
+    VisionConfig,
+};

@@ -11,6 +11,7 @@ use seeker_crf::agent::AgentDecoder;
 use seeker_features::metrics::{Scores, score_classes};
 use seeker_features::space::Field;
 use seeker_frames::ActivityFrame;
+use seeker_frontend::SourceKind;
 use seeker_soccerworld::SoccerConfig;
 
 pub mod activity_model;
@@ -28,6 +29,8 @@ pub struct SoccerGames {
     pub config: SoccerConfig,
     pub seeds: Vec<u64>,
     pub seconds: f64,
+    /// Which source's tracks the methods see: the true states or the tracker's.
+    pub source: SourceKind,
 }
 
 /// How often a relational class names the right agent: of the agent-frames truly of the
@@ -171,6 +174,8 @@ pub struct MethodScores {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SoccerReport {
     pub division: String,
+    /// The test games' source.
+    pub source: SourceKind,
     pub robots: usize,
     pub seeds: Vec<u64>,
     pub seconds_per_game: f64,
@@ -297,7 +302,7 @@ pub fn benchmark(
     let mut answers = Vec::new();
     let mut played = Vec::new();
     for &seed in &games.seeds {
-        let (frames, activities) = activity_model::play(&cfg, seed, games.seconds)?;
+        let (frames, activities) = activity_model::play(&cfg, games.source, seed, games.seconds)?;
         let mut rules = rules::SoccerRules::new(&cfg);
         for (track, activity) in frames.iter().zip(&activities) {
             answers.push(rules.label(track));
@@ -334,6 +339,7 @@ pub fn benchmark(
     }
     Ok(SoccerReport {
         division: cfg.division.name().to_string(),
+        source: games.source,
         robots: cfg.robots(),
         seeds: games.seeds.clone(),
         seconds_per_game: games.seconds,
@@ -355,9 +361,10 @@ pub fn write_report(
 /// The report as Markdown: per method, the per-class table and the relations.
 pub fn markdown(report: &SoccerReport) -> String {
     let mut s = format!(
-        "## Division {} ({} robots): seeds {:?}, {} s each, {} agent-frames\n\n",
+        "## Division {} ({} robots), `{}` source: seeds {:?}, {} s each, {} agent-frames\n\n",
         report.division.to_uppercase(),
         report.robots,
+        report.source.name(),
         report.seeds,
         report.seconds_per_game,
         report.agent_frames
@@ -530,6 +537,7 @@ mod tests {
             config: SoccerConfig::division_b(),
             seeds: vec![9],
             seconds: 20.0,
+            source: SourceKind::Sim,
         };
         let report = benchmark(&games, None).expect("valid");
         let rules = &report.methods[0];

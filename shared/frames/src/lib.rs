@@ -31,6 +31,7 @@ use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 mod activity;
 mod clock;
+pub mod legacy;
 pub mod rate;
 mod validate;
 
@@ -50,6 +51,9 @@ pub const MAX_AGENTS: usize = 32;
 pub const MAX_CAMERAS: usize = 4;
 /// Robot detections per camera frame: every agent a frame can carry, in one camera.
 pub const MAX_DETECTIONS: usize = MAX_AGENTS;
+/// Ball detections per camera frame: ssl-vision reports every orange blob, the ball and a few
+/// false ones (a shirt, a reflection); the tracker picks among them.
+pub const MAX_BALL_DETECTIONS: usize = 4;
 /// Observation-function values one [`FeatureFrame`] can carry.
 pub const MAX_OBSERVATIONS: usize = 384;
 /// The longest look-ahead of the classifier's fixed-lag decoder: 10 s at 60 Hz.
@@ -229,10 +233,23 @@ pub struct Detection {
     pub _reserved: [u8; 2],
 }
 
-/// One camera's detection frame (`SSL_DetectionFrame`, robots only).
+/// One ball as ssl-vision reports it (`SSL_DetectionBall`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, ZeroCopySend)]
+#[type_name("seeker.BallDetection.v1")]
+pub struct BallDetection {
+    pub confidence: f32,
+    /// Millimetres.
+    pub x: f32,
+    pub y: f32,
+    /// Millimetres above the floor, where the camera estimates it (0: not said).
+    pub z: f32,
+}
+
+/// One camera's detection frame (`SSL_DetectionFrame`): its robots and its balls.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.CameraDetections.v2")]
+#[type_name("seeker.CameraDetections.v3")]
 pub struct CameraDetections {
     /// Vision clock, seconds: when the image was taken.
     pub t_capture: f64,
@@ -241,8 +258,9 @@ pub struct CameraDetections {
     pub camera_id: u32,
     pub frame_number: u32,
     pub num_robots: u32,
-    pub _reserved: u32,
+    pub num_balls: u32,
     pub robots: [Detection; MAX_DETECTIONS],
+    pub balls: [BallDetection; MAX_BALL_DETECTIONS],
 }
 
 impl CameraDetections {
@@ -262,6 +280,22 @@ impl CameraDetections {
         self.num_robots += 1;
         true
     }
+
+    /// The ball detections present (`num_balls` clamped to capacity).
+    pub fn balls(&self) -> &[BallDetection] {
+        &self.balls[..(self.num_balls as usize).min(MAX_BALL_DETECTIONS)]
+    }
+
+    /// Appends a ball detection; returns false (and drops it) when the frame is full.
+    pub fn push_ball(&mut self, ball: BallDetection) -> bool {
+        let n = self.num_balls as usize;
+        if n >= MAX_BALL_DETECTIONS {
+            return false;
+        }
+        self.balls[n] = ball;
+        self.num_balls += 1;
+        true
+    }
 }
 
 /// What the cameras saw at one instant: the source stage's output.
@@ -270,7 +304,7 @@ impl CameraDetections {
 /// run unsynchronised, gives one frame per camera frame.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
-#[type_name("seeker.VisionFrame.v3")]
+#[type_name("seeker.VisionFrame.v4")]
 pub struct VisionFrame {
     pub header: Header,
     /// Vision clock, seconds: the instant this frame stands for; the tracker reports its
@@ -520,6 +554,17 @@ pub trait Frame: Pod + ZeroCopySend + std::fmt::Debug + 'static {
     /// Checks the counts and values a reader must not trust from a file or another process.
     fn validate(&self) -> Result<(), FrameError>;
 
+    /// How to read this type's frames of an older layout (`type_name`, `layout_version`,
+    /// `size` bytes each, as a recording's schema names them), where the type still knows it:
+    /// old recordings read as before.
+    fn older_layout(
+        _type_name: &str,
+        _layout_version: u32,
+        _size: usize,
+    ) -> Option<fn(&[u8]) -> Self> {
+        None
+    }
+
     /// The frame's bytes as written to recordings (little-endian on every supported target).
     fn as_bytes(&self) -> &[u8] {
         bytemuck::bytes_of(self)
@@ -527,7 +572,16 @@ pub trait Frame: Pod + ZeroCopySend + std::fmt::Debug + 'static {
 }
 
 macro_rules! impl_frame {
-    ($ty:ty, $name:literal, $version:literal, $topic:literal, $validate:path) => {
+    ($ty:ty, $name:literal, $version:literal, $topic:literal, $validate:path, $older:path) => {
+        impl_frame!($ty, $name, $version, $topic, $validate; fn older_layout(
+            type_name: &str,
+            layout_version: u32,
+            size: usize,
+        ) -> Option<fn(&[u8]) -> Self> {
+            $older(type_name, layout_version, size)
+        });
+    };
+    ($ty:ty, $name:literal, $version:literal, $topic:literal, $validate:path $(; $($extra:tt)*)?) => {
         impl Frame for $ty {
             const TYPE_NAME: &'static str = $name;
             const LAYOUT_VERSION: u32 = $version;
@@ -547,16 +601,18 @@ macro_rules! impl_frame {
             fn validate(&self) -> Result<(), FrameError> {
                 $validate(self)
             }
+            $($($extra)*)?
         }
     };
 }
 
 impl_frame!(
     VisionFrame,
-    "seeker.VisionFrame.v3",
-    3,
+    "seeker.VisionFrame.v4",
+    4,
     "vision",
-    validate::vision_frame
+    validate::vision_frame,
+    legacy::vision_frame_of
 );
 impl_frame!(
     TrackFrame,
@@ -611,8 +667,9 @@ impl_frame!(
 // Layout is part of the wire contract: a change here must come with a version bump.
 const _: () = assert!(std::mem::size_of::<Header>() == 24);
 const _: () = assert!(std::mem::size_of::<StageStamps>() == 64);
-const _: () = assert!(std::mem::size_of::<CameraDetections>() == 672);
-const _: () = assert!(std::mem::size_of::<VisionFrame>() == 3184);
+const _: () = assert!(std::mem::size_of::<CameraDetections>() == 736);
+const _: () = assert!(std::mem::size_of::<VisionFrame>() == 3440);
+const _: () = assert!(std::mem::size_of::<legacy::VisionFrameV3>() == 3184);
 const _: () = assert!(std::mem::size_of::<TrackedAgent>() == 44);
 const _: () = assert!(std::mem::size_of::<TrackedBall>() == 32);
 const _: () = assert!(std::mem::size_of::<TrackFrame>() == 1936);

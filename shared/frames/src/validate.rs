@@ -1,9 +1,9 @@
 //! Checks of frames that come from outside the process (files, shared memory).
 
 use crate::{
-    FeatureFrame, LABEL_NONE, LABEL_UNKNOWN, LabelFrame, MAX_AGENTS, MAX_CAMERAS, MAX_DETECTIONS,
-    MAX_LAG, MAX_OBSERVATIONS, RefereeFrame, TEAM_BLUE, TEAM_NONE, TEAM_YELLOW, TRACK_COASTING,
-    TrackFrame, VisionFrame,
+    FeatureFrame, LABEL_NONE, LABEL_UNKNOWN, LabelFrame, MAX_AGENTS, MAX_BALL_DETECTIONS,
+    MAX_CAMERAS, MAX_DETECTIONS, MAX_LAG, MAX_OBSERVATIONS, RefereeFrame, TEAM_BLUE, TEAM_NONE,
+    TEAM_YELLOW, TRACK_COASTING, TrackFrame, VisionFrame,
 };
 
 /// A frame whose contents cannot be what a stage wrote.
@@ -136,6 +136,13 @@ pub(crate) fn vision_frame(f: &VisionFrame) -> Result<(), FrameError> {
             "num_robots",
             cam.num_robots as u64,
             MAX_DETECTIONS,
+        )?;
+        check_count(
+            "VisionFrame",
+            seq,
+            "num_balls",
+            cam.num_balls as u64,
+            MAX_BALL_DETECTIONS,
         )?;
     }
     // A detection's own values are the tracker's to judge (it counts the invalid ones).

@@ -27,6 +27,6 @@ mod track;
 pub mod tracked;
 
 pub use simulated::{SourceConfig, SourceKind, VisionSource};
-pub use soccer_source::SoccerSource;
+pub use soccer_source::{SoccerFrames, SoccerSource};
 pub use track::TrackerStage;
 pub use tracked::TrackedFeedStage;

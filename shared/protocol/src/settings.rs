@@ -140,8 +140,9 @@ pub const PAPER_ROBOTS: usize = 3;
 #[serde(rename_all = "kebab-case")]
 pub struct SimSettings {
     /// sim: ideal robots, perfect cameras; vision: real dynamics, calibrated cameras; soccer:
-    /// the robot-soccer game (12 robots: division B, or 22: division A), its true tracks.
-    #[arg(long, default_value = "vision", value_parser = ["sim", "vision", "soccer"])]
+    /// the robot-soccer game (12 robots: division B, or 22: division A), its true tracks;
+    /// soccer-vision: the same game's camera frames, robots and ball.
+    #[arg(long, default_value = "vision", value_parser = ["sim", "vision", "soccer", "soccer-vision"])]
     pub world: String,
     /// Robots in the game (its field grows to keep the paper's area per robot).
     #[arg(long, default_value_t = PAPER_ROBOTS, value_parser = robots)]
@@ -244,8 +245,10 @@ pub struct SslReceiveSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, clap::Args)]
 #[serde(rename_all = "kebab-case")]
 pub struct TrackerSettings {
-    /// ekf: the tracker; truth: take the perfect cameras' detections as the state (sim world).
-    #[arg(long, default_value = "ekf", value_parser = ["ekf", "truth"])]
+    /// ekf: the tracker; truth: take the perfect cameras' detections as the state (sim world);
+    /// soccer: the EKF and the ball filter on the soccer world's field of `--robots` (12:
+    /// division B, 22: division A), each team's robots in fixed slots.
+    #[arg(long, default_value = "ekf", value_parser = ["ekf", "truth", "soccer"])]
     pub tracker: String,
     /// Tune for a real SSL log on a field LENGTHxWIDTH mm (e.g. 12040x9020).
     #[arg(long)]

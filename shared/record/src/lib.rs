@@ -428,18 +428,30 @@ impl Recording {
         };
         let info = &self.channels[index];
         let expected = FrameSchema::of::<F>();
-        if info.schema != expected {
-            return Err(RecordError::SchemaMismatch {
-                path: self.path.clone(),
-                topic: info.topic.clone(),
-                expected: expected.describe(),
-                found: info.schema.describe(),
-            });
-        }
-        let size = std::mem::size_of::<F>();
+        // Today's layout is cast; an older one the type still knows is read into today's.
+        let read: fn(&[u8]) -> F = if info.schema == expected {
+            bytemuck::pod_read_unaligned
+        } else {
+            let schema = &info.schema;
+            match (schema.byte_order == expected.byte_order)
+                .then(|| F::older_layout(&schema.type_name, schema.layout_version, schema.size))
+                .flatten()
+            {
+                Some(read) => read,
+                None => {
+                    return Err(RecordError::SchemaMismatch {
+                        path: self.path.clone(),
+                        topic: info.topic.clone(),
+                        expected: expected.describe(),
+                        found: info.schema.describe(),
+                    });
+                }
+            }
+        };
+        let size = info.schema.size;
         let mut out = Vec::with_capacity(info.messages);
         for (i, bytes) in self.payloads[index].chunks_exact(size).enumerate() {
-            let frame: F = bytemuck::pod_read_unaligned(bytes);
+            let frame: F = read(bytes);
             frame.validate().map_err(|source| RecordError::BadFrame {
                 path: self.path.clone(),
                 topic: info.topic.clone(),

@@ -160,6 +160,16 @@ fn something_that_is_not_mcap_says_what_it_found() {
 
 /// Writes a channel by hand, as another program (or an older Seeker) might.
 fn hand_written(path: &Path, schema: &FrameSchema, payload: &[u8], with_metadata: bool) {
+    hand_written_on(path, TrackFrame::TOPIC, schema, payload, with_metadata)
+}
+
+fn hand_written_on(
+    path: &Path,
+    topic: &str,
+    schema: &FrameSchema,
+    payload: &[u8],
+    with_metadata: bool,
+) {
     let mut w = mcap::Writer::new(std::io::BufWriter::new(
         std::fs::File::create(path).unwrap(),
     ))
@@ -179,7 +189,7 @@ fn hand_written(path: &Path, schema: &FrameSchema, payload: &[u8], with_metadata
         )
         .unwrap();
     let cid = w
-        .add_channel(sid, TrackFrame::TOPIC, ENCODING, &BTreeMap::new())
+        .add_channel(sid, topic, ENCODING, &BTreeMap::new())
         .unwrap();
     let header = mcap::records::MessageHeader {
         channel_id: cid,
@@ -205,6 +215,40 @@ fn another_layout_version_is_refused_by_name() {
     let msg = err.to_string();
     assert!(matches!(err, RecordError::SchemaMismatch { .. }), "{msg}");
     assert!(msg.contains("v3") && msg.contains("v2"), "{msg}");
+}
+
+#[test]
+fn a_recording_of_version_3_vision_frames_reads_as_before() {
+    use seeker_frames::legacy::VisionFrameV3;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("vision-v3.mcap");
+    let mut old = VisionFrameV3::zeroed();
+    old.header.seq = 9;
+    old.t_frame = 1.5;
+    old.num_cameras = 1;
+    old.cameras[0].num_robots = 1;
+    old.cameras[0].robots[0].x = 250.0;
+    let schema = FrameSchema {
+        type_name: "seeker.VisionFrame.v3".into(),
+        layout_version: 3,
+        size: std::mem::size_of::<VisionFrameV3>(),
+        byte_order: "little".into(),
+    };
+    hand_written_on(
+        &path,
+        VisionFrame::TOPIC,
+        &schema,
+        bytemuck::bytes_of(&old),
+        true,
+    );
+    let frames = Recording::open(&path)
+        .unwrap()
+        .frames::<VisionFrame>()
+        .unwrap();
+    assert_eq!(frames.len(), 1);
+    assert_eq!((frames[0].header.seq, frames[0].t_frame), (9, 1.5));
+    assert_eq!(frames[0].cameras()[0].robots()[0].x, 250.0);
+    assert!(frames[0].cameras()[0].balls().is_empty());
 }
 
 #[test]

@@ -21,7 +21,10 @@ use seeker_protocol::{Role, ServiceKind, Settings};
 
 use crate::config::{FileConfig, LEAD_US, LatencyConfig, Supervision};
 use crate::hosts::{PlacementError, Share, place};
-use crate::source::{DEFAULT_SSL_FIELD_MM, SOCCER, Source, SourceError, VisionFile, resolve};
+use crate::source::{
+    DEFAULT_SSL_FIELD_MM, SOCCER, SOCCER_VISION, Source, SourceError, VisionFile, is_soccer,
+    resolve,
+};
 
 mod run_settings;
 use run_settings::invalid;
@@ -184,8 +187,12 @@ impl RunPlan {
             })
         };
         match &run.source {
-            // The soccer world's source publishes its tracks itself.
+            // The soccer world's source publishes its true tracks itself, or its cameras' frames
+            // for the soccer tracker (both teams in fixed slots, the ball filter).
             Source::Live { world } if world == SOCCER => {}
+            Source::Live { world } if world == SOCCER_VISION => {
+                services.push(tracker("soccer", None))
+            }
             Source::Live { world } => {
                 services.push(tracker(if world == "sim" { "truth" } else { "ekf" }, None))
             }
@@ -206,7 +213,7 @@ impl RunPlan {
                 activity_class: activity_classes(&run.model),
                 // The live soccer world publishes every robot's true activity beside its tracks.
                 activity_truth: run.activity_model
-                    && matches!(&run.source, Source::Live { world } if world == SOCCER),
+                    && matches!(&run.source, Source::Live { world } if is_soccer(world)),
                 referee: matches!(run.source, Source::Feed(_)),
                 upstream,
             }));
@@ -430,7 +437,7 @@ fn live_field(run: &RunSettings) -> Option<FieldMm> {
     let Source::Live { world } = &run.source else {
         return None;
     };
-    if world == SOCCER {
+    if is_soccer(world) {
         let cfg = seeker_soccerworld::SoccerConfig::for_robots(run.robots)?;
         return Some(FieldMm {
             length_mm: cfg.field.length_mm,

@@ -83,7 +83,7 @@ pub enum SourceError {
     BadFeed { spec: String, message: String },
     #[error(transparent)]
     Feed(#[from] seeker_feed::FeedError),
-    #[error("world must be \"sim\", \"vision\" or \"soccer\", found {0:?}")]
+    #[error("world must be \"sim\", \"vision\", \"soccer\" or \"soccer-vision\", found {0:?}")]
     BadWorld(String),
     #[error("cannot read the replay file {path}: {source}")]
     Read {
@@ -182,11 +182,19 @@ impl Source {
 
 /// The live worlds: the tag game on ideal robots and perfect cameras (`sim`), on real
 /// dynamics, cameras and the EKF (`vision`), and the robot-soccer game, whose source publishes
-/// its true tracks (`soccer`: the camera model does not see a ball yet).
-pub const LIVE_WORLDS: [&str; 3] = ["sim", "vision", "soccer"];
+/// its true tracks (`soccer`) or its cameras' frames, for the EKF and the ball filter
+/// (`soccer-vision`).
+pub const LIVE_WORLDS: [&str; 4] = ["sim", "vision", "soccer", SOCCER_VISION];
 
-/// The robot-soccer world's name among [`LIVE_WORLDS`].
+/// The robot-soccer world's name among [`LIVE_WORLDS`], as its true tracks.
 pub const SOCCER: &str = "soccer";
+/// The robot-soccer world through the cameras and the tracker.
+pub const SOCCER_VISION: &str = "soccer-vision";
+
+/// Whether a live world is the robot-soccer game (either source).
+pub fn is_soccer(world: &str) -> bool {
+    world == SOCCER || world == SOCCER_VISION
+}
 
 /// Decides what `--source` names. For a real log this reads only up to its first geometry
 /// message (the tracker needs the field size); for a recording, its channels are checked.

@@ -27,9 +27,11 @@
 //! assert!((robot.vx - 1000.0).abs() < 50.0, "{} mm/s", robot.vx);
 //! ```
 
+pub mod ball;
 pub mod ekf;
 mod slots;
 mod tracker;
 
+pub use ball::{BallStats, BallTracker, BallTrackerConfig};
 pub use slots::{RobotKey, Slots};
 pub use tracker::{Tracker, TrackerConfig, TrackerStats, parse_field_mm};

@@ -14,7 +14,7 @@ use crate::ekf::{
     Measurement, MeasurementCovariance, OMEGA, RobotFilter, THETA, UpdateOutcome, VX, VY, X, Y,
     wrap_angle,
 };
-use crate::{RobotKey, Slots};
+use crate::{BallStats, BallTracker, BallTrackerConfig, RobotKey, Slots};
 
 /// The tracker's tuning. Defaults are matched to the camera model's defaults (themselves the
 /// real log's figures) and to the robots' motion.
@@ -63,6 +63,9 @@ pub struct TrackerConfig {
     pub field_margin_mm: f64,
     /// Detections below this confidence are rejected before the gate.
     pub min_confidence: f64,
+    /// The ball's filter, where the cameras see one.
+    #[serde(default)]
+    pub ball: BallTrackerConfig,
 }
 
 impl Default for TrackerConfig {
@@ -87,6 +90,7 @@ impl Default for TrackerConfig {
             field_width_mm: 3500.0,
             field_margin_mm: 400.0,
             min_confidence: 0.1,
+            ball: BallTrackerConfig::default(),
         }
     }
 }
@@ -194,6 +198,7 @@ pub struct Tracker {
     tracks: BTreeMap<RobotKey, Track>,
     stats: TrackerStats,
     robot_stats: BTreeMap<RobotKey, TrackerStats>,
+    ball: BallTracker,
     /// Vision clock time of the last frame processed.
     frame_t: f64,
 }
@@ -205,6 +210,7 @@ impl Tracker {
             tracks: BTreeMap::new(),
             stats: TrackerStats::default(),
             robot_stats: BTreeMap::new(),
+            ball: BallTracker::new(cfg.ball),
             frame_t: f64::NEG_INFINITY,
         }
     }
@@ -219,6 +225,10 @@ impl Tracker {
 
     pub fn robot_stats(&self) -> &BTreeMap<RobotKey, TrackerStats> {
         &self.robot_stats
+    }
+
+    pub fn ball_stats(&self) -> &BallStats {
+        self.ball.stats()
     }
 
     /// Robots that have ever been tracked.
@@ -244,6 +254,7 @@ impl Tracker {
                 self.robot_stats.entry(key).or_default().add(outcome);
             }
         }
+        self.ball.process(frame);
         self.frame_t = frame.t_frame;
         for track in self.tracks.values_mut() {
             if track.updated_this_frame {
@@ -409,6 +420,7 @@ impl Tracker {
         for (slot, key) in out.agents.iter_mut().zip(slots.keys()) {
             *slot = self.estimate(*key);
         }
+        out.ball = self.ball.estimate();
         out.truth = frame.truth;
         out.stamps = frame.stamps;
         out

@@ -26,6 +26,14 @@ pub struct SoccerArgs {
     /// Seconds of each game.
     #[arg(long, default_value_t = 300.0, value_parser = seeker_process::bounds::give_up_seconds)]
     seconds: f64,
+    /// The test games' tracks: the true states (sim) or the cameras, the EKF and the ball
+    /// filter (vision).
+    #[arg(long, value_enum, default_value = "sim")]
+    source: super::dataset::Source,
+    /// The training and hold-out games' source (default: --source's); --train-source sim
+    /// --source vision is the paper's Table II transfer, for activities.
+    #[arg(long, value_enum)]
+    train_source: Option<super::dataset::Source>,
     /// The activity CRF's training games' seeds.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
     train_seeds: Vec<u64>,
@@ -192,6 +200,7 @@ fn soccer_model(
         train_seeds: args.train_seeds.clone(),
         holdout_seeds: args.holdout_seeds.clone(),
         seconds: args.train_seconds,
+        source: args.train_source.unwrap_or(args.source).into(),
     };
     unseen(&games)?;
     let bar = crate::progress::bar(
@@ -228,6 +237,7 @@ fn soccer(args: SoccerArgs) -> Result<()> {
         config,
         seeds: args.seeds.clone(),
         seconds: args.seconds,
+        source: args.source.into(),
     };
     let (model, training) = soccer_model(&args, &config)?;
     let mut report = soccer::benchmark(&games, model.as_ref()).context("the test games")?;
@@ -238,14 +248,15 @@ fn soccer(args: SoccerArgs) -> Result<()> {
             .prefix("seeker-crfsuite-")
             .tempdir()
             .context("cannot make a directory for python-crfsuite's files")?;
+        let train_source = args.train_source.unwrap_or(args.source).into();
         let peer = seeker_experiments::real::Peer {
             python: python.clone(),
             work: work.path().to_path_buf(),
         };
-        let play = |seeds: &[u64], seconds: f64| {
+        let play = |seeds: &[u64], seconds: f64, source: seeker_frontend::SourceKind| {
             seeds
                 .iter()
-                .map(|&seed| soccer::activity_model::play(&config, seed, seconds))
+                .map(|&seed| soccer::activity_model::play(&config, source, seed, seconds))
                 .collect::<Result<Vec<_>, _>>()
                 .context("playing the games")
         };
@@ -253,9 +264,9 @@ fn soccer(args: SoccerArgs) -> Result<()> {
             &peer,
             &model.space,
             soccer::activity_model::field(&config),
-            &play(&args.train_seeds, args.train_seconds)?,
-            &play(&args.holdout_seeds, args.train_seconds)?,
-            &play(&args.seeds, args.seconds)?,
+            &play(&args.train_seeds, args.train_seconds, train_source)?,
+            &play(&args.holdout_seeds, args.train_seconds, train_source)?,
+            &play(&args.seeds, args.seconds, games.source)?,
         )
         .context("python-crfsuite")?;
         report.methods.extend(rows);

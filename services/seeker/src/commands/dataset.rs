@@ -143,37 +143,40 @@ fn soccer(args: Args) -> Result<()> {
             "--robots is the tag game's, found --robots {robots}: a soccer game's division sets its robots (--division b: 12, a: 22)"
         );
     }
-    if matches!(args.source, Source::Vision) {
+    let kind = SourceKind::from(args.source);
+    if args.with_vision && kind == SourceKind::Sim {
         bail!(
-            "--source vision: the soccer world has no camera model of the ball yet; use --source sim (the true states)"
+            "--with-vision: the soccer world's sim source makes no VisionFrames (--source vision does)"
         );
-    }
-    if args.with_vision {
-        bail!("--with-vision: the soccer world's sim source makes no VisionFrames");
     }
     let cfg = match args.division.unwrap_or(DivisionName::B) {
         DivisionName::B => SoccerConfig::division_b(),
         DivisionName::A => SoccerConfig::division_a(),
     };
     let frames = (args.seconds * cfg.rate_hz).round() as u64;
-    let metadata = soccer::metadata(&cfg, args.seed, frames);
+    let metadata = soccer::metadata(&cfg, kind, args.seed, frames);
     let mut file = DatasetFile::create(&args.out, &metadata, frames, "playing")?;
-    let summary = soccer::generate_into(&cfg, args.seed, frames, |track, activity| {
-        file.writer.write(track)?;
-        file.writer.write(activity)?;
-        file.frame_written();
-        Ok::<(), seeker_record::RecordError>(())
-    });
+    let summary =
+        soccer::generate_into(&cfg, kind, args.seed, frames, |vision, track, activity| {
+            if let Some(vision) = vision.filter(|_| args.with_vision) {
+                file.writer.write(vision)?;
+            }
+            file.writer.write(track)?;
+            file.writer.write(activity)?;
+            file.frame_written();
+            Ok::<(), seeker_record::RecordError>(())
+        });
     let summary = file.close(&args.out, summary, "invalid soccer configuration")?;
     if args.json {
         return super::print_json(&summary);
     }
     println!(
-        "wrote {} ({} frames, {:.0} s, soccer division {}, {} robots, seed {})",
+        "wrote {} ({} frames, {:.0} s, soccer division {}, {} source, {} robots, seed {})",
         args.out.display(),
         summary.frames,
         summary.seconds,
         summary.division,
+        summary.source.name(),
         summary.robots,
         summary.seed
     );

@@ -12,7 +12,7 @@ use seeker_crf::path::PathStep;
 use seeker_features::space::activity::{ActivitySpace, ActivitySpec};
 use seeker_features::space::{Field, Sizes, SpaceError};
 use seeker_frames::{ActivityFrame, TrackFrame};
-use seeker_frontend::SoccerSource;
+use seeker_frontend::{SoccerSource, SourceKind};
 use seeker_soccerworld::{Activity, SoccerConfig, SoccerConfigError};
 
 /// Chains are cut into sequences of this many frames (10 s at 60 Hz) for the fits' threads.
@@ -27,6 +27,14 @@ pub struct TrainGames {
     pub train_seeds: Vec<u64>,
     pub holdout_seeds: Vec<u64>,
     pub seconds: f64,
+    /// The games as which source saw them (a model file from before there was a choice:
+    /// `sim`).
+    #[serde(default = "sim_source")]
+    pub source: SourceKind,
+}
+
+fn sim_source() -> SourceKind {
+    SourceKind::Sim
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -41,14 +49,16 @@ pub enum SoccerModelError {
     NoSeeds { what: &'static str },
 }
 
-/// A game's tracks and every robot's activity, `seconds` long.
+/// A game's tracks, as the source of `kind` gives them, and every robot's activity, `seconds`
+/// long.
 pub fn play(
     cfg: &SoccerConfig,
+    kind: SourceKind,
     seed: u64,
     seconds: f64,
 ) -> Result<(Vec<TrackFrame>, Vec<ActivityFrame>), SoccerConfigError> {
     let frames = (seconds * cfg.rate_hz).round() as usize;
-    let mut source = SoccerSource::new(*cfg, seed)?;
+    let mut source = SoccerSource::of_kind(*cfg, kind, seed)?;
     Ok((0..frames)
         .map(|_| {
             let (t, a, _) = source.next_frame(None);
@@ -176,7 +186,10 @@ pub fn train(
         });
     }
     let play_all = |seeds: &[u64]| -> Result<Vec<_>, SoccerConfigError> {
-        seeds.iter().map(|&s| play(cfg, s, games.seconds)).collect()
+        seeds
+            .iter()
+            .map(|&s| play(cfg, games.source, s, games.seconds))
+            .collect()
     };
     let began = Instant::now();
     let train_games = play_all(&games.train_seeds)?;

@@ -162,12 +162,13 @@ pub fn scores(
 mod tests {
     use super::*;
     use seeker_features::space::activity::ActivitySpec;
+    use seeker_frontend::SourceKind;
     use seeker_soccerworld::SoccerConfig;
 
     #[test]
     fn every_robots_chain_is_written_as_its_sequences_one_attribute_a_quantity() {
         let cfg = SoccerConfig::division_b();
-        let games = vec![activity_model::play(&cfg, 9, 1.0).unwrap()];
+        let games = vec![activity_model::play(&cfg, SourceKind::Sim, 9, 1.0).unwrap()];
         let frames: Vec<&[TrackFrame]> = games.iter().map(|(f, _)| f.as_slice()).collect();
         let spec = ActivitySpec::of_data(activity_model::sizes(&cfg), &frames).unwrap();
         let space = ActivitySpace::new(spec).unwrap();

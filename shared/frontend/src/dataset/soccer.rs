@@ -5,16 +5,20 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use seeker_frames::{ActivityFrame, TrackFrame};
+use seeker_frames::{ActivityFrame, TrackFrame, VisionFrame};
 use seeker_soccerworld::{Activity, GameEvent, KickKind, SoccerConfig, SoccerConfigError};
 
 use super::GenerateError;
-use crate::soccer_source::{SOCCER_TEAMS, SoccerSource, activity_classes};
+use crate::simulated::SourceKind;
+use crate::soccer_source::{
+    SOCCER_TEAMS, SoccerSource, activity_classes, soccer_tracker_config, soccer_vision,
+};
 
 /// What a generated soccer dataset holds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SoccerSummary {
     pub division: String,
+    pub source: SourceKind,
     pub seed: u64,
     pub frames: u64,
     pub seconds: f64,
@@ -30,11 +34,16 @@ pub struct SoccerSummary {
 }
 
 /// What a soccer dataset's recording says of itself.
-pub fn metadata(cfg: &SoccerConfig, seed: u64, frames: u64) -> BTreeMap<String, String> {
-    BTreeMap::from([
+pub fn metadata(
+    cfg: &SoccerConfig,
+    kind: SourceKind,
+    seed: u64,
+    frames: u64,
+) -> BTreeMap<String, String> {
+    let mut metadata = BTreeMap::from([
         ("kind".to_string(), "dataset".to_string()),
         ("world".to_string(), "soccer".to_string()),
-        ("source".to_string(), "sim".to_string()),
+        ("source".to_string(), kind.name().to_string()),
         ("division".to_string(), cfg.division.name().to_string()),
         ("seed".to_string(), seed.to_string()),
         ("robots".to_string(), cfg.robots().to_string()),
@@ -50,17 +59,35 @@ pub fn metadata(cfg: &SoccerConfig, seed: u64, frames: u64) -> BTreeMap<String, 
             "seeker_version".to_string(),
             env!("CARGO_PKG_VERSION").to_string(),
         ),
-    ])
+    ]);
+    if kind == SourceKind::Vision {
+        // What the cameras and the tracker were, beside the game.
+        for (key, value) in [
+            ("vision", serde_json::to_string(&soccer_vision(cfg))),
+            (
+                "tracker",
+                serde_json::to_string(&soccer_tracker_config(cfg)),
+            ),
+        ] {
+            metadata.insert(
+                key.to_string(),
+                value.expect("a camera and tracker configuration serializes"),
+            );
+        }
+    }
+    metadata
 }
 
-/// Plays `frames` ticks of `cfg`'s game from `seed`, handing each frame pair to `sink`.
+/// Plays `frames` ticks of `cfg`'s game from `seed` as the source of `kind` shows it, handing
+/// each tick's frames to `sink` (the cameras' frame for `vision` only).
 pub fn generate_into<E>(
     cfg: &SoccerConfig,
+    kind: SourceKind,
     seed: u64,
     frames: u64,
-    mut sink: impl FnMut(&TrackFrame, &ActivityFrame) -> Result<(), E>,
+    mut sink: impl FnMut(Option<&VisionFrame>, &TrackFrame, &ActivityFrame) -> Result<(), E>,
 ) -> Result<SoccerSummary, GenerateError<E, SoccerConfigError>> {
-    let mut source = SoccerSource::new(*cfg, seed)?;
+    let mut source = SoccerSource::of_kind(*cfg, kind, seed)?;
     let mut activity_frames: BTreeMap<String, u64> = Activity::ALL
         .iter()
         .map(|a| (a.name().to_string(), 0))
@@ -68,7 +95,8 @@ pub fn generate_into<E>(
     let (mut passes, mut shots, mut restarts) = (0, 0, 0);
     let mut score = [0, 0];
     for _ in 0..frames {
-        let (track, activity, truth) = source.next_frame(None);
+        let seen = source.next_frames(None);
+        let truth = source.world().snapshot_ref();
         for a in &truth.activities {
             *activity_frames
                 .entry(a.activity.name().to_string())
@@ -89,10 +117,11 @@ pub fn generate_into<E>(
             }
         }
         score = truth.score;
-        sink(&track, &activity).map_err(GenerateError::Sink)?;
+        sink(seen.vision.as_ref(), &seen.track, &seen.activity).map_err(GenerateError::Sink)?;
     }
     Ok(SoccerSummary {
         division: cfg.division.name().to_string(),
+        source: kind,
         seed,
         frames,
         seconds: frames as f64 * cfg.dt(),

@@ -89,7 +89,7 @@ impl RunSettings {
             } => robots,
             _ => None,
         };
-        let soccer = matches!(&source, Source::Live { world } if world == SOCCER);
+        let soccer = matches!(&source, Source::Live { world } if is_soccer(world));
         let (robots, name) = match recorded {
             Some(n) if over.robots.is_none() => (n, "the recording's robots".to_string()),
             // The file's robots are the tag game's; the soccer game fields its division's.
