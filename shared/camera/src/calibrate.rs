@@ -446,6 +446,7 @@ mod tests {
                 t_capture: t,
                 t_sent: t + 0.01,
                 receive_ns: 0,
+                balls: Vec::new(),
                 robots: vec![RobotDetection {
                     team: 0,
                     robot_id: 3,
@@ -477,6 +478,7 @@ mod tests {
                 t_capture: k as f64 / 60.0,
                 t_sent: k as f64 / 60.0,
                 receive_ns: 0,
+                balls: Vec::new(),
                 robots: vec![RobotDetection {
                     team: 0,
                     robot_id: 1,

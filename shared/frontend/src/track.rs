@@ -153,3 +153,54 @@ fn truth_frame(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use seeker_frames::TRACK_UNTRACKED;
+
+    /// The real RoboCup log's balls reach the tracker: ssl-vision saw the ball in one camera
+    /// or the other through the 5 s, and the ball filter follows it on every frame after the
+    /// first, on the field, at the speeds a league ball moves.
+    #[test]
+    fn the_real_logs_ball_is_tracked() {
+        let path = std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../tests/data/ssl/robocup2022-kiks-vs-erforce-5s.log"
+        ));
+        let log = seeker_league::ssl_stream::read_path(path).expect("the real log reads");
+        let (frames, stats) = log.vision_frames();
+        assert_eq!(stats.ball_detections_dropped, 0);
+        let with_ball = frames
+            .iter()
+            .filter(|f| f.cameras().iter().any(|c| !c.balls().is_empty()))
+            .count();
+        // The log's two cameras each see half the field; the ball is in one of them.
+        assert!(
+            with_ball * 100 > frames.len() * 45,
+            "a ball in {with_ball} of {} camera frames",
+            frames.len()
+        );
+        let (length, width) = (12_000.0, 9_000.0);
+        let mut stage = TrackerStage::for_ssl(length, width, 11);
+        let tracks: Vec<TrackFrame> = frames.iter().map(|f| stage.track(f)).collect();
+        let untracked = tracks
+            .iter()
+            .skip(1)
+            .filter(|t| t.ball.status == TRACK_UNTRACKED)
+            .count();
+        assert_eq!(untracked, 0, "the ball lost on {untracked} frames");
+        let fastest = tracks
+            .iter()
+            .map(|t| t.ball.vx.hypot(t.ball.vy))
+            .fold(0.0f32, f32::max);
+        assert!(fastest < 10_000.0, "a ball at {fastest} mm/s");
+        for t in &tracks {
+            assert!(
+                t.ball.x.abs() < 7_000.0 && t.ball.y.abs() < 5_500.0,
+                "{:?}",
+                t.ball
+            );
+        }
+    }
+}

@@ -213,6 +213,7 @@ pub fn read_csv(input: impl BufRead) -> Result<Imported, ImportError> {
                     t_sent: t,
                     receive_ns: (t * 1e9) as i64,
                     robots: Vec::new(),
+                    balls: Vec::new(),
                 },
                 line,
             )

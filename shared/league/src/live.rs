@@ -428,6 +428,7 @@ impl TrackerFeed {
             t_sent: packet.timestamp,
             receive_ns: arrived_ns as i64,
             robots: Vec::new(),
+            balls: Vec::new(),
         };
         self.counts.camera(&as_camera, &mut self.last_heard);
         self.counts.detections_without_id += packet.robots_unidentified as u64;

@@ -10,7 +10,7 @@
 
 use prost::Message;
 
-use seeker_frames::{TEAM_BLUE, TEAM_YELLOW};
+use seeker_frames::{BallDetection, TEAM_BLUE, TEAM_YELLOW};
 
 /// The generated types (prost's naming: `SSL_WrapperPacket` is [`proto::SslWrapperPacket`]).
 #[allow(clippy::all, clippy::pedantic, missing_docs)]
@@ -120,6 +120,16 @@ fn camera_frame(
         t_sent: d.t_sent,
         receive_ns,
         robots,
+        balls: d
+            .balls
+            .iter()
+            .map(|b| BallDetection {
+                confidence: b.confidence,
+                x: b.x,
+                y: b.y,
+                z: b.z.unwrap_or(0.0),
+            })
+            .collect(),
     }
 }
 
@@ -332,6 +342,8 @@ pub struct CameraFrame {
     /// The logger's receive time, ns.
     pub receive_ns: i64,
     pub robots: Vec<RobotDetection>,
+    /// Every ball ssl-vision found (the ball, and any orange blob it took for one).
+    pub balls: Vec<BallDetection>,
 }
 
 #[cfg(test)]

@@ -14,8 +14,8 @@ use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap, HashMap, VecDeque};
 
 use seeker_frames::{
-    CameraDetections, Detection, GroundTruth, Header, LABEL_UNKNOWN, MAX_DETECTIONS, StageStamps,
-    TEAM_YELLOW, VisionFrame,
+    CameraDetections, Detection, GroundTruth, Header, LABEL_UNKNOWN, MAX_BALL_DETECTIONS,
+    MAX_DETECTIONS, StageStamps, TEAM_YELLOW, VisionFrame,
 };
 
 use crate::messages::CameraFrame;
@@ -439,6 +439,8 @@ pub fn read(reader: impl std::io::Read) -> Result<SslLog, SslLogError> {
 pub struct ConversionStats {
     /// Detections beyond a frame's capacity, dropped lowest confidence first.
     pub detections_dropped: usize,
+    /// Ball detections beyond a frame's capacity, dropped lowest confidence first.
+    pub ball_detections_dropped: usize,
 }
 
 impl SslLog {
@@ -499,6 +501,15 @@ pub(crate) fn fill_camera(
             team: r.team,
             _reserved: [0; 2],
         });
+    }
+    let mut balls = cam.balls.clone();
+    if balls.len() > MAX_BALL_DETECTIONS {
+        balls.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
+        stats.ball_detections_dropped += balls.len() - MAX_BALL_DETECTIONS;
+        balls.truncate(MAX_BALL_DETECTIONS);
+    }
+    for ball in balls {
+        block.push_ball(ball);
     }
 }
 
