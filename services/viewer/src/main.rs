@@ -13,10 +13,8 @@ use anyhow::{Result, bail};
 use clap::Parser;
 use serde_json::json;
 
-use seeker_bus::{Bus, BusArgs, Delivery, Flow, Patience, RunEnd};
-use seeker_frames::{
-    ActivityFrame, ActivityLabelFrame, Frame, LabelFrame, RefereeFrame, TrackFrame,
-};
+use seeker_bus::{Bus, BusArgs, Delivery, Patience, RunEnd, keep_following, watch_to_the_end};
+use seeker_frames::{ActivityFrame, ActivityLabelFrame, LabelFrame, RefereeFrame, TrackFrame};
 use seeker_protocol::settings::ViewerSettings;
 use seeker_protocol::{ServiceKind, Summary, say_summary};
 use seeker_view::live::{LiveView, TRACK_WAIT};
@@ -56,34 +54,31 @@ fn run(args: Args) -> Result<()> {
     // of an activity model's frames where the source publishes it (the live soccer world):
     // each kept by the thread that owns its subscriber. The truth's thread is not joined, as
     // that stream marks no end of its own.
+    let bus_args = &args.bus;
     let tracks = Arc::new(RecentTracks::default());
     let track_thread = {
         let tracks = tracks.clone();
-        keep_following(&args.bus, patience, true, move |f: &TrackFrame| {
-            tracks.put(f)
-        })?
+        let keep = move |f: &TrackFrame| tracks.put(f);
+        keep_following(bus_args, KIND.binary(), patience, true, keep).map_err(anyhow::Error::msg)?
     };
     let referee = Arc::new(Mutex::new(None));
     let referee_thread = match settings.referee {
         true => {
             let latest = referee.clone();
-            Some(keep_following(
-                &args.bus,
-                patience,
-                true,
-                move |f: &RefereeFrame| {
-                    *latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(*f)
-                },
-            )?)
+            let keep = move |f: &RefereeFrame| {
+                *latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(*f)
+            };
+            let thread = keep_following(bus_args, KIND.binary(), patience, true, keep);
+            Some(thread.map_err(anyhow::Error::msg)?)
         }
         false => None,
     };
     let truth = Arc::new(RecentFrames::<ActivityFrame>::default());
     if settings.activity_truth {
         let truth = truth.clone();
-        keep_following(&args.bus, patience, false, move |f: &ActivityFrame| {
-            truth.put(f)
-        })?;
+        let keep = move |f: &ActivityFrame| truth.put(f);
+        keep_following(bus_args, KIND.binary(), patience, false, keep)
+            .map_err(anyhow::Error::msg)?;
     }
     let bus = Bus::open(&args.bus, KIND.binary())?;
     let field = settings
@@ -118,12 +113,12 @@ fn run(args: Args) -> Result<()> {
         );
     };
     // An activity model's classifier publishes every agent's answers; any other, one label.
-    let (end, malformed, wake) = if settings.activity_class.is_empty() {
-        watch_each(&bus, patience, say_ready, |label: &LabelFrame| {
+    let watched = if settings.activity_class.is_empty() {
+        watch_to_the_end(&bus, patience, say_ready, |label: &LabelFrame| {
             watch.show(label.header.seq, |view, track| view.frame(track, label))
         })?
     } else {
-        watch_each(&bus, patience, say_ready, |answer: &ActivityLabelFrame| {
+        watch_to_the_end(&bus, patience, say_ready, |answer: &ActivityLabelFrame| {
             let seq = answer.header.seq;
             let truth = settings
                 .activity_truth
@@ -134,7 +129,7 @@ fn run(args: Args) -> Result<()> {
             })
         })?
     };
-    if let RunEnd::UpstreamSilent(d) = end {
+    if let RunEnd::UpstreamSilent(d) = watched.end {
         tracing::warn!("no answer for {d:?}");
     }
     let _ = track_thread.join();
@@ -143,43 +138,7 @@ fn run(args: Args) -> Result<()> {
     }
     say_summary(&Summary {
         view: Some(watch.summary()),
-        ..Summary::new(watch.shown, malformed, Some(wake))
+        ..Summary::new(watch.shown, watched.malformed, Some(watched.wake))
     });
     Ok(())
-}
-
-/// Follows `F` on a thread of its own, handing each frame to `keep`, to its stream's end
-/// (`to_the_end`) or for as long as the viewer runs.
-fn keep_following<F: Frame + Send>(
-    bus: &BusArgs,
-    patience: Patience,
-    to_the_end: bool,
-    mut keep: impl FnMut(&F) + Send + 'static,
-) -> Result<std::thread::JoinHandle<Option<Result<RunEnd, seeker_bus::BusError>>>> {
-    let name = format!("{}-{}", KIND.binary(), F::TOPIC);
-    seeker_bus::follow_on_thread::<F>(bus, name, false, patience, move |frame, _| {
-        keep(frame);
-        match to_the_end {
-            true => Flow::until_the_end(frame.header()),
-            false => Flow::Continue,
-        }
-    })
-    .map_err(|e| anyhow::anyhow!("cannot subscribe to {}: {e}", F::TOPIC))
-}
-
-/// Shows each frame `F` of the run by `show`, once subscribed and ready, to the stream's end;
-/// how it ended, its malformed frames and the wake-ups.
-fn watch_each<F: Frame>(
-    bus: &Bus,
-    patience: Patience,
-    say_ready: impl FnOnce(),
-    mut show: impl FnMut(&F),
-) -> Result<(RunEnd, u64, seeker_process::wake::WakeStats)> {
-    let input = bus.subscriber::<F>()?;
-    say_ready();
-    let end = input.run(patience, |frame, _| {
-        show(frame);
-        Flow::until_the_end(frame.header())
-    })?;
-    Ok((end, input.malformed(), input.wake_stats()))
 }

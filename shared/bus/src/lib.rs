@@ -94,7 +94,8 @@ pub use seeker_protocol::{BusArgs, Delivery};
 
 mod subscriber;
 pub use subscriber::{
-    Flow, FrameSubscriber, LINGER, Patience, RunEnd, end_of_stage, follow, follow_on_thread,
+    Flow, FrameSubscriber, LINGER, Patience, RunEnd, Watched, end_of_stage, follow,
+    follow_on_thread, keep_following, watch_to_the_end,
 };
 
 mod publisher;

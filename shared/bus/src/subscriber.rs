@@ -431,3 +431,53 @@ pub fn follow_on_thread<F: Frame + Send>(
         )),
     }
 }
+
+/// A thread following `F` for a process that watches several streams (the viewer), named
+/// `<process>-<topic>`, handing each frame to `keep`: to its stream's end (`to_the_end`), or for
+/// as long as the process runs (a stream that marks no end of its own).
+pub fn keep_following<F: Frame + Send>(
+    args: &BusArgs,
+    process: &str,
+    patience: Patience,
+    to_the_end: bool,
+    mut keep: impl FnMut(&F) + Send + 'static,
+) -> Result<std::thread::JoinHandle<Option<Result<RunEnd, BusError>>>, String> {
+    let name = format!("{process}-{}", F::TOPIC);
+    follow_on_thread::<F>(args, name, false, patience, move |frame, _| {
+        keep(frame);
+        match to_the_end {
+            true => Flow::until_the_end(frame.header()),
+            false => Flow::Continue,
+        }
+    })
+    .map_err(|e| format!("cannot subscribe to {}: {e}", F::TOPIC))
+}
+
+/// How a watched stream went: how it ended, its malformed frames, and the wake-ups.
+#[derive(Debug, Clone, Copy)]
+pub struct Watched {
+    pub end: RunEnd,
+    pub malformed: u64,
+    pub wake: WakeStats,
+}
+
+/// Subscribes to `F`, says it is ready (`say_ready`, once subscribed), and hands each frame to
+/// `show` to the stream's end.
+pub fn watch_to_the_end<F: Frame>(
+    bus: &Bus,
+    patience: Patience,
+    say_ready: impl FnOnce(),
+    mut show: impl FnMut(&F),
+) -> Result<Watched, BusError> {
+    let input = bus.subscriber::<F>()?;
+    say_ready();
+    let end = input.run(patience, |frame, _| {
+        show(frame);
+        Flow::until_the_end(frame.header())
+    })?;
+    Ok(Watched {
+        end,
+        malformed: input.malformed(),
+        wake: input.wake_stats(),
+    })
+}
