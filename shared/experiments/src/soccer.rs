@@ -349,6 +349,25 @@ pub fn benchmark(
     })
 }
 
+/// A report's file name: `soccer-activities-<division>`, then `-vision` for the `vision`
+/// source's test games, then `-from-<source>` where the model was trained on the other source
+/// (the transfer).
+pub fn report_stem(report: &SoccerReport) -> String {
+    let mut stem = format!("soccer-activities-{}", report.division);
+    if report.source == SourceKind::Vision {
+        stem += "-vision";
+    }
+    let trained_on = report
+        .training
+        .as_ref()
+        .and_then(|t| t.games.as_ref())
+        .map(|g| g.source);
+    if let Some(source) = trained_on.filter(|&s| s != report.source) {
+        stem += &format!("-from-{}", source.name());
+    }
+    stem
+}
+
 /// Writes `<out>/<stem>.{json,md,png,svg}`: the report, its tables and its figure.
 pub fn write_report(
     out: &std::path::Path,
@@ -392,9 +411,10 @@ pub fn markdown(report: &SoccerReport) -> String {
         && let Some(games) = &t.games
     {
         s += &format!(
-            "The activity CRF was trained on seeds {:?} and both λ* chosen on seeds {:?} ({} s each: {} agent-frames, {} relation items), in {:.0} s. The class path took {} steps over {} weights ({} row quantities × 9 classes, and the transitions); at λ* = {:.4} it keeps {} weights on {} quantities (hold-out macro-F1 {:.3}). The target path took {} steps over {} weights; at λ* = {:.4} it keeps {} on {} pair quantities (hold-out right target {:.3}). A frame's targets are decided together (distinct) for {}.\n\nSelected quantities: {}.\n\nSelected pair quantities: {}.\n\n",
+            "The activity CRF was trained on seeds {:?} and both λ* chosen on seeds {:?} (`{}` source, {} s each: {} agent-frames, {} relation items), in {:.0} s. The class path took {} steps over {} weights ({} row quantities × 9 classes, and the transitions); at λ* = {:.4} it keeps {} weights on {} quantities (hold-out macro-F1 {:.3}). The target path took {} steps over {} weights; at λ* = {:.4} it keeps {} on {} pair quantities (hold-out right target {:.3}). A frame's targets are decided together (distinct) for {}.\n\nSelected quantities: {}.\n\nSelected pair quantities: {}.\n\n",
             games.train_seeds,
             games.holdout_seeds,
+            games.source.name(),
             games.seconds,
             t.agent_frames,
             t.relation_items,
@@ -529,6 +549,50 @@ mod tests {
         // The delays are 0.2 s and 0.667 s; the median of two is the later.
         let median = onset.median_delay_s.unwrap();
         assert!((median - 40.0 / 60.0).abs() < 1e-9, "{median}");
+    }
+
+    #[test]
+    fn a_reports_name_says_its_test_source_and_a_transfer() {
+        let mut report = SoccerReport {
+            division: "b".into(),
+            source: SourceKind::Sim,
+            robots: 12,
+            seeds: vec![1],
+            seconds_per_game: 1.0,
+            agent_frames: 0,
+            methods: Vec::new(),
+            training: None,
+        };
+        assert_eq!(report_stem(&report), "soccer-activities-b");
+        report.source = SourceKind::Vision;
+        assert_eq!(report_stem(&report), "soccer-activities-b-vision");
+        let games = activity_model::TrainGames {
+            train_seeds: vec![1],
+            holdout_seeds: vec![2],
+            seconds: 1.0,
+            source: SourceKind::Sim,
+        };
+        report.training = Some(activity_model::TrainingSummary {
+            games: Some(games),
+            agent_frames: 0,
+            relation_items: 0,
+            class_weights: 0,
+            row_quantities: 0,
+            pair_weights: 0,
+            class_steps: 0,
+            lambda_star: 0.0,
+            active_weights: 0,
+            selected_quantities: Vec::new(),
+            holdout_macro_f1: 0.0,
+            target_steps: 0,
+            target_lambda_star: 0.0,
+            active_target_weights: 0,
+            selected_pair_quantities: Vec::new(),
+            holdout_target_accuracy: 0.0,
+            coupled_classes: Vec::new(),
+            seconds: 0.0,
+        });
+        assert_eq!(report_stem(&report), "soccer-activities-b-vision-from-sim");
     }
 
     #[test]

@@ -273,11 +273,7 @@ fn soccer(args: SoccerArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    soccer::write_report(
-        &args.out,
-        &format!("soccer-activities-{}", args.division),
-        &report,
-    )?;
+    soccer::write_report(&args.out, &soccer::report_stem(&report), &report)?;
     let md = soccer::markdown(&report);
     if args.json {
         return super::print_json(&report);
