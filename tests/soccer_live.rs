@@ -26,15 +26,22 @@ fn live_run(
     robots: &str,
     seconds: &str,
 ) -> (serde_json::Value, Vec<TrackFrame>, Vec<ActivityLabelFrame>) {
-    live_run_of(dir, "soccer", robots, seconds)
+    let (r, recording) = live_recording(dir, "soccer", robots, seconds, "track,activities");
+    let tracks = recording.frames::<TrackFrame>().expect("tracks recorded");
+    let answers = recording
+        .frames::<ActivityLabelFrame>()
+        .expect("answers recorded");
+    (r, tracks, answers)
 }
 
-fn live_run_of(
+/// A live soccer run of `world`, recording `topics`; its report and recording.
+fn live_recording(
     dir: &Path,
     world: &str,
     robots: &str,
     seconds: &str,
-) -> (serde_json::Value, Vec<TrackFrame>, Vec<ActivityLabelFrame>) {
+    topics: &str,
+) -> (serde_json::Value, Recording) {
     let out = dir.join("live.mcap").display().to_string();
     let r = report(supervisor(&[
         "--world",
@@ -48,15 +55,11 @@ fn live_run_of(
         "--record",
         &out,
         "--record-topics",
-        "track,activities",
+        topics,
         "--json",
     ]));
     let recording = Recording::open(Path::new(&out)).expect("the run's recording opens");
-    let tracks = recording.frames::<TrackFrame>().expect("tracks recorded");
-    let answers = recording
-        .frames::<ActivityLabelFrame>()
-        .expect("answers recorded");
-    (r, tracks, answers)
+    (r, recording)
 }
 
 #[test]
@@ -114,27 +117,49 @@ fn every_robots_live_activity_and_target_are_the_offline_models_frame_for_frame(
 
 /// `--world soccer-vision`: the cameras' frames go through the tracker process (the EKF and
 /// the ball filter) before the model. Its tracks are the offline `vision` source's, frame for
-/// frame, and the answers the offline model's on them.
+/// frame, and the answers the offline model's on them; the truth recorded beside them is the
+/// game's, every frame of it.
 #[test]
 fn the_soccer_game_through_the_cameras_and_the_tracker_is_the_offline_vision_source_live() {
     let dir = tempfile::tempdir().unwrap();
-    let (r, tracks, answers) = live_run_of(dir.path(), "soccer-vision", "12", "10");
+    let topics = "vision,track,activities,activity";
+    let (r, recording) = live_recording(dir.path(), "soccer-vision", "12", "10", topics);
+    let tracks = recording.frames::<TrackFrame>().expect("tracks recorded");
+    let answers = recording
+        .frames::<ActivityLabelFrame>()
+        .expect("answers recorded");
+    let truth = recording
+        .frames::<seeker_frames::ActivityFrame>()
+        .expect("the truth recorded");
+    let cameras = recording
+        .frames::<seeker_frames::VisionFrame>()
+        .expect("the cameras' frames recorded");
     assert_eq!(u(&r, "frames_classified"), 600, "{r}");
     assert_eq!(u(&r, "frames_lost"), 0, "{r}");
-    assert_eq!((tracks.len(), answers.len()), (600, 600));
+    assert_eq!(
+        (tracks.len(), answers.len(), truth.len(), cameras.len()),
+        (600, 600, 600, 600)
+    );
     let mut source = SoccerSource::of_kind(
         SoccerConfig::division_b(),
         seeker_frontend::SourceKind::Vision,
         5,
     )
     .unwrap();
-    let mut truth = SoccerSource::new(SoccerConfig::division_b(), 5).unwrap();
-    for track in &tracks {
-        let want = source.next_frames(None).track;
-        let (true_track, _, _) = truth.next_frame(None);
+    let mut world = SoccerSource::new(SoccerConfig::division_b(), 5).unwrap();
+    for ((track, activity), camera) in tracks.iter().zip(&truth).zip(&cameras) {
+        let want = source.next_frames(None);
+        let (true_track, true_activity, _) = world.next_frame(None);
         let seq = track.header.seq;
-        assert_eq!(track.agents(), want.agents(), "frame {seq}");
-        assert_eq!(track.ball, want.ball, "frame {seq}");
+        assert_eq!(
+            camera.cameras(),
+            want.vision.unwrap().cameras(),
+            "frame {seq}"
+        );
+        assert_eq!(track.agents(), want.track.agents(), "frame {seq}");
+        assert_eq!(track.ball, want.track.ball, "frame {seq}");
+        assert_eq!(activity.activity, true_activity.activity, "frame {seq}");
+        assert_eq!(activity.target, true_activity.target, "frame {seq}");
         // Tracked, not true: the ball is near where it is, not exactly there.
         assert_ne!(track.ball, true_track.ball, "frame {seq}");
     }
@@ -216,6 +241,21 @@ fn a_soccer_run_that_cannot_be_is_refused_before_anything_starts() {
     );
     let e = refused(&["--world", "soccer", "--seconds", "1", "--decoder", "lag:5"]);
     assert!(e.contains("filter"), "{e}");
+    // The truth is the live soccer world's: the tag game has none to record.
+    let e = refused(&[
+        "--world",
+        "vision",
+        "--seconds",
+        "1",
+        "--record",
+        "never.mcap",
+        "--record-topics",
+        "track,activity",
+    ]);
+    assert!(
+        e.contains("\"activity\"") && e.contains("live soccer world's truth"),
+        "{e}"
+    );
     // A field is an activity model's; the feature server refuses it for a one-role model.
     let out = std::process::Command::new(bin("feature-server"))
         .arg("--model")

@@ -13,7 +13,8 @@ use crossbeam_channel::Sender;
 
 use seeker_bus::{BusArgs, Flow, Patience, RunEnd};
 use seeker_frames::{
-    ActivityLabelFrame, FeatureFrame, Frame, LabelFrame, RefereeFrame, TrackFrame, VisionFrame,
+    ActivityFrame, ActivityLabelFrame, FeatureFrame, Frame, LabelFrame, RefereeFrame, TrackFrame,
+    VisionFrame,
 };
 use seeker_protocol::settings::{RecorderSettings, Topic};
 use seeker_protocol::{Ready, ServiceKind, Summary, say_ready, say_summary};
@@ -37,6 +38,7 @@ enum Item {
     Labels(Box<LabelFrame>),
     Referee(Box<RefereeFrame>),
     Activities(Box<ActivityLabelFrame>),
+    Activity(Box<ActivityFrame>),
 }
 
 fn main() -> ExitCode {
@@ -111,6 +113,9 @@ fn run(args: Args) -> Result<()> {
             Topic::Activities => {
                 follow::<ActivityLabelFrame>(b, |f| Item::Activities(Box::new(*f)), tx, give_up)
             }
+            Topic::Activity => {
+                follow::<ActivityFrame>(b, |f| Item::Activity(Box::new(*f)), tx, give_up)
+            }
         }?);
     }
     // Every topic's thread holds a sender: the channel closes when the last stream ends.
@@ -129,6 +134,7 @@ fn run(args: Args) -> Result<()> {
             Item::Labels(f) => writer.write_logged(&*f, arrived_ns)?,
             Item::Referee(f) => writer.write_logged(&*f, arrived_ns)?,
             Item::Activities(f) => writer.write_logged(&*f, arrived_ns)?,
+            Item::Activity(f) => writer.write_logged(&*f, arrived_ns)?,
         }
         written += 1;
         // Batches only what is already waiting: at 60 Hz every frame is flushed as it comes.

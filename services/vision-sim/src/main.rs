@@ -13,7 +13,9 @@ use clap::Parser;
 
 use seeker_bus::sending::{Due, Schedule, publish};
 use seeker_bus::{Bus, BusArgs, FramePublisher};
-use seeker_frames::{ActivityFrame, Frame, FrameRate, TrackFrame, VisionFrame, monotonic_ns};
+use seeker_frames::{
+    ActivityFrame, FLAG_END_OF_STREAM, Frame, FrameRate, TrackFrame, VisionFrame, monotonic_ns,
+};
 use seeker_frontend::{SoccerSource, SourceConfig, SourceKind, VisionSource};
 use seeker_process::SendingRate;
 use seeker_protocol::ServiceKind;
@@ -77,12 +79,18 @@ fn run_soccer(
     let mut world =
         SoccerSource::of_kind(config, kind, settings.seed).context("soccer configuration")?;
     let bus = Bus::open(bus, KIND.binary())?;
-    // Every robot's true activity beside its frames, for the view: published as its frame is
-    // made, a little before the frame it goes with (it is no stage's input, and the view finds
-    // it by sequence number).
+    // Every robot's true activity beside its frames, for the view and the recorder: published
+    // as its frame is made, a little before the frame it goes with (it is no stage's input, and
+    // the view finds it by sequence number). Its last frame, or the one a SIGTERM catches, ends
+    // its stream as the frames' does.
     let truth = bus.publisher::<ActivityFrame>()?;
+    let (on_bus, frames_in_run) = (&bus, settings.frames);
     let mut next = move || {
-        let frames = world.next_frames(None);
+        let mut frames = world.next_frames(None);
+        let seq = frames.activity.header.seq;
+        if seq + 1 == frames_in_run || on_bus.terminated() {
+            frames.activity.header.flags |= FLAG_END_OF_STREAM;
+        }
         if let Err(e) = truth.send(&frames.activity) {
             tracing::warn!(
                 "cannot publish the truth of frame {}: {e}",

@@ -9,8 +9,8 @@ use std::path::PathBuf;
 use serde::{Serialize, Serializer};
 
 use seeker_frames::{
-    ActivityLabelFrame, FeatureFrame, Frame, FrameRate, LabelFrame, MAX_AGENTS, RefereeFrame,
-    TrackFrame, VisionFrame,
+    ActivityFrame, ActivityLabelFrame, FeatureFrame, Frame, FrameRate, LabelFrame, MAX_AGENTS,
+    RefereeFrame, TrackFrame, VisionFrame,
 };
 use seeker_process::SendingRate;
 use seeker_process::bounds::give_up_seconds;

@@ -155,16 +155,20 @@ pub enum Topic {
     Referee,
     /// An activity model's answers: every agent's class marginals, class and target.
     Activities,
+    /// Every agent's true activity and target, where the source knows it (the live soccer
+    /// world).
+    Activity,
 }
 
 impl Topic {
-    pub const ALL: [Topic; 6] = [
+    pub const ALL: [Topic; 7] = [
         Topic::Vision,
         Topic::Track,
         Topic::Features,
         Topic::Labels,
         Topic::Referee,
         Topic::Activities,
+        Topic::Activity,
     ];
 
     /// Its frames' service name.
@@ -176,6 +180,7 @@ impl Topic {
             Topic::Labels => LabelFrame::TOPIC,
             Topic::Referee => RefereeFrame::TOPIC,
             Topic::Activities => ActivityLabelFrame::TOPIC,
+            Topic::Activity => ActivityFrame::TOPIC,
         }
     }
 }

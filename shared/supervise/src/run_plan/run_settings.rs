@@ -234,6 +234,17 @@ impl RunSettings {
                 ),
             ));
         }
+        let truth_live = matches!(&source, Source::Live { world } if is_soccer(world));
+        if record_topics.iter().any(|t| t == Topic::Activity) && !truth_live {
+            return Err(invalid(
+                &name,
+                format!(
+                    "\"activity\" is the live soccer world's truth (--world soccer or \
+                     soccer-vision); this run's source is {}",
+                    source.describe()
+                ),
+            ));
+        }
         if record_topics.iter().any(|t| t == Topic::Referee) && !matches!(source, Source::Feed(_)) {
             return Err(invalid(
                 &name,
