@@ -485,12 +485,8 @@ pub(crate) fn fill_camera(
     block.frame_number = cam.frame_number;
     block.t_capture = cam.t_capture;
     block.t_sent = cam.t_sent;
-    let mut robots = cam.robots.clone();
-    if robots.len() > MAX_DETECTIONS {
-        robots.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
-        stats.detections_dropped += robots.len() - MAX_DETECTIONS;
-        robots.truncate(MAX_DETECTIONS);
-    }
+    let robots = most_confident(&cam.robots, MAX_DETECTIONS, |r| r.confidence);
+    stats.detections_dropped += cam.robots.len() - robots.len();
     for r in robots {
         block.push(Detection {
             confidence: r.confidence,
@@ -502,15 +498,26 @@ pub(crate) fn fill_camera(
             _reserved: [0; 2],
         });
     }
-    let mut balls = cam.balls.clone();
-    if balls.len() > MAX_BALL_DETECTIONS {
-        balls.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
-        stats.ball_detections_dropped += balls.len() - MAX_BALL_DETECTIONS;
-        balls.truncate(MAX_BALL_DETECTIONS);
-    }
+    let balls = most_confident(&cam.balls, MAX_BALL_DETECTIONS, |b| b.confidence);
+    stats.ball_detections_dropped += cam.balls.len() - balls.len();
     for ball in balls {
         block.push_ball(ball);
     }
+}
+
+/// At most `capacity` of `detections`: all of them in their order where they fit, else the
+/// most confident.
+fn most_confident<T: Clone>(
+    detections: &[T],
+    capacity: usize,
+    confidence: impl Fn(&T) -> f32,
+) -> Vec<T> {
+    let mut kept = detections.to_vec();
+    if kept.len() > capacity {
+        kept.sort_by(|a, b| confidence(b).total_cmp(&confidence(a)));
+        kept.truncate(capacity);
+    }
+    kept
 }
 
 /// One camera as seen in a log.
