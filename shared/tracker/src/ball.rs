@@ -4,8 +4,9 @@
 //! A ball moves as nothing else on the field does: it rolls smoothly for seconds, then a kick
 //! takes it from rest to 6.5 m/s in one frame, and a robot's body hides it while it is held.
 //! So the filter is gated like a robot's, and a detection outside the gate is tried once more
-//! as a kick (the velocity uncertain by a kick's speed, the position by how far such a kick
-//! carries the ball since the last accepted detection) before it counts as gated.
+//! as a kick: a velocity jump of up to a kick's speed at the last accepted detection, which
+//! moves the position by the jump times the time since (the two uncertainties correlated, so
+//! the first detection after a kick gives its velocity too), before it counts as gated.
 
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -235,17 +236,17 @@ impl BallTracker {
             self.accepted(t, false);
             return;
         }
-        // A kick: the velocity may have jumped by up to a kick's speed since the last accepted
-        // detection, and the position by as far as that carries the ball.
+        // A kick: a velocity jump Δv (σ a kick's speed) at the last accepted detection, τ ago,
+        // has moved the ball by Δv·τ since: per axis it adds σ²·[τ² τ; τ 1] to the covariance
+        // of (position, velocity).
         let mut kicked = filter.clone();
-        let carried = cfg.kick_speed_mm_s * (t - self.last_accepted_t);
-        for (i, extra) in [
-            (X, carried),
-            (Y, carried),
-            (VX, cfg.kick_speed_mm_s),
-            (VY, cfg.kick_speed_mm_s),
-        ] {
-            kicked.p[(i, i)] += extra * extra;
+        let tau = t - self.last_accepted_t;
+        let s2 = cfg.kick_speed_mm_s * cfg.kick_speed_mm_s;
+        for (pos, vel) in [(X, VX), (Y, VY)] {
+            kicked.p[(pos, pos)] += s2 * tau * tau;
+            kicked.p[(pos, vel)] += s2 * tau;
+            kicked.p[(vel, pos)] += s2 * tau;
+            kicked.p[(vel, vel)] += s2;
         }
         if kicked.nis(&z, r) <= cfg.gate_chi2 {
             kicked.update(&z, r);
@@ -361,6 +362,9 @@ mod tests {
         for k in 1..=30 {
             let t = (59 + k) as f64 * dt;
             tracker.process(&frame(t, &[(6500.0 * k as f64 * dt, 0.0)]));
+            // The first detection after the kick gives its velocity.
+            let vx = tracker.estimate().vx;
+            assert!((vx - 6500.0).abs() < 100.0, "{k} frames after the kick: {vx} mm/s");
         }
         let stats = *tracker.stats();
         assert_eq!((stats.started, stats.gated), (1, 0), "{stats:?}");
