@@ -1109,6 +1109,50 @@ mod tests {
         assert_eq!(f.field_mm, None);
     }
 
+    /// The soccer world's true tracks need no tracker; its cameras' frames go through the soccer
+    /// tracker (both teams, the ball filter), and the field is the division's either way.
+    #[test]
+    fn the_soccer_world_through_the_cameras_gets_the_soccer_tracker() {
+        let soccer_model =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/soccer.activity.json");
+        let plan_of = |world: &str| {
+            RunPlan::new(
+                file(),
+                Overrides {
+                    world: Some(world.into()),
+                    robots: Some(22),
+                    model: Some(soccer_model.clone()),
+                    ..Overrides::default()
+                },
+                PathBuf::from("/tmp/run"),
+            )
+            .unwrap()
+        };
+        let truth = plan_of("soccer");
+        assert!(
+            truth
+                .services
+                .iter()
+                .all(|s| s.kind() != ServiceKind::Tracker)
+        );
+        let seen = plan_of("soccer-vision");
+        let Settings::Tracker(t) = &service(&seen, ServiceKind::Tracker).settings else {
+            unreachable!()
+        };
+        assert_eq!((t.tracker.as_str(), t.robots), ("soccer", 22));
+        let Settings::VisionSim(sim) = &service(&seen, ServiceKind::VisionSim).settings else {
+            unreachable!()
+        };
+        assert_eq!(sim.world, "soccer-vision");
+        let Settings::Features(f) = &service(&seen, ServiceKind::Features).settings else {
+            unreachable!()
+        };
+        assert_eq!(
+            f.field_mm.map(|f| (f.length_mm, f.width_mm)),
+            Some((12_000.0, 9000.0))
+        );
+    }
+
     /// The soccer world's viewer is told the activity model's classes, in class order, and
     /// that the source publishes the truth; a one-role model's viewer is told neither.
     #[test]

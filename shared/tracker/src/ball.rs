@@ -364,7 +364,10 @@ mod tests {
             tracker.process(&frame(t, &[(6500.0 * k as f64 * dt, 0.0)]));
             // The first detection after the kick gives its velocity.
             let vx = tracker.estimate().vx;
-            assert!((vx - 6500.0).abs() < 100.0, "{k} frames after the kick: {vx} mm/s");
+            assert!(
+                (vx - 6500.0).abs() < 100.0,
+                "{k} frames after the kick: {vx} mm/s"
+            );
         }
         let stats = *tracker.stats();
         assert_eq!((stats.started, stats.gated), (1, 0), "{stats:?}");
