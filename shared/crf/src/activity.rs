@@ -104,6 +104,16 @@ impl Ladders {
     /// `out[g]` += group g's score of a row of counts.
     #[inline]
     pub fn add(&self, prefix: &[f64], counts: &[u8], active: &[usize], out: &mut [f64]) {
+        // A width known when compiled: the classes' sums stay in registers, unrolled.
+        macro_rules! of_width {
+            ($($w:literal)+) => {
+                match self.groups {
+                    $($w => return self.add_of_width::<$w>(prefix, counts, active, out),)+
+                    _ => {}
+                }
+            };
+        }
+        of_width!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
         let g_n = self.groups;
         for &q in active {
             let (_, _, off) = self.rows[q];
@@ -112,6 +122,26 @@ impl Ladders {
                 *o += p;
             }
         }
+    }
+
+    /// [`Self::add`] over G groups: the same sums in the same order.
+    fn add_of_width<const G: usize>(
+        &self,
+        prefix: &[f64],
+        counts: &[u8],
+        active: &[usize],
+        out: &mut [f64],
+    ) {
+        let mut sum = [0.0; G];
+        sum.copy_from_slice(&out[..G]);
+        for &q in active {
+            let at = self.rows[q].2 + usize::from(counts[q]) * G;
+            let p: &[f64; G] = prefix[at..at + G].try_into().expect("G weights");
+            for g in 0..G {
+                sum[g] += p[g];
+            }
+        }
+        out[..G].copy_from_slice(&sum);
     }
 
     /// Group g's score of a row of counts.
@@ -356,6 +386,16 @@ impl CompiledActivity {
         &self.transitions
     }
 
+    /// exp of the transitions: the probability-space filter's matrix.
+    pub fn exp_transitions(&self) -> Vec<f64> {
+        self.transitions.iter().map(|p| p.exp()).collect()
+    }
+
+    /// An agent's causal filter over this model's chain, as the live classifier runs it.
+    pub fn filter(&self) -> crate::agent::AgentFilter {
+        crate::agent::AgentFilter::of_fixed_pairs(self.layout.classes, &self.transitions)
+    }
+
     /// The score of naming a target by its pair row, for relational class index r.
     pub fn target_score(&self, r: usize, counts: &[u8]) -> f64 {
         self.layout
@@ -382,6 +422,19 @@ impl CompiledActivity {
         let mut unary = vec![0.0; n * k];
         for (t, r) in rows.enumerate() {
             self.unary(table.row(r), &mut unary[t * k..(t + 1) * k]);
+        }
+        if decoder == AgentDecoder::Filter {
+            // The live classifier's filter ([`ActivityDecider`]), so offline is live.
+            let exp = self.exp_transitions();
+            let mut filter = self.filter();
+            return unary
+                .chunks(k)
+                .map(|u| {
+                    filter
+                        .step(u, &exp, |log| log.copy_from_slice(&self.transitions))
+                        .to_vec()
+                })
+                .collect();
         }
         let pair = self.transitions.repeat(n);
         crate::space::decode_potentials(k, &unary, &pair, decoder)

@@ -57,10 +57,11 @@ pub fn weight_name(catalog: AgentCatalog, k: usize) -> String {
     }
 }
 
-/// The agent model's causal filter, in probability space over exponentiated potentials
-/// ([`Transitions`]): P(yₜ = i | x₁..ₜ) ∝ e^{unary[i]} Σⱼ P(yₜ₋₁ = j | x₁..ₜ₋₁) e^{pair[j][i]}.
-/// The live classifier and [`AgentModel::marginals`] both run it. Where the products would
-/// underflow it takes [`chain::Filter`]'s log-space step instead.
+/// The agent and activity models' causal filter, in probability space over exponentiated
+/// potentials ([`Transitions`], or the activity model's fixed matrix): P(yₜ = i | x₁..ₜ) ∝
+/// e^{unary[i]} Σⱼ P(yₜ₋₁ = j | x₁..ₜ₋₁) e^{pair[j][i]}: l exponentials a frame, where the
+/// log-space step takes l² + 2l. The live classifier and [`AgentModel::marginals`] both run it.
+/// Where the products would underflow it takes [`chain::Filter`]'s log-space step instead.
 #[derive(Debug, Clone)]
 pub struct AgentFilter {
     labels: usize,
@@ -81,6 +82,26 @@ impl AgentFilter {
             started: false,
             in_logs: !transitions.exp_safe(),
         }
+    }
+
+    /// A filter of a chain whose pair potentials `log_pairs` (l × l) are the same every frame.
+    pub fn of_fixed_pairs(labels: usize, log_pairs: &[f64]) -> Self {
+        assert!((1..=chain::MAX_LABELS).contains(&labels));
+        let mut f = Self {
+            labels,
+            belief: [0.0; chain::MAX_LABELS],
+            started: false,
+            in_logs: !log_pairs.iter().all(|p| p.abs() <= EXP_SAFE_POTENTIAL),
+        };
+        f.reset();
+        f
+    }
+
+    /// Forgets the past (the next frame is treated as the first of a sequence).
+    pub fn reset(&mut self) {
+        self.belief = [0.0; chain::MAX_LABELS];
+        self.belief[..self.labels].fill(1.0 / self.labels as f64);
+        self.started = false;
     }
 
     pub fn labels(&self) -> usize {

@@ -125,6 +125,14 @@ impl ActivityFeatureFrame {
         let at = (i * MAX_AGENTS + j) * MAX_ACTIVITY_PAIRS;
         &mut self.pairs[at..at + (self.num_pairs as usize).min(MAX_ACTIVITY_PAIRS)]
     }
+
+    /// Pair quantity q's count of what agent j is to agent i: one store, for a feature server
+    /// that measures quantity by quantity.
+    #[inline]
+    pub fn set_pair(&mut self, i: usize, j: usize, q: usize, count: u8) {
+        debug_assert!(i < MAX_AGENTS && j < MAX_AGENTS && q < MAX_ACTIVITY_PAIRS);
+        self.pairs[(i * MAX_AGENTS + j) * MAX_ACTIVITY_PAIRS + q] = count;
+    }
 }
 
 /// Every agent's activity as the classifier decided it, live: per agent the class marginals

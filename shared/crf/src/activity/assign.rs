@@ -17,21 +17,25 @@ pub fn best_assignment<'a>(
         "{rows} rows cannot take distinct columns of {columns}"
     );
     // Minimise cost = −score, with forbidden pairs at a cost above any allowed total.
+    // The scores once, into the cost table the solver reads many times.
     let mut worst = 0f64;
+    let mut table = std::mem::take(&mut work.cost);
+    table.clear();
     for r in 0..rows {
         for c in 0..columns {
             let s = score(r, c);
             if s.is_finite() {
                 worst = worst.max(s.abs());
             }
+            table.push(s);
         }
     }
     let forbidden = 4.0 * (worst + 1.0) * (rows as f64 + 1.0);
-    let cost = |r: usize, c: usize| {
-        let s = score(r, c);
-        if s.is_finite() { -s } else { forbidden }
-    };
-    work.solve(rows, columns, &cost);
+    for s in &mut table {
+        *s = if s.is_finite() { -*s } else { forbidden };
+    }
+    work.solve(rows, columns, &table);
+    work.cost = table;
     &work.answer
 }
 
@@ -47,10 +51,13 @@ pub struct Assignment {
     slack: Vec<f64>,
     used: Vec<bool>,
     answer: Vec<usize>,
+    /// cost[r·columns + c], the last problem's.
+    cost: Vec<f64>,
 }
 
 impl Assignment {
-    fn solve(&mut self, rows: usize, columns: usize, cost: &dyn Fn(usize, usize) -> f64) {
+    /// `cost[r·columns + c]`: the assignment of least total cost.
+    fn solve(&mut self, rows: usize, columns: usize, cost: &[f64]) {
         let (n, m) = (rows, columns);
         for buf in [&mut self.u, &mut self.v, &mut self.slack] {
             buf.clear();
@@ -75,7 +82,7 @@ impl Assignment {
                     if self.used[c] {
                         continue;
                     }
-                    let reduced = cost(r0 - 1, c - 1) - self.u[r0] - self.v[c];
+                    let reduced = cost[(r0 - 1) * m + c - 1] - self.u[r0] - self.v[c];
                     if reduced < self.slack[c] {
                         self.slack[c] = reduced;
                         self.way[c] = c0;

@@ -16,8 +16,8 @@ use seeker_frames::{
 
 use super::CompiledActivity;
 use super::assign::{Assignment, best_assignment};
+use crate::agent::AgentFilter;
 use crate::agent::argmax;
-use crate::chain::Filter;
 
 /// Why a model or a frame cannot go live.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -47,8 +47,14 @@ pub struct ActivityFeatures {
     /// once per team and other), or the pair itself.
     of_other: Vec<usize>,
     of_pair: Vec<usize>,
+    /// The selected row quantities split the same way: the agent's team's (and the frame's),
+    /// or the agent's own.
+    of_team: Vec<usize>,
+    of_agent: Vec<usize>,
     /// This frame's counts of `of_other`, per team (0, 1) and other.
     other_counts: Vec<u8>,
+    /// This frame's counts of `of_team`, per team (0, 1).
+    team_rows: Vec<u8>,
 }
 
 impl ActivityFeatures {
@@ -61,12 +67,19 @@ impl ActivityFeatures {
             .target_active
             .iter()
             .partition(|&&q| model.space.pairs[q].of_team_and_other());
+        let (of_team, of_agent) = model
+            .active
+            .iter()
+            .partition(|&&q| model.space.rows[q].of_team());
         Ok(Self {
             measurer: ActivityMeasurer::new(&model.space),
             space_id: model.space.fingerprint(),
             of_other,
             of_pair,
+            of_team,
+            of_agent,
             other_counts: vec![0; 2 * MAX_AGENTS * MAX_ACTIVITY_PAIRS],
+            team_rows: vec![0; 2 * MAX_ACTIVITY_ROWS],
             model: Arc::new(model.clone()),
         })
     }
@@ -98,46 +111,65 @@ impl ActivityFeatures {
         out.rows[..n * MAX_ACTIVITY_ROWS].fill(0);
         out.pairs[..n * MAX_AGENTS * MAX_ACTIVITY_PAIRS].fill(0);
         out.present = 0;
-        let rows = &self.model.active;
         let mut functions = 0;
-        let team = |i: usize| self.measurer.geometry().team[i];
-        // What j is to any agent of team t, once: from a present agent of t other than j.
+        let measurer = &self.measurer;
+        let team = |i: usize| measurer.geometry().team[i];
+        let present: Vec<usize> = (0..n).filter(|&i| measurer.present(i)).collect();
+        // A team's (and the frame's) quantities, and what j is to any agent of team t, once
+        // per team: from a present agent of t (other than j).
         for t in 0..2u8 {
-            for j in (0..n).filter(|&j| self.measurer.present(j)) {
-                let Some(i) = (0..n).find(|&i| i != j && self.measurer.present(i) && team(i) == t)
-                else {
+            let at = usize::from(t) * MAX_ACTIVITY_ROWS;
+            if let Some(&i) = present.iter().find(|&&i| team(i) == t) {
+                let cache = &mut self.team_rows[at..at + MAX_ACTIVITY_ROWS];
+                measurer.selected_row_counts(space, &self.of_team, i, cache);
+                functions += self.of_team.len();
+            }
+            for &j in &present {
+                let Some(&i) = present.iter().find(|&&i| i != j && team(i) == t) else {
                     continue;
                 };
                 let at = (usize::from(t) * MAX_AGENTS + j) * MAX_ACTIVITY_PAIRS;
                 let cache = &mut self.other_counts[at..at + MAX_ACTIVITY_PAIRS];
-                self.measurer
-                    .selected_pair_counts(space, &self.of_other, i, j, cache);
+                measurer.selected_pair_counts(space, &self.of_other, i, j, cache);
                 functions += self.of_other.len();
             }
         }
-        for i in (0..n).filter(|&i| self.measurer.present(i)) {
+        for &i in &present {
             out.present |= 1 << i;
-            self.measurer
-                .selected_row_counts(space, rows, i, out.row_mut(i));
-            functions += rows.len();
-            let t = team(i);
-            for j in (0..n).filter(|&j| j != i && self.measurer.present(j)) {
+            let t = usize::from(team(i));
+            let row = out.row_mut(i);
+            if t < 2 {
+                for &q in &self.of_team {
+                    row[q] = self.team_rows[t * MAX_ACTIVITY_ROWS + q];
+                }
+            } else {
+                measurer.selected_row_counts(space, &self.of_team, i, row);
+                functions += self.of_team.len();
+            }
+            measurer.selected_row_counts(space, &self.of_agent, i, row);
+            functions += self.of_agent.len();
+            for &j in present.iter().filter(|&&j| j != i) {
                 let counts = out.pair_mut(i, j);
                 if t < 2 {
-                    let at = (usize::from(t) * MAX_AGENTS + j) * MAX_ACTIVITY_PAIRS;
+                    let at = (t * MAX_AGENTS + j) * MAX_ACTIVITY_PAIRS;
                     for &q in &self.of_other {
                         counts[q] = self.other_counts[at + q];
                     }
-                    self.measurer
-                        .selected_pair_counts(space, &self.of_pair, i, j, counts);
-                    functions += self.of_pair.len();
                 } else {
-                    let pairs = &self.model.target_active;
-                    self.measurer
-                        .selected_pair_counts(space, pairs, i, j, counts);
-                    functions += pairs.len();
+                    measurer.selected_pair_counts(space, &self.of_other, i, j, counts);
+                    functions += self.of_other.len();
                 }
             }
+        }
+        let pairs = present.len() * present.len().saturating_sub(1);
+        for &q in &self.of_pair {
+            measurer.pair_counts_of(space, q, &mut |i, j, c| out.set_pair(i, j, q, c));
+            // A symmetric quantity is measured once per unordered pair.
+            functions += if space.pairs[q].symmetric() {
+                pairs / 2
+            } else {
+                pairs
+            };
         }
         out.functions = functions as u32;
     }
@@ -150,7 +182,9 @@ pub struct ActivityDecider {
     /// Shared, as the feature server's.
     model: Arc<CompiledActivity>,
     space_id: u64,
-    filters: Vec<Filter>,
+    filters: Vec<AgentFilter>,
+    /// exp of the model's transitions: the filter's matrix.
+    exp_transitions: Vec<f64>,
     unary: Vec<f64>,
     last_t: Option<f64>,
     /// This frame's target scores: `scores[i·(MAX_AGENTS + 1) + j]` of agent i naming j, its
@@ -168,7 +202,8 @@ impl ActivityDecider {
         }
         Ok(Self {
             space_id: model.space.fingerprint(),
-            filters: vec![Filter::new(k); MAX_AGENTS],
+            filters: vec![model.filter(); MAX_AGENTS],
+            exp_transitions: model.exp_transitions(),
             unary: vec![0.0; k],
             last_t: None,
             scores: vec![f64::NEG_INFINITY; MAX_AGENTS * (MAX_AGENTS + 1)],
@@ -202,7 +237,7 @@ impl ActivityDecider {
     ) -> Result<(), LiveActivityError> {
         self.check(frame)?;
         if self.last_t.is_some_and(|t| frame.t_frame < t) {
-            self.filters.iter_mut().for_each(Filter::reset);
+            self.filters.iter_mut().for_each(AgentFilter::reset);
         }
         self.last_t = Some(frame.t_frame);
         let n = (frame.num_agents as usize).min(MAX_AGENTS);
@@ -222,7 +257,10 @@ impl ActivityDecider {
                 continue;
             }
             self.model.unary(frame.row(i), &mut self.unary);
-            let belief = self.filters[i].step(&self.unary, self.model.transitions());
+            let transitions = self.model.transitions();
+            let belief = self.filters[i].step(&self.unary, &self.exp_transitions, |log| {
+                log.copy_from_slice(transitions)
+            });
             let class = argmax(belief);
             out.marginals_of_mut(i).copy_from_slice(belief);
             out.activity[i] = class as u8;

@@ -645,11 +645,21 @@ fn bad_recordings_are_refused_with_where_and_what() {
 
 #[test]
 fn the_feature_servers_counts_are_the_measurers_for_every_agent_and_pair() {
-    let (tracks, acts) = game(6, 50, 300, &[]);
+    let (mut tracks, acts) = game(6, 50, 300, &[]);
+    // Agent 4 leaves for a while, and agent 7 for a frame: their counts are 0 then, and the
+    // others' pairs and team quantities are measured without them.
+    for (t, f) in tracks.iter_mut().enumerate() {
+        if (100..140).contains(&t) {
+            f.agents[4].status = seeker_frames::TRACK_UNTRACKED;
+        }
+        if t == 120 {
+            f.agents[7].status = seeker_frames::TRACK_UNTRACKED;
+        }
+    }
     let d = data(&tracks, &acts, 300);
     let layout = ActivityLayout::new(&d.space, &d.relational);
     // Every target weight set: every pair quantity selected, those of a team and the other
-    // (measured once per team) among them.
+    // (measured once per team) and the symmetric ones (once per unordered pair) among them.
     let model = CompiledActivity::new(
         d.space.clone(),
         &d.relational,
@@ -658,6 +668,9 @@ fn the_feature_servers_counts_are_the_measurers_for_every_agent_and_pair() {
     );
     assert_eq!(model.selected_pairs(), d.space.pairs.len());
     assert!(d.space.pairs.iter().any(|q| q.of_team_and_other()));
+    assert!(d.space.pairs.iter().any(|q| q.symmetric()));
+    assert!(model.active.iter().any(|&q| d.space.rows[q].of_team()));
+    assert!(model.active.iter().any(|&q| !d.space.rows[q].of_team()));
     let mut features = ActivityFeatures::new(&model).unwrap();
     let mut measurer = ActivityMeasurer::new(&d.space);
     let mut out: Box<ActivityFeatureFrame> = Box::new(bytemuck::Zeroable::zeroed());
@@ -665,20 +678,66 @@ fn the_feature_servers_counts_are_the_measurers_for_every_agent_and_pair() {
         vec![0u8; d.space.rows.len()],
         vec![0u8; d.space.pairs.len()],
     );
+    let zeros = vec![0u8; d.space.pairs.len()];
+    let mut absent = 0;
     for (t, f) in tracks.iter().enumerate() {
         features.measure(f, &mut out);
         measurer.take(f);
         assert_eq!(out.num_agents, 12);
         for i in 0..12 {
-            assert!(out.present(i));
+            assert_eq!(out.present(i), measurer.present(i), "frame {t} agent {i}");
+            if !measurer.present(i) {
+                absent += 1;
+                assert!(out.row(i).iter().all(|&c| c == 0), "frame {t} agent {i}");
+            }
             measurer.row_counts(&d.space, i, &mut row);
             for &q in &model.active {
-                assert_eq!(out.row(i)[q], row[q], "frame {t} agent {i} row {q}");
+                let want = if measurer.present(i) { row[q] } else { 0 };
+                assert_eq!(out.row(i)[q], want, "frame {t} agent {i} row {q}");
             }
             for j in (0..12).filter(|&j| j != i) {
-                measurer.pair_counts(&d.space, i, j, &mut pair);
-                assert_eq!(out.pair(i, j), &pair[..], "frame {t} pair ({i}, {j})");
+                if measurer.present(i) && measurer.present(j) {
+                    measurer.pair_counts(&d.space, i, j, &mut pair);
+                    assert_eq!(out.pair(i, j), &pair[..], "frame {t} pair ({i}, {j})");
+                } else {
+                    assert_eq!(out.pair(i, j), &zeros[..], "frame {t} pair ({i}, {j})");
+                }
             }
         }
     }
+    assert_eq!(absent, 41);
+}
+
+#[test]
+fn the_activity_filter_in_probabilities_is_the_log_space_filter_up_to_rounding() {
+    // Nine classes, transitions from mild to past the probability space's safe bound (there
+    // the filter steps in logs), unaries with near-certain frames: against chain::Filter.
+    let k = 9;
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    let mut in_logs = 0;
+    for scale in [0.5, 8.0, 60.0, 400.0] {
+        let transitions: Vec<f64> = (0..k * k)
+            .map(|_| rng.random_range(-scale..scale))
+            .collect();
+        let exp: Vec<f64> = transitions.iter().map(|p| p.exp()).collect();
+        let mut fast = crate::agent::AgentFilter::of_fixed_pairs(k, &transitions);
+        let mut reference = crate::chain::Filter::new(k);
+        in_logs += usize::from(transitions.iter().any(|p| p.abs() > 230.0));
+        for t in 0..300 {
+            if t == 150 {
+                fast.reset();
+                reference.reset();
+            }
+            let unary: Vec<f64> = (0..k).map(|_| rng.random_range(-30.0..30.0)).collect();
+            let want = reference.step(&unary, &transitions).to_vec();
+            let got = fast.step(&unary, &exp, |log| log.copy_from_slice(&transitions));
+            for (c, (g, w)) in got.iter().zip(&want).enumerate() {
+                assert!(
+                    (g - w).abs() <= 1e-12 + 1e-9 * w,
+                    "scale {scale} frame {t} class {c}: {g} against {w}"
+                );
+            }
+        }
+    }
+    assert_eq!(in_logs, 1, "one model past the bound");
 }

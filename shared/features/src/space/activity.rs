@@ -50,6 +50,15 @@ impl ActivityQ {
         }
     }
 
+    /// Whether its value for a present agent is a function of the agent's team alone (team,
+    /// opponents and frame quantities): the live feature server measures it once per team.
+    pub fn of_team(self) -> bool {
+        matches!(
+            self,
+            ActivityQ::Team(_) | ActivityQ::Opponents(_) | ActivityQ::Frame(_)
+        )
+    }
+
     /// `agent:speed`, `agent:faces_ball`, `team:has_nearest`, `opponents:has_nearest`,
     /// `frame:ball_speed`.
     pub fn name(self) -> String {
@@ -267,6 +276,10 @@ pub struct ActivityMeasurer {
     /// The goal each team (0, 1) defends, and whether the ball rolls, this frame.
     own_goal: [[f64; 2]; 2],
     ball_moves: bool,
+    /// The last frame's sorted others, per agent (and per goal, after the agents): where this
+    /// frame's sorts start. `ranked` is the set of agents they hold.
+    rank_order: Vec<u8>,
+    ranked: Option<u32>,
 }
 
 impl ActivityMeasurer {
@@ -283,6 +296,8 @@ impl ActivityMeasurer {
             facing: vec![[0.0; 2]; MAX_AGENTS],
             own_goal: [[0.0; 2]; 2],
             ball_moves: false,
+            rank_order: vec![0; (MAX_AGENTS + 2) * MAX_AGENTS],
+            ranked: None,
         }
     }
 
@@ -329,46 +344,50 @@ impl ActivityMeasurer {
         self.rank_pairs();
     }
 
-    /// The places every pair reads, once a frame: each agent's others sorted by (distance,
-    /// index), so a place is the count of its teammates before it, ties to the lower index.
+    /// The places every pair reads, once a frame: each agent's others sorted by (team,
+    /// distance, index), so a place is its distance among its team, ties to the lower index.
+    /// Each sort starts from the last frame's order, which is nearly this one's.
     fn rank_pairs(&mut self) {
         let g = &self.measurer.geometry;
         let n = g.n.min(MAX_AGENTS);
         for (f, &theta) in self.facing.iter_mut().zip(&g.theta[..n]) {
             *f = facing(theta);
         }
-        let (mut present, mut m) = ([0usize; MAX_AGENTS], 0);
+        let (mut present, mut m, mut mask) = ([0usize; MAX_AGENTS], 0, 0u32);
         for k in (0..n).filter(|&k| g.present[k]) {
             present[m] = k;
             m += 1;
+            mask |= 1 << k;
         }
         let present = &present[..m];
-        let sorted = |key: &dyn Fn(usize) -> f64, order: &mut [usize]| {
-            order.sort_unstable_by(|&a, &b| {
-                key(a)
-                    .partial_cmp(&key(b))
-                    .unwrap_or(std::cmp::Ordering::Equal)
-                    .then(a.cmp(&b))
-            });
-        };
-        let place = |order: &[usize], out: &mut [u8]| {
-            let mut next = [0u8; 256];
-            for &k in order {
-                let t = usize::from(g.team[k]);
-                out[k] = next[t];
-                next[t] += 1;
+        // Another set of agents: the orders start again from the slots' order.
+        if self.ranked != Some(mask) {
+            for i in 0..MAX_AGENTS + 2 {
+                let order = &mut self.rank_order[i * MAX_AGENTS..(i + 1) * MAX_AGENTS];
+                let others = present.iter().filter(|&&k| k != i);
+                for (o, &k) in order.iter_mut().zip(others) {
+                    *o = k as u8;
+                }
+            }
+            self.ranked = Some(mask);
+        }
+        let mut items = [(0u8, 0.0f64, 0usize); MAX_AGENTS];
+        let mut sort = |slot: usize, len: usize, key: &dyn Fn(usize) -> f64, out: &mut [u8]| {
+            let order = &mut self.rank_order[slot * MAX_AGENTS..slot * MAX_AGENTS + len];
+            for (item, &k) in items.iter_mut().zip(order.iter()) {
+                let k = usize::from(k);
+                *item = (g.team[k], key(k), k);
+            }
+            places(&mut items[..len], out);
+            for (o, item) in order.iter_mut().zip(&items) {
+                *o = item.2 as u8;
             }
         };
-        let mut order = [0usize; MAX_AGENTS];
         for &i in present {
-            let mut len = 0;
-            for &k in present.iter().filter(|&&k| k != i) {
-                order[len] = k;
-                len += 1;
-            }
-            sorted(&|k| g.distance(i, k), &mut order[..len]);
-            place(
-                &order[..len],
+            sort(
+                i,
+                m - 1,
+                &|k| g.distance(i, k),
                 &mut self.other_rank[i * MAX_AGENTS..(i + 1) * MAX_AGENTS],
             );
         }
@@ -376,10 +395,14 @@ impl ActivityMeasurer {
         for team in 0..2u8 {
             let goal = [-attack_sign(team) * g.derived.half_length_mm, 0.0];
             self.own_goal[usize::from(team)] = goal;
-            order[..m].copy_from_slice(present);
-            sorted(&|k| length(sub(goal, g.pos[k])), &mut order[..m]);
             let at = usize::from(team) * MAX_AGENTS;
-            place(&order[..m], &mut self.threat_rank[at..at + MAX_AGENTS]);
+            // Slots MAX_AGENTS and MAX_AGENTS + 1 keep the goals' orders (no agent is left out).
+            sort(
+                MAX_AGENTS + usize::from(team),
+                m,
+                &|k| length(sub(goal, g.pos[k])),
+                &mut self.threat_rank[at..at + MAX_AGENTS],
+            );
         }
     }
 
@@ -415,6 +438,25 @@ impl ActivityMeasurer {
         if !(g.present[i] && g.present[j]) || i == j {
             return f64::NAN;
         }
+        self.present_pair_value(q, i, j)
+    }
+
+    /// The places by distance among a team (below [`MAX_AGENTS`]), read off this frame's
+    /// ranking; `None` for any other quantity.
+    #[inline(always)]
+    fn pair_place(&self, q: PairQ, i: usize, j: usize) -> Option<u8> {
+        match q {
+            PairQ::OtherRank => Some(self.other_rank[i * MAX_AGENTS + j]),
+            // i's place among its team seen from j is j's view of i.
+            PairQ::AgentRank => Some(self.other_rank[j * MAX_AGENTS + i]),
+            _ => None,
+        }
+    }
+
+    /// [`Self::pair_value`] of present agents i ≠ j.
+    #[inline(always)]
+    fn present_pair_value(&self, q: PairQ, i: usize, j: usize) -> f64 {
+        let g = &self.measurer.geometry;
         let own_goal = match g.team[i] {
             team @ 0..=1 => self.own_goal[usize::from(team)],
             team => [-attack_sign(team) * g.derived.half_length_mm, 0.0],
@@ -430,9 +472,9 @@ impl ActivityMeasurer {
             PairQ::ThreatRank => {
                 f64::from(self.threat_rank[usize::from(g.team[i]) * MAX_AGENTS + j])
             }
-            PairQ::OtherRank => f64::from(self.other_rank[i * MAX_AGENTS + j]),
-            // i's place among its team seen from j is j's view of i.
-            PairQ::AgentRank => f64::from(self.other_rank[j * MAX_AGENTS + i]),
+            PairQ::OtherRank | PairQ::AgentRank => {
+                f64::from(self.pair_place(q, i, j).expect("a place"))
+            }
             PairQ::Closing => g.closing(i, j),
             PairQ::HeadsToOther => g.heading(i, j),
             PairQ::FacesOther => cosine(self.facing[i], sub(g.pos[j], g.pos[i])),
@@ -491,6 +533,100 @@ impl ActivityMeasurer {
         for &q in selected {
             out[q] = space.pair_ladders[q].count(self.pair_value(space.pairs[q], i, j));
         }
+    }
+
+    /// Pair quantity `q`'s count (an index into the space's pairs) for every ordered pair of
+    /// present agents, handed to `put(i, j, count)`: what [`Self::pair_counts`] gives, measured
+    /// quantity by quantity, so the loop over the pairs knows its quantity (and a symmetric
+    /// one is measured once per unordered pair).
+    pub fn pair_counts_of(
+        &self,
+        space: &ActivitySpace,
+        q: usize,
+        put: &mut impl FnMut(usize, usize, u8),
+    ) {
+        let ladder = &space.pair_ladders[q];
+        // A place's count read off a table, not searched for.
+        let mut by_place = [0u8; MAX_AGENTS];
+        if self.pair_place(space.pairs[q], 0, 0).is_some() {
+            for (r, c) in by_place.iter_mut().enumerate() {
+                *c = ladder.count(r as f64);
+            }
+        }
+        let by_place = &by_place;
+        // Each arm reads the value with a constant quantity: inlined, its match folds away.
+        macro_rules! per_quantity {
+            ($($v:ident)+) => {
+                match space.pairs[q] {
+                    $(PairQ::$v => self.each_present_pair(
+                        PairQ::$v.symmetric(),
+                        |i, j| match self.pair_place(PairQ::$v, i, j) {
+                            Some(r) => by_place[usize::from(r)],
+                            None => ladder.count(self.present_pair_value(PairQ::$v, i, j)),
+                        },
+                        put,
+                    ),)+
+                }
+            };
+        }
+        per_quantity!(
+            Distance SameTeam GoalSide OtherToOwnGoal ThreatRank OtherRank AgentRank Closing
+            HeadsToOther FacesOther OtherFacesAgent BallToOther BallFromOther OtherBallDistance
+            OtherBallRank NearestShare OtherSinceAtBall OtherNearestOpponent
+        );
+    }
+
+    #[inline(always)]
+    fn each_present_pair(
+        &self,
+        symmetric: bool,
+        count: impl Fn(usize, usize) -> u8,
+        put: &mut impl FnMut(usize, usize, u8),
+    ) {
+        let g = &self.measurer.geometry;
+        let (mut present, mut m) = ([0usize; MAX_AGENTS], 0);
+        for k in (0..g.n.min(MAX_AGENTS)).filter(|&k| g.present[k]) {
+            present[m] = k;
+            m += 1;
+        }
+        let present = &present[..m];
+        for (a, &i) in present.iter().enumerate() {
+            if symmetric {
+                for &j in &present[a + 1..] {
+                    let c = count(i, j);
+                    put(i, j, c);
+                    put(j, i, c);
+                }
+            } else {
+                for &j in present.iter().filter(|&&j| j != i) {
+                    put(i, j, count(i, j));
+                }
+            }
+        }
+    }
+}
+
+/// Sorts `items` (team, key, agent) and writes each agent's place among its team by key, ties
+/// to the lower index. An insertion sort: a few dozen items.
+fn places(items: &mut [(u8, f64, usize)], out: &mut [u8]) {
+    let before = |a: &(u8, f64, usize), b: &(u8, f64, usize)| {
+        (a.0, a.1, a.2) < (b.0, b.1, b.2)
+            || (a.0 == b.0 && a.1.partial_cmp(&b.1).is_none() && a.2 < b.2)
+    };
+    for k in 1..items.len() {
+        let mut at = k;
+        while at > 0 && before(&items[at], &items[at - 1]) {
+            items.swap(at, at - 1);
+            at -= 1;
+        }
+    }
+    let mut run = (u8::MAX, 0u8);
+    for &(team, _, agent) in items.iter() {
+        if team != run.0 {
+            run = (team, 0);
+        }
+        out[agent] = run.1;
+        run.1 += 1;
     }
 }
 

@@ -293,6 +293,12 @@ impl PairQ {
                 | PairQ::OtherNearestOpponent
         )
     }
+
+    /// Whether its value for (i, j) is its value for (j, i), bit for bit: measured once per
+    /// unordered pair.
+    pub fn symmetric(self) -> bool {
+        matches!(self, PairQ::Distance | PairQ::SameTeam | PairQ::Closing)
+    }
 }
 
 /// A quantity of any kind.

@@ -284,19 +284,26 @@ fn the_pairs_places_computed_once_a_frame_are_their_definitions() {
         let mut source = SoccerSource::new(config, seed).unwrap();
         let mut m = ActivityMeasurer::new(&ActivitySpace::new(spec()).unwrap());
         for t in 0..900 {
-            let (frame, _, _) = source.next_frame(None);
+            let (mut frame, _, _) = source.next_frame(None);
+            // Agents leave and come back: the places are ranked again without them.
+            if (200..260).contains(&t) {
+                frame.agents[2].status = seeker_frames::TRACK_UNTRACKED;
+            }
+            if t % 97 == 0 {
+                frame.agents[5].status = seeker_frames::TRACK_UNTRACKED;
+            }
             m.take(&frame);
-            if t % 15 != 0 {
+            if t % 15 != 0 && !(199..=261).contains(&t) && t % 97 > 1 {
                 continue;
             }
             let g = m.geometry().clone();
-            for i in 0..g.n {
+            for i in (0..g.n).filter(|&i| g.present[i]) {
                 let own_goal = [-attack_sign(g.team[i]) * g.derived.half_length_mm, 0.0];
                 let to_goal = |k: usize| {
                     let (dx, dy) = (own_goal[0] - g.pos[k][0], own_goal[1] - g.pos[k][1]);
                     (dx * dx + dy * dy).sqrt()
                 };
-                for j in (0..g.n).filter(|&j| j != i) {
+                for j in (0..g.n).filter(|&j| j != i && g.present[j]) {
                     let want = [
                         place_by_definition(&g, j, &to_goal, usize::MAX),
                         place_by_definition(&g, j, &|k| g.distance(i, k), i),
