@@ -126,6 +126,14 @@ impl ActivityFeatureFrame {
         &mut self.pairs[at..at + (self.num_pairs as usize).min(MAX_ACTIVITY_PAIRS)]
     }
 
+    /// Agent i's count of row quantity q: one store, for a feature server that measures
+    /// quantity by quantity.
+    #[inline]
+    pub fn set_row(&mut self, i: usize, q: usize, count: u8) {
+        debug_assert!(i < MAX_AGENTS && q < MAX_ACTIVITY_ROWS);
+        self.rows[i * MAX_ACTIVITY_ROWS + q] = count;
+    }
+
     /// Pair quantity q's count of what agent j is to agent i: one store, for a feature server
     /// that measures quantity by quantity.
     #[inline]

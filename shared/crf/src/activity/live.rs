@@ -146,8 +146,6 @@ impl ActivityFeatures {
                 measurer.selected_row_counts(space, &self.of_team, i, row);
                 functions += self.of_team.len();
             }
-            measurer.selected_row_counts(space, &self.of_agent, i, row);
-            functions += self.of_agent.len();
             for &j in present.iter().filter(|&&j| j != i) {
                 let counts = out.pair_mut(i, j);
                 if t < 2 {
@@ -160,6 +158,10 @@ impl ActivityFeatures {
                     functions += self.of_other.len();
                 }
             }
+        }
+        for &q in &self.of_agent {
+            measurer.row_counts_of(space, q, &present, &mut |i, c| out.set_row(i, q, c));
+            functions += present.len();
         }
         let pairs = present.len() * present.len().saturating_sub(1);
         for &q in &self.of_pair {

@@ -416,6 +416,7 @@ impl ActivityMeasurer {
     }
 
     /// Agent i's `q` in the last frame.
+    #[inline(always)]
     pub fn value(&self, q: ActivityQ, i: usize) -> f64 {
         let g = &self.measurer.geometry;
         if !g.present[i] {
@@ -519,6 +520,45 @@ impl ActivityMeasurer {
         for &q in selected {
             out[q] = space.ladders[q].count(self.value(space.rows[q], i));
         }
+    }
+
+    /// Row quantity `q`'s count (an index into the space's rows) for each of `agents`, handed
+    /// to `put(i, count)`: what [`Self::row_counts`] gives, measured quantity by quantity as
+    /// [`Self::pair_counts_of`] does.
+    pub fn row_counts_of(
+        &self,
+        space: &ActivitySpace,
+        q: usize,
+        agents: &[usize],
+        put: &mut impl FnMut(usize, u8),
+    ) {
+        let ladder = &space.ladders[q];
+        // Each arm reads the value with a constant quantity: inlined, its match folds away.
+        macro_rules! per_quantity {
+            ($($kind:ident($of:ident): $($v:ident)+;)+) => {
+                match space.rows[q] {
+                    $($(ActivityQ::$kind($of::$v) => {
+                        for &i in agents {
+                            put(i, ladder.count(self.value(ActivityQ::$kind($of::$v), i)));
+                        }
+                    })+)+
+                    other => {
+                        for &i in agents {
+                            put(i, ladder.count(self.value(other, i)));
+                        }
+                    }
+                }
+            };
+        }
+        per_quantity!(
+            Agent(AgentQ): Speed Nearest SecondNearest NearestMate NearestOpponent ChasesNearest
+                NearestHeadsHere ClosingNearest FastestApproach StillFor SinceContact
+                ContactShareShort ContactShare ContactShareLong LineDistance AlongAttack
+                BallDistance BallRank BallHeadsHere BallClosing SinceNearestToBall SinceAtBall
+                LastBallDistance RankAtLastSighting BallShareShort BallShare BallShareLong OwnGoal
+                OpponentGoal;
+            Actor(ActorQ): FacesBall FacesOpponentGoal FacesMate;
+        );
     }
 
     /// The pair (i, j)'s counts of the pair quantities `selected` only.

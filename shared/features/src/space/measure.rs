@@ -439,6 +439,7 @@ impl Measurer {
 
     /// A slot's quantity: `subject` is the agent (agent quantities) or the team (team
     /// quantities); ignored for the frame's.
+    #[inline(always)]
     pub fn value(&self, q: super::Quantity, subject: usize) -> f64 {
         match q {
             super::Quantity::Agent(q) => self.geometry.agent(&self.memory, q, subject),

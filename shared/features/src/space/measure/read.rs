@@ -43,6 +43,7 @@ impl Geometry {
     }
 
     /// Agent i's `q` this frame (its parts measured, `memory` updated with this frame).
+    #[inline(always)]
     pub fn agent(&self, memory: &Memory, q: AgentQ, i: usize) -> f64 {
         if !self.present[i] {
             return f64::NAN;
