@@ -169,6 +169,10 @@ pub struct MethodScores {
     pub method: String,
     pub scores: Scores,
     pub relations: Vec<RelationScore>,
+    /// How a peer's model was fitted (its parameters, its time), where the report did not
+    /// train it itself.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fitted: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -248,6 +252,7 @@ pub fn judge_with(
         method: method.to_string(),
         scores: score_classes(names, &t, &p),
         relations,
+        fitted: None,
     }
 }
 
@@ -288,6 +293,7 @@ pub fn evaluate(
         method: method.to_string(),
         scores: class_scores(&data, model, decoder),
         relations: Vec::new(),
+        fitted: None,
     })
 }
 
@@ -443,6 +449,9 @@ pub fn markdown(report: &SoccerReport) -> String {
     }
     for m in &report.methods {
         s += &format!("### {}\n\n{}\n", m.method, m.scores.table());
+        if let Some(fitted) = &m.fitted {
+            s += &format!("Fitted: {fitted}.\n\n");
+        }
         if m.relations.is_empty() {
             continue;
         }

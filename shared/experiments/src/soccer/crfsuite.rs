@@ -95,7 +95,10 @@ pub fn scores(
         dir.join("holdout.crfsuite"),
         dir.join("test.crfsuite"),
     );
-    write_chains(&fit, &data(train)?, true, FIT_SEQUENCE)?;
+    let train_data = data(train)?;
+    let train_rows = train_data.table.rows();
+    write_chains(&fit, &train_data, true, FIT_SEQUENCE)?;
+    drop(train_data);
     write_chains(&hold, &data(holdout)?, true, usize::MAX)?;
     let test = data(tests)?;
     write_chains(&tag, &test, false, usize::MAX)?;
@@ -152,8 +155,12 @@ pub fn scores(
         );
         // It names no target: its relations are not its to score.
         scored.relations.clear();
-        out.push(scored);
+        scored.fitted = Some(format!(
+            "{} on the training games' {} agent-frames (chains of at most {FIT_SEQUENCE} frames), in {:.0} s",
+            fitted.fitted, train_rows, fitted.fit_s
+        ));
         tracing::info!("python-crfsuite {}: {}", fitted.method, fitted.fitted);
+        out.push(scored);
     }
     Ok(out)
 }
