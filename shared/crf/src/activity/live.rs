@@ -114,7 +114,12 @@ impl ActivityFeatures {
         let mut functions = 0;
         let measurer = &self.measurer;
         let team = |i: usize| measurer.geometry().team[i];
-        let present: Vec<usize> = (0..n).filter(|&i| measurer.present(i)).collect();
+        let (mut slots, mut m) = ([0usize; MAX_AGENTS], 0);
+        for i in (0..n).filter(|&i| measurer.present(i)) {
+            slots[m] = i;
+            m += 1;
+        }
+        let present = &slots[..m];
         // A team's (and the frame's) quantities, and what j is to any agent of team t, once
         // per team: from a present agent of t (other than j).
         for t in 0..2u8 {
@@ -124,7 +129,7 @@ impl ActivityFeatures {
                 measurer.selected_row_counts(space, &self.of_team, i, cache);
                 functions += self.of_team.len();
             }
-            for &j in &present {
+            for &j in present {
                 let Some(&i) = present.iter().find(|&&i| i != j && team(i) == t) else {
                     continue;
                 };
@@ -134,7 +139,7 @@ impl ActivityFeatures {
                 functions += self.of_other.len();
             }
         }
-        for &i in &present {
+        for &i in present {
             out.present |= 1 << i;
             let t = usize::from(team(i));
             let row = out.row_mut(i);
@@ -160,7 +165,7 @@ impl ActivityFeatures {
             }
         }
         for &q in &self.of_agent {
-            measurer.row_counts_of(space, q, &present, &mut |i, c| out.set_row(i, q, c));
+            measurer.row_counts_of(space, q, present, &mut |i, c| out.set_row(i, q, c));
             functions += present.len();
         }
         let pairs = present.len() * present.len().saturating_sub(1);
