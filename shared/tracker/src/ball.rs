@@ -8,21 +8,19 @@
 //! moves the position by the jump times the time since (the two uncertainties correlated, so
 //! the first detection after a kick gives its velocity too), before it counts as gated.
 
-use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use seeker_frames::{
     BallDetection, TRACK_COASTING, TRACK_UNTRACKED, TRACK_UPDATED, TrackedBall, VisionFrame,
 };
 
-type BallState = SVector<f64, 4>;
-type BallCovariance = SMatrix<f64, 4, 4>;
-type Position = SVector<f64, 2>;
+use crate::axis::{self, Axis};
+
+/// A detected position (x, y), mm.
+type Position = [f64; 2];
 
 const X: usize = 0;
 const Y: usize = 1;
-const VX: usize = 2;
-const VY: usize = 3;
 
 /// The ball tracker's tuning, matched to the camera model's ball ([`seeker_camera`]'s
 /// `BallVision`) and to the league's ball: kicked at up to 6.5 m/s, slowing by rolling friction.
@@ -82,78 +80,60 @@ pub struct BallStats {
     pub started: u64,
 }
 
+/// The ball's (x, vx) and (y, vy), each an [`Axis`]: independent, as the robots' are.
 #[derive(Debug, Clone, PartialEq)]
 struct BallFilter {
-    x: BallState,
-    p: BallCovariance,
-    /// Vision clock time of `x`, seconds.
+    axes: [Axis; 2],
+    /// Vision clock time of `axes`, seconds.
     t: f64,
 }
 
 impl BallFilter {
     fn start(z: &Position, t: f64, sigma_mm: f64, speed_sigma: f64) -> Self {
-        let mut x = BallState::zeros();
-        x[X] = z[0];
-        x[Y] = z[1];
-        let p = BallCovariance::from_diagonal(&SVector::from([
-            sigma_mm * sigma_mm,
-            sigma_mm * sigma_mm,
-            speed_sigma * speed_sigma,
-            speed_sigma * speed_sigma,
-        ]));
-        Self { x, p, t }
+        let axis = |pos| Axis::at_rest(pos, sigma_mm * sigma_mm, speed_sigma * speed_sigma);
+        Self {
+            axes: [axis(z[X]), axis(z[Y])],
+            t,
+        }
     }
 
-    /// The state and covariance carried to `t` (never backwards).
-    fn predicted(&self, t: f64, accel_sigma: f64) -> (BallState, BallCovariance) {
+    /// The axes carried to `t` (never backwards).
+    fn predicted(&self, t: f64, accel_sigma: f64) -> [Axis; 2] {
         let dt = (t - self.t).max(0.0);
         if dt == 0.0 {
-            return (self.x, self.p);
+            return self.axes;
         }
-        let mut f = BallCovariance::identity();
-        f[(X, VX)] = dt;
-        f[(Y, VY)] = dt;
-        // Discrete white-noise acceleration, per axis.
-        let s2 = accel_sigma * accel_sigma;
-        let mut q = BallCovariance::zeros();
-        for (pos, vel) in [(X, VX), (Y, VY)] {
-            q[(pos, pos)] = s2 * dt.powi(4) / 4.0;
-            q[(pos, vel)] = s2 * dt.powi(3) / 2.0;
-            q[(vel, pos)] = q[(pos, vel)];
-            q[(vel, vel)] = s2 * dt * dt;
-        }
-        (f * self.x, f * self.p * f.transpose() + q)
+        self.axes
+            .map(|a| a.moved(dt).grown(dt, accel_sigma * accel_sigma))
     }
 
     fn predict(&mut self, t: f64, accel_sigma: f64) {
-        let (x, p) = self.predicted(t, accel_sigma);
-        self.x = x;
-        self.p = p;
+        self.axes = self.predicted(t, accel_sigma);
         self.t = self.t.max(t);
+    }
+
+    fn speed(&self) -> f64 {
+        self.axes[X].rate.hypot(self.axes[Y].rate)
+    }
+
+    fn innovation(&self, z: &Position) -> Position {
+        [z[X] - self.axes[X].pos, z[Y] - self.axes[Y].pos]
     }
 
     /// The normalized innovation squared of `z` against the current state.
     fn nis(&self, z: &Position, r: f64) -> f64 {
-        let nu = z - self.x.fixed_rows::<2>(0);
-        let s = self.p.fixed_view::<2, 2>(0, 0) + SMatrix::<f64, 2, 2>::identity() * r;
-        s.try_inverse()
-            .map_or(f64::INFINITY, |s_inv| (nu.transpose() * s_inv * nu)[0])
+        axis::nis(&self.axes, &self.innovation(z), &[r, r])
     }
 
     /// The update by a position `z` of variance `r` per axis, in the Joseph form.
     fn update(&mut self, z: &Position, r: f64) {
-        let mut h = SMatrix::<f64, 2, 4>::zeros();
-        h[(0, X)] = 1.0;
-        h[(1, Y)] = 1.0;
-        let r = SMatrix::<f64, 2, 2>::identity() * r;
-        let s = h * self.p * h.transpose() + r;
-        let Some(s_inv) = s.try_inverse() else {
+        let nu = self.innovation(z);
+        if !self.axes.iter().all(|a| a.can_update(r)) {
             return;
-        };
-        let k = self.p * h.transpose() * s_inv;
-        self.x += k * (z - h * self.x);
-        let i_kh = BallCovariance::identity() - k * h;
-        self.p = i_kh * self.p * i_kh.transpose() + k * r * k.transpose();
+        }
+        for (axis, nu) in self.axes.iter_mut().zip(nu) {
+            axis.update(nu, r);
+        }
     }
 }
 
@@ -209,7 +189,7 @@ impl BallTracker {
                 b.x.is_finite() && b.y.is_finite() && b.confidence as f64 >= cfg.min_confidence
             })
             .collect();
-        let position = |b: &BallDetection| Position::new(b.x as f64, b.y as f64);
+        let position = |b: &BallDetection| -> Position { [b.x as f64, b.y as f64] };
         let stale = t - self.last_accepted_t > cfg.reset_after_s;
         let filter = match &mut self.filter {
             _ if candidates.is_empty() => return,
@@ -225,7 +205,7 @@ impl BallTracker {
             }
         };
         filter.predict(t, cfg.accel_sigma_mm_s2);
-        let r = cfg.variance(filter.x[VX].hypot(filter.x[VY]));
+        let r = cfg.variance(filter.speed());
         let (nis, z) = candidates
             .iter()
             .map(|b| (filter.nis(&position(b), r), position(b)))
@@ -242,11 +222,10 @@ impl BallTracker {
         let mut kicked = filter.clone();
         let tau = t - self.last_accepted_t;
         let s2 = cfg.kick_speed_mm_s * cfg.kick_speed_mm_s;
-        for (pos, vel) in [(X, VX), (Y, VY)] {
-            kicked.p[(pos, pos)] += s2 * tau * tau;
-            kicked.p[(pos, vel)] += s2 * tau;
-            kicked.p[(vel, pos)] += s2 * tau;
-            kicked.p[(vel, vel)] += s2;
+        for axis in &mut kicked.axes {
+            axis.var_pos += s2 * tau * tau;
+            axis.cov += s2 * tau;
+            axis.var_rate += s2;
         }
         if kicked.nis(&z, r) <= cfg.gate_chi2 {
             kicked.update(&z, r);
@@ -283,14 +262,14 @@ impl BallTracker {
         let Some(filter) = &self.filter else {
             return TrackedBall::default();
         };
-        let (x, p) = filter.predicted(self.frame_t, self.cfg.accel_sigma_mm_s2);
+        let [x, y] = filter.predicted(self.frame_t, self.cfg.accel_sigma_mm_s2);
         TrackedBall {
-            x: x[X] as f32,
-            y: x[Y] as f32,
+            x: x.pos as f32,
+            y: y.pos as f32,
             z: 0.0,
-            vx: x[VX] as f32,
-            vy: x[VY] as f32,
-            sigma_xy: (0.5 * (p[(X, X)] + p[(Y, Y)])).sqrt() as f32,
+            vx: x.rate as f32,
+            vy: y.rate as f32,
+            sigma_xy: (0.5 * (x.var_pos + y.var_pos)).sqrt() as f32,
             status: if self.updated_this_frame {
                 TRACK_UPDATED
             } else {

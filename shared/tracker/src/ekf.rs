@@ -4,28 +4,27 @@
 //! With a world-frame constant-velocity model and a pose measurement, the EKF's Jacobians are
 //! constant, so its predict and update are the linear Kalman filter's; the one nonlinearity is
 //! the angle, handled by unwrapping the innovation (`anglemod(z − θ)`) and wrapping the output.
+//! The filter is three independent [`Axis`] filters, (x, vx), (y, vy) and (θ, ω): see
+//! [`crate::axis`] for why that is exact.
 
-use nalgebra::{SMatrix, SVector};
+use crate::axis::{self, Axis};
 
-pub type State = SVector<f64, 6>;
-pub type Covariance = SMatrix<f64, 6, 6>;
-pub type Measurement = SVector<f64, 3>;
-pub type MeasurementCovariance = SMatrix<f64, 3, 3>;
+/// A pose measurement (x mm, y mm, θ rad).
+pub type Measurement = [f64; 3];
+/// The variances of a pose measurement's x, y and θ, independent (a diagonal R).
+pub type MeasurementNoise = [f64; 3];
 
-/// Index of each state component.
+/// Index of each axis: its position is (x, y, θ)\[i\], its rate (vx, vy, ω)\[i\].
 pub const X: usize = 0;
 pub const Y: usize = 1;
 pub const THETA: usize = 2;
-pub const VX: usize = 3;
-pub const VY: usize = 4;
-pub const OMEGA: usize = 5;
 
 /// A constant-velocity filter for one robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotFilter {
-    pub x: State,
-    pub p: Covariance,
-    /// Vision clock time of `x`, seconds.
+    /// x, y and θ, each with its rate.
+    pub axes: [Axis; 3],
+    /// Vision clock time of `axes`, seconds.
     pub t: f64,
 }
 
@@ -39,64 +38,34 @@ pub enum UpdateOutcome {
 }
 
 impl RobotFilter {
-    /// Starts a filter at a measured pose with unknown velocity.
-    pub fn new(
-        z: &Measurement,
-        t: f64,
-        r: &MeasurementCovariance,
-        velocity_sigma: [f64; 2],
-    ) -> Self {
-        let mut x = State::zeros();
-        x[X] = z[0];
-        x[Y] = z[1];
-        x[THETA] = z[2];
-        let mut p = Covariance::zeros();
-        p.fixed_view_mut::<3, 3>(0, 0).copy_from(r);
-        p[(VX, VX)] = velocity_sigma[0].powi(2);
-        p[(VY, VY)] = velocity_sigma[0].powi(2);
-        p[(OMEGA, OMEGA)] = velocity_sigma[1].powi(2);
-        Self { x, p, t }
-    }
-
-    /// The state transition over `dt` seconds.
-    pub fn transition(dt: f64) -> Covariance {
-        let mut f = Covariance::identity();
-        f[(X, VX)] = dt;
-        f[(Y, VY)] = dt;
-        f[(THETA, OMEGA)] = dt;
-        f
-    }
-
-    /// Discrete white-noise acceleration: the acceleration is constant over a step and
-    /// independent between steps, σ = `accel_sigma` (mm/s²) for x and y, `angular_sigma`
-    /// (rad/s²) for θ.
-    pub fn process_noise(dt: f64, accel_sigma: f64, angular_sigma: f64) -> Covariance {
-        let mut q = Covariance::zeros();
-        for (pos, vel, sigma) in [
-            (X, VX, accel_sigma),
-            (Y, VY, accel_sigma),
-            (THETA, OMEGA, angular_sigma),
-        ] {
-            let s2 = sigma * sigma;
-            q[(pos, pos)] = s2 * dt.powi(4) / 4.0;
-            q[(pos, vel)] = s2 * dt.powi(3) / 2.0;
-            q[(vel, pos)] = s2 * dt.powi(3) / 2.0;
-            q[(vel, vel)] = s2 * dt * dt;
+    /// Starts a filter at a measured pose with unknown velocity (σ mm/s for vx and vy, rad/s
+    /// for ω).
+    pub fn new(z: &Measurement, t: f64, r: &MeasurementNoise, velocity_sigma: [f64; 2]) -> Self {
+        let [v, omega] = velocity_sigma.map(|s| s * s);
+        Self {
+            axes: [
+                Axis::at_rest(z[X], r[X], v),
+                Axis::at_rest(z[Y], r[Y], v),
+                Axis::at_rest(z[THETA], r[THETA], omega),
+            ],
+            t,
         }
-        q
     }
 
-    /// State and covariance predicted to time `t`, without changing the filter. A `t` before
-    /// the filter's time extrapolates the state back and leaves the covariance as it is.
-    pub fn predicted(&self, t: f64, accel_sigma: f64, angular_sigma: f64) -> (State, Covariance) {
+    /// The axes predicted to time `t`, without changing the filter: white acceleration of σ
+    /// `accel_sigma` (mm/s²) on x and y and `angular_sigma` (rad/s²) on θ. A `t` before the
+    /// filter's time extrapolates the state back and leaves the covariance as it is.
+    pub fn predicted(&self, t: f64, accel_sigma: f64, angular_sigma: f64) -> [Axis; 3] {
         let dt = t - self.t;
-        let f = Self::transition(dt);
-        let x = f * self.x;
-        if dt <= 0.0 {
-            return (x, self.p);
+        let accel_var = [accel_sigma, accel_sigma, angular_sigma].map(|s| s * s);
+        let mut axes = self.axes;
+        for (axis, q) in axes.iter_mut().zip(accel_var) {
+            *axis = axis.moved(dt);
+            if dt > 0.0 {
+                *axis = axis.grown(dt, q);
+            }
         }
-        let p = f * self.p * f.transpose() + Self::process_noise(dt, accel_sigma, angular_sigma);
-        (x, p)
+        axes
     }
 
     /// Moves the filter forward to `t` (no-op for `t` at or before its time).
@@ -104,50 +73,35 @@ impl RobotFilter {
         if t <= self.t {
             return;
         }
-        let (x, p) = self.predicted(t, accel_sigma, angular_sigma);
-        self.x = x;
-        self.p = p;
+        self.axes = self.predicted(t, accel_sigma, angular_sigma);
         self.t = t;
     }
 
     /// The innovation of a measurement, its angle unwrapped against the state.
     pub fn innovation(&self, z: &Measurement) -> Measurement {
-        Measurement::new(
-            z[0] - self.x[X],
-            z[1] - self.x[Y],
-            wrap_angle(z[2] - self.x[THETA]),
-        )
+        [
+            z[X] - self.axes[X].pos,
+            z[Y] - self.axes[Y].pos,
+            wrap_angle(z[THETA] - self.axes[THETA].pos),
+        ]
+    }
+
+    /// The speed over the ground, mm/s.
+    pub fn speed(&self) -> f64 {
+        self.axes[X].rate.hypot(self.axes[Y].rate)
     }
 
     /// Gated measurement update. `gate` bounds νᵀS⁻¹ν.
-    pub fn update(
-        &mut self,
-        z: &Measurement,
-        r: &MeasurementCovariance,
-        gate: f64,
-    ) -> UpdateOutcome {
+    pub fn update(&mut self, z: &Measurement, r: &MeasurementNoise, gate: f64) -> UpdateOutcome {
         let nu = self.innovation(z);
-        let p_hh = self.p.fixed_view::<3, 3>(0, 0).into_owned();
-        let s = p_hh + r;
-        let Some(s_inv) = s.try_inverse() else {
-            return UpdateOutcome::Gated { nis: f64::INFINITY };
-        };
-        let nis = (nu.transpose() * s_inv * nu)[(0, 0)];
+        let nis = axis::nis(&self.axes, &nu, r);
         // A NaN innovation (never from a validated detection) is gated too.
         if nis.is_nan() || nis > gate {
             return UpdateOutcome::Gated { nis };
         }
-        // K = P Hᵀ S⁻¹ with H = [I₃ 0]: the first three columns of P.
-        let p_h = self.p.fixed_view::<6, 3>(0, 0).into_owned();
-        let k = p_h * s_inv;
-        self.x += k * nu;
-        // Joseph form: stays symmetric and positive definite under rounding.
-        let mut i_kh = Covariance::identity();
-        i_kh.fixed_view_mut::<6, 3>(0, 0).copy_from(&(-k));
-        for d in 0..3 {
-            i_kh[(d, d)] += 1.0;
+        for ((axis, nu), r) in self.axes.iter_mut().zip(nu).zip(r) {
+            axis.update(nu, *r);
         }
-        self.p = i_kh * self.p * i_kh.transpose() + k * r * k.transpose();
         UpdateOutcome::Accepted { nis }
     }
 }
@@ -163,12 +117,12 @@ pub fn wrap_angle(a: f64) -> f64 {
 mod tests {
     use super::*;
 
-    fn r(sigma_mm: f64, sigma_rad: f64) -> MeasurementCovariance {
-        MeasurementCovariance::from_diagonal(&Measurement::new(
+    fn r(sigma_mm: f64, sigma_rad: f64) -> MeasurementNoise {
+        [
             sigma_mm * sigma_mm,
             sigma_mm * sigma_mm,
             sigma_rad * sigma_rad,
-        ))
+        ]
     }
 
     /// The steady-state position σ of a matched constant-velocity filter at 60 Hz with
@@ -177,17 +131,17 @@ mod tests {
     fn steady_state_matches_the_textbook_figures() {
         for (noise, expected) in [(2.0, 1.6), (3.0, 2.3), (4.0, 2.9)] {
             let rm = r(noise, 0.01);
-            let mut f = RobotFilter::new(&Measurement::zeros(), 0.0, &rm, [1000.0, 10.0]);
+            let mut f = RobotFilter::new(&[0.0; 3], 0.0, &rm, [1000.0, 10.0]);
             for k in 1..2000 {
                 f.predict(k as f64 / 60.0, 4000.0, 10.0);
                 // A zero innovation keeps the state; the covariance recursion is what we test.
-                let z = Measurement::new(f.x[X], f.x[Y], f.x[THETA]);
+                let z = f.axes.map(|a| a.pos);
                 assert!(matches!(
                     f.update(&z, &rm, 1e9),
                     UpdateOutcome::Accepted { .. }
                 ));
             }
-            let sigma = f.p[(X, X)].sqrt();
+            let sigma = f.axes[X].var_pos.sqrt();
             assert!(
                 (sigma - expected).abs() < 0.05,
                 "{noise} mm noise: σ {sigma}"
@@ -198,24 +152,24 @@ mod tests {
     #[test]
     fn the_innovation_takes_the_short_way_round() {
         let rm = r(1.0, 0.01);
-        let mut f = RobotFilter::new(&Measurement::new(0.0, 0.0, 3.1), 0.0, &rm, [100.0, 1.0]);
-        let nu = f.innovation(&Measurement::new(0.0, 0.0, -3.1));
+        let mut f = RobotFilter::new(&[0.0, 0.0, 3.1], 0.0, &rm, [100.0, 1.0]);
+        let nu = f.innovation(&[0.0, 0.0, -3.1]);
         assert!((nu[2] - (2.0 * std::f64::consts::PI - 6.2)).abs() < 1e-12);
         // An update across ±π moves θ a little, not by 2π.
-        f.update(&Measurement::new(0.0, 0.0, -3.1), &rm, 1e9);
+        f.update(&[0.0, 0.0, -3.1], &rm, 1e9);
         assert!(
-            (wrap_angle(f.x[THETA]).abs() - std::f64::consts::PI).abs() < 0.05,
+            (wrap_angle(f.axes[THETA].pos).abs() - std::f64::consts::PI).abs() < 0.05,
             "θ = {}",
-            f.x[THETA]
+            f.axes[THETA].pos
         );
     }
 
     #[test]
     fn a_far_measurement_is_gated_and_leaves_the_filter_unchanged() {
         let rm = r(1.0, 0.01);
-        let mut f = RobotFilter::new(&Measurement::new(100.0, 100.0, 0.0), 0.0, &rm, [10.0, 1.0]);
+        let mut f = RobotFilter::new(&[100.0, 100.0, 0.0], 0.0, &rm, [10.0, 1.0]);
         let before = f.clone();
-        match f.update(&Measurement::new(400.0, 100.0, 0.0), &rm, 16.27) {
+        match f.update(&[400.0, 100.0, 0.0], &rm, 16.27) {
             UpdateOutcome::Gated { nis } => assert!(nis > 1000.0),
             other => panic!("expected a gated update, got {other:?}"),
         }
@@ -225,13 +179,13 @@ mod tests {
     #[test]
     fn prediction_moves_with_the_velocity_and_grows_the_covariance() {
         let rm = r(1.0, 0.01);
-        let mut f = RobotFilter::new(&Measurement::zeros(), 0.0, &rm, [10.0, 1.0]);
-        f.x[VX] = 600.0;
-        f.x[OMEGA] = 1.0;
-        let p0 = f.p[(X, X)];
+        let mut f = RobotFilter::new(&[0.0; 3], 0.0, &rm, [10.0, 1.0]);
+        f.axes[X].rate = 600.0;
+        f.axes[THETA].rate = 1.0;
+        let p0 = f.axes[X].var_pos;
         f.predict(0.5, 4000.0, 10.0);
-        assert!((f.x[X] - 300.0).abs() < 1e-9 && (f.x[THETA] - 0.5).abs() < 1e-12);
-        assert!(f.p[(X, X)] > p0);
+        assert!((f.axes[X].pos - 300.0).abs() < 1e-9 && (f.axes[THETA].pos - 0.5).abs() < 1e-12);
+        assert!(f.axes[X].var_pos > p0);
         // Prediction to an earlier time changes nothing.
         let before = f.clone();
         f.predict(0.4, 4000.0, 10.0);

@@ -2,7 +2,8 @@
 //! [`Slots`] slot per robot.
 //!
 //! Per robot (team, id) a constant-velocity filter ([`ekf::RobotFilter`]) over (x, y, θ, vx,
-//! vy, ω) with white-acceleration process noise; measurements (x, y, θ) with the angle
+//! vy, ω) with white-acceleration process noise, written as three 2-state filters
+//! ([`axis::Axis`]: the axes are independent, so that is exact); measurements (x, y, θ) with the angle
 //! unwrapped; cameras applied one after another in capture order, the robot's primary camera
 //! at full weight and any other at the weight of the cameras' calibration disagreement;
 //! Mahalanobis gating of outliers; prediction only when a robot is missed; a restart after
@@ -27,6 +28,7 @@
 //! assert!((robot.vx - 1000.0).abs() < 50.0, "{} mm/s", robot.vx);
 //! ```
 
+pub mod axis;
 pub mod ball;
 pub mod ekf;
 mod slots;

@@ -10,10 +10,7 @@ use seeker_frames::{
     VisionFrame,
 };
 
-use crate::ekf::{
-    Measurement, MeasurementCovariance, OMEGA, RobotFilter, THETA, UpdateOutcome, VX, VY, X, Y,
-    wrap_angle,
-};
+use crate::ekf::{Measurement, MeasurementNoise, RobotFilter, UpdateOutcome, X, Y, wrap_angle};
 use crate::{BallStats, BallTracker, BallTrackerConfig, RobotKey, Slots};
 
 /// The tracker's tuning. Defaults are matched to the camera model's defaults (themselves the
@@ -279,7 +276,7 @@ impl Tracker {
         if !valid {
             return Ingest::Invalid;
         }
-        let z = Measurement::new(det.x as f64, det.y as f64, det.orientation as f64);
+        let z: Measurement = [det.x as f64, det.y as f64, det.orientation as f64];
         let start = |reset: bool, after_gating: bool| {
             let r = primary_noise(&cfg, 0.0);
             let filter = RobotFilter::new(
@@ -326,12 +323,11 @@ impl Tracker {
         let take_over = !primary && t - track.last_primary_t > cfg.primary_timeout_s;
         if take_over {
             let extra = cfg.camera_switch_sigma_mm.powi(2);
-            track.filter.p[(X, X)] += extra;
-            track.filter.p[(Y, Y)] += extra;
+            track.filter.axes[X].var_pos += extra;
+            track.filter.axes[Y].var_pos += extra;
         }
         let r = if primary || take_over {
-            let speed = track.filter.x[VX].hypot(track.filter.x[VY]);
-            primary_noise(&cfg, speed)
+            primary_noise(&cfg, track.filter.speed())
         } else {
             diag_noise(cfg.secondary_sigma_mm, cfg.secondary_sigma_rad)
         };
@@ -339,10 +335,11 @@ impl Tracker {
         let mut manoeuvre = false;
         if matches!(outcome, UpdateOutcome::Gated { .. }) && cfg.manoeuvre_retry {
             let mut retry = track.filter.clone();
-            let speed = retry.x[VX].hypot(retry.x[VY]);
+            let speed = retry.speed();
             let carried = speed * (t - track.last_accepted_t);
-            for (i, extra) in [(X, carried), (Y, carried), (VX, speed), (VY, speed)] {
-                retry.p[(i, i)] += extra * extra;
+            for axis in &mut retry.axes[X..=Y] {
+                axis.var_pos += carried * carried;
+                axis.var_rate += speed * speed;
             }
             if let accepted @ UpdateOutcome::Accepted { .. } = retry.update(&z, &r, cfg.gate_chi2) {
                 track.filter = retry;
@@ -384,20 +381,20 @@ impl Tracker {
         let Some(track) = self.tracks.get(&key) else {
             return out;
         };
-        let (x, p) = track.filter.predicted(
+        let [x, y, theta] = track.filter.predicted(
             self.frame_t,
             self.cfg.accel_sigma_mm_s2,
             self.cfg.angular_accel_sigma_rad_s2,
         );
-        out.x = x[X] as f32;
-        out.y = x[Y] as f32;
-        out.theta = wrap_angle(x[THETA]) as f32;
-        out.vx = x[VX] as f32;
-        out.vy = x[VY] as f32;
-        out.omega = x[OMEGA] as f32;
-        out.sigma_xy = (0.5 * (p[(X, X)] + p[(Y, Y)])).sqrt() as f32;
-        out.sigma_theta = p[(THETA, THETA)].sqrt() as f32;
-        out.sigma_v = (0.5 * (p[(VX, VX)] + p[(VY, VY)])).sqrt() as f32;
+        out.x = x.pos as f32;
+        out.y = y.pos as f32;
+        out.theta = wrap_angle(theta.pos) as f32;
+        out.vx = x.rate as f32;
+        out.vy = y.rate as f32;
+        out.omega = theta.rate as f32;
+        out.sigma_xy = (0.5 * (x.var_pos + y.var_pos)).sqrt() as f32;
+        out.sigma_theta = theta.var_pos.sqrt() as f32;
+        out.sigma_v = (0.5 * (x.var_rate + y.var_rate)).sqrt() as f32;
         out.frames_unseen = track.frames_unseen;
         out.status = if track.lost {
             TRACK_UNTRACKED
@@ -427,19 +424,19 @@ impl Tracker {
     }
 }
 
-fn primary_noise(cfg: &TrackerConfig, speed_mm_s: f64) -> MeasurementCovariance {
+fn primary_noise(cfg: &TrackerConfig, speed_mm_s: f64) -> MeasurementNoise {
     diag_noise(
         cfg.meas_sigma_at_rest_mm + cfg.meas_sigma_per_m_s_mm * speed_mm_s / 1000.0,
         cfg.meas_sigma_rad,
     )
 }
 
-fn diag_noise(sigma_mm: f64, sigma_rad: f64) -> MeasurementCovariance {
-    MeasurementCovariance::from_diagonal(&Measurement::new(
+fn diag_noise(sigma_mm: f64, sigma_rad: f64) -> MeasurementNoise {
+    [
         sigma_mm * sigma_mm,
         sigma_mm * sigma_mm,
         sigma_rad * sigma_rad,
-    ))
+    ]
 }
 
 #[cfg(test)]
