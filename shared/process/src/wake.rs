@@ -327,7 +327,29 @@ pub struct Waiter {
     predictor: ArrivalPredictor,
     /// The frame a window was last opened for: a frame is spun for once, then blocked for.
     spun_for: Option<u64>,
+    /// How long `prepare` (the rehearsal) takes: a decaying maximum of its durations. The
+    /// window opens this much before the lead, so the rehearsal is over when the frame is due
+    /// instead of keeping a frame that came during it waiting.
+    prepare_ns: u64,
     stats: WakeStats,
+}
+
+/// The most the window opens early for the rehearsal: a preempted rehearsal's duration says
+/// nothing about the next one.
+const MAX_PREPARE_NS: u64 = 2_000_000;
+
+/// When a window for a frame due at `due_ns` opens (the rehearsal's usual duration before the
+/// lead) and when its spin starts (the lead before the frame).
+fn window(due_ns: u64, lead_ns: u64, prepare_ns: u64) -> (u64, u64) {
+    let spin_from = due_ns.saturating_sub(lead_ns);
+    (spin_from.saturating_sub(prepare_ns), spin_from)
+}
+
+/// The rehearsal's estimate after one that took `took_ns`: up at once, down by 1/32 a frame.
+fn decayed_max(estimate_ns: u64, took_ns: u64) -> u64 {
+    took_ns
+        .max(estimate_ns - estimate_ns / 32)
+        .min(MAX_PREPARE_NS)
 }
 
 /// How long a spin wait runs before it lets its caller look at signals and patience.
@@ -345,6 +367,7 @@ impl Waiter {
             spin_budget_ns: latency.spin_budget_ns,
             predictor: ArrivalPredictor::default(),
             spun_for: None,
+            prepare_ns: 0,
             stats: WakeStats::default(),
         }
     }
@@ -361,9 +384,10 @@ impl Waiter {
         }
     }
 
-    /// Called before blocking. Predictive: sleeps until `lead` before the next frame is due,
-    /// calls `prepare` (work the frame will need, done while it is not there yet), then spins
-    /// on `ready` until it holds or the budget runs out. Spin: spins on `ready` for up to
+    /// Called before blocking. Predictive: sleeps until `lead` plus `prepare`'s usual duration
+    /// before the next frame is due, calls `prepare` (work the frame will need, done while it
+    /// is not there yet), then spins on `ready` until it holds or the budget (counted from the
+    /// lead) runs out. Spin: spins on `ready` for up to
     /// 100 ms. True when a frame is ready to be taken; false means block (or, for spin, look
     /// at signals and spin again).
     pub fn anticipate(
@@ -394,14 +418,19 @@ impl Waiter {
                 }
                 self.spun_for = Some(seq);
                 self.stats.windows += 1;
-                sleep_until_ns(due.saturating_sub(self.lead_ns), &stop);
+                let (opens, spin_from) = window(due, self.lead_ns, self.prepare_ns);
+                sleep_until_ns(opens, &stop);
+                let began = now();
                 prepare();
                 let start = now();
+                self.prepare_ns = decayed_max(self.prepare_ns, start - began);
                 if ready() {
                     self.stats.late += 1;
                     return true;
                 }
-                let give_up = start + self.spin_budget_ns;
+                // Spinning on from the rehearsal, not sleeping again, keeps what it warmed; the
+                // budget counts from the lead, as without a rehearsal.
+                let give_up = start.max(spin_from) + self.spin_budget_ns;
                 loop {
                     std::hint::spin_loop();
                     if ready() {
@@ -430,6 +459,11 @@ impl Waiter {
 
     pub fn predictor(&self) -> &ArrivalPredictor {
         &self.predictor
+    }
+
+    /// How long the window opens early for the rehearsal, ns.
+    pub fn prepare_ns(&self) -> u64 {
+        self.prepare_ns
     }
 }
 
@@ -617,6 +651,67 @@ mod tests {
         assert_eq!((s.windows, s.caught, s.fallbacks), (1, 0, 1));
         let spent = seeker_frames::monotonic_ns() - before;
         assert!(spent >= 1_000_000, "spun the budget: {spent} ns");
+    }
+
+    /// A rehearsal longer than the lead: the first window learns its duration, and the next
+    /// one opens that much earlier, so the rehearsal is planned to end by the lead, and does
+    /// not start before its time. (A loaded machine may wake the sleeper late, so
+    /// the real clock is held only to "not early"; the plan itself is exact.)
+    #[test]
+    fn a_long_rehearsal_opens_the_window_earlier_by_its_duration() {
+        let patient = WakeInEffect {
+            spin_budget_ns: 60_000_000_000,
+            ..latency(Wake::Predictive)
+        };
+        let clock = seeker_frames::monotonic_ns;
+        let rehearsal_ns = 1_500_000;
+        let mut w = Waiter::new(&patient);
+        let period = 50_000_000;
+        let epoch = clock() - 20 * period;
+        for k in 0..=20 {
+            w.observe(k, epoch + k * period);
+        }
+        let began = std::cell::Cell::new(0);
+        let first_look = std::cell::Cell::new(0);
+        let open_window = |w: &mut Waiter| {
+            first_look.set(0);
+            let rehearse = || {
+                began.set(clock());
+                while clock() - began.get() < rehearsal_ns {
+                    std::hint::spin_loop();
+                }
+            };
+            let arrived = || {
+                if first_look.get() == 0 {
+                    first_look.set(clock());
+                }
+                true
+            };
+            assert!(w.anticipate(rehearse, arrived, || false));
+        };
+        open_window(&mut w);
+        assert!(w.prepare_ns() >= rehearsal_ns, "{} ns", w.prepare_ns());
+        let due = w.predictor().due_at(21).unwrap();
+        w.observe(21, due);
+        let due = w.predictor().due_at(22).unwrap();
+        open_window(&mut w);
+        let lead = patient.lead_ns;
+        let (opens, spin_from) = window(due, lead, rehearsal_ns);
+        assert_eq!((opens, spin_from), (due - lead - rehearsal_ns, due - lead));
+        assert!(
+            began.get() >= due - lead - w.prepare_ns().max(rehearsal_ns),
+            "the window opened before its time"
+        );
+        assert!(
+            first_look.get() >= began.get() + rehearsal_ns,
+            "looked for the frame during the rehearsal"
+        );
+        // A rehearsal estimate past the lead's start opens the window at once.
+        assert_eq!(window(1_000, 300, 5_000), (0, 700));
+        // The estimate decays by 1/32 a frame, rises at once, and stays below its bound.
+        assert_eq!(decayed_max(32_000, 1_000), 31_000);
+        assert_eq!(decayed_max(32_000, 40_000), 40_000);
+        assert_eq!(decayed_max(0, u64::MAX), MAX_PREPARE_NS);
     }
 
     #[test]
